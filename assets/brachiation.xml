@@ -1,0 +1,52 @@
+<!-- The scene: the ladder (three bars X = 2 l1 sin 25 deg = 0.24934 m apart), lights,
+     cameras, and the robot hanging from bar_pivot.
+     Open it with:  python -m mujoco.viewer --mjcf assets/brachiation.xml -->
+<mujoco model="brachiation">
+  <include file="brachiation_robot.xml"/>
+
+  <statistic center="0 0 -0.25" extent="0.7"/>
+
+  <visual>
+    <global offwidth="1920" offheight="1080" azimuth="90" elevation="0"/>
+    <headlight ambient="0.35 0.35 0.35" diffuse="0.5 0.5 0.5" specular="0.1 0.1 0.1"/>
+    <quality shadowsize="2048"/>
+  </visual>
+
+  <default>
+    <default class="bar">
+      <!-- Bars collide with robot collision geoms (contype 2) only. -->
+      <geom type="capsule" size="0.01" fromto="0 -0.15 0 0 0.15 0" contype="0" conaffinity="2"
+            condim="3" friction="0.3 0.005 0.0001" density="0" rgba="0.6 0.6 0.62 1"/>
+    </default>
+  </default>
+
+  <asset>
+    <texture name="skybox" type="skybox" builtin="gradient" rgb1="0.85 0.9 0.95" rgb2="0.55 0.6 0.7" width="256" height="256"/>
+    <texture name="grid" type="2d" builtin="checker" rgb1="0.82 0.84 0.86" rgb2="0.76 0.78 0.8" width="256" height="256"/>
+    <material name="floor_mat" texture="grid" texrepeat="8 8" reflectance="0.05"/>
+  </asset>
+
+  <worldbody>
+    <light name="key_light" pos="0.4 -1.5 1.2" dir="-0.25 1 -0.8" diffuse="0.6 0.6 0.6" castshadow="true"/>
+    <light name="fill_light" pos="-0.6 -1.0 0.6" dir="0.5 1 -0.4" diffuse="0.3 0.3 0.3" castshadow="false"/>
+    <geom name="floor" type="plane" pos="0 0 -1.0" size="2 2 0.05" material="floor_mat" contype="0" conaffinity="0"/>
+    <!-- Orthographic side view looking along +y: x to the right, z up. fovy is the
+         visible height in metres. -->
+    <camera name="side" pos="0 -2 -0.25" xyaxes="1 0 0 0 0 1" projection="orthographic" fovy="0.9"/>
+    <camera name="track" mode="trackcom" pos="0.35 -1.1 0.05" xyaxes="0.95 0.31 0 -0.08 0.25 0.965" fovy="45"/>
+    <body name="bar_rear" pos="-0.24934477442701267 0 0">
+      <geom name="bar_rear" class="bar"/>
+    </body>
+    <body name="bar_pivot" pos="0 0 0">
+      <geom name="bar_pivot" class="bar"/>
+    </body>
+    <body name="bar_target" pos="0.24934477442701267 0 0">
+      <geom name="bar_target" class="bar"/>
+    </body>
+  </worldbody>
+
+  <contact>
+    <!-- arm1 and its hook hang from bar_pivot through hook_pivot: no contact there. -->
+    <exclude name="arm1_on_pivot" body1="arm1" body2="bar_pivot"/>
+  </contact>
+</mujoco>

@@ -1,0 +1,205 @@
+"""The paper's equations of motion, eq. 2-9, as they must read (see ../shared/spec/paper.md).
+
+    U = A(theta) theta'' + W(theta, theta'),   U = (U1, U2, U3),  U1 = 0 (passive hook).
+
+Everything here is in the paper's order (theta1, theta2, theta3), accepts any leading batch
+shape ``(...)`` and is vectorized with numpy (no Python loop over the batch).
+The five printed typos are kept, verbatim, in :mod:`brachiation_mj.printed_equations`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from brachiation_mj.errors import StateError
+from brachiation_mj.params import PAPER_ROBOT, RobotParams
+
+
+def as_state(name: str, x, width: int = 3) -> np.ndarray:
+    """``x`` as a float array whose last axis has ``width`` entries, all finite."""
+    try:
+        arr = np.asarray(x, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise StateError(f"{name} must be numeric, got {x!r}") from exc
+    if arr.ndim == 0 or arr.shape[-1] != width:
+        raise StateError(f"{name} must have shape (..., {width}), got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        bad = np.argwhere(~np.isfinite(arr))[0]
+        raise StateError(
+            f"{name} has a non-finite entry {arr[tuple(bad)]!r} at index {tuple(int(i) for i in bad)}"
+        )
+    return arr
+
+
+def mass_matrix(q, params: RobotParams = PAPER_ROBOT) -> np.ndarray:
+    """A(theta) of eq. 2-9, shape (..., 3, 3), symmetric positive definite.
+
+    A11 = m0 l1^2 + m1 a1^2 + I1 + m2 (l1^2 + a2^2 + 2 l1 a2 c23) + I2
+          + m3 (l1^2 + a3^2 + 2 l1 a3 c3) + I3
+    A12 = A21 = m2 (a2^2 + l1 a2 c23) + I2
+    A13 = A31 = m2 (a2^2 + l1 a2 c23) + I2 + m3 (a3^2 + l1 a3 c3) + I3
+    A22 = A23 = A32 = m2 a2^2 + I2
+    A33 = m2 a2^2 + I2 + m3 a3^2 + I3
+    """
+    q = as_state("q", q)
+    p = params
+    c23 = np.cos(q[..., 1] + q[..., 2])
+    c3 = np.cos(q[..., 2])
+    k2 = p.m2 * p.a2**2 + p.I2  # link 2 about the shoulder
+    k3 = p.m3 * p.a3**2 + p.I3  # link 3 about the shoulder
+    a11 = (
+        p.m0 * p.l1**2
+        + p.m1 * p.a1**2
+        + p.I1
+        + p.m2 * (p.l1**2 + p.a2**2 + 2.0 * p.l1 * p.a2 * c23)
+        + p.I2
+        + p.m3 * (p.l1**2 + p.a3**2 + 2.0 * p.l1 * p.a3 * c3)
+        + p.I3
+    )
+    a12 = k2 + p.m2 * p.l1 * p.a2 * c23
+    a13 = a12 + k3 + p.m3 * p.l1 * p.a3 * c3
+    a22 = np.full_like(a11, k2)
+    a33 = np.full_like(a11, k2 + k3)
+    A = np.empty(q.shape[:-1] + (3, 3))
+    A[..., 0, 0] = a11
+    A[..., 0, 1] = A[..., 1, 0] = a12
+    A[..., 0, 2] = A[..., 2, 0] = a13
+    A[..., 1, 1] = a22
+    A[..., 1, 2] = A[..., 2, 1] = a22
+    A[..., 2, 2] = a33
+    return A
+
+
+def bias_forces(q, qd, params: RobotParams = PAPER_ROBOT) -> np.ndarray:
+    """W(theta, theta') of eq. 2-9, shape (..., 3): Coriolis, centrifugal, gravity, friction.
+
+    W1 = -m2 l1 a2 (2 w1 + w2 + w3)(w2 + w3) s23 - m3 l1 a3 (2 w1 w3 + w3^2) s3
+         + g [(m0 l1 + m1 a1 + m2 l1 + m3 l1) sin th1 + m2 a2 sin phi2 + m3 a3 sin phi3] + mu1 w1
+    W2 = m2 l1 a2 w1^2 s23 + m2 g a2 sin phi2 + mu2 w2
+    W3 = m2 l1 a2 w1^2 s23 + m3 l1 a3 w1^2 s3 + m2 g a2 sin phi2 + m3 g a3 sin phi3 + mu3 w3
+    with w = theta', phi2 = th1 + th2 + th3, phi3 = th1 + th3.
+    """
+    q = as_state("q", q)
+    qd = as_state("qd", qd)
+    p = params
+    t1, t2, t3 = q[..., 0], q[..., 1], q[..., 2]
+    w1, w2, w3 = qd[..., 0], qd[..., 1], qd[..., 2]
+    s23 = np.sin(t2 + t3)
+    s3 = np.sin(t3)
+    g2 = p.m2 * p.g * p.a2 * np.sin(t1 + t2 + t3)
+    g3 = p.m3 * p.g * p.a3 * np.sin(t1 + t3)
+    h2 = p.m2 * p.l1 * p.a2
+    h3 = p.m3 * p.l1 * p.a3
+    W = np.empty(np.broadcast_shapes(q.shape, qd.shape))
+    W[..., 0] = (
+        -h2 * (2.0 * w1 + w2 + w3) * (w2 + w3) * s23
+        - h3 * (2.0 * w1 * w3 + w3**2) * s3
+        + p.g * (p.m0 * p.l1 + p.m1 * p.a1 + p.m2 * p.l1 + p.m3 * p.l1) * np.sin(t1)
+        + g2
+        + g3
+        + p.mu1 * w1
+    )
+    W[..., 1] = h2 * w1**2 * s23 + g2 + p.mu2 * w2
+    W[..., 2] = h2 * w1**2 * s23 + h3 * w1**2 * s3 + g2 + g3 + p.mu3 * w3
+    return W
+
+
+def _full_torque(u) -> np.ndarray:
+    """(U2, U3) -> (0, U2, U3); (U1, U2, U3) passes through."""
+    u = np.asarray(u, dtype=float)
+    if u.ndim >= 1 and u.shape[-1] == 2:
+        u = as_state("u", u, width=2)
+        return np.concatenate([np.zeros(u.shape[:-1] + (1,)), u], axis=-1)
+    return as_state("u", u, width=3)
+
+
+def forward_dynamics(q, qd, u, params: RobotParams = PAPER_ROBOT) -> np.ndarray:
+    """theta'' = A^-1 (U - W) with U = (0, U2, U3) for ``u`` of shape (..., 2).
+
+    ``u`` of shape (..., 3) is taken as (U1, U2, U3), U1 an external torque at the hook.
+    """
+    A = mass_matrix(q, params)
+    rhs = _full_torque(u) - bias_forces(q, qd, params)
+    A, rhs = np.broadcast_arrays(A, rhs[..., None])
+    return np.linalg.solve(A, rhs)[..., 0]
+
+
+def inverse_dynamics(q, qd, qdd, params: RobotParams = PAPER_ROBOT) -> np.ndarray:
+    """(U1, U2, U3) = A theta'' + W (eq. 2-9); shape (..., 3). U1 is the hook torque needed."""
+    qdd = as_state("qdd", qdd)
+    A = mass_matrix(q, params)
+    return np.einsum("...ij,...j->...i", A, qdd) + bias_forces(q, qd, params)
+
+
+def theta1_acceleration(q, qd, qdd2, qdd3, params: RobotParams = PAPER_ROBOT) -> np.ndarray:
+    """Eq. 3-1: theta1'' = (-W1 - A12 theta2T'' - A13 theta3T'') / A11, shape (...)."""
+    A = mass_matrix(q, params)
+    W = bias_forces(q, qd, params)
+    qdd2 = np.asarray(qdd2, dtype=float)
+    qdd3 = np.asarray(qdd3, dtype=float)
+    return (-W[..., 0] - A[..., 0, 1] * qdd2 - A[..., 0, 2] * qdd3) / A[..., 0, 0]
+
+
+def shoulder_torques(q, qd, qdd, params: RobotParams = PAPER_ROBOT) -> np.ndarray:
+    """Eqs. 3-2 and 3-3, shape (..., 2):
+
+    U2 = A21 theta1'' + A22 theta2T'' + A23 theta3T'' + W2
+    U3 = A31 theta1'' + A32 theta2T'' + A33 theta3T'' + W3
+    """
+    return inverse_dynamics(q, qd, qdd, params)[..., 1:]
+
+
+def kinetic_energy(q, qd, params: RobotParams = PAPER_ROBOT) -> np.ndarray:
+    """T = 1/2 theta'^T A theta' (J), shape (...)."""
+    qd = as_state("qd", qd)
+    A = mass_matrix(q, params)
+    return 0.5 * np.einsum("...i,...ij,...j->...", qd, A, qd)
+
+
+def potential_energy(q, params: RobotParams = PAPER_ROBOT) -> np.ndarray:
+    """V = g sum_i m_i y_i with the COM heights of eqs. 2-2, 2-4, 2-6, 2-8 (J), zero at the bar."""
+    q = as_state("q", q)
+    p = params
+    c1 = np.cos(q[..., 0])
+    y0 = -p.l1 * c1
+    y1 = -p.a1 * c1
+    y2 = y0 - p.a2 * np.cos(q[..., 0] + q[..., 1] + q[..., 2])
+    y3 = y0 - p.a3 * np.cos(q[..., 0] + q[..., 2])
+    return p.g * (p.m0 * y0 + p.m1 * y1 + p.m2 * y2 + p.m3 * y3)
+
+
+def total_energy(q, qd, params: RobotParams = PAPER_ROBOT) -> np.ndarray:
+    """Kinetic plus potential energy (J)."""
+    return kinetic_energy(q, qd, params) + potential_energy(q, params)
+
+
+def rk4_step(q, qd, u, dt: float, params: RobotParams = PAPER_ROBOT):
+    """One classic Runge-Kutta step of eq. 2-9 with the torque ``u`` held over the step."""
+
+    def f(x, v):
+        return v, forward_dynamics(x, v, u, params)
+
+    k1q, k1v = f(q, qd)
+    k2q, k2v = f(q + 0.5 * dt * k1q, qd + 0.5 * dt * k1v)
+    k3q, k3v = f(q + 0.5 * dt * k2q, qd + 0.5 * dt * k2v)
+    k4q, k4v = f(q + dt * k3q, qd + dt * k3v)
+    q_next = q + dt / 6.0 * (k1q + 2.0 * k2q + 2.0 * k3q + k4q)
+    qd_next = qd + dt / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)
+    return q_next, qd_next
+
+
+def simulate(q0, qd0, u, dt: float, params: RobotParams = PAPER_ROBOT):
+    """Integrate eq. 2-9 by RK4 with the zero-order-hold torques ``u`` (nstep, ..., 2).
+
+    Returns (q, qd), each of shape (nstep + 1, ..., 3), starting with (q0, qd0).
+    """
+    q = as_state("q0", q0)
+    qd = as_state("qd0", qd0)
+    u = np.asarray(u, dtype=float)
+    qs = [q]
+    qds = [qd]
+    for k in range(u.shape[0]):
+        q, qd = rk4_step(q, qd, u[k], dt, params)
+        qs.append(q)
+        qds.append(qd)
+    return np.stack(qs), np.stack(qds)

@@ -1,0 +1,49 @@
+"""``brachiation-mj``: the command line. It parses, calls the library, and prints."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from brachiation_mj.errors import BrachiationError
+
+#: Subcommands, each a module in brachiation_mj.commands.
+COMMANDS: tuple[str, ...] = ("crosscheck", "find", "track", "simulate", "render", "demo")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="brachiation-mj",
+        description="The three-link brachiation robot of the 1994 paper, in MuJoCo.",
+    )
+    from brachiation_mj import __version__
+
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    for name in COMMANDS:
+        try:
+            module = importlib.import_module(f"brachiation_mj.commands.{name}")
+        except ModuleNotFoundError as exc:
+            if exc.name == f"brachiation_mj.commands.{name}":
+                continue  # not built yet
+            raise
+        module.add_parser(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.run(args) or 0)
+    except BrachiationError as exc:
+        print(f"brachiation-mj {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"brachiation-mj {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,62 @@
+"""Planar forward kinematics of eqs. 2-1 .. 2-8: where the hooks, shoulder and COMs are.
+
+Points are (x, z) in metres in the plane of motion, x forward and z up, with hook 1 (the
+pivot bar's axis) at the origin. Paper order (theta1, theta2, theta3); any batch shape.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from brachiation_mj.analytic import as_state
+from brachiation_mj.params import PAPER_ROBOT, RobotParams
+
+
+def _dir(angle: np.ndarray) -> np.ndarray:
+    """Unit vector of a link hanging at ``angle`` from the downward vertical."""
+    return np.stack([np.sin(angle), -np.cos(angle)], axis=-1)
+
+
+def link_angles(q) -> np.ndarray:
+    """Absolute angles (link 1, link 2, link 3) from the downward vertical: (th1, phi2, phi3)."""
+    q = as_state("q", q)
+    return np.stack([q[..., 0], q[..., 0] + q[..., 1] + q[..., 2], q[..., 0] + q[..., 2]], axis=-1)
+
+
+def shoulder(q, params: RobotParams = PAPER_ROBOT) -> np.ndarray:
+    """Shoulder axis (eqs. 2-1, 2-2), shape (..., 2)."""
+    return params.l1 * _dir(link_angles(q)[..., 0])
+
+
+def hook2(q, params: RobotParams = PAPER_ROBOT) -> np.ndarray:
+    """Tip of link 2 (the reaching hand), shape (..., 2)."""
+    phi = link_angles(q)
+    return params.l1 * _dir(phi[..., 0]) + params.l2 * _dir(phi[..., 1])
+
+
+def torso_tip(q, params: RobotParams = PAPER_ROBOT) -> np.ndarray:
+    """Far end of link 3 (the body), shape (..., 2)."""
+    phi = link_angles(q)
+    return params.l1 * _dir(phi[..., 0]) + params.l3 * _dir(phi[..., 2])
+
+
+def centres_of_mass(q, params: RobotParams = PAPER_ROBOT) -> np.ndarray:
+    """COMs of (joint lump, link 1, link 2, link 3) (eqs. 2-1 .. 2-8), shape (..., 4, 2)."""
+    phi = link_angles(q)
+    p = params
+    s = p.l1 * _dir(phi[..., 0])
+    return np.stack(
+        [s, p.a1 * _dir(phi[..., 0]), s + p.a2 * _dir(phi[..., 1]), s + p.a3 * _dir(phi[..., 2])],
+        axis=-2,
+    )
+
+
+def link_points(q, params: RobotParams = PAPER_ROBOT) -> dict[str, np.ndarray]:
+    """Named points for drawing: hook1, shoulder, hook2, torso_tip; each (..., 2)."""
+    q = as_state("q", q)
+    return {
+        "hook1": np.zeros(q.shape[:-1] + (2,)),
+        "shoulder": shoulder(q, params),
+        "hook2": hook2(q, params),
+        "torso_tip": torso_tip(q, params),
+    }

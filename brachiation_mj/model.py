@@ -1,0 +1,228 @@
+"""The MJCF model: find it, load it, and build its variants with ``mujoco.MjSpec``.
+
+``assets/brachiation.xml`` (the scene) includes ``assets/brachiation_robot.xml`` (the robot).
+Variants are built from that one file, never from a second hand-written XML:
+
+- ``"dcmotor"`` (default): the two shoulder joints driven by MuJoCo ``dcmotor`` actuators
+  with Table 3's motor; the control is the armature voltage (V).
+- ``"torque"``: ideal torque sources (``motor`` actuators, gear 1, no limits); the control is
+  the joint torque (N m). Used by the cross-check and to replay planned torques.
+
+MuJoCo stores the hinges in chain order (hook_pivot, shoulder1, shoulder2) =
+(theta1, theta3, theta2); :data:`PAPER_FROM_MJ` reorders to the paper's (theta1, theta2, theta3).
+The actuators are ordered as the paper's torques: ctrl = (U2, U3).
+"""
+
+from __future__ import annotations
+
+import math
+from importlib import resources
+from pathlib import Path
+from typing import Literal
+
+import mujoco
+import numpy as np
+
+from brachiation_mj.errors import ModelFileError, ParameterError
+from brachiation_mj.params import PAPER_MOTOR, PAPER_ROBOT, MotorParams, RobotParams
+
+SCENE_FILE = "brachiation.xml"
+ROBOT_FILE = "brachiation_robot.xml"
+
+#: Joint names in the paper's order (theta1, theta2, theta3).
+JOINTS: tuple[str, str, str] = ("hook_pivot", "shoulder2", "shoulder1")
+#: Actuator names in the paper's torque order (U2, U3).
+ACTUATORS: tuple[str, str] = ("shoulder2_motor", "shoulder1_motor")
+#: Bars, rear to front.
+BARS: tuple[str, str, str] = ("bar_rear", "bar_pivot", "bar_target")
+#: Index into a MuJoCo (qpos, qvel, qacc) vector for each paper coordinate.
+PAPER_FROM_MJ: tuple[int, int, int] = (0, 2, 1)
+#: The same permutation the other way (it is its own inverse).
+MJ_FROM_PAPER: tuple[int, int, int] = (0, 2, 1)
+
+Variant = Literal["dcmotor", "torque"]
+VARIANTS: tuple[str, ...] = ("dcmotor", "torque")
+
+
+def asset_dir() -> Path:
+    """Folder holding the MJCF: inside the installed package, else the source tree's assets/."""
+    packaged = resources.files("brachiation_mj") / "assets"
+    if packaged.is_dir() and (packaged / SCENE_FILE).is_file():
+        return Path(str(packaged))
+    source = Path(__file__).resolve().parent.parent / "assets"
+    if (source / SCENE_FILE).is_file():
+        return source
+    raise ModelFileError(
+        f"cannot find {SCENE_FILE}: looked in {packaged} and {source}; reinstall brachiation_mj"
+    )
+
+
+def scene_path() -> Path:
+    """Path of the scene MJCF (``python -m mujoco.viewer --mjcf <this>`` opens it)."""
+    return asset_dir() / SCENE_FILE
+
+
+def load_spec(path: str | Path | None = None) -> mujoco.MjSpec:
+    """Parse the scene (or the MJCF at ``path``) into an editable spec."""
+    path = Path(path) if path is not None else scene_path()
+    if not path.is_file():
+        raise ModelFileError(f"model file not found: {path}")
+    try:
+        return mujoco.MjSpec.from_file(str(path))
+    except Exception as exc:  # mujoco raises ValueError with the parser's message
+        raise ModelFileError(f"cannot parse model file {path}: {exc}") from exc
+
+
+def _require(kind: str, element, name: str):
+    if element is None:
+        raise ModelFileError(f"the model has no {kind} named {name!r}")
+    return element
+
+
+def _set_inertial(body, mass: float, com: float, inertia: float) -> None:
+    body.mass = mass
+    body.ipos = [0.0, 0.0, -com]
+    old = np.asarray(body.inertia, dtype=float)
+    body.inertia = [inertia, inertia, float(old[2]) if old[2] > 0 else 1e-5]
+    body.explicitinertial = True
+
+
+def apply_robot(spec: mujoco.MjSpec, robot: RobotParams) -> None:
+    """Write ``robot``'s masses, COMs, inertias, lengths and frictions into ``spec``.
+
+    The file's own numbers are Table 2's; this is for other robots (e.g. a mirrored view).
+    Link geoms and sites follow the new lengths.
+    """
+    arm1 = _require("body", spec.body("arm1"), "arm1")
+    lump = _require("body", spec.body("joint_lump"), "joint_lump")
+    torso = _require("body", spec.body("torso"), "torso")
+    arm2 = _require("body", spec.body("arm2"), "arm2")
+    _set_inertial(arm1, robot.m1, robot.a1, robot.I1)
+    _set_inertial(torso, robot.m3, robot.a3, robot.I3)
+    _set_inertial(arm2, robot.m2, robot.a2, robot.I2)
+    lump.mass = robot.m0
+    lump.pos = [0.0, 0.0, -robot.l1]
+    torso.pos = [0.0, 0.0, -robot.l1]
+    spec.site("torso_tip").pos = [0.0, 0.0, -robot.l3]
+    spec.site("hook2_tip").pos = [0.0, 0.0, -robot.l2]
+    for gname, length in (("arm1_visual", robot.l1), ("torso_visual", robot.l3),
+                          ("torso_collision", robot.l3), ("arm2_visual", robot.l2)):
+        geom = _require("geom", spec.geom(gname), gname)
+        ft = list(geom.fromto)
+        ft[5] = -length
+        geom.fromto = ft
+    for gname, length in (("arm1_collision", robot.l1), ("arm2_collision", robot.l2 - 0.020)):
+        geom = _require("geom", spec.geom(gname), gname)
+        ft = list(geom.fromto)
+        ft[5] = -length
+        geom.fromto = ft
+    hook2 = _require("geom", spec.geom("hook2"), "hook2")
+    ft = list(hook2.fromto)
+    offset = ft[2] + PAPER_ROBOT.l2  # the finger's distance beyond the tip
+    ft[2] = ft[5] = -robot.l2 + offset
+    hook2.fromto = ft
+    for jname, mu in (("hook_pivot", robot.mu1), ("shoulder2", robot.mu2), ("shoulder1", robot.mu3)):
+        _require("joint", spec.joint(jname), jname).damping = [mu]
+    spec.option.gravity = [0.0, 0.0, -robot.g]
+
+
+def apply_motor(spec: mujoco.MjSpec, motor: MotorParams) -> None:
+    """Write ``motor`` into both dcmotor actuators (nominal parameters, gear, current limit)."""
+    kt = motor.torque_constant
+    for name in ACTUATORS:
+        act = _require("actuator", spec.actuator(name), name)
+        act.gear = [motor.gear_ratio * motor.gear_efficiency, 0, 0, 0, 0, 0]
+        prm = np.zeros(10)
+        prm[0] = motor.resistance
+        prm[1] = kt
+        act.gainprm = prm
+        act.ctrlrange = [-motor.rated_voltage, motor.rated_voltage]
+        act.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
+        act.forcerange = [-motor.stall_torque_motor, motor.stall_torque_motor]
+
+
+def to_torque_variant(spec: mujoco.MjSpec) -> None:
+    """Replace the dcmotors by ideal joint-torque sources (N m at the joint, unlimited)."""
+    for name in ACTUATORS:
+        act = _require("actuator", spec.actuator(name), name)
+        act.set_to_motor()
+        act.gear = [1.0, 0, 0, 0, 0, 0]
+        act.ctrllimited = mujoco.mjtLimited.mjLIMITED_FALSE
+        act.forcelimited = mujoco.mjtLimited.mjLIMITED_FALSE
+        act.ctrlrange = [0.0, 0.0]
+        act.forcerange = [0.0, 0.0]
+
+
+def make_spec(
+    variant: Variant = "dcmotor",
+    robot: RobotParams = PAPER_ROBOT,
+    motor: MotorParams = PAPER_MOTOR,
+    path: str | Path | None = None,
+) -> mujoco.MjSpec:
+    """The scene as a spec, with ``robot`` and ``motor`` written in, as ``variant``."""
+    if variant not in VARIANTS:
+        raise ParameterError(f"unknown model variant {variant!r}; valid: {', '.join(VARIANTS)}")
+    if not isinstance(robot, RobotParams):
+        raise ParameterError(f"robot must be a RobotParams, got {type(robot).__name__}")
+    if not isinstance(motor, MotorParams):
+        raise ParameterError(f"motor must be a MotorParams, got {type(motor).__name__}")
+    spec = load_spec(path)
+    if robot != PAPER_ROBOT:
+        apply_robot(spec, robot)
+    if motor != PAPER_MOTOR:
+        apply_motor(spec, motor)
+    if variant == "torque":
+        to_torque_variant(spec)
+    return spec
+
+
+def load_model(
+    variant: Variant = "dcmotor",
+    robot: RobotParams = PAPER_ROBOT,
+    motor: MotorParams = PAPER_MOTOR,
+    path: str | Path | None = None,
+) -> mujoco.MjModel:
+    """Compile the scene as ``variant`` with ``robot`` and ``motor``."""
+    spec = make_spec(variant, robot, motor, path)
+    try:
+        return spec.compile()
+    except Exception as exc:
+        raise ModelFileError(f"cannot compile the model: {exc}") from exc
+
+
+def to_paper(x_mj) -> np.ndarray:
+    """A MuJoCo (..., nv) joint vector in the paper's order (theta1, theta2, theta3)."""
+    return np.asarray(x_mj)[..., list(PAPER_FROM_MJ)]
+
+
+def to_mujoco(x_paper) -> np.ndarray:
+    """A paper-order (..., 3) joint vector in MuJoCo's order (theta1, theta3, theta2)."""
+    return np.asarray(x_paper)[..., list(MJ_FROM_PAPER)]
+
+
+def set_state(model: mujoco.MjModel, data: mujoco.MjData, q, qd=None) -> None:
+    """Set qpos/qvel from paper-order angles (rad) and velocities (rad/s), then mj_forward."""
+    from brachiation_mj.analytic import as_state
+
+    data.qpos[:] = to_mujoco(as_state("q", q))
+    data.qvel[:] = 0.0 if qd is None else to_mujoco(as_state("qd", qd))
+    mujoco.mj_forward(model, data)
+
+
+def paper_mass_matrix(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
+    """MuJoCo's dense mass matrix (``mj_fullM``) permuted to the paper's order."""
+    full = np.zeros((model.nv, model.nv))
+    mujoco.mj_fullM(model, data, full)
+    idx = list(PAPER_FROM_MJ)
+    return full[np.ix_(idx, idx)]
+
+
+def keyframe_posture(model: mujoco.MjModel, name: str) -> np.ndarray:
+    """Paper-order angles of keyframe ``name`` (``initial`` or ``final``)."""
+    key = model.key(name)
+    return to_paper(np.array(key.qpos))
+
+
+def degrees(x) -> np.ndarray:
+    """Radians to degrees, for people reading numbers."""
+    return np.asarray(x) * (180.0 / math.pi)
