@@ -122,7 +122,10 @@ def apply_robot(spec: mujoco.MjSpec, robot: RobotParams) -> None:
     ft[2] = ft[5] = -robot.l2 + offset
     hook2.fromto = ft
     for jname, mu in (("hook_pivot", robot.mu1), ("shoulder2", robot.mu2), ("shoulder1", robot.mu3)):
-        _require("joint", spec.joint(jname), jname).damping = [mu]
+        joint = _require("joint", spec.joint(jname), jname)
+        damping = np.asarray(joint.damping, dtype=float).copy()
+        damping[0] = mu
+        joint.damping = damping
     spec.option.gravity = [0.0, 0.0, -robot.g]
 
 

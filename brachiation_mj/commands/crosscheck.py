@@ -1,0 +1,33 @@
+"""``brachiation-mj crosscheck``: prove the MJCF robot equals eq. 2-9 (exit 1 on a missed tolerance)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from brachiation_mj import crosscheck
+
+
+def add_parser(subparsers) -> None:
+    p = subparsers.add_parser(
+        "crosscheck",
+        help="compare MuJoCo with the paper's equations of motion",
+        description=crosscheck.__doc__.splitlines()[0],
+    )
+    p.add_argument("--states", type=int, default=1000, help="random states to compare (default 1000)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the random states (default 0)")
+    p.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.states < 1:
+        print(f"brachiation-mj crosscheck: error: --states must be >= 1, got {args.states}", file=sys.stderr)
+        return 2
+    report = crosscheck.run(states=args.states, seed=args.seed)
+    if args.json:
+        print(json.dumps(report.to_dict(), indent=2))
+    else:
+        print(crosscheck.format_table(report))
+    return 0 if report.passed else 1

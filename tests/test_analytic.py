@@ -1,0 +1,99 @@
+"""The analytic model of eq. 2-9: properties that hold at any state, and bad input."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+
+from brachiation_mj import analytic, kinematics
+from brachiation_mj.errors import StateError
+from brachiation_mj.params import FINAL_POSTURE, INITIAL_POSTURE, PAPER_ROBOT, bar_spacing
+
+angles = arrays(np.float64, 3, elements=st.floats(-np.pi, np.pi, allow_nan=False))
+speeds = arrays(np.float64, 3, elements=st.floats(-20.0, 20.0, allow_nan=False))
+torques = arrays(np.float64, 2, elements=st.floats(-2.0, 2.0, allow_nan=False))
+
+
+@settings(max_examples=300, deadline=None)
+@given(angles)
+def test_mass_matrix_symmetric_positive_definite(q):
+    A = analytic.mass_matrix(q)
+    np.testing.assert_array_equal(A, A.T)
+    eig = np.linalg.eigvalsh(A)
+    # The smallest eigenvalue is bounded below by the links' own inertias about the shoulder.
+    assert eig.min() > 1e-3
+
+
+@settings(max_examples=300, deadline=None)
+@given(angles, speeds, torques)
+def test_inverse_of_forward_dynamics_is_identity(q, qd, u):
+    qdd = analytic.forward_dynamics(q, qd, u)
+    U = analytic.inverse_dynamics(q, qd, qdd)
+    np.testing.assert_allclose(U[0], 0.0, atol=1e-11)  # the hook is passive
+    np.testing.assert_allclose(U[1:], u, rtol=0, atol=1e-11)
+
+
+@settings(max_examples=200, deadline=None)
+@given(angles, speeds, arrays(np.float64, 2, elements=st.floats(-50.0, 50.0)))
+def test_eq_3_1_to_3_3_reproduce_forward_dynamics(q, qd, qdd23):
+    """Eq. 3-1 with prescribed theta2'', theta3'' and eqs. 3-2/3-3 invert each other."""
+    qdd1 = analytic.theta1_acceleration(q, qd, qdd23[0], qdd23[1])
+    qdd = np.array([qdd1, qdd23[0], qdd23[1]])
+    u = analytic.shoulder_torques(q, qd, qdd)
+    np.testing.assert_allclose(analytic.forward_dynamics(q, qd, u), qdd, rtol=1e-9, atol=1e-9)
+
+
+def test_postures_put_both_hooks_on_their_bars():
+    X = bar_spacing()
+    for posture, target in ((INITIAL_POSTURE, -X), (FINAL_POSTURE, X)):
+        pts = kinematics.link_points(posture)
+        np.testing.assert_allclose(pts["hook1"], [0.0, 0.0], atol=1e-15)
+        np.testing.assert_allclose(pts["hook2"], [target, 0.0], atol=1e-15)
+
+
+def test_static_torques_in_the_initial_posture():
+    """At rest, U equals the gravity torques; the paper's hanging pose needs no hook torque only
+    when the whole robot's COM is below the hook."""
+    U = analytic.inverse_dynamics(INITIAL_POSTURE, np.zeros(3), np.zeros(3))
+    W = analytic.bias_forces(INITIAL_POSTURE, np.zeros(3))
+    np.testing.assert_allclose(U, W, rtol=1e-15)
+    # U3 holds link 3 vertical: its own gravity torque is zero; only link 2's weight remains.
+    p = PAPER_ROBOT
+    phi2 = sum(INITIAL_POSTURE)
+    assert U[2] == pytest.approx(p.m2 * p.g * p.a2 * np.sin(phi2), rel=1e-12)
+
+
+def test_batch_shapes_and_no_python_loop():
+    rng = np.random.default_rng(0)
+    q = rng.uniform(-3, 3, (4, 5, 3))
+    qd = rng.uniform(-3, 3, (4, 5, 3))
+    u = rng.uniform(-1, 1, (4, 5, 2))
+    assert analytic.mass_matrix(q).shape == (4, 5, 3, 3)
+    assert analytic.bias_forces(q, qd).shape == (4, 5, 3)
+    qdd = analytic.forward_dynamics(q, qd, u)
+    assert qdd.shape == (4, 5, 3)
+    np.testing.assert_allclose(qdd[2, 3], analytic.forward_dynamics(q[2, 3], qd[2, 3], u[2, 3]), rtol=1e-14)
+
+
+@pytest.mark.parametrize(
+    "bad,match",
+    [
+        (np.zeros(2), r"shape \(\.\.\., 3\)"),
+        (np.array([0.0, np.nan, 0.0]), r"non-finite entry nan at index \(1,\)"),
+        (np.array([0.0, 0.0, np.inf]), r"non-finite entry inf"),
+        ("abc", "numeric"),
+    ],
+)
+def test_bad_state_named(bad, match):
+    with pytest.raises(StateError, match=match):
+        analytic.mass_matrix(bad)
+    with pytest.raises(StateError):
+        analytic.forward_dynamics(np.zeros(3), bad, np.zeros(2))
+
+
+def test_bad_torque_named():
+    with pytest.raises(StateError, match="u has a non-finite"):
+        analytic.forward_dynamics(np.zeros(3), np.zeros(3), [np.nan, 0.0])
+    with pytest.raises(StateError, match=r"u must have shape"):
+        analytic.forward_dynamics(np.zeros(3), np.zeros(3), [0.0, 0.0, 0.0, 0.0])
