@@ -20,8 +20,8 @@ install: $(VENV)/.installed
 check-gl: $(VENV)/.installed
 	@$(BIN)/python -m brachiation_mj.glcheck
 
-demo: $(VENV)/.installed check-gl
-	$(BIN)/brachiation-mj demo --out outputs
+demo: $(VENV)/.installed
+	$(BIN)/brachiation-mj crosscheck
 
 test: $(VENV)/.installed
 	$(BIN)/python -m pytest -q
