@@ -4,6 +4,8 @@ Data flows one way: ``params`` -> ``analytic`` and ``model`` (MJCF) -> trajector
 controllers -> tasks -> rendering -> ``cli``.
 """
 
+# Choose the offscreen OpenGL backend (MUJOCO_GL, default egl) before anything imports mujoco.
+from brachiation_mj import gl  # noqa: F401  (isort: skip)
 from brachiation_mj.params import (
     DT,
     FINAL_POSTURE,

@@ -1,0 +1,25 @@
+"""``python -m brachiation_mj.glcheck``: exit 0 silently if offscreen rendering works.
+
+Otherwise print the one documented message (which Debian packages to install) to stderr
+and exit 1. ``make demo`` runs this first.
+"""
+
+from __future__ import annotations
+
+import sys
+
+
+def main() -> int:
+    from brachiation_mj import gl  # before anything imports mujoco
+    from brachiation_mj.errors import RenderBackendError
+
+    try:
+        gl.require_backend()
+    except RenderBackendError as exc:
+        print(f"brachiation_mj.glcheck: error: {exc}", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,77 @@
+"""Offscreen rendering: stick-diagram (Fig. 7) and realistic videos, and the static diagram.
+
+Import order matters: :mod:`brachiation_mj.gl` (imported first here) makes ``MUJOCO_GL``
+default to ``egl`` before ``mujoco`` is imported.
+
+- :func:`render_trajectory` -- a saved :class:`~brachiation_mj.trajectory.Trajectory` to
+  MP4 (H.264, yuv420p) or GIF;
+- :func:`stick_diagram` -- the whole swing as one PNG;
+- :class:`FrameRecorder` -- ``record(physics_or_data)`` per step of a live episode, then
+  ``write(path)``;
+- :class:`VideoOptions` -- style (``stick`` or ``realistic``), size, fps, slow motion,
+  overlay; :func:`frame_times` states the frame-count rule.
+"""
+
+from brachiation_mj import gl  # noqa: F401  (must precede mujoco)
+
+from pathlib import Path
+
+import mujoco
+
+from brachiation_mj.model import load_model
+from brachiation_mj.render.motion import Motion
+from brachiation_mj.render.recorder import FrameRecorder
+from brachiation_mj.render.scene import STYLES, StickStyle
+from brachiation_mj.render.video import (
+    FORMATS,
+    FrameCallback,
+    Progress,
+    VideoInfo,
+    VideoOptions,
+    frame_times,
+    output_suffix,
+    render_motion,
+    render_stick_diagram,
+)
+from brachiation_mj.trajectory import Trajectory
+
+
+def trajectory_model(traj: Trajectory) -> mujoco.MjModel:
+    """The scene with the trajectory's robot (torque variant: only kinematics matter here)."""
+    return load_model("torque", traj.robot, traj.motor)
+
+
+def render_trajectory(traj: Trajectory, path: str | Path, options: VideoOptions = VideoOptions(),
+                      *, model: mujoco.MjModel | None = None, progress: Progress | None = None,
+                      on_frame: FrameCallback | None = None) -> VideoInfo:
+    """Render a planned swing: qpos from ``traj.q`` (resampled with cubic Hermite splines)
+    at each frame time, torques (U2, U3) from ``traj.u`` for the overlay."""
+    model = trajectory_model(traj) if model is None else model
+    return render_motion(model, Motion.from_trajectory(traj), path, options,
+                         progress=progress, on_frame=on_frame)
+
+
+def stick_diagram(traj: Trajectory, path: str | Path,
+                  options: VideoOptions = VideoOptions(overlay=False), *,
+                  model: mujoco.MjModel | None = None) -> Path:
+    """The whole swing as a static stick diagram (PNG), like the paper's Fig. 7."""
+    model = trajectory_model(traj) if model is None else model
+    return render_stick_diagram(model, Motion.from_trajectory(traj), path, options)
+
+
+__all__ = [
+    "FORMATS",
+    "STYLES",
+    "FrameRecorder",
+    "Motion",
+    "StickStyle",
+    "VideoInfo",
+    "VideoOptions",
+    "frame_times",
+    "output_suffix",
+    "render_motion",
+    "render_stick_diagram",
+    "render_trajectory",
+    "stick_diagram",
+    "trajectory_model",
+]
