@@ -1,0 +1,134 @@
+"""Figures like the paper's Figs. 3 to 7 for any Trajectory (matplotlib, Agg, PNG).
+
+Fig. 3 torques U2, U3 with each motor's envelope at its own joint speed (time-varying
+limits), Figs. 4-6 angles, angular velocities and accelerations (in degrees for reading),
+Fig. 7 the stick diagram of the swing with the three bars. Files are written atomically.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.patches import Circle  # noqa: E402
+
+from brachiation_mj import kinematics, motor as motor_mod  # noqa: E402
+from brachiation_mj.atomic import atomic_path  # noqa: E402
+from brachiation_mj.errors import ParameterError  # noqa: E402
+from brachiation_mj.params import BAR_RADIUS, bar_spacing  # noqa: E402
+from brachiation_mj.trajectory import Trajectory  # noqa: E402
+
+#: Time between two drawn postures of the stick diagram (s).
+STICK_INTERVAL = 0.05
+_LABELS = (r"$\theta_1$ (link 1, hook)", r"$\theta_2$ (link 2, reaching arm)",
+           r"$\theta_3$ (link 3, body)")
+_COLORS = ("tab:blue", "tab:orange", "tab:green")
+
+
+def _title(tr: Trajectory, what: str) -> str:
+    return f"{what}: method {tr.method}, T = {tr.T:.3f} s"
+
+
+def _save(fig, path: Path) -> Path:
+    with atomic_path(path, suffix=".png") as tmp:
+        fig.savefig(tmp, format="png", dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _torques(tr: Trajectory, path: Path) -> Path:
+    fig, axes = plt.subplots(2, 1, figsize=(7.5, 6.0), sharex=True)
+    for ax, j, name, joint in ((axes[0], 0, "U2 (link 2 motor)", 1),
+                               (axes[1], 1, "U3 (link 3 motor)", 2)):
+        lower, upper = motor_mod.torque_limits(tr.qd[:, joint], tr.motor)
+        ax.fill_between(tr.t, lower, upper, color="0.9", label="motor envelope at its speed")
+        ax.plot(tr.t, upper, color="0.5", lw=0.8)
+        ax.plot(tr.t, lower, color="0.5", lw=0.8)
+        ax.plot(tr.t, tr.u[:, j], color=_COLORS[joint], lw=1.8, label=name)
+        outside = motor_mod.envelope_margin(tr.u[:, j], tr.qd[:, joint], tr.motor) < 0
+        if np.any(outside):
+            ax.plot(tr.t[outside], tr.u[outside, j], "r.", ms=3, label="outside the envelope")
+        ax.axhline(0.0, color="k", lw=0.5)
+        ax.set_ylabel("torque (N·m)")
+        ax.legend(loc="upper right", fontsize=8)
+        ax.grid(alpha=0.3)
+    axes[0].set_title(_title(tr, "Fig. 3 torques"))
+    axes[1].set_xlabel("time (s)")
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def _series(tr: Trajectory, data: np.ndarray, ylabel: str, what: str, path: Path) -> Path:
+    fig, ax = plt.subplots(figsize=(7.5, 4.5))
+    for i in range(3):
+        ax.plot(tr.t, np.degrees(data[:, i]), color=_COLORS[i], lw=1.8, label=_LABELS[i])
+    ax.axhline(0.0, color="k", lw=0.5)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel(ylabel)
+    ax.set_title(_title(tr, what))
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def _stick(tr: Trajectory, path: Path) -> Path:
+    robot = tr.robot
+    x_bar = bar_spacing(robot)
+    n_draw = max(2, int(round(tr.T / STICK_INTERVAL)) + 1)
+    times = np.linspace(0.0, tr.T, n_draw)
+    idx = np.unique(np.searchsorted(tr.t, times - 1e-9).clip(0, tr.t.size - 1))
+    pts = kinematics.link_points(tr.q[idx], robot)
+    fig, ax = plt.subplots(figsize=(7.5, 5.5))
+    cmap = plt.get_cmap("viridis")
+    for n, i in enumerate(idx):
+        col = cmap(n / max(1, len(idx) - 1))
+        s = pts["shoulder"][n]
+        for a, b, lw in ((pts["hook1"][n], s, 2.0), (s, pts["hook2"][n], 1.4),
+                         (s, pts["torso_tip"][n], 2.6)):
+            ax.plot([a[0], b[0]], [a[1], b[1]], color=col, lw=lw, solid_capstyle="round")
+        ax.plot(*s, "o", color=col, ms=3)
+    hook2 = kinematics.hook2(tr.q, robot)
+    ax.plot(hook2[:, 0], hook2[:, 1], "k--", lw=0.8, label="hook 2 path")
+    for name, xb in (("bar_rear", -x_bar), ("bar_pivot", 0.0), ("bar_target", x_bar)):
+        ax.add_patch(Circle((xb, 0.0), BAR_RADIUS, color="k"))
+        ax.annotate(name, (xb, 0.0), xytext=(0, 8), textcoords="offset points",
+                    ha="center", fontsize=8)
+    sm = plt.cm.ScalarMappable(cmap=cmap, norm=plt.Normalize(0.0, tr.T))
+    fig.colorbar(sm, ax=ax, label="time (s)", shrink=0.8)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x, forward (m)")
+    ax.set_ylabel("z, up (m)")
+    ax.set_title(_title(tr, f"Fig. 7 stick diagram every {STICK_INTERVAL:g} s") +
+                 "\nlink 1 (medium), link 2 (thin), link 3 body (thick)", fontsize=10)
+    ax.legend(loc="lower right", fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def save_figures(trajectory: Trajectory, out_dir: str | Path, prefix: str = "") -> list[Path]:
+    """Write Figs. 3-7 as PNG files into ``out_dir``; returns their paths in order."""
+    if not isinstance(trajectory, Trajectory):
+        raise ParameterError(f"save_figures needs a Trajectory, got {type(trajectory).__name__}")
+    if not isinstance(prefix, str) or any(c in prefix for c in "/\\"):
+        raise ParameterError(f"prefix must be a file-name prefix without separators, got {prefix!r}")
+    out = Path(out_dir)
+    tr = trajectory
+    paths = [
+        _torques(tr, out / f"{prefix}fig3_torques.png"),
+        _series(tr, tr.q, "angle (deg)", "Fig. 4 joint angles", out / f"{prefix}fig4_angles.png"),
+        _series(tr, tr.qd, "angular velocity (deg/s)", "Fig. 5 angular velocities",
+                out / f"{prefix}fig5_velocities.png"),
+        _series(tr, tr.qdd, "angular acceleration (deg/s²)", "Fig. 6 angular accelerations",
+                out / f"{prefix}fig6_accelerations.png"),
+        _stick(tr, out / f"{prefix}fig7_stick.png"),
+    ]
+    return paths
+
+
+__all__ = ["STICK_INTERVAL", "save_figures"]
