@@ -1,0 +1,74 @@
+"""``brachiation-mj simulate``: run the reference policy in the dm_control task and report grasps."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+from pathlib import Path
+
+
+def add_parser(subparsers) -> None:
+    p = subparsers.add_parser(
+        "simulate",
+        help="run the reference policy in the swing-and-grasp task",
+        description="Track a planned swing with the tracking controller in the dm_control task "
+                    "brachiation/<task> for N seeded episodes; print the success rate, grasp "
+                    "times and impact speeds.",
+    )
+    p.add_argument("--trajectory", type=Path, default=None,
+                   help="saved trajectory (.npz); default: solve the least-effort swing (T = 0.7 s)")
+    p.add_argument("--episodes", type=int, default=100, help="episodes to run (default 100)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the task's perturbations (default 0)")
+    p.add_argument("--task", choices=("swing_grasp", "swing_grasp_exact"), default="swing_grasp",
+                   help="suite task (default swing_grasp)")
+    p.add_argument("--json", action="store_true", help="print one JSON object, no progress bar")
+    p.set_defaults(run=run)
+
+
+def _trajectory(path: Path | None, quiet: bool):
+    from brachiation_mj.trajectory import Trajectory
+
+    if path is not None:
+        return Trajectory.load(path)
+    from brachiation_mj import collocation
+
+    note = (lambda msg: None) if quiet else (lambda msg: print(msg, file=sys.stderr))
+    note("solving the least-effort swing (T = 0.7 s) ...")
+    result = collocation.solve(T=0.7, progress=note)
+    if not result.feasible:
+        note(f"warning: the least-effort solve is not motor-feasible ({result.status})")
+    return result.trajectory
+
+
+def run(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from brachiation_mj.errors import ParameterError
+    from brachiation_mj.suite import reference
+
+    if args.episodes < 1:
+        raise ParameterError(f"--episodes must be >= 1, got {args.episodes}")
+    if args.seed < 0:
+        raise ParameterError(f"--seed must be >= 0, got {args.seed}")
+    trajectory = _trajectory(args.trajectory, args.json)
+    bar = tqdm(total=args.episodes, desc="episodes", unit="ep", file=sys.stderr, disable=args.json)
+    with bar:
+        result = reference.evaluate(trajectory, episodes=args.episodes, seed=args.seed,
+                                    task_name=args.task, progress=lambda outcome: bar.update(1))
+    if args.json:
+        print(json.dumps(result.to_dict(), indent=2))
+        return 0
+    print(f"task brachiation/{args.task}, seed {args.seed}: "
+          f"{sum(o.grasped for o in result.outcomes)}/{result.episodes} grasped "
+          f"(success rate {result.success_rate:.1%})")
+    for name, values, unit in (("grasp time", result.grasp_times, "s"),
+                               ("impact speed", result.impact_speeds, "m/s")):
+        if values:
+            print(f"{name}: min {min(values):.4f}  median {statistics.median(values):.4f}  "
+                  f"max {max(values):.4f} {unit}")
+    for status, count in sorted(result.failures().items()):
+        examples = [o.message for o in result.outcomes if o.status == status][:3]
+        print(f"failed ({status}): {count}  e.g. {'; '.join(examples)}")
+    return 0

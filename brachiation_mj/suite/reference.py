@@ -1,0 +1,125 @@
+"""The reference policy: track a planned swing with the tracking controller, and run episodes.
+
+:class:`ReferencePolicy` maps a dm_env TimeStep to an action: it reads the time and the
+paper-order angles and velocities from the environment's physics (as dm_control viewers'
+policies may hold the physics), asks ``brachiation_mj.control.TrackingController`` for the
+dcmotor voltages and divides them by the supply voltage. It acts once per control step.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+
+import dm_env
+import numpy as np
+
+from brachiation_mj.errors import ParameterError
+from brachiation_mj.suite.brachiation import Outcome, Physics
+from brachiation_mj.trajectory import Trajectory
+
+
+class ReferencePolicy:
+    """TimeStep -> action in [-1, 1]^2: ``TrackingController.voltage / supply``."""
+
+    def __init__(self, physics: Physics, trajectory: Trajectory, **controller_kwargs):
+        """``controller_kwargs`` go to TrackingController (``motor``, ``kp``, ``kd``);
+        the motor defaults to the trajectory's."""
+        from brachiation_mj.control import TrackingController
+
+        if not isinstance(physics, Physics):
+            raise ParameterError(
+                f"physics must be a brachiation_mj.suite Physics, got {type(physics).__name__}"
+            )
+        if not isinstance(trajectory, Trajectory):
+            raise ParameterError(f"trajectory must be a Trajectory, got {type(trajectory).__name__}")
+        controller_kwargs.setdefault("motor", trajectory.motor)
+        self._supply = float(controller_kwargs["motor"].rated_voltage)
+        self._physics = physics
+        self.controller = TrackingController(trajectory, **controller_kwargs)
+
+    def __call__(self, time_step: dm_env.TimeStep) -> np.ndarray:
+        if time_step.first():
+            self.controller.reset()
+        p = self._physics
+        volts = self.controller.voltage(float(p.time()), p.angles(), p.velocities())
+        return np.clip(np.asarray(volts, dtype=float) / self._supply, -1.0, 1.0)
+
+
+@dataclasses.dataclass(frozen=True)
+class Evaluation:
+    """Episodes of the reference policy: outcomes in order, and their summary."""
+
+    task: str
+    seed: int
+    outcomes: tuple[Outcome, ...]
+
+    @property
+    def episodes(self) -> int:
+        return len(self.outcomes)
+
+    @property
+    def success_rate(self) -> float:
+        return sum(o.grasped for o in self.outcomes) / max(1, len(self.outcomes))
+
+    @property
+    def grasp_times(self) -> list[float]:
+        """Grasp times (s) of the successful episodes."""
+        return [float(o.time) for o in self.outcomes if o.grasped]
+
+    @property
+    def impact_speeds(self) -> list[float]:
+        """hook2_tip's speed (m/s) at the grasp, successful episodes."""
+        return [float(o.impact_speed) for o in self.outcomes if o.grasped]
+
+    def failures(self) -> dict[str, int]:
+        """Number of failed episodes by status."""
+        out: dict[str, int] = {}
+        for o in self.outcomes:
+            if not o.grasped:
+                out[o.status] = out.get(o.status, 0) + 1
+        return out
+
+    def to_dict(self) -> dict:
+        return {
+            "task": self.task,
+            "seed": self.seed,
+            "episodes": self.episodes,
+            "success_rate": self.success_rate,
+            "grasp_time_s": self.grasp_times,
+            "impact_speed_mps": self.impact_speeds,
+            "failures": self.failures(),
+            "outcomes": [
+                {"status": o.status, "time_s": o.time, "bar": o.bar, "part": o.part,
+                 "impact_speed_mps": o.impact_speed, "tip_distance_m": o.tip_distance,
+                 "release_time_s": o.release_time, "rejected_touches": len(o.rejected_touches),
+                 "message": o.message}
+                for o in self.outcomes
+            ],
+        }
+
+
+def evaluate(trajectory: Trajectory, episodes: int = 100, seed: int = 0,
+             task_name: str = "swing_grasp", task_kwargs: dict | None = None,
+             progress: Callable[[Outcome], object] | None = None, **controller_kwargs) -> Evaluation:
+    """Run ``episodes`` episodes of one environment seeded with ``seed`` (episode k is the
+    k-th reset of that environment) with the reference policy; ``progress(outcome)`` after each."""
+    from brachiation_mj import suite
+
+    if isinstance(episodes, bool) or not isinstance(episodes, (int, np.integer)) or episodes < 1:
+        raise ParameterError(f"episodes must be an integer >= 1, got {episodes!r}")
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ParameterError(f"seed must be an integer >= 0, got {seed!r}")
+    kwargs = dict(task_kwargs or {})
+    kwargs["random"] = int(seed)
+    env = suite.load("brachiation", task_name, task_kwargs=kwargs)
+    policy = ReferencePolicy(env.physics, trajectory, **controller_kwargs)
+    outcomes = []
+    for _ in range(int(episodes)):
+        time_step = env.reset()
+        while not time_step.last():
+            time_step = env.step(policy(time_step))
+        outcomes.append(env.task.outcome)
+        if progress is not None:
+            progress(env.task.outcome)
+    return Evaluation(task=task_name, seed=int(seed), outcomes=tuple(outcomes))

@@ -1,0 +1,205 @@
+"""Grasp detection of the suite task: scripted motions near the bars, and the reference policy.
+
+Placements put hook2_tip at a chosen point near a bar with the body vertical (theta3 =
+-theta1), by planar two-link inverse kinematics, and give it a chosen velocity through the
+site Jacobian. Whether a geom touches a bar is MuJoCo's contact detection, never a distance.
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from brachiation_mj import suite
+from brachiation_mj.params import PAPER_ROBOT, bar_spacing
+from brachiation_mj.suite import brachiation as B
+
+X = bar_spacing()
+L = PAPER_ROBOT.l1  # = l2
+FINGER = 0.014  # hook2's axis beyond hook2_tip (m), from the MJCF
+
+
+def _placement(tip_xz):
+    """Paper-order q with hook2_tip at ``tip_xz`` and the body hanging vertically."""
+    p = np.asarray(tip_xz, dtype=float)
+    r = np.linalg.norm(p)
+    mid = p / 2.0
+    h = math.sqrt(L**2 - (r / 2.0) ** 2)
+    perp = np.array([p[1], -p[0]]) / r
+    s = min(mid + h * perp, mid - h * perp, key=lambda v: v[1])  # shoulder below the chord
+    theta1 = math.atan2(s[0], -s[1])
+    phi2 = math.atan2(p[0] - s[0], -(p[1] - s[1]))
+    theta3 = -theta1
+    return np.array([theta1, phi2 - theta1 - theta3, theta3])
+
+
+def _set(env, tip_xz, velocity_xz=(0.0, 0.0)) -> None:
+    """Place the robot (after a reset) with hook2_tip at ``tip_xz`` moving at ``velocity_xz``."""
+    physics = env.physics
+    q = _placement(tip_xz)
+    physics.set_paper_state(q, np.zeros(3))
+    physics.forward()
+    m, d = physics.model.ptr, physics.data.ptr
+    jacp = np.zeros((3, m.nv))
+    mujoco.mj_jacSite(m, d, jacp, None, m.site("hook2_tip").id)
+    qvel = np.linalg.pinv(jacp[[0, 2]]) @ np.asarray(velocity_xz, dtype=float)
+    d.qvel[:] = qvel
+    physics.forward()
+    np.testing.assert_allclose(physics.hand_position(), tip_xz, atol=1e-9)
+    np.testing.assert_allclose(physics.hand_velocity(), velocity_xz, atol=1e-9)
+
+
+def _arm_direction(env) -> tuple[np.ndarray, np.ndarray]:
+    q = env.physics.angles()
+    phi2 = q.sum()
+    u = np.array([math.sin(phi2), -math.cos(phi2)])
+    return u, np.array([u[1], -u[0]])
+
+
+@pytest.fixture()
+def env():
+    return suite.load("brachiation", "swing_grasp_exact")
+
+
+def test_blow_against_the_wrong_bar_fails(env):
+    # After the release the robot swings back about hook 1 (theta1' < 0): hook2 rises
+    # into bar_rear from 35 mm below at 0.8 m/s.
+    env.reset()
+    tip = np.array([-X, 0.0]) + np.array([0.0, -0.035])
+    _set(env, tip, (0.0, 0.8))
+    for _ in range(100):
+        ts = env.step(np.zeros(2))
+        if ts.last():
+            break
+    out = env.task.outcome
+    assert ts.last() and ts.discount == 0.0
+    assert (out.status, out.part, out.bar) == (B.WRONG_BAR, "hook2", "bar_rear")
+    # the finger (14 mm beyond the tip, up-left of it, 23 mm from the bar's axis) meets the
+    # bar's underside after about 10 mm of rise at 0.8 m/s: about 13 ms
+    assert 0.006 < out.time < 0.03
+    assert out.impact_speed > 0.5
+    assert out.release_time == pytest.approx(env.physics.timestep())
+    assert not env.physics.grasp_active()
+
+
+def test_hook_passing_within_capture_radius_without_touching_does_not_count(env):
+    env.reset()
+    axis = np.array([X, 0.0])
+    _set(env, axis)
+    u, n = _arm_direction(env)
+    a = 0.001  # 1 mm beyond the axis along the arm: finger and forearm each 1 mm clear
+    closest = math.inf
+    for b in np.linspace(-0.008, 0.008, 33):
+        _set(env, axis + a * u + b * n, 0.02 * n)  # sliding across the bar at 2 cm/s
+        ts = env.step(np.zeros(2))
+        closest = min(closest, float(np.linalg.norm(ts.observation["hand_to_target"])))
+        assert not any(c.bar == "bar_target" for c in env.physics.bar_contacts())
+        assert env.task.outcome.status == B.RUNNING
+        assert not env.physics.grasp_active()
+    assert closest < 0.5 * env.task.capture_radius
+    assert env.task.outcome.rejected_touches == ()
+
+
+def test_fast_impact_does_not_count(env):
+    env.reset()
+    axis = np.array([X, 0.0])
+    _set(env, axis)
+    u, _ = _arm_direction(env)
+    # 1.5 mm beyond the axis (the finger 1.5 mm above the bar, the forearm's end 0.5 mm
+    # clear of it), then the finger drops onto the bar at 1 m/s
+    _set(env, axis + 0.0015 * u, -1.0 * u)
+    for _ in range(5):
+        ts = env.step(np.zeros(2))
+        if env.task.outcome.rejected_touches:
+            break
+    touch = env.task.outcome.rejected_touches[0]
+    assert touch.reason == "too_fast"
+    assert touch.tip_distance < env.task.capture_radius
+    assert touch.speed > 0.8
+    assert not env.physics.grasp_active()
+    assert env.task.outcome.status == B.RUNNING and not ts.last()
+
+
+def test_slow_touch_grasps_and_the_equality_holds_for_one_second(env):
+    env.reset()
+    axis = np.array([X, 0.0])
+    _set(env, axis)
+    u, _ = _arm_direction(env)
+    _set(env, axis + 0.0012 * u, -0.05 * u)  # the same drop at 5 cm/s
+    for _ in range(50):
+        ts = env.step(np.zeros(2))
+        if ts.last():
+            break
+    out = env.task.outcome
+    assert out.status == B.GRASPED and out.bar == "bar_target"
+    assert ts.discount == 0.0 and ts.reward == 1.0
+    assert out.impact_speed < env.task.max_grasp_speed
+    assert out.tip_distance < env.task.capture_radius
+    assert env.physics.grasp_active()
+    # One second more with both motors at full supply (+24 V), pulling the hand off the bar
+    # as hard as they can: the equality keeps hook2_tip on the bar's axis.
+    physics = env.physics
+    state = physics.get_state().copy()
+
+    def worst_distance() -> float:
+        worst = 0.0
+        for _ in range(500):
+            physics.set_control(np.full(2, 24.0))
+            physics.step()
+            worst = max(worst, float(np.linalg.norm(physics.hand_to_target())))
+        return worst
+
+    assert worst_distance() < 0.001
+    # Without the equality the same drive tears the hook off the bar (it only rests on it).
+    physics.set_state(state)
+    physics.set_grasp(False)
+    assert worst_distance() > 0.1
+
+
+def test_divergence_ends_the_episode_with_finite_observations(env):
+    env.reset()
+    env.physics.data.qvel[:] = 1e9  # rad/s: the next step overflows the accelerations
+    ts = env.step(np.zeros(2))
+    out = env.task.outcome
+    assert ts.last() and ts.discount == 0.0
+    assert out.status == B.DIVERGED and "Warning" in out.message or "BADQ" in out.message
+    for value in ts.observation.values():
+        assert np.all(np.isfinite(value))
+
+
+@pytest.fixture(scope="session")
+def least_effort_path(tmp_path_factory):
+    """The least-effort swing (T = 0.7 s), solved once per session and saved."""
+    from brachiation_mj import collocation
+
+    path = tmp_path_factory.mktemp("suite") / "least_effort.npz"
+    collocation.solve(T=0.7).trajectory.save(path)
+    return path
+
+
+def test_reference_policy_grasps_in_the_exact_task(least_effort_path):
+    from brachiation_mj.suite import reference
+    from brachiation_mj.trajectory import Trajectory
+
+    result = reference.evaluate(Trajectory.load(least_effort_path), episodes=1,
+                                task_name="swing_grasp_exact")
+    out = result.outcomes[0]
+    assert out.status == B.GRASPED, out.message
+    assert out.impact_speed < MAX_SPEED and out.tip_distance < CAPTURE
+    assert 0.6 < out.time < 0.9  # planned arrival at T = 0.7 s
+
+
+def test_reference_policy_grasps_in_95_of_100_perturbed_episodes(least_effort_path):
+    from brachiation_mj.suite import reference
+    from brachiation_mj.trajectory import Trajectory
+
+    result = reference.evaluate(Trajectory.load(least_effort_path), episodes=100, seed=0,
+                                task_name="swing_grasp")
+    assert result.success_rate >= 0.95, result.failures()
+
+
+MAX_SPEED = B.MAX_GRASP_SPEED
+CAPTURE = B.CAPTURE_RADIUS

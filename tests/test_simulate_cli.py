@@ -1,0 +1,33 @@
+"""``brachiation-mj simulate``: thin CLI over brachiation_mj.suite.reference."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from brachiation_mj import cli
+
+
+def test_bad_episodes_is_an_error(capsys, tmp_path):
+    assert cli.main(["simulate", "--episodes", "0", "--trajectory", str(tmp_path / "x.npz")]) == 2
+    assert "--episodes must be >= 1, got 0" in capsys.readouterr().err
+
+
+def test_missing_trajectory_file_is_an_error(capsys, tmp_path):
+    assert cli.main(["simulate", "--trajectory", str(tmp_path / "none.npz"), "--json"]) == 2
+    assert "trajectory file not found" in capsys.readouterr().err
+
+
+def test_json_output(capsys, tmp_path):
+    from brachiation_mj import collocation
+
+    path = collocation.solve(T=0.7).trajectory.save(tmp_path / "swing.npz")
+    assert cli.main(["simulate", "--trajectory", str(path), "--episodes", "3", "--seed", "1",
+                     "--json"]) == 0
+    captured = capsys.readouterr()
+    data = json.loads(captured.out)
+    assert data["episodes"] == 3 and 0.0 <= data["success_rate"] <= 1.0
+    assert len(data["grasp_time_s"]) == round(3 * data["success_rate"])
+    assert len(data["impact_speed_mps"]) == len(data["grasp_time_s"])
+    assert captured.err == ""

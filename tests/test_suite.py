@@ -1,0 +1,172 @@
+"""The suite task against dm_env's conformance tests and what dm_control's suite_test checks."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from absl.testing import absltest
+from dm_control.rl import control
+from dm_env import test_utils
+
+from brachiation_mj import suite
+from brachiation_mj.errors import ParameterError, StateError
+
+TASKS = [task for _, task in suite.ALL_TASKS]
+_OBJECTS = [("body", "nbody"), ("joint", "njnt"), ("geom", "ngeom"), ("site", "nsite"),
+            ("camera", "ncam"), ("light", "nlight"), ("mesh", "nmesh"), ("texture", "ntex"),
+            ("material", "nmat"), ("equality", "neq"), ("tendon", "ntendon"),
+            ("actuator", "nu"), ("sensor", "nsensor")]
+
+
+def _random_policy(spec, seed):
+    rng = np.random.RandomState(seed)
+    return lambda ts: rng.uniform(spec.minimum, spec.maximum)
+
+
+def _trajectory(task, seed, episodes=3, steps=50):
+    env = suite.load("brachiation", task, task_kwargs={"random": seed})
+    policy = _random_policy(env.action_spec(), seed)
+    for _ in range(episodes):
+        ts = env.reset()
+        yield ts
+        for _ in range(steps):
+            if ts.last():
+                break
+            ts = env.step(policy(ts))
+            yield ts
+
+
+class SwingGraspConformance(test_utils.EnvironmentTestMixin, absltest.TestCase):
+    def make_object_under_test(self):
+        return suite.load("brachiation", "swing_grasp", task_kwargs={"random": 0})
+
+
+class SwingGraspExactConformance(test_utils.EnvironmentTestMixin, absltest.TestCase):
+    def make_object_under_test(self):
+        return suite.load("brachiation", "swing_grasp_exact", task_kwargs={"random": 0})
+
+
+def test_all_tasks():
+    assert suite.ALL_TASKS == (("brachiation", "swing_grasp"), ("brachiation", "swing_grasp_exact"))
+    assert set(suite.BENCHMARKING) == set(suite.ALL_TASKS)
+
+
+@pytest.mark.parametrize("task", TASKS)
+def test_every_model_element_is_named_and_two_cameras(task):
+    model = suite.load("brachiation", task).physics.model
+    for kind, size in _OBJECTS:
+        for i in range(getattr(model, size)):
+            assert model.id2name(i, kind) != "", f"unnamed {kind} {i}"
+    assert model.ncam >= 2
+
+
+@pytest.mark.parametrize("task", TASKS)
+def test_specs_rewards_discounts(task):
+    env = suite.load("brachiation", task)
+    spec = env.action_spec()
+    assert spec.shape == (2,) and np.all(spec.minimum == -1.0) and np.all(spec.maximum == 1.0)
+    assert spec.name.split("\t") == ["shoulder2_motor", "shoulder1_motor"]
+    obs_spec = env.observation_spec()
+    for ts in _trajectory(task, seed=1):
+        assert set(ts.observation) == set(obs_spec)
+        for name, value in ts.observation.items():
+            assert value.shape == obs_spec[name].shape and value.dtype == obs_spec[name].dtype
+            assert np.all(np.isfinite(value))
+        if ts.first():
+            assert ts.reward is None and ts.discount is None
+        else:
+            assert isinstance(ts.reward, float) and 0.0 <= ts.reward <= 1.0
+            assert isinstance(ts.discount, float) and 0.0 <= ts.discount <= 1.0
+
+
+@pytest.mark.parametrize("task", TASKS)
+def test_same_seed_same_episode(task):
+    for a, b in zip(_trajectory(task, 3), _trajectory(task, 3), strict=True):
+        assert a.step_type == b.step_type and a.reward == b.reward and a.discount == b.discount
+        for key in a.observation:
+            np.testing.assert_array_equal(a.observation[key], b.observation[key])
+
+
+@pytest.mark.parametrize("task", TASKS)
+def test_flat_observation(task):
+    env = suite.load("brachiation", task, environment_kwargs={"flat_observation": True})
+    assert set(env.observation_spec()) == {control.FLAT_OBSERVATION_KEY}
+    ts = env.step(np.zeros(2))
+    assert ts.observation[control.FLAT_OBSERVATION_KEY].shape == (6 + 3 + 2 + 2 + 1,)
+
+
+@pytest.mark.parametrize("task", TASKS)
+def test_observations_do_not_share_memory_and_none_stays_constant(task):
+    env = suite.load("brachiation", task)
+    first = env.reset()
+    second = env.step(np.zeros(2))
+    for name, value in first.observation.items():
+        assert not np.may_share_memory(value, second.observation[name]), name
+    stacked = {}
+    for ts in _trajectory(task, seed=0, episodes=2, steps=300):
+        for name, value in ts.observation.items():
+            stacked.setdefault(name, []).append(value)
+    for name, values in stacked.items():
+        values = np.array(values)
+        assert not np.any(np.all(values == values[0], axis=0)), f"{name} has a constant element"
+
+
+def test_reset_randomizes_perturbed_task_only():
+    env = suite.load("brachiation", "swing_grasp", task_kwargs={"random": 42})
+    q1 = env.reset().observation["orientations"]
+    q2 = env.reset().observation["orientations"]
+    assert not np.array_equal(q1, q2)
+    angles = np.arctan2(q2[:3], q2[3:])
+    deviation = np.rad2deg(angles - np.deg2rad([-25.0, -155.0, 25.0]))
+    assert np.all(np.abs(deviation) <= 1.0 + 1e-9) and np.any(np.abs(deviation) > 0.05)
+    exact = suite.load("brachiation", "swing_grasp_exact", task_kwargs={"random": 42})
+    e1, e2 = exact.reset().observation, exact.reset().observation
+    for key in e1:
+        np.testing.assert_array_equal(e1[key], e2[key])
+
+
+def test_control_timestep_and_time_limit():
+    env = suite.load("brachiation", "swing_grasp_exact")
+    assert env.control_timestep() == pytest.approx(0.002)
+    env5 = suite.load("brachiation", "swing_grasp_exact", environment_kwargs={"control_timestep": 0.01})
+    assert env5.control_timestep() == pytest.approx(0.01)
+    ts = env.reset()
+    n = 0
+    while not ts.last():
+        ts = env.step(np.zeros(2))  # 0 V: the motors brake, hook2 stays on bar_rear
+        n += 1
+    assert n == 750 and ts.discount == 1.0
+    assert env.task.outcome.status == "time_limit" and not env.task.outcome.grasped
+
+
+def test_actions_are_clipped_and_bad_actions_raise():
+    env = suite.load("brachiation", "swing_grasp_exact")
+    env.reset()
+    env.step(np.array([3.0, -7.0]))
+    np.testing.assert_array_equal(env.physics.data.ctrl, [24.0, -24.0])
+    with pytest.raises(StateError, match="shape"):
+        env.step(np.zeros(3))
+    with pytest.raises(StateError, match="finite"):
+        env.step(np.array([np.nan, 0.0]))
+
+
+def test_bad_names_and_kwargs_raise():
+    with pytest.raises(ParameterError, match="swing_grasp, swing_grasp_exact"):
+        suite.load("brachiation", "swing")
+    with pytest.raises(ParameterError, match="brachiation"):
+        suite.load("acrobot", "swingup")
+    with pytest.raises(ParameterError, match="capture_radiuss"):
+        suite.load("brachiation", "swing_grasp", task_kwargs={"capture_radiuss": 0.01})
+    with pytest.raises(ParameterError, match="capture_radius"):
+        suite.load("brachiation", "swing_grasp", task_kwargs={"capture_radius": -0.01})
+    with pytest.raises(ParameterError, match="angle_noise"):
+        suite.load("brachiation", "swing_grasp", task_kwargs={"angle_noise": float("nan")})
+
+
+def test_visualize_reward_tints_link2():
+    env = suite.load("brachiation", "swing_grasp_exact", visualize_reward=True)
+    before = np.array(env.physics.named.model.mat_rgba["arm2_mat"])
+    env.reset()
+    env.step(np.zeros(2))
+    after = np.array(env.physics.named.model.mat_rgba["arm2_mat"])
+    assert not np.array_equal(before, after)
