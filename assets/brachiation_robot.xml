@@ -21,12 +21,17 @@
       </default>
       <!-- Robot collision geoms: contype 2, conaffinity 0. They collide only with the bars
            (contype 0, conaffinity 2), never with each other. -->
+      <!-- The arms' collision capsules stop 35 mm short of the hand: that is the hook's mouth,
+           between the forearm's end and the finger, which the bar enters along the swing. -->
       <default class="collision">
         <geom type="capsule" contype="2" conaffinity="0" group="3" density="0" size="0.008"
               condim="3" friction="0.3 0.005 0.0001" rgba="0.9 0.4 0.1 0.4"/>
         <default class="hook">
-          <!-- A hook's finger: a short capsule along the bar (y), just beyond the hand's
-               tip, touching the bar's surface when the tip is on the bar's axis. -->
+          <!-- A hook's finger: a short capsule along the bar (y), touching the bar's surface
+               when the hand's tip is on the bar's axis. hook1 sits on the link's axis just
+               beyond the hook. hook2 curls over the bar from the trailing side (body -x, 45 deg
+               from the link's axis, 14 mm from the tip): the J hook's mouth faces the swing,
+               so the bar enters it along the arriving hand's path. -->
           <geom size="0.004"/>
         </default>
       </default>
@@ -53,7 +58,7 @@
       <site name="hook1_tip" pos="0 0 0" size="0.003"/>
       <geom name="arm1_visual" class="visual" fromto="0 0.012 0 0 0.012 -0.295" material="arm1_mat"/>
       <geom name="hook1_visual" class="visual" size="0.004" fromto="0 0.012 0.014 0.012 0.012 0.008" material="arm1_mat"/>
-      <geom name="arm1_collision" class="collision" fromto="0 0 -0.020 0 0 -0.295"/>
+      <geom name="arm1_collision" class="collision" fromto="0 0 -0.035 0 0 -0.295"/>
       <geom name="hook1" class="hook" fromto="0 -0.02 0.014 0 0.02 0.014"/>
       <body name="joint_lump" pos="0 0 -0.295">
         <!-- m0: motors and gears, a point mass on the shoulder axis. -->
@@ -72,9 +77,9 @@
           <inertial pos="0 0 -0.054" mass="0.38" diaginertia="0.00283 0.00283 1e-05"/>
           <site name="hook2_tip" pos="0 0 -0.295" size="0.003"/>
           <geom name="arm2_visual" class="visual" fromto="0 -0.012 0 0 -0.012 -0.295" material="arm2_mat"/>
-          <geom name="hook2_visual" class="visual" size="0.004" fromto="0 -0.012 -0.309 -0.012 -0.012 -0.303" material="arm2_mat"/>
-          <geom name="arm2_collision" class="collision" fromto="0 0 0 0 0 -0.275"/>
-          <geom name="hook2" class="hook" fromto="0 -0.02 -0.309 0 0.02 -0.309"/>
+          <geom name="hook2_visual" class="visual" size="0.004" fromto="0 -0.012 -0.295 -0.0098995 -0.012 -0.3048995" material="arm2_mat"/>
+          <geom name="arm2_collision" class="collision" fromto="0 0 0 0 0 -0.260"/>
+          <geom name="hook2" class="hook" fromto="-0.0098995 -0.02 -0.3048995 -0.0098995 0.02 -0.3048995"/>
         </body>
       </body>
     </body>

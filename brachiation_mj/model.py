@@ -111,11 +111,15 @@ def apply_robot(spec: mujoco.MjSpec, robot: RobotParams) -> None:
         ft = list(geom.fromto)
         ft[5] = -length
         geom.fromto = ft
-    for gname, length in (("arm1_collision", robot.l1), ("arm2_collision", robot.l2 - 0.020)):
-        geom = _require("geom", spec.geom(gname), gname)
-        ft = list(geom.fromto)
-        ft[5] = -length
-        geom.fromto = ft
+    arm1c = _require("geom", spec.geom("arm1_collision"), "arm1_collision")
+    ft = list(arm1c.fromto)
+    ft[5] = -robot.l1
+    arm1c.fromto = ft
+    arm2c = _require("geom", spec.geom("arm2_collision"), "arm2_collision")
+    ft = list(arm2c.fromto)
+    mouth = PAPER_ROBOT.l2 + ft[5]  # the hook's mouth: forearm end to hand tip, kept
+    ft[5] = -(robot.l2 - mouth)
+    arm2c.fromto = ft
     hook2 = _require("geom", spec.geom("hook2"), "hook2")
     ft = list(hook2.fromto)
     offset = ft[2] + PAPER_ROBOT.l2  # the finger's distance beyond the tip

@@ -53,10 +53,15 @@ def _set(env, tip_xz, velocity_xz=(0.0, 0.0)) -> None:
 
 
 def _arm_direction(env) -> tuple[np.ndarray, np.ndarray]:
-    q = env.physics.angles()
-    phi2 = q.sum()
-    u = np.array([math.sin(phi2), -math.cos(phi2)])
-    return u, np.array([u[1], -u[0]])
+    """(f, n): the unit vector from hook2_tip to the finger's axis (x, z), and its normal.
+
+    With hook2_tip on a bar's axis the finger touches the bar (14 mm from the tip); moving
+    the tip by a along f leaves the finger a clear of the bar."""
+    physics = env.physics
+    finger = physics.named.data.geom_xpos["hook2"][[0, 2]]
+    f = finger - physics.hand_position()
+    f = f / np.linalg.norm(f)
+    return f, np.array([f[1], -f[0]])
 
 
 @pytest.fixture()
@@ -90,7 +95,7 @@ def test_hook_passing_within_capture_radius_without_touching_does_not_count(env)
     axis = np.array([X, 0.0])
     _set(env, axis)
     u, n = _arm_direction(env)
-    a = 0.001  # 1 mm beyond the axis along the arm: finger and forearm each 1 mm clear
+    a = 0.001  # 1 mm from the axis toward the finger: the finger 1 mm clear of the bar
     closest = math.inf
     for b in np.linspace(-0.008, 0.008, 33):
         _set(env, axis + a * u + b * n, 0.02 * n)  # sliding across the bar at 2 cm/s
@@ -108,8 +113,8 @@ def test_fast_impact_does_not_count(env):
     axis = np.array([X, 0.0])
     _set(env, axis)
     u, _ = _arm_direction(env)
-    # 1.5 mm beyond the axis (the finger 1.5 mm above the bar, the forearm's end 0.5 mm
-    # clear of it), then the finger drops onto the bar at 1 m/s
+    # 1.5 mm from the axis toward the finger (the finger 1.5 mm clear of the bar), then the
+    # finger drops onto the bar at 1 m/s
     _set(env, axis + 0.0015 * u, -1.0 * u)
     for _ in range(5):
         ts = env.step(np.zeros(2))
@@ -118,7 +123,7 @@ def test_fast_impact_does_not_count(env):
     touch = env.task.outcome.rejected_touches[0]
     assert touch.reason == "too_fast"
     assert touch.tip_distance < env.task.capture_radius
-    assert touch.speed > 0.8
+    assert touch.speed > 3.0 * env.task.max_grasp_speed
     assert not env.physics.grasp_active()
     assert env.task.outcome.status == B.RUNNING and not ts.last()
 
@@ -144,15 +149,18 @@ def test_slow_touch_grasps_and_the_equality_holds_for_one_second(env):
     physics = env.physics
     state = physics.get_state().copy()
 
-    def worst_distance() -> float:
+    def worst_distance(settle: int = 25) -> float:
+        """Largest hook2_tip distance from the axis over 1 s, after ``settle`` steps in which
+        the equality pulls the tip from where it touched onto the axis."""
         worst = 0.0
-        for _ in range(500):
+        for k in range(500):
             physics.set_control(np.full(2, 24.0))
             physics.step()
-            worst = max(worst, float(np.linalg.norm(physics.hand_to_target())))
+            if k >= settle:
+                worst = max(worst, float(np.linalg.norm(physics.hand_to_target())))
         return worst
 
-    assert worst_distance() < 0.001
+    assert worst_distance() < 1e-4  # m: held on the axis within 0.1 mm
     # Without the equality the same drive tears the hook off the bar (it only rests on it).
     physics.set_state(state)
     physics.set_grasp(False)
@@ -170,16 +178,6 @@ def test_divergence_ends_the_episode_with_finite_observations(env):
         assert np.all(np.isfinite(value))
 
 
-@pytest.fixture(scope="session")
-def least_effort_path(tmp_path_factory):
-    """The least-effort swing (T = 0.7 s), solved once per session and saved."""
-    from brachiation_mj import collocation
-
-    path = tmp_path_factory.mktemp("suite") / "least_effort.npz"
-    collocation.solve(T=0.7).trajectory.save(path)
-    return path
-
-
 def test_reference_policy_grasps_in_the_exact_task(least_effort_path):
     from brachiation_mj.suite import reference
     from brachiation_mj.trajectory import Trajectory
@@ -189,7 +187,8 @@ def test_reference_policy_grasps_in_the_exact_task(least_effort_path):
     out = result.outcomes[0]
     assert out.status == B.GRASPED, out.message
     assert out.impact_speed < MAX_SPEED and out.tip_distance < CAPTURE
-    assert 0.6 < out.time < 0.9  # planned arrival at T = 0.7 s
+    T = Trajectory.load(least_effort_path).T
+    assert T - 0.1 < out.time <= T + 1e-9  # the hand docks during the last part of the swing
 
 
 def test_reference_policy_grasps_in_95_of_100_perturbed_episodes(least_effort_path):
@@ -199,6 +198,7 @@ def test_reference_policy_grasps_in_95_of_100_perturbed_episodes(least_effort_pa
     result = reference.evaluate(Trajectory.load(least_effort_path), episodes=100, seed=0,
                                 task_name="swing_grasp")
     assert result.success_rate >= 0.95, result.failures()
+    assert all(v < MAX_SPEED for v in result.impact_speeds)
 
 
 MAX_SPEED = B.MAX_GRASP_SPEED

@@ -167,7 +167,7 @@ def test_recorder_on_a_live_mujoco_loop(tmp_path):
     model = load_model("torque")
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, model.key("initial").id)
-    recorder = render.FrameRecorder(model, render.VideoOptions(width=320, height=240, fps=50))
+    recorder = render.FrameRecorder(model, render.VideoOptions(width=320, height=240, fps=50, overlay=False))
     recorder.record(data)
     while data.time < 0.3 - 1e-9:
         data.ctrl[:] = (0.05, -0.05)

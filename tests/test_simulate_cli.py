@@ -19,15 +19,12 @@ def test_missing_trajectory_file_is_an_error(capsys, tmp_path):
     assert "trajectory file not found" in capsys.readouterr().err
 
 
-def test_json_output(capsys, tmp_path):
-    from brachiation_mj import collocation
-
-    path = collocation.solve(T=0.7).trajectory.save(tmp_path / "swing.npz")
-    assert cli.main(["simulate", "--trajectory", str(path), "--episodes", "3", "--seed", "1",
+def test_json_output(capsys, least_effort_path):
+    assert cli.main(["simulate", "--trajectory", str(least_effort_path), "--episodes", "3", "--seed", "1",
                      "--json"]) == 0
     captured = capsys.readouterr()
     data = json.loads(captured.out)
-    assert data["episodes"] == 3 and 0.0 <= data["success_rate"] <= 1.0
+    assert data["episodes"] == 3 and data["success_rate"] == 1.0
     assert len(data["grasp_time_s"]) == round(3 * data["success_rate"])
     assert len(data["impact_speed_mps"]) == len(data["grasp_time_s"])
     assert captured.err == ""

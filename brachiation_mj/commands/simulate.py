@@ -18,7 +18,7 @@ def add_parser(subparsers) -> None:
                     "times and impact speeds.",
     )
     p.add_argument("--trajectory", type=Path, default=None,
-                   help="saved trajectory (.npz); default: solve the least-effort swing (T = 0.7 s)")
+                   help="saved trajectory (.npz); default: solve the least-effort swing (T free, about 10 s)")
     p.add_argument("--episodes", type=int, default=100, help="episodes to run (default 100)")
     p.add_argument("--seed", type=int, default=0, help="seed of the task's perturbations (default 0)")
     p.add_argument("--task", choices=("swing_grasp", "swing_grasp_exact"), default="swing_grasp",
@@ -35,8 +35,8 @@ def _trajectory(path: Path | None, quiet: bool):
     from brachiation_mj import collocation
 
     note = (lambda msg: None) if quiet else (lambda msg: print(msg, file=sys.stderr))
-    note("solving the least-effort swing (T = 0.7 s) ...")
-    result = collocation.solve(T=0.7, progress=note)
+    note("solving the least-effort swing (T free) ...")
+    result = collocation.solve(T="auto", progress=note)
     if not result.feasible:
         note(f"warning: the least-effort solve is not motor-feasible ({result.status})")
     return result.trajectory

@@ -13,9 +13,10 @@ inactive) as soon as a geom is that close to a bar, while the contact exerts for
 penetration: the dynamics are those of the plain model. On a grasp the ``grasp`` connect equality is
 activated (hook2_tip held on bar_target's axis) and the episode ends with discount 0, as it
 does when hook2 touches the wrong bar, when any other part touches a bar, or when the
-physics diverges. Link 2 (hook2 and arm2_collision, 2 mm from bar_rear at the start) may touch
-bar_rear until the release, the first step at which neither touches it and hook2_tip is
-:data:`RELEASE_DISTANCE` from its axis; touching bar_rear again after that fails the episode. At the time limit the episode ends (discount 1)
+physics diverges. The episode starts just after link 2's hand let go of bar_rear: the hand is
+open (hook2 and arm2_collision make no contact) until the release, the first step at which
+hook2_tip is :data:`RELEASE_DISTANCE` from bar_rear's axis; then it closes, and touching
+bar_rear again fails the episode. At the time limit the episode ends (discount 1)
 without success. The outcome is :attr:`SwingGrasp.outcome`.
 """
 
@@ -36,7 +37,7 @@ from dm_env import specs
 
 from brachiation_mj import model as bm_model
 from brachiation_mj.errors import ParameterError, StateError
-from brachiation_mj.params import DT, INITIAL_POSTURE, bar_spacing
+from brachiation_mj.params import DT, HAND_RELEASE_DISTANCE, INITIAL_POSTURE, bar_spacing
 
 _DEFAULT_TIME_LIMIT = 1.5  # s
 _CONTROL_TIMESTEP = DT  # s, one MuJoCo step per action
@@ -58,14 +59,17 @@ MAX_GRASP_SPEED: float = 0.2
 #: from a hand passing 1 mm from the bar.
 TOUCH_TOLERANCE: float = 0.0005
 
-#: Distance (m) of hook2_tip from bar_rear's axis beyond which the hand has let go: the
-#: finger's reach (14 mm) plus the bar's diameter and a margin. Until then, and while link 2
-#: still touches bar_rear, its contacts with bar_rear are the release itself.
-RELEASE_DISTANCE: float = 0.03
+#: Distance (m) of hook2_tip from bar_rear's axis beyond which the hand has let go and closes
+#: again (params.HAND_RELEASE_DISTANCE).
+RELEASE_DISTANCE: float = HAND_RELEASE_DISTANCE
 
 #: Robot collision geoms; hook2 is the reaching hand's finger.
 ROBOT_GEOMS: tuple[str, ...] = ("hook1", "arm1_collision", "torso_collision", "arm2_collision", "hook2")
 GRASP_EQUALITY = "grasp"
+#: Time constant (s) of the grasp equality's constraint (critically damped): 2.5 DT, the
+#: stiffest MuJoCo's RK4 at DT integrates stably; the hook then stays within a millimetre
+#: of the bar's axis against both motors at full supply.
+GRASP_TIMECONST: float = 0.005
 GRASP_SITE = "bar_target_axis"
 _HAND = "hook2"
 #: Link 2's collision geoms: the hand and the forearm beside it start on bar_rear.
@@ -102,6 +106,7 @@ def get_model_and_assets() -> tuple[str, dict[str, bytes]]:
         name1="hook2_tip",
         name2=GRASP_SITE,
         active=False,
+        solref=[GRASP_TIMECONST, 1.0],
     )
     for name in ROBOT_GEOMS:
         geom = spec.geom(name)
@@ -176,6 +181,9 @@ class Physics(dm_mujoco.Physics):
         self._saved_state = np.empty(mujoco.mj_stateSize(m, _STATE_SPEC))
         self._velocity = np.empty(6)
         self.divergence: str | None = None
+        self._link2_collision = {m.geom(n).id: (int(m.geom_contype[m.geom(n).id]),
+                                                int(m.geom_conaffinity[m.geom(n).id]))
+                                 for n in _LINK2}
 
     def reset(self, keyframe_id=None) -> None:
         super().reset(keyframe_id)
@@ -241,6 +249,19 @@ class Physics(dm_mujoco.Physics):
         """Switch the grasp equality and recompute the state so the next step obeys it."""
         self.data.eq_active[self._eq_grasp] = bool(active)
         self.forward()
+
+    def set_hand_open(self, open_: bool) -> None:
+        """Open (True) or close link 2's hand. An open hand (hook2 and the forearm's end beside
+        it) makes no contact with anything: the released hook lifting off bar_rear."""
+        m = self.model.ptr
+        for gid, (contype, conaffinity) in self._link2_collision.items():
+            m.geom_contype[gid] = 0 if open_ else contype
+            m.geom_conaffinity[gid] = 0 if open_ else conaffinity
+
+    def hand_open(self) -> bool:
+        """Whether link 2's hand is open (see :meth:`set_hand_open`)."""
+        gid = next(iter(self._link2_collision))
+        return bool(self.model.ptr.geom_contype[gid] == 0)
 
     def set_paper_state(self, q, qd=None) -> None:
         """Set joint angles and velocities from paper-order arrays (rad, rad/s)."""
@@ -362,6 +383,7 @@ class SwingGrasp(base.Task):
         self._released = False
         self._release_time = None
         self._rejected = []
+        physics.set_hand_open(True)  # the hand has just let go of bar_rear
         self._in_reset = True
         try:
             super().initialize_episode(physics)
@@ -408,6 +430,7 @@ class SwingGrasp(base.Task):
                 and not any(c.part in _LINK2 and c.bar == _REAR for c in contacts)):
             self._released = True
             self._release_time = t
+            physics.set_hand_open(False)  # the hook closes again, ready to catch bar_target
         grasp = None
         for c in contacts:
             if c.bar == _REAR and c.part in _LINK2 and not self._released:

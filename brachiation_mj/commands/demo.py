@@ -1,0 +1,41 @@
+"""``brachiation-mj demo``: the main job on the paper's robot (``make demo`` runs it)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+
+from brachiation_mj import demo
+
+
+def add_parser(subparsers) -> None:
+    p = subparsers.add_parser(
+        "demo",
+        help="cross-check, find and verify the swing, run the task, render, report",
+        description=demo.__doc__.splitlines()[0],
+    )
+    p.add_argument("--out", default="outputs", help="output directory, replaced as a whole (default outputs/)")
+    p.add_argument("--seed", type=int, default=0, help="seed of every random choice (default 0)")
+    p.add_argument("--json", action="store_true", help="print report.json instead of report.md; no progress")
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    start = time.perf_counter()
+    total = len(demo.STAGES)
+
+    def progress(stage: str) -> None:
+        if not args.json:
+            k = demo.STAGES.index(stage) + 1
+            print(f"[{k}/{total}] {stage}  ({time.perf_counter() - start:5.1f} s)", file=sys.stderr, flush=True)
+
+    result = demo.run_demo(args.out, seed=args.seed, progress=progress)
+    if args.json:
+        print(json.dumps(result.report, indent=2))
+    else:
+        print(result.markdown)
+        print(f"outputs in {result.out_dir}/: {', '.join(result.files)}")
+    ok = result.report["crosscheck"]["passed"] and result.report["episode"]["grasped"]
+    return 0 if ok else 1

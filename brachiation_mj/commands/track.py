@@ -1,0 +1,32 @@
+"""``brachiation-mj track``: track a saved swing with the dcmotor model (the paper's step 6)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+
+def add_parser(subparsers) -> None:
+    p = subparsers.add_parser("track", help="track a saved trajectory in MuJoCo with the motors",
+                              description=__doc__.splitlines()[0])
+    p.add_argument("--trajectory", required=True, help="a .npz written by 'brachiation-mj find'")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from brachiation_mj.trajectory import Trajectory
+    from brachiation_mj.verification import replay, track
+
+    traj = Trajectory.load(args.trajectory)
+    res = track(traj)
+    out = res.to_dict()
+    out["replay"] = replay(traj).to_dict()
+    if args.json:
+        print(json.dumps(out, indent=2, default=float))
+    else:
+        print(f"hook2_distance_m at T: {res.hook2_distance_m:.6f}")
+        print(f"hook2_speed_mps at T: {res.hook2_speed_mps:.6f}")
+        print(f"max angle errors (rad): {[round(e, 6) for e in res.max_angle_error_rad]}")
+        print(f"saturation fraction: {res.saturation_fraction:.4f}; robot-bar contact: {res.contact_happened}")
+    return 0

@@ -1,0 +1,276 @@
+"""The main job on the paper's robot: every stage from the cross-check to the videos.
+
+1. the cross-check table (MuJoCo against eq. 2-9);
+2. the paper-method swing at T = 0.7 s and the collocation least-effort swing, with the answer
+   to "can these motors make the 0.7 s swing?" (the feasible window of T and the least-effort T);
+3. the MuJoCo verification of both with the dcmotor model, and a dm_control episode with the
+   reference policy;
+4. the figures (Figs. 3 to 7 equivalents), the stick-diagram video of the successful swing
+   (recorded live from the dm_control episode) and a realistic video;
+5. ``report.md`` and ``report.json`` with every number above.
+
+Everything is written into a temporary directory that replaces ``out_dir`` as a whole at the
+end, so a re-run replaces the outputs atomically and an interrupted run leaves the old ones.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from brachiation_mj.atomic import atomic_directory
+from brachiation_mj.params import PAPER_MOTOR, PAPER_ROBOT, SWING_TIME
+
+#: Stages in order, for progress reporting.
+STAGES: tuple[str, ...] = (
+    "cross-check",
+    "paper method",
+    "collocation",
+    "verification",
+    "dm_control episode",
+    "figures",
+    "videos",
+    "report",
+)
+
+
+@dataclass(frozen=True)
+class DemoResult:
+    report: dict[str, Any]
+    out_dir: Path
+    files: tuple[str, ...]
+    markdown: str
+
+
+def _jsonable(obj: Any) -> Any:
+    if isinstance(obj, dict):
+        return {str(k): _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    return obj
+
+
+def _video_summary(info) -> dict[str, Any]:
+    return {"frames": info.frames, "fps": info.fps, "width": info.width, "height": info.height,
+            "duration_s": info.duration, "motion_time_s": info.motion_time,
+            "render_wall_time_s": info.render_seconds}
+
+
+def _track_summary(result) -> dict[str, Any]:
+    d = result.to_dict() if hasattr(result, "to_dict") else dict(vars(result))
+    return {k: v for k, v in d.items() if not isinstance(v, np.ndarray) and k != "log"}
+
+
+def run_demo(
+    out_dir: str | Path = "outputs",
+    *,
+    seed: int = 0,
+    crosscheck_states: int = 1000,
+    video_size: tuple[int, int] = (1280, 720),
+    progress: Callable[[str], None] | None = None,
+) -> DemoResult:
+    """Run every stage on the paper's robot and write the outputs into ``out_dir``."""
+    from brachiation_mj import collocation, crosscheck, figures, paper_method, render
+    from brachiation_mj.control import track
+    from brachiation_mj.suite import load as load_task
+    from brachiation_mj.suite.reference import ReferencePolicy
+
+    note = progress or (lambda _stage: None)
+    timings: dict[str, float] = {}
+    report: dict[str, Any] = {"robot": PAPER_ROBOT.to_dict(), "motor": PAPER_MOTOR.to_dict(), "seed": seed}
+    out_dir = Path(out_dir)
+    start = time.perf_counter()
+
+    def stage(name: str) -> None:
+        timings[name] = time.perf_counter()
+        note(name)
+
+    with atomic_directory(out_dir) as tmp:
+        # 1. cross-check
+        stage("cross-check")
+        cc = crosscheck.run(states=crosscheck_states, seed=seed)
+        table = crosscheck.format_table(cc)
+        (tmp / "crosscheck.txt").write_text(table + "\n")
+        report["crosscheck"] = cc.to_dict()
+
+        # 2. the two planners
+        stage("paper method")
+        paper = paper_method.find(T=SWING_TIME, seed=seed)
+        paper.trajectory.save(tmp / "paper.npz")
+        paper.trajectory.save_csv(tmp / "paper.csv")
+        report["paper_method"] = paper.summary()
+
+        stage("collocation")
+        at_07 = collocation.solve(T=SWING_TIME, seed=seed)
+        auto = collocation.solve(T="auto", seed=seed)
+        least = auto if auto.feasible else at_07
+        at_07.trajectory.save(tmp / "collocation_T0.7.npz")
+        auto.trajectory.save(tmp / "least_effort.npz")
+        auto.trajectory.save_csv(tmp / "least_effort.csv")
+        report["collocation_T0.7"] = at_07.to_dict()
+        report["collocation_auto"] = auto.to_dict()
+        e1, e2 = paper_method.score(least.trajectory)
+        report["collocation_auto"]["E1"], report["collocation_auto"]["E2"] = e1, e2
+        report["feasibility_0.7s"] = {
+            "feasible": bool(at_07.feasible),
+            "envelope_margin_min_nm": at_07.envelope_margin_min_nm,
+            "least_violation_nm": at_07.least_violation_nm,
+            "effort": at_07.effort,
+            "window_s": list(auto.window) if getattr(auto, "window", None) else None,
+            "least_effort_T_s": auto.T,
+            "least_effort": auto.effort,
+        }
+
+        # 3. verification in MuJoCo with the dcmotor model, and the dm_control episode
+        stage("verification")
+        report["track_least_effort"] = _track_summary(track(least.trajectory))
+        report["track_paper"] = _track_summary(track(paper.trajectory))
+        if at_07.feasible and least is not at_07:
+            report["track_collocation_T0.7"] = _track_summary(track(at_07.trajectory))
+
+        stage("dm_control episode")
+        env = load_task("brachiation", "swing_grasp_exact")
+        policy = ReferencePolicy(env.physics, least.trajectory)
+        recorder = render.FrameRecorder(
+            options=render.VideoOptions(width=video_size[0], height=video_size[1])
+        )
+        time_step = env.reset()
+        recorder.record(env.physics)
+        while not time_step.last():
+            time_step = env.step(policy(time_step))
+            recorder.record(env.physics)
+        outcome = env.task.outcome
+        report["episode"] = {
+            "task": "swing_grasp_exact",
+            "trajectory": "least_effort.npz",
+            "status": outcome.status,
+            "grasped": bool(outcome.grasped),
+            "time_s": outcome.time,
+            "bar": outcome.bar,
+            "impact_speed_mps": outcome.impact_speed,
+            "message": outcome.message,
+        }
+
+        # 4. figures and videos
+        stage("figures")
+        fig_files = [p.name for p in figures.save_figures(least.trajectory, tmp, prefix="least_effort_")]
+        fig_files += [p.name for p in figures.save_figures(paper.trajectory, tmp, prefix="paper_")]
+        report["figures"] = fig_files
+
+        stage("videos")
+        videos: dict[str, Any] = {}
+        info = recorder.write(tmp / "swing_stick.mp4")
+        videos["swing_stick.mp4"] = _video_summary(info)
+        recorder.write_stick_diagram(tmp / "stick_diagram.png")
+        info = render.render_trajectory(
+            least.trajectory, tmp / "swing_stick.gif",
+            render.VideoOptions(width=480, height=270, slowmo=2.0),
+        )
+        videos["swing_stick.gif"] = _video_summary(info)
+        info = render.render_trajectory(
+            least.trajectory, tmp / "swing_realistic.mp4",
+            render.VideoOptions(style="realistic", width=640, height=360, shadows=False),
+        )
+        videos["swing_realistic.mp4"] = _video_summary(info)
+        report["videos"] = videos
+
+        # 5. the report
+        stage("report")
+        names = list(STAGES)
+        marks = [timings[n] for n in names if n in timings] + [time.perf_counter()]
+        report["stage_wall_time_s"] = {n: marks[i + 1] - marks[i] for i, n in enumerate(names) if n in timings}
+        report["wall_time_s"] = time.perf_counter() - start
+        report = _jsonable(report)
+        markdown = format_report(report, table)
+        (tmp / "report.json").write_text(json.dumps(report, indent=2) + "\n")
+        (tmp / "report.md").write_text(markdown)
+        files = tuple(sorted(p.name for p in tmp.iterdir()))
+    return DemoResult(report=report, out_dir=out_dir, files=files, markdown=markdown)
+
+
+def _fmt(x: Any, spec: str = ".4g") -> str:
+    if x is None:
+        return "n/a"
+    if isinstance(x, bool):
+        return "yes" if x else "no"
+    if isinstance(x, (int, float)):
+        return format(x, spec)
+    return str(x)
+
+
+def format_report(report: dict[str, Any], crosscheck_table: str) -> str:
+    """``report.md``: every figure of the run, readable."""
+    f = report["feasibility_0.7s"]
+    pm = report["paper_method"]
+    ca = report["collocation_auto"]
+    c7 = report["collocation_T0.7"]
+    tl, tp = report["track_least_effort"], report["track_paper"]
+    ep = report["episode"]
+    window = f.get("window_s")
+    lines = [
+        "# brachiation_mj demo report",
+        "",
+        "The paper's robot (Table 2) and motors (Table 3). SI units; angles in degrees only where marked.",
+        "",
+        "## 1. Cross-check: MuJoCo against eq. 2-9",
+        "",
+        "```",
+        crosscheck_table,
+        "```",
+        "",
+        "## 2. Can these motors make the 0.7 s swing?",
+        "",
+        (f"**Yes.** A motor-feasible swing exists at T = 0.7 s (least effort "
+         f"{_fmt(f['effort'])} N^2 m^2 s, envelope margin {_fmt(f['envelope_margin_min_nm'])} N m)."
+         if f["feasible"] else
+         f"**No.** No motor-feasible swing exists at T = 0.7 s: the least envelope violation "
+         f"reachable is {_fmt(f['least_violation_nm'])} N m."),
+        "",
+        f"- Feasible window of T: {('%.4f s to %.4f s' % tuple(window)) if window else 'n/a'}",
+        f"- Least-effort T: {_fmt(f['least_effort_T_s'])} s, effort {_fmt(f['least_effort'])} N^2 m^2 s",
+        "",
+        "| swing | T (s) | inside envelope | min envelope margin (N m) | effort (N^2 m^2 s) | theta1 end error (rad) | max end speed (rad/s) | E1 | E2 |",
+        "|---|---|---|---|---|---|---|---|---|",
+        f"| paper method | {_fmt(pm['T'])} | {_fmt(pm['feasible'])} | {_fmt(pm['envelope_margin_min_nm'])} | "
+        f"{_fmt(pm['effort'])} | {_fmt(pm['theta1_end_error_rad'])} | {_fmt(pm['end_velocity_max_abs'])} | "
+        f"{_fmt(pm['E1'])} | {_fmt(pm['E2'])} |",
+        f"| collocation, T = 0.7 s | {_fmt(c7['T'])} | {_fmt(c7['feasible'])} | {_fmt(c7['envelope_margin_min_nm'])} | "
+        f"{_fmt(c7['effort'])} | {_fmt(c7['theta1_end_error_rad'])} | {_fmt(c7['end_velocity_max_abs'])} | | |",
+        f"| collocation, least-effort T | {_fmt(ca['T'])} | {_fmt(ca['feasible'])} | {_fmt(ca['envelope_margin_min_nm'])} | "
+        f"{_fmt(ca['effort'])} | {_fmt(ca['theta1_end_error_rad'])} | {_fmt(ca['end_velocity_max_abs'])} | "
+        f"{_fmt(ca.get('E1'))} | {_fmt(ca.get('E2'))} |",
+        "",
+        "## 3. Verification in MuJoCo (dcmotor model, feed-forward + PD)",
+        "",
+        "| trajectory | hook2 to bar_target at T (mm) | hook2 speed at T (m/s) |",
+        "|---|---|---|",
+        f"| least effort | {_fmt(1e3 * tl['hook2_distance_m'], '.3f')} | {_fmt(tl['hook2_speed_mps'], '.4f')} |",
+        f"| paper method | {_fmt(1e3 * tp['hook2_distance_m'], '.3f')} | {_fmt(tp['hook2_speed_mps'], '.4f')} |",
+        "",
+        f"dm_control `{ep['task']}` with the reference policy on the least-effort swing: "
+        f"**{ep['status']}**" + (f" at t = {_fmt(ep['time_s'], '.3f')} s on {ep['bar']}, impact speed "
+                                 f"{_fmt(ep['impact_speed_mps'], '.4f')} m/s." if ep["grasped"] else f" ({ep['message']})."),
+        "",
+        "## 4. Figures and videos",
+        "",
+    ]
+    lines += [f"- `{name}`" for name in report["figures"]]
+    lines += [f"- `{name}`" for name in report["videos"]]
+    lines += ["- `stick_diagram.png`", ""]
+    lines += ["## Wall time", ""]
+    lines += [f"- {k}: {v:.2f} s" for k, v in report["stage_wall_time_s"].items()]
+    lines += [f"- total: {report['wall_time_s']:.2f} s", ""]
+    return "\n".join(lines)

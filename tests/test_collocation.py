@@ -1,0 +1,110 @@
+"""Collocation: eq. 2-9 in CasADi, the least-effort swing's contracts, bad input."""
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from brachiation_mj import analytic, collocation
+from brachiation_mj.errors import ParameterError
+from brachiation_mj.motor import envelope_margin
+from brachiation_mj.params import FINAL_POSTURE, INITIAL_POSTURE, PAPER_ROBOT
+
+
+
+@pytest.fixture(scope="module")
+def result(least_effort):
+    return least_effort
+
+
+def test_casadi_equations_equal_analytic():
+    q, qd = ca.SX.sym("q", 3), ca.SX.sym("qd", 3)
+    f = ca.Function("f", [q, qd], [collocation.mass_matrix_sx(q), collocation.bias_forces_sx(q, qd)])
+    rng = np.random.default_rng(0)
+    for _ in range(50):
+        x, v = rng.uniform(-np.pi, np.pi, 3), rng.uniform(-20, 20, 3)
+        A, W = (np.array(o) for o in f(x, v))
+        np.testing.assert_allclose(A, analytic.mass_matrix(x), rtol=0, atol=1e-12)
+        np.testing.assert_allclose(W.ravel(), analytic.bias_forces(x, v), rtol=0, atol=1e-12)
+
+
+def test_least_effort_swing_is_motor_feasible(result):
+    assert result.success and result.feasible
+    tr = result.trajectory
+    margin = envelope_margin(tr.u, tr.qd[:, 1:])
+    assert margin.min() == pytest.approx(result.envelope_margin_min_nm)
+    assert margin.min() > 0.0  # N m inside the motor envelope at every DT sample
+    lo, hi = result.trajectory.info["window"]
+    assert lo < result.T < hi
+    assert lo > 0.55 and hi < 0.7  # the 0.7 s swing lies outside the feasible window
+
+
+def test_least_effort_T_is_a_minimum(result):
+    """Fixed-T optima on either side of the least-effort T need more effort."""
+    for dT in (-0.01, 0.01):
+        other = collocation.solve(round(result.T + dT, 3))
+        assert other.success
+        assert other.effort > result.effort
+
+
+def test_no_motor_feasible_swing_at_0_7_s():
+    """The answer to the paper's question, with its evidence: several starting guesses all
+    leave the envelope violated."""
+    r = collocation.solve(0.7)
+    assert not r.feasible
+    assert r.least_violation_nm is not None and r.least_violation_nm > 0.05  # N m beyond the envelope
+    slack_guesses = [a for a in r.attempts if a.get("mode") == "slack"]
+    assert len(slack_guesses) >= 3
+
+
+def test_docking_is_slow(result):
+    """The hand creeps onto bar_target: slower than DOCK_SPEED over the last DOCK_FRACTION of T."""
+    from brachiation_mj import kinematics
+
+    tr = result.trajectory
+    h = kinematics.hook2(tr.q)
+    speed = np.linalg.norm(np.gradient(h, tr.t, axis=0), axis=1)
+    late = tr.t >= tr.T * (1.0 - collocation.DOCK_FRACTION) + 2 * tr.dt
+    assert speed[late].max() < collocation.DOCK_SPEED * 1.02
+
+
+def test_boundary_conditions(result):
+    tr = result.trajectory
+    assert tr.T == pytest.approx(result.T, abs=1e-12)
+    assert round(tr.T / tr.dt) * tr.dt == pytest.approx(tr.T, abs=1e-12)
+    np.testing.assert_allclose(tr.q[0], INITIAL_POSTURE, atol=1e-12)
+    np.testing.assert_allclose(tr.q[-1], FINAL_POSTURE, atol=1e-12)
+    np.testing.assert_allclose(tr.qd[0], 0.0, atol=1e-12)
+    np.testing.assert_allclose(tr.qd[-1], 0.0, atol=1e-12)
+    assert result.theta1_end_error_rad < 1e-12 and result.end_velocity_max_abs < 1e-12
+
+
+def test_saved_trajectory_obeys_equations_of_motion(result):
+    tr = result.trajectory
+    U = analytic.inverse_dynamics(tr.q, tr.qd, tr.qdd)
+    np.testing.assert_allclose(tr.u, U[:, 1:], rtol=0, atol=1e-12)
+    assert np.max(np.abs(U[:, 0])) < 5e-4  # passive residual A1. theta'' + W1, N m
+    # state consistency of the interpolants: integrating qd (qdd) gives back q (qd)
+    from scipy.integrate import cumulative_trapezoid
+
+    q_int = tr.q[0] + cumulative_trapezoid(tr.qd, tr.t, axis=0, initial=0.0)
+    qd_int = tr.qd[0] + cumulative_trapezoid(tr.qdd, tr.t, axis=0, initial=0.0)
+    assert np.max(np.abs(q_int - tr.q)) < 2e-4  # rad: 0.06 mm at the hand
+    assert np.max(np.abs(qd_int - tr.qd)) < 2e-2  # rad/s
+
+
+def test_clearance(result):
+    tr = result.trajectory
+    gap = collocation.clearance(tr.q, PAPER_ROBOT, tr.t, tr.T)
+    assert gap.min() > -1e-4  # m: no capsule cuts into a bar (the arm's end is 2 mm off at the holds)
+
+
+@pytest.mark.parametrize("T", [0.0, -0.1, 0.7001, float("nan")])
+def test_bad_T(T):
+    with pytest.raises(ParameterError, match="T"):
+        collocation.solve(T)
+
+
+@pytest.mark.parametrize("margin", [-0.1, 1.0, 1.5])
+def test_bad_margin(margin):
+    with pytest.raises(ParameterError, match="margin"):
+        collocation.solve(0.7, margin=margin)

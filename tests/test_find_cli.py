@@ -1,0 +1,38 @@
+"""``brachiation-mj find`` / ``track``: outputs and bad input."""
+
+import json
+
+import numpy as np
+
+from brachiation_mj.cli import main
+
+
+def test_find_bad_T_writes_nothing(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(["find", "--T", "0.7001", "--out", str(out), "--json"]) == 2
+    assert "0.7001" in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_find_bad_margin(tmp_path, capsys):
+    assert main(["find", "--margin", "1.5", "--out", str(tmp_path / "o")]) == 2
+    assert "1.5" in capsys.readouterr().err
+
+
+def test_track_malformed_file(tmp_path, capsys):
+    bad = tmp_path / "bad.npz"
+    np.savez(bad, t=np.zeros(3))
+    assert main(["track", "--trajectory", str(bad)]) == 2
+    assert "bad.npz" in capsys.readouterr().err
+
+
+def test_find_and_track(tmp_path, capsys, least_effort):
+    out = tmp_path / "out"
+    T = f"{least_effort.T:.3f}"
+    assert main(["find", "--T", T, "--out", str(out), "--json"]) == 0
+    s = json.loads(capsys.readouterr().out)
+    assert s["feasible"] and s["T"] == float(T) and s["E2"] < 1e-9
+    assert s["effort"] == np.float64(least_effort.effort).round(12) or abs(s["effort"] - least_effort.effort) < 1e-9
+    assert main(["track", "--trajectory", s["trajectory_file"], "--json"]) == 0
+    r = json.loads(capsys.readouterr().out)
+    assert r["hook2_distance_m"] < 0.005 and r["hook2_speed_mps"] < 0.05
