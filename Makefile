@@ -5,14 +5,14 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 export MUJOCO_GL ?= egl
 
-.PHONY: demo test benchmark check-gl clean
+.PHONY: demo test benchmark check-gl install clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 
 $(VENV)/.installed: pyproject.toml | $(BIN)/python
-	$(BIN)/python -m pip install --quiet -e ".[test]"
+	$(BIN)/python -m pip install --quiet -e ".[test,gym]"
 	touch $@
 
 install: $(VENV)/.installed
@@ -20,8 +20,8 @@ install: $(VENV)/.installed
 check-gl: $(VENV)/.installed
 	@$(BIN)/python -m brachiation_mj.glcheck
 
-demo: $(VENV)/.installed
-	$(BIN)/brachiation-mj crosscheck
+demo: $(VENV)/.installed check-gl
+	$(BIN)/brachiation-mj demo --out outputs
 
 test: $(VENV)/.installed
 	$(BIN)/python -m pytest -q

@@ -650,7 +650,7 @@ def check_swing_time(T, dt: float = DT) -> float:
     steps = value / dt
     if abs(steps - round(steps)) > 1e-9 * max(1.0, steps):
         raise ParameterError(f"T={T!r} s is not a whole number of DT={dt} s steps")
-    return round(steps) * dt
+    return round(round(steps) * dt, 12)
 
 
 def _check_margin(margin) -> float:
@@ -835,6 +835,50 @@ def solve(
                    attempts=tuple(attempts))
 
 
+def violation_by_continuation(
+    start: CollocationResult,
+    T_target: float,
+    *,
+    step: float = 0.006,
+    margin: float = 0.0,
+    progress: Callable[[str], None] | None = None,
+) -> tuple[float, tuple[ScanPoint, ...]]:
+    """The least envelope slack (N m) at ``T_target``, reached by continuation from ``start``.
+
+    From a solved swing (e.g. the least-effort one), T is moved to ``T_target`` in steps of
+    about ``step`` s, each least-slack solve warm-started from the previous one: the branch
+    of solutions that is motor-feasible inside the window is followed out of it. Returns the
+    slack at ``T_target`` (> 0: violation; inf if a solve failed) and every point on the way.
+    A complement to :func:`least_violation`'s cold starts.
+    """
+    T_target = check_swing_time(T_target)
+    margin = _check_margin(margin)
+    note = progress or (lambda msg: None)
+    prob = problem(start.trajectory.robot, start.trajectory.motor, start.knots, "l2", True)
+    n = max(1, int(math.ceil(abs(T_target - start.T) / step)))
+    Ts = [round(start.T + (T_target - start.T) * (k + 1) / n, 9) for k in range(n)]
+    Ts[-1] = T_target
+    tr = start.trajectory
+    # the start's collocation points, sampled back from the resampled trajectory
+    tau = prob.tau
+    t_pts = tau * start.T
+    q = np.stack([np.interp(t_pts, tr.t, tr.q[:, i]) for i in range(3)], axis=-1)
+    qd = np.stack([np.interp(t_pts, tr.t, tr.qd[:, i]) for i in range(3)], axis=-1)
+    qdd = np.stack([np.interp(t_pts, tr.t, tr.qdd[:, i]) for i in range(3)], axis=-1)
+    x = prob.pack(q, qd, qdd, start.T)
+    lam = None
+    path = []
+    value = math.inf
+    for T in Ts:
+        sol = prob.solve_nlp((T, T), x, margin=margin, mode="slack", lam=lam)
+        value = float(sol["s"]) if sol["success"] else math.inf
+        path.append(ScanPoint(float(T), value, sol["status"]))
+        note(f"T={T:.3f} s: least envelope slack {sol['s']:+.4f} N m ({sol['status']})")
+        if sol["success"]:
+            x, lam = sol["x"], sol["lam"]
+    return value, tuple(path)
+
+
 def _solve_auto(prob, margin, seed, guesses, T_range, note, start) -> CollocationResult:
     """Least effort with T free (from a cold start at CONTINUATION_START), then continuation in
     T from that optimum both ways until the least envelope slack turns positive, with
@@ -926,4 +970,5 @@ __all__ = [
     "problem",
     "resample",
     "solve",
+    "violation_by_continuation",
 ]

@@ -84,7 +84,7 @@ def run_demo(
 ) -> DemoResult:
     """Run every stage on the paper's robot and write the outputs into ``out_dir``."""
     from brachiation_mj import collocation, crosscheck, figures, paper_method, render
-    from brachiation_mj.control import track
+    from brachiation_mj.verification import track
     from brachiation_mj.suite import load as load_task
     from brachiation_mj.suite.reference import ReferencePolicy
 
@@ -124,10 +124,15 @@ def run_demo(
         report["collocation_auto"] = auto.to_dict()
         e1, e2 = paper_method.score(least.trajectory)
         report["collocation_auto"]["E1"], report["collocation_auto"]["E2"] = e1, e2
+        continuation, path = (collocation.violation_by_continuation(auto, SWING_TIME)
+                              if auto.feasible and not at_07.feasible else (None, ()))
         report["feasibility_0.7s"] = {
             "feasible": bool(at_07.feasible),
             "envelope_margin_min_nm": at_07.envelope_margin_min_nm,
             "least_violation_nm": at_07.least_violation_nm,
+            "cold_start_guesses": [a for a in at_07.attempts if a.get("mode") == "slack"],
+            "least_violation_by_continuation_nm": continuation,
+            "continuation_path": [{"T": p.T, "slack_nm": p.slack_nm, "status": p.status} for p in path],
             "effort": at_07.effort,
             "window_s": list(auto.window) if getattr(auto, "window", None) else None,
             "least_effort_T_s": auto.T,
@@ -236,9 +241,22 @@ def format_report(report: dict[str, Any], crosscheck_table: str) -> str:
         (f"**Yes.** A motor-feasible swing exists at T = 0.7 s (least effort "
          f"{_fmt(f['effort'])} N^2 m^2 s, envelope margin {_fmt(f['envelope_margin_min_nm'])} N m)."
          if f["feasible"] else
-         f"**No.** No motor-feasible swing exists at T = 0.7 s: the least envelope violation "
-         f"reachable is {_fmt(f['least_violation_nm'])} N m."),
+         f"**No.** No motor-feasible swing was found at T = 0.7 s: the least envelope violation "
+         f"reached is {_fmt(f['least_violation_nm'])} N m from {len(f['cold_start_guesses'])} cold "
+         f"starting guesses, and {_fmt(f.get('least_violation_by_continuation_nm'))} N m by "
+         f"continuation in T from the least-effort swing (the stall torque is 1.784 N m)."),
         "",
+    ]
+    if f.get("cold_start_guesses"):
+        lines += ["| starting guess (T = 0.7 s) | least envelope slack (N m) | IPOPT status |", "|---|---|---|"]
+        lines += [f"| {g['guess']} | {_fmt(g['slack_nm'])} | {g['status']} |" for g in f["cold_start_guesses"]]
+        lines += [""]
+    if f.get("continuation_path"):
+        lines += ["Continuation from the least-effort swing (slack <= 0: motor-feasible):", "",
+                  "| T (s) | least envelope slack (N m) |", "|---|---|"]
+        lines += [f"| {p['T']:.4f} | {_fmt(p['slack_nm'])} |" for p in f["continuation_path"]]
+        lines += [""]
+    lines += [
         f"- Feasible window of T: {('%.4f s to %.4f s' % tuple(window)) if window else 'n/a'}",
         f"- Least-effort T: {_fmt(f['least_effort_T_s'])} s, effort {_fmt(f['least_effort'])} N^2 m^2 s",
         "",
