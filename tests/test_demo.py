@@ -1,0 +1,73 @@
+"""The main job (`brachiation-mj demo`): every stage's outputs, and atomic replacement."""
+
+import json
+
+import imageio.v3 as iio
+import pytest
+
+from brachiation_mj import demo
+
+
+@pytest.fixture(scope="module")
+def result(tmp_path_factory):
+    out = tmp_path_factory.mktemp("demo") / "outputs"
+    out.mkdir()
+    (out / "stale.txt").write_text("from an earlier run")
+    return demo.run_demo(out)
+
+
+def test_report_has_every_stage(result):
+    report = json.loads((result.out_dir / "report.json").read_text())
+    assert report["crosscheck"]["passed"] is True
+    f = report["feasibility_0.7s"]
+    assert f["feasible"] is False and f["least_violation_nm"] > 0.05
+    lo, hi = f["window_s"]
+    assert lo < f["least_effort_T_s"] < hi < 0.7
+    assert report["collocation_auto"]["feasible"] is True
+    assert report["paper_method"]["feasible"] is True  # inside the envelope, but not at rest:
+    assert report["paper_method"]["end_velocity_max_abs"] > 0.1
+    assert report["track_least_effort"]["hook2_distance_m"] < 0.005
+    assert report["track_least_effort"]["hook2_speed_mps"] < 0.05
+    assert report["episode"]["grasped"] is True
+    assert report["wall_time_s"] < 90.0 * 3  # 90 s on an idle machine; generous under test load
+    md = (result.out_dir / "report.md").read_text()
+    assert "Can these motors make the 0.7 s swing?" in md and "**No.**" in md
+
+
+def test_outputs_replace_the_old_directory(result):
+    names = {p.name for p in result.out_dir.iterdir()}
+    assert "stale.txt" not in names
+    for name in ("report.md", "report.json", "crosscheck.txt", "least_effort.npz", "paper.npz",
+                 "swing_stick.mp4", "swing_stick.gif", "swing_realistic.mp4", "stick_diagram.png",
+                 "least_effort_fig3_torques.png", "paper_fig7_stick.png"):
+        assert name in names, name
+    assert not [p for p in result.out_dir.parent.iterdir() if p.name.startswith(".outputs")]
+
+
+def test_videos_decode(result):
+    for name, (w, h) in (("swing_stick.mp4", (1280, 720)), ("swing_realistic.mp4", (640, 360))):
+        path = result.out_dir / name
+        meta = iio.immeta(path)
+        frames = iio.imread(path)
+        info = result.report["videos"][name]
+        assert frames.shape[0] == info["frames"] and frames.shape[1:3] == (h, w)
+        assert meta["fps"] == pytest.approx(info["fps"])
+        assert frames.std() > 5.0  # not blank
+
+
+def test_interrupted_run_keeps_the_old_outputs(tmp_path):
+    out = tmp_path / "outputs"
+    out.mkdir()
+    (out / "report.md").write_text("old results")
+
+    def interrupt(stage):
+        if stage == "paper method":
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        demo.run_demo(out, progress=interrupt)
+    assert [p.name for p in out.iterdir()] == ["report.md"]
+    assert (out / "report.md").read_text() == "old results"
+    assert [p.name for p in tmp_path.iterdir()] == ["outputs"]
+
+
