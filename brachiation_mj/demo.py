@@ -260,14 +260,16 @@ def format_report(report: dict[str, Any], crosscheck_table: str) -> str:
         f"- Feasible window of T: {('%.4f s to %.4f s' % tuple(window)) if window else 'n/a'}",
         f"- Least-effort T: {_fmt(f['least_effort_T_s'])} s, effort {_fmt(f['least_effort'])} N^2 m^2 s",
         "",
-        "| swing | T (s) | inside envelope | min envelope margin (N m) | effort (N^2 m^2 s) | theta1 end error (rad) | max end speed (rad/s) | E1 | E2 |",
+        "| swing | T (s) | inside envelope | min envelope margin (N m) | effort (N^2 m^2 s) "
+        "| theta1 end error (rad) | max end speed (rad/s) | E1 | E2 |",
         "|---|---|---|---|---|---|---|---|---|",
         f"| paper method | {_fmt(pm['T'])} | {_fmt(pm['feasible'])} | {_fmt(pm['envelope_margin_min_nm'])} | "
         f"{_fmt(pm['effort'])} | {_fmt(pm['theta1_end_error_rad'])} | {_fmt(pm['end_velocity_max_abs'])} | "
         f"{_fmt(pm['E1'])} | {_fmt(pm['E2'])} |",
         f"| collocation, T = 0.7 s | {_fmt(c7['T'])} | {_fmt(c7['feasible'])} | {_fmt(c7['envelope_margin_min_nm'])} | "
         f"{_fmt(c7['effort'])} | {_fmt(c7['theta1_end_error_rad'])} | {_fmt(c7['end_velocity_max_abs'])} | | |",
-        f"| collocation, least-effort T | {_fmt(ca['T'])} | {_fmt(ca['feasible'])} | {_fmt(ca['envelope_margin_min_nm'])} | "
+        f"| collocation, least-effort T | {_fmt(ca['T'])} | {_fmt(ca['feasible'])} | "
+        f"{_fmt(ca['envelope_margin_min_nm'])} | "
         f"{_fmt(ca['effort'])} | {_fmt(ca['theta1_end_error_rad'])} | {_fmt(ca['end_velocity_max_abs'])} | "
         f"{_fmt(ca.get('E1'))} | {_fmt(ca.get('E2'))} |",
         "",
@@ -280,7 +282,8 @@ def format_report(report: dict[str, Any], crosscheck_table: str) -> str:
         "",
         f"dm_control `{ep['task']}` with the reference policy on the least-effort swing: "
         f"**{ep['status']}**" + (f" at t = {_fmt(ep['time_s'], '.3f')} s on {ep['bar']}, impact speed "
-                                 f"{_fmt(ep['impact_speed_mps'], '.4f')} m/s." if ep["grasped"] else f" ({ep['message']})."),
+                                 f"{_fmt(ep['impact_speed_mps'], '.4f')} m/s."
+                                 if ep["grasped"] else f" ({ep['message']})."),
         "",
         "## 4. Figures and videos",
         "",

@@ -585,7 +585,8 @@ def find(T: float = SWING_TIME, K: int = 3, *, theta2_profile: str = "quintic",
     ``n_candidates`` via-point sets are drawn by a seeded Latin hypercube in ``bounds``
     (rad, each via point), rolled out in batches; the ``n_starts`` best are each refined with
     SLSQP on E1 + E2 in epigraph form (bounds kept; central-difference gradients, one batch
-    of 2K+1 rollouts per evaluation) and the smallest E1 + E2 found is kept. ``progress`` is a tqdm-like object (``update(n)`` is called
+    of 2K+1 rollouts per evaluation) and the smallest E1 + E2 found is kept. ``progress`` is
+    a tqdm-like object (``update(n)`` is called
     with the number of rollouts done) or a callable ``progress(done, total)``.
     """
     t_start = time.perf_counter()

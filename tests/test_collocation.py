@@ -108,3 +108,12 @@ def test_bad_T(T):
 def test_bad_margin(margin):
     with pytest.raises(ParameterError, match="margin"):
         collocation.solve(0.7, margin=margin)
+
+
+def test_l1_objective_trades_against_l2(result):
+    """The paper's L1 effort as the objective: its optimum has less L1 effort and more L2
+    effort than the L2 optimum at the same T (each optimum beats the other on its own score)."""
+    l1 = collocation.solve(result.T, objective="l1")
+    assert l1.success and l1.feasible
+    assert l1.effort_l1 < result.effort_l1
+    assert l1.effort > result.effort

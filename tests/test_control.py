@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from brachiation_mj import collocation, verification
+from brachiation_mj import verification
 from brachiation_mj.control import TrackingController
 from brachiation_mj.errors import ParameterError
 

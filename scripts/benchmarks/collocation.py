@@ -1,4 +1,5 @@
-"""Collocation speed: a motor-feasible optimum at fixed T (goal <= 1 s) and the free-T search (goal <= 5 s)."""
+"""Collocation speed: a motor-feasible optimum at fixed T (goal <= 1 s) and the free-T search
+(goal <= 5 s), each beside a baseline measured in the same run."""
 
 from __future__ import annotations
 
@@ -8,10 +9,13 @@ import time
 def run(quick: bool) -> list[dict]:
     from brachiation_mj import collocation
 
-    T = 0.648
     t0 = time.perf_counter()
-    collocation.problem()  # build once (cached)
+    collocation.problem()  # build once (cached), as every later solve in a process reuses it
     build = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    auto = collocation.solve("auto")
+    wall_auto = time.perf_counter() - t0
+    T = auto.T  # the least-effort T: a motor-feasible optimum exists there
     t0 = time.perf_counter()
     res = collocation.solve(T)
     fixed = time.perf_counter() - t0
@@ -23,18 +27,16 @@ def run(quick: bool) -> list[dict]:
     free = base.solve_nlp((T, T), base.initial_guess(T), mode="free")
     base.solve_nlp((T, T), free["x"], mode="effort")
     baseline = time.perf_counter() - t0
-    rows = [{"name": "collocation fixed T=0.648 s (built problem)", "value": fixed, "unit": "s",
-             "baseline_name": "fresh build + stock IPOPT options", "baseline_value": baseline,
-             "ratio": baseline / fixed, "goal": "<= 1 s, feasible", "met": fixed <= 1.0 and res.feasible},
-            {"name": "collocation problem build", "value": build, "unit": "s",
-             "baseline_name": "-", "baseline_value": build, "ratio": 1.0, "goal": "info", "met": True}]
-    if not quick:
-        t0 = time.perf_counter()
-        auto = collocation.solve("auto")
-        wall = time.perf_counter() - t0
-        rows.append({"name": "collocation free-T search", "value": wall, "unit": "s",
-                     "baseline_name": "fixed-T solve x scan points", "baseline_value": fixed * len(auto.scan),
-                     "ratio": fixed * len(auto.scan) / wall, "goal": "<= 5 s", "met": wall <= 5.0})
+    rows = [
+        {"name": f"collocation fixed T={T:.3f} s (built problem)", "value": fixed, "unit": "s",
+         "baseline_name": "fresh build + stock IPOPT options", "baseline_value": baseline,
+         "ratio": baseline / fixed, "goal": "<= 1 s, feasible", "met": fixed <= 1.0 and res.feasible},
+        {"name": "collocation problem build (once per process)", "value": build, "unit": "s",
+         "baseline_name": "-", "baseline_value": build, "ratio": 1.0, "goal": "info", "met": True},
+        {"name": "collocation free-T search", "value": wall_auto, "unit": "s",
+         "baseline_name": "fixed-T solve x solves in the search", "baseline_value": fixed * max(1, len(auto.scan) + 2),
+         "ratio": fixed * max(1, len(auto.scan) + 2) / wall_auto, "goal": "<= 5 s", "met": wall_auto <= 5.0},
+    ]
     return rows
 
 
