@@ -29,10 +29,11 @@ from typing import NamedTuple
 
 import mujoco
 import numpy as np
+from absl import logging
 from dm_control import mujoco as dm_mujoco
 from dm_control.rl import control
 from dm_control.suite import base
-from dm_control.utils import containers, rewards
+from dm_control.utils import containers
 from dm_env import specs
 
 from brachiation_mj import model as bm_model
@@ -76,8 +77,18 @@ _HAND = "hook2"
 _LINK2 = ("hook2", "arm2_collision")
 _TARGET, _REAR, _PIVOT = "bar_target", "bar_rear", "bar_pivot"
 _STATE_SPEC = mujoco.mjtState.mjSTATE_INTEGRATION
+_ACTION_SHAPE = (len(bm_model.ACTUATORS),)
+_RK4 = mujoco.mjtIntegrator.mjINT_RK4.value
+_WARNING_NAMES = list(mujoco.mjtWarning.__members__)
+#: The scale of dm_control's gaussian sigmoid for value_at_margin = 0.1, computed as
+#: ``rewards._sigmoids`` does (same numpy operations, hence the same values).
+_REWARD_VALUE_AT_MARGIN = 0.1
+_GAUSSIAN_SCALE = np.sqrt(-2 * np.log(_REWARD_VALUE_AT_MARGIN))
 #: Penetration (m) of the exact initial posture from rounding in the MJCF (about 1e-7 m).
 _PENETRATION_TOLERANCE = 1e-6
+
+#: The message of a diverging step, worded as dm_control's own PhysicsError.
+_INVALID_PHYSICS_STATE = "Physics state is invalid. Warning(s) raised: {warning_names}"
 
 SUITE = containers.TaggedTasks()
 
@@ -171,102 +182,150 @@ class Physics(dm_mujoco.Physics):
     def _reload_from_data(self, data) -> None:
         super()._reload_from_data(data)
         m = self.model.ptr
-        self._joint_ids = [m.joint(n).qposadr[0] for n in bm_model.JOINTS]
-        self._dof_ids = [m.joint(n).dofadr[0] for n in bm_model.JOINTS]
+        d = self.data.ptr
+        # Raw MuJoCo structs and views of their arrays, cached for the per-step hot paths
+        # (dm_control's wrappers and named indexing cost microseconds per access). All are
+        # rebuilt here whenever dm_control reloads the data.
+        self._m, self._d = m, d
+        self._joint_ids = np.array([m.joint(n).qposadr[0] for n in bm_model.JOINTS], dtype=np.intp)
+        self._dof_ids = np.array([m.joint(n).dofadr[0] for n in bm_model.JOINTS], dtype=np.intp)
         self._hand_site = m.site("hook2_tip").id
         self._target_body = m.body(_TARGET).id
+        self._bar_bodies = {n: m.body(n).id for n in bm_model.BARS}
         self._eq_grasp = m.equality(GRASP_EQUALITY).id
         self._geom_names = {m.geom(n).id: n for n in (*ROBOT_GEOMS, *bm_model.BARS)}
         self._bar_ids = np.array([m.geom(n).id for n in bm_model.BARS])
+        self._bar_set = frozenset(int(i) for i in self._bar_ids)
         self._saved_state = np.empty(mujoco.mj_stateSize(m, _STATE_SPEC))
         self._velocity = np.empty(6)
         self.divergence: str | None = None
         self._link2_collision = {m.geom(n).id: (int(m.geom_contype[m.geom(n).id]),
                                                 int(m.geom_conaffinity[m.geom(n).id]))
                                  for n in _LINK2}
+        self._qpos, self._qvel, self._ctrl = d.qpos, d.qvel, d.ctrl
+        self._eq_active = d.eq_active
+        self._geom_contype, self._geom_conaffinity = m.geom_contype, m.geom_conaffinity
+        self._ctrl_max = m.actuator_ctrlrange[:, 1]  # a view: follows edits of the model
+        self._hand_xz = d.site_xpos[self._hand_site, ::2]  # views of (x, z)
+        self._target_xz = d.xpos[self._target_body, ::2]
+        self._bar_xz = {n: d.xpos[i, ::2] for n, i in self._bar_bodies.items()}
 
     def reset(self, keyframe_id=None) -> None:
         super().reset(keyframe_id)
         self.divergence = None
 
     def step(self, nstep: int = 1) -> None:
-        m, d = self.model.ptr, self.data.ptr
+        # dm_control's Physics.step (legacy or not) with its check_invalid_state inlined: the
+        # warning counters are compared after the step, and on a new warning the state saved
+        # before it is restored (as the PhysicsError dm_control would raise was handled).
+        m, d = self._m, self._d
         mujoco.mj_getState(m, d, self._saved_state, _STATE_SPEC)
-        try:
-            super().step(nstep)
-        except control.PhysicsError as exc:
-            self.divergence = str(exc)
-            mujoco.mj_setState(m, d, self._saved_state, _STATE_SPEC)
-            with self.suppress_physics_errors(), self.model.disable("actuation"):
-                self.forward()
+        warnings = self._warnings
+        before = warnings.tolist()
+        if self.legacy_step:
+            if m.opt.integrator != _RK4:
+                mujoco.mj_step2(m, d)
+                if nstep > 1:
+                    mujoco.mj_step(m, d, nstep - 1)
+            else:
+                mujoco.mj_step(m, d, nstep)
+            mujoco.mj_step1(m, d)
+        else:
+            mujoco.mj_step(m, d, nstep)
+        if warnings.tolist() != before:
+            self._after_warning(before)
+
+    def _after_warning(self, before: list) -> None:
+        """Rare path of :meth:`step`: dm_control's check of the warning counters."""
+        np.copyto(self._warnings_before, before)
+        np.greater(self._warnings, self._warnings_before, out=self._new_warnings)
+        if not any(self._new_warnings):
+            return
+        names = np.compress(self._new_warnings, _WARNING_NAMES)
+        message = _INVALID_PHYSICS_STATE.format(warning_names=", ".join(names))
+        if not self._warnings_cause_exception:
+            logging.warn(message)
+            return
+        self.divergence = message
+        mujoco.mj_setState(self._m, self._d, self._saved_state, _STATE_SPEC)
+        with self.suppress_physics_errors(), self.model.disable("actuation"):
+            self.forward()
 
     def angles(self) -> np.ndarray:
         """Joint angles (theta1, theta2, theta3) in rad."""
-        return self.data.qpos[self._joint_ids]
+        return self._qpos[self._joint_ids]
 
     def velocities(self) -> np.ndarray:
         """Joint angular velocities (theta1', theta2', theta3') in rad/s."""
-        return self.data.qvel[self._dof_ids]
+        return self._qvel[self._dof_ids]
 
     def hand_position(self) -> np.ndarray:
         """hook2_tip's (x, z) in m."""
-        return self.data.site_xpos[self._hand_site][[0, 2]]
+        return self._hand_xz.copy()
 
     def hand_to_target(self) -> np.ndarray:
         """Vector (x, z) in m from hook2_tip to bar_target's axis (the bars run along y)."""
-        return self.data.xpos[self._target_body][[0, 2]] - self.hand_position()
+        return self._target_xz - self._hand_xz
 
     def hand_to_bar(self, bar: str) -> np.ndarray:
         """Vector (x, z) in m from hook2_tip to the axis of ``bar``."""
-        return self.named.data.xpos[bar][[0, 2]] - self.hand_position()
+        xz = self._bar_xz.get(bar)
+        if xz is None:
+            return self.named.data.xpos[bar][[0, 2]] - self._hand_xz
+        return xz - self._hand_xz
 
     def hand_velocity(self) -> np.ndarray:
         """hook2_tip's linear velocity (x, z) in m/s."""
-        mujoco.mj_objectVelocity(self.model.ptr, self.data.ptr, mujoco.mjtObj.mjOBJ_SITE,
+        mujoco.mj_objectVelocity(self._m, self._d, mujoco.mjtObj.mjOBJ_SITE,
                                  self._hand_site, self._velocity, 0)
-        return self._velocity[[3, 5]]
+        return self._velocity[3::2].copy()
 
     def bar_contacts(self) -> tuple[BarContact, ...]:
         """Contacts between robot collision geoms and bars, from data.contact."""
-        d = self.data.ptr
+        d = self._d
         if d.ncon == 0:
             return ()
-        geoms = d.contact.geom
-        dists = d.contact.dist
+        contact = d.contact
+        bars, names = self._bar_set, self._geom_names
         out = []
-        for (g1, g2), dist in zip(geoms, dists):
-            if g1 in self._bar_ids:
+        for (g1, g2), dist in zip(contact.geom.tolist(), contact.dist.tolist()):
+            if g1 in bars:
                 g1, g2 = g2, g1
-            if g2 in self._bar_ids and g1 in self._geom_names:
-                out.append(BarContact(self._geom_names[g1], self._geom_names[g2], float(dist)))
+            if g2 in bars and g1 in names:
+                out.append(BarContact(names[g1], names[g2], dist))
         return tuple(out)
 
     def grasp_active(self) -> bool:
         """Whether the grasp equality (hook2_tip held on bar_target) is active."""
-        return bool(self.data.eq_active[self._eq_grasp])
+        return bool(self._eq_active[self._eq_grasp])
 
     def set_grasp(self, active: bool) -> None:
         """Switch the grasp equality and recompute the state so the next step obeys it."""
-        self.data.eq_active[self._eq_grasp] = bool(active)
+        self._eq_active[self._eq_grasp] = bool(active)
         self.forward()
 
     def set_hand_open(self, open_: bool) -> None:
         """Open (True) or close link 2's hand. An open hand (hook2 and the forearm's end beside
         it) makes no contact with anything: the released hook lifting off bar_rear."""
-        m = self.model.ptr
+        contypes, conaffinities = self._geom_contype, self._geom_conaffinity
         for gid, (contype, conaffinity) in self._link2_collision.items():
-            m.geom_contype[gid] = 0 if open_ else contype
-            m.geom_conaffinity[gid] = 0 if open_ else conaffinity
+            contypes[gid] = 0 if open_ else contype
+            conaffinities[gid] = 0 if open_ else conaffinity
 
     def hand_open(self) -> bool:
         """Whether link 2's hand is open (see :meth:`set_hand_open`)."""
         gid = next(iter(self._link2_collision))
-        return bool(self.model.ptr.geom_contype[gid] == 0)
+        return bool(self._geom_contype[gid] == 0)
 
     def set_paper_state(self, q, qd=None) -> None:
         """Set joint angles and velocities from paper-order arrays (rad, rad/s)."""
-        self.data.qpos[self._joint_ids] = q
-        self.data.qvel[self._dof_ids] = 0.0 if qd is None else qd
+        self._qpos[self._joint_ids] = q
+        self._qvel[self._dof_ids] = 0.0 if qd is None else qd
+
+    def _distance(self, vector: np.ndarray) -> float:
+        """``float(np.linalg.norm(vector))`` of a contiguous 1-D float array, computed as
+        numpy does (sqrt of the dot product) without its wrapper."""
+        return math.sqrt(vector.dot(vector))
 
 
 class RejectedTouch(NamedTuple):
@@ -397,12 +456,17 @@ class SwingGrasp(base.Task):
             a = np.asarray(action, dtype=float)
         except (TypeError, ValueError) as exc:
             raise StateError(f"action must be 2 numbers, got {action!r}") from exc
-        if a.shape != (len(bm_model.ACTUATORS),):
+        if a.shape != _ACTION_SHAPE:
             raise StateError(f"action must have shape (2,) (shoulder2_motor, shoulder1_motor), "
                              f"got shape {a.shape}: {action!r}")
-        if not np.all(np.isfinite(a)):
-            raise StateError(f"action must be finite, got {a.tolist()!r}")
-        physics.set_control(np.clip(a, -1.0, 1.0) * physics.model.actuator_ctrlrange[:, 1])
+        values = a.tolist()
+        if not all(map(math.isfinite, values)):
+            raise StateError(f"action must be finite, got {values!r}")
+        # np.clip(a, -1, 1) * ctrlrange[:, 1] into data.ctrl, elementwise in Python floats
+        # (the same IEEE operations without numpy's per-call overhead on two numbers)
+        ctrl = physics._ctrl
+        for i, (v, vmax) in enumerate(zip(values, physics._ctrl_max.tolist())):
+            ctrl[i] = min(max(v, -1.0), 1.0) * vmax
 
     def after_step(self, physics: Physics) -> None:
         if not self._in_reset and not self._outcome.done:
@@ -413,20 +477,20 @@ class SwingGrasp(base.Task):
     def _end(self, physics: Physics, status: str, message: str, **fields) -> None:
         self._outcome = Outcome(
             status=status, time=float(physics.time()),
-            impact_speed=float(np.linalg.norm(physics.hand_velocity())),
-            tip_distance=float(np.linalg.norm(physics.hand_to_target())),
+            impact_speed=physics._distance(physics.hand_velocity()),
+            tip_distance=physics._distance(physics.hand_to_target()),
             release_time=self._release_time, rejected_touches=tuple(self._rejected),
             message=message, **fields,
         )
 
     def _detect(self, physics: Physics) -> None:
-        t = float(physics.time())
+        t = float(physics._d.time)
         if physics.divergence is not None:
             self._end(physics, DIVERGED, physics.divergence)
             return
         contacts = physics.bar_contacts()
         if (not self._released
-                and np.linalg.norm(physics.hand_to_bar(_REAR)) > RELEASE_DISTANCE
+                and physics._distance(physics.hand_to_bar(_REAR)) > RELEASE_DISTANCE
                 and not any(c.part in _LINK2 and c.bar == _REAR for c in contacts)):
             self._released = True
             self._release_time = t
@@ -446,8 +510,8 @@ class SwingGrasp(base.Task):
             if c.bar == _TARGET:
                 grasp = c
         if grasp is not None:
-            distance = float(np.linalg.norm(physics.hand_to_target()))
-            speed = float(np.linalg.norm(physics.hand_velocity()))
+            distance = physics._distance(physics.hand_to_target())
+            speed = physics._distance(physics.hand_velocity())
             if distance > self._capture_radius:
                 self._rejected.append(RejectedTouch("outside_capture_radius", t, distance, speed))
             elif speed > self._max_grasp_speed:
@@ -457,29 +521,34 @@ class SwingGrasp(base.Task):
                           part=_HAND, bar=_TARGET)
                 physics.set_grasp(True)
                 return
-        if t >= self._time_limit - 0.5 * physics.timestep():
+        if t >= self._time_limit - 0.5 * physics._m.opt.timestep:
             self._end(physics, TIME_LIMIT, f"no grasp within {self._time_limit} s")
 
     def get_observation(self, physics: Physics) -> collections.OrderedDict:
         """sin/cos of (theta1, theta2, theta3), their velocities, hook2_tip -> target (x, z),
         hook2_tip's velocity (x, z), and the time remaining (s)."""
-        q = physics.angles()
+        q = physics._qpos[physics._joint_ids]
         obs = collections.OrderedDict()
-        obs["orientations"] = np.concatenate([np.sin(q), np.cos(q)])
-        obs["velocity"] = physics.velocities()
-        obs["hand_to_target"] = physics.hand_to_target()
+        obs["orientations"] = np.concatenate((np.sin(q), np.cos(q)))
+        obs["velocity"] = physics._qvel[physics._dof_ids]
+        obs["hand_to_target"] = physics._target_xz - physics._hand_xz
         obs["hand_velocity"] = physics.hand_velocity()
-        obs["time_remaining"] = np.array([self._time_limit - physics.time()])
+        obs["time_remaining"] = np.array([self._time_limit - physics._d.time])
         return obs
 
     def get_reward(self, physics: Physics) -> float:
         """1 on the grasp; otherwise a Gaussian of hook2_tip's distance to the target axis
         (0.1 at twice the bar spacing, the hand's start)."""
-        if self._outcome.grasped:
+        if self._outcome.status == GRASPED:
             return 1.0
-        distance = float(np.linalg.norm(physics.hand_to_target()))
-        return float(rewards.tolerance(distance, bounds=(0.0, 0.0), margin=self._reward_margin,
-                                       sigmoid="gaussian", value_at_margin=0.1))
+        distance = physics._distance(physics._target_xz - physics._hand_xz)
+        # rewards.tolerance(distance, bounds=(0, 0), margin=self._reward_margin,
+        # sigmoid="gaussian", value_at_margin=0.1) with the same numpy scalar operations
+        # (distance >= 0; NaN propagates as there)
+        if distance == 0.0:
+            return 1.0
+        x = np.float64(distance / self._reward_margin) * _GAUSSIAN_SCALE
+        return float(np.exp(-0.5 * x ** 2))
 
     def get_termination(self, physics: Physics) -> float | None:
         """0 (terminal) once the episode has an outcome other than the time limit."""
