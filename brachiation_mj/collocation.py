@@ -42,7 +42,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import lru_cache
 from typing import Any, Literal
 
@@ -90,6 +90,11 @@ RESAMPLED_ENVELOPE_TOL: float = 0.005
 CONTINUATION_START: float = 0.65
 #: Step (s) of the continuation in T and of the free-T scan.
 T_STEP: float = 0.02
+#: IPOPT options of the warm-started solves (continuation in T and the window's edges): start
+#: from the previous solution's primal and dual values with a small barrier parameter, so that
+#: each solve follows the branch of solutions it starts on instead of being pushed back into
+#: the interior (a cold restart there may land on another local optimum).
+WARM_START_OPTIONS: dict[str, Any] = {"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-3}
 
 Objective = Literal["l2", "l1"]
 OBJECTIVES: tuple[str, ...] = ("l2", "l1")
@@ -346,12 +351,14 @@ class CollocationProblem:
         # At the two ends omega = 0 and the speed lines coincide with the stall bounds: left
         # out there (duplicate active constraints would make the KKT system degenerate).
         inner = slice(1, M - 1)
+        n_before = len(g_list)
         for u, w in ((u2, V[1, :]), (u3, V[2, :])):
             x = w[:, inner] / motor.no_load_speed
             le0(u - tau_s - s)
             le0(u[:, inner] - tau_s * (1.0 - x) - s)
             le0(-u - tau_s - s)
             le0(-u[:, inner] - tau_s * (1.0 + x) - s)
+        assert (n_before, len(g_list)) == (5, 13)  # the envelope rows, for _env_fn
         # clearance
         self.clearance_pairs = 0
         if with_clearance:
@@ -410,9 +417,14 @@ class CollocationProblem:
             "ipopt.bound_relax_factor": 0.0,
         }
         opts.update(ipopt_options or {})
-        self._solver = ca.nlpsol(
-            "swing", "ipopt", {"x": xvar, "f": f, "g": g, "p": ca.vertcat(margin, w_eff, w_slack)}, opts
-        )
+        nlp = {"x": xvar, "f": f, "g": g, "p": ca.vertcat(margin, w_eff, w_slack)}
+        self._solver = ca.nlpsol("swing", "ipopt", nlp, opts)
+        # the warm-start solver reuses the first one's derivative functions (generating them
+        # is most of the build's cost)
+        derivatives = {name: self._solver.get_function(f"nlp_{fn}")
+                       for name, fn in (("hess_lag", "hess_l"), ("jac_g", "jac_g"), ("grad_f", "grad_f"))}
+        self._warm_solver = ca.nlpsol("swing_warm", "ipopt", nlp, {**opts, **WARM_START_OPTIONS, **derivatives})
+        self._env_fn = ca.Function("envelope", [xvar, margin], [ca.vertcat(*g_list[5:13])])
         self._effort_fn = ca.Function("effort", [xvar], [effort_l2, effort])
         self._u_fn = ca.Function("u", [xvar], [ca.vertcat(u1, u2, u3)])
         self.tau = tau
@@ -488,11 +500,13 @@ class CollocationProblem:
         margin: float = 0.0,
         mode: Literal["effort", "slack", "free"] = "effort",
         lam: tuple[np.ndarray, np.ndarray] | None = None,
+        warm: bool = False,
     ) -> dict[str, Any]:
         """One IPOPT solve. ``mode="effort"``: least effort inside the envelope (slack 0).
         ``mode="slack"``: least envelope slack s (N m; negative = spare torque), with a small
         effort term to make the optimum unique. ``mode="free"``: least effort ignoring the
-        envelope (a start for the other two)."""
+        envelope (a start for the other two). ``warm=True`` (with ``lam``, the multipliers of
+        the solution ``x0`` comes from): IPOPT's warm start (:data:`WARM_START_OPTIONS`)."""
         M = self.M
         lbx = np.full(self.n_x, -np.inf)
         ubx = np.full(self.n_x, np.inf)
@@ -517,8 +531,9 @@ class CollocationProblem:
         args = dict(x0=x0, lbx=lbx, ubx=ubx, lbg=self._lbg, ubg=self._ubg, p=p)
         if lam is not None:
             args["lam_x0"], args["lam_g0"] = lam
-        sol = self._solver(**args)
-        stats = self._solver.stats()
+        solver = self._warm_solver if warm and lam is not None else self._solver
+        sol = solver(**args)
+        stats = solver.stats()
         x = np.array(sol["x"]).ravel()
         out = self.unpack(x)
         out["x"] = x
@@ -531,8 +546,32 @@ class CollocationProblem:
         out["effort_objective"] = float(e_obj)
         return out
 
+    def envelope_slack_needed(self, x, margin: float = 0.0) -> float:
+        """The least slack s (N m) with which ``x`` satisfies the margined envelope at every
+        collocation point (<= 0: inside with -value N m to spare)."""
+        x = np.array(x, dtype=float)
+        x[3 * 3 * self.M + 1] = 0.0
+        return float(np.max(np.array(self._env_fn(x, margin))))
 
-@lru_cache(maxsize=8)
+    def as_effort_solution(self, free: dict[str, Any], margin: float = 0.0,
+                           tol: float = 1e-3) -> dict[str, Any] | None:
+        """A solved ``mode="free"`` result as the ``mode="effort"`` solution at the same T, or
+        None. Same objective and constraints but the envelope's: if the free optimum is inside
+        the envelope by more than ``tol`` N m at every collocation point, those constraints are
+        inactive and it is a local optimum of the effort problem too (its KKT point with zero
+        envelope multipliers); the effort solve from it would only return it again."""
+        if not free["success"] or self.envelope_slack_needed(free["x"], margin) > -tol:
+            return None
+        out = dict(free)
+        x = np.array(free["x"], dtype=float)
+        x[3 * 3 * self.M + 1] = 0.0
+        out["x"], out["s"] = x, 0.0
+        lam_x = np.array(free["lam"][0], dtype=float)
+        lam_x[3 * 3 * self.M + 1] = 0.0
+        out["lam"] = (lam_x, free["lam"][1])
+        return out
+
+
 def problem(
     robot: RobotParams = PAPER_ROBOT,
     motor: MotorParams = PAPER_MOTOR,
@@ -540,7 +579,13 @@ def problem(
     objective: Objective = "l2",
     with_clearance: bool = True,
 ) -> CollocationProblem:
-    """The built problem, cached (building the CasADi graph and IPOPT costs ~0.3 s)."""
+    """The built problem, cached (building the CasADi graph and IPOPT costs ~0.8 s). The cache
+    key is the full argument tuple, so ``problem()`` and ``problem(PAPER_ROBOT, ...)`` share it."""
+    return _problem(robot, motor, int(knots), objective, bool(with_clearance))
+
+
+@lru_cache(maxsize=8)
+def _problem(robot, motor, knots, objective, with_clearance) -> CollocationProblem:
     return CollocationProblem(robot, motor, knots, objective, with_clearance)
 
 
@@ -795,9 +840,11 @@ def solve(
     Fixed T: solved from a quintic guess; if IPOPT fails or the envelope cannot be met, the
     least envelope violation reachable is measured from ``guesses`` starting guesses (seeded
     by ``seed``) and the result is marked infeasible (its trajectory is the least-violation
-    swing). ``T="auto"``: a scan of the least slack over ``T_range``, Brent's method on the
-    window's edges (to :data:`WINDOW_TOL`), then the least effort with T free inside the
-    window, rounded to whole DT steps and solved once more at that T.
+    swing). ``T="auto"``: the least effort with T free over ``T_range``, then a warm-started
+    continuation of the least slack in T both ways from it and a safeguarded secant on each of
+    the window's edges (to :data:`WINDOW_TOL`); the optimum's T is rounded to whole DT steps
+    (inside the window) and solved once more at that T. At a fixed T whose least-effort swing
+    ignoring the envelope is already inside it, that swing is the result (no second solve).
     ``progress(message)`` is called between solves (the library itself never prints).
     """
     start = time.perf_counter()
@@ -811,7 +858,9 @@ def solve(
         return _solve_auto(prob, margin, seed, guesses, T_range, note, start)
     T = check_swing_time(T)
     free = prob.solve_nlp((T, T), prob.initial_guess(T), margin=margin, mode="free")
-    sol = prob.solve_nlp((T, T), free["x"], margin=margin, mode="effort")
+    sol = prob.as_effort_solution(free, margin)
+    if sol is None:
+        sol = prob.solve_nlp((T, T), free["x"], margin=margin, mode="effort")
     attempts = [{"guess": "quintic, free envelope first", "mode": "effort", "status": sol["status"]}]
     if sol["success"]:
         return _result(prob, sol, margin, time.perf_counter() - start, attempts=tuple(attempts))
@@ -881,22 +930,15 @@ def violation_by_continuation(
 
 def _solve_auto(prob, margin, seed, guesses, T_range, note, start) -> CollocationResult:
     """Least effort with T free (from a cold start at CONTINUATION_START), then continuation in
-    T from that optimum both ways until the least envelope slack turns positive, with
-    bisection on each edge: the feasible window."""
+    T from that optimum both ways (warm-started from the previous point's solution and
+    multipliers) until the least envelope slack turns positive, with a safeguarded secant on
+    the slack at each edge: the feasible window."""
     lo, hi = (float(v) for v in T_range)
     if not (0.0 < lo < hi):
         raise ParameterError(f"T_range must be 0 < lo < hi, got {T_range!r}")
     slack_prob = problem(prob.robot, prob.motor, prob.knots, "l2", True)
     scan: dict[float, ScanPoint] = {}
     sols: dict[float, dict[str, Any]] = {}
-
-    def at(T: float, x0: np.ndarray) -> float:
-        sol = slack_prob.solve_nlp((T, T), x0, margin=margin, mode="slack")
-        value = float(sol["s"]) if sol["success"] else math.inf
-        sols[T] = sol
-        scan[T] = ScanPoint(float(T), value, sol["status"])
-        note(f"T={T:.3f} s: least envelope slack {sol['s']:+.4f} N m ({sol['status']})")
-        return value
 
     # 1. least effort with T free over the whole range, from a cold start at CONTINUATION_START
     T0 = min(max(CONTINUATION_START, lo), hi)
@@ -919,30 +961,74 @@ def _solve_auto(prob, margin, seed, guesses, T_range, note, start) -> Collocatio
                            scan=tuple(sorted(scan.values(), key=lambda p: p.T)), attempts=tuple(records))
     T_star = float(best["T"])
     T0 = round(T_star / DT) * DT
-    first = slack_prob.solve_nlp((T0, T0), best["x"], margin=margin, mode="slack")
+    if prob is slack_prob:  # same NLP: start from the optimum's primal and dual values
+        first = slack_prob.solve_nlp((T0, T0), best["x"], margin=margin, mode="slack", lam=best["lam"],
+                                     warm=True)
+    else:
+        first = slack_prob.solve_nlp((T0, T0), best["x"], margin=margin, mode="slack")
     sols[T0] = first
     scan[T0] = ScanPoint(T0, float(first["s"]) if first["success"] else math.inf, first["status"])
+
+    def at_from(T: float, T_from: float) -> float:
+        """Least slack at T, warm-started from the solution at T_from (on the same branch)."""
+        src = sols[T_from]
+        sol = slack_prob.solve_nlp((T, T), src["x"], margin=margin, mode="slack", lam=src["lam"], warm=True)
+        if not sol["success"]:  # a warm start that fails: retry cold, as before
+            sol = slack_prob.solve_nlp((T, T), src["x"], margin=margin, mode="slack")
+        value = float(sol["s"]) if sol["success"] else math.inf
+        sols[T] = sol
+        scan[T] = ScanPoint(float(T), value, sol["status"])
+        note(f"T={T:.3f} s: least envelope slack {sol['s']:+.4f} N m ({sol['status']})")
+        return value
+
     edges = []
     for direction, limit in ((-1.0, lo), (+1.0, hi)):
-        T_in, x_in = T0, first["x"]
+        T_in = T0
         T_out = None
+        # continuation along the branch of solutions, warm-started step by step; once the
+        # slack's slope through the last two points puts its zero within a step, the step
+        # ends a quarter of WINDOW_TOL short of it instead (no far overshoot to solve)
+        T_prev = None
         while True:
-            Tn = round(T_in + direction * T_STEP, 6)
+            step = T_STEP
+            if T_prev is not None:
+                s_in, s_prev = scan[T_in].slack_nm, scan[T_prev].slack_nm
+                slope = (s_in - s_prev) / abs(T_in - T_prev)  # per second outwards
+                if slope > 0.0 and s_in < 0.0:
+                    step = min(T_STEP, max(0.5 * WINDOW_TOL, -s_in / slope - 0.25 * WINDOW_TOL))
+            Tn = round(T_in + direction * step, 6)
             if (direction < 0 and Tn < limit - 1e-9) or (direction > 0 and Tn > limit + 1e-9):
                 break
-            if at(Tn, x_in) <= 0.0:
-                T_in, x_in = Tn, sols[Tn]["x"]
+            if at_from(Tn, T_in) <= 0.0:
+                T_prev, T_in = T_in, Tn
             else:
                 T_out = Tn
                 break
         if T_out is not None:
+            # the edge: a safeguarded secant (regula falsi) on the slack, which is smooth along
+            # the branch, aimed a quarter of WINDOW_TOL inside the estimated root and at least
+            # half of it from either end, so that a good estimate and one more step close the
+            # bracket; bisection after two moves of the same end (regula falsi's slow case)
             a, b = T_in, T_out
+            d, half = direction, 0.5 * WINDOW_TOL  # d: from a (inside) towards b (outside)
+            last, repeats = None, 0
             while abs(b - a) > WINDOW_TOL:
-                mid = round(0.5 * (a + b), 6)
-                if at(mid, sols[a]["x"]) <= 0.0:
-                    a = mid
+                sa, sb = scan[a].slack_nm, scan[b].slack_nm
+                if repeats >= 2 or not (math.isfinite(sb) and sb > sa):
+                    c = 0.5 * (a + b)
                 else:
-                    b = mid
+                    c = a + (b - a) * (-sa) / (sb - sa) - d * 0.25 * WINDOW_TOL
+                    c = min(max(d * (c - a), half), d * (b - a) - half) * d + a
+                c = round(c, 6)
+                moved = "a" if at_from(c, a) <= 0.0 else "b"
+                if moved == "a":
+                    a = c
+                else:
+                    b = c
+                repeats = repeats + 1 if moved == last else 1
+                last = moved
+                if repeats > 2:
+                    repeats = 0
             T_in = a
         edges.append(T_in)
     window = (float(edges[0]), float(edges[1]))
