@@ -919,7 +919,9 @@ def violation_by_continuation(
     path = []
     value = math.inf
     for T in Ts:
-        sol = prob.solve_nlp((T, T), x, margin=margin, mode="slack", lam=lam)
+        sol = prob.solve_nlp((T, T), x, margin=margin, mode="slack", lam=lam, warm=lam is not None)
+        if not sol["success"] and lam is not None:  # a failed warm solve is retried cold
+            sol = prob.solve_nlp((T, T), x, margin=margin, mode="slack")
         value = float(sol["s"]) if sol["success"] else math.inf
         path.append(ScanPoint(float(T), value, sol["status"]))
         note(f"T={T:.3f} s: least envelope slack {sol['s']:+.4f} N m ({sol['status']})")
