@@ -31,8 +31,11 @@ def as_state(name: str, x, width: int = 3) -> np.ndarray:
     return arr
 
 
-def mass_matrix(q, params: RobotParams = PAPER_ROBOT) -> np.ndarray:
-    """A(theta) of eq. 2-9, shape (..., 3, 3), symmetric positive definite.
+def mass_matrix_entries(t2, t3, params: RobotParams = PAPER_ROBOT, cos=np.cos):
+    """(A11, A12, A13, A22, A33) of eq. 2-9, elementwise; A21 = A12, A31 = A13, A23 = A32 = A22.
+
+    The one statement of A in the project: ``cos`` is numpy's here, CasADi's in
+    :mod:`brachiation_mj.collocation`.
 
     A11 = m0 l1^2 + m1 a1^2 + I1 + m2 (l1^2 + a2^2 + 2 l1 a2 c23) + I2
           + m3 (l1^2 + a3^2 + 2 l1 a3 c3) + I3
@@ -41,10 +44,9 @@ def mass_matrix(q, params: RobotParams = PAPER_ROBOT) -> np.ndarray:
     A22 = A23 = A32 = m2 a2^2 + I2
     A33 = m2 a2^2 + I2 + m3 a3^2 + I3
     """
-    q = as_state("q", q)
     p = params
-    c23 = np.cos(q[..., 1] + q[..., 2])
-    c3 = np.cos(q[..., 2])
+    c23 = cos(t2 + t3)
+    c3 = cos(t3)
     k2 = p.m2 * p.a2**2 + p.I2  # link 2 about the shoulder
     k3 = p.m3 * p.a3**2 + p.I3  # link 3 about the shoulder
     a11 = (
@@ -58,8 +60,43 @@ def mass_matrix(q, params: RobotParams = PAPER_ROBOT) -> np.ndarray:
     )
     a12 = k2 + p.m2 * p.l1 * p.a2 * c23
     a13 = a12 + k3 + p.m3 * p.l1 * p.a3 * c3
-    a22 = np.full_like(a11, k2)
-    a33 = np.full_like(a11, k2 + k3)
+    return a11, a12, a13, k2, k2 + k3
+
+
+def bias_force_entries(t1, t2, t3, w1, w2, w3, params: RobotParams = PAPER_ROBOT, sin=np.sin):
+    """(W1, W2, W3) of eq. 2-9, elementwise (w = theta'); the one statement of W.
+
+    W1 = -m2 l1 a2 (2 w1 + w2 + w3)(w2 + w3) s23 - m3 l1 a3 (2 w1 w3 + w3^2) s3
+         + g [(m0 l1 + m1 a1 + m2 l1 + m3 l1) sin th1 + m2 a2 sin phi2 + m3 a3 sin phi3] + mu1 w1
+    W2 = m2 l1 a2 w1^2 s23 + m2 g a2 sin phi2 + mu2 w2
+    W3 = m2 l1 a2 w1^2 s23 + m3 l1 a3 w1^2 s3 + m2 g a2 sin phi2 + m3 g a3 sin phi3 + mu3 w3
+    with phi2 = th1 + th2 + th3, phi3 = th1 + th3.
+    """
+    p = params
+    s23 = sin(t2 + t3)
+    s3 = sin(t3)
+    g2 = p.m2 * p.g * p.a2 * sin(t1 + t2 + t3)
+    g3 = p.m3 * p.g * p.a3 * sin(t1 + t3)
+    h2 = p.m2 * p.l1 * p.a2
+    h3 = p.m3 * p.l1 * p.a3
+    W1 = (
+        -h2 * (2.0 * w1 + w2 + w3) * (w2 + w3) * s23
+        - h3 * (2.0 * w1 * w3 + w3**2) * s3
+        + p.g * (p.m0 * p.l1 + p.m1 * p.a1 + p.m2 * p.l1 + p.m3 * p.l1) * sin(t1)
+        + g2
+        + g3
+        + p.mu1 * w1
+    )
+    W2 = h2 * w1**2 * s23 + g2 + p.mu2 * w2
+    W3 = h2 * w1**2 * s23 + h3 * w1**2 * s3 + g2 + g3 + p.mu3 * w3
+    return W1, W2, W3
+
+
+def mass_matrix(q, params: RobotParams = PAPER_ROBOT) -> np.ndarray:
+    """A(theta) of eq. 2-9 (:func:`mass_matrix_entries`), shape (..., 3, 3), symmetric
+    positive definite."""
+    q = as_state("q", q)
+    a11, a12, a13, a22, a33 = mass_matrix_entries(q[..., 1], q[..., 2], params)
     A = np.empty(q.shape[:-1] + (3, 3))
     A[..., 0, 0] = a11
     A[..., 0, 1] = A[..., 1, 0] = a12
@@ -71,36 +108,14 @@ def mass_matrix(q, params: RobotParams = PAPER_ROBOT) -> np.ndarray:
 
 
 def bias_forces(q, qd, params: RobotParams = PAPER_ROBOT) -> np.ndarray:
-    """W(theta, theta') of eq. 2-9, shape (..., 3): Coriolis, centrifugal, gravity, friction.
-
-    W1 = -m2 l1 a2 (2 w1 + w2 + w3)(w2 + w3) s23 - m3 l1 a3 (2 w1 w3 + w3^2) s3
-         + g [(m0 l1 + m1 a1 + m2 l1 + m3 l1) sin th1 + m2 a2 sin phi2 + m3 a3 sin phi3] + mu1 w1
-    W2 = m2 l1 a2 w1^2 s23 + m2 g a2 sin phi2 + mu2 w2
-    W3 = m2 l1 a2 w1^2 s23 + m3 l1 a3 w1^2 s3 + m2 g a2 sin phi2 + m3 g a3 sin phi3 + mu3 w3
-    with w = theta', phi2 = th1 + th2 + th3, phi3 = th1 + th3.
-    """
+    """W(theta, theta') of eq. 2-9 (:func:`bias_force_entries`), shape (..., 3): Coriolis,
+    centrifugal, gravity and friction torques."""
     q = as_state("q", q)
     qd = as_state("qd", qd)
-    p = params
-    t1, t2, t3 = q[..., 0], q[..., 1], q[..., 2]
-    w1, w2, w3 = qd[..., 0], qd[..., 1], qd[..., 2]
-    s23 = np.sin(t2 + t3)
-    s3 = np.sin(t3)
-    g2 = p.m2 * p.g * p.a2 * np.sin(t1 + t2 + t3)
-    g3 = p.m3 * p.g * p.a3 * np.sin(t1 + t3)
-    h2 = p.m2 * p.l1 * p.a2
-    h3 = p.m3 * p.l1 * p.a3
     W = np.empty(np.broadcast_shapes(q.shape, qd.shape))
-    W[..., 0] = (
-        -h2 * (2.0 * w1 + w2 + w3) * (w2 + w3) * s23
-        - h3 * (2.0 * w1 * w3 + w3**2) * s3
-        + p.g * (p.m0 * p.l1 + p.m1 * p.a1 + p.m2 * p.l1 + p.m3 * p.l1) * np.sin(t1)
-        + g2
-        + g3
-        + p.mu1 * w1
+    W[..., 0], W[..., 1], W[..., 2] = bias_force_entries(
+        q[..., 0], q[..., 1], q[..., 2], qd[..., 0], qd[..., 1], qd[..., 2], params
     )
-    W[..., 1] = h2 * w1**2 * s23 + g2 + p.mu2 * w2
-    W[..., 2] = h2 * w1**2 * s23 + h3 * w1**2 * s3 + g2 + g3 + p.mu3 * w3
     return W
 
 

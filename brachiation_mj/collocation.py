@@ -106,44 +106,13 @@ OBJECTIVES: tuple[str, ...] = ("l2", "l1")
 
 
 def _a_entries(t2, t3, p: RobotParams):
-    """(A11, A12, A13, A22, A33) of eq. 2-9; elementwise on CasADi rows."""
-    c23 = ca.cos(t2 + t3)
-    c3 = ca.cos(t3)
-    k2 = p.m2 * p.a2**2 + p.I2
-    k3 = p.m3 * p.a3**2 + p.I3
-    a11 = (
-        p.m0 * p.l1**2
-        + p.m1 * p.a1**2
-        + p.I1
-        + p.m2 * (p.l1**2 + p.a2**2 + 2.0 * p.l1 * p.a2 * c23)
-        + p.I2
-        + p.m3 * (p.l1**2 + p.a3**2 + 2.0 * p.l1 * p.a3 * c3)
-        + p.I3
-    )
-    a12 = k2 + p.m2 * p.l1 * p.a2 * c23
-    a13 = a12 + k3 + p.m3 * p.l1 * p.a3 * c3
-    return a11, a12, a13, k2, k2 + k3
+    """(A11, A12, A13, A22, A33) of eq. 2-9 on CasADi rows (analytic's statement, CasADi's cos)."""
+    return analytic.mass_matrix_entries(t2, t3, p, cos=ca.cos)
 
 
 def _w_entries(t1, t2, t3, w1, w2, w3, p: RobotParams):
-    """(W1, W2, W3) of eq. 2-9; elementwise on CasADi rows."""
-    s23 = ca.sin(t2 + t3)
-    s3 = ca.sin(t3)
-    g2 = p.m2 * p.g * p.a2 * ca.sin(t1 + t2 + t3)
-    g3 = p.m3 * p.g * p.a3 * ca.sin(t1 + t3)
-    h2 = p.m2 * p.l1 * p.a2
-    h3 = p.m3 * p.l1 * p.a3
-    w_1 = (
-        -h2 * (2.0 * w1 + w2 + w3) * (w2 + w3) * s23
-        - h3 * (2.0 * w1 * w3 + w3**2) * s3
-        + p.g * (p.m0 * p.l1 + p.m1 * p.a1 + p.m2 * p.l1 + p.m3 * p.l1) * ca.sin(t1)
-        + g2
-        + g3
-        + p.mu1 * w1
-    )
-    w_2 = h2 * w1**2 * s23 + g2 + p.mu2 * w2
-    w_3 = h2 * w1**2 * s23 + h3 * w1**2 * s3 + g2 + g3 + p.mu3 * w3
-    return w_1, w_2, w_3
+    """(W1, W2, W3) of eq. 2-9 on CasADi rows (analytic's statement, CasADi's sin)."""
+    return analytic.bias_force_entries(t1, t2, t3, w1, w2, w3, p, sin=ca.sin)
 
 
 def mass_matrix_sx(q, params: RobotParams = PAPER_ROBOT) -> ca.SX:
