@@ -44,3 +44,4 @@ def test_controller_is_feedforward_on_plan(traj):
 def test_bad_gains(traj):
     with pytest.raises(ParameterError, match="kp"):
         TrackingController(traj, kp=(-1.0, 1.0))
+
