@@ -51,7 +51,7 @@ import numpy as np
 
 from brachiation_mj import analytic
 from brachiation_mj.errors import ParameterError
-from brachiation_mj.motor import envelope_margin
+from brachiation_mj.motor import check_margin, envelope_margin
 from brachiation_mj.params import (
     DT,
     FINAL_POSTURE,
@@ -62,6 +62,7 @@ from brachiation_mj.params import (
     SWING_TIME,
     MotorParams,
     RobotParams,
+    swing_steps,
 )
 from brachiation_mj.trajectory import Trajectory
 
@@ -655,26 +656,7 @@ def _check_knots(knots) -> int:
 
 def check_swing_time(T, dt: float = DT) -> float:
     """``T`` as a float if it is > 0 and a whole number of ``dt`` steps, else ParameterError."""
-    try:
-        value = float(T)
-    except (TypeError, ValueError) as exc:
-        raise ParameterError(f"T must be a number of seconds or 'auto', got {T!r}") from exc
-    if not math.isfinite(value) or value <= 0.0:
-        raise ParameterError(f"T must be > 0 s, got {T!r}")
-    steps = value / dt
-    if abs(steps - round(steps)) > 1e-9 * max(1.0, steps):
-        raise ParameterError(f"T={T!r} s is not a whole number of DT={dt} s steps")
-    return round(round(steps) * dt, 12)
-
-
-def _check_margin(margin) -> float:
-    try:
-        m = float(margin)
-    except (TypeError, ValueError) as exc:
-        raise ParameterError(f"margin must be a number in [0, 1), got {margin!r}") from exc
-    if not (0.0 <= m < 1.0):
-        raise ParameterError(f"margin must be in [0, 1), got {margin!r}")
-    return m
+    return round(swing_steps(T, dt) * dt, 12)
 
 
 def _guesses(prob: CollocationProblem, T: float, n: int, seed: int) -> list[tuple[str, np.ndarray]]:
@@ -817,7 +799,7 @@ def solve(
     ``progress(message)`` is called between solves (the library itself never prints).
     """
     start = time.perf_counter()
-    margin = _check_margin(margin)
+    margin = check_margin(margin)
     knots = _check_knots(knots)
     if objective not in OBJECTIVES:
         raise ParameterError(f"objective must be one of {OBJECTIVES}, got {objective!r}")
@@ -870,7 +852,7 @@ def violation_by_continuation(
     A complement to :func:`least_violation`'s cold starts.
     """
     T_target = check_swing_time(T_target)
-    margin = _check_margin(margin)
+    margin = check_margin(margin)
     note = progress or (lambda msg: None)
     prob = problem(start.trajectory.robot, start.trajectory.motor, start.knots, "l2", True)
     n = max(1, int(math.ceil(abs(T_target - start.T) / step)))

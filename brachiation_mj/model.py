@@ -15,7 +15,6 @@ The actuators are ordered as the paper's torques: ctrl = (U2, U3).
 
 from __future__ import annotations
 
-import math
 from importlib import resources
 from pathlib import Path
 from typing import Literal
@@ -35,6 +34,8 @@ JOINTS: tuple[str, str, str] = ("hook_pivot", "shoulder2", "shoulder1")
 ACTUATORS: tuple[str, str] = ("shoulder2_motor", "shoulder1_motor")
 #: Bars, rear to front.
 BARS: tuple[str, str, str] = ("bar_rear", "bar_pivot", "bar_target")
+#: The robot's collision geoms (they collide with the bars only); hook2 is link 2's finger.
+COLLISION_GEOMS: tuple[str, ...] = ("hook1", "arm1_collision", "torso_collision", "arm2_collision", "hook2")
 #: Index into a MuJoCo (qpos, qvel, qacc) vector for each paper coordinate.
 PAPER_FROM_MJ: tuple[int, int, int] = (0, 2, 1)
 #: The same permutation the other way (it is its own inverse).
@@ -228,8 +229,3 @@ def keyframe_posture(model: mujoco.MjModel, name: str) -> np.ndarray:
     """Paper-order angles of keyframe ``name`` (``initial`` or ``final``)."""
     key = model.key(name)
     return to_paper(np.array(key.qpos))
-
-
-def degrees(x) -> np.ndarray:
-    """Radians to degrees, for people reading numbers."""
-    return np.asarray(x) * (180.0 / math.pi)

@@ -19,11 +19,15 @@ from brachiation_mj.errors import ParameterError
 from brachiation_mj.params import PAPER_MOTOR, MotorParams
 
 
-def _check_margin(margin: float) -> float:
-    margin = float(margin)
-    if not (0.0 <= margin < 1.0):
+def check_margin(margin) -> float:
+    """The envelope safety margin as a float in [0, 1), else ParameterError naming it."""
+    try:
+        value = float(margin)
+    except (TypeError, ValueError) as exc:
+        raise ParameterError(f"margin must be a number in [0, 1), got {margin!r}") from exc
+    if not (0.0 <= value < 1.0):
         raise ParameterError(f"margin must be in [0, 1), got {margin!r}")
-    return margin
+    return value
 
 
 def torque_limits(omega, motor: MotorParams = PAPER_MOTOR, margin: float = 0.0):
@@ -32,7 +36,7 @@ def torque_limits(omega, motor: MotorParams = PAPER_MOTOR, margin: float = 0.0):
     ``margin`` in [0, 1) keeps that fraction of the envelope free (for feedback).
     Both bounds are linear in omega where they are not the stall torque.
     """
-    scale = motor.stall_torque * (1.0 - _check_margin(margin))
+    scale = motor.stall_torque * (1.0 - check_margin(margin))
     x = np.asarray(omega, dtype=float) / motor.no_load_speed
     upper = scale * np.minimum(1.0, 1.0 - x)
     lower = -scale * np.minimum(1.0, 1.0 + x)

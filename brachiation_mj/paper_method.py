@@ -62,6 +62,7 @@ from brachiation_mj.params import (
     MotorParams,
     RobotParams,
     bar_spacing,
+    swing_steps,
 )
 from brachiation_mj.trajectory import Trajectory
 
@@ -75,17 +76,8 @@ DEFAULT_VIA_BOUNDS: tuple[float, float] = (-math.radians(120.0), math.radians(12
 
 
 def steps_for(T: float, dt: float = DT) -> int:
-    """Number of DT steps in T; ParameterError unless T > 0 is a whole number of steps."""
-    try:
-        T = float(T)
-    except (TypeError, ValueError) as exc:
-        raise ParameterError(f"T must be a number of seconds, got {T!r}") from exc
-    if not (math.isfinite(T) and T > 0.0):
-        raise ParameterError(f"T must be a finite number > 0 s, got {T!r}")
-    n = round(T / dt)
-    if n < 1 or abs(n * dt - T) > 1e-9:
-        raise ParameterError(f"T={T!r} s is not a whole number of DT={dt!r} s steps")
-    return int(n)
+    """Number of DT steps in T (:func:`brachiation_mj.params.swing_steps`)."""
+    return swing_steps(T, dt)
 
 
 def _check_K(K) -> int:

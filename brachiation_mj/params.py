@@ -217,6 +217,21 @@ PAPER_ROBOT = RobotParams()
 PAPER_MOTOR = MotorParams()
 
 
+def swing_steps(T, dt: float = DT) -> int:
+    """Number of ``dt`` steps in the swing time ``T`` (s); ParameterError naming the value
+    unless T is a finite number > 0 and a whole number of steps."""
+    try:
+        value = float(T)
+    except (TypeError, ValueError) as exc:
+        raise ParameterError(f"T must be a number of seconds, got {T!r}") from exc
+    if not (math.isfinite(value) and value > 0.0):
+        raise ParameterError(f"T must be a finite number > 0 s, got {T!r}")
+    n = round(value / dt)
+    if n < 1 or abs(n * dt - value) > 1e-9 * max(1.0, n * dt):
+        raise ParameterError(f"T={T!r} s is not a whole number of DT={dt!r} s steps")
+    return int(n)
+
+
 def bar_spacing(robot: RobotParams = PAPER_ROBOT) -> float:
     """Bar spacing X = 2 l1 sin 25 deg (m): 0.24934 for Table 2."""
     return 2.0 * robot.l1 * math.sin(HOLD_ANGLE)
@@ -272,4 +287,5 @@ __all__ = [
     "RobotParams",
     "bar_spacing",
     "mirror_state",
+    "swing_steps",
 ]

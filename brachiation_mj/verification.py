@@ -21,13 +21,13 @@ import mujoco
 import numpy as np
 
 from brachiation_mj.control import DEFAULT_KD, DEFAULT_KP, TrackingController
-from brachiation_mj.model import ACTUATORS, load_model, set_state, to_paper
+from brachiation_mj.model import ACTUATORS, BARS, COLLISION_GEOMS, load_model, set_state, to_paper
 from brachiation_mj.motor import dcmotor_torque
 from brachiation_mj.params import HAND_RELEASE_DISTANCE
 from brachiation_mj.trajectory import Trajectory
 
-_ROBOT_GEOMS = ("arm1_collision", "torso_collision", "arm2_collision", "hook1", "hook2")
-_BARS = ("bar_rear", "bar_pivot", "bar_target")
+_ROBOT_GEOMS = COLLISION_GEOMS
+_BARS = BARS
 
 
 @dataclass(frozen=True)

@@ -131,6 +131,7 @@ def test_collision_filtering(mj):
              if mj.geom(g).name not in M.BARS]
     names = {mj.geom(g).name for g in robot}
     assert names == {"hook1", "hook2", "arm1_collision", "torso_collision", "arm2_collision"}
+    assert names == set(M.COLLISION_GEOMS)
 
     def collide(g1, g2):
         return bool((mj.geom_contype[g1] & mj.geom_conaffinity[g2]) or (mj.geom_contype[g2] & mj.geom_conaffinity[g1]))

@@ -42,6 +42,7 @@ def _progress(quiet: bool):
 def run(args: argparse.Namespace) -> int:
     from brachiation_mj import collocation, paper_method
     from brachiation_mj.atomic import atomic_directory
+    from brachiation_mj.motor import check_margin
 
     T_arg = str(args.T).strip().lower()
     if T_arg != "auto":
@@ -50,7 +51,7 @@ def run(args: argparse.Namespace) -> int:
         raise ParameterError("--T auto is for --method collocation only")
     else:
         T = "auto"
-    margin = collocation._check_margin(args.margin)
+    margin = check_margin(args.margin)
     if args.method == "collocation":
         res = collocation.solve(T, margin=margin, knots=args.knots, seed=args.seed,
                                 progress=_progress(args.json))

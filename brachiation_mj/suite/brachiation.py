@@ -65,7 +65,7 @@ TOUCH_TOLERANCE: float = 0.0005
 RELEASE_DISTANCE: float = HAND_RELEASE_DISTANCE
 
 #: Robot collision geoms; hook2 is the reaching hand's finger.
-ROBOT_GEOMS: tuple[str, ...] = ("hook1", "arm1_collision", "torso_collision", "arm2_collision", "hook2")
+ROBOT_GEOMS: tuple[str, ...] = bm_model.COLLISION_GEOMS
 GRASP_EQUALITY = "grasp"
 #: Time constant (s) of the grasp equality's constraint (critically damped): 2.5 DT, the
 #: stiffest MuJoCo's RK4 at DT integrates stably; the hook then stays within a millimetre
