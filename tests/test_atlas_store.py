@@ -56,10 +56,11 @@ def test_grid_validation_names_the_value():
         _grid(hand=(3,))
 
 
-def test_units_cover_the_grid_once_and_split_only_when_lines_are_few():
+def test_units_are_whole_lines_covering_the_grid_once():
     g = _grid()
-    units = plan_units(g, workers=2)  # 4 lines < 4 * 2 workers: each line split in 2
-    assert len(units) == 8 and all(u.points in (1, 2) for u in units)
+    units = plan_units(g, workers=2)  # 4 lines: one unit each, whatever the workers
+    assert len(units) == 4 and all(u.points == len(g.T) for u in units)
+    assert plan_units(g, workers=8) == units
     covered = sorted((u.index, t) for u in units for t in u.t_indices)
     assert len(covered) == g.size == len(set(covered))
     long = plan_units(_grid(spacing=tuple(0.2 + 0.005 * k for k in range(21))), workers=2)

@@ -101,10 +101,21 @@ def test_clearance(result):
     assert gap.min() > -1e-4  # m: no capsule cuts into a bar (the arm's end is 2 mm off at the holds)
 
 
-@pytest.mark.parametrize("T", [0.0, -0.1, 0.7001, float("nan")])
+@pytest.mark.parametrize("T", [0.0, -0.1, float("inf"), float("nan"), "soon"])
 def test_bad_T(T):
     with pytest.raises(ParameterError, match="T"):
         collocation.solve(T)
+
+
+def test_T_off_the_DT_grid_is_solved_on_a_uniform_finer_grid():
+    """0.6455 s is not a whole number of 2 ms steps: solved all the same, the saved swing is
+    sampled at 0.6455 / 323 s (< DT) and obeys eq. 2-9's passive row like any other."""
+    res = collocation.solve(0.6455)
+    tr = res.trajectory
+    assert res.T == 0.6455 and tr.t[-1] == 0.6455 and tr.t.size == 324
+    assert np.allclose(np.diff(tr.t), 0.6455 / 323, rtol=0, atol=1e-15)
+    assert res.feasible and res.passive_residual_max_nm < 5e-4
+    assert res.effort_n2m2s == pytest.approx(0.01243, rel=0.05)  # beside the least effort at 0.646 s
 
 
 @pytest.mark.parametrize("margin", [-0.1, 1.0, 1.5])

@@ -9,8 +9,12 @@ from brachiation_mj.cli.main import main
 
 def test_find_bad_T_writes_nothing(tmp_path, capsys):
     out = tmp_path / "out"
-    assert main(["find", "--T", "0.7001", "--out", str(out), "--json"]) == 2
+    # the paper's method simulates whole DT steps (collocation takes any T > 0)
+    assert main(["find", "--method", "paper", "--T", "0.7001", "--out", str(out), "--json"]) == 2
     assert "0.7001" in capsys.readouterr().err
+    assert not out.exists()
+    assert main(["find", "--T", "-0.7", "--out", str(out), "--json"]) == 2
+    assert "-0.7" in capsys.readouterr().err
     assert not out.exists()
 
 

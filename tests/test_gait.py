@@ -147,8 +147,9 @@ def test_hand1_swing_tracked_on_the_free_model_lands_on_the_next_bar(gait_plans)
         vq, _ = tracker.view_state(to_paper(d.qpos[hinges]), to_paper(d.qvel[hinges]))
         err[rec.hand] = np.maximum(err[rec.hand], np.abs(vq - tracker.controller.planned(d.time - rec.start_time_s)[0]))
 
-    trackers = {1: gait.SwingTracker(plan1), 2: gait.SwingTracker(plan2)}
-    res = gait.run_gait(4, seed=0, angle_noise=0.0, velocity_noise=0.0, frame_callback=watch)
+    # the PD's errors (the default tvlqr trades angle error for the hand's position)
+    trackers = {1: gait.SwingTracker(plan1, "pd"), 2: gait.SwingTracker(plan2, "pd")}
+    res = gait.run_gait(4, seed=0, angle_noise=0.0, velocity_noise=0.0, frame_callback=watch, controller="pd")
     assert res.reached_end, res.outcome.message
     s1 = res.outcome.swings[1]
     assert (s1.hand, s1.from_bar, s1.to_bar, s1.status) == (1, 1, 3, "grasped")

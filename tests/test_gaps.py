@@ -122,8 +122,8 @@ def test_sequence_agrees_with_solve_alone():
         d = p.to_dict()
         assert set(d) >= {"feasible", "effort_n2m2s", "envelope_margin_min_nm", "least_violation_nm", "status",
                           "iterations", "solve_time_s"} and d["least_violation_nm"] is None
-    with pytest.raises(ParameterError, match="0.6461"):
-        collocation.solve_sequence([0.644, 0.6461])
+    with pytest.raises(ParameterError, match="-0.1"):
+        collocation.solve_sequence([0.644, -0.1])
 
 
 @pytest.mark.xfail(strict=True, reason="known gap: at 0.650 s the warm and the cold solve stop 2e-6 apart "
@@ -177,3 +177,29 @@ def test_swing_gap_is_hashable_and_describes_itself():
     g = swing_gap(2, (0.23, 0.26), 0.01)
     assert g == SwingGap(2, 0.23, 0.26, 0.01, 0.01) and hash(g) == hash(SwingGap(2, 0.23, 0.26, 0.01, 0.01))
     assert g.to_dict()["spacing_rear_m"] == 0.23
+
+
+def test_line_continues_from_the_least_effort_swing_both_ways():
+    """The sweep's unit: the anchor (least effort, T free, 0.6462 s) lies between 0.644 and
+    0.648 s; both are solved warm from it and agree with solve(T) alone (1e-6 relative)."""
+    pts = collocation.solve_line([0.648, 0.644])
+    assert [p.T for p in pts] == [0.644, 0.648] and all(p.warm and p.feasible for p in pts)
+    for p in pts:
+        alone = collocation.solve(p.T)
+        assert alone.feasible and abs(p.effort_n2m2s - alone.effort_n2m2s) <= 1e-6 * alone.effort_n2m2s
+    # the least effort is at the anchor: both neighbours cost more than the saved 0.646 s swing
+    assert min(p.effort_n2m2s for p in pts) > 0.01243
+
+
+def test_swing_near_the_regular_one_is_the_auto_solution_of_its_gap(least_effort):
+    """An irregular gap (rear bar 0.272 m behind and 1 mm up, front 0.272 m ahead and 9 mm
+    down) planned from the regular swing in two solves lands where solve(T="auto") lands."""
+    gap = dict(hand=2, spacing=(0.272, 0.272), height=(0.001, -0.009))
+    near = collocation.solve_near(least_effort.trajectory, **gap)
+    auto = collocation.solve("auto", **gap)
+    assert near is not None and near.feasible and auto.feasible
+    assert near.T == auto.T
+    assert abs(near.effort_n2m2s - auto.effort_n2m2s) <= 1e-5 * auto.effort_n2m2s
+    assert abs(near.least_effort_T_s - auto.least_effort_T_s) < 1e-4
+    with pytest.raises(ParameterError, match="robot"):
+        collocation.solve_near(least_effort.trajectory, hand=1, spacing=(0.272, 0.272))

@@ -188,5 +188,58 @@ def plan(
     return Plan(res.trajectory, figures, False, time.perf_counter() - t0, key, stored_path)
 
 
+def plan_near(
+    start: Trajectory,
+    start_key: str,
+    *,
+    robot: RobotParams = PAPER_ROBOT,
+    motor: MotorParams = PAPER_MOTOR,
+    hand: int = 2,
+    spacing=None,
+    height=0.0,
+    cache: bool = True,
+    **options: Any,
+) -> Plan:
+    """The least-effort swing of ``hand`` across a gap, from ``start`` (the trajectory of a plan
+    of the same hand across a neighbouring gap, e.g. the regular one; ``start_key`` its key,
+    :func:`key_for`) by
+    :func:`~brachiation_mj.planning.collocation.solve_near` (two solves, no window search),
+    falling back to ``solve(T="auto")`` where that does not reach a motor-feasible swing; behind
+    the disk cache like :func:`plan` (the key adds ``start_key``; ``options`` as there, less
+    ``seed``/``guesses``, which only the fallback uses). ``figures["method"]`` says which ran."""
+    from brachiation_mj.planning import collocation
+
+    t0 = time.perf_counter()
+    keyed = keyed_options(options)
+    description = describe("auto", robot=robot, motor=motor, hand=hand, spacing=spacing, height=height,
+                           options=keyed)
+    description["start"] = str(start_key)
+    key = plan_key(description)
+    path = cache_root() / key
+    if cache:
+        hit = _load(path, description)
+        if hit is not None:
+            return Plan(hit[0], hit[1], True, time.perf_counter() - t0, key, path)
+    kwargs = {k: v for k, v in options.items() if k not in ("seed", "guesses")}
+    if "T_range" in kwargs:
+        kwargs["T_range"] = tuple(kwargs["T_range"])
+    res = collocation.solve_near(start, robot=robot, motor=motor, hand=hand, spacing=spacing,
+                                 height=height, **kwargs)
+    method = "near"
+    if res is None:
+        res = collocation.solve("auto", robot=robot, motor=motor, hand=hand, spacing=spacing, height=height,
+                                **{k: (tuple(v) if k == "T_range" else v) for k, v in options.items()})
+        method = "auto"
+    figures = {**res.to_dict(), "method": method, "wall_time_s": time.perf_counter() - t0}
+    stored_path = None
+    if cache:
+        with atomic_directory(path) as tmp:
+            res.trajectory.save(tmp / "trajectory.npz")
+            (tmp / "result.json").write_text(json.dumps({"description": description, "figures": figures},
+                                                        default=float, indent=1))
+        stored_path = path
+    return Plan(res.trajectory, figures, False, time.perf_counter() - t0, key, stored_path)
+
+
 __all__ = ["FORMAT_VERSION", "PLANNER_MODULES", "Plan", "cache_root", "code_version", "describe", "key_for",
-           "keyed_options", "plan", "plan_key"]
+           "keyed_options", "plan", "plan_key", "plan_near"]

@@ -40,6 +40,7 @@ import mujoco
 import numpy as np
 
 from brachiation_mj._checks import Progress, check_choice, check_nonnegative, check_positive, check_seed, report
+from brachiation_mj.control.choice import DEFAULT_CONTROLLER
 from brachiation_mj.control.tracking import TrackingController, default_gains
 from brachiation_mj.errors import BrachiationError, ParameterError
 from brachiation_mj.mjcf import free
@@ -109,9 +110,11 @@ def plan_swing(hand: int, spacing: float | None = None, height: float = 0.0, *,
     the holding hand's view; spacings default to the regular X = 2 l1 sin 25 deg (m).
 
     The one call into the planner: the least-effort swing (``T="auto"``) of
-    :func:`brachiation_mj.planning.plan_cache.plan` for ``hand`` and the gap (spacings and
-    heights (rear, front) about the holding bar), behind the on-disk plan cache: a repeated
-    traversal plans nothing. An infeasible swing raises :class:`NoFeasibleSwing` naming the gap
+    :func:`brachiation_mj.planning.plan_cache.plan` for ``hand`` at the regular gap; any other
+    gap (spacings and heights (rear, front) about the holding bar) is planned from that swing
+    by :func:`~brachiation_mj.planning.plan_cache.plan_near` (two solves; ``solve("auto")``
+    only where they fail). Both behind the on-disk plan cache: a repeated traversal plans
+    nothing. An infeasible swing raises :class:`NoFeasibleSwing` naming the gap
     and why. Cached per process too.
     """
     from brachiation_mj.planning import plan_cache
@@ -130,11 +133,20 @@ def plan_swing(hand: int, spacing: float | None = None, height: float = 0.0, *,
     if key in _PLANS:
         return _cached(_PLANS[key])
     view = view_robot(hand, robot)
+    regular = (abs(spacing - x0) <= _REGULAR_TOL and abs(spacing_rear - x0) <= _REGULAR_TOL
+               and height == 0.0 and height_rear == 0.0)
+    if not regular:  # the regular gap's swing first: the start of this one
+        base = plan_swing(hand, robot=robot, motor=motor)
+        base_key = plan_cache.key_for("auto", robot=robot, motor=motor, hand=hand, spacing=(x0, x0),
+                                      height=(0.0, 0.0))
     start, cpu_start = time.perf_counter(), time.process_time()
     try:
-        res = plan_cache.plan("auto", robot=robot, motor=motor, hand=hand,
-                              spacing=(float(spacing_rear), float(spacing)),
-                              height=(float(height_rear), float(height)))
+        if regular:
+            res = plan_cache.plan("auto", robot=robot, motor=motor, hand=hand, spacing=(x0, x0), height=(0.0, 0.0))
+        else:  # from the regular gap's swing (two solves), solve("auto") only where that fails
+            res = plan_cache.plan_near(base.trajectory, base_key, robot=robot, motor=motor, hand=hand,
+                                       spacing=(float(spacing_rear), float(spacing)),
+                                       height=(float(height_rear), float(height)))
     except ParameterError as exc:  # no hanging posture reaches this gap
         raise NoFeasibleSwing(
             f"no swing of hand {hand} across the gap of {spacing:.5f} m, {height:+.4f} m "
@@ -200,7 +212,7 @@ def make_controller(kind: str, trajectory: Trajectory, motor: MotorParams, robot
 class SwingTracker:
     """Voltages (V, ctrl order U2's, U3's) that track ``plan`` for either hand (module docstring)."""
 
-    def __init__(self, plan: SwingPlan, controller: str = "pd", motor: MotorParams = PAPER_MOTOR):
+    def __init__(self, plan: SwingPlan, controller: str = DEFAULT_CONTROLLER, motor: MotorParams = PAPER_MOTOR):
         self.plan = plan
         self.motor = motor
         self.mirrored = plan.hand == 1
@@ -401,7 +413,7 @@ def run_gait(
     ladder: Ladder | None = None,
     irregular: bool = False,
     seed: int = 0,
-    controller: str = "pd",
+    controller: str = DEFAULT_CONTROLLER,
     dwell_s: float = tv.DWELL_TIME,
     swing_time_limit_s: float = tv.SWING_TIME_LIMIT,
     angle_noise: float = ANGLE_NOISE,

@@ -67,7 +67,7 @@ def solve_unit(unit: WorkUnit) -> list[dict[str, Any]]:
     motor = PAPER_MOTOR.replace(gear_ratio=unit.gear)
     t0 = time.perf_counter()
     try:
-        results = collocation.solve_sequence(
+        results = collocation.solve_line(
             list(unit.T), robot=robot, motor=motor, hand=unit.hand,
             spacing=(unit.spacing, unit.spacing), height=(-unit.height, unit.height),
             dock_time_s=opts["dock_time_s"], margin=opts["margin"])

@@ -8,11 +8,12 @@ the points stored, so a second run computes only what is missing and an interrup
 no finished point. A store remembers its grid: opening it with another grid says how they
 differ and refuses unless told to overwrite.
 
-Work units (:func:`plan_units`) are runs of neighbouring T values on one line of the other
-axes, solved by warm-started continuation in T. A line is split only when there are too few
-lines to keep every worker busy: into ``ceil(4 workers / lines)`` pieces, so that at least four
-units per worker balance the load while each unit stays as long as possible (every unit pays
-one cold start; the rest are warm).
+Work units (:func:`plan_units`) are whole lines of the grid: all T values at one point of the
+other axes (hand, spacing, height, gear, payload), solved by
+:func:`brachiation_mj.planning.collocation.solve_line`: from the line's least-effort swing
+outward in T, each point warm-started from its neighbour. A line is never split: its points
+share that one anchor, so a point's value does not depend on how the grid was cut into units
+or how many workers there are (with fewer lines than workers, some workers idle).
 """
 
 from __future__ import annotations
@@ -57,14 +58,17 @@ STATUS_CODES: tuple[str, ...] = (
     "Solve_Succeeded", "Solved_To_Acceptable_Level", "Infeasible_Problem_Detected",
     "Maximum_Iterations_Exceeded", "Restoration_Failed", "Error_In_Step_Computation",
     "Search_Direction_Becomes_Too_Small", "Not_Enough_Degrees_Of_Freedom", "Invalid_Number_Detected",
-    "Maximum_CpuTime_Exceeded", "unreachable_posture", "other",
+    "Maximum_CpuTime_Exceeded", "unreachable_posture", "warm_failed", "other",
 )
 
 FORMAT_VERSION = 1
 
 
 def status_code(status: str) -> int:
-    """The stored code of an IPOPT (or our own) status string; unknown ones are ``other``."""
+    """The stored code of an IPOPT (or our own) status string; unknown ones are ``other``
+    (``warm_failed: <IPOPT status>`` of :func:`~brachiation_mj.planning.collocation.solve_line` is ``warm_failed``)."""
+    if status.startswith("warm_failed"):
+        status = "warm_failed"
     try:
         return STATUS_CODES.index(status)
     except ValueError:
@@ -216,7 +220,8 @@ class WorkUnit:
 
 
 def plan_units(grid: Grid, workers: int, done: np.ndarray | None = None) -> list[WorkUnit]:
-    """The grid's work units (see the module docstring), leaving out units whose points are all done.
+    """The grid's work units, one per line (see the module docstring), leaving out units whose
+    points are all done. ``workers`` is checked (>= 1) but does not cut lines.
 
     ``done`` is the store's ``done`` array (grid shape); a unit with any point missing is
     recomputed whole, since its points share one continuation.
@@ -225,8 +230,7 @@ def plan_units(grid: Grid, workers: int, done: np.ndarray | None = None) -> list
     nT = len(grid.T)
     lines = list(itertools.product(*(range(n) for n in (len(grid.hand), len(grid.spacing), len(grid.height),
                                                          len(grid.gear), len(grid.payload)))))
-    pieces = max(1, min(nT, math.ceil(4 * workers / len(lines))))
-    length = math.ceil(nT / pieces)
+    length = nT  # a whole line per unit (module docstring)
     units = []
     opts = tuple(sorted(grid.options.items()))
     for ih, ix, iz, ig, ip in lines:

@@ -61,6 +61,44 @@ def _cold_plan(T: float, hand: int, plans_dir: str) -> dict:
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
+_NEAR = """
+import json, time
+from brachiation_mj.planning import collocation, plan_cache
+from brachiation_mj.robot.params import bar_spacing
+x0 = bar_spacing()
+near_s, method, feasible, again = [], [], True, True
+for hand in (1, 2):
+    base = plan_cache.plan("auto", hand=hand, spacing=(x0, x0), height=(0.0, 0.0))
+    if FILL:
+        continue
+    gap = dict(hand=hand, spacing=(0.97 * x0, 1.08 * x0), height=(0.012, -0.007))
+    t0 = time.perf_counter()
+    p = plan_cache.plan_near(base.trajectory, base.key, **gap)
+    near_s.append(time.perf_counter() - t0)
+    method.append(p.figures["method"])
+    feasible = feasible and p.feasible
+    again = again and plan_cache.plan_near(base.trajectory, base.key, **gap).cached
+if FILL:
+    raise SystemExit(0)
+t0 = time.perf_counter()
+collocation.solve("auto", **gap)
+print(json.dumps({"near_s": near_s, "method": "/".join(method), "feasible": feasible, "again_cached": again,
+                  "auto_s": time.perf_counter() - t0}))
+"""
+
+
+def _cold_near(plans_dir: str, fill: bool = False) -> dict | None:
+    """A new process: the regular swing of each hand from the plan cache ``plans_dir``, then an
+    irregular gap of each planned cold from it (``plan_near``), and read back; the same gap
+    by ``solve(T="auto")`` as the baseline."""
+    redirect = f"plan_cache.cache_root = lambda: __import__('pathlib').Path({plans_dir!r})"
+    code = f"FILL = {fill!r}\n" + _NEAR.replace("from brachiation_mj.planning import collocation, plan_cache",
+                                                 "from brachiation_mj.planning import collocation, plan_cache\n" + redirect)
+    out = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True,
+                         env=dict(os.environ))
+    return None if fill else json.loads(out.stdout.strip().splitlines()[-1])
+
+
 def sequence_rows(quick: bool) -> list[dict]:
     """solve_sequence vs the same points solved alone, and the cold plan of one swing."""
     import tempfile
@@ -82,6 +120,8 @@ def sequence_rows(quick: bool) -> list[dict]:
                                              <= 1e-6 * a.effort_n2m2s) for p, a in zip(pts, alone))
     with tempfile.TemporaryDirectory() as tmp:
         plan = _cold_plan(0.646, 2, tmp)
+        _cold_near(tmp, fill=True)  # the regular swings into this plan cache (solve("auto"), seconds)
+        near = _cold_near(tmp)
     return [
         {"name": f"solve_sequence, {len(Ts)} T from {Ts[0]} s down by 5 ms, mean wall per point "
                  f"(CPU {seq_cpu:.3f} s; {sum(p.feasible for p in pts)} feasible)", "value": seq, "unit": "s",
@@ -91,6 +131,12 @@ def sequence_rows(quick: bool) -> list[dict]:
          "value": plan["plan_s"], "unit": "s", "baseline_name": "the same plan read from the plan cache",
          "baseline_value": plan["again_s"], "ratio": plan["plan_s"] / max(plan["again_s"], 1e-9),
          "goal": "<= 0.5 s; cached ~0", "met": plan["plan_s"] <= 0.5 and plan["again_cached"] and plan["feasible"]},
+        {"name": f"cold plan of an irregular gap from the regular swing (plan_near, new process; hand 1 "
+                 f"{near['near_s'][0]:.3f} s, hand 2 {near['near_s'][1]:.3f} s; {near['method']})",
+         "value": max(near["near_s"]), "unit": "s", "baseline_name": "the same gap by solve(T='auto')",
+         "baseline_value": near["auto_s"], "ratio": near["auto_s"] / max(near["near_s"]),
+         "goal": "<= 0.5 s; cached ~0",
+         "met": max(near["near_s"]) <= 0.5 and near["again_cached"] and near["feasible"]},
     ]
 
 
@@ -118,10 +164,10 @@ def run(quick: bool) -> list[dict]:
     # cold processes: with the compiled solver cache, and building the problem afresh
     from brachiation_mj.planning.collocation.problem import CollocationProblem
 
+    compiled_now = CollocationProblem(cache="load").cache_path is None  # no entry on disk yet
     t0 = time.perf_counter()
-    cached = CollocationProblem(cache="build")  # compiles and stores the entry on a miss
+    CollocationProblem(cache="build")  # compiles and stores the entry on a miss
     compile_s = time.perf_counter() - t0
-    compiled_now = cached.build_time_s > 5.0
     repeats = 1 if quick else 3
     warm = min((_cold(T, "load") for _ in range(repeats)), key=lambda d: d["solve_wall_s"])
     fresh = min((_cold(T, "off") for _ in range(repeats)), key=lambda d: d["solve_wall_s"])

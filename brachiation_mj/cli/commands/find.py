@@ -22,9 +22,10 @@ def add_parser(subparsers) -> None:
     p.add_argument("--margin", type=float, default=0.0,
                    help="fraction of the motor envelope kept free for feedback, in [0, 1)")
     p.add_argument("--knots", type=int, default=71, help="collocation knot points (default 71)")
-    p.add_argument("--solver-cache", choices=("load", "build", "off"), default="load",
-                   help="collocation: load the compiled solver kept under $XDG_CACHE_HOME/brachiation_mj "
-                        "(default), 'build' it on a miss (compiles C once, minutes), or 'off'")
+    p.add_argument("--solver-cache", choices=("auto", "load", "build", "off"), default="auto",
+                   help="collocation: the compiled solver kept under $XDG_CACHE_HOME/brachiation_mj: "
+                        "'auto' (default) loads it, or compiles it on a miss where a C compiler is found "
+                        "(once, seconds); 'load' only loads; 'build' always compiles on a miss; 'off'")
     p.add_argument("--hand", default="2",
                    help="the hand that swings: 2 (the paper's swing, link 1 holds; default) or 1 "
                         "(link 2 holds: the mirrored robot; collocation only)")
@@ -74,8 +75,9 @@ def run(args: argparse.Namespace) -> int:
 
     T_arg = str(args.T).strip().lower()
     if T_arg != "auto":
-        swing_steps(args.T)  # ParameterError naming the value unless whole DT steps
-        T = float(args.T)
+        if args.method == "paper":
+            swing_steps(args.T)  # ParameterError naming the value unless whole DT steps
+        T = collocation.check_swing_time(args.T)
     elif args.method == "paper":
         raise ParameterError("--T auto is for --method collocation only")
     else:

@@ -21,8 +21,8 @@ def add_parser(subparsers) -> None:
     p.add_argument("--seed", type=int, default=0, help="seed of the start noise (and ladder); default 0")
     p.add_argument("--episodes", type=int, default=1,
                    help="episodes at seeds SEED .. SEED+K-1 (default 1); adds success_rate and failures")
-    p.add_argument("--controller", choices=("pd", "tvlqr"), default="pd",
-                   help="tracking controller (default pd: feed-forward + PD)")
+    p.add_argument("--controller", choices=("pd", "tvlqr"), default="tvlqr",
+                   help="tracking controller (default tvlqr: the TVLQR of the robustness study; pd: feed-forward + PD)")
     p.add_argument("--dwell", type=float, default=0.1, help="both hands hold this long after a catch (s, default 0.1)")
     p.add_argument("--video", default=None, metavar="FILE",
                    help="render the (first) traversal to FILE (.mp4 or .gif): the stick style following "

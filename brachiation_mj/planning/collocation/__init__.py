@@ -76,11 +76,13 @@ from brachiation_mj.planning.collocation.search import (
     WINDOW_TOL,
     CollocationResult,
     ScanPoint,
+    check_swing_time,
     least_violation,
     solve,
+    solve_near,
     violation_by_continuation,
 )
-from brachiation_mj.planning.collocation.sequence import SequencePoint, solve_sequence
+from brachiation_mj.planning.collocation.sequence import SequencePoint, solve_line, solve_sequence
 from brachiation_mj.planning.collocation.symbolic import bias_forces_sx, mass_matrix_sx
 
 __all__ = [
@@ -107,6 +109,7 @@ __all__ = [
     "bar_positions",
     "bias_forces_sx",
     "check_dock_time",
+    "check_swing_time",
     "clearance",
     "clearance_geometry",
     "least_violation",
@@ -114,6 +117,8 @@ __all__ = [
     "problem",
     "resample",
     "solve",
+    "solve_line",
+    "solve_near",
     "solve_sequence",
     "violation_by_continuation",
 ]

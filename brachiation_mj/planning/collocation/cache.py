@@ -38,7 +38,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from brachiation_mj.planning.collocation.problem import CollocationProblem
 
 #: Bumped whenever the layout of an entry changes.
-FORMAT_VERSION: int = 1
+FORMAT_VERSION: int = 2
 #: C compiler command (``$CC`` overrides) and flags. No -ffast-math: the compiled functions
 #: evaluate the same IEEE operations as CasADi's virtual machine.
 COMPILER_FLAGS: tuple[str, ...] = ("-O1", "-ffp-contract=off", "-fPIC", "-shared")
@@ -63,14 +63,22 @@ def _sources() -> list[Path]:
     return [Path(importlib.import_module(f"brachiation_mj.{n}").__file__) for n in names]
 
 
+def compiler_available() -> bool:
+    """Whether the C compiler (``$CC``, else ``cc``) is on the PATH."""
+    return shutil.which(_compiler()) is not None
+
+
 def problem_key(robot: RobotParams, motor: MotorParams, knots: int, objective: str,
                 with_clearance: bool, ipopt_options: dict[str, Any], gap=None,
-                dock_time_s: float = 0.06) -> str:
-    """The SHA-256 (hex) naming the entry of this problem (see the module docstring)."""
-    from brachiation_mj.planning.collocation.clearance import bar_xz, clearance_geometry, resolve_gap
+                dock_time_s: float = 0.06, pairs=None) -> str:
+    """The SHA-256 (hex) naming the entry of this problem (see the module docstring). The
+    bars' positions are parameters of the built problem, not part of the key: the gap enters
+    through its hand and its clearance pairs (``pairs``, default :func:`.clearance.pair_set`)."""
+    from brachiation_mj.planning.collocation.clearance import clearance_geometry, pair_set, resolve_gap
 
     gap = resolve_gap(robot, gap)
-    bar_x, bar_r, caps = clearance_geometry(robot, gap)
+    _, bar_r, caps = clearance_geometry(robot, gap)
+    pairs = pair_set(robot, gap) if pairs is None else pairs
     desc = {
         "format": FORMAT_VERSION,
         "casadi": ca.__version__,
@@ -81,10 +89,10 @@ def problem_key(robot: RobotParams, motor: MotorParams, knots: int, objective: s
         "objective": objective,
         "with_clearance": bool(with_clearance),
         "ipopt": {k: ipopt_options[k] for k in sorted(ipopt_options)},
-        "bars": [bar_x, bar_r],
-        "capsules": [[c.geom, c.link, c.s0, c.s1, c.radius, list(c.bars), c.offset] for c in caps],
-        "gap": gap.to_dict(),
-        "bars_xz": bar_xz(robot, gap),
+        "bar_radius": bar_r,
+        "hand": gap.hand,
+        "capsules": [[c.geom, c.link, c.s0, c.s1, c.radius, c.offset] for c in caps],
+        "pairs": [[c.geom, bar] for c, bar in pairs],
         "dock_time_s": float(dock_time_s),
     }
     h = hashlib.sha256(json.dumps(desc, sort_keys=True, default=repr).encode())
@@ -152,4 +160,4 @@ def load(key: str, opts: dict[str, Any], warm_opts: dict[str, Any]) -> dict[str,
     return out
 
 
-__all__ = ["COMPILER_FLAGS", "FORMAT_VERSION", "cache_root", "load", "problem_key", "store"]
+__all__ = ["COMPILER_FLAGS", "FORMAT_VERSION", "cache_root", "compiler_available", "load", "problem_key", "store"]

@@ -110,6 +110,15 @@ def clearance_geometry(robot: RobotParams = PAPER_ROBOT, gap: SwingGap | None = 
     return bar_x, bar_radius, tuple(caps)
 
 
+def pair_set(robot: RobotParams = PAPER_ROBOT, gap: SwingGap | None = None) -> tuple[tuple[Capsule, str], ...]:
+    """The (capsule, bar) pairs kept clear for this gap (:func:`clearance_geometry`'s, in order).
+
+    Which pairs can meet depends on the gap only through the bars' distances from bar_pivot,
+    so every practical ladder gap of a hand has the same set, and shares one built problem."""
+    _, _, caps = clearance_geometry(robot, gap)
+    return tuple((cap, bar) for cap in caps for bar in cap.bars)
+
+
 def capsule_distance2(cap: Capsule, bar_xpos: float, t1, t2, t3, robot: RobotParams = PAPER_ROBOT,
                       lib=ca, bar_zpos: float = 0.0):
     """Squared distance (m^2) from a bar's axis to the capsule's core segment.
@@ -179,5 +188,6 @@ __all__ = [
     "clearance",
     "clearance_geometry",
     "hook_exempt",
+    "pair_set",
     "resolve_gap",
 ]

@@ -41,6 +41,7 @@ from brachiation_mj.planning.collocation.clearance import (
     capsule_distance2,
     clearance_geometry,
     hook_exempt,
+    pair_set,
 )
 from brachiation_mj.planning.collocation import cache as solver_cache
 from brachiation_mj.planning.collocation.symbolic import inverse_dynamics_rows
@@ -70,14 +71,25 @@ DOCK_SPEED: float = 0.1
 #: IPOPT options of the warm-started solves (continuation in T and the window's edges): start
 #: from the previous solution's primal and dual values with a small barrier parameter, so that
 #: each solve follows the branch of solutions it starts on instead of being pushed back into
-#: the interior (a cold restart there may land on another local optimum).
-WARM_START_OPTIONS: dict[str, Any] = {"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-3}
+#: the interior (a cold restart there may land on another local optimum). mu_init 1e-4 took
+#: a third fewer iterations than 1e-3 along the least-slack continuation (20-25 per 5 ms step
+#: of T) and no more along the least-effort one; a warm solve that needs more than 150
+#: iterations has left its branch, and the callers retry or report it.
+WARM_START_OPTIONS: dict[str, Any] = {"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-4,
+                                      "ipopt.max_iter": 150}
 
 Objective = Literal["l2", "l1"]
 OBJECTIVES: tuple[str, ...] = ("l2", "l1")
 #: How a problem uses the solver cache (:mod:`.cache`): ``"load"`` a compiled entry if there is
-#: one (else build in memory), ``"build"`` also compile and store one on a miss, ``"off"``.
-CACHE_MODES: tuple[str, ...] = ("load", "build", "off")
+#: one (else build in memory), ``"build"`` also compile and store one on a miss (a few seconds,
+#: once), ``"auto"`` (the default) builds like ``"build"`` where a C compiler is found and like
+#: ``"load"`` elsewhere, ``"off"`` neither reads nor writes the cache.
+CACHE_MODES: tuple[str, ...] = ("auto", "load", "build", "off")
+#: The bars whose (x, z) (m, about the holding bar) are the problem's parameters, in order.
+BAR_ORDER: tuple[str, ...] = ("bar_rear", "bar_pivot", "bar_target")
+#: Built transcriptions of this process by (cache key, cache used): every gap with the same key
+#: shares one (its bars are parameters).
+_TRANSCRIPTIONS: dict[tuple[str, bool], dict[str, Any]] = {}
 #: Shapes of :meth:`CollocationProblem.initial_guess`.
 GUESS_SHAPES: tuple[str, ...] = ("quintic", "cubic", "sine")
 
@@ -114,7 +126,7 @@ class CollocationProblem:
         objective: Objective = "l2",
         with_clearance: bool = True,
         ipopt_options: dict[str, Any] | None = None,
-        cache: str = "load",
+        cache: str = "auto",
         gap: SwingGap | None = None,
         dock_time_s: float = DOCK_TIME_S,
     ) -> None:
@@ -145,20 +157,36 @@ class CollocationProblem:
         }
         opts.update(ipopt_options or {})
         self.ipopt_options = opts
+        # the bars' (x, z) about the holding bar: parameters of the shared transcription
+        xz = bar_xz(robot, self.gap)
+        self.bar_params = np.array([c for name in BAR_ORDER for c in xz[name]], dtype=float)
+        self.pairs = pair_set(robot, self.gap) if with_clearance else ()
         self.cache_key = solver_cache.problem_key(robot, motor, knots, objective, with_clearance, opts,
-                                                  self.gap, self.dock_time_s)
+                                                  self.gap, self.dock_time_s, self.pairs)
         self.cache_path: Path | None = None  # the cache entry the functions were loaded from
         self.build_time_s = 0.0
         t0 = time.perf_counter()
         mode = self.cache_mode = check_choice("cache", cache, CACHE_MODES)
-        entry = solver_cache.load(self.cache_key, opts, WARM_START_OPTIONS) if mode != "off" else None
-        if entry is not None:
-            self._adopt(entry)
-        else:
+        entry = _TRANSCRIPTIONS.get((self.cache_key, mode != "off"))
+        compiled = mode == "build" or (mode == "auto" and solver_cache.compiler_available())
+        if mode != "off" and (entry is None or (compiled and entry["path"] is None)):
+            entry = solver_cache.load(self.cache_key, opts, WARM_START_OPTIONS) or entry
+        if entry is None:
             self._build(robot, motor, objective, with_clearance, opts)
-            if mode == "build":
-                self.cache_path = solver_cache.store(self.cache_key, self)
+            entry = self._entry()
+        if compiled and entry["path"] is None:  # compile and keep it, then use the compiled one
+            self._adopt(entry)
+            solver_cache.store(self.cache_key, self)
+            entry = solver_cache.load(self.cache_key, opts, WARM_START_OPTIONS) or entry
+        self._adopt(entry)
+        _TRANSCRIPTIONS[(self.cache_key, mode != "off")] = entry
         self.build_time_s = time.perf_counter() - t0
+
+    def _entry(self) -> dict[str, Any]:
+        """The built solvers and functions as a cache entry (what :meth:`_adopt` takes)."""
+        return {"solver": self._solver, "warm_solver": self._warm_solver, "envelope": self._env_fn,
+                "effort": self._effort_fn, "u": self._u_fn, "lbg": self._lbg, "ubg": self._ubg,
+                "n_x": self.n_x, "n_g": self.n_g, "clearance_pairs": self.clearance_pairs, "path": None}
 
     def _adopt(self, entry: dict[str, Any]) -> None:
         """Take the solvers and functions of a cache entry (:mod:`.cache`)."""
@@ -171,17 +199,29 @@ class CollocationProblem:
 
     def _build(self, robot: RobotParams, motor: MotorParams, objective: str, with_clearance: bool,
                opts: dict[str, Any]) -> None:
-        """Build the CasADi graph and the IPOPT solvers (about 0.8 s on an idle core)."""
+        """Build the CasADi graph and the IPOPT solvers (about 0.1 s on an idle core).
+
+        The graph is an MX expression of per-point SX functions mapped over the collocation
+        points (eq. 2-9's rows, each capsule-bar distance, the docking speed), so that building
+        it and its derivatives costs little and its generated C (:mod:`.cache`) compiles in
+        seconds. The bars' (x, z) are parameters (:data:`BAR_ORDER`), so one build serves
+        every gap of a hand whose clearance pairs are the same (:meth:`pair_set`)."""
         N, M = self.N, self.M
-        Q = ca.SX.sym("Q", 3, M)
-        V = ca.SX.sym("V", 3, M)
-        Acc = ca.SX.sym("A", 3, M)
-        T = ca.SX.sym("T")
-        s = ca.SX.sym("s")
-        Z = ca.SX.sym("Z", 2, M) if objective == "l1" else ca.SX(2, 0)
-        margin, w_eff, w_slack = ca.SX.sym("margin"), ca.SX.sym("w_eff"), ca.SX.sym("w_slack")
+        X = ca.MX.sym("x", 9 * M + 2 + (2 * M if objective == "l1" else 0))
+        Q = ca.reshape(X[0:3 * M], 3, M)
+        V = ca.reshape(X[3 * M:6 * M], 3, M)
+        Acc = ca.reshape(X[6 * M:9 * M], 3, M)
+        T, s = X[9 * M], X[9 * M + 1]
+        Z = ca.reshape(X[9 * M + 2:], 2, M) if objective == "l1" else None
+        margin, w_eff, w_slack = ca.MX.sym("margin"), ca.MX.sym("w_eff"), ca.MX.sym("w_slack")
+        bars = ca.MX.sym("bars", 2 * len(BAR_ORDER))  # (x, z) of each bar of BAR_ORDER (m)
         h = T / N
         tau = self.tau
+        # the per-point functions (SX: eq. 2-9's rows, the capsule distances, hook 2's speed)
+        q, v, a = ca.SX.sym("q", 3), ca.SX.sym("v", 3), ca.SX.sym("a", 3)
+        bx, bz = ca.SX.sym("bx"), ca.SX.sym("bz")
+        rows = inverse_dynamics_rows(q, v, a, robot)
+        dyn = ca.Function("eq2_9", [q, v, a], [ca.vertcat(*rows)])
 
         k, m, k1 = slice(0, M - 1, 2), slice(1, M, 2), slice(2, M, 2)
         g_list, lbg, ubg = [], [], []
@@ -197,10 +237,11 @@ class CollocationProblem:
             ubg.append(np.zeros(expr.numel()))
 
         # Hermite-Simpson defects (separated form)
-        for X, F in ((Q, V), (V, Acc)):
-            eq(X[:, k1] - X[:, k] - h / 6.0 * (F[:, k] + 4.0 * F[:, m] + F[:, k1]))
-            eq(X[:, m] - 0.5 * (X[:, k] + X[:, k1]) - h / 8.0 * (F[:, k] - F[:, k1]))
-        u1, u2, u3 = inverse_dynamics_rows(Q, V, Acc, robot)
+        for Xs, F in ((Q, V), (V, Acc)):
+            eq(Xs[:, k1] - Xs[:, k] - h / 6.0 * (F[:, k] + 4.0 * F[:, m] + F[:, k1]))
+            eq(Xs[:, m] - 0.5 * (Xs[:, k] + Xs[:, k1]) - h / 8.0 * (F[:, k] - F[:, k1]))
+        U = dyn.map(M)(Q, V, Acc)
+        u1, u2, u3 = U[0, :], U[1, :], U[2, :]
         eq(u1)  # passive hook: U1 = 0
         # motor envelope, linear in U and omega (theta2' drives U2's motor, theta3' U3's)
         tau_s = motor.stall_torque * (1.0 - margin)
@@ -218,30 +259,30 @@ class CollocationProblem:
         # clearance
         self.clearance_pairs = 0
         if with_clearance:
-            bar_x, bar_r, caps = clearance_geometry(robot, self.gap)
-            bar_z = {name: xz[1] for name, xz in bar_xz(robot, self.gap).items()}
+            _, bar_r, _ = clearance_geometry(robot, self.gap)
             hand = self.gap.hand_spec
-            for cap in caps:
-                for bar in cap.bars:
-                    cols = np.flatnonzero(~hook_exempt(cap, bar, tau, 1.0, hand))
-                    d2 = capsule_distance2(cap, bar_x[bar], Q[0, cols], Q[1, cols], Q[2, cols], robot,
-                                           bar_zpos=bar_z[bar])
-                    le0(1.0 - d2 / (bar_r + cap.radius) ** 2)
-                    self.clearance_pairs += len(cols)
+            for cap, bar in self.pairs:
+                cols = np.flatnonzero(~hook_exempt(cap, bar, tau, 1.0, hand))
+                d2 = capsule_distance2(cap, bx, q[0], q[1], q[2], robot, bar_zpos=bz)
+                fn = ca.Function(f"clear_{cap.geom}_{bar}", [q, bx, bz], [1.0 - d2 / (bar_r + cap.radius) ** 2])
+                i = BAR_ORDER.index(bar)
+                le0(fn.map(len(cols))(Q[:, [int(c) for c in cols]], bars[2 * i], bars[2 * i + 1]))
+                self.clearance_pairs += len(cols)
             # the opened hand closes again release_distance_m from bar_rear: be there by the end
             # of the release window (hook2_xz of the planning robot: the moving hand's tip)
             j = int(np.flatnonzero(tau >= HOOK_WINDOW_FRACTION - 1e-12)[0])
-            hx, hz = kinematics.hook2_xz(Q[0, j], Q[1, j], Q[2, j], robot, sin=ca.sin, cos=ca.cos)
-            hx = hx - bar_x["bar_rear"]
-            if bar_z["bar_rear"] != 0.0:
-                hz = hz - bar_z["bar_rear"]
-            le0(1.0 - (hx**2 + hz**2) / hand.release_distance_m**2)
+            hx, hz = kinematics.hook2_xz(q[0], q[1], q[2], robot, sin=ca.sin, cos=ca.cos)
+            release = ca.Function("release", [q, bx, bz],
+                                  [1.0 - ((hx - bx) ** 2 + (hz - bz) ** 2) / hand.release_distance_m**2])
+            i = BAR_ORDER.index("bar_rear")
+            le0(release(Q[:, j], bars[2 * i], bars[2 * i + 1]))
         # docking: the hand creeps onto bar_target (the task grasps only a slow hand)
         if self.dock_time_s > 0.0:
             cols = np.flatnonzero(tau >= 1.0 - dock_fraction(self.dock_time_s) - 1e-12)
-            speed2 = kinematics.hook2_speed2(Q[0, cols], Q[1, cols], Q[2, cols],
-                                             V[0, cols], V[1, cols], V[2, cols], robot, cos=ca.cos)
-            le0(speed2 / DOCK_SPEED**2 - 1.0)
+            speed2 = kinematics.hook2_speed2(q[0], q[1], q[2], v[0], v[1], v[2], robot, cos=ca.cos)
+            dock = ca.Function("dock", [q, v], [speed2 / DOCK_SPEED**2 - 1.0])
+            idx = [int(c) for c in cols]
+            le0(dock.map(len(cols))(Q[:, idx], V[:, idx]))
         # objective
         wq = np.zeros(M)
         wq[0::2] = 2.0
@@ -255,24 +296,21 @@ class CollocationProblem:
             effort = h / 6.0 * ca.dot(ca.DM(wq), ca.vec(Z[0, :] + Z[1, :]))
         else:
             effort = effort_l2
-        # a tiny jerk-free regularizer keeps the min-slack problem well posed
         f = w_eff * effort + w_slack * s
-        xvar = ca.vertcat(ca.vec(Q), ca.vec(V), ca.vec(Acc), T, s, ca.vec(Z))
         g = ca.vertcat(*g_list)
-        self.n_x = xvar.numel()
+        self.n_x = X.numel()
         self.n_g = g.numel()
         self._lbg = np.concatenate(lbg)
         self._ubg = np.concatenate(ubg)
-        nlp = {"x": xvar, "f": f, "g": g, "p": ca.vertcat(margin, w_eff, w_slack)}
+        nlp = {"x": X, "f": f, "g": g, "p": ca.vertcat(margin, w_eff, w_slack, bars)}
         self._solver = ca.nlpsol("swing", "ipopt", nlp, opts)
-        # the warm-start solver reuses the first one's derivative functions (generating them
-        # is most of the build's cost)
+        # the warm-start solver reuses the first one's derivative functions
         derivatives = {name: self._solver.get_function(f"nlp_{fn}")
                        for name, fn in (("hess_lag", "hess_l"), ("jac_g", "jac_g"), ("grad_f", "grad_f"))}
         self._warm_solver = ca.nlpsol("swing_warm", "ipopt", nlp, {**opts, **WARM_START_OPTIONS, **derivatives})
-        self._env_fn = ca.Function("envelope", [xvar, margin], [ca.vertcat(*g_list[5:13])])
-        self._effort_fn = ca.Function("effort", [xvar], [effort_l2, effort])
-        self._u_fn = ca.Function("u", [xvar], [ca.vertcat(u1, u2, u3)])
+        self._env_fn = ca.Function("envelope", [X, margin], [ca.vertcat(*g_list[5:13])])
+        self._effort_fn = ca.Function("effort", [X], [effort_l2, effort])
+        self._u_fn = ca.Function("u", [X], [ca.vertcat(u1, u2, u3)])
 
     # -- decision-vector layout ---------------------------------------------------------
     def unpack(self, x) -> dict[str, Any]:
@@ -372,7 +410,7 @@ class CollocationProblem:
             p = [margin, 1e-3, 1.0]
         x0 = np.array(x0, dtype=float)
         x0[3 * n] = float(np.clip(x0[3 * n], *T_bounds))
-        args = dict(x0=x0, lbx=lbx, ubx=ubx, lbg=self._lbg, ubg=self._ubg, p=p)
+        args = dict(x0=x0, lbx=lbx, ubx=ubx, lbg=self._lbg, ubg=self._ubg, p=[*p, *self.bar_params])
         if lam is not None:
             args["lam_x0"], args["lam_g0"] = lam
         solver = self._warm_solver if warm and lam is not None else self._solver
@@ -422,7 +460,7 @@ def problem(
     knots: int = DEFAULT_KNOTS,
     objective: Objective = "l2",
     with_clearance: bool = True,
-    cache: str = "load",
+    cache: str = "auto",
     gap: SwingGap | None = None,
     dock_time_s: float = DOCK_TIME_S,
 ) -> CollocationProblem:
@@ -441,6 +479,7 @@ def _problem(robot, motor, knots, objective, with_clearance, cache, gap, dock_ti
 
 
 __all__ = [
+    "BAR_ORDER",
     "CACHE_MODES",
     "DEFAULT_KNOTS",
     "DOCK_FRACTION",

@@ -14,7 +14,8 @@ from brachiation_mj.robot.params import DT, PAPER_ROBOT, RobotParams
 
 
 def resample(q, qd, qdd, T: float, dt: float = DT, robot: RobotParams = PAPER_ROBOT):
-    """Hermite-Simpson interpolants at t = 0, dt, ..., T from the 2N+1 collocation points.
+    """Hermite-Simpson interpolants at t = 0, dt, ..., T from the 2N+1 collocation points
+    (for a T that is not a whole number of ``dt``: at the uniform step T / ceil(T / dt)).
 
     In interval k with tau = t - t_k in [0, h]: theta'' is the quadratic through (knot, mid,
     knot); theta' = theta'_k + its integral (cubic); theta = theta_k + the integral of the
@@ -27,8 +28,12 @@ def resample(q, qd, qdd, T: float, dt: float = DT, robot: RobotParams = PAPER_RO
     N = (M - 1) // 2
     h = T / N
     n_steps = int(round(T / dt))
-    t = np.arange(n_steps + 1) * dt
-    t[-1] = T
+    if n_steps >= 1 and abs(n_steps * dt - T) <= 1e-9 * max(1.0, T):
+        t = np.arange(n_steps + 1) * dt
+        t[-1] = T
+    else:  # T off the dt grid: the uniform step T / ceil(T / dt) (< dt)
+        n_steps = int(np.ceil(T / dt))
+        t = np.linspace(0.0, T, n_steps + 1)
     k = np.minimum((t / h).astype(int), N - 1)
     s = (t - k * h)[:, None]
     i0, im, i1 = 2 * k, 2 * k + 1, 2 * k + 2

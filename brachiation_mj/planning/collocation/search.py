@@ -52,7 +52,6 @@ from brachiation_mj.robot.params import (
     SWING_TIME,
     MotorParams,
     RobotParams,
-    swing_steps,
 )
 
 #: Range of swing times (s) searched by ``solve(T="auto")``.
@@ -70,10 +69,24 @@ CONTINUATION_START: float = 0.65
 T_STEP: float = 0.02
 
 
-def _swing_time(T, dt: float = DT) -> float:
-    """``T`` (s) on its whole number of ``dt`` steps (:func:`robot.params.swing_steps` raises
-    ParameterError unless T > 0 is a whole number of steps)."""
-    return round(swing_steps(T, dt) * dt, 12)
+def check_swing_time(T, dt: float = DT) -> float:
+    """``T`` (s) as a float (rounded to 1e-12 s): any finite T > 0 (ParameterError naming it
+    otherwise). A T off the ``dt`` grid is solved as well; its saved trajectory is then sampled
+    at the uniform step T / ceil(T / dt) (:func:`.resample.resample`)."""
+    try:
+        value = float(T)
+    except (TypeError, ValueError) as exc:
+        raise ParameterError(f"T must be a number of seconds, got {T!r}") from exc
+    if not (math.isfinite(value) and value > 0.0):
+        raise ParameterError(f"T must be a finite number > 0 s, got {T!r}")
+    n = round(value / dt)
+    if n >= 1 and abs(n * dt - value) <= 1e-9 * max(1.0, n * dt):
+        return round(n * dt, 12)  # on the grid: exactly its whole number of steps
+    return round(value, 12)
+
+
+#: The name the sequence and the cache use.
+_swing_time = check_swing_time
 
 
 def _notes(progress: Progress | None):
@@ -281,7 +294,7 @@ def least_violation(
     guesses: int = 4,
     seed: int = 0,
     continuation: bool = True,
-    solver_cache: str = "load",
+    solver_cache: str = "auto",
     gap: SwingGap | None = None,
     dock_time_s: float = DOCK_TIME_S,
 ) -> tuple[float, list[dict[str, Any]], dict[str, Any] | None]:
@@ -328,7 +341,7 @@ def solve(
     guesses: int = 4,
     T_range: tuple[float, float] = T_SEARCH_RANGE,
     progress: Progress | None = None,
-    solver_cache: str = "load",
+    solver_cache: str = "auto",
     hand: int = 2,
     spacing: float | tuple[float, float] | None = None,
     height: float | tuple[float, float] = 0.0,
@@ -581,6 +594,71 @@ def _solve_auto(prob, margin, seed, guesses, T_range, note, start) -> Collocatio
                    least_effort_T_s=float(T_star), scan=tuple(sorted(scan.values(), key=lambda p: p.T)))
 
 
+def _guess_from(prob: CollocationProblem, trajectory: Trajectory) -> np.ndarray:
+    """A decision vector for ``prob`` from a solved swing of the same hand across another gap:
+    the swing's (theta, theta', theta'') at the collocation points (its Hermite-Simpson
+    resampling interpolated), plus a quintic blend of the change in the boundary postures, so
+    that the guess starts and ends exactly in ``prob``'s postures, at rest."""
+    T = float(trajectory.T)
+    tau = prob.tau
+    t_pts = tau * T
+    tr = trajectory
+    q, qd, qdd = (np.stack([np.interp(t_pts, tr.t, arr[:, i]) for i in range(3)], axis=-1)
+                  for arr in (tr.q, tr.qd, tr.qdd))
+    b, db, ddb = (10 * tau**3 - 15 * tau**4 + 6 * tau**5, 30 * tau**2 - 60 * tau**3 + 30 * tau**4,
+                  60 * tau - 180 * tau**2 + 120 * tau**3)
+    d0, d1 = prob.q_start - tr.q[0], prob.q_end - tr.q[-1]
+    q = q + (1.0 - b)[:, None] * d0 + b[:, None] * d1
+    qd = qd + (db[:, None] * (d1 - d0)) / T
+    qdd = qdd + (ddb[:, None] * (d1 - d0)) / T**2
+    return prob.pack(q, qd, qdd, T)
+
+
+def solve_near(
+    start: Trajectory,
+    *,
+    robot: RobotParams = PAPER_ROBOT,
+    motor: MotorParams = PAPER_MOTOR,
+    hand: int = 2,
+    spacing: float | tuple[float, float] | None = None,
+    height: float | tuple[float, float] = 0.0,
+    margin: float = 0.0,
+    knots: int = DEFAULT_KNOTS,
+    T_range: tuple[float, float] = T_SEARCH_RANGE,
+    solver_cache: str = "auto",
+    dock_time_s: float = DOCK_TIME_S,
+) -> CollocationResult | None:
+    """The least-effort swing across a gap, found from a solved swing of the same hand across
+    a neighbouring gap (``start``, e.g. the regular ladder's least-effort swing): the gap's
+    problem (the same built solver: only the bars and the boundary postures differ) solved
+    with T free over ``T_range`` from ``start`` (:func:`_guess_from`), then at that T rounded to
+    whole DT steps, warm-started. The local optimum next to ``start``'s, in two solves instead
+    of ``solve(T="auto")``'s window search (no window is measured). None if either solve fails
+    or the swing is not motor-feasible (then ``solve(T="auto")`` is the way)."""
+    t0 = time.perf_counter()
+    margin = check_margin(margin)
+    gap = swing_gap(hand, spacing, height, robot)
+    plan_robot = gap.planning_robot(robot)
+    if start.robot != plan_robot:
+        raise ParameterError(f"start was planned for another robot than hand {gap.hand}'s view")
+    lo, hi = (float(v) for v in T_range)
+    if not (0.0 < lo < hi):
+        raise ParameterError(f"T_range must be 0 < lo < hi, got {T_range!r}")
+    prob = problem(plan_robot, motor, check_knots(knots), "l2", True, solver_cache, gap,
+                   check_dock_time(dock_time_s))
+    best = prob.solve_nlp((lo, hi), _guess_from(prob, start), margin=margin, mode="effort")
+    if not best["success"]:
+        return None
+    T_star = float(best["T"])
+    T_fixed = min(max(round(T_star / DT) * DT, math.ceil(lo / DT - 1e-9) * DT), math.floor(hi / DT + 1e-9) * DT)
+    T_fixed = round(T_fixed, 12)
+    final = prob.solve_nlp((T_fixed, T_fixed), best["x"], margin=margin, mode="effort", lam=best["lam"], warm=True)
+    if not final["success"]:
+        return None
+    res = _result(prob, final, margin, time.perf_counter() - t0, least_effort_T_s=T_star)
+    return res if res.feasible else None
+
+
 __all__ = [
     "CONTINUATION_START",
     "ENVELOPE_TOL",
@@ -592,5 +670,6 @@ __all__ = [
     "ScanPoint",
     "least_violation",
     "solve",
+    "solve_near",
     "violation_by_continuation",
 ]

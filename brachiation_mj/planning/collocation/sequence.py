@@ -36,6 +36,7 @@ from brachiation_mj.planning.collocation.problem import (
     problem,
 )
 from brachiation_mj.planning.collocation.search import (
+    CONTINUATION_START,
     CollocationResult,
     _result,
     _solve_fixed,
@@ -90,9 +91,11 @@ def solve_sequence(
     knots: int = DEFAULT_KNOTS,
     seed: int = 0,
     guesses: int = 4,
-    solver_cache: str = "load",
+    solver_cache: str = "auto",
     keep_results: bool = False,
     progress: Progress | None = None,
+    start: dict[str, Any] | None = None,
+    cold_fallback: bool = True,
 ) -> list[SequencePoint]:
     """Each T (s) of ``Ts`` solved by warm-started continuation from its neighbour (module doc).
 
@@ -100,6 +103,12 @@ def solve_sequence(
     ``margin``); ``Ts`` whole DT steps, neighbours adjacent (e.g. 0.50, 0.505, ...).
     ``keep_results``: keep each point's full :class:`~.search.CollocationResult` (trajectory
     included) in ``SequencePoint.result``. ``progress(done, total, what)`` after each point.
+    ``start``: an NLP solution of the same problem (``x``, ``lam``, ``feasible``: e.g. the
+    line's anchor, :func:`solve_line`) that the first point is warm-started from as from a
+    neighbour (without it, the first point is solved cold, as ``solve`` solves it alone).
+    ``cold_fallback=False``: a point whose warm solves fail is not solved cold again (the
+    multi-start least violation can take tens of seconds) but reported infeasible with the
+    failed solve's status and no figures; the next point starts from the last solved one.
     """
     try:
         Ts = [_swing_time(T) for T in Ts]
@@ -118,43 +127,59 @@ def solve_sequence(
     out: list[SequencePoint] = []
     effort_prev: dict[str, Any] | None = None  # the neighbour's least-effort solution (feasible)
     slack_prev: dict[str, Any] | None = None  # the neighbour's least-slack solution
+    if start is not None:
+        if start.get("feasible"):
+            effort_prev = start
+        else:
+            slack_prev = start
     for i, T in enumerate(Ts):
         t0 = time.perf_counter()
         point = None
         its = 0
-        if i > 0:
-            sol = None
+        last_status = "no neighbour"
+        if i > 0 or start is not None:
             if effort_prev is not None:
-                # as solve() does: least effort ignoring the envelope first; inside it, that is
-                # the answer, else least effort with the envelope (both warm from the neighbour)
-                free = prob.solve_nlp((T, T), effort_prev["x"], margin=margin, mode="free",
-                                      lam=_free_lam(prob, effort_prev["lam"]), warm=True)
-                its += free["iterations"]
-                sol = prob.as_effort_solution(free, margin)
-                if sol is None:
-                    sol = prob.solve_nlp((T, T), effort_prev["x"], margin=margin, mode="effort",
-                                         lam=effort_prev["lam"], warm=True)
-                    its += sol["iterations"]
-                res = _result(prob, sol, margin, 0.0) if sol["success"] else None
-                if res is not None and res.feasible:
-                    point, effort_prev, slack_prev = res, sol, None
-            start = slack_prev or effort_prev
-            if point is None and start is not None:
-                slack = prob.solve_nlp((T, T), start["x"], margin=margin, mode="slack",
-                                       lam=start["lam"] if slack_prev is not None else None,
+                # least effort with the envelope, warm from the neighbour (time-scaled to T);
+                # where the envelope is not active this is the free optimum solve() returns
+                sol = prob.solve_nlp((T, T), time_scaled(prob, effort_prev["x"], T), margin=margin,
+                                     mode="effort", lam=effort_prev["lam"], warm=True)
+                its += sol["iterations"]
+                last_status = sol["status"]
+                if sol["success"]:  # the branch's least-effort swing (feasible or not between points)
+                    point, effort_prev, slack_prev = _result(prob, sol, margin, 0.0), sol, None
+            begin = slack_prev if slack_prev is not None else effort_prev
+            if point is None and begin is not None:
+                x0 = time_scaled(prob, begin["x"], T)
+                slack = prob.solve_nlp((T, T), x0, margin=margin, mode="slack",
+                                       lam=begin["lam"] if slack_prev is not None else None,
                                        warm=slack_prev is not None)
                 its += slack["iterations"]
+                # a failed warm solve is retried cold from the same point, then from the start
+                for retry in ([x0] if slack_prev is not None else []) + ([start["x"]] if start is not None else []):
+                    if slack["success"]:
+                        break
+                    slack = prob.solve_nlp((T, T), time_scaled(prob, retry, T), margin=margin, mode="slack")
+                    its += slack["iterations"]
+                last_status = slack["status"]
                 if slack["success"] and slack["s"] > 0.0:
                     point = _result(prob, slack, margin, 0.0, least_violation_nm=float(slack["s"]))
                     effort_prev, slack_prev = None, slack
-                elif slack["success"]:  # feasible: polish least effort from it, as solve() does
+                elif slack["success"]:  # inside at the points: polish least effort from it, as solve() does
                     x0 = prob.pack(slack["q"], slack["qd"], slack["qdd"], T)
                     sol = prob.solve_nlp((T, T), x0, margin=margin, mode="effort")
                     its += sol["iterations"]
-                    res = _result(prob, sol, margin, 0.0) if sol["success"] else None
-                    if res is not None and res.feasible:
-                        point, effort_prev, slack_prev = res, sol, None
+                    last_status = sol["status"]
+                    if sol["success"]:
+                        point, effort_prev, slack_prev = _result(prob, sol, margin, 0.0), sol, None
+                    else:
+                        effort_prev, slack_prev = None, slack
         warm = point is not None
+        if point is None and not cold_fallback and (i > 0 or start is not None):
+            out.append(SequencePoint(T=T, feasible=False, effort_n2m2s=None, envelope_margin_min_nm=float("nan"),
+                                     least_violation_nm=None, status=f"warm_failed: {last_status}",
+                                     iterations=its, solve_time_s=time.perf_counter() - t0, warm=True))
+            report(progress, i + 1, len(Ts), f"T={T:.3f} s: warm solves failed")
+            continue
         if point is None:  # the first point, or warm solves that failed: solve()'s own path
             point, sol = _solve_fixed(prob, T, margin, guesses, seed, lambda _m: None, t0)
             its += point.iterations
@@ -169,14 +194,109 @@ def solve_sequence(
     return out
 
 
-def _free_lam(prob, lam):
-    """Multipliers of a least-effort solution as a start for the free-envelope solve: the
-    envelope slack, fixed at 0 there, is free (and inactive) here, so its bound multiplier is 0."""
+def time_scaled(prob, x, T: float):
+    """The decision vector ``x`` of a swing of another duration, stretched to last ``T`` (s):
+    the same angles at each normalized time, rates times T_x / T, accelerations times
+    (T_x / T)^2 (the predictor of the continuation in T)."""
     import numpy as np
 
-    lam_x = np.array(lam[0], dtype=float)
-    lam_x[3 * 3 * prob.M + 1] = 0.0
-    return lam_x, lam[1]
+    x = np.array(x, dtype=float)
+    n = 3 * prob.M
+    r = float(x[3 * n]) / float(T)
+    x[n:2 * n] *= r
+    x[2 * n:3 * n] *= r * r
+    x[3 * n] = float(T)
+    return x
 
 
-__all__ = ["SequencePoint", "solve_sequence"]
+def _anchor(prob, lo: float, hi: float, margin: float) -> tuple[dict[str, Any], int]:
+    """The least-effort swing with T free in [lo, hi] (s), as ``solve(T="auto")`` starts: the
+    free-envelope optimum at :data:`~.search.CONTINUATION_START` (clipped into the range) from
+    the quintic guess, then least effort with the envelope and T free. If that does not
+    converge, the least envelope slack with T free instead. Returns (the NLP solution with
+    ``feasible`` set, IPOPT iterations)."""
+    T0 = min(max(CONTINUATION_START, lo), hi)
+    x = prob.initial_guess(T0)
+    free = prob.solve_nlp((T0, T0), x, margin=margin, mode="free")
+    its = free["iterations"]
+    if free["success"]:
+        x = free["x"]
+    best = prob.solve_nlp((lo, hi), x, margin=margin, mode="effort")
+    its += best["iterations"]
+    if best["success"]:
+        return {**best, "feasible": True}, its
+    slack = prob.solve_nlp((lo, hi), x, margin=margin, mode="slack")
+    its += slack["iterations"]
+    return {**slack, "feasible": False}, its
+
+
+def solve_line(
+    Ts,
+    *,
+    robot: RobotParams = PAPER_ROBOT,
+    motor: MotorParams = PAPER_MOTOR,
+    hand: int = 2,
+    spacing: float | tuple[float, float] | None = None,
+    height: float | tuple[float, float] = 0.0,
+    dock_time_s: float = DOCK_TIME_S,
+    margin: float = 0.0,
+    knots: int = DEFAULT_KNOTS,
+    seed: int = 0,
+    guesses: int = 4,
+    solver_cache: str = "auto",
+    keep_results: bool = False,
+    progress: Progress | None = None,
+) -> list[SequencePoint]:
+    """The swings of one line of the atlas (fixed hand, gap, robot and motor) at each T of
+    ``Ts``, on the branch of the line's least-effort swing (the sweep's work unit).
+
+    1. The anchor: the least-effort swing with T free over [min Ts, max Ts] (:func:`_anchor`;
+       where no swing inside the envelope converges, the least envelope slack with T free).
+    2. From the anchor outward both ways: the Ts above it in increasing order and those below
+       in decreasing order, each run a :func:`solve_sequence` started from the anchor, so
+       every point starts from its neighbour on the same branch of local optima (a cold
+       start at the lowest T may follow a branch that is infeasible inside the window).
+
+    Arguments as :func:`solve_sequence`. Returned in the order of ``Ts`` (sorted, without
+    repeats); the anchor's iterations are counted in the first point solved after it.
+    """
+    try:
+        Ts = sorted({_swing_time(T) for T in Ts})
+    except TypeError as exc:
+        raise ParameterError(f"Ts must be a sequence of swing times (s), got {Ts!r}") from exc
+    if not Ts:
+        raise ParameterError("Ts must hold at least one swing time, got none")
+    margin = check_margin(margin)
+    knots = check_knots(knots)
+    dock_time_s = check_dock_time(dock_time_s)
+    gap = swing_gap(hand, spacing, height, robot)
+    prob = problem(gap.planning_robot(robot), motor, knots, "l2", True, solver_cache, gap, dock_time_s)
+    t0 = time.perf_counter()
+    anchor, its = _anchor(prob, Ts[0], Ts[-1], margin)
+    anchor_wall = time.perf_counter() - t0
+    T_a = float(anchor["T"])
+    up = [T for T in Ts if T >= T_a - 1e-12]
+    down = [T for T in reversed(Ts) if T < T_a - 1e-12]
+    kw = dict(robot=robot, motor=motor, hand=hand, spacing=spacing, height=height, dock_time_s=dock_time_s,
+              margin=margin, knots=knots, seed=seed, guesses=guesses, solver_cache=solver_cache,
+              keep_results=keep_results, start=anchor, cold_fallback=False)
+    done = 0
+
+    def relay(_done: int, _total: int | None, what: str) -> None:
+        nonlocal done
+        done += 1
+        report(progress, done, len(Ts), what)
+
+    by_T: dict[float, SequencePoint] = {}
+    for run in (up, down):
+        if run:
+            pts = solve_sequence(run, progress=relay, **kw)
+            first = pts[0]
+            pts[0] = SequencePoint(**{**first.__dict__, "iterations": first.iterations + its,
+                                      "solve_time_s": first.solve_time_s + anchor_wall})
+            its, anchor_wall = 0, 0.0
+            by_T.update(zip(run, pts))
+    return [by_T[T] for T in Ts]
+
+
+__all__ = ["SequencePoint", "solve_line", "solve_sequence", "time_scaled"]
