@@ -118,5 +118,8 @@ def test_ladder_section_of_the_report(gait_plans):
     lad = gait.run_gait(4, seed=0).to_dict()
     md = "\n".join(demo.format_ladder(lad))
     assert "## 5. Brachiating a ladder" in md and "**reached_end**: 2 swings" in md
-    assert "| 0 | 2 | 0 -> 2 | 0.2493 | 0.646 | 0.584 |" in md and "| 1 | 1 | 1 -> 3 | 0.2493 | 0.734 |" in md
+    # tvlqr (the default) catches bar 2 at 0.664 s, just after the plan's 0.646 s (the PD's
+    # tracking error brought the hook onto the bar early, at 0.584 s)
+    assert "| 0 | 2 | 0 -> 2 | 0.2493 | 0.646 | 0.664 |" in md and "| 1 | 1 | 1 -> 3 | 0.2493 | 0.734 |" in md
+    assert "TVLQR on the full state" in md
     assert f"E/(m g d) {lad['cost_of_transport']:.3f}" in md

@@ -221,7 +221,7 @@ def run_demo(
         from brachiation_mj.render import ladder as ladder_video
 
         recorder = ladder_video.LadderRecorder()
-        lad = gait.run_gait(22, seed=seed, frame_callback=recorder)
+        lad = gait.run_gait(22, seed=seed, frame_callback=recorder, controller=controller)
         report["ladder"] = lad.to_dict()
         (tmp / "ladder.json").write_text(json.dumps(_jsonable(report["ladder"]), indent=2) + "\n")
         # its video: the stick style following the robot, 2x slow motion, 960x540 at 30 fps
@@ -313,7 +313,7 @@ def format_report(report: dict[str, Any], crosscheck_table: str) -> str:
         f"{_fmt(ca['effort'])} | {_fmt(ca['theta1_end_error_rad'])} | {_fmt(ca['end_velocity_max_abs'])} | "
         f"{_fmt(ca.get('E1'))} | {_fmt(ca.get('E2'))} |",
         "",
-        "## 3. Verification in MuJoCo (dcmotor model, feed-forward + PD)",
+        f"## 3. Verification in MuJoCo (dcmotor model, {_controller_name(report.get('controller', 'tvlqr'))})",
         "",
         "| trajectory | hook2 to bar_target at T (mm) | hook2 speed at T (m/s) |",
         "|---|---|---|",
@@ -339,10 +339,16 @@ def format_report(report: dict[str, Any], crosscheck_table: str) -> str:
     return "\n".join(lines)
 
 
+def _controller_name(kind: str) -> str:
+    """How the report names a tracking controller."""
+    return {"pd": "feed-forward + PD", "tvlqr": "TVLQR on the full state"}.get(kind, kind)
+
+
 def format_ladder(lad: dict[str, Any]) -> list[str]:
     """The report's ladder section: the outcome, the cost of transport and one row per swing."""
     lines: list[str] = []
-    lines += ["## 5. Brachiating a ladder (22 bars, 20 swings, feed-forward + PD)", "",
+    lines += [f"## 5. Brachiating a ladder ({lad['bars']} bars, {lad['bars'] - 2} swings, "
+              f"{_controller_name(lad.get('controller', 'tvlqr'))})", "",
               f"**{lad['status']}**: {lad['swings_completed']} swings ({lad['message']}). Cost of transport "
               f"E/(m g d) {_fmt(lad['cost_of_transport'], '.3f')} (electrical, dwells included; positive "
               f"mechanical work {_fmt(lad['mechanical_cost_of_transport'], '.3f')}); hardware: RicMonk 0.276, "

@@ -92,8 +92,8 @@ def _cold_near(plans_dir: str, fill: bool = False) -> dict | None:
     irregular gap of each planned cold from it (``plan_near``), and read back; the same gap
     by ``solve(T="auto")`` as the baseline."""
     redirect = f"plan_cache.cache_root = lambda: __import__('pathlib').Path({plans_dir!r})"
-    code = f"FILL = {fill!r}\n" + _NEAR.replace("from brachiation_mj.planning import collocation, plan_cache",
-                                                 "from brachiation_mj.planning import collocation, plan_cache\n" + redirect)
+    head = "from brachiation_mj.planning import collocation, plan_cache"
+    code = f"FILL = {fill!r}\n" + _NEAR.replace(head, head + "\n" + redirect)
     out = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True,
                          env=dict(os.environ))
     return None if fill else json.loads(out.stdout.strip().splitlines()[-1])
