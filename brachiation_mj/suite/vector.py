@@ -62,10 +62,13 @@ MjData objects):
 
 from __future__ import annotations
 
+import ctypes
 import inspect
 import itertools
 import math
 import os
+import threading
+from pathlib import Path
 from collections.abc import Sequence
 from typing import Any
 
@@ -130,6 +133,59 @@ _WRONG_BAR, _OTHER_PART = _CODE[WRONG_BAR], _CODE[OTHER_PART]
 _NO_NOISE = {"angle_noise": 0.0, "velocity_noise": 0.0}
 
 
+class _ProfilerOff:
+    """A context in which MuJoCo's built-in profiler is off: ``mjcb_time`` NULL, restored after.
+
+    The Python bindings install a clock (``clock_gettime``) as ``mjcb_time``, which MuJoCo
+    calls at the start and end of every timed stage -- about 30 calls per RK4 step of this
+    model, a third of a contact-free step's time. Nothing here reads ``mjData.timer``; the
+    physics does not depend on it. ``mujoco.set_mjcb_time(None)`` keeps the bindings' clock,
+    so the pointer is written through ctypes in the loaded ``libmujoco``; where the library is
+    not found the context does nothing. While it is entered, ``mjData.timer`` of any MjData
+    stepped in the process (another Python thread's too) stops accumulating.
+    """
+
+    def __init__(self) -> None:
+        self._pointer: ctypes.c_void_p | None = None
+        self._saved: int | None = None
+        self._depth = 0  # nested or concurrent entries: the outermost saves and restores
+        self._lock = threading.Lock()
+        here = Path(mujoco.__file__).parent
+        for name in ("libmujoco.so." + mujoco.__version__, "libmujoco.dylib",
+                     "libmujoco." + mujoco.__version__ + ".dylib", "mujoco.dll"):
+            if (here / name).exists():
+                try:
+                    self._pointer = ctypes.c_void_p.in_dll(ctypes.CDLL(str(here / name)),
+                                                           "mjcb_time")
+                except (OSError, ValueError):  # pragma: no cover - another build of MuJoCo
+                    self._pointer = None
+                break
+
+    @property
+    def available(self) -> bool:
+        """Whether the profiler can be switched off (libmujoco found)."""
+        return self._pointer is not None
+
+    def __enter__(self) -> _ProfilerOff:
+        if self._pointer is not None:
+            with self._lock:
+                if self._depth == 0:
+                    self._saved = self._pointer.value
+                    self._pointer.value = None
+                self._depth += 1
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self._pointer is not None:
+            with self._lock:
+                self._depth -= 1
+                if self._depth == 0:
+                    self._pointer.value = self._saved
+
+
+_PROFILER_OFF = _ProfilerOff()
+
+
 def _batch_model() -> mujoco.MjModel:
     """The task's model for stepping: plus a world-frame linear-velocity sensor on hook2_tip,
     minus what no step reads (cameras, lights, the geoms that collide with nothing -- the
@@ -192,6 +248,9 @@ class _ContactFreeSteps:
                                   and (b1, b2) not in excluded)
         self.pairable = pairable
         self.link2 = np.isin(self.geoms, link2_geoms)
+        # the pairs that can collide, as (geom index, bar index) arrays
+        self._pair_geom, self._pair_bar = np.nonzero(pairable)
+        self._pair_link2 = self.link2[self._pair_geom]
         # L[j, g]: bound of the distance of geom g's points from joint j's axis (0 if j does
         # not move g): joint offset + the bodies' offsets down the chain + the geom's reach
         joints = [model.joint(n) for n in bm_model.JOINTS]
@@ -214,23 +273,26 @@ class _ContactFreeSteps:
 
     def far(self, geom_xpos: np.ndarray, geom_xmat: np.ndarray, qvel: np.ndarray,
             hand_open: np.ndarray) -> np.ndarray:
-        """(B,) bool: the envs whose next step cannot bring a geom within the touch gap."""
-        g = self.geoms
-        cx, cz = geom_xpos[:, g, 0, None], geom_xpos[:, g, 2, None]     # (B, G, 1)
-        ax = geom_xmat[:, g, 2, None] * self.half[:, None]              # x-z of the local z
-        az = geom_xmat[:, g, 8, None] * self.half[:, None]
-        px = self.bar_x - (cx - ax)                                     # (B, G, 3)
-        pz = self.bar_z - (cz - az)
+        """(B,) bool: the envs whose next step cannot bring a geom within the touch gap.
+
+        Computed over the pairable (geom, bar) pairs with the envs along the last axis, so that
+        each numpy operation is one contiguous loop over B."""
+        pg, pb = self._pair_geom, self._pair_bar
+        cx, cz = geom_xpos[:, self.geoms, 0].T[pg], geom_xpos[:, self.geoms, 2].T[pg]  # (P, B)
+        half = self.half[pg, None]
+        ax = geom_xmat[:, self.geoms, 2].T[pg] * half       # x-z of the segment's half axis
+        az = geom_xmat[:, self.geoms, 8].T[pg] * half
+        px = self.bar_x[pb, None] - (cx - ax)                # bar axis from the segment's start
+        pz = self.bar_z[pb, None] - (cz - az)
         ab2 = 4.0 * (ax * ax + az * az)
         t = np.clip(2.0 * (px * ax + pz * az) / np.maximum(ab2, 1e-300), 0.0, 1.0)
         ox, oz = px - 2.0 * t * ax, pz - 2.0 * t * az
-        distance = np.sqrt(ox * ox + oz * oz) - self.gap
-        speed = np.abs(qvel[:, self.dofs]) + self.h * self.QDD_MAX    # (B, J)
-        motion = self.h * (speed @ self.L)                            # (B, G)
-        clear = distance > 2.0 * motion[:, :, None] + self.CLEARANCE
-        clear |= ~self.pairable
-        clear[:, self.link2] |= hand_open[:, None, None]
-        return clear.all(axis=(1, 2))
+        distance = np.sqrt(ox * ox + oz * oz) - self.gap[pg, pb, None]
+        speed = np.abs(qvel[:, self.dofs]) + self.h * self.QDD_MAX     # (B, J)
+        motion = self.h * (self.L[:, pg].T @ speed.T)                  # (P, B)
+        clear = distance > 2.0 * motion + self.CLEARANCE
+        clear[self._pair_link2] |= hand_open                            # an open hand: no contact
+        return clear.all(axis=0)
 
     def held(self, qvel_before: np.ndarray, qvel_after: np.ndarray) -> np.ndarray:
         """(B,) bool: the joint velocities changed by at most h * QDD_MAX in the step."""
@@ -409,11 +471,12 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
         terminated = np.zeros(B, dtype=bool)
         truncated = np.zeros(B, dtype=bool)
         if ids is None or ids.size:
-            for _ in range(self._sub_steps):
-                saved = self._state.copy()
-                warnings = self._warning_number.copy()
-                self._contact_free_step(ids, stepping, saved)
-                self._detect(stepping, saved, warnings)
+            with _PROFILER_OFF:
+                for _ in range(self._sub_steps):
+                    saved = self._state.copy()
+                    warnings = self._warning_number.copy()
+                    self._contact_free_step(ids, stepping, saved)
+                    self._detect(stepping, saved, warnings)
             rewards[stepping] = self._rewards()[stepping]
             self._steps[stepping] += 1
             truncated = stepping & (self._steps >= self._step_limit)
