@@ -243,3 +243,51 @@ def test_contact_free_bound_is_conservative():
         elif with_contacts.ncon:
             near_touching += 1
     assert 100 < far_count < 600 and near_touching > 10, (far_count, near_touching)
+
+
+def test_multi_step_contact_free_bound_is_conservative():
+    # Random postures, velocities up to 10 rad/s and drives up to the full supply: through
+    # every step that clear_steps covers (while the joint accelerations stay within QDD_MAX,
+    # as the env checks after each step), a step with contacts equals the step without them
+    # bit for bit and finds no contact at its end.
+    import mujoco
+
+    from brachiation_mj.suite.vector import _batch_model, _ContactFreeSteps
+
+    model = _batch_model()
+    link2 = np.array([model.geom(n).id for n in ("hook2", "arm2_collision")])
+    bound = _ContactFreeSteps(model, link2)
+    with_contacts, without = mujoco.MjData(model), mujoco.MjData(model)
+    free_model = _batch_model()
+    free_model.opt.disableflags |= int(bound.FLAGS)
+    rng = np.random.RandomState(1)
+    covered = long_horizons = exceeded = 0
+    dv_max = bound.h * bound.QDD_MAX
+    for _ in range(400):
+        q, qd = rng.uniform(-np.pi, np.pi, 3), rng.uniform(-10.0, 10.0, 3)
+        ctrl = rng.uniform(-1.0, 1.0, 2) * model.actuator_ctrlrange[:, 1]
+        for d in (with_contacts, without):
+            mujoco.mj_resetData(model, d)
+            d.qpos[:], d.qvel[:], d.ctrl[:] = q, qd, ctrl
+        mujoco.mj_forward(model, with_contacts)
+        k = int(bound.clear_steps(with_contacts.geom_xpos[None], with_contacts.geom_xmat[None],
+                                  with_contacts.qvel[None], np.array([False]))[0])
+        assert 0 <= k <= bound.MAX_STEPS
+        assert (k > 0) == bound.far(with_contacts.geom_xpos[None], with_contacts.geom_xmat[None],
+                                    with_contacts.qvel[None], np.array([False]))[0]
+        long_horizons += k >= 4
+        for _ in range(k):
+            before = with_contacts.qvel[bound.dofs].copy()
+            mujoco.mj_step(model, with_contacts)
+            mujoco.mj_step(free_model, without)
+            if (np.abs(with_contacts.qvel[bound.dofs] - before) > dv_max).any():
+                exceeded += 1
+                break  # the env steps this one again with contacts and computes a new bound
+            mujoco.mj_step1(model, with_contacts)
+            assert with_contacts.ncon == 0
+            np.testing.assert_array_equal(with_contacts.qpos, without.qpos)
+            np.testing.assert_array_equal(with_contacts.qvel, without.qvel)
+            covered += 1
+    # seed 1: 85 bounds of 4 steps or more, 743 covered steps, 2 cut short by an acceleration
+    assert long_horizons > 60 and covered > 600 and exceeded < 10, (long_horizons, covered,
+                                                                     exceeded)

@@ -226,6 +226,10 @@ class _ContactFreeSteps:
     QDD_MAX = 1000.0
     #: Extra clearance (m) beyond twice the motion bound.
     CLEARANCE = 0.001
+    #: The most steps one bound covers: an env found clear for k steps is stepped without
+    #: contacts for k steps before its bound is computed again.
+    MAX_STEPS = 32
+    _FAR = 1e3  # m, the half margin of a pair that cannot collide (the open hand's)
     FLAGS = mujoco.mjtDisableBit.mjDSBL_CONTACT | mujoco.mjtDisableBit.mjDSBL_CONSTRAINT
 
     def __init__(self, model: mujoco.MjModel, link2_geoms: np.ndarray):
@@ -251,6 +255,13 @@ class _ContactFreeSteps:
         # the pairs that can collide, as (geom index, bar index) arrays
         self._pair_geom, self._pair_bar = np.nonzero(pairable)
         self._pair_link2 = self.link2[self._pair_geom]
+        self._xz_cols = np.concatenate([3 * self.geoms, 3 * self.geoms + 2])
+        self._axis_cols = np.concatenate([9 * self.geoms + 2, 9 * self.geoms + 8])
+        self._pair_gap_clearance = (self.gap[self._pair_geom, self._pair_bar]
+                                    + self.CLEARANCE)[:, None]
+        self._pair_half = self.half[self._pair_geom, None]
+        self._pair_bar_x = self.bar_x[self._pair_bar, None]
+        self._pair_bar_z = self.bar_z[self._pair_bar, None]
         # L[j, g]: bound of the distance of geom g's points from joint j's axis (0 if j does
         # not move g): joint offset + the bodies' offsets down the chain + the geom's reach
         joints = [model.joint(n) for n in bm_model.JOINTS]
@@ -270,29 +281,66 @@ class _ContactFreeSteps:
                     L[k, a] = (np.linalg.norm(joint.pos) + reach
                                + sum(np.linalg.norm(model.body_pos[b]) for b in path))
         self.L = L
+        self._pair_L_h = self.h * L[:, self._pair_geom].T                      # (P, J)
+        self._pair_accel = (self.h * self.h * self.QDD_MAX
+                            * L[:, self._pair_geom].sum(axis=0))[:, None]        # (P, 1)
+
+    def clear_steps(self, geom_xpos: np.ndarray, geom_xmat: np.ndarray, qvel: np.ndarray,
+                    hand_open: np.ndarray, ids: np.ndarray | None = None) -> np.ndarray:
+        """(n,) int: for each env (of ``ids``, default all), how many next steps (0 to
+        :attr:`MAX_STEPS`) cannot bring a geom within the touch gap of a bar.
+
+        Over k steps the joint speeds stay below ``|theta'| + s * h * QDD_MAX`` at step s
+        (checked after each step), so geom g moves at most ``sum_{s<k} motion_s``, motion_s =
+        ``h * sum_j (|theta_j'| + (s + 1) * h * QDD_MAX) * L_jg``, that is ``k * v + k (k + 1)
+        / 2 * a`` with v = ``h * sum_j |theta_j'| L_jg`` and a = ``h^2 QDD_MAX sum_j L_jg``; k
+        steps are clear when the distance exceeds twice that plus :attr:`CLEARANCE` (for
+        k = 1: twice the one-step motion), and the largest such k solves a quadratic.
+        Computed over the pairable (geom, bar) pairs with the envs along the last axis, so
+        that each numpy operation is one contiguous loop over n."""
+        n_all = len(qvel)
+        rows = slice(None) if ids is None else ids
+        c = geom_xpos.reshape(n_all, -1)[rows][:, self._xz_cols].T   # (2G, n): x then z
+        m = geom_xmat.reshape(n_all, -1)[rows][:, self._axis_cols].T  # local z axis, x then z
+        pg, ng = self._pair_geom, len(self.geoms)
+        ux, uz = self._pair_bar_x - c[pg], self._pair_bar_z - c[pg + ng]  # centre -> bar axis
+        ax, az = m[pg] * self._pair_half, m[pg + ng] * self._pair_half     # the half axis
+        t = ux * ax
+        t += uz * az
+        ab2 = ax * ax
+        ab2 += az * az
+        t /= np.maximum(ab2, 1e-300)
+        np.clip(t, -1.0, 1.0, out=t)                       # the segment's nearest point
+        ux -= t * ax
+        uz -= t * az
+        ux *= ux
+        uz *= uz
+        ux += uz
+        half_margin = np.sqrt(ux, out=ux)                  # (P, n): distance in x-z
+        half_margin -= self._pair_gap_clearance
+        half_margin *= 0.5
+        np.maximum(half_margin, 0.0, out=half_margin)      # within the margin already: k = 0
+        open_ = hand_open[rows]
+        if open_.any():                                    # an open hand collides with nothing
+            half_margin[np.ix_(self._pair_link2, open_)] = self._FAR
+        v = self._pair_L_h @ np.abs(qvel[rows][:, self.dofs]).T        # (P, n)
+        v += 0.5 * self._pair_accel          # k (v + a/2) + k^2 a/2 < m/2: the positive root
+        root = v * v
+        root += (2.0 * self._pair_accel) * half_margin
+        np.sqrt(root, out=root)
+        root += v
+        half_margin *= 2.0
+        half_margin /= root                                # 2 (m/2) / (b + sqrt(b^2 + a m))
+        k = half_margin.min(axis=0)
+        k -= 1e-9                                          # strictly below the root
+        k = np.fmax(k, 0.0)                                # (and 0 for a NaN state)
+        np.minimum(k, self.MAX_STEPS, out=k)
+        return k.astype(np.int64)
 
     def far(self, geom_xpos: np.ndarray, geom_xmat: np.ndarray, qvel: np.ndarray,
             hand_open: np.ndarray) -> np.ndarray:
-        """(B,) bool: the envs whose next step cannot bring a geom within the touch gap.
-
-        Computed over the pairable (geom, bar) pairs with the envs along the last axis, so that
-        each numpy operation is one contiguous loop over B."""
-        pg, pb = self._pair_geom, self._pair_bar
-        cx, cz = geom_xpos[:, self.geoms, 0].T[pg], geom_xpos[:, self.geoms, 2].T[pg]  # (P, B)
-        half = self.half[pg, None]
-        ax = geom_xmat[:, self.geoms, 2].T[pg] * half       # x-z of the segment's half axis
-        az = geom_xmat[:, self.geoms, 8].T[pg] * half
-        px = self.bar_x[pb, None] - (cx - ax)                # bar axis from the segment's start
-        pz = self.bar_z[pb, None] - (cz - az)
-        ab2 = 4.0 * (ax * ax + az * az)
-        t = np.clip(2.0 * (px * ax + pz * az) / np.maximum(ab2, 1e-300), 0.0, 1.0)
-        ox, oz = px - 2.0 * t * ax, pz - 2.0 * t * az
-        distance = np.sqrt(ox * ox + oz * oz) - self.gap[pg, pb, None]
-        speed = np.abs(qvel[:, self.dofs]) + self.h * self.QDD_MAX     # (B, J)
-        motion = self.h * (self.L[:, pg].T @ speed.T)                  # (P, B)
-        clear = distance > 2.0 * motion + self.CLEARANCE
-        clear[self._pair_link2] |= hand_open                            # an open hand: no contact
-        return clear.all(axis=0)
+        """(n,) bool: the envs whose next step cannot bring a geom within the touch gap."""
+        return self.clear_steps(geom_xpos, geom_xmat, qvel, hand_open) > 0
 
     def held(self, qvel_before: np.ndarray, qvel_after: np.ndarray) -> np.ndarray:
         """(B,) bool: the joint velocities changed by at most h * QDD_MAX in the step."""
@@ -386,9 +434,12 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
         self._geom_xpos, self._geom_xmat = b.bind("geom_xpos"), b.bind("geom_xmat")
         self._flags = b.expand("opt.disableflags")
         self._base_flags = int(model.opt.disableflags)
+        self._free_flags = self._base_flags | int(_ContactFreeSteps.FLAGS)
         self._contact_free = _ContactFreeSteps(model, self._link2_geoms)
         #: Env steps taken with the contact and constraint stages off (see _ContactFreeSteps).
         self.contact_free_steps = 0
+        #: Per env: steps left that its last contact-free bound covers (0: compute it again).
+        self._clear_left = np.zeros(self.num_envs, dtype=np.int64)
 
         B = self.num_envs
         self._status = np.zeros(B, dtype=np.int8)
@@ -546,18 +597,27 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
         self._rejected[ids] = 0
         self._steps[ids] = 0
         self._needs_reset[ids] = False
+        self._clear_left[ids] = 0
         for i in ids.tolist():
             self.divergence_messages.pop(i, None)
         self._batch.forward(ids, stage=_STAGE_VEL)
 
     def _contact_free_step(self, ids, stepping: np.ndarray, saved: np.ndarray) -> None:
-        """Batch.step, the contact and constraint stages off where they produce nothing."""
-        cf = self._contact_free
+        """Batch.step, the contact and constraint stages off where they produce nothing: an
+        env's bound (:meth:`_ContactFreeSteps.clear_steps`) is computed when its previous
+        one has run out, and holds for that many steps."""
+        cf, left = self._contact_free, self._clear_left
         qvel_before = self._qvel.copy()
-        free = stepping & (self._eq_active[:, self._eq_grasp] == 0) & cf.far(
-            self._geom_xpos, self._geom_xmat, self._qvel, self._hand_open)
-        self._flags[:] = self._base_flags
-        self._flags[free] |= int(cf.FLAGS)
+        due = stepping & (left == 0)
+        if due.all():
+            left[:] = cf.clear_steps(self._geom_xpos, self._geom_xmat, self._qvel,
+                                     self._hand_open)
+        elif due.any():
+            d = np.flatnonzero(due)
+            left[d] = cf.clear_steps(self._geom_xpos, self._geom_xmat, self._qvel,
+                                     self._hand_open, d)
+        free = stepping & (left > 0) & (self._eq_active[:, self._eq_grasp] == 0)
+        self._flags[:] = np.where(free, self._free_flags, self._base_flags)
         self._batch.step(ids, stage=_STAGE_VEL)
         redo = free & ~cf.held(qvel_before, self._qvel)
         if redo.any():  # the bound assumed too little acceleration: step again with contacts
@@ -566,8 +626,10 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
             self._flags[again] = self._base_flags
             self._batch.step(again, stage=_STAGE_VEL)
             free &= ~redo
+            left[again] = 0
+        left[free] -= 1
         self._flags[:] = self._base_flags
-        self.contact_free_steps += int(free.sum())
+        self.contact_free_steps += int(np.count_nonzero(free))
 
     def _set_hand(self, ids: np.ndarray) -> None:
         """The batch's collision filters of link 2 for envs ``ids`` from their hand state,
@@ -615,6 +677,7 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
             self._state[div] = saved[div]
             self._batch.forward(div, stage=_STAGE_VEL)
             self._status[div] = _DIVERGED
+            self._clear_left[div] = 0
             for i in div.tolist():
                 names = np.compress(self._warning_number[i] > warnings[i], _WARNING_NAMES)
                 self.divergence_messages[i] = _INVALID_PHYSICS_STATE.format(
@@ -635,6 +698,7 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
             self._release_time[rel] = t[rel]
             self._hand_open[rel] = False  # the hook closes again, ready to catch bar_target
             self._set_hand(rel)
+            self._clear_left[rel] = 0  # the closed hand collides: a new bound
         for i, cs in contacts.items():
             self._touch(i, cs)
         running = live & (self._status == _RUNNING)
