@@ -222,8 +222,9 @@ class _ContactFreeSteps:
     """
 
     #: Joint acceleration (rad/s^2) assumed in the bound, checked after each step; the motors
-    #: at full supply and gravity give a few hundred.
-    QDD_MAX = 1000.0
+    #: at full supply and gravity give a few hundred, uniform random actions up to about 1,140
+    #: (the free arm 2 with the hand open): above that an env's step is taken again.
+    QDD_MAX = 1200.0
     #: Extra clearance (m) beyond twice the motion bound.
     CLEARANCE = 0.001
     #: The most steps one bound covers: an env found clear for k steps is stepped without
@@ -453,6 +454,10 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
         #: MuJoCo's warnings, worded as the task's, of the envs that diverged (by env index).
         self.divergence_messages: dict[int, str] = {}
         self._obs = np.empty((B, OBSERVATION_SIZE), dtype=np.float32)
+        # the state and warning counters before a step (restored on divergence), reused
+        self._saved = np.empty_like(self._state)
+        self._saved_warnings = np.empty_like(self._warning_number)
+        self._qvel_before = np.empty_like(self._qvel)
 
         self.single_observation_space = gymnasium.spaces.Box(
             -np.inf, np.inf, shape=(OBSERVATION_SIZE,), dtype=np.float32)
@@ -507,10 +512,9 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
             raise StateError("call reset() before step()")
         a = self._check_actions(actions)
         B = self.num_envs
-        resetting = self._needs_reset.copy()
-        reset_ids = np.flatnonzero(resetting)
-        if reset_ids.size:
-            self._reset_envs(reset_ids)
+        if self._needs_reset.any():
+            resetting = self._needs_reset.copy()
+            self._reset_envs(np.flatnonzero(resetting))
             stepping = ~resetting
             ids = np.flatnonzero(stepping)
             self._ctrl[ids] = np.clip(a[ids], -1.0, 1.0) * self._ctrl_max
@@ -523,16 +527,23 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
         truncated = np.zeros(B, dtype=bool)
         if ids is None or ids.size:
             with _PROFILER_OFF:
+                saved, warnings = self._saved, self._saved_warnings
                 for _ in range(self._sub_steps):
-                    saved = self._state.copy()
-                    warnings = self._warning_number.copy()
+                    np.copyto(saved, self._state)
+                    np.copyto(warnings, self._warning_number)
                     self._contact_free_step(ids, stepping, saved)
                     self._detect(stepping, saved, warnings)
-            rewards[stepping] = self._rewards()[stepping]
-            self._steps[stepping] += 1
-            truncated = stepping & (self._steps >= self._step_limit)
             ended = (self._status != _RUNNING) & (self._status != _TIME_LIMIT)
-            terminated = stepping & ~truncated & ended
+            if ids is None:  # every env stepped
+                rewards = self._rewards()
+                self._steps += 1
+                truncated = self._steps >= self._step_limit
+                terminated = ended & ~truncated
+            else:
+                rewards[stepping] = self._rewards()[stepping]
+                self._steps[stepping] += 1
+                truncated = stepping & (self._steps >= self._step_limit)
+                terminated = stepping & ~truncated & ended
             self._needs_reset = terminated | truncated
         return self._observe(), rewards, terminated, truncated, {"status": self._status.copy()}
 
@@ -571,9 +582,8 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
         if a.shape != (self.num_envs, 2):
             raise ParameterError(f"actions must have shape ({self.num_envs}, 2) "
                                  f"(shoulder2_motor, shoulder1_motor per env), got shape {a.shape}")
-        bad = ~np.isfinite(a).all(axis=1)
-        if bad.any():
-            envs = np.flatnonzero(bad)
+        if not np.isfinite(a).all():
+            envs = np.flatnonzero(~np.isfinite(a).all(axis=1))
             more = f" (and {envs.size - 1} more envs)" if envs.size > 1 else ""
             raise ParameterError(f"action of env {envs[0]} is not finite: {a[envs[0]].tolist()}{more}")
         return a
@@ -607,8 +617,9 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
         env's bound (:meth:`_ContactFreeSteps.clear_steps`) is computed when its previous
         one has run out, and holds for that many steps."""
         cf, left = self._contact_free, self._clear_left
-        qvel_before = self._qvel.copy()
-        due = stepping & (left == 0)
+        qvel_before = self._qvel_before
+        np.copyto(qvel_before, self._qvel)
+        due = (left == 0) if ids is None else stepping & (left == 0)
         if due.all():
             left[:] = cf.clear_steps(self._geom_xpos, self._geom_xmat, self._qvel,
                                      self._hand_open)
@@ -616,7 +627,9 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
             d = np.flatnonzero(due)
             left[d] = cf.clear_steps(self._geom_xpos, self._geom_xmat, self._qvel,
                                      self._hand_open, d)
-        free = stepping & (left > 0) & (self._eq_active[:, self._eq_grasp] == 0)
+        free = (left > 0) & (self._eq_active[:, self._eq_grasp] == 0)
+        if ids is not None:
+            free &= stepping
         self._flags[:] = np.where(free, self._free_flags, self._base_flags)
         self._batch.step(ids, stage=_STAGE_VEL)
         redo = free & ~cf.held(qvel_before, self._qvel)
