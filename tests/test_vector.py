@@ -291,3 +291,28 @@ def test_multi_step_contact_free_bound_is_conservative():
     # seed 1: 85 bounds of 4 steps or more, 743 covered steps, 2 cut short by an acceleration
     assert long_horizons > 60 and covered > 600 and exceeded < 10, (long_horizons, covered,
                                                                      exceeded)
+
+
+def test_profiler_off_only_inside_the_context():
+    # The bindings' clock (mjcb_time) is off inside the context, nested too, and back after;
+    # the physics is the same either way.
+    import mujoco
+
+    from brachiation_mj.suite.vector import _PROFILER_OFF, _batch_model
+
+    assert _PROFILER_OFF.available
+    model = _batch_model()
+    on, off = mujoco.MjData(model), mujoco.MjData(model)
+    for d in (on, off):
+        mujoco.mj_resetDataKeyframe(model, d, 0)
+        d.ctrl[:] = [6.0, -6.0]
+    step_timer = mujoco.mjtTimer.mjTIMER_STEP
+    with _PROFILER_OFF:
+        with _PROFILER_OFF:
+            mujoco.mj_step(model, off, 20)
+        mujoco.mj_step(model, off, 20)
+    assert off.timer[step_timer].number == 40 and off.timer[step_timer].duration == 0.0
+    mujoco.mj_step(model, on, 40)
+    assert on.timer[step_timer].duration > 0.0  # the clock is back
+    np.testing.assert_array_equal(on.qpos, off.qpos)
+    np.testing.assert_array_equal(on.qvel, off.qvel)

@@ -8,6 +8,15 @@ Both run swing_grasp in the same process with seeded uniform random actions in [
 machine's 1-minute load average is reported with each row: on a shared machine every
 figure is a lower bound. The vector env is timed with 1 thread and with one per CPU,
 interleaved, and the faster is the figure (on a loaded machine a second thread can lose).
+
+Two physics ceilings are measured in the same run, with the same B, threads and start
+states and zero control, without any task logic (info rows):
+
+* ``mujoco.rollout`` of the task's model as MuJoCo ships it (contacts on, the Python
+  bindings' profiler clock on): what stock MuJoCo does with this model;
+* the vector env's own ``Batch`` stepping alone (its model, contact stages off as for the
+  env's contact-free steps, profiler off, positions and velocities computed at each new
+  state): the most the env could reach with its rules costing nothing.
 """
 
 from __future__ import annotations
@@ -15,25 +24,36 @@ from __future__ import annotations
 import os
 import time
 
+import mujoco
+import mujoco.batch
 import numpy as np
+from mujoco import rollout
 
 from brachiation_mj import suite, vector
+from brachiation_mj.suite import vector as vector_module
 
 NUM_ENVS = 256
 GOAL_RATE = 200_000.0  # environment steps per second
 GOAL_RATIO = 8.0
+_STAGE_VEL = mujoco.mjtStage.mjSTAGE_VEL.value
 
 
-def _dm_control_rate(n_steps: int, repeats: int) -> float:
+def _dm_control_rate(n_steps: int, repeats: int, profiler: bool = True) -> float:
     env = suite.load("brachiation", "swing_grasp", task_kwargs={"random": 0})
     actions = np.random.RandomState(0).uniform(-1.0, 1.0, size=(n_steps, 2))
     best = 0.0
     for _ in range(repeats):
         env.reset()
         start = time.perf_counter()
-        for a in actions:
-            if env.step(a).last():
-                env.reset()
+        if profiler:
+            for a in actions:
+                if env.step(a).last():
+                    env.reset()
+        else:
+            with vector_module._PROFILER_OFF:
+                for a in actions:
+                    if env.step(a).last():
+                        env.reset()
         best = max(best, n_steps / (time.perf_counter() - start))
     return best
 
@@ -50,19 +70,74 @@ def _vector_rate(env, n_calls: int, repeats: int) -> float:
     return best
 
 
+class _Ceilings:
+    """The physics alone, from the vector env's start states (reset(seed=0)), zero control."""
+
+    def __init__(self, env, nthread: int, nstep: int):
+        self.nthread, self.nstep, B = nthread, nstep, env.num_envs
+        env.reset(seed=0)
+        self.rows = env._state.copy()                      # mjSTATE_INTEGRATION
+        # stock MuJoCo: mujoco.rollout of the task's model (full-physics states)
+        self.model = suite.load("brachiation", "swing_grasp").physics.model.ptr
+        scratch = mujoco.MjData(self.model)
+        full = mujoco.mjtState.mjSTATE_FULLPHYSICS
+        self.initial = np.empty((B, mujoco.mj_stateSize(self.model, full)))
+        for i in range(B):
+            mujoco.mj_setState(self.model, scratch, self.rows[i], mujoco.mjtState.mjSTATE_INTEGRATION)
+            mujoco.mj_getState(self.model, scratch, self.initial[i], full)
+        self.datas = [mujoco.MjData(self.model) for _ in range(nthread)]
+        self.control = np.zeros((B, nstep, self.model.nu))
+        self.state = np.empty((B, nstep, self.initial.shape[1]))
+        self.sensordata = np.empty((B, nstep, self.model.nsensordata))
+        self.pool = rollout.Rollout(nthread=nthread)
+        # the env's own physics: a Batch of its model, bound as the env binds it
+        self.batch = mujoco.batch.Batch(vector_module._batch_model(), B, nthread)
+        for name in ("qpos", "qvel", "time", "site_xpos", "xpos", "sensordata", "ncon",
+                     "geom_xpos", "geom_xmat"):
+            self.batch.bind(name)
+        self.ctrl = self.batch.bind("ctrl")
+        flags = self.batch.expand("opt.disableflags")
+        flags[:] |= int(vector_module._ContactFreeSteps.FLAGS)
+
+    def rollout_rate(self) -> float:
+        start = time.perf_counter()
+        self.pool.rollout(self.model, self.datas, self.initial, self.control, nstep=self.nstep,
+                          state=self.state, sensordata=self.sensordata)
+        return self.state.shape[0] * self.nstep / (time.perf_counter() - start)
+
+    def batch_rate(self) -> float:
+        self.batch.state[:] = self.rows
+        self.ctrl[:] = 0.0
+        self.batch.forward(stage=_STAGE_VEL)
+        start = time.perf_counter()
+        with vector_module._PROFILER_OFF:
+            for _ in range(self.nstep):
+                self.batch.step(stage=_STAGE_VEL)
+        return self.rows.shape[0] * self.nstep / (time.perf_counter() - start)
+
+    def close(self) -> None:
+        self.pool.close()
+
+
 def run(quick: bool) -> list[dict]:
     n_steps, n_calls, repeats = (1000, 20, 2) if quick else (6000, 200, 3)
     threads = sorted({1, os.cpu_count() or 1})
     envs = {n: vector.make("swing_grasp", num_envs=NUM_ENVS, seed=0, nthread=n) for n in threads}
+    ceilings = {n: _Ceilings(envs[n], n, n_calls) for n in threads}
     # warm up both, then measure each in turn, interleaved to share any drift in load
     for env in envs.values():
         _vector_rate(env, 5, 1)
     _dm_control_rate(200, 1)
     rates = {n: 0.0 for n in threads}
+    stock = {n: 0.0 for n in threads}
+    own = {n: 0.0 for n in threads}
     for _ in range(repeats):
         for n, env in envs.items():
             rates[n] = max(rates[n], _vector_rate(env, n_calls, 1))
+            stock[n] = max(stock[n], ceilings[n].rollout_rate())
+            own[n] = max(own[n], ceilings[n].batch_rate())
     baseline = _dm_control_rate(n_steps, repeats)
+    baseline_quiet = _dm_control_rate(n_steps, repeats, profiler=False)
     best = max(rates, key=rates.get)
     value = rates[best]
     load = os.getloadavg()[0]
@@ -73,7 +148,9 @@ def run(quick: bool) -> list[dict]:
     base_name = "suite swing_grasp env.step (dm_control, one process)"
     for env in envs.values():
         env.close()
-    return [
+    for c in ceilings.values():
+        c.close()
+    rows = [
         {"name": name + " rate", "value": value, "unit": "env steps/s", "baseline_name": base_name,
          "baseline_value": baseline, "ratio": ratio, "goal": f">= {GOAL_RATE:.0f} env steps/s",
          "met": bool(value >= GOAL_RATE), "load_1min": load, "threads": best},
@@ -81,6 +158,24 @@ def run(quick: bool) -> list[dict]:
          "baseline_value": baseline, "ratio": ratio, "goal": f">= {GOAL_RATIO:g}x baseline",
          "met": bool(ratio >= GOAL_RATIO), "load_1min": load, "threads": best},
     ]
+    for n in threads:
+        t = f"{n} thread{'s' * (n > 1)}"
+        env_name = f"vector env, {t} (ratio: its fraction of this ceiling)"
+        rows += [
+            {"name": f"physics ceiling, mujoco.rollout of the task model, B={NUM_ENVS}, zero control, {t}",
+             "value": stock[n], "unit": "env steps/s", "baseline_name": env_name,
+             "baseline_value": rates[n], "ratio": rates[n] / stock[n], "goal": "info", "met": True,
+             "load_1min": load, "threads": n},
+            {"name": f"physics ceiling, the vector env's Batch alone (contact stages and profiler off), {t}",
+             "value": own[n], "unit": "env steps/s", "baseline_name": env_name,
+             "baseline_value": rates[n], "ratio": rates[n] / own[n], "goal": "info", "met": True,
+             "load_1min": load, "threads": n},
+        ]
+    rows.append({"name": "suite swing_grasp env.step with the profiler off (vector._PROFILER_OFF)",
+                 "value": baseline_quiet, "unit": "steps/s", "baseline_name": base_name,
+                 "baseline_value": baseline, "ratio": baseline_quiet / baseline, "goal": "info",
+                 "met": True, "load_1min": load, "threads": 1})
+    return rows
 
 
 if __name__ == "__main__":
