@@ -684,8 +684,8 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
     def _detect(self, stepping: np.ndarray, saved: np.ndarray, warnings: np.ndarray) -> None:
         """The task's ``_detect`` (after_step) for every stepped env still running."""
         live = stepping & (self._status == _RUNNING)
-        diverged = live & (self._warning_number > warnings).any(axis=1)
-        if diverged.any():
+        rose = self._warning_number > warnings
+        if rose.any() and (diverged := live & rose.any(axis=1)).any():
             div = np.flatnonzero(diverged)
             self._state[div] = saved[div]
             self._batch.forward(div, stage=_STAGE_VEL)
@@ -697,8 +697,10 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
                     warning_names=", ".join(names))
             live &= ~diverged
         t = self._time
-        touching = np.flatnonzero(live & (self._ncon > 0))
-        contacts = {int(i): self._contacts(int(i)) for i in touching}
+        contacts = {}
+        if self._ncon.any():
+            touching = np.flatnonzero(live & (self._ncon > 0))
+            contacts = {int(i): self._contacts(int(i)) for i in touching}
         # release: hook2_tip beyond RELEASE_DISTANCE of bar_rear's axis, link 2 off the bar
         rear = self._xpos[:, self._rear_body, ::2] - self._hand_xz()
         release = live & ~self._released & (self._norm(rear) > RELEASE_DISTANCE)
@@ -714,8 +716,9 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
             self._clear_left[rel] = 0  # the closed hand collides: a new bound
         for i, cs in contacts.items():
             self._touch(i, cs)
-        running = live & (self._status == _RUNNING)
-        self._status[running & (t >= self.time_limit_s - 0.5 * self._dt)] = _TIME_LIMIT
+        late = t >= self.time_limit_s - 0.5 * self._dt
+        if late.any():
+            self._status[live & (self._status == _RUNNING) & late] = _TIME_LIMIT
 
     def _touch(self, i: int, contacts) -> None:
         """The task's loop over env i's bar contacts (after the release update)."""
