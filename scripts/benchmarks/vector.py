@@ -58,16 +58,19 @@ def _dm_control_rate(n_steps: int, repeats: int, profiler: bool = True) -> float
     return best
 
 
-def _vector_rate(env, n_calls: int, repeats: int) -> float:
+def _vector_rate(env, n_calls: int, repeats: int) -> tuple[float, float]:
+    """Best env steps per second of wall time, and per second of the process's CPU time."""
     actions = np.random.RandomState(0).uniform(-1.0, 1.0, size=(n_calls, env.num_envs, 2))
-    best = 0.0
+    best = best_cpu = 0.0
     for _ in range(repeats):
         env.reset(seed=0)
-        start = time.perf_counter()
+        start, cpu = time.perf_counter(), time.process_time()
         for a in actions:
             env.step(a)
-        best = max(best, n_calls * env.num_envs / (time.perf_counter() - start))
-    return best
+        n = n_calls * env.num_envs
+        best = max(best, n / (time.perf_counter() - start))
+        best_cpu = max(best_cpu, n / (time.process_time() - cpu))
+    return best, best_cpu
 
 
 class _Ceilings:
@@ -129,11 +132,13 @@ def run(quick: bool) -> list[dict]:
         _vector_rate(env, 5, 1)
     _dm_control_rate(200, 1)
     rates = {n: 0.0 for n in threads}
+    cpu_rates = {n: 0.0 for n in threads}
     stock = {n: 0.0 for n in threads}
     own = {n: 0.0 for n in threads}
     for _ in range(repeats):
         for n, env in envs.items():
-            rates[n] = max(rates[n], _vector_rate(env, n_calls, 1))
+            wall, cpu = _vector_rate(env, n_calls, 1)
+            rates[n], cpu_rates[n] = max(rates[n], wall), max(cpu_rates[n], cpu)
             stock[n] = max(stock[n], ceilings[n].rollout_rate())
             own[n] = max(own[n], ceilings[n].batch_rate())
     baseline = _dm_control_rate(n_steps, repeats)
@@ -162,6 +167,10 @@ def run(quick: bool) -> list[dict]:
         t = f"{n} thread{'s' * (n > 1)}"
         env_name = f"vector env, {t} (ratio: its fraction of this ceiling)"
         rows += [
+            {"name": f"vector.make swing_grasp B={NUM_ENVS}, {t}, per CPU-second of the process",
+             "value": cpu_rates[n], "unit": "env steps/CPU-s", "baseline_name": "wall-clock rate",
+             "baseline_value": rates[n], "ratio": cpu_rates[n] / rates[n], "goal": "info",
+             "met": True, "load_1min": load, "threads": n},
             {"name": f"physics ceiling, mujoco.rollout of the task model, B={NUM_ENVS}, zero control, {t}",
              "value": stock[n], "unit": "env steps/s", "baseline_name": env_name,
              "baseline_value": rates[n], "ratio": rates[n] / stock[n], "goal": "info", "met": True,
