@@ -50,12 +50,15 @@ MjData objects):
   the float64 values are bit-identical.
 * Divergence: the batch's per-simulation warning counters; a simulation whose counters rise is
   restored to its state before the step, as the task's Physics does.
-* Envs that provably cannot come within the touch gap of a bar during a step (a motion bound,
-  :class:`_ContactFreeSteps`, checked after the step) are stepped with MuJoCo's contact and
-  constraint stages off: with no contact and the grasp equality off this model has no
-  constraint, so those stages produce nothing and the step is bit-identical, and cheaper.
+* Envs that provably cannot come within the touch gap of a bar during the next k steps (a
+  motion bound, :class:`_ContactFreeSteps`, k up to 32, checked after each step) are stepped
+  with MuJoCo's contact and constraint stages off: with no contact and the grasp equality off
+  this model has no constraint, so those stages produce nothing and the step is
+  bit-identical, and cheaper.
 * The batch steps a copy of the model without cameras, lights, collision-free geoms and the
-  energy computation, none of which enters the dynamics or the observations.
+  energy computation, none of which enters the dynamics or the observations, with MuJoCo's
+  profiler off during the env's calls (:class:`_ProfilerOff`: the Python bindings' clock
+  costs a third of a contact-free RK4 step).
 * Resets run the task's own ``initialize_episode`` (a :class:`SwingGrasp` per environment, holding
   its RandomState) on one scratch Physics, and copy the resulting MuJoCo state into the batch.
 """
@@ -219,6 +222,8 @@ class _ContactFreeSteps:
     faster than :attr:`QDD_MAX`; the distance to a bar (a capsule along y) is bounded below by
     the distance in the x-z plane. After the step, an environment whose joint velocities
     changed by more than ``h * QDD_MAX`` is stepped again from its saved state with contacts.
+    :meth:`clear_steps` extends the bound over the next k steps (speeds growing by at most
+    ``h * QDD_MAX`` a step), so that an env's bound is computed once per k steps.
     """
 
     #: Joint acceleration (rad/s^2) assumed in the bound, checked after each step; the motors
