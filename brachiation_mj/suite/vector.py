@@ -316,7 +316,7 @@ class _ContactFreeSteps:
         ab2 = ax * ax
         ab2 += az * az
         t /= np.maximum(ab2, 1e-300)
-        np.clip(t, -1.0, 1.0, out=t)                       # the segment's nearest point
+        np.minimum(np.maximum(t, -1.0, out=t), 1.0, out=t)  # the segment's nearest point
         ux -= t * ax
         uz -= t * az
         ux *= ux
@@ -526,7 +526,8 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
         else:
             stepping = np.ones(B, dtype=bool)
             ids = None
-            np.multiply(np.clip(a, -1.0, 1.0), self._ctrl_max, out=self._ctrl)
+            # clipped to [-1, 1] (minimum/maximum: np.clip's exact values, without its wrapper)
+            np.multiply(np.minimum(np.maximum(a, -1.0), 1.0), self._ctrl_max, out=self._ctrl)
         rewards = np.zeros(B)
         terminated = np.zeros(B, dtype=bool)
         truncated = np.zeros(B, dtype=bool)
@@ -629,7 +630,7 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
             left[:] = cf.clear_steps(self._geom_xpos, self._geom_xmat, self._qvel,
                                      self._hand_open)
         elif due.any():
-            d = np.flatnonzero(due)
+            d = due.nonzero()[0]
             left[d] = cf.clear_steps(self._geom_xpos, self._geom_xmat, self._qvel,
                                      self._hand_open, d)
         free = (left > 0) & (self._eq_active[:, self._eq_grasp] == 0)
