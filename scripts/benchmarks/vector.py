@@ -16,7 +16,9 @@ states and zero control, without any task logic (info rows):
   bindings' profiler clock on): what stock MuJoCo does with this model;
 * the vector env's own ``Batch`` stepping alone (its model, contact stages off as for the
   env's contact-free steps, profiler off, positions and velocities computed at each new
-  state): the most the env could reach with its rules costing nothing.
+  state): the most the env could reach with its rules costing nothing; on 1 thread also with
+  the profiler on, with the contact stages on, and with the implicitfast integrator (a
+  different model, for comparison only), to show what each choice is worth.
 """
 
 from __future__ import annotations
@@ -94,13 +96,23 @@ class _Ceilings:
         self.sensordata = np.empty((B, nstep, self.model.nsensordata))
         self.pool = rollout.Rollout(nthread=nthread)
         # the env's own physics: a Batch of its model, bound as the env binds it
-        self.batch = mujoco.batch.Batch(vector_module._batch_model(), B, nthread)
+        self.batch = self._batch(vector_module._batch_model(), B, nthread)
+        # its variants, to show what each saving is worth: the contact stages on, and
+        # (a different model, for comparison only) the implicitfast integrator
+        self.with_contacts = self._batch(vector_module._batch_model(), B, nthread, free=False)
+        implicit = vector_module._batch_model()
+        implicit.opt.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+        self.implicitfast = self._batch(implicit, B, nthread, persistent=True)
+
+    @staticmethod
+    def _batch(model, B: int, nthread: int, free: bool = True, persistent: bool = False):
+        batch = mujoco.batch.Batch(model, B, nthread, persistent)
         for name in ("qpos", "qvel", "time", "site_xpos", "xpos", "sensordata", "ncon",
                      "geom_xpos", "geom_xmat"):
-            self.batch.bind(name)
-        self.ctrl = self.batch.bind("ctrl")
-        flags = self.batch.expand("opt.disableflags")
-        flags[:] |= int(vector_module._ContactFreeSteps.FLAGS)
+            batch.bind(name)
+        if free:
+            batch.expand("opt.disableflags")[:] |= int(vector_module._ContactFreeSteps.FLAGS)
+        return batch
 
     def rollout_rate(self) -> float:
         start = time.perf_counter()
@@ -108,14 +120,19 @@ class _Ceilings:
                           state=self.state, sensordata=self.sensordata)
         return self.state.shape[0] * self.nstep / (time.perf_counter() - start)
 
-    def batch_rate(self) -> float:
-        self.batch.state[:] = self.rows
-        self.ctrl[:] = 0.0
-        self.batch.forward(stage=_STAGE_VEL)
+    def batch_rate(self, batch=None, profiler_off: bool = True) -> float:
+        batch = self.batch if batch is None else batch
+        batch.state[:] = self.rows
+        batch.bind("ctrl")[:] = 0.0
+        batch.forward(stage=_STAGE_VEL)
         start = time.perf_counter()
-        with vector_module._PROFILER_OFF:
+        if profiler_off:
+            with vector_module._PROFILER_OFF:
+                for _ in range(self.nstep):
+                    batch.step(stage=_STAGE_VEL)
+        else:
             for _ in range(self.nstep):
-                self.batch.step(stage=_STAGE_VEL)
+                batch.step(stage=_STAGE_VEL)
         return self.rows.shape[0] * self.nstep / (time.perf_counter() - start)
 
     def close(self) -> None:
@@ -135,12 +152,18 @@ def run(quick: bool) -> list[dict]:
     cpu_rates = {n: 0.0 for n in threads}
     stock = {n: 0.0 for n in threads}
     own = {n: 0.0 for n in threads}
+    variants = {"profiler on": 0.0, "contact stages on": 0.0, "implicitfast": 0.0}
     for _ in range(repeats):
         for n, env in envs.items():
             wall, cpu = _vector_rate(env, n_calls, 1)
             rates[n], cpu_rates[n] = max(rates[n], wall), max(cpu_rates[n], cpu)
             stock[n] = max(stock[n], ceilings[n].rollout_rate())
             own[n] = max(own[n], ceilings[n].batch_rate())
+        one = ceilings[1]
+        for key, rate in (("profiler on", one.batch_rate(profiler_off=False)),
+                          ("contact stages on", one.batch_rate(one.with_contacts)),
+                          ("implicitfast", one.batch_rate(one.implicitfast))):
+            variants[key] = max(variants[key], rate)
     baseline = _dm_control_rate(n_steps, repeats)
     baseline_quiet = _dm_control_rate(n_steps, repeats, profiler=False)
     best = max(rates, key=rates.get)
@@ -180,6 +203,14 @@ def run(quick: bool) -> list[dict]:
              "baseline_value": rates[n], "ratio": rates[n] / own[n], "goal": "info", "met": True,
              "load_1min": load, "threads": n},
         ]
+    own_name = "the vector env's Batch alone, 1 thread (ratio: this variant's speed against it)"
+    for key, label in (("profiler on", "with MuJoCo's profiler on (the bindings' default)"),
+                       ("contact stages on", "with the contact and constraint stages on"),
+                       ("implicitfast", "with the implicitfast integrator (a different model)")):
+        rows.append({"name": f"physics, the vector env's Batch alone, 1 thread, {label}",
+                     "value": variants[key], "unit": "env steps/s", "baseline_name": own_name,
+                     "baseline_value": own[1], "ratio": variants[key] / own[1], "goal": "info",
+                     "met": True, "load_1min": load, "threads": 1})
     rows.append({"name": "suite swing_grasp env.step with the profiler off (vector._PROFILER_OFF)",
                  "value": baseline_quiet, "unit": "steps/s", "baseline_name": base_name,
                  "baseline_value": baseline, "ratio": baseline_quiet / baseline, "goal": "info",
