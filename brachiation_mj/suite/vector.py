@@ -50,22 +50,28 @@ MjData objects):
   the float64 values are bit-identical.
 * Divergence: the batch's per-simulation warning counters; a simulation whose counters rise is
   restored to its state before the step, as the task's Physics does.
-* Envs that provably cannot come within the touch gap of a bar during a step (a motion bound,
-  :class:`_ContactFreeSteps`, checked after the step) are stepped with MuJoCo's contact and
-  constraint stages off: with no contact and the grasp equality off this model has no
-  constraint, so those stages produce nothing and the step is bit-identical, and cheaper.
+* Envs that provably cannot come within the touch gap of a bar during the next k steps (a
+  motion bound, :class:`_ContactFreeSteps`, k up to 32, checked after each step) are stepped
+  with MuJoCo's contact and constraint stages off: with no contact and the grasp equality off
+  this model has no constraint, so those stages produce nothing and the step is
+  bit-identical, and cheaper.
 * The batch steps a copy of the model without cameras, lights, collision-free geoms and the
-  energy computation, none of which enters the dynamics or the observations.
+  energy computation, none of which enters the dynamics or the observations, with MuJoCo's
+  profiler off during the env's calls (:class:`_ProfilerOff`: the Python bindings' clock
+  costs a third of a contact-free RK4 step).
 * Resets run the task's own ``initialize_episode`` (a :class:`SwingGrasp` per environment, holding
   its RandomState) on one scratch Physics, and copy the resulting MuJoCo state into the batch.
 """
 
 from __future__ import annotations
 
+import ctypes
 import inspect
 import itertools
 import math
 import os
+import threading
+from pathlib import Path
 from collections.abc import Sequence
 from typing import Any
 
@@ -130,6 +136,59 @@ _WRONG_BAR, _OTHER_PART = _CODE[WRONG_BAR], _CODE[OTHER_PART]
 _NO_NOISE = {"angle_noise": 0.0, "velocity_noise": 0.0}
 
 
+class _ProfilerOff:
+    """A context in which MuJoCo's built-in profiler is off: ``mjcb_time`` NULL, restored after.
+
+    The Python bindings install a clock (``clock_gettime``) as ``mjcb_time``, which MuJoCo
+    calls at the start and end of every timed stage -- about 30 calls per RK4 step of this
+    model, a third of a contact-free step's time. Nothing here reads ``mjData.timer``; the
+    physics does not depend on it. ``mujoco.set_mjcb_time(None)`` keeps the bindings' clock,
+    so the pointer is written through ctypes in the loaded ``libmujoco``; where the library is
+    not found the context does nothing. While it is entered, ``mjData.timer`` of any MjData
+    stepped in the process (another Python thread's too) stops accumulating.
+    """
+
+    def __init__(self) -> None:
+        self._pointer: ctypes.c_void_p | None = None
+        self._saved: int | None = None
+        self._depth = 0  # nested or concurrent entries: the outermost saves and restores
+        self._lock = threading.Lock()
+        here = Path(mujoco.__file__).parent
+        for name in ("libmujoco.so." + mujoco.__version__, "libmujoco.dylib",
+                     "libmujoco." + mujoco.__version__ + ".dylib", "mujoco.dll"):
+            if (here / name).exists():
+                try:
+                    self._pointer = ctypes.c_void_p.in_dll(ctypes.CDLL(str(here / name)),
+                                                           "mjcb_time")
+                except (OSError, ValueError):  # pragma: no cover - another build of MuJoCo
+                    self._pointer = None
+                break
+
+    @property
+    def available(self) -> bool:
+        """Whether the profiler can be switched off (libmujoco found)."""
+        return self._pointer is not None
+
+    def __enter__(self) -> _ProfilerOff:
+        if self._pointer is not None:
+            with self._lock:
+                if self._depth == 0:
+                    self._saved = self._pointer.value
+                    self._pointer.value = None
+                self._depth += 1
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self._pointer is not None:
+            with self._lock:
+                self._depth -= 1
+                if self._depth == 0:
+                    self._pointer.value = self._saved
+
+
+_PROFILER_OFF = _ProfilerOff()
+
+
 def _batch_model() -> mujoco.MjModel:
     """The task's model for stepping: plus a world-frame linear-velocity sensor on hook2_tip,
     minus what no step reads (cameras, lights, the geoms that collide with nothing -- the
@@ -163,13 +222,20 @@ class _ContactFreeSteps:
     faster than :attr:`QDD_MAX`; the distance to a bar (a capsule along y) is bounded below by
     the distance in the x-z plane. After the step, an environment whose joint velocities
     changed by more than ``h * QDD_MAX`` is stepped again from its saved state with contacts.
+    :meth:`clear_steps` extends the bound over the next k steps (speeds growing by at most
+    ``h * QDD_MAX`` a step), so that an env's bound is computed once per k steps.
     """
 
     #: Joint acceleration (rad/s^2) assumed in the bound, checked after each step; the motors
-    #: at full supply and gravity give a few hundred.
-    QDD_MAX = 1000.0
+    #: at full supply and gravity give a few hundred, uniform random actions up to about 1,140
+    #: (the free arm 2 with the hand open): above that an env's step is taken again.
+    QDD_MAX = 1200.0
     #: Extra clearance (m) beyond twice the motion bound.
     CLEARANCE = 0.001
+    #: The most steps one bound covers: an env found clear for k steps is stepped without
+    #: contacts for k steps before its bound is computed again.
+    MAX_STEPS = 32
+    _FAR = 1e3  # m, the half margin of a pair that cannot collide (the open hand's)
     FLAGS = mujoco.mjtDisableBit.mjDSBL_CONTACT | mujoco.mjtDisableBit.mjDSBL_CONSTRAINT
 
     def __init__(self, model: mujoco.MjModel, link2_geoms: np.ndarray):
@@ -192,6 +258,16 @@ class _ContactFreeSteps:
                                   and (b1, b2) not in excluded)
         self.pairable = pairable
         self.link2 = np.isin(self.geoms, link2_geoms)
+        # the pairs that can collide, as (geom index, bar index) arrays
+        self._pair_geom, self._pair_bar = np.nonzero(pairable)
+        self._pair_link2 = self.link2[self._pair_geom]
+        self._xz_cols = np.concatenate([3 * self.geoms, 3 * self.geoms + 2])
+        self._axis_cols = np.concatenate([9 * self.geoms + 2, 9 * self.geoms + 8])
+        self._pair_gap_clearance = (self.gap[self._pair_geom, self._pair_bar]
+                                    + self.CLEARANCE)[:, None]
+        self._pair_half = self.half[self._pair_geom, None]
+        self._pair_bar_x = self.bar_x[self._pair_bar, None]
+        self._pair_bar_z = self.bar_z[self._pair_bar, None]
         # L[j, g]: bound of the distance of geom g's points from joint j's axis (0 if j does
         # not move g): joint offset + the bodies' offsets down the chain + the geom's reach
         joints = [model.joint(n) for n in bm_model.JOINTS]
@@ -211,26 +287,66 @@ class _ContactFreeSteps:
                     L[k, a] = (np.linalg.norm(joint.pos) + reach
                                + sum(np.linalg.norm(model.body_pos[b]) for b in path))
         self.L = L
+        self._pair_L_h = self.h * L[:, self._pair_geom].T                      # (P, J)
+        self._pair_accel = (self.h * self.h * self.QDD_MAX
+                            * L[:, self._pair_geom].sum(axis=0))[:, None]        # (P, 1)
+
+    def clear_steps(self, geom_xpos: np.ndarray, geom_xmat: np.ndarray, qvel: np.ndarray,
+                    hand_open: np.ndarray, ids: np.ndarray | None = None) -> np.ndarray:
+        """(n,) int: for each env (of ``ids``, default all), how many next steps (0 to
+        :attr:`MAX_STEPS`) cannot bring a geom within the touch gap of a bar.
+
+        Over k steps the joint speeds stay below ``|theta'| + s * h * QDD_MAX`` at step s
+        (checked after each step), so geom g moves at most ``sum_{s<k} motion_s``, motion_s =
+        ``h * sum_j (|theta_j'| + (s + 1) * h * QDD_MAX) * L_jg``, that is ``k * v + k (k + 1)
+        / 2 * a`` with v = ``h * sum_j |theta_j'| L_jg`` and a = ``h^2 QDD_MAX sum_j L_jg``; k
+        steps are clear when the distance exceeds twice that plus :attr:`CLEARANCE` (for
+        k = 1: twice the one-step motion), and the largest such k solves a quadratic.
+        Computed over the pairable (geom, bar) pairs with the envs along the last axis, so
+        that each numpy operation is one contiguous loop over n."""
+        n_all = len(qvel)
+        rows = slice(None) if ids is None else ids
+        c = geom_xpos.reshape(n_all, -1)[rows][:, self._xz_cols].T   # (2G, n): x then z
+        m = geom_xmat.reshape(n_all, -1)[rows][:, self._axis_cols].T  # local z axis, x then z
+        pg, ng = self._pair_geom, len(self.geoms)
+        ux, uz = self._pair_bar_x - c[pg], self._pair_bar_z - c[pg + ng]  # centre -> bar axis
+        ax, az = m[pg] * self._pair_half, m[pg + ng] * self._pair_half     # the half axis
+        t = ux * ax
+        t += uz * az
+        ab2 = ax * ax
+        ab2 += az * az
+        t /= np.maximum(ab2, 1e-300)
+        np.minimum(np.maximum(t, -1.0, out=t), 1.0, out=t)  # the segment's nearest point
+        ux -= t * ax
+        uz -= t * az
+        ux *= ux
+        uz *= uz
+        ux += uz
+        half_margin = np.sqrt(ux, out=ux)                  # (P, n): distance in x-z
+        half_margin -= self._pair_gap_clearance
+        half_margin *= 0.5
+        np.maximum(half_margin, 0.0, out=half_margin)      # within the margin already: k = 0
+        open_ = hand_open[rows]
+        if open_.any():                                    # an open hand collides with nothing
+            half_margin[np.ix_(self._pair_link2, open_)] = self._FAR
+        v = self._pair_L_h @ np.abs(qvel[rows][:, self.dofs]).T        # (P, n)
+        v += 0.5 * self._pair_accel          # k (v + a/2) + k^2 a/2 < m/2: the positive root
+        root = v * v
+        root += (2.0 * self._pair_accel) * half_margin
+        np.sqrt(root, out=root)
+        root += v
+        half_margin *= 2.0
+        half_margin /= root                                # 2 (m/2) / (b + sqrt(b^2 + a m))
+        k = half_margin.min(axis=0)
+        k -= 1e-9                                          # strictly below the root
+        k = np.fmax(k, 0.0)                                # (and 0 for a NaN state)
+        np.minimum(k, self.MAX_STEPS, out=k)
+        return k.astype(np.int64)
 
     def far(self, geom_xpos: np.ndarray, geom_xmat: np.ndarray, qvel: np.ndarray,
             hand_open: np.ndarray) -> np.ndarray:
-        """(B,) bool: the envs whose next step cannot bring a geom within the touch gap."""
-        g = self.geoms
-        cx, cz = geom_xpos[:, g, 0, None], geom_xpos[:, g, 2, None]     # (B, G, 1)
-        ax = geom_xmat[:, g, 2, None] * self.half[:, None]              # x-z of the local z
-        az = geom_xmat[:, g, 8, None] * self.half[:, None]
-        px = self.bar_x - (cx - ax)                                     # (B, G, 3)
-        pz = self.bar_z - (cz - az)
-        ab2 = 4.0 * (ax * ax + az * az)
-        t = np.clip(2.0 * (px * ax + pz * az) / np.maximum(ab2, 1e-300), 0.0, 1.0)
-        ox, oz = px - 2.0 * t * ax, pz - 2.0 * t * az
-        distance = np.sqrt(ox * ox + oz * oz) - self.gap
-        speed = np.abs(qvel[:, self.dofs]) + self.h * self.QDD_MAX    # (B, J)
-        motion = self.h * (speed @ self.L)                            # (B, G)
-        clear = distance > 2.0 * motion[:, :, None] + self.CLEARANCE
-        clear |= ~self.pairable
-        clear[:, self.link2] |= hand_open[:, None, None]
-        return clear.all(axis=(1, 2))
+        """(n,) bool: the envs whose next step cannot bring a geom within the touch gap."""
+        return self.clear_steps(geom_xpos, geom_xmat, qvel, hand_open) > 0
 
     def held(self, qvel_before: np.ndarray, qvel_after: np.ndarray) -> np.ndarray:
         """(B,) bool: the joint velocities changed by at most h * QDD_MAX in the step."""
@@ -324,9 +440,12 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
         self._geom_xpos, self._geom_xmat = b.bind("geom_xpos"), b.bind("geom_xmat")
         self._flags = b.expand("opt.disableflags")
         self._base_flags = int(model.opt.disableflags)
+        self._free_flags = self._base_flags | int(_ContactFreeSteps.FLAGS)
         self._contact_free = _ContactFreeSteps(model, self._link2_geoms)
         #: Env steps taken with the contact and constraint stages off (see _ContactFreeSteps).
         self.contact_free_steps = 0
+        #: Per env: steps left that its last contact-free bound covers (0: compute it again).
+        self._clear_left = np.zeros(self.num_envs, dtype=np.int64)
 
         B = self.num_envs
         self._status = np.zeros(B, dtype=np.int8)
@@ -340,6 +459,10 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
         #: MuJoCo's warnings, worded as the task's, of the envs that diverged (by env index).
         self.divergence_messages: dict[int, str] = {}
         self._obs = np.empty((B, OBSERVATION_SIZE), dtype=np.float32)
+        # the state and warning counters before a step (restored on divergence), reused
+        self._saved = np.empty_like(self._state)
+        self._saved_warnings = np.empty_like(self._warning_number)
+        self._qvel_before = np.empty_like(self._qvel)
 
         self.single_observation_space = gymnasium.spaces.Box(
             -np.inf, np.inf, shape=(OBSERVATION_SIZE,), dtype=np.float32)
@@ -394,31 +517,39 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
             raise StateError("call reset() before step()")
         a = self._check_actions(actions)
         B = self.num_envs
-        resetting = self._needs_reset.copy()
-        reset_ids = np.flatnonzero(resetting)
-        if reset_ids.size:
-            self._reset_envs(reset_ids)
+        if self._needs_reset.any():
+            resetting = self._needs_reset.copy()
+            self._reset_envs(np.flatnonzero(resetting))
             stepping = ~resetting
             ids = np.flatnonzero(stepping)
             self._ctrl[ids] = np.clip(a[ids], -1.0, 1.0) * self._ctrl_max
         else:
             stepping = np.ones(B, dtype=bool)
             ids = None
-            np.multiply(np.clip(a, -1.0, 1.0), self._ctrl_max, out=self._ctrl)
+            # clipped to [-1, 1] (minimum/maximum: np.clip's exact values, without its wrapper)
+            np.multiply(np.minimum(np.maximum(a, -1.0), 1.0), self._ctrl_max, out=self._ctrl)
         rewards = np.zeros(B)
         terminated = np.zeros(B, dtype=bool)
         truncated = np.zeros(B, dtype=bool)
         if ids is None or ids.size:
-            for _ in range(self._sub_steps):
-                saved = self._state.copy()
-                warnings = self._warning_number.copy()
-                self._contact_free_step(ids, stepping, saved)
-                self._detect(stepping, saved, warnings)
-            rewards[stepping] = self._rewards()[stepping]
-            self._steps[stepping] += 1
-            truncated = stepping & (self._steps >= self._step_limit)
+            with _PROFILER_OFF:
+                saved, warnings = self._saved, self._saved_warnings
+                for _ in range(self._sub_steps):
+                    np.copyto(saved, self._state)
+                    np.copyto(warnings, self._warning_number)
+                    self._contact_free_step(ids, stepping, saved)
+                    self._detect(stepping, saved, warnings)
             ended = (self._status != _RUNNING) & (self._status != _TIME_LIMIT)
-            terminated = stepping & ~truncated & ended
+            if ids is None:  # every env stepped
+                rewards = self._rewards()
+                self._steps += 1
+                truncated = self._steps >= self._step_limit
+                terminated = ended & ~truncated
+            else:
+                rewards[stepping] = self._rewards()[stepping]
+                self._steps[stepping] += 1
+                truncated = stepping & (self._steps >= self._step_limit)
+                terminated = stepping & ~truncated & ended
             self._needs_reset = terminated | truncated
         return self._observe(), rewards, terminated, truncated, {"status": self._status.copy()}
 
@@ -457,9 +588,8 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
         if a.shape != (self.num_envs, 2):
             raise ParameterError(f"actions must have shape ({self.num_envs}, 2) "
                                  f"(shoulder2_motor, shoulder1_motor per env), got shape {a.shape}")
-        bad = ~np.isfinite(a).all(axis=1)
-        if bad.any():
-            envs = np.flatnonzero(bad)
+        if not np.isfinite(a).all():
+            envs = np.flatnonzero(~np.isfinite(a).all(axis=1))
             more = f" (and {envs.size - 1} more envs)" if envs.size > 1 else ""
             raise ParameterError(f"action of env {envs[0]} is not finite: {a[envs[0]].tolist()}{more}")
         return a
@@ -483,18 +613,30 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
         self._rejected[ids] = 0
         self._steps[ids] = 0
         self._needs_reset[ids] = False
+        self._clear_left[ids] = 0
         for i in ids.tolist():
             self.divergence_messages.pop(i, None)
         self._batch.forward(ids, stage=_STAGE_VEL)
 
     def _contact_free_step(self, ids, stepping: np.ndarray, saved: np.ndarray) -> None:
-        """Batch.step, the contact and constraint stages off where they produce nothing."""
-        cf = self._contact_free
-        qvel_before = self._qvel.copy()
-        free = stepping & (self._eq_active[:, self._eq_grasp] == 0) & cf.far(
-            self._geom_xpos, self._geom_xmat, self._qvel, self._hand_open)
-        self._flags[:] = self._base_flags
-        self._flags[free] |= int(cf.FLAGS)
+        """Batch.step, the contact and constraint stages off where they produce nothing: an
+        env's bound (:meth:`_ContactFreeSteps.clear_steps`) is computed when its previous
+        one has run out, and holds for that many steps."""
+        cf, left = self._contact_free, self._clear_left
+        qvel_before = self._qvel_before
+        np.copyto(qvel_before, self._qvel)
+        due = (left == 0) if ids is None else stepping & (left == 0)
+        if due.all():
+            left[:] = cf.clear_steps(self._geom_xpos, self._geom_xmat, self._qvel,
+                                     self._hand_open)
+        elif due.any():
+            d = due.nonzero()[0]
+            left[d] = cf.clear_steps(self._geom_xpos, self._geom_xmat, self._qvel,
+                                     self._hand_open, d)
+        free = (left > 0) & (self._eq_active[:, self._eq_grasp] == 0)
+        if ids is not None:
+            free &= stepping
+        self._flags[:] = np.where(free, self._free_flags, self._base_flags)
         self._batch.step(ids, stage=_STAGE_VEL)
         redo = free & ~cf.held(qvel_before, self._qvel)
         if redo.any():  # the bound assumed too little acceleration: step again with contacts
@@ -503,8 +645,10 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
             self._flags[again] = self._base_flags
             self._batch.step(again, stage=_STAGE_VEL)
             free &= ~redo
+            left[again] = 0
+        left[free] -= 1
         self._flags[:] = self._base_flags
-        self.contact_free_steps += int(free.sum())
+        self.contact_free_steps += int(np.count_nonzero(free))
 
     def _set_hand(self, ids: np.ndarray) -> None:
         """The batch's collision filters of link 2 for envs ``ids`` from their hand state,
@@ -546,20 +690,23 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
     def _detect(self, stepping: np.ndarray, saved: np.ndarray, warnings: np.ndarray) -> None:
         """The task's ``_detect`` (after_step) for every stepped env still running."""
         live = stepping & (self._status == _RUNNING)
-        diverged = live & (self._warning_number > warnings).any(axis=1)
-        if diverged.any():
+        rose = self._warning_number > warnings
+        if rose.any() and (diverged := live & rose.any(axis=1)).any():
             div = np.flatnonzero(diverged)
             self._state[div] = saved[div]
             self._batch.forward(div, stage=_STAGE_VEL)
             self._status[div] = _DIVERGED
+            self._clear_left[div] = 0
             for i in div.tolist():
                 names = np.compress(self._warning_number[i] > warnings[i], _WARNING_NAMES)
                 self.divergence_messages[i] = _INVALID_PHYSICS_STATE.format(
                     warning_names=", ".join(names))
             live &= ~diverged
         t = self._time
-        touching = np.flatnonzero(live & (self._ncon > 0))
-        contacts = {int(i): self._contacts(int(i)) for i in touching}
+        contacts = {}
+        if self._ncon.any():
+            touching = np.flatnonzero(live & (self._ncon > 0))
+            contacts = {int(i): self._contacts(int(i)) for i in touching}
         # release: hook2_tip beyond RELEASE_DISTANCE of bar_rear's axis, link 2 off the bar
         rear = self._xpos[:, self._rear_body, ::2] - self._hand_xz()
         release = live & ~self._released & (self._norm(rear) > RELEASE_DISTANCE)
@@ -572,10 +719,12 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
             self._release_time[rel] = t[rel]
             self._hand_open[rel] = False  # the hook closes again, ready to catch bar_target
             self._set_hand(rel)
+            self._clear_left[rel] = 0  # the closed hand collides: a new bound
         for i, cs in contacts.items():
             self._touch(i, cs)
-        running = live & (self._status == _RUNNING)
-        self._status[running & (t >= self.time_limit_s - 0.5 * self._dt)] = _TIME_LIMIT
+        late = t >= self.time_limit_s - 0.5 * self._dt
+        if late.any():
+            self._status[live & (self._status == _RUNNING) & late] = _TIME_LIMIT
 
     def _touch(self, i: int, contacts) -> None:
         """The task's loop over env i's bar contacts (after the release update)."""
