@@ -10,7 +10,7 @@ from brachiation_mj.errors import BrachiationError
 
 #: Subcommands, each a module in brachiation_mj.cli.commands.
 COMMANDS: tuple[str, ...] = ("crosscheck", "find", "track", "simulate", "render", "demo", "view", "ladder",
-                             "robustness", "sweep", "atlas")
+                             "robustness", "sweep", "atlas", "spacings")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -2,9 +2,10 @@
 motor-feasible rest-to-rest swing exists, with which hand, at what effort.
 
 Each point is one collocation solve. The grid (:class:`~brachiation_mj.studies.atlas_store.Grid`)
-is split into work units, runs of neighbouring T on one line of the other axes
-(:func:`~brachiation_mj.studies.atlas_store.plan_units` says how), each solved on a dask
-worker by warm-started continuation in T (``collocation.solve_sequence``), and stored in the
+is split into work units, one per line of the other axes (all T at one hand, spacing,
+height, gear and payload: :func:`~brachiation_mj.studies.atlas_store.plan_units`), each solved
+on a dask worker from the line's least-effort swing outward in T (``collocation.solve_line``),
+and stored in the
 Zarr store as it finishes (:class:`~brachiation_mj.studies.atlas_store.AtlasStore`): a second
 run computes only the missing units, an interrupted run loses no finished one.
 
@@ -133,3 +134,73 @@ def run_sweep(grid: Grid, out: str | Path, *, scheduler: str | None = None, work
     return SweepResult(store=str(out), points_total=grid.size, points_computed=todo,
                        points_already_done=done_before, units_computed=n,
                        wall_time_s=time.perf_counter() - start, engine=engine_info)
+
+
+@dataclass(frozen=True)
+class SpacingPoint:
+    """Whether any T admits a motor-feasible swing at one regular spacing (units in the names)."""
+
+    hand: int
+    gear: float
+    payload_kg: float
+    spacing_m: float
+    feasible: bool
+    T_s: float  # the least-effort swing's T (s), or the least-slack one's where infeasible
+    effort_n2m2s: float | None
+    least_violation_nm: float | None
+    status: str
+
+    def to_dict(self) -> dict[str, Any]:
+        return dict(self.__dict__)
+
+
+def spacing_study(*, hand=(1, 2), spacing, gear=(PAPER_MOTOR.gear_ratio,), payload=(0.0,), height: float = 0.0,
+                  dock_time_s: float = DEFAULT_OPTIONS["dock_time_s"], margin: float = DEFAULT_OPTIONS["margin"],
+                  T_range: tuple[float, float] = (0.30, 1.40),
+                  progress: Progress | None = None) -> list[SpacingPoint]:
+    """For each hand, gear, payload and regular spacing: the least-effort swing with T free over
+    ``T_range`` (``collocation.least_effort_swing``, one line's anchor). A spacing is travelled
+    by a regular ladder if that swing is motor-feasible for both hands."""
+    from brachiation_mj.planning import collocation
+
+    grid = make_grid(hand=hand, T=(1.0,), spacing=spacing, gear=gear, payload=payload, dock_time_s=dock_time_s,
+                     margin=margin)
+    out: list[SpacingPoint] = []
+    total = len(grid.hand) * len(grid.gear) * len(grid.payload) * len(grid.spacing)
+    for h in grid.hand:
+        for g in grid.gear:
+            for m in grid.payload:
+                robot, motor = PAPER_ROBOT.with_payload(m), PAPER_MOTOR.replace(gear_ratio=g)
+                for x in grid.spacing:
+                    try:
+                        r = collocation.least_effort_swing(T_range, robot=robot, motor=motor, hand=h, spacing=(x, x),
+                                                           height=(-height, height), dock_time_s=dock_time_s,
+                                                           margin=margin)
+                        p = SpacingPoint(h, g, m, x, r.feasible, r.T, r.effort_n2m2s if r.feasible else None,
+                                         r.least_violation_nm, r.status)
+                    except ParameterError:  # no hanging posture reaches this gap
+                        p = SpacingPoint(h, g, m, x, False, float("nan"), None, None, "unreachable_posture")
+                    out.append(p)
+                    report(progress, len(out), total, f"hand {h}, gear {g:g}, {x:.3f} m")
+    return out
+
+
+def spacing_ranges(points: list[SpacingPoint]) -> list[dict[str, Any]]:
+    """Per gear and payload: the spacings each hand can swing, and those both can (a regular
+    ladder), as (min, max) and count. Plain numbers for reports and JSON."""
+    rows = []
+    keys = sorted({(p.gear, p.payload_kg) for p in points})
+    for g, m in keys:
+        sel = [p for p in points if p.gear == g and p.payload_kg == m]
+        hands = sorted({p.hand for p in sel})
+        ok = {h: {p.spacing_m for p in sel if p.hand == h and p.feasible} for h in hands}
+        both = set.intersection(*ok.values()) if ok else set()
+
+        def rng(values):
+            return [min(values), max(values)] if values else None
+
+        rows.append({"gear": g, "payload_kg": m,
+                     "hands": {h: {"spacing_range_m": rng(ok[h]), "count": len(ok[h])} for h in hands},
+                     "ladder_spacing_range_m": rng(both), "ladder_count": len(both),
+                     "spacings_tried": len({p.spacing_m for p in sel})})
+    return rows

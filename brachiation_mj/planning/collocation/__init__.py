@@ -82,7 +82,12 @@ from brachiation_mj.planning.collocation.search import (
     solve_near,
     violation_by_continuation,
 )
-from brachiation_mj.planning.collocation.sequence import SequencePoint, solve_line, solve_sequence
+from brachiation_mj.planning.collocation.sequence import (
+    SequencePoint,
+    least_effort_swing,
+    solve_line,
+    solve_sequence,
+)
 from brachiation_mj.planning.collocation.symbolic import bias_forces_sx, mass_matrix_sx
 
 __all__ = [
@@ -112,6 +117,7 @@ __all__ = [
     "check_swing_time",
     "clearance",
     "clearance_geometry",
+    "least_effort_swing",
     "least_violation",
     "mass_matrix_sx",
     "problem",

@@ -230,6 +230,37 @@ def _anchor(prob, lo: float, hi: float, margin: float) -> tuple[dict[str, Any], 
     return {**slack, "feasible": False}, its
 
 
+def least_effort_swing(
+    T_range: tuple[float, float] = (0.30, 1.40),
+    *,
+    robot: RobotParams = PAPER_ROBOT,
+    motor: MotorParams = PAPER_MOTOR,
+    hand: int = 2,
+    spacing: float | tuple[float, float] | None = None,
+    height: float | tuple[float, float] = 0.0,
+    dock_time_s: float = DOCK_TIME_S,
+    margin: float = 0.0,
+    knots: int = DEFAULT_KNOTS,
+    solver_cache: str = "auto",
+) -> CollocationResult:
+    """The least-effort swing with T free over ``T_range`` (s): :func:`solve_line`'s anchor,
+    measured as ``solve`` measures a swing (its T is the optimum's, not rounded to DT). Its
+    ``feasible`` says whether a motor-feasible swing exists for some T of the range (the
+    branch of the cold start's local optimum; where none converges inside the envelope, the
+    least-slack swing with ``least_violation_nm``)."""
+    lo, hi = (float(v) for v in T_range)
+    if not (0.0 < lo < hi):
+        raise ParameterError(f"T_range must be 0 < lo < hi, got {T_range!r}")
+    margin = check_margin(margin)
+    gap = swing_gap(hand, spacing, height, robot)
+    prob = problem(gap.planning_robot(robot), motor, check_knots(knots), "l2", True, solver_cache, gap,
+                   check_dock_time(dock_time_s))
+    t0 = time.perf_counter()
+    anchor, its = _anchor(prob, lo, hi, margin)
+    extra = {} if anchor["feasible"] else {"least_violation_nm": float(anchor["s"])}
+    return _result(prob, anchor, margin, time.perf_counter() - t0, least_effort_T_s=float(anchor["T"]), **extra)
+
+
 def solve_line(
     Ts,
     *,
@@ -299,4 +330,4 @@ def solve_line(
     return [by_T[T] for T in Ts]
 
 
-__all__ = ["SequencePoint", "solve_line", "solve_sequence", "time_scaled"]
+__all__ = ["SequencePoint", "least_effort_swing", "solve_line", "solve_sequence", "time_scaled"]
