@@ -33,6 +33,9 @@ import numpy as np
 
 from brachiation_mj import vector
 from brachiation_mj.atomic import atomic_path
+from brachiation_mj.mjcf.hands import MAX_GRASP_SPEED
+from brachiation_mj.robot.params import bar_spacing
+from brachiation_mj.suite.swing_rl import shaped_reward
 from brachiation_mj.suite.vector import STATUSES
 
 EVAL_SEED_BASE = 10**6
@@ -57,6 +60,11 @@ class Hyperparameters:
     log_std_init: float = -0.5    # initial action std 0.61 (default 0: std 1)
     net_arch: tuple[int, ...] = (128, 128)  # policy and value MLPs (default 64, 64)
     normalize: bool = True        # VecNormalize of observations and rewards (default: none)
+    use_sde: bool = False         # gSDE: state-dependent exploration noise, held sde_sample_freq steps
+    sde_sample_freq: int = -1     # -1: one noise matrix per rollout
+    reward: str = "task"          # "task" or "potential" (PotentialShaping)
+    potential_scale: float = 10.0  # c of the potential c * shaped_reward (reward "potential")
+    curriculum: str = "none"      # "none" or "tolerance" (ToleranceCurriculum)
 
 
 def _sb3():
@@ -69,7 +77,7 @@ def _sb3():
 _sb3()
 from stable_baselines3 import PPO  # noqa: E402
 from stable_baselines3.common.callbacks import BaseCallback  # noqa: E402
-from stable_baselines3.common.vec_env import VecEnv, VecNormalize  # noqa: E402
+from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper, VecNormalize  # noqa: E402
 
 
 class FeedForward:
@@ -189,11 +197,103 @@ class SB3VecEnv(VecEnv):
         return [False for _ in self._get_indices(indices)]
 
 
+def potential(obs: np.ndarray, scale: float, max_grasp_speed_mps: float = MAX_GRASP_SPEED) -> np.ndarray:
+    """Phi(s) = scale * (0.5 far + 0.5 near * slow) of hook2_tip's distance to bar_target and
+    its speed, read from the flat observations (B, 14): swing_grasp_rl's step reward
+    (:func:`~brachiation_mj.suite.swing_rl.shaped_reward`, not grasped) used as a potential."""
+    obs = np.asarray(obs, dtype=np.float64).reshape(-1, 14)
+    distance = np.hypot(obs[:, 9], obs[:, 10])
+    speed = np.hypot(obs[:, 11], obs[:, 12])
+    return scale * shaped_reward(distance, speed, False, 0.0, reward_margin_m=2.0 * bar_spacing(),
+                                 max_grasp_speed_mps=max_grasp_speed_mps)
+
+
+def shaped_rewards(reward, grasped, terminated, phi, phi_next, gamma: float) -> np.ndarray:
+    """Potential-based shaping (Ng, Harada and Russell 1999) on the sparse grasp reward:
+    ``r' = r_grasp + gamma * Phi(s') - Phi(s)``, Phi of an absorbing (terminated) state 0.
+    ``r_grasp`` is the task's reward on the grasp step (1 + the decisions left), else 0, so
+    the per-step terms that paid an agent for hovering beside the bar are gone: over an
+    episode the shaping sums to ``gamma^T Phi(s_T) - Phi(s_0)``, and an optimal policy of the
+    shaped reward is an optimal policy of the sparse one."""
+    sparse = np.where(grasped, reward, 0.0)
+    return sparse + gamma * np.where(terminated, 0.0, phi_next) - phi
+
+
+class PotentialShaping(VecEnvWrapper):
+    """The rewards of an :class:`SB3VecEnv` replaced by :func:`shaped_rewards` (training only:
+    the curve, the episode returns of :attr:`SB3VecEnv.episodes` and the evaluation are the
+    task's). At a time limit s' is the episode's last observation (the env is reset in the
+    same step), which SB3 bootstraps from."""
+
+    def __init__(self, venv: VecEnv, gamma: float, scale: float):
+        super().__init__(venv)
+        self.gamma, self.scale = gamma, scale
+        self._phi = None
+
+    def reset(self) -> np.ndarray:
+        obs = self.venv.reset()
+        self._phi = potential(obs, self.scale)
+        return obs
+
+    def step_wait(self):
+        obs, rewards, dones, infos = self.venv.step_wait()
+        last = obs.copy()
+        terminated = np.zeros(len(dones), dtype=bool)
+        grasped = np.zeros(len(dones), dtype=bool)
+        for i in np.flatnonzero(dones).tolist():
+            last[i] = infos[i]["terminal_observation"]
+            terminated[i] = not infos[i]["TimeLimit.truncated"]
+            grasped[i] = infos[i]["is_success"]
+        shaped = shaped_rewards(rewards, grasped, terminated, self._phi,
+                                potential(last, self.scale), self.gamma)
+        self._phi = potential(obs, self.scale)  # the next episode's first state where reset
+        return obs, shaped.astype(np.float32), dones, infos
+
+
+class ToleranceCurriculum(BaseCallback):
+    """A curriculum on the grasp test: training starts with a capture radius of
+    ``START_RADIUS_M`` and a grasp speed of ``START_SPEED_MPS``; whenever the training
+    episodes of the last ``window`` reach ``promote`` grasps, both move a ``step`` fraction
+    (geometrically) towards the task's own limits (5 mm, 0.2 m/s), which they reach in
+    ``levels`` steps. The evaluation always uses the task's limits."""
+
+    START_RADIUS_M = 0.02
+    START_SPEED_MPS = 1.0
+
+    def __init__(self, venv: SB3VecEnv, window: int = 256, promote: float = 0.5, levels: int = 6):
+        super().__init__()
+        self.venv, self.window, self.promote, self.levels = venv, window, promote, levels
+        env = venv.env
+        self.final = (env.capture_radius_m, env.max_grasp_speed_mps)
+        self.level = 0
+        self._since = 0
+        self.history: list[tuple[int, int, float, float]] = []
+        self._apply()
+
+    def _apply(self) -> None:
+        f = self.level / self.levels
+        radius = self.START_RADIUS_M * (self.final[0] / self.START_RADIUS_M) ** f
+        speed = self.START_SPEED_MPS * (self.final[1] / self.START_SPEED_MPS) ** f
+        self.venv.env.capture_radius_m, self.venv.env.max_grasp_speed_mps = radius, speed
+        self.history.append((self.num_timesteps, self.level, radius, speed))
+        self._since = len(self.venv.episodes)
+
+    def _on_step(self) -> bool:
+        recent = self.venv.episodes[self._since:]
+        if self.level < self.levels and len(recent) >= self.window:
+            rate = sum(s == "grasped" for _, _, s in recent[-self.window:]) / self.window
+            if rate >= self.promote:
+                self.level += 1
+                self._apply()
+        return True
+
+
 class CurveLogger(BaseCallback):
     """Every ``interval`` steps: the grasp rate and mean return of the episodes finished
     since the last row; rewrites curve.csv and curve.png atomically; stops at the deadline."""
 
-    FIELDS = ("steps", "wall_s", "episodes", "success_rate", "mean_return", "mean_length")
+    FIELDS = ("steps", "wall_s", "episodes", "success_rate", "mean_return", "mean_length",
+              "capture_radius_m", "max_grasp_speed_mps")
 
     def __init__(self, venv: SB3VecEnv, out: Path, interval: int, deadline: float,
                  title: str):
@@ -225,6 +325,8 @@ class CurveLogger(BaseCallback):
             "success_rate": sum(s == "grasped" for _, _, s in new) / len(new),
             "mean_return": float(np.mean([r for r, _, _ in new])),
             "mean_length": float(np.mean([n for _, n, _ in new])),
+            "capture_radius_m": self.venv.env.capture_radius_m,
+            "max_grasp_speed_mps": self.venv.env.max_grasp_speed_mps,
         }
         self.rows.append(row)
         print(f"[train_rl] steps {row['steps']:>9d}  {row['wall_s']:7.0f} s  grasp "
@@ -365,6 +467,18 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--n-steps", type=int, default=Hyperparameters.n_steps)
     parser.add_argument("--batch-size", type=int, default=Hyperparameters.batch_size)
     parser.add_argument("--log-std-init", type=float, default=Hyperparameters.log_std_init)
+    parser.add_argument("--gamma", type=float, default=Hyperparameters.gamma)
+    parser.add_argument("--ent-coef", type=float, default=Hyperparameters.ent_coef)
+    parser.add_argument("--use-sde", action="store_true", help="gSDE exploration (Raffin et al. 2021)")
+    parser.add_argument("--sde-sample-freq", type=int, default=Hyperparameters.sde_sample_freq)
+    parser.add_argument("--reward", choices=("task", "potential"), default=Hyperparameters.reward,
+                        help="potential: the sparse grasp reward plus potential-based shaping")
+    parser.add_argument("--potential-scale", type=float, default=Hyperparameters.potential_scale)
+    parser.add_argument("--curriculum", choices=("none", "tolerance"),
+                        default=Hyperparameters.curriculum,
+                        help="tolerance: start with a loose grasp test (ToleranceCurriculum)")
+    parser.add_argument("--nthread", type=int, default=None,
+                        help="threads of the batched environment (default: the CPUs)")
     parser.add_argument("--eval-episodes", type=int, default=100)
     parser.add_argument("--log-every", type=int, default=50_000, help="steps per curve row")
     parser.add_argument("--threads", type=int, default=1, help="torch threads")
@@ -393,11 +507,15 @@ def main(argv: list[str] | None = None) -> int:
 
     torch.set_num_threads(args.threads)
     hp = Hyperparameters(num_envs=args.num_envs, n_steps=args.n_steps, batch_size=args.batch_size,
-                         log_std_init=args.log_std_init)
+                         log_std_init=args.log_std_init, gamma=args.gamma, ent_coef=args.ent_coef,
+                         use_sde=args.use_sde, sde_sample_freq=args.sde_sample_freq,
+                         reward=args.reward, potential_scale=args.potential_scale,
+                         curriculum=args.curriculum)
     out = args.out
     out.mkdir(parents=True, exist_ok=True)
     load_before = _load()
-    base = vector.make(args.task, num_envs=hp.num_envs, seed=1000 * args.seed)
+    base = vector.make(args.task, num_envs=hp.num_envs, seed=1000 * args.seed,
+                       nthread=args.nthread)
     feed_forward = None
     if args.residual:
         from brachiation_mj.planning.trajectory import Trajectory
@@ -412,13 +530,16 @@ def main(argv: list[str] | None = None) -> int:
         feed_forward = FeedForward(trajectory, base.time_limit_s)
     venv = SB3VecEnv(base, feed_forward)
     train_env = venv
+    if hp.reward == "potential":
+        train_env = PotentialShaping(venv, hp.gamma, hp.potential_scale)
     if hp.normalize:
-        train_env = VecNormalize(venv, norm_obs=True, norm_reward=True, gamma=hp.gamma)
+        train_env = VecNormalize(train_env, norm_obs=True, norm_reward=True, gamma=hp.gamma)
     model = PPO(
         "MlpPolicy", train_env, n_steps=hp.n_steps, batch_size=hp.batch_size,
         n_epochs=hp.n_epochs, learning_rate=hp.learning_rate, gamma=hp.gamma,
         gae_lambda=hp.gae_lambda, clip_range=hp.clip_range, ent_coef=hp.ent_coef,
         vf_coef=hp.vf_coef, max_grad_norm=hp.max_grad_norm, seed=args.seed, device="cpu",
+        use_sde=hp.use_sde, sde_sample_freq=hp.sde_sample_freq,
         policy_kwargs={"log_std_init": hp.log_std_init,
                        "net_arch": {"pi": list(hp.net_arch), "vf": list(hp.net_arch)}},
     )
@@ -427,7 +548,12 @@ def main(argv: list[str] | None = None) -> int:
              f"{args.task}, seed {args.seed}, {hp.num_envs} envs "
              f"(load {load_before})")
     logger = CurveLogger(venv, out, args.log_every, t0 + 60.0 * args.minutes, title)
-    model.learn(total_timesteps=args.steps, callback=logger)
+    callbacks = [logger]
+    curriculum = None
+    if hp.curriculum == "tolerance":
+        curriculum = ToleranceCurriculum(venv)
+        callbacks.insert(0, curriculum)
+    model.learn(total_timesteps=args.steps, callback=callbacks)
     logger.log_row()
     wall = time.perf_counter() - t0
     load_after = _load()
@@ -450,7 +576,12 @@ def main(argv: list[str] | None = None) -> int:
         "training_seeds": f"RandomState(1000 * {args.seed} + i), i = 0..{hp.num_envs - 1}",
         "evaluation_seeds": result["seeds"], "load_average_before": load_before,
         "load_average_after": load_after, "cpus": os.cpu_count(), "torch_threads": args.threads,
+        "env_threads": args.nthread,
     }
+    if curriculum is not None:
+        config["curriculum_levels"] = [
+            {"steps": n, "level": k, "capture_radius_m": r, "max_grasp_speed_mps": v}
+            for n, k, r, v in curriculum.history]
     with atomic_path(out / "config.json") as tmp:
         tmp.write_text(json.dumps(config, indent=2))
     with atomic_path(out / "evaluation.json") as tmp:
