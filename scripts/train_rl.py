@@ -197,6 +197,76 @@ class SB3VecEnv(VecEnv):
         return [False for _ in self._get_indices(indices)]
 
 
+class SuiteVectorEnv:
+    """B dm_control environments ``suite.load("brachiation", task, task_kwargs={"random":
+    seed + i, **task_kwargs})`` with the interface of
+    :class:`~brachiation_mj.suite.vector.BrachiationVectorEnv` that :class:`SB3VecEnv` and
+    :func:`evaluate` use (flat float32 observations in the order of ``OBSERVATION_LAYOUT``,
+    ``info["status"]``, ``reset(options={"reset_mask": ...})``), stepped one after another
+    in Python: for the task options the batched environment does not have (``randomize``).
+    Terminated = discount 0, truncated = the time limit, as the batched environment."""
+
+    def __init__(self, task: str, num_envs: int, seed: int, **task_kwargs):
+        import gymnasium
+
+        from brachiation_mj import suite
+
+        self.num_envs = num_envs
+        self.envs = [suite.load("brachiation", task, task_kwargs={"random": seed + i, **task_kwargs})
+                     for i in range(num_envs)]
+        first = self.envs[0].task
+        self.time_limit_s = first.time_limit
+        self.capture_radius_m = first.capture_radius
+        self.max_grasp_speed_mps = first.max_grasp_speed
+        self.single_observation_space = gymnasium.spaces.Box(
+            -np.inf, np.inf, shape=(vector.OBSERVATION_SIZE,), dtype=np.float32)
+        self.single_action_space = gymnasium.spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
+        self._obs = np.zeros((num_envs, vector.OBSERVATION_SIZE), dtype=np.float32)
+        self._status = np.zeros(num_envs, dtype=np.int8)
+
+    @staticmethod
+    def _flat(observation) -> np.ndarray:
+        return np.concatenate([np.asarray(observation[k], dtype=np.float64).ravel()
+                               for k, _ in vector.OBSERVATION_LAYOUT]).astype(np.float32)
+
+    def reset(self, *, seed=None, options=None):
+        mask = (options or {}).get("reset_mask")
+        ids = range(self.num_envs) if mask is None else np.flatnonzero(mask).tolist()
+        for i in ids:
+            env = self.envs[i]
+            if seed is not None:
+                env.task.reseed(seed[i] if isinstance(seed, (list, tuple, np.ndarray)) else seed + i)
+            self._obs[i] = self._flat(env.reset().observation)
+            self._status[i] = STATUSES.index("running")
+        return self._obs.copy(), {"status": self._status.copy()}
+
+    def step(self, actions):
+        B = self.num_envs
+        rewards = np.zeros(B)
+        terminated = np.zeros(B, dtype=bool)
+        truncated = np.zeros(B, dtype=bool)
+        for i, env in enumerate(self.envs):
+            ts = env.step(np.asarray(actions[i], dtype=np.float64))
+            self._obs[i] = self._flat(ts.observation)
+            rewards[i] = ts.reward
+            status = env.task.outcome.status
+            self._status[i] = STATUSES.index(status)
+            if ts.last():
+                terminated[i] = ts.discount == 0.0
+                truncated[i] = not terminated[i]
+        return self._obs.copy(), rewards, terminated, truncated, {"status": self._status.copy()}
+
+    def close(self) -> None:
+        self.envs = []
+
+
+def make_env(task: str, num_envs: int, seed: int, nthread: int | None = None, **task_kwargs):
+    """The batched environment, or :class:`SuiteVectorEnv` for ``randomize``."""
+    if task_kwargs.get("randomize") is not None:
+        return SuiteVectorEnv(task, num_envs, seed, **task_kwargs)
+    return vector.make(task, num_envs=num_envs, seed=seed, nthread=nthread, **task_kwargs)
+
+
 def potential(obs: np.ndarray, scale: float, max_grasp_speed_mps: float = MAX_GRASP_SPEED) -> np.ndarray:
     """Phi(s) = scale * (0.5 far + 0.5 near * slow) of hook2_tip's distance to bar_target and
     its speed, read from the flat observations (B, 14): swing_grasp_rl's step reward
@@ -399,11 +469,11 @@ def plot_runs(runs: list[Path], out_png: Path) -> None:
 
 
 def evaluate(model, task: str, episodes: int, normalizer: VecNormalize | None,
-             feed_forward: FeedForward | None = None) -> dict:
+             feed_forward: FeedForward | None = None, **task_kwargs) -> dict:
     """``episodes`` episodes, episode k from RandomState(EVAL_SEED_BASE + k), deterministic
     actions; per episode the status, return, and hook2_tip's closest approach to bar_target
     (distance, and speed there) -- what a failed grasp missed by."""
-    env = vector.make(task, num_envs=episodes, seed=EVAL_SEED_BASE)
+    env = make_env(task, episodes, EVAL_SEED_BASE, **task_kwargs)
     obs, _ = env.reset()
     done = np.zeros(episodes, dtype=bool)
     status = np.zeros(episodes, dtype=np.int64)
@@ -433,7 +503,7 @@ def evaluate(model, task: str, episodes: int, normalizer: VecNormalize | None,
         if n != "grasped":
             failures[n] = failures.get(n, 0) + 1
     return {
-        "task": task, "episodes": episodes,
+        "task": task, "task_kwargs": task_kwargs, "episodes": episodes,
         "seeds": f"RandomState({EVAL_SEED_BASE} + k), k = 0..{episodes - 1}",
         "success_rate": names.count("grasped") / episodes,
         "failures": failures,
@@ -477,6 +547,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--curriculum", choices=("none", "tolerance"),
                         default=Hyperparameters.curriculum,
                         help="tolerance: start with a loose grasp test (ToleranceCurriculum)")
+    parser.add_argument("--randomize", choices=("realistic", "nominal"), default=None,
+                        help="task_kwargs randomize (a scenario per episode; dm_control envs "
+                             "stepped in Python, SuiteVectorEnv)")
     parser.add_argument("--nthread", type=int, default=None,
                         help="threads of the batched environment (default: the CPUs)")
     parser.add_argument("--eval-episodes", type=int, default=100)
@@ -514,8 +587,8 @@ def main(argv: list[str] | None = None) -> int:
     out = args.out
     out.mkdir(parents=True, exist_ok=True)
     load_before = _load()
-    base = vector.make(args.task, num_envs=hp.num_envs, seed=1000 * args.seed,
-                       nthread=args.nthread)
+    task_kwargs = {} if args.randomize is None else {"randomize": args.randomize}
+    base = make_env(args.task, hp.num_envs, 1000 * args.seed, nthread=args.nthread, **task_kwargs)
     feed_forward = None
     if args.residual:
         from brachiation_mj.planning.trajectory import Trajectory
@@ -566,9 +639,11 @@ def main(argv: list[str] | None = None) -> int:
             normalizer.save(str(tmp))
     print(f"[train_rl] trained {model.num_timesteps} steps in {wall:.0f} s; evaluating "
           f"{args.eval_episodes} episodes", file=sys.stderr)
-    result = evaluate(model, args.task, args.eval_episodes, normalizer, feed_forward)
+    result = evaluate(model, args.task, args.eval_episodes, normalizer, feed_forward,
+                      **task_kwargs)
     config = {
-        "task": args.task, "seed": args.seed, "algorithm": "PPO (stable-baselines3)",
+        "task": args.task, "task_kwargs": task_kwargs, "seed": args.seed,
+        "algorithm": "PPO (stable-baselines3)",
         "residual": (f"clip(feed_forward + {RESIDUAL_SCALE} * action, -1, 1), feed-forward of "
                      "the planned swing" if args.residual else "none (from scratch)"),
         "hyperparameters": dataclasses.asdict(hp), "steps_trained": int(model.num_timesteps),

@@ -194,3 +194,120 @@ def test_bad_arguments_exit_with_a_message(train_rl, capsys):
 def test_variant_registered():
     assert ("brachiation", "swing_grasp_rl") in suite.ALL_TASKS
     assert swing_rl.swing_grasp_rl is suite.SUITE["swing_grasp_rl"]
+
+
+# ---------------------------------------------------------------- potential-based shaping
+def test_potential_shaping_telescopes_and_keeps_the_grasp(train_rl):
+    """r' = r_grasp + gamma Phi(s') - Phi(s): the discounted sum over an episode is
+    gamma^T Phi(s_T) - Phi(s_0) (+ the discounted grasp reward); Phi = 0 after a termination."""
+    rng = np.random.default_rng(3)
+    gamma, T = 0.99, 40
+    obs = rng.normal(0.0, 0.2, (T + 1, 14))
+    phi = train_rl.potential(obs, 10.0)
+    assert phi.shape == (T + 1,) and (phi > 0).all() and (phi <= 10.0).all()
+    none = np.zeros(T, dtype=bool)
+    task_rewards = rng.uniform(0, 1, T)  # the task's per-step terms are dropped
+    r = train_rl.shaped_rewards(task_rewards, none, none, phi[:-1], phi[1:], gamma)
+    discounted = float(np.sum(gamma ** np.arange(T) * r))
+    assert discounted == pytest.approx(gamma ** T * phi[-1] - phi[0], abs=1e-12)
+    # a grasp at the last step: its reward stays, the absorbing state's potential is 0
+    grasp = none.copy()
+    grasp[-1] = True
+    r = train_rl.shaped_rewards(np.full(T, 86.0), grasp, grasp, phi[:-1], phi[1:], gamma)
+    assert r[-1] == pytest.approx(86.0 - phi[-2], abs=1e-12)
+    np.testing.assert_allclose(r[:-1], gamma * phi[1:-1] - phi[:-2], atol=1e-12)
+    # Phi is swing_grasp_rl's step reward (scaled): 10 at the axis at rest
+    at_bar = np.zeros((1, 14))
+    assert train_rl.potential(at_bar, 10.0)[0] == pytest.approx(10.0)
+
+
+def test_potential_shaping_wrapper_on_the_adapter(train_rl):
+    from brachiation_mj import vector
+
+    B, gamma = 3, 0.99
+    venv = train_rl.SB3VecEnv(vector.make("swing_grasp_rl", num_envs=B, seed=0, time_limit=0.05))
+    shaped = train_rl.PotentialShaping(venv, gamma, 10.0)
+    obs = shaped.reset()
+    for _ in range(5):
+        shaped.step_async(np.zeros((B, 2), dtype=np.float32))
+        nxt, rewards, dones, infos = shaped.step_wait()
+        last = np.array([i["terminal_observation"] if d else o for i, d, o in zip(infos, dones, nxt)])
+        expected = gamma * train_rl.potential(last, 10.0) - train_rl.potential(obs, 10.0)
+        np.testing.assert_allclose(rewards, expected, rtol=1e-6, atol=1e-6)
+        obs = nxt
+    assert dones.all()  # the 0.05 s limit: truncated, s' the last observation (bootstrapped)
+
+
+def test_tolerance_curriculum_moves_to_the_tasks_limits(train_rl):
+    from brachiation_mj import vector
+
+    venv = train_rl.SB3VecEnv(vector.make("swing_grasp_rl", num_envs=2, seed=0))
+    cur = train_rl.ToleranceCurriculum(venv, window=4, promote=0.5, levels=2)
+    assert (venv.env.capture_radius_m, venv.env.max_grasp_speed_mps) == (0.02, 1.0)
+    venv.episodes.extend([(0.0, 1, "grasped")] * 2 + [(0.0, 1, "time_limit")] * 2)
+    cur._on_step()
+    assert cur.level == 1
+    assert venv.env.capture_radius_m == pytest.approx(math.sqrt(0.02 * 0.005))
+    venv.episodes.extend([(0.0, 1, "time_limit")] * 4)
+    cur._on_step()
+    assert cur.level == 1  # 0 of the last 4 grasped
+    venv.episodes.extend([(0.0, 1, "grasped")] * 4)
+    cur._on_step()
+    assert cur.level == 2
+    assert venv.env.capture_radius_m == pytest.approx(0.005)
+    assert venv.env.max_grasp_speed_mps == pytest.approx(0.2)
+
+
+# ---------------------------------------------------------------- randomized training
+def test_suite_vector_env_equals_the_batched_env(train_rl):
+    from brachiation_mj import vector
+
+    B = 3
+    a = vector.make("swing_grasp_rl", num_envs=B, seed=5, time_limit=0.2)
+    b = train_rl.SuiteVectorEnv("swing_grasp_rl", B, 5, time_limit=0.2)
+    oa, _ = a.reset()
+    ob, _ = b.reset()
+    np.testing.assert_array_equal(oa, ob)
+    rng = np.random.default_rng(1)
+    for _ in range(20):
+        act = rng.uniform(-1, 1, (B, 2))
+        oa, ra, ta, ua, ia = a.step(act)
+        ob, rb, tb, ub, ib = b.step(act)
+        np.testing.assert_array_equal(oa, ob)
+        np.testing.assert_allclose(ra, rb, rtol=1e-12, atol=1e-15)
+        np.testing.assert_array_equal(ta | ua, tb | ub)
+        np.testing.assert_array_equal(ia["status"], ib["status"])
+        if (ta | ua).any():
+            mask = ta | ua
+            oa[mask] = a.reset(options={"reset_mask": mask})[0][mask]
+            ob = b.reset(options={"reset_mask": mask})[0]
+            np.testing.assert_array_equal(oa, ob)
+
+
+def test_swing_grasp_rl_randomized_is_seeded_and_sensed():
+    def episode(seed):
+        env = suite.load("brachiation", "swing_grasp_rl",
+                         task_kwargs={"random": seed, "randomize": "realistic"})
+        ts = env.reset()
+        obs = [ts.observation["orientations"].copy()]
+        for _ in range(5):
+            ts = env.step(np.array([0.3, -0.2]))
+            obs.append(ts.observation["orientations"].copy())
+        return env, np.array(obs)
+
+    env, first = episode(4)
+    _, again = episode(4)
+    np.testing.assert_array_equal(first, again)
+    from brachiation_mj.sim import scenario
+
+    assert env.task.draw is not None and env.task.randomize is scenario.REALISTIC
+    # encoder counts: angles read in steps of 2 pi / 2000 (orientations from read angles)
+    q = np.arctan2(first[:, :3], first[:, 3:])
+    counts = q / (2 * np.pi / env.task.randomize.encoder)
+    np.testing.assert_allclose(counts, np.round(counts), atol=1e-6)
+    assert env.control_timestep() == pytest.approx(0.010)
+    from brachiation_mj import vector
+    from brachiation_mj.errors import ParameterError
+
+    with pytest.raises(ParameterError, match="randomize"):
+        vector.make("swing_grasp_rl", num_envs=1, seed=0, randomize="realistic")

@@ -124,15 +124,20 @@ def swing_grasp_rl(
     velocity_noise: float = VELOCITY_NOISE,
     capture_radius: float = CAPTURE_RADIUS,
     max_grasp_speed: float = MAX_GRASP_SPEED,
+    randomize=None,
 ) -> control.Environment:
-    """swing_grasp with a 10 ms control step and the shaped reward (module docstring)."""
+    """swing_grasp with a 10 ms control step and the shaped reward (module docstring);
+    ``randomize``: a scenario (name or Scenario) drawn per episode, as swing_grasp's: the
+    encoders' differences and the delay FIFO count in control steps of 10 ms."""
     task = SwingGraspRL(angle_noise, velocity_noise, capture_radius, max_grasp_speed,
-                        time_limit=time_limit, random=random)
+                        time_limit=time_limit, random=random, randomize=randomize)
     kwargs = dict(environment_kwargs or {})
     if "n_sub_steps" not in kwargs:
         kwargs.setdefault("control_timestep", CONTROL_TIMESTEP)
     physics = SubstepPhysics.from_xml_string(*get_model_and_assets())
-    return control.Environment(physics, task, time_limit=time_limit, **kwargs)
+    env = control.Environment(physics, task, time_limit=time_limit, **kwargs)
+    task.set_control_timestep(env.control_timestep())
+    return env
 
 
 __all__ = ["CONTROL_TIMESTEP", "NEAR_MARGIN", "SPEED_MARGIN", "SUB_STEPS", "SubstepPhysics",
