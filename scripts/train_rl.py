@@ -519,6 +519,45 @@ def evaluate(model, task: str, episodes: int, normalizer: VecNormalize | None,
     }
 
 
+def evaluate_reference(trajectory, task: str, episodes: int, controller: str = "tvlqr",
+                       **task_kwargs) -> dict:
+    """The planned swing tracked by ``controller`` (tvlqr or pd) on the evaluation episodes
+    (RandomState(EVAL_SEED_BASE + k)): the controller reads the *observation* (angles from
+    ``orientations``, ``velocity``, the time from ``time_remaining``), what the policy sees --
+    with ``randomize`` the encoders' readings -- once per control step of ``task``."""
+    from brachiation_mj import suite
+    from brachiation_mj.control.choice import make as make_controller
+
+    ctrl = make_controller(controller, trajectory, motor=trajectory.motor)
+    supply = float(trajectory.motor.rated_voltage)
+    names, times, speeds = [], [], []
+    for k in range(episodes):
+        env = suite.load("brachiation", task, task_kwargs={"random": EVAL_SEED_BASE + k,
+                                                            **task_kwargs})
+        ts = env.reset()
+        ctrl.reset()
+        while not ts.last():
+            o = ts.observation
+            q = np.arctan2(o["orientations"][:3], o["orientations"][3:])
+            t = env.task.time_limit - float(o["time_remaining"][0])
+            ts = env.step(np.clip(np.asarray(ctrl.voltage(t, q, o["velocity"])) / supply, -1, 1))
+        out = env.task.outcome
+        names.append(out.status)
+        if out.grasped:
+            times.append(out.time_s)
+            speeds.append(out.impact_speed_mps)
+    failures: dict[str, int] = {}
+    for n in names:
+        if n != "grasped":
+            failures[n] = failures.get(n, 0) + 1
+    return {"task": task, "task_kwargs": task_kwargs, "controller": controller,
+            "episodes": episodes,
+            "seeds": f"RandomState({EVAL_SEED_BASE} + k), k = 0..{episodes - 1}",
+            "success_rate": names.count("grasped") / episodes, "failures": failures,
+            "grasp_time_s": times, "impact_speed_mps": speeds,
+            "statuses": names}
+
+
 def _load() -> str:
     try:
         return " ".join(f"{x:.2f}" for x in os.getloadavg())
@@ -559,12 +598,30 @@ def main(argv: list[str] | None = None) -> int:
                         help="act as a residual to the planned swing's feed-forward (FeedForward)")
     parser.add_argument("--trajectory", type=Path, default=None,
                         help="planned swing (.npz) for --residual; default: collocation.solve(T='auto')")
+    parser.add_argument("--reference", choices=("tvlqr", "pd"), default=None,
+                        help="only evaluate the planned swing tracked by this controller on the "
+                             "evaluation episodes (evaluate_reference), no training")
     parser.add_argument("--plot", type=Path, nargs="+", default=None, metavar="RUN_DIR",
                         help="only plot these runs' curves into --plot-out, no training")
     parser.add_argument("--plot-out", type=Path, default=Path("docs/rl_learning_curve.png"))
     args = parser.parse_args(argv)
     if args.plot:
         plot_runs(args.plot, args.plot_out)
+        return 0
+    if args.reference:
+        from brachiation_mj.planning.trajectory import Trajectory
+        from brachiation_mj.planning import collocation
+
+        trajectory = (Trajectory.load(args.trajectory) if args.trajectory is not None
+                      else collocation.solve(T="auto").trajectory)
+        kwargs = {} if args.randomize is None else {"randomize": args.randomize}
+        result = evaluate_reference(trajectory, args.task, args.eval_episodes, args.reference,
+                                    **kwargs)
+        args.out.mkdir(parents=True, exist_ok=True)
+        with atomic_path(args.out / f"reference_{args.reference}.json") as tmp:
+            tmp.write_text(json.dumps(result, indent=2))
+        print(json.dumps({k: result[k] for k in ("task", "task_kwargs", "controller", "episodes",
+                                                 "success_rate", "failures")}, indent=2))
         return 0
     if not 0 <= args.seed <= 998:
         parser.error(f"--seed must be in 0..998, got {args.seed}")

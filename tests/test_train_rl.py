@@ -311,3 +311,30 @@ def test_swing_grasp_rl_randomized_is_seeded_and_sensed():
 
     with pytest.raises(ParameterError, match="randomize"):
         vector.make("swing_grasp_rl", num_envs=1, seed=0, randomize="realistic")
+
+
+def test_reference_evaluation_reads_the_observation(train_rl, least_effort):
+    """evaluate_reference: the planned swing tracked from the observations on the evaluation
+    seeds; nominal swing_grasp_rl (10 ms): the TVLQR grasps, each grasp within the task's limits."""
+    result = train_rl.evaluate_reference(least_effort.trajectory, "swing_grasp_rl", 2, "tvlqr")
+    assert result["statuses"] == ["grasped", "grasped"] and result["success_rate"] == 1.0
+    assert all(0.5 < t < 0.75 for t in result["grasp_time_s"])  # the plan's T is 0.646 s
+    assert all(v <= 0.2 for v in result["impact_speed_mps"])
+    assert result["seeds"] == "RandomState(1000000 + k), k = 0..1"
+
+
+def test_ladder_residual_env_applies_the_feed_forward(gait_plans):
+    spec = importlib.util.spec_from_file_location(
+        "train_ladder_rl", _SCRIPT.with_name("train_ladder_rl.py"))
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    env = module.ResidualLadder(3, seed=0, residual=True)
+    obs, _ = env.reset()
+    assert obs.shape == env.observation_space.shape and obs[-1] == pytest.approx(0.0)
+    ff = env._ff.copy()
+    _, _, _, _, info = env.step(np.zeros(2))
+    # a zero residual applies the gait's feed-forward (supply fractions of the motors' 24 V)
+    phys = env.env.physics
+    np.testing.assert_allclose(phys.data.ctrl / phys.model.actuator_ctrlrange[:, 1], ff, rtol=1e-12)
+    assert np.abs(ff).max() > 0.01  # the planned swing drives the motors from the start
+    assert info["bars_reached"] == 0 and info["status"] == "running"
