@@ -10,7 +10,8 @@ the gait's planned feed-forward: the applied supply fractions are
 with zero feedback gains (:class:`LadderFeedForward`); the policy learns the feedback. The
 observation is the task's dict flattened (gymnasium's FlattenObservation, keys alphabetical)
 plus the time since the current swing let go. Seeds: training env i draws its episodes from
-``RandomState(1000 * seed + i)``, evaluation episode k from ``RandomState(10**6 + k)``.
+``RandomState(seed + i)`` (SB3's seeding of a DummyVecEnv), evaluation episode k from
+``RandomState(10**6 + k)``.
 Writes into ``--out`` (atomically): ``curve.csv`` (bars reached per training episode, per
 interval), ``evaluation.json`` (per episode bars reached and the outcome, the residual policy
 and the feed-forward alone), ``config.json``, ``policy.zip``, ``vecnormalize.pkl``.
@@ -85,7 +86,7 @@ class ResidualLadder(gymnasium.Env):
 
     def reset(self, *, seed=None, options=None):
         if seed is not None:
-            self.env.task.reseed(seed)
+            self.env.task._random = np.random.RandomState(seed)  # dm_control's Task.random
         self._ts = self.env.reset()
         return self._obs(self._ts), {}
 
@@ -152,7 +153,7 @@ def main(argv=None) -> int:
     out = args.out
     out.mkdir(parents=True, exist_ok=True)
     load_before = " ".join(f"{x:.2f}" for x in os.getloadavg())
-    venv = VecMonitor(DummyVecEnv([lambda i=i: ResidualLadder(args.bars, 1000 * args.seed + i)
+    venv = VecMonitor(DummyVecEnv([lambda i=i: ResidualLadder(args.bars, args.seed + i)
                                    for i in range(args.num_envs)]), info_keywords=("bars_reached",))
     train_env = VecNormalize(venv, gamma=args.gamma)
     model = PPO("MlpPolicy", train_env, n_steps=args.n_steps, batch_size=1024, n_epochs=10,

@@ -140,6 +140,14 @@ class SB3VecEnv(VecEnv):
         self._start = time.perf_counter()
         self.episodes: list[tuple[float, int, str]] = []
 
+    def seed(self, seed: int | None = None):
+        """SB3's seeding (``PPO(seed=s)`` calls it): env i's next reset reseeds it with
+        ``1000 * s + i``, the script's convention (SB3's own would be ``s + i``)."""
+        if seed is None:
+            return super().seed(seed)
+        self._seeds = [1000 * int(seed) + i for i in range(self.num_envs)]
+        return self._seeds
+
     def reset(self) -> np.ndarray:
         seed = None
         if any(s is not None for s in self._seeds):
@@ -205,6 +213,8 @@ class SuiteVectorEnv:
     ``info["status"]``, ``reset(options={"reset_mask": ...})``), stepped one after another
     in Python: for the task options the batched environment does not have (``randomize``).
     Terminated = discount 0, truncated = the time limit, as the batched environment."""
+
+    render_mode = None
 
     def __init__(self, task: str, num_envs: int, seed: int, **task_kwargs):
         import gymnasium
@@ -431,40 +441,64 @@ def write_curve(rows: list[dict], out: Path, title: str) -> None:
     plt.close(fig)
 
 
+def run_label(config: dict, evaluation: dict) -> str:
+    """A run's legend entry from its config.json and evaluation.json."""
+    scratch = config.get("residual", "none (from scratch)") == "none (from scratch)"
+    hp = config["hyperparameters"]
+    parts = ["from scratch" if scratch else "residual"]
+    if hp.get("reward", "task") == "potential":
+        parts.append("potential")
+    if hp.get("use_sde"):
+        parts.append("gSDE")
+    if hp.get("curriculum", "none") != "none":
+        parts.append("curriculum")
+    randomize = config.get("task_kwargs", {}).get("randomize")
+    task = config["task"] + (f" ({randomize})" if randomize else "")
+    return (f"{task}, {' + '.join(parts)}, seed {config['seed']}: "
+            f"{config['wall_s'] / 60:.0f} min, eval {100 * evaluation['success_rate']:.0f} % "
+            f"of {evaluation['episodes']}, load {config['load_average_before'].split()[0]}")
+
+
 def plot_runs(runs: list[Path], out_png: Path) -> None:
     """The grasp rate of several runs' curve.csv against steps, in one PNG (atomic); each
-    run labelled by its config.json (task, residual or not, seed, wall time)."""
+    run labelled by its config.json (task, residual or not, options, seed, wall time). Rows
+    trained with a looser grasp test than the task's (the curriculum) are drawn dotted."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(10, 4.6), layout="constrained")
-    for run in runs:
+    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(10, 4.6 + 0.18 * len(runs)), layout="constrained")
+    for k, run in enumerate(runs):
         rows = list(csv.DictReader(open(run / "curve.csv")))
         config = json.loads((run / "config.json").read_text())
         ev = json.loads((run / "evaluation.json").read_text())
-        scratch = config.get("residual", "none (from scratch)") == "none (from scratch)"
-        kind = "from scratch" if scratch else "residual to the feed-forward"
-        label = (f"{config['task']}, {kind}, seed {config['seed']}: "
-                 f"{config['wall_s'] / 60:.0f} min, eval {100 * ev['success_rate']:.0f} % "
-                 f"of {ev['episodes']}, load {config['load_average_before'].split()[0]}")
-        steps = [int(r["steps"]) for r in rows]
-        ax.plot(steps, [100 * float(r["success_rate"]) for r in rows], label=label)
-        ax2.plot(steps, [float(r["mean_return"]) for r in rows], label=label)
+        label = run_label(config, ev)
+        steps = np.array([int(r["steps"]) for r in rows])
+        rate = np.array([100 * float(r["success_rate"]) for r in rows])
+        ret = np.array([float(r["mean_return"]) for r in rows])
+        radius = np.array([float(r.get("capture_radius_m") or "nan") for r in rows])
+        loose = radius > min(radius.min(), 0.005) + 1e-12  # NaN (older curves): not loose
+        color = f"C{k}"
+        ax.plot(steps, rate, color=color, label=label, lw=1.4)
+        ax2.plot(steps, ret, color=color, lw=1.4)
+        if loose.any():
+            last = int(np.flatnonzero(loose)[-1]) + 1
+            ax.plot(steps[:last + 1], rate[:last + 1], color="white", lw=1.6, ls=(0, (1, 2)))
     ax.set_xlabel("environment steps (10 ms control steps)")
     ax.set_ylabel("grasps among the training episodes of the interval (%)")
     ax.set_ylim(-2, 102)
     ax.axhline(90, color="gray", lw=0.8, ls="--")
     ax2.set_xlabel("environment steps (10 ms control steps)")
-    ax2.set_ylabel("mean episode return")
+    ax2.set_ylabel("mean episode return (the task's reward)")
     fig.legend(*ax.get_legend_handles_labels(), fontsize=8, loc="outside lower center")
     for a in (ax, ax2):
         a.grid(alpha=0.3)
-    fig.suptitle(f"PPO (stable-baselines3) on the batched environment, {os.cpu_count()} CPUs "
-                 "(1-min load average at the start of each run)", fontsize=9)
+    fig.suptitle(f"PPO (stable-baselines3), {os.cpu_count()} CPUs shared (1-min load average at "
+                 "the start of each run); dotted: grasp test looser than the task's (curriculum)",
+                 fontsize=9)
     with atomic_path(out_png) as tmp:
-        fig.savefig(tmp, format="png", dpi=110)
+        fig.savefig(tmp, format="png", dpi=100)
     plt.close(fig)
 
 

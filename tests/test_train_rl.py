@@ -338,3 +338,13 @@ def test_ladder_residual_env_applies_the_feed_forward(gait_plans):
     np.testing.assert_allclose(phys.data.ctrl / phys.model.actuator_ctrlrange[:, 1], ff, rtol=1e-12)
     assert np.abs(ff).max() > 0.01  # the planned swing drives the motors from the start
     assert info["bars_reached"] == 0 and info["status"] == "running"
+
+
+def test_sb3_seeding_follows_the_scripts_convention(train_rl):
+    """PPO(seed=s) calls VecEnv.seed(s): training env i then starts from RandomState(1000 s + i)."""
+    from brachiation_mj import vector
+
+    venv = train_rl.SB3VecEnv(vector.make("swing_grasp_rl", num_envs=2, seed=0))
+    assert venv.seed(2) == [2000, 2001]
+    expected, _ = vector.make("swing_grasp_rl", num_envs=2, seed=2000).reset()
+    np.testing.assert_array_equal(venv.reset(), expected)
