@@ -22,6 +22,7 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import math
 import os
 import sys
 import time
@@ -35,7 +36,9 @@ from brachiation_mj.atomic import atomic_path
 from brachiation_mj.control.tracking import TrackingController
 from brachiation_mj.mjcf import free
 from brachiation_mj.mjcf.conventions import to_paper
+from brachiation_mj.robot.params import bar_spacing
 from brachiation_mj.sim import gait
+from brachiation_mj.suite.swing import _GAUSSIAN_SCALE
 
 EVAL_SEED_BASE = 10**6
 RESIDUAL_SCALE = 0.5
@@ -65,13 +68,28 @@ class LadderFeedForward:
         return np.clip(np.asarray(v) / self.tracker(rec.hand).motor.rated_voltage, -1, 1), t
 
 
-class ResidualLadder(gymnasium.Env):
-    """The ladder task as a gymnasium Env whose action is a residual to the feed-forward."""
+def ladder_potential(observation, scale: float = 10.0) -> float:
+    """Phi(s) = scale * (bars reached + g(d)), g the task's Gaussian of the free hand's
+    distance d to its next bar (1 on the axis, 0.1 at twice the spacing): progress along the
+    ladder, for potential-based shaping (``--reward potential``)."""
+    d = float(np.hypot(*observation["hand_to_next_bar"]))
+    x = d / (2.0 * bar_spacing()) * _GAUSSIAN_SCALE
+    return scale * (float(observation["bars_reached"][0]) + math.exp(-0.5 * x * x))
 
-    def __init__(self, bars: int, seed: int, residual: bool = True):
+
+class ResidualLadder(gymnasium.Env):
+    """The ladder task as a gymnasium Env whose action is a residual to the feed-forward;
+    ``reward="potential"``: the task's catch reward (1 per new bar) plus
+    ``gamma * Phi(s') - Phi(s)`` of :func:`ladder_potential` (Phi = 0 after a termination)
+    instead of the task's per-step term."""
+
+    def __init__(self, bars: int, seed: int, residual: bool = True, reward: str = "task",
+                 gamma: float = 0.995):
         self.env = suite.load("brachiation", "ladder", task_kwargs={"bars": bars, "random": seed})
         self.ff = LadderFeedForward()
         self.residual = residual
+        self.reward, self.gamma = reward, gamma
+        self._phi = 0.0
         spec = self.env.observation_spec()
         self.keys = sorted(spec)
         size = sum(int(np.prod(spec[k].shape)) for k in self.keys) + 1
@@ -88,6 +106,7 @@ class ResidualLadder(gymnasium.Env):
         if seed is not None:
             self.env.task._random = np.random.RandomState(seed)  # dm_control's Task.random
         self._ts = self.env.reset()
+        self._phi = ladder_potential(self._ts.observation)
         return self._obs(self._ts), {}
 
     def step(self, action):
@@ -99,7 +118,12 @@ class ResidualLadder(gymnasium.Env):
         info = {"bars_reached": int(out.bars_reached), "status": out.status}
         terminated = ts.last() and ts.discount == 0.0
         truncated = ts.last() and not terminated
-        return obs, float(ts.reward), terminated, truncated, info
+        reward = float(ts.reward)
+        if self.reward == "potential":
+            phi = 0.0 if terminated else ladder_potential(ts.observation)
+            reward = (1.0 if reward == 1.0 else 0.0) + self.gamma * phi - self._phi
+            self._phi = phi
+        return obs, reward, terminated, truncated, info
 
 
 def evaluate(model, normalizer, bars: int, episodes: int, residual: bool = True) -> dict:
@@ -142,6 +166,7 @@ def main(argv=None) -> int:
     parser.add_argument("--gamma", type=float, default=0.995)
     parser.add_argument("--log-std-init", type=float, default=-1.0)
     parser.add_argument("--eval-episodes", type=int, default=50)
+    parser.add_argument("--reward", choices=("task", "potential"), default="task")
     parser.add_argument("--out", type=Path, default=Path("runs/ladder"))
     args = parser.parse_args(argv)
     import torch
@@ -153,7 +178,8 @@ def main(argv=None) -> int:
     out = args.out
     out.mkdir(parents=True, exist_ok=True)
     load_before = " ".join(f"{x:.2f}" for x in os.getloadavg())
-    venv = VecMonitor(DummyVecEnv([lambda i=i: ResidualLadder(args.bars, args.seed + i)
+    venv = VecMonitor(DummyVecEnv([lambda i=i: ResidualLadder(args.bars, args.seed + i, reward=args.reward,
+                                                  gamma=args.gamma)
                                    for i in range(args.num_envs)]), info_keywords=("bars_reached",))
     train_env = VecNormalize(venv, gamma=args.gamma)
     model = PPO("MlpPolicy", train_env, n_steps=args.n_steps, batch_size=1024, n_epochs=10,
@@ -198,7 +224,7 @@ def main(argv=None) -> int:
         train_env.save(str(tmp))
     result = {"residual_policy": evaluate(model, train_env, args.bars, args.eval_episodes),
               "feed_forward_alone": evaluate(None, None, args.bars, args.eval_episodes, False)}
-    config = {"bars": args.bars, "seed": args.seed, "num_envs": args.num_envs,
+    config = {"bars": args.bars, "seed": args.seed, "reward": args.reward, "num_envs": args.num_envs,
               "n_steps": args.n_steps, "gamma": args.gamma, "log_std_init": args.log_std_init,
               "steps_trained": int(model.num_timesteps), "wall_s": round(wall, 1),
               "load_average_before": load_before,

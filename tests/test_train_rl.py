@@ -323,11 +323,26 @@ def test_reference_evaluation_reads_the_observation(train_rl, least_effort):
     assert result["seeds"] == "RandomState(1000000 + k), k = 0..1"
 
 
-def test_ladder_residual_env_applies_the_feed_forward(gait_plans):
+def _ladder_script():
     spec = importlib.util.spec_from_file_location(
         "train_ladder_rl", _SCRIPT.with_name("train_ladder_rl.py"))
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
+    return module
+
+
+def test_ladder_potential_counts_bars_and_distance():
+    pytest.importorskip("stable_baselines3", reason="stable-baselines3 not installed (extra 'rl')")
+    module = _ladder_script()
+    x0 = 0.24934477442701267  # the regular spacing (m)
+    obs = {"hand_to_next_bar": np.array([2 * x0, 0.0]), "bars_reached": np.array([0.0])}
+    assert module.ladder_potential(obs) == pytest.approx(1.0)  # 10 x 0.1 at twice the spacing
+    obs = {"hand_to_next_bar": np.zeros(2), "bars_reached": np.array([2.0])}
+    assert module.ladder_potential(obs) == pytest.approx(30.0)  # two bars, on the axis
+
+
+def test_ladder_residual_env_applies_the_feed_forward(gait_plans):
+    module = _ladder_script()
     env = module.ResidualLadder(3, seed=0, residual=True)
     obs, _ = env.reset()
     assert obs.shape == env.observation_space.shape and obs[-1] == pytest.approx(0.0)
