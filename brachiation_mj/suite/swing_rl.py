@@ -21,6 +21,9 @@ measured on swing_grasp (README, "Training a controller"):
   ``max_grasp_speed`` and falls as a Gaussian to 0.1 at ``max_grasp_speed + SPEED_MARGIN``:
   the hand is rewarded for arriving slowly, which the grasp test requires.
 
+``randomize`` (a scenario name or Scenario, as swing_grasp's) draws the scenario per episode;
+the encoders' velocity differences and the delay FIFO count in 10 ms control steps.
+
 The original swing_grasp is unchanged.
 """
 
