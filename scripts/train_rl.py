@@ -33,6 +33,9 @@ import numpy as np
 
 from brachiation_mj import vector
 from brachiation_mj.atomic import atomic_path
+from brachiation_mj.mjcf.hands import MAX_GRASP_SPEED
+from brachiation_mj.robot.params import bar_spacing
+from brachiation_mj.suite.swing_rl import shaped_reward
 from brachiation_mj.suite.vector import STATUSES
 
 EVAL_SEED_BASE = 10**6
@@ -57,6 +60,11 @@ class Hyperparameters:
     log_std_init: float = -0.5    # initial action std 0.61 (default 0: std 1)
     net_arch: tuple[int, ...] = (128, 128)  # policy and value MLPs (default 64, 64)
     normalize: bool = True        # VecNormalize of observations and rewards (default: none)
+    use_sde: bool = False         # gSDE: state-dependent exploration noise, held sde_sample_freq steps
+    sde_sample_freq: int = -1     # -1: one noise matrix per rollout
+    reward: str = "task"          # "task" or "potential" (PotentialShaping)
+    potential_scale: float = 10.0  # c of the potential c * shaped_reward (reward "potential")
+    curriculum: str = "none"      # "none" or "tolerance" (ToleranceCurriculum)
 
 
 def _sb3():
@@ -69,7 +77,7 @@ def _sb3():
 _sb3()
 from stable_baselines3 import PPO  # noqa: E402
 from stable_baselines3.common.callbacks import BaseCallback  # noqa: E402
-from stable_baselines3.common.vec_env import VecEnv, VecNormalize  # noqa: E402
+from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper, VecNormalize  # noqa: E402
 
 
 class FeedForward:
@@ -132,6 +140,14 @@ class SB3VecEnv(VecEnv):
         self._start = time.perf_counter()
         self.episodes: list[tuple[float, int, str]] = []
 
+    def seed(self, seed: int | None = None):
+        """SB3's seeding (``PPO(seed=s)`` calls it): env i's next reset reseeds it with
+        ``1000 * s + i``, the script's convention (SB3's own would be ``s + i``)."""
+        if seed is None:
+            return super().seed(seed)
+        self._seeds = [1000 * int(seed) + i for i in range(self.num_envs)]
+        return self._seeds
+
     def reset(self) -> np.ndarray:
         seed = None
         if any(s is not None for s in self._seeds):
@@ -189,11 +205,175 @@ class SB3VecEnv(VecEnv):
         return [False for _ in self._get_indices(indices)]
 
 
+class SuiteVectorEnv:
+    """B dm_control environments ``suite.load("brachiation", task, task_kwargs={"random":
+    seed + i, **task_kwargs})`` with the interface of
+    :class:`~brachiation_mj.suite.vector.BrachiationVectorEnv` that :class:`SB3VecEnv` and
+    :func:`evaluate` use (flat float32 observations in the order of ``OBSERVATION_LAYOUT``,
+    ``info["status"]``, ``reset(options={"reset_mask": ...})``), stepped one after another
+    in Python: for the task options the batched environment does not have (``randomize``).
+    Terminated = discount 0, truncated = the time limit, as the batched environment."""
+
+    render_mode = None
+
+    def __init__(self, task: str, num_envs: int, seed: int, **task_kwargs):
+        import gymnasium
+
+        from brachiation_mj import suite
+
+        self.num_envs = num_envs
+        self.envs = [suite.load("brachiation", task, task_kwargs={"random": seed + i, **task_kwargs})
+                     for i in range(num_envs)]
+        first = self.envs[0].task
+        self.time_limit_s = first.time_limit
+        self.capture_radius_m = first.capture_radius
+        self.max_grasp_speed_mps = first.max_grasp_speed
+        self.single_observation_space = gymnasium.spaces.Box(
+            -np.inf, np.inf, shape=(vector.OBSERVATION_SIZE,), dtype=np.float32)
+        self.single_action_space = gymnasium.spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
+        self._obs = np.zeros((num_envs, vector.OBSERVATION_SIZE), dtype=np.float32)
+        self._status = np.zeros(num_envs, dtype=np.int8)
+
+    @staticmethod
+    def _flat(observation) -> np.ndarray:
+        return np.concatenate([np.asarray(observation[k], dtype=np.float64).ravel()
+                               for k, _ in vector.OBSERVATION_LAYOUT]).astype(np.float32)
+
+    def reset(self, *, seed=None, options=None):
+        mask = (options or {}).get("reset_mask")
+        ids = range(self.num_envs) if mask is None else np.flatnonzero(mask).tolist()
+        for i in ids:
+            env = self.envs[i]
+            if seed is not None:
+                env.task.reseed(seed[i] if isinstance(seed, (list, tuple, np.ndarray)) else seed + i)
+            self._obs[i] = self._flat(env.reset().observation)
+            self._status[i] = STATUSES.index("running")
+        return self._obs.copy(), {"status": self._status.copy()}
+
+    def step(self, actions):
+        B = self.num_envs
+        rewards = np.zeros(B)
+        terminated = np.zeros(B, dtype=bool)
+        truncated = np.zeros(B, dtype=bool)
+        for i, env in enumerate(self.envs):
+            ts = env.step(np.asarray(actions[i], dtype=np.float64))
+            self._obs[i] = self._flat(ts.observation)
+            rewards[i] = ts.reward
+            status = env.task.outcome.status
+            self._status[i] = STATUSES.index(status)
+            if ts.last():
+                terminated[i] = ts.discount == 0.0
+                truncated[i] = not terminated[i]
+        return self._obs.copy(), rewards, terminated, truncated, {"status": self._status.copy()}
+
+    def close(self) -> None:
+        self.envs = []
+
+
+def make_env(task: str, num_envs: int, seed: int, nthread: int | None = None, **task_kwargs):
+    """The batched environment, or :class:`SuiteVectorEnv` for ``randomize``."""
+    if task_kwargs.get("randomize") is not None:
+        return SuiteVectorEnv(task, num_envs, seed, **task_kwargs)
+    return vector.make(task, num_envs=num_envs, seed=seed, nthread=nthread, **task_kwargs)
+
+
+def potential(obs: np.ndarray, scale: float, max_grasp_speed_mps: float = MAX_GRASP_SPEED) -> np.ndarray:
+    """Phi(s) = scale * (0.5 far + 0.5 near * slow) of hook2_tip's distance to bar_target and
+    its speed, read from the flat observations (B, 14): swing_grasp_rl's step reward
+    (:func:`~brachiation_mj.suite.swing_rl.shaped_reward`, not grasped) used as a potential."""
+    obs = np.asarray(obs, dtype=np.float64).reshape(-1, 14)
+    distance = np.hypot(obs[:, 9], obs[:, 10])
+    speed = np.hypot(obs[:, 11], obs[:, 12])
+    return scale * shaped_reward(distance, speed, False, 0.0, reward_margin_m=2.0 * bar_spacing(),
+                                 max_grasp_speed_mps=max_grasp_speed_mps)
+
+
+def shaped_rewards(reward, grasped, terminated, phi, phi_next, gamma: float) -> np.ndarray:
+    """Potential-based shaping (Ng, Harada and Russell 1999) on the sparse grasp reward:
+    ``r' = r_grasp + gamma * Phi(s') - Phi(s)``, Phi of an absorbing (terminated) state 0.
+    ``r_grasp`` is the task's reward on the grasp step (1 + the decisions left), else 0, so
+    the per-step terms that paid an agent for hovering beside the bar are gone: over an
+    episode the shaping sums to ``gamma^T Phi(s_T) - Phi(s_0)``, and an optimal policy of the
+    shaped reward is an optimal policy of the sparse one."""
+    sparse = np.where(grasped, reward, 0.0)
+    return sparse + gamma * np.where(terminated, 0.0, phi_next) - phi
+
+
+class PotentialShaping(VecEnvWrapper):
+    """The rewards of an :class:`SB3VecEnv` replaced by :func:`shaped_rewards` (training only:
+    the curve, the episode returns of :attr:`SB3VecEnv.episodes` and the evaluation are the
+    task's). At a time limit s' is the episode's last observation (the env is reset in the
+    same step), which SB3 bootstraps from."""
+
+    def __init__(self, venv: VecEnv, gamma: float, scale: float):
+        super().__init__(venv)
+        self.gamma, self.scale = gamma, scale
+        self._phi = None
+
+    def reset(self) -> np.ndarray:
+        obs = self.venv.reset()
+        self._phi = potential(obs, self.scale)
+        return obs
+
+    def step_wait(self):
+        obs, rewards, dones, infos = self.venv.step_wait()
+        last = obs.copy()
+        terminated = np.zeros(len(dones), dtype=bool)
+        grasped = np.zeros(len(dones), dtype=bool)
+        for i in np.flatnonzero(dones).tolist():
+            last[i] = infos[i]["terminal_observation"]
+            terminated[i] = not infos[i]["TimeLimit.truncated"]
+            grasped[i] = infos[i]["is_success"]
+        shaped = shaped_rewards(rewards, grasped, terminated, self._phi,
+                                potential(last, self.scale), self.gamma)
+        self._phi = potential(obs, self.scale)  # the next episode's first state where reset
+        return obs, shaped.astype(np.float32), dones, infos
+
+
+class ToleranceCurriculum(BaseCallback):
+    """A curriculum on the grasp test: training starts with a capture radius of
+    ``START_RADIUS_M`` and a grasp speed of ``START_SPEED_MPS``; whenever the training
+    episodes of the last ``window`` reach ``promote`` grasps, both move a ``step`` fraction
+    (geometrically) towards the task's own limits (5 mm, 0.2 m/s), which they reach in
+    ``levels`` steps. The evaluation always uses the task's limits."""
+
+    START_RADIUS_M = 0.02
+    START_SPEED_MPS = 1.0
+
+    def __init__(self, venv: SB3VecEnv, window: int = 256, promote: float = 0.5, levels: int = 6):
+        super().__init__()
+        self.venv, self.window, self.promote, self.levels = venv, window, promote, levels
+        env = venv.env
+        self.final = (env.capture_radius_m, env.max_grasp_speed_mps)
+        self.level = 0
+        self._since = 0
+        self.history: list[tuple[int, int, float, float]] = []
+        self._apply()
+
+    def _apply(self) -> None:
+        f = self.level / self.levels
+        radius = self.START_RADIUS_M * (self.final[0] / self.START_RADIUS_M) ** f
+        speed = self.START_SPEED_MPS * (self.final[1] / self.START_SPEED_MPS) ** f
+        self.venv.env.capture_radius_m, self.venv.env.max_grasp_speed_mps = radius, speed
+        self.history.append((self.num_timesteps, self.level, radius, speed))
+        self._since = len(self.venv.episodes)
+
+    def _on_step(self) -> bool:
+        recent = self.venv.episodes[self._since:]
+        if self.level < self.levels and len(recent) >= self.window:
+            rate = sum(s == "grasped" for _, _, s in recent[-self.window:]) / self.window
+            if rate >= self.promote:
+                self.level += 1
+                self._apply()
+        return True
+
+
 class CurveLogger(BaseCallback):
     """Every ``interval`` steps: the grasp rate and mean return of the episodes finished
     since the last row; rewrites curve.csv and curve.png atomically; stops at the deadline."""
 
-    FIELDS = ("steps", "wall_s", "episodes", "success_rate", "mean_return", "mean_length")
+    FIELDS = ("steps", "wall_s", "episodes", "success_rate", "mean_return", "mean_length",
+              "capture_radius_m", "max_grasp_speed_mps")
 
     def __init__(self, venv: SB3VecEnv, out: Path, interval: int, deadline: float,
                  title: str):
@@ -225,6 +405,8 @@ class CurveLogger(BaseCallback):
             "success_rate": sum(s == "grasped" for _, _, s in new) / len(new),
             "mean_return": float(np.mean([r for r, _, _ in new])),
             "mean_length": float(np.mean([n for _, n, _ in new])),
+            "capture_radius_m": self.venv.env.capture_radius_m,
+            "max_grasp_speed_mps": self.venv.env.max_grasp_speed_mps,
         }
         self.rows.append(row)
         print(f"[train_rl] steps {row['steps']:>9d}  {row['wall_s']:7.0f} s  grasp "
@@ -259,49 +441,73 @@ def write_curve(rows: list[dict], out: Path, title: str) -> None:
     plt.close(fig)
 
 
+def run_label(config: dict, evaluation: dict) -> str:
+    """A run's legend entry from its config.json and evaluation.json."""
+    scratch = config.get("residual", "none (from scratch)") == "none (from scratch)"
+    hp = config["hyperparameters"]
+    parts = ["from scratch" if scratch else "residual"]
+    if hp.get("reward", "task") == "potential":
+        parts.append("potential")
+    if hp.get("use_sde"):
+        parts.append("gSDE")
+    if hp.get("curriculum", "none") != "none":
+        parts.append("curriculum")
+    randomize = config.get("task_kwargs", {}).get("randomize")
+    task = config["task"] + (f" ({randomize})" if randomize else "")
+    return (f"{task}, {' + '.join(parts)}, seed {config['seed']}: "
+            f"{config['wall_s'] / 60:.0f} min, eval {100 * evaluation['success_rate']:.0f} % "
+            f"of {evaluation['episodes']}, load {config['load_average_before'].split()[0]}")
+
+
 def plot_runs(runs: list[Path], out_png: Path) -> None:
     """The grasp rate of several runs' curve.csv against steps, in one PNG (atomic); each
-    run labelled by its config.json (task, residual or not, seed, wall time)."""
+    run labelled by its config.json (task, residual or not, options, seed, wall time). Rows
+    trained with a looser grasp test than the task's (the curriculum) are drawn dotted."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(10, 4.6), layout="constrained")
-    for run in runs:
+    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(10, 4.6 + 0.18 * len(runs)), layout="constrained")
+    for k, run in enumerate(runs):
         rows = list(csv.DictReader(open(run / "curve.csv")))
         config = json.loads((run / "config.json").read_text())
         ev = json.loads((run / "evaluation.json").read_text())
-        scratch = config.get("residual", "none (from scratch)") == "none (from scratch)"
-        kind = "from scratch" if scratch else "residual to the feed-forward"
-        label = (f"{config['task']}, {kind}, seed {config['seed']}: "
-                 f"{config['wall_s'] / 60:.0f} min, eval {100 * ev['success_rate']:.0f} % "
-                 f"of {ev['episodes']}, load {config['load_average_before'].split()[0]}")
-        steps = [int(r["steps"]) for r in rows]
-        ax.plot(steps, [100 * float(r["success_rate"]) for r in rows], label=label)
-        ax2.plot(steps, [float(r["mean_return"]) for r in rows], label=label)
+        label = run_label(config, ev)
+        steps = np.array([int(r["steps"]) for r in rows])
+        rate = np.array([100 * float(r["success_rate"]) for r in rows])
+        ret = np.array([float(r["mean_return"]) for r in rows])
+        radius = np.array([float(r.get("capture_radius_m") or "nan") for r in rows])
+        loose = radius > min(radius.min(), 0.005) + 1e-12  # NaN (older curves): not loose
+        color = f"C{k}"
+        ax.plot(steps, rate, color=color, label=label, lw=1.4)
+        ax2.plot(steps, ret, color=color, lw=1.4)
+        if loose.any():
+            last = int(np.flatnonzero(loose)[-1]) + 1
+            ax.plot(steps[:last + 1], rate[:last + 1], color="white", lw=1.6, ls=(0, (1, 2)))
     ax.set_xlabel("environment steps (10 ms control steps)")
     ax.set_ylabel("grasps among the training episodes of the interval (%)")
     ax.set_ylim(-2, 102)
     ax.axhline(90, color="gray", lw=0.8, ls="--")
     ax2.set_xlabel("environment steps (10 ms control steps)")
-    ax2.set_ylabel("mean episode return")
+    ax2.set_ylabel("mean episode return (the task's reward)")
     fig.legend(*ax.get_legend_handles_labels(), fontsize=8, loc="outside lower center")
     for a in (ax, ax2):
         a.grid(alpha=0.3)
-    fig.suptitle(f"PPO (stable-baselines3) on the batched environment, {os.cpu_count()} CPUs "
-                 "(1-min load average at the start of each run)", fontsize=9)
+    fig.suptitle(f"PPO (stable-baselines3), {os.cpu_count()} CPUs shared (1-min load average at "
+                 "the start of each run); dotted: grasp test looser than the task's (curriculum)",
+                 fontsize=9)
     with atomic_path(out_png) as tmp:
-        fig.savefig(tmp, format="png", dpi=110)
+        fig.savefig(tmp, format="png", dpi=100)
     plt.close(fig)
 
 
 def evaluate(model, task: str, episodes: int, normalizer: VecNormalize | None,
-             feed_forward: FeedForward | None = None) -> dict:
+             feed_forward: FeedForward | None = None, **task_kwargs) -> dict:
     """``episodes`` episodes, episode k from RandomState(EVAL_SEED_BASE + k), deterministic
     actions; per episode the status, return, and hook2_tip's closest approach to bar_target
     (distance, and speed there) -- what a failed grasp missed by."""
-    env = vector.make(task, num_envs=episodes, seed=EVAL_SEED_BASE)
+    env = make_env(task, episodes, EVAL_SEED_BASE, **task_kwargs)
     obs, _ = env.reset()
     done = np.zeros(episodes, dtype=bool)
     status = np.zeros(episodes, dtype=np.int64)
@@ -331,7 +537,7 @@ def evaluate(model, task: str, episodes: int, normalizer: VecNormalize | None,
         if n != "grasped":
             failures[n] = failures.get(n, 0) + 1
     return {
-        "task": task, "episodes": episodes,
+        "task": task, "task_kwargs": task_kwargs, "episodes": episodes,
         "seeds": f"RandomState({EVAL_SEED_BASE} + k), k = 0..{episodes - 1}",
         "success_rate": names.count("grasped") / episodes,
         "failures": failures,
@@ -345,6 +551,45 @@ def evaluate(model, task: str, episodes: int, normalizer: VecNormalize | None,
             for k in range(episodes)
         ],
     }
+
+
+def evaluate_reference(trajectory, task: str, episodes: int, controller: str = "tvlqr",
+                       **task_kwargs) -> dict:
+    """The planned swing tracked by ``controller`` (tvlqr or pd) on the evaluation episodes
+    (RandomState(EVAL_SEED_BASE + k)): the controller reads the *observation* (angles from
+    ``orientations``, ``velocity``, the time from ``time_remaining``), what the policy sees --
+    with ``randomize`` the encoders' readings -- once per control step of ``task``."""
+    from brachiation_mj import suite
+    from brachiation_mj.control.choice import make as make_controller
+
+    ctrl = make_controller(controller, trajectory, motor=trajectory.motor)
+    supply = float(trajectory.motor.rated_voltage)
+    names, times, speeds = [], [], []
+    for k in range(episodes):
+        env = suite.load("brachiation", task, task_kwargs={"random": EVAL_SEED_BASE + k,
+                                                            **task_kwargs})
+        ts = env.reset()
+        ctrl.reset()
+        while not ts.last():
+            o = ts.observation
+            q = np.arctan2(o["orientations"][:3], o["orientations"][3:])
+            t = env.task.time_limit - float(o["time_remaining"][0])
+            ts = env.step(np.clip(np.asarray(ctrl.voltage(t, q, o["velocity"])) / supply, -1, 1))
+        out = env.task.outcome
+        names.append(out.status)
+        if out.grasped:
+            times.append(out.time_s)
+            speeds.append(out.impact_speed_mps)
+    failures: dict[str, int] = {}
+    for n in names:
+        if n != "grasped":
+            failures[n] = failures.get(n, 0) + 1
+    return {"task": task, "task_kwargs": task_kwargs, "controller": controller,
+            "episodes": episodes,
+            "seeds": f"RandomState({EVAL_SEED_BASE} + k), k = 0..{episodes - 1}",
+            "success_rate": names.count("grasped") / episodes, "failures": failures,
+            "grasp_time_s": times, "impact_speed_mps": speeds,
+            "statuses": names}
 
 
 def _load() -> str:
@@ -365,6 +610,21 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--n-steps", type=int, default=Hyperparameters.n_steps)
     parser.add_argument("--batch-size", type=int, default=Hyperparameters.batch_size)
     parser.add_argument("--log-std-init", type=float, default=Hyperparameters.log_std_init)
+    parser.add_argument("--gamma", type=float, default=Hyperparameters.gamma)
+    parser.add_argument("--ent-coef", type=float, default=Hyperparameters.ent_coef)
+    parser.add_argument("--use-sde", action="store_true", help="gSDE exploration (Raffin et al. 2021)")
+    parser.add_argument("--sde-sample-freq", type=int, default=Hyperparameters.sde_sample_freq)
+    parser.add_argument("--reward", choices=("task", "potential"), default=Hyperparameters.reward,
+                        help="potential: the sparse grasp reward plus potential-based shaping")
+    parser.add_argument("--potential-scale", type=float, default=Hyperparameters.potential_scale)
+    parser.add_argument("--curriculum", choices=("none", "tolerance"),
+                        default=Hyperparameters.curriculum,
+                        help="tolerance: start with a loose grasp test (ToleranceCurriculum)")
+    parser.add_argument("--randomize", choices=("realistic", "nominal"), default=None,
+                        help="task_kwargs randomize (a scenario per episode; dm_control envs "
+                             "stepped in Python, SuiteVectorEnv)")
+    parser.add_argument("--nthread", type=int, default=None,
+                        help="threads of the batched environment (default: the CPUs)")
     parser.add_argument("--eval-episodes", type=int, default=100)
     parser.add_argument("--log-every", type=int, default=50_000, help="steps per curve row")
     parser.add_argument("--threads", type=int, default=1, help="torch threads")
@@ -372,12 +632,30 @@ def main(argv: list[str] | None = None) -> int:
                         help="act as a residual to the planned swing's feed-forward (FeedForward)")
     parser.add_argument("--trajectory", type=Path, default=None,
                         help="planned swing (.npz) for --residual; default: collocation.solve(T='auto')")
+    parser.add_argument("--reference", choices=("tvlqr", "pd"), default=None,
+                        help="only evaluate the planned swing tracked by this controller on the "
+                             "evaluation episodes (evaluate_reference), no training")
     parser.add_argument("--plot", type=Path, nargs="+", default=None, metavar="RUN_DIR",
                         help="only plot these runs' curves into --plot-out, no training")
     parser.add_argument("--plot-out", type=Path, default=Path("docs/rl_learning_curve.png"))
     args = parser.parse_args(argv)
     if args.plot:
         plot_runs(args.plot, args.plot_out)
+        return 0
+    if args.reference:
+        from brachiation_mj.planning.trajectory import Trajectory
+        from brachiation_mj.planning import collocation
+
+        trajectory = (Trajectory.load(args.trajectory) if args.trajectory is not None
+                      else collocation.solve(T="auto").trajectory)
+        kwargs = {} if args.randomize is None else {"randomize": args.randomize}
+        result = evaluate_reference(trajectory, args.task, args.eval_episodes, args.reference,
+                                    **kwargs)
+        args.out.mkdir(parents=True, exist_ok=True)
+        with atomic_path(args.out / f"reference_{args.reference}.json") as tmp:
+            tmp.write_text(json.dumps(result, indent=2))
+        print(json.dumps({k: result[k] for k in ("task", "task_kwargs", "controller", "episodes",
+                                                 "success_rate", "failures")}, indent=2))
         return 0
     if not 0 <= args.seed <= 998:
         parser.error(f"--seed must be in 0..998, got {args.seed}")
@@ -393,11 +671,15 @@ def main(argv: list[str] | None = None) -> int:
 
     torch.set_num_threads(args.threads)
     hp = Hyperparameters(num_envs=args.num_envs, n_steps=args.n_steps, batch_size=args.batch_size,
-                         log_std_init=args.log_std_init)
+                         log_std_init=args.log_std_init, gamma=args.gamma, ent_coef=args.ent_coef,
+                         use_sde=args.use_sde, sde_sample_freq=args.sde_sample_freq,
+                         reward=args.reward, potential_scale=args.potential_scale,
+                         curriculum=args.curriculum)
     out = args.out
     out.mkdir(parents=True, exist_ok=True)
     load_before = _load()
-    base = vector.make(args.task, num_envs=hp.num_envs, seed=1000 * args.seed)
+    task_kwargs = {} if args.randomize is None else {"randomize": args.randomize}
+    base = make_env(args.task, hp.num_envs, 1000 * args.seed, nthread=args.nthread, **task_kwargs)
     feed_forward = None
     if args.residual:
         from brachiation_mj.planning.trajectory import Trajectory
@@ -412,13 +694,16 @@ def main(argv: list[str] | None = None) -> int:
         feed_forward = FeedForward(trajectory, base.time_limit_s)
     venv = SB3VecEnv(base, feed_forward)
     train_env = venv
+    if hp.reward == "potential":
+        train_env = PotentialShaping(venv, hp.gamma, hp.potential_scale)
     if hp.normalize:
-        train_env = VecNormalize(venv, norm_obs=True, norm_reward=True, gamma=hp.gamma)
+        train_env = VecNormalize(train_env, norm_obs=True, norm_reward=True, gamma=hp.gamma)
     model = PPO(
         "MlpPolicy", train_env, n_steps=hp.n_steps, batch_size=hp.batch_size,
         n_epochs=hp.n_epochs, learning_rate=hp.learning_rate, gamma=hp.gamma,
         gae_lambda=hp.gae_lambda, clip_range=hp.clip_range, ent_coef=hp.ent_coef,
         vf_coef=hp.vf_coef, max_grad_norm=hp.max_grad_norm, seed=args.seed, device="cpu",
+        use_sde=hp.use_sde, sde_sample_freq=hp.sde_sample_freq,
         policy_kwargs={"log_std_init": hp.log_std_init,
                        "net_arch": {"pi": list(hp.net_arch), "vf": list(hp.net_arch)}},
     )
@@ -427,7 +712,12 @@ def main(argv: list[str] | None = None) -> int:
              f"{args.task}, seed {args.seed}, {hp.num_envs} envs "
              f"(load {load_before})")
     logger = CurveLogger(venv, out, args.log_every, t0 + 60.0 * args.minutes, title)
-    model.learn(total_timesteps=args.steps, callback=logger)
+    callbacks = [logger]
+    curriculum = None
+    if hp.curriculum == "tolerance":
+        curriculum = ToleranceCurriculum(venv)
+        callbacks.insert(0, curriculum)
+    model.learn(total_timesteps=args.steps, callback=callbacks)
     logger.log_row()
     wall = time.perf_counter() - t0
     load_after = _load()
@@ -440,9 +730,11 @@ def main(argv: list[str] | None = None) -> int:
             normalizer.save(str(tmp))
     print(f"[train_rl] trained {model.num_timesteps} steps in {wall:.0f} s; evaluating "
           f"{args.eval_episodes} episodes", file=sys.stderr)
-    result = evaluate(model, args.task, args.eval_episodes, normalizer, feed_forward)
+    result = evaluate(model, args.task, args.eval_episodes, normalizer, feed_forward,
+                      **task_kwargs)
     config = {
-        "task": args.task, "seed": args.seed, "algorithm": "PPO (stable-baselines3)",
+        "task": args.task, "task_kwargs": task_kwargs, "seed": args.seed,
+        "algorithm": "PPO (stable-baselines3)",
         "residual": (f"clip(feed_forward + {RESIDUAL_SCALE} * action, -1, 1), feed-forward of "
                      "the planned swing" if args.residual else "none (from scratch)"),
         "hyperparameters": dataclasses.asdict(hp), "steps_trained": int(model.num_timesteps),
@@ -450,7 +742,12 @@ def main(argv: list[str] | None = None) -> int:
         "training_seeds": f"RandomState(1000 * {args.seed} + i), i = 0..{hp.num_envs - 1}",
         "evaluation_seeds": result["seeds"], "load_average_before": load_before,
         "load_average_after": load_after, "cpus": os.cpu_count(), "torch_threads": args.threads,
+        "env_threads": args.nthread,
     }
+    if curriculum is not None:
+        config["curriculum_levels"] = [
+            {"steps": n, "level": k, "capture_radius_m": r, "max_grasp_speed_mps": v}
+            for n, k, r, v in curriculum.history]
     with atomic_path(out / "config.json") as tmp:
         tmp.write_text(json.dumps(config, indent=2))
     with atomic_path(out / "evaluation.json") as tmp:

@@ -21,6 +21,9 @@ measured on swing_grasp (README, "Training a controller"):
   ``max_grasp_speed`` and falls as a Gaussian to 0.1 at ``max_grasp_speed + SPEED_MARGIN``:
   the hand is rewarded for arriving slowly, which the grasp test requires.
 
+``randomize`` (a scenario name or Scenario, as swing_grasp's) draws the scenario per episode;
+the encoders' velocity differences and the delay FIFO count in 10 ms control steps.
+
 The original swing_grasp is unchanged.
 """
 
@@ -124,15 +127,20 @@ def swing_grasp_rl(
     velocity_noise: float = VELOCITY_NOISE,
     capture_radius: float = CAPTURE_RADIUS,
     max_grasp_speed: float = MAX_GRASP_SPEED,
+    randomize=None,
 ) -> control.Environment:
-    """swing_grasp with a 10 ms control step and the shaped reward (module docstring)."""
+    """swing_grasp with a 10 ms control step and the shaped reward (module docstring);
+    ``randomize``: a scenario (name or Scenario) drawn per episode, as swing_grasp's: the
+    encoders' differences and the delay FIFO count in control steps of 10 ms."""
     task = SwingGraspRL(angle_noise, velocity_noise, capture_radius, max_grasp_speed,
-                        time_limit=time_limit, random=random)
+                        time_limit=time_limit, random=random, randomize=randomize)
     kwargs = dict(environment_kwargs or {})
     if "n_sub_steps" not in kwargs:
         kwargs.setdefault("control_timestep", CONTROL_TIMESTEP)
     physics = SubstepPhysics.from_xml_string(*get_model_and_assets())
-    return control.Environment(physics, task, time_limit=time_limit, **kwargs)
+    env = control.Environment(physics, task, time_limit=time_limit, **kwargs)
+    task.set_control_timestep(env.control_timestep())
+    return env
 
 
 __all__ = ["CONTROL_TIMESTEP", "NEAR_MARGIN", "SPEED_MARGIN", "SUB_STEPS", "SubstepPhysics",
