@@ -56,6 +56,16 @@ class Encoder:
         self._planned = planned
         self.reset()
 
+    @property
+    def alpha(self) -> float:
+        """The velocity filter's coefficient per step, exp(-dt / tau) (0 without a filter)."""
+        return self._alpha
+
+    @property
+    def planned(self):
+        """The plan the velocity estimate is relative to (``planned(t) -> (q, qd, u)``), or None."""
+        return self._planned
+
     def reset(self) -> None:
         self._prev: np.ndarray | None = None
         self._rate = np.zeros(3)
@@ -98,6 +108,11 @@ class DelayLine:
             self._frac = 0.0
         self.reset()
 
+    @property
+    def steps(self) -> tuple[int, float]:
+        """The delay in control steps: (whole steps, the fraction of one more)."""
+        return self._whole, self._frac
+
     def reset(self) -> None:
         self._fifo: collections.deque | None = None
 
@@ -132,6 +147,11 @@ class SensedPolicy:
         self.encoder = Encoder(counts, dt, tau, planned)
         self.delay_line = DelayLine(self.delay, dt)
         self.reset()
+
+    @property
+    def supply(self) -> float:
+        """The supply voltage (V) the command is a fraction of."""
+        return self._supply
 
     def reset(self) -> None:
         self.encoder.reset()

@@ -40,6 +40,7 @@ from brachiation_mj.planning.trajectory import Trajectory
 from brachiation_mj.robot.params import INITIAL_POSTURE
 from brachiation_mj.sim import scenario as sc
 from brachiation_mj.sim.sensing import SensedPolicy
+from brachiation_mj.studies import lean
 
 #: Sweepable factors and the Scenario field (and start component) each sets.
 SWEEP_FACTORS: dict[str, str] = {
@@ -119,13 +120,19 @@ def _env(task_scenario: sc.Scenario):
     return _ENVS[task_scenario]
 
 
-def _episode(env, policy, controller: str, index: int, seed: int, **sensing) -> Episode:
+def _episode(env, policy, controller: str, index: int, seed: int, fast=None) -> Episode:
+    """Episode (index, seed) on the reused ``env``: dm_control's loop under ``policy`` (the
+    reference), or with ``fast`` (a :class:`~brachiation_mj.studies.lean.LeanPolicy`) the lean
+    loop, which gives the same outcome."""
     env.task.reseed(seed)
     time_step = env.reset()
     q0 = env.physics.angles() - np.asarray(INITIAL_POSTURE)
     qd0 = env.physics.velocities()
-    while not time_step.last():
-        time_step = env.step(policy(time_step))
+    if fast is not None:
+        lean.run(env, fast)
+    else:
+        while not time_step.last():
+            time_step = env.step(policy(time_step))
     o = env.task.outcome
     d = env.task.draw
     draw = {"draw_seed": env.task.draw_seed,
@@ -138,15 +145,18 @@ def _episode(env, policy, controller: str, index: int, seed: int, **sensing) -> 
                    o.tip_distance_m, o.message, draw)
 
 
-def run_chunk(unit: tuple) -> list[Episode]:
+def run_chunk(unit: tuple, fast: bool = True) -> list[Episode]:
     """A work unit: (trajectory, controller name, scenario, [(index, seed), ...], sensing
-    kwargs) -> its episodes, in order. One environment and one controller for the chunk."""
+    kwargs) -> its episodes, in order. One environment and one controller for the chunk;
+    the lean loop (:mod:`brachiation_mj.studies.lean`) unless ``fast=False`` (dm_control's
+    loop, the reference; the same episodes)."""
     trajectory, name, scenario, items, sensing = unit
     env = _env(_task_scenario(scenario))
     ctrl = _make(name, trajectory)
     policy = SensedPolicy(env.physics, ctrl, counts=scenario.encoder, delay=scenario.delay,
                           control_timestep=env.control_timestep(), **sensing)
-    return [_episode(env, policy, name, k, s) for k, s in items]
+    lean_policy = lean.lean_policy(policy) if fast and lean.supported(env) else None
+    return [_episode(env, policy, name, k, s, lean_policy) for k, s in items]
 
 
 def run_episode(controller, scenario: sc.Scenario, seed: int, **sensing):

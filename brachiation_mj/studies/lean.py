@@ -1,0 +1,237 @@
+"""The lean episode loop of the robustness study: the reference episode without its per-step layers.
+
+The reference episode (:func:`brachiation_mj.studies.robustness.run_episode`) is dm_control's
+loop, ``time_step = env.step(policy(time_step))`` with the policy a
+:class:`~brachiation_mj.sim.sensing.SensedPolicy`: each control step builds the task's
+observation and reward (which the outcome does not depend on) and runs the encoder, the
+controller and the delay line as numpy operations on arrays of two or three numbers (about a
+microsecond each, a few dozen per step: most of an episode's time, MuJoCo's step being 20-27 us).
+
+:func:`run` plays the same episode after the environment's own reset (``env.reset()``: the
+scenario's draw, the start, the hand opened); every control step is
+
+1. :class:`LeanPolicy`: the encoder (quantization, plan-relative filtered velocity), the
+   controller's ``planned``/``torque``/``voltage`` and the delay line of the
+   :class:`SensedPolicy` it is built from, in Python floats: the same IEEE-754 operations in
+   the same order on the same numbers (numpy's elementwise arithmetic rounds as Python's;
+   ``np.rint`` as ``round``, signed zeros kept), hence the same results, bit for bit. The
+   TVLQR's K(t) (x - x_plan) stays numpy's matrix-vector product on a fresh (2, 6) array, the
+   call the controller makes (a sum in Python floats differs in the last bit: OpenBLAS sums in
+   another order).
+2. the physics' and the task's own code: ``physics.set_supply_fractions``, ``physics.step``
+   (mj_step, mj_step1, the divergence check), ``task.after_step`` (release, contacts, grasp,
+   time limit). The loop ends when the task's outcome is decided (dm_control's loop runs on to
+   its step limit after a time-limit outcome; the outcome no longer changes).
+
+So each episode's status, times and speeds equal the reference's exactly (tested on a sample;
+1,000 realistic episodes per controller checked once: README, "Surviving a real robot").
+Controllers other than the two of :mod:`brachiation_mj.control` (exact types) have no lean
+form: :func:`lean_policy` returns None and the caller runs the reference loop.
+
+Why not the batched lockstep engine (all episodes of a chunk stepped together through
+``mujoco.rollout``, one ``MjModel`` per episode): MuJoCo's step (mj_step + mj_step1, about 30 us)
+is most of a lean step already, rollout would still need an mj_step1 per episode and step for
+the contacts the task reads, and a vectorized K(t) (x - x_plan) would not be the per-episode
+product the reference computes (measured figures: README, "Speed").
+"""
+
+from __future__ import annotations
+
+import collections
+import math
+from bisect import bisect_right
+
+import numpy as np
+
+from brachiation_mj.control.tracking import TrackingController
+from brachiation_mj.control.tvlqr import TVLQRController
+from brachiation_mj.mjcf.conventions import JOINTS
+from brachiation_mj.planning.trajectory import Trajectory
+from brachiation_mj.sim.sensing import SensedPolicy
+from brachiation_mj.suite.physics import check_action
+
+
+class _Plan:
+    """``controller.planned(t)`` in floats: (q, qd) as 6 floats and u as 2 (the same lerp)."""
+
+    def __init__(self, trajectory: Trajectory) -> None:
+        self.t = trajectory.t.tolist()
+        self.x = np.concatenate([trajectory.q, trajectory.qd], axis=1).tolist()
+        self.u = trajectory.u.tolist()
+        self.t_end = self.t[-1]
+        self.end = (trajectory.q[-1].tolist() + [0.0, 0.0, 0.0], self.u[-1])
+        self.start = (self.x[0], self.u[0])
+
+    def __call__(self, t: float) -> tuple[list[float], list[float]]:
+        if t >= self.t_end:
+            return self.end
+        if t <= 0.0:
+            return self.start
+        tr = self.t
+        i = bisect_right(tr, t) - 1  # np.searchsorted(tr, t, side="right") - 1
+        w = (t - tr[i]) / (tr[i + 1] - tr[i])
+        a = 1.0 - w
+        xa, xb, ua, ub = self.x[i], self.x[i + 1], self.u[i], self.u[i + 1]
+        return ([a * xa[0] + w * xb[0], a * xa[1] + w * xb[1], a * xa[2] + w * xb[2],
+                 a * xa[3] + w * xb[3], a * xa[4] + w * xb[4], a * xa[5] + w * xb[5]],
+                [a * ua[0] + w * ub[0], a * ua[1] + w * ub[1]])
+
+
+def _rint_times(x: float, r: float) -> float:
+    """np.round(x / r) * r for one float (round half to even; a zero keeps x's sign)."""
+    n = round(x / r)
+    return n * r if n else math.copysign(0.0, x) * r
+
+
+class LeanPolicy:
+    """A :class:`SensedPolicy` of a TrackingController or TVLQRController as one function of
+    floats: ``(t, q, qd) -> (fraction U2, fraction U3)``, q and qd the true paper-order
+    state (the encoder reads q; qd is used only without encoders)."""
+
+    def __init__(self, sensed: SensedPolicy) -> None:
+        ctrl = sensed.controller
+        self._tvlqr = type(ctrl) is TVLQRController
+        if not (self._tvlqr or type(ctrl) is TrackingController):
+            raise TypeError(f"no lean form of {type(ctrl).__name__}")
+        self._plan = _Plan(ctrl.trajectory)
+        m = ctrl.motor
+        self._scale = m.stall_torque * (1.0 - 0.0)  # torque_limits(margin=0)
+        self._w0 = m.no_load_speed
+        self._gear, self._kt, self._res = m.gear_ratio, m.torque_constant, m.resistance
+        self._denom = m.gear_ratio * m.gear_efficiency * m.torque_constant
+        self._i_max, self._v_max = m.stall_current, m.rated_voltage
+        if self._tvlqr:
+            self._neg_k = [-k for k in ctrl.K]  # fresh (2, 6) arrays, as -self.gain(t)
+            self._n = ctrl.trajectory.t.size - 1
+            self._t_end = self._plan.t_end
+            self._dt = float(ctrl.trajectory.t[1] - ctrl.trajectory.t[0])
+        else:
+            self._kp, self._kd = ctrl.kp.tolist(), ctrl.kd.tolist()
+        enc = sensed.encoder
+        if enc.planned is not None and enc.planned != ctrl.planned:
+            raise TypeError("the encoder's plan is not the controller's")
+        self._counts, self._r = enc.counts, enc.resolution_rad
+        self._enc_dt, self._alpha = enc.dt, enc.alpha
+        self._relative = enc.planned is not None
+        self._supply = sensed.supply
+        self._delay = sensed.delay_line.delay
+        self._whole, self._frac = sensed.delay_line.steps
+        self.reset()
+
+    def reset(self) -> None:
+        self._prev: list[float] | None = None
+        self._rate = [0.0, 0.0, 0.0]
+        self._fifo: collections.deque | None = None
+
+    def _sense(self, t: float, q: list[float], plan_x: list[float]) -> tuple[list[float], list[float]]:
+        """sensing.Encoder.__call__ (with the plan's rates when plan-relative)."""
+        r = self._r
+        q = [_rint_times(q[0], r), _rint_times(q[1], r), _rint_times(q[2], r)]
+        if self._relative:
+            ref = plan_x
+            dev = [q[0] - ref[0], q[1] - ref[1], q[2] - ref[2]]
+            qd_ref = ref[3:]
+        else:
+            dev = [q[0] - 0.0, q[1] - 0.0, q[2] - 0.0]
+            qd_ref = [0.0, 0.0, 0.0]
+        prev = self._prev
+        if prev is not None:
+            dt, a = self._enc_dt, self._alpha
+            b = 1.0 - a
+            rate = self._rate
+            self._rate = rate = [a * rate[0] + b * ((dev[0] - prev[0]) / dt),
+                                 a * rate[1] + b * ((dev[1] - prev[1]) / dt),
+                                 a * rate[2] + b * ((dev[2] - prev[2]) / dt)]
+        else:
+            rate = self._rate
+        self._prev = dev
+        return q, [qd_ref[0] + rate[0], qd_ref[1] + rate[1], qd_ref[2] + rate[2]]
+
+    def _drive(self, u: float, w: float) -> float:
+        """robot.motor.drive_voltage for one motor."""
+        i = min(max(u / self._denom, -self._i_max), self._i_max)
+        v = self._res * i + self._kt * (self._gear * w)
+        return min(max(v, -self._v_max), self._v_max)
+
+    def _envelope(self, u: float, w: float) -> float:
+        """np.clip(u, *robot.motor.torque_limits(w))."""
+        x = w / self._w0
+        upper = self._scale * min(1.0, 1.0 - x)
+        lower = -self._scale * min(1.0, 1.0 + x)
+        return min(max(u, lower), upper)
+
+    def __call__(self, t: float, q: list[float], qd: list[float]) -> tuple[float, float]:
+        x_p, u_p = self._plan(t)
+        if self._counts:
+            q, qd = self._sense(t, q, x_p)
+        if self._tvlqr:
+            n = self._n
+            k = n if t >= self._t_end - 1e-9 else max(0, min(n, int(math.floor(t / self._dt + 1e-6))))
+            err = np.array([q[0] - x_p[0], q[1] - x_p[1], q[2] - x_p[2],
+                            qd[0] - x_p[3], qd[1] - x_p[4], qd[2] - x_p[5]])
+            fb = (self._neg_k[k] @ err).tolist()
+            u2 = self._envelope(u_p[0] + fb[0], qd[1])
+            u3 = self._envelope(u_p[1] + fb[1], qd[2])
+        else:
+            kp, kd = self._kp, self._kd
+            u2 = u_p[0] + kp[0] * (x_p[1] - q[1]) + kd[0] * (x_p[4] - qd[1])
+            u3 = u_p[1] + kp[1] * (x_p[2] - q[2]) + kd[1] * (x_p[5] - qd[2])
+        s = self._supply
+        c = (min(max(self._drive(u2, qd[1]) / s, -1.0), 1.0),
+             min(max(self._drive(u3, qd[2]) / s, -1.0), 1.0))
+        if not self._delay:
+            return c
+        fifo = self._fifo
+        if fifo is None:
+            whole = self._whole
+            self._fifo = fifo = collections.deque([c] * (whole + 2), maxlen=whole + 2)
+        fifo.append(c)
+        live = fifo[-1 - self._whole]
+        f = self._frac
+        if f:
+            old = fifo[-2 - self._whole]
+            a = 1.0 - f
+            live = (a * live[0] + f * old[0], a * live[1] + f * old[1])
+        return live
+
+
+def lean_policy(sensed: SensedPolicy) -> LeanPolicy | None:
+    """The lean form of ``sensed``, or None if its controller has none."""
+    try:
+        return LeanPolicy(sensed)
+    except TypeError:
+        return None
+
+
+def supported(env) -> bool:
+    """Whether :func:`run` can play ``env``'s episodes: one physics step per control step."""
+    return env.control_timestep() == env.physics.timestep()
+
+
+def run(env, policy: LeanPolicy) -> None:
+    """Play the episode ``env.reset()`` has just begun (``env`` a swing_grasp environment,
+    :func:`supported`) under ``policy`` until the task's outcome (``env.task.outcome``) is
+    decided; the model's draw is left applied (the caller restores it, as after the
+    reference loop)."""
+    policy.reset()
+    physics, task = env.physics, env.task
+    d, m = physics.data.ptr, physics.model.ptr
+    qa = [int(m.joint(n).qposadr[0]) for n in JOINTS]
+    va = [int(m.joint(n).dofadr[0]) for n in JOINTS]
+    qpos, qvel = d.qpos, d.qvel
+    step_limit = task.time_limit / physics.timestep()  # dm_control's, one sub-step
+    steps = 0
+    while True:
+        p, v = qpos.tolist(), qvel.tolist()
+        f = policy(d.time, [p[qa[0]], p[qa[1]], p[qa[2]]], [v[va[0]], v[va[1]], v[va[2]]])
+        if not (math.isfinite(f[0]) and math.isfinite(f[1])):
+            check_action(f)  # the reference's StateError
+        physics.set_supply_fractions(f)
+        physics.step()
+        task.after_step(physics)
+        steps += 1
+        if steps >= step_limit or task.outcome.done:
+            return
+
+
+__all__ = ["LeanPolicy", "lean_policy", "run", "supported"]
