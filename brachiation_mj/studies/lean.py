@@ -20,8 +20,7 @@ scenario's draw, the start, the hand opened); every control step is
    another order).
 2. the physics' and the task's own code: ``physics.set_supply_fractions``, ``physics.step``
    (mj_step, mj_step1, the divergence check), ``task.after_step`` (release, contacts, grasp,
-   time limit). The loop ends when the task's outcome is decided (dm_control's loop runs on to
-   its step limit after a time-limit outcome; the outcome no longer changes).
+   time limit), and dm_control's end of an episode (the task's termination or the step limit).
 
 So each episode's status, times and speeds equal the reference's exactly (tested on a sample;
 1,000 realistic episodes per controller checked once: README, "Surviving a real robot").
@@ -123,69 +122,78 @@ class LeanPolicy:
         self._rate = [0.0, 0.0, 0.0]
         self._fifo: collections.deque | None = None
 
-    def _sense(self, t: float, q: list[float], plan_x: list[float]) -> tuple[list[float], list[float]]:
-        """sensing.Encoder.__call__ (with the plan's rates when plan-relative)."""
-        r = self._r
-        q = [_rint_times(q[0], r), _rint_times(q[1], r), _rint_times(q[2], r)]
-        if self._relative:
-            ref = plan_x
-            dev = [q[0] - ref[0], q[1] - ref[1], q[2] - ref[2]]
-            qd_ref = ref[3:]
-        else:
-            dev = [q[0] - 0.0, q[1] - 0.0, q[2] - 0.0]
-            qd_ref = [0.0, 0.0, 0.0]
-        prev = self._prev
-        if prev is not None:
-            dt, a = self._enc_dt, self._alpha
-            b = 1.0 - a
-            rate = self._rate
-            self._rate = rate = [a * rate[0] + b * ((dev[0] - prev[0]) / dt),
-                                 a * rate[1] + b * ((dev[1] - prev[1]) / dt),
-                                 a * rate[2] + b * ((dev[2] - prev[2]) / dt)]
-        else:
-            rate = self._rate
-        self._prev = dev
-        return q, [qd_ref[0] + rate[0], qd_ref[1] + rate[1], qd_ref[2] + rate[2]]
-
-    def _drive(self, u: float, w: float) -> float:
-        """robot.motor.drive_voltage for one motor."""
-        i = min(max(u / self._denom, -self._i_max), self._i_max)
-        v = self._res * i + self._kt * (self._gear * w)
-        return min(max(v, -self._v_max), self._v_max)
-
-    def _envelope(self, u: float, w: float) -> float:
-        """np.clip(u, *robot.motor.torque_limits(w))."""
-        x = w / self._w0
-        upper = self._scale * min(1.0, 1.0 - x)
-        lower = -self._scale * min(1.0, 1.0 + x)
-        return min(max(u, lower), upper)
-
     def __call__(self, t: float, q: list[float], qd: list[float]) -> tuple[float, float]:
-        x_p, u_p = self._plan(t)
-        if self._counts:
-            q, qd = self._sense(t, q, x_p)
-        if self._tvlqr:
+        # One function, no helper calls: each block names the reference operation it mirrors.
+        x_p, u_p = self._plan(t)  # controller.planned(t)
+        if self._counts:  # sensing.Encoder.__call__
+            r = self._r
+            q = [_rint_times(q[0], r), _rint_times(q[1], r), _rint_times(q[2], r)]  # Encoder.read
+            if self._relative:
+                dev = [q[0] - x_p[0], q[1] - x_p[1], q[2] - x_p[2]]
+                qd_ref = x_p[3:]
+            else:
+                dev = [q[0] - 0.0, q[1] - 0.0, q[2] - 0.0]
+                qd_ref = [0.0, 0.0, 0.0]
+            rate, prev = self._rate, self._prev
+            if prev is not None:
+                dt, a = self._enc_dt, self._alpha
+                b = 1.0 - a
+                self._rate = rate = [a * rate[0] + b * ((dev[0] - prev[0]) / dt),
+                                     a * rate[1] + b * ((dev[1] - prev[1]) / dt),
+                                     a * rate[2] + b * ((dev[2] - prev[2]) / dt)]
+            self._prev = dev
+            qd = [qd_ref[0] + rate[0], qd_ref[1] + rate[1], qd_ref[2] + rate[2]]
+        w2, w3 = qd[1], qd[2]
+        if self._tvlqr:  # TVLQRController.torque
             n = self._n
             k = n if t >= self._t_end - 1e-9 else max(0, min(n, int(math.floor(t / self._dt + 1e-6))))
             err = np.array([q[0] - x_p[0], q[1] - x_p[1], q[2] - x_p[2],
-                            qd[0] - x_p[3], qd[1] - x_p[4], qd[2] - x_p[5]])
-            fb = (self._neg_k[k] @ err).tolist()
-            u2 = self._envelope(u_p[0] + fb[0], qd[1])
-            u3 = self._envelope(u_p[1] + fb[1], qd[2])
-        else:
+                            qd[0] - x_p[3], w2 - x_p[4], w3 - x_p[5]])
+            fb = (self._neg_k[k] @ err).tolist()  # -K(t) (x - x_plan)
+            u2, u3 = u_p[0] + fb[0], u_p[1] + fb[1]
+            scale, w0 = self._scale, self._w0  # np.clip(u, *motor.torque_limits(qd[1:]))
+            x2, x3 = w2 / w0, w3 / w0
+            m2, m3 = 1.0 - x2, 1.0 - x3
+            hi2 = scale * (m2 if not m2 >= 1.0 else 1.0)
+            hi3 = scale * (m3 if not m3 >= 1.0 else 1.0)
+            m2, m3 = 1.0 + x2, 1.0 + x3
+            lo2 = -scale * (m2 if not m2 >= 1.0 else 1.0)
+            lo3 = -scale * (m3 if not m3 >= 1.0 else 1.0)
+            u2 = lo2 if u2 < lo2 else u2
+            u2 = hi2 if u2 > hi2 else u2
+            u3 = lo3 if u3 < lo3 else u3
+            u3 = hi3 if u3 > hi3 else u3
+        else:  # TrackingController.torque
             kp, kd = self._kp, self._kd
-            u2 = u_p[0] + kp[0] * (x_p[1] - q[1]) + kd[0] * (x_p[4] - qd[1])
-            u3 = u_p[1] + kp[1] * (x_p[2] - q[2]) + kd[1] * (x_p[5] - qd[2])
+            u2 = u_p[0] + kp[0] * (x_p[1] - q[1]) + kd[0] * (x_p[4] - w2)
+            u3 = u_p[1] + kp[1] * (x_p[2] - q[2]) + kd[1] * (x_p[5] - w3)
+        # motor.drive_voltage, then SensedPolicy's np.clip(volts / supply, -1, 1)
+        denom, i_max, v_max, res, kt, gear = (self._denom, self._i_max, self._v_max,
+                                              self._res, self._kt, self._gear)
+        i2, i3 = u2 / denom, u3 / denom
+        i2 = -i_max if i2 < -i_max else i2
+        i2 = i_max if i2 > i_max else i2
+        i3 = -i_max if i3 < -i_max else i3
+        i3 = i_max if i3 > i_max else i3
+        v2 = res * i2 + kt * (gear * w2)
+        v3 = res * i3 + kt * (gear * w3)
+        v2 = -v_max if v2 < -v_max else v2
+        v2 = v_max if v2 > v_max else v2
+        v3 = -v_max if v3 < -v_max else v3
+        v3 = v_max if v3 > v_max else v3
         s = self._supply
-        c = (min(max(self._drive(u2, qd[1]) / s, -1.0), 1.0),
-             min(max(self._drive(u3, qd[2]) / s, -1.0), 1.0))
-        if not self._delay:
-            return c
+        c2, c3 = v2 / s, v3 / s
+        c2 = -1.0 if c2 < -1.0 else c2
+        c2 = 1.0 if c2 > 1.0 else c2
+        c3 = -1.0 if c3 < -1.0 else c3
+        c3 = 1.0 if c3 > 1.0 else c3
+        if not self._delay:  # sensing.DelayLine.__call__
+            return c2, c3
         fifo = self._fifo
         if fifo is None:
             whole = self._whole
-            self._fifo = fifo = collections.deque([c] * (whole + 2), maxlen=whole + 2)
-        fifo.append(c)
+            self._fifo = fifo = collections.deque([(c2, c3)] * (whole + 2), maxlen=whole + 2)
+        fifo.append((c2, c3))
         live = fifo[-1 - self._whole]
         f = self._frac
         if f:
@@ -230,8 +238,8 @@ def run(env, policy: LeanPolicy) -> None:
         physics.step()
         task.after_step(physics)
         steps += 1
-        if steps >= step_limit or task.outcome.done:
-            return
+        if steps >= step_limit or task.get_termination(physics) is not None:
+            return  # dm_control's end of an episode
 
 
 __all__ = ["LeanPolicy", "lean_policy", "run", "supported"]
