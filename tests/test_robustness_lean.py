@@ -90,3 +90,36 @@ def test_no_lean_form_for_other_controllers(traj):
     coarse = suite.load("brachiation", "swing_grasp", task_kwargs={"random": 0},
                         environment_kwargs={"n_sub_steps": 2})
     assert not lean.supported(coarse)
+
+
+def test_a_mujoco_warning_hands_the_episode_to_the_reference_loop(traj, monkeypatch):
+    """lean.run stops at a MuJoCo warning (a diverging step: here a corrupted velocity) and
+    returns False; the study then plays that episode with dm_control's loop."""
+    env = suite.load("brachiation", "swing_grasp", task_kwargs={"random": 4})
+    fast = lean.lean_policy(SensedPolicy(env.physics, make("pd", traj)))
+    calls = []
+
+    class Corrupting:
+        def reset(self):
+            fast.reset()
+
+        def __call__(self, t, q, qd):
+            calls.append(t)
+            if len(calls) == 20:
+                env.physics.data.qvel[0] = 1e300  # MuJoCo: "bad qacc", the step is undone
+            return fast(t, q, qd)
+
+    env.reset()
+    assert lean.run(env, Corrupting()) is False and len(calls) == 20
+    assert env.task.outcome.status == "running"
+
+    unit = (traj, "tvlqr", sc.REALISTIC, [(0, 1000)], {})
+    ref = rb.run_chunk(unit, fast=False)
+    played = []
+
+    def refusing(env, policy):
+        played.append(env.physics.data.time)
+        return False
+
+    monkeypatch.setattr(lean, "run", refusing)
+    assert rb.run_chunk(unit) == ref and played == [0.0]

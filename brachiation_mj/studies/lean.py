@@ -18,9 +18,12 @@ scenario's draw, the start, the hand opened); every control step is
    TVLQR's K(t) (x - x_plan) stays numpy's matrix-vector product on a fresh (2, 6) array, the
    call the controller makes (a sum in Python floats differs in the last bit: OpenBLAS sums in
    another order).
-2. the physics' and the task's own code: ``physics.set_supply_fractions``, ``physics.step``
-   (mj_step, mj_step1, the divergence check), ``task.after_step`` (release, contacts, grasp,
-   time limit), and dm_control's end of an episode (the task's termination or the step limit).
+2. the physics' step as ``physics.step`` makes it (the supply fractions times the supply
+   voltage into ``ctrl``, dm_control's legacy RK4 step: mj_step, mj_step1), the task's own
+   rules (``task.after_step``: release, contacts, grasp, time limit) and dm_control's end of
+   an episode (the task's termination or the step limit). A MuJoCo warning (a diverging
+   step, which ``physics.step`` undoes from a copy of the state this loop does not take)
+   hands the episode back to the reference loop.
 
 So each episode's status, times and speeds equal the reference's exactly (tested on a sample;
 1,000 realistic episodes per controller checked once: README, "Surviving a real robot").
@@ -40,6 +43,7 @@ import collections
 import math
 from bisect import bisect_right
 
+import mujoco
 import numpy as np
 
 from brachiation_mj.control.tracking import TrackingController
@@ -212,34 +216,47 @@ def lean_policy(sensed: SensedPolicy) -> LeanPolicy | None:
 
 
 def supported(env) -> bool:
-    """Whether :func:`run` can play ``env``'s episodes: one physics step per control step."""
-    return env.control_timestep() == env.physics.timestep()
+    """Whether :func:`run` can play ``env``'s episodes: one RK4 physics step per control step,
+    dm_control's legacy step (mj_step then mj_step1)."""
+    physics = env.physics
+    return (env.control_timestep() == physics.timestep() and bool(physics.legacy_step)
+            and physics.model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4)
 
 
-def run(env, policy: LeanPolicy) -> None:
+def run(env, policy: LeanPolicy) -> bool:
     """Play the episode ``env.reset()`` has just begun (``env`` a swing_grasp environment,
-    :func:`supported`) under ``policy`` until the task's outcome (``env.task.outcome``) is
-    decided; the model's draw is left applied (the caller restores it, as after the
-    reference loop)."""
+    :func:`supported`) under ``policy`` until dm_control's loop would end it; the outcome is
+    ``env.task.outcome``, the model's draw is left applied (the caller restores it, as after
+    the reference loop). False if a MuJoCo warning was raised: the reference loop must play
+    the episode again (its divergence handling restores the state before the step, which
+    this loop does not keep)."""
     policy.reset()
     physics, task = env.physics, env.task
     d, m = physics.data.ptr, physics.model.ptr
     qa = [int(m.joint(n).qposadr[0]) for n in JOINTS]
     va = [int(m.joint(n).dofadr[0]) for n in JOINTS]
-    qpos, qvel = d.qpos, d.qvel
+    qpos, qvel, ctrl, warnings = d.qpos, d.qvel, d.ctrl, d.warning.number
+    v2_max, v3_max = physics.supply_voltage().tolist()
     step_limit = task.time_limit / physics.timestep()  # dm_control's, one sub-step
+    mj_step, mj_step1 = mujoco.mj_step, mujoco.mj_step1
     steps = 0
     while True:
         p, v = qpos.tolist(), qvel.tolist()
-        f = policy(d.time, [p[qa[0]], p[qa[1]], p[qa[2]]], [v[va[0]], v[va[1]], v[va[2]]])
-        if not (math.isfinite(f[0]) and math.isfinite(f[1])):
-            check_action(f)  # the reference's StateError
-        physics.set_supply_fractions(f)
-        physics.step()
+        f2, f3 = policy(d.time, [p[qa[0]], p[qa[1]], p[qa[2]]], [v[va[0]], v[va[1]], v[va[2]]])
+        if not (math.isfinite(f2) and math.isfinite(f3)):
+            check_action((f2, f3))  # the reference's StateError
+        # physics.set_supply_fractions; the command is inside [-1, 1] already
+        ctrl[0] = min(max(f2, -1.0), 1.0) * v2_max
+        ctrl[1] = min(max(f3, -1.0), 1.0) * v3_max
+        before = warnings.tolist()
+        mj_step(m, d)  # physics.step: dm_control's legacy RK4 step
+        mj_step1(m, d)
+        if warnings.tolist() != before:
+            return False
         task.after_step(physics)
         steps += 1
         if steps >= step_limit or task.get_termination(physics) is not None:
-            return  # dm_control's end of an episode
+            return True  # dm_control's end of an episode
 
 
 __all__ = ["LeanPolicy", "lean_policy", "run", "supported"]

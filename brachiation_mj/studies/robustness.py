@@ -128,9 +128,11 @@ def _episode(env, policy, controller: str, index: int, seed: int, fast=None) -> 
     time_step = env.reset()
     q0 = env.physics.angles() - np.asarray(INITIAL_POSTURE)
     qd0 = env.physics.velocities()
-    if fast is not None:
-        lean.run(env, fast)
-    else:
+    if fast is not None and not lean.run(env, fast):  # a MuJoCo warning: the reference plays it
+        env.task.reseed(seed)
+        time_step = env.reset()
+        fast = None
+    if fast is None:
         while not time_step.last():
             time_step = env.step(policy(time_step))
     o = env.task.outcome
