@@ -19,7 +19,10 @@ REFERENCE_EPISODES = 50
 
 
 def run(quick: bool = False) -> list[dict]:
+    import mujoco
+
     from brachiation_mj.planning import collocation
+    from brachiation_mj.robot.params import DT
     from brachiation_mj.sim import scenario as sc
     from brachiation_mj.studies import engine, robustness
 
@@ -47,6 +50,17 @@ def run(quick: bool = False) -> list[dict]:
     ref = robustness.run_chunk(unit, fast=False)
     ref_s = time.perf_counter() - t0
     assert fast == ref == list(serial[0].episodes[:n]), "the lean loop differs from dm_control's"
+    # the floor: MuJoCo alone, as many steps (mj_step + mj_step1, the legacy RK4 step)
+    steps = sum(round(e.time_s / DT) for e in fast)
+    env = robustness._env(robustness._task_scenario(sc.REALISTIC))
+    m, d = env.physics.model.ptr, env.physics.data.ptr
+    env.reset()
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        mujoco.mj_step(m, d)
+        mujoco.mj_step1(m, d)
+    physics_s = time.perf_counter() - t0
+    env.task.restore_model(env.physics)
     load2 = os.getloadavg()[0]
     goal_s = GOAL_S * episodes / 1000
     return [{
@@ -58,7 +72,9 @@ def run(quick: bool = False) -> list[dict]:
         "ratio": serial_s / parallel_s, "goal": f"<= {goal_s:g} s", "met": parallel_s <= goal_s,
         "successes": parallel[0].successes,
     }, {
-        "name": f"lean episode loop, first {n} of them serially (load average {load1:.1f} -> {load2:.1f})",
+        "name": f"lean episode loop, first {n} of them serially; MuJoCo's steps alone "
+                f"{1e3 * physics_s / n:.2f} ms/episode, {1e6 * physics_s / steps:.1f} us/step "
+                f"(load average {load1:.1f} -> {load2:.1f})",
         "value": 1e3 * fast_s / n, "unit": "ms/episode",
         "baseline_name": "dm_control's loop (the reference), the same episodes",
         "baseline_value": 1e3 * ref_s / n, "ratio": ref_s / fast_s,
