@@ -31,10 +31,10 @@ Controllers other than the two of :mod:`brachiation_mj.control` (exact types) ha
 form: :func:`lean_policy` returns None and the caller runs the reference loop.
 
 Why not the batched lockstep engine (all episodes of a chunk stepped together through
-``mujoco.rollout``, one ``MjModel`` per episode): MuJoCo's step (mj_step + mj_step1, about 30 us)
-is most of a lean step already, rollout would still need an mj_step1 per episode and step for
+``mujoco.rollout``, one ``MjModel`` per episode): MuJoCo's step (mj_step + mj_step1) is more
+than half of a lean step already, rollout would still need an mj_step1 per episode and step for
 the contacts the task reads, and a vectorized K(t) (x - x_plan) would not be the per-episode
-product the reference computes (measured figures: README, "Speed").
+product the reference computes (measured figures: README, "Surviving a real robot").
 """
 
 from __future__ import annotations
