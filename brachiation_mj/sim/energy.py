@@ -17,6 +17,8 @@ literature's cost of transport does. The cost of transport is E / (m g d) for a 
 
 from __future__ import annotations
 
+import math
+
 from dataclasses import dataclass
 
 import mujoco
@@ -69,7 +71,8 @@ class EnergyMeter:
 
     def update(self, data: mujoco.MjData, dt: float) -> None:
         """Add one step of length ``dt`` (s) at the powers of ``data``."""
-        dt = check_positive("dt", dt)
+        if not 0.0 < dt < math.inf:  # the check in a comparison: this runs at every physics step
+            dt = check_positive("dt", dt)
         # the powers of :meth:`powers` in Python floats (two motors: numpy's per-call overhead
         # would dominate a ladder traversal's step)
         force, velocity = data.actuator_force, data.actuator_velocity

@@ -33,6 +33,7 @@ from __future__ import annotations
 import copy
 import math
 import time
+from bisect import bisect_right
 from dataclasses import dataclass
 from typing import Callable
 
@@ -52,8 +53,10 @@ from brachiation_mj.robot.motor import drive_voltage
 from brachiation_mj.robot.params import (INITIAL_POSTURE, PAPER_MOTOR, PAPER_ROBOT, MotorParams,
                                          RobotParams, bar_spacing, mirror_state)
 from brachiation_mj.robot.postures import hanging_posture
+from brachiation_mj.sim import scenario as sc
 from brachiation_mj.sim import traversal as tv
 from brachiation_mj.sim.energy import cost_of_transport
+from brachiation_mj.sim.sensing import VELOCITY_FILTER_TAU, DelayLine, Encoder
 
 #: Controllers the gait can track with.
 CONTROLLERS: tuple[str, ...] = ("pd", "tvlqr")
@@ -192,8 +195,20 @@ def _cached(plan: SwingPlan) -> SwingPlan:
 
 
 def clear_plan_cache() -> None:
-    """Forget every cached plan."""
+    """Forget every cached plan (and its trackers)."""
     _PLANS.clear()
+    _TRACKERS.clear()
+
+
+def known_plans() -> dict[tuple, SwingPlan]:
+    """This process's plan cache (a copy), e.g. to hand the regular plans to worker processes."""
+    return dict(_PLANS)
+
+
+def adopt_plans(plans: dict[tuple, SwingPlan]) -> None:
+    """Add plans of :func:`known_plans` (from another process) to this process's cache."""
+    for key, plan in plans.items():
+        _PLANS.setdefault(key, plan)
 
 
 def make_controller(kind: str, trajectory: Trajectory, motor: MotorParams, robot: RobotParams):
@@ -209,6 +224,54 @@ def make_controller(kind: str, trajectory: Trajectory, motor: MotorParams, robot
     return choice.make("tvlqr", trajectory, motor)  # its linearization kept per plan
 
 
+class _LeanTVLQR:
+    """:meth:`TVLQRController.torque <brachiation_mj.control.tvlqr.TVLQRController.torque>` in
+    Python floats for the per-step path: the plan's samples, torques and gains as tuples made
+    once per plan, the same interpolation, gain step, feedback and envelope clip (equal to the
+    controller's to rounding: tests/test_gait.py), no arrays made per step."""
+
+    def __init__(self, controller) -> None:
+        self._t = controller._t.tolist()
+        self._x = [tuple(r) for r in controller._x.tolist()]
+        self._u = [tuple(r) for r in controller._u.tolist()]
+        self._k = [tuple(r) for r in controller.K.reshape(controller.K.shape[0], 12).tolist()]
+        self._n = len(self._t) - 1
+        self._dt = controller._dt
+        motor = controller.motor
+        self._scale = motor.stall_torque * 1.0  # torque_limits' scale at margin 0
+        self._w0 = motor.no_load_speed
+
+    def torque(self, t: float, q1: float, q2: float, q3: float, w1: float, w2: float, w3: float
+               ) -> tuple[float, float]:
+        """(U2, U3) in N m at time ``t`` (s) of the view's state."""
+        tr, n = self._t, self._n
+        if t >= tr[-1]:
+            x = self._x[-1]
+            p1, p2, p3, r1, r2, r3 = x[0], x[1], x[2], 0.0, 0.0, 0.0
+            up2, up3 = self._u[-1]
+        elif t <= 0.0:
+            p1, p2, p3, r1, r2, r3 = self._x[0]
+            up2, up3 = self._u[0]
+        else:
+            i = bisect_right(tr, t) - 1
+            w = (t - tr[i]) / (tr[i + 1] - tr[i])
+            v = 1.0 - w
+            a, b = self._x[i], self._x[i + 1]
+            p1, p2, p3 = v * a[0] + w * b[0], v * a[1] + w * b[1], v * a[2] + w * b[2]
+            r1, r2, r3 = v * a[3] + w * b[3], v * a[4] + w * b[4], v * a[5] + w * b[5]
+            ua, ub = self._u[i], self._u[i + 1]
+            up2, up3 = v * ua[0] + w * ub[0], v * ua[1] + w * ub[1]
+        k = self._k[n if t >= tr[-1] - 1e-9 else max(0, min(n, int(math.floor(t / self._dt + 1e-6))))]
+        e1, e2, e3, e4, e5, e6 = q1 - p1, q2 - p2, q3 - p3, w1 - r1, w2 - r2, w3 - r3
+        u2 = up2 + (-k[0] * e1 + -k[1] * e2 + -k[2] * e3 + -k[3] * e4 + -k[4] * e5 + -k[5] * e6)
+        u3 = up3 + (-k[6] * e1 + -k[7] * e2 + -k[8] * e3 + -k[9] * e4 + -k[10] * e5 + -k[11] * e6)
+        s, w0 = self._scale, self._w0
+        x2, x3 = w2 / w0, w3 / w0
+        u2 = min(max(u2, -s * min(1.0, 1.0 + x2)), s * min(1.0, 1.0 - x2))
+        u3 = min(max(u3, -s * min(1.0, 1.0 + x3)), s * min(1.0, 1.0 - x3))
+        return u2, u3
+
+
 class SwingTracker:
     """Voltages (V, ctrl order U2's, U3's) that track ``plan`` for either hand (module docstring)."""
 
@@ -217,6 +280,10 @@ class SwingTracker:
         self.motor = motor
         self.mirrored = plan.hand == 1
         self.controller = make_controller(controller, plan.trajectory, motor, plan.view_robot)
+        from brachiation_mj.control.tvlqr import TVLQRController
+
+        lean = _LeanTVLQR if isinstance(self.controller, TVLQRController) else None
+        self._lean = lean(self.controller) if lean is not None else None
         kt = motor.torque_constant  # drive_voltage's constants: i = U / (gear eta Kt), v = R i + Kt gear w
         self._drive = (motor.gear_ratio * motor.gear_efficiency * kt, motor.stall_current, motor.resistance,
                        kt * motor.gear_ratio, motor.rated_voltage)
@@ -260,7 +327,10 @@ class SwingTracker:
         else:
             vq = ((t1 + pi) % two_pi - pi, (t2 + pi) % two_pi - pi, (t3 + pi) % two_pi - pi)
             vqd = (w1, w2, w3)
-        u = self.controller.torque(t, np.array(vq), np.array(vqd)).tolist()
+        if self._lean is not None:
+            u = self._lean.torque(t, vq[0], vq[1], vq[2], vqd[0], vqd[1], vqd[2])
+        else:
+            u = self.controller.torque(t, np.array(vq), np.array(vqd)).tolist()
         u2, u3 = (-u[1], -u[0]) if self.mirrored else (u[0], u[1])
         m = self._drive
         out = []
@@ -269,6 +339,37 @@ class SwingTracker:
             v = m[2] * cur + m[3] * w
             out.append(min(max(v, -m[4]), m[4]))
         return out[0], out[1]
+
+    def view_angles(self, q) -> np.ndarray:
+        """The model's paper-order angles (rad) in the plan's view (:meth:`view_state`'s)."""
+        return self.view_state(q, np.zeros(3))[0]
+
+    def sensed_voltage(self, t: float, q_read, encoder: Encoder) -> np.ndarray:
+        """Voltages (V) from encoder readings ``q_read`` of the model's angles (paper order):
+        mapped into the plan's view, the velocity estimated there by ``encoder`` (relative to
+        the plan, :class:`~brachiation_mj.sim.sensing.Encoder`), the view's torques mapped
+        back and driven at the estimated joint rates. The controller sees nothing else."""
+        vq, vqd = encoder.estimate(t, self.view_angles(q_read))
+        u = np.asarray(self.controller.torque(t, vq, vqd), dtype=float)
+        if self.mirrored:  # view rates (w1 + w2 + w3, -w3, -w2)
+            return drive_voltage(np.array([-u[1], -u[0]]), np.array([-vqd[2], -vqd[1]]), self.motor)
+        return drive_voltage(u, vqd[1:], self.motor)
+
+
+_TRACKERS: dict[tuple, tuple[Trajectory, SwingTracker]] = {}
+
+
+def tracker_for(plan: SwingPlan, controller: str = DEFAULT_CONTROLLER, motor: MotorParams = PAPER_MOTOR
+                ) -> SwingTracker:
+    """The :class:`SwingTracker` of ``plan``, made once per plan and process (the trackers keep
+    no state; TVLQR's Riccati recursion is 60 ms a plan, a traversal has 20 swings)."""
+    key = (id(plan.trajectory), plan.hand, controller, motor)
+    hit = _TRACKERS.get(key)
+    if hit is None or hit[0] is not plan.trajectory:
+        tracker = SwingTracker(plan, controller, motor)
+        _TRACKERS[key] = (plan.trajectory, tracker)
+        return tracker
+    return hit[1]
 
 
 @dataclass(frozen=True)
@@ -285,6 +386,8 @@ class GaitResult:
     cpu_time_s: float  # this process's CPU time for the run (planner included)
     robot_mass_kg: float
     g: float
+    scenario: sc.Scenario | None = None  # None: the gait's own start noise, the true state
+    draw: sc.Draw | None = None  # the episode's model factors (with a scenario)
 
     @property
     def swings_completed(self) -> int:
@@ -366,7 +469,26 @@ class GaitResult:
             "real_time_factor_cpu": self.real_time_factor_cpu,
             "controller": self.controller,
             "seed": self.seed,
+            **({} if self.scenario is None else {"scenario_levels": scenario_levels(self.scenario),
+                                                 "draw": draw_dict(self.draw)}),
         }
+
+
+def scenario_levels(s: sc.Scenario) -> dict:
+    """A scenario's levels, with units in the names (as ``brachiation-mj robustness`` reports them)."""
+    return {"mass": s.mass, "motor": s.motor, "friction_nms": s.friction, "start_angle_deg": s.start[0],
+            "start_velocity_degps": s.start[1], "encoder_counts": s.encoder, "delay_s": s.delay}
+
+
+def draw_dict(d: sc.Draw | None) -> dict | None:
+    """An episode's draw as JSON: per body (mass, COM distance, inertia) and per motor
+    (resistance, torque constant) factors, the hook friction (N m s; None: the model's own)."""
+    if d is None:
+        return None
+    return {"bodies": list(sc.BODIES), "body_factor_columns": ["mass", "com", "inertia"],
+            "body_factors": d.body_factors.tolist(), "motors": list(ACTUATORS),
+            "motor_factor_columns": ["resistance", "torque_constant"],
+            "motor_factors": d.motor_factors.tolist(), "mu1_nms": d.mu1}
 
 
 #: Called after every physics step: (model, data, traversal). For videos and viewers.
@@ -422,6 +544,7 @@ def run_gait(
     max_grasp_speed: float = MAX_GRASP_SPEED,
     robot: RobotParams = PAPER_ROBOT,
     motor: MotorParams = PAPER_MOTOR,
+    scenario: sc.Scenario | None = None,
     progress: Progress | None = None,
     frame_callback: FrameCallback | None = None,
 ) -> GaitResult:
@@ -431,7 +554,19 @@ def run_gait(
     bar; see the module docstring. Stops at the first failure, at (bars - 2) * ``swing_time_limit_s`` of simulated
     time, or before a gap the planner has no feasible swing for (status ``no_feasible_swing``,
     the message names the gap, the swings so far kept). ``progress(done, total, what)`` after
-    each swing; ``frame_callback(model, data, traversal)`` after every physics step."""
+    each swing; ``frame_callback(model, data, traversal)`` after every physics step.
+
+    ``scenario`` (a :class:`~brachiation_mj.sim.scenario.Scenario`): the real robot differs
+    from the one planned for. Its start level replaces ``angle_noise``/``velocity_noise``; its
+    model factors, ``scenario.draw(seed)`` (a stream of its own: the ladder and the start are
+    drawn as without it), are applied to the run's model (:func:`~brachiation_mj.sim.scenario.apply`)
+    before the hands are made (the hook friction is each hand's at its grasp) and restored
+    exactly at the end; the controller gets encoder readings of the hinges (its ``encoder``
+    counts per revolution) with velocities estimated in the plan's view
+    (:meth:`SwingTracker.sensed_voltage`; the estimate restarts at each swing: the plan it is
+    relative to changes), and its voltages reach the motors ``delay`` s later
+    (:class:`~brachiation_mj.sim.sensing.DelayLine`, at every physics step). Plans, gains and
+    the current drive are the nominal robot's."""
     wall0, cpu0 = time.perf_counter(), time.process_time()
     seed = check_seed("seed", seed)
     rng = np.random.RandomState(seed)
@@ -449,9 +584,28 @@ def run_gait(
     swing_time_limit_s = check_positive("swing_time_limit_s", swing_time_limit_s)
     angle_noise = check_nonnegative("angle_noise", angle_noise)
     velocity_noise = check_nonnegative("velocity_noise", velocity_noise)
+    if scenario is not None and not isinstance(scenario, sc.Scenario):
+        raise ParameterError(f"scenario must be a Scenario or None, got {scenario!r}")
     if ladder.names is not None:
         raise ParameterError("the gait's ladder must use the default bar names (bar_00 ...)")
     model = _model(ladder, robot, motor)
+    draw, saved = None, None
+    if scenario is not None:
+        angle_noise, velocity_noise = scenario.angle_noise_rad, scenario.velocity_noise_radps
+        draw = scenario.draw(seed)
+        saved = sc.apply(model, draw)
+    try:
+        return _run(n, ladder, model, rng, seed, controller, dwell_s, swing_time_limit_s, angle_noise,
+                    velocity_noise, capture_radius, max_grasp_speed, robot, motor, scenario, draw,
+                    progress, frame_callback, wall0, cpu0)
+    finally:
+        if saved is not None:
+            sc.restore(model, saved)
+
+
+def _run(n, ladder, model, rng, seed, controller, dwell_s, swing_time_limit_s, angle_noise, velocity_noise,
+         capture_radius, max_grasp_speed, robot, motor, scenario, draw, progress, frame_callback, wall0, cpu0
+         ) -> GaitResult:
     data = mujoco.MjData(model)
     trav = tv.Traversal(model, data, n, dwell_s, capture_radius, max_grasp_speed, robot)
     tv.start_state(model, data, start_posture(ladder, robot), rng, angle_noise, velocity_noise)
@@ -462,6 +616,9 @@ def run_gait(
     plans: list[SwingPlan] = []
     total = n - 2
 
+    def result() -> GaitResult:
+        return _result(n, trav, plans, controller, seed, wall0, cpu0, data, robot, scenario, draw)
+
     def plan_for(hand: int, to_bar: int) -> SwingPlan:
         spacing, height, spacing_rear, height_rear = swing_bars(trav.bars_xz, to_bar)
         return plan_swing(hand, spacing, height, spacing_rear=spacing_rear, height_rear=height_rear,
@@ -471,23 +628,38 @@ def run_gait(
         plan = plan_for(tv.START_SWING.index, 2)
     except NoFeasibleSwing as exc:
         trav.stop(tv.NO_FEASIBLE_SWING, f"before gap 1 -> 2 (swing 0): {exc}")
-        return _result(n, trav, plans, controller, seed, wall0, cpu0, data, robot)
+        return result()
     plans.append(plan)
-    tracker = SwingTracker(plan, controller, motor)
+    tracker = tracker_for(plan, controller, motor)
     next_tracker: SwingTracker | None = None
     swing_t0 = 0.0
     dt = model.opt.timestep
     qpos, qvel, ctrl = data.qpos, data.qvel, data.ctrl
     i1, i2, i3 = (int(i) for i in to_paper(np.array(hinges)))  # theta1, theta2, theta3
     a2, a3 = act
+    counts = scenario.encoder if scenario is not None else 0
+    delay_line = DelayLine(scenario.delay, dt) if scenario is not None and scenario.delay else None
+
+    def new_encoder() -> Encoder | None:
+        return Encoder(counts, dt, VELOCITY_FILTER_TAU, planned=tracker.controller.planned) if counts else None
+
+    encoder = new_encoder()
+    step, step1, after_step = mujoco.mj_step, mujoco.mj_step1, trav.after_step
     while trav.phase != tv.DONE:
-        ctrl[a2], ctrl[a3] = tracker.fast_voltage(data.time - swing_t0, (qpos[i1], qpos[i2], qpos[i3]),
-                                                  (qvel[i1], qvel[i2], qvel[i3]))
-        mujoco.mj_step(model, data)
+        if encoder is not None:
+            volts = tracker.sensed_voltage(data.time - swing_t0, encoder.read((qpos[i1], qpos[i2], qpos[i3])),
+                                           encoder)
+        else:
+            qp, qv = qpos.tolist(), qvel.tolist()
+            volts = tracker.fast_voltage(data.time - swing_t0, (qp[i1], qp[i2], qp[i3]), (qv[i1], qv[i2], qv[i3]))
+        if delay_line is not None:
+            volts = delay_line(volts)
+        ctrl[a2], ctrl[a3] = volts
+        step(model, data)
         # positions, velocities and contacts at the new state, as dm_control's Physics.step
         # leaves them (mj_step1): the rules see what the ladder task sees
-        mujoco.mj_step1(model, data)
-        events = trav.after_step()
+        step1(model, data)
+        events = after_step()
         if frame_callback is not None:
             frame_callback(model, data, trav)
         if "grasp" in events:
@@ -500,22 +672,24 @@ def run_gait(
                     trav.stop(tv.NO_FEASIBLE_SWING, f"before gap {nxt[2] - 1} -> {nxt[2]} "
                                                     f"(swing {len(plans)}): {exc}")
                     break
-                next_tracker = SwingTracker(plans[-1], controller, motor)
+                next_tracker = tracker_for(plans[-1], controller, motor)
         if "swing" in events:
             tracker, next_tracker = next_tracker, None
             swing_t0 = data.time
+            encoder = new_encoder()
         if trav.phase != tv.DONE and data.time >= time_limit - 0.5 * dt:
             trav.stop(tv.TIME_LIMIT, f"bar {n - 1} not reached within {time_limit:g} s")
-    return _result(n, trav, plans, controller, seed, wall0, cpu0, data, robot)
+    return result()
 
 
-def _result(n, trav, plans, controller, seed, wall0, cpu0, data, robot) -> GaitResult:
+def _result(n, trav, plans, controller, seed, wall0, cpu0, data, robot, scenario=None, draw=None) -> GaitResult:
     out = trav.outcome()
     started = len(out.swings)
     return GaitResult(bars=n, outcome=out, plans=tuple(plans[:started]), controller=controller,
                       seed=seed, wall_time_s=time.perf_counter() - wall0, sim_time_s=float(data.time),
                       cpu_time_s=time.process_time() - cpu0,
-                      robot_mass_kg=robot.m0 + robot.m1 + robot.m2 + robot.m3, g=robot.g)
+                      robot_mass_kg=robot.m0 + robot.m1 + robot.m2 + robot.m3, g=robot.g,
+                      scenario=scenario, draw=draw)
 
 
 @dataclass(frozen=True)
@@ -550,9 +724,8 @@ class GaitEvaluation:
             "seed": self.seed,
             "success_rate": self.success_rate,
             "failures": self.failures(),
-            "failed_episodes": [{"seed": r.seed, "status": r.outcome.status, "message": r.outcome.message,
-                                 "swings_completed": r.swings_completed}
-                                for r in self.results if not r.reached_end],
+            "seeds": [self.seed, self.seed + self.episodes - 1],
+            "failed_episodes": [failure_dict(k, r) for k, r in enumerate(self.results) if not r.reached_end],
             "cost_of_transport_mean": float(np.mean(cots)) if cots else None,
             "impact_speed_max_mps": max((s.impact_speed_mps for r in self.results for s in r.outcome.swings
                                          if s.impact_speed_mps is not None), default=None),
@@ -562,6 +735,21 @@ class GaitEvaluation:
             "real_time_factor_cpu_min": min(r.real_time_factor_cpu for r in self.results),
             "wall_time_s_total": sum(r.wall_time_s for r in self.results),
         }
+
+
+def failure_dict(index: int, r: GaitResult) -> dict:
+    """A failed episode for the JSON: its index and seed, status and message, the swing it
+    failed in (hand, bars, gap) and, with a scenario, its draw."""
+    failed = next((s for s in r.outcome.swings if s.status != "grasped"), None)
+    out = {"index": index, "seed": r.seed, "status": r.outcome.status, "message": r.outcome.message,
+           "swings_completed": r.swings_completed,
+           "failed_swing": None if failed is None else {
+               "index": failed.index, "hand": failed.hand, "from_bar": failed.from_bar, "to_bar": failed.to_bar,
+               "spacing_m": failed.spacing_m, "height_m": failed.height_m,
+               "rejected_touches": failed.rejected_touches}}
+    if r.draw is not None:
+        out["draw"] = draw_dict(r.draw)
+    return out
 
 
 def evaluate_gait(episodes: int = 100, seed: int = 0, progress: Progress | None = None,
@@ -580,7 +768,8 @@ def evaluate_gait(episodes: int = 100, seed: int = 0, progress: Progress | None 
 
 
 __all__ = [
-    "GaitEvaluation", "evaluate_gait", "remember_plan",
+    "GaitEvaluation", "adopt_plans", "draw_dict", "evaluate_gait", "failure_dict", "known_plans", "remember_plan",
+    "scenario_levels", "tracker_for",
     "ACROMONK_COST_OF_TRANSPORT", "CONTROLLERS", "GaitResult", "NoFeasibleSwing", "RICMONK_COST_OF_TRANSPORT",
     "SwingPlan", "SwingTracker", "clear_plan_cache", "make_controller", "plan_swing", "run_gait",
     "start_posture", "swing_bars", "view_robot",

@@ -17,7 +17,9 @@ factor        what is drawn per episode (uniform, from the episode's seed)  real
 ============  ==========================================================  ===========
 
 The controller knows the nominal robot only. Model factors are applied to an ``MjModel``
-(:func:`apply`) and undone exactly (:func:`restore`, every field byte-identical); sensing and
+(:func:`apply`) and undone exactly (:func:`restore`, every field byte-identical); on the free
+(ladder) model the hook friction is the numeric ``hook_mu1`` that each hand's hook tendon takes
+at its grasp (:class:`brachiation_mj.sim.hands.Hand`: apply before making the hands); sensing and
 delay live on the policy side (:class:`brachiation_mj.sim.sensing.SensedPolicy`); the start
 factor goes to the task (:meth:`Scenario.task_kwargs`).
 
@@ -38,6 +40,7 @@ import numpy as np
 from brachiation_mj._checks import check_nonnegative, check_seed
 from brachiation_mj.errors import ParameterError
 from brachiation_mj.mjcf import conventions
+from brachiation_mj.mjcf.free import MU1_NUMERIC
 
 #: The four bodies of the robot whose inertial parameters vary.
 BODIES: tuple[str, ...] = ("arm1", "joint_lump", "torso", "arm2")
@@ -48,7 +51,7 @@ HOOK_JOINT = "hook_pivot"
 
 #: The fields :func:`apply` writes (and :func:`restore` puts back).
 _FIELDS: tuple[str, ...] = ("body_mass", "body_ipos", "body_inertia", "actuator_gainprm",
-                            "actuator_forcerange", "dof_damping")
+                            "actuator_forcerange", "dof_damping", "numeric_data")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -164,7 +167,11 @@ def apply(model: mujoco.MjModel, draw: Draw) -> dict[str, np.ndarray]:
         model.actuator_gainprm[a, 1] *= fk
         model.actuator_forcerange[a] *= fk
     if draw.mu1 is not None:
-        model.dof_damping[model.joint(HOOK_JOINT).dofadr[0]] = draw.mu1
+        mu1 = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_NUMERIC, MU1_NUMERIC)
+        if mu1 >= 0:  # the free (ladder) model: a hand's hook tendon takes mu1 from here at its grasp
+            model.numeric_data[model.numeric_adr[mu1]] = draw.mu1
+        else:
+            model.dof_damping[model.joint(HOOK_JOINT).dofadr[0]] = draw.mu1
     return saved
 
 

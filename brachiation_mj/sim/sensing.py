@@ -70,7 +70,12 @@ class Encoder:
 
     def __call__(self, t: float, q_true) -> tuple[np.ndarray, np.ndarray]:
         """(angles read, velocity estimate) at time ``t`` (s) from the true angles."""
-        q = self.read(q_true)
+        return self.estimate(t, self.read(q_true))
+
+    def estimate(self, t: float, q) -> tuple[np.ndarray, np.ndarray]:
+        """(``q``, velocity estimate) at time ``t`` (s) from angles already read (e.g. readings
+        mapped into a controller's view)."""
+        q = np.asarray(q, dtype=float)
         if self._planned is not None:
             q_ref, qd_ref, _ = self._planned(t)
         else:

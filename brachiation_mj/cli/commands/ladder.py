@@ -24,6 +24,22 @@ def add_parser(subparsers) -> None:
     p.add_argument("--controller", choices=("pd", "tvlqr"), default="tvlqr",
                    help="tracking controller (default tvlqr: the TVLQR of the robustness study; pd: feed-forward + PD)")
     p.add_argument("--dwell", type=float, default=0.1, help="both hands hold this long after a catch (s, default 0.1)")
+    p.add_argument("--scenario", choices=("nominal", "realistic"), default=None,
+                   help="the real robot differs from the planned one (sim/scenario.py, as `robustness`): "
+                        "realistic = body and motor factors, hook friction, start noise, encoders, delay; "
+                        "nominal = none of them (an exact start). Default: the start noise only, true state")
+    g = p.add_argument_group("factor levels (override the scenario's, or add to the default)")
+    g.add_argument("--mass", type=float, help="body mass/COM/inertia factor 1 +- L (realistic 0.1)")
+    g.add_argument("--motor", type=float, help="dcmotor R and Kt factor 1 +- L (realistic 0.1)")
+    g.add_argument("--friction", type=float, help="hook friction mu1 up to L N m s (realistic 0.02)")
+    g.add_argument("--start-angle", type=float, help="initial angles +- L deg (realistic and default 1)")
+    g.add_argument("--start-velocity", type=float, help="initial rates +- L deg/s (realistic and default 3)")
+    g.add_argument("--encoder", type=int, help="counts per revolution, 0 = true state (realistic 2000)")
+    g.add_argument("--delay", type=float, help="actuation delay in s (realistic 0.005)")
+    p.add_argument("--workers", type=int, default=None,
+                   help="with --episodes > 1: local worker processes (default one per core; 0 = serially, "
+                        "here); with --scheduler, the workers it must have")
+    p.add_argument("--scheduler", default=None, help="address of an existing dask scheduler (tcp://host:8786)")
     p.add_argument("--video", default=None, metavar="FILE",
                    help="render the (first) traversal to FILE (.mp4 or .gif): the stick style following "
                         "the robot, bars numbered; named FILE_2x.mp4 at --slowmo 2")
@@ -48,6 +64,8 @@ def _check(args) -> None:
         raise ParameterError(f"--seed must be >= 0, got {args.seed}")
     if not math.isfinite(args.dwell) or args.dwell < 0.0:
         raise ParameterError(f"--dwell must be a finite number of seconds >= 0, got {args.dwell}")
+    if args.workers is not None and args.workers < (0 if args.scheduler is None else 1):
+        raise ParameterError(f"--workers must be >= {0 if args.scheduler is None else 1}, got {args.workers}")
     if args.video is None:
         return None
     from brachiation_mj.cli.commands.render import parse_size
@@ -59,6 +77,29 @@ def _check(args) -> None:
     options = video.LadderVideoOptions(width=width, height=height, fps=args.fps, slowmo=args.slowmo)
     video.check_video(args.video, options)
     return options
+
+
+def scenario(args):
+    """The Scenario of ``--scenario`` and the factor options, or None (the gait's default: its
+    start noise, the true state)."""
+    import math
+
+    from brachiation_mj.cli.commands.robustness import _FLAGS
+    from brachiation_mj.errors import ParameterError
+    from brachiation_mj.sim import gait
+    from brachiation_mj.sim import scenario as sc
+    from brachiation_mj.studies.robustness import with_level
+
+    given = {factor: getattr(args, attr) for attr, factor in _FLAGS.items() if getattr(args, attr) is not None}
+    if args.scenario is None and not given:
+        return None
+    s = (sc.get(args.scenario) if args.scenario is not None else
+         sc.Scenario(start=(math.degrees(gait.ANGLE_NOISE), math.degrees(gait.VELOCITY_NOISE))))
+    for factor, value in given.items():
+        if not math.isfinite(value) or value < 0:
+            raise ParameterError(f"--{factor} must be a finite number >= 0, got {value!r}")
+        s = with_level(s, factor, value)
+    return s
 
 
 def _table(d: dict) -> str:
@@ -80,18 +121,37 @@ def run(args: argparse.Namespace) -> int:
     from brachiation_mj.sim import gait
 
     options = _check(args)
+    scen = scenario(args)
     recorder = None
     if options is not None:
         from brachiation_mj.render import ladder as video
 
         recorder = video.LadderRecorder()
+    kwargs = {"bars": args.bars, "irregular": args.irregular, "controller": args.controller,
+              "dwell_s": args.dwell, "scenario": scen}
     bar = tqdm(total=args.episodes, desc="episodes", unit="ep", file=sys.stderr,
                disable=args.json or args.episodes == 1)
+    engine_info = None
     with bar:
-        ev = gait.evaluate_gait(args.episodes, args.seed, progress=tqdm_progress(bar), bars=args.bars,
-                                irregular=args.irregular, controller=args.controller, dwell_s=args.dwell,
-                                frame_callback=recorder)
+        if args.episodes == 1 or args.workers == 0:
+            ev = gait.evaluate_gait(args.episodes, args.seed, progress=tqdm_progress(bar),
+                                    frame_callback=recorder, **kwargs)
+        else:
+            import logging
+            import os
+
+            from brachiation_mj.studies import ladder as study
+
+            # a LocalCluster's scheduler runs in this process: its INFO lines are not the command's output
+            os.environ.setdefault("DASK_LOGGING__DISTRIBUTED", "warning")
+            logging.getLogger("distributed").setLevel(logging.WARNING)
+            ev, engine_info = study.evaluate(args.episodes, args.seed, workers=args.workers,
+                                             scheduler=args.scheduler, progress=tqdm_progress(bar), **kwargs)
+            if recorder is not None:  # episode 0 again, here (the same seed: the same traversal)
+                gait.run_gait(seed=args.seed, frame_callback=recorder, **kwargs)
     d = ev.to_dict()
+    if engine_info is not None:
+        d["engine"] = engine_info
     if recorder is not None:
         from brachiation_mj.errors import StateError
         from brachiation_mj.render import slowmo_name
@@ -106,7 +166,7 @@ def run(args: argparse.Namespace) -> int:
                       "height": info.height, "slowmo": args.slowmo, "duration_s": info.duration,
                       "motion_time_s": info.motion_time, "render_wall_time_s": info.render_seconds}
     if args.episodes == 1:
-        for key in ("episodes", "success_rate", "failures", "failed_episodes", "cost_of_transport_mean",
+        for key in ("episodes", "seeds", "success_rate", "failures", "failed_episodes", "cost_of_transport_mean",
                     "real_time_factor_min", "real_time_factor_cpu_min", "wall_time_s_total",
                     "impact_speed_max_mps", "tip_distance_max_m"):
             d.pop(key)
@@ -115,6 +175,8 @@ def run(args: argparse.Namespace) -> int:
         return 0
     first = ev.results[0]
     kind = "irregular" if args.irregular else "regular"
+    if scen is not None:
+        kind += f" ({args.scenario or 'default'} scenario: {gait.scenario_levels(scen)})"
     print(f"{kind} ladder of {args.bars} bars, seed {args.seed}, controller {args.controller}: "
           f"{d['status']} after {d['swings_completed']} of {args.bars - 2} swings ({d['message']})")
     print(_table(d))
@@ -133,4 +195,9 @@ def run(args: argparse.Namespace) -> int:
     if args.episodes > 1:
         print(f"{sum(r.reached_end for r in ev.results)}/{ev.episodes} episodes reached bar {args.bars - 1} "
               f"(seeds {args.seed}..{args.seed + args.episodes - 1}); failures: {ev.failures() or 'none'}")
+        for f in d["failed_episodes"]:
+            sw = f["failed_swing"]
+            where = f"swing {sw['index']} (hand {sw['hand']}, bar {sw['from_bar']} -> {sw['to_bar']})" if sw else ""
+            print(f"  episode {f['index']} (seed {f['seed']}): {f['status']}{' in ' + where if where else ''}: "
+                  f"{f['message']}")
     return 0

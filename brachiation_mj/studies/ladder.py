@@ -1,0 +1,87 @@
+"""Many seeded ladder traversals (:func:`brachiation_mj.sim.gait.run_gait`) spread over workers.
+
+Episode k of a run with seed S is ``run_gait(seed=S + k, **kwargs)`` (the ladder, the start
+noise and, with a ``scenario``, the model factors all drawn from S + k: the same episode
+wherever it runs). The episodes are cut into chunks (:func:`brachiation_mj.studies.robustness.chunk_size`)
+and run on :mod:`brachiation_mj.studies.engine` (a LocalCluster of one single-threaded worker
+process per core by default, ``workers=W``, or an existing cluster by ``scheduler``);
+``workers=0`` runs them here, one after the other. The regular gap's two plans are made (or
+read from the on-disk plan cache) here first and sent with every chunk, so no worker plans
+them; an irregular ladder's other gaps are planned by the worker that meets them, through the
+same on-disk cache (a second run plans nothing).
+
+CLI: ``brachiation-mj ladder --episodes K`` (:mod:`brachiation_mj.cli.commands.ladder`).
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+from brachiation_mj._checks import Progress, check_int, check_seed, report
+from brachiation_mj.errors import ParameterError
+from brachiation_mj.sim import gait
+
+
+def run_chunk(unit: tuple) -> list[gait.GaitResult]:
+    """A work unit: (seeds, run_gait kwargs, plans to adopt) -> the episodes' results, in order."""
+    seeds, kwargs, plans = unit
+    gait.adopt_plans(plans)
+    return [gait.run_gait(seed=s, **kwargs) for s in seeds]
+
+
+def evaluate(episodes: int = 100, seed: int = 0, *, workers: int | None = None, scheduler: str | None = None,
+             progress: Progress | None = None, **kwargs) -> tuple[gait.GaitEvaluation, dict[str, Any]]:
+    """``episodes`` traversals at seeds ``seed`` .. ``seed + episodes - 1`` (``kwargs`` as
+    :func:`~brachiation_mj.sim.gait.run_gait`'s, less ``frame_callback``); returns them as a
+    :class:`~brachiation_mj.sim.gait.GaitEvaluation` (in index order) and where they ran
+    (engine info, chunk size, wall time). ``progress(done, total, "episodes")``."""
+    from brachiation_mj.studies.robustness import chunk_size
+
+    episodes = check_int("episodes", episodes, low=1)
+    seed = check_seed("seed", seed)
+    if "frame_callback" in kwargs:
+        raise ParameterError("frame_callback cannot be sent to worker processes; use sim.gait.run_gait")
+    if workers == 0 and scheduler is not None:
+        raise ParameterError("workers=0 (serial) cannot be combined with a scheduler")
+    start = time.perf_counter()
+    robot = kwargs.get("robot", gait.PAPER_ROBOT)
+    motor = kwargs.get("motor", gait.PAPER_MOTOR)
+    for hand in (1, 2):  # the regular swings, once, here
+        gait.plan_swing(hand, robot=robot, motor=motor)
+    plans = gait.known_plans()
+    got: dict[int, gait.GaitResult] = {}
+
+    def units(n_workers: int) -> tuple[list[tuple], int]:
+        size = chunk_size(episodes, n_workers)
+        return [(tuple(seed + k for k in range(a, min(episodes, a + size))), dict(kwargs), plans)
+                for a in range(0, episodes, size)], size
+
+    def on_result(unit, results) -> None:
+        for s, r in zip(unit[0], results):
+            got[s - seed] = r
+
+    if workers == 0:
+        us, size = units(1)
+        done = 0
+        report(progress, 0, episodes, "episodes")
+        for u in us:
+            on_result(u, run_chunk(u))
+            done += len(u[0])
+            report(progress, done, episodes, "episodes")
+        info: dict[str, Any] = {"scheduler": None, "workers": 0, "local": True, "serial": True}
+    else:
+        from brachiation_mj.studies import engine
+
+        if workers is not None:
+            workers = check_int("workers", workers, low=1)
+        with engine.client(scheduler, workers) as (cl, inf):
+            us, size = units(inf.workers)
+            engine.run(run_chunk, us, cl=cl, on_result=on_result, progress=progress,
+                       weight=lambda u: len(u[0]), what="episodes")
+            info = inf.to_dict() | {"serial": False}
+    info |= {"chunk_size": size, "wall_time_s": time.perf_counter() - start}
+    return gait.GaitEvaluation(tuple(got[k] for k in range(episodes)), seed), info
+
+
+__all__ = ["evaluate", "run_chunk"]
