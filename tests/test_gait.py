@@ -260,7 +260,7 @@ def test_cli_ladder_json(gait_plans, capsys):
             "grasp_time_s", "impact_speed_mps", "energy_j"}
     assert all(keys <= set(s) for s in d["swings"])
     assert {"cost_of_transport", "plan_time_max_s", "wall_time_s"} <= set(d)
-    assert main(["ladder", "--bars", "4", "--episodes", "2", "--json"]) == 0
+    assert main(["ladder", "--bars", "4", "--episodes", "2", "--workers", "0", "--json"]) == 0
     d = json.loads(capsys.readouterr().out)
     assert d["success_rate"] == 1.0 and d["failures"] == {} and d["episodes"] == 2
     assert main(["ladder", "--bars", "2"]) == 2

@@ -1,0 +1,160 @@
+"""The ladder under a scenario (sim/gait.py with sim/scenario.py and sim/sensing.py), the lean
+per-step TVLQR path against the controller's own, and the ladder's episodes on dask workers
+(studies/ladder.py)."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from brachiation_mj.control import tvlqr
+from brachiation_mj.mjcf import free, hands
+from brachiation_mj.sim import gait
+from brachiation_mj.sim import scenario as sc
+from brachiation_mj.sim import traversal as tv
+from brachiation_mj.sim.hands import Hand
+
+FIELDS = ("body_mass", "body_ipos", "body_inertia", "actuator_gainprm", "actuator_forcerange", "dof_damping",
+          "numeric_data")
+
+
+def _figures(res: gait.GaitResult) -> list[tuple]:
+    return [(s.hand, s.to_bar, s.status, s.grasp_time_s, s.impact_speed_mps, s.tip_distance_m, s.energy_j,
+             s.positive_work_j) for s in res.outcome.swings]
+
+
+def _close(a: list[tuple], b: list[tuple], tol: float) -> None:
+    assert len(a) == len(b)
+    for x, y in zip(a, b):
+        assert x[:3] == y[:3]
+        np.testing.assert_allclose(np.array(x[3:], dtype=float), np.array(y[3:], dtype=float), rtol=tol, atol=tol)
+
+
+@pytest.mark.parametrize("plan_index", [0, 1], ids=["hand1", "hand2"])
+def test_lean_tvlqr_torque_is_the_controllers(gait_plans, plan_index):
+    """The per-step float path gives TVLQRController.torque: before, on and between the plan's
+    samples, past T, at the envelope's edges."""
+    ctrl = gait.tracker_for(gait_plans[plan_index]).controller
+    lean = gait._LeanTVLQR(ctrl)
+    rng = np.random.default_rng(3)
+    T = float(ctrl._t[-1])
+    times = np.concatenate([[-0.01, 0.0, T - 1e-10, T, T + 0.3], ctrl._t[::17], rng.uniform(0.0, T, 40)])
+    for t in times:
+        q = ctrl.planned(t)[0] + rng.normal(scale=0.05, size=3)
+        qd = rng.normal(scale=4.0, size=3)  # up to the no-load speed: the clip acts
+        np.testing.assert_allclose(lean.torque(float(t), *q.tolist(), *qd.tolist()), ctrl.torque(t, q, qd),
+                                   rtol=1e-13, atol=1e-13)
+
+
+def test_lean_step_path_leaves_the_episode_unchanged(gait_plans, monkeypatch):
+    """A seeded 4-bar episode (both hands) by the lean path and by the controller's numpy path
+    (a tracker per swing, as before): the same outcome, figures equal to 1e-12."""
+    lean = gait.run_gait(4, seed=11)
+    monkeypatch.setattr(gait, "_LeanTVLQR", None)
+    monkeypatch.setattr(gait, "tracker_for", lambda plan, controller, motor: gait.SwingTracker(plan, controller, motor))
+    ref = gait.run_gait(4, seed=11)
+    assert lean.reached_end and ref.reached_end
+    _close(_figures(lean), _figures(ref), 1e-12)
+    assert lean.outcome.electrical_energy_j == pytest.approx(ref.outcome.electrical_energy_j, rel=1e-12)
+    assert lean.sim_time_s == ref.sim_time_s
+
+
+def test_scenario_on_the_free_model_sets_the_hook_friction_and_restores_exactly():
+    model = tv.ladder_model(tv.ladder_geometry(4))
+    before = {f: np.array(getattr(model, f), copy=True) for f in FIELDS}
+    draw = sc.REALISTIC.draw(5)
+    saved = sc.apply(model, draw)
+    assert free.hook_friction(model) == draw.mu1 and 0.0 < draw.mu1 <= 0.02
+    assert np.array_equal(model.dof_damping, before["dof_damping"])  # not on the free hook_pivot hinge
+    arm2 = model.body("arm2").id
+    assert model.body_mass[arm2] == before["body_mass"][arm2] * draw.body_factors[3, 0]
+    hand = Hand(hands.HANDS[0], model, mujoco.MjData(model))
+    hand.grasp(tv.bar_name(1))  # a grasp switches the drawn friction on
+    assert model.tendon_damping[model.tendon(hands.HANDS[0].hook_tendon).id] == draw.mu1
+    sc.restore(model, saved)
+    for f in FIELDS:
+        assert getattr(model, f).tobytes() == before[f].tobytes(), f
+
+
+def test_realistic_ladder_is_seeded_and_restores_the_model(gait_plans):
+    seen = {}
+
+    def watch(model, data, trav):
+        if not seen:
+            seen["model"] = model
+            seen["mass"] = model.body_mass.copy()
+            seen["mu1"] = free.hook_friction(model)
+
+    a = gait.run_gait(3, seed=5, scenario=sc.REALISTIC, frame_callback=watch)
+    b = gait.run_gait(3, seed=5, scenario=sc.REALISTIC)
+    assert a.reached_end, a.outcome.message
+    assert _figures(a) == _figures(b)  # the same seed: the same draw, start and episode, to the bit
+    draw = sc.REALISTIC.draw(5)
+    assert np.array_equal(a.draw.body_factors, draw.body_factors) and a.draw.mu1 == draw.mu1 == seen["mu1"]
+    nominal = gait._MODELS[(tv.ladder_geometry(3), gait.PAPER_ROBOT, gait.PAPER_MOTOR)]
+    torso = nominal.body("torso").id
+    assert seen["mass"][torso] == nominal.body_mass[torso] * draw.body_factors[2, 0]
+    for f in FIELDS:  # the run's model is back at the nominal bytes
+        assert getattr(seen["model"], f).tobytes() == getattr(nominal, f).tobytes(), f
+    c = gait.run_gait(3, seed=6, scenario=sc.REALISTIC)
+    assert _figures(c) != _figures(a)
+    assert json.loads(json.dumps(a.to_dict()))["draw"]["mu1_nms"] == draw.mu1
+
+
+def test_the_controller_sees_only_encoder_readings(gait_plans, monkeypatch):
+    """With 2000-count encoders every angle the TVLQR gets is a reading (a whole number of
+    counts in either hand's view: theta1' + pi, pi - theta2', pi - theta3' for hand 1) and the
+    first velocity of each swing is the plan's (the estimate restarts), not the true one."""
+    counts = 2000
+    r = 2.0 * math.pi / counts
+    calls = []
+    real = tvlqr.TVLQRController.torque
+
+    def spy(self, t, q, qd):
+        hand = 2 if self.trajectory.robot == gait.PAPER_ROBOT else 1
+        calls.append((hand, t, np.array(q), np.array(qd), self.planned(t)[1]))
+        return real(self, t, q, qd)
+
+    monkeypatch.setattr(tvlqr.TVLQRController, "torque", spy)
+    res = gait.run_gait(4, seed=2, scenario=sc.Scenario(start=(1.0, 3.0), encoder=counts))
+    assert res.reached_end, res.outcome.message
+    hands_seen = set()
+    for hand, t, q, qd, qd_plan in calls:
+        hands_seen.add(hand)
+        grid = q if hand == 2 else np.array([q[0] + np.pi, np.pi - q[1], np.pi - q[2]])
+        np.testing.assert_allclose(grid / r, np.round(grid / r), atol=1e-6)
+        if t == 0.0:  # the true rates at a swing's start are not the plan's (noise, the dwell)
+            np.testing.assert_array_equal(qd, qd_plan)
+    assert hands_seen == {1, 2}
+    assert sum(t == 0.0 for _h, t, *_ in calls) == 2  # one restart per swing
+
+
+def test_episodes_on_a_local_cluster_equal_the_serial_ones(gait_plans):
+    from brachiation_mj.studies import ladder as study
+
+    kw = {"bars": 3, "scenario": sc.REALISTIC}
+    serial, info0 = study.evaluate(2, 40, workers=0, **kw)
+    cluster, info = study.evaluate(2, 40, workers=1, **kw)
+    assert info0["serial"] and not info["serial"] and info["workers"] == 1
+    assert [_figures(r) for r in serial.results] == [_figures(r) for r in cluster.results]
+    d = cluster.to_dict()
+    assert d["seeds"] == [40, 41] and d["episodes"] == 2 and d["scenario_levels"]["encoder_counts"] == 2000
+
+
+def test_cli_ladder_scenario(gait_plans, capsys):
+    from brachiation_mj.cli.main import main
+
+    assert main(["ladder", "--bars", "3", "--scenario", "realistic", "--friction", "0.01", "--episodes", "2",
+                 "--workers", "0", "--seed", "9", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["scenario_levels"] == {"mass": 0.1, "motor": 0.1, "friction_nms": 0.01, "start_angle_deg": 1.0,
+                                    "start_velocity_degps": 3.0, "encoder_counts": 2000, "delay_s": 0.005}
+    assert d["seeds"] == [9, 10] and 0.0 <= d["draw"]["mu1_nms"] <= 0.01
+    assert main(["ladder", "--bars", "3", "--mass", "nan"]) == 2
+    assert "--mass must be a finite number >= 0, got nan" in capsys.readouterr().err
+    assert main(["ladder", "--bars", "3", "--episodes", "2", "--workers", "-1"]) == 2
+    assert "--workers must be >= 0, got -1" in capsys.readouterr().err
