@@ -156,10 +156,21 @@ def plan_swing(hand: int, spacing: float | None = None, height: float = 0.0, *,
             f"(rear bar {spacing_rear:.5f} m behind, {height_rear:+.4f} m): {exc}") from exc
     wall, cpu = time.perf_counter() - start, time.process_time() - cpu_start
     if not res.feasible:
+        fig = res.figures
+        if fig.get("least_violation_nm") is not None:
+            why = f"the least envelope violation is {fig['least_violation_nm']:.4g} N m"
+        else:  # a converged swing that fails the checks between the collocation points
+            def g(key: str) -> str:
+                v = fig.get(key)
+                return f"{v:.4g}" if isinstance(v, (int, float)) else str(v)
+
+            why = (f"the best swing found (T {float(res.T):.3f} s, effort {g('effort')} N^2 m^2 s) has an "
+                   f"envelope margin of {g('envelope_margin_min_nm')} N m between the collocation points "
+                   f"({g('envelope_margin_min_nm_points')} N m at them), clearance {g('clearance_min_m')} m")
         raise NoFeasibleSwing(
             f"no motor-feasible swing of hand {hand} across the gap of {spacing:.5f} m, "
-            f"{height:+.4f} m: the least envelope violation is {res.figures.get('least_violation_nm')} N m "
-            f"({res.figures.get('status')})")
+            f"{height:+.4f} m (rear bar {spacing_rear:.5f} m behind, {height_rear:+.4f} m): {why} "
+            f"({fig.get('status')}, {fig.get('method', 'auto')})")
     plan = SwingPlan(hand=hand, spacing_m=float(spacing), height_m=float(height),
                      trajectory=res.trajectory, view_robot=view, T=float(res.T),
                      effort_n2m2s=float(res.effort_n2m2s), feasible=True, plan_time_s=wall,
