@@ -203,3 +203,22 @@ def test_swing_near_the_regular_one_is_the_auto_solution_of_its_gap(least_effort
     assert abs(near.least_effort_T_s - auto.least_effort_T_s) < 1e-4
     with pytest.raises(ParameterError, match="robot"):
         collocation.solve_near(least_effort.trajectory, hand=1, spacing=(0.272, 0.272))
+
+
+def test_plan_near_falls_back_to_the_gaps_own_least_effort_swing(tmp_path, monkeypatch, least_effort):
+    """Where the swing from the regular one does not converge (stubbed here), plan_near starts
+    from the gap's own least-effort swing (a cold start, T free) instead; the plan is feasible,
+    says so (method "anchor"), and a second call reads it from disk."""
+    from brachiation_mj.planning import plan_cache
+
+    monkeypatch.setenv("BRACHIATION_MJ_CACHE_DIR", str(tmp_path))
+    real = collocation.solve_near
+    monkeypatch.setattr(collocation, "solve_near",
+                        lambda start, **kw: None if start is least_effort.trajectory else real(start, **kw))
+    gap = dict(hand=2, spacing=(0.26, 0.24), height=(0.01, -0.005))
+    p = plan_cache.plan_near(least_effort.trajectory, "regular-key", **gap)
+    assert not p.cached and p.feasible and p.figures["method"] == "anchor"
+    assert 0.6 < p.T < 0.7 and abs(p.T / 0.002 - round(p.T / 0.002)) < 1e-9  # whole DT steps
+    again = plan_cache.plan_near(least_effort.trajectory, "regular-key", **gap)
+    assert again.cached and again.T == p.T and again.figures["effort"] == p.figures["effort"]
+    assert plan_cache.plan_near(least_effort.trajectory, "another-key", **gap).cached is False

@@ -204,9 +204,12 @@ def plan_near(
     of the same hand across a neighbouring gap, e.g. the regular one; ``start_key`` its key,
     :func:`key_for`) by
     :func:`~brachiation_mj.planning.collocation.solve_near` (two solves, no window search),
-    falling back to ``solve(T="auto")`` where that does not reach a motor-feasible swing; behind
-    the disk cache like :func:`plan` (the key adds ``start_key``; ``options`` as there, less
-    ``seed``/``guesses``, which only the fallback uses). ``figures["method"]`` says which ran."""
+    and, where that does not reach a motor-feasible swing, from the gap's own least-effort swing
+    with T free (``collocation.least_effort_swing``, a cold start as ``solve(T="auto")``'s; no
+    window search, whose multi-start least violation can take minutes). Where neither is
+    feasible the result is that swing (infeasible, its figures say how far). Behind the disk
+    cache like :func:`plan` (the key adds ``start_key``; ``options`` as there; ``seed`` and
+    ``guesses`` do not enter). ``figures["method"]``: ``near``, ``anchor`` or ``anchor (infeasible)``."""
     from brachiation_mj.planning import collocation
 
     t0 = time.perf_counter()
@@ -223,13 +226,18 @@ def plan_near(
     kwargs = {k: v for k, v in options.items() if k not in ("seed", "guesses")}
     if "T_range" in kwargs:
         kwargs["T_range"] = tuple(kwargs["T_range"])
-    res = collocation.solve_near(start, robot=robot, motor=motor, hand=hand, spacing=spacing,
-                                 height=height, **kwargs)
+    gap = dict(robot=robot, motor=motor, hand=hand, spacing=spacing, height=height)
+    res = collocation.solve_near(start, **gap, **kwargs)
     method = "near"
-    if res is None:
-        res = collocation.solve("auto", robot=robot, motor=motor, hand=hand, spacing=spacing, height=height,
-                                **{k: (tuple(v) if k == "T_range" else v) for k, v in options.items()})
-        method = "auto"
+    if res is None:  # the gap's own least-effort swing, from a cold start (as solve("auto") starts)
+        anchor_kw = {k: v for k, v in kwargs.items() if k in ("margin", "knots", "dock_time_s", "solver_cache")}
+        anchor = collocation.least_effort_swing(tuple(kwargs.get("T_range", collocation.T_SEARCH_RANGE)),
+                                                **gap, **anchor_kw)
+        method = "anchor"
+        res = collocation.solve_near(anchor.trajectory, **gap, **kwargs) if anchor.feasible else None
+        if res is None:
+            res = anchor  # no motor-feasible swing found: the anchor's figures say how far
+            method = "anchor (infeasible)"
     figures = {**res.to_dict(), "method": method, "wall_time_s": time.perf_counter() - t0}
     stored_path = None
     if cache:
