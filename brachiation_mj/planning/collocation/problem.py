@@ -68,15 +68,21 @@ DOCK_FRACTION: float = 0.06 / 0.7
 DOCK_TIME_S: float = 0.06
 #: Largest speed (m/s) of hook2_tip while docking.
 DOCK_SPEED: float = 0.1
-#: IPOPT options of the warm-started solves (continuation in T and the window's edges): start
-#: from the previous solution's primal and dual values with a small barrier parameter, so that
-#: each solve follows the branch of solutions it starts on instead of being pushed back into
-#: the interior (a cold restart there may land on another local optimum). mu_init 1e-4 took
-#: a third fewer iterations than 1e-3 along the least-slack continuation (20-25 per 5 ms step
-#: of T) and no more along the least-effort one; a warm solve that needs more than 150
-#: iterations has left its branch, and the callers retry or report it.
-WARM_START_OPTIONS: dict[str, Any] = {"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-4,
-                                      "ipopt.max_iter": 150}
+#: IPOPT options of the warm-started solves of the window search (``solve(T="auto")``: steps of
+#: up to 20 ms in T and the window's edges): start from the previous solution's primal and dual
+#: values with a small barrier parameter, so that each solve follows the branch of solutions it
+#: starts on instead of being pushed back into the interior (a cold restart there may land on
+#: another local optimum).
+WARM_START_OPTIONS: dict[str, Any] = {"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-3}
+#: IPOPT options of the warm-started solves along an atlas line (``solve_line``/``solve_sequence``:
+#: steps of 5 ms in T). mu_init 1e-4 took a third fewer iterations than 1e-3 along the
+#: least-slack continuation in 5 ms steps, and no more along the least-effort one; a warm
+#: solve that needs more than 150 iterations has left its branch and is retried or reported.
+#: (In the window search's 20 ms steps the same options followed a worse least-slack branch:
+#: hand 2's window at X0 came out [0.6036, 0.665] s instead of [0.597, 0.665] s, in twice the
+#: time; hence two sets.)
+LINE_WARM_OPTIONS: dict[str, Any] = {"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-4,
+                                     "ipopt.max_iter": 150}
 
 Objective = Literal["l2", "l1"]
 OBJECTIVES: tuple[str, ...] = ("l2", "l1")
@@ -170,27 +176,29 @@ class CollocationProblem:
         entry = _TRANSCRIPTIONS.get((self.cache_key, mode != "off"))
         compiled = mode == "build" or (mode == "auto" and solver_cache.compiler_available())
         if mode != "off" and (entry is None or (compiled and entry["path"] is None)):
-            entry = solver_cache.load(self.cache_key, opts, WARM_START_OPTIONS) or entry
+            entry = solver_cache.load(self.cache_key, opts, WARM_START_OPTIONS, LINE_WARM_OPTIONS) or entry
         if entry is None:
             self._build(robot, motor, objective, with_clearance, opts)
             entry = self._entry()
         if compiled and entry["path"] is None:  # compile and keep it, then use the compiled one
             self._adopt(entry)
             solver_cache.store(self.cache_key, self)
-            entry = solver_cache.load(self.cache_key, opts, WARM_START_OPTIONS) or entry
+            entry = solver_cache.load(self.cache_key, opts, WARM_START_OPTIONS, LINE_WARM_OPTIONS) or entry
         self._adopt(entry)
         _TRANSCRIPTIONS[(self.cache_key, mode != "off")] = entry
         self.build_time_s = time.perf_counter() - t0
 
     def _entry(self) -> dict[str, Any]:
         """The built solvers and functions as a cache entry (what :meth:`_adopt` takes)."""
-        return {"solver": self._solver, "warm_solver": self._warm_solver, "envelope": self._env_fn,
+        return {"solver": self._solver, "warm_solver": self._warm_solver, "line_solver": self._line_solver,
+                "envelope": self._env_fn,
                 "effort": self._effort_fn, "u": self._u_fn, "lbg": self._lbg, "ubg": self._ubg,
                 "n_x": self.n_x, "n_g": self.n_g, "clearance_pairs": self.clearance_pairs, "path": None}
 
     def _adopt(self, entry: dict[str, Any]) -> None:
         """Take the solvers and functions of a cache entry (:mod:`.cache`)."""
         self._solver, self._warm_solver = entry["solver"], entry["warm_solver"]
+        self._line_solver = entry["line_solver"]
         self._env_fn, self._effort_fn, self._u_fn = entry["envelope"], entry["effort"], entry["u"]
         self._lbg, self._ubg = entry["lbg"], entry["ubg"]
         self.n_x, self.n_g = int(entry["n_x"]), int(entry["n_g"])
@@ -308,6 +316,7 @@ class CollocationProblem:
         derivatives = {name: self._solver.get_function(f"nlp_{fn}")
                        for name, fn in (("hess_lag", "hess_l"), ("jac_g", "jac_g"), ("grad_f", "grad_f"))}
         self._warm_solver = ca.nlpsol("swing_warm", "ipopt", nlp, {**opts, **WARM_START_OPTIONS, **derivatives})
+        self._line_solver = ca.nlpsol("swing_line", "ipopt", nlp, {**opts, **LINE_WARM_OPTIONS, **derivatives})
         self._env_fn = ca.Function("envelope", [X, margin], [ca.vertcat(*g_list[5:13])])
         self._effort_fn = ca.Function("effort", [X], [effort_l2, effort])
         self._u_fn = ca.Function("u", [X], [ca.vertcat(u1, u2, u3)])
@@ -382,13 +391,14 @@ class CollocationProblem:
         margin: float = 0.0,
         mode: Literal["effort", "slack", "free"] = "effort",
         lam: tuple[np.ndarray, np.ndarray] | None = None,
-        warm: bool = False,
+        warm: bool | str = False,
     ) -> dict[str, Any]:
         """One IPOPT solve. ``mode="effort"``: least effort inside the envelope (slack 0).
         ``mode="slack"``: least envelope slack s (N m; negative = spare torque), with a small
         effort term to make the optimum unique. ``mode="free"``: least effort ignoring the
         envelope (a start for the other two). ``warm=True`` (with ``lam``, the multipliers of
-        the solution ``x0`` comes from): IPOPT's warm start (:data:`WARM_START_OPTIONS`)."""
+        the solution ``x0`` comes from): IPOPT's warm start (:data:`WARM_START_OPTIONS`);
+        ``warm="line"``: with :data:`LINE_WARM_OPTIONS` (the atlas line's small steps)."""
         M = self.M
         lbx = np.full(self.n_x, -np.inf)
         ubx = np.full(self.n_x, np.inf)
@@ -413,7 +423,10 @@ class CollocationProblem:
         args = dict(x0=x0, lbx=lbx, ubx=ubx, lbg=self._lbg, ubg=self._ubg, p=[*p, *self.bar_params])
         if lam is not None:
             args["lam_x0"], args["lam_g0"] = lam
-        solver = self._warm_solver if warm and lam is not None else self._solver
+        if warm and lam is not None:
+            solver = self._line_solver if warm == "line" else self._warm_solver
+        else:
+            solver = self._solver
         sol = solver(**args)
         stats = solver.stats()
         x = np.array(sol["x"]).ravel()
@@ -485,6 +498,7 @@ __all__ = [
     "DOCK_FRACTION",
     "DOCK_SPEED",
     "DOCK_TIME_S",
+    "LINE_WARM_OPTIONS",
     "OBJECTIVES",
     "WARM_START_OPTIONS",
     "CollocationProblem",

@@ -142,7 +142,7 @@ def solve_sequence(
                 # least effort with the envelope, warm from the neighbour (time-scaled to T);
                 # where the envelope is not active this is the free optimum solve() returns
                 sol = prob.solve_nlp((T, T), time_scaled(prob, effort_prev["x"], T), margin=margin,
-                                     mode="effort", lam=effort_prev["lam"], warm=True)
+                                     mode="effort", lam=effort_prev["lam"], warm="line")
                 its += sol["iterations"]
                 last_status = sol["status"]
                 if sol["success"]:  # the branch's least-effort swing (feasible or not between points)
@@ -152,7 +152,7 @@ def solve_sequence(
                 x0 = time_scaled(prob, begin["x"], T)
                 slack = prob.solve_nlp((T, T), x0, margin=margin, mode="slack",
                                        lam=begin["lam"] if slack_prev is not None else None,
-                                       warm=slack_prev is not None)
+                                       warm="line" if slack_prev is not None else False)
                 its += slack["iterations"]
                 # a failed warm solve is retried cold from the same point, then from the start
                 for retry in ([x0] if slack_prev is not None else []) + ([start["x"]] if start is not None else []):
