@@ -4,8 +4,9 @@ worker (goal >= 1.8x), and the mean cost per point on 1 worker with continuation
 all in the same run. The load average at the start and the end is reported: other jobs may
 share the machine.
 
-Grid: hand 2, T 0.60-0.70 s by 5 ms (21 T), spacings 0.23, 0.24, 0.25, 0.26 m (4 lines, 84
-points; ``--quick``: 2 lines). The compiled solver is built (or loaded) before the clock starts,
+Grid: hand 2, T 0.60-0.70 s by 5 ms (21 T), spacings 0.22-0.29 m by 10 mm (8 lines, 168
+points; ``--quick``: 2 lines). A unit is a whole line, so a grid of few lines cannot keep 2
+workers equally busy; the default atlas has 42. The compiled solver is built (or loaded) before the clock starts,
 as a user's workers would find it on disk.
 """
 
@@ -22,7 +23,7 @@ def run(quick: bool = False) -> list[dict]:
     from brachiation_mj.planning import collocation
     from brachiation_mj.studies import atlas
 
-    spacings = (0.24, 0.25) if quick else (0.23, 0.24, 0.25, 0.26)
+    spacings = (0.24, 0.25) if quick else tuple(round(0.22 + 0.01 * k, 2) for k in range(8))
     Ts = tuple(np.round(np.arange(0.60, 0.70 + 1e-9, 0.005), 3))
     grid = atlas.make_grid(hand=(2,), T=Ts, spacing=spacings)
     collocation.problem(cache="auto")  # the compiled entry, on disk for the workers
