@@ -148,6 +148,15 @@ def _load(path: Path, description: dict[str, Any]) -> tuple[Trajectory, dict[str
         return None
 
 
+def _store(path: Path, trajectory: Trajectory, description: dict[str, Any], figures: dict[str, Any]) -> Path:
+    """Write an entry atomically (a temporary directory renamed into place); returns ``path``."""
+    with atomic_directory(path) as tmp:
+        trajectory.save(tmp / "trajectory.npz")
+        (tmp / "result.json").write_text(json.dumps({"description": description, "figures": figures},
+                                                    default=float, indent=1))
+    return path
+
+
 def plan(
     T: float | str = SWING_TIME,
     *,
@@ -178,13 +187,7 @@ def plan(
         kwargs["T_range"] = tuple(kwargs["T_range"])
     res = collocation.solve(T, robot=robot, motor=motor, hand=hand, spacing=spacing, height=height, **kwargs)
     figures = res.to_dict()
-    stored_path = None
-    if cache:
-        with atomic_directory(path) as tmp:
-            res.trajectory.save(tmp / "trajectory.npz")
-            (tmp / "result.json").write_text(json.dumps({"description": description, "figures": figures},
-                                                        default=float, indent=1))
-        stored_path = path
+    stored_path = _store(path, res.trajectory, description, figures) if cache else None
     return Plan(res.trajectory, figures, False, time.perf_counter() - t0, key, stored_path)
 
 
@@ -239,13 +242,7 @@ def plan_near(
             res = anchor  # no motor-feasible swing found: the anchor's figures say how far
             method = "anchor (infeasible)"
     figures = {**res.to_dict(), "method": method, "wall_time_s": time.perf_counter() - t0}
-    stored_path = None
-    if cache:
-        with atomic_directory(path) as tmp:
-            res.trajectory.save(tmp / "trajectory.npz")
-            (tmp / "result.json").write_text(json.dumps({"description": description, "figures": figures},
-                                                        default=float, indent=1))
-        stored_path = path
+    stored_path = _store(path, res.trajectory, description, figures) if cache else None
     return Plan(res.trajectory, figures, False, time.perf_counter() - t0, key, stored_path)
 
 
