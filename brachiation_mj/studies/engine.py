@@ -172,3 +172,30 @@ def run(fn: Callable[..., Any], units: Sequence[Any], *, cl: Any,
         for fut in futures:
             fut.cancel()
     return len(futures)
+
+
+def run_units(fn: Callable[[Any], Any], make_units: Callable[[int], tuple[list[Any], int]], *,
+              workers: int | None, scheduler: str | None = None,
+              on_result: Callable[[Any, Any], None], weight: Callable[[Any], int],
+              progress: Progress | None = None, what: str = "items") -> tuple[dict[str, Any], int]:
+    """``fn`` over the units ``make_units(n_workers)`` returns (with its chunk size):
+    ``workers=0`` serially in this process (progress after each unit), else on :func:`client`
+    (a LocalCluster of ``workers``, or ``scheduler``) through :func:`run`. ``on_result(unit,
+    result)`` per unit. Returns (where it ran: engine info with ``serial``, the chunk size)."""
+    if workers == 0 and scheduler is not None:
+        raise ParameterError("workers=0 (serial) cannot be combined with a scheduler")
+    if workers == 0:
+        units, size = make_units(1)
+        total, done = sum(weight(u) for u in units), 0
+        report(progress, 0, total, what)
+        for u in units:
+            on_result(u, fn(u))
+            done += weight(u)
+            report(progress, done, total, what)
+        return {"scheduler": None, "workers": 0, "local": True, "serial": True}, size
+    if workers is not None:
+        workers = check_int("workers", workers, low=1)
+    with client(scheduler, workers) as (cl, info):
+        units, size = make_units(info.workers)
+        run(fn, units, cl=cl, on_result=on_result, progress=progress, weight=weight, what=what)
+        return info.to_dict() | {"serial": False}, size

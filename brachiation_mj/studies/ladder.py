@@ -18,7 +18,7 @@ from __future__ import annotations
 import time
 from typing import Any
 
-from brachiation_mj._checks import Progress, check_int, check_seed, report
+from brachiation_mj._checks import Progress, check_int, check_seed
 from brachiation_mj.errors import ParameterError
 from brachiation_mj.sim import gait
 
@@ -42,8 +42,6 @@ def evaluate(episodes: int = 100, seed: int = 0, *, workers: int | None = None, 
     seed = check_seed("seed", seed)
     if "frame_callback" in kwargs:
         raise ParameterError("frame_callback cannot be sent to worker processes; use sim.gait.run_gait")
-    if workers == 0 and scheduler is not None:
-        raise ParameterError("workers=0 (serial) cannot be combined with a scheduler")
     start = time.perf_counter()
     robot = kwargs.get("robot", gait.PAPER_ROBOT)
     motor = kwargs.get("motor", gait.PAPER_MOTOR)
@@ -61,25 +59,10 @@ def evaluate(episodes: int = 100, seed: int = 0, *, workers: int | None = None, 
         for s, r in zip(unit[0], results):
             got[s - seed] = r
 
-    if workers == 0:
-        us, size = units(1)
-        done = 0
-        report(progress, 0, episodes, "episodes")
-        for u in us:
-            on_result(u, run_chunk(u))
-            done += len(u[0])
-            report(progress, done, episodes, "episodes")
-        info: dict[str, Any] = {"scheduler": None, "workers": 0, "local": True, "serial": True}
-    else:
-        from brachiation_mj.studies import engine
+    from brachiation_mj.studies import engine
 
-        if workers is not None:
-            workers = check_int("workers", workers, low=1)
-        with engine.client(scheduler, workers) as (cl, inf):
-            us, size = units(inf.workers)
-            engine.run(run_chunk, us, cl=cl, on_result=on_result, progress=progress,
-                       weight=lambda u: len(u[0]), what="episodes")
-            info = inf.to_dict() | {"serial": False}
+    info, size = engine.run_units(run_chunk, units, workers=workers, scheduler=scheduler, on_result=on_result,
+                                  weight=lambda u: len(u[0]), progress=progress, what="episodes")
     info |= {"chunk_size": size, "wall_time_s": time.perf_counter() - start}
     return gait.GaitEvaluation(tuple(got[k] for k in range(episodes)), seed), info
 

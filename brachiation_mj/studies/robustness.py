@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from brachiation_mj._checks import Progress, check_choice, check_int, check_number, check_seed, report
+from brachiation_mj._checks import Progress, check_choice, check_int, check_number, check_seed
 from brachiation_mj.control.choice import CONTROLLERS, DEFAULT_CONTROLLER
 from brachiation_mj.control.choice import make as _make
 from brachiation_mj.errors import ParameterError
@@ -284,28 +284,10 @@ def evaluate_many(trajectory: Trajectory, jobs: Sequence[tuple[str, str, sc.Scen
     def on_result(unit, eps):
         got[unit[0]].extend(eps)
 
-    total = episodes * len(jobs)
-    if workers == 0 and scheduler is not None:
-        raise ParameterError("workers=0 (serial) cannot be combined with a scheduler")
-    if workers == 0:
-        us, size = units(1)
-        done = 0
-        report(progress, 0, total, "episodes")
-        for u in us:
-            on_result(u, run_chunk(u[1]))
-            done += len(u[1][3])
-            report(progress, done, total, "episodes")
-        info: dict[str, Any] = {"scheduler": None, "workers": 0, "local": True, "serial": True}
-    else:
-        from brachiation_mj.studies import engine
+    from brachiation_mj.studies import engine
 
-        if workers is not None:
-            workers = check_int("workers", workers, low=1)
-        with engine.client(scheduler, workers) as (cl, inf):
-            us, size = units(inf.workers)
-            engine.run(_run_unit, us, cl=cl, on_result=on_result, progress=progress,
-                       weight=lambda u: len(u[1][3]), what="episodes")
-            info = inf.to_dict() | {"serial": False}
+    info, size = engine.run_units(_run_unit, units, workers=workers, scheduler=scheduler, on_result=on_result,
+                                  weight=lambda u: len(u[1][3]), progress=progress, what="episodes")
     results = [Result(c, label, s, seed, tuple(sorted(got[j], key=lambda e: e.index)))
                for j, (c, label, s) in enumerate(jobs)]
     info |= {"chunk_size": size, "wall_time_s": time.perf_counter() - start}
