@@ -1,23 +1,24 @@
-"""A run of neighbouring swing times solved by warm-started continuation (the sweep's work unit).
+"""Runs of neighbouring swing times solved by warm-started continuation, and the atlas's unit.
 
 :func:`solve_sequence` solves the fixed-T problem of :func:`~.search.solve` at each T of a run,
-in the order given, each from its neighbour's solution and multipliers (IPOPT's warm start,
-:data:`~.problem.WARM_START_OPTIONS`):
+in the order given, each from its neighbour's solution (stretched to the new T,
+:func:`time_scaled`) and multipliers (IPOPT's warm start, :data:`~.problem.LINE_WARM_OPTIONS`):
 
-- the first point, and any point whose warm solves fail, is solved exactly as ``solve(T=...)``
-  solves it alone (cold, from the quintic guess, the least violation from several guesses);
-- after a motor-feasible neighbour: as ``solve`` does, the least effort ignoring the envelope
-  (inside it, that is the answer), else the least effort with it, both warm-started from the
-  neighbour's solution; if that does not converge to a swing inside the envelope, the least envelope slack warm-started
-  from the neighbour's (from its least-effort solution if it has none);
-- after an infeasible neighbour: the least slack warm-started from its least-slack solution;
-  a slack <= 0 means feasible, and the least effort is then solved from that point (as
-  ``solve`` polishes it).
+- the first point is solved as ``solve(T=...)`` solves it alone (cold, from the quintic guess,
+  the least violation from several guesses), unless a ``start`` solution is given;
+- after a neighbour with a least-effort solution: the least effort with the envelope, warm;
+  converged, that is the point (feasible or not: the figures say);
+- otherwise the least envelope slack, warm from the neighbour's least-slack solution (cold from
+  its least-effort one), retried cold; a slack <= 0 means inside at the collocation points, and
+  the least effort is then solved from that point (as ``solve`` polishes it);
+- a point whose solves all fail is solved cold as ``solve`` would, or, with
+  ``cold_fallback=False``, reported ``warm_failed``.
 
-Every figure is measured as :func:`~.search.solve` measures it (:func:`~.search._result` on the
-DT-resampled swing), so a point solved alone and in a sequence agree where both land on the
-same local optimum: tests/test_gaps.py checks feasibility identical and effort within 1e-6
-relative across a window edge.
+:func:`solve_line` (the atlas's work unit) runs it outward both ways from a line's least-effort
+swing (:func:`least_effort_swing`'s anchor). Every figure is measured as :func:`~.search.solve`
+measures it (:func:`~.search._result` on the DT-resampled swing), so a point solved alone and
+in a sequence agree where both land on the same local optimum (tests/test_gaps.py,
+tests/test_atlas_find.py: effort within 1e-6 relative).
 """
 
 from __future__ import annotations
