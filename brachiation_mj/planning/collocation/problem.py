@@ -76,13 +76,17 @@ DOCK_SPEED: float = 0.1
 WARM_START_OPTIONS: dict[str, Any] = {"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-3}
 #: IPOPT options of the warm-started solves along an atlas line (``solve_line``/``solve_sequence``:
 #: steps of 5 ms in T). mu_init 1e-4 took a third fewer iterations than 1e-3 along the
-#: least-slack continuation in 5 ms steps, and no more along the least-effort one; a warm
-#: solve that needs more than 150 iterations has left its branch and is retried or reported.
+#: least-slack continuation in 5 ms steps, and no more along the least-effort one. Converging
+#: warm solves take 12-60 iterations; one that reaches 75 is crawling or has left its branch, and
+#: is restarted (least slack) or handed on (least effort, :func:`.sequence.solve_sequence`). The
+#: limit was 150: on two default-atlas lines (hand 1 at 0.24 m, hand 2 at 0.25 m, 162 points)
+#: 75 and the restart took 8,379 iterations instead of 12,754, with the same feasibility and
+#: efforts at every point.
 #: (In the window search's 20 ms steps the same options followed a worse least-slack branch:
 #: hand 2's window at X0 came out [0.6036, 0.665] s instead of [0.597, 0.665] s, in twice the
 #: time; hence two sets.)
 LINE_WARM_OPTIONS: dict[str, Any] = {"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-4,
-                                     "ipopt.max_iter": 150}
+                                     "ipopt.max_iter": 75}
 
 Objective = Literal["l2", "l1"]
 OBJECTIVES: tuple[str, ...] = ("l2", "l1")

@@ -9,8 +9,13 @@ in the order given, each from its neighbour's solution (stretched to the new T,
 - after a neighbour with a least-effort solution: the least effort with the envelope, warm;
   converged, that is the point (feasible or not: the figures say);
 - otherwise the least envelope slack, warm from the neighbour's least-slack solution (cold from
-  its least-effort one), retried cold; a slack <= 0 means inside at the collocation points, and
-  the least effort is then solved from that point (as ``solve`` polishes it);
+  its least-effort one). A warm slack solve that stops at its iteration limit
+  (:data:`~.problem.LINE_WARM_OPTIONS`) is restarted once from where it stopped, with its
+  multipliers: such a solve is usually crawling near the optimum with a barrier parameter that
+  no longer suits the point (IPOPT's warm start re-centres the neighbour's optimum at mu_init
+  and then creeps back), and a restart resets it. Still unsolved, it is retried cold. A slack
+  <= 0 means inside at the collocation points, and the least effort is then solved from that
+  point (as ``solve`` polishes it);
 - a point whose solves all fail is solved cold as ``solve`` would, or, with
   ``cold_fallback=False``, reported ``warm_failed``.
 
@@ -155,6 +160,11 @@ def solve_sequence(
                                        lam=begin["lam"] if slack_prev is not None else None,
                                        warm="line" if slack_prev is not None else False)
                 its += slack["iterations"]
+                if not slack["success"] and slack["status"] == "Maximum_Iterations_Exceeded":
+                    # crawling (module doc): restart from where it stopped, with its multipliers
+                    slack = prob.solve_nlp((T, T), slack["x"], margin=margin, mode="slack", lam=slack["lam"],
+                                           warm="line")
+                    its += slack["iterations"]
                 # a failed warm solve is retried cold from the same point, then from the start
                 for retry in ([x0] if slack_prev is not None else []) + ([start["x"]] if start is not None else []):
                     if slack["success"]:
