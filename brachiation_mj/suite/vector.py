@@ -46,8 +46,8 @@ MjData objects):
 * The hand opening and closing is each environment's ``geom_contype``/``geom_conaffinity``
   (``Batch.expand``), switched as the task's hand (``Physics.hand2.open()``/``close()``) does.
 * Distances are ``sqrt(v @ v)`` through ``np.vecdot`` (numpy's dot kernel, as the task's
-  ``v.dot(v)``) and the reward's square through ``math.pow`` (as numpy's scalar ``x ** 2``), so
-  the float64 values are bit-identical.
+  ``v.dot(v)``) and the reward's square through ``np.float_power`` (C ``pow`` per element, as
+  numpy's scalar ``x ** 2``), so the float64 values are bit-identical.
 * Divergence: the batch's per-simulation warning counters; a simulation whose counters rise is
   restored to its state before the step, as the task's Physics does.
 * Envs that provably cannot come within the touch gap of a bar during the next k steps (a
@@ -67,11 +67,10 @@ from __future__ import annotations
 
 import ctypes
 import inspect
-import itertools
-import math
 import os
 import threading
 from pathlib import Path
+from types import SimpleNamespace
 from collections.abc import Sequence
 from typing import Any
 
@@ -191,11 +190,13 @@ _PROFILER_OFF = _ProfilerOff()
 
 def _batch_model() -> mujoco.MjModel:
     """The task's model for stepping: plus a world-frame linear-velocity sensor on hook2_tip,
-    minus what no step reads (cameras, lights, the geoms that collide with nothing -- the
-    robot's bodies carry explicit inertials, so the dynamics are unchanged -- and the energy
-    computation, which nothing reads)."""
+    minus what no step reads (cameras, lights, the sites other than hook2_tip and the grasp
+    equality's -- the model has no sensor or tendon, and its actuators act on joints --, the
+    geoms that collide with nothing -- the robot's bodies carry explicit inertials, so the
+    dynamics are unchanged -- and the energy computation, which nothing reads)."""
     spec = mujoco.MjSpec.from_string(get_model_and_assets()[0])
-    for element in (*spec.cameras, *spec.lights):
+    used = {"hook2_tip"} | {name for eq in spec.equalities for name in (eq.name1, eq.name2)}
+    for element in (*spec.cameras, *spec.lights, *(s for s in spec.sites if s.name not in used)):
         spec.delete(element)
     for geom in list(spec.geoms):
         if geom.contype == 0 and geom.conaffinity == 0:
@@ -258,16 +259,23 @@ class _ContactFreeSteps:
                                   and (b1, b2) not in excluded)
         self.pairable = pairable
         self.link2 = np.isin(self.geoms, link2_geoms)
-        # the pairs that can collide, as (geom index, bar index) arrays
-        self._pair_geom, self._pair_bar = np.nonzero(pairable)
+        # the pairs that can collide, as (geom index, bar index) arrays, link 2's first (their
+        # margins are replaced while the hand is open: one slice)
+        pair_geom, pair_bar = np.nonzero(pairable)
+        order = np.argsort(~self.link2[pair_geom], kind="stable")
+        self._pair_geom, self._pair_bar = pair_geom[order], pair_bar[order]
         self._pair_link2 = self.link2[self._pair_geom]
-        self._xz_cols = np.concatenate([3 * self.geoms, 3 * self.geoms + 2])
-        self._axis_cols = np.concatenate([9 * self.geoms + 2, 9 * self.geoms + 8])
+        self._n_link2 = int(np.count_nonzero(self._pair_link2))
+        # per pair, x rows then z rows (2P): the columns of its geom's centre in geom_xpos and
+        # of its local z axis in geom_xmat, each env's row flattened; its bar's x and z
+        g = self.geoms[self._pair_geom]
+        self._pos_cols = np.concatenate([3 * g, 3 * g + 2])[:, None]
+        self._axis_cols = np.concatenate([9 * g + 2, 9 * g + 8])[:, None]
+        self._pair_bar_xz = np.concatenate([self.bar_x[self._pair_bar],
+                                            self.bar_z[self._pair_bar]])[:, None]
+        self._pair_half2 = np.tile(self.half[self._pair_geom], 2)[:, None]
         self._pair_gap_clearance = (self.gap[self._pair_geom, self._pair_bar]
                                     + self.CLEARANCE)[:, None]
-        self._pair_half = self.half[self._pair_geom, None]
-        self._pair_bar_x = self.bar_x[self._pair_bar, None]
-        self._pair_bar_z = self.bar_z[self._pair_bar, None]
         # L[j, g]: bound of the distance of geom g's points from joint j's axis (0 if j does
         # not move g): joint offset + the bodies' offsets down the chain + the geom's reach
         joints = [model.joint(n) for n in bm_model.JOINTS]
@@ -290,6 +298,8 @@ class _ContactFreeSteps:
         self._pair_L_h = self.h * L[:, self._pair_geom].T                      # (P, J)
         self._pair_accel = (self.h * self.h * self.QDD_MAX
                             * L[:, self._pair_geom].sum(axis=0))[:, None]        # (P, 1)
+        self._pair_v0 = 0.5 * self._pair_accel
+        self._works: dict[tuple[int, int], SimpleNamespace] = {}
 
     def clear_steps(self, geom_xpos: np.ndarray, geom_xmat: np.ndarray, qvel: np.ndarray,
                     hand_open: np.ndarray, ids: np.ndarray | None = None) -> np.ndarray:
@@ -302,46 +312,67 @@ class _ContactFreeSteps:
         / 2 * a`` with v = ``h * sum_j |theta_j'| L_jg`` and a = ``h^2 QDD_MAX sum_j L_jg``; k
         steps are clear when the distance exceeds twice that plus :attr:`CLEARANCE` (for
         k = 1: twice the one-step motion), and the largest such k solves a quadratic.
-        Computed over the pairable (geom, bar) pairs with the envs along the last axis, so
-        that each numpy operation is one contiguous loop over n."""
+        Computed for every env over the pairable (geom, bar) pairs, the envs along the last
+        axis, in buffers and with constants laid out for n envs (:meth:`_work`), so that each
+        numpy operation is one contiguous loop over the pairs and envs; ``ids`` selects."""
         n_all = len(qvel)
-        rows = slice(None) if ids is None else ids
-        c = geom_xpos.reshape(n_all, -1)[rows][:, self._xz_cols].T   # (2G, n): x then z
-        m = geom_xmat.reshape(n_all, -1)[rows][:, self._axis_cols].T  # local z axis, x then z
-        pg, ng = self._pair_geom, len(self.geoms)
-        ux, uz = self._pair_bar_x - c[pg], self._pair_bar_z - c[pg + ng]  # centre -> bar axis
-        ax, az = m[pg] * self._pair_half, m[pg + ng] * self._pair_half     # the half axis
-        t = ux * ax
-        t += uz * az
-        ab2 = ax * ax
-        ab2 += az * az
-        t /= np.maximum(ab2, 1e-300)
-        np.minimum(np.maximum(t, -1.0, out=t), 1.0, out=t)  # the segment's nearest point
-        ux -= t * ax
-        uz -= t * az
-        ux *= ux
-        uz *= uz
-        ux += uz
-        half_margin = np.sqrt(ux, out=ux)                  # (P, n): distance in x-z
-        half_margin -= self._pair_gap_clearance
-        half_margin *= 0.5
-        np.maximum(half_margin, 0.0, out=half_margin)      # within the margin already: k = 0
-        open_ = hand_open[rows]
-        if open_.any():                                    # an open hand collides with nothing
-            half_margin[np.ix_(self._pair_link2, open_)] = self._FAR
-        v = self._pair_L_h @ np.abs(qvel[rows][:, self.dofs]).T        # (P, n)
-        v += 0.5 * self._pair_accel          # k (v + a/2) + k^2 a/2 < m/2: the positive root
-        root = v * v
-        root += (2.0 * self._pair_accel) * half_margin
+        w = self._work(n_all, geom_xpos.shape[1])
+        P = w.P
+        u, ax, prod, t, v, root = w.u, w.ax, w.prod, w.t, w.v, w.root
+        # (2P, n), x rows then z rows: bar - geom centre (u), the geom's half axis (ax)
+        np.take(geom_xpos, w.pos_index, out=u, mode="clip")   # (indices in range: no check)
+        np.subtract(w.bar_xz, u, out=u)                       # centre -> bar axis
+        np.take(geom_xmat, w.axis_index, out=ax, mode="clip")
+        np.multiply(ax, w.half2, out=ax)                      # the half axis
+        np.multiply(u, ax, out=prod)
+        np.add(prod[:P], prod[P:], out=t)                     # u . a
+        np.multiply(ax, ax, out=prod)
+        ab2 = np.add(prod[:P], prod[P:], out=prod[:P])        # a . a
+        np.divide(t, np.maximum(ab2, 1e-300, out=ab2), out=t)
+        np.minimum(np.maximum(t, -1.0, out=t), 1.0, out=t)    # the segment's nearest point
+        ax3, u3 = ax.reshape(2, P, n_all), u.reshape(2, P, n_all)
+        np.multiply(ax3, t, out=ax3)
+        np.subtract(u3, ax3, out=u3)
+        np.multiply(u, u, out=u)
+        margin = np.add(u[:P], u[P:], out=u[:P])
+        np.sqrt(margin, out=margin)                           # (P, n): distance in x-z
+        np.subtract(margin, w.gap_clearance, out=margin)
+        np.maximum(margin, 0.0, out=margin)                   # within the margin already: k = 0
+        if hand_open.any():                                   # an open hand collides with nothing
+            np.copyto(margin[:self._n_link2], 2.0 * self._FAR, where=hand_open)
+        np.matmul(self._pair_L_h, np.abs(qvel[:, self.dofs]).T, out=v)  # (P, n)
+        np.add(v, w.v0, out=v)                # k (v + a/2) + k^2 a/2 < m/2: the positive root
+        np.multiply(v, v, out=root)
+        np.add(root, np.multiply(w.accel, margin, out=prod[P:]), out=root)
         np.sqrt(root, out=root)
-        root += v
-        half_margin *= 2.0
-        half_margin /= root                                # 2 (m/2) / (b + sqrt(b^2 + a m))
-        k = half_margin.min(axis=0)
-        k -= 1e-9                                          # strictly below the root
-        k = np.fmax(k, 0.0)                                # (and 0 for a NaN state)
+        np.add(root, v, out=root)
+        np.divide(margin, root, out=margin)                   # 2 (m/2) / (b + sqrt(b^2 + a m))
+        k = margin.min(axis=0)
+        k -= 1e-9                                             # strictly below the root
+        np.fmax(k, 0.0, out=k)                                # (and 0 for a NaN state)
         np.minimum(k, self.MAX_STEPS, out=k)
+        if ids is not None:
+            k = k[ids]
         return k.astype(np.int64)
+
+    def _work(self, n: int, ngeom: int) -> SimpleNamespace:
+        """Gather indices, constants tiled over n envs and work buffers for :meth:`clear_steps`
+        (made once per n and number of geoms)."""
+        key = (n, ngeom)
+        if key not in self._works:
+            P = len(self._pair_geom)
+            envs = np.arange(n)
+            full = lambda column: np.ascontiguousarray(np.broadcast_to(column, (len(column), n)))  # noqa: E731
+            self._works[key] = SimpleNamespace(
+                P=P,
+                pos_index=self._pos_cols + 3 * ngeom * envs,    # in each env's geom_xpos rows
+                axis_index=self._axis_cols + 9 * ngeom * envs,  # in each env's geom_xmat rows
+                bar_xz=full(self._pair_bar_xz), half2=full(self._pair_half2),
+                gap_clearance=full(self._pair_gap_clearance), v0=full(self._pair_v0),
+                accel=full(self._pair_accel),
+                u=np.empty((2 * P, n)), ax=np.empty((2 * P, n)), prod=np.empty((2 * P, n)),
+                t=np.empty((P, n)), v=np.empty((P, n)), root=np.empty((P, n)))
+        return self._works[key]
 
     def far(self, geom_xpos: np.ndarray, geom_xmat: np.ndarray, qvel: np.ndarray,
             hand_open: np.ndarray) -> np.ndarray:
@@ -352,6 +383,14 @@ class _ContactFreeSteps:
         """(B,) bool: the joint velocities changed by at most h * QDD_MAX in the step."""
         change = np.abs(qvel_after[:, self.dofs] - qvel_before[:, self.dofs])
         return (change <= self.h * self.QDD_MAX).all(axis=1)
+
+
+def _state_offset(state: np.ndarray, view: np.ndarray) -> int:
+    """The column of the (B, nstate) ``state`` rows where a bound view of them starts."""
+    start = view.__array_interface__["data"][0] - state.__array_interface__["data"][0]
+    if view.strides[0] != state.strides[0] or start % state.strides[1]:
+        raise StateError("not a view of the state rows")  # pragma: no cover
+    return start // state.strides[1]
 
 
 def _task_parameters(task: str, task_kwargs: dict[str, Any]) -> dict[str, Any]:
@@ -458,11 +497,25 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
         self._ready = False
         #: MuJoCo's warnings, worded as the task's, of the envs that diverged (by env index).
         self.divergence_messages: dict[int, str] = {}
-        self._obs = np.empty((B, OBSERVATION_SIZE), dtype=np.float32)
+        # the observation in float64 (the task's values), cast to float32 once per step
+        self._obs64 = np.empty((B, OBSERVATION_SIZE))
+        # the state columns it reads: theta1..3, their velocities, the time
+        qpos_at, qvel_at = _state_offset(self._state, self._qpos), _state_offset(self._state, self._qvel)
+        self._obs_cols = np.concatenate([qpos_at + self._joint_ids, qvel_at + self._dof_ids,
+                                         [_state_offset(self._state, self._time[:, None])]])
+        hv = self._hand_velocity_cols
+        self._hand_velocity_view = self._sensordata[:, hv[0]:hv[1] + 1:hv[1] - hv[0]]
+        self._late_time_s = self.time_limit_s - 0.5 * self._dt  # the last step's start
+        self._action = np.empty((B, 2))
         # the state and warning counters before a step (restored on divergence), reused
         self._saved = np.empty_like(self._state)
         self._saved_warnings = np.empty_like(self._warning_number)
-        self._qvel_before = np.empty_like(self._qvel)
+        # the joint velocities before the step (the bound's check): a view of the saved state
+        self._saved_qvel = self._saved[:, qvel_at:qvel_at + model.nv]
+        self._dqvel = np.empty_like(self._saved_qvel)
+        self._dqvel_max = self._contact_free.h * _ContactFreeSteps.QDD_MAX
+        if sorted(self._contact_free.dofs.tolist()) != list(range(model.nv)):
+            raise StateError("the bound's joints are not the model's dofs")  # pragma: no cover
 
         self.single_observation_space = gymnasium.spaces.Box(
             -np.inf, np.inf, shape=(OBSERVATION_SIZE,), dtype=np.float32)
@@ -527,7 +580,8 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
             stepping = np.ones(B, dtype=bool)
             ids = None
             # clipped to [-1, 1] (minimum/maximum: np.clip's exact values, without its wrapper)
-            np.multiply(np.minimum(np.maximum(a, -1.0), 1.0), self._ctrl_max, out=self._ctrl)
+            clipped = np.maximum(a, -1.0, out=self._action)
+            np.multiply(np.minimum(clipped, 1.0, out=clipped), self._ctrl_max, out=self._ctrl)
         rewards = np.zeros(B)
         terminated = np.zeros(B, dtype=bool)
         truncated = np.zeros(B, dtype=bool)
@@ -539,6 +593,7 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
                     np.copyto(warnings, self._warning_number)
                     self._contact_free_step(ids, stepping, saved)
                     self._detect(stepping, saved, warnings)
+            obs = self._observe()
             ended = (self._status != _RUNNING) & (self._status != _TIME_LIMIT)
             if ids is None:  # every env stepped
                 rewards = self._rewards()
@@ -551,7 +606,9 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
                 truncated = stepping & (self._steps >= self._step_limit)
                 terminated = stepping & ~truncated & ended
             self._needs_reset = terminated | truncated
-        return self._observe(), rewards, terminated, truncated, {"status": self._status.copy()}
+        else:  # every env reset
+            obs = self._observe()
+        return obs, rewards, terminated, truncated, {"status": self._status.copy()}
 
     def close(self, **kwargs) -> None:
         self._batch = None
@@ -622,32 +679,37 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
         """Batch.step, the contact and constraint stages off where they produce nothing: an
         env's bound (:meth:`_ContactFreeSteps.clear_steps`) is computed when its previous
         one has run out, and holds for that many steps."""
-        cf, left = self._contact_free, self._clear_left
-        qvel_before = self._qvel_before
-        np.copyto(qvel_before, self._qvel)
-        due = (left == 0) if ids is None else stepping & (left == 0)
-        if due.all():
+        cf, left, flags = self._contact_free, self._clear_left, self._flags
+        due = left == 0
+        if ids is not None:
+            due &= stepping
+        d = np.flatnonzero(due)
+        if d.size == left.size:
             left[:] = cf.clear_steps(self._geom_xpos, self._geom_xmat, self._qvel,
                                      self._hand_open)
-        elif due.any():
-            d = due.nonzero()[0]
+        elif d.size:
             left[d] = cf.clear_steps(self._geom_xpos, self._geom_xmat, self._qvel,
                                      self._hand_open, d)
-        free = (left > 0) & (self._eq_active[:, self._eq_grasp] == 0)
+        free = left > 0
+        free &= self._eq_active[:, self._eq_grasp] == 0
         if ids is not None:
             free &= stepping
-        self._flags[:] = np.where(free, self._free_flags, self._base_flags)
+        np.copyto(flags, self._free_flags, where=free)
         self._batch.step(ids, stage=_STAGE_VEL)
-        redo = free & ~cf.held(qvel_before, self._qvel)
-        if redo.any():  # the bound assumed too little acceleration: step again with contacts
+        # the bound's check (cf.held): no joint velocity changed by more than h * QDD_MAX (the
+        # bound covers all the dofs: the largest change, NaN where the state is)
+        dq = np.subtract(self._qvel, self._saved_qvel, out=self._dqvel)
+        held = np.abs(dq, out=dq).max(axis=1) <= self._dqvel_max
+        if not held.all() and (redo := free & ~held).any():
+            # the bound assumed too little acceleration: step again with contacts
             again = np.flatnonzero(redo)
             self._state[again] = saved[again]
-            self._flags[again] = self._base_flags
+            flags[again] = self._base_flags
             self._batch.step(again, stage=_STAGE_VEL)
             free &= ~redo
             left[again] = 0
-        left[free] -= 1
-        self._flags[:] = self._base_flags
+        left -= free
+        flags[:] = self._base_flags
         self.contact_free_steps += int(np.count_nonzero(free))
 
     def _set_hand(self, ids: np.ndarray) -> None:
@@ -708,8 +770,10 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
             touching = np.flatnonzero(live & (self._ncon > 0))
             contacts = {int(i): self._contacts(int(i)) for i in touching}
         # release: hook2_tip beyond RELEASE_DISTANCE of bar_rear's axis, link 2 off the bar
-        rear = self._xpos[:, self._rear_body, ::2] - self._hand_xz()
-        release = live & ~self._released & (self._norm(rear) > RELEASE_DISTANCE)
+        release = live & ~self._released
+        if release.any():
+            rear = self._xpos[:, self._rear_body, ::2] - self._hand_xz()
+            release &= self._norm(rear) > RELEASE_DISTANCE
         for i, cs in contacts.items():
             if release[i] and any(c.part in _LINK2 and c.bar == _REAR for c in cs):
                 release[i] = False
@@ -722,7 +786,7 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
             self._clear_left[rel] = 0  # the closed hand collides: a new bound
         for i, cs in contacts.items():
             self._touch(i, cs)
-        late = t >= self.time_limit_s - 0.5 * self._dt
+        late = t >= self._late_time_s
         if late.any():
             self._status[live & (self._status == _RUNNING) & late] = _TIME_LIMIT
 
@@ -751,31 +815,38 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
                 self._eq_active[i, self._eq_grasp] = 1.0  # the grasp equality holds the hook
 
     def _rewards(self) -> np.ndarray:
-        """The task's get_reward per env: 1 on the grasp, else the Gaussian tolerance."""
-        distance = self._norm(self._hand_to_target())
+        """The task's get_reward per env: 1 on the grasp, else the Gaussian tolerance (at the
+        state :meth:`_observe` last read: its float64 hand_to_target and hand_velocity)."""
+        obs = self._obs64
+        distance = self._norm(obs[:, 9:11])
         if self.task_name == "swing_grasp_rl":
-            return shaped_reward(distance, self._norm(self._hand_velocity()),
+            return shaped_reward(distance, self._norm(obs[:, 11:13]),
                                  self._status == _GRASPED, self.time_limit_s - self._time,
                                  reward_margin_m=self._reward_margin,
                                  max_grasp_speed_mps=self.max_grasp_speed_mps)
-        x = (distance / self._reward_margin) * _GAUSSIAN_SCALE
+        x = distance / self._reward_margin
+        x *= _GAUSSIAN_SCALE
         # x ** 2 of a numpy scalar is C pow(x, 2), which differs from x * x in the last bit
-        # for about 1 value in 2000: math.pow is the same C function
-        square = np.fromiter(map(math.pow, x.tolist(), itertools.repeat(2.0)), float, x.size)
-        reward = np.exp(-0.5 * square)
-        reward[(distance == 0.0) | (self._status == _GRASPED)] = 1.0
+        # for about 1 value in 2000: np.float_power calls that C function per element (as
+        # math.pow does), np.power(x, 2.0) squares
+        reward = np.float_power(x, 2.0, out=x)
+        reward *= -0.5
+        np.exp(reward, out=reward)
+        np.copyto(reward, 1.0, where=(distance == 0.0) | (self._status == _GRASPED))
         return reward
 
     def _observe(self) -> np.ndarray:
-        obs = self._obs
-        q = self._qpos[:, self._joint_ids]
-        obs[:, 0:3] = np.sin(q)
-        obs[:, 3:6] = np.cos(q)
-        obs[:, 6:9] = self._qvel[:, self._dof_ids]
-        obs[:, 9:11] = self._hand_to_target()
-        obs[:, 11:13] = self._hand_velocity()
-        obs[:, 13] = self.time_limit_s - self._time
-        return obs.copy()
+        """The (B, 14) float32 observations at the current state, from a float64 buffer
+        (which :meth:`_rewards` reads)."""
+        obs = self._obs64
+        g = self._state[:, self._obs_cols]  # theta1..3, their velocities, the time
+        np.sin(g[:, 0:3], out=obs[:, 0:3])
+        np.cos(g[:, 0:3], out=obs[:, 3:6])
+        obs[:, 6:9] = g[:, 3:6]
+        np.subtract(self._xpos[:, self._target_body, ::2], self._hand_xz(), out=obs[:, 9:11])
+        obs[:, 11:13] = self._hand_velocity_view
+        np.subtract(self.time_limit_s, g[:, 6], out=obs[:, 13])
+        return obs.astype(np.float32)
 
 
 def make(task: str = "swing_grasp", num_envs: int = 1, seed: int | None = None,
