@@ -266,11 +266,12 @@ class _ContactFreeSteps:
         self._pair_geom, self._pair_bar = pair_geom[order], pair_bar[order]
         self._pair_link2 = self.link2[self._pair_geom]
         self._n_link2 = int(np.count_nonzero(self._pair_link2))
-        # per pair, x rows then z rows (2P): the columns of its geom's centre in geom_xpos and
-        # of its local z axis in geom_xmat, each env's row flattened; its bar's x and z
-        g = self.geoms[self._pair_geom]
-        self._pos_cols = np.concatenate([3 * g, 3 * g + 2])[:, None]
-        self._axis_cols = np.concatenate([9 * g + 2, 9 * g + 8])[:, None]
+        # the columns of each geom's centre (x, z) in geom_xpos and of its local z axis in
+        # geom_xmat, each env's row flattened; per pair, x rows then z rows (2P): the geom's
+        # rows among those columns, its bar's x and z
+        self._xz_cols = np.concatenate([3 * self.geoms, 3 * self.geoms + 2])
+        self._axis_cols = np.concatenate([9 * self.geoms + 2, 9 * self.geoms + 8])
+        self._pair_rows = np.concatenate([self._pair_geom, self._pair_geom + len(self.geoms)])
         self._pair_bar_xz = np.concatenate([self.bar_x[self._pair_bar],
                                             self.bar_z[self._pair_bar]])[:, None]
         self._pair_half2 = np.tile(self.half[self._pair_geom], 2)[:, None]
@@ -299,7 +300,7 @@ class _ContactFreeSteps:
         self._pair_accel = (self.h * self.h * self.QDD_MAX
                             * L[:, self._pair_geom].sum(axis=0))[:, None]        # (P, 1)
         self._pair_v0 = 0.5 * self._pair_accel
-        self._works: dict[tuple[int, int], SimpleNamespace] = {}
+        self._works: dict[int, SimpleNamespace] = {}
 
     def clear_steps(self, geom_xpos: np.ndarray, geom_xmat: np.ndarray, qvel: np.ndarray,
                     hand_open: np.ndarray, ids: np.ndarray | None = None) -> np.ndarray:
@@ -312,38 +313,43 @@ class _ContactFreeSteps:
         / 2 * a`` with v = ``h * sum_j |theta_j'| L_jg`` and a = ``h^2 QDD_MAX sum_j L_jg``; k
         steps are clear when the distance exceeds twice that plus :attr:`CLEARANCE` (for
         k = 1: twice the one-step motion), and the largest such k solves a quadratic.
-        Computed for every env over the pairable (geom, bar) pairs, the envs along the last
-        axis, in buffers and with constants laid out for n envs (:meth:`_work`), so that each
-        numpy operation is one contiguous loop over the pairs and envs; ``ids`` selects."""
+        Computed over the pairable (geom, bar) pairs with the envs along the last axis, in
+        buffers made once per number of envs (:meth:`_work`), so that each numpy operation is
+        one loop over contiguous rows of n."""
         n_all = len(qvel)
-        w = self._work(n_all, geom_xpos.shape[1])
-        P = w.P
-        u, ax, prod, t, v, root = w.u, w.ax, w.prod, w.t, w.v, w.root
-        # (2P, n), x rows then z rows: bar - geom centre (u), the geom's half axis (ax)
-        np.take(geom_xpos, w.pos_index, out=u, mode="clip")   # (indices in range: no check)
-        np.subtract(w.bar_xz, u, out=u)                       # centre -> bar axis
-        np.take(geom_xmat, w.axis_index, out=ax, mode="clip")
-        np.multiply(ax, w.half2, out=ax)                      # the half axis
+        w = self._work(n_all)
+        rows = w.envs if ids is None else np.asarray(ids)
+        n, P = len(rows), w.P
+        u, ax, prod = (b[:2 * P * n].reshape(2 * P, n) for b in (w.u, w.ax, w.prod))
+        t, v, root = (b[:P * n].reshape(P, n) for b in (w.t, w.v, w.root))
+        # (2P, n), x rows then z rows: bar - geom centre (u), the geom's half axis (ax); the
+        # envs' rows, then the geoms' columns, then each pair's (cheaper than one 2-d gather)
+        sel = slice(None) if ids is None else rows
+        c = geom_xpos.reshape(n_all, -1)[sel][:, self._xz_cols].T    # (2G, n)
+        np.subtract(self._pair_bar_xz, c[self._pair_rows], out=u)
+        m = geom_xmat.reshape(n_all, -1)[sel][:, self._axis_cols].T  # local z axis, x then z
+        np.multiply(m[self._pair_rows], self._pair_half2, out=ax)
         np.multiply(u, ax, out=prod)
         np.add(prod[:P], prod[P:], out=t)                     # u . a
         np.multiply(ax, ax, out=prod)
         ab2 = np.add(prod[:P], prod[P:], out=prod[:P])        # a . a
         np.divide(t, np.maximum(ab2, 1e-300, out=ab2), out=t)
         np.minimum(np.maximum(t, -1.0, out=t), 1.0, out=t)    # the segment's nearest point
-        ax3, u3 = ax.reshape(2, P, n_all), u.reshape(2, P, n_all)
+        ax3, u3 = ax.reshape(2, P, n), u.reshape(2, P, n)
         np.multiply(ax3, t, out=ax3)
         np.subtract(u3, ax3, out=u3)
         np.multiply(u, u, out=u)
         margin = np.add(u[:P], u[P:], out=u[:P])
         np.sqrt(margin, out=margin)                           # (P, n): distance in x-z
-        np.subtract(margin, w.gap_clearance, out=margin)
+        np.subtract(margin, self._pair_gap_clearance, out=margin)
         np.maximum(margin, 0.0, out=margin)                   # within the margin already: k = 0
-        if hand_open.any():                                   # an open hand collides with nothing
-            np.copyto(margin[:self._n_link2], 2.0 * self._FAR, where=hand_open)
-        np.matmul(self._pair_L_h, np.abs(qvel[:, self.dofs]).T, out=v)  # (P, n)
-        np.add(v, w.v0, out=v)                # k (v + a/2) + k^2 a/2 < m/2: the positive root
+        open_ = hand_open if ids is None else hand_open[rows]
+        if open_.any():                                       # an open hand collides with nothing
+            np.copyto(margin[:self._n_link2], 2.0 * self._FAR, where=open_)
+        np.matmul(self._pair_L_h, np.abs(qvel[rows[:, None], self.dofs]).T, out=v)  # (P, n)
+        np.add(v, self._pair_v0, out=v)       # k (v + a/2) + k^2 a/2 < m/2: the positive root
         np.multiply(v, v, out=root)
-        np.add(root, np.multiply(w.accel, margin, out=prod[P:]), out=root)
+        np.add(root, np.multiply(self._pair_accel, margin, out=prod[P:]), out=root)
         np.sqrt(root, out=root)
         np.add(root, v, out=root)
         np.divide(margin, root, out=margin)                   # 2 (m/2) / (b + sqrt(b^2 + a m))
@@ -351,28 +357,17 @@ class _ContactFreeSteps:
         k -= 1e-9                                             # strictly below the root
         np.fmax(k, 0.0, out=k)                                # (and 0 for a NaN state)
         np.minimum(k, self.MAX_STEPS, out=k)
-        if ids is not None:
-            k = k[ids]
         return k.astype(np.int64)
 
-    def _work(self, n: int, ngeom: int) -> SimpleNamespace:
-        """Gather indices, constants tiled over n envs and work buffers for :meth:`clear_steps`
-        (made once per n and number of geoms)."""
-        key = (n, ngeom)
-        if key not in self._works:
+    def _work(self, n: int) -> SimpleNamespace:
+        """Work buffers of :meth:`clear_steps` for up to n envs (made once per n)."""
+        if n not in self._works:
             P = len(self._pair_geom)
-            envs = np.arange(n)
-            full = lambda column: np.ascontiguousarray(np.broadcast_to(column, (len(column), n)))  # noqa: E731
-            self._works[key] = SimpleNamespace(
-                P=P,
-                pos_index=self._pos_cols + 3 * ngeom * envs,    # in each env's geom_xpos rows
-                axis_index=self._axis_cols + 9 * ngeom * envs,  # in each env's geom_xmat rows
-                bar_xz=full(self._pair_bar_xz), half2=full(self._pair_half2),
-                gap_clearance=full(self._pair_gap_clearance), v0=full(self._pair_v0),
-                accel=full(self._pair_accel),
-                u=np.empty((2 * P, n)), ax=np.empty((2 * P, n)), prod=np.empty((2 * P, n)),
-                t=np.empty((P, n)), v=np.empty((P, n)), root=np.empty((P, n)))
-        return self._works[key]
+            self._works[n] = SimpleNamespace(
+                P=P, envs=np.arange(n),
+                u=np.empty(2 * P * n), ax=np.empty(2 * P * n), prod=np.empty(2 * P * n),
+                t=np.empty(P * n), v=np.empty(P * n), root=np.empty(P * n))
+        return self._works[n]
 
     def far(self, geom_xpos: np.ndarray, geom_xmat: np.ndarray, qvel: np.ndarray,
             hand_open: np.ndarray) -> np.ndarray:
