@@ -55,8 +55,9 @@ MjData objects):
   with MuJoCo's contact and constraint stages off: with no contact and the grasp equality off
   this model has no constraint, so those stages produce nothing and the step is
   bit-identical, and cheaper.
-* The batch steps a copy of the model without cameras, lights, collision-free geoms and the
-  energy computation, none of which enters the dynamics or the observations, with MuJoCo's
+* The batch steps a copy of the model without cameras, lights, the sites nothing reads,
+  collision-free geoms and the energy computation, none of which enters the dynamics or the
+  observations, with MuJoCo's
   profiler off during the env's calls (:class:`_ProfilerOff`: the Python bindings' clock
   costs a third of a contact-free RK4 step).
 * Resets run the task's own ``initialize_episode`` (a :class:`SwingGrasp` per environment, holding
