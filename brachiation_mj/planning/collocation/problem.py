@@ -420,7 +420,7 @@ class CollocationProblem:
             lbx[3 * n + 1], ubx[3 * n + 1] = -100.0, 100.0
             p = [margin, 1.0, 0.0]
         else:
-            lbx[3 * n + 1], ubx[3 * n + 1] = -self.motor.stall_torque, 100.0
+            lbx[3 * n + 1], ubx[3 * n + 1] = self.slack_bounds()
             p = [margin, 1e-3, 1.0]
         x0 = np.array(x0, dtype=float)
         x0[3 * n] = float(np.clip(x0[3 * n], *T_bounds))
@@ -444,6 +444,11 @@ class CollocationProblem:
         out["effort_l2"] = float(e2)
         out["effort_objective"] = float(e_obj)
         return out
+
+    def slack_bounds(self) -> tuple[float, float]:
+        """Bounds (N m) of the envelope slack s in ``mode="slack"``: at least minus the stall
+        torque (a swing cannot be further inside the envelope than that), at most 100 N m."""
+        return -self.motor.stall_torque, 100.0
 
     def envelope_slack_needed(self, x, margin: float = 0.0) -> float:
         """The least slack s (N m) with which ``x`` satisfies the margined envelope at every

@@ -156,6 +156,8 @@ def solve_sequence(
             begin = slack_prev if slack_prev is not None else effort_prev
             if point is None and begin is not None:
                 x0 = time_scaled(prob, begin["x"], T)
+                if slack_prev is None:  # from a least-effort swing (s = 0): start with the slack it needs
+                    x0 = with_needed_slack(prob, x0, margin)
                 slack = prob.solve_nlp((T, T), x0, margin=margin, mode="slack",
                                        lam=begin["lam"] if slack_prev is not None else None,
                                        warm="line" if slack_prev is not None else False)
@@ -169,7 +171,8 @@ def solve_sequence(
                 for retry in ([x0] if slack_prev is not None else []) + ([start["x"]] if start is not None else []):
                     if slack["success"]:
                         break
-                    slack = prob.solve_nlp((T, T), time_scaled(prob, retry, T), margin=margin, mode="slack")
+                    slack = prob.solve_nlp((T, T), with_needed_slack(prob, time_scaled(prob, retry, T), margin),
+                                           margin=margin, mode="slack")
                     its += slack["iterations"]
                 last_status = slack["status"]
                 if slack["success"] and slack["s"] > 0.0:
@@ -217,6 +220,19 @@ def time_scaled(prob, x, T: float):
     x[n:2 * n] *= r
     x[2 * n:3 * n] *= r * r
     x[3 * n] = float(T)
+    return x
+
+
+def with_needed_slack(prob, x, margin: float = 0.0):
+    """The decision vector ``x`` with its envelope slack s set to the least that ``x`` needs at
+    the collocation points (:meth:`~.problem.CollocationProblem.envelope_slack_needed`, clipped
+    to the slack's bounds): a least-slack solve from a least-effort swing (s = 0) then starts
+    inside its envelope rows instead of over them (on hand 1's line at 0.26 m: 6,858 IPOPT
+    iterations instead of 7,502, the same feasibility everywhere)."""
+    import numpy as np
+
+    x = np.array(x, dtype=float)
+    x[3 * 3 * prob.M + 1] = float(np.clip(prob.envelope_slack_needed(x, margin), *prob.slack_bounds()))
     return x
 
 
@@ -341,4 +357,4 @@ def solve_line(
     return [by_T[T] for T in Ts]
 
 
-__all__ = ["SequencePoint", "least_effort_swing", "solve_line", "solve_sequence", "time_scaled"]
+__all__ = ["SequencePoint", "least_effort_swing", "solve_line", "solve_sequence", "time_scaled", "with_needed_slack"]
