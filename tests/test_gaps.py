@@ -191,6 +191,17 @@ def test_line_continues_from_the_least_effort_swing_both_ways():
     assert min(p.effort_n2m2s for p in pts) > 0.01243
 
 
+def test_sequence_point_whose_warm_solve_fails_is_solved_as_alone():
+    """Hand 1 at 0.26 m: from the feasible 0.695 s swing the warm least-effort solve at 0.690 s
+    does not converge; the point is then started as ``solve`` starts it alone and is feasible
+    as it is alone, with the same effort (the least-slack branch it used to fall onto needed
+    42 N m over the envelope)."""
+    pts = collocation.solve_sequence([0.695, 0.690], hand=1, spacing=0.26)
+    alone = collocation.solve(0.690, hand=1, spacing=0.26)
+    assert pts[1].warm and alone.feasible and pts[1].feasible
+    assert abs(pts[1].effort_n2m2s - alone.effort_n2m2s) <= 1e-6 * alone.effort_n2m2s
+
+
 def test_swing_near_the_regular_one_is_the_auto_solution_of_its_gap(least_effort):
     """An irregular gap (rear bar 0.272 m behind and 1 mm up, front 0.272 m ahead and 9 mm
     down) planned from the regular swing in two solves lands where solve(T="auto") lands."""

@@ -135,7 +135,8 @@ def store(key: str, prob: CollocationProblem) -> Path:
 
 
 def load(key: str, opts: dict[str, Any], warm_opts: dict[str, Any],
-         line_opts: dict[str, Any] | None = None) -> dict[str, Any] | None:
+         line_opts: dict[str, Any] | None = None, line_cold_opts: dict[str, Any] | None = None,
+         ) -> dict[str, Any] | None:
     """The entry ``key`` as solvers and functions, or None if there is none or it is unreadable
     (an unreadable entry is removed, so that it is rebuilt)."""
     path = cache_root() / key
@@ -150,6 +151,7 @@ def load(key: str, opts: dict[str, Any], warm_opts: dict[str, Any],
         out["solver"] = ca.nlpsol("swing", "ipopt", nlp_so, opts)
         out["warm_solver"] = ca.nlpsol("swing_warm", "ipopt", nlp_so, {**opts, **warm_opts})
         out["line_solver"] = ca.nlpsol("swing_line", "ipopt", nlp_so, {**opts, **(line_opts or warm_opts)})
+        out["line_cold_solver"] = ca.nlpsol("swing_line_cold", "ipopt", nlp_so, {**opts, **(line_cold_opts or {})})
         for name in AUX_FUNCTIONS:
             out[name] = ca.external(name, str(path / "aux.so"))
         if (out["solver"].size1_in("x0") != int(out["n_x"]) or out["lbg"].size != int(out["n_g"])

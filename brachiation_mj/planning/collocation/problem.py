@@ -88,6 +88,15 @@ WARM_START_OPTIONS: dict[str, Any] = {"ipopt.warm_start_init_point": "yes", "ipo
 LINE_WARM_OPTIONS: dict[str, Any] = {"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-4,
                                      "ipopt.max_iter": 75}
 
+#: IPOPT options of the cold solves along an atlas line (``warm="line"`` without multipliers:
+#: a point whose warm solve failed, started as ``solve`` starts it alone). Such a solve that
+#: converges takes 20-60 iterations; without a limit, one at an infeasible point runs to the
+#: default 400 (on hand 2's line at 0.25 m that was 1,600 of 5,100 iterations).
+LINE_COLD_OPTIONS: dict[str, Any] = {"ipopt.max_iter": 100}
+
+#: The option sets of the warm, line and line-cold solvers, in the order the cache loads them.
+_OPTION_SETS = (WARM_START_OPTIONS, LINE_WARM_OPTIONS, LINE_COLD_OPTIONS)
+
 Objective = Literal["l2", "l1"]
 OBJECTIVES: tuple[str, ...] = ("l2", "l1")
 #: How a problem uses the solver cache (:mod:`.cache`): ``"load"`` a compiled entry if there is
@@ -180,14 +189,14 @@ class CollocationProblem:
         entry = _TRANSCRIPTIONS.get((self.cache_key, mode != "off"))
         compiled = mode == "build" or (mode == "auto" and solver_cache.compiler_available())
         if mode != "off" and (entry is None or (compiled and entry["path"] is None)):
-            entry = solver_cache.load(self.cache_key, opts, WARM_START_OPTIONS, LINE_WARM_OPTIONS) or entry
+            entry = solver_cache.load(self.cache_key, opts, *_OPTION_SETS) or entry
         if entry is None:
             self._build(robot, motor, objective, with_clearance, opts)
             entry = self._entry()
         if compiled and entry["path"] is None:  # compile and keep it, then use the compiled one
             self._adopt(entry)
             solver_cache.store(self.cache_key, self)
-            entry = solver_cache.load(self.cache_key, opts, WARM_START_OPTIONS, LINE_WARM_OPTIONS) or entry
+            entry = solver_cache.load(self.cache_key, opts, *_OPTION_SETS) or entry
         self._adopt(entry)
         _TRANSCRIPTIONS[(self.cache_key, mode != "off")] = entry
         self.build_time_s = time.perf_counter() - t0
@@ -195,6 +204,7 @@ class CollocationProblem:
     def _entry(self) -> dict[str, Any]:
         """The built solvers and functions as a cache entry (what :meth:`_adopt` takes)."""
         return {"solver": self._solver, "warm_solver": self._warm_solver, "line_solver": self._line_solver,
+                "line_cold_solver": self._line_cold_solver,
                 "envelope": self._env_fn,
                 "effort": self._effort_fn, "u": self._u_fn, "lbg": self._lbg, "ubg": self._ubg,
                 "n_x": self.n_x, "n_g": self.n_g, "clearance_pairs": self.clearance_pairs, "path": None}
@@ -202,7 +212,7 @@ class CollocationProblem:
     def _adopt(self, entry: dict[str, Any]) -> None:
         """Take the solvers and functions of a cache entry (:mod:`.cache`)."""
         self._solver, self._warm_solver = entry["solver"], entry["warm_solver"]
-        self._line_solver = entry["line_solver"]
+        self._line_solver, self._line_cold_solver = entry["line_solver"], entry["line_cold_solver"]
         self._env_fn, self._effort_fn, self._u_fn = entry["envelope"], entry["effort"], entry["u"]
         self._lbg, self._ubg = entry["lbg"], entry["ubg"]
         self.n_x, self.n_g = int(entry["n_x"]), int(entry["n_g"])
@@ -321,6 +331,8 @@ class CollocationProblem:
                        for name, fn in (("hess_lag", "hess_l"), ("jac_g", "jac_g"), ("grad_f", "grad_f"))}
         self._warm_solver = ca.nlpsol("swing_warm", "ipopt", nlp, {**opts, **WARM_START_OPTIONS, **derivatives})
         self._line_solver = ca.nlpsol("swing_line", "ipopt", nlp, {**opts, **LINE_WARM_OPTIONS, **derivatives})
+        self._line_cold_solver = ca.nlpsol("swing_line_cold", "ipopt", nlp,
+                                           {**opts, **LINE_COLD_OPTIONS, **derivatives})
         self._env_fn = ca.Function("envelope", [X, margin], [ca.vertcat(*g_list[5:13])])
         self._effort_fn = ca.Function("effort", [X], [effort_l2, effort])
         self._u_fn = ca.Function("u", [X], [ca.vertcat(u1, u2, u3)])
@@ -402,7 +414,8 @@ class CollocationProblem:
         effort term to make the optimum unique. ``mode="free"``: least effort ignoring the
         envelope (a start for the other two). ``warm=True`` (with ``lam``, the multipliers of
         the solution ``x0`` comes from): IPOPT's warm start (:data:`WARM_START_OPTIONS`);
-        ``warm="line"``: with :data:`LINE_WARM_OPTIONS` (the atlas line's small steps)."""
+        ``warm="line"``: with :data:`LINE_WARM_OPTIONS` (the atlas line's small steps); without
+        ``lam``, a cold solve with :data:`LINE_COLD_OPTIONS` (the line's iteration limit)."""
         M = self.M
         lbx = np.full(self.n_x, -np.inf)
         ubx = np.full(self.n_x, np.inf)
@@ -429,6 +442,8 @@ class CollocationProblem:
             args["lam_x0"], args["lam_g0"] = lam
         if warm and lam is not None:
             solver = self._line_solver if warm == "line" else self._warm_solver
+        elif warm == "line":
+            solver = self._line_cold_solver
         else:
             solver = self._solver
         sol = solver(**args)
@@ -507,6 +522,7 @@ __all__ = [
     "DOCK_FRACTION",
     "DOCK_SPEED",
     "DOCK_TIME_S",
+    "LINE_COLD_OPTIONS",
     "LINE_WARM_OPTIONS",
     "OBJECTIVES",
     "WARM_START_OPTIONS",

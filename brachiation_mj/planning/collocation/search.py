@@ -386,16 +386,29 @@ def solve(
     return _solve_fixed(prob, T, margin, guesses, seed, note, start)[0]
 
 
+def _quintic_effort(prob: CollocationProblem, T: float, margin: float,
+                    line: bool = False) -> tuple[dict[str, Any], int]:
+    """The least-effort swing at ``T`` from the quintic guess, the envelope free first (the
+    first step of :func:`solve` at a fixed T, and of a line's point whose warm solve failed,
+    :func:`.sequence.solve_sequence`; there, ``line``: the effort solve with the line's
+    iteration limit, :data:`~.problem.LINE_COLD_OPTIONS`). Returns (the NLP solution, IPOPT
+    iterations)."""
+    free = prob.solve_nlp((T, T), prob.initial_guess(T), margin=margin, mode="free")
+    its = free["iterations"]
+    sol = prob.as_effort_solution(free, margin)
+    if sol is None:
+        sol = prob.solve_nlp((T, T), free["x"], margin=margin, mode="effort", warm="line" if line else False)
+        its += sol["iterations"]
+    return sol, its
+
+
 def _solve_fixed(prob: CollocationProblem, T: float, margin: float, guesses: int, seed: int, note,
                  start: float) -> tuple[CollocationResult, dict[str, Any] | None]:
     """The fixed-T path of :func:`solve`: (result, the NLP solution behind it (x and
     multipliers; the least-slack one when infeasible) or None)."""
     robot, motor, knots, solver_cache = prob.robot, prob.motor, prob.knots, prob.cache_mode
     gap, dock_time_s = prob.gap, prob.dock_time_s
-    free = prob.solve_nlp((T, T), prob.initial_guess(T), margin=margin, mode="free")
-    sol = prob.as_effort_solution(free, margin)
-    if sol is None:
-        sol = prob.solve_nlp((T, T), free["x"], margin=margin, mode="effort")
+    sol, _ = _quintic_effort(prob, T, margin)
     attempts = [{"guess": "quintic, free envelope first", "mode": "effort", "status": sol["status"]}]
     if sol["success"]:
         return _result(prob, sol, margin, time.perf_counter() - start, attempts=tuple(attempts)), sol

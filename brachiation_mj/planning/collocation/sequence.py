@@ -7,7 +7,13 @@ in the order given, each from its neighbour's solution (stretched to the new T,
 - the first point is solved as ``solve(T=...)`` solves it alone (cold, from the quintic guess,
   the least violation from several guesses), unless a ``start`` solution is given;
 - after a neighbour with a least-effort solution: the least effort with the envelope, warm;
-  converged, that is the point (feasible or not: the figures say);
+  converged, that is the point (feasible or not: the figures say). If it does not converge,
+  the least effort as ``solve(T=...)`` starts alone (the quintic guess, the envelope free
+  first, then least effort, cold, :data:`~.problem.LINE_COLD_OPTIONS`); converged, that is
+  the point. (Without this step a line
+  could leave its feasible band on a far least-slack branch: hand 1 at 0.26 m, T = 0.69 s was
+  infeasible with a least violation of 42 N m in the line and feasible alone, and the line's
+  least violation at 0.50 s was 78 N m instead of 6.1);
 - otherwise the least envelope slack, warm from the neighbour's least-slack solution (cold from
   its least-effort one). A warm slack solve that stops at its iteration limit
   (:data:`~.problem.LINE_WARM_OPTIONS`) is restarted once from where it stopped, with its
@@ -44,6 +50,7 @@ from brachiation_mj.planning.collocation.problem import (
 from brachiation_mj.planning.collocation.search import (
     CONTINUATION_START,
     CollocationResult,
+    _quintic_effort,
     _result,
     _solve_fixed,
     _swing_time,
@@ -151,6 +158,11 @@ def solve_sequence(
                                      mode="effort", lam=effort_prev["lam"], warm="line")
                 its += sol["iterations"]
                 last_status = sol["status"]
+                if not sol["success"]:  # as solve(T) starts alone: the quintic guess, envelope free first
+                    cold, n_cold = _quintic_effort(prob, T, margin, line=True)
+                    its += n_cold
+                    if cold["success"]:
+                        sol = cold
                 if sol["success"]:  # the branch's least-effort swing (feasible or not between points)
                     point, effort_prev, slack_prev = _result(prob, sol, margin, 0.0), sol, None
             begin = slack_prev if slack_prev is not None else effort_prev
