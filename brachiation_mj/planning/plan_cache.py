@@ -33,6 +33,8 @@ from brachiation_mj.robot.params import PAPER_MOTOR, PAPER_ROBOT, SWING_TIME, Mo
 
 #: Bumped whenever the layout of an entry changes.
 FORMAT_VERSION: int = 1
+#: The routes :func:`plan_near` tries, in order (part of its keys: a new order plans again).
+NEAR_ROUTES: tuple[str, ...] = ("near", "continuation", "anchor")
 #: The modules whose text is the planner's code version.
 PLANNER_MODULES: tuple[str, ...] = (
     "planning.collocation.problem", "planning.collocation.search", "planning.collocation.sequence",
@@ -205,14 +207,21 @@ def plan_near(
 ) -> Plan:
     """The least-effort swing of ``hand`` across a gap, from ``start`` (the trajectory of a plan
     of the same hand across a neighbouring gap, e.g. the regular one; ``start_key`` its key,
-    :func:`key_for`) by
-    :func:`~brachiation_mj.planning.collocation.solve_near` (two solves, no window search),
-    and, where that does not reach a motor-feasible swing, from the gap's own least-effort swing
-    with T free (``collocation.least_effort_swing``, a cold start as ``solve(T="auto")``'s; no
-    window search, whose multi-start least violation can take minutes). Where neither is
-    feasible the result is that swing (infeasible, its figures say how far). Behind the disk
-    cache like :func:`plan` (the key adds ``start_key``; ``options`` as there; ``seed`` and
-    ``guesses`` do not enter). ``figures["method"]``: ``near``, ``anchor`` or ``anchor (infeasible)``."""
+    :func:`key_for`), by the first of :data:`NEAR_ROUTES` that reaches a motor-feasible swing:
+
+    1. ``near``: :func:`~brachiation_mj.planning.collocation.solve_near` (T free from
+       ``start``, then T rounded to DT; two solves, no window search);
+    2. ``continuation``: :func:`~brachiation_mj.planning.collocation.solve_by_continuation`
+       (the bars moved from ``start``'s gap to this one in steps, each warm from the last:
+       the branch followed where one jump leaves it; at most ``GAP_MAX_SOLVES`` solves);
+    3. ``anchor``: the gap's own least-effort swing with T free
+       (``collocation.least_effort_swing``, a cold start as ``solve(T="auto")``'s; no window
+       search, whose multi-start least violation can take minutes), saved as in 1.
+
+    Where none is feasible the result is the anchor (infeasible, its figures say how far).
+    Behind the disk cache like :func:`plan` (the key adds ``start_key`` and the routes;
+    ``options`` as there; ``seed`` and ``guesses`` do not enter). ``figures["method"]``:
+    ``near``, ``continuation``, ``anchor`` or ``anchor (infeasible)``."""
     from brachiation_mj.planning import collocation
 
     t0 = time.perf_counter()
@@ -220,6 +229,7 @@ def plan_near(
     description = describe("auto", robot=robot, motor=motor, hand=hand, spacing=spacing, height=height,
                            options=keyed)
     description["start"] = str(start_key)
+    description["routes"] = list(NEAR_ROUTES)
     key = plan_key(description)
     path = cache_root() / key
     if cache:
@@ -232,6 +242,9 @@ def plan_near(
     gap = dict(robot=robot, motor=motor, hand=hand, spacing=spacing, height=height)
     res = collocation.solve_near(start, **gap, **kwargs)
     method = "near"
+    if res is None:  # the same branch followed in small steps of the gap's geometry
+        res = collocation.solve_by_continuation(start, **gap, **kwargs)
+        method = "continuation"
     if res is None:  # the gap's own least-effort swing, from a cold start (as solve("auto") starts)
         anchor_kw = {k: v for k, v in kwargs.items() if k in ("margin", "knots", "dock_time_s", "solver_cache")}
         anchor = collocation.least_effort_swing(tuple(kwargs.get("T_range", collocation.T_SEARCH_RANGE)),
@@ -246,5 +259,5 @@ def plan_near(
     return Plan(res.trajectory, figures, False, time.perf_counter() - t0, key, stored_path)
 
 
-__all__ = ["FORMAT_VERSION", "PLANNER_MODULES", "Plan", "cache_root", "code_version", "describe", "key_for",
-           "keyed_options", "plan", "plan_key", "plan_near"]
+__all__ = ["FORMAT_VERSION", "NEAR_ROUTES", "PLANNER_MODULES", "Plan", "cache_root", "code_version", "describe",
+           "key_for", "keyed_options", "plan", "plan_key", "plan_near"]

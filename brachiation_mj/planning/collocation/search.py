@@ -67,6 +67,13 @@ RESAMPLED_ENVELOPE_TOL: float = 0.005
 CONTINUATION_START: float = 0.65
 #: Step (s) of the continuation in T and of the free-T scan.
 T_STEP: float = 0.02
+#: Margins (fractions of the envelope) with which :func:`_finish` solves a swing again that is
+#: inside the envelope at the collocation points but not between them (the DT-resampled swing).
+POLISH_MARGINS: tuple[float, ...] = (0.01, 0.03)
+#: Steps of :func:`solve_by_continuation` from the start's gap to the target, and the most
+#: solves it makes (a failed step is halved).
+GAP_STEPS: int = 4
+GAP_MAX_SOLVES: int = 10
 
 
 def check_swing_time(T, dt: float = DT) -> float:
@@ -649,19 +656,148 @@ def solve_near(
     best = prob.solve_nlp((lo, hi), _guess_from(prob, start), margin=margin, mode="effort")
     if not best["success"]:
         return None
+    return _finish(prob, best, margin, (lo, hi), t0)
+
+
+def _finish(prob: CollocationProblem, best: dict[str, Any], margin: float, T_range: tuple[float, float],
+            t0: float) -> CollocationResult | None:
+    """The least-effort swing with T free (``best``, converged) saved at its T rounded to whole
+    DT steps inside ``T_range`` (warm-started), measured; None unless motor-feasible. A swing
+    inside the envelope at the collocation points whose DT-resampled swing overshoots it (by
+    more than :data:`RESAMPLED_ENVELOPE_TOL`, the interpolants between points of an active
+    bound) is solved again with each margin of :data:`POLISH_MARGINS` in turn (warm), keeping
+    the first that is motor-feasible as any swing is judged, on the envelope asked for
+    (``margin``) at the points and on the DT grid; its ``attempts`` name the margin solved with."""
+    lo, hi = T_range
     T_star = float(best["T"])
     T_fixed = min(max(round(T_star / DT) * DT, math.ceil(lo / DT - 1e-9) * DT), math.floor(hi / DT + 1e-9) * DT)
     T_fixed = round(T_fixed, 12)
-    final = prob.solve_nlp((T_fixed, T_fixed), best["x"], margin=margin, mode="effort", lam=best["lam"], warm=True)
+    T_lo, T_hi = math.ceil(lo / DT - 1e-9) * DT, math.floor(hi / DT + 1e-9) * DT
+    for T_try in (T_fixed, T_fixed + DT, T_fixed - DT):  # the nearest DT step first
+        if not (T_lo - 1e-9 <= T_try <= T_hi + 1e-9):
+            continue
+        T_try = round(T_try, 12)
+        final = prob.solve_nlp((T_try, T_try), best["x"], margin=margin, mode="effort", lam=best["lam"], warm=True)
+        if not final["success"]:  # a warm start that fails (at its iteration limit): once more, cold
+            final = prob.solve_nlp((T_try, T_try), best["x"], margin=margin, mode="effort")
+        if final["success"]:
+            T_fixed = T_try
+            break
     if not final["success"]:
         return None
     res = _result(prob, final, margin, time.perf_counter() - t0, least_effort_T_s=T_star)
-    return res if res.feasible else None
+    if res.feasible or res.envelope_margin_min_nm_points < -ENVELOPE_TOL:
+        return res if res.feasible else None
+    for m in POLISH_MARGINS:  # inside at the points, outside between them: keep a margin
+        if m <= margin:
+            continue
+        sol = prob.solve_nlp((T_fixed, T_fixed), final["x"], margin=m, mode="effort", lam=final["lam"], warm=True)
+        if not sol["success"]:
+            sol = prob.solve_nlp((T_fixed, T_fixed), final["x"], margin=m, mode="effort")
+        if sol["success"]:  # measured (and judged) on the envelope asked for, as any swing
+            res = _result(prob, sol, margin, time.perf_counter() - t0, least_effort_T_s=T_star,
+                          attempts=({"polish_margin": m, "status": sol["status"]},))
+            if res.feasible:
+                return res
+    return None
+
+
+def _posture_shift(prob: CollocationProblem, x: np.ndarray, q_start: np.ndarray, q_end: np.ndarray) -> np.ndarray:
+    """A decision vector of another gap's problem (postures ``q_start``, ``q_end``) moved to
+    ``prob``'s postures by the quintic blend of :func:`_guess_from` (at rest at both ends)."""
+    sol = prob.unpack(x)
+    T, tau = sol["T"], prob.tau
+    b, db, ddb = (10 * tau**3 - 15 * tau**4 + 6 * tau**5, 30 * tau**2 - 60 * tau**3 + 30 * tau**4,
+                  60 * tau - 180 * tau**2 + 120 * tau**3)
+    d0, d1 = prob.q_start - q_start, prob.q_end - q_end
+    q = sol["q"] + (1.0 - b)[:, None] * d0 + b[:, None] * d1
+    qd = sol["qd"] + (db[:, None] * (d1 - d0)) / T
+    qdd = sol["qdd"] + (ddb[:, None] * (d1 - d0)) / T**2
+    return prob.pack(q, qd, qdd, T)
+
+
+def _trajectory_gap(trajectory: Trajectory) -> SwingGap:
+    """The :class:`SwingGap` a trajectory was planned for (its metadata; the default gap if none)."""
+    g = trajectory.info.get("gap")
+    if not g:
+        return swing_gap(2, None, 0.0, trajectory.robot)
+    return SwingGap(int(g["hand"]), float(g["spacing_rear_m"]), float(g["spacing_front_m"]),
+                    float(g["height_rear_m"]), float(g["height_front_m"]))
+
+
+def solve_by_continuation(
+    start: Trajectory,
+    *,
+    robot: RobotParams = PAPER_ROBOT,
+    motor: MotorParams = PAPER_MOTOR,
+    hand: int = 2,
+    spacing: float | tuple[float, float] | None = None,
+    height: float | tuple[float, float] = 0.0,
+    margin: float = 0.0,
+    knots: int = DEFAULT_KNOTS,
+    T_range: tuple[float, float] = T_SEARCH_RANGE,
+    solver_cache: str = "auto",
+    dock_time_s: float = DOCK_TIME_S,
+    steps: int = GAP_STEPS,
+    max_solves: int = GAP_MAX_SOLVES,
+) -> CollocationResult | None:
+    """:func:`solve_near` by continuation in the gap's geometry: the bars moved from ``start``'s
+    gap (its metadata) to the target in ``steps`` equal steps of the spacings and heights, the
+    least effort with T free solved at each from the previous step's solution (its postures
+    moved by a quintic blend), a step whose solve fails halved (at most ``max_solves`` solves
+    in all: bounded time). Where a direct jump from the regular swing leaves the branch (IPOPT
+    at its iteration limit), the small steps follow it. The last step as :func:`solve_near`
+    saves it (T rounded to DT, a margin where the resampled swing overshoots). None where a
+    step cannot be made or the swing is not motor-feasible."""
+    t0 = time.perf_counter()
+    margin = check_margin(margin)
+    steps = check_int("steps", steps, low=1)
+    max_solves = check_int("max_solves", max_solves, low=1)
+    target = swing_gap(hand, spacing, height, robot)
+    plan_robot = target.planning_robot(robot)
+    if start.robot != plan_robot:
+        raise ParameterError(f"start was planned for another robot than hand {target.hand}'s view")
+    origin = _trajectory_gap(start)
+    if origin.hand != target.hand:
+        raise ParameterError(f"start is a swing of hand {origin.hand}, not of hand {target.hand}")
+    lo, hi = (float(v) for v in T_range)
+    if not (0.0 < lo < hi):
+        raise ParameterError(f"T_range must be 0 < lo < hi, got {T_range!r}")
+    knots, dock_time_s = check_knots(knots), check_dock_time(dock_time_s)
+    a0 = np.array([origin.spacing_rear_m, origin.spacing_front_m, origin.height_rear_m, origin.height_front_m])
+    a1 = np.array([target.spacing_rear_m, target.spacing_front_m, target.height_rear_m, target.height_front_m])
+
+    def prob_at(f: float) -> CollocationProblem:
+        v = a1 if f >= 1.0 else a0 + f * (a1 - a0)
+        gap = target if f >= 1.0 else swing_gap(target.hand, (v[0], v[1]), (v[2], v[3]), robot)
+        return problem(plan_robot, motor, knots, "l2", True, solver_cache, gap, dock_time_s)
+
+    done, step, solves = 0.0, 1.0 / steps, 0
+    prob = prob_at(0.0)
+    prev = None
+    x = _guess_from(prob, start)
+    q_start, q_end = prob.q_start, prob.q_end
+    while done < 1.0 - 1e-12:
+        if solves >= max_solves:
+            return None
+        f = min(1.0, done + step)
+        prob = prob_at(f)
+        sol = prob.solve_nlp((lo, hi), _posture_shift(prob, x, q_start, q_end), margin=margin, mode="effort")
+        solves += 1
+        if not sol["success"]:
+            step *= 0.5
+            continue
+        done, x, prev = f, sol["x"], sol
+        q_start, q_end = prob.q_start, prob.q_end
+    return _finish(prob, prev, margin, (lo, hi), t0)
 
 
 __all__ = [
     "CONTINUATION_START",
     "ENVELOPE_TOL",
+    "GAP_MAX_SOLVES",
+    "GAP_STEPS",
+    "POLISH_MARGINS",
     "RESAMPLED_ENVELOPE_TOL",
     "T_SEARCH_RANGE",
     "T_STEP",
@@ -670,6 +806,7 @@ __all__ = [
     "ScanPoint",
     "least_violation",
     "solve",
+    "solve_by_continuation",
     "solve_near",
     "violation_by_continuation",
 ]

@@ -214,7 +214,8 @@ def _anchor(prob, lo: float, hi: float, margin: float) -> tuple[dict[str, Any], 
     """The least-effort swing with T free in [lo, hi] (s), as ``solve(T="auto")`` starts: the
     free-envelope optimum at :data:`~.search.CONTINUATION_START` (clipped into the range) from
     the quintic guess, then least effort with the envelope and T free. If that does not
-    converge, the least envelope slack with T free instead. Returns (the NLP solution with
+    converge, the least envelope slack with T free instead, and where that is inside the
+    envelope (slack <= 0) the least effort with T free from it. Returns (the NLP solution with
     ``feasible`` set, IPOPT iterations)."""
     T0 = min(max(CONTINUATION_START, lo), hi)
     x = prob.initial_guess(T0)
@@ -228,6 +229,12 @@ def _anchor(prob, lo: float, hi: float, margin: float) -> tuple[dict[str, Any], 
         return {**best, "feasible": True}, its
     slack = prob.solve_nlp((lo, hi), x, margin=margin, mode="slack")
     its += slack["iterations"]
+    if slack["success"] and slack["s"] <= 0.0:  # inside at the points: the least effort from there
+        best = prob.solve_nlp((lo, hi), prob.pack(slack["q"], slack["qd"], slack["qdd"], slack["T"]),
+                              margin=margin, mode="effort")
+        its += best["iterations"]
+        if best["success"]:
+            return {**best, "feasible": True}, its
     return {**slack, "feasible": False}, its
 
 
