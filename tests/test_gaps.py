@@ -205,16 +205,36 @@ def test_swing_near_the_regular_one_is_the_auto_solution_of_its_gap(least_effort
         collocation.solve_near(least_effort.trajectory, hand=1, spacing=(0.272, 0.272))
 
 
+def test_continuation_in_the_gap_lands_where_the_direct_jump_lands(least_effort):
+    """The gap's geometry moved from the regular swing's in 4 steps, each warm from the last,
+    follows the same branch as the direct two-solve jump: same saved T, effort within 1e-5
+    relative, the saved swing ends in the gap's final posture at rest."""
+    gap = dict(hand=2, spacing=(0.272, 0.272), height=(0.001, -0.009))
+    near = collocation.solve_near(least_effort.trajectory, **gap)
+    cont = collocation.solve_by_continuation(least_effort.trajectory, **gap)
+    assert near is not None and cont is not None and near.feasible and cont.feasible
+    assert cont.T == near.T and abs(cont.effort_n2m2s - near.effort_n2m2s) <= 1e-5 * near.effort_n2m2s
+    _, q1 = swing_gap(**gap).postures(PAPER_ROBOT)
+    np.testing.assert_allclose(cont.trajectory.q[-1], q1, atol=1e-9)
+    assert cont.end_velocity_max_abs_rad_s < 1e-9
+    with pytest.raises(ParameterError, match="hand 1"):
+        collocation.solve_by_continuation(least_effort.trajectory, hand=1, spacing=(0.272, 0.272))
+    with pytest.raises(ParameterError, match="steps"):
+        collocation.solve_by_continuation(least_effort.trajectory, **gap, steps=0)
+
+
 def test_plan_near_falls_back_to_the_gaps_own_least_effort_swing(tmp_path, monkeypatch, least_effort):
-    """Where the swing from the regular one does not converge (stubbed here), plan_near starts
-    from the gap's own least-effort swing (a cold start, T free) instead; the plan is feasible,
-    says so (method "anchor"), and a second call reads it from disk."""
+    """Where the swing from the regular one does not converge, directly or by continuation
+    (both stubbed here), plan_near starts from the gap's own least-effort swing (a cold start,
+    T free) instead; the plan is feasible, says so (method "anchor"), and a second call reads
+    it from disk."""
     from brachiation_mj.planning import plan_cache
 
     monkeypatch.setenv("BRACHIATION_MJ_CACHE_DIR", str(tmp_path))
     real = collocation.solve_near
     monkeypatch.setattr(collocation, "solve_near",
                         lambda start, **kw: None if start is least_effort.trajectory else real(start, **kw))
+    monkeypatch.setattr(collocation, "solve_by_continuation", lambda start, **kw: None)
     gap = dict(hand=2, spacing=(0.26, 0.24), height=(0.01, -0.005))
     p = plan_cache.plan_near(least_effort.trajectory, "regular-key", **gap)
     assert not p.cached and p.feasible and p.figures["method"] == "anchor"
