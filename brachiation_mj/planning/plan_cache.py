@@ -218,10 +218,12 @@ def plan_near(
        (``collocation.least_effort_swing``, a cold start as ``solve(T="auto")``'s; no window
        search, whose multi-start least violation can take minutes), saved as in 1.
 
-    Where none is feasible the result is the anchor (infeasible, its figures say how far).
+    Where the anchor cannot be saved at whole DT steps it is the result at its own T (sampled
+    at T / ceil(T / DT)), and where none is feasible the anchor, infeasible (its figures say how
+    far).
     Behind the disk cache like :func:`plan` (the key adds ``start_key`` and the routes;
     ``options`` as there; ``seed`` and ``guesses`` do not enter). ``figures["method"]``:
-    ``near``, ``continuation``, ``anchor`` or ``anchor (infeasible)``."""
+    ``near``, ``continuation``, ``anchor``, ``anchor (T off the DT grid)`` or ``anchor (infeasible)``."""
     from brachiation_mj.planning import collocation
 
     t0 = time.perf_counter()
@@ -251,9 +253,9 @@ def plan_near(
                                                 **gap, **anchor_kw)
         method = "anchor"
         res = collocation.solve_near(anchor.trajectory, **gap, **kwargs) if anchor.feasible else None
-        if res is None:
-            res = anchor  # no motor-feasible swing found: the anchor's figures say how far
-            method = "anchor (infeasible)"
+        if res is None:  # the anchor itself: feasible at its own T (off the DT grid), or how far
+            res = anchor
+            method = "anchor (T off the DT grid)" if anchor.feasible else "anchor (infeasible)"
     figures = {**res.to_dict(), "method": method, "wall_time_s": time.perf_counter() - t0}
     stored_path = _store(path, res.trajectory, description, figures) if cache else None
     return Plan(res.trajectory, figures, False, time.perf_counter() - t0, key, stored_path)
