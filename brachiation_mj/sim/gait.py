@@ -230,9 +230,10 @@ def make_controller(kind: str, trajectory: Trajectory, motor: MotorParams, robot
     if kind == "pd":
         kp, kd = default_gains(robot)
         return TrackingController(trajectory, motor, kp, kd)
-    from brachiation_mj.control import choice
+    from brachiation_mj.control import choice, tvlqr
 
-    return choice.make("tvlqr", trajectory, motor)  # its linearization kept per plan
+    return choice.make("tvlqr", trajectory, motor,  # its linearization kept per plan
+                       hand_target_offset_m=tvlqr.seat_offset(trajectory, tvlqr.SEAT_DEPTH))
 
 
 class _LeanTVLQR:
@@ -246,6 +247,7 @@ class _LeanTVLQR:
         self._x = [tuple(r) for r in controller._x.tolist()]
         self._u = [tuple(r) for r in controller._u.tolist()]
         self._k = [tuple(r) for r in controller.K.reshape(controller.K.shape[0], 12).tolist()]
+        self._ff = [tuple(r) for r in controller.ff.tolist()]
         self._n = len(self._t) - 1
         self._dt = controller._dt
         motor = controller.motor
@@ -272,10 +274,11 @@ class _LeanTVLQR:
             r1, r2, r3 = v * a[3] + w * b[3], v * a[4] + w * b[4], v * a[5] + w * b[5]
             ua, ub = self._u[i], self._u[i + 1]
             up2, up3 = v * ua[0] + w * ub[0], v * ua[1] + w * ub[1]
-        k = self._k[n if t >= tr[-1] - 1e-9 else max(0, min(n, int(math.floor(t / self._dt + 1e-6))))]
+        j = n if t >= tr[-1] - 1e-9 else max(0, min(n, int(math.floor(t / self._dt + 1e-6))))
+        k, f = self._k[j], self._ff[j]
         e1, e2, e3, e4, e5, e6 = q1 - p1, q2 - p2, q3 - p3, w1 - r1, w2 - r2, w3 - r3
-        u2 = up2 + (-k[0] * e1 + -k[1] * e2 + -k[2] * e3 + -k[3] * e4 + -k[4] * e5 + -k[5] * e6)
-        u3 = up3 + (-k[6] * e1 + -k[7] * e2 + -k[8] * e3 + -k[9] * e4 + -k[10] * e5 + -k[11] * e6)
+        u2 = up2 + ((-k[0] * e1 + -k[1] * e2 + -k[2] * e3 + -k[3] * e4 + -k[4] * e5 + -k[5] * e6) + f[0])
+        u3 = up3 + ((-k[6] * e1 + -k[7] * e2 + -k[8] * e3 + -k[9] * e4 + -k[10] * e5 + -k[11] * e6) + f[1])
         s, w0 = self._scale, self._w0
         x2, x3 = w2 / w0, w3 / w0
         u2 = min(max(u2, -s * min(1.0, 1.0 + x2)), s * min(1.0, 1.0 - x2))
