@@ -16,6 +16,7 @@ from brachiation_mj.mjcf import free, hands
 from brachiation_mj.sim import gait
 from brachiation_mj.sim import scenario as sc
 from brachiation_mj.sim import traversal as tv
+from brachiation_mj.robot.params import BAR_RADIUS
 from brachiation_mj.sim.hands import Hand
 
 FIELDS = ("body_mass", "body_ipos", "body_inertia", "actuator_gainprm", "actuator_forcerange", "dof_damping",
@@ -61,6 +62,61 @@ def test_lean_step_path_leaves_the_episode_unchanged(gait_plans, monkeypatch):
     _close(_figures(lean), _figures(ref), 1e-12)
     assert lean.outcome.electrical_energy_j == pytest.approx(ref.outcome.electrical_energy_j, rel=1e-12)
     assert lean.sim_time_s == ref.sim_time_s
+
+
+def model_finger_radius() -> float:
+    """hook1's capsule radius (m) in the ladder model."""
+    model = tv.ladder_model(tv.ladder_geometry(3))
+    return float(model.geom_size[model.geom("hook1").id, 0])
+
+
+def test_hand1_seat_offset_is_hook1s_finger(gait_plans):
+    """A hand-1 swing's seat offset is computed on the view (the mirrored robot's hook2); on
+    the free model, at the real pose of the view's final posture, hook1's finger lies 14 mm
+    from hook1_tip in that direction. The gait's trackers aim there, both hands."""
+    from brachiation_mj.mjcf.conventions import to_mujoco
+    from brachiation_mj.robot.params import mirror_state
+
+    plan = gait_plans[0]
+    assert plan.hand == 1
+    traj = plan.trajectory
+    model = tv.ladder_model(tv.ladder_geometry(4))
+    data = mujoco.MjData(model)
+    data.qpos[list(free.HINGE_DOFS)] = to_mujoco(mirror_state(traj.q[-1]))
+    mujoco.mj_kinematics(model, data)
+    finger = data.geom_xpos[model.geom("hook1").id, ::2] - data.site_xpos[model.site("hook1_tip").id, ::2]
+    np.testing.assert_allclose(finger, free.HOOK_REACH * tvlqr.finger_direction(traj), atol=1e-12)
+    for p in gait_plans:
+        ctrl = gait.tracker_for(p).controller
+        np.testing.assert_array_equal(ctrl.hand_target_offset_m, tvlqr.seat_offset(p.trajectory))
+
+
+def test_realistic_hand1_catch_needs_the_seat(gait_plans, monkeypatch):
+    """Realistic seed 31 (4 bars): aimed at the bar's axis as planned, hand 1's tip comes
+    within 2.4 mm of bar 3's axis (inside the 5 mm capture radius) but stops on the finger's
+    side of it: the finger never comes within touching distance (14.5 mm from the axis: bar
+    radius, finger radius, touch gap), and the arm falls back onto bar 1. Aimed 2.5 mm into
+    the hook, it catches, both swings."""
+    seated = gait.run_gait(4, seed=31, scenario=sc.REALISTIC)
+    assert seated.reached_end, seated.outcome.message
+    assert all(s.tip_distance_m <= 0.005 and s.impact_speed_mps <= 0.2 for s in seated.outcome.swings)
+    monkeypatch.setattr(tvlqr, "SEAT_DEPTH", 0.0)
+    monkeypatch.setattr(gait, "_TRACKERS", {})
+    tip, finger = [], []
+
+    def watch(model, data, trav):
+        if trav.phase == tv.SWING and trav.swing.record.index == 1:
+            bar = data.xpos[model.body(tv.bar_name(3)).id, ::2]
+            tip.append(np.linalg.norm(data.site_xpos[model.site("hook1_tip").id, ::2] - bar))
+            finger.append(np.linalg.norm(data.geom_xpos[model.geom("hook1").id, ::2] - bar))
+
+    axis = gait.run_gait(4, seed=31, scenario=sc.REALISTIC, frame_callback=watch)
+    assert axis.outcome.status == tv.OTHER_PART and axis.swings_completed == 1
+    failed = axis.outcome.swings[1]
+    assert failed.hand == 1 and failed.status == tv.OTHER_PART and failed.rejected_touches == 0
+    touch = BAR_RADIUS + model_finger_radius() + hands.TOUCH_TOLERANCE
+    assert 0.0020 < min(tip) < 0.0025
+    assert touch < min(finger) < touch + 0.0005
 
 
 def test_scenario_on_the_free_model_sets_the_hook_friction_and_restores_exactly():

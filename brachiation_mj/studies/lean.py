@@ -96,6 +96,8 @@ class LeanPolicy:
         self._tvlqr = type(ctrl) is TVLQRController
         if not (self._tvlqr or type(ctrl) is TrackingController):
             raise TypeError(f"no lean form of {type(ctrl).__name__}")
+        if self._tvlqr and np.any(ctrl.ff):  # a hand target offset's feed-forward: the reference loop
+            raise TypeError("no lean form of a TVLQRController with a hand target offset")
         self._plan = _Plan(ctrl.trajectory)
         m = ctrl.motor
         self._scale = m.stall_torque * (1.0 - 0.0)  # torque_limits(margin=0)
