@@ -58,6 +58,29 @@ realistic level the first guess already grasped 100/100: no signal to tune on): 
 grasp 99 / 74 of 100; p = 2 mm 89 at 2x; v = 0.02 or 0.03 m/s 73 / 68 at 3x; R = 0.1 or 0.3:
 38 at 2x / 46 at 3x (gains up to 255 N m/rad); R = 3 or 10: 73 at
 3x / 86 at 2x; running Q 10x larger: 38 at 2x; 10x smaller: 93 at 2x.
+
+**A terminal target off the plan's end** (``hand_target_offset_m``, default none). The plan
+puts the tip on the bar's axis at rest; there the finger (a 4 mm capsule 14 mm from the tip)
+is 14 mm from the axis, just short of the 14.5 mm at which it touches the 10 mm bar (touch
+gap 0.5 mm): the catch region is the part of the 5 mm capture disc on the far side of the
+axis from the finger. With a target offset y* = (dx, dz) the terminal cost becomes
+(J e_N - (y*, 0))^T W (J e_N - (y*, 0)) + eps |e_N|^2, i.e. e^T Q_f e - 2 s_N^T e with
+s_N = J^T W (y*, 0), and the optimal control gains an affine term
+(:func:`terminal_feedforward`):
+
+    U(t_k) = U_plan(t_k) - K_k (x - x_plan(t_k)) + k_k,
+    k_k = (R + B_k^T P_{k+1} B_k)^-1 B_k^T s_{k+1},   s_k = (A_k - B_k K_k)^T s_{k+1},
+
+the same K and P; after T the feedback's reference is the terminal cost's minimum
+e* = Q_f^-1 s_N (k_N = K_N e*). :func:`seat_offset` aims the tip :data:`SEAT_DEPTH` (2.5 mm,
+the middle of the catch region along the finger's direction) from the axis away from the
+finger: the bar seats into the hook's curl. The gait (``sim/gait.py``) tracks with it; the
+swing studies keep the plain controller. Why: in the realistic ladder (``brachiation-mj
+ladder --scenario realistic``) hand 1 (the mirrored swing) approaches from the finger's side and
+stopped 1.6-2.7 mm short on that side: the tip inside the capture radius, the finger 15-16 mm
+from the axis, no touch (8 of 100 episodes at seed 0, 14 of 100 at seed 1000). Tuned on seed
+1000 only: depth 0 / 1.5 / 2.5 / 3.5 mm reach bar 21 in 86 / 99 / 100 / 98 of 100. From the
+exact start (ideal torques) the tip ends 2.2 mm along the offset's direction (test).
 """
 
 from __future__ import annotations

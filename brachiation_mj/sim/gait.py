@@ -19,7 +19,10 @@ theta2' = pi - theta3, theta3' = pi - theta2) and the view's torques (U2', U3') 
 model's joints as (U2, U3) = (-U3', -U2'): U2' turns the mirrored link 2 (the real link 1)
 about the body, i.e. the real theta3 backwards. The joint torques become armature voltages by
 the current drive (:func:`~brachiation_mj.robot.motor.drive_voltage`) at every physics step.
-After T and through the dwell the controller holds the plan's final posture.
+After T and through the dwell the controller holds the plan's final posture. The TVLQR
+tracker aims the tip :data:`~brachiation_mj.control.tvlqr.SEAT_DEPTH` past the bar's axis,
+away from the finger (``tvlqr.seat_offset``: the bar into the hook's curl), not at the axis:
+there the finger only just misses touching the bar (after T it holds the final posture so moved).
 
 **Energy** (:mod:`brachiation_mj.sim.energy`): per swing the electrical energy both motors draw
 from the supply (V I dt, copper losses included, no regeneration) and their positive
