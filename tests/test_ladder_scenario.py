@@ -60,7 +60,10 @@ def test_lean_step_path_leaves_the_episode_unchanged(gait_plans, monkeypatch):
     ref = gait.run_gait(4, seed=11)
     assert lean.reached_end and ref.reached_end
     _close(_figures(lean), _figures(ref), 1e-12)
-    assert lean.outcome.electrical_energy_j == pytest.approx(ref.outcome.electrical_energy_j, rel=1e-12)
+    # the run's energy to 1e-11 (was 1e-12): with the seat offset the dwells draw 3x the energy
+    # (the plan's last steps push on the held bars), and the dot products' last-bit differences
+    # add up over them; the swings' own energies above still agree to 1e-12
+    assert lean.outcome.electrical_energy_j == pytest.approx(ref.outcome.electrical_energy_j, rel=1e-11)
     assert lean.sim_time_s == ref.sim_time_s
 
 

@@ -77,7 +77,7 @@ the middle of the catch region along the finger's direction) from the axis away 
 finger: the bar seats into the hook's curl. The gait (``sim/gait.py``) tracks with it; the
 swing studies keep the plain controller. Why: in the realistic ladder (``brachiation-mj
 ladder --scenario realistic``) hand 1 (the mirrored swing) approaches from the finger's side and
-stopped 1.6-2.7 mm short on that side: the tip inside the capture radius, the finger 15-16 mm
+stopped 1.6-2.7 mm short on that side: the tip inside the capture radius, the finger 15.7-18 mm
 from the axis, no touch (8 of 100 episodes at seed 0, 14 of 100 at seed 1000). Tuned on seed
 1000 only: depth 0 / 1.5 / 2.5 / 3.5 mm reach bar 21 in 86 / 99 / 100 / 98 of 100. From the
 exact start (ideal torques) the tip ends 2.2 mm along the offset's direction (test).
@@ -268,7 +268,9 @@ class TVLQRController:
     ``reset()``, ``planned(t)``, ``torque(t, q, qd)``, ``voltage(t, q, qd)`` (paper order).
     ``linearization=(A, B)`` reuses one from :func:`linearize` (it depends on the plan only);
     ``terminal`` replaces the hand-space terminal cost by a given 6 x 6 Q_f (for comparisons,
-    e.g. the joint-space one the project first tried).
+    e.g. the joint-space one the project first tried). ``hand_target_offset_m`` (x, z in m)
+    moves the terminal cost's hand target off the plan's end (e.g. :func:`seat_offset`); its
+    feed-forward is ``ff`` (N + 1, 2) in N m, zero without one.
     """
 
     def __init__(
