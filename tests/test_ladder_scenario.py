@@ -37,8 +37,9 @@ def _close(a: list[tuple], b: list[tuple], tol: float) -> None:
 
 @pytest.mark.parametrize("plan_index", [0, 1], ids=["hand1", "hand2"])
 def test_lean_tvlqr_torque_is_the_controllers(gait_plans, plan_index):
-    """The per-step float path gives TVLQRController.torque: before, on and between the plan's
-    samples, past T, at the envelope's edges."""
+    """The per-step float path gives TVLQRController.torque, bit for bit (both sum -K e term
+    by term, left to right): before, on and between the plan's samples, past T, at the
+    envelope's edges."""
     ctrl = gait.tracker_for(gait_plans[plan_index]).controller
     lean = gait._LeanTVLQR(ctrl)
     rng = np.random.default_rng(3)
@@ -47,8 +48,7 @@ def test_lean_tvlqr_torque_is_the_controllers(gait_plans, plan_index):
     for t in times:
         q = ctrl.planned(t)[0] + rng.normal(scale=0.05, size=3)
         qd = rng.normal(scale=4.0, size=3)  # up to the no-load speed: the clip acts
-        np.testing.assert_allclose(lean.torque(float(t), *q.tolist(), *qd.tolist()), ctrl.torque(t, q, qd),
-                                   rtol=1e-13, atol=1e-13)
+        np.testing.assert_array_equal(lean.torque(float(t), *q.tolist(), *qd.tolist()), ctrl.torque(t, q, qd))
 
 
 def test_lean_step_path_leaves_the_episode_unchanged(gait_plans, monkeypatch):
@@ -60,10 +60,7 @@ def test_lean_step_path_leaves_the_episode_unchanged(gait_plans, monkeypatch):
     ref = gait.run_gait(4, seed=11)
     assert lean.reached_end and ref.reached_end
     _close(_figures(lean), _figures(ref), 1e-12)
-    # the run's energy to 1e-11 (was 1e-12): with the seat offset the dwells draw 3x the energy
-    # (the plan's last steps push on the held bars), and the dot products' last-bit differences
-    # add up over them; the swings' own energies above still agree to 1e-12
-    assert lean.outcome.electrical_energy_j == pytest.approx(ref.outcome.electrical_energy_j, rel=1e-11)
+    assert lean.outcome.electrical_energy_j == pytest.approx(ref.outcome.electrical_energy_j, rel=1e-12)
     assert lean.sim_time_s == ref.sim_time_s
 
 

@@ -366,7 +366,14 @@ class TVLQRController:
         feed-forward, zero without ``hand_target_offset_m``)."""
         q_p, qd_p, _ = self.planned(t)
         err = np.concatenate([np.asarray(q, dtype=float) - q_p, np.asarray(qd, dtype=float) - qd_p])
-        return -self.gain(t) @ err + self.ff[self._index(t)]
+        # -K e summed term by term, left to right (not a BLAS dot, whose order and fused
+        # multiply-adds vary): the gait's per-step float path (sim/gait.py) sums the same way,
+        # so both give the same bits
+        k = -self.gain(t)
+        fb = k[:, 0] * err[0]
+        for j in range(1, 6):
+            fb = fb + k[:, j] * err[j]
+        return fb + self.ff[self._index(t)]
 
     def torque(self, t: float, q, qd) -> np.ndarray:
         """(U2, U3) in N m: planned torque plus the feedback, inside the envelope at qd."""

@@ -19,10 +19,14 @@ theta2' = pi - theta3, theta3' = pi - theta2) and the view's torques (U2', U3') 
 model's joints as (U2, U3) = (-U3', -U2'): U2' turns the mirrored link 2 (the real link 1)
 about the body, i.e. the real theta3 backwards. The joint torques become armature voltages by
 the current drive (:func:`~brachiation_mj.robot.motor.drive_voltage`) at every physics step.
-After T and through the dwell the controller holds the plan's final posture. The TVLQR
-tracker aims the tip :data:`~brachiation_mj.control.tvlqr.SEAT_DEPTH` past the bar's axis,
-away from the finger (``tvlqr.seat_offset``: the bar into the hook's curl), not at the axis:
-there the finger only just misses touching the bar (after T it holds the final posture so moved).
+The TVLQR tracker aims the tip :data:`~brachiation_mj.control.tvlqr.SEAT_DEPTH` past the
+bar's axis, away from the finger (``tvlqr.seat_offset``: the bar into the hook's curl), not at
+the axis: there the finger only just misses touching the bar. Until the catch the controller
+tracks (after T it holds the final posture so moved); from the catch through the dwell both
+hands hold and the robot is a closed chain: the motors get
+:attr:`SwingTracker.hold_voltage` (:mod:`brachiation_mj.control.hold`: the least-norm
+gravity torque at the plan's rest posture as a bare R i, zero for the body hanging vertically,
+the windings' back-EMF braking the body), not the rest of the plan, which pushed on the bars held.
 
 **Energy** (:mod:`brachiation_mj.sim.energy`): per swing the electrical energy both motors draw
 from the supply (V I dt, copper losses included, no regeneration) and their positive
@@ -243,7 +247,7 @@ class _LeanTVLQR:
     """:meth:`TVLQRController.torque <brachiation_mj.control.tvlqr.TVLQRController.torque>` in
     Python floats for the per-step path: the plan's samples, torques and gains as tuples made
     once per plan, the same interpolation, gain step, feedback and envelope clip (equal to the
-    controller's to rounding: tests/test_gait.py), no arrays made per step."""
+    controller's bit for bit: tests/test_ladder_scenario.py), no arrays made per step."""
 
     def __init__(self, controller) -> None:
         self._t = controller._t.tolist()
@@ -304,6 +308,11 @@ class SwingTracker:
         kt = motor.torque_constant  # drive_voltage's constants: i = U / (gear eta Kt), v = R i + Kt gear w
         self._drive = (motor.gear_ratio * motor.gear_efficiency * kt, motor.stall_current, motor.resistance,
                        kt * motor.gear_ratio, motor.rated_voltage)
+        from brachiation_mj.control.hold import braking_voltage, hold_torque
+
+        u = hold_torque(plan.trajectory.q[-1], plan.view_robot)  # the plan's rest posture, view order
+        #: Voltages (V) of the hold after the catch (control/hold.py), ctrl order.
+        self.hold_voltage = tuple(braking_voltage([-u[1], -u[0]] if self.mirrored else u, motor).tolist())
 
     def view_state(self, q, qd) -> tuple[np.ndarray, np.ndarray]:
         """The model's paper-order (q, qd) in the plan's view, angles wrapped to [-pi, pi)
@@ -663,7 +672,9 @@ def _run(n, ladder, model, rng, seed, controller, dwell_s, swing_time_limit_s, a
     encoder = new_encoder()
     step, step1, after_step = mujoco.mj_step, mujoco.mj_step1, trav.after_step
     while trav.phase != tv.DONE:
-        if encoder is not None:
+        if trav.phase == tv.DWELL:  # both hands hold: the closed chain's hold, not the plan
+            volts = tracker.hold_voltage
+        elif encoder is not None:
             volts = tracker.sensed_voltage(data.time - swing_t0, encoder.read((qpos[i1], qpos[i2], qpos[i3])),
                                            encoder)
         else:

@@ -1,0 +1,56 @@
+"""The hold between two swings: both hands on bars, the motors' windings as the brake.
+
+After a catch both hooks are pinned (the hand-bar connect equalities): link 1, link 2 and the
+ladder between the two bars form a rigid triangle, and the only free coordinate left is the
+body's absolute angle phi3 = theta1 + theta3 (eq. 2-1's angles: moving theta3 by +d and
+theta2 by -d keeps theta1 and phi2 = theta1 + theta2 + theta3, so both hooks, fixed). The
+joint torques (U2, U3) act on it only through U3 - U2 (the generalized force along
+n = (0, -1, 1)); U2 + U3 only loads the two arms against the bars (the constraint carries it,
+the motors burn I^2 R for nothing). Tracking the rest of the swing plan after an early catch
+does that: up to 80 ms of the plan's end and its terminal target pushed on the bars held
+(about 0.26 J per 0.1 s dwell in an 8-bar run, 1.3 J in all).
+
+The hold instead applies the least-norm torque (the least copper loss) that holds the body at
+the plan's final posture q_h in equilibrium with gravity (eq. 2-9 at rest, W(q_h, 0)):
+
+    U3 - U2 = W3(q_h, 0) - W2(q_h, 0),   U2 + U3 = 0,
+
+and drives it as a bare current R i (i = U / (gear eta Kt)), without the back-EMF term of
+:func:`~brachiation_mj.robot.motor.drive_voltage`: the armature's own back-EMF then brakes the
+body's swing left from the catch (Kt^2 gear^2 eta / R = 0.106 N m s per motor on the joint),
+drawing nothing from the supply for it. The planner's rest postures hang the body vertically
+(:func:`~brachiation_mj.robot.postures.hanging_posture`): there the torque, and so the voltage,
+is zero: the windings are shorted and the supply delivers no energy in the dwell.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from brachiation_mj.errors import ParameterError
+from brachiation_mj.robot.dynamics import as_state, bias_forces
+from brachiation_mj.robot.params import PAPER_MOTOR, PAPER_ROBOT, MotorParams, RobotParams
+
+
+def hold_torque(q_hold, robot: RobotParams = PAPER_ROBOT) -> np.ndarray:
+    """(U2, U3) in N m, paper order: the least-norm torque holding the closed chain (both hooks
+    pinned) at rest at ``q_hold`` (rad), U3 - U2 = W3 - W2 of eq. 2-9 at zero speed, U2 + U3 = 0."""
+    q = as_state("q_hold", q_hold)
+    if q.shape != (3,):
+        raise ParameterError(f"q_hold must be one posture (theta1, theta2, theta3) in rad, got shape {q.shape}")
+    w = bias_forces(q, np.zeros(3), robot)
+    f = float(w[2] - w[1])  # the body's gravity torque about the shoulder, arms fixed
+    return np.array([-0.5 * f, 0.5 * f])
+
+
+def braking_voltage(torque, motor: MotorParams = PAPER_MOTOR) -> np.ndarray:
+    """Armature voltages (V) R i for the joint torques ``torque`` (N m) without back-EMF
+    compensation: at rest the torque, in motion the back-EMF's current brakes the joint.
+    The current is clipped to the stall current, the voltage to the rated one."""
+    u = np.asarray(torque, dtype=float)
+    cur = np.clip(u / (motor.gear_ratio * motor.gear_efficiency * motor.torque_constant),
+                  -motor.stall_current, motor.stall_current)
+    return np.clip(motor.resistance * cur, -motor.rated_voltage, motor.rated_voltage)
+
+
+__all__ = ["braking_voltage", "hold_torque"]
