@@ -25,6 +25,8 @@ is zero: the windings are shorted and the supply delivers no energy in the dwell
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from brachiation_mj.errors import ParameterError
@@ -43,6 +45,46 @@ def hold_torque(q_hold, robot: RobotParams = PAPER_ROBOT) -> np.ndarray:
     return np.array([-0.5 * f, 0.5 * f])
 
 
+#: The held body's settling rate (rad/s, critically damped): both poles of the body's angle
+#: about the shoulder at -40 1/s, settled within the 0.1 s dwell (to 9 % of a start error).
+HOLD_BANDWIDTH: float = 40.0
+
+
+def body_inertia(robot: RobotParams = PAPER_ROBOT) -> float:
+    """The body's moment of inertia about the shoulder (kg m^2): I3 + m3 a3^2."""
+    return robot.I3 + robot.m3 * robot.a3**2
+
+
+def winding_damping(motor: MotorParams = PAPER_MOTOR) -> float:
+    """A shorted motor's braking on its joint (N m s): Kt^2 gear^2 eta / R."""
+    return motor.torque_constant**2 * motor.gear_ratio**2 * motor.gear_efficiency / motor.resistance
+
+
+def hold_gains(robot: RobotParams = PAPER_ROBOT, motor: MotorParams = PAPER_MOTOR,
+               bandwidth: float = HOLD_BANDWIDTH) -> tuple[float, float]:
+    """(kp, kd) in N m/rad, N m s/rad on the body's angle phi3: with gravity's stiffness
+    m3 g a3 and the two shorted windings' 2 Kt^2 gear^2 eta / R (both act on phi3 with the arms
+    held) the body's poles are both at -``bandwidth``: J w^2 = m3 g a3 + kp, 2 J w = 2 c + kd
+    (each at least 0)."""
+    bandwidth = float(bandwidth)
+    if not math.isfinite(bandwidth) or bandwidth <= 0:
+        raise ParameterError(f"bandwidth must be a finite number > 0 (rad/s), got {bandwidth!r}")
+    j = body_inertia(robot)
+    kp = max(j * bandwidth**2 - robot.m3 * robot.g * robot.a3, 0.0)
+    kd = max(2.0 * j * bandwidth - 2.0 * winding_damping(motor), 0.0)
+    return kp, kd
+
+
+def body_hold_torque(q, qd, q_hold, gains: tuple[float, float], robot: RobotParams = PAPER_ROBOT) -> np.ndarray:
+    """(U2, U3) in N m, paper order: :func:`hold_torque` at ``q_hold`` plus a PD on the body's
+    angle phi3 = theta1 + theta3 towards ``q_hold``'s, least-norm (U2 + U3 = 0)."""
+    kp, kd = gains
+    f0 = hold_torque(q_hold, robot)
+    e = (q[0] + q[2]) - (q_hold[0] + q_hold[2])
+    f = -kp * e - kd * (qd[0] + qd[2])
+    return f0 + np.array([-0.5 * f, 0.5 * f])
+
+
 def braking_voltage(torque, motor: MotorParams = PAPER_MOTOR) -> np.ndarray:
     """Armature voltages (V) R i for the joint torques ``torque`` (N m) without back-EMF
     compensation: at rest the torque, in motion the back-EMF's current brakes the joint.
@@ -53,4 +95,5 @@ def braking_voltage(torque, motor: MotorParams = PAPER_MOTOR) -> np.ndarray:
     return np.clip(motor.resistance * cur, -motor.rated_voltage, motor.rated_voltage)
 
 
-__all__ = ["braking_voltage", "hold_torque"]
+__all__ = ["HOLD_BANDWIDTH", "body_hold_torque", "body_inertia", "braking_voltage", "hold_gains", "hold_torque",
+           "winding_damping"]

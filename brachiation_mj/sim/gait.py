@@ -308,11 +308,18 @@ class SwingTracker:
         kt = motor.torque_constant  # drive_voltage's constants: i = U / (gear eta Kt), v = R i + Kt gear w
         self._drive = (motor.gear_ratio * motor.gear_efficiency * kt, motor.stall_current, motor.resistance,
                        kt * motor.gear_ratio, motor.rated_voltage)
-        from brachiation_mj.control.hold import braking_voltage, hold_torque
+        from brachiation_mj.control import hold
 
-        u = hold_torque(plan.trajectory.q[-1], plan.view_robot)  # the plan's rest posture, view order
-        #: Voltages (V) of the hold after the catch (control/hold.py), ctrl order.
-        self.hold_voltage = tuple(braking_voltage([-u[1], -u[0]] if self.mirrored else u, motor).tolist())
+        self._hold_q = plan.trajectory.q[-1]  # the plan's rest posture, view order
+        self._hold_gains = hold.hold_gains(plan.view_robot, motor)
+
+    def hold_voltage(self, vq, vqd) -> tuple[float, float]:
+        """Voltages (V, ctrl order) of the hold after the catch (control/hold.py) at the view's
+        state (vq, vqd)."""
+        from brachiation_mj.control import hold
+
+        u = hold.body_hold_torque(vq, vqd, self._hold_q, self._hold_gains, self.plan.view_robot)
+        return tuple(hold.braking_voltage([-u[1], -u[0]] if self.mirrored else u, self.motor).tolist())
 
     def view_state(self, q, qd) -> tuple[np.ndarray, np.ndarray]:
         """The model's paper-order (q, qd) in the plan's view, angles wrapped to [-pi, pi)
@@ -673,7 +680,12 @@ def _run(n, ladder, model, rng, seed, controller, dwell_s, swing_time_limit_s, a
     step, step1, after_step = mujoco.mj_step, mujoco.mj_step1, trav.after_step
     while trav.phase != tv.DONE:
         if trav.phase == tv.DWELL:  # both hands hold: the closed chain's hold, not the plan
-            volts = tracker.hold_voltage
+            if encoder is not None:
+                volts = tracker.hold_voltage(*encoder.estimate(data.time - swing_t0, tracker.view_angles(
+                    encoder.read((qpos[i1], qpos[i2], qpos[i3])))))
+            else:
+                volts = tracker.hold_voltage(*tracker.view_state((qpos[i1], qpos[i2], qpos[i3]),
+                                                                 (qvel[i1], qvel[i2], qvel[i3])))
         elif encoder is not None:
             volts = tracker.sensed_voltage(data.time - swing_t0, encoder.read((qpos[i1], qpos[i2], qpos[i3])),
                                            encoder)
