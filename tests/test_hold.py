@@ -68,28 +68,55 @@ def test_hold_torque_bad_input():
                                    -PAPER_MOTOR.resistance * PAPER_MOTOR.stall_current])
 
 
-def test_gait_dwell_shorts_the_windings_and_brakes_the_body(gait_plans):
-    """The plans' rest postures hang the body vertically: the hold's voltages are zero, both
-    hands. In a 4-bar run (both hands catch, 1 dwell between swings) the motors get 0 V from
-    the catch to the next release, the dwell draws under 0.1 mJ (7 uJ: the meter's step, the
-    force of a step's start times the speed of its end), and the windings' back-EMF slows the body's
-    swing left from the early catch."""
-    for p in gait_plans:
-        assert gait.tracker_for(p).hold_voltage == (0.0, 0.0)
-    volts, speed, energy = [], [], []
+def test_hold_gains_settle_the_body_within_the_dwell():
+    """kp, kd put both poles of the body's angle at -40 1/s (with gravity's m3 g a3 and the two
+    windings' braking); in MuJoCo, both hooks pinned, a body tilted 0.02 or 0.1 rad and held
+    by the PD (bare R i, true state, 2 ms steps) is at 0.087 of its tilt after 0.1 s: the
+    continuous critically damped 5 e^-4 = 0.092 to 6 % (the steps), against 0.9 for gravity
+    alone. The arms do not move (the constraint carries the PD's reaction)."""
+    kp, kd = hold.hold_gains()
+    p = PAPER_ROBOT
+    np.testing.assert_allclose(np.roots([hold.body_inertia(), kd + 2 * hold.winding_damping(), kp + p.m3 * p.g * p.a3]),
+                               [-40.0, -40.0], rtol=1e-6)
+    q_hold = np.array(INITIAL_POSTURE)
+    for d in (0.02, 0.1):
+        model, data = _held(q_hold + np.array([0.0, -d, d]))
+        act = [model.actuator(a).id for a in ACTUATORS]
+        for _ in range(50):
+            q, qd = (to_paper(x[list(free.HINGE_DOFS)]) for x in (data.qpos, data.qvel))
+            data.ctrl[act] = hold.braking_voltage(hold.body_hold_torque(q, qd, q_hold, (kp, kd)))
+            mujoco.mj_step(model, data)
+        q = to_paper(data.qpos[list(free.HINGE_DOFS)])
+        assert (q[0] + q[2] - q_hold[0] - q_hold[2]) / d == pytest.approx(5.0 * math.exp(-4.0), rel=0.06)
+        assert abs(q[0] - q_hold[0]) < 1e-7 and abs(q.sum() - q_hold.sum()) < 1e-7
+    with pytest.raises(ParameterError, match="bandwidth"):
+        hold.hold_gains(bandwidth=0.0)
+
+
+def test_gait_dwell_holds_the_body_for_the_next_swing(gait_plans):
+    """A 4-bar run (both hands catch, one dwell): from the catch to the release the motors get
+    the hold's voltages; the body, still swinging at 1.9 rad/s at the early catch, starts the
+    next swing 4.2 mrad and 0.12 rad/s from its plan's start (the arms exactly there), and the
+    dwell draws 0.068 J (the rest of the plan drew 0.26 J per dwell, 8-bar run)."""
+    energy, speed, start = [], [], []
 
     def watch(model, data, trav):
+        q, qd = (to_paper(x[list(free.HINGE_DOFS)]) for x in (data.qpos, data.qvel))
         if trav.phase == tv.DWELL:
-            volts.append(data.ctrl.tolist())
-            qd = to_paper(data.qvel[list(free.HINGE_DOFS)])
-            speed.append(abs(qd[0] + qd[2]))
             energy.append(trav.meter.totals.electrical_energy_j)
+            speed.append(abs(qd[0] + qd[2]))
+        if "swing" in trav.events:
+            start.append((q, qd))
 
     res = gait.run_gait(4, seed=0, frame_callback=watch)
     assert res.reached_end, res.outcome.message
-    assert len(volts) == 50  # the dwell: 0.1 s of 2 ms steps
-    assert volts[1:] == [[0.0, 0.0]] * 49  # the first: the catch's step, still the tracker's
-    assert energy[-1] - energy[0] < 1e-4
-    assert 0.2 < speed[-1] < 0.6 * speed[0]
+    assert len(energy) == 50  # the dwell: 0.1 s of 2 ms steps
+    assert 0.04 < energy[-1] - energy[0] < 0.1
     swings = sum(s.energy_j for s in res.outcome.swings)
-    assert 0.0 <= res.outcome.electrical_energy_j - swings < 1e-4
+    assert res.outcome.electrical_energy_j - swings == pytest.approx(energy[-1] - energy[0], abs=1e-4)
+    assert speed[0] > 1.5
+    tracker = gait.tracker_for(res.plans[1])
+    vq, vqd = tracker.view_state(*start[0])
+    err, rate = vq - res.plans[1].trajectory.q[0], vqd - res.plans[1].trajectory.qd[0]
+    assert abs(err[0]) < 1e-7 and abs(err[1] + err[2]) < 1e-7  # the arms: the bars hold them
+    assert abs(err[2]) < 0.005 and abs(rate[2]) < 0.15
