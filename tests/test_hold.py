@@ -79,12 +79,15 @@ def test_hold_gains_settle_the_body_within_the_dwell():
     np.testing.assert_allclose(np.roots([hold.body_inertia(), kd + 2 * hold.winding_damping(), kp + p.m3 * p.g * p.a3]),
                                [-40.0, -40.0], rtol=1e-6)
     q_hold = np.array(INITIAL_POSTURE)
+    body = hold.BodyHold(q_hold)
+    assert (body.kp, body.kd) == (kp, kd)
+    np.testing.assert_allclose(body.voltage((0.3, -0.2)), hold.braking_voltage([0.3, -0.2]), rtol=1e-15)
     for d in (0.02, 0.1):
         model, data = _held(q_hold + np.array([0.0, -d, d]))
         act = [model.actuator(a).id for a in ACTUATORS]
         for _ in range(50):
             q, qd = (to_paper(x[list(free.HINGE_DOFS)]) for x in (data.qpos, data.qvel))
-            data.ctrl[act] = hold.braking_voltage(hold.body_hold_torque(q, qd, q_hold, (kp, kd)))
+            data.ctrl[act] = body.voltage(body.torque(q, qd))
             mujoco.mj_step(model, data)
         q = to_paper(data.qpos[list(free.HINGE_DOFS)])
         assert (q[0] + q[2] - q_hold[0] - q_hold[2]) / d == pytest.approx(5.0 * math.exp(-4.0), rel=0.06)

@@ -6,21 +6,29 @@ body's absolute angle phi3 = theta1 + theta3 (eq. 2-1's angles: moving theta3 by
 theta2 by -d keeps theta1 and phi2 = theta1 + theta2 + theta3, so both hooks, fixed). The
 joint torques (U2, U3) act on it only through U3 - U2 (the generalized force along
 n = (0, -1, 1)); U2 + U3 only loads the two arms against the bars (the constraint carries it,
-the motors burn I^2 R for nothing). Tracking the rest of the swing plan after an early catch
-does that: up to 80 ms of the plan's end and its terminal target pushed on the bars held
-(about 0.26 J per 0.1 s dwell in an 8-bar run, 1.3 J in all).
+the motors burn I^2 R for nothing). Tracking the rest of the swing plan after the catch
+costs: the catch comes up to 80 ms before T, and after T the tracker keeps the plan's last
+torque (U3 - U2 = -0.29 N m for hand 2, which accelerated the robot hanging from one hand, not
+an equilibrium of the closed chain) with its feedback against it, so both motors sat at about
+0.2 A, stalled (seed 0, 8 bars: 0.26 J per 0.1 s dwell, 1.3 J in all).
 
-The hold instead applies the least-norm torque (the least copper loss) that holds the body at
-the plan's final posture q_h in equilibrium with gravity (eq. 2-9 at rest, W(q_h, 0)):
+The hold instead applies, least-norm (U2 + U3 = 0: the least copper loss), the torque that
+holds the body at the plan's final posture q_h against gravity (eq. 2-9 at rest, W(q_h, 0);
+:func:`hold_torque`)
 
-    U3 - U2 = W3(q_h, 0) - W2(q_h, 0),   U2 + U3 = 0,
+    U3 - U2 = W3(q_h, 0) - W2(q_h, 0) - kp (phi3 - phi3_h) - kd phi3',
 
 and drives it as a bare current R i (i = U / (gear eta Kt)), without the back-EMF term of
-:func:`~brachiation_mj.robot.motor.drive_voltage`: the armature's own back-EMF then brakes the
-body's swing left from the catch (Kt^2 gear^2 eta / R = 0.106 N m s per motor on the joint),
-drawing nothing from the supply for it. The planner's rest postures hang the body vertically
-(:func:`~brachiation_mj.robot.postures.hanging_posture`): there the torque, and so the voltage,
-is zero: the windings are shorted and the supply delivers no energy in the dwell.
+:func:`~brachiation_mj.robot.motor.drive_voltage`: the armatures' own back-EMF brakes the body
+(Kt^2 gear^2 eta / R = 0.106 N m s per motor on the joint, :func:`winding_damping`) at no
+supply energy. The planner's rest postures hang the body vertically
+(:func:`~brachiation_mj.robot.postures.hanging_posture`): there the gravity torque is zero.
+kp, kd (:func:`hold_gains`) make the body, with gravity's stiffness m3 g a3 and the windings'
+braking, critically damped at :data:`HOLD_BANDWIDTH` (40 1/s, settled within the 0.1 s dwell):
+the catch comes up to 80 ms before T with the body still turning at up to 1.9 rad/s, and the
+next swing's plan starts at rest. With kp = kd = 0 (the windings shorted, 0 V) the dwell draws
+nothing but the body creeps (its slow pole at -2.5 1/s) and the next swing started up to 90 mrad
+off its plan: the realistic ladder fell to 88 of 100 (seeds 0-99).
 """
 
 from __future__ import annotations
@@ -75,14 +83,32 @@ def hold_gains(robot: RobotParams = PAPER_ROBOT, motor: MotorParams = PAPER_MOTO
     return kp, kd
 
 
-def body_hold_torque(q, qd, q_hold, gains: tuple[float, float], robot: RobotParams = PAPER_ROBOT) -> np.ndarray:
-    """(U2, U3) in N m, paper order: :func:`hold_torque` at ``q_hold`` plus a PD on the body's
-    angle phi3 = theta1 + theta3 towards ``q_hold``'s, least-norm (U2 + U3 = 0)."""
-    kp, kd = gains
-    f0 = hold_torque(q_hold, robot)
-    e = (q[0] + q[2]) - (q_hold[0] + q_hold[2])
-    f = -kp * e - kd * (qd[0] + qd[2])
-    return f0 + np.array([-0.5 * f, 0.5 * f])
+class BodyHold:
+    """The hold at ``q_hold`` (paper order, rad; the plan's rest posture) for ``robot`` and
+    ``motor``: :func:`hold_torque` plus the PD of :func:`hold_gains` on the body's angle,
+    least-norm; in Python floats (it runs at every step of a dwell)."""
+
+    def __init__(self, q_hold, robot: RobotParams = PAPER_ROBOT, motor: MotorParams = PAPER_MOTOR,
+                 bandwidth: float = HOLD_BANDWIDTH) -> None:
+        self.q_hold = as_state("q_hold", q_hold).copy()
+        self.gravity_torque = hold_torque(self.q_hold, robot)
+        self.kp, self.kd = hold_gains(robot, motor, bandwidth)
+        self.motor = motor
+        self._phi = float(self.q_hold[0] + self.q_hold[2])
+        self._u0 = tuple(self.gravity_torque.tolist())
+        self._drive = (motor.gear_ratio * motor.gear_efficiency * motor.torque_constant, motor.stall_current,
+                       motor.resistance, motor.rated_voltage)
+
+    def torque(self, q, qd) -> tuple[float, float]:
+        """(U2, U3) in N m at the state (q, qd) (paper order):
+        U3 - U2 = W3 - W2 at q_hold - kp (phi3 - phi3_hold) - kd phi3', U2 + U3 = W2 + W3's part (0)."""
+        f = -self.kp * ((q[0] + q[2]) - self._phi) - self.kd * (qd[0] + qd[2])
+        return self._u0[0] - 0.5 * f, self._u0[1] + 0.5 * f
+
+    def voltage(self, u) -> tuple[float, float]:
+        """:func:`braking_voltage` of the torques ``u`` (N m) in floats."""
+        g, i_max, r, v_max = self._drive
+        return tuple(min(max(r * min(max(x / g, -i_max), i_max), -v_max), v_max) for x in u)
 
 
 def braking_voltage(torque, motor: MotorParams = PAPER_MOTOR) -> np.ndarray:
@@ -95,5 +121,5 @@ def braking_voltage(torque, motor: MotorParams = PAPER_MOTOR) -> np.ndarray:
     return np.clip(motor.resistance * cur, -motor.rated_voltage, motor.rated_voltage)
 
 
-__all__ = ["HOLD_BANDWIDTH", "body_hold_torque", "body_inertia", "braking_voltage", "hold_gains", "hold_torque",
+__all__ = ["HOLD_BANDWIDTH", "BodyHold", "body_inertia", "braking_voltage", "hold_gains", "hold_torque",
            "winding_damping"]

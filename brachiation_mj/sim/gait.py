@@ -24,9 +24,11 @@ bar's axis, away from the finger (``tvlqr.seat_offset``: the bar into the hook's
 the axis: there the finger only just misses touching the bar. Until the catch the controller
 tracks (after T it holds the final posture so moved); from the catch through the dwell both
 hands hold and the robot is a closed chain: the motors get
-:attr:`SwingTracker.hold_voltage` (:mod:`brachiation_mj.control.hold`: the least-norm
-gravity torque at the plan's rest posture as a bare R i, zero for the body hanging vertically,
-the windings' back-EMF braking the body), not the rest of the plan, which pushed on the bars held.
+:meth:`SwingTracker.hold_voltage` (:mod:`brachiation_mj.control.hold`: least-norm, the body's
+gravity torque at the plan's rest posture, zero for the body hanging vertically, and a PD on
+the body's angle, critically damped at 40 1/s with the windings' back-EMF braking, as a bare
+R i; from the encoder's estimate under a scenario), not the rest of the plan, whose last torque
+held the motors stalled through the dwell.
 
 **Energy** (:mod:`brachiation_mj.sim.energy`): per swing the electrical energy both motors draw
 from the supply (V I dt, copper losses included, no regeneration) and their positive
@@ -49,6 +51,7 @@ import numpy as np
 
 from brachiation_mj._checks import Progress, check_choice, check_nonnegative, check_positive, check_seed, report
 from brachiation_mj.control.choice import DEFAULT_CONTROLLER
+from brachiation_mj.control.hold import BodyHold
 from brachiation_mj.control.tracking import TrackingController, default_gains
 from brachiation_mj.errors import BrachiationError, ParameterError
 from brachiation_mj.mjcf import free
@@ -308,18 +311,13 @@ class SwingTracker:
         kt = motor.torque_constant  # drive_voltage's constants: i = U / (gear eta Kt), v = R i + Kt gear w
         self._drive = (motor.gear_ratio * motor.gear_efficiency * kt, motor.stall_current, motor.resistance,
                        kt * motor.gear_ratio, motor.rated_voltage)
-        from brachiation_mj.control import hold
-
-        self._hold_q = plan.trajectory.q[-1]  # the plan's rest posture, view order
-        self._hold_gains = hold.hold_gains(plan.view_robot, motor)
+        #: The hold after the catch at the plan's rest posture, in the view (control/hold.py).
+        self.hold = BodyHold(plan.trajectory.q[-1], plan.view_robot, motor)
 
     def hold_voltage(self, vq, vqd) -> tuple[float, float]:
-        """Voltages (V, ctrl order) of the hold after the catch (control/hold.py) at the view's
-        state (vq, vqd)."""
-        from brachiation_mj.control import hold
-
-        u = hold.body_hold_torque(vq, vqd, self._hold_q, self._hold_gains, self.plan.view_robot)
-        return tuple(hold.braking_voltage([-u[1], -u[0]] if self.mirrored else u, self.motor).tolist())
+        """Voltages (V, ctrl order) of :attr:`hold` at the view's state (vq, vqd)."""
+        u = self.hold.torque(vq, vqd)
+        return self.hold.voltage((-u[1], -u[0]) if self.mirrored else u)
 
     def view_state(self, q, qd) -> tuple[np.ndarray, np.ndarray]:
         """The model's paper-order (q, qd) in the plan's view, angles wrapped to [-pi, pi)
