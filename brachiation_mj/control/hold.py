@@ -24,7 +24,7 @@ and drives it as a bare current R i (i = U / (gear eta Kt)), without the back-EM
 supply energy. The planner's rest postures hang the body vertically
 (:func:`~brachiation_mj.robot.postures.hanging_posture`): there the gravity torque is zero.
 kp, kd (:func:`hold_gains`) make the body, with gravity's stiffness m3 g a3 and the windings'
-braking, critically damped at :data:`HOLD_BANDWIDTH` (40 1/s, settled within the 0.1 s dwell):
+braking, critically damped at :data:`HOLD_BANDWIDTH` (20 1/s):
 the catch comes up to 80 ms before T with the body still turning at up to 1.9 rad/s, and the
 next swing's plan starts at rest. With kp = kd = 0 (the windings shorted, 0 V) the dwell draws
 nothing but the body creeps (its slow pole at -2.5 1/s) and the next swing started up to 90 mrad
@@ -54,8 +54,11 @@ def hold_torque(q_hold, robot: RobotParams = PAPER_ROBOT) -> np.ndarray:
 
 
 #: The held body's settling rate (rad/s, critically damped): both poles of the body's angle
-#: about the shoulder at -40 1/s, settled within the 0.1 s dwell (to 9 % of a start error).
-HOLD_BANDWIDTH: float = 40.0
+#: about the shoulder at -20 1/s (0.41 of a start error left after the 0.1 s dwell), a quarter
+#: of 1 / (velocity filter + delay) = 77 1/s of the realistic sensing (8 ms + 5 ms): at 40 1/s
+#: (30 deg of phase lost to them) the realistic ladder reached bar 21 in 97 of 100 (seeds 0-99),
+#: some dwells leaving the body swinging at 0.9 rad/s.
+HOLD_BANDWIDTH: float = 20.0
 
 
 def body_inertia(robot: RobotParams = PAPER_ROBOT) -> float:

@@ -26,7 +26,7 @@ tracks (after T it holds the final posture so moved); from the catch through the
 hands hold and the robot is a closed chain: the motors get
 :meth:`SwingTracker.hold_voltage` (:mod:`brachiation_mj.control.hold`: least-norm, the body's
 gravity torque at the plan's rest posture, zero for the body hanging vertically, and a PD on
-the body's angle, critically damped at 40 1/s with the windings' back-EMF braking, as a bare
+the body's angle, critically damped at 20 1/s with the windings' back-EMF braking, as a bare
 R i; from the encoder's estimate under a scenario), not the rest of the plan, whose last torque
 held the motors stalled through the dwell.
 
