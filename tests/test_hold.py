@@ -69,15 +69,15 @@ def test_hold_torque_bad_input():
 
 
 def test_hold_gains_settle_the_body_within_the_dwell():
-    """kp, kd put both poles of the body's angle at -40 1/s (with gravity's m3 g a3 and the two
+    """kp, kd put both poles of the body's angle at -20 1/s (with gravity's m3 g a3 and the two
     windings' braking); in MuJoCo, both hooks pinned, a body tilted 0.02 or 0.1 rad and held
-    by the PD (bare R i, true state, 2 ms steps) is at 0.087 of its tilt after 0.1 s: the
-    continuous critically damped 5 e^-4 = 0.092 to 6 % (the steps), against 0.9 for gravity
-    alone. The arms do not move (the constraint carries the PD's reaction)."""
+    by the PD (bare R i, true state, 2 ms steps) is at 0.401 of its tilt after 0.1 s: the
+    continuous critically damped 3 e^-2 = 0.406 to 1.2 % (the steps). The arms do not move
+    (the constraint carries the PD's reaction)."""
     kp, kd = hold.hold_gains()
     p = PAPER_ROBOT
     np.testing.assert_allclose(np.roots([hold.body_inertia(), kd + 2 * hold.winding_damping(), kp + p.m3 * p.g * p.a3]),
-                               [-40.0, -40.0], rtol=1e-6)
+                               [-20.0, -20.0], rtol=1e-6)
     q_hold = np.array(INITIAL_POSTURE)
     body = hold.BodyHold(q_hold)
     assert (body.kp, body.kd) == (kp, kd)
@@ -90,7 +90,7 @@ def test_hold_gains_settle_the_body_within_the_dwell():
             data.ctrl[act] = body.voltage(body.torque(q, qd))
             mujoco.mj_step(model, data)
         q = to_paper(data.qpos[list(free.HINGE_DOFS)])
-        assert (q[0] + q[2] - q_hold[0] - q_hold[2]) / d == pytest.approx(5.0 * math.exp(-4.0), rel=0.06)
+        assert (q[0] + q[2] - q_hold[0] - q_hold[2]) / d == pytest.approx(3.0 * math.exp(-2.0), rel=0.02)
         assert abs(q[0] - q_hold[0]) < 1e-7 and abs(q.sum() - q_hold.sum()) < 1e-7
     with pytest.raises(ParameterError, match="bandwidth"):
         hold.hold_gains(bandwidth=0.0)
@@ -99,8 +99,8 @@ def test_hold_gains_settle_the_body_within_the_dwell():
 def test_gait_dwell_holds_the_body_for_the_next_swing(gait_plans):
     """A 4-bar run (both hands catch, one dwell): from the catch to the release the motors get
     the hold's voltages; the body, still swinging at 1.9 rad/s at the early catch, starts the
-    next swing 4.2 mrad and 0.12 rad/s from its plan's start (the arms exactly there), and the
-    dwell draws 0.068 J (the rest of the plan drew 0.26 J per dwell, 8-bar run)."""
+    next swing 32 mrad and 0.28 rad/s from its plan's start (the arms exactly there), and the
+    dwell draws 0.030 J (the rest of the plan drew 0.26 J per dwell, 8-bar run)."""
     energy, speed, start = [], [], []
 
     def watch(model, data, trav):
@@ -114,7 +114,7 @@ def test_gait_dwell_holds_the_body_for_the_next_swing(gait_plans):
     res = gait.run_gait(4, seed=0, frame_callback=watch)
     assert res.reached_end, res.outcome.message
     assert len(energy) == 50  # the dwell: 0.1 s of 2 ms steps
-    assert 0.04 < energy[-1] - energy[0] < 0.1
+    assert 0.02 < energy[-1] - energy[0] < 0.04
     swings = sum(s.energy_j for s in res.outcome.swings)
     assert res.outcome.electrical_energy_j - swings == pytest.approx(energy[-1] - energy[0], abs=1e-4)
     assert speed[0] > 1.5
@@ -122,4 +122,4 @@ def test_gait_dwell_holds_the_body_for_the_next_swing(gait_plans):
     vq, vqd = tracker.view_state(*start[0])
     err, rate = vq - res.plans[1].trajectory.q[0], vqd - res.plans[1].trajectory.qd[0]
     assert abs(err[0]) < 1e-7 and abs(err[1] + err[2]) < 1e-7  # the arms: the bars hold them
-    assert abs(err[2]) < 0.005 and abs(rate[2]) < 0.15
+    assert abs(err[2]) < 0.035 and abs(rate[2]) < 0.3
