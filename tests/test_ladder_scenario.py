@@ -92,12 +92,14 @@ def test_hand1_seat_offset_is_hook1s_finger(gait_plans):
 
 
 def test_realistic_hand1_catch_needs_the_seat(gait_plans, monkeypatch):
-    """Realistic seed 31 (4 bars): aimed at the bar's axis as planned, hand 1's tip comes
-    within 2.4 mm of bar 3's axis (inside the 5 mm capture radius) but stops on the finger's
-    side of it: the finger never comes within touching distance (14.5 mm from the axis: bar
-    radius, finger radius, touch gap), and the arm falls back onto bar 1. Aimed 2.5 mm into
-    the hook, it catches, both swings."""
-    seated = gait.run_gait(4, seed=31, scenario=sc.REALISTIC)
+    """Realistic seed 72 (4 bars): aimed at the bar's axis as planned, hand 1's finger touches
+    bar 3 only while the tip is still outside the 5 mm capture radius (9 touches rejected);
+    when the tip comes within 1.3 mm of the axis it is on the finger's side of it and the finger
+    is out of touching distance (14.5 mm from the axis: bar radius, finger radius, touch gap)
+    at every step the tip is inside the radius; the arm falls back and the body hits bar 1.
+    Aimed 2.5 mm into the hook, it catches, both swings. (Seed 31 showed this with the plan
+    tracked through the dwells; with the hold it catches on the axis too.)"""
+    seated = gait.run_gait(4, seed=72, scenario=sc.REALISTIC)
     assert seated.reached_end, seated.outcome.message
     assert all(s.tip_distance_m <= 0.005 and s.impact_speed_mps <= 0.2 for s in seated.outcome.swings)
     monkeypatch.setattr(tvlqr, "SEAT_DEPTH", 0.0)
@@ -110,13 +112,17 @@ def test_realistic_hand1_catch_needs_the_seat(gait_plans, monkeypatch):
             tip.append(np.linalg.norm(data.site_xpos[model.site("hook1_tip").id, ::2] - bar))
             finger.append(np.linalg.norm(data.geom_xpos[model.geom("hook1").id, ::2] - bar))
 
-    axis = gait.run_gait(4, seed=31, scenario=sc.REALISTIC, frame_callback=watch)
+    axis = gait.run_gait(4, seed=72, scenario=sc.REALISTIC, frame_callback=watch)
     assert axis.outcome.status == tv.OTHER_PART and axis.swings_completed == 1
+    assert axis.outcome.part == "torso_collision" and axis.outcome.bar == 1
     failed = axis.outcome.swings[1]
-    assert failed.hand == 1 and failed.status == tv.OTHER_PART and failed.rejected_touches == 0
+    assert failed.hand == 1 and failed.status == tv.OTHER_PART and failed.rejected_touches == 9
     touch = BAR_RADIUS + model_finger_radius() + hands.TOUCH_TOLERANCE
-    assert 0.0020 < min(tip) < 0.0025
-    assert touch < min(finger) < touch + 0.0005
+    tip, finger = np.array(tip), np.array(finger)
+    assert 0.0012 < tip.min() < 0.0014
+    inside = tip <= hands.CAPTURE_RADIUS
+    assert inside.any() and finger[inside].min() > touch
+    assert finger.min() < touch  # it touched, outside the radius
 
 
 def test_scenario_on_the_free_model_sets_the_hook_friction_and_restores_exactly():
