@@ -139,13 +139,19 @@ def test_hand1_swing_tracked_on_the_free_model_lands_on_the_next_bar(gait_plans)
     err = {1: np.zeros(3), 2: np.zeros(3)}
     hinges = list(free.HINGE_DOFS)
 
+    start = {}
+
     def watch(m, d, trav):
         if trav.phase != tv.SWING:
             return
         rec = trav.swing.record
         tracker = trackers[rec.hand]
         vq, _ = tracker.view_state(to_paper(d.qpos[hinges]), to_paper(d.qvel[hinges]))
-        err[rec.hand] = np.maximum(err[rec.hand], np.abs(vq - tracker.controller.planned(d.time - rec.start_time_s)[0]))
+        t = d.time - rec.start_time_s
+        e = np.abs(vq - tracker.controller.planned(t)[0])
+        start.setdefault(rec.hand, e)
+        if t > 0.05:  # the tracking, once the start's offset (the dwell's hold) is taken up
+            err[rec.hand] = np.maximum(err[rec.hand], e)
 
     # the PD's errors (the default tvlqr trades angle error for the hand's position)
     trackers = {1: gait.SwingTracker(plan1, "pd"), 2: gait.SwingTracker(plan2, "pd")}
@@ -155,7 +161,11 @@ def test_hand1_swing_tracked_on_the_free_model_lands_on_the_next_bar(gait_plans)
     assert (s1.hand, s1.from_bar, s1.to_bar, s1.status) == (1, 1, 3, "grasped")
     assert s1.tip_distance_m < hands.CAPTURE_RADIUS and s1.impact_speed_mps < hands.MAX_GRASP_SPEED
     assert 0.6 < s1.grasp_time_s <= plan1.T  # caught as the plan arrives (measured 0.664 s)
-    assert np.max(err[1]) < 0.01 and np.max(err[2]) < 0.004  # rad (measured 8.0e-3, 2.8e-3)
+    # hand 1's swing starts where the dwell's body hold left the robot (control/hold.py: the
+    # body's PD at 20 1/s takes up 60 % of a tilt in the 0.1 s dwell), 16 mrad off the plan in
+    # both motor joints; hand 2's starts on the plan (its start is the task's, no dwell before)
+    assert np.max(start[1]) < 0.02 and np.max(start[2]) < 1e-5  # rad (measured 1.63e-2, 6.3e-6)
+    assert np.max(err[1]) < 0.01 and np.max(err[2]) < 0.004  # rad (measured 7.8e-3, 2.8e-3)
 
 
 def test_short_traversal_end_to_end(gait_plans):

@@ -16,6 +16,7 @@ from brachiation_mj.mjcf import free, hands
 from brachiation_mj.sim import gait
 from brachiation_mj.sim import scenario as sc
 from brachiation_mj.sim import traversal as tv
+from brachiation_mj.robot.params import BAR_RADIUS
 from brachiation_mj.sim.hands import Hand
 
 FIELDS = ("body_mass", "body_ipos", "body_inertia", "actuator_gainprm", "actuator_forcerange", "dof_damping",
@@ -36,8 +37,9 @@ def _close(a: list[tuple], b: list[tuple], tol: float) -> None:
 
 @pytest.mark.parametrize("plan_index", [0, 1], ids=["hand1", "hand2"])
 def test_lean_tvlqr_torque_is_the_controllers(gait_plans, plan_index):
-    """The per-step float path gives TVLQRController.torque: before, on and between the plan's
-    samples, past T, at the envelope's edges."""
+    """The per-step float path gives TVLQRController.torque, bit for bit (both sum -K e term
+    by term, left to right): before, on and between the plan's samples, past T, at the
+    envelope's edges."""
     ctrl = gait.tracker_for(gait_plans[plan_index]).controller
     lean = gait._LeanTVLQR(ctrl)
     rng = np.random.default_rng(3)
@@ -46,8 +48,7 @@ def test_lean_tvlqr_torque_is_the_controllers(gait_plans, plan_index):
     for t in times:
         q = ctrl.planned(t)[0] + rng.normal(scale=0.05, size=3)
         qd = rng.normal(scale=4.0, size=3)  # up to the no-load speed: the clip acts
-        np.testing.assert_allclose(lean.torque(float(t), *q.tolist(), *qd.tolist()), ctrl.torque(t, q, qd),
-                                   rtol=1e-13, atol=1e-13)
+        np.testing.assert_array_equal(lean.torque(float(t), *q.tolist(), *qd.tolist()), ctrl.torque(t, q, qd))
 
 
 def test_lean_step_path_leaves_the_episode_unchanged(gait_plans, monkeypatch):
@@ -61,6 +62,67 @@ def test_lean_step_path_leaves_the_episode_unchanged(gait_plans, monkeypatch):
     _close(_figures(lean), _figures(ref), 1e-12)
     assert lean.outcome.electrical_energy_j == pytest.approx(ref.outcome.electrical_energy_j, rel=1e-12)
     assert lean.sim_time_s == ref.sim_time_s
+
+
+def model_finger_radius() -> float:
+    """hook1's capsule radius (m) in the ladder model."""
+    model = tv.ladder_model(tv.ladder_geometry(3))
+    return float(model.geom_size[model.geom("hook1").id, 0])
+
+
+def test_hand1_seat_offset_is_hook1s_finger(gait_plans):
+    """A hand-1 swing's seat offset is computed on the view (the mirrored robot's hook2); on
+    the free model, at the real pose of the view's final posture, hook1's finger lies 14 mm
+    from hook1_tip in that direction. The gait's trackers aim there, both hands."""
+    from brachiation_mj.mjcf.conventions import to_mujoco
+    from brachiation_mj.robot.params import mirror_state
+
+    plan = gait_plans[0]
+    assert plan.hand == 1
+    traj = plan.trajectory
+    model = tv.ladder_model(tv.ladder_geometry(4))
+    data = mujoco.MjData(model)
+    data.qpos[list(free.HINGE_DOFS)] = to_mujoco(mirror_state(traj.q[-1]))
+    mujoco.mj_kinematics(model, data)
+    finger = data.geom_xpos[model.geom("hook1").id, ::2] - data.site_xpos[model.site("hook1_tip").id, ::2]
+    np.testing.assert_allclose(finger, free.HOOK_REACH * tvlqr.finger_direction(traj), atol=1e-12)
+    for p in gait_plans:
+        ctrl = gait.tracker_for(p).controller
+        np.testing.assert_array_equal(ctrl.hand_target_offset_m, tvlqr.seat_offset(p.trajectory))
+
+
+def test_realistic_hand1_catch_needs_the_seat(gait_plans, monkeypatch):
+    """Realistic seed 72 (4 bars): aimed at the bar's axis as planned, hand 1's finger touches
+    bar 3 only while the tip is still outside the 5 mm capture radius (9 touches rejected);
+    when the tip comes within 1.3 mm of the axis it is on the finger's side of it and the finger
+    is out of touching distance (14.5 mm from the axis: bar radius, finger radius, touch gap)
+    at every step the tip is inside the radius; the arm falls back and the body hits bar 1.
+    Aimed 2.5 mm into the hook, it catches, both swings. (Seed 31 showed this with the plan
+    tracked through the dwells; with the hold it catches on the axis too.)"""
+    seated = gait.run_gait(4, seed=72, scenario=sc.REALISTIC)
+    assert seated.reached_end, seated.outcome.message
+    assert all(s.tip_distance_m <= 0.005 and s.impact_speed_mps <= 0.2 for s in seated.outcome.swings)
+    monkeypatch.setattr(tvlqr, "SEAT_DEPTH", 0.0)
+    monkeypatch.setattr(gait, "_TRACKERS", {})
+    tip, finger = [], []
+
+    def watch(model, data, trav):
+        if trav.phase == tv.SWING and trav.swing.record.index == 1:
+            bar = data.xpos[model.body(tv.bar_name(3)).id, ::2]
+            tip.append(np.linalg.norm(data.site_xpos[model.site("hook1_tip").id, ::2] - bar))
+            finger.append(np.linalg.norm(data.geom_xpos[model.geom("hook1").id, ::2] - bar))
+
+    axis = gait.run_gait(4, seed=72, scenario=sc.REALISTIC, frame_callback=watch)
+    assert axis.outcome.status == tv.OTHER_PART and axis.swings_completed == 1
+    assert axis.outcome.part == "torso_collision" and axis.outcome.bar == 1
+    failed = axis.outcome.swings[1]
+    assert failed.hand == 1 and failed.status == tv.OTHER_PART and failed.rejected_touches == 9
+    touch = BAR_RADIUS + model_finger_radius() + hands.TOUCH_TOLERANCE
+    tip, finger = np.array(tip), np.array(finger)
+    assert 0.0012 < tip.min() < 0.0014
+    inside = tip <= hands.CAPTURE_RADIUS
+    assert inside.any() and finger[inside].min() > touch
+    assert finger.min() < touch  # it touched, outside the radius
 
 
 def test_scenario_on_the_free_model_sets_the_hook_friction_and_restores_exactly():

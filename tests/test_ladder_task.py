@@ -131,7 +131,8 @@ def test_irregular_ladder_per_reset_and_restored_exactly():
 
 
 class GaitPolicy:
-    """The gait's tracking as a policy of the task: supply fractions from sim.gait.SwingTracker."""
+    """The gait's tracking as a policy of the task: supply fractions from sim.gait.SwingTracker
+    (its swing tracking, and its body hold while both hands hold)."""
 
     def __init__(self, env):
         self.env = env
@@ -144,7 +145,10 @@ class GaitPolicy:
         tracker = gait.SwingTracker(plan)
         d = phys.data.ptr
         hinges = list(free.HINGE_DOFS)
-        v = tracker.voltage(d.time - rec.start_time_s, to_paper(d.qpos[hinges]), to_paper(d.qvel[hinges]))
+        q, qd = to_paper(d.qpos[hinges]), to_paper(d.qvel[hinges])
+        if trav.phase == tv.DWELL:  # both hands hold: the gait's body hold, as run_gait drives it
+            return np.array(tracker.hold_voltage(*tracker.view_state(tuple(q), tuple(qd)))) / 24.0
+        v = tracker.voltage(d.time - rec.start_time_s, q, qd)
         return v / 24.0
 
 

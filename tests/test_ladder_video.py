@@ -66,8 +66,9 @@ def test_frame_count_rule(traversal, frames, tmp_path):
     _, rec = traversal
     info, images = frames
     assert (info.fps, FAST.slowmo) == (30.0, 2.0)
-    # 1.524 s of the default (tvlqr) traversal: 92 frames (the PD's 1.348 s gave 82)
-    assert info.frames == round(rec.duration * 2.0 * 30.0) + 1 == len(images) == 92
+    # 1.366 s of the default (tvlqr) traversal: 83 frames (aimed at the bar's axis rather than
+    # 2.5 mm into the hook its catches came later, 1.524 s and 92 frames; the PD's 1.348 s gave 82)
+    assert info.frames == round(rec.duration * 2.0 * 30.0) + 1 == len(images) == 83
     video = iio.imread(info.path, index=None)
     assert video.shape == (info.frames, H, W, 3)
     gif = L.render_ladder(rec, tmp_path / "l.gif", L.LadderVideoOptions(width=96, height=54, slowmo=1,

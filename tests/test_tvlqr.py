@@ -143,6 +143,55 @@ def test_corrects_a_bad_start_better_than_pd(ctrl, traj, sign):
     assert lqr < pd / 3
 
 
+def _hand_end(controller, traj):
+    """The hand's (x, z) at T minus the plan's, ideal torque sources from the exact start."""
+    model = loader.load_model("torque")
+    model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+    data = mujoco.MjData(model)
+    conventions.set_state(model, data, traj.q[0])
+    for _ in range(len(traj.t) - 1):
+        data.ctrl[:] = controller.torque(data.time, conventions.to_paper(data.qpos), conventions.to_paper(data.qvel))
+        mujoco.mj_step(model, data)
+    return kinematics.hook2(conventions.to_paper(data.qpos)) - kinematics.hook2(traj.q[-1])
+
+
+def test_hand_target_offset_seats_the_bar_in_the_hook(ctrl, traj, lin):
+    """The seat offset: 2.5 mm from the bar's axis away from the finger, which at the final
+    posture lies 20 deg above +x (45 deg off link 2's axis). The affine LQR ends the swing
+    2.1-2.3 mm along it (ideal torques, exact start; without it 0.02 mm from the plan's end);
+    the feed-forward is linear in the offset and zero without one."""
+    u = tvlqr.finger_direction(traj)
+    np.testing.assert_allclose(u, [math.cos(math.radians(20.0)), math.sin(math.radians(20.0))], atol=1e-9)
+    offset = tvlqr.seat_offset(traj)
+    np.testing.assert_allclose(offset, -tvlqr.SEAT_DEPTH * u, rtol=1e-12)
+    seated = tvlqr.TVLQRController(traj, linearization=lin, hand_target_offset_m=offset)
+    np.testing.assert_array_equal(seated.K, ctrl.K)
+    np.testing.assert_array_equal(ctrl.ff, np.zeros_like(ctrl.ff))
+    twice = tvlqr.TVLQRController(traj, linearization=lin, hand_target_offset_m=2 * offset)
+    np.testing.assert_allclose(twice.ff, 2 * seated.ff, rtol=1e-9, atol=1e-12)
+    # after T the feedback's reference is the terminal cost's minimum, the plan's end moved by
+    # the offset: there the command is the held feed-forward
+    J = tvlqr.hand_jacobian(traj.q[-1], traj.qd[-1], traj.robot)
+    p, v = tvlqr.HAND_POSITION_SCALE, tvlqr.HAND_SPEED_SCALE
+    W = np.diag([p**-2, p**-2, v**-2, v**-2])
+    e_star = np.linalg.solve(seated.Qf, J.T @ W @ np.r_[offset, 0.0, 0.0])
+    np.testing.assert_allclose(J[:2] @ e_star, offset, atol=1e-6)
+    T = float(traj.t[-1])
+    np.testing.assert_allclose(seated.feedback(T + 0.1, traj.q[-1] + e_star[:3], np.zeros(3)), np.zeros(2),
+                               atol=1e-12)
+    plain_end, seated_end = _hand_end(ctrl, traj), _hand_end(seated, traj)
+    assert np.linalg.norm(plain_end) < 5e-5
+    depth = -float(seated_end @ u)  # past the axis, away from the finger
+    assert 0.0021 < depth < 0.0025
+    assert np.linalg.norm(seated_end - offset) < 0.0007
+    with pytest.raises(ParameterError, match="hand_target_offset_m"):
+        tvlqr.TVLQRController(traj, linearization=lin, hand_target_offset_m=(0.001, math.nan))
+    with pytest.raises(ParameterError, match="terminal"):
+        tvlqr.TVLQRController(traj, linearization=lin, terminal=np.eye(6), hand_target_offset_m=offset)
+    with pytest.raises(ParameterError, match="depth"):
+        tvlqr.seat_offset(traj, -0.001)
+
+
 def test_bad_parameters(traj, lin):
     with pytest.raises(ParameterError, match="state_weights"):
         tvlqr.TVLQRController(traj, state_weights=(1, 1, 1), linearization=lin)

@@ -58,6 +58,29 @@ realistic level the first guess already grasped 100/100: no signal to tune on): 
 grasp 99 / 74 of 100; p = 2 mm 89 at 2x; v = 0.02 or 0.03 m/s 73 / 68 at 3x; R = 0.1 or 0.3:
 38 at 2x / 46 at 3x (gains up to 255 N m/rad); R = 3 or 10: 73 at
 3x / 86 at 2x; running Q 10x larger: 38 at 2x; 10x smaller: 93 at 2x.
+
+**A terminal target off the plan's end** (``hand_target_offset_m``, default none). The plan
+puts the tip on the bar's axis at rest; there the finger (a 4 mm capsule 14 mm from the tip)
+is 14 mm from the axis, just short of the 14.5 mm at which it touches the 10 mm bar (touch
+gap 0.5 mm): the catch region is the part of the 5 mm capture disc on the far side of the
+axis from the finger. With a target offset y* = (dx, dz) the terminal cost becomes
+(J e_N - (y*, 0))^T W (J e_N - (y*, 0)) + eps |e_N|^2, i.e. e^T Q_f e - 2 s_N^T e with
+s_N = J^T W (y*, 0), and the optimal control gains an affine term
+(:func:`terminal_feedforward`):
+
+    U(t_k) = U_plan(t_k) - K_k (x - x_plan(t_k)) + k_k,
+    k_k = (R + B_k^T P_{k+1} B_k)^-1 B_k^T s_{k+1},   s_k = (A_k - B_k K_k)^T s_{k+1},
+
+the same K and P; after T the feedback's reference is the terminal cost's minimum
+e* = Q_f^-1 s_N (k_N = K_N e*). :func:`seat_offset` aims the tip :data:`SEAT_DEPTH` (2.5 mm,
+the middle of the catch region along the finger's direction) from the axis away from the
+finger: the bar seats into the hook's curl. The gait (``sim/gait.py``) tracks with it; the
+swing studies keep the plain controller. Why: in the realistic ladder (``brachiation-mj
+ladder --scenario realistic``) hand 1 (the mirrored swing) approaches from the finger's side and
+stopped 1.6-2.7 mm short on that side: the tip inside the capture radius, the finger 15.7-18 mm
+from the axis, no touch (8 of 100 episodes at seed 0, 14 of 100 at seed 1000). Tuned on seed
+1000 only: depth 0 / 1.5 / 2.5 / 3.5 mm reach bar 21 in 86 / 99 / 100 / 98 of 100. From the
+exact start (ideal torques) the tip ends 2.2 mm along the offset's direction (test).
 """
 
 from __future__ import annotations
@@ -83,6 +106,8 @@ HAND_POSITION_SCALE: float = 0.001
 HAND_SPEED_SCALE: float = 0.05
 #: Joint-space regularization of the terminal cost (rad^-2, (rad/s)^-2).
 TERMINAL_REGULARIZATION: float = 1.0
+#: How far (m) :func:`seat_offset` aims the tip past the bar's axis, away from the finger.
+SEAT_DEPTH: float = 0.0025
 
 
 def _check_vector(name: str, value, size: int) -> np.ndarray:
@@ -181,6 +206,44 @@ def terminal_cost(trajectory: Trajectory, position_scale: float = HAND_POSITION_
     return J.T @ W @ J + reg * np.eye(6)
 
 
+def finger_direction(trajectory: Trajectory) -> np.ndarray:
+    """Unit (x, z) from hook2_tip to the axis of its finger ``hook2`` at the plan's final
+    posture, from the MJCF's hook (the model the plan is for; in a hand-1 view the mirrored
+    robot's link 2 is the real link 1, whose hook is built the same about its link)."""
+    model = loader.load_model("torque", trajectory.robot, trajectory.motor)
+    data = mujoco.MjData(model)
+    data.qpos[:] = conventions.to_mujoco(trajectory.q[-1])
+    mujoco.mj_kinematics(model, data)
+    v = data.geom_xpos[model.geom("hook2").id, ::2] - data.site_xpos[model.site("hook2_tip").id, ::2]
+    return v / np.linalg.norm(v)
+
+
+def seat_offset(trajectory: Trajectory, depth: float = SEAT_DEPTH) -> np.ndarray:
+    """The tip's target at T relative to the plan's end (x, z in m): ``depth`` from the bar's
+    axis away from the finger, i.e. the bar ``depth`` into the hook's curl."""
+    depth = float(depth)
+    if not np.isfinite(depth) or depth < 0:
+        raise ParameterError(f"depth must be a finite number >= 0 (m), got {depth!r}")
+    return -depth * finger_direction(trajectory)
+
+
+def terminal_feedforward(A: np.ndarray, B: np.ndarray, R: np.ndarray, K: np.ndarray, P: np.ndarray,
+                         Qf: np.ndarray, s_terminal: np.ndarray) -> np.ndarray:
+    """The affine part of the LQR whose terminal cost is e^T Q_f e - 2 s_N^T e (a target
+    away from the plan's end): k_k = (R + B_k^T P_{k+1} B_k)^-1 B_k^T s_{k+1},
+    s_k = (A_k - B_k K_k)^T s_{k+1}; shape (N + 1, 2). After T (k = N) the feedback's
+    reference is the terminal cost's minimum e* = Q_f^-1 s_N: k_N = K_N e*."""
+    n = A.shape[0]
+    ff = np.zeros((n + 1, B.shape[2]))
+    s = np.asarray(s_terminal, dtype=float)
+    ff[n] = K[n] @ np.linalg.solve(Qf, s)
+    for k in range(n - 1, -1, -1):
+        a, b, p = A[k], B[k], P[k + 1]
+        ff[k] = np.linalg.solve(R + b.T @ p @ b, b.T @ s)
+        s = (a - b @ K[k]).T @ s
+    return ff
+
+
 def riccati(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray, Qf: np.ndarray):
     """Gains K (N + 1, 2, 6) and cost-to-go P (N + 1, 6, 6) of the backward recursion;
     K[N] = K[N-1] (held after T)."""
@@ -205,7 +268,9 @@ class TVLQRController:
     ``reset()``, ``planned(t)``, ``torque(t, q, qd)``, ``voltage(t, q, qd)`` (paper order).
     ``linearization=(A, B)`` reuses one from :func:`linearize` (it depends on the plan only);
     ``terminal`` replaces the hand-space terminal cost by a given 6 x 6 Q_f (for comparisons,
-    e.g. the joint-space one the project first tried).
+    e.g. the joint-space one the project first tried). ``hand_target_offset_m`` (x, z in m)
+    moves the terminal cost's hand target off the plan's end (e.g. :func:`seat_offset`); its
+    feed-forward is ``ff`` (N + 1, 2) in N m, zero without one.
     """
 
     def __init__(
@@ -219,6 +284,7 @@ class TVLQRController:
         terminal_regularization: float = TERMINAL_REGULARIZATION,
         linearization: tuple[np.ndarray, np.ndarray] | None = None,
         terminal: np.ndarray | None = None,
+        hand_target_offset_m=(0.0, 0.0),
     ) -> None:
         if not isinstance(trajectory, Trajectory):
             raise ParameterError(f"trajectory must be a Trajectory, got {type(trajectory).__name__}")
@@ -247,6 +313,20 @@ class TVLQRController:
                                  f"got {A.shape} and {B.shape}")
         self.A, self.B = A, B
         self.K, self.P = riccati(A, B, self.Q, self.R, self.Qf)
+        offset = np.asarray(hand_target_offset_m, dtype=float)
+        if offset.shape != (2,) or not np.all(np.isfinite(offset)):
+            raise ParameterError(f"hand_target_offset_m must be two finite numbers (x, z) in m, "
+                                 f"got {hand_target_offset_m!r}")
+        self.hand_target_offset_m = offset
+        self.ff = np.zeros((n + 1, 2))
+        if np.any(offset != 0.0):
+            if terminal is not None:
+                raise ParameterError("hand_target_offset_m needs the hand-space terminal cost, not a given terminal")
+            J = hand_jacobian(trajectory.q[-1], trajectory.qd[-1], trajectory.robot)
+            W = np.diag([1 / hand_position_scale**2, 1 / hand_position_scale**2,
+                         1 / hand_speed_scale**2, 1 / hand_speed_scale**2])
+            s_n = J.T @ W @ np.array([offset[0], offset[1], 0.0, 0.0])
+            self.ff = terminal_feedforward(A, B, self.R, self.K, self.P, self.Qf, s_n)
         self._t = trajectory.t
         self._x = np.concatenate([trajectory.q, trajectory.qd], axis=1)
         self._u = trajectory.u
@@ -282,10 +362,18 @@ class TVLQRController:
         return x[:3], x[3:], u
 
     def feedback(self, t: float, q, qd) -> np.ndarray:
-        """-K(t) (x - x_plan(t)) in N m, unsaturated."""
+        """-K(t) (x - x_plan(t)) + k(t) in N m, unsaturated (k: the terminal target's
+        feed-forward, zero without ``hand_target_offset_m``)."""
         q_p, qd_p, _ = self.planned(t)
         err = np.concatenate([np.asarray(q, dtype=float) - q_p, np.asarray(qd, dtype=float) - qd_p])
-        return -self.gain(t) @ err
+        # -K e summed term by term, left to right (not a BLAS dot, whose order and fused
+        # multiply-adds vary): the gait's per-step float path (sim/gait.py) sums the same way,
+        # so both give the same bits
+        k = -self.gain(t)
+        fb = k[:, 0] * err[0]
+        for j in range(1, 6):
+            fb = fb + k[:, j] * err[j]
+        return fb + self.ff[self._index(t)]
 
     def torque(self, t: float, q, qd) -> np.ndarray:
         """(U2, U3) in N m: planned torque plus the feedback, inside the envelope at qd."""
@@ -300,6 +388,7 @@ class TVLQRController:
         return drive_voltage(self.torque(t, q, qd), qd[1:], self.motor)
 
 
-__all__ = ["HAND_POSITION_SCALE", "HAND_SPEED_SCALE", "STATE_WEIGHTS", "TERMINAL_REGULARIZATION",
-           "TORQUE_WEIGHT", "TVLQRController", "hand_jacobian", "linearize", "riccati",
-           "terminal_cost"]
+__all__ = ["HAND_POSITION_SCALE", "HAND_SPEED_SCALE", "SEAT_DEPTH", "STATE_WEIGHTS",
+           "TERMINAL_REGULARIZATION", "TORQUE_WEIGHT", "TVLQRController", "finger_direction",
+           "hand_jacobian", "linearize", "riccati", "seat_offset", "terminal_cost",
+           "terminal_feedforward"]

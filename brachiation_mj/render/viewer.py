@@ -185,6 +185,7 @@ class LadderReferencePolicy:
 
     def __call__(self, time_step) -> np.ndarray:
         from brachiation_mj.mjcf import free
+        from brachiation_mj.sim import traversal
 
         trav = self.env.task.traversal
         d = self.env.physics.data.ptr
@@ -194,7 +195,11 @@ class LadderReferencePolicy:
         hinges = list(free.HINGE_DOFS)
         q, qd = d.qpos[hinges], d.qvel[hinges]
         # paper order (theta1, theta2, theta3) from MuJoCo's (theta1, theta3, theta2)
-        volts = tracker.fast_voltage(d.time - t0, (q[0], q[2], q[1]), (qd[0], qd[2], qd[1]))
+        qp, qdp = (q[0], q[2], q[1]), (qd[0], qd[2], qd[1])
+        if trav.phase == traversal.DWELL:  # both hands hold: the gait's body hold, as run_gait's
+            volts = tracker.hold_voltage(*tracker.view_state(qp, qdp))
+        else:
+            volts = tracker.fast_voltage(d.time - t0, qp, qdp)
         return np.clip(np.asarray(volts) / self._supply, -1.0, 1.0)
 
 

@@ -19,7 +19,16 @@ theta2' = pi - theta3, theta3' = pi - theta2) and the view's torques (U2', U3') 
 model's joints as (U2, U3) = (-U3', -U2'): U2' turns the mirrored link 2 (the real link 1)
 about the body, i.e. the real theta3 backwards. The joint torques become armature voltages by
 the current drive (:func:`~brachiation_mj.robot.motor.drive_voltage`) at every physics step.
-After T and through the dwell the controller holds the plan's final posture.
+The TVLQR tracker aims the tip :data:`~brachiation_mj.control.tvlqr.SEAT_DEPTH` past the
+bar's axis, away from the finger (``tvlqr.seat_offset``: the bar into the hook's curl), not at
+the axis: there the finger only just misses touching the bar. Until the catch the controller
+tracks (after T it holds the final posture so moved); from the catch through the dwell both
+hands hold and the robot is a closed chain: the motors get
+:meth:`SwingTracker.hold_voltage` (:mod:`brachiation_mj.control.hold`: least-norm, the body's
+gravity torque at the plan's rest posture, zero for the body hanging vertically, and a PD on
+the body's angle, critically damped at 20 1/s with the windings' back-EMF braking, as a bare
+R i; from the encoder's estimate under a scenario), not the rest of the plan, whose last torque
+held the motors stalled through the dwell.
 
 **Energy** (:mod:`brachiation_mj.sim.energy`): per swing the electrical energy both motors draw
 from the supply (V I dt, copper losses included, no regeneration) and their positive
@@ -42,6 +51,7 @@ import numpy as np
 
 from brachiation_mj._checks import Progress, check_choice, check_nonnegative, check_positive, check_seed, report
 from brachiation_mj.control.choice import DEFAULT_CONTROLLER
+from brachiation_mj.control.hold import BodyHold
 from brachiation_mj.control.tracking import TrackingController, default_gains
 from brachiation_mj.errors import BrachiationError, ParameterError
 from brachiation_mj.mjcf import free
@@ -230,22 +240,24 @@ def make_controller(kind: str, trajectory: Trajectory, motor: MotorParams, robot
     if kind == "pd":
         kp, kd = default_gains(robot)
         return TrackingController(trajectory, motor, kp, kd)
-    from brachiation_mj.control import choice
+    from brachiation_mj.control import choice, tvlqr
 
-    return choice.make("tvlqr", trajectory, motor)  # its linearization kept per plan
+    return choice.make("tvlqr", trajectory, motor,  # its linearization kept per plan
+                       hand_target_offset_m=tvlqr.seat_offset(trajectory, tvlqr.SEAT_DEPTH))
 
 
 class _LeanTVLQR:
     """:meth:`TVLQRController.torque <brachiation_mj.control.tvlqr.TVLQRController.torque>` in
     Python floats for the per-step path: the plan's samples, torques and gains as tuples made
     once per plan, the same interpolation, gain step, feedback and envelope clip (equal to the
-    controller's to rounding: tests/test_gait.py), no arrays made per step."""
+    controller's bit for bit: tests/test_ladder_scenario.py), no arrays made per step."""
 
     def __init__(self, controller) -> None:
         self._t = controller._t.tolist()
         self._x = [tuple(r) for r in controller._x.tolist()]
         self._u = [tuple(r) for r in controller._u.tolist()]
         self._k = [tuple(r) for r in controller.K.reshape(controller.K.shape[0], 12).tolist()]
+        self._ff = [tuple(r) for r in controller.ff.tolist()]
         self._n = len(self._t) - 1
         self._dt = controller._dt
         motor = controller.motor
@@ -272,10 +284,11 @@ class _LeanTVLQR:
             r1, r2, r3 = v * a[3] + w * b[3], v * a[4] + w * b[4], v * a[5] + w * b[5]
             ua, ub = self._u[i], self._u[i + 1]
             up2, up3 = v * ua[0] + w * ub[0], v * ua[1] + w * ub[1]
-        k = self._k[n if t >= tr[-1] - 1e-9 else max(0, min(n, int(math.floor(t / self._dt + 1e-6))))]
+        j = n if t >= tr[-1] - 1e-9 else max(0, min(n, int(math.floor(t / self._dt + 1e-6))))
+        k, f = self._k[j], self._ff[j]
         e1, e2, e3, e4, e5, e6 = q1 - p1, q2 - p2, q3 - p3, w1 - r1, w2 - r2, w3 - r3
-        u2 = up2 + (-k[0] * e1 + -k[1] * e2 + -k[2] * e3 + -k[3] * e4 + -k[4] * e5 + -k[5] * e6)
-        u3 = up3 + (-k[6] * e1 + -k[7] * e2 + -k[8] * e3 + -k[9] * e4 + -k[10] * e5 + -k[11] * e6)
+        u2 = up2 + ((-k[0] * e1 + -k[1] * e2 + -k[2] * e3 + -k[3] * e4 + -k[4] * e5 + -k[5] * e6) + f[0])
+        u3 = up3 + ((-k[6] * e1 + -k[7] * e2 + -k[8] * e3 + -k[9] * e4 + -k[10] * e5 + -k[11] * e6) + f[1])
         s, w0 = self._scale, self._w0
         x2, x3 = w2 / w0, w3 / w0
         u2 = min(max(u2, -s * min(1.0, 1.0 + x2)), s * min(1.0, 1.0 - x2))
@@ -298,6 +311,13 @@ class SwingTracker:
         kt = motor.torque_constant  # drive_voltage's constants: i = U / (gear eta Kt), v = R i + Kt gear w
         self._drive = (motor.gear_ratio * motor.gear_efficiency * kt, motor.stall_current, motor.resistance,
                        kt * motor.gear_ratio, motor.rated_voltage)
+        #: The hold after the catch at the plan's rest posture, in the view (control/hold.py).
+        self.hold = BodyHold(plan.trajectory.q[-1], plan.view_robot, motor)
+
+    def hold_voltage(self, vq, vqd) -> tuple[float, float]:
+        """Voltages (V, ctrl order) of :attr:`hold` at the view's state (vq, vqd)."""
+        u = self.hold.torque(vq, vqd)
+        return self.hold.voltage((-u[1], -u[0]) if self.mirrored else u)
 
     def view_state(self, q, qd) -> tuple[np.ndarray, np.ndarray]:
         """The model's paper-order (q, qd) in the plan's view, angles wrapped to [-pi, pi)
@@ -657,7 +677,14 @@ def _run(n, ladder, model, rng, seed, controller, dwell_s, swing_time_limit_s, a
     encoder = new_encoder()
     step, step1, after_step = mujoco.mj_step, mujoco.mj_step1, trav.after_step
     while trav.phase != tv.DONE:
-        if encoder is not None:
+        if trav.phase == tv.DWELL:  # both hands hold: the closed chain's hold, not the plan
+            if encoder is not None:
+                volts = tracker.hold_voltage(*encoder.estimate(data.time - swing_t0, tracker.view_angles(
+                    encoder.read((qpos[i1], qpos[i2], qpos[i3])))))
+            else:
+                volts = tracker.hold_voltage(*tracker.view_state((qpos[i1], qpos[i2], qpos[i3]),
+                                                                 (qvel[i1], qvel[i2], qvel[i3])))
+        elif encoder is not None:
             volts = tracker.sensed_voltage(data.time - swing_t0, encoder.read((qpos[i1], qpos[i2], qpos[i3])),
                                            encoder)
         else:

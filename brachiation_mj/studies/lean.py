@@ -96,6 +96,8 @@ class LeanPolicy:
         self._tvlqr = type(ctrl) is TVLQRController
         if not (self._tvlqr or type(ctrl) is TrackingController):
             raise TypeError(f"no lean form of {type(ctrl).__name__}")
+        if self._tvlqr and np.any(ctrl.ff):  # a hand target offset's feed-forward: the reference loop
+            raise TypeError("no lean form of a TVLQRController with a hand target offset")
         self._plan = _Plan(ctrl.trajectory)
         m = ctrl.motor
         self._scale = m.stall_torque * (1.0 - 0.0)  # torque_limits(margin=0)
@@ -151,9 +153,11 @@ class LeanPolicy:
         if self._tvlqr:  # TVLQRController.torque
             n = self._n
             k = n if t >= self._t_end - 1e-9 else max(0, min(n, int(math.floor(t / self._dt + 1e-6))))
-            err = np.array([q[0] - x_p[0], q[1] - x_p[1], q[2] - x_p[2],
-                            qd[0] - x_p[3], w2 - x_p[4], w3 - x_p[5]])
-            fb = (self._neg_k[k] @ err).tolist()  # -K(t) (x - x_plan)
+            err = (q[0] - x_p[0], q[1] - x_p[1], q[2] - x_p[2], qd[0] - x_p[3], w2 - x_p[4], w3 - x_p[5])
+            # -K(t) (x - x_plan), summed term by term left to right as TVLQRController.feedback
+            a, b = self._neg_k[k].tolist()
+            fb = [a[0] * err[0] + a[1] * err[1] + a[2] * err[2] + a[3] * err[3] + a[4] * err[4] + a[5] * err[5],
+                  b[0] * err[0] + b[1] * err[1] + b[2] * err[2] + b[3] * err[3] + b[4] * err[4] + b[5] * err[5]]
             u2, u3 = u_p[0] + fb[0], u_p[1] + fb[1]
             scale, w0 = self._scale, self._w0  # np.clip(u, *motor.torque_limits(qd[1:]))
             x2, x3 = w2 / w0, w3 / w0
