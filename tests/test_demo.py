@@ -36,7 +36,9 @@ def test_report_has_every_stage(result):
     lad = report["ladder"]
     assert lad["reached_end"] and lad["swings_completed"] == 20 and len(lad["swings"]) == 20
     assert [s["hand"] for s in lad["swings"]] == [2, 1] * 10
-    assert 0.1 < lad["cost_of_transport"] < 0.3
+    # electrical input over m g d (seed 0 measured 0.086) above the joints' mechanical work
+    # (0.058): the windings' copper loss is the difference
+    assert 0 < lad["mechanical_cost_of_transport"] < lad["cost_of_transport"] < 0.15
     md = (result.out_dir / "report.md").read_text()
     assert "Can these motors make the 0.7 s swing?" in md and "**No.**" in md
     assert "## 5. Brachiating a ladder" in md and "| 19 | 1 | 19 -> 21 |" in md
@@ -118,8 +120,9 @@ def test_ladder_section_of_the_report(gait_plans):
     lad = gait.run_gait(4, seed=0).to_dict()
     md = "\n".join(demo.format_ladder(lad))
     assert "## 5. Brachiating a ladder" in md and "**reached_end**: 2 swings" in md
-    # tvlqr (the default) catches bar 2 at 0.664 s, just after the plan's 0.646 s (the PD's
-    # tracking error brought the hook onto the bar early, at 0.584 s)
-    assert "| 0 | 2 | 0 -> 2 | 0.2493 | 0.646 | 0.664 |" in md and "| 1 | 1 | 1 -> 3 | 0.2493 | 0.734 |" in md
+    # tvlqr (the default) aims the tip 2.5 mm past the bar's axis (the seat), so the hook
+    # meets the bar at 0.586 s, before the plan's 0.646 s end, and hand 1 at 0.678 s of 0.734 s
+    assert "| 0 | 2 | 0 -> 2 | 0.2493 | 0.646 | 0.586 |" in md
+    assert "| 1 | 1 | 1 -> 3 | 0.2493 | 0.734 | 0.678 |" in md
     assert "TVLQR on the full state" in md
     assert f"E/(m g d) {lad['cost_of_transport']:.3f}" in md

@@ -243,15 +243,22 @@ def test_viewer_follows_the_robot_along_the_ladder(xvfb, tmp_path):
         again = _regions(_shot(xvfb, window, tmp_path / "paused2.png"))["link2"]
         assert abs(len(again) - len(regions["link2"])) < 0.02 * len(regions["link2"])
         subprocess.run(["xdotool", "key", "--window", window, "space"], check=True, env={"DISPLAY": xvfb})
-        moved = None
-        for _ in range(30):
-            time.sleep(1.0)
+        # Screenshots back to back (each takes 0.1-0.3 s): link 2 is ahead of link 1 for about
+        # 0.9 s of each 1.46 s cycle of two swings, and behind it again once the 20 swings end,
+        # so shots a second apart could alias with the cycle and miss every forward phase.
+        moved, columns, deadline = None, [], time.monotonic() + 40.0
+        while moved is None and time.monotonic() < deadline:
+            time.sleep(0.1)
             now = _regions(_shot(xvfb, window, tmp_path / "running.png"))
             red = now["link2"]
+            columns.append(round(float(red.mean(axis=0)[1])) if len(red) else None)
             if len(red) > 100 and red.mean(axis=0)[1] > regions["link2"].mean(axis=0)[1] + 60:
                 moved = now
-                break
-        assert moved is not None, "link 2 did not swing after Space"
+        if moved is None:
+            proc.kill()
+            raise AssertionError(f"link 2 did not swing after Space: its columns {columns} against "
+                                 f"{regions['link2'].mean(axis=0)[1]:.0f} paused; the viewer's "
+                                 f"stderr: {proc.communicate(timeout=10)[1][-3000:]}")
         robot = np.vstack([v for v in moved.values() if len(v)])
         assert WIDTH / 4 < robot[:, 1].mean() < 3 * WIDTH / 4  # still followed
     finally:
