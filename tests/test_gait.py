@@ -192,8 +192,8 @@ def test_infeasible_gap_stops_before_it_with_the_partial_traversal(gait_plans, m
     calls = []
 
     def plan(hand, *args, **kwargs):
-        calls.append(hand)
-        if len(calls) == 3:
+        calls.append((hand, kwargs.get("tilt_start", 0.0)))
+        if len(calls) >= 3:  # the third swing: neither hanging nor tilted
             raise gait.NoFeasibleSwing("no motor-feasible swing (test)")
         return real(hand, *args, **kwargs)
 
@@ -202,6 +202,63 @@ def test_infeasible_gap_stops_before_it_with_the_partial_traversal(gait_plans, m
     d = res.to_dict()
     assert d["status"] == tv.NO_FEASIBLE_SWING and d["swings_completed"] == 2 and len(d["swings"]) == 2
     assert "before gap 3 -> 4 (swing 2)" in d["message"] and "test" in d["message"]
+    assert "nor with the body tilted by any of -0.2, -0.4, +0.2, +0.4 rad at the start" in d["message"]
+    assert calls[2:] == [(2, 0.0), (2, -0.2), (2, -0.4), (2, 0.2), (2, 0.4)]
+
+
+def test_plan_ladder_swing_tilts_only_where_the_hanging_start_fails(monkeypatch):
+    """The hanging start first; where it has no swing, the tilts of TILTS in order until one
+    has; never for the first swing (to bar 2: it starts where the episode starts)."""
+    from brachiation_mj.mjcf.ladder import bar_positions
+
+    asked = []
+
+    def fake(hand, spacing, height, **kw):
+        asked.append(kw.get("tilt_start", 0.0))
+        if asked[-1] in (0.0, -0.2):
+            raise gait.NoFeasibleSwing("none (test)")
+        return ("plan", hand, asked[-1])
+
+    monkeypatch.setattr(gait, "plan_swing", fake)
+    xz = bar_positions(tv.ladder_geometry(6), PAPER_ROBOT)
+    assert gait.plan_ladder_swing(2, xz, 4) == ("plan", 2, -0.4) and asked == [0.0, -0.2, -0.4]
+    asked.clear()
+    with pytest.raises(gait.NoFeasibleSwing, match=r"none \(test\)$"):
+        gait.plan_ladder_swing(2, xz, 2)
+    assert asked == [0.0]
+
+
+def test_a_tilted_swing_starts_after_the_dwell_turned_the_body(gait_plans, monkeypatch):
+    """A gap whose swing from the hanging posture is refused (stubbed; the last gap 5 mm
+    longer) is planned with the body turned back 0.2 rad (TILTS[0]); the dwell before it lasts
+    the dwell plus hold.TURN_TIME and turns the body there (measured 0.5 mrad off, 9 mrad/s);
+    the tilted swing catches its bar (4.6 mm, 0.17 m/s)."""
+    from brachiation_mj.control import hold
+
+    long = X0 + 0.005
+    real = gait.plan_swing
+
+    def plan(hand, spacing=None, height=0.0, **kw):
+        if spacing is not None and abs(spacing - long) < 1e-9 and kw.get("tilt_start", 0.0) == 0.0:
+            raise gait.NoFeasibleSwing("stubbed: no swing from the hanging posture")
+        return real(hand, spacing, height, **kw)
+
+    monkeypatch.setattr(gait, "plan_swing", plan)
+    hinges = list(free.HINGE_DOFS)
+    start = {}
+
+    def watch(m, d, trav):
+        if trav.phase == tv.SWING and trav.swing.record.index == 2 and not start:
+            q, qd = to_paper(d.qpos[hinges]), to_paper(d.qvel[hinges])
+            start.update(phi=float(_wrapped(q[0] + q[2])), rate=float(qd[0] + qd[2]), t=d.time)
+
+    res = gait.run_gait(ladder=tv.ladder_geometry(5, (X0, X0, X0, long)), seed=0, frame_callback=watch)
+    assert res.reached_end and [p.tilt_start_rad for p in res.plans] == [0.0, 0.0, -0.2]
+    s1 = res.outcome.swings[1]
+    assert start["t"] - (s1.start_time_s + s1.grasp_time_s) == pytest.approx(tv.DWELL_TIME + hold.TURN_TIME, abs=1e-9)
+    assert abs(start["phi"] + 0.2) < 1e-3 and abs(start["rate"]) < 0.02
+    s2 = res.outcome.swings[2]
+    assert s2.status == "grasped" and s2.tip_distance_m < hands.CAPTURE_RADIUS
 
 
 def _wrapped(a):

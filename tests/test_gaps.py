@@ -48,6 +48,33 @@ def test_other_gap_postures_put_the_hooks_on_the_bars(hand):
     assert bars == {"bar_rear": (-0.22, 0.015), "bar_pivot": (0.0, 0.0), "bar_target": (0.27, -0.02)}
 
 
+@pytest.mark.parametrize("hand", [1, 2])
+def test_tilted_postures_turn_the_body_and_keep_the_hooks_on_the_bars(hand):
+    """A tilt turns the body's absolute angle phi3 = theta1 + theta3 by itself along (0, -1, 1):
+    link 1 and both hooks stay where the hanging posture puts them."""
+    kw = dict(spacing=(0.22, 0.27), height=(0.015, -0.02))
+    gap, hanging = swing_gap(hand, **kw, tilt=(-0.4, 0.25)), swing_gap(hand, **kw)
+    assert (gap.tilt_start_rad, gap.tilt_end_rad) == (-0.4, 0.25) and gap.to_dict()["tilt_start_rad"] == -0.4
+    robot = gap.planning_robot(PAPER_ROBOT)
+    for q, h, tilt in zip(gap.postures(PAPER_ROBOT), hanging.postures(PAPER_ROBOT), (-0.4, 0.25)):
+        assert q[0] == h[0]
+        np.testing.assert_allclose(kinematics.hook2(q, robot), kinematics.hook2(h, robot), atol=1e-12)
+        assert q[0] + q[2] == pytest.approx(tilt, abs=1e-12)
+        # the same turn of the body seen from the other hand (mirror_state keeps phi3)
+        m = mirror_state(q)
+        assert m[0] + m[2] == pytest.approx(tilt, abs=1e-12)
+    assert swing_gap(hand, **kw, tilt=0.1).tilt_end_rad == 0.1  # one number: both ends
+
+
+@pytest.mark.parametrize("tilt, word", [((0.9, 0.0), "0.9"), ((0.0, -1.2), "-1.2"), (math.nan, "nan"),
+                                        ((0.1, 0.2, 0.3), "pair")])
+def test_bad_tilt_names_the_value(tilt, word):
+    with pytest.raises(ParameterError, match=r"tilt.*" + word.replace(".", r"\.")):
+        swing_gap(2, tilt=tilt)
+    with pytest.raises(ParameterError, match=word.replace(".", r"\.")):
+        plan_cache.key_for("auto", tilt=tilt)
+
+
 def _core(cap: Capsule, q, robot):
     """The capsule's core segment end points (2, 2) in the planning frame (holding hook at 0)."""
     phi = kinematics.link_angles(q)
@@ -86,7 +113,7 @@ def test_hand1_capsules_are_the_same_geoms_seen_from_the_other_hand():
     ({"hand": 3}, "3"), ({"hand": "left"}, "left"), ({"hand": True}, "True"),
     ({"spacing": math.nan}, "nan"), ({"spacing": 0.7}, "0.7"), ({"spacing": (0.2, -0.1)}, "-0.1"),
     ({"height": math.nan}, "nan"), ({"height": (0.0, 0.6)}, "0.6"), ({"dock_time_s": math.nan}, "nan"),
-    ({"dock_time_s": -0.01}, "-0.01"),
+    ({"dock_time_s": -0.01}, "-0.01"), ({"tilt": (0.0, 0.85)}, "0.85"),
 ])
 def test_bad_gap_input_names_the_value(kwargs, word):
     with pytest.raises(ParameterError, match=word.replace(".", r"\.")):

@@ -96,6 +96,39 @@ def test_hold_gains_settle_the_body_within_the_dwell():
         hold.hold_gains(bandwidth=0.0)
 
 
+def test_body_turn_moves_the_held_body_into_a_tilted_start():
+    """BodyTurn: the reference is a quintic from phi_from to q_to's phi3 (at rest at both ends,
+    the midpoint halfway), after it the torque is BodyHold's at q_to; in MuJoCo, both hooks
+    pinned, the body turned from hanging to -0.4 rad in TURN_TIME (0.3 s, bare R i, true
+    state, 2 ms steps) is within 0.2 mrad of it and slower than 5 mrad/s after the dwell's 0.1 s
+    more (measured 0.08 mrad, 1.6 mrad/s), never 2 mrad off the reference on the way (1.05),
+    and the arms do not move."""
+    q_hold = np.array(INITIAL_POSTURE)
+    q_to = q_hold + np.array([0.0, 0.4, -0.4])
+    turn = hold.BodyTurn(0.0, q_to)
+    assert turn.duration == hold.TURN_TIME == 0.3 and turn.phi_to == pytest.approx(-0.4, abs=1e-15)
+    assert turn.reference(0.0) == (0.0, 0.0, 0.0)
+    assert turn.reference(0.15) == pytest.approx((-0.2, -0.4 * 1.875 / 0.3, 0.0), abs=1e-12)
+    end = hold.BodyHold(q_to)
+    q, qd = q_to + np.array([0.0, -0.01, 0.01]), np.array([0.0, 0.1, -0.3])
+    np.testing.assert_allclose(turn.torque(0.5, q, qd), end.torque(q, qd), rtol=1e-12, atol=1e-15)
+    model, data = _held(q_hold)
+    act = [model.actuator(a).id for a in ACTUATORS]
+    worst = 0.0
+    for k in range(int(round((hold.TURN_TIME + 0.1) / model.opt.timestep))):
+        q, qd = (to_paper(x[list(free.HINGE_DOFS)]) for x in (data.qpos, data.qvel))
+        worst = max(worst, abs(q[0] + q[2] - turn.reference(data.time)[0]))
+        data.ctrl[act] = hold.braking_voltage(turn.torque(data.time, q, qd))
+        mujoco.mj_step(model, data)
+    q, qd = (to_paper(x[list(free.HINGE_DOFS)]) for x in (data.qpos, data.qvel))
+    assert abs(q[0] + q[2] + 0.4) < 2e-4 and abs(qd[0] + qd[2]) < 5e-3 and worst < 2e-3
+    assert abs(q[0] - q_hold[0]) < 1e-7 and abs(q.sum() - q_hold.sum()) < 1e-7
+    with pytest.raises(ParameterError, match="duration"):
+        hold.BodyTurn(0.0, q_to, duration=0.0)
+    with pytest.raises(ParameterError, match="phi_from"):
+        hold.BodyTurn(math.nan, q_to)
+
+
 def test_gait_dwell_holds_the_body_for_the_next_swing(gait_plans):
     """A 4-bar run (both hands catch, one dwell): from the catch to the release the motors get
     the hold's voltages; the body, still swinging at 1.9 rad/s at the early catch, starts the

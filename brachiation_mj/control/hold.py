@@ -40,6 +40,7 @@ import numpy as np
 from brachiation_mj.errors import ParameterError
 from brachiation_mj.robot.dynamics import as_state, bias_forces
 from brachiation_mj.robot.params import PAPER_MOTOR, PAPER_ROBOT, MotorParams, RobotParams
+from brachiation_mj.robot.postures import BODY_TURN
 
 
 def hold_torque(q_hold, robot: RobotParams = PAPER_ROBOT) -> np.ndarray:
@@ -114,6 +115,57 @@ class BodyHold:
         return tuple(min(max(r * min(max(x / g, -i_max), i_max), -v_max), v_max) for x in u)
 
 
+#: Time (s) a dwell takes to turn the body into a tilted swing's start posture
+#: (:class:`BodyTurn`), added to the dwell: a quintic of 0.4 rad in 0.3 s peaks at 26 rad/s^2.
+TURN_TIME: float = 0.3
+
+
+class BodyTurn:
+    """The dwell's turn of the body into the start posture ``q_to`` (paper order, rad, a tilted
+    swing's: :mod:`brachiation_mj.planning.gaps`) with both hooks pinned: the body's angle
+    phi3's reference moves from ``phi_from`` (rad, where the body is when the turn starts) to
+    q_to's along a quintic in ``duration`` (s; at rest at both ends), then stays. The torque is
+    :class:`BodyHold`'s about the moving reference, with the reference's gravity torque
+    (:func:`hold_torque` at the posture turned along (0, -1, 1)), its inertia torque
+    (:func:`body_inertia`) and the windings' braking (:func:`winding_damping`, both motors) fed
+    forward, least-norm:
+
+        U3 - U2 = W3 - W2 at q_ref + J phi3_ref'' + 2 c phi3_ref' - kp (phi3 - phi3_ref) - kd (phi3' - phi3_ref').
+
+    phi3 and its rate are the same in either hand's view, and so is this torque in the model's
+    joints (U2 = -U3): it can run on either tracker's view of the state."""
+
+    def __init__(self, phi_from: float, q_to, robot: RobotParams = PAPER_ROBOT, motor: MotorParams = PAPER_MOTOR,
+                 duration: float = TURN_TIME, bandwidth: float = HOLD_BANDWIDTH) -> None:
+        if not math.isfinite(phi_from):
+            raise ParameterError(f"phi_from must be a finite angle (rad), got {phi_from!r}")
+        if not (math.isfinite(duration) and duration > 0):
+            raise ParameterError(f"duration must be a finite number > 0 (s), got {duration!r}")
+        self.q_to = as_state("q_to", q_to).copy()
+        self.robot, self.duration = robot, float(duration)
+        self.phi_from, self.phi_to = float(phi_from), float(self.q_to[0] + self.q_to[2])
+        self.kp, self.kd = hold_gains(robot, motor, bandwidth)
+        self._j, self._c2 = body_inertia(robot), 2.0 * winding_damping(motor)
+
+    def reference(self, t: float) -> tuple[float, float, float]:
+        """phi3's reference (rad), rate (rad/s) and acceleration (rad/s^2) at ``t`` (s) into the turn."""
+        s = min(max(t / self.duration, 0.0), 1.0)
+        d, T = self.phi_to - self.phi_from, self.duration
+        b = s**3 * (10.0 - 15.0 * s + 6.0 * s * s)
+        db = 30.0 * s * s * (1.0 - s) ** 2
+        ddb = 60.0 * s * (1.0 - s) * (1.0 - 2.0 * s)
+        return self.phi_from + d * b, d * db / T, d * ddb / T**2
+
+    def torque(self, t: float, q, qd) -> tuple[float, float]:
+        """(U2, U3) in N m at ``t`` (s) into the turn, at the state (q, qd) of either view."""
+        phi, w, a = self.reference(t)
+        q_ref = self.q_to + (phi - self.phi_to) * np.array(BODY_TURN)
+        g = hold_torque(q_ref, self.robot)
+        f = (float(g[1] - g[0]) + self._j * a + self._c2 * w
+             - self.kp * ((q[0] + q[2]) - phi) - self.kd * ((qd[0] + qd[2]) - w))
+        return -0.5 * f, 0.5 * f
+
+
 def braking_voltage(torque, motor: MotorParams = PAPER_MOTOR) -> np.ndarray:
     """Armature voltages (V) R i for the joint torques ``torque`` (N m) without back-EMF
     compensation: at rest the torque, in motion the back-EMF's current brakes the joint.
@@ -124,5 +176,5 @@ def braking_voltage(torque, motor: MotorParams = PAPER_MOTOR) -> np.ndarray:
     return np.clip(motor.resistance * cur, -motor.rated_voltage, motor.rated_voltage)
 
 
-__all__ = ["HOLD_BANDWIDTH", "BodyHold", "body_inertia", "braking_voltage", "hold_gains", "hold_torque",
+__all__ = ["HOLD_BANDWIDTH", "TURN_TIME", "BodyHold", "BodyTurn", "body_inertia", "braking_voltage", "hold_gains", "hold_torque",
            "winding_damping"]

@@ -14,6 +14,18 @@ heights that is the paper's INITIAL/FINAL posture for either hand (the final pos
 hand-2 swing, mirrored, is the initial posture of the next hand-1 swing), and the planner uses
 those constants there, so the default problem is the paper's to the last bit.
 
+Tilts: on an irregular ladder some swings of hand 2 across a long front gap after a short
+rear one have no motor-feasible swing from the hanging posture. The body may then start turned
+about the shoulder (the dwell before turns it there): ``tilt_start_rad`` and ``tilt_end_rad`` are the
+body's absolute angle phi3 = theta1 + theta3 from the vertical at either end (rad, positive
+toward +x, the direction of travel; a negative tilt turns the body back toward the rear bar).
+Both hooks stay on their bars: the posture moves along n = (0, -1, 1) (theta3 by +tilt, theta2
+by -tilt), which leaves theta1 and phi2 = theta1 + theta2 + theta3 unchanged. Mirroring keeps
+phi3 (:func:`~brachiation_mj.robot.params.mirror_state`), so a tilt means the same turn of the
+body in either hand's view. The closed chain turns and holds the body with the motors
+(:class:`brachiation_mj.control.hold.BodyTurn`); :func:`brachiation_mj.sim.gait.plan_ladder_swing`
+says when the gait tilts.
+
 Capsules: the free model's (:mod:`brachiation_mj.mjcf.free`, where both hands are J hooks:
 the pinned scene's geoms, hand 1's finger placed by ``free.HOOK_REACH`` and ``HOOK_ANGLE``)
 collision geoms in the planning robot's link frames. For hand 1 a geom on old link 2 at
@@ -35,6 +47,7 @@ import numpy as np
 from brachiation_mj._checks import check_number
 from brachiation_mj.errors import ParameterError
 from brachiation_mj.mjcf.hands import HAND1, HAND2, HandSpec
+from brachiation_mj.robot.postures import BODY_TURN
 from brachiation_mj.robot.params import (
     FINAL_POSTURE,
     INITIAL_POSTURE,
@@ -45,6 +58,8 @@ from brachiation_mj.robot.params import (
 
 #: The hands that can swing (the paper's link numbers).
 HAND_CHOICES: tuple[int, int] = (1, 2)
+#: Largest body tilt (rad) a gap accepts at either end (see the module docstring).
+TILT_LIMIT: float = 0.8
 
 
 def check_hand(hand: Any) -> int:
@@ -56,16 +71,18 @@ def check_hand(hand: Any) -> int:
     return int(hand)
 
 
-def _pair(name: str, value: Any, *, positive: bool) -> tuple[float, float]:
-    """A number or a (rear, front) pair of finite numbers (m)."""
+def _pair(name: str, value: Any, *, positive: bool, sides: tuple[str, str] = ("rear", "front"),
+          unit: str = "m") -> tuple[float, float]:
+    """A number or a (rear, front) pair of finite numbers (m; ``sides`` and ``unit`` name them)."""
     if isinstance(value, (tuple, list, np.ndarray)):
         if len(value) != 2:
-            raise ParameterError(f"{name} must be a number or a (rear, front) pair (m), got {value!r}")
-        rear, front = value
+            raise ParameterError(f"{name} must be a number or a ({sides[0]}, {sides[1]}) pair ({unit}), "
+                                 f"got {value!r}")
+        first, second = value
     else:
-        rear = front = value
+        first = second = value
     out = []
-    for side, v in (("rear", rear), ("front", front)):
+    for side, v in zip(sides, (first, second)):
         out.append(check_number(f"{name} ({side})", v, low=0.0 if positive else None, low_open=positive))
     return out[0], out[1]
 
@@ -81,6 +98,8 @@ class SwingGap:
     spacing_front_m: float = 0.0
     height_rear_m: float = 0.0
     height_front_m: float = 0.0
+    tilt_start_rad: float = 0.0
+    tilt_end_rad: float = 0.0
 
     @property
     def hand_spec(self) -> HandSpec:
@@ -98,13 +117,21 @@ class SwingGap:
                 and self.height_rear_m == 0.0 and self.height_front_m == 0.0)
 
     def postures(self, robot: RobotParams) -> tuple[np.ndarray, np.ndarray]:
-        """(initial, final) angles (rad, paper order) of the planning robot (see the module)."""
+        """(initial, final) angles (rad, paper order) of the planning robot (see the module):
+        the hanging postures, the body turned by the gap's tilts."""
         if self.is_paper_gap(robot) and robot.l1 == robot.l2:
-            return np.array(INITIAL_POSTURE), np.array(FINAL_POSTURE)
-        from brachiation_mj.robot.postures import gap_postures
+            q0, q1 = np.array(INITIAL_POSTURE), np.array(FINAL_POSTURE)
+        else:
+            from brachiation_mj.robot.postures import gap_postures
 
-        return gap_postures(self.spacing_rear_m, self.spacing_front_m, self.height_rear_m,
-                            self.height_front_m, self.planning_robot(robot))
+            q0, q1 = gap_postures(self.spacing_rear_m, self.spacing_front_m, self.height_rear_m,
+                                  self.height_front_m, self.planning_robot(robot))
+        n = np.array(BODY_TURN)
+        if self.tilt_start_rad != 0.0:
+            q0 = q0 + self.tilt_start_rad * n
+        if self.tilt_end_rad != 0.0:
+            q1 = q1 + self.tilt_end_rad * n
+        return q0, q1
 
     def ladder(self, robot: RobotParams):
         """The three-bar :class:`~brachiation_mj.mjcf.ladder.Ladder` of this gap (bar_rear,
@@ -119,21 +146,27 @@ class SwingGap:
     def to_dict(self) -> dict[str, Any]:
         return {"hand": self.hand, "spacing_rear_m": self.spacing_rear_m,
                 "spacing_front_m": self.spacing_front_m, "height_rear_m": self.height_rear_m,
-                "height_front_m": self.height_front_m}
+                "height_front_m": self.height_front_m, "tilt_start_rad": self.tilt_start_rad,
+                "tilt_end_rad": self.tilt_end_rad}
 
 
 def swing_gap(hand: Any = 2, spacing: Any = None, height: Any = 0.0,
-              robot: RobotParams = PAPER_ROBOT) -> SwingGap:
+              robot: RobotParams = PAPER_ROBOT, tilt: Any = 0.0) -> SwingGap:
     """The checked :class:`SwingGap`. ``spacing`` (m): a number, a (rear, front) pair, or None
-    for the ladder's X0; ``height`` (m, the bars above the holding bar): a number or a pair.
-    ParameterError naming the value for a hand that is not 1 or 2, NaN, a spacing <= 0 or a
-    gap no hanging posture reaches."""
+    for the ladder's X0; ``height`` (m, the bars above the holding bar): a number or a pair;
+    ``tilt`` (rad): the body's turn from the vertical at the (start, end), a pair or one number
+    for both (module docstring). ParameterError naming the value for a hand that is not 1 or 2,
+    NaN, a spacing <= 0, a tilt beyond :data:`TILT_LIMIT` or a gap no hanging posture reaches."""
     hand = check_hand(hand)
     if not isinstance(robot, RobotParams):
         raise ParameterError(f"robot must be a RobotParams, got {type(robot).__name__}")
     rear, front = _pair("spacing", bar_spacing(robot) if spacing is None else spacing, positive=True)
     h_rear, h_front = _pair("height", height, positive=False)
-    gap = SwingGap(hand, rear, front, h_rear, h_front)
+    t_start, t_end = _pair("tilt", tilt, positive=False, sides=("start", "end"), unit="rad")
+    for side, v in (("start", t_start), ("end", t_end)):
+        if abs(v) > TILT_LIMIT:
+            raise ParameterError(f"tilt ({side}) must be within +-{TILT_LIMIT} rad, got {v!r}")
+    gap = SwingGap(hand, rear, front, h_rear, h_front, t_start + 0.0, t_end + 0.0)
     gap.postures(robot)  # ParameterError naming the offset if no posture reaches a bar
     return gap
 
@@ -178,4 +211,4 @@ def describe(gap: SwingGap, robot: RobotParams) -> dict[str, Any]:
     return d
 
 
-__all__ = ["HAND_CHOICES", "SwingGap", "capsules_for", "check_hand", "describe", "swing_gap"]
+__all__ = ["HAND_CHOICES", "TILT_LIMIT", "SwingGap", "capsules_for", "check_hand", "describe", "swing_gap"]

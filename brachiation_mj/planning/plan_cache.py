@@ -61,12 +61,12 @@ def code_version() -> str:
     return h.hexdigest()[:16]
 
 
-def describe(T, *, robot: RobotParams, motor: MotorParams, hand: int, spacing, height, options: dict[str, Any]
-             ) -> dict[str, Any]:
+def describe(T, *, robot: RobotParams, motor: MotorParams, hand: int, spacing, height, options: dict[str, Any],
+             tilt=0.0) -> dict[str, Any]:
     """The description a key hashes (JSON-ready)."""
     from brachiation_mj.planning.gaps import swing_gap
 
-    gap = swing_gap(hand, spacing, height, robot)
+    gap = swing_gap(hand, spacing, height, robot, tilt)
     if isinstance(T, str):
         if T.strip().lower() != "auto":
             raise ParameterError(f"T must be a number of seconds or 'auto', got {T!r}")
@@ -98,10 +98,10 @@ def keyed_options(options: dict[str, Any]) -> dict[str, Any]:
 
 
 def key_for(T: float | str = SWING_TIME, *, robot: RobotParams = PAPER_ROBOT, motor: MotorParams = PAPER_MOTOR,
-            hand: int = 2, spacing=None, height=0.0, **options: Any) -> str:
+            hand: int = 2, spacing=None, height=0.0, tilt=0.0, **options: Any) -> str:
     """The key :func:`plan` would file these arguments under (nothing planned)."""
     return plan_key(describe(T, robot=robot, motor=motor, hand=hand, spacing=spacing, height=height,
-                             options=keyed_options(options)))
+                             options=keyed_options(options), tilt=tilt))
 
 
 def plan_key(description: dict[str, Any]) -> str:
@@ -167,6 +167,7 @@ def plan(
     hand: int = 2,
     spacing=None,
     height=0.0,
+    tilt=0.0,
     cache: bool = True,
     **options: Any,
 ) -> Plan:
@@ -177,7 +178,7 @@ def plan(
 
     t0 = time.perf_counter()
     description = describe(T, robot=robot, motor=motor, hand=hand, spacing=spacing, height=height,
-                           options=keyed_options(options))
+                           options=keyed_options(options), tilt=tilt)
     key = plan_key(description)
     path = cache_root() / key
     if cache:
@@ -187,7 +188,8 @@ def plan(
     kwargs = dict(options)
     if "T_range" in kwargs:
         kwargs["T_range"] = tuple(kwargs["T_range"])
-    res = collocation.solve(T, robot=robot, motor=motor, hand=hand, spacing=spacing, height=height, **kwargs)
+    res = collocation.solve(T, robot=robot, motor=motor, hand=hand, spacing=spacing, height=height, tilt=tilt,
+                            **kwargs)
     figures = res.to_dict()
     stored_path = _store(path, res.trajectory, description, figures) if cache else None
     return Plan(res.trajectory, figures, False, time.perf_counter() - t0, key, stored_path)
@@ -202,6 +204,7 @@ def plan_near(
     hand: int = 2,
     spacing=None,
     height=0.0,
+    tilt=0.0,
     cache: bool = True,
     **options: Any,
 ) -> Plan:
@@ -229,7 +232,7 @@ def plan_near(
     t0 = time.perf_counter()
     keyed = keyed_options(options)
     description = describe("auto", robot=robot, motor=motor, hand=hand, spacing=spacing, height=height,
-                           options=keyed)
+                           options=keyed, tilt=tilt)
     description["start"] = str(start_key)
     description["routes"] = list(NEAR_ROUTES)
     key = plan_key(description)
@@ -241,7 +244,7 @@ def plan_near(
     kwargs = {k: v for k, v in options.items() if k not in ("seed", "guesses")}
     if "T_range" in kwargs:
         kwargs["T_range"] = tuple(kwargs["T_range"])
-    gap = dict(robot=robot, motor=motor, hand=hand, spacing=spacing, height=height)
+    gap = dict(robot=robot, motor=motor, hand=hand, spacing=spacing, height=height, tilt=tilt)
     res = collocation.solve_near(start, **gap, **kwargs)
     method = "near"
     if res is None:  # the same branch followed in small steps of the gap's geometry

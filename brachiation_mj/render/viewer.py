@@ -161,8 +161,8 @@ def _python_factory(path: Path) -> PolicyFactory:
 class LadderReferencePolicy:
     """The ladder tasks' reference policy: the gait's tracking (:class:`~brachiation_mj.sim.gait.SwingTracker`,
     feed-forward + PD, the current drive) of each swing's plan, as :func:`~brachiation_mj.sim.gait.run_gait`
-    runs it, as supply fractions. The plan of each swing comes from ``gait.plan_swing`` for the
-    traversal's gap (cached per process); a gap the planner cannot plan raises its
+    runs it, as supply fractions. The plan of each swing comes from ``gait.plan_ladder_swing`` for
+    the traversal's gap (cached per process); a gap the planner cannot plan raises its
     :class:`~brachiation_mj.sim.gait.NoFeasibleSwing`, which the viewer shows as the episode's error."""
 
     def __init__(self, env):
@@ -171,15 +171,15 @@ class LadderReferencePolicy:
         self.env = env
         self._gait = gait
         self._tracker = None
+        self._plan = None
         self._swing: int | None = None
         self._supply = float(gait.PAPER_MOTOR.rated_voltage)
 
     def _tracker_for(self, trav):
         rec = trav.swing.record
         if rec.index != self._swing:
-            spacing, height, rear, rear_height = self._gait.swing_bars(trav.bars_xz, rec.to_bar)
-            plan = self._gait.plan_swing(rec.hand, spacing, height, spacing_rear=rear, height_rear=rear_height)
-            self._tracker = self._gait.SwingTracker(plan)
+            self._plan = self._gait.plan_ladder_swing(rec.hand, trav.bars_xz, rec.to_bar)
+            self._tracker = self._gait.SwingTracker(self._plan)
             self._swing = rec.index
         return self._tracker, rec.start_time_s
 

@@ -31,6 +31,12 @@ from brachiation_mj.robot.params import PAPER_ROBOT, RobotParams
 REACH_MARGIN: float = 0.005
 
 
+#: The direction in (theta1, theta2, theta3) that turns the body about the shoulder with both
+#: hooks fixed: theta3 by +d, theta2 by -d keep theta1 and phi2 = theta1 + theta2 + theta3, and
+#: turn the body's absolute angle phi3 = theta1 + theta3 by d.
+BODY_TURN: tuple[float, float, float] = (0.0, -1.0, 1.0)
+
+
 def hanging_posture(dx: float, dz: float, robot: RobotParams = PAPER_ROBOT) -> np.ndarray:
     """(theta1, theta2, theta3) with hook 1 at the origin, hook 2 at (dx, dz), the body vertical.
 

@@ -51,7 +51,7 @@ import numpy as np
 
 from brachiation_mj._checks import Progress, check_choice, check_nonnegative, check_positive, check_seed, report
 from brachiation_mj.control.choice import DEFAULT_CONTROLLER
-from brachiation_mj.control.hold import BodyHold
+from brachiation_mj.control.hold import BodyHold, BodyTurn
 from brachiation_mj.control.tracking import TrackingController, default_gains
 from brachiation_mj.errors import BrachiationError, ParameterError
 from brachiation_mj.mjcf import free
@@ -98,6 +98,8 @@ class SwingPlan:
     feasible: bool
     plan_time_s: float  # wall time of the planner (0 when cached)
     plan_cpu_time_s: float = 0.0  # its CPU time (0 when cached)
+    tilt_start_rad: float = 0.0  # the body's turn from the vertical at the start (planning.gaps)
+    tilt_end_rad: float = 0.0  # and at the end
 
 
 _PLANS: dict[tuple, SwingPlan] = {}
@@ -117,10 +119,13 @@ def _check_hand(hand) -> int:
 
 def plan_swing(hand: int, spacing: float | None = None, height: float = 0.0, *,
                spacing_rear: float | None = None, height_rear: float = 0.0,
+               tilt_start: float = 0.0, tilt_end: float = 0.0,
                robot: RobotParams = PAPER_ROBOT, motor: MotorParams = PAPER_MOTOR) -> SwingPlan:
     """The least-effort motor-feasible swing of ``hand`` from the bar ``spacing_rear`` behind
     (``height_rear`` above) the holding bar to the bar ``spacing`` ahead (``height`` above), in
     the holding hand's view; spacings default to the regular X = 2 l1 sin 25 deg (m).
+    ``tilt_start``/``tilt_end`` (rad): the body turned from the vertical at either end
+    (:mod:`brachiation_mj.planning.gaps`; :func:`plan_ladder_swing` chooses them).
 
     The one call into the planner: the least-effort swing (``T="auto"``) of
     :func:`brachiation_mj.planning.plan_cache.plan` for ``hand`` at the regular gap; any other
@@ -141,13 +146,16 @@ def plan_swing(hand: int, spacing: float | None = None, height: float = 0.0, *,
     for name, value in (("height", height), ("height_rear", height_rear)):
         if not isinstance(value, (int, float)) or not math.isfinite(value):
             raise ParameterError(f"{name} must be a finite number (m), got {value!r}")
-    key = (hand, round(float(spacing), 9), round(float(height), 9), round(float(spacing_rear), 9),
-           round(float(height_rear), 9), robot, motor)
+    for name, value in (("tilt_start", tilt_start), ("tilt_end", tilt_end)):
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise ParameterError(f"{name} must be a finite number (rad), got {value!r}")
+    tilt_start, tilt_end = float(tilt_start) + 0.0, float(tilt_end) + 0.0
+    key = _plan_key(hand, spacing, height, spacing_rear, height_rear, robot, motor, tilt_start, tilt_end)
     if key in _PLANS:
         return _cached(_PLANS[key])
     view = view_robot(hand, robot)
     regular = (abs(spacing - x0) <= _REGULAR_TOL and abs(spacing_rear - x0) <= _REGULAR_TOL
-               and height == 0.0 and height_rear == 0.0)
+               and height == 0.0 and height_rear == 0.0 and tilt_start == 0.0 and tilt_end == 0.0)
     if not regular:  # the regular gap's swing first: the start of this one
         base = plan_swing(hand, robot=robot, motor=motor)
         base_key = plan_cache.key_for("auto", robot=robot, motor=motor, hand=hand, spacing=(x0, x0),
@@ -159,11 +167,13 @@ def plan_swing(hand: int, spacing: float | None = None, height: float = 0.0, *,
         else:  # from the regular gap's swing (two solves), solve("auto") only where that fails
             res = plan_cache.plan_near(base.trajectory, base_key, robot=robot, motor=motor, hand=hand,
                                        spacing=(float(spacing_rear), float(spacing)),
-                                       height=(float(height_rear), float(height)))
+                                       height=(float(height_rear), float(height)),
+                                       tilt=(tilt_start, tilt_end))
     except ParameterError as exc:  # no hanging posture reaches this gap
         raise NoFeasibleSwing(
             f"no swing of hand {hand} across the gap of {spacing:.5f} m, {height:+.4f} m "
-            f"(rear bar {spacing_rear:.5f} m behind, {height_rear:+.4f} m): {exc}") from exc
+            f"(rear bar {spacing_rear:.5f} m behind, {height_rear:+.4f} m{_tilts(tilt_start, tilt_end)}): "
+            f"{exc}") from exc
     wall, cpu = time.perf_counter() - start, time.process_time() - cpu_start
     if not res.feasible:
         fig = res.figures
@@ -179,12 +189,12 @@ def plan_swing(hand: int, spacing: float | None = None, height: float = 0.0, *,
                    f"({g('envelope_margin_min_nm_points')} N m at them), clearance {g('clearance_min_m')} m")
         raise NoFeasibleSwing(
             f"no motor-feasible swing of hand {hand} across the gap of {spacing:.5f} m, "
-            f"{height:+.4f} m (rear bar {spacing_rear:.5f} m behind, {height_rear:+.4f} m): {why} "
-            f"({fig.get('status')}, {fig.get('method', 'auto')})")
+            f"{height:+.4f} m (rear bar {spacing_rear:.5f} m behind, {height_rear:+.4f} m"
+            f"{_tilts(tilt_start, tilt_end)}): {why} ({fig.get('status')}, {fig.get('method', 'auto')})")
     plan = SwingPlan(hand=hand, spacing_m=float(spacing), height_m=float(height),
                      trajectory=res.trajectory, view_robot=view, T=float(res.T),
                      effort_n2m2s=float(res.effort_n2m2s), feasible=True, plan_time_s=wall,
-                     plan_cpu_time_s=cpu)
+                     plan_cpu_time_s=cpu, tilt_start_rad=tilt_start, tilt_end_rad=tilt_end)
     _PLANS[key] = plan
     return plan
 
@@ -201,12 +211,55 @@ def remember_plan(hand: int, result, robot: RobotParams = PAPER_ROBOT, motor: Mo
     if not result.feasible:
         raise NoFeasibleSwing(f"the given hand-{hand} swing is not motor-feasible ({result.status})")
     x0 = bar_spacing(robot)
-    key = (hand, round(x0, 9), 0.0, round(x0, 9), 0.0, robot, motor)
+    key = _plan_key(hand, x0, 0.0, x0, 0.0, robot, motor, 0.0, 0.0)
     _PLANS[key] = SwingPlan(hand=hand, spacing_m=x0, height_m=0.0, trajectory=result.trajectory,
                             view_robot=view, T=float(result.T), effort_n2m2s=float(result.effort_n2m2s),
                             feasible=True, plan_time_s=float(result.wall_time_s if plan_time_s is None
                                                              else plan_time_s))
     return _PLANS[key]
+
+
+def _plan_key(hand, spacing, height, spacing_rear, height_rear, robot, motor, tilt_start, tilt_end) -> tuple:
+    return (hand, round(float(spacing), 9), round(float(height), 9), round(float(spacing_rear), 9),
+            round(float(height_rear), 9), robot, motor, round(tilt_start, 9), round(tilt_end, 9))
+
+
+def _tilts(tilt_start: float, tilt_end: float) -> str:
+    """The message's note of a swing's body tilts (none when both are zero)."""
+    if tilt_start == 0.0 and tilt_end == 0.0:
+        return ""
+    return f", the body tilted {tilt_start:+.2f} rad at the start, {tilt_end:+.2f} rad at the end"
+
+
+#: Body tilts (rad, :mod:`brachiation_mj.planning.gaps`) :func:`plan_ladder_swing` tries, in
+#: order, at the start of a swing that has no motor-feasible swing from the hanging posture: the
+#: body turned back toward the rear bar first (a long front gap after a short rear one).
+TILTS: tuple[float, ...] = (-0.2, -0.4, 0.2, 0.4)
+
+
+def plan_ladder_swing(hand: int, bars_xz, to_bar: int, robot: RobotParams = PAPER_ROBOT,
+                      motor: MotorParams = PAPER_MOTOR) -> SwingPlan:
+    """The swing of ``hand`` to bar ``to_bar`` of a ladder (``bars_xz``, the bars' (x, z)), the
+    one place the gait and the ladder tasks' reference policy plan a swing: :func:`plan_swing`
+    from the hanging posture; where that has no motor-feasible swing (a long front gap after a
+    short rear one), from the body turned by the first of :data:`TILTS` that gives one (the
+    dwell before it turns the body there: :class:`~brachiation_mj.control.hold.BodyTurn`). The
+    first swing (to bar 2) starts where the episode starts, hanging. Raises
+    :class:`NoFeasibleSwing` naming the gap and the tilts tried."""
+    spacing, height, spacing_rear, height_rear = swing_bars(bars_xz, to_bar)
+    kw = dict(spacing_rear=spacing_rear, height_rear=height_rear, robot=robot, motor=motor)
+    try:
+        return plan_swing(hand, spacing, height, **kw)
+    except NoFeasibleSwing as exc:
+        if to_bar < 3:
+            raise
+        for tilt in TILTS:
+            try:
+                return plan_swing(hand, spacing, height, tilt_start=tilt, **kw)
+            except NoFeasibleSwing:
+                continue
+        raise NoFeasibleSwing(f"{exc}; nor with the body tilted by any of "
+                              f"{', '.join(f'{t:+.1f}' for t in TILTS)} rad at the start") from exc
 
 
 def _cached(plan: SwingPlan) -> SwingPlan:
@@ -317,6 +370,16 @@ class SwingTracker:
     def hold_voltage(self, vq, vqd) -> tuple[float, float]:
         """Voltages (V, ctrl order) of :attr:`hold` at the view's state (vq, vqd)."""
         u = self.hold.torque(vq, vqd)
+        return self.hold.voltage((-u[1], -u[0]) if self.mirrored else u)
+
+    def turn_from(self, phi: float) -> BodyTurn:
+        """The dwell's turn of the body from its angle ``phi`` (rad) into this plan's start
+        posture (a tilted swing's, :func:`plan_ladder_swing`)."""
+        return BodyTurn(phi, self.plan.trajectory.q[0], self.plan.view_robot, self.motor)
+
+    def turn_voltage(self, turn: BodyTurn, t: float, vq, vqd) -> tuple[float, float]:
+        """Voltages (V, ctrl order) of ``turn`` at ``t`` (s) into it, at this view's state (vq, vqd)."""
+        u = turn.torque(t, vq, vqd)
         return self.hold.voltage((-u[1], -u[0]) if self.mirrored else u)
 
     def view_state(self, q, qd) -> tuple[np.ndarray, np.ndarray]:
@@ -651,9 +714,7 @@ def _run(n, ladder, model, rng, seed, controller, dwell_s, swing_time_limit_s, a
         return _result(n, trav, plans, controller, seed, wall0, cpu0, data, robot, scenario, draw)
 
     def plan_for(hand: int, to_bar: int) -> SwingPlan:
-        spacing, height, spacing_rear, height_rear = swing_bars(trav.bars_xz, to_bar)
-        return plan_swing(hand, spacing, height, spacing_rear=spacing_rear, height_rear=height_rear,
-                          robot=robot, motor=motor)
+        return plan_ladder_swing(hand, trav.bars_xz, to_bar, robot, motor)
 
     try:
         plan = plan_for(tv.START_SWING.index, 2)
@@ -675,15 +736,18 @@ def _run(n, ladder, model, rng, seed, controller, dwell_s, swing_time_limit_s, a
         return Encoder(counts, dt, VELOCITY_FILTER_TAU, planned=tracker.controller.planned) if counts else None
 
     encoder = new_encoder()
+    turn: BodyTurn | None = None  # the dwell's turn of the body into a tilted swing's start
+    turn_t0 = 0.0
     step, step1, after_step = mujoco.mj_step, mujoco.mj_step1, trav.after_step
     while trav.phase != tv.DONE:
         if trav.phase == tv.DWELL:  # both hands hold: the closed chain's hold, not the plan
             if encoder is not None:
-                volts = tracker.hold_voltage(*encoder.estimate(data.time - swing_t0, tracker.view_angles(
-                    encoder.read((qpos[i1], qpos[i2], qpos[i3])))))
+                vq, vqd = encoder.estimate(data.time - swing_t0, tracker.view_angles(
+                    encoder.read((qpos[i1], qpos[i2], qpos[i3]))))
             else:
-                volts = tracker.hold_voltage(*tracker.view_state((qpos[i1], qpos[i2], qpos[i3]),
-                                                                 (qvel[i1], qvel[i2], qvel[i3])))
+                vq, vqd = tracker.view_state((qpos[i1], qpos[i2], qpos[i3]), (qvel[i1], qvel[i2], qvel[i3]))
+            volts = (tracker.hold_voltage(vq, vqd) if turn is None
+                     else tracker.turn_voltage(turn, data.time - turn_t0, vq, vqd))
         elif encoder is not None:
             volts = tracker.sensed_voltage(data.time - swing_t0, encoder.read((qpos[i1], qpos[i2], qpos[i3])),
                                            encoder)
@@ -711,8 +775,14 @@ def _run(n, ladder, model, rng, seed, controller, dwell_s, swing_time_limit_s, a
                                                     f"(swing {len(plans)}): {exc}")
                     break
                 next_tracker = tracker_for(plans[-1], controller, motor)
+                if plans[-1].tilt_start_rad != 0.0:  # turn the body into its start in a longer dwell
+                    q_now = (qpos[i1], qpos[i2], qpos[i3])
+                    q = (tracker.view_angles(encoder.read(q_now)) if encoder is not None
+                         else tracker.view_state(q_now, (0.0, 0.0, 0.0))[0])
+                    turn, turn_t0 = next_tracker.turn_from(float(q[0] + q[2])), data.time
+                    trav.extend_dwell(turn.duration)
         if "swing" in events:
-            tracker, next_tracker = next_tracker, None
+            tracker, next_tracker, turn = next_tracker, None, None
             swing_t0 = data.time
             encoder = new_encoder()
         if trav.phase != tv.DONE and data.time >= time_limit - 0.5 * dt:
@@ -806,7 +876,7 @@ def evaluate_gait(episodes: int = 100, seed: int = 0, progress: Progress | None 
 
 
 __all__ = [
-    "GaitEvaluation", "adopt_plans", "draw_dict", "evaluate_gait", "failure_dict", "known_plans", "remember_plan",
+    "TILTS", "GaitEvaluation", "adopt_plans", "draw_dict", "evaluate_gait", "failure_dict", "known_plans", "plan_ladder_swing", "remember_plan",
     "scenario_levels", "tracker_for",
     "ACROMONK_COST_OF_TRANSPORT", "CONTROLLERS", "GaitResult", "NoFeasibleSwing", "RICMONK_COST_OF_TRANSPORT",
     "SwingPlan", "SwingTracker", "clear_plan_cache", "make_controller", "plan_swing", "run_gait",

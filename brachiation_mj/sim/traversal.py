@@ -33,7 +33,7 @@ import mujoco
 import numpy as np
 
 from brachiation_mj._checks import check_nonnegative, check_positive
-from brachiation_mj.errors import ModelFileError, ParameterError
+from brachiation_mj.errors import ModelFileError, ParameterError, StateError
 from brachiation_mj.mjcf import free
 from brachiation_mj.mjcf.conventions import COLLISION_GEOMS, to_mujoco
 from brachiation_mj.mjcf.hands import CAPTURE_RADIUS, HANDS, MAX_GRASP_SPEED, TOUCH_TOLERANCE
@@ -470,6 +470,14 @@ class Traversal:
             return
         self.phase = DWELL
         self.dwell_end_s = t + self.dwell_s
+
+    def extend_dwell(self, seconds: float) -> None:
+        """Make the dwell under way ``seconds`` (s, >= 0) longer (the gait's turn of the body
+        into a tilted swing's start: :class:`~brachiation_mj.control.hold.BodyTurn`)."""
+        seconds = check_nonnegative("seconds", seconds)
+        if self.phase != DWELL:
+            raise StateError(f"extend_dwell needs a dwell under way; the traversal is in {self.phase!r}")
+        self.dwell_end_s += seconds
 
     def _end(self, status: str, message: str, part: str | None = None, bar: int | None = None,
              keep_record: bool = False) -> None:

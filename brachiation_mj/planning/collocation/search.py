@@ -352,6 +352,7 @@ def solve(
     hand: int = 2,
     spacing: float | tuple[float, float] | None = None,
     height: float | tuple[float, float] = 0.0,
+    tilt: float | tuple[float, float] = 0.0,
     dock_time_s: float = DOCK_TIME_S,
 ) -> CollocationResult:
     """The least-effort motor-feasible swing at ``T`` (s), or with ``T="auto"`` the least-effort T.
@@ -359,8 +360,9 @@ def solve(
     ``hand`` 2 (the paper's swing, link 1 holds) or 1 (the mirrored robot, link 2 holds: the
     result's trajectory is in ``robot.mirrored()``'s angles, its metadata says so);
     ``spacing`` (m) the distance to the rear and front bars (a number or (rear, front); None:
-    the ladder's X0 = 2 l1 sin 25 deg), ``height`` (m) theirs above the holding bar; postures
-    from :mod:`brachiation_mj.planning.gaps`. ``dock_time_s``: the docking phase (hand slower
+    the ladder's X0 = 2 l1 sin 25 deg), ``height`` (m) theirs above the holding bar, ``tilt``
+    (rad) the body's turn from the vertical at (start, end); postures from
+    :mod:`brachiation_mj.planning.gaps`. ``dock_time_s``: the docking phase (hand slower
     than 0.1 m/s) of a 0.7 s swing, scaled with T (0: no docking).
 
     Fixed T: solved from a quintic guess; if IPOPT fails or the envelope cannot be met, the
@@ -383,7 +385,7 @@ def solve(
     seed = check_seed("seed", seed)
     guesses = check_int("guesses", guesses, low=1)
     dock_time_s = check_dock_time(dock_time_s)
-    gap = swing_gap(hand, spacing, height, robot)
+    gap = swing_gap(hand, spacing, height, robot, tilt)
     robot = gap.planning_robot(robot)
     note = _notes(progress)
     prob = problem(robot, motor, knots, objective, True, solver_cache, gap, dock_time_s)
@@ -447,7 +449,8 @@ def _gap_of(result: CollocationResult) -> SwingGap | None:
     if not g:
         return None
     return SwingGap(int(g["hand"]), float(g["spacing_rear_m"]), float(g["spacing_front_m"]),
-                    float(g["height_rear_m"]), float(g["height_front_m"]))
+                    float(g["height_rear_m"]), float(g["height_front_m"]),
+                    float(g.get("tilt_start_rad", 0.0)), float(g.get("tilt_end_rad", 0.0)))
 
 
 def violation_by_continuation(
@@ -642,6 +645,7 @@ def solve_near(
     hand: int = 2,
     spacing: float | tuple[float, float] | None = None,
     height: float | tuple[float, float] = 0.0,
+    tilt: float | tuple[float, float] = 0.0,
     margin: float = 0.0,
     knots: int = DEFAULT_KNOTS,
     T_range: tuple[float, float] = T_SEARCH_RANGE,
@@ -657,7 +661,7 @@ def solve_near(
     or the swing is not motor-feasible (then ``solve(T="auto")`` is the way)."""
     t0 = time.perf_counter()
     margin = check_margin(margin)
-    gap = swing_gap(hand, spacing, height, robot)
+    gap = swing_gap(hand, spacing, height, robot, tilt)
     plan_robot = gap.planning_robot(robot)
     if start.robot != plan_robot:
         raise ParameterError(f"start was planned for another robot than hand {gap.hand}'s view")
@@ -735,7 +739,8 @@ def _trajectory_gap(trajectory: Trajectory) -> SwingGap:
     if not g:
         return swing_gap(2, None, 0.0, trajectory.robot)
     return SwingGap(int(g["hand"]), float(g["spacing_rear_m"]), float(g["spacing_front_m"]),
-                    float(g["height_rear_m"]), float(g["height_front_m"]))
+                    float(g["height_rear_m"]), float(g["height_front_m"]),
+                    float(g.get("tilt_start_rad", 0.0)), float(g.get("tilt_end_rad", 0.0)))
 
 
 def solve_by_continuation(
@@ -746,6 +751,7 @@ def solve_by_continuation(
     hand: int = 2,
     spacing: float | tuple[float, float] | None = None,
     height: float | tuple[float, float] = 0.0,
+    tilt: float | tuple[float, float] = 0.0,
     margin: float = 0.0,
     knots: int = DEFAULT_KNOTS,
     T_range: tuple[float, float] = T_SEARCH_RANGE,
@@ -755,7 +761,7 @@ def solve_by_continuation(
     max_solves: int = GAP_MAX_SOLVES,
 ) -> CollocationResult | None:
     """:func:`solve_near` by continuation in the gap's geometry: the bars moved from ``start``'s
-    gap (its metadata) to the target in ``steps`` equal steps of the spacings and heights, the
+    gap (its metadata) to the target in ``steps`` equal steps of the spacings, heights and tilts, the
     least effort with T free solved at each from the previous step's solution (its postures
     moved by a quintic blend), a step whose solve fails halved (at most ``max_solves`` solves
     in all: bounded time). Where a direct jump from the regular swing leaves the branch (IPOPT
@@ -766,7 +772,7 @@ def solve_by_continuation(
     margin = check_margin(margin)
     steps = check_int("steps", steps, low=1)
     max_solves = check_int("max_solves", max_solves, low=1)
-    target = swing_gap(hand, spacing, height, robot)
+    target = swing_gap(hand, spacing, height, robot, tilt)
     plan_robot = target.planning_robot(robot)
     if start.robot != plan_robot:
         raise ParameterError(f"start was planned for another robot than hand {target.hand}'s view")
@@ -777,12 +783,12 @@ def solve_by_continuation(
     if not (0.0 < lo < hi):
         raise ParameterError(f"T_range must be 0 < lo < hi, got {T_range!r}")
     knots, dock_time_s = check_knots(knots), check_dock_time(dock_time_s)
-    a0 = np.array([origin.spacing_rear_m, origin.spacing_front_m, origin.height_rear_m, origin.height_front_m])
-    a1 = np.array([target.spacing_rear_m, target.spacing_front_m, target.height_rear_m, target.height_front_m])
+    a0, a1 = (np.array([g.spacing_rear_m, g.spacing_front_m, g.height_rear_m, g.height_front_m,
+                        g.tilt_start_rad, g.tilt_end_rad]) for g in (origin, target))
 
     def prob_at(f: float) -> CollocationProblem:
         v = a1 if f >= 1.0 else a0 + f * (a1 - a0)
-        gap = target if f >= 1.0 else swing_gap(target.hand, (v[0], v[1]), (v[2], v[3]), robot)
+        gap = target if f >= 1.0 else swing_gap(target.hand, (v[0], v[1]), (v[2], v[3]), robot, (v[4], v[5]))
         return problem(plan_robot, motor, knots, "l2", True, solver_cache, gap, dock_time_s)
 
     done, step, solves = 0.0, 1.0 / steps, 0

@@ -99,6 +99,7 @@ def solve_sequence(
     hand: int = 2,
     spacing: float | tuple[float, float] | None = None,
     height: float | tuple[float, float] = 0.0,
+    tilt: float | tuple[float, float] = 0.0,
     dock_time_s: float = DOCK_TIME_S,
     margin: float = 0.0,
     knots: int = DEFAULT_KNOTS,
@@ -134,7 +135,7 @@ def solve_sequence(
     dock_time_s = check_dock_time(dock_time_s)
     seed = check_seed("seed", seed)
     guesses = check_int("guesses", guesses, low=1)
-    gap = swing_gap(hand, spacing, height, robot)
+    gap = swing_gap(hand, spacing, height, robot, tilt)
     plan_robot = gap.planning_robot(robot)
     prob = problem(plan_robot, motor, knots, "l2", True, solver_cache, gap, dock_time_s)
     out: list[SequencePoint] = []
@@ -284,6 +285,7 @@ def least_effort_swing(
     hand: int = 2,
     spacing: float | tuple[float, float] | None = None,
     height: float | tuple[float, float] = 0.0,
+    tilt: float | tuple[float, float] = 0.0,
     dock_time_s: float = DOCK_TIME_S,
     margin: float = 0.0,
     knots: int = DEFAULT_KNOTS,
@@ -298,7 +300,7 @@ def least_effort_swing(
     if not (0.0 < lo < hi):
         raise ParameterError(f"T_range must be 0 < lo < hi, got {T_range!r}")
     margin = check_margin(margin)
-    gap = swing_gap(hand, spacing, height, robot)
+    gap = swing_gap(hand, spacing, height, robot, tilt)
     prob = problem(gap.planning_robot(robot), motor, check_knots(knots), "l2", True, solver_cache, gap,
                    check_dock_time(dock_time_s))
     t0 = time.perf_counter()
@@ -315,6 +317,7 @@ def solve_line(
     hand: int = 2,
     spacing: float | tuple[float, float] | None = None,
     height: float | tuple[float, float] = 0.0,
+    tilt: float | tuple[float, float] = 0.0,
     dock_time_s: float = DOCK_TIME_S,
     margin: float = 0.0,
     knots: int = DEFAULT_KNOTS,
@@ -346,7 +349,7 @@ def solve_line(
     margin = check_margin(margin)
     knots = check_knots(knots)
     dock_time_s = check_dock_time(dock_time_s)
-    gap = swing_gap(hand, spacing, height, robot)
+    gap = swing_gap(hand, spacing, height, robot, tilt)
     prob = problem(gap.planning_robot(robot), motor, knots, "l2", True, solver_cache, gap, dock_time_s)
     t0 = time.perf_counter()
     anchor, its = _anchor(prob, Ts[0], Ts[-1], margin)
