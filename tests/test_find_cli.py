@@ -3,6 +3,7 @@
 import json
 
 import numpy as np
+import pytest
 
 from brachiation_mj.cli.main import main
 
@@ -48,7 +49,26 @@ def test_find_bad_hand_and_gap_write_nothing(tmp_path, capsys):
     out = tmp_path / "out"
     for argv, word in ((["--hand", "3"], "3"), (["--spacing", "0.7"], "0.7"), (["--spacing", "nan"], "nan"),
                        (["--height", "0,0.6"], "0.6"), (["--height", "a,b"], "a,b"),
-                       (["--dock-time", "-0.1"], "-0.1"), (["--method", "paper", "--hand", "1"], "--hand")):
+                       (["--dock-time", "-0.1"], "-0.1"), (["--method", "paper", "--hand", "1"], "--hand"),
+                       (["--tilt", "-50"], "-50"), (["--tilt", "0,x"], "0,x"), (["--tilt", "nan"], "nan"),
+                       (["--method", "paper", "--tilt", "5"], "--tilt")):
         assert main(["find", *argv, "--out", str(out), "--json"]) == 2
         assert word in capsys.readouterr().err
         assert not out.exists()
+
+
+def test_find_tilted_start(tmp_path, capsys, least_effort):
+    """``--tilt -11.459`` (degrees: the body turned back 0.2 rad): the trajectory starts in
+    the posture so turned, both hooks where the hanging posture has them, and ends hanging."""
+    from brachiation_mj.planning.trajectory import Trajectory
+    from brachiation_mj.robot.params import FINAL_POSTURE, INITIAL_POSTURE
+
+    out = tmp_path / "out"
+    T = f"{least_effort.T:.3f}"
+    assert main(["find", "--T", T, "--tilt", "-11.459156", "--out", str(out), "--json"]) == 0
+    s = json.loads(capsys.readouterr().out)
+    assert s["feasible"]
+    traj = Trajectory.load(s["trajectory_file"])
+    np.testing.assert_allclose(traj.q[0], np.array(INITIAL_POSTURE) + np.array([0.0, 0.2, -0.2]), atol=1e-7)
+    np.testing.assert_allclose(traj.q[-1], FINAL_POSTURE, atol=1e-12)
+    assert traj.info["gap"]["tilt_start_rad"] == pytest.approx(-0.2, abs=1e-7)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -33,13 +34,17 @@ def add_parser(subparsers) -> None:
                    help="bar spacing in m: X, or REAR,FRONT (default: the ladder's X0 = 0.24934 m)")
     p.add_argument("--height", default="0",
                    help="height of the rear and front bars above the holding bar in m: DZ, or REAR,FRONT")
+    p.add_argument("--tilt", default="0",
+                   help="the body turned from the vertical at the start (and end) in degrees, positive "
+                        "toward the front bar: START, or START,END (default 0: hanging; e.g. -23 turns it "
+                        "back 0.4 rad, as the gait does before a long front gap)")
     p.add_argument("--dock-time", type=float, default=None,
                    help="docking phase (hand slower than 0.1 m/s) in s of a 0.7 s swing, scaled with T; "
                         "0 turns it off (default 0.06)")
     p.set_defaults(run=run)
 
 
-def _pair(name: str, text: str | None):
+def _pair(name: str, text: str | None, form: str = "REAR,FRONT in m"):
     """A CLI value 'X' or 'REAR,FRONT' as a float or a pair (ParameterError naming it)."""
     if text is None:
         return None
@@ -47,12 +52,25 @@ def _pair(name: str, text: str | None):
     try:
         values = [float(p) for p in parts]
     except ValueError as exc:
-        raise ParameterError(f"--{name} must be a number or REAR,FRONT in m, got {text!r}") from exc
+        raise ParameterError(f"--{name} must be a number or {form}, got {text!r}") from exc
     if len(values) == 1:
         return values[0]
     if len(values) != 2:
-        raise ParameterError(f"--{name} must be a number or REAR,FRONT in m, got {text!r}")
+        raise ParameterError(f"--{name} must be a number or {form}, got {text!r}")
     return tuple(values)
+
+
+def _tilt(text: str):
+    """--tilt START[,END] in degrees as (start, end) in rad (one number: the start only)."""
+    value = _pair("tilt", text, "START,END in degrees")
+    start, end = (value, 0.0) if not isinstance(value, tuple) else value
+    from brachiation_mj.planning.gaps import TILT_LIMIT
+
+    for side, deg in (("start", start), ("end", end)):
+        if not math.isfinite(deg) or abs(deg) > math.degrees(TILT_LIMIT):
+            raise ParameterError(f"--tilt ({side}) must be within +-{math.degrees(TILT_LIMIT):.1f} degrees, "
+                                 f"got {deg!r}")
+    return math.radians(start), math.radians(end)
 
 
 def _progress(quiet: bool):
@@ -89,16 +107,18 @@ def run(args: argparse.Namespace) -> int:
     hand = check_hand(args.hand)
     spacing, height = _pair("spacing", args.spacing), _pair("height", args.height)
     dock = DOCK_TIME_S if args.dock_time is None else check_dock_time(args.dock_time)
-    swing_gap(hand, spacing, height)  # ParameterError naming an unreachable gap, before any work
-    if args.method == "paper" and (hand != 2 or spacing is not None or height != 0.0
+    tilt = _tilt(args.tilt)
+    swing_gap(hand, spacing, height, tilt=tilt)  # ParameterError naming the bad value, before any work
+    if args.method == "paper" and (hand != 2 or spacing is not None or height != 0.0 or tilt != (0.0, 0.0)
                                    or args.dock_time is not None):
-        raise ParameterError("--hand, --spacing, --height and --dock-time are for --method collocation only")
+        raise ParameterError("--hand, --spacing, --height, --tilt and --dock-time are for --method "
+                             "collocation only")
     bar, progress = _progress(args.json)
     try:
         if args.method == "collocation":
             res = collocation.solve(T, margin=margin, knots=args.knots, seed=args.seed,
                                     progress=progress, solver_cache=args.solver_cache, hand=hand,
-                                    spacing=spacing, height=height, dock_time_s=dock)
+                                    spacing=spacing, height=height, tilt=tilt, dock_time_s=dock)
         else:
             res = paper_method.find(T, seed=args.seed, progress=progress)
     finally:
