@@ -176,5 +176,5 @@ def braking_voltage(torque, motor: MotorParams = PAPER_MOTOR) -> np.ndarray:
     return np.clip(motor.resistance * cur, -motor.rated_voltage, motor.rated_voltage)
 
 
-__all__ = ["HOLD_BANDWIDTH", "TURN_TIME", "BodyHold", "BodyTurn", "body_inertia", "braking_voltage", "hold_gains", "hold_torque",
-           "winding_damping"]
+__all__ = ["HOLD_BANDWIDTH", "TURN_TIME", "BodyHold", "BodyTurn", "body_inertia", "braking_voltage", "hold_gains",
+           "hold_torque", "winding_damping"]

@@ -876,7 +876,8 @@ def evaluate_gait(episodes: int = 100, seed: int = 0, progress: Progress | None 
 
 
 __all__ = [
-    "TILTS", "GaitEvaluation", "adopt_plans", "draw_dict", "evaluate_gait", "failure_dict", "known_plans", "plan_ladder_swing", "remember_plan",
+    "TILTS", "GaitEvaluation", "adopt_plans", "draw_dict", "evaluate_gait", "failure_dict", "known_plans",
+    "plan_ladder_swing", "remember_plan",
     "scenario_levels", "tracker_for",
     "ACROMONK_COST_OF_TRANSPORT", "CONTROLLERS", "GaitResult", "NoFeasibleSwing", "RICMONK_COST_OF_TRANSPORT",
     "SwingPlan", "SwingTracker", "clear_plan_cache", "make_controller", "plan_swing", "run_gait",
