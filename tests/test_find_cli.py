@@ -58,14 +58,15 @@ def test_find_bad_hand_and_gap_write_nothing(tmp_path, capsys):
 
 
 def test_find_tilted_start(tmp_path, capsys, least_effort):
-    """``--tilt -11.459`` (degrees: the body turned back 0.2 rad): the trajectory starts in
-    the posture so turned, both hooks where the hanging posture has them, and ends hanging."""
+    """``--tilt=-11.459,0`` (degrees: the body turned back 0.2 rad at the start): the trajectory
+    starts in the posture so turned, both hooks where the hanging posture has them, and ends
+    hanging."""
     from brachiation_mj.planning.trajectory import Trajectory
     from brachiation_mj.robot.params import FINAL_POSTURE, INITIAL_POSTURE
 
     out = tmp_path / "out"
     T = f"{least_effort.T:.3f}"
-    assert main(["find", "--T", T, "--tilt", "-11.459156", "--out", str(out), "--json"]) == 0
+    assert main(["find", "--T", T, "--tilt=-11.459156,0", "--out", str(out), "--json"]) == 0
     s = json.loads(capsys.readouterr().out)
     assert s["feasible"]
     traj = Trajectory.load(s["trajectory_file"])

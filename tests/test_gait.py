@@ -228,12 +228,19 @@ def test_plan_ladder_swing_tilts_only_where_the_hanging_start_fails(monkeypatch)
     assert asked == [0.0]
 
 
-def test_a_tilted_swing_starts_after_the_dwell_turned_the_body(gait_plans, monkeypatch):
+@pytest.mark.parametrize("bars, scenario, tol", [(5, None, 1e-3), (6, "realistic", 6e-3)])
+def test_a_tilted_swing_starts_after_the_dwell_turned_the_body(gait_plans, monkeypatch, bars, scenario, tol):
     """A gap whose swing from the hanging posture is refused (stubbed; the last gap 5 mm
     longer) is planned with the body turned back 0.2 rad (TILTS[0]); the dwell before it lasts
-    the dwell plus hold.TURN_TIME and turns the body there (measured 0.5 mrad off, 9 mrad/s);
-    the tilted swing catches its bar (4.6 mm, 0.17 m/s)."""
+    the dwell plus hold.TURN_TIME and turns the body there; the tilted swing catches its bar.
+    With 5 bars a hand-2 swing on the true state (measured 0.5 mrad off, 9 mrad/s; caught at
+    4.6 mm, 0.17 m/s); with 6 bars a hand-1 swing (the turn planned in the mirrored view, the
+    dwell's state in the paper view) under the realistic scenario, from the encoders' readings
+    through the 5 ms delay, the controller knowing the nominal robot only (measured 3.98 mrad
+    off, 2 mrad/s: the drawn body's gravity against the nominal feed-forward; caught at 3.9 mm,
+    0.19 m/s)."""
     from brachiation_mj.control import hold
+    from brachiation_mj.sim import scenario as sc
 
     long = X0 + 0.005
     real = gait.plan_swing
@@ -247,18 +254,24 @@ def test_a_tilted_swing_starts_after_the_dwell_turned_the_body(gait_plans, monke
     hinges = list(free.HINGE_DOFS)
     start = {}
 
+    last = bars - 3  # the tilted swing: the last one
+
     def watch(m, d, trav):
-        if trav.phase == tv.SWING and trav.swing.record.index == 2 and not start:
+        if trav.phase == tv.SWING and trav.swing.record.index == last and not start:
             q, qd = to_paper(d.qpos[hinges]), to_paper(d.qvel[hinges])
             start.update(phi=float(_wrapped(q[0] + q[2])), rate=float(qd[0] + qd[2]), t=d.time)
 
-    res = gait.run_gait(ladder=tv.ladder_geometry(5, (X0, X0, X0, long)), seed=0, frame_callback=watch)
-    assert res.reached_end and [p.tilt_start_rad for p in res.plans] == [0.0, 0.0, -0.2]
-    s1 = res.outcome.swings[1]
-    assert start["t"] - (s1.start_time_s + s1.grasp_time_s) == pytest.approx(tv.DWELL_TIME + hold.TURN_TIME, abs=1e-9)
-    assert abs(start["phi"] + 0.2) < 1e-3 and abs(start["rate"]) < 0.02
-    s2 = res.outcome.swings[2]
-    assert s2.status == "grasped" and s2.tip_distance_m < hands.CAPTURE_RADIUS
+    ladder = tv.ladder_geometry(bars, (X0,) * (bars - 2) + (long,))
+    res = gait.run_gait(ladder=ladder, seed=0, frame_callback=watch,
+                        scenario=None if scenario is None else sc.get(scenario))
+    assert res.reached_end and [p.tilt_start_rad for p in res.plans] == [0.0] * last + [-0.2]
+    assert res.plans[-1].hand == (2 if bars == 5 else 1)
+    before = res.outcome.swings[last - 1]
+    dwell = start["t"] - (before.start_time_s + before.grasp_time_s)
+    assert dwell == pytest.approx(tv.DWELL_TIME + hold.TURN_TIME, abs=1e-9)
+    assert abs(start["phi"] + 0.2) < tol and abs(start["rate"]) < 0.02
+    tilted = res.outcome.swings[last]
+    assert tilted.status == "grasped" and tilted.tip_distance_m < hands.CAPTURE_RADIUS
 
 
 def _wrapped(a):
@@ -315,6 +328,10 @@ def test_plan_swing_bad_input():
         gait.plan_swing(2, float("nan"))
     with pytest.raises(ParameterError, match="height"):
         gait.plan_swing(2, X0, float("inf"))
+    with pytest.raises(ParameterError, match=r"tilt_start .*0\.8 rad, got 1\.0"):
+        gait.plan_swing(2, X0, tilt_start=1.0)
+    with pytest.raises(ParameterError, match="tilt_end"):
+        gait.plan_swing(2, X0, tilt_end=float("nan"))
 
 
 def test_cli_ladder_json(gait_plans, capsys):
@@ -325,7 +342,7 @@ def test_cli_ladder_json(gait_plans, capsys):
     assert d["reached_end"] and d["bars"] == 4 and d["swings_completed"] == 2
     keys = {"hand", "from_bar", "to_bar", "spacing_m", "height_m", "T", "effort", "plan_time_s",
             "grasp_time_s", "impact_speed_mps", "energy_j"}
-    assert all(keys <= set(s) for s in d["swings"])
+    assert all(keys <= set(s) and s["tilt_start_rad"] == 0.0 for s in d["swings"])
     assert {"cost_of_transport", "plan_time_max_s", "wall_time_s"} <= set(d)
     assert main(["ladder", "--bars", "4", "--episodes", "2", "--workers", "0", "--json"]) == 0
     d = json.loads(capsys.readouterr().out)

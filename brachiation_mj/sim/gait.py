@@ -9,7 +9,11 @@ dwell (0.1 s); let go with the rear hand; and so on to the last bar.
 a hand across a gap, in the view of the *holding* hand: a hand-2 swing is the paper's problem
 (link 1 holds, ``PAPER_ROBOT``), a hand-1 swing the same problem for the mirrored robot
 (``PAPER_ROBOT.mirrored()``: link 2 holds, other masses, COMs and inertias, so another T).
-Plans are cached in the process, keyed by (hand, gap, robot, motor).
+Plans are cached in the process, keyed by (hand, gap, body tilts, robot, motor). The gait asks
+through :func:`plan_ladder_swing`: from the hanging posture, or where that has no motor-feasible
+swing, from the body turned by one of :data:`TILTS`; the dwell before such a swing is
+:data:`~brachiation_mj.control.hold.TURN_TIME` longer and turns the body into its start
+(:class:`~brachiation_mj.control.hold.BodyTurn`, :meth:`SwingTracker.turn_voltage`).
 
 **Tracking** (:class:`SwingTracker`): the controller (``"pd"``: the paper's feed-forward + PD of
 :mod:`brachiation_mj.control.tracking`, gains from the view's robot; ``"tvlqr"`` once
@@ -146,9 +150,12 @@ def plan_swing(hand: int, spacing: float | None = None, height: float = 0.0, *,
     for name, value in (("height", height), ("height_rear", height_rear)):
         if not isinstance(value, (int, float)) or not math.isfinite(value):
             raise ParameterError(f"{name} must be a finite number (m), got {value!r}")
+    from brachiation_mj.planning.gaps import TILT_LIMIT
+
     for name, value in (("tilt_start", tilt_start), ("tilt_end", tilt_end)):
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            raise ParameterError(f"{name} must be a finite number (rad), got {value!r}")
+        if (isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value)
+                or abs(value) > TILT_LIMIT):
+            raise ParameterError(f"{name} must be a finite number within +-{TILT_LIMIT} rad, got {value!r}")
     tilt_start, tilt_end = float(tilt_start) + 0.0, float(tilt_end) + 0.0
     key = _plan_key(hand, spacing, height, spacing_rear, height_rear, robot, motor, tilt_start, tilt_end)
     if key in _PLANS:
@@ -534,7 +541,8 @@ class GaitResult:
         for rec, plan in zip(self.outcome.swings, self.plans):
             swings.append({
                 "hand": rec.hand, "from_bar": rec.from_bar, "to_bar": rec.to_bar,
-                "spacing_m": rec.spacing_m, "height_m": rec.height_m, "T": plan.T,
+                "spacing_m": rec.spacing_m, "height_m": rec.height_m, "tilt_start_rad": plan.tilt_start_rad,
+                "T": plan.T,
                 "effort": plan.effort_n2m2s, "plan_time_s": plan.plan_time_s,
                 "grasp_time_s": rec.grasp_time_s, "impact_speed_mps": rec.impact_speed_mps,
                 "energy_j": rec.energy_j, "positive_work_j": rec.positive_work_j,

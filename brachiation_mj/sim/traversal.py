@@ -13,7 +13,8 @@ ladder tasks (:mod:`brachiation_mj.suite.ladder`) both apply, step by step, on t
   radius of the bar's axis, slower than the grasp speed: the (hand, bar) connect equality holds
   it and its hook friction switches on (:meth:`brachiation_mj.sim.hands.Hand.grasp`). A holding
   hand is opened (its finger and forearm end make no contact): the equality carries it.
-- **Dwell**: both hands hold for ``dwell_s`` (0.1 s by default); then the rear hand lets go
+- **Dwell**: both hands hold for ``dwell_s`` (0.1 s by default; the gait makes one longer with
+  :meth:`Traversal.extend_dwell` to turn the body into a tilted swing's start); then the rear hand lets go
   (equality and hook friction off; it stays open until released) and swing k + 1 starts.
 - **Ends**: the last bar held (``reached_end``); a ``fall`` (no hand holding and the shoulder
   :data:`FALL_DROP` below the lowest bar); the swinging finger on a bar other than its target

@@ -35,9 +35,10 @@ def add_parser(subparsers) -> None:
     p.add_argument("--height", default="0",
                    help="height of the rear and front bars above the holding bar in m: DZ, or REAR,FRONT")
     p.add_argument("--tilt", default="0",
-                   help="the body turned from the vertical at the start (and end) in degrees, positive "
-                        "toward the front bar: START, or START,END (default 0: hanging; e.g. -23 turns it "
-                        "back 0.4 rad, as the gait does before a long front gap)")
+                   help="the body turned from the vertical in degrees, positive toward the front bar: "
+                        "START,END, or one number for both ends as --spacing and --height (default 0: "
+                        "hanging; e.g. --tilt=-23,0, with the =, starts it turned back 0.4 rad, as the gait does before a "
+                        "long front gap)")
     p.add_argument("--dock-time", type=float, default=None,
                    help="docking phase (hand slower than 0.1 m/s) in s of a 0.7 s swing, scaled with T; "
                         "0 turns it off (default 0.06)")
@@ -61,9 +62,9 @@ def _pair(name: str, text: str | None, form: str = "REAR,FRONT in m"):
 
 
 def _tilt(text: str):
-    """--tilt START[,END] in degrees as (start, end) in rad (one number: the start only)."""
+    """--tilt START,END (or one number for both) in degrees as (start, end) in rad."""
     value = _pair("tilt", text, "START,END in degrees")
-    start, end = (value, 0.0) if not isinstance(value, tuple) else value
+    start, end = (value, value) if not isinstance(value, tuple) else value
     from brachiation_mj.planning.gaps import TILT_LIMIT
 
     for side, deg in (("start", start), ("end", end)):
