@@ -223,6 +223,40 @@ def test_ladder_reference_policy_is_the_gait(gait_plans):
     np.testing.assert_array_equal(zero(env.reset()), [0.0, 0.0])
 
 
+def test_ladder_reference_policy_turns_the_body_for_a_tilted_swing(gait_plans, monkeypatch):
+    """Where the gait plans a swing with the body tilted (here hand 1's, its hanging start
+    refused by a stub), the task's reference policy turns the body in the task's 0.1 s dwell
+    (hold.BodyTurn in the dwell as it is) and the tilted swing catches the last bar (4 bars,
+    seed 2). The fixed dwell is a third of the gait's turn: the body starts the swing 39 mrad
+    short of the 0.2 rad tilt (measured; the gait's 0.3 s turn ends 0.5 mrad off)."""
+    from brachiation_mj.mjcf import free
+    from brachiation_mj.mjcf.conventions import to_paper
+    from brachiation_mj.sim import gait
+    from brachiation_mj.sim import traversal as tv
+    from brachiation_mj.suite import load
+
+    real = gait.plan_swing
+
+    def plan(hand, spacing=None, height=0.0, **kw):
+        if hand == 1 and kw.get("tilt_start", 0.0) == 0.0 and spacing is not None:
+            raise gait.NoFeasibleSwing("stubbed: no swing from the hanging posture")
+        return real(hand, spacing, height, **kw)
+
+    monkeypatch.setattr(gait, "plan_swing", plan)
+    env = load("brachiation", "ladder", task_kwargs={"random": 2, "bars": 4})
+    policy = viewer.policy_factory("reference", task="ladder")(env)
+    ts, phi = env.reset(), None
+    while not ts.last():
+        ts = env.step(policy(ts))
+        trav = env.task.traversal
+        if phi is None and trav.phase == tv.SWING and trav.swing.record.index == 1:
+            q = to_paper(env.physics.data.qpos[list(free.HINGE_DOFS)])
+            phi = float((q[0] + q[2] + np.pi) % (2 * np.pi) - np.pi)
+    out = env.task.outcome
+    assert out.status == tv.REACHED_END and out.bars_reached == 2
+    assert abs(phi + 0.2) < 0.05
+
+
 def test_viewer_follows_the_robot_along_the_ladder(xvfb, tmp_path):
     """`view --task ladder`: the robot drawn in the middle of the window (the camera tracks it
     from the side), still while paused; after Space the gait's policy brachiates, the robot

@@ -160,10 +160,15 @@ def _python_factory(path: Path) -> PolicyFactory:
 
 class LadderReferencePolicy:
     """The ladder tasks' reference policy: the gait's tracking (:class:`~brachiation_mj.sim.gait.SwingTracker`,
-    feed-forward + PD, the current drive) of each swing's plan, as :func:`~brachiation_mj.sim.gait.run_gait`
-    runs it, as supply fractions. The plan of each swing comes from ``gait.plan_ladder_swing`` for
-    the traversal's gap (cached per process); a gap the planner cannot plan raises its
-    :class:`~brachiation_mj.sim.gait.NoFeasibleSwing`, which the viewer shows as the episode's error."""
+    the default controller, the current drive) of each swing's plan and its hold in the dwells,
+    as :func:`~brachiation_mj.sim.gait.run_gait` runs them, as supply fractions. The plan of each
+    swing comes from ``gait.plan_ladder_swing`` for the traversal's gap (cached per process); a
+    gap the planner cannot plan raises its :class:`~brachiation_mj.sim.gait.NoFeasibleSwing`,
+    which the viewer shows as the episode's error. Before a swing planned with the body tilted
+    (:data:`~brachiation_mj.sim.gait.TILTS`) the gait makes the dwell ``hold.TURN_TIME`` longer
+    to turn the body; the task's dwell is fixed (``dwell_s``, 0.1 s), so here the turn
+    (:class:`~brachiation_mj.control.hold.BodyTurn`) is made in the dwell as it is, at up to
+    9x the gait's acceleration (a 0.4 rad turn in 0.1 s asks 2.3 N m of the two motors)."""
 
     def __init__(self, env):
         from brachiation_mj.sim import gait
@@ -171,17 +176,30 @@ class LadderReferencePolicy:
         self.env = env
         self._gait = gait
         self._tracker = None
-        self._plan = None
         self._swing: int | None = None
+        self._turn = None  # (the dwell's swing index, BodyTurn or None, its start time)
         self._supply = float(gait.PAPER_MOTOR.rated_voltage)
 
     def _tracker_for(self, trav):
         rec = trav.swing.record
         if rec.index != self._swing:
-            self._plan = self._gait.plan_ladder_swing(rec.hand, trav.bars_xz, rec.to_bar)
-            self._tracker = self._gait.SwingTracker(self._plan)
+            plan = self._gait.plan_ladder_swing(rec.hand, trav.bars_xz, rec.to_bar)
+            self._tracker = self._gait.tracker_for(plan)
             self._swing = rec.index
         return self._tracker, rec.start_time_s
+
+    def _turn_for(self, trav, tracker, t: float, phi: float):
+        """The dwell's BodyTurn into the next swing's start if that swing is tilted (else None),
+        made once per dwell from the body's angle ``phi`` (rad) at its first step."""
+        index = trav.swing.record.index
+        if self._turn is None or self._turn[0] != index:
+            turn, nxt = None, trav.next_swing()
+            if nxt is not None:
+                plan = self._gait.plan_ladder_swing(nxt[0], trav.bars_xz, nxt[2])
+                if plan.tilt_start_rad != 0.0:
+                    turn = self._gait.tracker_for(plan).turn_from(phi, duration=max(trav.dwell_end_s - t, 1e-3))
+            self._turn = (index, turn, t)
+        return self._turn[1], self._turn[2]
 
     def __call__(self, time_step) -> np.ndarray:
         from brachiation_mj.mjcf import free
@@ -190,14 +208,17 @@ class LadderReferencePolicy:
         trav = self.env.task.traversal
         d = self.env.physics.data.ptr
         if time_step.first():
-            self._swing = None
+            self._swing = self._turn = None
         tracker, t0 = self._tracker_for(trav)
         hinges = list(free.HINGE_DOFS)
         q, qd = d.qpos[hinges], d.qvel[hinges]
         # paper order (theta1, theta2, theta3) from MuJoCo's (theta1, theta3, theta2)
         qp, qdp = (q[0], q[2], q[1]), (qd[0], qd[2], qd[1])
         if trav.phase == traversal.DWELL:  # both hands hold: the gait's body hold, as run_gait's
-            volts = tracker.hold_voltage(*tracker.view_state(qp, qdp))
+            vq, vqd = tracker.view_state(qp, qdp)
+            turn, turn_t0 = self._turn_for(trav, tracker, d.time, float(vq[0] + vq[2]))
+            volts = (tracker.hold_voltage(vq, vqd) if turn is None
+                     else tracker.turn_voltage(turn, d.time - turn_t0, vq, vqd))
         else:
             volts = tracker.fast_voltage(d.time - t0, qp, qdp)
         return np.clip(np.asarray(volts) / self._supply, -1.0, 1.0)

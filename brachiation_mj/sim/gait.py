@@ -55,7 +55,7 @@ import numpy as np
 
 from brachiation_mj._checks import Progress, check_choice, check_nonnegative, check_positive, check_seed, report
 from brachiation_mj.control.choice import DEFAULT_CONTROLLER
-from brachiation_mj.control.hold import BodyHold, BodyTurn
+from brachiation_mj.control.hold import TURN_TIME, BodyHold, BodyTurn
 from brachiation_mj.control.tracking import TrackingController, default_gains
 from brachiation_mj.errors import BrachiationError, ParameterError
 from brachiation_mj.mjcf import free
@@ -379,10 +379,10 @@ class SwingTracker:
         u = self.hold.torque(vq, vqd)
         return self.hold.voltage((-u[1], -u[0]) if self.mirrored else u)
 
-    def turn_from(self, phi: float) -> BodyTurn:
+    def turn_from(self, phi: float, duration: float = TURN_TIME) -> BodyTurn:
         """The dwell's turn of the body from its angle ``phi`` (rad) into this plan's start
-        posture (a tilted swing's, :func:`plan_ladder_swing`)."""
-        return BodyTurn(phi, self.plan.trajectory.q[0], self.plan.view_robot, self.motor)
+        posture (a tilted swing's, :func:`plan_ladder_swing`) in ``duration`` (s)."""
+        return BodyTurn(phi, self.plan.trajectory.q[0], self.plan.view_robot, self.motor, duration)
 
     def turn_voltage(self, turn: BodyTurn, t: float, vq, vqd) -> tuple[float, float]:
         """Voltages (V, ctrl order) of ``turn`` at ``t`` (s) into it, at this view's state (vq, vqd)."""
