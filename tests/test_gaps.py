@@ -218,6 +218,17 @@ def test_line_continues_from_the_least_effort_swing_both_ways():
     assert min(p.effort_n2m2s for p in pts) > 0.01243
 
 
+def test_line_of_a_tilted_gap_stays_tilted():
+    """solve_line with a tilt: its anchor and every point start in the turned posture (the
+    tilt passed through to the points' problem, not dropped for the hanging one)."""
+    q0 = swing_gap(2, tilt=(-0.2, 0.0)).postures(PAPER_ROBOT)[0]
+    pts = collocation.solve_line([0.646, 0.650], tilt=(-0.2, 0.0), keep_results=True)
+    assert [p.T for p in pts] == [0.646, 0.65] and all(p.feasible for p in pts)
+    for p in pts:
+        np.testing.assert_allclose(p.result.trajectory.q[0], q0, atol=1e-9)
+        assert p.result.trajectory.q[0][0] + p.result.trajectory.q[0][2] == pytest.approx(-0.2, abs=1e-9)
+
+
 def test_sequence_point_whose_warm_solve_fails_is_solved_as_alone():
     """Hand 1 at 0.26 m: from the feasible 0.695 s swing the warm least-effort solve at 0.690 s
     does not converge; the point is then started as ``solve`` starts it alone and is feasible

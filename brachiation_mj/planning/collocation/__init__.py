@@ -40,8 +40,8 @@ The package: :mod:`.symbolic` (eq. 2-9 on CasADi symbols), :mod:`.clearance` (ca
 bars), :mod:`.problem` (the NLP), :mod:`.cache` (the compiled solver on disk), :mod:`.resample`
 (to DT), :mod:`.search` (``solve``, the window, least violation), :mod:`.sequence`
 (``solve_sequence``: a run of T by warm-started continuation); the public names are re-exported
-here. ``solve(hand=1|2, spacing=, height=, dock_time_s=)`` plans either hand across any
-reachable gap (:mod:`brachiation_mj.planning.gaps`).
+here. ``solve(hand=1|2, spacing=, height=, tilt=, dock_time_s=)`` plans either hand across any
+reachable gap, the body hanging or turned at either end (:mod:`brachiation_mj.planning.gaps`).
 """
 
 from __future__ import annotations

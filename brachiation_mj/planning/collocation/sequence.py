@@ -113,8 +113,8 @@ def solve_sequence(
 ) -> list[SequencePoint]:
     """Each T (s) of ``Ts`` solved by warm-started continuation from its neighbour (module doc).
 
-    Arguments as :func:`~.search.solve` (``hand``, ``spacing``, ``height``, ``dock_time_s``,
-    ``margin``); ``Ts`` whole DT steps, neighbours adjacent (e.g. 0.50, 0.505, ...).
+    Arguments as :func:`~.search.solve` (``hand``, ``spacing``, ``height``, ``tilt``,
+    ``dock_time_s``, ``margin``); ``Ts`` whole DT steps, neighbours adjacent (e.g. 0.50, 0.505, ...).
     ``keep_results``: keep each point's full :class:`~.search.CollocationResult` (trajectory
     included) in ``SequencePoint.result``. ``progress(done, total, what)`` after each point.
     ``start``: an NLP solution of the same problem (``x``, ``lam``, ``feasible``: e.g. the
@@ -357,7 +357,7 @@ def solve_line(
     T_a = float(anchor["T"])
     up = [T for T in Ts if T >= T_a - 1e-12]
     down = [T for T in reversed(Ts) if T < T_a - 1e-12]
-    kw = dict(robot=robot, motor=motor, hand=hand, spacing=spacing, height=height, dock_time_s=dock_time_s,
+    kw = dict(robot=robot, motor=motor, hand=hand, spacing=spacing, height=height, tilt=tilt, dock_time_s=dock_time_s,
               margin=margin, knots=knots, seed=seed, guesses=guesses, solver_cache=solver_cache,
               keep_results=keep_results, start=anchor, cold_fallback=False)
     done = 0
