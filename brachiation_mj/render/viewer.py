@@ -188,7 +188,7 @@ class LadderReferencePolicy:
             self._swing = rec.index
         return self._tracker, rec.start_time_s
 
-    def _turn_for(self, trav, tracker, t: float, phi: float):
+    def _turn_for(self, trav, t: float, phi: float):
         """The dwell's BodyTurn into the next swing's start if that swing is tilted (else None),
         made once per dwell from the body's angle ``phi`` (rad) at its first step."""
         index = trav.swing.record.index
@@ -216,7 +216,7 @@ class LadderReferencePolicy:
         qp, qdp = (q[0], q[2], q[1]), (qd[0], qd[2], qd[1])
         if trav.phase == traversal.DWELL:  # both hands hold: the gait's body hold, as run_gait's
             vq, vqd = tracker.view_state(qp, qdp)
-            turn, turn_t0 = self._turn_for(trav, tracker, d.time, float(vq[0] + vq[2]))
+            turn, turn_t0 = self._turn_for(trav, d.time, float(vq[0] + vq[2]))
             volts = (tracker.hold_voltage(vq, vqd) if turn is None
                      else tracker.turn_voltage(turn, d.time - turn_t0, vq, vqd))
         else:
