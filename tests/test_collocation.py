@@ -203,7 +203,7 @@ def test_solver_cache_key_location_and_unreadable_entry(tmp_path, monkeypatch):
     entry = cache.cache_root() / key
     entry.mkdir(parents=True)
     (entry / "meta.npz").write_bytes(b"not an npz")
-    assert cache.load(key, {}, {}) is None and not entry.exists()
-    assert cache.load(key, {}, {}) is None  # no entry: a miss, nothing raised
+    assert cache.load(key, {"solver": {}}) is None and not entry.exists()
+    assert cache.load(key, {"solver": {}}) is None  # no entry: a miss, nothing raised
     with pytest.raises(ParameterError, match="cache"):
         collocation.CollocationProblem(knots=20, cache="maybe")

@@ -153,9 +153,10 @@ def test_sequence_agrees_with_solve_alone():
         collocation.solve_sequence([0.644, -0.1])
 
 
-@pytest.mark.xfail(strict=True, reason="known gap: at 0.650 s the warm and the cold solve stop 2e-6 apart "
-                                        "(IPOPT tol 1e-8), above the contract's 1e-6")
 def test_sequence_agrees_with_solve_alone_at_0650():
+    """Where the envelope is active (0.650 s, near the window's top): the least-effort solves'
+    tighter tolerance (EFFORT_TOL) brings the warm and the cold solve within 1e-6 (at IPOPT's
+    1e-8 they stopped 1.6e-6 apart)."""
     pts = collocation.solve_sequence([0.646, 0.650])
     alone = collocation.solve(0.650)
     assert pts[1].warm and pts[1].feasible == alone.feasible is True

@@ -93,7 +93,7 @@ def test_hand1_seat_offset_is_hook1s_finger(gait_plans):
 
 def test_realistic_hand1_catch_needs_the_seat(gait_plans, monkeypatch):
     """Realistic seed 72 (4 bars): aimed at the bar's axis as planned, hand 1's finger touches
-    bar 3 only while the tip is still outside the 5 mm capture radius (9 touches rejected);
+    bar 3 only while the tip is still outside the 5 mm capture radius (11 touches rejected);
     when the tip comes within 1.3 mm of the axis it is on the finger's side of it and the finger
     is out of touching distance (14.5 mm from the axis: bar radius, finger radius, touch gap)
     at every step the tip is inside the radius; the arm falls back and the body hits bar 1.
@@ -116,7 +116,7 @@ def test_realistic_hand1_catch_needs_the_seat(gait_plans, monkeypatch):
     assert axis.outcome.status == tv.OTHER_PART and axis.swings_completed == 1
     assert axis.outcome.part == "torso_collision" and axis.outcome.bar == 1
     failed = axis.outcome.swings[1]
-    assert failed.hand == 1 and failed.status == tv.OTHER_PART and failed.rejected_touches == 9
+    assert failed.hand == 1 and failed.status == tv.OTHER_PART and failed.rejected_touches == 11
     touch = BAR_RADIUS + model_finger_radius() + hands.TOUCH_TOLERANCE
     tip, finger = np.array(tip), np.array(finger)
     assert 0.0012 < tip.min() < 0.0014

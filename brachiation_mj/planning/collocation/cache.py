@@ -134,11 +134,10 @@ def store(key: str, prob: CollocationProblem) -> Path:
     return path
 
 
-def load(key: str, opts: dict[str, Any], warm_opts: dict[str, Any],
-         line_opts: dict[str, Any] | None = None, line_cold_opts: dict[str, Any] | None = None,
-         ) -> dict[str, Any] | None:
-    """The entry ``key`` as solvers and functions, or None if there is none or it is unreadable
-    (an unreadable entry is removed, so that it is rebuilt)."""
+def load(key: str, option_sets: dict[str, dict[str, Any]]) -> dict[str, Any] | None:
+    """The entry ``key`` as solvers (one per name of ``option_sets``, with those IPOPT options:
+    :func:`~.problem.solver_option_sets`) and functions, or None if there is none or it is
+    unreadable (an unreadable entry is removed, so that it is rebuilt)."""
     path = cache_root() / key
     if not (path / "meta.npz").is_file():
         return None
@@ -148,13 +147,10 @@ def load(key: str, opts: dict[str, Any], warm_opts: dict[str, Any],
                 raise ValueError("key mismatch")
             out: dict[str, Any] = {name: meta[name] for name in ("lbg", "ubg", "n_x", "n_g", "clearance_pairs")}
         nlp_so = str(path / "nlp.so")
-        out["solver"] = ca.nlpsol("swing", "ipopt", nlp_so, opts)
-        out["warm_solver"] = ca.nlpsol("swing_warm", "ipopt", nlp_so, {**opts, **warm_opts})
-        out["line_solver"] = ca.nlpsol("swing_line", "ipopt", nlp_so, {**opts, **(line_opts or warm_opts)})
-        out["line_cold_solver"] = ca.nlpsol("swing_line_cold", "ipopt", nlp_so, {**opts, **(line_cold_opts or {})})
+        out["solvers"] = {name: ca.nlpsol(f"swing_{name}", "ipopt", nlp_so, o) for name, o in option_sets.items()}
         for name in AUX_FUNCTIONS:
             out[name] = ca.external(name, str(path / "aux.so"))
-        if (out["solver"].size1_in("x0") != int(out["n_x"]) or out["lbg"].size != int(out["n_g"])
+        if (out["solvers"]["solver"].size1_in("x0") != int(out["n_x"]) or out["lbg"].size != int(out["n_g"])
                 or out["u"].size1_in(0) != int(out["n_x"])):
             raise ValueError("sizes do not match")
     except Exception:  # noqa: BLE001 - any unreadable entry is rebuilt

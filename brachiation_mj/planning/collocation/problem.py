@@ -94,8 +94,27 @@ LINE_WARM_OPTIONS: dict[str, Any] = {"ipopt.warm_start_init_point": "yes", "ipop
 #: default 400 (on hand 2's line at 0.25 m that was 1,600 of 5,100 iterations).
 LINE_COLD_OPTIONS: dict[str, Any] = {"ipopt.max_iter": 100}
 
-#: The option sets of the warm, line and line-cold solvers, in the order the cache loads them.
-_OPTION_SETS = (WARM_START_OPTIONS, LINE_WARM_OPTIONS, LINE_COLD_OPTIONS)
+#: IPOPT's tolerance (its scaled NLP error) of the least-effort solves (``mode="effort"`` and
+#: ``"free"``, whose optimum is the least-effort swing where the envelope is not active), tighter
+#: than the problem's 1e-8: the same point solved alone (cold, ``find``) and in a sweep (warm
+#: from its neighbour) must agree in effort within 1e-6 relative. At 1e-8 they stopped apart:
+#: hand 2 at X0, T = 0.650 s (the envelope active), 1.6e-6 relative, each 2-3e-6 above the
+#: optimum; at 1e-10 2e-10, for 3 more iterations each. The least-slack solves keep 1e-8.
+EFFORT_TOL: float = 1e-10
+#: The solvers of a problem: (name, IPOPT options added to the problem's) -- a cold solve, the
+#: warm start of the window search, the atlas line's warm and cold solves -- each also with an
+#: ``_effort`` twin at :data:`EFFORT_TOL`, the one ``mode="effort"`` and ``"free"`` use.
+_SOLVER_KINDS: tuple[tuple[str, dict[str, Any]], ...] = (
+    ("solver", {}), ("warm_solver", WARM_START_OPTIONS), ("line_solver", LINE_WARM_OPTIONS),
+    ("line_cold_solver", LINE_COLD_OPTIONS))
+
+
+def solver_option_sets(opts: dict[str, Any]) -> dict[str, dict[str, Any]]:
+    """Each solver's name and full IPOPT options, from the problem's options ``opts``."""
+    sets = {name: {**opts, **extra} for name, extra in _SOLVER_KINDS}
+    tol = min(float(opts.get("ipopt.tol", EFFORT_TOL)), EFFORT_TOL)
+    sets.update({f"{name}_effort": {**o, "ipopt.tol": tol} for name, o in list(sets.items())})
+    return sets
 
 Objective = Literal["l2", "l1"]
 OBJECTIVES: tuple[str, ...] = ("l2", "l1")
@@ -189,30 +208,28 @@ class CollocationProblem:
         entry = _TRANSCRIPTIONS.get((self.cache_key, mode != "off"))
         compiled = mode == "build" or (mode == "auto" and solver_cache.compiler_available())
         if mode != "off" and (entry is None or (compiled and entry["path"] is None)):
-            entry = solver_cache.load(self.cache_key, opts, *_OPTION_SETS) or entry
+            entry = solver_cache.load(self.cache_key, solver_option_sets(opts)) or entry
         if entry is None:
             self._build(robot, motor, objective, with_clearance, opts)
             entry = self._entry()
         if compiled and entry["path"] is None:  # compile and keep it, then use the compiled one
             self._adopt(entry)
             solver_cache.store(self.cache_key, self)
-            entry = solver_cache.load(self.cache_key, opts, *_OPTION_SETS) or entry
+            entry = solver_cache.load(self.cache_key, solver_option_sets(opts)) or entry
         self._adopt(entry)
         _TRANSCRIPTIONS[(self.cache_key, mode != "off")] = entry
         self.build_time_s = time.perf_counter() - t0
 
     def _entry(self) -> dict[str, Any]:
         """The built solvers and functions as a cache entry (what :meth:`_adopt` takes)."""
-        return {"solver": self._solver, "warm_solver": self._warm_solver, "line_solver": self._line_solver,
-                "line_cold_solver": self._line_cold_solver,
-                "envelope": self._env_fn,
+        return {"solvers": self._solvers, "envelope": self._env_fn,
                 "effort": self._effort_fn, "u": self._u_fn, "lbg": self._lbg, "ubg": self._ubg,
                 "n_x": self.n_x, "n_g": self.n_g, "clearance_pairs": self.clearance_pairs, "path": None}
 
     def _adopt(self, entry: dict[str, Any]) -> None:
         """Take the solvers and functions of a cache entry (:mod:`.cache`)."""
-        self._solver, self._warm_solver = entry["solver"], entry["warm_solver"]
-        self._line_solver, self._line_cold_solver = entry["line_solver"], entry["line_cold_solver"]
+        self._solvers = entry["solvers"]
+        self._solver = self._solvers["solver"]
         self._env_fn, self._effort_fn, self._u_fn = entry["envelope"], entry["effort"], entry["u"]
         self._lbg, self._ubg = entry["lbg"], entry["ubg"]
         self.n_x, self.n_g = int(entry["n_x"]), int(entry["n_g"])
@@ -326,13 +343,13 @@ class CollocationProblem:
         self._ubg = np.concatenate(ubg)
         nlp = {"x": X, "f": f, "g": g, "p": ca.vertcat(margin, w_eff, w_slack, bars)}
         self._solver = ca.nlpsol("swing", "ipopt", nlp, opts)
-        # the warm-start solver reuses the first one's derivative functions
+        # the other solvers reuse the first one's derivative functions
         derivatives = {name: self._solver.get_function(f"nlp_{fn}")
                        for name, fn in (("hess_lag", "hess_l"), ("jac_g", "jac_g"), ("grad_f", "grad_f"))}
-        self._warm_solver = ca.nlpsol("swing_warm", "ipopt", nlp, {**opts, **WARM_START_OPTIONS, **derivatives})
-        self._line_solver = ca.nlpsol("swing_line", "ipopt", nlp, {**opts, **LINE_WARM_OPTIONS, **derivatives})
-        self._line_cold_solver = ca.nlpsol("swing_line_cold", "ipopt", nlp,
-                                           {**opts, **LINE_COLD_OPTIONS, **derivatives})
+        self._solvers = {"solver": self._solver}
+        for name, o in solver_option_sets(opts).items():
+            if name != "solver":
+                self._solvers[name] = ca.nlpsol(f"swing_{name}", "ipopt", nlp, {**o, **derivatives})
         self._env_fn = ca.Function("envelope", [X, margin], [ca.vertcat(*g_list[5:13])])
         self._effort_fn = ca.Function("effort", [X], [effort_l2, effort])
         self._u_fn = ca.Function("u", [X], [ca.vertcat(u1, u2, u3)])
@@ -441,11 +458,12 @@ class CollocationProblem:
         if lam is not None:
             args["lam_x0"], args["lam_g0"] = lam
         if warm and lam is not None:
-            solver = self._line_solver if warm == "line" else self._warm_solver
+            kind = "line_solver" if warm == "line" else "warm_solver"
         elif warm == "line":
-            solver = self._line_cold_solver
+            kind = "line_cold_solver"
         else:
-            solver = self._solver
+            kind = "solver"
+        solver = self._solvers[kind if mode == "slack" else f"{kind}_effort"]
         sol = solver(**args)
         stats = solver.stats()
         x = np.array(sol["x"]).ravel()
