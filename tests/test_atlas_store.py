@@ -99,6 +99,27 @@ def test_store_resumes_refuses_another_grid_and_overwrites(tmp_path):
     assert fresh.done().shape == other.shape and not fresh.done().any()
 
 
+def test_store_opens_with_plain_xarray_without_warnings(tmp_path):
+    import warnings
+
+    import xarray as xr
+
+    g = _grid()
+    path = tmp_path / "atlas.zarr"
+    store = AtlasStore(path, g)
+    u = plan_units(g, workers=1)[0]
+    store.write(u, [{"feasible": False, "effort": None, "envelope_margin_min_nm": -0.5,
+                     "least_violation_nm": 0.25 + k, "status": "Solve_Succeeded", "solve_time_s": 0.1,
+                     "iterations": 30} for k in range(u.points)])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # consolidated metadata: no fallback warning
+        ds = xr.open_zarr(str(path))
+        ih, ix, iz, ig, ip = u.index
+        np.testing.assert_array_equal(ds["least_violation_nm"].values[ih, list(u.t_indices), ix, iz, ig, ip],
+                                      [0.25 + k for k in range(u.points)])
+        assert int(ds["done"].sum()) == u.points
+
+
 def test_a_path_that_is_not_an_atlas_is_refused_and_kept(tmp_path):
     path = tmp_path / "results"
     path.mkdir()

@@ -22,6 +22,7 @@ import itertools
 import json
 import math
 import shutil
+import warnings
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -313,6 +314,13 @@ class AtlasStore:
             arr.attrs["units"] = unit
         g.attrs.update({"brachiation_mj_atlas": FORMAT_VERSION, "grid": self.grid.to_dict(),
                         "status_codes": list(STATUS_CODES)})
+        # consolidated metadata: a plain ``xarray.open_zarr(path)`` then opens the store without
+        # a RuntimeWarning. Written once, here: later writes change chunks, never metadata.
+        # (zarr-python warns that Zarr format 3 does not yet specify consolidation; xarray and
+        # zarr-python read it, and other readers ignore it.)
+        with warnings.catch_warnings():
+            warnings.filterwarnings("ignore", message="Consolidated metadata is currently not part")
+            zarr.consolidate_metadata(str(tmp))
         if self.path.exists():
             if not overwrite:  # pragma: no cover - guarded by __init__
                 raise AtlasStoreError(f"{self.path} exists")
