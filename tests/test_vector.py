@@ -316,3 +316,86 @@ def test_profiler_off_only_inside_the_context():
     assert on.timer[step_timer].duration > 0.0  # the clock is back
     np.testing.assert_array_equal(on.qpos, off.qpos)
     np.testing.assert_array_equal(on.qvel, off.qvel)
+
+
+def _kernel_or_skip():
+    from brachiation_mj.suite import contact_free_c
+
+    if not contact_free_c.available():
+        pytest.skip("no C compiler here: the batched env runs its numpy bound (tested above)")
+    return contact_free_c
+
+
+def test_c_bound_equals_the_numpy_bound():
+    # the C kernel's clear_steps (contact_free.c) against _ContactFreeSteps.clear_steps on 256
+    # random states (postures, velocities up to 6 rad/s, a third with the hand open, one NaN),
+    # for all envs and for a subset in arbitrary order
+    _kernel_or_skip()
+    env = vector.make("swing_grasp", num_envs=256, seed=3)
+    env.reset(seed=3)
+    rng = np.random.RandomState(5)
+    env._qpos[:] = rng.uniform(-np.pi, np.pi, env._qpos.shape)
+    env._qvel[:] = rng.uniform(-6.0, 6.0, env._qvel.shape)
+    env._hand_open[:] = rng.uniform(size=256) < 1 / 3
+    env._batch.forward(stage=mujoco_stage_vel())
+    env._qvel[7, 0] = np.nan  # after the forward pass, which would reset a NaN state
+    cf, k = env._contact_free, env._kernel
+    want = cf.clear_steps(env._geom_xpos, env._geom_xmat, env._qvel, env._hand_open)
+    np.testing.assert_array_equal(k.clear_steps(), want)
+    ids = rng.permutation(256)[:40]
+    np.testing.assert_array_equal(k.clear_steps(ids), cf.clear_steps(env._geom_xpos, env._geom_xmat, env._qvel,
+                                                                       env._hand_open, ids))
+    # the states cover every case: near a bar (0), short and the longest horizons, the NaN state
+    assert want[7] == 0 and (want == 0).sum() > 10 and (want >= 4).sum() > 20, np.bincount(want)
+    assert want.max() <= cf.MAX_STEPS
+
+
+def mujoco_stage_vel() -> int:
+    import mujoco
+
+    return mujoco.mjtStage.mjSTAGE_VEL.value
+
+
+def test_c_and_numpy_bounds_give_identical_transitions(monkeypatch):
+    # the same env twice, one with the C bound and one forced to numpy, over episodes that end
+    # in grasp-free failures, time limits and autoresets; with QDD_MAX lowered to 300 rad/s^2
+    # the acceleration check fails often, so that the redo path is taken in both
+    _kernel_or_skip()
+    from brachiation_mj.suite.vector import _ContactFreeSteps
+
+    monkeypatch.setattr(_ContactFreeSteps, "QDD_MAX", 300.0)
+    c_env = vector.make("swing_grasp", num_envs=8, seed=21)
+    np_env = vector.make("swing_grasp", num_envs=8, seed=21)
+    np_env._kernel = None
+    assert (c_env.bound_backend, np_env.bound_backend) == ("c", "numpy")
+    rng = np.random.RandomState(2)
+    fixed = np.array([[0.0, 0.0], [1.0, -1.0], [-1.0, 1.0], [0.3, 0.3]])
+    for env in (c_env, np_env):
+        env.reset(seed=21)
+    ended = 0
+    for step in range(1600):
+        actions = np.vstack([fixed, rng.uniform(-1.0, 1.0, (4, 2))])
+        out_c, out_np = c_env.step(actions), np_env.step(actions)
+        for a, b in zip(out_c[:4], out_np[:4]):
+            np.testing.assert_array_equal(a, b, err_msg=f"step {step}")
+        np.testing.assert_array_equal(out_c[4]["status"], out_np[4]["status"])
+        np.testing.assert_array_equal(c_env._clear_left, np_env._clear_left)
+        ended += int((out_c[2] | out_c[3]).sum())
+    assert (c_env.contact_free_steps, c_env.redone_steps) == (np_env.contact_free_steps, np_env.redone_steps)
+    assert c_env.redone_steps > 1000 and c_env.contact_free_steps > 4 * 1600 and ended >= 30, (
+        c_env.redone_steps, c_env.contact_free_steps, ended)
+
+
+def test_c_bound_with_frequent_redos_still_matches_the_task(monkeypatch):
+    # the redo path of the C bound (QDD_MAX lowered to 300 rad/s^2) against dm_control itself
+    _kernel_or_skip()
+    from brachiation_mj.suite.vector import _ContactFreeSteps
+
+    monkeypatch.setattr(_ContactFreeSteps, "QDD_MAX", 300.0)
+    pair = Pair("swing_grasp", num_envs=3, seed=4)
+    assert pair.vec.bound_backend == "c"
+    pair.reset()
+    rng = np.random.RandomState(9)
+    for _ in range(900):
+        pair.step(np.vstack([[1.0, -1.0], rng.uniform(-1.0, 1.0, (2, 2))]))
+    assert pair.vec.redone_steps > 500 and len(pair.ends) >= 5, (pair.vec.redone_steps, pair.ends)

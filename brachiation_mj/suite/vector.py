@@ -107,6 +107,8 @@ from brachiation_mj.suite.swing import (  # noqa: E402
     get_model_and_assets,
 )
 from brachiation_mj.suite.swing_rl import SUB_STEPS, SwingGraspRL, shaped_reward  # noqa: E402
+from brachiation_mj.suite import contact_free_c  # noqa: E402
+from brachiation_mj.suite.contact_free_c import ContactFreeKernel  # noqa: E402
 
 _HAND = HAND2.finger_geoms[0]  # the finger that grasps
 _LINK2 = HAND2.open_geoms  # the geoms opened while the hand lets go
@@ -479,6 +481,8 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
         self._contact_free = _ContactFreeSteps(model, self._link2_geoms)
         #: Env steps taken with the contact and constraint stages off (see _ContactFreeSteps).
         self.contact_free_steps = 0
+        #: Contact-free env steps taken again with contacts: the bound's acceleration check failed.
+        self.redone_steps = 0
         #: Per env: steps left that its last contact-free bound covers (0: compute it again).
         self._clear_left = np.zeros(self.num_envs, dtype=np.int64)
 
@@ -512,6 +516,14 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
         self._dqvel_max = self._contact_free.h * _ContactFreeSteps.QDD_MAX
         if sorted(self._contact_free.dofs.tolist()) != list(range(model.nv)):
             raise StateError("the bound's joints are not the model's dofs")  # pragma: no cover
+        # the bound and its bookkeeping in C where a compiler is found (contact_free_c), else numpy
+        self._kernel: ContactFreeKernel | None = None
+        if contact_free_c.available():
+            self._kernel = ContactFreeKernel(
+                self._contact_free, geom_xpos=self._geom_xpos, geom_xmat=self._geom_xmat, qvel=self._qvel,
+                saved_qvel=self._saved_qvel, left=self._clear_left, hand_open=self._hand_open,
+                eq_grasp=self._eq_active[:, self._eq_grasp], flags=self._flags, base_flags=self._base_flags,
+                free_flags=self._free_flags, dqvel_max=self._dqvel_max)
 
         self.single_observation_space = gymnasium.spaces.Box(
             -np.inf, np.inf, shape=(OBSERVATION_SIZE,), dtype=np.float32)
@@ -626,6 +638,12 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
         """Touches of bar_target without a grasp in each environment's episode so far."""
         return self._rejected.copy()
 
+    @property
+    def bound_backend(self) -> str:
+        """Where the contact-free bound runs: ``"c"`` (:mod:`.contact_free_c`, compiled once where
+        a C compiler is found) or ``"numpy"``; the transitions are the same either way."""
+        return "numpy" if self._kernel is None else "c"
+
     def state(self, env: int) -> np.ndarray:
         """Environment ``env``'s MuJoCo mjSTATE_INTEGRATION state (a copy)."""
         check_int("env", env, low=0, high=self.num_envs - 1)
@@ -675,6 +693,16 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
         """Batch.step, the contact and constraint stages off where they produce nothing: an
         env's bound (:meth:`_ContactFreeSteps.clear_steps`) is computed when its previous
         one has run out, and holds for that many steps."""
+        if self._kernel is not None:  # the same steps, in C (contact_free.c)
+            self._kernel.prepare(None if ids is None else stepping)
+            self._batch.step(ids, stage=_STAGE_VEL)
+            again, n_free = self._kernel.finish()
+            if again.size:  # the bound assumed too little acceleration: step again with contacts
+                self._state[again] = saved[again]
+                self._batch.step(again, stage=_STAGE_VEL)
+                self.redone_steps += int(again.size)
+            self.contact_free_steps += n_free
+            return
         cf, left, flags = self._contact_free, self._clear_left, self._flags
         due = left == 0
         if ids is not None:
@@ -702,6 +730,7 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
             self._state[again] = saved[again]
             flags[again] = self._base_flags
             self._batch.step(again, stage=_STAGE_VEL)
+            self.redone_steps += int(again.size)
             free &= ~redo
             left[again] = 0
         left -= free

@@ -22,16 +22,15 @@ import importlib
 import json
 import os
 import shutil
-import subprocess
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import casadi as ca
 import numpy as np
 
+from brachiation_mj import ccompile
 from brachiation_mj.atomic import cache_dir
 from brachiation_mj.atomic import atomic_directory
-from brachiation_mj.errors import ParameterError
 from brachiation_mj.robot.params import MotorParams, RobotParams
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -52,7 +51,7 @@ def cache_root() -> Path:
 
 
 def _compiler() -> str:
-    return os.environ.get("CC", "cc")
+    return ccompile.compiler()
 
 
 def _sources() -> list[Path]:
@@ -65,7 +64,7 @@ def _sources() -> list[Path]:
 
 def compiler_available() -> bool:
     """Whether the C compiler (``$CC``, else ``cc``) is on the PATH."""
-    return shutil.which(_compiler()) is not None
+    return ccompile.compiler_available()
 
 
 def problem_key(robot: RobotParams, motor: MotorParams, knots: int, objective: str,
@@ -102,13 +101,7 @@ def problem_key(robot: RobotParams, motor: MotorParams, knots: int, objective: s
 
 
 def _compile(c_file: Path, so_file: Path) -> None:
-    cmd = [_compiler(), *COMPILER_FLAGS, str(c_file), "-o", str(so_file), "-lm"]
-    try:
-        subprocess.run(cmd, check=True, capture_output=True, text=True)
-    except FileNotFoundError as exc:
-        raise ParameterError(f"no C compiler {cmd[0]!r} for the solver cache (set $CC)") from exc
-    except subprocess.CalledProcessError as exc:
-        raise ParameterError(f"compiling the solver cache failed ({' '.join(cmd)}): {exc.stderr[-500:]}") from exc
+    ccompile.compile_shared(c_file, so_file, COMPILER_FLAGS, "the solver cache")
 
 
 def store(key: str, prob: CollocationProblem) -> Path:
