@@ -9,6 +9,15 @@ machine's 1-minute load average is reported with each row: on a shared machine e
 figure is a lower bound. The vector env is timed with 1 thread and with one per CPU,
 interleaved, and the faster is the figure (on a loaded machine a second thread can lose).
 
+The machine's speed drifts (by up to 1.7x from one second to the next on the project's
+machine, CPU time as much as wall time: no steal), so the speed-up is measured interleaved:
+slices of about 0.2 s of the vector env (its faster thread count: 100 steps of B = 256) and
+of the dm_control env.step (3,000 steps) alternate, 30 of each, and the speed-up is the ratio
+of their total rates (each side sees the same mix of fast and slow moments); the ratios of six
+groups of five slices show its spread. (Slices of 40 ms cost the vector env about 15 %: its
+thread pool and caches start cold after each dm_control slice.) The rate row is the best
+vector repeat against the best dm_control repeat.
+
 Two physics ceilings are measured in the same run, with the same B, threads and start
 states and zero control, without any task logic (info rows):
 
@@ -73,6 +82,35 @@ def _vector_rate(env, n_calls: int, repeats: int) -> tuple[float, float]:
         best = max(best, n / (time.perf_counter() - start))
         best_cpu = max(best_cpu, n / (time.process_time() - cpu))
     return best, best_cpu
+
+
+def _interleaved_ratio(env, slices: int, calls: int, dm_steps: int, groups: int = 6) -> tuple[float, list[float]]:
+    """The vector env's rate over the dm_control env.step's, timed in alternating slices
+    (``calls`` vector steps, then ``dm_steps`` dm_control steps, ``slices`` times): the ratio of
+    the totals, and that of each of ``groups`` consecutive runs of slices."""
+    dm = suite.load("brachiation", "swing_grasp", task_kwargs={"random": 0})
+    rng = np.random.RandomState(0)
+    vec_actions = rng.uniform(-1.0, 1.0, size=(calls, env.num_envs, 2))
+    dm_actions = rng.uniform(-1.0, 1.0, size=(dm_steps, 2))
+    env.reset(seed=0)
+    dm.reset()
+    t_vec, t_dm = np.zeros(slices), np.zeros(slices)
+    for k in range(slices):
+        start = time.perf_counter()
+        for a in vec_actions:
+            env.step(a)
+        t_vec[k] = time.perf_counter() - start
+        start = time.perf_counter()
+        for a in dm_actions:
+            if dm.step(a).last():
+                dm.reset()
+        t_dm[k] = time.perf_counter() - start
+
+    def ratio(sel) -> float:
+        return (calls * env.num_envs / t_vec[sel].sum()) / (dm_steps / t_dm[sel].sum())
+
+    parts = np.array_split(np.arange(slices), groups)
+    return ratio(slice(None)), [ratio(p) for p in parts]
 
 
 class _Ceilings:
@@ -140,7 +178,7 @@ class _Ceilings:
 
 
 def run(quick: bool) -> list[dict]:
-    n_steps, n_calls, repeats = (1000, 20, 2) if quick else (6000, 200, 3)
+    n_steps, n_calls, repeats = (1000, 20, 2) if quick else (3000, 200, 4)
     threads = sorted({1, os.cpu_count() or 1})
     envs = {n: vector.make("swing_grasp", num_envs=NUM_ENVS, seed=0, nthread=n) for n in threads}
     ceilings = {n: _Ceilings(envs[n], n, n_calls) for n in threads}
@@ -153,10 +191,13 @@ def run(quick: bool) -> list[dict]:
     stock = {n: 0.0 for n in threads}
     own = {n: 0.0 for n in threads}
     variants = {"profiler on": 0.0, "contact stages on": 0.0, "implicitfast": 0.0}
+    baseline = 0.0
     for _ in range(repeats):
         for n, env in envs.items():
             wall, cpu = _vector_rate(env, n_calls, 1)
             rates[n], cpu_rates[n] = max(rates[n], wall), max(cpu_rates[n], cpu)
+        baseline = max(baseline, _dm_control_rate(n_steps, 1))
+        for n in envs:
             stock[n] = max(stock[n], ceilings[n].rollout_rate())
             own[n] = max(own[n], ceilings[n].batch_rate())
         one = ceilings[1]
@@ -164,26 +205,30 @@ def run(quick: bool) -> list[dict]:
                           ("contact stages on", one.batch_rate(one.with_contacts)),
                           ("implicitfast", one.batch_rate(one.implicitfast))):
             variants[key] = max(variants[key], rate)
-    baseline = _dm_control_rate(n_steps, repeats)
-    baseline_quiet = _dm_control_rate(n_steps, repeats, profiler=False)
+    baseline_quiet = _dm_control_rate(n_steps, 3, profiler=False)
     best = max(rates, key=rates.get)
     value = rates[best]
     load = os.getloadavg()[0]
-    ratio = value / baseline
+    ratio, spread = _interleaved_ratio(envs[best], 6 if quick else 30, 20 if quick else 100,
+                                       600 if quick else 3000)
+    listed = ", ".join(f"{r:.2f}" for r in spread)
     per_thread = ", ".join(f"{n} thread{'s' * (n > 1)}: {r:.0f}/s" for n, r in rates.items())
+    backend = envs[best].bound_backend
     name = (f"vector.make swing_grasp B={NUM_ENVS} ({per_thread}; {os.cpu_count()} CPUs, "
-            f"load {load:.1f})")
+            f"load {load:.1f}; contact-free bound in {backend})")
     base_name = "suite swing_grasp env.step (dm_control, one process)"
     for env in envs.values():
         env.close()
     for c in ceilings.values():
         c.close()
     rows = [
-        {"name": name + " rate", "value": value, "unit": "env steps/s", "baseline_name": base_name,
-         "baseline_value": baseline, "ratio": ratio, "goal": f">= {GOAL_RATE:.0f} env steps/s",
+        {"name": name + " rate", "value": value, "unit": "env steps/s", "baseline_name": base_name + " (best repeat)",
+         "baseline_value": baseline, "ratio": value / baseline, "goal": f">= {GOAL_RATE:.0f} env steps/s",
          "met": bool(value >= GOAL_RATE), "load_1min": load, "threads": best},
-        {"name": name + " speed-up", "value": ratio, "unit": "x", "baseline_name": base_name,
-         "baseline_value": baseline, "ratio": ratio, "goal": f">= {GOAL_RATIO:g}x baseline",
+        {"name": name + f" speed-up (interleaved 0.2 s slices, {best} threads; groups of five: {listed})",
+         "value": ratio, "unit": "x", "baseline_name": base_name + ", in the slices between",
+         "baseline_value": baseline, "ratio": ratio,
+         "goal": f">= {GOAL_RATIO:g}x baseline",
          "met": bool(ratio >= GOAL_RATIO), "load_1min": load, "threads": best},
     ]
     for n in threads:
