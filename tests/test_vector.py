@@ -319,15 +319,15 @@ def test_profiler_off_only_inside_the_context():
 
 
 def _kernel_or_skip():
-    from brachiation_mj.suite import contact_free_c
+    from brachiation_mj.suite import vector_kernel
 
-    if not contact_free_c.available():
+    if not vector_kernel.available():
         pytest.skip("no C compiler here: the batched env runs its numpy bound (tested above)")
-    return contact_free_c
+    return vector_kernel
 
 
 def test_c_bound_equals_the_numpy_bound():
-    # the C kernel's clear_steps (contact_free.c) against _ContactFreeSteps.clear_steps on 256
+    # the C kernel's clear_steps (vector_kernel.c) against _ContactFreeSteps.clear_steps on 256
     # random states (postures, velocities up to 6 rad/s, a third with the hand open, one NaN),
     # for all envs and for a subset in arbitrary order
     _kernel_or_skip()
@@ -399,3 +399,26 @@ def test_c_bound_with_frequent_redos_still_matches_the_task(monkeypatch):
     for _ in range(900):
         pair.step(np.vstack([[1.0, -1.0], rng.uniform(-1.0, 1.0, (2, 2))]))
     assert pair.vec.redone_steps > 500 and len(pair.ends) >= 5, (pair.vec.redone_steps, pair.ends)
+
+
+def test_c_release_test_leaves_the_margin_to_numpy():
+    # vk_detect decides the release (hook2_tip farther than the release distance from
+    # bar_rear's axis) only outside a 1e-12 relative margin; inside it numpy's exact test
+    # decides. With the release distance set to env 3's own distance, env 3 is left to numpy,
+    # and every other env is classified as numpy's test classifies it.
+    vk = _kernel_or_skip()
+    env = vector.make("swing_grasp", num_envs=16, seed=5)
+    env.reset(seed=5)
+    rng = np.random.RandomState(3)
+    for _ in range(40):
+        env.step(rng.uniform(-1.0, 1.0, (16, 2)))
+    assert (env._status == 0).all()
+    env._released[:] = False
+    d = env._norm(env._xpos[:, env._rear_body, ::2] - env._hand_xz())
+    env._release_distance = float(d[3])
+    diverged, touching, release, ambiguous, late = vk.VectorKernel(env).detect(None)
+    assert diverged.size == 0 and not late
+    assert ambiguous.tolist() == [3], (ambiguous, d)
+    np.testing.assert_array_equal(release, np.flatnonzero(d > d[3]))
+    assert len(set(np.round(d, 3))) > 8  # the envs are spread out, on both sides of env 3
+    assert 3 < release.size < 15

@@ -107,8 +107,7 @@ from brachiation_mj.suite.swing import (  # noqa: E402
     get_model_and_assets,
 )
 from brachiation_mj.suite.swing_rl import SUB_STEPS, SwingGraspRL, shaped_reward  # noqa: E402
-from brachiation_mj.suite import contact_free_c  # noqa: E402
-from brachiation_mj.suite.contact_free_c import ContactFreeKernel  # noqa: E402
+from brachiation_mj.suite import vector_kernel  # noqa: E402
 
 _HAND = HAND2.finger_geoms[0]  # the finger that grasps
 _LINK2 = HAND2.open_geoms  # the geoms opened while the hand lets go
@@ -516,14 +515,13 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
         self._dqvel_max = self._contact_free.h * _ContactFreeSteps.QDD_MAX
         if sorted(self._contact_free.dofs.tolist()) != list(range(model.nv)):
             raise StateError("the bound's joints are not the model's dofs")  # pragma: no cover
-        # the bound and its bookkeeping in C where a compiler is found (contact_free_c), else numpy
-        self._kernel: ContactFreeKernel | None = None
-        if contact_free_c.available():
-            self._kernel = ContactFreeKernel(
-                self._contact_free, geom_xpos=self._geom_xpos, geom_xmat=self._geom_xmat, qvel=self._qvel,
-                saved_qvel=self._saved_qvel, left=self._clear_left, hand_open=self._hand_open,
-                eq_grasp=self._eq_active[:, self._eq_grasp], flags=self._flags, base_flags=self._base_flags,
-                free_flags=self._free_flags, dqvel_max=self._dqvel_max)
+        # the codes and constants the C bookkeeping reads (vector_kernel)
+        self._running, self._time_limit_code = _RUNNING, _TIME_LIMIT
+        self._release_distance = float(RELEASE_DISTANCE)
+        # the per-step bookkeeping in C where a compiler is found (vector_kernel), else numpy
+        self._kernel: vector_kernel.VectorKernel | None = None
+        if vector_kernel.available():
+            self._kernel = vector_kernel.VectorKernel(self)
 
         self.single_observation_space = gymnasium.spaces.Box(
             -np.inf, np.inf, shape=(OBSERVATION_SIZE,), dtype=np.float32)
@@ -576,6 +574,8 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
             raise StateError("the environment is closed")
         if not self._ready:
             raise StateError("call reset() before step()")
+        if self._kernel is not None and not self._needs_reset.any():
+            return self._step_all_c(actions)
         a = self._check_actions(actions)
         B = self.num_envs
         if self._needs_reset.any():
@@ -613,12 +613,71 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
                 self._steps[stepping] += 1
                 truncated = stepping & (self._steps >= self._step_limit)
                 terminated = stepping & ~truncated & ended
-            self._needs_reset = terminated | truncated
+            np.logical_or(terminated, truncated, out=self._needs_reset)  # in place: the C kernel holds it
         else:  # every env reset
             obs = self._observe()
         return obs, rewards, terminated, truncated, {"status": self._status.copy()}
 
+    def _step_all_c(self, actions) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict]:
+        """:meth:`step` where no env resets, its bookkeeping in C (:mod:`.vector_kernel`): the
+        same transitions as the numpy path (tests/test_vector.py)."""
+        k = self._kernel
+        a = self._as_actions(actions)
+        if k.actions(a) >= 0:
+            self._check_actions(a)  # raises, naming the env
+        with _PROFILER_OFF:
+            for _ in range(self._sub_steps):
+                k.prepare(None)
+                self._batch.step(None, stage=_STAGE_VEL)
+                again, n_free = k.finish()
+                if again.size:  # the bound assumed too little acceleration: step again with contacts
+                    self._state[again] = self._saved[again]
+                    self._batch.step(again, stage=_STAGE_VEL)
+                    self.redone_steps += int(again.size)
+                self.contact_free_steps += n_free
+                self._detect_c(None)
+        obs = self._observe()
+        rewards = self._rewards()
+        terminated, truncated = k.end()
+        return obs, rewards, terminated, truncated, {"status": self._status.copy()}
+
+    def _detect_c(self, stepping: np.ndarray | None) -> None:
+        """:meth:`_detect` with its flags from C (:meth:`.vector_kernel.VectorKernel.detect`);
+        divergence, contacts, the release and touches handled as there."""
+        diverged, touching, release, ambiguous, late = self._kernel.detect(stepping)
+        if diverged.size:
+            saved, warnings = self._saved, self._saved_warnings
+            self._state[diverged] = saved[diverged]
+            self._batch.forward(diverged, stage=_STAGE_VEL)
+            self._status[diverged] = _DIVERGED
+            self._clear_left[diverged] = 0
+            for i in diverged.tolist():
+                names = np.compress(self._warning_number[i] > warnings[i], _WARNING_NAMES)
+                self.divergence_messages[i] = _INVALID_PHYSICS_STATE.format(
+                    warning_names=", ".join(names))
+        t = self._time
+        contacts = {int(i): self._contacts(int(i)) for i in touching.tolist()}
+        if ambiguous.size:  # within the margin of the release distance: numpy's exact test
+            rear = self._xpos[ambiguous, self._rear_body, ::2] - self._hand_xz()[ambiguous]
+            release = np.sort(np.concatenate([release, ambiguous[self._norm(rear) > RELEASE_DISTANCE]]))
+        if contacts and release.size:
+            keep = [i for i in release.tolist()
+                    if not any(c.part in _LINK2 and c.bar == _REAR for c in contacts.get(i, ()))]
+            release = np.array(keep, dtype=np.int64)
+        if release.size:
+            self._released[release] = True
+            self._release_time[release] = t[release]
+            self._hand_open[release] = False  # the hook closes again, ready to catch bar_target
+            self._set_hand(release)
+            self._clear_left[release] = 0  # the closed hand collides: a new bound
+        for i, cs in contacts.items():
+            self._touch(i, cs)
+        if late:
+            live = (self._status == _RUNNING) if stepping is None else stepping & (self._status == _RUNNING)
+            self._status[live & (t >= self._late_time_s)] = _TIME_LIMIT
+
     def close(self, **kwargs) -> None:
+        self._kernel = None  # it points into the batch's memory
         self._batch = None
         self.closed = True
 
@@ -640,8 +699,9 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
 
     @property
     def bound_backend(self) -> str:
-        """Where the contact-free bound runs: ``"c"`` (:mod:`.contact_free_c`, compiled once where
-        a C compiler is found) or ``"numpy"``; the transitions are the same either way."""
+        """Where the per-step bookkeeping (the contact-free bound among it) runs: ``"c"``
+        (:mod:`.vector_kernel`, compiled once where a C compiler is found) or ``"numpy"``; the
+        transitions are the same either way."""
         return "numpy" if self._kernel is None else "c"
 
     def state(self, env: int) -> np.ndarray:
@@ -650,7 +710,8 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
         return self._state[env].copy()
 
     # ------------------------------------------------------------------ internals
-    def _check_actions(self, actions) -> np.ndarray:
+    def _as_actions(self, actions) -> np.ndarray:
+        """The actions as a (B, 2) float64 array, else ParameterError naming the shape."""
         try:
             a = np.asarray(actions, dtype=np.float64)
         except (TypeError, ValueError) as exc:
@@ -659,6 +720,10 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
         if a.shape != (self.num_envs, 2):
             raise ParameterError(f"actions must have shape ({self.num_envs}, 2) "
                                  f"(shoulder2_motor, shoulder1_motor per env), got shape {a.shape}")
+        return a
+
+    def _check_actions(self, actions) -> np.ndarray:
+        a = self._as_actions(actions)
         if not np.isfinite(a).all():
             envs = np.flatnonzero(~np.isfinite(a).all(axis=1))
             more = f" (and {envs.size - 1} more envs)" if envs.size > 1 else ""
@@ -693,7 +758,7 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
         """Batch.step, the contact and constraint stages off where they produce nothing: an
         env's bound (:meth:`_ContactFreeSteps.clear_steps`) is computed when its previous
         one has run out, and holds for that many steps."""
-        if self._kernel is not None:  # the same steps, in C (contact_free.c)
+        if self._kernel is not None:  # the same steps, in C (vector_kernel.c)
             self._kernel.prepare(None if ids is None else stepping)
             self._batch.step(ids, stage=_STAGE_VEL)
             again, n_free = self._kernel.finish()

@@ -1,9 +1,14 @@
-/* The batched environment's contact-free bound and its bookkeeping, in C.
+/* The batched environment's per-step bookkeeping, in C.
 
-   The same computation as brachiation_mj/suite/vector.py: _ContactFreeSteps.clear_steps and
-   BrachiationVectorEnv._contact_free_step (numpy), one loop over the envs instead of some
-   forty numpy calls a step. Loaded by brachiation_mj/suite/contact_free_c.py (ctypes), which
-   fills bound_t from a _ContactFreeSteps. Units: m, s, rad. */
+   The same computations as brachiation_mj/suite/vector.py's numpy path (the specification):
+   _ContactFreeSteps.clear_steps and BrachiationVectorEnv._contact_free_step (the contact-free
+   bound), the actions' check and clipping, the detection flags of _detect, and the episode
+   bookkeeping at the end of step; each a loop over the envs instead of a few numpy calls of a
+   few microseconds each. Nothing here computes a value the task returns other than by exact
+   copies, comparisons and clipping (observations and rewards stay in numpy); the release
+   distance is compared with a margin, and envs within it are left to numpy's exact test.
+   Loaded by brachiation_mj/suite/vector_kernel.py (ctypes), which fills bound_t from a
+   _ContactFreeSteps. Units: m, s, rad. */
 
 #include <math.h>
 #include <stdint.h>
@@ -125,5 +130,92 @@ void cf_clear_steps(const bound_t *b, int n, const int64_t *ids, const double *x
         int64_t i = ids[r];
         out[r] = env_clear_steps(b, xpos + i * b->sxp, xmat + i * b->sxm, qvel + i * b->sqv,
                                  hand_open[i] != 0);
+    }
+}
+
+/* The actions of a step of every env: -1 and ctrl = clip(a, -1, 1) * ctrl_max if every action
+   is finite, else the first env whose action is not (ctrl untouched). a: (B, 2) contiguous. */
+int vk_actions(int B, const double *a, double *ctrl, int s_ctrl, const double *ctrl_max)
+{
+    for (int i = 0; i < 2 * B; i++)
+        if (!isfinite(a[i])) return i / 2;
+    for (int i = 0; i < B; i++)
+        for (int j = 0; j < 2; j++) {
+            double x = a[2 * i + j];
+            x = x < -1.0 ? -1.0 : x;      /* np.maximum(a, -1.0) */
+            x = x > 1.0 ? 1.0 : x;        /* np.minimum(., 1.0) */
+            ctrl[(int64_t)i * s_ctrl + j] = x * ctrl_max[j];
+        }
+    return -1;
+}
+
+/* Before each substep: the state and warning counters saved (restored on divergence and for a
+   redo), then cf_prepare. state and saved: (B, n_state) contiguous; warn: rows of n_warn int32
+   spaced s_warn; saved_warn: (B, n_warn) contiguous. */
+int vk_prepare(const bound_t *b, int B, const uint8_t *stepping, const double *state, double *saved,
+               int n_state, const int32_t *warn, int s_warn, int e_warn, int32_t *saved_warn, int n_warn,
+               int64_t *left, const double *xpos, const double *xmat, const double *qvel,
+               const uint8_t *hand_open, const double *eq_grasp, int s_eq,
+               int32_t *flags, int32_t free_flags, uint8_t *free_)
+{
+    for (int64_t k = 0; k < (int64_t)B * n_state; k++) saved[k] = state[k];
+    for (int i = 0; i < B; i++)
+        for (int j = 0; j < n_warn; j++) saved_warn[(int64_t)i * n_warn + j] = warn[(int64_t)i * s_warn + (int64_t)j * e_warn];
+    return cf_prepare(b, B, stepping, left, xpos, xmat, qvel, hand_open, eq_grasp, s_eq, flags,
+                      free_flags, free_);
+}
+
+/* The detection flags of _detect, after the substep (and its redos). live = stepping and
+   status == running. Lists (indices, ascending): diverged (live, a warning counter rose),
+   touching (live, not diverged, ncon > 0), released (live, not diverged, not yet released, the
+   hand farther than release_m from bar_rear's axis by a margin of 1e-12 relative) and
+   ambiguous (the same but within the margin: numpy decides). Returns whether any env is
+   late (time >= late_s). hx, hz: hook2_tip's x, z (spaced s_h); rx, rz: bar_rear's (s_r). */
+int vk_detect(int B, const uint8_t *stepping, const int8_t *status, int8_t running,
+              const int32_t *warn, int s_warn, int e_warn, const int32_t *saved_warn, int n_warn,
+              const int32_t *ncon, const uint8_t *released,
+              const double *hx, const double *hz, int s_h, const double *rx, const double *rz, int s_r,
+              double release_m, const double *t, int s_t, double late_s,
+              int64_t *diverged, int64_t *n_div, int64_t *touching, int64_t *n_touch,
+              int64_t *release, int64_t *n_rel, int64_t *ambiguous, int64_t *n_amb)
+{
+    int64_t nd = 0, nt = 0, nr = 0, na = 0;
+    int late = 0;
+    double hi = release_m * release_m * (1.0 + 1e-12), lo = release_m * release_m * (1.0 - 1e-12);
+    for (int i = 0; i < B; i++) {
+        if (t[(int64_t)i * s_t] >= late_s) late = 1;
+        if (!((stepping ? stepping[i] != 0 : 1) && status[i] == running)) continue;
+        int rose = 0;
+        for (int j = 0; j < n_warn; j++)
+            if (warn[(int64_t)i * s_warn + (int64_t)j * e_warn] > saved_warn[(int64_t)i * n_warn + j]) rose = 1;
+        if (rose) {
+            diverged[nd++] = i;
+            continue;
+        }
+        if (ncon[i] > 0) touching[nt++] = i;
+        if (!released[i]) {
+            double dx = rx[(int64_t)i * s_r] - hx[(int64_t)i * s_h];
+            double dz = rz[(int64_t)i * s_r] - hz[(int64_t)i * s_h];
+            double d2 = dx * dx + dz * dz;
+            if (d2 > hi) release[nr++] = i;
+            else if (d2 >= lo) ambiguous[na++] = i;   /* NaN: neither (numpy: no release) */
+        }
+    }
+    *n_div = nd; *n_touch = nt; *n_rel = nr; *n_amb = na;
+    return late;
+}
+
+/* The end of a step of every env: steps += 1, truncated = steps >= step_limit, terminated =
+   ended (status neither running nor time_limit) and not truncated, needs_reset = either. */
+void vk_end(int B, const int8_t *status, int8_t running, int8_t time_limit, int64_t *steps,
+            double step_limit, uint8_t *terminated, uint8_t *truncated, uint8_t *needs_reset)
+{
+    for (int i = 0; i < B; i++) {
+        steps[i] += 1;
+        int tr = (double)steps[i] >= step_limit;
+        int ended = status[i] != running && status[i] != time_limit;
+        truncated[i] = (uint8_t)tr;
+        terminated[i] = (uint8_t)(ended && !tr);
+        needs_reset[i] = (uint8_t)(tr || (ended && !tr));
     }
 }

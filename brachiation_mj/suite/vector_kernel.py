@@ -1,0 +1,238 @@
+"""The batched environment's per-step bookkeeping in C (``vector_kernel.c``).
+
+Each step, :class:`~brachiation_mj.suite.vector.BrachiationVectorEnv` checks and clips the
+actions, saves the state, decides which environments cannot come within the touch gap of a
+bar (``_ContactFreeSteps``) and steps those with MuJoCo's contact and constraint stages off,
+checks the bound's assumption after the step, looks for divergence, contacts, the release and
+the time limit, and counts the episode's steps. In numpy that is some sixty calls a step, each
+a few microseconds whatever the batch size: at B = 256 on 2 threads a fifth of the step. This
+module does it in a few C loops over the environments, compiled once into the project's
+cache (:mod:`brachiation_mj.ccompile`) and called through ctypes. The observations, rewards,
+contact lists and touches stay in numpy (their float64 values are the task's). The numpy path
+stays the specification and the fallback where no C compiler is found; both give the same
+transitions (tests/test_vector.py).
+"""
+
+from __future__ import annotations
+
+import ctypes
+from pathlib import Path
+import numpy as np
+
+from brachiation_mj import ccompile
+from brachiation_mj.errors import ParameterError
+
+#: The C source, beside this module.
+SOURCE: Path = Path(__file__).with_name("vector_kernel.c")
+#: Compiler flags: no -ffast-math or contraction, so that the bound is the same IEEE arithmetic
+#: as numpy's (NaN states included).
+FLAGS: tuple[str, ...] = ("-O2", "-ffp-contract=off", "-fPIC", "-shared")
+
+_P = ctypes.c_void_p
+_LIB: ctypes.CDLL | None = None
+
+
+class _Bound(ctypes.Structure):
+    """``bound_t`` of vector_kernel.c."""
+
+    _fields_ = [("P", ctypes.c_int), ("n_link2", ctypes.c_int), ("ndof", ctypes.c_int),
+                ("cx", _P), ("cz", _P), ("ax", _P), ("az", _P), ("dofs", _P),
+                ("bx", _P), ("bz", _P), ("half", _P), ("gapc", _P), ("Lh", _P), ("accel", _P),
+                ("v0", _P), ("far", ctypes.c_double), ("max_steps", ctypes.c_double),
+                ("sxp", ctypes.c_int), ("sxm", ctypes.c_int), ("sqv", ctypes.c_int)]
+
+
+def library() -> ctypes.CDLL:
+    """The compiled kernel (built on first use); ParameterError if it cannot be built."""
+    global _LIB
+    if _LIB is None:
+        lib = ctypes.CDLL(str(ccompile.shared_library(SOURCE, FLAGS, "the contact-free bound")))
+        lib.cf_prepare.restype = ctypes.c_int
+        lib.cf_prepare.argtypes = [_P, ctypes.c_int, _P, _P, _P, _P, _P, _P, _P, ctypes.c_int, _P,
+                                   ctypes.c_int32, _P]
+        lib.cf_finish.restype = ctypes.c_int
+        lib.cf_finish.argtypes = [_P, ctypes.c_int, _P, _P, ctypes.c_int, ctypes.c_double, _P, _P, _P,
+                                  ctypes.c_int32, _P, _P]
+        lib.cf_clear_steps.restype = None
+        lib.cf_clear_steps.argtypes = [_P, ctypes.c_int, _P, _P, _P, _P, _P, _P]
+        i, i8, d = ctypes.c_int, ctypes.c_int8, ctypes.c_double
+        lib.vk_actions.restype = i
+        lib.vk_actions.argtypes = [i, _P, _P, i, _P]
+        lib.vk_prepare.restype = i
+        lib.vk_prepare.argtypes = [_P, i, _P, _P, _P, i, _P, i, i, _P, i, _P, _P, _P, _P, _P, _P, i, _P,
+                                   ctypes.c_int32, _P]
+        lib.vk_detect.restype = i
+        lib.vk_detect.argtypes = [i, _P, _P, i8, _P, i, i, _P, i, _P, _P, _P, _P, i, _P, _P, i, d, _P, i, d,
+                                  _P, _P, _P, _P, _P, _P, _P, _P]
+        lib.vk_end.restype = None
+        lib.vk_end.argtypes = [i, _P, i8, i8, _P, d, _P, _P, _P]
+        _LIB = lib
+    return _LIB
+
+
+def available() -> bool:
+    """Whether the kernel can be used here: a C compiler is found and the kernel builds."""
+    if not ccompile.compiler_available():
+        return False
+    try:
+        library()
+    except (ParameterError, OSError):
+        return False
+    return True
+
+
+def _rows(a: np.ndarray, what: str, dtype=np.float64) -> int:
+    """The row stride of the 2-d array ``a`` in elements (its rows may be spaced, as the batch's
+    bound fields are; each row's elements must be contiguous)."""
+    size = np.dtype(dtype).itemsize
+    if a.dtype != dtype or a.ndim != 2 or a.strides[1] != size or a.strides[0] % size:
+        raise ValueError(f"{what}: rows of contiguous {np.dtype(dtype)} expected, got {a.dtype} {a.strides}")
+    return a.strides[0] // size
+
+
+def _spaced(a: np.ndarray, what: str) -> int:
+    """The stride in elements of the 1-d array ``a`` (a column of a bound field)."""
+    if a.ndim != 1 or a.strides[0] % a.itemsize:
+        raise ValueError(f"{what}: a 1-d array expected, got shape {a.shape} strides {a.strides}")
+    return a.strides[0] // a.itemsize
+
+
+class VectorKernel:
+    """The C twin of a :class:`~brachiation_mj.suite.vector.BrachiationVectorEnv`'s per-step
+    bookkeeping, over that env's batch buffers (views of the batch's memory, which stays put,
+    and the env's own state arrays, updated in place and never replaced)."""
+
+    def __init__(self, env) -> None:
+        self._lib = library()
+        B = env.num_envs
+        bound = env._contact_free
+        left, hand_open, flags = env._clear_left, env._hand_open, env._flags
+        if (left.dtype != np.int64 or hand_open.dtype != np.bool_ or flags.dtype != np.int32
+                or not (left.flags.c_contiguous and hand_open.flags.c_contiguous and flags.flags.c_contiguous)):
+            raise ValueError("left (int64), hand_open (bool) and flags (int32) must be contiguous")
+        for name in ("_status", "_steps", "_needs_reset", "_released", "_ncon", "_state", "_saved",
+                     "_saved_warnings"):
+            if not getattr(env, name).flags.c_contiguous:
+                raise ValueError(f"{name} must be contiguous")
+        if env._status.dtype != np.int8 or env._ncon.dtype != np.int32 or env._steps.dtype != np.int64:
+            raise ValueError("status (int8), ncon (int32) and steps (int64) expected")
+        P = len(bound._pair_geom)
+        rows = bound._pair_rows
+        self._keep: list[np.ndarray] = []  # every array whose address the C side holds
+
+        def ptr(a, dtype) -> int:
+            a = np.ascontiguousarray(a, dtype=dtype)
+            self._keep.append(a)
+            return a.ctypes.data
+
+        xz, axis = bound._xz_cols, bound._axis_cols
+        geom_xpos, geom_xmat, qvel = env._geom_xpos, env._geom_xmat, env._qvel
+        self._bound = _Bound(
+            P=P, n_link2=bound._n_link2, ndof=len(bound.dofs),
+            cx=ptr(xz[rows[:P]], np.int64), cz=ptr(xz[rows[P:]], np.int64),
+            ax=ptr(axis[rows[:P]], np.int64), az=ptr(axis[rows[P:]], np.int64),
+            dofs=ptr(bound.dofs, np.int64),
+            bx=ptr(bound._pair_bar_xz[:P, 0], np.float64), bz=ptr(bound._pair_bar_xz[P:, 0], np.float64),
+            half=ptr(bound._pair_half2[:P, 0], np.float64),
+            gapc=ptr(bound._pair_gap_clearance[:, 0], np.float64),
+            Lh=ptr(bound._pair_L_h, np.float64), accel=ptr(bound._pair_accel[:, 0], np.float64),
+            v0=ptr(bound._pair_v0[:, 0], np.float64), far=float(bound._FAR), max_steps=float(bound.MAX_STEPS),
+            sxp=_rows(geom_xpos.reshape(B, -1), "geom_xpos"), sxm=_rows(geom_xmat.reshape(B, -1), "geom_xmat"),
+            sqv=_rows(qvel, "qvel"))
+        if len(bound.dofs) > 8:
+            raise ValueError("the kernel bounds at most 8 joints")  # pragma: no cover
+        self._b = ctypes.addressof(self._bound)
+        self.B = B
+        self.free = np.zeros(B, dtype=np.uint8)    # the last step's free envs
+        self._redo = np.zeros(B, dtype=np.int64)
+        self._n_free = np.zeros(1, dtype=np.int64)
+        self._lists = np.zeros((4, B), dtype=np.int64)  # diverged, touching, released, ambiguous
+        self._counts = np.zeros(4, dtype=np.int64)
+        self._env = env
+        eq_grasp = env._eq_active[:, env._eq_grasp]
+        self._keep.append(eq_grasp)
+        self._pre = (left.ctypes.data, geom_xpos.ctypes.data, geom_xmat.ctypes.data, qvel.ctypes.data,
+                     hand_open.ctypes.data, eq_grasp.ctypes.data, _spaced(eq_grasp, "eq_active"),
+                     flags.ctypes.data, int(env._free_flags), self.free.ctypes.data)
+        state, warn = env._state, env._warning_number
+        if warn.dtype != np.int32 or warn.ndim != 2 or warn.strides[0] % 4 or warn.strides[1] % 4:
+            raise ValueError(f"warning counters: int32 rows expected, got {warn.dtype} {warn.strides}")
+        w_rows, w_elems = warn.strides[0] // 4, warn.strides[1] // 4
+        self._save = (state.ctypes.data, env._saved.ctypes.data, state.shape[1], warn.ctypes.data,
+                      w_rows, w_elems, env._saved_warnings.ctypes.data, warn.shape[1])
+        saved_qvel = env._saved_qvel
+        self._post = (qvel.ctypes.data, saved_qvel.ctypes.data, _rows(saved_qvel, "saved_qvel"),
+                      float(env._dqvel_max), self.free.ctypes.data, left.ctypes.data, flags.ctypes.data,
+                      int(env._base_flags), self._redo.ctypes.data, self._n_free.ctypes.data)
+        self._xyz = (geom_xpos.ctypes.data, geom_xmat.ctypes.data, qvel.ctypes.data, hand_open.ctypes.data)
+        ctrl = env._ctrl
+        self._ctrl = (ctrl.ctypes.data, _rows(ctrl, "ctrl"), ptr(env._ctrl_max, np.float64))
+        hand = env._site_xpos[:, env._hand_site]
+        rear = env._xpos[:, env._rear_body]
+        t = env._time
+        lists, counts = self._lists, self._counts
+        self._detect = (env._status.ctypes.data, int(env._running), warn.ctypes.data, w_rows, w_elems,
+                        env._saved_warnings.ctypes.data, warn.shape[1], env._ncon.ctypes.data,
+                        env._released.ctypes.data, hand[:, 0].ctypes.data, hand[:, 2].ctypes.data,
+                        _spaced(hand[:, 0], "site_xpos"), rear[:, 0].ctypes.data, rear[:, 2].ctypes.data,
+                        _spaced(rear[:, 0], "xpos"), float(env._release_distance), t.ctypes.data,
+                        _spaced(t, "time"), float(env._late_time_s),
+                        lists[0].ctypes.data, counts[0:].ctypes.data, lists[1].ctypes.data, counts[1:].ctypes.data,
+                        lists[2].ctypes.data, counts[2:].ctypes.data, lists[3].ctypes.data, counts[3:].ctypes.data)
+        self._end = (env._status.ctypes.data, int(env._running), int(env._time_limit_code), env._steps.ctypes.data,
+                     float(env._step_limit))
+        self._needs_reset = env._needs_reset.ctypes.data
+        # buffers whose addresses are taken once (an array's .ctypes costs microseconds)
+        self._action = np.zeros((B, 2))
+        self._action_ptr = self._action.ctypes.data
+        self._terminated, self._truncated = np.zeros(B, dtype=bool), np.zeros(B, dtype=bool)
+        self._flags_out = (self._terminated.ctypes.data, self._truncated.ctypes.data)
+
+    def actions(self, a: np.ndarray) -> int:
+        """Every env's ctrl from the (B, 2) float64 actions ``a`` (clipped to [-1, 1], times
+        the supply), and -1; or, where an action is not finite, that env (ctrl untouched)."""
+        np.copyto(self._action, a)
+        return self._lib.vk_actions(self.B, self._action_ptr, *self._ctrl)
+
+    def prepare(self, stepping: np.ndarray | None) -> int:
+        """Save the state and warning counters, then the bounds for the due envs and the free
+        envs' flags; returns the number of free envs. ``stepping``: (B,) bool of the envs this
+        step moves, or None for all."""
+        if stepping is None:
+            return self._lib.vk_prepare(self._b, self.B, None, *self._save, *self._pre)
+        st = np.ascontiguousarray(stepping, dtype=np.uint8)
+        return self._lib.vk_prepare(self._b, self.B, st.ctypes.data, *self._save, *self._pre)
+
+    def finish(self) -> tuple[np.ndarray, int]:
+        """The bound's check after the step: (the envs to step again with contacts, the free
+        steps that stand); flags back to base."""
+        n = self._lib.cf_finish(self._b, self.B, *self._post)
+        return self._redo[:n].copy(), int(self._n_free[0])
+
+    def detect(self, stepping: np.ndarray | None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, bool]:
+        """``_detect``'s flags at the new state: the live envs that diverged, that touch
+        something (ncon > 0), that release (the hand beyond the release distance by a margin)
+        and whose release numpy must decide (within it); and whether any env is late."""
+        st = None if stepping is None else np.ascontiguousarray(stepping, dtype=np.uint8)
+        late = self._lib.vk_detect(self.B, None if st is None else st.ctypes.data, *self._detect)
+        c = self._counts
+        lists = self._lists
+        return (lists[0, :c[0]].copy(), lists[1, :c[1]].copy(), lists[2, :c[2]].copy(),
+                lists[3, :c[3]].copy(), bool(late))
+
+    def end(self) -> tuple[np.ndarray, np.ndarray]:
+        """At the end of a step of every env: each env's step count and needs_reset updated;
+        returns (terminated, truncated), (B,) bool arrays of their own."""
+        self._lib.vk_end(self.B, *self._end, *self._flags_out, self._needs_reset)
+        return self._terminated.copy(), self._truncated.copy()
+
+    def clear_steps(self, ids: np.ndarray | None = None) -> np.ndarray:
+        """``_ContactFreeSteps.clear_steps`` at the buffers' current state, for ``ids`` (default
+        all): (n,) int64."""
+        ids = np.arange(self.B, dtype=np.int64) if ids is None else np.ascontiguousarray(ids, dtype=np.int64)
+        out = np.empty(len(ids), dtype=np.int64)
+        self._lib.cf_clear_steps(self._b, len(ids), ids.ctypes.data, *self._xyz, out.ctypes.data)
+        return out
+
+
+__all__ = ["FLAGS", "SOURCE", "VectorKernel", "available", "library"]
