@@ -422,3 +422,27 @@ def test_c_release_test_leaves_the_margin_to_numpy():
     np.testing.assert_array_equal(release, np.flatnonzero(d > d[3]))
     assert len(set(np.round(d, 3))) > 8  # the envs are spread out, on both sides of env 3
     assert 3 < release.size < 15
+
+
+def test_c_observation_equals_numpy_observation():
+    # the kernel's observation (libm sin and cos, used only where they equal numpy's on
+    # 400,000 angles) against the numpy _observe, float64 buffer and float32 result, on
+    # 256 random states
+    vk = _kernel_or_skip()
+    env = vector.make("swing_grasp", num_envs=256, seed=8)
+    env.reset(seed=8)
+    assert env._kernel.observes == vk.trig_matches_numpy()
+    if not env._kernel.observes:
+        pytest.skip("this C library's sin/cos differ from numpy's: the env observes in numpy")
+    rng = np.random.RandomState(4)
+    env._qpos[:] = rng.uniform(-6.0, 6.0, env._qpos.shape)
+    env._qvel[:] = rng.uniform(-20.0, 20.0, env._qvel.shape)
+    env._time[:] = rng.uniform(0.0, 1.5, 256)
+    env._batch.forward(stage=mujoco_stage_vel())
+    want = env._observe()
+    want64 = env._obs64.copy()
+    env._obs64[:] = np.nan
+    got = env._kernel.observe()
+    np.testing.assert_array_equal(got, want)
+    np.testing.assert_array_equal(env._obs64, want64)
+    assert got.dtype == np.float32 and np.abs(want64[:, 6:9]).max() > 10.0

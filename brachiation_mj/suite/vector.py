@@ -636,7 +636,7 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
                     self.redone_steps += int(again.size)
                 self.contact_free_steps += n_free
                 self._detect_c(None)
-        obs = self._observe()
+        obs = k.observe() if k.observes else self._observe()
         rewards = self._rewards()
         terminated, truncated = k.end()
         return obs, rewards, terminated, truncated, {"status": self._status.copy()}

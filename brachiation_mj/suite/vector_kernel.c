@@ -219,3 +219,41 @@ void vk_end(int B, const int8_t *status, int8_t running, int8_t time_limit, int6
         needs_reset[i] = (uint8_t)(tr || (ended && !tr));
     }
 }
+
+/* sin and cos of n values with the C library's functions (the loader compares them with
+   numpy's before vk_observe is used). */
+void vk_sincos(int64_t n, const double *x, double *s, double *c)
+{
+    for (int64_t k = 0; k < n; k++) {
+        s[k] = sin(x[k]);
+        c[k] = cos(x[k]);
+    }
+}
+
+/* The observation of every env from its state row and the bound fields, as the numpy
+   _observe: sin(theta1..3), cos(theta1..3), their velocities, bar_target - hook2_tip (x, z),
+   hook2_tip's velocity (x, z), time_limit - time; in float64 (obs64, (B, 14) contiguous, which
+   the reward reads) and cast to float32 (obs32). cols: the state columns of theta1..3, their
+   velocities and the time. The other inputs are columns of bound fields (rows spaced). */
+void vk_observe(int B, const double *state, int n_state, const int64_t *cols,
+                const double *tx, const double *tz, int s_t, const double *hx, const double *hz, int s_h,
+                const double *vx, const double *vz, int s_v, double time_limit, double *obs64, float *obs32)
+{
+    for (int i = 0; i < B; i++) {
+        const double *row = state + (int64_t)i * n_state;
+        double *o = obs64 + (int64_t)i * 14;
+        for (int j = 0; j < 3; j++) {
+            double q = row[cols[j]];
+            o[j] = sin(q);
+            o[3 + j] = cos(q);
+            o[6 + j] = row[cols[3 + j]];
+        }
+        o[9] = tx[(int64_t)i * s_t] - hx[(int64_t)i * s_h];
+        o[10] = tz[(int64_t)i * s_t] - hz[(int64_t)i * s_h];
+        o[11] = vx[(int64_t)i * s_v];
+        o[12] = vz[(int64_t)i * s_v];
+        o[13] = time_limit - row[cols[6]];
+        float *f = obs32 + (int64_t)i * 14;
+        for (int j = 0; j < 14; j++) f[j] = (float)o[j];
+    }
+}

@@ -66,8 +66,32 @@ def library() -> ctypes.CDLL:
                                   _P, _P, _P, _P, _P, _P, _P, _P]
         lib.vk_end.restype = None
         lib.vk_end.argtypes = [i, _P, i8, i8, _P, d, _P, _P, _P]
+        lib.vk_sincos.restype = None
+        lib.vk_sincos.argtypes = [ctypes.c_int64, _P, _P, _P]
+        lib.vk_observe.restype = None
+        lib.vk_observe.argtypes = [i, _P, i, _P, _P, _P, i, _P, _P, i, _P, _P, i, d, _P, _P]
         _LIB = lib
     return _LIB
+
+
+_TRIG_SAME: bool | None = None
+
+
+def trig_matches_numpy() -> bool:
+    """Whether the C library's sin and cos give numpy's float64 values bit for bit, on 400,000
+    angles (uniform in [-8, 8] rad, the joint angles' range and beyond, and near multiples of
+    pi/4); only then does the kernel compute the observations (:meth:`VectorKernel.observe`),
+    which must equal the task's. Checked once a process."""
+    global _TRIG_SAME
+    if _TRIG_SAME is None:
+        rng = np.random.default_rng(0)
+        x = np.concatenate([rng.uniform(-8.0, 8.0, 300_000),
+                            np.repeat(np.arange(-40, 41) * np.pi / 4, 1235)[:100_000]
+                            + rng.normal(0.0, 1e-6, 100_000)])
+        s, c = np.empty_like(x), np.empty_like(x)
+        library().vk_sincos(x.size, x.ctypes.data, s.ctypes.data, c.ctypes.data)
+        _TRIG_SAME = bool(np.array_equal(s, np.sin(x)) and np.array_equal(c, np.cos(x)))
+    return _TRIG_SAME
 
 
 def available() -> bool:
@@ -182,6 +206,19 @@ class VectorKernel:
         self._end = (env._status.ctypes.data, int(env._running), int(env._time_limit_code), env._steps.ctypes.data,
                      float(env._step_limit))
         self._needs_reset = env._needs_reset.ctypes.data
+        # the observation: state columns, bound-field columns, the buffers
+        target, hv = env._xpos[:, env._target_body], env._hand_velocity_view
+        self._obs32 = np.zeros((B, 14), dtype=np.float32)
+        obs64 = env._obs64
+        if obs64.shape != (B, 14) or not obs64.flags.c_contiguous:
+            raise ValueError("the float64 observation buffer must be (B, 14) contiguous")
+        self._observe = (state.ctypes.data, state.shape[1], ptr(env._obs_cols, np.int64),
+                         target[:, 0].ctypes.data, target[:, 2].ctypes.data, _spaced(target[:, 0], "xpos"),
+                         hand[:, 0].ctypes.data, hand[:, 2].ctypes.data, _spaced(hand[:, 0], "site_xpos"),
+                         hv[:, 0].ctypes.data, hv[:, 1].ctypes.data, _spaced(hv[:, 0], "sensordata"),
+                         float(env.time_limit_s), obs64.ctypes.data, self._obs32.ctypes.data)
+        #: Whether :meth:`observe` may be used (the C library's sin and cos are numpy's).
+        self.observes = trig_matches_numpy()
         # buffers whose addresses are taken once (an array's .ctypes costs microseconds)
         self._action = np.zeros((B, 2))
         self._action_ptr = self._action.ctypes.data
@@ -225,6 +262,12 @@ class VectorKernel:
         returns (terminated, truncated), (B,) bool arrays of their own."""
         self._lib.vk_end(self.B, *self._end, *self._flags_out, self._needs_reset)
         return self._terminated.copy(), self._truncated.copy()
+
+    def observe(self) -> np.ndarray:
+        """The env's ``_observe`` in C: its float64 buffer filled, and a (B, 14) float32 copy
+        returned (only where :attr:`observes`)."""
+        self._lib.vk_observe(self.B, *self._observe)
+        return self._obs32.copy()
 
     def clear_steps(self, ids: np.ndarray | None = None) -> np.ndarray:
         """``_ContactFreeSteps.clear_steps`` at the buffers' current state, for ``ids`` (default
