@@ -625,26 +625,35 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
         a = self._as_actions(actions)
         if k.actions(a) >= 0:
             self._check_actions(a)  # raises, naming the env
+        n_sub = self._sub_steps
+        obs = None
         with _PROFILER_OFF:
-            for _ in range(self._sub_steps):
+            for sub in range(n_sub):
                 k.prepare(None)
                 self._batch.step(None, stage=_STAGE_VEL)
-                again, n_free = k.finish()
+                fused = k.observes and sub == n_sub - 1  # observe in the same pass (the last substep)
+                again, n_free, detected = k.post(fused)
                 if again.size:  # the bound assumed too little acceleration: step again with contacts
                     self._state[again] = self._saved[again]
                     self._batch.step(again, stage=_STAGE_VEL)
                     self.redone_steps += int(again.size)
+                    detected, fused = k.detect(None), False
                 self.contact_free_steps += n_free
-                self._detect_c(None)
-        obs = k.observe() if k.observes else self._observe()
+                if self._apply_detected(None, *detected):  # a state was restored
+                    fused = False
+        if fused:
+            obs = k.copy_observation()
+        else:
+            obs = k.observe() if k.observes else self._observe()
         rewards = self._rewards()
         terminated, truncated = k.end()
         return obs, rewards, terminated, truncated, {"status": self._status.copy()}
 
-    def _detect_c(self, stepping: np.ndarray | None) -> None:
-        """:meth:`_detect` with its flags from C (:meth:`.vector_kernel.VectorKernel.detect`);
-        divergence, contacts, the release and touches handled as there."""
-        diverged, touching, release, ambiguous, late = self._kernel.detect(stepping)
+    def _apply_detected(self, stepping: np.ndarray | None, diverged, touching, release, ambiguous,
+                        late) -> bool:
+        """:meth:`_detect` from the flags of :meth:`.vector_kernel.VectorKernel.detect`:
+        divergence, contacts, the release and touches handled as there. Returns whether a
+        diverged env's state was restored."""
         if diverged.size:
             saved, warnings = self._saved, self._saved_warnings
             self._state[diverged] = saved[diverged]
@@ -675,6 +684,7 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
         if late:
             live = (self._status == _RUNNING) if stepping is None else stepping & (self._status == _RUNNING)
             self._status[live & (t >= self._late_time_s)] = _TIME_LIMIT
+        return bool(diverged.size)
 
     def close(self, **kwargs) -> None:
         self._kernel = None  # it points into the batch's memory

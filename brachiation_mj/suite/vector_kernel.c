@@ -10,8 +10,21 @@
    Loaded by brachiation_mj/suite/vector_kernel.py (ctypes), which fills bound_t from a
    _ContactFreeSteps. Units: m, s, rad. */
 
+#define _GNU_SOURCE
 #include <math.h>
 #include <stdint.h>
+
+/* sin and cos of x: glibc's sincos computes both as its sin and cos do (the loader checks the
+   values against numpy's either way). */
+static inline void sin_cos(double x, double *s, double *c)
+{
+#if defined(__GLIBC__)
+    sincos(x, s, c);
+#else
+    *s = sin(x);
+    *c = cos(x);
+#endif
+}
 
 typedef struct {
     int P;            /* pairable (geom, bar) pairs; link 2's first */
@@ -169,39 +182,56 @@ int vk_prepare(const bound_t *b, int B, const uint8_t *stepping, const double *s
    status == running. Lists (indices, ascending): diverged (live, a warning counter rose),
    touching (live, not diverged, ncon > 0), released (live, not diverged, not yet released, the
    hand farther than release_m from bar_rear's axis by a margin of 1e-12 relative) and
-   ambiguous (the same but within the margin: numpy decides). Returns whether any env is
-   late (time >= late_s). hx, hz: hook2_tip's x, z (spaced s_h); rx, rz: bar_rear's (s_r). */
-int vk_detect(int B, const uint8_t *stepping, const int8_t *status, int8_t running,
-              const int32_t *warn, int s_warn, int e_warn, const int32_t *saved_warn, int n_warn,
-              const int32_t *ncon, const uint8_t *released,
-              const double *hx, const double *hz, int s_h, const double *rx, const double *rz, int s_r,
-              double release_m, const double *t, int s_t, double late_s,
-              int64_t *diverged, int64_t *n_div, int64_t *touching, int64_t *n_touch,
-              int64_t *release, int64_t *n_rel, int64_t *ambiguous, int64_t *n_amb)
+   ambiguous (the same but within the margin: numpy decides). late: whether any env's time >=
+   late_s. hx, hz: hook2_tip's x, z (spaced s_h); rx, rz: bar_rear's (s_r). */
+typedef struct {
+    const int8_t *status;
+    int8_t running;
+    const int32_t *warn;
+    int s_warn, e_warn;
+    const int32_t *saved_warn;
+    int n_warn;
+    const int32_t *ncon;
+    const uint8_t *released;
+    const double *hx, *hz;
+    int s_h;
+    const double *rx, *rz;
+    int s_r;
+    double release_m;
+    const double *t;
+    int s_t;
+    double late_s;
+    int64_t *diverged, *n_div, *touching, *n_touch, *release, *n_rel, *ambiguous, *n_amb;
+} detect_t;
+
+static inline void env_detect(const detect_t *d, int i, int st, double hi, double lo,
+                              int64_t *nd, int64_t *nt, int64_t *nr, int64_t *na, int *late)
+{
+    if (d->t[(int64_t)i * d->s_t] >= d->late_s) *late = 1;
+    if (!(st && d->status[i] == d->running)) return;
+    for (int j = 0; j < d->n_warn; j++)
+        if (d->warn[(int64_t)i * d->s_warn + (int64_t)j * d->e_warn] > d->saved_warn[(int64_t)i * d->n_warn + j]) {
+            d->diverged[(*nd)++] = i;
+            return;
+        }
+    if (d->ncon[i] > 0) d->touching[(*nt)++] = i;
+    if (!d->released[i]) {
+        double dx = d->rx[(int64_t)i * d->s_r] - d->hx[(int64_t)i * d->s_h];
+        double dz = d->rz[(int64_t)i * d->s_r] - d->hz[(int64_t)i * d->s_h];
+        double d2 = dx * dx + dz * dz;
+        if (d2 > hi) d->release[(*nr)++] = i;
+        else if (d2 >= lo) d->ambiguous[(*na)++] = i;   /* NaN: neither (numpy: no release) */
+    }
+}
+
+int vk_detect(int B, const uint8_t *stepping, const detect_t *d)
 {
     int64_t nd = 0, nt = 0, nr = 0, na = 0;
     int late = 0;
-    double hi = release_m * release_m * (1.0 + 1e-12), lo = release_m * release_m * (1.0 - 1e-12);
-    for (int i = 0; i < B; i++) {
-        if (t[(int64_t)i * s_t] >= late_s) late = 1;
-        if (!((stepping ? stepping[i] != 0 : 1) && status[i] == running)) continue;
-        int rose = 0;
-        for (int j = 0; j < n_warn; j++)
-            if (warn[(int64_t)i * s_warn + (int64_t)j * e_warn] > saved_warn[(int64_t)i * n_warn + j]) rose = 1;
-        if (rose) {
-            diverged[nd++] = i;
-            continue;
-        }
-        if (ncon[i] > 0) touching[nt++] = i;
-        if (!released[i]) {
-            double dx = rx[(int64_t)i * s_r] - hx[(int64_t)i * s_h];
-            double dz = rz[(int64_t)i * s_r] - hz[(int64_t)i * s_h];
-            double d2 = dx * dx + dz * dz;
-            if (d2 > hi) release[nr++] = i;
-            else if (d2 >= lo) ambiguous[na++] = i;   /* NaN: neither (numpy: no release) */
-        }
-    }
-    *n_div = nd; *n_touch = nt; *n_rel = nr; *n_amb = na;
+    double r2 = d->release_m * d->release_m, hi = r2 * (1.0 + 1e-12), lo = r2 * (1.0 - 1e-12);
+    for (int i = 0; i < B; i++)
+        env_detect(d, i, stepping ? stepping[i] != 0 : 1, hi, lo, &nd, &nt, &nr, &na, &late);
+    *d->n_div = nd; *d->n_touch = nt; *d->n_rel = nr; *d->n_amb = na;
     return late;
 }
 
@@ -224,10 +254,7 @@ void vk_end(int B, const int8_t *status, int8_t running, int8_t time_limit, int6
    numpy's before vk_observe is used). */
 void vk_sincos(int64_t n, const double *x, double *s, double *c)
 {
-    for (int64_t k = 0; k < n; k++) {
-        s[k] = sin(x[k]);
-        c[k] = cos(x[k]);
-    }
+    for (int64_t k = 0; k < n; k++) sin_cos(x[k], s + k, c + k);
 }
 
 /* The observation of every env from its state row and the bound fields, as the numpy
@@ -235,25 +262,77 @@ void vk_sincos(int64_t n, const double *x, double *s, double *c)
    hook2_tip's velocity (x, z), time_limit - time; in float64 (obs64, (B, 14) contiguous, which
    the reward reads) and cast to float32 (obs32). cols: the state columns of theta1..3, their
    velocities and the time. The other inputs are columns of bound fields (rows spaced). */
-void vk_observe(int B, const double *state, int n_state, const int64_t *cols,
-                const double *tx, const double *tz, int s_t, const double *hx, const double *hz, int s_h,
-                const double *vx, const double *vz, int s_v, double time_limit, double *obs64, float *obs32)
+typedef struct {
+    const double *state;
+    int n_state;
+    const int64_t *cols;
+    const double *tx, *tz;
+    int s_t;
+    const double *hx, *hz;
+    int s_h;
+    const double *vx, *vz;
+    int s_v;
+    double time_limit;
+    double *obs64;
+    float *obs32;
+} observe_t;
+
+static inline void env_observe(const observe_t *b, int i)
 {
-    for (int i = 0; i < B; i++) {
-        const double *row = state + (int64_t)i * n_state;
-        double *o = obs64 + (int64_t)i * 14;
-        for (int j = 0; j < 3; j++) {
-            double q = row[cols[j]];
-            o[j] = sin(q);
-            o[3 + j] = cos(q);
-            o[6 + j] = row[cols[3 + j]];
-        }
-        o[9] = tx[(int64_t)i * s_t] - hx[(int64_t)i * s_h];
-        o[10] = tz[(int64_t)i * s_t] - hz[(int64_t)i * s_h];
-        o[11] = vx[(int64_t)i * s_v];
-        o[12] = vz[(int64_t)i * s_v];
-        o[13] = time_limit - row[cols[6]];
-        float *f = obs32 + (int64_t)i * 14;
-        for (int j = 0; j < 14; j++) f[j] = (float)o[j];
+    const double *row = b->state + (int64_t)i * b->n_state;
+    double *o = b->obs64 + (int64_t)i * 14;
+    for (int j = 0; j < 3; j++) {
+        sin_cos(row[b->cols[j]], o + j, o + 3 + j);
+        o[6 + j] = row[b->cols[3 + j]];
     }
+    o[9] = b->tx[(int64_t)i * b->s_t] - b->hx[(int64_t)i * b->s_h];
+    o[10] = b->tz[(int64_t)i * b->s_t] - b->hz[(int64_t)i * b->s_h];
+    o[11] = b->vx[(int64_t)i * b->s_v];
+    o[12] = b->vz[(int64_t)i * b->s_v];
+    o[13] = b->time_limit - row[b->cols[6]];
+    float *f = b->obs32 + (int64_t)i * 14;
+    for (int j = 0; j < 14; j++) f[j] = (float)o[j];
+}
+
+void vk_observe(int B, const observe_t *b)
+{
+    for (int i = 0; i < B; i++) env_observe(b, i);
+}
+
+/* After a substep of every env: cf_finish, vk_detect and (observe != 0) vk_observe in one pass
+   over the envs, each env's rows read once. Returns the number of envs to redo: if any, the
+   detection and observation are to be done again after the redo (vk_detect, vk_observe); else
+   *late is vk_detect's result. */
+int vk_post(const bound_t *b, int B, const double *qvel, const double *qvel0, int s0, double dqmax,
+            uint8_t *free_, int64_t *left, int32_t *flags, int32_t base_flags, int64_t *redo,
+            int64_t *n_free, const detect_t *d, const observe_t *o, int observe, int *late)
+{
+    int nr_redo = 0;
+    int64_t nf = 0, nd = 0, nt = 0, nr = 0, na = 0;
+    int lt = 0;
+    double r2 = d->release_m * d->release_m, hi = r2 * (1.0 + 1e-12), lo = r2 * (1.0 - 1e-12);
+    for (int i = 0; i < B; i++) {
+        if (free_[i]) {
+            int held = 1;
+            for (int j = 0; j < b->ndof; j++) {
+                double dd = fabs(qvel[(int64_t)i * b->sqv + j] - qvel0[(int64_t)i * s0 + j]);
+                if (!(dd <= dqmax)) held = 0;
+            }
+            if (held) {
+                left[i] -= 1;
+                nf++;
+            } else {
+                redo[nr_redo++] = i;
+                free_[i] = 0;
+                left[i] = 0;
+            }
+        }
+        flags[i] = base_flags;
+        env_detect(d, i, 1, hi, lo, &nd, &nt, &nr, &na, &lt);
+        if (observe) env_observe(o, i);
+    }
+    *n_free = nf;
+    *d->n_div = nd; *d->n_touch = nt; *d->n_rel = nr; *d->n_amb = na;
+    *late = lt;
+    return nr_redo;
 }

@@ -42,6 +42,25 @@ class _Bound(ctypes.Structure):
                 ("sxp", ctypes.c_int), ("sxm", ctypes.c_int), ("sqv", ctypes.c_int)]
 
 
+class _Detect(ctypes.Structure):
+    """``detect_t`` of vector_kernel.c."""
+
+    _fields_ = [("status", _P), ("running", ctypes.c_int8), ("warn", _P), ("s_warn", ctypes.c_int),
+                ("e_warn", ctypes.c_int), ("saved_warn", _P), ("n_warn", ctypes.c_int), ("ncon", _P),
+                ("released", _P), ("hx", _P), ("hz", _P), ("s_h", ctypes.c_int), ("rx", _P), ("rz", _P),
+                ("s_r", ctypes.c_int), ("release_m", ctypes.c_double), ("t", _P), ("s_t", ctypes.c_int),
+                ("late_s", ctypes.c_double), ("diverged", _P), ("n_div", _P), ("touching", _P),
+                ("n_touch", _P), ("release", _P), ("n_rel", _P), ("ambiguous", _P), ("n_amb", _P)]
+
+
+class _Observe(ctypes.Structure):
+    """``observe_t`` of vector_kernel.c."""
+
+    _fields_ = [("state", _P), ("n_state", ctypes.c_int), ("cols", _P), ("tx", _P), ("tz", _P),
+                ("s_t", ctypes.c_int), ("hx", _P), ("hz", _P), ("s_h", ctypes.c_int), ("vx", _P), ("vz", _P),
+                ("s_v", ctypes.c_int), ("time_limit", ctypes.c_double), ("obs64", _P), ("obs32", _P)]
+
+
 def library() -> ctypes.CDLL:
     """The compiled kernel (built on first use); ParameterError if it cannot be built."""
     global _LIB
@@ -62,14 +81,15 @@ def library() -> ctypes.CDLL:
         lib.vk_prepare.argtypes = [_P, i, _P, _P, _P, i, _P, i, i, _P, i, _P, _P, _P, _P, _P, _P, i, _P,
                                    ctypes.c_int32, _P]
         lib.vk_detect.restype = i
-        lib.vk_detect.argtypes = [i, _P, _P, i8, _P, i, i, _P, i, _P, _P, _P, _P, i, _P, _P, i, d, _P, i, d,
-                                  _P, _P, _P, _P, _P, _P, _P, _P]
+        lib.vk_detect.argtypes = [i, _P, _P]
+        lib.vk_post.restype = i
+        lib.vk_post.argtypes = [_P, i, _P, _P, i, d, _P, _P, _P, ctypes.c_int32, _P, _P, _P, _P, i, _P]
         lib.vk_end.restype = None
         lib.vk_end.argtypes = [i, _P, i8, i8, _P, d, _P, _P, _P]
         lib.vk_sincos.restype = None
         lib.vk_sincos.argtypes = [ctypes.c_int64, _P, _P, _P]
         lib.vk_observe.restype = None
-        lib.vk_observe.argtypes = [i, _P, i, _P, _P, _P, i, _P, _P, i, _P, _P, i, d, _P, _P]
+        lib.vk_observe.argtypes = [i, _P]
         _LIB = lib
     return _LIB
 
@@ -195,14 +215,16 @@ class VectorKernel:
         rear = env._xpos[:, env._rear_body]
         t = env._time
         lists, counts = self._lists, self._counts
-        self._detect = (env._status.ctypes.data, int(env._running), warn.ctypes.data, w_rows, w_elems,
-                        env._saved_warnings.ctypes.data, warn.shape[1], env._ncon.ctypes.data,
-                        env._released.ctypes.data, hand[:, 0].ctypes.data, hand[:, 2].ctypes.data,
-                        _spaced(hand[:, 0], "site_xpos"), rear[:, 0].ctypes.data, rear[:, 2].ctypes.data,
-                        _spaced(rear[:, 0], "xpos"), float(env._release_distance), t.ctypes.data,
-                        _spaced(t, "time"), float(env._late_time_s),
-                        lists[0].ctypes.data, counts[0:].ctypes.data, lists[1].ctypes.data, counts[1:].ctypes.data,
-                        lists[2].ctypes.data, counts[2:].ctypes.data, lists[3].ctypes.data, counts[3:].ctypes.data)
+        self._detect_args = _Detect(
+            env._status.ctypes.data, int(env._running), warn.ctypes.data, w_rows, w_elems,
+            env._saved_warnings.ctypes.data, warn.shape[1], env._ncon.ctypes.data,
+            env._released.ctypes.data, hand[:, 0].ctypes.data, hand[:, 2].ctypes.data,
+            _spaced(hand[:, 0], "site_xpos"), rear[:, 0].ctypes.data, rear[:, 2].ctypes.data,
+            _spaced(rear[:, 0], "xpos"), float(env._release_distance), t.ctypes.data,
+            _spaced(t, "time"), float(env._late_time_s),
+            lists[0].ctypes.data, counts[0:].ctypes.data, lists[1].ctypes.data, counts[1:].ctypes.data,
+            lists[2].ctypes.data, counts[2:].ctypes.data, lists[3].ctypes.data, counts[3:].ctypes.data)
+        self._detect = ctypes.addressof(self._detect_args)
         self._end = (env._status.ctypes.data, int(env._running), int(env._time_limit_code), env._steps.ctypes.data,
                      float(env._step_limit))
         self._needs_reset = env._needs_reset.ctypes.data
@@ -212,11 +234,15 @@ class VectorKernel:
         obs64 = env._obs64
         if obs64.shape != (B, 14) or not obs64.flags.c_contiguous:
             raise ValueError("the float64 observation buffer must be (B, 14) contiguous")
-        self._observe = (state.ctypes.data, state.shape[1], ptr(env._obs_cols, np.int64),
-                         target[:, 0].ctypes.data, target[:, 2].ctypes.data, _spaced(target[:, 0], "xpos"),
-                         hand[:, 0].ctypes.data, hand[:, 2].ctypes.data, _spaced(hand[:, 0], "site_xpos"),
-                         hv[:, 0].ctypes.data, hv[:, 1].ctypes.data, _spaced(hv[:, 0], "sensordata"),
-                         float(env.time_limit_s), obs64.ctypes.data, self._obs32.ctypes.data)
+        self._observe_args = _Observe(
+            state.ctypes.data, state.shape[1], ptr(env._obs_cols, np.int64),
+            target[:, 0].ctypes.data, target[:, 2].ctypes.data, _spaced(target[:, 0], "xpos"),
+            hand[:, 0].ctypes.data, hand[:, 2].ctypes.data, _spaced(hand[:, 0], "site_xpos"),
+            hv[:, 0].ctypes.data, hv[:, 1].ctypes.data, _spaced(hv[:, 0], "sensordata"),
+            float(env.time_limit_s), obs64.ctypes.data, self._obs32.ctypes.data)
+        self._observe = ctypes.addressof(self._observe_args)
+        self._late = ctypes.c_int(0)
+        self._late_ptr = ctypes.addressof(self._late)
         #: Whether :meth:`observe` may be used (the C library's sin and cos are numpy's).
         self.observes = trig_matches_numpy()
         # buffers whose addresses are taken once (an array's .ctypes costs microseconds)
@@ -251,7 +277,10 @@ class VectorKernel:
         something (ncon > 0), that release (the hand beyond the release distance by a margin)
         and whose release numpy must decide (within it); and whether any env is late."""
         st = None if stepping is None else np.ascontiguousarray(stepping, dtype=np.uint8)
-        late = self._lib.vk_detect(self.B, None if st is None else st.ctypes.data, *self._detect)
+        late = self._lib.vk_detect(self.B, None if st is None else st.ctypes.data, self._detect)
+        return self._detected(late)
+
+    def _detected(self, late) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, bool]:
         c = self._counts
         lists = self._lists
         return (lists[0, :c[0]].copy(), lists[1, :c[1]].copy(), lists[2, :c[2]].copy(),
@@ -266,8 +295,23 @@ class VectorKernel:
     def observe(self) -> np.ndarray:
         """The env's ``_observe`` in C: its float64 buffer filled, and a (B, 14) float32 copy
         returned (only where :attr:`observes`)."""
-        self._lib.vk_observe(self.B, *self._observe)
+        self._lib.vk_observe(self.B, self._observe)
         return self._obs32.copy()
+
+    def copy_observation(self) -> np.ndarray:
+        """The float32 observation :meth:`post` computed, as a (B, 14) array of its own."""
+        return self._obs32.copy()
+
+    def post(self, observe: bool):
+        """After a substep of every env: :meth:`finish`, then (if no env is to be redone)
+        :meth:`detect` and, with ``observe``, :meth:`observe`, in one pass. Returns (the envs
+        to redo, the free steps that stand, the detection or None if there are envs to redo:
+        then detect and observe are to be called after the redo)."""
+        n = self._lib.vk_post(self._b, self.B, *self._post, self._detect, self._observe, int(observe),
+                              self._late_ptr)
+        if n:
+            return self._redo[:n].copy(), int(self._n_free[0]), None
+        return self._redo[:0], int(self._n_free[0]), self._detected(self._late.value)
 
     def clear_steps(self, ids: np.ndarray | None = None) -> np.ndarray:
         """``_ContactFreeSteps.clear_steps`` at the buffers' current state, for ``ids`` (default
