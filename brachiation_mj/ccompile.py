@@ -1,7 +1,7 @@
 """C compiled once into the project's cache: the compiler, and shared libraries built atomically.
 
 The collocation solver cache (:mod:`brachiation_mj.planning.collocation.cache`) and the batched
-environment's contact-free bound (:mod:`brachiation_mj.suite.contact_free_c`) compile C with
+environment's per-step bookkeeping (:mod:`brachiation_mj.suite.vector_kernel`) compile C with
 the same compiler: ``$CC`` if set, else ``cc``. Nothing here prints; a missing compiler is
 reported by :func:`compiler_available` (callers fall back to their Python paths).
 """

@@ -446,3 +446,13 @@ def test_c_observation_equals_numpy_observation():
     np.testing.assert_array_equal(got, want)
     np.testing.assert_array_equal(env._obs64, want64)
     assert got.dtype == np.float32 and np.abs(want64[:, 6:9]).max() > 10.0
+
+
+def test_without_a_c_compiler_the_numpy_path_runs(monkeypatch):
+    # $CC names no compiler: the env falls back to its numpy bookkeeping, and still steps
+    monkeypatch.setenv("CC", "no-such-compiler-brachiation-mj")
+    env = vector.make("swing_grasp", num_envs=3, seed=2)
+    assert env.bound_backend == "numpy"
+    env.reset(seed=2)
+    obs, rewards, terminated, truncated, info = env.step(np.zeros((3, 2)))
+    assert obs.shape == (3, 14) and np.isfinite(rewards).all() and not terminated.any()

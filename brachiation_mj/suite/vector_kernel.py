@@ -65,7 +65,7 @@ def library() -> ctypes.CDLL:
     """The compiled kernel (built on first use); ParameterError if it cannot be built."""
     global _LIB
     if _LIB is None:
-        lib = ctypes.CDLL(str(ccompile.shared_library(SOURCE, FLAGS, "the contact-free bound")))
+        lib = ctypes.CDLL(str(ccompile.shared_library(SOURCE, FLAGS, "the batched environment's kernel")))
         lib.cf_prepare.restype = ctypes.c_int
         lib.cf_prepare.argtypes = [_P, ctypes.c_int, _P, _P, _P, _P, _P, _P, _P, ctypes.c_int, _P,
                                    ctypes.c_int32, _P]
