@@ -574,8 +574,8 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
             raise StateError("the environment is closed")
         if not self._ready:
             raise StateError("call reset() before step()")
-        if self._kernel is not None and not self._needs_reset.any():
-            return self._step_all_c(actions)
+        if self._kernel is not None and not self._needs_reset.all():
+            return self._step_c(actions)
         a = self._check_actions(actions)
         B = self.num_envs
         if self._needs_reset.any():
@@ -618,35 +618,44 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
             obs = self._observe()
         return obs, rewards, terminated, truncated, {"status": self._status.copy()}
 
-    def _step_all_c(self, actions) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict]:
-        """:meth:`step` where no env resets, its bookkeeping in C (:mod:`.vector_kernel`): the
-        same transitions as the numpy path (tests/test_vector.py)."""
+    def _step_c(self, actions) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict]:
+        """:meth:`step` with its bookkeeping in C (:mod:`.vector_kernel`) where at least one env
+        steps: the same transitions as the numpy path (tests/test_vector.py)."""
         k = self._kernel
         a = self._as_actions(actions)
-        if k.actions(a) >= 0:
+        stepping = ids = st8 = None
+        if self._needs_reset.any():  # every action checked before anything changes, as in numpy
+            a = self._check_actions(a)
+            resetting = self._needs_reset.copy()
+            self._reset_envs(np.flatnonzero(resetting))
+            stepping = ~resetting
+            ids = np.flatnonzero(stepping)
+            st8 = stepping.view(np.uint8)
+        if k.actions(a, st8) >= 0:
             self._check_actions(a)  # raises, naming the env
         n_sub = self._sub_steps
-        obs = None
         with _PROFILER_OFF:
             for sub in range(n_sub):
-                k.prepare(None)
-                self._batch.step(None, stage=_STAGE_VEL)
+                k.prepare(st8)
+                self._batch.step(ids, stage=_STAGE_VEL)
                 fused = k.observes and sub == n_sub - 1  # observe in the same pass (the last substep)
-                again, n_free, detected = k.post(fused)
+                again, n_free, detected = k.post(fused, st8)
                 if again.size:  # the bound assumed too little acceleration: step again with contacts
                     self._state[again] = self._saved[again]
                     self._batch.step(again, stage=_STAGE_VEL)
                     self.redone_steps += int(again.size)
-                    detected, fused = k.detect(None), False
+                    detected, fused = k.detect(st8), False
                 self.contact_free_steps += n_free
-                if self._apply_detected(None, *detected):  # a state was restored
+                if self._apply_detected(stepping, *detected):  # a state was restored
                     fused = False
         if fused:
             obs = k.copy_observation()
         else:
             obs = k.observe() if k.observes else self._observe()
         rewards = self._rewards()
-        terminated, truncated = k.end()
+        if stepping is not None:
+            rewards[~stepping] = 0.0  # the envs that reset: reward 0
+        terminated, truncated = k.end(st8)
         return obs, rewards, terminated, truncated, {"status": self._status.copy()}
 
     def _apply_detected(self, stepping: np.ndarray | None, diverged, touching, release, ambiguous,

@@ -146,14 +146,16 @@ void cf_clear_steps(const bound_t *b, int n, const int64_t *ids, const double *x
     }
 }
 
-/* The actions of a step of every env: -1 and ctrl = clip(a, -1, 1) * ctrl_max if every action
-   is finite, else the first env whose action is not (ctrl untouched). a: (B, 2) contiguous. */
-int vk_actions(int B, const double *a, double *ctrl, int s_ctrl, const double *ctrl_max)
+/* The actions of a step: -1 and ctrl = clip(a, -1, 1) * ctrl_max of each stepping env
+   (stepping NULL: all) if every env's action is finite, else the first env whose action is not
+   (ctrl untouched). a: (B, 2) contiguous. */
+int vk_actions(int B, const uint8_t *stepping, const double *a, double *ctrl, int s_ctrl,
+               const double *ctrl_max)
 {
     for (int i = 0; i < 2 * B; i++)
         if (!isfinite(a[i])) return i / 2;
     for (int i = 0; i < B; i++)
-        for (int j = 0; j < 2; j++) {
+        for (int j = 0; j < 2 && (!stepping || stepping[i]); j++) {
             double x = a[2 * i + j];
             x = x < -1.0 ? -1.0 : x;      /* np.maximum(a, -1.0) */
             x = x > 1.0 ? 1.0 : x;        /* np.minimum(., 1.0) */
@@ -235,12 +237,17 @@ int vk_detect(int B, const uint8_t *stepping, const detect_t *d)
     return late;
 }
 
-/* The end of a step of every env: steps += 1, truncated = steps >= step_limit, terminated =
-   ended (status neither running nor time_limit) and not truncated, needs_reset = either. */
-void vk_end(int B, const int8_t *status, int8_t running, int8_t time_limit, int64_t *steps,
-            double step_limit, uint8_t *terminated, uint8_t *truncated, uint8_t *needs_reset)
+/* The end of a step: for each stepping env (stepping NULL: all) steps += 1, truncated =
+   steps >= step_limit, terminated = ended (status neither running nor time_limit) and not
+   truncated; needs_reset = either (all false for the envs that did not step). */
+void vk_end(int B, const uint8_t *stepping, const int8_t *status, int8_t running, int8_t time_limit,
+            int64_t *steps, double step_limit, uint8_t *terminated, uint8_t *truncated, uint8_t *needs_reset)
 {
     for (int i = 0; i < B; i++) {
+        if (stepping && !stepping[i]) {
+            terminated[i] = truncated[i] = needs_reset[i] = 0;
+            continue;
+        }
         steps[i] += 1;
         int tr = (double)steps[i] >= step_limit;
         int ended = status[i] != running && status[i] != time_limit;
@@ -299,11 +306,11 @@ void vk_observe(int B, const observe_t *b)
     for (int i = 0; i < B; i++) env_observe(b, i);
 }
 
-/* After a substep of every env: cf_finish, vk_detect and (observe != 0) vk_observe in one pass
-   over the envs, each env's rows read once. Returns the number of envs to redo: if any, the
+/* After a substep (of the stepping envs; NULL: all): cf_finish, vk_detect and (observe != 0)
+   vk_observe (of every env) in one pass over the envs, each env's rows read once. Returns the number of envs to redo: if any, the
    detection and observation are to be done again after the redo (vk_detect, vk_observe); else
    *late is vk_detect's result. */
-int vk_post(const bound_t *b, int B, const double *qvel, const double *qvel0, int s0, double dqmax,
+int vk_post(const bound_t *b, int B, const uint8_t *stepping, const double *qvel, const double *qvel0, int s0, double dqmax,
             uint8_t *free_, int64_t *left, int32_t *flags, int32_t base_flags, int64_t *redo,
             int64_t *n_free, const detect_t *d, const observe_t *o, int observe, int *late)
 {
@@ -328,7 +335,7 @@ int vk_post(const bound_t *b, int B, const double *qvel, const double *qvel0, in
             }
         }
         flags[i] = base_flags;
-        env_detect(d, i, 1, hi, lo, &nd, &nt, &nr, &na, &lt);
+        env_detect(d, i, stepping ? stepping[i] != 0 : 1, hi, lo, &nd, &nt, &nr, &na, &lt);
         if (observe) env_observe(o, i);
     }
     *n_free = nf;

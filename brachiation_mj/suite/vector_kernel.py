@@ -76,22 +76,27 @@ def library() -> ctypes.CDLL:
         lib.cf_clear_steps.argtypes = [_P, ctypes.c_int, _P, _P, _P, _P, _P, _P]
         i, i8, d = ctypes.c_int, ctypes.c_int8, ctypes.c_double
         lib.vk_actions.restype = i
-        lib.vk_actions.argtypes = [i, _P, _P, i, _P]
+        lib.vk_actions.argtypes = [i, _P, _P, _P, i, _P]
         lib.vk_prepare.restype = i
         lib.vk_prepare.argtypes = [_P, i, _P, _P, _P, i, _P, i, i, _P, i, _P, _P, _P, _P, _P, _P, i, _P,
                                    ctypes.c_int32, _P]
         lib.vk_detect.restype = i
         lib.vk_detect.argtypes = [i, _P, _P]
         lib.vk_post.restype = i
-        lib.vk_post.argtypes = [_P, i, _P, _P, i, d, _P, _P, _P, ctypes.c_int32, _P, _P, _P, _P, i, _P]
+        lib.vk_post.argtypes = [_P, i, _P, _P, _P, i, d, _P, _P, _P, ctypes.c_int32, _P, _P, _P, _P, i, _P]
         lib.vk_end.restype = None
-        lib.vk_end.argtypes = [i, _P, i8, i8, _P, d, _P, _P, _P]
+        lib.vk_end.argtypes = [i, _P, _P, i8, i8, _P, d, _P, _P, _P]
         lib.vk_sincos.restype = None
         lib.vk_sincos.argtypes = [ctypes.c_int64, _P, _P, _P]
         lib.vk_observe.restype = None
         lib.vk_observe.argtypes = [i, _P]
         _LIB = lib
     return _LIB
+
+
+def _address(a: np.ndarray | None) -> int | None:
+    """The address of a contiguous array's data, or None (C's NULL)."""
+    return None if a is None else a.ctypes.data
 
 
 _TRIG_SAME: bool | None = None
@@ -251,20 +256,19 @@ class VectorKernel:
         self._terminated, self._truncated = np.zeros(B, dtype=bool), np.zeros(B, dtype=bool)
         self._flags_out = (self._terminated.ctypes.data, self._truncated.ctypes.data)
 
-    def actions(self, a: np.ndarray) -> int:
-        """Every env's ctrl from the (B, 2) float64 actions ``a`` (clipped to [-1, 1], times
-        the supply), and -1; or, where an action is not finite, that env (ctrl untouched)."""
+    def actions(self, a: np.ndarray, stepping: np.ndarray | None = None) -> int:
+        """Each stepping env's ctrl (``stepping``: (B,) uint8, None for all) from the (B, 2)
+        float64 actions ``a`` (clipped to [-1, 1], times the supply), and -1; or, where any
+        env's action is not finite, that env (ctrl untouched)."""
         np.copyto(self._action, a)
-        return self._lib.vk_actions(self.B, self._action_ptr, *self._ctrl)
+        return self._lib.vk_actions(self.B, _address(stepping), self._action_ptr, *self._ctrl)
 
     def prepare(self, stepping: np.ndarray | None) -> int:
         """Save the state and warning counters, then the bounds for the due envs and the free
-        envs' flags; returns the number of free envs. ``stepping``: (B,) bool of the envs this
-        step moves, or None for all."""
-        if stepping is None:
-            return self._lib.vk_prepare(self._b, self.B, None, *self._save, *self._pre)
-        st = np.ascontiguousarray(stepping, dtype=np.uint8)
-        return self._lib.vk_prepare(self._b, self.B, st.ctypes.data, *self._save, *self._pre)
+        envs' flags; returns the number of free envs. ``stepping``: (B,) bool or uint8 of the
+        envs this step moves, or None for all."""
+        st = None if stepping is None else np.ascontiguousarray(stepping, dtype=np.uint8)
+        return self._lib.vk_prepare(self._b, self.B, _address(st), *self._save, *self._pre)
 
     def finish(self) -> tuple[np.ndarray, int]:
         """The bound's check after the step: (the envs to step again with contacts, the free
@@ -286,10 +290,11 @@ class VectorKernel:
         return (lists[0, :c[0]].copy(), lists[1, :c[1]].copy(), lists[2, :c[2]].copy(),
                 lists[3, :c[3]].copy(), bool(late))
 
-    def end(self) -> tuple[np.ndarray, np.ndarray]:
-        """At the end of a step of every env: each env's step count and needs_reset updated;
-        returns (terminated, truncated), (B,) bool arrays of their own."""
-        self._lib.vk_end(self.B, *self._end, *self._flags_out, self._needs_reset)
+    def end(self, stepping: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """At the end of a step (of the ``stepping`` envs, (B,) uint8, None for all): their
+        step counts and every env's needs_reset updated; returns (terminated, truncated),
+        (B,) bool arrays of their own (False for the envs that did not step)."""
+        self._lib.vk_end(self.B, _address(stepping), *self._end, *self._flags_out, self._needs_reset)
         return self._terminated.copy(), self._truncated.copy()
 
     def observe(self) -> np.ndarray:
@@ -302,13 +307,14 @@ class VectorKernel:
         """The float32 observation :meth:`post` computed, as a (B, 14) array of its own."""
         return self._obs32.copy()
 
-    def post(self, observe: bool):
-        """After a substep of every env: :meth:`finish`, then (if no env is to be redone)
-        :meth:`detect` and, with ``observe``, :meth:`observe`, in one pass. Returns (the envs
+    def post(self, observe: bool, stepping: np.ndarray | None = None):
+        """After a substep (of the ``stepping`` envs, (B,) uint8, None for all):
+        :meth:`finish`, then (if no env is to be redone) :meth:`detect` and, with ``observe``,
+        :meth:`observe`, in one pass. Returns (the envs
         to redo, the free steps that stand, the detection or None if there are envs to redo:
         then detect and observe are to be called after the redo)."""
-        n = self._lib.vk_post(self._b, self.B, *self._post, self._detect, self._observe, int(observe),
-                              self._late_ptr)
+        n = self._lib.vk_post(self._b, self.B, _address(stepping), *self._post, self._detect, self._observe,
+                              int(observe), self._late_ptr)
         if n:
             return self._redo[:n].copy(), int(self._n_free[0]), None
         return self._redo[:0], int(self._n_free[0]), self._detected(self._late.value)
