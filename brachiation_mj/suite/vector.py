@@ -664,15 +664,7 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
         divergence, contacts, the release and touches handled as there. Returns whether a
         diverged env's state was restored."""
         if diverged.size:
-            saved, warnings = self._saved, self._saved_warnings
-            self._state[diverged] = saved[diverged]
-            self._batch.forward(diverged, stage=_STAGE_VEL)
-            self._status[diverged] = _DIVERGED
-            self._clear_left[diverged] = 0
-            for i in diverged.tolist():
-                names = np.compress(self._warning_number[i] > warnings[i], _WARNING_NAMES)
-                self.divergence_messages[i] = _INVALID_PHYSICS_STATE.format(
-                    warning_names=", ".join(names))
+            self._diverge(diverged, self._saved, self._saved_warnings)
         t = self._time
         contacts = {int(i): self._contacts(int(i)) for i in touching.tolist()}
         if ambiguous.size:  # within the margin of the release distance: numpy's exact test
@@ -777,16 +769,6 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
         """Batch.step, the contact and constraint stages off where they produce nothing: an
         env's bound (:meth:`_ContactFreeSteps.clear_steps`) is computed when its previous
         one has run out, and holds for that many steps."""
-        if self._kernel is not None:  # the same steps, in C (vector_kernel.c)
-            self._kernel.prepare(None if ids is None else stepping)
-            self._batch.step(ids, stage=_STAGE_VEL)
-            again, n_free = self._kernel.finish()
-            if again.size:  # the bound assumed too little acceleration: step again with contacts
-                self._state[again] = saved[again]
-                self._batch.step(again, stage=_STAGE_VEL)
-                self.redone_steps += int(again.size)
-            self.contact_free_steps += n_free
-            return
         cf, left, flags = self._contact_free, self._clear_left, self._flags
         due = left == 0
         if ids is not None:
@@ -858,20 +840,23 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
         mujoco.mj_collision(self._pm, self._pd)
         return self._physics.bar_contacts()
 
+    def _diverge(self, div: np.ndarray, saved: np.ndarray, warnings: np.ndarray) -> None:
+        """The envs ``div`` diverged in this step: back to their state before it, status
+        diverged, MuJoCo's warnings that rose worded as the task's."""
+        self._state[div] = saved[div]
+        self._batch.forward(div, stage=_STAGE_VEL)
+        self._status[div] = _DIVERGED
+        self._clear_left[div] = 0
+        for i in div.tolist():
+            names = np.compress(self._warning_number[i] > warnings[i], _WARNING_NAMES)
+            self.divergence_messages[i] = _INVALID_PHYSICS_STATE.format(warning_names=", ".join(names))
+
     def _detect(self, stepping: np.ndarray, saved: np.ndarray, warnings: np.ndarray) -> None:
         """The task's ``_detect`` (after_step) for every stepped env still running."""
         live = stepping & (self._status == _RUNNING)
         rose = self._warning_number > warnings
         if rose.any() and (diverged := live & rose.any(axis=1)).any():
-            div = np.flatnonzero(diverged)
-            self._state[div] = saved[div]
-            self._batch.forward(div, stage=_STAGE_VEL)
-            self._status[div] = _DIVERGED
-            self._clear_left[div] = 0
-            for i in div.tolist():
-                names = np.compress(self._warning_number[i] > warnings[i], _WARNING_NAMES)
-                self.divergence_messages[i] = _INVALID_PHYSICS_STATE.format(
-                    warning_names=", ".join(names))
+            self._diverge(np.flatnonzero(diverged), saved, warnings)
             live &= ~diverged
         t = self._time
         contacts = {}

@@ -103,36 +103,22 @@ int cf_prepare(const bound_t *b, int B, const uint8_t *stepping, int64_t *left,
     return n;
 }
 
-/* After the step: the bound's check (no joint velocity changed by more than dqmax; NaN fails).
-   A free env that fails it is listed in redo (to step again from its saved state with
-   contacts), its bound dropped; the others' bounds count the step. Every env's flags go back
-   to base_flags. Returns the number of envs to redo; *n_free the free steps that stand. */
-int cf_finish(const bound_t *b, int B, const double *qvel, const double *qvel0, int s0,
-              double dqmax, uint8_t *free_, int64_t *left, int32_t *flags, int32_t base_flags,
-              int64_t *redo, int64_t *n_free)
+/* After the step, for one free env i: the bound's check (no joint velocity changed by more
+   than dqmax; NaN fails). Held: its bound counts the step (returns 1). Not: it is to be stepped
+   again from its saved state with contacts, its bound dropped (returns 0). */
+static inline int env_finish(const bound_t *b, int64_t i, const double *qvel, const double *qvel0, int s0,
+                             double dqmax, uint8_t *free_, int64_t *left)
 {
-    int nr = 0;
-    int64_t nf = 0;
-    for (int i = 0; i < B; i++) {
-        if (free_[i]) {
-            int held = 1;
-            for (int j = 0; j < b->ndof; j++) {
-                double d = fabs(qvel[(int64_t)i * b->sqv + j] - qvel0[(int64_t)i * s0 + j]);
-                if (!(d <= dqmax)) held = 0;
-            }
-            if (held) {
-                left[i] -= 1;
-                nf++;
-            } else {
-                redo[nr++] = i;
-                free_[i] = 0;
-                left[i] = 0;
-            }
+    for (int j = 0; j < b->ndof; j++) {
+        double d = fabs(qvel[i * b->sqv + j] - qvel0[i * s0 + j]);
+        if (!(d <= dqmax)) {
+            free_[i] = 0;
+            left[i] = 0;
+            return 0;
         }
-        flags[i] = base_flags;
     }
-    *n_free = nf;
-    return nr;
+    left[i] -= 1;
+    return 1;
 }
 
 /* clear_steps alone for the envs ids (n of them; the tests compare it with numpy's). */
@@ -306,7 +292,7 @@ void vk_observe(int B, const observe_t *b)
     for (int i = 0; i < B; i++) env_observe(b, i);
 }
 
-/* After a substep (of the stepping envs; NULL: all): cf_finish, vk_detect and (observe != 0)
+/* After a substep (of the stepping envs; NULL: all): env_finish, vk_detect and (observe != 0)
    vk_observe (of every env) in one pass over the envs, each env's rows read once. Returns the number of envs to redo: if any, the
    detection and observation are to be done again after the redo (vk_detect, vk_observe); else
    *late is vk_detect's result. */
@@ -320,21 +306,10 @@ int vk_post(const bound_t *b, int B, const uint8_t *stepping, const double *qvel
     double r2 = d->release_m * d->release_m, hi = r2 * (1.0 + 1e-12), lo = r2 * (1.0 - 1e-12);
     for (int i = 0; i < B; i++) {
         if (free_[i]) {
-            int held = 1;
-            for (int j = 0; j < b->ndof; j++) {
-                double dd = fabs(qvel[(int64_t)i * b->sqv + j] - qvel0[(int64_t)i * s0 + j]);
-                if (!(dd <= dqmax)) held = 0;
-            }
-            if (held) {
-                left[i] -= 1;
-                nf++;
-            } else {
-                redo[nr_redo++] = i;
-                free_[i] = 0;
-                left[i] = 0;
-            }
+            if (env_finish(b, i, qvel, qvel0, s0, dqmax, free_, left)) nf++;
+            else redo[nr_redo++] = i;
         }
-        flags[i] = base_flags;
+        flags[i] = base_flags;   /* back to the base flags (a redo steps with contacts) */
         env_detect(d, i, stepping ? stepping[i] != 0 : 1, hi, lo, &nd, &nt, &nr, &na, &lt);
         if (observe) env_observe(o, i);
     }

@@ -69,9 +69,6 @@ def library() -> ctypes.CDLL:
         lib.cf_prepare.restype = ctypes.c_int
         lib.cf_prepare.argtypes = [_P, ctypes.c_int, _P, _P, _P, _P, _P, _P, _P, ctypes.c_int, _P,
                                    ctypes.c_int32, _P]
-        lib.cf_finish.restype = ctypes.c_int
-        lib.cf_finish.argtypes = [_P, ctypes.c_int, _P, _P, ctypes.c_int, ctypes.c_double, _P, _P, _P,
-                                  ctypes.c_int32, _P, _P]
         lib.cf_clear_steps.restype = None
         lib.cf_clear_steps.argtypes = [_P, ctypes.c_int, _P, _P, _P, _P, _P, _P]
         i, i8, d = ctypes.c_int, ctypes.c_int8, ctypes.c_double
@@ -270,12 +267,6 @@ class VectorKernel:
         st = None if stepping is None else np.ascontiguousarray(stepping, dtype=np.uint8)
         return self._lib.vk_prepare(self._b, self.B, _address(st), *self._save, *self._pre)
 
-    def finish(self) -> tuple[np.ndarray, int]:
-        """The bound's check after the step: (the envs to step again with contacts, the free
-        steps that stand); flags back to base."""
-        n = self._lib.cf_finish(self._b, self.B, *self._post)
-        return self._redo[:n].copy(), int(self._n_free[0])
-
     def detect(self, stepping: np.ndarray | None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, bool]:
         """``_detect``'s flags at the new state: the live envs that diverged, that touch
         something (ncon > 0), that release (the hand beyond the release distance by a margin)
@@ -308,11 +299,11 @@ class VectorKernel:
         return self._obs32.copy()
 
     def post(self, observe: bool, stepping: np.ndarray | None = None):
-        """After a substep (of the ``stepping`` envs, (B,) uint8, None for all):
-        :meth:`finish`, then (if no env is to be redone) :meth:`detect` and, with ``observe``,
-        :meth:`observe`, in one pass. Returns (the envs
-        to redo, the free steps that stand, the detection or None if there are envs to redo:
-        then detect and observe are to be called after the redo)."""
+        """After a substep (of the ``stepping`` envs, (B,) uint8, None for all), in one pass:
+        the bound's check (flags back to base), then, if no env is to be redone, :meth:`detect`
+        and, with ``observe``, :meth:`observe`. Returns (the envs to redo, the free steps that
+        stand, the detection; None if there are envs to redo: detect and observe are then to
+        be called after the redo)."""
         n = self._lib.vk_post(self._b, self.B, _address(stepping), *self._post, self._detect, self._observe,
                               int(observe), self._late_ptr)
         if n:
