@@ -60,6 +60,11 @@ MjData objects):
   observations, with MuJoCo's
   profiler off during the env's calls (:class:`_ProfilerOff`: the Python bindings' clock
   costs a third of a contact-free RK4 step).
+* Where a C compiler is found, the step's bookkeeping (the actions' clipping, the saved
+  state, the contact-free bound, the detection flags, the observation, the step counts) runs
+  in C (:mod:`.vector_kernel`), the same computations as the numpy methods here, which remain
+  the specification and the fallback (``bound_backend``). The reward, the contact lists, the
+  touches and a release within 1e-12 of its distance stay in numpy.
 * Resets run the task's own ``initialize_episode`` (a :class:`SwingGrasp` per environment, holding
   its RandomState) on one scratch Physics, and copy the resulting MuJoCo state into the batch.
 """
