@@ -680,11 +680,7 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
                     if not any(c.part in _LINK2 and c.bar == _REAR for c in contacts.get(i, ()))]
             release = np.array(keep, dtype=np.int64)
         if release.size:
-            self._released[release] = True
-            self._release_time[release] = t[release]
-            self._hand_open[release] = False  # the hook closes again, ready to catch bar_target
-            self._set_hand(release)
-            self._clear_left[release] = 0  # the closed hand collides: a new bound
+            self._release(release)
         for i, cs in contacts.items():
             self._touch(i, cs)
         if late:
@@ -877,17 +873,21 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
             if release[i] and any(c.part in _LINK2 and c.bar == _REAR for c in cs):
                 release[i] = False
         if release.any():
-            rel = np.flatnonzero(release)
-            self._released[rel] = True
-            self._release_time[rel] = t[rel]
-            self._hand_open[rel] = False  # the hook closes again, ready to catch bar_target
-            self._set_hand(rel)
-            self._clear_left[rel] = 0  # the closed hand collides: a new bound
+            self._release(np.flatnonzero(release))
         for i, cs in contacts.items():
             self._touch(i, cs)
         late = t >= self._late_time_s
         if late.any():
             self._status[live & (self._status == _RUNNING) & late] = _TIME_LIMIT
+
+    def _release(self, ids: np.ndarray) -> None:
+        """The envs ``ids`` let go of bar_rear now: the hook closes again, ready to catch
+        bar_target, and collides, so their contact-free bounds are computed anew."""
+        self._released[ids] = True
+        self._release_time[ids] = self._time[ids]
+        self._hand_open[ids] = False
+        self._set_hand(ids)
+        self._clear_left[ids] = 0
 
     def _touch(self, i: int, contacts) -> None:
         """The task's loop over env i's bar contacts (after the release update)."""

@@ -194,7 +194,6 @@ class VectorKernel:
         self._n_free = np.zeros(1, dtype=np.int64)
         self._lists = np.zeros((4, B), dtype=np.int64)  # diverged, touching, released, ambiguous
         self._counts = np.zeros(4, dtype=np.int64)
-        self._env = env
         eq_grasp = env._eq_active[:, env._eq_grasp]
         self._keep.append(eq_grasp)
         self._pre = (left.ctypes.data, geom_xpos.ctypes.data, geom_xmat.ctypes.data, qvel.ctypes.data,
@@ -272,7 +271,7 @@ class VectorKernel:
         something (ncon > 0), that release (the hand beyond the release distance by a margin)
         and whose release numpy must decide (within it); and whether any env is late."""
         st = None if stepping is None else np.ascontiguousarray(stepping, dtype=np.uint8)
-        late = self._lib.vk_detect(self.B, None if st is None else st.ctypes.data, self._detect)
+        late = self._lib.vk_detect(self.B, _address(st), self._detect)
         return self._detected(late)
 
     def _detected(self, late) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, bool]:
