@@ -405,23 +405,41 @@ def test_c_release_test_leaves_the_margin_to_numpy():
     # vk_detect decides the release (hook2_tip farther than the release distance from
     # bar_rear's axis) only outside a 1e-12 relative margin; inside it numpy's exact test
     # decides. With the release distance set to env 3's own distance, env 3 is left to numpy,
-    # and every other env is classified as numpy's test classifies it.
+    # and every other env is classified as numpy's test classifies it. An env that releases and
+    # touches nothing (ncon == 0) is released in C, as _release does: released, its release
+    # time, the hand closed with link 2's filters back to the model's, its bound dropped.
     vk = _kernel_or_skip()
     env = vector.make("swing_grasp", num_envs=16, seed=5)
     env.reset(seed=5)
     rng = np.random.RandomState(3)
     for _ in range(40):
         env.step(rng.uniform(-1.0, 1.0, (16, 2)))
-    assert (env._status == 0).all()
+    assert (env._status == 0).all() and (env._ncon == 0).all()
     env._released[:] = False
+    env._release_time[:] = np.nan
+    env._hand_open[:] = True
+    env._set_hand(np.arange(16))
+    env._clear_left[:] = 7
     d = env._norm(env._xpos[:, env._rear_body, ::2] - env._hand_xz())
     env._release_distance = float(d[3])
     diverged, touching, release, ambiguous, late = vk.VectorKernel(env).detect(None)
-    assert diverged.size == 0 and not late
+    assert diverged.size == 0 and touching.size == 0 and not late
     assert ambiguous.tolist() == [3], (ambiguous, d)
-    np.testing.assert_array_equal(release, np.flatnonzero(d > d[3]))
+    assert release.size == 0  # no contacts: every release done in C
+    want = d > d[3]
+    np.testing.assert_array_equal(env._released, want)
+    np.testing.assert_array_equal(env._release_time[want], env._time[want])
+    assert np.isnan(env._release_time[~want]).all()
+    np.testing.assert_array_equal(env._hand_open, ~want)
+    np.testing.assert_array_equal(env._clear_left, np.where(want, 0, 7))
+    link2 = env._link2_geoms
+    shape = (int(want.sum()), len(link2))
+    np.testing.assert_array_equal(env._contype[want][:, link2], np.broadcast_to(env._link2_closed[0], shape))
+    np.testing.assert_array_equal(env._conaffinity[want][:, link2], np.broadcast_to(env._link2_closed[1], shape))
+    assert (env._contype[~want][:, link2] == 0).all() and (env._conaffinity[~want][:, link2] == 0).all()
+    assert (env._link2_closed[0] > 0).all()
     assert len(set(np.round(d, 3))) > 8  # the envs are spread out, on both sides of env 3
-    assert 3 < release.size < 15
+    assert 3 < want.sum() < 15
 
 
 def test_c_observation_equals_numpy_observation():
@@ -446,6 +464,62 @@ def test_c_observation_equals_numpy_observation():
     np.testing.assert_array_equal(got, want)
     np.testing.assert_array_equal(env._obs64, want64)
     assert got.dtype == np.float32 and np.abs(want64[:, 6:9]).max() > 10.0
+
+
+def test_c_reward_equals_numpy_reward():
+    # the kernel's reward exponent (sqrt of numpy's own BLAS ddot, C pow), exponentiated by
+    # numpy, against the numpy _rewards: bit for bit on 256 random observations, with envs
+    # grasped (1), at distance 0 (1) and NaN (NaN)
+    vk = _kernel_or_skip()
+    env = vector.make("swing_grasp", num_envs=256, seed=9)
+    env.reset(seed=9)
+    assert env._kernel.rewards == (env._kernel.observes and vk.norms_match_numpy())
+    if not env._kernel.rewards:
+        pytest.skip("numpy's BLAS ddot was not found or differs: the env's reward stays in numpy")
+    rng = np.random.RandomState(5)
+    env._obs64[:] = rng.uniform(-0.6, 0.6, env._obs64.shape)
+    env._obs64[:64, 9:11] *= 1e-3  # near the bar: rewards near 1
+    env._obs64[7, 9:11] = 0.0
+    env._obs64[8, 9] = np.nan
+    env._status[[3, 8, 200]] = vector.STATUSES.index("grasped")
+    want = env._rewards()
+    got = np.exp(env._kernel.reward_arg())
+    np.testing.assert_array_equal(got, want)
+    assert got[3] == got[7] == got[8] == 1.0
+    env._status[8] = 0
+    assert np.isnan(np.exp(env._kernel.reward_arg())[8]) and np.isnan(env._rewards()[8])
+    assert 0.0 < want.min() and (want > 0.999).sum() >= 60
+
+
+def test_reset_without_reset_context_gives_dm_control_states():
+    # _reset_envs runs initialize_episode after mj_resetData alone (dm_control's reset_context
+    # adds two mj_forward calls, which write no integration state): the state rows equal those
+    # of the task reset through reset_context, for 40 seeds, with the hand left open or closed
+    import mujoco
+
+    env = vector.make("swing_grasp", num_envs=4, seed=11, angle_noise=0.05, velocity_noise=0.2)
+    env.reset(seed=11)
+    want_task = suite.load("brachiation", "swing_grasp",
+                           task_kwargs={"random": 0, "angle_noise": 0.05, "velocity_noise": 0.2})
+    spec = mujoco.mjtState.mjSTATE_INTEGRATION
+    row = np.empty(env._state.shape[1])
+    for k in range(40):
+        i = k % 4
+        env._hand_open[i] = bool(k % 3)
+        env._tasks[i].random.seed(100 + k)
+        env._reset_envs(np.array([i]))
+        task, physics = want_task.task, want_task.physics
+        task.random.seed(100 + k)
+        if k % 3:
+            physics.hand2.open()
+        else:
+            physics.hand2.close()
+        with physics.reset_context():
+            task.initialize_episode(physics)
+        mujoco.mj_getState(physics.model.ptr, physics.data.ptr, row, spec)
+        np.testing.assert_array_equal(env._state[i], row, err_msg=f"reset {k}")
+        assert env._hand_open[i] == physics.hand2.is_open
+    assert len({tuple(r) for r in env._state}) == 4
 
 
 def test_without_a_c_compiler_the_numpy_path_runs(monkeypatch):

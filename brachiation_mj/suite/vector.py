@@ -513,6 +513,10 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
         self._action = np.empty((B, 2))
         # the state and warning counters before a step (restored on divergence), reused
         self._saved = np.empty_like(self._state)
+        #: The first columns of a state row that a step writes (time, qpos, qvel, act,
+        #: history, warmstart; the controls, applied forces, equalities and mocap after them do
+        #: not change in a step): the C path saves and restores only these.
+        self._n_step_state = self._step_columns(model)
         self._saved_warnings = np.empty_like(self._warning_number)
         # the joint velocities before the step (the bound's check): a view of the saved state
         self._saved_qvel = self._saved[:, qvel_at:qvel_at + model.nv]
@@ -521,7 +525,8 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
         if sorted(self._contact_free.dofs.tolist()) != list(range(model.nv)):
             raise StateError("the bound's joints are not the model's dofs")  # pragma: no cover
         # the codes and constants the C bookkeeping reads (vector_kernel)
-        self._running, self._time_limit_code = _RUNNING, _TIME_LIMIT
+        self._running, self._time_limit_code, self._grasped_code = _RUNNING, _TIME_LIMIT, _GRASPED
+        self._gaussian_scale = float(_GAUSSIAN_SCALE)
         self._release_distance = float(RELEASE_DISTANCE)
         # the per-step bookkeeping in C where a compiler is found (vector_kernel), else numpy
         self._kernel: vector_kernel.VectorKernel | None = None
@@ -646,7 +651,8 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
                 fused = k.observes and sub == n_sub - 1  # observe in the same pass (the last substep)
                 again, n_free, detected = k.post(fused, st8)
                 if again.size:  # the bound assumed too little acceleration: step again with contacts
-                    self._state[again] = self._saved[again]
+                    n = self._n_step_state
+                    self._state[again, :n] = self._saved[again, :n]
                     self._batch.step(again, stage=_STAGE_VEL)
                     self.redone_steps += int(again.size)
                     detected, fused = k.detect(st8), False
@@ -657,7 +663,7 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
             obs = k.copy_observation()
         else:
             obs = k.observe() if k.observes else self._observe()
-        rewards = self._rewards()
+        rewards = np.exp(k.reward_arg()) if k.rewards else self._rewards()
         if stepping is not None:
             rewards[~stepping] = 0.0  # the envs that reset: reward 0
         terminated, truncated = k.end(st8)
@@ -743,17 +749,29 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
         return a
 
     def _reset_envs(self, ids: np.ndarray) -> None:
-        """Each env's task draws its start on the scratch Physics; the state goes to the batch."""
-        ps = self._physics
+        """Each env's task draws its start on the scratch Physics; the state goes to the batch.
+
+        dm_control's ``env.reset()`` runs ``initialize_episode`` inside ``reset_context()``:
+        ``mj_resetData`` and an ``mj_forward`` before it, another ``mj_forward`` after. Neither
+        forward writes the integration state (they compute derived fields, which the batch
+        computes again at the copied state), and ``initialize_episode`` computes the kinematics
+        and collisions it reads itself, so the scratch Physics gets ``mj_resetData`` alone:
+        the same state rows (tests/test_vector.py) for a third of the time."""
+        ps, tasks, pm, pd = self._physics, self._tasks, self._pm, self._pd
         row = np.empty(self._state.shape[1])
+        hand = ps.hand2
         for i in ids.tolist():
             # the task's penetration check sees the hand as the previous episode left it
-            self._set_scratch_hand(bool(self._hand_open[i]))
-            with ps.reset_context():
-                self._tasks[i].initialize_episode(ps)
-            mujoco.mj_getState(self._pm, self._pd, row, _STATE_SPEC)
+            if self._hand_open[i]:
+                hand.open()
+            else:
+                hand.close()
+            mujoco.mj_resetData(pm, pd)
+            ps.divergence = None  # as Physics.reset
+            tasks[i].initialize_episode(ps)
+            mujoco.mj_getState(pm, pd, row, _STATE_SPEC)
             self._state[i] = row
-            self._hand_open[i] = ps.hand2.is_open
+            self._hand_open[i] = hand.is_open
         self._set_hand(ids)
         self._status[ids] = _RUNNING
         self._released[ids] = False
@@ -804,6 +822,20 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
         flags[:] = self._base_flags
         self.contact_free_steps += int(np.count_nonzero(free))
 
+    def _step_columns(self, model: mujoco.MjModel) -> int:
+        """How many leading columns of a state row mj_step writes: time, qpos, qvel, act,
+        history and warmstart (mjtState's first six components, in that order); all of them
+        where the model has plugin or plastic state (later in the row, also written)."""
+        S = mujoco.mjtState
+        written = S.mjSTATE_TIME | S.mjSTATE_QPOS | S.mjSTATE_QVEL | S.mjSTATE_ACT | S.mjSTATE_HISTORY
+        written |= S.mjSTATE_WARMSTART
+        if mujoco.mj_stateSize(model, S.mjSTATE_PLUGIN | S.mjSTATE_PLASTIC):  # pragma: no cover
+            return self._state.shape[1]
+        n = mujoco.mj_stateSize(model, written)
+        if _state_offset(self._state, self._ctrl) != n:
+            raise StateError("the state row does not start with the components a step writes")  # pragma: no cover
+        return n
+
     def _set_hand(self, ids: np.ndarray) -> None:
         """The batch's collision filters of link 2 for envs ``ids`` from their hand state,
         as the task's ``Physics.hand2``: an open hand collides with nothing."""
@@ -844,7 +876,8 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
     def _diverge(self, div: np.ndarray, saved: np.ndarray, warnings: np.ndarray) -> None:
         """The envs ``div`` diverged in this step: back to their state before it, status
         diverged, MuJoCo's warnings that rose worded as the task's."""
-        self._state[div] = saved[div]
+        n = self._n_step_state  # the columns a step writes (the C path saves only these)
+        self._state[div, :n] = saved[div, :n]
         self._batch.forward(div, stage=_STAGE_VEL)
         self._status[div] = _DIVERGED
         self._clear_left[div] = 0

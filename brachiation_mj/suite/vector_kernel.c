@@ -151,15 +151,18 @@ int vk_actions(int B, const uint8_t *stepping, const double *a, double *ctrl, in
 }
 
 /* Before each substep: the state and warning counters saved (restored on divergence and for a
-   redo), then cf_prepare. state and saved: (B, n_state) contiguous; warn: rows of n_warn int32
+   redo), then cf_prepare. state and saved: (B, n_state) contiguous, of which the first n_step
+   columns of each row are saved (the components mj_step writes: time, qpos, qvel, act,
+   history, warmstart; the rest of a row does not change in a step); warn: rows of n_warn int32
    spaced s_warn; saved_warn: (B, n_warn) contiguous. */
 int vk_prepare(const bound_t *b, int B, const uint8_t *stepping, const double *state, double *saved,
-               int n_state, const int32_t *warn, int s_warn, int e_warn, int32_t *saved_warn, int n_warn,
-               int64_t *left, const double *xpos, const double *xmat, const double *qvel,
+               int n_state, int n_step, const int32_t *warn, int s_warn, int e_warn, int32_t *saved_warn,
+               int n_warn, int64_t *left, const double *xpos, const double *xmat, const double *qvel,
                const uint8_t *hand_open, const double *eq_grasp, int s_eq,
                int32_t *flags, int32_t free_flags, uint8_t *free_)
 {
-    for (int64_t k = 0; k < (int64_t)B * n_state; k++) saved[k] = state[k];
+    for (int64_t i = 0; i < B; i++)
+        for (int k = 0; k < n_step; k++) saved[i * n_state + k] = state[i * n_state + k];
     for (int i = 0; i < B; i++)
         for (int j = 0; j < n_warn; j++) saved_warn[(int64_t)i * n_warn + j] = warn[(int64_t)i * s_warn + (int64_t)j * e_warn];
     return cf_prepare(b, B, stepping, left, xpos, xmat, qvel, hand_open, eq_grasp, s_eq, flags,
@@ -169,8 +172,9 @@ int vk_prepare(const bound_t *b, int B, const uint8_t *stepping, const double *s
 /* The detection flags of _detect, after the substep (and its redos). live = stepping and
    status == running. Lists (indices, ascending): diverged (live, a warning counter rose),
    touching (live, not diverged, ncon > 0), released (live, not diverged, not yet released, the
-   hand farther than release_m from bar_rear's axis by a margin of 1e-12 relative) and
-   ambiguous (the same but within the margin: numpy decides). late: whether any env's time >=
+   hand farther than release_m from bar_rear's axis by a margin of 1e-12 relative, and
+   touching: numpy checks its contacts first; one that touches nothing is released here,
+   env_release) and ambiguous (the same but within the margin: numpy decides). late: whether any env's time >=
    late_s. hx, hz: hook2_tip's x, z (spaced s_h); rx, rz: bar_rear's (s_r). */
 typedef struct {
     const int8_t *status;
@@ -190,9 +194,33 @@ typedef struct {
     int s_t;
     double late_s;
     int64_t *diverged, *n_div, *touching, *n_touch, *release, *n_rel, *ambiguous, *n_amb;
+    /* _release of an env without contacts (ncon == 0): done here */
+    uint8_t *released_w;          /* = released */
+    double *release_time;         /* (B,) contiguous */
+    uint8_t *hand_open;           /* (B,) */
+    int64_t *left;                /* (B,) the contact-free bound's steps left */
+    int32_t *contype, *conaffinity;   /* (B, s_geom) per-env collision filters */
+    int s_geom;
+    int n_link2;                  /* link 2's geoms: their ids and closed filters */
+    const int64_t *link2;
+    const int32_t *closed_contype, *closed_conaffinity;
 } detect_t;
 
-static inline void env_detect(const detect_t *d, int i, int st, double hi, double lo,
+/* _release of env i: the hook lets go of bar_rear now (released, its time), closes again and
+   collides (link 2's filters back to the closed hand's), its contact-free bound to compute anew. */
+static inline void env_release(const detect_t *d, int64_t i)
+{
+    d->released_w[i] = 1;
+    d->release_time[i] = d->t[i * d->s_t];
+    d->hand_open[i] = 0;
+    for (int g = 0; g < d->n_link2; g++) {
+        d->contype[i * d->s_geom + d->link2[g]] = d->closed_contype[g];
+        d->conaffinity[i * d->s_geom + d->link2[g]] = d->closed_conaffinity[g];
+    }
+    d->left[i] = 0;
+}
+
+static inline void env_detect(const detect_t *d, int i, int st, double hi, double lo, int release_here,
                               int64_t *nd, int64_t *nt, int64_t *nr, int64_t *na, int *late)
 {
     if (d->t[(int64_t)i * d->s_t] >= d->late_s) *late = 1;
@@ -202,12 +230,16 @@ static inline void env_detect(const detect_t *d, int i, int st, double hi, doubl
             d->diverged[(*nd)++] = i;
             return;
         }
-    if (d->ncon[i] > 0) d->touching[(*nt)++] = i;
+    int touching = d->ncon[i] > 0;
+    if (touching) d->touching[(*nt)++] = i;
     if (!d->released[i]) {
         double dx = d->rx[(int64_t)i * d->s_r] - d->hx[(int64_t)i * d->s_h];
         double dz = d->rz[(int64_t)i * d->s_r] - d->hz[(int64_t)i * d->s_h];
         double d2 = dx * dx + dz * dz;
-        if (d2 > hi) d->release[(*nr)++] = i;
+        if (d2 > hi) {
+            if (touching || !release_here) d->release[(*nr)++] = i;  /* numpy: after the contact check */
+            else env_release(d, i);
+        }
         else if (d2 >= lo) d->ambiguous[(*na)++] = i;   /* NaN: neither (numpy: no release) */
     }
 }
@@ -218,7 +250,7 @@ int vk_detect(int B, const uint8_t *stepping, const detect_t *d)
     int late = 0;
     double r2 = d->release_m * d->release_m, hi = r2 * (1.0 + 1e-12), lo = r2 * (1.0 - 1e-12);
     for (int i = 0; i < B; i++)
-        env_detect(d, i, stepping ? stepping[i] != 0 : 1, hi, lo, &nd, &nt, &nr, &na, &late);
+        env_detect(d, i, stepping ? stepping[i] != 0 : 1, hi, lo, 1, &nd, &nt, &nr, &na, &late);
     *d->n_div = nd; *d->n_touch = nt; *d->n_rel = nr; *d->n_amb = na;
     return late;
 }
@@ -305,16 +337,54 @@ int vk_post(const bound_t *b, int B, const uint8_t *stepping, const double *qvel
     int lt = 0;
     double r2 = d->release_m * d->release_m, hi = r2 * (1.0 + 1e-12), lo = r2 * (1.0 - 1e-12);
     for (int i = 0; i < B; i++) {
+        int again = 0;
         if (free_[i]) {
             if (env_finish(b, i, qvel, qvel0, s0, dqmax, free_, left)) nf++;
-            else redo[nr_redo++] = i;
+            else {
+                redo[nr_redo++] = i;
+                again = 1;
+            }
         }
         flags[i] = base_flags;   /* back to the base flags (a redo steps with contacts) */
-        env_detect(d, i, stepping ? stepping[i] != 0 : 1, hi, lo, &nd, &nt, &nr, &na, &lt);
+        /* an env to redo is not released here: after its redo, vk_detect decides */
+        env_detect(d, i, stepping ? stepping[i] != 0 : 1, hi, lo, !again, &nd, &nt, &nr, &na, &lt);
         if (observe) env_observe(o, i);
     }
     *n_free = nf;
     *d->n_div = nd; *d->n_touch = nt; *d->n_rel = nr; *d->n_amb = na;
     *late = lt;
     return nr_redo;
+}
+
+/* The reward's exponent of each env, for numpy's exp (whose float64 values are the task's, and
+   not always the C library's): the task's get_reward -0.5 * x ** 2 with x = distance / margin *
+   scale, distance = sqrt(0 + ddot(hand_to_target, hand_to_target)) (numpy's dot, by the BLAS
+   function it calls: ddot), and 0 (exp: 1) on the grasp or at distance 0. x ** 2 of a numpy
+   scalar is C pow(x, 2), called through a pointer so that the compiler cannot turn it into
+   x * x (which differs in the last bit for about 1 value in 2,000). obs64: (B, 14) contiguous,
+   hand_to_target at columns 9 and 10. */
+typedef double (*ddot_t)(int64_t n, const double *x, int64_t incx, const double *y, int64_t incy);
+static double (*volatile pow_fn)(double, double) = pow;
+
+void vk_reward_arg(int B, const double *obs64, const int8_t *status, int8_t grasped, double margin,
+                   double scale, ddot_t ddot, double *arg)
+{
+    double (*p)(double, double) = pow_fn;
+    for (int64_t i = 0; i < B; i++) {
+        const double *v = obs64 + i * 14 + 9;
+        double distance = sqrt(0.0 + ddot(2, v, 1, v, 1));
+        if (status[i] == grasped || distance == 0.0) {
+            arg[i] = 0.0;
+            continue;
+        }
+        double x = distance / margin;
+        x *= scale;
+        arg[i] = p(x, 2.0) * -0.5;
+    }
+}
+
+/* distance = sqrt(0 + ddot(v, v)) of n (x, z) rows of v (contiguous): the tests compare it with numpy's. */
+void vk_norms(int64_t n, const double *v, ddot_t ddot, double *out)
+{
+    for (int64_t i = 0; i < n; i++) out[i] = sqrt(0.0 + ddot(2, v + 2 * i, 1, v + 2 * i, 1));
 }

@@ -50,7 +50,10 @@ class _Detect(ctypes.Structure):
                 ("released", _P), ("hx", _P), ("hz", _P), ("s_h", ctypes.c_int), ("rx", _P), ("rz", _P),
                 ("s_r", ctypes.c_int), ("release_m", ctypes.c_double), ("t", _P), ("s_t", ctypes.c_int),
                 ("late_s", ctypes.c_double), ("diverged", _P), ("n_div", _P), ("touching", _P),
-                ("n_touch", _P), ("release", _P), ("n_rel", _P), ("ambiguous", _P), ("n_amb", _P)]
+                ("n_touch", _P), ("release", _P), ("n_rel", _P), ("ambiguous", _P), ("n_amb", _P),
+                ("released_w", _P), ("release_time", _P), ("hand_open", _P), ("left", _P),
+                ("contype", _P), ("conaffinity", _P), ("s_geom", ctypes.c_int), ("n_link2", ctypes.c_int),
+                ("link2", _P), ("closed_contype", _P), ("closed_conaffinity", _P)]
 
 
 class _Observe(ctypes.Structure):
@@ -75,7 +78,7 @@ def library() -> ctypes.CDLL:
         lib.vk_actions.restype = i
         lib.vk_actions.argtypes = [i, _P, _P, _P, i, _P]
         lib.vk_prepare.restype = i
-        lib.vk_prepare.argtypes = [_P, i, _P, _P, _P, i, _P, i, i, _P, i, _P, _P, _P, _P, _P, _P, i, _P,
+        lib.vk_prepare.argtypes = [_P, i, _P, _P, _P, i, i, _P, i, i, _P, i, _P, _P, _P, _P, _P, _P, i, _P,
                                    ctypes.c_int32, _P]
         lib.vk_detect.restype = i
         lib.vk_detect.argtypes = [i, _P, _P]
@@ -87,6 +90,10 @@ def library() -> ctypes.CDLL:
         lib.vk_sincos.argtypes = [ctypes.c_int64, _P, _P, _P]
         lib.vk_observe.restype = None
         lib.vk_observe.argtypes = [i, _P]
+        lib.vk_reward_arg.restype = None
+        lib.vk_reward_arg.argtypes = [i, _P, _P, i8, d, d, _P, _P]
+        lib.vk_norms.restype = None
+        lib.vk_norms.argtypes = [ctypes.c_int64, _P, _P, _P]
         _LIB = lib
     return _LIB
 
@@ -114,6 +121,56 @@ def trig_matches_numpy() -> bool:
         library().vk_sincos(x.size, x.ctypes.data, s.ctypes.data, c.ctypes.data)
         _TRIG_SAME = bool(np.array_equal(s, np.sin(x)) and np.array_equal(c, np.cos(x)))
     return _TRIG_SAME
+
+
+_DDOT: int | None = None
+_DDOT_SEARCHED = False
+#: numpy's BLAS ddot (64-bit integer interface) in the scipy-openblas wheels' library.
+_DDOT_SYMBOLS: tuple[str, ...] = ("scipy_cblas_ddot64_",)
+
+
+def numpy_ddot() -> int | None:
+    """The address of the BLAS ``cblas_ddot`` (64-bit integers) that numpy's float64 dot calls,
+    from the OpenBLAS numpy ships (``numpy.libs``), or None where it is not found (another
+    BLAS): the kernel's reward then stays in numpy. Looked up once a process."""
+    global _DDOT, _DDOT_SEARCHED
+    if not _DDOT_SEARCHED:
+        _DDOT_SEARCHED = True
+        libs = Path(np.__file__).resolve().parent.parent / "numpy.libs"
+        for path in sorted(libs.glob("libscipy_openblas64_*")) if libs.is_dir() else ():
+            try:
+                lib = ctypes.CDLL(str(path))
+            except OSError:  # pragma: no cover - a broken wheel
+                continue
+            for name in _DDOT_SYMBOLS:
+                if hasattr(lib, name):
+                    _DDOT = ctypes.cast(getattr(lib, name), ctypes.c_void_p).value
+                    break
+            if _DDOT is not None:
+                break
+    return _DDOT
+
+
+_NORMS_SAME: bool | None = None
+
+
+def norms_match_numpy() -> bool:
+    """Whether the kernel's distances (sqrt of numpy's BLAS ddot, :func:`numpy_ddot`) give
+    numpy's ``sqrt(vecdot(v, v))`` (the task's ``sqrt(v.dot(v))``) bit for bit, on 200,000
+    vectors (uniform in [-2, 2] m, and near 0); only then does the kernel compute the reward's
+    exponent (:meth:`VectorKernel.reward_arg`). Checked once a process."""
+    global _NORMS_SAME
+    if _NORMS_SAME is None:
+        ddot = numpy_ddot()
+        if ddot is None:
+            _NORMS_SAME = False
+        else:
+            rng = np.random.default_rng(1)
+            v = np.concatenate([rng.uniform(-2.0, 2.0, (150_000, 2)), rng.normal(0.0, 1e-3, (50_000, 2))])
+            out = np.empty(len(v))
+            library().vk_norms(len(v), v.ctypes.data, ddot, out.ctypes.data)
+            _NORMS_SAME = bool(np.array_equal(out, np.sqrt(np.vecdot(v, v))))
+    return _NORMS_SAME
 
 
 def available() -> bool:
@@ -203,8 +260,8 @@ class VectorKernel:
         if warn.dtype != np.int32 or warn.ndim != 2 or warn.strides[0] % 4 or warn.strides[1] % 4:
             raise ValueError(f"warning counters: int32 rows expected, got {warn.dtype} {warn.strides}")
         w_rows, w_elems = warn.strides[0] // 4, warn.strides[1] // 4
-        self._save = (state.ctypes.data, env._saved.ctypes.data, state.shape[1], warn.ctypes.data,
-                      w_rows, w_elems, env._saved_warnings.ctypes.data, warn.shape[1])
+        self._save = (state.ctypes.data, env._saved.ctypes.data, state.shape[1], int(env._n_step_state),
+                      warn.ctypes.data, w_rows, w_elems, env._saved_warnings.ctypes.data, warn.shape[1])
         saved_qvel = env._saved_qvel
         self._post = (qvel.ctypes.data, saved_qvel.ctypes.data, _rows(saved_qvel, "saved_qvel"),
                       float(env._dqvel_max), self.free.ctypes.data, left.ctypes.data, flags.ctypes.data,
@@ -216,6 +273,12 @@ class VectorKernel:
         rear = env._xpos[:, env._rear_body]
         t = env._time
         lists, counts = self._lists, self._counts
+        contype, conaffinity = env._contype, env._conaffinity
+        for name, a in (("geom_contype", contype), ("geom_conaffinity", conaffinity)):
+            if a.dtype != np.int32 or not a.flags.c_contiguous or a.shape != contype.shape:
+                raise ValueError(f"{name}: (B, ngeom) contiguous int32 expected, got {a.dtype} {a.shape}")
+        if not env._release_time.flags.c_contiguous or env._release_time.dtype != np.float64:
+            raise ValueError("release_time must be contiguous float64")
         self._detect_args = _Detect(
             env._status.ctypes.data, int(env._running), warn.ctypes.data, w_rows, w_elems,
             env._saved_warnings.ctypes.data, warn.shape[1], env._ncon.ctypes.data,
@@ -224,7 +287,11 @@ class VectorKernel:
             _spaced(rear[:, 0], "xpos"), float(env._release_distance), t.ctypes.data,
             _spaced(t, "time"), float(env._late_time_s),
             lists[0].ctypes.data, counts[0:].ctypes.data, lists[1].ctypes.data, counts[1:].ctypes.data,
-            lists[2].ctypes.data, counts[2:].ctypes.data, lists[3].ctypes.data, counts[3:].ctypes.data)
+            lists[2].ctypes.data, counts[2:].ctypes.data, lists[3].ctypes.data, counts[3:].ctypes.data,
+            env._released.ctypes.data, env._release_time.ctypes.data, hand_open.ctypes.data, left.ctypes.data,
+            contype.ctypes.data, conaffinity.ctypes.data, contype.shape[1], len(env._link2_geoms),
+            ptr(env._link2_geoms, np.int64), ptr(env._link2_closed[0], np.int32),
+            ptr(env._link2_closed[1], np.int32))
         self._detect = ctypes.addressof(self._detect_args)
         self._end = (env._status.ctypes.data, int(env._running), int(env._time_limit_code), env._steps.ctypes.data,
                      float(env._step_limit))
@@ -246,6 +313,12 @@ class VectorKernel:
         self._late_ptr = ctypes.addressof(self._late)
         #: Whether :meth:`observe` may be used (the C library's sin and cos are numpy's).
         self.observes = trig_matches_numpy()
+        #: Whether :meth:`reward_arg` may be used (swing_grasp's reward; the distances are numpy's).
+        self.rewards = self.observes and env.task_name != "swing_grasp_rl" and norms_match_numpy()
+        self._reward = (env._obs64.ctypes.data, env._status.ctypes.data, int(env._grasped_code),
+                        float(env._reward_margin), float(env._gaussian_scale), numpy_ddot())
+        self._reward_out = np.zeros(B)
+        self._reward_out_ptr = self._reward_out.ctypes.data
         # buffers whose addresses are taken once (an array's .ctypes costs microseconds)
         self._action = np.zeros((B, 2))
         self._action_ptr = self._action.ctypes.data
@@ -293,6 +366,13 @@ class VectorKernel:
         self._lib.vk_observe(self.B, self._observe)
         return self._obs32.copy()
 
+    def reward_arg(self) -> np.ndarray:
+        """The reward's exponent per env at the observation last computed (its float64 buffer)
+        and the statuses: ``np.exp`` of it is the task's reward (only where :attr:`rewards`).
+        Returns the kernel's own buffer, overwritten by the next call."""
+        self._lib.vk_reward_arg(self.B, *self._reward, self._reward_out_ptr)
+        return self._reward_out
+
     def copy_observation(self) -> np.ndarray:
         """The float32 observation :meth:`post` computed, as a (B, 14) array of its own."""
         return self._obs32.copy()
@@ -318,4 +398,5 @@ class VectorKernel:
         return out
 
 
-__all__ = ["FLAGS", "SOURCE", "VectorKernel", "available", "library"]
+__all__ = ["FLAGS", "SOURCE", "VectorKernel", "available", "library", "norms_match_numpy", "numpy_ddot",
+           "trig_matches_numpy"]
