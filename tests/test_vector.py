@@ -37,10 +37,12 @@ class Pair:
     def step(self, actions: np.ndarray) -> None:
         obs, rewards, terminated, truncated, info = self.vec.step(actions)
         rejected = self.vec.rejected_touches
+        hand_velocity = self.vec._hand_velocity()  # float64, as the task's grasp test reads it
         for i, env in enumerate(self.envs):
             ts = env.step(actions[i])
             self.last[i] = ts
             assert (obs[i] == _flat(ts).astype(np.float32)).all(), (self.steps, i)
+            assert (hand_velocity[i] == env.physics.hand_velocity()).all(), (self.steps, i)
             assert rewards[i] == (0.0 if ts.first() else ts.reward), (self.steps, i)
             assert terminated[i] == (ts.last() and ts.discount == 0.0), (self.steps, i)
             assert truncated[i] == (ts.last() and ts.discount == 1.0), (self.steps, i)
@@ -520,6 +522,43 @@ def test_reset_without_reset_context_gives_dm_control_states():
         np.testing.assert_array_equal(env._state[i], row, err_msg=f"reset {k}")
         assert env._hand_open[i] == physics.hand2.is_open
     assert len({tuple(r) for r in env._state}) == 4
+
+
+def test_hand_velocity_from_the_position_stage_equals_the_sensor():
+    # _HandVelocity (cdof * qvel summed as mj_comVel does, moved to the site) against the
+    # framelinvel sensor (mj_objectVelocity after the velocity stage): bit for bit on 20,000
+    # random states of the batch, as the env's load-time check found on 2,000
+    import mujoco
+
+    env = vector.make("swing_grasp", num_envs=20_000, seed=0, nthread=1)
+    assert env.hand_velocity_source in ("computed", "sensor")
+    if env.hand_velocity_source == "sensor":
+        pytest.skip("this MuJoCo build fuses the velocity sums: the env reads the sensor (tested below)")
+    assert env._step_stage == mujoco.mjtStage.mjSTAGE_POS.value
+    rng = np.random.RandomState(6)
+    env._qpos[:] = rng.uniform(-8.0, 8.0, env._qpos.shape)
+    env._qvel[:] = rng.uniform(-40.0, 40.0, env._qvel.shape)
+    env._batch.forward(stage=mujoco.mjtStage.mjSTAGE_VEL.value)
+    got = env._hand_velocity()
+    np.testing.assert_array_equal(got, env._sensordata[:, env._hand_velocity_cols])
+    assert np.abs(got).max() > 10.0 and len(np.unique(got[:, 0])) > 19_000
+
+
+def test_hand_velocity_from_the_sensor_where_the_check_fails(monkeypatch):
+    # where the computed velocity is not the sensor's (another MuJoCo build), the env steps
+    # through the velocity stage and reads the sensor: the same transitions as dm_control
+    import mujoco
+
+    from brachiation_mj.suite import vector as vector_module
+
+    monkeypatch.setattr(vector_module, "_HAND_VELOCITY_EXACT", False)
+    pair = Pair("swing_grasp", 4, seed=21)
+    assert pair.vec.hand_velocity_source == "sensor"
+    assert pair.vec._step_stage == mujoco.mjtStage.mjSTAGE_VEL.value
+    pair.reset(seed=21)
+    rng = np.random.RandomState(2)
+    for _ in range(300):
+        pair.step(rng.uniform(-1.0, 1.0, (4, 2)))
 
 
 def test_without_a_c_compiler_the_numpy_path_runs(monkeypatch):

@@ -32,10 +32,15 @@ How each of the task's readings is obtained per step (the batch returns states, 
 MjData objects):
 
 * Positions, joint values and the time come from the batch's bound fields after
-  ``Batch.step(stage=mjSTAGE_VEL)``, which computes the position and velocity stages at the new
-  state as dm_control's ``mj_step1`` after each step does.
-* hook2_tip's velocity is a ``framelinvel`` sensor added to the batch's copy of the model: MuJoCo
-  computes it with the same ``mj_objectVelocity(..., flg_local=0)`` call as the task. Sensors
+  ``Batch.step(stage=mjSTAGE_POS)``, which computes the position stage at the new state as
+  dm_control's ``mj_step1`` after each step does (collisions included).
+* hook2_tip's velocity, which the task reads with ``mj_objectVelocity(..., flg_local=0)`` after
+  ``mj_step1``'s velocity stage, is computed from the position stage's ``cdof`` and
+  ``subtree_com`` and the state's ``qvel`` with MuJoCo's own sums (:class:`_HandVelocity`), so
+  the velocity stage's passive and bias forces at the new state, which nothing reads, are not
+  computed. That is used only where it equals a ``framelinvel`` sensor of the batch's model bit
+  for bit (checked once a process on 2,000 random states; ``hand_velocity_source``); else
+  the step computes the velocity stage too (``mjSTAGE_VEL``) and the sensor is read. Sensors
   do not act on the dynamics.
 * Contacts: the batch's ``ncon`` is MuJoCo's own count of listed contacts at the new state; in
   this model only robot geoms and bars can collide, so ``ncon == 0`` is an empty
@@ -134,6 +139,7 @@ OBSERVATION_SIZE: int = sum(n for _, n in OBSERVATION_LAYOUT)
 _HAND_VELOCITY_SENSOR = "vector_hand_linvel"
 _STATE_SPEC = mujoco.mjtState.mjSTATE_INTEGRATION
 _STAGE_VEL = mujoco.mjtStage.mjSTAGE_VEL.value
+_STAGE_POS = mujoco.mjtStage.mjSTAGE_POS.value
 _CODE = {s: i for i, s in enumerate(STATUSES)}
 _RUNNING, _GRASPED, _TIME_LIMIT, _DIVERGED = (_CODE[s] for s in (RUNNING, GRASPED, TIME_LIMIT,
                                                                  DIVERGED))
@@ -213,6 +219,91 @@ def _batch_model() -> mujoco.MjModel:
     model = spec.compile()
     model.opt.enableflags &= ~int(mujoco.mjtEnableBit.mjENBL_ENERGY)
     return model
+
+
+class _HandVelocity:
+    """hook2_tip's world-frame linear velocity (x, z) in m/s from position-stage fields.
+
+    The task reads it with ``mj_objectVelocity(site, flg_local=0)``, and the batch model's
+    ``framelinvel`` sensor computes the same. Both need the velocity stage at the new state.
+    Here the body velocity ``cvel`` of the hand's body is summed as ``mj_comVel`` sums it: the
+    chain's dofs from the root out, ``cvel += cdof * qvel``, starting from the world's zeros.
+    The site's velocity is then ``mju_transformSpatial`` to the site (the linear part minus
+    (site - subtree_com of the root) x angular). The batch can then stop its step at the position
+    stage: the velocity stage's passive and bias forces at the new state are never read, and
+    skipping them saves about a tenth of a contact-free step.
+
+    It is used only where it equals the sensor bit for bit (:func:`_hand_velocity_exact`,
+    checked on 2,000 random states once a process). The sums are plain IEEE products and sums,
+    as MuJoCo's ``mju_addToScl`` does them here; a build of MuJoCo that fuses them (FMA) fails the
+    check, and the env then reads the sensor after the full velocity stage. Only chains of
+    hinge or slide joints, one per body, are handled (:attr:`valid`)."""
+
+    def __init__(self, model: mujoco.MjModel, site: str = "hook2_tip"):
+        self.site = model.site(site).id
+        body = int(model.site_bodyid[self.site])
+        self.root = int(model.body_rootid[body])
+        chain = []
+        while body != 0:
+            chain.append(body)
+            body = int(model.body_parentid[body])
+        dofs, self.valid = [], True
+        for b in reversed(chain):  # root first: mj_comVel's forward pass
+            n = int(model.body_dofnum[b])
+            if n > 1:
+                self.valid = False
+            for k in range(n):
+                dof = int(model.body_dofadr[b]) + k
+                if int(model.jnt_type[model.dof_jntid[dof]]) not in (int(mujoco.mjtJoint.mjJNT_HINGE),
+                                                                     int(mujoco.mjtJoint.mjJNT_SLIDE)):
+                    self.valid = False
+                dofs.append(dof)
+        self.dofs = np.array(dofs, dtype=np.int64)
+
+    def compute(self, cdof: np.ndarray, qvel: np.ndarray, site_xpos: np.ndarray,
+                subtree_com: np.ndarray) -> np.ndarray:
+        """(n, 2): the site's velocity (x, z) from (n, nv, 6) ``cdof``, (n, nv) ``qvel``,
+        (n, nsite, 3) ``site_xpos`` and (n, nbody, 3) ``subtree_com`` (the same operations, in
+        the same order, as the kernel's ``hand_velocity``)."""
+        n = len(qvel)
+        ang, lin = np.zeros((n, 3)), np.zeros((n, 3))
+        for dof in self.dofs.tolist():
+            q = qvel[:, dof, None]
+            ang = ang + cdof[:, dof, 0:3] * q
+            lin = lin + cdof[:, dof, 3:6] * q
+        dif = site_xpos[:, self.site] - subtree_com[:, self.root]
+        cx = dif[:, 1] * ang[:, 2] - dif[:, 2] * ang[:, 1]
+        cz = dif[:, 0] * ang[:, 1] - dif[:, 1] * ang[:, 0]
+        return np.stack([lin[:, 0] - cx, lin[:, 2] - cz], axis=1)
+
+
+_HAND_VELOCITY_EXACT: bool | None = None
+
+
+def _hand_velocity_exact(model: mujoco.MjModel, n: int = 2000) -> bool:
+    """Whether :class:`_HandVelocity` equals the model's ``framelinvel`` sensor (which is
+    ``mj_objectVelocity``) bit for bit on ``n`` random states (angles in [-6, 6] rad, speeds in
+    [-30, 30] rad/s): checked once a process."""
+    global _HAND_VELOCITY_EXACT
+    if _HAND_VELOCITY_EXACT is None:
+        hv = _HandVelocity(model)
+        if not hv.valid:
+            _HAND_VELOCITY_EXACT = False
+            return False
+        d = mujoco.MjData(model)
+        rng = np.random.default_rng(12)
+        adr = int(model.sensor(_HAND_VELOCITY_SENSOR).adr[0])
+        cdof, qvel = np.empty((n, model.nv, 6)), np.empty((n, model.nv))
+        site, com = np.empty((n, model.nsite, 3)), np.empty((n, model.nbody, 3))
+        want = np.empty((n, 2))
+        for i in range(n):
+            d.qpos[:] = rng.uniform(-6.0, 6.0, model.nq)
+            d.qvel[:] = rng.uniform(-30.0, 30.0, model.nv)
+            mujoco.mj_forward(model, d)
+            cdof[i], qvel[i], site[i], com[i] = d.cdof, d.qvel, d.site_xpos, d.subtree_com
+            want[i] = d.sensordata[adr], d.sensordata[adr + 2]
+        _HAND_VELOCITY_EXACT = bool(np.array_equal(hv.compute(cdof, qvel, site, com), want))
+    return _HAND_VELOCITY_EXACT
 
 
 class _ContactFreeSteps:
@@ -468,6 +559,14 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
         self._joint_ids = np.array([model.joint(n).qposadr[0] for n in bm_model.JOINTS])
         self._dof_ids = np.array([model.joint(n).dofadr[0] for n in bm_model.JOINTS])
         self._hand_site = model.site("hook2_tip").id
+        # hook2_tip's velocity: computed from the position stage where that is exact (the step
+        # then stops at mjSTAGE_POS), else the sensor after the velocity stage
+        self._hand_vel = _HandVelocity(model)
+        #: Where hook2_tip's velocity comes from: ``"computed"`` (:class:`_HandVelocity`, the
+        #: step stopping at the position stage) or ``"sensor"`` (after the velocity stage).
+        self.hand_velocity_source = "computed" if _hand_velocity_exact(model) else "sensor"
+        self._step_stage = _STAGE_POS if self.hand_velocity_source == "computed" else _STAGE_VEL
+        self._cdof, self._subtree_com = b.bind("cdof"), b.bind("subtree_com")
         adr = model.sensor(_HAND_VELOCITY_SENSOR).adr[0]
         self._hand_velocity_cols = np.array([adr, adr + 2])  # (x, z)
         self._target_body = model.body(_TARGET).id
@@ -505,6 +604,7 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
         self._obs64 = np.empty((B, OBSERVATION_SIZE))
         # the state columns it reads: theta1..3, their velocities, the time
         qpos_at, qvel_at = _state_offset(self._state, self._qpos), _state_offset(self._state, self._qvel)
+        self._qvel_col = qvel_at  # the kernel's hand velocity reads qvel from the state rows
         self._obs_cols = np.concatenate([qpos_at + self._joint_ids, qvel_at + self._dof_ids,
                                          [_state_offset(self._state, self._time[:, None])]])
         hv = self._hand_velocity_cols
@@ -647,13 +747,13 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
         with _PROFILER_OFF:
             for sub in range(n_sub):
                 k.prepare(st8)
-                self._batch.step(ids, stage=_STAGE_VEL)
+                self._batch.step(ids, stage=self._step_stage)
                 fused = k.observes and sub == n_sub - 1  # observe in the same pass (the last substep)
                 again, n_free, detected = k.post(fused, st8)
                 if again.size:  # the bound assumed too little acceleration: step again with contacts
                     n = self._n_step_state
                     self._state[again, :n] = self._saved[again, :n]
-                    self._batch.step(again, stage=_STAGE_VEL)
+                    self._batch.step(again, stage=self._step_stage)
                     self.redone_steps += int(again.size)
                     detected, fused = k.detect(st8), False
                 self.contact_free_steps += n_free
@@ -804,7 +904,7 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
         if ids is not None:
             free &= stepping
         np.copyto(flags, self._free_flags, where=free)
-        self._batch.step(ids, stage=_STAGE_VEL)
+        self._batch.step(ids, stage=self._step_stage)
         # the bound's check (cf.held): no joint velocity changed by more than h * QDD_MAX (the
         # bound covers all the dofs: the largest change, NaN where the state is)
         dq = np.subtract(self._qvel, self._saved_qvel, out=self._dqvel)
@@ -814,7 +914,7 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
             again = np.flatnonzero(redo)
             self._state[again] = saved[again]
             flags[again] = self._base_flags
-            self._batch.step(again, stage=_STAGE_VEL)
+            self._batch.step(again, stage=self._step_stage)
             self.redone_steps += int(again.size)
             free &= ~redo
             left[again] = 0
@@ -858,6 +958,10 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
         return self._xpos[:, self._target_body, ::2] - self._hand_xz()
 
     def _hand_velocity(self) -> np.ndarray:
+        """(B, 2): hook2_tip's velocity (x, z) in m/s at the current state (:class:`_HandVelocity`
+        or the sensor, as :attr:`hand_velocity_source` says)."""
+        if self.hand_velocity_source == "computed":
+            return self._hand_vel.compute(self._cdof, self._qvel, self._site_xpos, self._subtree_com)
         return self._sensordata[:, self._hand_velocity_cols]
 
     @staticmethod
@@ -976,7 +1080,7 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
         np.cos(g[:, 0:3], out=obs[:, 3:6])
         obs[:, 6:9] = g[:, 3:6]
         np.subtract(self._xpos[:, self._target_body, ::2], self._hand_xz(), out=obs[:, 9:11])
-        obs[:, 11:13] = self._hand_velocity_view
+        obs[:, 11:13] = self._hand_velocity()
         np.subtract(self.time_limit_s, g[:, 6], out=obs[:, 13])
         return obs.astype(np.float32)
 

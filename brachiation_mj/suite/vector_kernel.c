@@ -300,7 +300,42 @@ typedef struct {
     double time_limit;
     double *obs64;
     float *obs32;
+    /* hook2_tip's velocity computed from position-stage fields (computed != 0; else vx, vz are
+       the sensor's), as _HandVelocity.compute: cdof rows (s_cdof doubles apart) of the chain's
+       n_chain dofs, qvel (state rows, at qvel_col), the site's xyz (sx, s_h apart: site_xpos)
+       and the root's subtree_com xyz (cx, s_c apart) */
+    int computed;
+    const double *cdof;
+    int s_cdof;
+    int n_chain;
+    const int64_t *chain;
+    int qvel_col;
+    const double *sx;
+    const double *cx;
+    int s_c;
 } observe_t;
+
+/* _HandVelocity.compute for env i: the same operations in the same order (no contraction:
+   -ffp-contract=off). */
+static inline void hand_velocity(const observe_t *b, int64_t i, double *vx, double *vz)
+{
+    const double *c0 = b->cdof + i * b->s_cdof, *row = b->state + i * b->n_state + b->qvel_col;
+    double ang[3] = {0.0, 0.0, 0.0}, lin[3] = {0.0, 0.0, 0.0};
+    for (int k = 0; k < b->n_chain; k++) {
+        const double *c = c0 + 6 * b->chain[k];
+        double q = row[b->chain[k]];
+        for (int j = 0; j < 3; j++) {
+            ang[j] = ang[j] + c[j] * q;
+            lin[j] = lin[j] + c[3 + j] * q;
+        }
+    }
+    const double *site = b->sx + i * b->s_h, *com = b->cx + i * b->s_c;
+    double dif[3] = {site[0] - com[0], site[1] - com[1], site[2] - com[2]};
+    double cx = dif[1] * ang[2] - dif[2] * ang[1];
+    double cz = dif[0] * ang[1] - dif[1] * ang[0];
+    *vx = lin[0] - cx;
+    *vz = lin[2] - cz;
+}
 
 static inline void env_observe(const observe_t *b, int i)
 {
@@ -312,8 +347,12 @@ static inline void env_observe(const observe_t *b, int i)
     }
     o[9] = b->tx[(int64_t)i * b->s_t] - b->hx[(int64_t)i * b->s_h];
     o[10] = b->tz[(int64_t)i * b->s_t] - b->hz[(int64_t)i * b->s_h];
-    o[11] = b->vx[(int64_t)i * b->s_v];
-    o[12] = b->vz[(int64_t)i * b->s_v];
+    if (b->computed) {
+        hand_velocity(b, i, o + 11, o + 12);
+    } else {
+        o[11] = b->vx[(int64_t)i * b->s_v];
+        o[12] = b->vz[(int64_t)i * b->s_v];
+    }
     o[13] = b->time_limit - row[b->cols[6]];
     float *f = b->obs32 + (int64_t)i * 14;
     for (int j = 0; j < 14; j++) f[j] = (float)o[j];

@@ -61,7 +61,9 @@ class _Observe(ctypes.Structure):
 
     _fields_ = [("state", _P), ("n_state", ctypes.c_int), ("cols", _P), ("tx", _P), ("tz", _P),
                 ("s_t", ctypes.c_int), ("hx", _P), ("hz", _P), ("s_h", ctypes.c_int), ("vx", _P), ("vz", _P),
-                ("s_v", ctypes.c_int), ("time_limit", ctypes.c_double), ("obs64", _P), ("obs32", _P)]
+                ("s_v", ctypes.c_int), ("time_limit", ctypes.c_double), ("obs64", _P), ("obs32", _P),
+                ("computed", ctypes.c_int), ("cdof", _P), ("s_cdof", ctypes.c_int), ("n_chain", ctypes.c_int),
+                ("chain", _P), ("qvel_col", ctypes.c_int), ("sx", _P), ("cx", _P), ("s_c", ctypes.c_int)]
 
 
 def library() -> ctypes.CDLL:
@@ -307,7 +309,8 @@ class VectorKernel:
             target[:, 0].ctypes.data, target[:, 2].ctypes.data, _spaced(target[:, 0], "xpos"),
             hand[:, 0].ctypes.data, hand[:, 2].ctypes.data, _spaced(hand[:, 0], "site_xpos"),
             hv[:, 0].ctypes.data, hv[:, 1].ctypes.data, _spaced(hv[:, 0], "sensordata"),
-            float(env.time_limit_s), obs64.ctypes.data, self._obs32.ctypes.data)
+            float(env.time_limit_s), obs64.ctypes.data, self._obs32.ctypes.data,
+            *self._hand_velocity_args(env))
         self._observe = ctypes.addressof(self._observe_args)
         self._late = ctypes.c_int(0)
         self._late_ptr = ctypes.addressof(self._late)
@@ -324,6 +327,24 @@ class VectorKernel:
         self._action_ptr = self._action.ctypes.data
         self._terminated, self._truncated = np.zeros(B, dtype=bool), np.zeros(B, dtype=bool)
         self._flags_out = (self._terminated.ctypes.data, self._truncated.ctypes.data)
+
+    def _hand_velocity_args(self, env) -> tuple:
+        """observe_t's fields for hook2_tip's velocity: computed from the position stage (the
+        env's :class:`~brachiation_mj.suite.vector._HandVelocity`) or read from the sensor."""
+        hv, B = env._hand_vel, env.num_envs
+        cdof = env._cdof.reshape(B, -1)
+        if not np.shares_memory(cdof, env._cdof):
+            raise ValueError("cdof: the batch's rows expected")
+        site = env._site_xpos[:, hv.site]
+        com = env._subtree_com[:, hv.root]
+        return (int(env.hand_velocity_source == "computed"), cdof.ctypes.data, _rows(cdof, "cdof"),
+                len(hv.dofs), self._ptr(hv.dofs, np.int64), int(env._qvel_col), site.ctypes.data,
+                com.ctypes.data, _rows(com, "subtree_com"))
+
+    def _ptr(self, a, dtype) -> int:
+        a = np.ascontiguousarray(a, dtype=dtype)
+        self._keep.append(a)
+        return a.ctypes.data
 
     def actions(self, a: np.ndarray, stepping: np.ndarray | None = None) -> int:
         """Each stepping env's ctrl (``stepping``: (B,) uint8, None for all) from the (B, 2)

@@ -24,8 +24,9 @@ states and zero control, without any task logic (info rows):
 * ``mujoco.rollout`` of the task's model as MuJoCo ships it (contacts on, the Python
   bindings' profiler clock on): what stock MuJoCo does with this model;
 * the vector env's own ``Batch`` stepping alone (its model, contact stages off as for the
-  env's contact-free steps, profiler off, positions and velocities computed at each new
-  state): the most the env could reach with its rules costing nothing; on 1 thread also with
+  env's contact-free steps, profiler off, the stages the env computes at each new state: the
+  position stage where its hand velocity is computed from it, else positions and velocities):
+  the most the env could reach with its rules costing nothing; on 1 thread also with
   the profiler on, with the contact stages on, and with the implicitfast integrator (a
   different model, for comparison only), to show what each choice is worth.
 """
@@ -118,6 +119,7 @@ class _Ceilings:
 
     def __init__(self, env, nthread: int, nstep: int):
         self.nthread, self.nstep, B = nthread, nstep, env.num_envs
+        self.stage = env._step_stage  # the stages the env computes at each new state
         env.reset(seed=0)
         self.rows = env._state.copy()                      # mjSTATE_INTEGRATION
         # stock MuJoCo: mujoco.rollout of the task's model (full-physics states)
@@ -146,7 +148,7 @@ class _Ceilings:
     def _batch(model, B: int, nthread: int, free: bool = True, persistent: bool = False):
         batch = mujoco.batch.Batch(model, B, nthread, persistent)
         for name in ("qpos", "qvel", "time", "site_xpos", "xpos", "sensordata", "ncon",
-                     "geom_xpos", "geom_xmat"):
+                     "geom_xpos", "geom_xmat", "cdof", "subtree_com"):
             batch.bind(name)
         if free:
             batch.expand("opt.disableflags")[:] |= int(vector_module._ContactFreeSteps.FLAGS)
@@ -167,10 +169,10 @@ class _Ceilings:
         if profiler_off:
             with vector_module._PROFILER_OFF:
                 for _ in range(self.nstep):
-                    batch.step(stage=_STAGE_VEL)
+                    batch.step(stage=self.stage)
         else:
             for _ in range(self.nstep):
-                batch.step(stage=_STAGE_VEL)
+                batch.step(stage=self.stage)
         return self.rows.shape[0] * self.nstep / (time.perf_counter() - start)
 
     def close(self) -> None:
