@@ -156,6 +156,33 @@ def test_divergence_restores_the_state_and_terminates():
     assert rewards[1] == 0.0 and not terminated[1] and not truncated[1] and obs[1, 13] == 1.5
 
 
+def test_divergence_twice_with_a_control_restores_whole_states():
+    # A diverging step ends in MuJoCo's mj_resetData, which also clears ctrl: the restored
+    # state is the whole row from before the step, as dm_control's Physics restores it (the
+    # action 0.7 leaves ctrl nonzero there). The same env diverges again in its next episode
+    # and is detected again: its warning counters start from 0 at every reset, as the task's.
+    import mujoco
+
+    pair = Pair("swing_grasp", num_envs=2, seed=4)
+    pair.reset()
+    action = np.full((2, 2), 0.7)
+    spec = mujoco.mjtState.mjSTATE_INTEGRATION
+    for episode in range(2):
+        pair.step(action)
+        pair.envs[1].physics.data.qvel[:] = 1e9  # rad/s: the next step overflows
+        pair.vec._qvel[1] = 1e9
+        pair.step(action)
+        physics = pair.envs[1].physics
+        assert pair.envs[1].task.outcome.status == B.DIVERGED
+        assert vector.STATUSES[pair.vec._status[1]] == B.DIVERGED, episode
+        row = np.empty(mujoco.mj_stateSize(physics.model.ptr, spec))
+        mujoco.mj_getState(physics.model.ptr, physics.data.ptr, row, spec)
+        np.testing.assert_array_equal(pair.vec.state(1), row)
+        assert (pair.vec._ctrl[1] != 0.0).all()
+        pair.step(action)  # the autoreset of env 1 (dm_control: the step after LAST resets)
+    assert pair.ends == [B.DIVERGED, B.DIVERGED]
+
+
 def test_spaces_metadata_and_layout():
     env = vector.make("swing_grasp", num_envs=3, seed=0)
     assert isinstance(env, gymnasium.vector.VectorEnv) and env.num_envs == 3

@@ -613,10 +613,6 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
         self._action = np.empty((B, 2))
         # the state and warning counters before a step (restored on divergence), reused
         self._saved = np.empty_like(self._state)
-        #: The first columns of a state row that a step writes (time, qpos, qvel, act,
-        #: history, warmstart; the controls, applied forces, equalities and mocap after them do
-        #: not change in a step): the C path saves and restores only these.
-        self._n_step_state = self._step_columns(model)
         self._saved_warnings = np.empty_like(self._warning_number)
         # the joint velocities before the step (the bound's check): a view of the saved state
         self._saved_qvel = self._saved[:, qvel_at:qvel_at + model.nv]
@@ -751,8 +747,7 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
                 fused = k.observes and sub == n_sub - 1  # observe in the same pass (the last substep)
                 again, n_free, detected = k.post(fused, st8)
                 if again.size:  # the bound assumed too little acceleration: step again with contacts
-                    n = self._n_step_state
-                    self._state[again, :n] = self._saved[again, :n]
+                    self._state[again] = self._saved[again]
                     self._batch.step(again, stage=self._step_stage)
                     self.redone_steps += int(again.size)
                     detected, fused = k.detect(st8), False
@@ -873,6 +868,9 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
             self._state[i] = row
             self._hand_open[i] = hand.is_open
         self._set_hand(ids)
+        # mj_resetData zeroes the warning counters at the task's every reset: so here, or a
+        # diverged env's counter (MuJoCo's own reset leaves it at 1) hides its next divergence
+        self._batch.warning[ids] = 0
         self._status[ids] = _RUNNING
         self._released[ids] = False
         self._release_time[ids] = np.nan
@@ -922,20 +920,6 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
         flags[:] = self._base_flags
         self.contact_free_steps += int(np.count_nonzero(free))
 
-    def _step_columns(self, model: mujoco.MjModel) -> int:
-        """How many leading columns of a state row mj_step writes: time, qpos, qvel, act,
-        history and warmstart (mjtState's first six components, in that order); all of them
-        where the model has plugin or plastic state (later in the row, also written)."""
-        S = mujoco.mjtState
-        written = S.mjSTATE_TIME | S.mjSTATE_QPOS | S.mjSTATE_QVEL | S.mjSTATE_ACT | S.mjSTATE_HISTORY
-        written |= S.mjSTATE_WARMSTART
-        if mujoco.mj_stateSize(model, S.mjSTATE_PLUGIN | S.mjSTATE_PLASTIC):  # pragma: no cover
-            return self._state.shape[1]
-        n = mujoco.mj_stateSize(model, written)
-        if _state_offset(self._state, self._ctrl) != n:
-            raise StateError("the state row does not start with the components a step writes")  # pragma: no cover
-        return n
-
     def _set_hand(self, ids: np.ndarray) -> None:
         """The batch's collision filters of link 2 for envs ``ids`` from their hand state,
         as the task's ``Physics.hand2``: an open hand collides with nothing."""
@@ -980,8 +964,7 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
     def _diverge(self, div: np.ndarray, saved: np.ndarray, warnings: np.ndarray) -> None:
         """The envs ``div`` diverged in this step: back to their state before it, status
         diverged, MuJoCo's warnings that rose worded as the task's."""
-        n = self._n_step_state  # the columns a step writes (the C path saves only these)
-        self._state[div, :n] = saved[div, :n]
+        self._state[div] = saved[div]  # whole rows: MuJoCo's reset on a bad state clears ctrl too
         self._batch.forward(div, stage=_STAGE_VEL)
         self._status[div] = _DIVERGED
         self._clear_left[div] = 0

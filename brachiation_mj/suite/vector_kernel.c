@@ -151,18 +151,16 @@ int vk_actions(int B, const uint8_t *stepping, const double *a, double *ctrl, in
 }
 
 /* Before each substep: the state and warning counters saved (restored on divergence and for a
-   redo), then cf_prepare. state and saved: (B, n_state) contiguous, of which the first n_step
-   columns of each row are saved (the components mj_step writes: time, qpos, qvel, act,
-   history, warmstart; the rest of a row does not change in a step); warn: rows of n_warn int32
-   spaced s_warn; saved_warn: (B, n_warn) contiguous. */
+   redo), then cf_prepare. state and saved: (B, n_state) contiguous, whole rows (a step that
+   diverges ends in MuJoCo's mj_resetData, which also clears the controls); warn: rows of n_warn
+   int32 spaced s_warn; saved_warn: (B, n_warn) contiguous. */
 int vk_prepare(const bound_t *b, int B, const uint8_t *stepping, const double *state, double *saved,
-               int n_state, int n_step, const int32_t *warn, int s_warn, int e_warn, int32_t *saved_warn,
-               int n_warn, int64_t *left, const double *xpos, const double *xmat, const double *qvel,
+               int n_state, const int32_t *warn, int s_warn, int e_warn, int32_t *saved_warn, int n_warn,
+               int64_t *left, const double *xpos, const double *xmat, const double *qvel,
                const uint8_t *hand_open, const double *eq_grasp, int s_eq,
                int32_t *flags, int32_t free_flags, uint8_t *free_)
 {
-    for (int64_t i = 0; i < B; i++)
-        for (int k = 0; k < n_step; k++) saved[i * n_state + k] = state[i * n_state + k];
+    for (int64_t k = 0; k < (int64_t)B * n_state; k++) saved[k] = state[k];
     for (int i = 0; i < B; i++)
         for (int j = 0; j < n_warn; j++) saved_warn[(int64_t)i * n_warn + j] = warn[(int64_t)i * s_warn + (int64_t)j * e_warn];
     return cf_prepare(b, B, stepping, left, xpos, xmat, qvel, hand_open, eq_grasp, s_eq, flags,

@@ -80,7 +80,7 @@ def library() -> ctypes.CDLL:
         lib.vk_actions.restype = i
         lib.vk_actions.argtypes = [i, _P, _P, _P, i, _P]
         lib.vk_prepare.restype = i
-        lib.vk_prepare.argtypes = [_P, i, _P, _P, _P, i, i, _P, i, i, _P, i, _P, _P, _P, _P, _P, _P, i, _P,
+        lib.vk_prepare.argtypes = [_P, i, _P, _P, _P, i, _P, i, i, _P, i, _P, _P, _P, _P, _P, _P, i, _P,
                                    ctypes.c_int32, _P]
         lib.vk_detect.restype = i
         lib.vk_detect.argtypes = [i, _P, _P]
@@ -262,8 +262,8 @@ class VectorKernel:
         if warn.dtype != np.int32 or warn.ndim != 2 or warn.strides[0] % 4 or warn.strides[1] % 4:
             raise ValueError(f"warning counters: int32 rows expected, got {warn.dtype} {warn.strides}")
         w_rows, w_elems = warn.strides[0] // 4, warn.strides[1] // 4
-        self._save = (state.ctypes.data, env._saved.ctypes.data, state.shape[1], int(env._n_step_state),
-                      warn.ctypes.data, w_rows, w_elems, env._saved_warnings.ctypes.data, warn.shape[1])
+        self._save = (state.ctypes.data, env._saved.ctypes.data, state.shape[1], warn.ctypes.data,
+                      w_rows, w_elems, env._saved_warnings.ctypes.data, warn.shape[1])
         saved_qvel = env._saved_qvel
         self._post = (qvel.ctypes.data, saved_qvel.ctypes.data, _rows(saved_qvel, "saved_qvel"),
                       float(env._dqvel_max), self.free.ctypes.data, left.ctypes.data, flags.ctypes.data,
