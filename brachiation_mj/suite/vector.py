@@ -857,10 +857,7 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
         hand = ps.hand2
         for i in ids.tolist():
             # the task's penetration check sees the hand as the previous episode left it
-            if self._hand_open[i]:
-                hand.open()
-            else:
-                hand.close()
+            self._set_scratch_hand(bool(self._hand_open[i]))
             mujoco.mj_resetData(pm, pd)
             ps.divergence = None  # as Physics.reset
             tasks[i].initialize_episode(ps)

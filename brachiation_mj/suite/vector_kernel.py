@@ -225,10 +225,7 @@ class VectorKernel:
         rows = bound._pair_rows
         self._keep: list[np.ndarray] = []  # every array whose address the C side holds
 
-        def ptr(a, dtype) -> int:
-            a = np.ascontiguousarray(a, dtype=dtype)
-            self._keep.append(a)
-            return a.ctypes.data
+        ptr = self._ptr
 
         xz, axis = bound._xz_cols, bound._axis_cols
         geom_xpos, geom_xmat, qvel = env._geom_xpos, env._geom_xmat, env._qvel
@@ -342,6 +339,8 @@ class VectorKernel:
                 com.ctypes.data, _rows(com, "subtree_com"))
 
     def _ptr(self, a, dtype) -> int:
+        """The address of ``a`` as a contiguous ``dtype`` array (a copy if need be), kept alive
+        as long as the kernel (the C side holds it)."""
         a = np.ascontiguousarray(a, dtype=dtype)
         self._keep.append(a)
         return a.ctypes.data
