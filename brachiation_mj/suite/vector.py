@@ -68,8 +68,10 @@ MjData objects):
 * Where a C compiler is found, the step's bookkeeping (the actions' clipping, the saved
   state, the contact-free bound, the detection flags, the observation, the step counts) runs
   in C (:mod:`.vector_kernel`), the same computations as the numpy methods here, which remain
-  the specification and the fallback (``bound_backend``). The reward, the contact lists, the
-  touches and a release within 1e-12 of its distance stay in numpy.
+  the specification and the fallback (``bound_backend``). The reward's exponent is computed
+  there too (with numpy's own BLAS dot, where that equals numpy's distances); its ``exp``, the
+  contact lists, the touches, the release of an env that touches something and a release
+  within 1e-12 of its distance stay in numpy.
 * Resets run the task's own ``initialize_episode`` (a :class:`SwingGrasp` per environment, holding
   its RandomState) on one scratch Physics, and copy the resulting MuJoCo state into the batch.
 """
@@ -851,7 +853,7 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
         forward writes the integration state (they compute derived fields, which the batch
         computes again at the copied state), and ``initialize_episode`` computes the kinematics
         and collisions it reads itself, so the scratch Physics gets ``mj_resetData`` alone:
-        the same state rows (tests/test_vector.py) for a third of the time."""
+        the same state rows (tests/test_vector.py) for about half the time."""
         ps, tasks, pm, pd = self._physics, self._tasks, self._pm, self._pd
         row = np.empty(self._state.shape[1])
         hand = ps.hand2
@@ -938,12 +940,14 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
     def _hand_to_target(self) -> np.ndarray:
         return self._xpos[:, self._target_body, ::2] - self._hand_xz()
 
-    def _hand_velocity(self) -> np.ndarray:
-        """(B, 2): hook2_tip's velocity (x, z) in m/s at the current state (:class:`_HandVelocity`
-        or the sensor, as :attr:`hand_velocity_source` says)."""
+    def _hand_velocity(self, rows: slice = slice(None)) -> np.ndarray:
+        """(n, 2): hook2_tip's velocity (x, z) in m/s of the envs ``rows`` (default all) at the
+        current state (:class:`_HandVelocity` or the sensor, as :attr:`hand_velocity_source`
+        says)."""
         if self.hand_velocity_source == "computed":
-            return self._hand_vel.compute(self._cdof, self._qvel, self._site_xpos, self._subtree_com)
-        return self._sensordata[:, self._hand_velocity_cols]
+            return self._hand_vel.compute(self._cdof[rows], self._qvel[rows], self._site_xpos[rows],
+                                          self._subtree_com[rows])
+        return self._sensordata[rows][:, self._hand_velocity_cols]
 
     @staticmethod
     def _norm(v: np.ndarray) -> np.ndarray:
@@ -1023,7 +1027,7 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
                 grasp = True
         if grasp:
             distance = float(self._norm(self._hand_to_target()[i:i + 1])[0])
-            speed = float(self._norm(self._hand_velocity()[i:i + 1])[0])
+            speed = float(self._norm(self._hand_velocity(slice(i, i + 1)))[0])
             if distance > self.capture_radius_m or speed > self.max_grasp_speed_mps:
                 self._rejected[i] += 1
             else:

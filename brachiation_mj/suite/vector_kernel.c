@@ -82,7 +82,7 @@ static int64_t env_clear_steps(const bound_t *b, const double *xp, const double 
 /* Before the step: the bound of each due env (left == 0, stepping), then free = left > 0,
    grasp equality off, stepping; free envs get free_flags. stepping may be NULL (all step).
    Returns the number of free envs. */
-int cf_prepare(const bound_t *b, int B, const uint8_t *stepping, int64_t *left,
+static int cf_prepare(const bound_t *b, int B, const uint8_t *stepping, int64_t *left,
                const double *xpos, const double *xmat, const double *qvel,
                const uint8_t *hand_open, const double *eq_grasp, int s_eq,
                int32_t *flags, int32_t free_flags, uint8_t *free_)

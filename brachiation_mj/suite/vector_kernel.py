@@ -71,9 +71,6 @@ def library() -> ctypes.CDLL:
     global _LIB
     if _LIB is None:
         lib = ctypes.CDLL(str(ccompile.shared_library(SOURCE, FLAGS, "the batched environment's kernel")))
-        lib.cf_prepare.restype = ctypes.c_int
-        lib.cf_prepare.argtypes = [_P, ctypes.c_int, _P, _P, _P, _P, _P, _P, _P, ctypes.c_int, _P,
-                                   ctypes.c_int32, _P]
         lib.cf_clear_steps.restype = None
         lib.cf_clear_steps.argtypes = [_P, ctypes.c_int, _P, _P, _P, _P, _P, _P]
         i, i8, d = ctypes.c_int, ctypes.c_int8, ctypes.c_double
