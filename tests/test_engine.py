@@ -44,6 +44,42 @@ def test_local_cluster_runs_every_unit_on_separate_processes():
     assert [d for d, _, _ in seen] == sorted(d for d, _, _ in seen)
 
 
+def _page_faults_of_large_blocks(_unit, blocks: int = 200, size: int = 4 << 20) -> int:
+    """Minor page faults of ``blocks`` malloc/touch/free cycles of ``size`` bytes in this process
+    (each fresh mapping faults its size / 4 KiB pages in: 1,024 for 4 MiB)."""
+    import ctypes
+    import ctypes.util
+    import resource
+
+    libc = ctypes.CDLL(ctypes.util.find_library("c"))
+    libc.malloc.restype, libc.malloc.argtypes = ctypes.c_void_p, (ctypes.c_size_t,)
+    libc.free.argtypes = (ctypes.c_void_p,)
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+    for _ in range(blocks):
+        p = libc.malloc(size)
+        ctypes.memset(p, 1, size)
+        libc.free(p)
+    return resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="glibc's mallopt: Linux only")
+def test_units_run_with_the_heap_kept_for_compute():
+    """dask's nanny starts workers with MALLOC_TRIM_THRESHOLD_=65536, which maps every block
+    over 128 KiB anew (an IPOPT iteration's factorization workspace among them): a unit run by
+    engine.run keeps its freed blocks on the heap instead."""
+    import dask
+
+    got = []
+    with engine.client(workers=1) as (cl, _):
+        raw = cl.submit(_page_faults_of_large_blocks, 0, pure=False).result()  # before any unit
+        engine.run(_page_faults_of_large_blocks, [0], cl=cl, on_result=lambda u, r: got.append(r))
+    # 200 blocks of 1,024 pages: mapped anew each time that is 204,800 faults; kept, one block's
+    assert got[0] < 5_000, got
+    if str(dask.config.get("distributed.nanny.pre-spawn-environ", {}).get("MALLOC_TRIM_THRESHOLD_")) == "65536":
+        assert raw > 150_000, raw  # dask's own setting, which keep_heap undoes
+    assert engine.keep_heap() is True  # glibc here
+
+
 def test_weighted_progress_and_a_failing_unit_keeps_the_finished_ones():
     class Bar:
         total, n = None, 0

@@ -9,6 +9,12 @@ Carlo of the robustness study) hands its work units to :func:`run`, which runs t
 - on an existing cluster given by its scheduler address (``tcp://host:8786``), started with
   ``dask scheduler`` and ``dask worker tcp://host:8786 --nworkers N --nthreads 1``.
 
+Every unit runs through :class:`InWorker`, which first sets the worker's heap for compute
+(:func:`keep_heap`): dask's nanny starts each worker with ``MALLOC_TRIM_THRESHOLD_=65536``
+(``distributed.nanny.pre-spawn-environ``), which also pins glibc's mmap threshold at 128 KiB,
+so every large block an IPOPT iteration allocates (MUMPS's factorization workspace) is mapped
+and unmapped again and faults its pages in anew.
+
 Results come back as they finish (not in submission order), each to ``on_result`` before the
 next is awaited, so a caller can store it at once (resumable studies lose no finished unit).
 dask is an optional extra (``pip install 'brachiation_mj[sweep]'``); this module imports it
@@ -18,6 +24,8 @@ only when called, so the core package imports without it.
 from __future__ import annotations
 
 import contextlib
+import ctypes
+import ctypes.util
 import logging
 import os
 import time
@@ -35,6 +43,46 @@ class EngineError(BrachiationError, RuntimeError):
 
 #: Seconds to wait for a scheduler before giving up with a clear error.
 CONNECT_TIMEOUT_S: float = 10.0
+
+
+#: glibc's mallopt(3) parameters (malloc.h).
+_M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD = -1, -3
+#: The heap a work unit runs with (bytes): free memory is kept up to HEAP_TRIM_BYTES at the
+#: top of the heap, and blocks up to HEAP_MMAP_BYTES come from the heap (glibc's largest mmap
+#: threshold on 64-bit, 32 MiB) instead of their own mappings. Dask's worker default (trim
+#: 64 KiB, mmap 128 KiB fixed) cost a default-atlas line (hand 2, 0.25 m, 0.56-0.70 s, 2,084
+#: IPOPT iterations) 1.53 million page faults and 2.8-3.0 s of system time against 9,000 and
+#: none, and 20-30 % more wall time.
+HEAP_TRIM_BYTES: int = 256 * 1024 * 1024
+HEAP_MMAP_BYTES: int = 32 * 1024 * 1024
+
+
+def keep_heap() -> bool:
+    """Set this process's glibc heap for compute (:data:`HEAP_TRIM_BYTES`,
+    :data:`HEAP_MMAP_BYTES`); True if set, False where there is no glibc (nothing changed).
+    Process-wide and idempotent: what a worker runs after it keeps its freed memory for reuse
+    instead of returning it to the system block by block."""
+    name = ctypes.util.find_library("c")
+    try:
+        libc = ctypes.CDLL(name) if name else None
+        mallopt = libc.mallopt if libc is not None else None
+    except (OSError, AttributeError):  # not glibc (musl, macOS, Windows)
+        return False
+    if mallopt is None:
+        return False
+    mallopt.argtypes, mallopt.restype = (ctypes.c_int, ctypes.c_int), ctypes.c_int
+    return bool(mallopt(_M_TRIM_THRESHOLD, HEAP_TRIM_BYTES)) and bool(mallopt(_M_MMAP_THRESHOLD, HEAP_MMAP_BYTES))
+
+
+class InWorker:
+    """``fn`` as a dask task: :func:`keep_heap`, then ``fn(unit)`` (picklable by reference)."""
+
+    def __init__(self, fn: Callable[[Any], Any]) -> None:
+        self.fn = fn
+
+    def __call__(self, unit: Any) -> Any:
+        keep_heap()
+        return self.fn(unit)
 
 
 def _require_dask():
@@ -146,7 +194,8 @@ def _info(cl: Any, *, local: bool) -> EngineInfo:
 def run(fn: Callable[..., Any], units: Sequence[Any], *, cl: Any,
         on_result: Callable[[Any, Any], None], progress: Progress | None = None,
         weight: Callable[[Any], int] | None = None, what: str = "units") -> int:
-    """Run ``fn(unit)`` for every unit on ``cl``; ``on_result(unit, result)`` as each finishes.
+    """Run ``fn(unit)`` for every unit on ``cl`` (as :class:`InWorker`: the worker's heap set
+    for compute first); ``on_result(unit, result)`` as each finishes.
 
     Returns the number of units run. ``weight(unit)`` (default 1) counts a unit's points for
     ``progress(done, total, what)``. A unit that raises stops the run with that error (after
@@ -158,8 +207,9 @@ def run(fn: Callable[..., Any], units: Sequence[Any], *, cl: Any,
     done = 0
     report(progress, 0, total, what)
     futures = {}
+    task = InWorker(fn)
     for i, unit in enumerate(units):
-        fut = cl.submit(fn, unit, pure=False, key=f"unit-{i}-{time.monotonic_ns()}")
+        fut = cl.submit(task, unit, pure=False, key=f"unit-{i}-{time.monotonic_ns()}")
         futures[fut] = unit
     try:
         for fut in distributed.as_completed(list(futures), loop=cl.loop):
