@@ -207,3 +207,26 @@ def test_solver_cache_key_location_and_unreadable_entry(tmp_path, monkeypatch):
     assert cache.load(key, {"solver": {}}) is None  # no entry: a miss, nothing raised
     with pytest.raises(ParameterError, match="cache"):
         collocation.CollocationProblem(knots=20, cache="maybe")
+
+
+@pytest.mark.parametrize("hand", [1, 2])
+def test_every_constraint_row_depends_on_a_free_variable(hand):
+    """No row of the NLP is a constant of the boundary postures (Q and V fixed at the two end
+    points). The final posture has the hook on bar_target, so its clearance row there is zero
+    to rounding (+1e-15 for hand 1): kept, IPOPT could not move its slack, and warm least-slack
+    solves stalled with a multiplier of 1e27."""
+    from brachiation_mj.planning.collocation.problem import problem
+    from brachiation_mj.planning.gaps import swing_gap
+
+    gap = swing_gap(hand, (0.24, 0.24), (0.0, 0.0), PAPER_ROBOT, 0.0)
+    prob = problem(gap.planning_robot(PAPER_ROBOT), gap=gap)
+    M = prob.M
+    fixed = np.zeros(prob.n_x, dtype=bool)
+    for base in (0, 3 * M):  # Q and V, points 0 and M - 1
+        fixed[base:base + 3] = fixed[base + 3 * (M - 1):base + 3 * M] = True
+    fixed[9 * M] = True  # T, fixed in every fixed-T solve
+    jac = prob._solvers["solver"].get_function("nlp_jac_g").sparsity_out(1)
+    rows, cols = (np.array(v) for v in jac.get_triplet())
+    assert jac.size1() == prob.n_g == len(prob._lbg)
+    free_rows = np.unique(rows[~fixed[cols]])
+    assert len(free_rows) == prob.n_g, sorted(set(range(prob.n_g)) - set(free_rows.tolist()))[:10]

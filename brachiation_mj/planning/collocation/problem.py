@@ -295,13 +295,20 @@ class CollocationProblem:
             le0(-u - tau_s - s)
             le0(-u[:, inner] - tau_s * (1.0 + x) - s)
         assert (n_before, len(g_list)) == (5, 13)  # the envelope rows, for _env_fn
+        # Rows at the two end points depend on the boundary postures alone (Q and V fixed there):
+        # constants, left out. The final posture puts the hook on bar_target, so its clearance
+        # row there is zero to rounding (+1e-15 for hand 1's mirrored robot, -1e-6 for hand 2): a
+        # constant active row whose slack IPOPT cannot move stalled warm least-slack solves (a
+        # multiplier of 1e27 and 75 iterations of steps of 3e-5 on hand 1's 0.24 m line at 0.84 s).
+        moving = np.zeros(M, dtype=bool)
+        moving[1:M - 1] = True
         # clearance
         self.clearance_pairs = 0
         if with_clearance:
             _, bar_r, _ = clearance_geometry(robot, self.gap)
             hand = self.gap.hand_spec
             for cap, bar in self.pairs:
-                cols = np.flatnonzero(~hook_exempt(cap, bar, tau, 1.0, hand))
+                cols = np.flatnonzero(~hook_exempt(cap, bar, tau, 1.0, hand) & moving)
                 d2 = capsule_distance2(cap, bx, q[0], q[1], q[2], robot, bar_zpos=bz)
                 fn = ca.Function(f"clear_{cap.geom}_{bar}", [q, bx, bz], [1.0 - d2 / (bar_r + cap.radius) ** 2])
                 i = BAR_ORDER.index(bar)
@@ -317,7 +324,7 @@ class CollocationProblem:
             le0(release(Q[:, j], bars[2 * i], bars[2 * i + 1]))
         # docking: the hand creeps onto bar_target (the task grasps only a slow hand)
         if self.dock_time_s > 0.0:
-            cols = np.flatnonzero(tau >= 1.0 - dock_fraction(self.dock_time_s) - 1e-12)
+            cols = np.flatnonzero((tau >= 1.0 - dock_fraction(self.dock_time_s) - 1e-12) & moving)
             speed2 = kinematics.hook2_speed2(q[0], q[1], q[2], v[0], v[1], v[2], robot, cos=ca.cos)
             dock = ca.Function("dock", [q, v], [speed2 / DOCK_SPEED**2 - 1.0])
             idx = [int(c) for c in cols]

@@ -524,6 +524,18 @@ def _solve_auto(prob, margin, seed, guesses, T_range, note, start) -> Collocatio
     best = prob.solve_nlp((lo, hi), x_cold, margin=margin, mode="effort")
     note(f"least effort with T free: T = {best['T']:.4f} s ({best['status']})")
     if not best["success"]:
+        # as the atlas line's anchor does (:func:`.sequence._anchor`): the least envelope slack
+        # with T free, and where that is inside the envelope, the least effort with T free from
+        # it (hand 1 at X0: the effort solve from the free optimum at 0.65 s ran to 400
+        # iterations; this route reaches the same optimum, T = 0.7342 s, in 63 + 25)
+        tfree = slack_prob.solve_nlp((lo, hi), x_cold, margin=margin, mode="slack")
+        if tfree["success"] and tfree["s"] <= 0.0:
+            retry = prob.solve_nlp((lo, hi), prob.pack(tfree["q"], tfree["qd"], tfree["qdd"], tfree["T"]),
+                                   margin=margin, mode="effort")
+            note(f"least effort with T free from the least slack: T = {retry['T']:.4f} s ({retry['status']})")
+            if retry["success"]:
+                best = retry
+    if not best["success"]:
         first = slack_prob.solve_nlp((T0, T0), x_cold, margin=margin, mode="slack")
         scan[T0] = ScanPoint(T0, float(first["s"]) if first["success"] else math.inf, first["status"])
         if first["success"] and first["s"] <= 0.0:
