@@ -292,3 +292,19 @@ def test_plan_near_falls_back_to_the_gaps_own_least_effort_swing(tmp_path, monke
     again = plan_cache.plan_near(least_effort.trajectory, "regular-key", **gap)
     assert again.cached and again.T == p.T and again.figures["effort"] == p.figures["effort"]
     assert plan_cache.plan_near(least_effort.trajectory, "another-key", **gap).cached is False
+
+
+def test_slack_free_multipliers_clear_only_the_slacks_bound():
+    """The least-effort solution's multipliers as a least-slack warm start: s's bound
+    multiplier (s was fixed at 0) cleared, every other value kept, the input untouched."""
+    from brachiation_mj.planning.collocation.problem import problem
+    from brachiation_mj.planning.collocation.sequence import slack_free_multipliers
+
+    prob = problem()
+    rng = np.random.default_rng(3)
+    lam = (rng.normal(size=prob.n_x), rng.normal(size=prob.n_g))
+    lam_x, lam_g = slack_free_multipliers(prob, lam)
+    i_s = 9 * prob.M + 1
+    assert lam_x[i_s] == 0.0 and lam[0][i_s] != 0.0
+    np.testing.assert_array_equal(np.delete(lam_x, i_s), np.delete(lam[0], i_s))
+    np.testing.assert_array_equal(lam_g, lam[1])

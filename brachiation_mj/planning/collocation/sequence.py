@@ -13,9 +13,12 @@ in the order given, each from its neighbour's solution (stretched to the new T,
   the point. (Without this step a line
   could leave its feasible band on a far least-slack branch: hand 1 at 0.26 m, T = 0.69 s was
   infeasible with a least violation of 42 N m in the line and feasible alone, and the line's
-  least violation at 0.50 s was 78 N m instead of 6.1);
-- otherwise the least envelope slack, warm from the neighbour's least-slack solution (cold from
-  its least-effort one). A warm slack solve that stops at its iteration limit
+  least violation at 0.50 s was 78 N m instead of 6.1.) Where the warm solve converges but
+  its swing fails the single-swing test (the envelope on the DT grid) next to a neighbour that
+  passed it, the quintic start is tried as well, and kept if its swing passes;
+- otherwise the least envelope slack, warm from the neighbour's least-slack solution, or from
+  its least-effort one with the slack that swing needs and its multipliers
+  (:func:`slack_free_multipliers`). A warm slack solve that stops at its iteration limit
   (:data:`~.problem.LINE_WARM_OPTIONS`) is restarted once from where it stopped, with its
   multipliers: such a solve is usually crawling near the optimum with a barrier parameter that
   no longer suits the point (IPOPT's warm start re-centres the neighbour's optimum at mu_init
@@ -146,6 +149,7 @@ def solve_sequence(
             effort_prev = start
         else:
             slack_prev = start
+    prev_feasible = bool(start is not None and start.get("feasible"))  # the neighbour's single-swing test
     for i, T in enumerate(Ts):
         t0 = time.perf_counter()
         point = None
@@ -159,21 +163,30 @@ def solve_sequence(
                                      mode="effort", lam=effort_prev["lam"], warm="line")
                 its += sol["iterations"]
                 last_status = sol["status"]
+                cold_sol = None
                 if not sol["success"]:  # as solve(T) starts alone: the quintic guess, envelope free first
                     cold, n_cold = _quintic_effort(prob, T, margin, line=True)
                     its += n_cold
                     if cold["success"]:
-                        sol = cold
+                        sol = cold_sol = cold
                 if sol["success"]:  # the branch's least-effort swing (feasible or not between points)
                     point, effort_prev, slack_prev = _result(prob, sol, margin, 0.0), sol, None
+                    if not point.feasible and prev_feasible and sol is not cold_sol:
+                        # the band's edge, warm: the swing of the quintic start may still be feasible
+                        cold, n_cold = _quintic_effort(prob, T, margin, line=True)
+                        its += n_cold
+                        if cold["success"]:
+                            alone = _result(prob, cold, margin, 0.0)
+                            if alone.feasible:
+                                point, effort_prev = alone, cold
             begin = slack_prev if slack_prev is not None else effort_prev
             if point is None and begin is not None:
                 x0 = time_scaled(prob, begin["x"], T)
+                lam0 = begin["lam"]
                 if slack_prev is None:  # from a least-effort swing (s = 0): start with the slack it needs
                     x0 = with_needed_slack(prob, x0, margin)
-                slack = prob.solve_nlp((T, T), x0, margin=margin, mode="slack",
-                                       lam=begin["lam"] if slack_prev is not None else None,
-                                       warm="line" if slack_prev is not None else False)
+                    lam0 = slack_free_multipliers(prob, lam0)
+                slack = prob.solve_nlp((T, T), x0, margin=margin, mode="slack", lam=lam0, warm="line")
                 its += slack["iterations"]
                 if not slack["success"] and slack["status"] == "Maximum_Iterations_Exceeded":
                     # crawling (module doc): restart from where it stopped, with its multipliers
@@ -181,7 +194,7 @@ def solve_sequence(
                                            warm="line")
                     its += slack["iterations"]
                 # a failed warm solve is retried cold from the same point, then from the start
-                for retry in ([x0] if slack_prev is not None else []) + ([start["x"]] if start is not None else []):
+                for retry in [x0] + ([start["x"]] if start is not None else []):
                     if slack["success"]:
                         break
                     slack = prob.solve_nlp((T, T), with_needed_slack(prob, time_scaled(prob, retry, T), margin),
@@ -206,6 +219,7 @@ def solve_sequence(
                                      least_violation_nm=None, status=f"warm_failed: {last_status}",
                                      iterations=its, solve_time_s=time.perf_counter() - t0, warm=True))
             report(progress, i + 1, len(Ts), f"T={T:.3f} s: warm solves failed")
+            prev_feasible = False
             continue
         if point is None:  # the first point, or warm solves that failed: solve()'s own path
             point, sol = _solve_fixed(prob, T, margin, guesses, seed, lambda _m: None, t0)
@@ -213,6 +227,7 @@ def solve_sequence(
             effort_prev = sol if point.feasible else None
             slack_prev = sol if (not point.feasible and point.least_violation_nm is not None) else None
         wall = time.perf_counter() - t0
+        prev_feasible = point.feasible
         p = _point(point, its, wall, warm)
         if not keep_results:
             p = SequencePoint(**{**p.__dict__, "result": None})
@@ -247,6 +262,20 @@ def with_needed_slack(prob, x, margin: float = 0.0):
     x = np.array(x, dtype=float)
     x[3 * 3 * prob.M + 1] = float(np.clip(prob.envelope_slack_needed(x, margin), *prob.slack_bounds()))
     return x
+
+
+def slack_free_multipliers(prob, lam):
+    """The multipliers ``lam`` = (lam_x, lam_g) of a least-effort solution (slack s fixed at 0)
+    as a warm start of the least-slack problem: s's bound multiplier cleared (s is free there,
+    inside its bounds), the constraints' kept. Started cold instead, a least-slack solve from a
+    feasible neighbour could leave its branch: hand 1 at 0.235 m, T = 0.725 s from the swing
+    at 0.73 s (which needs 0.024 N m) ended at s = 12.26 N m in 120 iterations; warm from the
+    neighbour's multipliers at s = -0.585 N m (inside the envelope) in 53."""
+    import numpy as np
+
+    lam_x = np.array(lam[0], dtype=float)
+    lam_x[3 * 3 * prob.M + 1] = 0.0
+    return lam_x, np.array(lam[1], dtype=float)
 
 
 def _anchor(prob, lo: float, hi: float, margin: float) -> tuple[dict[str, Any], int]:
@@ -379,4 +408,5 @@ def solve_line(
     return [by_T[T] for T in Ts]
 
 
-__all__ = ["SequencePoint", "least_effort_swing", "solve_line", "solve_sequence", "time_scaled", "with_needed_slack"]
+__all__ = ["SequencePoint", "least_effort_swing", "slack_free_multipliers", "solve_line", "solve_sequence",
+           "time_scaled", "with_needed_slack"]
