@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
-import ctypes.util
+import functools
 import logging
 import os
 import time
@@ -57,18 +57,15 @@ HEAP_TRIM_BYTES: int = 256 * 1024 * 1024
 HEAP_MMAP_BYTES: int = 32 * 1024 * 1024
 
 
+@functools.cache
 def keep_heap() -> bool:
     """Set this process's glibc heap for compute (:data:`HEAP_TRIM_BYTES`,
     :data:`HEAP_MMAP_BYTES`); True if set, False where there is no glibc (nothing changed).
-    Process-wide and idempotent: what a worker runs after it keeps its freed memory for reuse
-    instead of returning it to the system block by block."""
-    name = ctypes.util.find_library("c")
+    Process-wide, so done once a process: what a worker runs after it keeps its freed memory
+    for reuse instead of returning it to the system block by block."""
     try:
-        libc = ctypes.CDLL(name) if name else None
-        mallopt = libc.mallopt if libc is not None else None
-    except (OSError, AttributeError):  # not glibc (musl, macOS, Windows)
-        return False
-    if mallopt is None:
+        mallopt = ctypes.CDLL(None).mallopt  # the process's own C library
+    except (OSError, AttributeError, TypeError):  # not glibc (musl, macOS, Windows)
         return False
     mallopt.argtypes, mallopt.restype = (ctypes.c_int, ctypes.c_int), ctypes.c_int
     return bool(mallopt(_M_TRIM_THRESHOLD, HEAP_TRIM_BYTES)) and bool(mallopt(_M_MMAP_THRESHOLD, HEAP_MMAP_BYTES))
