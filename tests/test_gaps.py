@@ -298,13 +298,12 @@ def test_slack_free_multipliers_clear_only_the_slacks_bound():
     """The least-effort solution's multipliers as a least-slack warm start: s's bound
     multiplier (s was fixed at 0) cleared, every other value kept, the input untouched."""
     from brachiation_mj.planning.collocation.problem import problem
-    from brachiation_mj.planning.collocation.sequence import slack_free_multipliers
 
     prob = problem()
     rng = np.random.default_rng(3)
     lam = (rng.normal(size=prob.n_x), rng.normal(size=prob.n_g))
-    lam_x, lam_g = slack_free_multipliers(prob, lam)
-    i_s = 9 * prob.M + 1
-    assert lam_x[i_s] == 0.0 and lam[0][i_s] != 0.0
+    lam_x, lam_g = prob.slack_free_multipliers(lam)
+    i_s = 9 * prob.M + 1  # after Q, V, Acc (3 x M each) and T
+    assert prob.slack_index == i_s and lam_x[i_s] == 0.0 and lam[0][i_s] != 0.0
     np.testing.assert_array_equal(np.delete(lam_x, i_s), np.delete(lam[0], i_s))
     np.testing.assert_array_equal(lam_g, lam[1])

@@ -485,6 +485,22 @@ class CollocationProblem:
         out["effort_objective"] = float(e_obj)
         return out
 
+    @property
+    def slack_index(self) -> int:
+        """Index of the envelope slack s in the decision vector (after Q, V, Acc and T)."""
+        return 9 * self.M + 1
+
+    def slack_free_multipliers(self, lam) -> tuple[np.ndarray, np.ndarray]:
+        """Copies of the multipliers ``lam`` = (lam_x, lam_g) with s's bound multiplier cleared:
+        those of a solution with s fixed (least effort) as a start of one with s free inside
+        its bounds (least slack), or the reverse (:meth:`as_effort_solution`). Warm from a
+        least-effort neighbour's multipliers, hand 1's least slack at 0.235 m, T = 0.725 s ended
+        inside the envelope (s = -0.585 N m, 53 iterations); cold from the same point (which
+        needs 0.024 N m) at s = 12.26 N m, on another branch, in 120."""
+        lam_x = np.array(lam[0], dtype=float)
+        lam_x[self.slack_index] = 0.0
+        return lam_x, np.array(lam[1], dtype=float)
+
     def slack_bounds(self) -> tuple[float, float]:
         """Bounds (N m) of the envelope slack s in ``mode="slack"``: at least minus the stall
         torque (a swing cannot be further inside the envelope than that), at most 100 N m."""
@@ -494,7 +510,7 @@ class CollocationProblem:
         """The least slack s (N m) with which ``x`` satisfies the margined envelope at every
         collocation point (<= 0: inside with -value N m to spare)."""
         x = np.array(x, dtype=float)
-        x[3 * 3 * self.M + 1] = 0.0
+        x[self.slack_index] = 0.0
         return float(np.max(np.array(self._env_fn(x, margin))))
 
     def as_effort_solution(self, free: dict[str, Any], margin: float = 0.0,
@@ -508,11 +524,9 @@ class CollocationProblem:
             return None
         out = dict(free)
         x = np.array(free["x"], dtype=float)
-        x[3 * 3 * self.M + 1] = 0.0
+        x[self.slack_index] = 0.0
         out["x"], out["s"] = x, 0.0
-        lam_x = np.array(free["lam"][0], dtype=float)
-        lam_x[3 * 3 * self.M + 1] = 0.0
-        out["lam"] = (lam_x, free["lam"][1])
+        out["lam"] = self.slack_free_multipliers(free["lam"])
         return out
 
 

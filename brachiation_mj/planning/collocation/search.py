@@ -411,6 +411,21 @@ def _quintic_effort(prob: CollocationProblem, T: float, margin: float,
     return sol, its
 
 
+def _effort_from_least_slack(prob: CollocationProblem, slack_prob: CollocationProblem,
+                             T_bounds: tuple[float, float], x: np.ndarray,
+                             margin: float) -> tuple[dict[str, Any], dict[str, Any] | None, int]:
+    """The least envelope slack over ``T_bounds`` from ``x`` (``slack_prob``, the L2 problem),
+    and where that is inside the envelope (s <= 0), the least effort of ``prob`` from it.
+    Returns (the least-slack solution, the least-effort one or None, IPOPT iterations)."""
+    slack = slack_prob.solve_nlp(T_bounds, x, margin=margin, mode="slack")
+    its = slack["iterations"]
+    if not (slack["success"] and slack["s"] <= 0.0):
+        return slack, None, its
+    best = prob.solve_nlp(T_bounds, prob.pack(slack["q"], slack["qd"], slack["qdd"], slack["T"]),
+                          margin=margin, mode="effort")
+    return slack, best, its + best["iterations"]
+
+
 def _solve_fixed(prob: CollocationProblem, T: float, margin: float, guesses: int, seed: int, note,
                  start: float) -> tuple[CollocationResult, dict[str, Any] | None]:
     """The fixed-T path of :func:`solve`: (result, the NLP solution behind it (x and
@@ -528,10 +543,8 @@ def _solve_auto(prob, margin, seed, guesses, T_range, note, start) -> Collocatio
         # with T free, and where that is inside the envelope, the least effort with T free from
         # it (hand 1 at X0: the effort solve from the free optimum at 0.65 s ran to 400
         # iterations; this route reaches the same optimum, T = 0.7342 s, in 63 + 25)
-        tfree = slack_prob.solve_nlp((lo, hi), x_cold, margin=margin, mode="slack")
-        if tfree["success"] and tfree["s"] <= 0.0:
-            retry = prob.solve_nlp((lo, hi), prob.pack(tfree["q"], tfree["qd"], tfree["qdd"], tfree["T"]),
-                                   margin=margin, mode="effort")
+        _, retry, _ = _effort_from_least_slack(prob, slack_prob, (lo, hi), x_cold, margin)
+        if retry is not None:
             note(f"least effort with T free from the least slack: T = {retry['T']:.4f} s ({retry['status']})")
             if retry["success"]:
                 best = retry

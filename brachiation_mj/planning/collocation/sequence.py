@@ -18,7 +18,7 @@ in the order given, each from its neighbour's solution (stretched to the new T,
   passed it, the quintic start is tried as well, and kept if its swing passes;
 - otherwise the least envelope slack, warm from the neighbour's least-slack solution, or from
   its least-effort one with the slack that swing needs and its multipliers
-  (:func:`slack_free_multipliers`). A warm slack solve that stops at its iteration limit
+  (:meth:`~.problem.CollocationProblem.slack_free_multipliers`). A warm slack solve that stops at its iteration limit
   (:data:`~.problem.LINE_WARM_OPTIONS`) is restarted once from where it stopped, with its
   multipliers: such a solve is usually crawling near the optimum with a barrier parameter that
   no longer suits the point (IPOPT's warm start re-centres the neighbour's optimum at mu_init
@@ -53,6 +53,7 @@ from brachiation_mj.planning.collocation.problem import (
 from brachiation_mj.planning.collocation.search import (
     CONTINUATION_START,
     CollocationResult,
+    _effort_from_least_slack,
     _quintic_effort,
     _result,
     _solve_fixed,
@@ -185,7 +186,7 @@ def solve_sequence(
                 lam0 = begin["lam"]
                 if slack_prev is None:  # from a least-effort swing (s = 0): start with the slack it needs
                     x0 = with_needed_slack(prob, x0, margin)
-                    lam0 = slack_free_multipliers(prob, lam0)
+                    lam0 = prob.slack_free_multipliers(lam0)
                 slack = prob.solve_nlp((T, T), x0, margin=margin, mode="slack", lam=lam0, warm="line")
                 its += slack["iterations"]
                 if not slack["success"] and slack["status"] == "Maximum_Iterations_Exceeded":
@@ -260,22 +261,8 @@ def with_needed_slack(prob, x, margin: float = 0.0):
     import numpy as np
 
     x = np.array(x, dtype=float)
-    x[3 * 3 * prob.M + 1] = float(np.clip(prob.envelope_slack_needed(x, margin), *prob.slack_bounds()))
+    x[prob.slack_index] = float(np.clip(prob.envelope_slack_needed(x, margin), *prob.slack_bounds()))
     return x
-
-
-def slack_free_multipliers(prob, lam):
-    """The multipliers ``lam`` = (lam_x, lam_g) of a least-effort solution (slack s fixed at 0)
-    as a warm start of the least-slack problem: s's bound multiplier cleared (s is free there,
-    inside its bounds), the constraints' kept. Started cold instead, a least-slack solve from a
-    feasible neighbour could leave its branch: hand 1 at 0.235 m, T = 0.725 s from the swing
-    at 0.73 s (which needs 0.024 N m) ended at s = 12.26 N m in 120 iterations; warm from the
-    neighbour's multipliers at s = -0.585 N m (inside the envelope) in 53."""
-    import numpy as np
-
-    lam_x = np.array(lam[0], dtype=float)
-    lam_x[3 * 3 * prob.M + 1] = 0.0
-    return lam_x, np.array(lam[1], dtype=float)
 
 
 def _anchor(prob, lo: float, hi: float, margin: float) -> tuple[dict[str, Any], int]:
@@ -295,14 +282,10 @@ def _anchor(prob, lo: float, hi: float, margin: float) -> tuple[dict[str, Any], 
     its += best["iterations"]
     if best["success"]:
         return {**best, "feasible": True}, its
-    slack = prob.solve_nlp((lo, hi), x, margin=margin, mode="slack")
-    its += slack["iterations"]
-    if slack["success"] and slack["s"] <= 0.0:  # inside at the points: the least effort from there
-        best = prob.solve_nlp((lo, hi), prob.pack(slack["q"], slack["qd"], slack["qdd"], slack["T"]),
-                              margin=margin, mode="effort")
-        its += best["iterations"]
-        if best["success"]:
-            return {**best, "feasible": True}, its
+    slack, best, n = _effort_from_least_slack(prob, prob, (lo, hi), x, margin)
+    its += n
+    if best is not None and best["success"]:
+        return {**best, "feasible": True}, its
     return {**slack, "feasible": False}, its
 
 
@@ -408,5 +391,4 @@ def solve_line(
     return [by_T[T] for T in Ts]
 
 
-__all__ = ["SequencePoint", "least_effort_swing", "slack_free_multipliers", "solve_line", "solve_sequence",
-           "time_scaled", "with_needed_slack"]
+__all__ = ["SequencePoint", "least_effort_swing", "solve_line", "solve_sequence", "time_scaled", "with_needed_slack"]
