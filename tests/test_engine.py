@@ -44,6 +44,40 @@ def test_local_cluster_runs_every_unit_on_separate_processes():
     assert [d for d, _, _ in seen] == sorted(d for d, _, _ in seen)
 
 
+def _monitors(dask_worker=None, dask_scheduler=None):
+    """(whether the statistical profiler runs, the event-loop tick's period in ms) of a worker
+    or the scheduler (``Client.run`` / ``run_on_scheduler`` pass the server)."""
+    server = dask_worker if dask_worker is not None else dask_scheduler
+    pcs = server.periodic_callbacks
+    return "profile" in pcs, pcs["tick"].callback_time
+
+
+def test_local_cluster_workers_run_without_dask_s_fast_monitors():
+    """engine.COMPUTE_CONFIG reaches the scheduler and the worker processes: no 100 Hz stack
+    sampling of the compute thread, the tick at 1 s (dask's defaults: profiler on, 20 ms)."""
+    with engine.client(workers=2) as (cl, _):
+        per_worker = cl.run(_monitors)
+        on_scheduler = cl.run_on_scheduler(_monitors)
+    assert len(per_worker) == 2 and set(per_worker.values()) == {(False, 1000.0)}
+    assert on_scheduler == (False, 1000.0)
+
+
+def test_compute_environ_spells_the_config_as_dask_reads_it():
+    import dask
+
+    env = engine.compute_environ()
+    assert env["DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED"] == "False"
+    assert env["DASK_DISTRIBUTED__ADMIN__SYSTEM_MONITOR__INTERVAL"] == "5s"
+    assert len(env) == len(engine.COMPUTE_CONFIG)
+    # dask's own reader turns the variables back into the same configuration
+    collected = dask.config.collect_env(env)
+    for key, value in engine.COMPUTE_CONFIG.items():
+        node = collected
+        for part in key.split("."):
+            node = node[part.replace("-", "_")] if part.replace("-", "_") in node else node[part]
+        assert node == value, key
+
+
 def _page_faults_of_large_blocks(_unit, blocks: int = 200, size: int = 4 << 20) -> int:
     """Minor page faults of ``blocks`` malloc/touch/free cycles of ``size`` bytes in this process
     (each fresh mapping faults its size / 4 KiB pages in: 1,024 for 4 MiB)."""
@@ -129,6 +163,7 @@ def test_scheduler_and_workers_as_separate_processes():
     # any dask cluster: the same environment on every machine
     here = os.path.dirname(os.path.abspath(__file__))
     env["PYTHONPATH"] = os.pathsep.join(p for p in (here, env.get("PYTHONPATH", "")) if p)
+    env.update(engine.compute_environ())  # as the README starts them: dask's fast monitors off
     procs = [subprocess.Popen([dask_cli, "scheduler", "--host", "127.0.0.1", "--port", str(port),
                                "--no-dashboard"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)]
     try:
@@ -140,6 +175,8 @@ def test_scheduler_and_workers_as_separate_processes():
         with engine.client(addr, workers=2, timeout_s=30) as (cl, info):
             assert not info.local and info.workers == 2 and info.scheduler == addr
             engine.run(_square_pid, list(range(6)), cl=cl, on_result=lambda u, r: got.__setitem__(u, r))
+            assert set(cl.run(_monitors).values()) == {(False, 1000.0)}
+            assert cl.run_on_scheduler(_monitors) == (False, 1000.0)
         assert {u: r[0] for u, r in got.items()} == {u: u * u for u in range(6)}
         assert len({pid for _, pid in got.values()} - {os.getpid()}) >= 1
         # asking for more workers than the cluster has is a clear error, not a hang

@@ -15,6 +15,13 @@ Every unit runs through :class:`InWorker`, which first sets the worker's heap fo
 so every large block an IPOPT iteration allocates (MUMPS's factorization workspace) is mapped
 and unmapped again and faults its pages in anew.
 
+A LocalCluster starts with :data:`COMPUTE_CONFIG`: dask's monitors (the statistical profiler at
+100 Hz, the event-loop tick at 50 Hz, the memory and system monitors) are tuned for many small
+tasks watched on the dashboard. With every core computing, each wake-up takes the GIL and the
+core from a unit: on a LocalCluster of 2 workers their compute threads got 0.88-0.92 of a core
+with the defaults and 0.98-0.99 with this configuration. Workers started by ``dask worker``
+read it from their environment (:func:`compute_environ`).
+
 Results come back as they finish (not in submission order), each to ``on_result`` before the
 next is awaited, so a caller can store it at once (resumable studies lose no finished unit).
 dask is an optional extra (``pip install 'brachiation_mj[sweep]'``); this module imports it
@@ -43,6 +50,29 @@ class EngineError(BrachiationError, RuntimeError):
 
 #: Seconds to wait for a scheduler before giving up with a clear error.
 CONNECT_TIMEOUT_S: float = 10.0
+
+#: dask configuration of a LocalCluster (scheduler, nannies and workers) for long compute units:
+#: no statistical profiler (dask samples the compute thread's stack every 10 ms on the worker's
+#: event loop), and the event-loop tick, the system monitor and the memory monitor at 1, 5 and
+#: 1 s instead of 20 ms, 500 ms and 100 ms. Measured on a 2-worker sweep of two atlas lines
+#: (hand 2, 0.24 and 0.25 m, 0.60-0.70 s), the CPU of everything but the two compute threads
+#: fell from 0.19 of a core (the client's process 0.065, each worker's event loop 0.064) to
+#: 0.022, and the compute threads rose from 0.88-0.92 to 0.98-0.99 of a core. The dashboard
+#: still works; its profile page stays empty and its system plots update every 5 s.
+COMPUTE_CONFIG: dict[str, Any] = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.admin.system-monitor.interval": "5s",
+    "distributed.worker.memory.monitor-interval": "1s",
+}
+
+
+def compute_environ() -> dict[str, str]:
+    """:data:`COMPUTE_CONFIG` as the environment variables dask reads at start-up (for the
+    shell that runs ``dask scheduler`` and ``dask worker``), e.g.
+    ``DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED=False``."""
+    return {"DASK_" + key.upper().replace(".", "__").replace("-", "_"): str(value)
+            for key, value in COMPUTE_CONFIG.items()}
 
 
 #: glibc's mallopt(3) parameters (malloc.h).
@@ -128,7 +158,8 @@ def client(scheduler: str | None = None, workers: int | None = None, *,
 
     ``scheduler`` is an address such as ``tcp://127.0.0.1:8786`` (an existing cluster; then
     ``workers``, if given, is the number of workers required: fewer is an error). Without it a
-    ``LocalCluster`` of ``workers`` (default: one per core) single-threaded processes starts.
+    ``LocalCluster`` of ``workers`` (default: one per core) single-threaded processes starts,
+    configured by :data:`COMPUTE_CONFIG`.
     """
     distributed = _require_dask()
     # dask's own INFO chatter (connections, workers joining) is not the user's business
@@ -163,10 +194,13 @@ def client(scheduler: str | None = None, workers: int | None = None, *,
             cl.close()
         return
     n = default_workers() if workers is None else workers
-    cluster = distributed.LocalCluster(
-        n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
-        silence_logs=logging.ERROR,
-    )
+    import dask
+
+    with dask.config.set(COMPUTE_CONFIG):  # read as the servers start; the nannies pass it on
+        cluster = distributed.LocalCluster(
+            n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
+            silence_logs=logging.ERROR,
+        )
     try:
         cl = distributed.Client(cluster, set_as_default=False)
         try:
