@@ -62,6 +62,24 @@ def test_local_cluster_workers_run_without_dask_s_fast_monitors():
     assert on_scheduler == (False, 1000.0)
 
 
+def _distributed_log_level(_unit):
+    import logging
+
+    return logging.getLogger("distributed.worker").getEffectiveLevel()
+
+
+def test_local_cluster_workers_log_warnings_only(capfd):
+    """A LocalCluster's workers keep dask's INFO lines (start, stop) off stderr, whatever
+    handler the root logger has in them."""
+    import logging
+
+    got = []
+    with engine.client(workers=1) as (cl, _):
+        engine.run(_distributed_log_level, [0], cl=cl, on_result=lambda u, r: got.append(r))
+    assert got == [logging.WARNING]
+    assert "INFO:distributed" not in capfd.readouterr().err
+
+
 def test_compute_environ_spells_the_config_as_dask_reads_it():
     import dask
 

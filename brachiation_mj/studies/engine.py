@@ -67,6 +67,16 @@ COMPUTE_CONFIG: dict[str, Any] = {
 }
 
 
+#: The level of the ``distributed`` loggers in a LocalCluster's worker processes (set through
+#: ``distributed.nanny.pre-spawn-environ``, so before they import dask). dask's
+#: ``silence_logs`` quiets only the handlers of the ``distributed`` logger, and something the
+#: workers import (absl, logging once) gives the root logger a handler: each worker's start and
+#: stop came to stderr as ``INFO:distributed.worker:...`` lines, 28-34 of them a sweep, ``--json``
+#: or not. Workers of a cluster of your own log as their ``dask worker`` command sets.
+WORKER_LOG_LEVEL: str = "warning"
+_PRE_SPAWN = "distributed.nanny.pre-spawn-environ"
+
+
 def compute_environ() -> dict[str, str]:
     """:data:`COMPUTE_CONFIG` as the environment variables dask reads at start-up (for the
     shell that runs ``dask scheduler`` and ``dask worker``), e.g.
@@ -196,7 +206,9 @@ def client(scheduler: str | None = None, workers: int | None = None, *,
     n = default_workers() if workers is None else workers
     import dask
 
-    with dask.config.set(COMPUTE_CONFIG):  # read as the servers start; the nannies pass it on
+    # read as the servers start; the nannies pass it on, and set the workers' log level before
+    # they import dask (their INFO lines reached stderr through a root handler that absl installs)
+    with dask.config.set({**COMPUTE_CONFIG, f"{_PRE_SPAWN}.DASK_LOGGING__DISTRIBUTED": WORKER_LOG_LEVEL}):
         cluster = distributed.LocalCluster(
             n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
             silence_logs=logging.ERROR,
