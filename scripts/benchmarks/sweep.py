@@ -42,7 +42,6 @@ def run(quick: bool = False) -> list[dict]:
     grid = atlas.make_grid(hand=(2,), T=Ts, spacing=spacings)
     collocation.problem(cache="auto")  # the compiled entry, on disk for the workers
     load0 = os.getloadavg()[0]
-    walls: dict[int, list[float]] = {1: [], 2: []}
     runs: list[tuple[int, float]] = []  # (workers, wall) in the order run
     busy: dict[int, list[float]] = {1: [], 2: []}
     work: dict[int, float] = {1: 0.0, 2: 0.0}  # summed wall of the points solved (s)
@@ -54,7 +53,6 @@ def run(quick: bool = False) -> list[dict]:
             t0 = time.perf_counter()
             atlas.run_sweep(grid, store, workers=workers)
             wall = time.perf_counter() - t0
-            walls[workers].append(wall)
             runs.append((workers, wall))
             ds = open_dataset(store)
             times = ds["solve_time_s"].values
@@ -65,6 +63,7 @@ def run(quick: bool = False) -> list[dict]:
                 per_point.append(float(np.nanmean(times)))
     same = all(np.array_equal(results[0][0], f) and np.allclose(results[0][1], e, rtol=1e-9, equal_nan=True)
                for f, e in results[1:])
+    walls = {w: [t for k, t in runs if k == w] for w in (1, 2)}
     ratio = sum(walls[1]) / sum(walls[2])
     # adjacent pairs of the ABBA order: (run 0, run 1) and (run 3, run 2)
     pairs = [walls[1][0] / walls[2][0], walls[1][1] / walls[2][1]]

@@ -137,14 +137,8 @@ def run(args: argparse.Namespace) -> int:
             ev = gait.evaluate_gait(args.episodes, args.seed, progress=tqdm_progress(bar),
                                     frame_callback=recorder, **kwargs)
         else:
-            import logging
-            import os
-
             from brachiation_mj.studies import ladder as study
 
-            # a LocalCluster's scheduler runs in this process: its INFO lines are not the command's output
-            os.environ.setdefault("DASK_LOGGING__DISTRIBUTED", "warning")
-            logging.getLogger("distributed").setLevel(logging.WARNING)
             ev, engine_info = study.evaluate(args.episodes, args.seed, workers=args.workers,
                                              scheduler=args.scheduler, progress=tqdm_progress(bar), **kwargs)
             if recorder is not None:  # episode 0 again, here (the same seed: the same traversal)

@@ -4,9 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
-import logging
 import math
-import os
 import sys
 from pathlib import Path
 
@@ -131,9 +129,6 @@ def run(args: argparse.Namespace) -> int:
                 print(f"  draw: {json.dumps(e['draw'])}")
         return 0
 
-    # a LocalCluster's scheduler runs in this process: its INFO lines are not the command's output
-    os.environ.setdefault("DASK_LOGGING__DISTRIBUTED", "warning")  # read when distributed is imported
-    logging.getLogger("distributed").setLevel(logging.WARNING)
     bar = tqdm(desc="episodes", unit="ep", file=sys.stderr, disable=args.json)
     kw = {"workers": args.workers, "scheduler": args.scheduler, "progress": tqdm_progress(bar)}
     with bar:
