@@ -63,6 +63,46 @@ def test_sweep_resumes_after_an_interruption_and_computes_only_what_is_missing(t
     assert again.points_computed == 0 and again.units_computed == 0
 
 
+def fake_start(unit):
+    """A stand-in anchor: the stand-in's feasible centre of the line (s)."""
+    return 0.62 + 0.5 * (unit.spacing - 0.25) + (0.02 if unit.hand == 2 else 0.0)
+
+
+def fake_run(unit, centre, part):
+    """The stand-in's points of one run from the centre: T >= centre ("up") or below ("down"),
+    as T indices and points in increasing T."""
+    points = dict(zip(unit.t_indices, fake_solver(unit)))
+    idx = tuple(i for i, T in zip(unit.t_indices, unit.T) if (T >= centre - 1e-12) == (part == "up"))
+    return idx, [points[i] for i in idx]
+
+
+def failing_run(unit, centre, part):
+    if part == "down" and unit.hand == 2 and unit.spacing > 0.245:
+        raise RuntimeError("worker lost")
+    return fake_run(unit, centre, part)
+
+
+def test_staged_sweep_stores_each_run_and_resumes_whole_lines(tmp_path):
+    """The sweep's default two-stage path (a line's anchor, then its up and down runs as two
+    tasks): a run that fails leaves its line's other run stored; the second run recomputes that
+    line whole and every point holds the stand-in's answer."""
+    grid, out = _grid(), tmp_path / "atlas.zarr"
+    with pytest.raises(RuntimeError, match="worker lost"):
+        atlas.run_sweep(grid, out, workers=2, stages=(fake_start, failing_run))
+    done = open_dataset(out)["done"].values[:, :, :, 0, 0, 0]  # (hand, T, spacing)
+    assert 0 < done.sum() and not done[1, :, 2].all()  # finished runs are kept; the failing line is not whole
+    whole = int(done.all(axis=1).sum())
+    res = atlas.run_sweep(grid, out, workers=2, stages=(fake_start, fake_run))
+    assert res.points_computed == grid.size - whole * len(grid.T) and res.units_computed == 6 - whole
+    ds = open_dataset(out)
+    assert ds["done"].values.all()
+    for ih, hand in enumerate(grid.hand):
+        for ix, X in enumerate(grid.spacing):
+            for it, T in enumerate(grid.T):
+                centre = 0.62 + 0.5 * (X - 0.25) + (0.02 if hand == 2 else 0.0)
+                assert bool(ds["feasible"].values[ih, it, ix, 0, 0, 0]) == (abs(T - centre) <= 0.03 + 1e-9)
+
+
 def test_another_grid_is_refused_and_the_store_kept(tmp_path):
     out = tmp_path / "atlas.zarr"
     atlas.run_sweep(_grid(), out, workers=1, solver=fake_solver)

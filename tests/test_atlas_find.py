@@ -3,6 +3,7 @@ LocalCluster and the real collocation solver; and the regular-spacing study."""
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 pytest.importorskip("distributed", reason="dask.distributed is the optional [sweep] extra")
@@ -15,12 +16,19 @@ from brachiation_mj.studies.atlas_store import open_dataset  # noqa: E402
 
 
 def test_sweep_points_agree_with_find_alone(tmp_path):
-    """Hand 2 at X0, T = 0.644 and 0.648 s (either side of the least-effort 0.6462 s): the sweep
-    on 2 workers and solve(T) alone agree, feasibility identical, effort within 1e-6 relative."""
+    """Hand 2 at X0, T = 0.644 and 0.648 s (either side of the least-effort 0.6462 s, so the
+    line's up and down runs each hold one): the sweep on 2 workers and solve(T) alone agree,
+    feasibility identical, effort within 1e-6 relative; and the sweep's three tasks a line give
+    what one task of solve_line gives, bit for bit."""
     x0 = round(bar_spacing(PAPER_ROBOT), 5)
     grid = atlas.make_grid(hand=(2,), T=(0.644, 0.648), spacing=(x0,))
     atlas.run_sweep(grid, tmp_path / "a.zarr", workers=2)
     ds = open_dataset(tmp_path / "a.zarr")
+    # the line's anchor and its two runs as three tasks give what one task of solve_line gives
+    atlas.run_sweep(grid, tmp_path / "one.zarr", workers=2, solver=atlas.solve_unit)
+    one = open_dataset(tmp_path / "one.zarr")
+    for name in ("feasible", "effort", "envelope_margin_min_nm", "least_violation_nm", "status", "iterations"):
+        assert np.array_equal(ds[name].values, one[name].values, equal_nan=True), name
     for i, T in enumerate(grid.T):
         alone = collocation.solve(T, spacing=(x0, x0))
         feasible = bool(ds["feasible"].values[0, i, 0, 0, 0, 0])

@@ -132,6 +132,41 @@ def test_units_run_with_the_heap_kept_for_compute():
     assert engine.keep_heap() is True  # glibc here
 
 
+def _tens(unit):
+    return unit * 10
+
+
+def _part_after_a_while(unit, head, part):
+    """A part that lasts 0.5 s (so the two parts of a unit overlap if they can), or raises."""
+    import os as _os
+    import time as _time
+
+    if unit < 0:
+        raise ValueError(f"unit {unit} cannot be solved")
+    _time.sleep(0.5)
+    return unit, head, part, _os.getpid()
+
+
+def test_staged_units_run_their_parts_side_by_side_on_two_workers():
+    """The parts of one unit get the first stage's result and run on both workers (as a dask
+    dependency of that result, both ran on its worker one after the other); every part gets its
+    own unit's first stage; a part that raises stops the run with its error."""
+    got, seen = [], []
+    with engine.client(workers=2) as (cl, _):
+        n = engine.run_staged(_tens, _part_after_a_while, [1], ("up", "down"), cl=cl,
+                              on_result=lambda u, p, r: got.append(r))
+        assert n == 2 and sorted(r[:3] for r in got) == [(1, 10, "down"), (1, 10, "up")]
+        assert len({r[3] for r in got}) == 2 and os.getpid() not in {r[3] for r in got}
+        got.clear()
+        engine.run_staged(_tens, _part_after_a_while, [1, 2, 3], ("up", "down"), cl=cl,
+                          on_result=lambda u, p, r: got.append(r), weight=lambda r: 4, total=24,
+                          progress=lambda d, t, w: seen.append((d, t)))
+        assert sorted(r[:3] for r in got) == [(u, 10 * u, p) for u in (1, 2, 3) for p in ("down", "up")]
+        assert seen[0] == (0, 24) and seen[-1] == (24, 24)
+        with pytest.raises(ValueError, match="unit -1 cannot be solved"):
+            engine.run_staged(_tens, _part_after_a_while, [-1], ("up",), cl=cl, on_result=lambda u, p, r: None)
+
+
 def test_weighted_progress_and_a_failing_unit_keeps_the_finished_ones():
     class Bar:
         total, n = None, 0

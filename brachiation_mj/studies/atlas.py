@@ -4,10 +4,11 @@ motor-feasible rest-to-rest swing exists, with which hand, at what effort.
 Each point is one collocation solve. The grid (:class:`~brachiation_mj.studies.atlas_store.Grid`)
 is split into work units, one per line of the other axes (all T at one hand, spacing,
 height, gear and payload: :func:`~brachiation_mj.studies.atlas_store.plan_units`), each solved
-on a dask worker from the line's least-effort swing outward in T (``collocation.solve_line``),
-and stored in the
-Zarr store as it finishes (:class:`~brachiation_mj.studies.atlas_store.AtlasStore`): a second
-run computes only the missing units, an interrupted run loses no finished one.
+on dask workers from the line's least-effort swing outward in T (``collocation.solve_line``'s
+two steps as three tasks: the anchor, :func:`unit_start`, then the runs up and down in T from
+it, :func:`unit_run`, side by side), and stored in the Zarr store as each run finishes
+(:class:`~brachiation_mj.studies.atlas_store.AtlasStore`): a second run computes only the
+missing lines, an interrupted run loses no finished run.
 
 Robot and motor per point: the paper's robot carrying ``payload`` kg at the tip of its body
 (:meth:`RobotParams.with_payload`), the paper's motor with gear ratio ``gear``
@@ -20,7 +21,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -59,25 +60,58 @@ def _point(result: Any) -> dict[str, Any]:
     return out
 
 
+def _line_settings(unit: WorkUnit) -> dict[str, Any]:
+    """The keyword arguments of ``collocation.solve_line`` for a unit's line."""
+    opts = dict(unit.options)
+    return dict(robot=PAPER_ROBOT.with_payload(unit.payload), motor=PAPER_MOTOR.replace(gear_ratio=unit.gear),
+                hand=unit.hand, spacing=(unit.spacing, unit.spacing), height=(-unit.height, unit.height),
+                dock_time_s=opts["dock_time_s"], margin=opts["margin"])
+
+
+def _unreachable(n: int, wall: float) -> list[dict[str, Any]]:
+    return [{"feasible": False, "effort": None, "envelope_margin_min_nm": None, "least_violation_nm": None,
+             "status": "unreachable_posture", "solve_time_s": wall, "iterations": 0} for _ in range(n)]
+
+
 def solve_unit(unit: WorkUnit) -> list[dict[str, Any]]:
-    """One work unit's points, by warm-started continuation along its T values (runs on a worker)."""
+    """One work unit's points, by warm-started continuation along its T values, in one task
+    (``collocation.solve_line``; the sweep itself runs a line as :func:`unit_start` and two
+    :func:`unit_run` tasks, with the same results)."""
     from brachiation_mj.planning import collocation
 
-    opts = dict(unit.options)
-    robot = PAPER_ROBOT.with_payload(unit.payload)
-    motor = PAPER_MOTOR.replace(gear_ratio=unit.gear)
     t0 = time.perf_counter()
     try:
-        results = collocation.solve_line(
-            list(unit.T), robot=robot, motor=motor, hand=unit.hand,
-            spacing=(unit.spacing, unit.spacing), height=(-unit.height, unit.height),
-            dock_time_s=opts["dock_time_s"], margin=opts["margin"])
+        results = collocation.solve_line(list(unit.T), **_line_settings(unit))
     except ParameterError:  # no hanging posture reaches this gap: nothing to solve
-        wall = (time.perf_counter() - t0) / max(1, unit.points)
-        return [{"feasible": False, "effort": None, "envelope_margin_min_nm": None, "least_violation_nm": None,
-                 "status": "unreachable_posture", "solve_time_s": wall, "iterations": 0}
-                for _ in unit.T]
+        return _unreachable(unit.points, (time.perf_counter() - t0) / max(1, unit.points))
     return [_point(r) for r in results]
+
+
+def unit_start(unit: WorkUnit) -> Any:
+    """A unit's line anchor (``collocation.line_start``; runs on a worker), or the time (s) it
+    took to find that no hanging posture reaches the unit's gap."""
+    from brachiation_mj.planning import collocation
+
+    t0 = time.perf_counter()
+    try:
+        return collocation.line_start(list(unit.T), **_line_settings(unit))
+    except ParameterError:  # no hanging posture reaches this gap: nothing to solve
+        return time.perf_counter() - t0
+
+
+def unit_run(unit: WorkUnit, start: Any, part: str) -> tuple[tuple[int, ...], list[dict[str, Any]]]:
+    """One run of a unit's line from its anchor ``start`` (``collocation.solve_line_run``; runs
+    on a worker): (the T indices it solved, increasing; their points, in that order)."""
+    from brachiation_mj.planning import collocation
+
+    if not isinstance(start, collocation.LineStart):  # unreachable: the first part reports every point
+        if part != collocation.LINE_PARTS[0]:
+            return (), []
+        return unit.t_indices, _unreachable(unit.points, float(start) / max(1, unit.points))
+    pts = collocation.solve_line_run(start, part)
+    index = dict(zip(start.Ts, unit.t_indices))  # both increasing, one T each
+    pairs = sorted(zip((index[T] for T in start.run(part)), (_point(p) for p in pts)), key=lambda ip: ip[0])
+    return tuple(i for i, _ in pairs), [r for _, r in pairs]
 
 
 @dataclass(frozen=True)
@@ -105,11 +139,17 @@ class SweepResult:
 def run_sweep(grid: Grid, out: str | Path, *, scheduler: str | None = None, workers: int | None = None,
               overwrite: bool = False, progress: Progress | None = None,
               on_start: Callable[[engine.EngineInfo], None] | None = None,
-              solver: Callable[[WorkUnit], list[dict[str, Any]]] = solve_unit) -> SweepResult:
+              solver: Callable[[WorkUnit], list[dict[str, Any]]] | None = None,
+              stages: tuple[Callable[..., Any], Callable[..., Any]] | None = None) -> SweepResult:
     """Compute the grid's missing points into the store ``out`` (created, or resumed).
 
-    ``on_start(info)`` is called once the engine runs (the CLI prints the dashboard's address
-    from it). ``progress(done, total, "points")`` counts points, the ones already stored included.
+    Each line runs as three tasks (:func:`.engine.run_staged`): its anchor (``stages[0]``,
+    default :func:`unit_start`), then its two runs from the anchor (``stages[1]``, default
+    :func:`unit_run`, up and down in T) side by side, each stored as it finishes. With
+    ``solver`` (a function of a unit returning its points, e.g. :func:`solve_unit`), each line
+    is one task of it instead. ``on_start(info)`` is called once the engine runs (the CLI prints
+    the dashboard's address from it). ``progress(done, total, "points")`` counts points, the
+    ones already stored included.
     """
     start = time.perf_counter()
     AtlasStore.check(out, grid, overwrite=overwrite)  # refuse another grid before starting anything
@@ -122,14 +162,24 @@ def run_sweep(grid: Grid, out: str | Path, *, scheduler: str | None = None, work
         todo = sum(u.points for u in units)
         base = grid.size - todo
 
-        def on_result(unit: WorkUnit, results: list[dict[str, Any]]) -> None:
-            store.write(unit, results)
-
         def relay(done: int, total: int | None, what: str) -> None:
             report(progress, base + done, grid.size, what)
 
-        n = engine.run(solver, units, cl=cl, on_result=on_result, progress=relay,
-                       weight=lambda u: u.points, what="points")
+        if solver is not None:
+            n = engine.run(solver, units, cl=cl, on_result=store.write, progress=relay,
+                           weight=lambda u: u.points, what="points")
+        else:
+            from brachiation_mj.planning.collocation import LINE_PARTS
+
+            def on_part(unit: WorkUnit, _part: str, result: tuple[tuple[int, ...], list[dict[str, Any]]]) -> None:
+                t_indices, points = result
+                if t_indices:
+                    store.write(replace(unit, t_indices=t_indices, T=tuple(grid.T[i] for i in t_indices)), points)
+
+            first, then = stages or (unit_start, unit_run)
+            engine.run_staged(first, then, units, LINE_PARTS, cl=cl, on_result=on_part,
+                              progress=relay, weight=lambda r: len(r[0]), total=todo, what="points")
+            n = len(units)
         engine_info = info.to_dict()
     return SweepResult(store=str(out), points_total=grid.size, points_computed=todo,
                        points_already_done=done_before, units_computed=n,

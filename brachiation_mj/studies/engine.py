@@ -112,14 +112,14 @@ def keep_heap() -> bool:
 
 
 class InWorker:
-    """``fn`` as a dask task: :func:`keep_heap`, then ``fn(unit)`` (picklable by reference)."""
+    """``fn`` as a dask task: :func:`keep_heap`, then ``fn(*args)`` (picklable by reference)."""
 
-    def __init__(self, fn: Callable[[Any], Any]) -> None:
+    def __init__(self, fn: Callable[..., Any]) -> None:
         self.fn = fn
 
-    def __call__(self, unit: Any) -> Any:
+    def __call__(self, *args: Any) -> Any:
         keep_heap()
-        return self.fn(unit)
+        return self.fn(*args)
 
 
 def _require_dask():
@@ -264,6 +264,56 @@ def run(fn: Callable[..., Any], units: Sequence[Any], *, cl: Any,
     finally:
         for fut in futures:
             fut.cancel()
+    return len(futures)
+
+
+def run_staged(first: Callable[[Any], Any], then: Callable[[Any, Any, Any], Any], units: Sequence[Any],
+               parts: Sequence[Any], *, cl: Any, on_result: Callable[[Any, Any, Any], None],
+               progress: Progress | None = None, weight: Callable[[Any], int] | None = None,
+               total: int | None = None, what: str = "units") -> int:
+    """Run each unit in two stages on ``cl``: ``first(unit)`` once, then ``then(unit, head, part)``
+    for each of ``parts``, with ``head`` the first stage's result, each part its own task.
+    ``on_result(unit, part, result)`` as each part finishes; ``weight(result)`` counts its
+    points for ``progress(done, total, what)``.
+
+    The parts are submitted when their unit's first stage is done, with ``head`` as data, not as
+    a dask dependency (as a dependency, dask ran both parts of a unit on the worker holding its
+    ``head``, one after the other, while the other worker idled), and with a higher priority than
+    the first stages still waiting, so the parts of started units go before the first stages of
+    new ones (a worker that frees up before they are submitted may start a new unit). Returns
+    the number of parts run. A task that raises stops the run with that error, as :func:`run`.
+    """
+    distributed = _require_dask()
+    weight = weight or (lambda _r: 1)
+    done = 0
+    report(progress, 0, total, what)
+    head_task, part_task = InWorker(first), InWorker(then)
+    stamp = time.monotonic_ns()
+    heads = {cl.submit(head_task, unit, pure=False, key=f"unit-{i}-first-{stamp}", priority=0): (i, unit)
+             for i, unit in enumerate(units)}
+    futures: dict[Any, tuple[Any, Any]] = {}
+    pending = distributed.as_completed(list(heads), loop=cl.loop)
+    try:
+        for fut in pending:
+            if fut in heads:
+                i, unit = heads[fut]
+                head = fut.result()
+                fut.release()
+                for part in parts:
+                    pf = cl.submit(part_task, unit, head, part, pure=False, key=f"unit-{i}-{part}-{stamp}",
+                                   priority=1)
+                    futures[pf] = (unit, part)
+                    pending.add(pf)
+                continue
+            unit, part = futures[fut]
+            result = fut.result()
+            on_result(unit, part, result)
+            done += int(weight(result))
+            report(progress, done, total, what)
+    finally:
+        for fut in [*heads, *futures]:
+            if not fut.done():
+                fut.cancel()
     return len(futures)
 
 

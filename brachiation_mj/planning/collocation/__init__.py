@@ -87,9 +87,13 @@ from brachiation_mj.planning.collocation.search import (
     violation_by_continuation,
 )
 from brachiation_mj.planning.collocation.sequence import (
+    LINE_PARTS,
+    LineStart,
     SequencePoint,
     least_effort_swing,
+    line_start,
     solve_line,
+    solve_line_run,
     solve_sequence,
 )
 from brachiation_mj.planning.collocation.symbolic import bias_forces_sx, mass_matrix_sx
@@ -126,12 +130,14 @@ __all__ = [
     "clearance_geometry",
     "least_effort_swing",
     "least_violation",
+    "line_start",
     "mass_matrix_sx",
     "problem",
     "resample",
     "solve",
     "solve_by_continuation",
     "solve_line",
+    "solve_line_run",
     "solve_near",
     "solve_sequence",
     "violation_by_continuation",

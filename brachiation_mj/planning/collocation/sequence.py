@@ -29,7 +29,9 @@ in the order given, each from its neighbour's solution (stretched to the new T,
   ``cold_fallback=False``, reported ``warm_failed``.
 
 :func:`solve_line` (the atlas's work unit) runs it outward both ways from a line's least-effort
-swing (:func:`least_effort_swing`'s anchor). Every figure is measured as :func:`~.search.solve`
+swing (:func:`least_effort_swing`'s anchor), in two steps that can run apart: :func:`line_start`
+(the anchor) and :func:`solve_line_run` (each of the two runs from it; the sweep runs them as
+tasks side by side). Every figure is measured as :func:`~.search.solve`
 measures it (:func:`~.search._result` on the DT-resampled swing), so a point solved alone and
 in a sequence agree where both land on the same local optimum (tests/test_gaps.py,
 tests/test_atlas_find.py: effort within 1e-6 relative).
@@ -321,6 +323,96 @@ def least_effort_swing(
     return _result(prob, anchor, margin, time.perf_counter() - t0, least_effort_T_s=float(anchor["T"]), **extra)
 
 
+@dataclass(frozen=True)
+class LineStart:
+    """A line's anchor (:func:`line_start`), from which its two runs (:func:`solve_line_run`)
+    start: the Ts of the line (sorted, without repeats), the anchor's NLP solution (``x``,
+    ``lam``, ``feasible``, ``T``, ...), its IPOPT iterations and wall time (s), and the
+    line's settings (:func:`solve_sequence`'s keyword arguments)."""
+
+    Ts: tuple[float, ...]
+    anchor: dict[str, Any] = field(repr=False)
+    iterations: int
+    wall_s: float
+    settings: dict[str, Any] = field(repr=False)
+
+    def run(self, part: str) -> list[float]:
+        """The Ts of one run: ``"up"``, the Ts at and above the anchor's T in increasing order,
+        or ``"down"``, those below it in decreasing order."""
+        T_a = float(self.anchor["T"])
+        if part == "up":
+            return [T for T in self.Ts if T >= T_a - 1e-12]
+        if part == "down":
+            return [T for T in reversed(self.Ts) if T < T_a - 1e-12]
+        raise ParameterError(f"part must be 'up' or 'down', got {part!r}")
+
+    def first_part(self) -> str:
+        """The run whose first point carries the anchor's iterations and time: ``"up"`` unless
+        it is empty."""
+        return "up" if self.run("up") else "down"
+
+
+#: The two runs of a line, in the order :func:`solve_line` solves them.
+LINE_PARTS: tuple[str, ...] = ("up", "down")
+
+
+def line_start(
+    Ts,
+    *,
+    robot: RobotParams = PAPER_ROBOT,
+    motor: MotorParams = PAPER_MOTOR,
+    hand: int = 2,
+    spacing: float | tuple[float, float] | None = None,
+    height: float | tuple[float, float] = 0.0,
+    tilt: float | tuple[float, float] = 0.0,
+    dock_time_s: float = DOCK_TIME_S,
+    margin: float = 0.0,
+    knots: int = DEFAULT_KNOTS,
+    seed: int = 0,
+    guesses: int = 4,
+    solver_cache: str = "auto",
+) -> LineStart:
+    """Step 1 of :func:`solve_line`: the line's anchor, the least-effort swing with T free over
+    [min Ts, max Ts] (:func:`_anchor`; where no swing inside the envelope converges, the least
+    envelope slack with T free). Arguments as :func:`solve_line`."""
+    try:
+        Ts = sorted({_swing_time(T) for T in Ts})
+    except TypeError as exc:
+        raise ParameterError(f"Ts must be a sequence of swing times (s), got {Ts!r}") from exc
+    if not Ts:
+        raise ParameterError("Ts must hold at least one swing time, got none")
+    margin = check_margin(margin)
+    knots = check_knots(knots)
+    dock_time_s = check_dock_time(dock_time_s)
+    gap = swing_gap(hand, spacing, height, robot, tilt)
+    prob = problem(gap.planning_robot(robot), motor, knots, "l2", True, solver_cache, gap, dock_time_s)
+    t0 = time.perf_counter()
+    anchor, its = _anchor(prob, Ts[0], Ts[-1], margin)
+    settings = dict(robot=robot, motor=motor, hand=hand, spacing=spacing, height=height, tilt=tilt,
+                    dock_time_s=dock_time_s, margin=margin, knots=knots, seed=seed, guesses=guesses,
+                    solver_cache=solver_cache)
+    return LineStart(tuple(Ts), anchor, its, time.perf_counter() - t0, settings)
+
+
+def solve_line_run(start: LineStart, part: str, *, keep_results: bool = False,
+                   progress: Progress | None = None) -> list[SequencePoint]:
+    """Step 2 of :func:`solve_line`, one run: the Ts of ``start.run(part)``, in that order, by
+    :func:`solve_sequence` from the anchor. The first run with points (:meth:`LineStart.first_part`)
+    counts the anchor's iterations and time in its first point. The two runs depend only on
+    ``start``, so they can run apart (the sweep runs them as two tasks) and give what
+    :func:`solve_line` gives."""
+    run = start.run(part)
+    if not run:
+        return []
+    pts = solve_sequence(run, progress=progress, keep_results=keep_results, start=start.anchor,
+                         cold_fallback=False, **start.settings)
+    if part == start.first_part():
+        first = pts[0]
+        pts[0] = SequencePoint(**{**first.__dict__, "iterations": first.iterations + start.iterations,
+                                  "solve_time_s": first.solve_time_s + start.wall_s})
+    return pts
+
+
 def solve_line(
     Ts,
     *,
@@ -342,53 +434,43 @@ def solve_line(
     """The swings of one line of the atlas (fixed hand, gap, robot and motor) at each T of
     ``Ts``, on the branch of the line's least-effort swing (the sweep's work unit).
 
-    1. The anchor: the least-effort swing with T free over [min Ts, max Ts] (:func:`_anchor`;
-       where no swing inside the envelope converges, the least envelope slack with T free).
-    2. From the anchor outward both ways: the Ts above it in increasing order and those below
-       in decreasing order, each run a :func:`solve_sequence` started from the anchor, so
-       every point starts from its neighbour on the same branch of local optima (a cold
-       start at the lowest T may follow a branch that is infeasible inside the window).
+    1. The anchor (:func:`line_start`): the least-effort swing with T free over [min Ts, max Ts]
+       (:func:`_anchor`; where no swing inside the envelope converges, the least envelope slack
+       with T free).
+    2. From the anchor outward both ways (:func:`solve_line_run`): the Ts above it in
+       increasing order and those below in decreasing order, each run a :func:`solve_sequence`
+       started from the anchor, so every point starts from its neighbour on the same branch of
+       local optima (a cold start at the lowest T may follow a branch that is infeasible inside
+       the window).
 
     Arguments as :func:`solve_sequence`. Returned in the order of ``Ts`` (sorted, without
     repeats); the anchor's iterations are counted in the first point solved after it.
     """
-    try:
-        Ts = sorted({_swing_time(T) for T in Ts})
-    except TypeError as exc:
-        raise ParameterError(f"Ts must be a sequence of swing times (s), got {Ts!r}") from exc
-    if not Ts:
-        raise ParameterError("Ts must hold at least one swing time, got none")
-    margin = check_margin(margin)
-    knots = check_knots(knots)
-    dock_time_s = check_dock_time(dock_time_s)
-    gap = swing_gap(hand, spacing, height, robot, tilt)
-    prob = problem(gap.planning_robot(robot), motor, knots, "l2", True, solver_cache, gap, dock_time_s)
-    t0 = time.perf_counter()
-    anchor, its = _anchor(prob, Ts[0], Ts[-1], margin)
-    anchor_wall = time.perf_counter() - t0
-    T_a = float(anchor["T"])
-    up = [T for T in Ts if T >= T_a - 1e-12]
-    down = [T for T in reversed(Ts) if T < T_a - 1e-12]
-    kw = dict(robot=robot, motor=motor, hand=hand, spacing=spacing, height=height, tilt=tilt, dock_time_s=dock_time_s,
-              margin=margin, knots=knots, seed=seed, guesses=guesses, solver_cache=solver_cache,
-              keep_results=keep_results, start=anchor, cold_fallback=False)
+    start = line_start(Ts, robot=robot, motor=motor, hand=hand, spacing=spacing, height=height, tilt=tilt,
+                       dock_time_s=dock_time_s, margin=margin, knots=knots, seed=seed, guesses=guesses,
+                       solver_cache=solver_cache)
     done = 0
 
     def relay(_done: int, _total: int | None, what: str) -> None:
         nonlocal done
         done += 1
-        report(progress, done, len(Ts), what)
+        report(progress, done, len(start.Ts), what)
 
     by_T: dict[float, SequencePoint] = {}
-    for run in (up, down):
-        if run:
-            pts = solve_sequence(run, progress=relay, **kw)
-            first = pts[0]
-            pts[0] = SequencePoint(**{**first.__dict__, "iterations": first.iterations + its,
-                                      "solve_time_s": first.solve_time_s + anchor_wall})
-            its, anchor_wall = 0, 0.0
-            by_T.update(zip(run, pts))
-    return [by_T[T] for T in Ts]
+    for part in LINE_PARTS:
+        by_T.update(zip(start.run(part), solve_line_run(start, part, keep_results=keep_results, progress=relay)))
+    return [by_T[T] for T in start.Ts]
 
 
-__all__ = ["SequencePoint", "least_effort_swing", "solve_line", "solve_sequence", "time_scaled", "with_needed_slack"]
+__all__ = [
+    "LINE_PARTS",
+    "LineStart",
+    "SequencePoint",
+    "least_effort_swing",
+    "line_start",
+    "solve_line",
+    "solve_line_run",
+    "solve_sequence",
+    "time_scaled",
+    "with_needed_slack",
+]
