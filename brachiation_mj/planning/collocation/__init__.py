@@ -121,6 +121,8 @@ __all__ = [
     "CollocationResult",
     "Objective",
     "ScanPoint",
+    "LINE_PARTS",
+    "LineStart",
     "SequencePoint",
     "bar_positions",
     "bias_forces_sx",
