@@ -116,12 +116,29 @@ def _window(display: str, proc, timeout: float = 180.0) -> str:
     raise AssertionError("no viewer window appeared")
 
 
+def _xwd_rgb(raw: bytes) -> np.ndarray:
+    """An xwd dump (X11's XWDFileHeader, then the colormap, then the pixels) of a TrueColor
+    window with 32 bits a pixel, as (height, width, 3) uint8 RGB."""
+    header = np.frombuffer(raw[:100], dtype=">u4")
+    header_size, version, width, height = (int(header[i]) for i in (0, 1, 4, 5))
+    byte_order, bpp, bytes_per_line, ncolors = (int(header[i]) for i in (7, 11, 12, 19))
+    assert version == 7 and bpp == 32, f"xwd dump version {version}, {bpp} bits a pixel: expected 7 and 32"
+    start = header_size + 12 * ncolors  # each XWDColor is 12 bytes
+    rows = np.frombuffer(raw[start:start + height * bytes_per_line], dtype="<u4" if byte_order == 0 else ">u4")
+    pixels = rows.reshape(height, bytes_per_line // 4)[:, :width]
+    channels = []
+    for mask in (int(header[14]), int(header[15]), int(header[16])):  # red, green, blue masks
+        shift = (mask & -mask).bit_length() - 1
+        channels.append((pixels & mask) >> shift)
+    return np.stack(channels, axis=-1).astype(np.uint8)
+
+
 def _shot(display: str, window: str, path: Path) -> np.ndarray:
     shot = subprocess.run(["xwd", "-id", window, "-silent"], capture_output=True, env={"DISPLAY": display})
     assert shot.returncode == 0, shot.stderr.decode(errors="replace")
-    raw = shot.stdout
-    subprocess.run(["convert", "xwd:-", f"PNG24:{path}"], input=raw, check=True)
-    return iio.imread(path).reshape(HEIGHT, WIDTH, -1)[..., :3].astype(int)
+    image = _xwd_rgb(shot.stdout)
+    iio.imwrite(path, image)  # kept beside the test's other files for a look
+    return image.reshape(HEIGHT, WIDTH, 3).astype(int)
 
 
 def _first_frame(display: str, window: str, path: Path, timeout: float = 120.0) -> np.ndarray:
