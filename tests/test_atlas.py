@@ -17,11 +17,16 @@ from brachiation_mj.studies import atlas  # noqa: E402
 from brachiation_mj.studies.atlas_store import AtlasStoreError, open_dataset  # noqa: E402
 
 
+def _centre(hand, spacing):
+    """The stand-in's feasible centre T*(X) = 0.62 + 0.5 (X - 0.25) (+0.02 for hand 2), s."""
+    return 0.62 + 0.5 * (spacing - 0.25) + (0.02 if hand == 2 else 0.0)
+
+
 def fake_solver(unit):
-    """Feasible where |T - T*(X)| <= 0.03 with T*(X) = 0.62 + 0.5 (X - 0.25) (+0.02 for hand 2)."""
+    """Feasible where |T - T*(X)| <= 0.03 (:func:`_centre`)."""
     out = []
     for T in unit.T:
-        centre = 0.62 + 0.5 * (unit.spacing - 0.25) + (0.02 if unit.hand == 2 else 0.0)
+        centre = _centre(unit.hand, unit.spacing)
         ok = abs(T - centre) <= 0.03 + 1e-9
         out.append({"feasible": ok, "effort": 0.01 + (T - centre) ** 2 + (unit.spacing - 0.25) ** 2 if ok else None,
                     "envelope_margin_min_nm": 0.3 - 10 * abs(T - centre),
@@ -34,6 +39,15 @@ def failing_solver(unit):
     if unit.hand == 2 and unit.spacing > 0.245:
         raise RuntimeError("worker lost")
     return fake_solver(unit)
+
+
+def _assert_every_point_holds_the_stand_in_answer(out, grid):
+    ds = open_dataset(out)
+    assert ds["done"].values.all()
+    for ih, hand in enumerate(grid.hand):
+        for ix, X in enumerate(grid.spacing):
+            for it, T in enumerate(grid.T):
+                assert bool(ds["feasible"].values[ih, it, ix, 0, 0, 0]) == (abs(T - _centre(hand, X)) <= 0.03 + 1e-9)
 
 
 def _grid():
@@ -51,21 +65,14 @@ def test_sweep_resumes_after_an_interruption_and_computes_only_what_is_missing(t
     res = atlas.run_sweep(grid, out, workers=2, solver=fake_solver, progress=lambda d, t, w: seen.append((d, t)))
     assert res.points_total == grid.size and res.points_computed == grid.size - kept.sum()
     assert seen[0] == (kept.sum(), grid.size) and seen[-1] == (grid.size, grid.size)
-    ds = open_dataset(out)
-    assert ds["done"].values.all()
-    # every point holds the stand-in's answer
-    for ih, hand in enumerate(grid.hand):
-        for ix, X in enumerate(grid.spacing):
-            for it, T in enumerate(grid.T):
-                centre = 0.62 + 0.5 * (X - 0.25) + (0.02 if hand == 2 else 0.0)
-                assert bool(ds["feasible"].values[ih, it, ix, 0, 0, 0]) == (abs(T - centre) <= 0.03 + 1e-9)
+    _assert_every_point_holds_the_stand_in_answer(out, grid)
     again = atlas.run_sweep(grid, out, workers=1, solver=fake_solver)
     assert again.points_computed == 0 and again.units_computed == 0
 
 
 def fake_start(unit):
     """A stand-in anchor: the stand-in's feasible centre of the line (s)."""
-    return 0.62 + 0.5 * (unit.spacing - 0.25) + (0.02 if unit.hand == 2 else 0.0)
+    return _centre(unit.hand, unit.spacing)
 
 
 def fake_run(unit, centre, part):
@@ -94,13 +101,7 @@ def test_staged_sweep_stores_each_run_and_resumes_whole_lines(tmp_path):
     whole = int(done.all(axis=1).sum())
     res = atlas.run_sweep(grid, out, workers=2, stages=(fake_start, fake_run))
     assert res.points_computed == grid.size - whole * len(grid.T) and res.units_computed == 6 - whole
-    ds = open_dataset(out)
-    assert ds["done"].values.all()
-    for ih, hand in enumerate(grid.hand):
-        for ix, X in enumerate(grid.spacing):
-            for it, T in enumerate(grid.T):
-                centre = 0.62 + 0.5 * (X - 0.25) + (0.02 if hand == 2 else 0.0)
-                assert bool(ds["feasible"].values[ih, it, ix, 0, 0, 0]) == (abs(T - centre) <= 0.03 + 1e-9)
+    _assert_every_point_holds_the_stand_in_answer(out, grid)
 
 
 def test_another_grid_is_refused_and_the_store_kept(tmp_path):
