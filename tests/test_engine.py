@@ -62,6 +62,24 @@ def test_local_cluster_workers_run_without_dask_s_fast_monitors():
     assert on_scheduler == (False, 1000.0)
 
 
+def _heartbeat_running(dask_worker=None):
+    return dask_worker.periodic_callbacks["heartbeat"].is_running()
+
+
+def test_local_cluster_workers_stop_their_heartbeats_before_it_closes(capfd):
+    """Before a LocalCluster closes, its workers stop sending heartbeats (engine._quiet_heartbeats):
+    a heartbeat in flight as a worker closed its connections logged dask's "Failed to communicate
+    with scheduler during heartbeat" and a traceback. Before: running on both workers; after:
+    stopped on both, and the close leaves stderr without a line of dask's."""
+    with engine.client(workers=2) as (cl, _):
+        before = cl.run(_heartbeat_running)
+        engine._quiet_heartbeats(cl)
+        after = cl.run(_heartbeat_running)
+    assert list(before.values()) == [True, True]
+    assert list(after.values()) == [False, False]
+    assert "distributed" not in capfd.readouterr().err
+
+
 def _distributed_log_level(_unit):
     import logging
 

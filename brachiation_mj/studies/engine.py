@@ -218,9 +218,32 @@ def client(scheduler: str | None = None, workers: int | None = None, *,
         try:
             yield cl, _info(cl, local=True)
         finally:
+            _quiet_heartbeats(cl)
             cl.close()
     finally:
         cluster.close()
+
+
+#: Seconds a LocalCluster's workers wait, their heartbeats stopped, before the cluster closes
+#: (:func:`_quiet_heartbeats`): a heartbeat takes milliseconds on one machine.
+HEARTBEAT_SETTLE_S: float = 0.3
+
+
+async def _stop_heartbeat(dask_worker: Any) -> None:
+    dask_worker.periodic_callbacks["heartbeat"].stop()
+    import asyncio
+
+    await asyncio.sleep(HEARTBEAT_SETTLE_S)  # a heartbeat already sent gets its answer
+
+
+def _quiet_heartbeats(cl: Any) -> None:
+    """Stop the heartbeats of a LocalCluster's workers before it closes. A worker's close
+    closes its connections to the scheduler (``Worker.close``: ``self.rpc.close()``), and a
+    heartbeat sent just before then failed with ``ERROR:distributed.worker:Failed to communicate
+    with scheduler during heartbeat`` and a traceback on stderr (once in an atlas run, after
+    every point was stored). Best effort: a cluster whose workers are gone closes anyway."""
+    with contextlib.suppress(Exception):
+        cl.run(_stop_heartbeat, on_error="return")
 
 
 def _info(cl: Any, *, local: bool) -> EngineInfo:
