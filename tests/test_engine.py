@@ -66,17 +66,24 @@ def _heartbeat_running(dask_worker=None):
     return dask_worker.periodic_callbacks["heartbeat"].is_running()
 
 
-def test_local_cluster_workers_stop_their_heartbeats_before_it_closes(capfd):
-    """Before a LocalCluster closes, its workers stop sending heartbeats (engine._quiet_heartbeats):
-    a heartbeat in flight as a worker closed its connections logged dask's "Failed to communicate
-    with scheduler during heartbeat" and a traceback. Before: running on both workers; after:
-    stopped on both, and the close leaves stderr without a line of dask's."""
+def test_local_cluster_workers_stop_their_heartbeats_before_it_closes(capfd, monkeypatch):
+    """Leaving engine.client, a LocalCluster's workers stop sending heartbeats before the cluster
+    closes (engine._quiet_heartbeats): a heartbeat in flight as a worker closed its connections
+    logged dask's "Failed to communicate with scheduler during heartbeat" and a traceback.
+    Inside: running on both workers; at the close, after the quieting: stopped on both; and the
+    close leaves stderr without a line of dask's."""
+    quiet = engine._quiet_heartbeats
+    at_close = []
+
+    def quiet_and_look(cl):
+        quiet(cl)
+        at_close.append(cl.run(_heartbeat_running))
+
+    monkeypatch.setattr(engine, "_quiet_heartbeats", quiet_and_look)
     with engine.client(workers=2) as (cl, _):
-        before = cl.run(_heartbeat_running)
-        engine._quiet_heartbeats(cl)
-        after = cl.run(_heartbeat_running)
-    assert list(before.values()) == [True, True]
-    assert list(after.values()) == [False, False]
+        inside = cl.run(_heartbeat_running)
+    assert list(inside.values()) == [True, True]
+    assert len(at_close) == 1 and list(at_close[0].values()) == [False, False]
     assert "distributed" not in capfd.readouterr().err
 
 
