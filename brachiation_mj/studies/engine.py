@@ -225,8 +225,9 @@ def client(scheduler: str | None = None, workers: int | None = None, *,
 
 
 #: Seconds a LocalCluster's workers wait, their heartbeats stopped, before the cluster closes
-#: (:func:`_quiet_heartbeats`): a heartbeat takes milliseconds on one machine.
-HEARTBEAT_SETTLE_S: float = 0.3
+#: (:func:`_quiet_heartbeats`): 50 times a heartbeat's round trip on this machine (the workers'
+#: ``latency``, 1.7-2.4 ms on a LocalCluster of 2).
+HEARTBEAT_SETTLE_S: float = 0.1
 
 
 async def _stop_heartbeat(dask_worker: Any) -> None:
