@@ -30,6 +30,7 @@ only when called, so the core package imports without it.
 
 from __future__ import annotations
 
+import asyncio
 import contextlib
 import ctypes
 import functools
@@ -232,8 +233,6 @@ HEARTBEAT_SETTLE_S: float = 0.1
 
 async def _stop_heartbeat(dask_worker: Any) -> None:
     dask_worker.periodic_callbacks["heartbeat"].stop()
-    import asyncio
-
     await asyncio.sleep(HEARTBEAT_SETTLE_S)  # a heartbeat already sent gets its answer
 
 

@@ -26,17 +26,26 @@ import time
 
 import numpy as np
 
-#: The atlas's goal (s) on this 2-core machine (issue 11), for the full grid.
+#: The atlas's goal (s) on this 2-core machine (issue 11), for the default grid.
 GOAL_S: float = 600.0
-#: The default atlas's points (2 hands x 81 T x 21 spacings).
-FULL_POINTS: int = 3402
+#: The default atlas's axes as the README's command spells them, and the quick run's.
+DEFAULT_AXES: dict[str, str] = {"hand": "1,2", "T": "0.50:0.90:0.005", "spacing": "0.20:0.30:0.005"}
+QUICK_AXES: dict[str, str] = {**DEFAULT_AXES, "hand": "2", "spacing": "0.24,0.25"}
+
+
+def _points(axes: dict[str, str]) -> int:
+    from brachiation_mj.studies import atlas
+    from brachiation_mj.studies.atlas_store import parse_range
+
+    return atlas.make_grid(**{name: parse_range(name, text) for name, text in axes.items()}).size
 
 
 def _reference_ms_per_iteration() -> tuple[float, int]:
     """(wall per IPOPT iteration in ms, iterations) of the reference line solved alone."""
     from brachiation_mj.planning.collocation import solve_line
+    from brachiation_mj.studies.atlas_store import parse_range
 
-    Ts = tuple(np.round(np.arange(0.60, 0.70 + 1e-9, 0.005), 3))
+    Ts = parse_range("T", "0.60:0.70:0.005")
     t0 = time.perf_counter()
     pts = solve_line(Ts, hand=2, spacing=0.25)
     wall = time.perf_counter() - t0
@@ -49,13 +58,14 @@ def run(quick: bool = False) -> list[dict]:
     from brachiation_mj.studies.atlas_store import open_dataset
 
     collocation.problem(cache="auto")  # the compiled entry, on disk for the workers
-    grid = (["--hand", "2", "--spacing", "0.24,0.25"] if quick else ["--hand", "1,2", "--spacing", "0.20:0.30:0.005"])
+    axes = QUICK_AXES if quick else DEFAULT_AXES
+    grid = [arg for name, text in axes.items() for arg in (f"--{name}", text)]
     load0 = os.getloadavg()[0]
     ms_before, ref_its = _reference_ms_per_iteration()
     with tempfile.TemporaryDirectory() as tmp:
         store = f"{tmp}/atlas.zarr"
-        cmd = [sys.executable, "-m", "brachiation_mj.cli.main", "sweep", *grid, "--T", "0.50:0.90:0.005",
-               "--workers", "2", "--out", store, "--json"]
+        cmd = [sys.executable, "-m", "brachiation_mj.cli.main", "sweep", *grid, "--workers", "2", "--out", store,
+               "--json"]
         t0 = time.perf_counter()
         out = subprocess.run(cmd, check=True, capture_output=True, text=True, env=dict(os.environ))
         wall = time.perf_counter() - t0
@@ -69,7 +79,7 @@ def run(quick: bool = False) -> list[dict]:
     load1 = os.getloadavg()[0]
     ms = 0.5 * (ms_before + ms_after)
     ideal = its * ms / 1000.0 / 2
-    goal = GOAL_S * points / FULL_POINTS
+    goal = GOAL_S * points / _points(DEFAULT_AXES)
     stderr_lines = [line for line in out.stderr.splitlines() if line.strip()]
     return [
         {"name": f"the {'quick' if quick else 'default'} atlas, {points} points on a LocalCluster of 2 workers "
