@@ -192,6 +192,12 @@ class CollocationProblem:
             "ipopt.max_iter": 400,
             "ipopt.mu_strategy": "monotone",
             "ipopt.bound_relax_factor": 0.0,
+            # no iterative refinement unless a direction's residual asks for it (IPOPT's
+            # default always refines once: a second back-solve and residual every iteration).
+            # Two lines solved side by side at the same moment, with and without: 5-11 % less
+            # CPU an iteration; the default atlas kept every feasibility and effort (1e-14)
+            # and took 161,911 iterations against 162,125 (docs/atlas-speed.md, 2026-12-23).
+            "ipopt.min_refinement_steps": 0,
         }
         opts.update(ipopt_options or {})
         self.ipopt_options = opts
