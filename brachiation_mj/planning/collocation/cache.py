@@ -38,9 +38,12 @@ if TYPE_CHECKING:  # pragma: no cover
 
 #: Bumped whenever the layout of an entry changes.
 FORMAT_VERSION: int = 2
-#: C compiler command (``$CC`` overrides) and flags. No -ffast-math: the compiled functions
-#: evaluate the same IEEE operations as CasADi's virtual machine.
-COMPILER_FLAGS: tuple[str, ...] = ("-O1", "-ffp-contract=off", "-fPIC", "-shared")
+#: C compiler command (``$CC`` overrides) and flags. No -ffast-math and no contraction into
+#: fused multiply-adds: the compiled functions evaluate the same IEEE operations as CasADi's
+#: virtual machine, at any -O level. -O2 against -O1: two default-atlas lines solved side by
+#: side at the same moment gave bit-identical results with 5.7-6.7 % less CPU an iteration, for
+#: 8.5 s of compiling against 7.5 s, once a machine; -O3 was no faster than -O2 (10.6 s).
+COMPILER_FLAGS: tuple[str, ...] = ("-O2", "-ffp-contract=off", "-fPIC", "-shared")
 #: The functions of ``aux.so``.
 AUX_FUNCTIONS: tuple[str, ...] = ("envelope", "effort", "u")
 
