@@ -171,6 +171,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     import torch
     from stable_baselines3 import PPO
+    from stable_baselines3.common.logger import Logger
     from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor, VecNormalize
 
@@ -186,6 +187,7 @@ def main(argv=None) -> int:
                 learning_rate=3e-4, gamma=args.gamma, gae_lambda=0.95, seed=args.seed,
                 device="cpu", policy_kwargs={"log_std_init": args.log_std_init,
                                              "net_arch": {"pi": [128, 128], "vf": [128, 128]}})
+    model.set_logger(Logger(folder=None, output_formats=[]))  # SB3's own would leave /tmp/SB3-<date>
     rows: list[dict] = []
     t0 = time.perf_counter()
     deadline = t0 + 60 * args.minutes

@@ -77,6 +77,7 @@ def _sb3():
 _sb3()
 from stable_baselines3 import PPO  # noqa: E402
 from stable_baselines3.common.callbacks import BaseCallback  # noqa: E402
+from stable_baselines3.common.logger import Logger  # noqa: E402
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper, VecNormalize  # noqa: E402
 
 
@@ -707,6 +708,9 @@ def main(argv: list[str] | None = None) -> int:
         policy_kwargs={"log_std_init": hp.log_std_init,
                        "net_arch": {"pi": list(hp.net_arch), "vf": list(hp.net_arch)}},
     )
+    # SB3's own logger would make an empty SB3-<date> directory in the system's temp directory
+    # at every run; the curve and evaluation above and below are this script's record
+    model.set_logger(Logger(folder=None, output_formats=[]))
     t0 = time.perf_counter()
     title = (f"PPO{' (residual to the planned feed-forward)' if args.residual else ''} on "
              f"{args.task}, seed {args.seed}, {hp.num_envs} envs "

@@ -217,6 +217,8 @@ def test_sb3_ppo_after_stepping():
         from stable_baselines3 import PPO
         model = PPO("MlpPolicy", FlattenObservation(g), n_steps=64, batch_size=32, n_epochs=1,
                     seed=0, device="cpu")
+        from stable_baselines3.common.logger import Logger
+        model.set_logger(Logger(folder=None, output_formats=[]))  # no SB3-<date> directory in /tmp
         model.learn(64)
         result["steps"] = int(model.num_timesteps)
         result["triton"] = "triton" in sys.modules
