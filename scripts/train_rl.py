@@ -709,7 +709,7 @@ def main(argv: list[str] | None = None) -> int:
                        "net_arch": {"pi": list(hp.net_arch), "vf": list(hp.net_arch)}},
     )
     # SB3's own logger would make an empty SB3-<date> directory in the system's temp directory
-    # at every run; the curve and evaluation above and below are this script's record
+    # at every run; this script keeps its own record (the curve and the evaluation in ``out``)
     model.set_logger(Logger(folder=None, output_formats=[]))
     t0 = time.perf_counter()
     title = (f"PPO{' (residual to the planned feed-forward)' if args.residual else ''} on "

@@ -47,6 +47,8 @@ def _floor(T_range: str, hand: int, spacing: float) -> dict:
         cls.solve_nlp = solve_nlp
     its, walls = [], []
     for p in pts:
+        if round(p.T, 6) not in last:  # no solve of this point converged (warm_failed): nothing to re-solve
+            continue
         prob, T_bounds, out, kw = last[round(p.T, 6)]
         t0 = time.perf_counter()
         again = solve_nlp(prob, T_bounds, out["x"], margin=kw.get("margin", 0.0), mode=kw.get("mode", "effort"),
@@ -64,7 +66,7 @@ def _floor(T_range: str, hand: int, spacing: float) -> dict:
             dq.append(d[:n].max())
             dacc.append(d[2 * n:3 * n].max())
             acc.append(np.abs(b["x"][2 * n:3 * n]).max())
-    return {"points": len(pts), "line_its": sum(p.iterations for p in pts), "line_wall": line_wall,
+    return {"points": len(pts), "floored": len(its), "line_its": sum(p.iterations for p in pts), "line_wall": line_wall,
             "floor_its": sum(its), "floor_median": float(np.median(its)), "floor_wall": sum(walls),
             "pairs": len(dq), "dq": float(np.median(dq)) if dq else float("nan"),
             "dacc": float(np.median(dacc)) if dacc else float("nan"),
@@ -80,10 +82,11 @@ def run(quick: bool = False) -> list[dict]:
     for T_range, hand, spacing in lines:
         f = _floor(T_range, hand, spacing)
         n = f["points"]
-        floor_point = f["floor_wall"] / n
+        floor_point = f["floor_wall"] / f["floored"]
         rows.append({
             "name": (f"floor a point, hand {hand} at {spacing} m, T {T_range} s ({n} points): each point re-solved "
-                     f"warm from its own optimum and multipliers, {f['floor_its'] / n:.1f} IPOPT iterations a point "
+                     f"warm from its own optimum and multipliers ({f['floored']} of them converged in the line), "
+                     f"{f['floor_its'] / f['floored']:.1f} IPOPT iterations a point "
                      f"(median {f['floor_median']:.0f}) against the line's {f['line_its'] / n:.1f}, "
                      f"{1000.0 * f['floor_wall'] / f['floor_its']:.2f} ms an iteration; {f['pairs']} pairs of "
                      f"neighbouring least-slack optima, the first time-scaled to the second's T, differ by a median "
