@@ -1,5 +1,5 @@
 <!-- The three-link brachiation robot of the 1994 paper (Table 2, Table 3).
-     Numbers here must equal brachiation_mj/params.py: tests/test_model.py proves it.
+     Numbers here must equal brachiation_mj/robot/params.py: tests/test_model.py proves it.
      Link 1 (arm1) hangs from bar_pivot by the free hinge hook_pivot; the joint lump m0 sits
      on the shoulder axis fixed to arm1; link 3 (torso) turns on shoulder1 relative to arm1,
      link 2 (arm2) on shoulder2 relative to the torso, about the same shoulder axis.

@@ -13,7 +13,7 @@ so changing l1 moves the bars), every bar at the same height.
 The swing task's scene is :data:`SWING_LADDER`: three bars, ``bar_rear``, ``bar_pivot``,
 ``bar_target``, at x = -X, 0, +X. Each bar is a body at its axis holding one collision capsule
 of the same name (radius :data:`~brachiation_mj.robot.params.BAR_RADIUS`, along y); two
-visual side rails (group 2, no collision, no mass) join the bars' ends.
+visual side rails (group :data:`RAIL_GROUP`, 4: no collision, no mass) join the bars' ends.
 """
 
 from __future__ import annotations

@@ -40,7 +40,7 @@ FINAL_POSTURE: tuple[float, float, float] = (
 #: Radius of the ladder bars (m). Not in the paper; 10 mm as the prototype's ladder suggests.
 BAR_RADIUS: float = 0.010
 #: Distance (m) of hook2_tip from bar_rear's axis at which the opened hand closes again after
-#: letting go: the finger's reach (14 mm from the tip) plus the bar's diameter and a margin,
+#: letting go: the finger's reach (14 mm from the tip) plus the bar's radius (10 mm) and a margin of 6 mm,
 #: so the closing finger cannot land in the bar.
 HAND_RELEASE_DISTANCE: float = 0.03
 
