@@ -92,6 +92,21 @@ def check_choice(name: str, value: Any, choices: Iterable[str]) -> str:
     return value
 
 
+#: The largest seed: numpy's legacy seeding, gymnasium and Stable-Baselines3 take 32-bit seeds.
+MAX_SEED: int = 2**32 - 1
+
+
 def check_seed(name: str, value: Any) -> int:
-    """A random seed: an integer >= 0."""
-    return check_int(name, value, low=0)
+    """A random seed: an integer in [0, :data:`MAX_SEED`]."""
+    return check_int(name, value, low=0, high=MAX_SEED)
+
+
+def check_episode_seeds(seed: Any, episodes: Any) -> tuple[int, int]:
+    """(seed, episodes) of a run of episodes with seeds seed, seed + 1, ...: ``episodes`` >= 1
+    and every seed in [0, :data:`MAX_SEED`]; ParameterError naming ``--seed``/``--episodes``."""
+    episodes = check_int("--episodes", episodes, low=1)
+    seed = check_seed("--seed", seed)
+    if seed + episodes - 1 > MAX_SEED:
+        raise ParameterError(f"--seed {seed} with --episodes {episodes} would use seeds up to "
+                             f"{seed + episodes - 1}, above {MAX_SEED}")
+    return seed, episodes

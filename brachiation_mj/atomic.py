@@ -10,6 +10,50 @@ from collections.abc import Iterator
 from pathlib import Path
 
 
+#: What an output path names (:func:`check_output`): a file written there, a folder replaced
+#: there as a whole, or a folder that files are written into (made if missing, kept).
+OUTPUT_KINDS: tuple[str, ...] = ("file", "folder", "files_in")
+
+
+def check_output(path: str | Path, *, kind: str = "file", name: str = "output") -> Path:
+    """``path`` as a Path if an output of ``kind`` (:data:`OUTPUT_KINDS`) can be written there,
+    else OutputPathError naming it (``name``: what the user called it, e.g. ``--out``).
+
+    Checked before any work, so that a long job does not end in an error at its last step:
+    the nearest existing folder above ``path`` is a folder (not a file) and a new entry can be
+    made in it (tried, by creating and removing an empty temporary folder); ``path`` itself, if
+    it exists, is not a folder where a file goes, and is a folder where a folder goes; a folder
+    replaced as a whole is not the current folder or one holding it. Nothing is left changed.
+    """
+    from brachiation_mj.errors import OutputPathError
+
+    if kind not in OUTPUT_KINDS:
+        raise ValueError(f"kind must be one of {OUTPUT_KINDS}, got {kind!r}")
+    path = Path(path)
+    full = Path(os.path.abspath(path))
+    if full.exists() or full.is_symlink():
+        if kind == "file" and full.is_dir():
+            raise OutputPathError(f"{name} {str(path)!r} is a folder; it must be a file")
+        if kind != "file" and not full.is_dir():
+            raise OutputPathError(f"{name} {str(path)!r} is a file; it must be a folder")
+        if kind == "folder":
+            cwd = Path.cwd().resolve()
+            if full.resolve() == cwd or full.resolve() in cwd.parents:
+                raise OutputPathError(f"{name} {str(path)!r} is the current folder or holds it, and this "
+                                      "output replaces its folder as a whole: choose a new folder")
+    above = full.parent
+    while not above.exists():
+        above = above.parent
+    if not above.is_dir():
+        raise OutputPathError(f"{name} {str(path)!r} cannot be written: {str(above)!r} is a file, not a folder")
+    try:
+        os.rmdir(tempfile.mkdtemp(prefix=".brachiation_mj-check.", dir=above))
+    except OSError as exc:
+        raise OutputPathError(f"{name} {str(path)!r} cannot be written: no new entry can be made in "
+                              f"{str(above)!r} ({exc.strerror or exc})") from exc
+    return path
+
+
 def _umask() -> int:
     """The process's umask (read by setting and restoring it; there is no read-only call)."""
     mask = os.umask(0o022)
@@ -30,8 +74,9 @@ def atomic_path(path: str | Path, suffix: str | None = None) -> Iterator[Path]:
     On an exception (or an interrupt) the temporary file is removed and ``path`` is left as
     it was. The file gets the mode the umask gives a new file (0o644 under umask 0o022).
     ``suffix`` defaults to the target's own suffix (some writers pick the format from it).
+    ``path`` is checked first (:func:`check_output`): a folder there is refused.
     """
-    path = Path(path)
+    path = check_output(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(
         prefix=f".{path.name}.", suffix=(path.suffix if suffix is None else suffix) + ".tmp",
@@ -56,9 +101,10 @@ def atomic_directory(path: str | Path) -> Iterator[Path]:
     The old directory (if any) is kept until the new one is in place, then removed. On an
     exception the temporary directory is removed and ``path`` is untouched. The directory gets
     the mode the umask gives a new directory (0o755 under umask 0o022); files written inside
-    it with ``open`` already get the umask's mode.
+    it with ``open`` already get the umask's mode. ``path`` is checked first
+    (:func:`check_output`): a file there, or the current folder, is refused, never replaced.
     """
-    path = Path(path)
+    path = check_output(path, kind="folder")
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent))
     try:

@@ -21,5 +21,10 @@ class TrajectoryFileError(BrachiationError, ValueError):
     """A saved trajectory file is unreadable or malformed."""
 
 
+class OutputPathError(BrachiationError, OSError):
+    """An output path cannot be written: it is inside a file, in a folder that cannot be
+    written, or a file where a folder goes (or the other way round). Raised before any work."""
+
+
 class RenderBackendError(BrachiationError, RuntimeError):
     """No offscreen OpenGL backend works (names the missing Debian packages)."""

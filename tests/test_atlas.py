@@ -113,6 +113,26 @@ def test_another_grid_is_refused_and_the_store_kept(tmp_path):
     assert open_dataset(out)["done"].values.all()
 
 
+def test_overwrite_replaces_only_an_atlas(tmp_path, capsys):
+    """--overwrite replaces an atlas of another grid, never a folder or file that is not an
+    atlas; a store inside a file is refused naming the file. Nothing is computed or lost."""
+    mine = tmp_path / "results"
+    mine.mkdir()
+    (mine / "data.txt").write_text("keep me")
+    plain = tmp_path / "notes.txt"
+    plain.write_text("keep me too")
+    argv = ["sweep", "--hand", "2", "--T", "0.64", "--spacing", "0.25", "--workers", "1", "--json"]
+    assert main([*argv, "--out", str(mine), "--overwrite"]) == 2
+    assert "is not an atlas store (--overwrite replaces only an atlas)" in capsys.readouterr().err
+    assert main([*argv, "--out", str(plain), "--overwrite"]) == 2
+    assert "is not an atlas store" in capsys.readouterr().err
+    assert main([*argv, "--out", str(plain / "a.zarr")]) == 2
+    assert "cannot be written: " in capsys.readouterr().err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["notes.txt", "results"]
+    assert (mine / "data.txt").read_text() == "keep me" and plain.read_text() == "keep me too"
+    assert [p.name for p in mine.iterdir()] == ["data.txt"]
+
+
 def test_cli_sweep_and_atlas_pictures(tmp_path, capsys, monkeypatch):
     monkeypatch.setattr(atlas, "solve_unit", fake_solver)
     monkeypatch.setattr(atlas.run_sweep, "__kwdefaults__", {**atlas.run_sweep.__kwdefaults__, "solver": fake_solver})
@@ -136,6 +156,7 @@ def test_cli_sweep_and_atlas_pictures(tmp_path, capsys, monkeypatch):
     (["--payload", "-0.1"], "payload must be >= 0"),
     (["--gear", "0"], "gear must be > 0"),
     (["--hand", "3"], "hand must be 1 or 2"),
+    (["--dock-time", "1"], "dock_time_s must be <= 0.35, got 1.0"),
 ])
 def test_cli_bad_input_names_the_value(tmp_path, capsys, argv, message):
     rc = main(["sweep", "--out", str(tmp_path / "x.zarr"), "--workers", "1", *argv, "--json"])

@@ -46,5 +46,9 @@ def test_spacing_study_and_its_command(capsys):
     assert abs(by_hand[2].T_s - 0.646) < 0.01 and abs(by_hand[1].T_s - 0.734) < 0.015
     rows = atlas.spacing_ranges(pts)
     assert rows[0]["ladder_spacing_range_m"] == [0.25, 0.25] and rows[0]["ladder_count"] == 1
+    # one hand alone says nothing of a ladder (both hands swing on it), only of itself
+    (alone,) = atlas.spacing_ranges([by_hand[2]])
+    assert alone["ladder_spacing_range_m"] is None and alone["ladder_count"] is None
+    assert alone["hands"] == {2: {"spacing_range_m": [0.25, 0.25], "count": 1}}
     assert main(["spacings", "--spacing", "0.30:0.20:0.01", "--json"]) == 2
     assert "0.3" in capsys.readouterr().err

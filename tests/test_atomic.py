@@ -54,3 +54,64 @@ def test_atomic_directory_gives_the_umask_mode_of_a_new_directory(tmp_path, umas
     assert {0o022: 0o755, 0o077: 0o700, 0o002: 0o775}[umask] == _mode(out)
     for name in ("report.md", "video.mp4"):
         assert _mode(out / name) == 0o666 & ~umask, name
+
+
+# -- output paths are checked before anything is written, and nothing of the user's is replaced
+
+
+def _listing(root):
+    return sorted(str(p.relative_to(root)) for p in root.rglob("*"))
+
+
+def test_a_plain_file_is_never_replaced_by_a_folder_output(tmp_path, monkeypatch):
+    from brachiation_mj.errors import OutputPathError
+
+    mine = tmp_path / "notes.txt"
+    mine.write_text("keep me")
+    with pytest.raises(OutputPathError, match="'.*notes.txt' is a file; it must be a folder"):
+        with atomic_directory(mine) as tmp:
+            (tmp / "x").write_text("x")
+    assert mine.read_text() == "keep me" and _listing(tmp_path) == ["notes.txt"]
+    # nor the current folder, nor one holding it (it cannot be swapped out from under the process)
+    monkeypatch.chdir(mine.parent)
+    for target in (".", str(tmp_path), str(tmp_path.parent)):
+        with pytest.raises(OutputPathError, match="is the current folder or holds it"):
+            with atomic_directory(target):
+                pass
+    assert _listing(tmp_path) == ["notes.txt"]
+
+
+def test_a_folder_is_never_replaced_by_a_file_output(tmp_path):
+    from brachiation_mj.errors import OutputPathError
+
+    (tmp_path / "results").mkdir()
+    (tmp_path / "results" / "a.csv").write_text("1")
+    with pytest.raises(OutputPathError, match="'.*results' is a folder; it must be a file"):
+        with atomic_path(tmp_path / "results") as tmp:
+            tmp.write_text("x")
+    assert _listing(tmp_path) == ["results", "results/a.csv"]
+
+
+@pytest.mark.parametrize("kind", ["file", "folder", "files_in"])
+def test_an_output_inside_a_file_names_the_file(tmp_path, kind):
+    from brachiation_mj.atomic import check_output
+    from brachiation_mj.errors import OutputPathError
+
+    (tmp_path / "f").write_text("keep me")
+    with pytest.raises(OutputPathError, match=r"--out '.*f/sub/x.png' cannot be written: '.*/f' is a file"):
+        check_output(tmp_path / "f" / "sub" / "x.png", kind=kind, name="--out")
+    assert _listing(tmp_path) == ["f"] and (tmp_path / "f").read_text() == "keep me"
+    assert isinstance(OutputPathError("x"), OSError)  # callers catching OSError still catch it
+
+
+def test_an_unwritable_place_is_refused_before_any_work(tmp_path):
+    from brachiation_mj.atomic import check_output
+    from brachiation_mj.errors import OutputPathError
+
+    with pytest.raises(OutputPathError, match="no new entry can be made in '/proc'"):
+        check_output("/proc/brachiation_mj_out", kind="folder", name="--out")
+    # a writable place: nothing is left of the probe, and the path is returned as given
+    assert check_output(tmp_path / "new" / "deeper", kind="folder") == tmp_path / "new" / "deeper"
+    assert _listing(tmp_path) == []
+    with pytest.raises(ValueError, match="kind must be one of"):
+        check_output(tmp_path, kind="dir")

@@ -43,6 +43,16 @@ def test_check_int_bounds_and_seed():
         C.check_int("episodes", 0, low=1)
     with pytest.raises(ParameterError, match=r"seed must be >= 0, got -1"):
         C.check_seed("seed", -1)
+    assert C.check_seed("seed", 2**32 - 1) == 4294967295 == C.MAX_SEED
+    with pytest.raises(ParameterError, match=r"seed must be <= 4294967295, got 4294967296"):
+        C.check_seed("seed", 2**32)
+    assert C.check_episode_seeds(7, 3) == (7, 3)
+    assert C.check_episode_seeds(2**32 - 3, 3) == (2**32 - 3, 3)
+    with pytest.raises(ParameterError, match=r"--seed 4294967294 with --episodes 3 would use seeds up to "
+                                             r"4294967296, above 4294967295"):
+        C.check_episode_seeds(2**32 - 2, 3)
+    with pytest.raises(ParameterError, match=r"--episodes must be >= 1, got 0"):
+        C.check_episode_seeds(0, 0)
 
 
 def test_check_choice_lists_the_options():

@@ -19,6 +19,21 @@ def test_find_bad_T_writes_nothing(tmp_path, capsys):
     assert not out.exists()
 
 
+def test_an_output_folder_never_replaces_a_file_and_is_checked_before_the_work(tmp_path, capsys, monkeypatch):
+    """--out naming a file, a place inside a file, or the current folder: one line naming it,
+    exit status 2, at once (before the search), and nothing of the user's replaced."""
+    mine = tmp_path / "f"
+    mine.write_text("keep me")
+    cases = [(mine, "is a file; it must be a folder"), (mine / "sub", "cannot be written: "),
+             (tmp_path, "is the current folder or holds it")]
+    monkeypatch.chdir(tmp_path)
+    for out, message in cases:
+        assert main(["find", "--method", "paper", "--T", "0.7", "--out", str(out), "--json"]) == 2
+        err = capsys.readouterr().err
+        assert message in err and "Traceback" not in err and str(out) in err
+    assert [p.name for p in tmp_path.iterdir()] == ["f"] and mine.read_text() == "keep me"
+
+
 def test_find_bad_margin(tmp_path, capsys):
     assert main(["find", "--margin", "1.5", "--out", str(tmp_path / "o")]) == 2
     assert "1.5" in capsys.readouterr().err

@@ -41,6 +41,9 @@ def main(argv: list[str] | None = None) -> int:
     except BrachiationError as exc:
         print(f"brachiation-mj {args.command}: error: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:  # the file system refused (a full disk, a permission): one line, no traceback
+        print(f"brachiation-mj {args.command}: error: {exc}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print(f"brachiation-mj {args.command}: interrupted", file=sys.stderr)
         return 130

@@ -36,7 +36,7 @@ import mujoco
 import numpy as np
 
 from brachiation_mj._checks import Progress, check_number
-from brachiation_mj.atomic import atomic_path
+from brachiation_mj.atomic import atomic_path, check_output
 from brachiation_mj.errors import ParameterError, StateError
 from brachiation_mj.render.motion import PoseSampler, joint_torques
 from brachiation_mj.render.offscreen import Offscreen, check_size
@@ -330,7 +330,7 @@ class LadderFrames:
 def check_video(path: str | Path, options: LadderVideoOptions) -> Path:
     """What can be checked of a ladder video before the traversal runs: the format by the
     name's extension, its fps, an even size for MP4, at least 16 px. ParameterError names it."""
-    path = Path(path)
+    path = check_output(path, name="video")
     suffix = output_suffix(path)
     options.fps_for(suffix)
     for name in ("width", "height"):

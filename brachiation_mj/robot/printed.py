@@ -51,7 +51,8 @@ def printed_mass_matrix(q, params: RobotParams = PAPER_ROBOT) -> np.ndarray:
 
 
 def printed_bias_forces(q, qd, params: RobotParams = PAPER_ROBOT) -> np.ndarray:
-    """W as printed: W1 with -m0 g l1 sin(theta1); W2 and W3 as in :func:`~brachiation_mj.robot.dynamics.bias_forces`."""
+    """W as printed: W1 with -m0 g l1 sin(theta1); W2 and W3 as in
+    :func:`~brachiation_mj.robot.dynamics.bias_forces`."""
     q = as_state("q", q)
     qd = as_state("qd", qd)
     p = params

@@ -43,7 +43,9 @@ def make_grid(*, hand=(1, 2), T, spacing, height=(0.0,), gear=(PAPER_MOTOR.gear_
               dock_time_s: float = DEFAULT_OPTIONS["dock_time_s"],
               margin: float = DEFAULT_OPTIONS["margin"]) -> Grid:
     """A validated grid with the sweep's fixed options."""
-    dock_time_s = check_nonnegative("dock_time_s", dock_time_s)
+    from brachiation_mj.planning.collocation import check_dock_time
+
+    dock_time_s = check_dock_time(dock_time_s)
     margin = check_nonnegative("margin", margin)
     if margin >= 1.0:
         raise ParameterError(f"margin must be in [0, 1), got {margin!r}")
@@ -237,20 +239,23 @@ def spacing_study(*, hand=(1, 2), spacing, gear=(PAPER_MOTOR.gear_ratio,), paylo
 
 def spacing_ranges(points: list[SpacingPoint]) -> list[dict[str, Any]]:
     """Per gear and payload: the spacings each hand can swing, and those both can (a regular
-    ladder), as (min, max) and count. Plain numbers for reports and JSON."""
+    ladder), as (min, max) and count. Plain numbers for reports and JSON. A ladder's range
+    needs both hands: where ``points`` hold one hand only, ``ladder_spacing_range_m`` and
+    ``ladder_count`` are None (not known), not that hand's range."""
     rows = []
     keys = sorted({(p.gear, p.payload_kg) for p in points})
     for g, m in keys:
         sel = [p for p in points if p.gear == g and p.payload_kg == m]
         hands = sorted({p.hand for p in sel})
         ok = {h: {p.spacing_m for p in sel if p.hand == h and p.feasible} for h in hands}
-        both = set.intersection(*ok.values()) if ok else set()
+        both = set.intersection(*ok.values()) if set(hands) == {1, 2} else None
 
         def rng(values):
             return [min(values), max(values)] if values else None
 
         rows.append({"gear": g, "payload_kg": m,
                      "hands": {h: {"spacing_range_m": rng(ok[h]), "count": len(ok[h])} for h in hands},
-                     "ladder_spacing_range_m": rng(both), "ladder_count": len(both),
+                     "ladder_spacing_range_m": None if both is None else rng(both),
+                     "ladder_count": None if both is None else len(both),
                      "spacings_tried": len({p.spacing_m for p in sel})})
     return rows

@@ -264,16 +264,23 @@ class AtlasStore:
     def check(cls, path: str | Path, grid: Grid, *, overwrite: bool = False) -> bool:
         """Whether ``path`` already holds an atlas of ``grid`` (True: it will be resumed; False:
         it will be created). Raises AtlasStoreError, touching nothing, where it holds something
-        else and ``overwrite`` is not given."""
+        other than an atlas (``overwrite`` or not: it replaces only an atlas of another grid),
+        or an atlas of another grid and ``overwrite`` is not given; OutputPathError where no
+        store can be made at ``path`` (:func:`~brachiation_mj.atomic.check_output`)."""
+        from brachiation_mj.atomic import check_output
+
         path = Path(path)
         if not path.exists():
+            check_output(path, kind="files_in", name="atlas store")
             return False
         stored = cls._stored_grid_at(path)
         if stored is not None and not stored.differences(grid):
             return True
+        if stored is None:
+            raise AtlasStoreError(f"{path} exists and is not an atlas store (--overwrite replaces only an "
+                                  "atlas); choose another --out")
+        check_output(path, kind="files_in", name="atlas store")
         if not overwrite:
-            if stored is None:
-                raise AtlasStoreError(f"{path} exists and is not an atlas store; choose another --out")
             diff = "; ".join(stored.differences(grid))
             raise AtlasStoreError(f"{path} holds an atlas of another grid ({diff}); "
                                   "pass --overwrite to replace it, or choose another --out")

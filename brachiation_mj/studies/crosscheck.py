@@ -241,6 +241,7 @@ def run(
     """Run the whole cross-check; ``progress(done, total, stage)`` as each of its 4 stages starts."""
     if not isinstance(states, int) or states < 1:
         raise ValueError(f"states must be a positive integer, got {states!r}")
+    seed = check_seed("seed", seed)
     stages = ("random states", "trajectory", "energy", "printed equations")
 
     def step(name: str) -> None:

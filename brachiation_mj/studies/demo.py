@@ -94,7 +94,12 @@ def run_demo(
     at 60 fps in real time, too fast to follow the shoulders."""
     from brachiation_mj._checks import check_number
 
+    from brachiation_mj._checks import check_seed
+    from brachiation_mj.atomic import check_output
+
     check_number("slowmo", slowmo, low=1.0, high=100.0)
+    seed = check_seed("seed", seed)
+    check_output(out_dir, kind="folder", name="out_dir")
     from brachiation_mj.planning import collocation
     from brachiation_mj.studies import crosscheck
     from brachiation_mj.render import figures

@@ -19,7 +19,10 @@ def run(args: argparse.Namespace) -> int:
     from brachiation_mj.render.atlas_figures import draw_atlas, summarize
     from brachiation_mj.studies.atlas_store import open_dataset
 
+    from brachiation_mj.atomic import check_output
+
     ds = open_dataset(args.store)
+    check_output(args.out, kind="files_in", name="--out")
     paths = draw_atlas(ds, args.out)
     summary = summarize(ds)
     summary["figures"] = [str(p) for p in paths]

@@ -33,6 +33,9 @@ def run(args: argparse.Namespace) -> int:
             k = done + 1
             print(f"[{k}/{total}] {stage}  ({time.perf_counter() - start:5.1f} s)", file=sys.stderr, flush=True)
 
+    from brachiation_mj.atomic import check_output
+
+    check_output(args.out, kind="folder", name="--out")
     result = demo.run_demo(args.out, seed=args.seed, progress=progress, controller=args.controller)
     if args.json:
         print(json.dumps(result.report, indent=2))

@@ -114,6 +114,9 @@ def run(args: argparse.Namespace) -> int:
                                    or args.dock_time is not None):
         raise ParameterError("--hand, --spacing, --height, --tilt and --dock-time are for --method "
                              "collocation only")
+    from brachiation_mj.atomic import check_output
+
+    check_output(args.out, kind="folder", name="--out")  # before the work, not after it
     bar, progress = _progress(args.json)
     try:
         if args.method == "collocation":

@@ -58,10 +58,9 @@ def _check(args) -> None:
 
     if args.bars < 3:
         raise ParameterError(f"--bars must be >= 3 (a bar to leave, one to hold, one to reach), got {args.bars}")
-    if args.episodes < 1:
-        raise ParameterError(f"--episodes must be >= 1, got {args.episodes}")
-    if args.seed < 0:
-        raise ParameterError(f"--seed must be >= 0, got {args.seed}")
+    from brachiation_mj._checks import check_episode_seeds
+
+    args.seed, args.episodes = check_episode_seeds(args.seed, args.episodes)
     if not math.isfinite(args.dwell) or args.dwell < 0.0:
         raise ParameterError(f"--dwell must be a finite number of seconds >= 0, got {args.dwell}")
     if args.workers is not None and args.workers < (0 if args.scheduler is None else 1):
@@ -73,7 +72,7 @@ def _check(args) -> None:
 
     if not (math.isfinite(args.slowmo) and args.slowmo > 0):
         raise ParameterError(f"--slowmo must be a finite number > 0, got {args.slowmo}")
-    width, height = parse_size(args.video_size)
+    width, height = parse_size(args.video_size, "--video-size")
     options = video.LadderVideoOptions(width=width, height=height, fps=args.fps, slowmo=args.slowmo)
     video.check_video(args.video, options)
     return options

@@ -6,18 +6,22 @@ import argparse
 import json
 import re
 import sys
+from pathlib import Path
 
 from brachiation_mj.errors import ParameterError
 
 _SIZE = re.compile(r"^\s*(\d+)\s*[xX]\s*(\d+)\s*$")
 
 
-def parse_size(text: str) -> tuple[int, int]:
-    """``WxH`` in pixels, e.g. ``1280x720``."""
+def parse_size(text: str, name: str = "--size") -> tuple[int, int]:
+    """``WxH`` in pixels, e.g. ``1280x720``, each at least 1 (ParameterError naming ``name``)."""
     match = _SIZE.match(text)
     if not match:
-        raise ParameterError(f"--size must be WIDTHxHEIGHT in pixels, e.g. 1280x720, got {text!r}")
-    return int(match.group(1)), int(match.group(2))
+        raise ParameterError(f"{name} must be WIDTHxHEIGHT in pixels, e.g. 1280x720, got {text!r}")
+    width, height = int(match.group(1)), int(match.group(2))
+    if width < 1 or height < 1:
+        raise ParameterError(f"{name} must be at least 1x1 pixels, got {text!r}")
+    return width, height
 
 
 def _positive(name: str):
@@ -67,6 +71,13 @@ def run(args) -> int:
     options = render.VideoOptions(style=args.style, width=width, height=height, fps=args.fps,
                                   slowmo=args.slowmo, overlay=args.overlay)
     render.output_suffix(args.out)
+    from brachiation_mj.atomic import check_output
+
+    check_output(args.out, name="--out")
+    if args.diagram:
+        if Path(args.diagram).suffix.lower() != ".png":
+            raise ParameterError(f"--diagram is a PNG: {args.diagram!r} must end in .png")
+        check_output(args.diagram, name="--diagram")
     traj = Trajectory.load(args.trajectory)
     progress = None
     bars = []

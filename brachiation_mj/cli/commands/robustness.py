@@ -93,10 +93,13 @@ def run(args: argparse.Namespace) -> int:
     from brachiation_mj.errors import ParameterError
     from brachiation_mj.studies import robustness as rb
 
-    if args.episodes < 1:
-        raise ParameterError(f"--episodes must be >= 1, got {args.episodes}")
-    if args.seed < 0:
-        raise ParameterError(f"--seed must be >= 0, got {args.seed}")
+    from brachiation_mj._checks import check_episode_seeds
+
+    args.seed, args.episodes = check_episode_seeds(args.seed, args.episodes)
+    if args.plot is not None:
+        from brachiation_mj.atomic import check_output
+
+        check_output(args.plot, name="--plot")  # before the episodes, not after them
     if args.workers is not None and args.workers < (0 if args.scheduler is None else 1):
         raise ParameterError(f"--workers must be >= {0 if args.scheduler is None else 1}, got {args.workers}")
     controllers = rb._check_controllers(args.controller)

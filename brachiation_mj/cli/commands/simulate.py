@@ -48,13 +48,11 @@ def run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
     from brachiation_mj._checks import tqdm_progress
-    from brachiation_mj.errors import ParameterError
     from brachiation_mj.suite import reference
 
-    if args.episodes < 1:
-        raise ParameterError(f"--episodes must be >= 1, got {args.episodes}")
-    if args.seed < 0:
-        raise ParameterError(f"--seed must be >= 0, got {args.seed}")
+    from brachiation_mj._checks import check_episode_seeds
+
+    args.seed, args.episodes = check_episode_seeds(args.seed, args.episodes)
     trajectory = _trajectory(args.trajectory, args.json)
     bar = tqdm(total=args.episodes, desc="episodes", unit="ep", file=sys.stderr, disable=args.json)
     with bar:

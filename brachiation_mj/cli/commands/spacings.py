@@ -51,6 +51,7 @@ def run(args: argparse.Namespace) -> int:
         return 0
     for r in ranges:
         per_hand = ", ".join(f"hand {h}: {v['spacing_range_m']} ({v['count']})" for h, v in r["hands"].items())
-        print(f"gear {r['gear']:g}, payload {r['payload_kg']:g} kg: ladder {r['ladder_spacing_range_m']} m "
-              f"({r['ladder_count']} of {r['spacings_tried']} spacings); {per_hand}")
+        ladder = (f"ladder {r['ladder_spacing_range_m']} m ({r['ladder_count']} of {r['spacings_tried']} spacings)"
+                  if r["ladder_count"] is not None else "ladder: not known (it needs both hands, --hand 1,2)")
+        print(f"gear {r['gear']:g}, payload {r['payload_kg']:g} kg: {ladder}; {per_hand}")
     return 0
