@@ -39,6 +39,41 @@ def test_find_bad_margin(tmp_path, capsys):
     assert "1.5" in capsys.readouterr().err
 
 
+def test_track_simulate_and_robustness_refuse_a_swing_of_another_gap(tmp_path, capsys, least_effort,
+                                                                    mirrored_least_effort):
+    """They run the swing task's scene (hand 2 across X0, level): a swing planned for another
+    gap or the other hand is refused naming both, not tracked to a meaningless figure."""
+    import dataclasses
+
+    from brachiation_mj.errors import ParameterError
+    from brachiation_mj.sim.verification import track
+    from brachiation_mj.studies import robustness as rb
+    from brachiation_mj.suite import load
+    from brachiation_mj.suite.reference import ReferencePolicy
+
+    own = least_effort.trajectory
+    assert own.info["gap"]["spacing_rear_m"] == own.info["gap"]["spacing_front_m"]  # the default gap passes:
+    ReferencePolicy(load("brachiation", "swing_grasp").physics, own)
+    gap = dict(own.info["gap"], spacing_rear_m=0.23, spacing_front_m=0.26)
+    other = dataclasses.replace(own, info=dict(own.info, gap=gap))
+    message = (r"runs the swing task's scene \(hand 2 across X0 = 0.24934 m both ways, the bars level, the body "
+               r"untilted\), but this trajectory was planned for hand 2, spacings \(0.23000, 0.26000\) m")
+    with pytest.raises(ParameterError, match="the verification " + message):
+        track(other)
+    with pytest.raises(ParameterError, match="the reference policy " + message):
+        ReferencePolicy(load("brachiation", "swing_grasp").physics, other)
+    with pytest.raises(ParameterError, match="the robustness study " + message):
+        rb.evaluate_many(other, [("pd", "nominal", rb.condition("nominal"))], 1, workers=0)
+    with pytest.raises(ParameterError, match="planned for hand 1"):
+        track(mirrored_least_effort.trajectory)
+    for i, traj in enumerate((other, mirrored_least_effort.trajectory)):
+        path = traj.save(tmp_path / f"other{i}.npz")
+        for argv in (["track", "--trajectory", str(path)], ["simulate", "--trajectory", str(path), "--episodes", "1"]):
+            assert main([*argv, "--json"]) == 2
+            err = capsys.readouterr().err
+            assert "but this trajectory was planned for hand" in err and "Traceback" not in err
+
+
 def test_track_malformed_file(tmp_path, capsys):
     bad = tmp_path / "bad.npz"
     np.savez(bad, t=np.zeros(3))

@@ -200,6 +200,32 @@ def capsules_for(gap: SwingGap, robot: RobotParams):
     return tuple(out)
 
 
+def check_swing_task_gap(trajectory, what: str) -> None:
+    """ParameterError unless ``trajectory`` (a :class:`~brachiation_mj.planning.trajectory.Trajectory`)
+    was planned for the swing task's own scene: hand 2 across the ladder's default gap (X0 both
+    ways, the bars level, the body untilted at both ends). Its ``info["gap"]`` (:func:`describe`)
+    says which gap it was planned for; a trajectory without one (the paper's method, which
+    knows only that scene) passes. ``what`` names the caller in the message (e.g. ``"track"``):
+    on the task's scene another gap's swing starts and ends away from its bars, and its
+    tracking error or grasp says nothing of it."""
+    gap = (trajectory.info or {}).get("gap")
+    if gap is None:
+        return
+    x0 = bar_spacing(trajectory.robot)
+    spacing = (float(gap.get("spacing_rear_m", x0)), float(gap.get("spacing_front_m", x0)))
+    height = (float(gap.get("height_rear_m", 0.0)), float(gap.get("height_front_m", 0.0)))
+    tilt = (float(gap.get("tilt_start_rad", 0.0)), float(gap.get("tilt_end_rad", 0.0)))
+    hand = int(gap.get("hand", 2))
+    if (hand == 2 and all(math.isclose(s, x0, rel_tol=0.0, abs_tol=1e-12) for s in spacing)
+            and height == (0.0, 0.0) and tilt == (0.0, 0.0)):
+        return
+    raise ParameterError(
+        f"{what} runs the swing task's scene (hand 2 across X0 = {x0:.5f} m both ways, the bars level, "
+        f"the body untilted), but this trajectory was planned for hand {hand}, spacings "
+        f"({spacing[0]:.5f}, {spacing[1]:.5f}) m, heights ({height[0]:g}, {height[1]:g}) m, tilt "
+        f"({tilt[0]:g}, {tilt[1]:g}) rad; `brachiation-mj ladder` runs either hand over other gaps")
+
+
 def describe(gap: SwingGap, robot: RobotParams) -> dict[str, Any]:
     """The hand and gap as Trajectory metadata: hand, spacings, heights (m), postures (rad),
     and the frame: for hand 1, q is the mirrored robot's (``mirror_state`` maps it back)."""
@@ -211,4 +237,5 @@ def describe(gap: SwingGap, robot: RobotParams) -> dict[str, Any]:
     return d
 
 
-__all__ = ["HAND_CHOICES", "TILT_LIMIT", "SwingGap", "capsules_for", "check_hand", "describe", "swing_gap"]
+__all__ = ["HAND_CHOICES", "TILT_LIMIT", "SwingGap", "capsules_for", "check_hand", "check_swing_task_gap",
+           "describe", "swing_gap"]

@@ -125,9 +125,17 @@ class Trajectory:
     @classmethod
     def load(cls, path: str | Path) -> Trajectory:
         """Read a ``.npz`` written by :meth:`save`; a clear error if it is not one."""
+        import zipfile
+
         path = Path(path)
+        if path.is_dir():
+            hint = " (find writes FOLDER/trajectory.npz)" if (path / "trajectory.npz").is_file() else ""
+            raise TrajectoryFileError(f"{path} is a folder, not a trajectory file{hint}")
         if not path.is_file():
             raise TrajectoryFileError(f"trajectory file not found: {path}")
+        if not zipfile.is_zipfile(path):
+            raise TrajectoryFileError(f"{path} is not a trajectory file: not a .npz archive (Trajectory.save "
+                                      "and `brachiation-mj find` write one, trajectory.npz)")
         try:
             with np.load(path, allow_pickle=False) as data:
                 missing = [k for k in (*_ARRAYS, "metadata") if k not in data.files]

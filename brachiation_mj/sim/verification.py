@@ -105,6 +105,9 @@ def _robot_bar_contacts(model, data, t: float, ids: dict[int, str], bars: dict[i
 
 
 def _run(trajectory: Trajectory, variant: str, ctrl_fn) -> tuple:
+    from brachiation_mj.planning.gaps import check_swing_task_gap
+
+    check_swing_task_gap(trajectory, "the verification")
     model = load_model(variant, trajectory.robot, trajectory.motor)
     data = mujoco.MjData(model)
     set_state(model, data, trajectory.q[0], trajectory.qd[0])

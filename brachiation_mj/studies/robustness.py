@@ -248,7 +248,10 @@ def chunk_size(episodes: int, workers: int) -> int:
 
 def _check_controllers(controllers) -> tuple[str, ...]:
     if isinstance(controllers, str):
-        controllers = CONTROLLERS if controllers == "both" else (controllers,)
+        if controllers == "both":
+            controllers = CONTROLLERS
+        else:  # one name: the error lists "both" too, which a string may say
+            return (check_choice("controller", controllers, (*CONTROLLERS, "both")),)
     out = tuple(check_choice("controller", c, CONTROLLERS) for c in controllers)
     if not out:
         raise ParameterError("no controller given")
@@ -263,6 +266,9 @@ def evaluate_many(trajectory: Trajectory, jobs: Sequence[tuple[str, str, sc.Scen
     ran (engine info, chunk size, wall time). ``workers=0``: in this process."""
     if not isinstance(trajectory, Trajectory):
         raise ParameterError(f"trajectory must be a Trajectory, got {type(trajectory).__name__}")
+    from brachiation_mj.planning.gaps import check_swing_task_gap
+
+    check_swing_task_gap(trajectory, "the robustness study")
     episodes = check_int("episodes", episodes, low=1)
     seed = check_seed("seed", seed)
     for c, _label, s in jobs:
@@ -301,6 +307,9 @@ def _run_unit(unit):
 def replay(trajectory: Trajectory, controller: str, scenario: sc.Scenario, seed: int, index: int,
            episodes: int, **sensing) -> Episode:
     """Episode ``index`` (0 .. episodes - 1) of a run with ``seed``, alone, in this process."""
+    from brachiation_mj.planning.gaps import check_swing_task_gap
+
+    check_swing_task_gap(trajectory, "the robustness study")
     episodes = check_int("episodes", episodes, low=1)
     index = check_int("replay episode", index)
     if not 0 <= index < episodes:

@@ -39,6 +39,9 @@ class ReferencePolicy:
             )
         if not isinstance(trajectory, Trajectory):
             raise ParameterError(f"trajectory must be a Trajectory, got {type(trajectory).__name__}")
+        from brachiation_mj.planning.gaps import check_swing_task_gap
+
+        check_swing_task_gap(trajectory, "the reference policy")
         controller_kwargs.setdefault("motor", trajectory.motor)
         self._supply = float(controller_kwargs["motor"].rated_voltage)
         self._physics = physics

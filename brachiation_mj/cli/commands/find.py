@@ -114,8 +114,12 @@ def run(args: argparse.Namespace) -> int:
                                    or args.dock_time is not None):
         raise ParameterError("--hand, --spacing, --height, --tilt and --dock-time are for --method "
                              "collocation only")
+    from brachiation_mj._checks import check_seed
     from brachiation_mj.atomic import check_output
+    from brachiation_mj.planning.collocation.problem import check_knots
 
+    check_knots(args.knots)  # these before the progress bar, so an error is a line of its own
+    check_seed("--seed", args.seed)
     check_output(args.out, kind="folder", name="--out")  # before the work, not after it
     bar, progress = _progress(args.json)
     try:

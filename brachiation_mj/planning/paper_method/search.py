@@ -121,7 +121,8 @@ def find(T: float = SWING_TIME, K: int = 3, *, theta2_profile: str = "quintic",
     SLSQP on E1 + E2 in epigraph form (bounds kept; central-difference gradients, one batch
     of 2K+1 rollouts per evaluation) and the smallest E1 + E2 found is kept.
     ``progress(done, total, what)`` (:class:`brachiation_mj._checks.Progress`) is called with
-    the rollouts done and an estimate of the total (refinements assumed ~100 evaluations).
+    the rollouts done and an estimate of the total (refinements assumed ~100 evaluations;
+    where they take more, the total grows with what is done).
     """
     t_start = time.perf_counter()
     swing_steps(T)
@@ -175,7 +176,8 @@ def find(T: float = SWING_TIME, K: int = 3, *, theta2_profile: str = "quintic",
                 cache[key] = (float(r.E1[0]), grad(r.E1), float(d[0]), grad(d))
                 done += r.E1.size
                 n_rollouts += r.E1.size
-                report(progress, done, total, "refinement")
+                # the total is an estimate: never report fewer than are done
+                report(progress, done, max(total, done), "refinement")
             return cache[key]
 
         # E1 + |d| in epigraph form: minimize E1 + e subject to e >= d and e >= -d. This is the
