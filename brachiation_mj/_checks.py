@@ -35,12 +35,19 @@ def report(progress: Progress | None, done: int, total: int | None, what: str = 
 def tqdm_progress(bar: Any) -> Progress:
     """A :class:`Progress` that moves a ``tqdm`` bar to ``done`` (and shows ``what``)."""
 
+    shown = [""]
+
     def progress(done: int, total: int | None, what: str) -> None:
         if total is not None and bar.total != total:
             bar.total = total
-        bar.update(done - bar.n)
-        if what:
+        new_what = bool(what) and what != shown[0]
+        if new_what:  # before the update, which draws it (a new stage shows with its own count)
             bar.set_postfix_str(what, refresh=False)
+            shown[0] = what
+        if done != bar.n:
+            bar.update(done - bar.n)
+        elif new_what:
+            bar.refresh()
 
     return progress
 

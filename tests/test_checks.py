@@ -75,9 +75,18 @@ def test_progress_reports_and_tqdm_adapter():
 
         def set_postfix_str(self, s, refresh):
             self.postfix = s
+            self.drawn.append(("postfix", s))
+
+        def refresh(self):
+            self.drawn.append(("refresh", self.postfix))
 
     bar = Bar()
+    bar.drawn = []
     p = C.tqdm_progress(bar)
     p(3, 10, "a")
     p(7, 10, "b")
     assert (bar.n, bar.total, bar.postfix) == (7, 10, "b")
+    # a new stage with no new count is drawn at once; the same stage again draws nothing
+    p(7, 10, "planning")
+    p(7, 10, "planning")
+    assert bar.drawn == [("postfix", "a"), ("postfix", "b"), ("postfix", "planning"), ("refresh", "planning")]

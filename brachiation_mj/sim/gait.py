@@ -655,8 +655,9 @@ def run_gait(
     seeded start (``seed``: the swing task's start noise, drawn after the ladder) to the last
     bar; see the module docstring. Stops at the first failure, at (bars - 2) * ``swing_time_limit_s`` of simulated
     time, or before a gap the planner has no feasible swing for (status ``no_feasible_swing``,
-    the message names the gap, the swings so far kept). ``progress(done, total, what)`` after
-    each swing; ``frame_callback(model, data, traversal)`` after every physics step.
+    the message names the gap, the swings so far kept). ``progress(done, total, what)`` before
+    the first swing is planned (done 0) and after each swing; ``frame_callback(model, data,
+    traversal)`` after every physics step.
 
     ``scenario`` (a :class:`~brachiation_mj.sim.scenario.Scenario`): the real robot differs
     from the one planned for. Its start level replaces ``angle_noise``/``velocity_noise``; its
@@ -724,6 +725,7 @@ def _run(n, ladder, model, rng, seed, controller, dwell_s, swing_time_limit_s, a
     def plan_for(hand: int, to_bar: int) -> SwingPlan:
         return plan_ladder_swing(hand, trav.bars_xz, to_bar, robot, motor)
 
+    report(progress, 0, total, "planning the first swing")  # seconds a gap with a cold plan cache
     try:
         plan = plan_for(tv.START_SWING.index, 2)
     except NoFeasibleSwing as exc:

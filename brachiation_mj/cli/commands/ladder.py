@@ -128,11 +128,16 @@ def run(args: argparse.Namespace) -> int:
         recorder = video.LadderRecorder()
     kwargs = {"bars": args.bars, "irregular": args.irregular, "controller": args.controller,
               "dwell_s": args.dwell, "scenario": scen}
-    bar = tqdm(total=args.episodes, desc="episodes", unit="ep", file=sys.stderr,
-               disable=args.json or args.episodes == 1)
     engine_info = None
+    if args.episodes == 1:  # one traversal: its swings are the progress (planning included)
+        bar = tqdm(total=args.bars - 2, desc="swings", unit="swing", file=sys.stderr, disable=args.json)
+    else:
+        bar = tqdm(total=args.episodes, desc="episodes", unit="ep", file=sys.stderr, disable=args.json)
     with bar:
-        if args.episodes == 1 or args.workers == 0:
+        if args.episodes == 1:
+            ev = gait.GaitEvaluation((gait.run_gait(seed=args.seed, progress=tqdm_progress(bar),
+                                                    frame_callback=recorder, **kwargs),), args.seed)
+        elif args.workers == 0:
             ev = gait.evaluate_gait(args.episodes, args.seed, progress=tqdm_progress(bar),
                                     frame_callback=recorder, **kwargs)
         else:

@@ -13,7 +13,8 @@ def add_parser(subparsers) -> None:
     p = subparsers.add_parser("sweep", help="which swings the motors can make, over a grid, on dask",
                               description=__doc__.splitlines()[0])
     p.add_argument("--hand", default="1,2", help="hands: 1, 2 or 1,2 (default 1,2)")
-    p.add_argument("--T", default="0.50:0.90:0.005", help="swing times in s: start:stop:step (inclusive) or a,b,c")
+    p.add_argument("--T", default="0.50:0.90:0.005",
+                   help="swing times in s: start:stop:step (inclusive) or a,b,c (default 0.50:0.90:0.005)")
     p.add_argument("--spacing", default="0.20:0.30:0.005", help="bar spacings in m (default 0.20:0.30:0.005)")
     p.add_argument("--height", default="0", help="height step between bars in m (the front bar above, the rear "
                                                  "below; default 0)")
@@ -24,7 +25,8 @@ def add_parser(subparsers) -> None:
                    help="docking phase at the end of each swing in s, 0 for none (default 0.06)")
     p.add_argument("--margin", type=float, default=0.0, help="fraction of the envelope kept free (default 0)")
     p.add_argument("--out", required=True, help="the Zarr store (created, or resumed if it holds this grid)")
-    p.add_argument("--overwrite", action="store_true", help="replace a store that holds another grid")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace a store that holds an atlas of another grid (never anything else)")
     where = p.add_mutually_exclusive_group()
     where.add_argument("--scheduler", help="address of an existing dask scheduler, e.g. tcp://host:8786")
     where.add_argument("--workers", type=int, help="worker processes of the local cluster (default: one per core)")
