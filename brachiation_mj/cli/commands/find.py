@@ -18,7 +18,8 @@ def add_parser(subparsers) -> None:
                    help="the paper's via-point search or motor-respecting collocation (default)")
     p.add_argument("--T", default="0.7",
                    help="swing time in seconds, or 'auto' (collocation only; default 0.7)")
-    p.add_argument("--out", default="outputs/find", help="output folder, replaced as a whole when the swing is found (default outputs/find)")
+    p.add_argument("--out", default="outputs/find",
+                   help="output folder, replaced as a whole when the swing is found (default outputs/find)")
     p.add_argument("--json", action="store_true", help="print one JSON object; no progress")
     p.add_argument("--seed", type=int, default=0, help="seed of every random choice (default 0)")
     p.add_argument("--margin", type=float, default=0.0,
