@@ -54,12 +54,11 @@ def add_parser(subparsers) -> None:
 def _check(args) -> None:
     import math
 
+    from brachiation_mj._checks import check_episode_seeds
     from brachiation_mj.errors import ParameterError
 
     if args.bars < 3:
         raise ParameterError(f"--bars must be >= 3 (a bar to leave, one to hold, one to reach), got {args.bars}")
-    from brachiation_mj._checks import check_episode_seeds
-
     args.seed, args.episodes = check_episode_seeds(args.seed, args.episodes)
     if not math.isfinite(args.dwell) or args.dwell < 0.0:
         raise ParameterError(f"--dwell must be a finite number of seconds >= 0, got {args.dwell}")

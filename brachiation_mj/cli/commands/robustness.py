@@ -88,17 +88,14 @@ def _print_result(r) -> None:
 def run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
-    from brachiation_mj._checks import tqdm_progress
+    from brachiation_mj._checks import check_episode_seeds, tqdm_progress
+    from brachiation_mj.atomic import check_output
     from brachiation_mj.cli.commands.simulate import _trajectory
     from brachiation_mj.errors import ParameterError
     from brachiation_mj.studies import robustness as rb
 
-    from brachiation_mj._checks import check_episode_seeds
-
     args.seed, args.episodes = check_episode_seeds(args.seed, args.episodes)
     if args.plot is not None:
-        from brachiation_mj.atomic import check_output
-
         check_output(args.plot, name="--plot")  # before the episodes, not after them
     if args.workers is not None and args.workers < (0 if args.scheduler is None else 1):
         raise ParameterError(f"--workers must be >= {0 if args.scheduler is None else 1}, got {args.workers}")

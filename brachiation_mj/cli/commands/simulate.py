@@ -47,10 +47,8 @@ def _trajectory(path: Path | None, quiet: bool):
 def run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
-    from brachiation_mj._checks import tqdm_progress
+    from brachiation_mj._checks import check_episode_seeds, tqdm_progress
     from brachiation_mj.suite import reference
-
-    from brachiation_mj._checks import check_episode_seeds
 
     args.seed, args.episodes = check_episode_seeds(args.seed, args.episodes)
     trajectory = _trajectory(args.trajectory, args.json)
