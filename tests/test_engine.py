@@ -202,6 +202,9 @@ def test_weighted_progress_and_a_failing_unit_keeps_the_finished_ones():
         def set_postfix_str(self, s, refresh):
             pass
 
+        def refresh(self):  # tqdm's: draws a new stage at a count already shown
+            pass
+
     bar, got = Bar(), []
     with engine.client(workers=1) as (cl, _):
         engine.run(math.sqrt, [4.0, 9.0], cl=cl, on_result=lambda u, r: got.append(r),

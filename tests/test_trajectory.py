@@ -61,8 +61,24 @@ def test_malformed_files(tmp_path):
         Trajectory.load(tmp_path / "missing.npz")
     junk = tmp_path / "junk.npz"
     junk.write_bytes(b"this is not a zip file")
-    with pytest.raises(TrajectoryFileError, match="cannot read"):
+    with pytest.raises(TrajectoryFileError, match=r"junk.npz is not a trajectory file: not a .npz archive"):
         Trajectory.load(junk)
+    csv = make_traj().save_csv(tmp_path / "t.csv")  # the CSV beside it is for reading, not loading
+    with pytest.raises(TrajectoryFileError, match=r"t.csv is not a trajectory file: not a .npz archive"):
+        Trajectory.load(csv)
+    folder = tmp_path / "found"
+    make_traj().save(folder / "trajectory.npz")
+    with pytest.raises(TrajectoryFileError, match=r"found is a folder, not a trajectory file \(find writes "
+                                                  r"FOLDER/trajectory.npz\)"):
+        Trajectory.load(folder)
+    broken = tmp_path / "broken.npz"  # a zip archive of the right names whose entries np.load cannot read
+    import zipfile
+
+    with zipfile.ZipFile(broken, "w") as z:
+        for name in ("t", "q", "qd", "qdd", "u", "metadata"):
+            z.writestr(f"{name}.npy", b"not an npy")
+    with pytest.raises(TrajectoryFileError, match=r"cannot read trajectory file .*broken.npz: "):
+        Trajectory.load(broken)
     partial = tmp_path / "partial.npz"
     np.savez(partial, t=np.arange(3.0))
     with pytest.raises(TrajectoryFileError, match="missing"):
