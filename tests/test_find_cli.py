@@ -123,3 +123,15 @@ def test_find_tilted_start(tmp_path, capsys, least_effort):
     np.testing.assert_allclose(traj.q[0], np.array(INITIAL_POSTURE) + np.array([0.0, 0.2, -0.2]), atol=1e-7)
     np.testing.assert_allclose(traj.q[-1], FINAL_POSTURE, atol=1e-12)
     assert traj.info["gap"]["tilt_start_rad"] == pytest.approx(-0.2, abs=1e-7)
+
+
+def test_values_starting_with_a_minus_reach_the_commands_own_checks(tmp_path, capsys):
+    """``--T -0.1,0.5`` is a value (argparse alone took it for an option and said "expected
+    one argument"): the command's own check names it."""
+    assert main(["find", "--T", "-0.1,0.5", "--out", str(tmp_path / "o"), "--json"]) == 2
+    assert "T must be a number of seconds, got '-0.1,0.5'" in capsys.readouterr().err
+    assert main(["sweep", "--T", "-0.1:0.5:0.1", "--spacing", "0.25", "--out", str(tmp_path / "a.zarr")]) == 2
+    assert "T must be > 0, got -0.1" in capsys.readouterr().err
+    assert main(["find", "--tilt", "-99,0", "--out", str(tmp_path / "o"), "--json"]) == 2
+    assert "--tilt (start) must be within" in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []

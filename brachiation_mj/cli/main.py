@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import re
 import sys
 
 from brachiation_mj.errors import BrachiationError
@@ -13,8 +14,19 @@ COMMANDS: tuple[str, ...] = ("crosscheck", "find", "track", "simulate", "render"
                              "robustness", "sweep", "atlas", "spacings")
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse, taking a value that starts with a minus and a digit for a value, not an
+    option: ``--T -0.1,0.5``, ``--height -0.02:0.02:0.01`` or ``--size -10x20`` reach the
+    command's own check, which names the value (argparse's own rule knows only plain negative
+    numbers and said "expected one argument"). No option of this tool starts with a digit."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = re.compile(r"^-\.?\d")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="brachiation-mj",
         description="The three-link brachiation robot of the 1994 paper, in MuJoCo.",
     )

@@ -39,7 +39,7 @@ def add_parser(subparsers) -> None:
     p.add_argument("--tilt", default="0",
                    help="the body turned from the vertical in degrees, positive toward the front bar: "
                         "START,END, or one number for both ends as --spacing and --height (default 0: "
-                        "hanging; e.g. --tilt=-23,0, with the =, starts it turned back 0.4 rad, as "
+                        "hanging; e.g. --tilt -23,0 starts it turned back 0.4 rad, as "
                         "the gait does before a long front gap)")
     p.add_argument("--dock-time", type=float, default=None,
                    help="docking phase (hand slower than 0.1 m/s) in s of a 0.7 s swing, scaled with T; "
