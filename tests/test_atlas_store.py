@@ -54,6 +54,30 @@ def test_grid_validation_names_the_value():
         _grid(gear=(0.0,))
     with pytest.raises(ParameterError, match="hand must be 1 or 2, got 3"):
         _grid(hand=(3,))
+    # a line runs along T in the grid's order and stores each answer at its index: an unsorted
+    # or repeated axis would file answers under another T (or never finish the line)
+    with pytest.raises(ParameterError, match=r"the T axis must be strictly increasing \(sorted, no repeats\), "
+                                             r"got \(0.65, 0.64\)"):
+        _grid(T=(0.65, 0.64))
+    with pytest.raises(ParameterError, match=r"the T axis must be strictly increasing .*got \(0.645, 0.645\)"):
+        _grid(T=(0.645, 0.645))
+    with pytest.raises(ParameterError, match=r"the hand axis must be strictly increasing"):
+        _grid(hand=(2, 1))
+    with pytest.raises(ParameterError, match="height must be a finite number, got nan"):
+        _grid(height=(float("nan"),))
+    with pytest.raises(ParameterError, match="the hand axis is empty"):
+        _grid(hand=())
+    with pytest.raises(ParameterError, match=r"the spacing axis must be a tuple of values, got \[0.25\]"):
+        _grid(spacing=[0.25])
+    from brachiation_mj.studies import atlas
+
+    with pytest.raises(ParameterError, match=r"the T axis must be a sequence of values \(e.g. \(0.6,\)\), got 0.6"):
+        atlas.make_grid(T=0.6, spacing=(0.25,))
+    with pytest.raises(ParameterError, match=r"the hand axis must be a sequence of values .*got 2"):
+        atlas.make_grid(hand=2, T=(0.6,), spacing=(0.25,))
+    with pytest.raises(ParameterError, match="hand must be 1 or 2, got 'x'"):
+        atlas.make_grid(hand=("x",), T=(0.6,), spacing=(0.25,))
+    assert atlas.make_grid(hand=[1.0, 2], T=[0.6], spacing=np.array([0.25])).hand == (1, 2)
 
 
 def test_units_are_whole_lines_covering_the_grid_once():

@@ -79,6 +79,24 @@ def test_same_seed_same_episode(task):
             np.testing.assert_array_equal(a.observation[key], b.observation[key])
 
 
+@pytest.mark.parametrize("task", TASKS)
+def test_a_seed_gives_the_same_start_whatever_hands_the_last_episode_left_open(task):
+    """The start's penetration check sees both hands closed, whatever the last episode left
+    (a holding hand is open): one seed, one start, as a fresh env's first episode."""
+    env = suite.load("brachiation", task)
+    env.reset()
+    hands = env.task._trav.hands
+    for seed in range(20):
+        fresh = suite.load("brachiation", task, task_kwargs={"random": seed}).reset().observation
+        for opened in ((), (1,), (2,), (1, 2)):
+            for h, hand in hands.items():
+                hand.open() if h in opened else hand.close()
+            env.task._random = np.random.RandomState(seed)  # dm_control's Task keeps its draws there
+            start = env.reset().observation
+            for key in fresh:
+                np.testing.assert_array_equal(start[key], fresh[key], err_msg=f"seed {seed}, open {opened}, {key}")
+
+
 def test_start_is_the_swing_tasks():
     """Same seed, same start noise as swing_grasp: the same angles and velocities."""
     swing = suite.load("brachiation", "swing_grasp", task_kwargs={"random": 7}).reset().observation

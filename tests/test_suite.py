@@ -100,6 +100,39 @@ def test_same_seed_same_episode(task):
 
 
 @pytest.mark.parametrize("task", TASKS)
+def test_a_seed_gives_the_same_start_whatever_the_last_episode_left(task):
+    """The start's penetration check once saw hand 2 as the last episode left it: open after a
+    reset with no steps or an episode that ended before the release, closed on a fresh env or
+    after one. Then 93 of 200 seeds started elsewhere (hook2 0.4 mm inside bar_rear was drawn
+    again, or not). Now a seed gives one start: ``reseed(s)`` then ``reset()`` is the first
+    episode of ``random=s`` after any episode, and a vector env agrees."""
+    env = suite.load("brachiation", task)
+    hand = env.physics.hand2
+    for seed in range(60):
+        fresh = suite.load("brachiation", task, task_kwargs={"random": seed}).reset().observation
+        for leave_open in (True, False):  # as after a reset with no step / after a release
+            if leave_open:
+                hand.open()
+            else:
+                hand.close()
+            env.task.reseed(seed)
+            start = env.reset().observation
+            assert hand.is_open  # the episode starts with the hand just let go, either way
+            for key in fresh:
+                np.testing.assert_array_equal(start[key], fresh[key], err_msg=f"seed {seed}, {key}")
+    # the vector env's envs start as the task does, twice with one seed
+    from brachiation_mj import vector
+
+    envs = vector.make(task, num_envs=4, seed=0)
+    try:
+        a, _ = envs.reset(seed=3)
+        b, _ = envs.reset(seed=3)
+        np.testing.assert_array_equal(a, b)
+    finally:
+        envs.close()
+
+
+@pytest.mark.parametrize("task", TASKS)
 def test_flat_observation(task):
     env = suite.load("brachiation", task, environment_kwargs={"flat_observation": True})
     assert set(env.observation_spec()) == {control.FLAT_OBSERVATION_KEY}

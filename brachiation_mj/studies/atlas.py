@@ -25,6 +25,8 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from brachiation_mj._checks import Progress, check_nonnegative, report
 from brachiation_mj.errors import ParameterError
 from brachiation_mj.robot.params import PAPER_MOTOR, PAPER_ROBOT
@@ -49,9 +51,18 @@ def make_grid(*, hand=(1, 2), T, spacing, height=(0.0,), gear=(PAPER_MOTOR.gear_
     margin = check_nonnegative("margin", margin)
     if margin >= 1.0:
         raise ParameterError(f"margin must be in [0, 1), got {margin!r}")
-    hands = tuple(int(h) if float(h).is_integer() else h for h in hand)
-    return Grid(hand=hands, T=tuple(T), spacing=tuple(spacing), height=tuple(height), gear=tuple(gear),
-                payload=tuple(payload), options={"dock_time_s": dock_time_s, "margin": margin})
+    axes = {name: _axis(name, values) for name, values in
+            (("hand", hand), ("T", T), ("spacing", spacing), ("height", height), ("gear", gear), ("payload", payload))}
+    axes["hand"] = tuple(int(h) if isinstance(h, (int, float, np.integer, np.floating)) and float(h).is_integer()
+                         else h for h in axes["hand"])
+    return Grid(**axes, options={"dock_time_s": dock_time_s, "margin": margin})
+
+
+def _axis(name: str, values) -> tuple:
+    """An axis's values as a tuple; ParameterError naming the axis for a lone value or a string."""
+    if isinstance(values, (str, bytes)) or not hasattr(values, "__iter__"):
+        raise ParameterError(f"the {name} axis must be a sequence of values (e.g. ({values!r},)), got {values!r}")
+    return tuple(values)
 
 
 def _point(result: Any) -> dict[str, Any]:

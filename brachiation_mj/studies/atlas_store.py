@@ -143,23 +143,34 @@ class Grid:
     options: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
+        for name in AXES:
+            values = getattr(self, name)
+            if not isinstance(values, tuple):
+                raise ParameterError(f"the {name} axis must be a tuple of values, got {values!r}")
+            if len(values) == 0:
+                raise ParameterError(f"the {name} axis is empty")
         for h in self.hand:
             if h not in (1, 2):
                 raise ParameterError(f"hand must be 1 or 2, got {h!r}")
-        for name in AXES[1:]:
-            values = getattr(self, name)
-            if len(values) == 0:
-                raise ParameterError(f"the {name} axis is empty")
         for t in self.T:
             check_number("T", t, low=0.0, low_open=True)
         for x in self.spacing:
             check_number("spacing", x, low=0.0, low_open=True)
+        for z in self.height:
+            check_number("height", z)
         for g in self.gear:
             check_number("gear", g, low=0.0, low_open=True)
         for p in self.payload:
             check_nonnegative("payload", p)
         if len(set(self.hand)) != len(self.hand):
             raise ParameterError(f"hand values repeat: {self.hand!r}")
+        # each axis strictly increasing: a line's continuation runs along T in the grid's
+        # order and stores each result at its index, and a store is read by its coordinates
+        for name in AXES:
+            values = getattr(self, name)
+            if any(not b > a for a, b in zip(values, values[1:])):
+                raise ParameterError(f"the {name} axis must be strictly increasing (sorted, no repeats), "
+                                     f"got {values!r}")
 
     @property
     def shape(self) -> tuple[int, ...]:

@@ -193,6 +193,8 @@ class LadderTask(base.Task):
             self._mover.restore()
         posture = start_posture(self.ladder)
         mujoco.mj_resetData(m, d)
+        for hand in trav.hands.values():  # the start's penetration check sees both hands closed,
+            hand.close()                  # whatever the last episode left: the same seed, the same start
         tv.start_state(m, d, posture, self.random, self._angle_noise, self._velocity_noise)
         trav.start()
         self._new_grasp = False

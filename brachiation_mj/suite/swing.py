@@ -308,7 +308,10 @@ class SwingGrasp(base.Task):
 
         Perturbations that would put a robot geom more than 1 um inside a bar are drawn
         again (a released hand starts beside the bar, not in it); the draws come from
-        ``self.random`` only.
+        ``self.random`` only. The check sees hand 2 closed, whatever the previous episode left
+        it: the same seed gives the same start after any episode (an open hand's finger makes
+        no contact, so which draws were accepted depended on whether the last episode got as
+        far as the release).
         """
         if self._scenario is not None:
             self.restore_model(physics)
@@ -320,6 +323,7 @@ class SwingGrasp(base.Task):
             if self._delay_line is not None:
                 self._delay_line.reset()
         q0 = np.asarray(INITIAL_POSTURE)
+        physics.hand2.close()  # the check's hand, every episode alike (docstring); opened below
         for _ in range(1000):
             q = q0 + self.random.uniform(-1.0, 1.0, 3) * self._angle_noise
             qd = self.random.uniform(-1.0, 1.0, 3) * self._velocity_noise

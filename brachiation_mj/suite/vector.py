@@ -858,8 +858,7 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
         row = np.empty(self._state.shape[1])
         hand = ps.hand2
         for i in ids.tolist():
-            # the task's penetration check sees the hand as the previous episode left it
-            self._set_scratch_hand(bool(self._hand_open[i]))
+            # the task's penetration check closes the hand itself (SwingGrasp.initialize_episode)
             mujoco.mj_resetData(pm, pd)
             ps.divergence = None  # as Physics.reset
             tasks[i].initialize_episode(ps)
