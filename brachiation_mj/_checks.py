@@ -108,6 +108,27 @@ def check_seed(name: str, value: Any) -> int:
     return check_int(name, value, low=0, high=MAX_SEED)
 
 
+def check_random(value: Any) -> Any:
+    """A task's ``random`` (dm_control's convention): None, a ``np.random.RandomState``, or a
+    seed (:func:`check_seed`); ParameterError naming ``random`` otherwise."""
+    if value is None or isinstance(value, np.random.RandomState):
+        return value
+    return check_seed("random", value)
+
+
+def check_environment_kwargs(kwargs: dict[str, Any] | None) -> dict[str, Any]:
+    """dm_control ``environment_kwargs`` as a new dict, ``n_sub_steps`` an integer >= 1 and
+    ``control_timestep`` a number > 0 where given (ParameterError naming the value; dm_control
+    itself divides by them)."""
+    kwargs = dict(kwargs or {})
+    if "n_sub_steps" in kwargs:
+        kwargs["n_sub_steps"] = check_int("n_sub_steps", kwargs["n_sub_steps"], low=1)
+    if "control_timestep" in kwargs:
+        kwargs["control_timestep"] = check_number("control_timestep", kwargs["control_timestep"], low=0.0,
+                                                  low_open=True)
+    return kwargs
+
+
 def check_episode_seeds(seed: Any, episodes: Any) -> tuple[int, int]:
     """(seed, episodes) of a run of episodes with seeds seed, seed + 1, ...: ``episodes`` >= 1
     and every seed in [0, :data:`MAX_SEED`]; ParameterError naming ``--seed``/``--episodes``."""

@@ -227,13 +227,31 @@ class SuiteVectorEnv:
                      for i in range(num_envs)]
         first = self.envs[0].task
         self.time_limit_s = first.time_limit
-        self.capture_radius_m = first.capture_radius
-        self.max_grasp_speed_mps = first.max_grasp_speed
         self.single_observation_space = gymnasium.spaces.Box(
             -np.inf, np.inf, shape=(vector.OBSERVATION_SIZE,), dtype=np.float32)
         self.single_action_space = gymnasium.spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
         self._obs = np.zeros((num_envs, vector.OBSERVATION_SIZE), dtype=np.float32)
         self._status = np.zeros(num_envs, dtype=np.int8)
+
+    # the grasp test, read and set as the batched environment's attributes (ToleranceCurriculum
+    # sets them): each set reaches every task (SwingGrasp.set_grasp_test)
+    @property
+    def capture_radius_m(self) -> float:
+        return self.envs[0].task.capture_radius
+
+    @capture_radius_m.setter
+    def capture_radius_m(self, value: float) -> None:
+        for env in self.envs:
+            env.task.set_grasp_test(value, env.task.max_grasp_speed)
+
+    @property
+    def max_grasp_speed_mps(self) -> float:
+        return self.envs[0].task.max_grasp_speed
+
+    @max_grasp_speed_mps.setter
+    def max_grasp_speed_mps(self, value: float) -> None:
+        for env in self.envs:
+            env.task.set_grasp_test(env.task.capture_radius, value)
 
     @staticmethod
     def _flat(observation) -> np.ndarray:

@@ -206,6 +206,16 @@ def test_bad_names_and_kwargs_raise():
         suite.load("brachiation", "swing_grasp", task_kwargs={"capture_radius": -0.01})
     with pytest.raises(ParameterError, match="angle_noise"):
         suite.load("brachiation", "swing_grasp", task_kwargs={"angle_noise": float("nan")})
+    for task in ("swing_grasp", "swing_grasp_rl", "ladder"):  # a seed, or numpy's own error
+        with pytest.raises(ParameterError, match="random must be an integer, got 1.5"):
+            suite.load("brachiation", task, task_kwargs={"random": 1.5})
+        with pytest.raises(ParameterError, match="random must be >= 0, got -1"):
+            suite.load("brachiation", task, task_kwargs={"random": -1})
+        with pytest.raises(ParameterError, match="n_sub_steps must be >= 1, got 0"):  # not ZeroDivisionError
+            suite.load("brachiation", task, environment_kwargs={"n_sub_steps": 0})
+        with pytest.raises(ParameterError, match="control_timestep must be > 0, got -0.01"):
+            suite.load("brachiation", task, environment_kwargs={"control_timestep": -0.01})
+    assert suite.load("brachiation", "swing_grasp", task_kwargs={"random": np.random.RandomState(3)}) is not None
 
 
 def test_visualize_reward_tints_link2():

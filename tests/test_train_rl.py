@@ -258,6 +258,24 @@ def test_tolerance_curriculum_moves_to_the_tasks_limits(train_rl):
     assert venv.env.max_grasp_speed_mps == pytest.approx(0.2)
 
 
+def test_tolerance_curriculum_reaches_the_randomized_envs_tasks(train_rl):
+    """With --randomize (SuiteVectorEnv, dm_control tasks stepped in Python) the curriculum's
+    levels reach every task's grasp test, not only an attribute of the adapter."""
+    venv = train_rl.SB3VecEnv(train_rl.SuiteVectorEnv("swing_grasp_rl", 2, 0, randomize="realistic"))
+    cur = train_rl.ToleranceCurriculum(venv, window=4, promote=0.5, levels=2)
+    tests = [(env.task.capture_radius, env.task.max_grasp_speed) for env in venv.env.envs]
+    assert tests == [(0.02, 1.0)] * 2 and cur.final == (0.005, 0.2)
+    venv.episodes.extend([(0.0, 1, "grasped")] * 4)
+    cur._on_step()
+    radius = math.sqrt(0.02 * 0.005)
+    assert [env.task.capture_radius for env in venv.env.envs] == [pytest.approx(radius)] * 2
+    assert [env.task.max_grasp_speed for env in venv.env.envs] == [pytest.approx(math.sqrt(1.0 * 0.2))] * 2
+    from brachiation_mj.errors import ParameterError
+
+    with pytest.raises(ParameterError, match="capture_radius must be > 0, got -1"):
+        venv.env.capture_radius_m = -1
+
+
 # ---------------------------------------------------------------- randomized training
 def test_suite_vector_env_equals_the_batched_env(train_rl):
     from brachiation_mj import vector

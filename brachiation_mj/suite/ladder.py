@@ -42,7 +42,7 @@ from dm_control.rl import control
 from dm_control.suite import base
 from dm_env import specs
 
-from brachiation_mj._checks import check_int, check_nonnegative, check_positive
+from brachiation_mj._checks import check_environment_kwargs, check_int, check_nonnegative, check_positive, check_random
 from brachiation_mj.mjcf import free
 from brachiation_mj.mjcf.conventions import ACTUATORS
 from brachiation_mj.mjcf.hands import CAPTURE_RADIUS, MAX_GRASP_SPEED
@@ -90,7 +90,7 @@ def regular_ladder(n_bars: int = tv.LADDER_BARS) -> Ladder:
 
 
 def _environment(task: LadderTask, time_limit: float | None, environment_kwargs) -> control.Environment:
-    kwargs = dict(environment_kwargs or {})
+    kwargs = check_environment_kwargs(environment_kwargs)
     if "n_sub_steps" not in kwargs:
         kwargs.setdefault("control_timestep", DT)
     # from the compiled model, not its XML (which rounds positions to 6 digits): the gait's model
@@ -149,7 +149,7 @@ class LadderTask(base.Task):
         self._in_reset = False
         self._new_grasp = False
         self.ladder: Ladder = regular_ladder(self.n_bars)
-        super().__init__(random=random)
+        super().__init__(random=check_random(random))
 
     @property
     def time_limit(self) -> float:

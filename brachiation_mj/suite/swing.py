@@ -50,7 +50,7 @@ from dm_control.suite import base
 from dm_control.utils import containers
 from dm_env import specs
 
-from brachiation_mj._checks import check_nonnegative, check_positive
+from brachiation_mj._checks import check_environment_kwargs, check_nonnegative, check_positive, check_random
 from brachiation_mj.errors import ParameterError
 from brachiation_mj.mjcf.conventions import ACTUATORS, COLLISION_GEOMS
 from brachiation_mj.mjcf.hands import CAPTURE_RADIUS, HAND2, MAX_GRASP_SPEED, TOUCH_TOLERANCE, add_grasp
@@ -111,7 +111,7 @@ def get_model_and_assets() -> tuple[str, dict[str, bytes]]:
 
 
 def _environment(task: SwingGrasp, time_limit: float, environment_kwargs) -> control.Environment:
-    kwargs = dict(environment_kwargs or {})
+    kwargs = check_environment_kwargs(environment_kwargs)
     if "n_sub_steps" not in kwargs:
         kwargs.setdefault("control_timestep", _CONTROL_TIMESTEP)
     physics = Physics.from_xml_string(*get_model_and_assets())
@@ -235,7 +235,7 @@ class SwingGrasp(base.Task):
         self._rejected: list[RejectedTouch] = []
         self._in_reset = False
         self._arm2_rgba: np.ndarray | None = None
-        super().__init__(random=random)
+        super().__init__(random=check_random(random))
 
     @property
     def capture_radius(self) -> float:
@@ -246,6 +246,13 @@ class SwingGrasp(base.Task):
     def max_grasp_speed(self) -> float:
         """m/s"""
         return self._max_grasp_speed
+
+    def set_grasp_test(self, capture_radius: float, max_grasp_speed: float) -> None:
+        """Change the grasp test from the next touch on: ``capture_radius`` (m) and
+        ``max_grasp_speed`` (m/s), each > 0 (a curriculum on the grasp, as
+        ``scripts/train_rl.py``'s ``ToleranceCurriculum`` runs; ParameterError naming the value)."""
+        self._capture_radius = check_positive("capture_radius", capture_radius)
+        self._max_grasp_speed = check_positive("max_grasp_speed", max_grasp_speed)
 
     @property
     def time_limit(self) -> float:

@@ -32,6 +32,7 @@ from __future__ import annotations
 import numpy as np
 from dm_control.rl import control
 
+from brachiation_mj._checks import check_environment_kwargs
 from brachiation_mj.mjcf.hands import CAPTURE_RADIUS, MAX_GRASP_SPEED
 from brachiation_mj.robot.params import DT
 from brachiation_mj.suite.physics import Physics
@@ -134,7 +135,7 @@ def swing_grasp_rl(
     encoders' differences and the delay FIFO count in control steps of 10 ms."""
     task = SwingGraspRL(angle_noise, velocity_noise, capture_radius, max_grasp_speed,
                         time_limit=time_limit, random=random, randomize=randomize)
-    kwargs = dict(environment_kwargs or {})
+    kwargs = check_environment_kwargs(environment_kwargs)
     if "n_sub_steps" not in kwargs:
         kwargs.setdefault("control_timestep", CONTROL_TIMESTEP)
     physics = SubstepPhysics.from_xml_string(*get_model_and_assets())
