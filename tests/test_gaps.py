@@ -307,3 +307,11 @@ def test_slack_free_multipliers_clear_only_the_slacks_bound():
     assert prob.slack_index == i_s and lam_x[i_s] == 0.0 and lam[0][i_s] != 0.0
     np.testing.assert_array_equal(np.delete(lam_x, i_s), np.delete(lam[0], i_s))
     np.testing.assert_array_equal(lam_g, lam[1])
+
+
+def test_passive_residual_between_collocation_points_for_either_hand(least_effort, mirrored_least_effort):
+    """eq. 2-9's passive row on the DT grid of the saved swing (the interpolants' error between
+    collocation points; zero at them): 4.8e-4 N m for hand 2's least-effort swing, 2.0e-3 N m for
+    hand 1's faster one (the README's figures)."""
+    assert 4.0e-4 < least_effort.passive_residual_max_nm < 5e-4
+    assert 1.5e-3 < mirrored_least_effort.passive_residual_max_nm < 2.5e-3

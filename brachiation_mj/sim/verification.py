@@ -2,8 +2,9 @@
 
 - :func:`replay`: the planned torques, open-loop, on the ideal-torque model ("torque"
   variant): how far the angles drift from the plan and where hook2_tip is at T.
-- :func:`track`: :class:`~brachiation_mj.control.tracking.TrackingController` on the dcmotor model,
-  voltages computed at every physics step: hook2_tip's distance to bar_target's axis and its
+- :func:`track`: a tracking controller (TVLQR by default, or ``controller="pd"``: the
+  feed-forward plus PD :class:`~brachiation_mj.control.tracking.TrackingController`) on the
+  dcmotor model, voltages computed at every physics step: hook2_tip's distance to bar_target's axis and its
   speed at T.
 
 Contacts stay on in both (the bars are part of the world); every robot-bar contact during

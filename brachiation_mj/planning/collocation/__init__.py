@@ -34,7 +34,9 @@ by :func:`clearance`, and the MuJoCo replay reports any real contact.
 The solution is resampled to DT from the Hermite-Simpson interpolants (theta'' quadratic
 through the knot/midpoint/knot values, theta' its integral, theta the integral of the
 quadratic through theta'), and u is recomputed as the inverse dynamics of the resampled
-(theta, theta', theta''); the passive residual then stays below ~1e-5 N m (see tests).
+(theta, theta', theta''). The passive residual (eq. 2-9's first row) is zero at the collocation
+points to IPOPT's tolerance; between them, on the DT grid, it is the interpolants' error:
+4.8e-4 N m for hand 2's least-effort swing, 2.0e-3 N m for hand 1's (see tests).
 
 The package: :mod:`.symbolic` (eq. 2-9 on CasADi symbols), :mod:`.clearance` (capsules and
 bars), :mod:`.problem` (the NLP), :mod:`.cache` (the compiled solver on disk), :mod:`.resample`

@@ -374,9 +374,12 @@ def solve(
     (inside the window) and solved once more at that T. At a fixed T whose least-effort swing
     ignoring the envelope is already inside it, that swing is the result (no second solve).
     ``progress(done, total, what)`` (:class:`brachiation_mj._checks.Progress`) is called
-    after each stage with the number of stages done (total unknown: None) and a message.
-    ``solver_cache`` is ``"load"`` (a compiled solver from :mod:`.cache` if there is one),
-    ``"build"`` (compile and keep one on a miss) or ``"off"``; the result does not depend on it.
+    after each stage of the window search and of the multi-start least violation, with the
+    number of stages done (total unknown: None) and a message; a fixed-T solve whose swing is
+    found by its first solves reports none.
+    ``solver_cache`` is ``"auto"`` (the default: ``"build"`` where a C compiler is found, else
+    ``"load"``), ``"load"`` (a compiled solver from :mod:`.cache` if there is one), ``"build"``
+    (compile and keep one on a miss) or ``"off"``; the result does not depend on it.
     """
     start = time.perf_counter()
     margin = check_margin(margin)

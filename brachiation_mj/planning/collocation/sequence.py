@@ -120,7 +120,8 @@ def solve_sequence(
     """Each T (s) of ``Ts`` solved by warm-started continuation from its neighbour (module doc).
 
     Arguments as :func:`~.search.solve` (``hand``, ``spacing``, ``height``, ``tilt``,
-    ``dock_time_s``, ``margin``); ``Ts`` whole DT steps, neighbours adjacent (e.g. 0.50, 0.505, ...).
+    ``dock_time_s``, ``margin``); ``Ts`` (s, any T > 0; a T off the DT grid is sampled as
+    ``solve`` samples it), neighbours adjacent (e.g. 0.50, 0.505, ...).
     ``keep_results``: keep each point's full :class:`~.search.CollocationResult` (trajectory
     included) in ``SequencePoint.result``. ``progress(done, total, what)`` after each point.
     ``start``: an NLP solution of the same problem (``x``, ``lam``, ``feasible``: e.g. the
