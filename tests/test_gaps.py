@@ -199,6 +199,11 @@ def test_plan_cache_hits_and_rebuilds_a_corrupted_entry(tmp_path, monkeypatch, l
     assert plan_cache.key_for(T) not in keys
     with pytest.raises(ParameterError, match="hand"):
         plan_cache.plan(0.7, hand=0)
+    # any T solve takes (off the DT grid too), one rounding away the same plan; a bad T named
+    assert plan_cache.key_for(0.505) != plan_cache.key_for(0.506)
+    assert plan_cache.key_for(T) == plan_cache.key_for(T + 1e-15)
+    with pytest.raises(ParameterError, match="-0.1"):
+        plan_cache.key_for(-0.1)
 
 
 def test_swing_gap_is_hashable_and_describes_itself():

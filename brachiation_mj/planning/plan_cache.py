@@ -72,9 +72,11 @@ def describe(T, *, robot: RobotParams, motor: MotorParams, hand: int, spacing, h
             raise ParameterError(f"T must be a number of seconds or 'auto', got {T!r}")
         rule: Any = "auto"
     else:
-        from brachiation_mj.robot.params import DT, swing_steps
+        from brachiation_mj.planning.collocation import check_swing_time
 
-        rule = round(swing_steps(T) * DT, 12)  # ParameterError unless whole DT steps
+        # any T > 0, as solve takes (ParameterError naming it otherwise), to 1e-12 s: a T one
+        # rounding away from another is the same plan
+        rule = round(check_swing_time(T), 12)
     return {"format": FORMAT_VERSION, "code": code_version(), "robot": robot.to_dict(),
             "motor": motor.to_dict(), "gap": gap.to_dict(), "T": rule,
             "options": {k: options[k] for k in sorted(options)}}
