@@ -114,3 +114,15 @@ def test_rgb_array_render_after_steps_and_checker_render_check():
         frame = env.render()
         check_env(env.unwrapped)
     assert frame.shape == (48, 64, 3) and frame.dtype == np.uint8 and frame.std() > 5.0
+
+
+def test_render_fps_is_the_control_rate_and_each_env_keeps_its_own():
+    """shimmy writes control_timestep x 1000 (2.0 for a 2 ms step) into the metadata dict its
+    class shares: a video wrapper would record at 2 fps, and a second env id changed the
+    first's. Here each env keeps its own: its control steps per second of simulated time."""
+    a = gymnasium.make("Brachiation/SwingGrasp-v0")
+    assert a.metadata["render_fps"] == 500.0  # 2 ms control steps
+    b = gymnasium.make("Brachiation/SwingGraspRL-v0")
+    assert b.metadata["render_fps"] == 100.0 and a.metadata["render_fps"] == 500.0  # 10 ms
+    a.close()
+    b.close()

@@ -596,3 +596,13 @@ def test_without_a_c_compiler_the_numpy_path_runs(monkeypatch):
     env.reset(seed=2)
     obs, rewards, terminated, truncated, info = env.step(np.zeros((3, 2)))
     assert obs.shape == (3, 14) and np.isfinite(rewards).all() and not terminated.any()
+
+
+def test_reset_after_close_is_a_state_error_and_a_seed_seeds_np_random():
+    """As step after close; and reset(seed=s) sets np_random_seed, as gymnasium's VectorEnv does."""
+    envs = vector.make("swing_grasp", num_envs=2, seed=0)
+    envs.reset(seed=7)
+    assert envs.np_random_seed == 7
+    envs.close()
+    with pytest.raises(StateError, match="the environment is closed"):
+        envs.reset()

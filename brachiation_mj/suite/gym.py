@@ -67,7 +67,12 @@ class BrachiationEnv(DmControlCompatibilityV0):
                  render_kwargs: dict[str, Any] | None = None, flat_observation: bool = False):
         if not isinstance(flat_observation, bool):
             raise ParameterError(f"flat_observation must be a bool, got {flat_observation!r}")
+        # shimmy writes render_fps into the metadata it finds (its class's dict, shared by every
+        # env): give this env its own, and the rate of its control steps in real time (shimmy
+        # writes control_timestep x 1000, 2.0 for a 2 ms step)
+        self.metadata = dict(type(self).metadata)
         super().__init__(env, render_mode=render_mode, render_kwargs=render_kwargs)
+        self.metadata["render_fps"] = round(1.0 / env.control_timestep(), 9)
         self.flat_observation = flat_observation
         self.dict_observation_space = _observation_space(env)
         self.observation_space = (spaces.flatten_space(self.dict_observation_space)

@@ -646,6 +646,8 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
         """Start every environment's episode; ``seed``: int s (env i gets s + i), a sequence
         of B ints, or None (keep drawing from each environment's RandomState);
         ``options={"reset_mask": (B,) bool}`` resets only those environments."""
+        if self.closed:
+            raise StateError("the environment is closed")
         B = self.num_envs
         if seed is not None:
             if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
@@ -670,6 +672,8 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
                 raise StateError("the first reset must reset every env")
             ids = np.flatnonzero(mask)
         if seeds is not None:
+            # gymnasium's VectorEnv.reset(seed) seeds its own generator too (np_random_seed)
+            self._np_random, self._np_random_seed = gymnasium.utils.seeding.np_random(seeds[0])
             for i in ids.tolist():
                 self._tasks[i].random.seed(seeds[i])
         self._reset_envs(ids)
