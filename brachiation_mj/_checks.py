@@ -116,6 +116,20 @@ def check_random(value: Any) -> Any:
     return check_seed("random", value)
 
 
+def check_T_range(value: Any, name: str = "T_range") -> tuple[float, float]:
+    """A range of swing times (s) as (lo, hi) floats with 0 < lo < hi, both finite;
+    ParameterError naming ``name`` and the value for anything else (a lone number, strings,
+    an infinite bound)."""
+    try:
+        lo, hi = value
+        lo, hi = float(lo), float(hi)
+    except (TypeError, ValueError) as exc:
+        raise ParameterError(f"{name} must be a pair (lo, hi) of seconds, got {value!r}") from exc
+    if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 < lo < hi):
+        raise ParameterError(f"{name} must be 0 < lo < hi, both finite, got {value!r}")
+    return lo, hi
+
+
 def check_environment_kwargs(kwargs: dict[str, Any] | None) -> dict[str, Any]:
     """dm_control ``environment_kwargs`` as a new dict, ``n_sub_steps`` an integer >= 1 and
     ``control_timestep`` a number > 0 where given (ParameterError naming the value; dm_control

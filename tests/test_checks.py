@@ -55,6 +55,17 @@ def test_check_int_bounds_and_seed():
         C.check_episode_seeds(0, 0)
 
 
+def test_check_T_range_names_the_value():
+    assert C.check_T_range((0.5, 0.9)) == (0.5, 0.9) and C.check_T_range(np.array([1, 2])) == (1.0, 2.0)
+    for bad, message in ((0.5, r"T_range must be a pair \(lo, hi\) of seconds, got 0.5"),
+                         (("a", "b"), r"must be a pair \(lo, hi\) of seconds, got \('a', 'b'\)"),
+                         ((0.5, 0.6, 0.7), "must be a pair"),
+                         ((0.9, 0.5), r"T_range must be 0 < lo < hi, both finite, got \(0.9, 0.5\)"),
+                         ((0.0, 0.5), "0 < lo < hi"), ((0.5, float("inf")), "both finite")):
+        with pytest.raises(ParameterError, match=message):
+            C.check_T_range(bad)
+
+
 def test_check_choice_lists_the_options():
     assert C.check_choice("style", "stick", ("stick", "realistic")) == "stick"
     with pytest.raises(ParameterError, match=r"style must be one of stick, realistic; got 'fancy'"):

@@ -25,6 +25,7 @@ from brachiation_mj._checks import (
     check_int,
     check_positive,
     check_seed,
+    check_T_range,
     report,
 )
 from brachiation_mj.errors import ParameterError
@@ -525,9 +526,7 @@ def _solve_auto(prob, margin, seed, guesses, T_range, note, start) -> Collocatio
     T from that optimum both ways (warm-started from the previous point's solution and
     multipliers) until the least envelope slack turns positive, with a safeguarded secant on
     the slack at each edge: the feasible window."""
-    lo, hi = (float(v) for v in T_range)
-    if not (0.0 < lo < hi):
-        raise ParameterError(f"T_range must be 0 < lo < hi, got {T_range!r}")
+    lo, hi = check_T_range(T_range)
     slack_prob = problem(prob.robot, prob.motor, prob.knots, "l2", True, prob.cache_mode, prob.gap,
                          prob.dock_time_s)
     scan: dict[float, ScanPoint] = {}
@@ -693,9 +692,7 @@ def solve_near(
     plan_robot = gap.planning_robot(robot)
     if start.robot != plan_robot:
         raise ParameterError(f"start was planned for another robot than hand {gap.hand}'s view")
-    lo, hi = (float(v) for v in T_range)
-    if not (0.0 < lo < hi):
-        raise ParameterError(f"T_range must be 0 < lo < hi, got {T_range!r}")
+    lo, hi = check_T_range(T_range)
     prob = problem(plan_robot, motor, check_knots(knots), "l2", True, solver_cache, gap,
                    check_dock_time(dock_time_s))
     best = prob.solve_nlp((lo, hi), _guess_from(prob, start), margin=margin, mode="effort")
@@ -807,9 +804,7 @@ def solve_by_continuation(
     origin = _trajectory_gap(start)
     if origin.hand != target.hand:
         raise ParameterError(f"start is a swing of hand {origin.hand}, not of hand {target.hand}")
-    lo, hi = (float(v) for v in T_range)
-    if not (0.0 < lo < hi):
-        raise ParameterError(f"T_range must be 0 < lo < hi, got {T_range!r}")
+    lo, hi = check_T_range(T_range)
     knots, dock_time_s = check_knots(knots), check_dock_time(dock_time_s)
     a0, a1 = (np.array([g.spacing_rear_m, g.spacing_front_m, g.height_rear_m, g.height_front_m,
                         g.tilt_start_rad, g.tilt_end_rad]) for g in (origin, target))

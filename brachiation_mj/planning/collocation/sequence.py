@@ -43,7 +43,7 @@ import time
 from dataclasses import dataclass, field
 from typing import Any
 
-from brachiation_mj._checks import Progress, check_int, check_seed, report
+from brachiation_mj._checks import Progress, check_int, check_seed, check_T_range, report
 from brachiation_mj.errors import ParameterError
 from brachiation_mj.planning.collocation.problem import (
     DEFAULT_KNOTS,
@@ -311,9 +311,7 @@ def least_effort_swing(
     ``feasible`` says whether a motor-feasible swing exists for some T of the range (the
     branch of the cold start's local optimum; where none converges inside the envelope, the
     least-slack swing with ``least_violation_nm``)."""
-    lo, hi = (float(v) for v in T_range)
-    if not (0.0 < lo < hi):
-        raise ParameterError(f"T_range must be 0 < lo < hi, got {T_range!r}")
+    lo, hi = check_T_range(T_range)
     margin = check_margin(margin)
     gap = swing_gap(hand, spacing, height, robot, tilt)
     prob = problem(gap.planning_robot(robot), motor, check_knots(knots), "l2", True, solver_cache, gap,
