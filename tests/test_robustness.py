@@ -172,6 +172,12 @@ def test_cli_sweep_and_replay(traj, tmp_path, capsys):
     assert doc["sweep"]["success_rate"] == {"tvlqr": [1.0, 1.0, 1.0]}
     assert [r["levels"]["delay_s"] for r in doc["results"]] == [0.0, 0.005, 0.01]
     assert plot.stat().st_size > 1000
+    # the text table states its episodes, seeds and failures by reason, as the JSON does
+    assert main(["robustness", "--trajectory", str(path), "--episodes", "2", "--seed", "11", "--scenario",
+                 "nominal", "--controller", "tvlqr", "--sweep", "delay", "0:0.01:0.005", "--workers", "0"]) == 0
+    out = capsys.readouterr().out
+    assert "failures by reason (2 episodes a level, seeds 11..12 at every level):" in out
+    assert "tvlqr at 0: none" in out and "tvlqr at 0.01: none" in out
     assert main(["robustness", "--trajectory", str(path), "--episodes", "13", "--seed", "0",
                  "--controller", "pd", "--replay-episode", "12", "--json"]) == 0
     doc = json.loads(capsys.readouterr().out)

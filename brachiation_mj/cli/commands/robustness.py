@@ -162,6 +162,12 @@ def run(args: argparse.Namespace) -> int:
         print("  level     " + "  ".join(f"{c:>8}" for c in table["success_rate"]))
         for i, v in enumerate(table["levels"]):
             print(f"  {v:<9g} " + "  ".join(f"{table['success_rate'][c][i]:8.1%}" for c in table["success_rate"]))
+        seeds = f"seeds {table['seed']}..{table['seed'] + table['episodes'] - 1}"
+        print(f"  failures by reason ({table['episodes']} episodes a level, {seeds} at every level):")
+        for c, per_level in table["failures"].items():
+            for v, failures in zip(table["levels"], per_level):
+                text = ", ".join(f"{status} {n}" for status, n in failures.items()) or "none"
+                print(f"    {c} at {v:g}: {text}")
     else:
         for r in results:
             _print_result(r)
