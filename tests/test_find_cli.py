@@ -64,6 +64,8 @@ def test_track_simulate_and_robustness_refuse_a_swing_of_another_gap(tmp_path, c
         ReferencePolicy(load("brachiation", "swing_grasp").physics, other)
     with pytest.raises(ParameterError, match="the robustness study " + message):
         rb.evaluate_many(other, [("pd", "nominal", rb.condition("nominal"))], 1, workers=0)
+    with pytest.raises(ParameterError, match=r"jobs is empty: give at least one \(controller, label, Scenario\)"):
+        rb.evaluate_many(own, [], 1, workers=0)
     with pytest.raises(ParameterError, match="planned for hand 1"):
         track(mirrored_least_effort.trajectory)
     for i, traj in enumerate((other, mirrored_least_effort.trajectory)):

@@ -271,6 +271,9 @@ def evaluate_many(trajectory: Trajectory, jobs: Sequence[tuple[str, str, sc.Scen
     check_swing_task_gap(trajectory, "the robustness study")
     episodes = check_int("episodes", episodes, low=1)
     seed = check_seed("seed", seed)
+    jobs = list(jobs)
+    if not jobs:
+        raise ParameterError("jobs is empty: give at least one (controller, label, Scenario)")
     for c, _label, s in jobs:
         check_choice("controller", c, CONTROLLERS)
         if not isinstance(s, sc.Scenario):
