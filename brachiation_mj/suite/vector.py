@@ -94,7 +94,7 @@ import numpy as np
 from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 
-from brachiation_mj._checks import check_choice, check_int
+from brachiation_mj._checks import MAX_SEED, check_choice, check_int
 from brachiation_mj.errors import ParameterError, StateError
 from brachiation_mj.mjcf import conventions as bm_model
 
@@ -516,7 +516,7 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
         check_choice("task", task, TASKS)
         self.num_envs = check_int("num_envs", num_envs, low=1)
         if seed is not None:
-            check_int("seed", seed, low=0, high=2**32 - self.num_envs)
+            check_int("seed", seed, low=0, high=MAX_SEED + 1 - self.num_envs)
         if nthread is None:
             nthread = min(self.num_envs, os.cpu_count() or 1)
         nthread = check_int("nthread", nthread, low=1)
@@ -651,9 +651,9 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
         B = self.num_envs
         if seed is not None:
             if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
-                seeds = [check_int("seed", seed, low=0, high=2**32 - B) + i for i in range(B)]
+                seeds = [check_int("seed", seed, low=0, high=MAX_SEED + 1 - B) + i for i in range(B)]
             elif isinstance(seed, (list, tuple, np.ndarray)) and len(seed) == B:
-                seeds = [check_int(f"seed[{i}]", s, low=0, high=2**32 - 1) for i, s in enumerate(seed)]
+                seeds = [check_int(f"seed[{i}]", s, low=0, high=MAX_SEED) for i, s in enumerate(seed)]
             else:
                 raise ParameterError(f"seed must be an integer >= 0, a sequence of {B} of them "
                                      f"or None, got {seed!r}")
