@@ -129,6 +129,26 @@ def activate() -> None:
         if module.__name__ == _MUJOCO_GL_CONTEXT and "GLContext" in module.__dict__:
             sys.modules["mujoco"].GLContext = module.GLContext
     _active = True
+    if requested_backend() == "egl":
+        _open_mujoco_egl_display()
+
+
+def _open_mujoco_egl_display() -> None:
+    """Open MuJoCo's EGL display now, before any rendering context exists.
+
+    MuJoCo (``mujoco/egl``) opens its display at its first EGL context and only then registers
+    the display's termination at exit; dm_control registers each of its contexts' cleanup at
+    exit when it creates the context. Both use the same EGL display. If dm_control's context
+    comes first, exit handlers run last-registered first: MuJoCo terminates the display, then
+    dm_control's cleanup fails on it and prints three tracebacks. A 16x16 context made and
+    freed here registers MuJoCo's termination first, so it runs last. If EGL cannot work, the
+    first real render raises its own error (:func:`require_backend` for ours)."""
+    try:
+        from mujoco.egl import GLContext
+
+        GLContext(16, 16).free()
+    except (ImportError, RuntimeError, OSError):
+        pass
 
 
 def _loadable(names: tuple[str, ...]) -> bool:

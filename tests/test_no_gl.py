@@ -227,3 +227,32 @@ def test_sb3_ppo_after_stepping():
     """)
     result = _result(_run(code, "egl", timeout=300))
     assert result["steps"] == 64 and result["after_step"] == [] and result["after_learn"] == []
+
+
+DM_CONTROL_FIRST = textwrap.dedent("""
+    physics = envs[0].physics
+    result["dm_control_std"] = float(physics.render(48, 64, camera_id=0).std())
+    from brachiation_mj.render.offscreen import Offscreen
+    with Offscreen(physics.model.ptr, 64, 48) as off:
+        buf = off.new_buffer()
+        off.update(physics.data.ptr, physics.model.id2name(0, "camera"), __import__("mujoco").MjvOption())
+        off.render(buf)
+    result["ours_std"] = float(buf.std())
+    import mujoco
+    with mujoco.Renderer(physics.model.ptr, 48, 64) as renderer:
+        renderer.update_scene(physics.data.ptr, camera=0)
+        result["mujoco_std"] = float(renderer.render().std())
+    result["after_render"] = gl_libs()
+    print(json.dumps(result))
+""")
+
+
+def test_dm_control_render_then_ours_exits_cleanly():
+    """dm_control's pixels first, then our renderer and mujoco.Renderer, in one process (a
+    script rendering observations, then a video): every image is drawn, and the process exits
+    without dm_control's context failing on an EGL display MuJoCo already terminated (MuJoCo
+    registers that termination at its first EGL context; run after dm_control's own cleanup's
+    registration, it ran first at exit, and dm_control printed three tracebacks)."""
+    out = _run(PRELUDE + DM_CONTROL_FIRST, "egl")
+    _check_rendered_after(_result(out))
+    assert "Traceback" not in out.stderr and "Exception ignored" not in out.stderr, out.stderr[-3000:]
