@@ -123,6 +123,35 @@ def atomic_directory(path: str | Path) -> Iterator[Path]:
         shutil.rmtree(old, ignore_errors=True)
 
 
+@contextlib.contextmanager
+def cache_entry(path: str | Path) -> Iterator[Path]:
+    """Yield a fresh temporary directory; on success it becomes the cache entry ``path``,
+    unless another writer published ``path`` first, whose entry is then kept and ours dropped.
+
+    For content-addressed caches (the same key, the same content: the solver cache, compiled
+    kernels, the plan cache), where processes started together (a sweep's workers, a test run's
+    workers) may build the same entry at once. :func:`atomic_directory` would swap the whole
+    folder, and a process reading the first writer's entry at that moment would find it gone;
+    here a published entry is never moved or replaced (one rename that fails if the folder
+    exists). On an exception the temporary directory is removed and ``path`` is untouched."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent))
+    try:
+        yield tmp
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    _publish_mode(tmp, directory=True)
+    try:
+        os.rename(tmp, path)  # fails if path exists (an empty folder is replaced, which is harmless)
+    except OSError:
+        if not path.is_dir():
+            shutil.rmtree(tmp, ignore_errors=True)
+            raise
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
 def cache_dir(name: str) -> Path:
     """The project's cache folder ``name`` (not created here): ``$BRACHIATION_MJ_CACHE_DIR/name``
     if set, else ``$XDG_CACHE_HOME/brachiation_mj/name`` (``~/.cache`` when unset)."""

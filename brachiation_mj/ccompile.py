@@ -14,7 +14,7 @@ import shutil
 import subprocess
 from pathlib import Path
 
-from brachiation_mj.atomic import atomic_directory, cache_dir
+from brachiation_mj.atomic import cache_dir, cache_entry
 from brachiation_mj.errors import ParameterError
 
 
@@ -51,7 +51,7 @@ def shared_library(source: Path, flags: tuple[str, ...], what: str) -> Path:
     entry = cache_dir("compiled") / f"{source.stem}-{h.hexdigest()[:24]}"
     so = entry / f"{source.stem}.so"
     if not so.is_file():
-        with atomic_directory(entry) as tmp:
+        with cache_entry(entry) as tmp:
             compile_shared(source, tmp / so.name, flags, what)
     return so
 

@@ -5,7 +5,7 @@ import stat
 
 import pytest
 
-from brachiation_mj.atomic import atomic_directory, atomic_path
+from brachiation_mj.atomic import atomic_directory, atomic_path, cache_entry
 
 
 @pytest.fixture(params=[0o022, 0o077, 0o002])
@@ -115,3 +115,40 @@ def test_an_unwritable_place_is_refused_before_any_work(tmp_path):
     assert _listing(tmp_path) == []
     with pytest.raises(ValueError, match="kind must be one of"):
         check_output(tmp_path, kind="dir")
+
+
+def _leftovers(folder):
+    return sorted(p.name for p in folder.iterdir() if p.name.startswith("."))
+
+
+def test_a_cache_entry_published_first_is_kept_and_never_moved(tmp_path):
+    """Two writers of the same cache entry (a sweep's workers building one solver): the first
+    entry stays where it is, inode and content, and the second writer's copy is dropped."""
+    entry = tmp_path / "cache" / "key"
+    with cache_entry(entry) as tmp:
+        (tmp / "lib.so").write_text("first")
+    inode = (entry / "lib.so").stat().st_ino
+    with open(entry / "lib.so") as reader:  # a reader holding the first entry open meanwhile
+        with cache_entry(entry) as tmp:
+            (tmp / "lib.so").write_text("second")
+        assert reader.read() == "first"
+    assert (entry / "lib.so").read_text() == "first" and (entry / "lib.so").stat().st_ino == inode
+    assert _leftovers(entry.parent) == [] and sorted(p.name for p in entry.iterdir()) == ["lib.so"]
+
+
+def test_a_failed_cache_entry_leaves_nothing(tmp_path):
+    entry = tmp_path / "key"
+    with pytest.raises(RuntimeError, match="compiler failed"):
+        with cache_entry(entry) as tmp:
+            (tmp / "half.so").write_text("x")
+            raise RuntimeError("compiler failed")
+    assert not entry.exists() and _leftovers(tmp_path) == []
+
+
+def test_a_cache_entry_over_a_file_is_an_error_and_leaves_the_file(tmp_path):
+    entry = tmp_path / "key"
+    entry.write_text("not a folder")
+    with pytest.raises(OSError):
+        with cache_entry(entry) as tmp:
+            (tmp / "lib.so").write_text("x")
+    assert entry.read_text() == "not a folder" and _leftovers(tmp_path) == []

@@ -26,7 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from brachiation_mj.atomic import cache_dir
-from brachiation_mj.atomic import atomic_directory
+from brachiation_mj.atomic import cache_entry
 from brachiation_mj.errors import ParameterError
 from brachiation_mj.planning.trajectory import Trajectory
 from brachiation_mj.robot.params import PAPER_MOTOR, PAPER_ROBOT, SWING_TIME, MotorParams, RobotParams
@@ -153,8 +153,9 @@ def _load(path: Path, description: dict[str, Any]) -> tuple[Trajectory, dict[str
 
 
 def _store(path: Path, trajectory: Trajectory, description: dict[str, Any], figures: dict[str, Any]) -> Path:
-    """Write an entry atomically (a temporary directory renamed into place); returns ``path``."""
-    with atomic_directory(path) as tmp:
+    """Write an entry atomically (a temporary directory renamed into place; an entry another
+    process published first is kept, :func:`~brachiation_mj.atomic.cache_entry`); returns ``path``."""
+    with cache_entry(path) as tmp:
         trajectory.save(tmp / "trajectory.npz")
         (tmp / "result.json").write_text(json.dumps({"description": description, "figures": figures},
                                                     default=float, indent=1))

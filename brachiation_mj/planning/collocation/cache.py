@@ -30,7 +30,7 @@ import numpy as np
 
 from brachiation_mj import ccompile
 from brachiation_mj.atomic import cache_dir
-from brachiation_mj.atomic import atomic_directory
+from brachiation_mj.atomic import cache_entry
 from brachiation_mj.robot.params import MotorParams, RobotParams
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -110,7 +110,7 @@ def _compile(c_file: Path, so_file: Path) -> None:
 def store(key: str, prob: CollocationProblem) -> Path:
     """Generate C for ``prob``'s solver functions, compile it and write the entry ``key``."""
     path = cache_root() / key
-    with atomic_directory(path) as tmp:
+    with cache_entry(path) as tmp:  # another process's entry of this key, published first, is kept
         cwd = os.getcwd()
         try:  # CasADi writes generated files into the working directory
             os.chdir(tmp)
