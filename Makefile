@@ -29,8 +29,10 @@ check-gl: $(VENV)/.installed
 demo: $(VENV)/.installed check-gl
 	$(BIN)/brachiation-mj demo --out outputs
 
+# One pytest worker per core (pytest-xdist); a module's tests stay together, so a module's
+# fixtures (the demo job's run) are built once.
 test: $(VENV)/.installed
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n auto --dist loadscope
 
 benchmark: $(VENV)/.installed
 	$(BIN)/python scripts/benchmark.py
