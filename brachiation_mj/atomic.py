@@ -95,6 +95,20 @@ def atomic_path(path: str | Path, suffix: str | None = None) -> Iterator[Path]:
 
 
 @contextlib.contextmanager
+def _staged_directory(path: Path) -> Iterator[Path]:
+    """A fresh temporary directory beside ``path``: removed on an exception; on success given
+    the umask's mode and left for the caller to rename into place."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent))
+    try:
+        yield tmp
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    _publish_mode(tmp, directory=True)
+
+
+@contextlib.contextmanager
 def atomic_directory(path: str | Path) -> Iterator[Path]:
     """Yield a fresh temporary directory; on success it replaces ``path`` as a whole.
 
@@ -105,14 +119,8 @@ def atomic_directory(path: str | Path) -> Iterator[Path]:
     (:func:`check_output`): a file there, or the current folder, is refused, never replaced.
     """
     path = check_output(path, kind="folder")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent))
-    try:
+    with _staged_directory(path) as tmp:
         yield tmp
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
-    _publish_mode(tmp, directory=True)
     old = None
     if path.exists():
         old = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".old", dir=path.parent))
@@ -135,14 +143,8 @@ def cache_entry(path: str | Path) -> Iterator[Path]:
     here a published entry is never moved or replaced (one rename that fails if the folder
     exists). On an exception the temporary directory is removed and ``path`` is untouched."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent))
-    try:
+    with _staged_directory(path) as tmp:
         yield tmp
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
-    _publish_mode(tmp, directory=True)
     try:
         os.rename(tmp, path)  # fails if path exists (an empty folder is replaced, which is harmless)
     except OSError:
