@@ -148,10 +148,9 @@ def cache_entry(path: str | Path) -> Iterator[Path]:
     try:
         os.rename(tmp, path)  # fails if path exists (an empty folder is replaced, which is harmless)
     except OSError:
-        if not path.is_dir():
-            shutil.rmtree(tmp, ignore_errors=True)
-            raise
         shutil.rmtree(tmp, ignore_errors=True)
+        if not path.is_dir():  # not another writer's entry: a file there, or no permission
+            raise
 
 
 def cache_dir(name: str) -> Path:
