@@ -107,7 +107,7 @@ def test_bad_T(T):
         collocation.solve(T)
 
 
-def test_T_off_the_DT_grid_is_solved_on_a_uniform_finer_grid():
+def test_T_off_the_DT_grid_is_solved_on_a_uniform_finer_grid(least_effort):
     """0.6455 s is not a whole number of 2 ms steps: solved all the same, the saved swing is
     sampled at 0.6455 / 323 s (< DT) and obeys eq. 2-9's passive row like any other."""
     res = collocation.solve(0.6455)
@@ -115,7 +115,8 @@ def test_T_off_the_DT_grid_is_solved_on_a_uniform_finer_grid():
     assert res.T == 0.6455 and tr.t[-1] == 0.6455 and tr.t.size == 324
     assert np.allclose(np.diff(tr.t), 0.6455 / 323, rtol=0, atol=1e-15)
     assert res.feasible and res.passive_residual_max_nm < 5e-4
-    assert res.effort_n2m2s == pytest.approx(0.01243, rel=0.05)  # beside the least effort at 0.646 s
+    # beside the least effort at 0.646 s (the minimum over T): more, by 2.3 % (measured)
+    assert least_effort.effort_n2m2s < res.effort_n2m2s < 1.03 * least_effort.effort_n2m2s
 
 
 @pytest.mark.parametrize("margin", [-0.1, 1.0, 1.5])

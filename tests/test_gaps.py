@@ -212,7 +212,7 @@ def test_swing_gap_is_hashable_and_describes_itself():
     assert g.to_dict()["spacing_rear_m"] == 0.23
 
 
-def test_line_continues_from_the_least_effort_swing_both_ways():
+def test_line_continues_from_the_least_effort_swing_both_ways(least_effort):
     """The sweep's unit: the anchor (least effort, T free, 0.6462 s) lies between 0.644 and
     0.648 s; both are solved warm from it and agree with solve(T) alone (1e-6 relative)."""
     pts = collocation.solve_line([0.648, 0.644])
@@ -221,7 +221,7 @@ def test_line_continues_from_the_least_effort_swing_both_ways():
         alone = collocation.solve(p.T)
         assert alone.feasible and abs(p.effort_n2m2s - alone.effort_n2m2s) <= 1e-6 * alone.effort_n2m2s
     # the least effort is at the anchor: both neighbours cost more than the saved 0.646 s swing
-    assert min(p.effort_n2m2s for p in pts) > 0.01243
+    assert min(p.effort_n2m2s for p in pts) > least_effort.effort_n2m2s
 
 
 def test_line_of_a_tilted_gap_stays_tilted():

@@ -52,8 +52,9 @@ def test_hold_torque_balances_the_tilted_body_in_the_closed_chain():
     assert u[1] - u[0] == pytest.approx(p.m3 * p.g * p.a3 * math.sin(q[0] + q[2]), rel=1e-12)
     model, data = _held(q)
     free_fall = _body_acceleration(model, data, (0.0, 0.0))
-    # the body about the shoulder: m3 g a3 sin(phi3) / (I3 + m3 a3^2), the arms held
-    assert free_fall == pytest.approx(-p.m3 * p.g * p.a3 * math.sin(d) / (p.I3 + p.m3 * p.a3**2), rel=0.02)
+    # the body about the shoulder: m3 g a3 sin(phi3) / (I3 + m3 a3^2), the arms held (measured
+    # 3.2e-5 relative: the hooks' soft equalities leave 1e-4 of a free acceleration)
+    assert free_fall == pytest.approx(-p.m3 * p.g * p.a3 * math.sin(d) / (p.I3 + p.m3 * p.a3**2), rel=1e-4)
     held = _body_acceleration(model, data, hold.braking_voltage(u))
     assert abs(held) < 1e-3 * abs(free_fall)
     # at rest the bare R i is the current drive's voltage

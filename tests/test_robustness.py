@@ -11,6 +11,7 @@ import pytest
 from brachiation_mj import suite
 from brachiation_mj.cli.main import main
 from brachiation_mj.errors import ParameterError
+from brachiation_mj.mjcf.hands import MAX_GRASP_SPEED
 from brachiation_mj.sim import scenario as sc
 from brachiation_mj.studies import robustness as rb
 
@@ -86,8 +87,8 @@ def test_randomize_observations_come_from_the_encoders_and_actions_are_delayed()
         np.testing.assert_allclose(q / r, np.round(q / r), atol=1e-6)  # quantized angles
         assert not np.allclose(q, env.physics.angles(), atol=1e-9)
     # the motor gets the command of two steps before (the first command before that)
-    order = [list(env.physics.model.actuator(i).name for i in range(2))]
-    assert order  # ctrl order is the action order (shoulder2_motor, shoulder1_motor)
+    # ctrl order is the action order (U2's motor, then U3's)
+    assert [env.physics.model.actuator(i).name for i in range(2)] == ["shoulder2_motor", "shoulder1_motor"]
     expected = [actions[0], actions[0], actions[0], actions[1], actions[2], actions[3]]
     np.testing.assert_allclose(applied, expected, atol=1e-12)
 
@@ -151,10 +152,12 @@ def test_cli_json_keys_and_statistics(traj, tmp_path, capsys):
         assert len(r["failed_episodes"]) == sum(r["failures"].values())
         for key in ("grasp_time_s", "impact_speed_mps"):
             assert set(r[key]) == {"mean", "std", "min", "max"}
-        if r["successes"]:
-            v = r["impact_speed_mps"]
-            assert 0.0 < v["min"] <= v["mean"] <= v["max"] <= 0.2
-            assert 0.3 < r["grasp_time_s"]["min"] <= r["grasp_time_s"]["max"] <= 1.5
+        # seeds 10-12 are deterministic: pd fails seed 12 (below), tvlqr grasps all three
+        assert r["successes"] == {"pd": 2, "tvlqr": 3}[name]
+        v, t = r["impact_speed_mps"], r["grasp_time_s"]
+        assert 0.0 < v["min"] <= v["mean"] <= v["max"] <= MAX_GRASP_SPEED
+        # caught while docking, in the swing's last 0.1 s (measured 0.582-0.630 s of 0.646 s)
+        assert traj.T - 0.1 < t["min"] <= t["mean"] <= t["max"] <= traj.T
     fail = doc["controllers"]["pd"]["failed_episodes"][0]  # episode 2 = seed 12 (the replay test)
     assert (fail["index"], fail["seed"], fail["status"]) == (2, 12, "time_limit")
     assert doc["controllers"]["tvlqr"]["successes"] == 3
