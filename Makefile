@@ -30,9 +30,10 @@ demo: $(VENV)/.installed check-gl
 	$(BIN)/brachiation-mj demo --out outputs
 
 # One pytest worker per core (pytest-xdist); a module's tests stay together, so a module's
-# fixtures (the demo job's run) are built once.
+# fixtures (the demo job's run) are built once. BRACHIATION_MJ_TEST_EXTRAS=1: a missing extra
+# fails (tests/test_extras.py) instead of skipping the tests that need it.
 test: $(VENV)/.installed
-	$(BIN)/python -m pytest -q -n auto --dist loadscope
+	BRACHIATION_MJ_TEST_EXTRAS=1 $(BIN)/python -m pytest -q -n auto --dist loadscope
 
 benchmark: $(VENV)/.installed
 	$(BIN)/python scripts/benchmark.py
