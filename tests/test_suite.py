@@ -215,7 +215,11 @@ def test_bad_names_and_kwargs_raise():
             suite.load("brachiation", task, environment_kwargs={"n_sub_steps": 0})
         with pytest.raises(ParameterError, match="control_timestep must be > 0, got -0.01"):
             suite.load("brachiation", task, environment_kwargs={"control_timestep": -0.01})
-    assert suite.load("brachiation", "swing_grasp", task_kwargs={"random": np.random.RandomState(3)}) is not None
+    # a RandomState is taken as dm_control takes it: the same starts as the seed it was made from
+    first = [suite.load("brachiation", "swing_grasp", task_kwargs={"random": r}).reset().observation
+             for r in (np.random.RandomState(3), 3)]
+    for key in first[1]:
+        np.testing.assert_array_equal(first[0][key], first[1][key])
 
 
 def test_visualize_reward_tints_link2():
