@@ -271,7 +271,8 @@ def test_ladder_reference_policy_turns_the_body_for_a_tilted_swing(gait_plans, m
             phi = float((q[0] + q[2] + np.pi) % (2 * np.pi) - np.pi)
     out = env.task.outcome
     assert out.status == tv.REACHED_END and out.bars_reached == 2
-    assert abs(phi + 0.2) < 0.05
+    # the body turned toward the tilt, short of it by the dwell (measured -0.1610 rad)
+    assert phi == pytest.approx(-0.2 + 0.039, abs=0.003)
 
 
 def test_viewer_follows_the_robot_along_the_ladder(xvfb, tmp_path):
