@@ -122,7 +122,7 @@ def test_bad_gap_input_names_the_value(kwargs, word):
         collocation.solve_sequence([0.7], **kwargs)
 
 
-def test_hand1_swing_at_the_papers_T(least_effort):
+def test_hand1_swing_at_the_papers_T(mirrored_least_effort):
     """Hand 1 makes the paper's 0.7 s (hand 2 cannot): from bar_rear to bar_target in the
     mirrored robot, inside the envelope, clear of the bars, the metadata naming hand and gap."""
     res = collocation.solve(0.7, hand=1)
@@ -133,7 +133,8 @@ def test_hand1_swing_at_the_papers_T(least_effort):
     assert tr.info["gap"]["holding_link"] == 2 and tr.info["gap"]["spacing_front_m"] == X0
     np.testing.assert_allclose(kinematics.hook2(tr.q[[0, -1]], tr.robot), [[-X0, 0.0], [X0, 0.0]], atol=1e-9)
     assert np.max(np.abs(tr.qd[-1])) < 1e-9
-    assert res.effort_n2m2s != pytest.approx(least_effort.effort_n2m2s, rel=0.1)
+    # hand 1's least effort over every T (solve(T="auto", hand=1)) bounds its 0.7 s swing's below
+    assert mirrored_least_effort.T != 0.7 and res.effort_n2m2s > mirrored_least_effort.effort_n2m2s
 
 
 def test_sequence_agrees_with_solve_alone():
