@@ -8,6 +8,7 @@ import stat
 import imageio.v3 as iio
 import pytest
 
+from brachiation_mj.robot.params import PAPER_ROBOT, bar_spacing
 from brachiation_mj.studies import demo
 
 
@@ -37,8 +38,14 @@ def test_report_has_every_stage(result):
     assert lad["reached_end"] and lad["swings_completed"] == 20 and len(lad["swings"]) == 20
     assert [s["hand"] for s in lad["swings"]] == [2, 1] * 10
     # electrical input over m g d (seed 0 measured 0.086) above the joints' mechanical work
-    # (0.058): the windings' copper loss is the difference
-    assert 0 < lad["mechanical_cost_of_transport"] < lad["cost_of_transport"] < 0.15
+    # (0.058): the windings' copper loss is the difference; d is the 20 gaps of X0
+    r = PAPER_ROBOT
+    mgd = (r.m0 + r.m1 + r.m2 + r.m3) * r.g * lad["distance_m"]
+    assert lad["distance_m"] == pytest.approx(20 * bar_spacing(), rel=1e-12)
+    assert lad["cost_of_transport"] == pytest.approx(lad["electrical_energy_j"] / mgd, rel=1e-12)
+    assert lad["mechanical_cost_of_transport"] == pytest.approx(lad["positive_work_j"] / mgd, rel=1e-12)
+    assert 0 < lad["positive_work_j"] < lad["electrical_energy_j"]
+    assert lad["cost_of_transport"] < 0.15
     md = (result.out_dir / "report.md").read_text()
     assert "Can these motors make the 0.7 s swing?" in md and "**No.**" in md
     assert "## 5. Brachiating a ladder" in md and "| 19 | 1 | 19 -> 21 |" in md
