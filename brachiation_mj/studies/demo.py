@@ -92,9 +92,7 @@ def run_demo(
     written in real time and played ``slowmo`` times slower (named
     e.g. ``swing_stick_4x.mp4``; the overlay states the factor): a 0.63 s swing is 38 frames
     at 60 fps in real time, too fast to follow the shoulders."""
-    from brachiation_mj._checks import check_number
-
-    from brachiation_mj._checks import check_seed
+    from brachiation_mj._checks import check_number, check_seed
     from brachiation_mj.atomic import check_output
 
     check_number("slowmo", slowmo, low=1.0, high=100.0)

@@ -18,7 +18,6 @@ def add_parser(subparsers) -> None:
 def run(args: argparse.Namespace) -> int:
     from brachiation_mj.render.atlas_figures import draw_atlas, summarize
     from brachiation_mj.studies.atlas_store import open_dataset
-
     from brachiation_mj.atomic import check_output
 
     ds = open_dataset(args.store)
