@@ -11,22 +11,27 @@ $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 
+# PyTorch (for the "rl" extra, Stable-Baselines3) comes first, as a CPU build: from PyTorch's CPU
+# index by default, or from wherever TORCH_PIP_ARGS points pip (a local wheel folder through
+# PIP_FIND_LINKS, as .ci/run does). Without this step pip would take a CUDA build of several GB.
+TORCH_PIP_ARGS ?= torch --index-url https://download.pytorch.org/whl/cpu
+
+# The demo needs the package alone; the tests need every extra.
+$(VENV)/.installed-core: pyproject.toml | $(BIN)/python
+	$(BIN)/python -m pip install --quiet -e .
+	touch $@
+
 $(VENV)/.installed: pyproject.toml | $(BIN)/python
-	$(BIN)/python -m pip install --quiet -e ".[test,gym,sweep]"
-	# The "rl" extra (Stable-Baselines3) brings PyTorch: installed only where a CPU wheel lies on
-	# disk (754 MB in the venv); pip would otherwise fetch a CUDA build of several GB. Without it
-	# the tests that need Stable-Baselines3 skip, saying so.
-	wheel=$$(ls /opt/wheels/torch-*+cpu-cp311-*.whl 2>/dev/null | head -n 1); \
-	if [ -n "$$wheel" ]; then $(BIN)/python -m pip install --quiet "$$wheel" && \
-	  $(BIN)/python -m pip install --quiet -e ".[rl]"; fi
+	$(BIN)/python -m pip install --quiet $(TORCH_PIP_ARGS)
+	$(BIN)/python -m pip install --quiet -e ".[test,gym,sweep,rl]"
 	touch $@
 
 install: $(VENV)/.installed
 
-check-gl: $(VENV)/.installed
+check-gl: $(VENV)/.installed-core
 	@$(BIN)/python -m brachiation_mj.cli.glcheck
 
-demo: $(VENV)/.installed check-gl
+demo: $(VENV)/.installed-core check-gl
 	$(BIN)/brachiation-mj demo --out outputs
 
 # One pytest worker per core (pytest-xdist); a module's tests stay together, so a module's
