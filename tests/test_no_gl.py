@@ -1,4 +1,4 @@
-"""No OpenGL until something is rendered (issue 12).
+"""No OpenGL until something is rendered.
 
 Each check runs in a fresh interpreter and reads /proc/self/maps: importing the package, the
 suite, the Gymnasium registration and the planners, building every task and stepping it map
@@ -151,8 +151,8 @@ def test_osmesa_keeps_its_meaning():
 
 
 SECOND_LLVM = {
-    # PyTorch's Triton bundles LLVM: with Mesa's libLLVM loaded first (main before issue 12)
-    # loading it crashed the process with SIGSEGV.
+    # PyTorch's Triton bundles LLVM: with Mesa's libLLVM loaded first, loading it crashes the
+    # process with SIGSEGV.
     "triton": textwrap.dedent("""
         from triton._C.libtriton import ir, llvm
         llvm.init_targets()

@@ -4,7 +4,7 @@ Both render the same scene (the stick style's geoms added to the same model with
 tessellation, shadows and reflections off) at the same frame times. The baseline calls
 ``Renderer.update_scene`` + the same geoms + ``Renderer.render`` and keeps the pixels; the
 pipeline renders, then encodes H.264 in ffmpeg via the background thread. Both rates count
-frames 1..n-1 (frame 0 absorbs one-time warm-up) up to the last frame written. Goal (issue 5):
+frames 1..n-1 (frame 0 absorbs one-time warm-up) up to the last frame written. Goal:
 pipeline >= 0.7 x baseline.
 """
 

@@ -3,8 +3,7 @@ of one worker per core, against the same episodes run serially in this process, 
 and the lean episode loop (studies.lean) against dm_control's loop (the reference) per episode,
 on the first 50 of them (the same outcomes asserted).
 
-Goal (issue 10): 1,000 episodes in at most 30 s wall on the project's 2-core machine (cluster
-start-up included). The load average at the start and the end is reported: other jobs share
+Goal: 1,000 episodes in at most 30 s wall on 2 cores (cluster start-up included). The load average at the start and the end is reported: other jobs share
 the machine.
 """
 
