@@ -11,7 +11,10 @@
   the viewer starts with the free camera tracking the robot from the side;
 - a Python file ``FILE.py`` defining ``make_policy(env)``, which returns a callable
   ``policy(time_step) -> action`` (action in [-1, 1]^2: each motor's voltage over the supply
-  voltage); it is called again with the new environment on every restart.
+  voltage); it is called again with the new environment on every restart;
+- any such ``env -> policy`` factory given as :func:`launch`'s ``factory`` (``brachiation-mj
+  view --policy RUN_DIR`` gives a trained run's, :func:`brachiation_mj.rl.runs.viewer_policy`,
+  on the run's task and task options, ``swing_grasp_rl`` included).
 
 dm_control's keys: Space pauses and resumes, Right arrow steps once while paused, Backspace
 restarts the episode (a new seeded perturbation in ``swing_grasp``), ``=`` / ``-`` run the
@@ -45,9 +48,11 @@ from brachiation_mj.errors import ParameterError, RenderBackendError
 
 BACKEND = "glfw"
 SWING_TASKS: tuple[str, ...] = ("swing_grasp", "swing_grasp_exact")
+#: swing_grasp's training variant (10 ms control step), where trained policies run.
+RL_TASKS: tuple[str, ...] = ("swing_grasp_rl",)
 #: The ladder tasks: the reference policy is the gait's tracking (:class:`LadderReferencePolicy`).
 LADDER_TASKS: tuple[str, ...] = ("ladder", "ladder_irregular")
-TASKS: tuple[str, ...] = SWING_TASKS + LADDER_TASKS
+TASKS: tuple[str, ...] = SWING_TASKS + RL_TASKS + LADDER_TASKS
 #: The ladder tasks start with the free camera tracking the robot (body ``arm1``: the whole
 #: robot's centre of mass), seen from the side at this distance (m).
 LADDER_CAMERA_DISTANCE = 1.6
@@ -280,22 +285,26 @@ def policy_factory(policy: str = "reference", trajectory: str | Path | None = No
 
 class Session:
     """The viewer's environment loader and policy: every (re)start builds a new environment
-    and a new policy for it; the seeded random state runs on across restarts, so restart k
-    of seed s is the same episode every time."""
+    (``task`` with ``task_kwargs``) and a new policy for it; the seeded random state runs on
+    across restarts, so restart k of seed s is the same episode every time."""
 
-    def __init__(self, task: str, factory: PolicyFactory, seed: int = 0):
+    def __init__(self, task: str, factory: PolicyFactory, seed: int = 0,
+                 task_kwargs: dict[str, Any] | None = None):
         from brachiation_mj._checks import check_choice, check_seed
 
         self.task = check_choice("task", task, TASKS)
         self._factory = factory
         self._random = np.random.RandomState(check_seed("seed", seed))
+        self.task_kwargs = dict(task_kwargs or {})
+        if "random" in self.task_kwargs:
+            raise ParameterError("task_kwargs must not hold random: the session seeds the task (seed)")
         self._policy = None
         self.env = None
 
     def load(self):
         from brachiation_mj.suite import load
 
-        self.env = load("brachiation", self.task, task_kwargs={"random": self._random})
+        self.env = load("brachiation", self.task, task_kwargs={"random": self._random, **self.task_kwargs})
         self._policy = self._factory(self.env)
         return self.env
 
@@ -305,15 +314,18 @@ class Session:
 
 def launch(task: str = "swing_grasp", policy: str = "reference",
            trajectory: str | Path | None = None, *, seed: int = 0, width: int = 1024,
-           height: int = 768, progress: Progress | None = None) -> None:
-    """Open dm_control's viewer on ``brachiation/<task>`` with ``policy`` running; returns
-    when the window is closed. See the module docstring for policies and keys."""
+           height: int = 768, progress: Progress | None = None, factory: PolicyFactory | None = None,
+           task_kwargs: dict[str, Any] | None = None) -> None:
+    """Open dm_control's viewer on ``brachiation/<task>`` (``task_kwargs``) with ``policy``
+    running -- or, if given, the policies of ``factory`` (``policy`` then only names it in
+    the title); returns when the window is closed. See the module docstring for policies and keys."""
     prepare_backend()
     from brachiation_mj._checks import check_choice
 
     check_choice("task", task, TASKS)
-    factory = policy_factory(policy, trajectory, progress, task=task)
-    session = Session(task, factory, seed)
+    if factory is None:
+        factory = policy_factory(policy, trajectory, progress, task=task)
+    session = Session(task, factory, seed, task_kwargs)
     from dm_control import _render
     from dm_control.viewer import application
 

@@ -18,6 +18,17 @@ bound (a diverging step ends the episode), so their bounds are float32's finite 
 of the Dict (keys in alphabetical order). Actions are cast to float64 for MuJoCo.
 
 ``reset(seed=s)`` reseeds the task's RandomState, so the seed fixes the initial state.
+
+The swing ids (:data:`VECTOR_IDS`) also have a vector entry point, the batched environment
+(:class:`~brachiation_mj.suite.vector.BrachiationVectorEnv`, :func:`make_vector_env`)::
+
+    envs = gymnasium.make_vec("Brachiation/SwingGrasp-v0", num_envs=64,
+                              vectorization_mode="vector_entry_point")  # or no mode: the default
+    obs, info = envs.reset(seed=0)  # env i from RandomState(0 + i); flat float32 rows (64, 14)
+
+Its observations are the batched environment's flat rows (``OBSERVATION_LAYOUT`` order, not
+the alphabetical order of ``flat_observation=True``); ``vectorization_mode="sync"`` still
+gives gymnasium's SyncVectorEnv of the single environments.
 The core package never imports gymnasium; install it with ``pip install 'brachiation_mj[gym]'``.
 Neither this module nor building an environment loads OpenGL (:mod:`brachiation_mj._gl`).
 """
@@ -41,6 +52,9 @@ ENV_IDS: dict[str, str] = {
     "Brachiation/LadderIrregular-v0": "ladder_irregular",
     "Brachiation/SwingGraspRL-v0": "swing_grasp_rl",  # suite.swing_rl: 10 ms step, shaped reward
 }
+#: The ids with a vector entry point: their tasks have a batched environment.
+VECTOR_IDS: tuple[str, ...] = ("Brachiation/SwingGrasp-v0", "Brachiation/SwingGraspExact-v0",
+                               "Brachiation/SwingGraspRL-v0")
 DTYPE = np.float32
 _FINITE = float(np.finfo(DTYPE).max)
 
@@ -110,11 +124,23 @@ def make_env(task_name: str = "swing_grasp", render_mode: str | None = None,
                           flat_observation=flat_observation)
 
 
+def make_vector_env(num_envs: int = 1, task_name: str = "swing_grasp", seed: int | None = None,
+                    nthread: int | None = None, **task_kwargs):
+    """``num_envs`` episodes of the suite task ``task_name`` stepped together (the batched
+    environment, ``brachiation_mj.vector.make``): ``gymnasium.make_vec``'s vector entry point.
+    ``seed``: env i starts from RandomState(seed + i) (``reset(seed=...)`` reseeds as well)."""
+    from brachiation_mj.vector import make
+
+    return make(task_name, num_envs=num_envs, seed=seed, nthread=nthread, **task_kwargs)
+
+
 def register() -> None:
-    """Register the ids (idempotent)."""
+    """Register the ids (idempotent); :data:`VECTOR_IDS` with the batched vector entry point."""
     for env_id, task_name in ENV_IDS.items():
         if env_id not in gymnasium.registry:
-            gymnasium.register(id=env_id, entry_point=make_env, kwargs={"task_name": task_name})
+            vector = make_vector_env if env_id in VECTOR_IDS else None
+            gymnasium.register(id=env_id, entry_point=make_env, vector_entry_point=vector,
+                               kwargs={"task_name": task_name})
 
 
 register()

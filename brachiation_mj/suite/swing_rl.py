@@ -57,8 +57,9 @@ NEAR_MARGIN: float = 0.05
 SPEED_MARGIN: float = 1.0
 
 
-def _gaussian(x, margin: float):
-    """dm_control's gaussian tolerance outside bounds (0, 0): 0.1 at ``margin``."""
+def gaussian(x, margin: float):
+    """dm_control's gaussian tolerance outside bounds (0, 0), elementwise: 1 at x = 0, 0.1 at
+    ``x = margin``."""
     scaled = np.asarray(x, dtype=float) / margin * _GAUSSIAN_SCALE
     return np.exp(-0.5 * scaled * scaled)
 
@@ -72,10 +73,10 @@ def shaped_reward(distance_m, speed_mps, grasped, time_remaining_s, *, reward_ma
     time limit minus the time; ``reward_margin_m``: the distance at which ``far`` is 0.1.
     """
     distance = np.asarray(distance_m, dtype=float)
-    far = _gaussian(distance, reward_margin_m)
-    near = _gaussian(distance, NEAR_MARGIN)
+    far = gaussian(distance, reward_margin_m)
+    near = gaussian(distance, NEAR_MARGIN)
     excess = np.maximum(np.asarray(speed_mps, dtype=float) - max_grasp_speed_mps, 0.0)
-    slow = _gaussian(excess, SPEED_MARGIN)
+    slow = gaussian(excess, SPEED_MARGIN)
     bonus = 1.0 + np.maximum(np.asarray(time_remaining_s, dtype=float), 0.0) / CONTROL_TIMESTEP
     return np.where(grasped, bonus, 0.5 * far + 0.5 * near * slow)
 
@@ -145,4 +146,4 @@ def swing_grasp_rl(
 
 
 __all__ = ["CONTROL_TIMESTEP", "NEAR_MARGIN", "SPEED_MARGIN", "SUB_STEPS", "SubstepPhysics",
-           "SwingGraspRL", "shaped_reward", "swing_grasp_rl"]
+           "SwingGraspRL", "gaussian", "shaped_reward", "swing_grasp_rl"]

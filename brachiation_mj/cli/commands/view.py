@@ -25,15 +25,20 @@ def add_parser(subparsers) -> None:
         "least-effort swing solved first, about 5 s), `zero` leaves both motors at 0 V, "
         "FILE.npz is a saved trajectory tracked by the reference policy, FILE.py a Python "
         "file defining make_policy(env) that returns policy(time_step) -> action in [-1, 1]^2 "
-        "(called again with the new environment on every restart). The viewer always uses "
+        "(called again with the new environment on every restart), RUN_DIR a run directory "
+        "written by `brachiation-mj train` (extra rl): its policy on its own task and task "
+        "options. The viewer always uses "
         "MuJoCo's glfw backend, whatever MUJOCO_GL says. " + KEYS + ".",
     )
-    p.add_argument("--task", choices=("swing_grasp", "swing_grasp_exact", "ladder", "ladder_irregular"),
-                   default="swing_grasp",
-                   help="suite task (default swing_grasp: a seeded perturbed start); on the ladder tasks "
-                        "the reference policy is the gait's tracking and the camera follows the robot")
-    p.add_argument("--policy", default="reference", metavar="reference|zero|FILE",
-                   help="reference (default), zero, a trajectory FILE.npz, or FILE.py")
+    p.add_argument("--task", choices=("swing_grasp", "swing_grasp_exact", "swing_grasp_rl", "ladder",
+                                      "ladder_irregular"),
+                   default=None,
+                   help="suite task (default swing_grasp: a seeded perturbed start; with a RUN_DIR the "
+                        "run's task); on the ladder tasks the reference policy is the gait's tracking "
+                        "and the camera follows the robot")
+    p.add_argument("--policy", default="reference", metavar="reference|zero|FILE|RUN_DIR",
+                   help="reference (default), zero, a trajectory FILE.npz, FILE.py, or a training "
+                        "run's directory")
     p.add_argument("--trajectory", default=None, metavar="FILE",
                    help="trajectory .npz for the reference policy (default: solve the least-effort swing)")
     p.add_argument("--seed", type=int, default=0,
@@ -42,9 +47,30 @@ def add_parser(subparsers) -> None:
     p.set_defaults(run=run)
 
 
+#: The task where neither --task nor a run directory names one.
+DEFAULT_TASK = "swing_grasp"
+
+
 def _argv(args) -> list[str]:
-    return ["view", "--task", args.task, "--policy", args.policy, "--seed", str(args.seed),
-            "--size", args.size] + ([] if args.trajectory is None else ["--trajectory", args.trajectory])
+    return (["view", "--policy", args.policy, "--seed", str(args.seed), "--size", args.size]
+            + ([] if args.task is None else ["--task", args.task])
+            + ([] if args.trajectory is None else ["--trajectory", args.trajectory]))
+
+
+def _trained(args):
+    """(task, task_kwargs, factory) of the run directory --policy names."""
+    from brachiation_mj.cli.commands.train import require_rl
+    from brachiation_mj.errors import ParameterError
+
+    require_rl()
+    from brachiation_mj.rl.runs import load_run, viewer_policy
+
+    if args.trajectory is not None:
+        raise ParameterError(f"--trajectory is for the reference policy, not a run directory ({args.policy!r})")
+    run = load_run(args.policy)
+    if args.task is not None and args.task != run.task:
+        raise ParameterError(f"the run {args.policy!r} was trained on {run.task!r}, not --task {args.task!r}")
+    return run.task, run.task_kwargs, viewer_policy(run)
 
 
 def run(args) -> int:
@@ -67,11 +93,15 @@ def run(args) -> int:
         os.execve(sys.executable, [sys.executable, "-m", "brachiation_mj.cli", *_argv(args)], env)
 
     viewer.prepare_backend()  # one-line error where no window can open
-    if args.policy == "reference" and args.trajectory is None:
-        ladder = args.task.startswith("ladder")
+    task, task_kwargs, factory = args.task or DEFAULT_TASK, None, None
+    if os.path.isdir(args.policy):
+        print(f"loading the trained policy of {args.policy} ...", file=sys.stderr)
+        task, task_kwargs, factory = _trained(args)
+    elif args.policy == "reference" and args.trajectory is None:
+        ladder = task.startswith("ladder")
         print("planning both hands' swings (the gait's plans) ..." if ladder
               else "solving the least-effort swing (T free) ...", file=sys.stderr)
     print(f"brachiation-mj view: {KEYS}", file=sys.stderr)
-    viewer.launch(args.task, args.policy, args.trajectory, seed=args.seed, width=width,
-                  height=height)
+    viewer.launch(task, args.policy, args.trajectory, seed=args.seed, width=width,
+                  height=height, factory=factory, task_kwargs=task_kwargs)
     return 0
