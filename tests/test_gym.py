@@ -113,7 +113,21 @@ def test_rgb_array_render_after_steps_and_checker_render_check():
         env.step(np.zeros(2, dtype=np.float32))
         frame = env.render()
         check_env(env.unwrapped)
-    assert frame.shape == (48, 64, 3) and frame.dtype == np.uint8 and frame.std() > 5.0
+    assert frame.shape == (48, 64, 3) and frame.dtype == np.uint8
+    # the side camera's picture of the start posture: each link's lit colour (blue link 1, red
+    # link 2, green link 3), links 1 and 2 from the bars (one height) down to the shoulder,
+    # link 2 on the rear bar's side, the body hanging below the shoulder
+    im = frame.astype(int)
+    r, g, b = im[..., 0], im[..., 1], im[..., 2]
+    links = {"link1": np.argwhere((b - r > 80) & (b - g > 30)),
+             "link2": np.argwhere((r - g > 80) & (r - b > 80)),
+             "link3": np.argwhere((g - r > 60) & (g - b > 50))}
+    assert all(len(px) >= 10 for px in links.values()), {k: len(v) for k, v in links.items()}
+    (top1, _), (bottom1, _) = links["link1"].min(axis=0), links["link1"].max(axis=0)
+    (top2, _), (bottom2, _) = links["link2"].min(axis=0), links["link2"].max(axis=0)
+    assert abs(top1 - top2) <= 1 and abs(bottom1 - bottom2) <= 1
+    assert links["link1"][:, 1].mean() - links["link2"][:, 1].mean() == pytest.approx(6.7, abs=1.0)
+    assert links["link3"][:, 0].min() >= max(bottom1, bottom2)
 
 
 def test_render_fps_is_the_control_rate_and_each_env_keeps_its_own():
@@ -126,3 +140,41 @@ def test_render_fps_is_the_control_rate_and_each_env_keeps_its_own():
     assert b.metadata["render_fps"] == 100.0 and a.metadata["render_fps"] == 500.0  # 10 ms
     a.close()
     b.close()
+
+
+@pytest.mark.parametrize("env_id", brachiation_mj.suite.gym.VECTOR_IDS)
+def test_make_vec_gives_the_batched_env(env_id):
+    """gymnasium.make_vec with the vector entry point (and by default) builds the batched env of
+    the id's task; a seeded reset starts where the batched env made directly starts, and the
+    same actions give the same transitions."""
+    from brachiation_mj import vector
+
+    task = brachiation_mj.suite.gym.ENV_IDS[env_id]
+    envs = gymnasium.make_vec(env_id, num_envs=3, vectorization_mode="vector_entry_point")
+    default = gymnasium.make_vec(env_id, num_envs=2)
+    direct = vector.make(task, num_envs=3)
+    try:
+        assert type(envs) is vector.BrachiationVectorEnv and envs.num_envs == 3
+        assert type(default) is vector.BrachiationVectorEnv and default.num_envs == 2
+        assert envs.unwrapped.spec.id == env_id and envs.task_name == task
+        a, _ = envs.reset(seed=11)
+        b, _ = direct.reset(seed=11)
+        assert a.shape == (3, vector.OBSERVATION_SIZE) and a.dtype == np.float32
+        np.testing.assert_array_equal(a, b)
+        actions = np.random.default_rng(0).uniform(-1, 1, (3, 2))
+        for _ in range(5):
+            a, ra, ta, ua, _ = envs.step(actions)
+            b, rb, tb, ub, _ = direct.step(actions)
+        np.testing.assert_array_equal(a, b)
+        np.testing.assert_array_equal(ra, rb)
+    finally:
+        for e in (envs, default, direct):
+            e.close()
+
+
+def test_make_vec_without_a_batched_task_is_gymnasiums_sync_env():
+    envs = gymnasium.make_vec("Brachiation/Ladder-v0", num_envs=2)
+    assert type(envs) is gymnasium.vector.SyncVectorEnv and envs.num_envs == 2
+    with pytest.raises(gymnasium.error.Error, match="vector entry point"):
+        gymnasium.make_vec("Brachiation/Ladder-v0", num_envs=2, vectorization_mode="vector_entry_point")
+    envs.close()

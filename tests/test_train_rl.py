@@ -1,13 +1,13 @@
-"""swing_grasp_rl (suite/swing_rl.py), batched, and scripts/train_rl.py (SB3 adapter, training)."""
+"""swing_grasp_rl (suite/swing_rl.py), batched, and brachiation_mj.rl (the SB3 adapter, shaping,
+the curriculum, training, run directories loaded again, evaluate and view --policy)."""
 
 from __future__ import annotations
 
+import contextlib
 import csv
-import importlib.util
+import io
 import json
 import math
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -17,8 +17,6 @@ from dm_env import test_utils
 from brachiation_mj import suite
 from brachiation_mj.suite import swing_rl
 from brachiation_mj.suite.swing_rl import CONTROL_TIMESTEP, NEAR_MARGIN, SUB_STEPS, shaped_reward
-
-_SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "train_rl.py"
 
 
 class SwingGraspRLConformance(test_utils.EnvironmentTestMixin, absltest.TestCase):
@@ -108,22 +106,18 @@ def test_batched_equals_dm_control_task():
     assert ends >= 8
 
 
-# ---------------------------------------------------------------- the training script
+# ---------------------------------------------------------------- brachiation_mj.rl
 @pytest.fixture(scope="module")
-def train_rl():
-    pytest.importorskip("stable_baselines3", reason="stable-baselines3 not installed (extra 'rl')")
-    spec = importlib.util.spec_from_file_location("train_rl", _SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules["train_rl"] = module  # its dataclass looks its module up there
-    spec.loader.exec_module(module)
-    return module
+def sb3():
+    return pytest.importorskip("stable_baselines3", reason="stable-baselines3 not installed (extra 'rl')")
 
 
-def test_adapter_follows_sb3_vecenv_contract(train_rl):
+def test_adapter_follows_sb3_vecenv_contract(sb3):
     from brachiation_mj import vector
+    from brachiation_mj.rl.sb3_env import SB3VecEnv
 
     B = 3
-    venv = train_rl.SB3VecEnv(vector.make("swing_grasp_rl", num_envs=B, seed=0, time_limit=0.05))
+    venv = SB3VecEnv(vector.make("swing_grasp_rl", num_envs=B, seed=0, time_limit=0.05))
     obs = venv.reset()
     assert obs.shape == (B, 14) and obs.dtype == np.float32
     np.testing.assert_allclose(obs[:, 13], 0.05)  # time remaining (s)
@@ -152,43 +146,186 @@ def test_adapter_follows_sb3_vecenv_contract(train_rl):
     venv.close()
 
 
-def test_tiny_training_run_writes_curve_policy_and_evaluation(train_rl, tmp_path):
-    out = tmp_path / "run"
-    code = train_rl.main(["--steps", "2048", "--num-envs", "8", "--n-steps", "64",
-                          "--batch-size", "256", "--log-every", "256", "--eval-episodes", "4",
-                          "--out", str(out)])
-    assert code == 0
+@pytest.fixture(scope="module")
+def tiny_run(sb3, tmp_path_factory):
+    """A 2048-step PPO run through `brachiation-mj train swing --json`: (run dir, stdout, stderr)."""
+    from brachiation_mj.cli.main import main
+
+    out = tmp_path_factory.mktemp("rl") / "run"
+    stdout, stderr = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(stderr):
+        code = main(["train", "swing", "--steps", "2048", "--num-envs", "8", "--n-steps", "64",
+                     "--batch-size", "256", "--log-every", "256", "--eval-episodes", "4",
+                     "--out", str(out), "--json"])
+    assert code == 0, stderr.getvalue()
+    return out, stdout.getvalue(), stderr.getvalue()
+
+
+def test_tiny_training_run_writes_curve_policy_and_evaluation(tiny_run):
+    out, stdout, stderr = tiny_run
     for name in ("curve.csv", "curve.png", "policy.zip", "vecnormalize.pkl",
                  "evaluation.json", "config.json"):
         assert (out / name).stat().st_size > 0, name
     assert not list(out.glob(".*.tmp"))  # no temporary file left
-    rows = list(csv.DictReader(open(out / "curve.csv")))
+    assert stderr == ""  # --json: no progress
+    with open(out / "curve.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
     steps = [int(r["steps"]) for r in rows]
-    assert steps == sorted(set(steps)) and steps[-1] <= 2048  # rows where episodes ended
-    # 256 steps per env: each of the 8 envs ended at least one 150-step episode
-    assert sum(int(r["episodes"]) for r in rows) >= 8
-    assert all(0.0 <= float(r["success_rate"]) <= 1.0 for r in rows)
+    # a row at each 256 steps in which episodes ended (8 envs step 8 transitions at a time)
+    assert steps == sorted(set(steps)) and all(n % 256 == 0 and 0 < n <= 2048 for n in steps)
+    # the rows count every finished episode's steps: 8 envs x 256 steps, less each env's
+    # unfinished episode (< 150 steps: 1.5 s at 10 ms)
+    lengths = [float(r["mean_length"]) for r in rows]
+    finished = sum(int(r["episodes"]) * n for r, n in zip(rows, lengths))
+    assert 2048 - 8 * 149 <= finished <= 2048 and all(1 <= n <= 150 for n in lengths)
+    assert sum(int(r["episodes"]) for r in rows) >= 8  # each env ended its first episode
+    for r in rows:
+        assert float(r["success_rate"]) * int(r["episodes"]) == pytest.approx(
+            round(float(r["success_rate"]) * int(r["episodes"])), abs=1e-9)  # grasps / episodes
+        assert (float(r["capture_radius_m"]), float(r["max_grasp_speed_mps"])) == (0.005, 0.2)
     evaluation = json.loads((out / "evaluation.json").read_text())
     assert evaluation["episodes"] == 4 and len(evaluation["episodes_detail"]) == 4
     assert [e["seed"] for e in evaluation["episodes_detail"]] == [10**6 + k for k in range(4)]
     statuses = [e["status"] for e in evaluation["episodes_detail"]]
     assert evaluation["success_rate"] == statuses.count("grasped") / 4
     assert sum(evaluation["failures"].values()) == 4 - statuses.count("grasped")
+    assert evaluation["grasp_test"] == {"capture_radius_m": 0.005, "max_grasp_speed_mps": 0.2}
+    assert json.loads(stdout) == {k: v for k, v in evaluation.items() if k != "episodes_detail"}
     config = json.loads((out / "config.json").read_text())
     assert config["steps_trained"] == 2048 and config["hyperparameters"]["num_envs"] == 8
-    from stable_baselines3 import PPO
+    # self-describing: what rebuilds the policy's environment
+    assert {k: config[k] for k in ("kind", "task", "task_kwargs", "policy", "normalizer", "residual")} == {
+        "kind": "swing", "task": "swing_grasp_rl", "task_kwargs": {}, "policy": "policy.zip",
+        "normalizer": "vecnormalize.pkl", "residual": None}
 
-    model = PPO.load(out / "policy.zip", device="cpu")
-    action, _ = model.predict(np.zeros(14, dtype=np.float32), deterministic=True)
-    assert action.shape == (2,)
+
+def test_a_loaded_run_reproduces_its_evaluation(tiny_run):
+    """policy.zip and vecnormalize.pkl loaded again act as the trained policy did: the run's
+    own evaluation episodes, bit for bit; evaluation episode k is RandomState(seed + k)."""
+    from brachiation_mj.rl.runs import evaluate_run, load_run
+
+    out = tiny_run[0]
+    evaluation = json.loads((out / "evaluation.json").read_text())
+    run = load_run(out)
+    assert run.kind == "swing" and run.task == "swing_grasp_rl" and run.feed_forward is None
+    assert run.normalizer is not None and not run.normalizer.training
+    again = evaluate_run(run, 4, 10**6)
+    assert json.loads(json.dumps(again)) == evaluation
+    # episodes 1 and 2 alone, from --seed 1000001: the same episodes (the returns to the
+    # rounding of the policy's float32 products, which differs with the batch: 2e-9 measured)
+    later = evaluate_run(run, 2, 10**6 + 1)
+    assert later["seeds"] == "RandomState(1000001 + k), k = 0..1"
+    for a, b in zip(later["episodes_detail"], evaluation["episodes_detail"][1:3], strict=True):
+        assert (a["seed"], a["status"], a["steps"]) == (b["seed"], b["status"], b["steps"])
+        assert a["return"] == pytest.approx(b["return"], rel=1e-7)
 
 
-def test_bad_arguments_exit_with_a_message(train_rl, capsys):
-    with pytest.raises(SystemExit):
-        train_rl.main(["--minutes", "-1"])
-    assert "--minutes must be a positive number, got -1" in capsys.readouterr().err
-    with pytest.raises(SystemExit):
-        train_rl.main(["--task", "swing"])
+def test_evaluate_cli_prints_the_success_rate_and_failures(tiny_run, capsys):
+    from brachiation_mj.cli.main import main
+
+    out = tiny_run[0]
+    evaluation = json.loads((out / "evaluation.json").read_text())
+    assert main(["evaluate", "--policy", str(out), "--episodes", "4", "--json"]) == 0
+    captured = capsys.readouterr()
+    assert captured.err == ""
+    assert json.loads(captured.out) == {k: v for k, v in evaluation.items() if k != "episodes_detail"}
+    assert main(["evaluate", "--policy", str(out), "--episodes", "4"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    grasped = round(4 * evaluation["success_rate"])
+    assert lines[0] == (f"swing_grasp_rl: {grasped}/4 grasped (success rate {evaluation['success_rate']:.1%}), "
+                        "seeds RandomState(1000000 + k), k = 0..3")
+    by = ", ".join(f"{k} {n}" for k, n in sorted(evaluation["failures"].items())) or "none"
+    assert lines[1] == f"  failures: {by}"
+    assert lines[2] == "  the task's grasp test: within 5 mm of the bar's axis, slower than 0.2 m/s"
+
+
+def test_view_policy_drives_the_viewer_session_as_evaluated(tiny_run):
+    """The viewer's session (what `view --policy RUN_DIR` runs, here without a window) with the
+    run's policy: its first episode from seed 10**6 is evaluation episode 0 (the dm_control
+    task equals the batched env), the same outcome, steps and return (to the rounding of the
+    policy's float32 products, which differs between a batch of 1 and of 4: 4e-9 measured)."""
+    from brachiation_mj.render import viewer
+    from brachiation_mj.rl.runs import load_run, viewer_policy
+
+    out = tiny_run[0]
+    first = json.loads((out / "evaluation.json").read_text())["episodes_detail"][0]
+    run = load_run(out)
+    session = viewer.Session(run.task, viewer_policy(run), seed=10**6, task_kwargs=run.task_kwargs)
+    env = session.load()
+    ts, steps, ret = env.reset(), 0, 0.0
+    while not ts.last():
+        ts = env.step(session(ts))
+        steps += 1
+        ret += ts.reward
+    assert (env.task.outcome.status, steps) == (first["status"], first["steps"])
+    assert ret == pytest.approx(first["return"], rel=1e-7)
+
+
+def test_view_policy_without_a_display_is_one_clear_line(tiny_run):
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    repo = Path(__file__).resolve().parent.parent
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    env["PYTHONPATH"] = str(repo)
+    proc = subprocess.run([sys.executable, "-m", "brachiation_mj.cli", "view", "--policy", str(tiny_run[0])],
+                          env=env, cwd=repo, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2 and proc.stdout == ""
+    assert proc.stderr.strip().splitlines() == [
+        "brachiation-mj view: error: the viewer needs a display: neither DISPLAY nor WAYLAND_DISPLAY "
+        "is set (run it on a desktop, over `ssh -X`, or under Xvfb: `xvfb-run -s '-screen 0 "
+        "1280x1024x24' brachiation-mj view`)"]
+
+
+def test_bad_run_directories_are_named(sb3, tmp_path, capsys):
+    from brachiation_mj.cli.main import main
+    from brachiation_mj.errors import ParameterError
+    from brachiation_mj.rl.runs import load_run
+
+    with pytest.raises(ParameterError, match=f"run directory not found: '{tmp_path / 'missing'}'"):
+        load_run(tmp_path / "missing")
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    with pytest.raises(ParameterError, match=f"'{empty}' holds no trained policy: neither "
+                                             f"'{empty / 'policy.zip'}' nor '{empty / 'config.json'}' exists"):
+        load_run(empty)
+    (empty / "config.json").write_text(json.dumps({"kind": "swing", "task": "swing_grasp_rl",
+                                                   "policy": "policy.zip"}))
+    with pytest.raises(ParameterError, match=f"run directory '{empty}' lacks its policy: "
+                                             f"'{empty / 'policy.zip'}' not found"):
+        load_run(empty)
+    (empty / "config.json").write_text(json.dumps({"task": "swing_grasp_rl"}))
+    with pytest.raises(ParameterError, match="does not describe a policy"):
+        load_run(empty)
+    (empty / "config.json").unlink()
+    (empty / "policy.zip").write_text("not a zip")
+    with pytest.raises(ParameterError, match=f"run directory '{empty}' has a policy but no config.json"):
+        load_run(empty)
+    (empty / "config.json").write_text(json.dumps({"kind": "swing", "task": "swing_grasp_rl",
+                                                   "policy": "policy.zip"}))
+    with pytest.raises(ParameterError, match=f"'{empty / 'policy.zip'}' is not a Stable-Baselines3 PPO policy"):
+        load_run(empty)
+    assert main(["evaluate", "--policy", str(tmp_path / "missing")]) == 2
+    assert capsys.readouterr().err == (f"brachiation-mj evaluate: error: run directory not found: "
+                                       f"'{tmp_path / 'missing'}'\n")
+
+
+def test_bad_arguments_exit_with_a_message(sb3, capsys):
+    from brachiation_mj.cli.main import main
+
+    assert main(["train", "swing", "--minutes", "-1"]) == 2
+    assert capsys.readouterr().err == "brachiation-mj train: error: minutes must be > 0, got -1.0\n"
+    assert main(["train", "swing", "--seed", "999"]) == 2
+    assert capsys.readouterr().err == "brachiation-mj train: error: seed must be <= 998, got 999\n"
+    assert main(["train", "swing", "--num-envs", "0"]) == 2
+    assert capsys.readouterr().err == "brachiation-mj train: error: num_envs must be >= 1, got 0\n"
+    with pytest.raises(SystemExit) as exc:
+        main(["train", "swing", "--task", "swing"])
+    assert exc.value.code == 2
+    assert ("argument --task: invalid choice: 'swing' (choose from 'swing_grasp', 'swing_grasp_exact', "
+            "'swing_grasp_rl')") in capsys.readouterr().err
 
 
 def test_variant_registered():
@@ -197,52 +334,59 @@ def test_variant_registered():
 
 
 # ---------------------------------------------------------------- potential-based shaping
-def test_potential_shaping_telescopes_and_keeps_the_grasp(train_rl):
+def test_potential_shaping_telescopes_and_keeps_the_grasp(sb3):
     """r' = r_grasp + gamma Phi(s') - Phi(s): the discounted sum over an episode is
     gamma^T Phi(s_T) - Phi(s_0) (+ the discounted grasp reward); Phi = 0 after a termination."""
+    from brachiation_mj.rl.shaping import potential, shaped_rewards
+
     rng = np.random.default_rng(3)
     gamma, T = 0.99, 40
     obs = rng.normal(0.0, 0.2, (T + 1, 14))
-    phi = train_rl.potential(obs, 10.0)
+    phi = potential(obs, 10.0)
     assert phi.shape == (T + 1,) and (phi > 0).all() and (phi <= 10.0).all()
     none = np.zeros(T, dtype=bool)
     task_rewards = rng.uniform(0, 1, T)  # the task's per-step terms are dropped
-    r = train_rl.shaped_rewards(task_rewards, none, none, phi[:-1], phi[1:], gamma)
+    r = shaped_rewards(task_rewards, none, none, phi[:-1], phi[1:], gamma)
     discounted = float(np.sum(gamma ** np.arange(T) * r))
     assert discounted == pytest.approx(gamma ** T * phi[-1] - phi[0], abs=1e-12)
     # a grasp at the last step: its reward stays, the absorbing state's potential is 0
     grasp = none.copy()
     grasp[-1] = True
-    r = train_rl.shaped_rewards(np.full(T, 86.0), grasp, grasp, phi[:-1], phi[1:], gamma)
+    r = shaped_rewards(np.full(T, 86.0), grasp, grasp, phi[:-1], phi[1:], gamma)
     assert r[-1] == pytest.approx(86.0 - phi[-2], abs=1e-12)
     np.testing.assert_allclose(r[:-1], gamma * phi[1:-1] - phi[:-2], atol=1e-12)
     # Phi is swing_grasp_rl's step reward (scaled): 10 at the axis at rest
     at_bar = np.zeros((1, 14))
-    assert train_rl.potential(at_bar, 10.0)[0] == pytest.approx(10.0)
+    assert potential(at_bar, 10.0)[0] == pytest.approx(10.0)
 
 
-def test_potential_shaping_wrapper_on_the_adapter(train_rl):
+def test_potential_shaping_wrapper_on_the_adapter(sb3):
+    from brachiation_mj.rl.sb3_env import SB3VecEnv
+    from brachiation_mj.rl.shaping import PotentialShaping, potential
+
     from brachiation_mj import vector
 
     B, gamma = 3, 0.99
-    venv = train_rl.SB3VecEnv(vector.make("swing_grasp_rl", num_envs=B, seed=0, time_limit=0.05))
-    shaped = train_rl.PotentialShaping(venv, gamma, 10.0)
+    venv = SB3VecEnv(vector.make("swing_grasp_rl", num_envs=B, seed=0, time_limit=0.05))
+    shaped = PotentialShaping(venv, gamma, 10.0)
     obs = shaped.reset()
     for _ in range(5):
         shaped.step_async(np.zeros((B, 2), dtype=np.float32))
         nxt, rewards, dones, infos = shaped.step_wait()
         last = np.array([i["terminal_observation"] if d else o for i, d, o in zip(infos, dones, nxt)])
-        expected = gamma * train_rl.potential(last, 10.0) - train_rl.potential(obs, 10.0)
+        expected = gamma * potential(last, 10.0) - potential(obs, 10.0)
         np.testing.assert_allclose(rewards, expected, rtol=1e-6, atol=1e-6)
         obs = nxt
     assert dones.all()  # the 0.05 s limit: truncated, s' the last observation (bootstrapped)
 
 
-def test_tolerance_curriculum_moves_to_the_tasks_limits(train_rl):
+def test_tolerance_curriculum_moves_to_the_tasks_limits(sb3):
+    from brachiation_mj.rl.curriculum import ToleranceCurriculum
     from brachiation_mj import vector
+    from brachiation_mj.rl.sb3_env import SB3VecEnv
 
-    venv = train_rl.SB3VecEnv(vector.make("swing_grasp_rl", num_envs=2, seed=0))
-    cur = train_rl.ToleranceCurriculum(venv, window=4, promote=0.5, levels=2)
+    venv = SB3VecEnv(vector.make("swing_grasp_rl", num_envs=2, seed=0))
+    cur = ToleranceCurriculum(venv, window=4, promote=0.5, levels=2)
     assert (venv.env.capture_radius_m, venv.env.max_grasp_speed_mps) == (0.02, 1.0)
     venv.episodes.extend([(0.0, 1, "grasped")] * 2 + [(0.0, 1, "time_limit")] * 2)
     cur._on_step()
@@ -258,11 +402,15 @@ def test_tolerance_curriculum_moves_to_the_tasks_limits(train_rl):
     assert venv.env.max_grasp_speed_mps == pytest.approx(0.2)
 
 
-def test_tolerance_curriculum_reaches_the_randomized_envs_tasks(train_rl):
+def test_tolerance_curriculum_reaches_the_randomized_envs_tasks(sb3):
     """With --randomize (SuiteVectorEnv, dm_control tasks stepped in Python) the curriculum's
     levels reach every task's grasp test, not only an attribute of the adapter."""
-    venv = train_rl.SB3VecEnv(train_rl.SuiteVectorEnv("swing_grasp_rl", 2, 0, randomize="realistic"))
-    cur = train_rl.ToleranceCurriculum(venv, window=4, promote=0.5, levels=2)
+    from brachiation_mj.rl.curriculum import ToleranceCurriculum
+    from brachiation_mj.rl.envs import SuiteVectorEnv
+    from brachiation_mj.rl.sb3_env import SB3VecEnv
+
+    venv = SB3VecEnv(SuiteVectorEnv("swing_grasp_rl", 2, 0, randomize="realistic"))
+    cur = ToleranceCurriculum(venv, window=4, promote=0.5, levels=2)
     tests = [(env.task.capture_radius, env.task.max_grasp_speed) for env in venv.env.envs]
     assert tests == [(0.02, 1.0)] * 2 and cur.final == (0.005, 0.2)
     venv.episodes.extend([(0.0, 1, "grasped")] * 4)
@@ -277,12 +425,14 @@ def test_tolerance_curriculum_reaches_the_randomized_envs_tasks(train_rl):
 
 
 # ---------------------------------------------------------------- randomized training
-def test_suite_vector_env_equals_the_batched_env(train_rl):
+def test_suite_vector_env_equals_the_batched_env(sb3):
+    from brachiation_mj.rl.envs import SuiteVectorEnv
+
     from brachiation_mj import vector
 
     B = 3
     a = vector.make("swing_grasp_rl", num_envs=B, seed=5, time_limit=0.2)
-    b = train_rl.SuiteVectorEnv("swing_grasp_rl", B, 5, time_limit=0.2)
+    b = SuiteVectorEnv("swing_grasp_rl", B, 5, time_limit=0.2)
     oa, _ = a.reset()
     ob, _ = b.reset()
     np.testing.assert_array_equal(oa, ob)
@@ -331,40 +481,35 @@ def test_swing_grasp_rl_randomized_is_seeded_and_sensed():
         vector.make("swing_grasp_rl", num_envs=1, seed=0, randomize="realistic")
 
 
-def test_reference_evaluation_reads_the_observation(train_rl, least_effort):
+def test_reference_evaluation_reads_the_observation(sb3, least_effort):
     """evaluate_reference: the planned swing tracked from the observations on the evaluation
     seeds; nominal swing_grasp_rl (10 ms): the TVLQR grasps, each grasp within the task's limits."""
-    result = train_rl.evaluate_reference(least_effort.trajectory, "swing_grasp_rl", 2, "tvlqr")
+    from brachiation_mj.rl.evaluation import evaluate_reference
+
+    result = evaluate_reference(least_effort.trajectory, "swing_grasp_rl", 2, "tvlqr")
     assert result["statuses"] == ["grasped", "grasped"] and result["success_rate"] == 1.0
     assert all(0.5 < t < 0.75 for t in result["grasp_time_s"])  # the plan's T is 0.646 s
     assert all(v <= 0.2 for v in result["impact_speed_mps"])
     assert result["seeds"] == "RandomState(1000000 + k), k = 0..1"
 
 
-def _ladder_script():
-    spec = importlib.util.spec_from_file_location(
-        "train_ladder_rl", _SCRIPT.with_name("train_ladder_rl.py"))
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+def test_ladder_potential_counts_bars_and_distance(sb3):
+    from brachiation_mj.rl.ladder_env import ladder_potential
 
-
-def test_ladder_potential_counts_bars_and_distance():
-    pytest.importorskip("stable_baselines3", reason="stable-baselines3 not installed (extra 'rl')")
-    module = _ladder_script()
     x0 = 0.24934477442701267  # the regular spacing (m)
     obs = {"hand_to_next_bar": np.array([2 * x0, 0.0]), "bars_reached": np.array([0.0])}
-    assert module.ladder_potential(obs) == pytest.approx(1.0)  # 10 x 0.1 at twice the spacing
+    assert ladder_potential(obs) == pytest.approx(1.0)  # 10 x 0.1 at twice the spacing
     obs = {"hand_to_next_bar": np.zeros(2), "bars_reached": np.array([2.0])}
-    assert module.ladder_potential(obs) == pytest.approx(30.0)  # two bars, on the axis
+    assert ladder_potential(obs) == pytest.approx(30.0)  # two bars, on the axis
 
 
-def test_ladder_residual_env_applies_the_feed_forward(gait_plans):
-    module = _ladder_script()
-    env = module.ResidualLadder(3, seed=0, residual=True)
+def test_ladder_residual_env_applies_the_feed_forward(sb3, gait_plans):
+    from brachiation_mj.rl.ladder_env import ResidualLadder
+
+    env = ResidualLadder(3, seed=0, residual=True)
     obs, _ = env.reset()
     assert obs.shape == env.observation_space.shape and obs[-1] == pytest.approx(0.0)
-    ff = env._ff.copy()
+    ff = env.feed_forward_action.copy()
     _, _, _, _, info = env.step(np.zeros(2))
     # a zero residual applies the gait's feed-forward (supply fractions of the motors' 24 V)
     phys = env.env.physics
@@ -373,11 +518,12 @@ def test_ladder_residual_env_applies_the_feed_forward(gait_plans):
     assert info["bars_reached"] == 0 and info["status"] == "running"
 
 
-def test_sb3_seeding_follows_the_scripts_convention(train_rl):
+def test_sb3_seeding_follows_the_runs_convention(sb3):
     """PPO(seed=s) calls VecEnv.seed(s): training env i then starts from RandomState(1000 s + i)."""
     from brachiation_mj import vector
+    from brachiation_mj.rl.sb3_env import SB3VecEnv
 
-    venv = train_rl.SB3VecEnv(vector.make("swing_grasp_rl", num_envs=2, seed=0))
+    venv = SB3VecEnv(vector.make("swing_grasp_rl", num_envs=2, seed=0))
     assert venv.seed(2) == [2000, 2001]
     expected, _ = vector.make("swing_grasp_rl", num_envs=2, seed=2000).reset()
     np.testing.assert_array_equal(venv.reset(), expected)
