@@ -182,14 +182,18 @@ def test_second_llvm_after_stepping_then_render(library):
 
 def test_core_imports_without_gymnasium_or_torch():
     """Every module imports with the optional extras blocked (gym, rl, sweep), except the
-    Gymnasium modules themselves, which fail naming gymnasium."""
+    Gymnasium modules themselves, which fail naming gymnasium, and brachiation_mj.rl's (extra
+    rl), which fail naming gymnasium or stable_baselines3 -- all but its options, curves and runs."""
     blocked = ("gymnasium", "shimmy", "torch", "stable_baselines3", "dask", "distributed", "xarray", "zarr")
     gym_modules = ("brachiation_mj.suite.gym", "brachiation_mj.suite.vector", "brachiation_mj.vector")
+    rl_core = ("brachiation_mj.rl", "brachiation_mj.rl.config", "brachiation_mj.rl.curves", "brachiation_mj.rl.runs")
     code = ("import sys\n" + "".join(f"sys.modules[{m!r}] = None\n" for m in blocked) + textwrap.dedent(f"""
         import pkgutil, importlib, brachiation_mj
         gym_modules = {gym_modules!r}
-        names = [m.name for m in pkgutil.walk_packages(brachiation_mj.__path__, "brachiation_mj.")
-                 if m.name not in gym_modules and not m.name.endswith("__main__")]
+        every = [m.name for m in pkgutil.walk_packages(brachiation_mj.__path__, "brachiation_mj.")
+                 if not m.name.endswith("__main__")]
+        extra = [n for n in every if n.startswith("brachiation_mj.rl.") and n not in {rl_core!r}]
+        names = [n for n in every if n not in gym_modules and n not in extra]
         for name in names:
             importlib.import_module(name)
         errors = []
@@ -198,12 +202,17 @@ def test_core_imports_without_gymnasium_or_torch():
                 importlib.import_module(name)
             except ImportError as exc:
                 errors.append("gymnasium" in str(exc))
-        print(len(names), sum(errors), len(gym_modules))
+        for name in extra:
+            try:
+                importlib.import_module(name)
+            except ImportError as exc:
+                errors.append("gymnasium" in str(exc) or "stable_baselines3" in str(exc))
+        print(len(names), sum(errors), len(gym_modules) + len(extra))
     """))
     out = _run(code, "egl")
     assert out.returncode == 0, out.stderr[-3000:]
     count, failed, expected = (int(x) for x in out.stdout.split())
-    assert count >= 30 and failed == expected
+    assert count >= 30 and failed == expected and expected >= len(gym_modules) + 10
 
 
 def test_sb3_ppo_after_stepping():
