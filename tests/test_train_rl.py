@@ -527,3 +527,29 @@ def test_sb3_seeding_follows_the_runs_convention(sb3):
     assert venv.seed(2) == [2000, 2001]
     expected, _ = vector.make("swing_grasp_rl", num_envs=2, seed=2000).reset()
     np.testing.assert_array_equal(venv.reset(), expected)
+
+
+def test_a_residual_run_saves_its_planned_swing_and_loads_again(sb3, least_effort, tmp_path):
+    """A residual run keeps the planned swing beside its policy (trajectory.npz): loaded again,
+    the feed-forward is rebuilt from it and the run's evaluation episodes come out the same."""
+    from brachiation_mj.rl.config import Hyperparameters, TrainConfig
+    from brachiation_mj.rl.runs import evaluate_run, load_run
+    from brachiation_mj.rl.training import train
+
+    plan = least_effort.trajectory.save(tmp_path / "plan.npz")
+    out = tmp_path / "residual"
+    config = TrainConfig(out=out, steps=512, residual=True, trajectory=plan, eval_episodes=2, log_every=256,
+                         hyperparameters=Hyperparameters(num_envs=4, n_steps=64, batch_size=128))
+    evaluation = train(config)
+    recorded = json.loads((out / "config.json").read_text())
+    assert recorded["residual"]["scale"] == 0.5 and recorded["residual"]["trajectory"] == "trajectory.npz"
+    run = load_run(out)
+    np.testing.assert_array_equal(run.feed_forward.trajectory.u, least_effort.trajectory.u)
+    assert run.feed_forward.time_limit_s == 1.5
+    assert json.loads(json.dumps(evaluate_run(run, 2, 10**6))) == json.loads(json.dumps(evaluation))
+    (out / "trajectory.npz").unlink()
+    from brachiation_mj.errors import ParameterError
+
+    with pytest.raises(ParameterError, match=f"run directory '{out}' lacks its planned swing: "
+                                             f"'{out / 'trajectory.npz'}' not found"):
+        load_run(out)

@@ -31,6 +31,9 @@ def stderr_progress(quiet: bool):
         return None
 
     def progress(done: int, total: int | None, what: str) -> None:
+        if done == 0 and total is None:  # a stage before the training's first step
+            print(f"[train] {what}", file=sys.stderr, flush=True)
+            return
         of = f"/{total}" if total is not None else ""
         print(f"[train] steps {done}{of}  {what}", file=sys.stderr, flush=True)
 
