@@ -250,7 +250,7 @@ class SwingGrasp(base.Task):
     def set_grasp_test(self, capture_radius: float, max_grasp_speed: float) -> None:
         """Change the grasp test from the next touch on: ``capture_radius`` (m) and
         ``max_grasp_speed`` (m/s), each > 0 (a curriculum on the grasp, as
-        ``scripts/train_rl.py``'s ``ToleranceCurriculum`` runs; ParameterError naming the value)."""
+        ``brachiation_mj.rl.curriculum.ToleranceCurriculum`` runs; ParameterError naming the value)."""
         self._capture_radius = check_positive("capture_radius", capture_radius)
         self._max_grasp_speed = check_positive("max_grasp_speed", max_grasp_speed)
 
