@@ -5,7 +5,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 export MUJOCO_GL ?= egl
 
-.PHONY: demo test benchmark check-gl install clean
+.PHONY: demo test docs benchmark check-gl install clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -24,6 +24,13 @@ $(VENV)/.installed-core: pyproject.toml | $(BIN)/python
 $(VENV)/.installed: pyproject.toml | $(BIN)/python
 	$(BIN)/python -m pip install --quiet $(TORCH_PIP_ARGS)
 	$(BIN)/python -m pip install --quiet -e ".[test,gym,sweep,rl]"
+	$(BIN)/python -m pip install --quiet -e ".[docs]"
+	touch $@
+
+# The documentation site's tools (the docs extra) and what its tutorials run (the rl extra).
+$(VENV)/.installed-docs: pyproject.toml | $(BIN)/python
+	$(BIN)/python -m pip install --quiet $(TORCH_PIP_ARGS)
+	$(BIN)/python -m pip install --quiet -e ".[docs]"
 	touch $@
 
 install: $(VENV)/.installed
@@ -40,8 +47,13 @@ demo: $(VENV)/.installed-core check-gl
 test: $(VENV)/.installed
 	BRACHIATION_MJ_TEST_EXTRAS=1 $(BIN)/python -m pytest -q -n auto --dist loadscope
 
+# The documentation site into docs/_build/html, warnings as errors; its tutorials run at the
+# full budget (tests/test_docs.py builds it at the small one under make test).
+docs: $(VENV)/.installed-docs
+	BRACHIATION_MJ_DOCS_BUDGET=full $(BIN)/python -m sphinx -W --keep-going -b html docs docs/_build/html
+
 benchmark: $(VENV)/.installed
 	$(BIN)/python scripts/benchmark.py
 
 clean:
-	rm -rf $(VENV) outputs .pytest_cache
+	rm -rf $(VENV) outputs .pytest_cache docs/_build docs/tutorials_gallery docs/api/_autosummary
