@@ -4,7 +4,11 @@
 Each module in scripts/benchmarks/ defines ``run(quick: bool) -> list[dict]`` with keys name,
 value, unit, baseline_name, baseline_value, ratio, goal, met. Usage:
 
-    python scripts/benchmark.py [--quick] [--only NAME ...] [--json]
+    python scripts/benchmark.py [--quick] [--only NAME ...] [--json] [--results DIR] [--markdown FILE]
+
+``--results DIR`` writes each benchmark's run to DIR/<name>.json (its command, the machine, the
+date and its rows); ``--markdown FILE`` then writes the documentation's benchmarks page from
+every results file in DIR (scripts/benchmarks_page.py).
 """
 
 from __future__ import annotations
@@ -12,7 +16,9 @@ from __future__ import annotations
 import argparse
 import importlib.util
 import json
+import datetime
 import os
+import platform
 import sys
 from pathlib import Path
 
@@ -32,17 +38,49 @@ def load(name: str, path: Path):
     return module
 
 
+def machine() -> dict:
+    """The machine a run was measured on: cores and CPU model."""
+    cpu = platform.processor() or None
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return {"cores": os.cpu_count(), "cpu_model": cpu, "python": platform.python_version()}
+
+
+def record(folder: Path, name: str, rows: list[dict], quick: bool) -> None:
+    """One benchmark's run as DIR/<name>.json."""
+    command = f"python scripts/benchmark.py --only {name}" + (" --quick" if quick else "")
+    date = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    folder.mkdir(parents=True, exist_ok=True)
+    text = json.dumps({"benchmark": name, "command": command, "machine": machine(), "date": date,
+                       "rows": [{k: v for k, v in r.items() if k != "benchmark"} for r in rows]}, indent=2)
+    tmp = folder / f".{name}.json.tmp"
+    tmp.write_text(text + "\n")
+    os.replace(tmp, folder / f"{name}.json")
+
+
 def main(argv: list[str] | None = None) -> int:
     found = discover()
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer repetitions (a smoke run)")
     parser.add_argument("--only", nargs="+", choices=sorted(found), help="run only these benchmarks")
     parser.add_argument("--json", action="store_true", help="print one JSON list of the figures")
+    parser.add_argument("--results", type=Path, help="write each benchmark's run to DIR/<name>.json")
+    parser.add_argument("--markdown", type=Path, metavar="FILE",
+                        help="write the benchmarks page from the results in --results DIR (default docs/benchmarks)")
     args = parser.parse_args(argv)
+    results = args.results or (HERE.parent / "docs" / "benchmarks" if args.markdown else None)
     rows = []
     for name in args.only or sorted(found):
         module = load(name, found[name])
-        for row in module.run(quick=args.quick):
+        mine = module.run(quick=args.quick)
+        if results is not None:
+            record(results, name, mine, args.quick)
+        for row in mine:
             rows.append({"benchmark": name, **row})
             if not args.json:
                 print(
@@ -53,6 +91,11 @@ def main(argv: list[str] | None = None) -> int:
                 )
     if args.json:
         print(json.dumps(rows, indent=2))
+    if args.markdown:
+        sys.path.insert(0, str(HERE))
+        import benchmarks_page
+
+        benchmarks_page.write(benchmarks_page.render(benchmarks_page.load_results(results)), args.markdown)
     return 0 if all(r["met"] for r in rows) else 1
 
 

@@ -2,9 +2,10 @@
 
 At ``builder-inited`` it loads every task of ``brachiation_mj.suite`` (``suite.ALL_TASKS``) and
 writes ``_generated/tasks/<task>-{actions,observations,arguments}.md``: the action spec and the
-control step, the observation spec, the time limit, the factory's arguments with their defaults and the Gymnasium id. The task pages
-(``guide/tasks/<task>.md``) include it. A task with no page is a warning (so a ``-W`` build
-fails until it is documented); so is a page of a task that does not exist.
+control step, the observation spec, the time limit, the factory's arguments with their
+defaults and the Gymnasium id. The task pages (``guide/tasks/<task>.md``) include them. A task
+with no page is a warning (so a ``-W`` build fails until it is documented); so is a page of a
+task that does not exist.
 """
 
 from __future__ import annotations

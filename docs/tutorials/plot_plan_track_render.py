@@ -9,6 +9,8 @@ The build runs this page at the budget ``BRACHIATION_MJ_DOCS_BUDGET`` names: ``f
 the least-effort swing time (``T="auto"``), ``small`` plans at a fixed T and runs fewer episodes.
 """
 
+# ruff: noqa: E402  (a tutorial imports each part where it is introduced)
+
 # %%
 # Plan the swing
 # --------------
@@ -20,7 +22,6 @@ import tempfile
 from pathlib import Path
 
 import matplotlib.pyplot as plt
-import numpy as np
 
 from brachiation_mj.planning import collocation
 

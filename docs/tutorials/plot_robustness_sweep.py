@@ -10,6 +10,8 @@ The budget here is a few episodes per level (``BRACHIATION_MJ_DOCS_BUDGET``); th
 guide gives the command for the study at 100 or 1,000 episodes.
 """
 
+# ruff: noqa: E402  (a tutorial imports each part where it is introduced)
+
 # %%
 # The swing and the scenario
 # --------------------------

@@ -12,6 +12,8 @@ policy. The recipes that do learn the grasp (potential-based shaping, gSDE, a cu
 the grasp test, or a residual to the planned swing) are in the reinforcement learning guide.
 """
 
+# ruff: noqa: E402  (a tutorial imports each part where it is introduced)
+
 # %%
 # The environment
 # ---------------
