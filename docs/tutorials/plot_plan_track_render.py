@@ -1,3 +1,4 @@
+# ruff: noqa: E402  (a tutorial imports each part where it is introduced)
 """
 Plan, track and render a swing
 ==============================
@@ -8,8 +9,6 @@ MuJoCo with the DC-motor model, run it in the ``swing_grasp`` task, and render t
 The build runs this page at the budget ``BRACHIATION_MJ_DOCS_BUDGET`` names: ``full`` searches
 the least-effort swing time (``T="auto"``), ``small`` plans at a fixed T and runs fewer episodes.
 """
-
-# ruff: noqa: E402  (a tutorial imports each part where it is introduced)
 
 # %%
 # Plan the swing

@@ -1,3 +1,4 @@
+# ruff: noqa: E402  (a tutorial imports each part where it is introduced)
 """
 A robustness sweep
 ==================
@@ -9,8 +10,6 @@ time-varying LQR, on the least-effort swing, with its plot.
 The budget here is a few episodes per level (``BRACHIATION_MJ_DOCS_BUDGET``); the robustness
 guide gives the command for the study at 100 or 1,000 episodes.
 """
-
-# ruff: noqa: E402  (a tutorial imports each part where it is introduced)
 
 # %%
 # The swing and the scenario

@@ -1,3 +1,4 @@
+# ruff: noqa: E402  (a tutorial imports each part where it is introduced)
 """
 Train and evaluate a policy
 ===========================
@@ -11,8 +12,6 @@ installed first). The budget here is small: the page shows the mechanics, not a 
 policy. The recipes that do learn the grasp (potential-based shaping, gSDE, a curriculum on
 the grasp test, or a residual to the planned swing) are in the reinforcement learning guide.
 """
-
-# ruff: noqa: E402  (a tutorial imports each part where it is introduced)
 
 # %%
 # The environment
