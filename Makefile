@@ -23,8 +23,7 @@ $(VENV)/.installed-core: pyproject.toml | $(BIN)/python
 
 $(VENV)/.installed: pyproject.toml | $(BIN)/python
 	$(BIN)/python -m pip install --quiet $(TORCH_PIP_ARGS)
-	$(BIN)/python -m pip install --quiet -e ".[test,gym,sweep,rl]"
-	$(BIN)/python -m pip install --quiet -e ".[docs]"
+	$(BIN)/python -m pip install --quiet -e ".[test,gym,sweep,rl,docs]"
 	touch $@
 
 # The documentation site's tools (the docs extra) and what its tutorials run (the rl extra).

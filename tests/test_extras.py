@@ -1,4 +1,4 @@
-"""`make test` installs the extras its tests need (pyproject's ``test``, ``gym``, ``sweep`` and ``rl``).
+"""`make test` installs the extras its tests need (pyproject's ``test``, ``gym``, ``sweep``, ``rl`` and ``docs``).
 
 Tests of the optional parts skip, naming the extra, where it is not installed (a plain
 ``pip install .`` user running pytest). Under ``make test`` (which sets
@@ -17,8 +17,8 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-#: The extras `make test` installs (Makefile: pip install -e ".[test,gym,sweep,rl]").
-MAKE_TEST_EXTRAS: tuple[str, ...] = ("test", "gym", "sweep", "rl")
+#: The extras `make test` installs (Makefile: pip install -e ".[test,gym,sweep,rl,docs]").
+MAKE_TEST_EXTRAS: tuple[str, ...] = ("test", "gym", "sweep", "rl", "docs")
 
 
 def _distributions(extra: str) -> list[str]:
