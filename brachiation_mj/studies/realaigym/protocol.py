@@ -1,0 +1,238 @@
+"""The whole protocol: every criterion's episodes for each controller, on the Dask layer, scored.
+
+Episode seeds: the episode (criterion c, parameter p, level i, repetition r) of a run with
+seed S draws its noise and its pulse profile from ``numpy.random.default_rng`` of
+``SeedSequence((S, c, p, i, r))`` (indices into :data:`~.criteria.CRITERIA`,
+:data:`~.criteria.PARAMETERS` (0 for the other criteria), the levels and the repetitions):
+any episode can be played again alone (:func:`episode_specs` then :func:`play`). The pulse
+window is the plan's swing, [0, T].
+
+Controllers by name (:data:`CONTROLLERS`): ``pd`` and ``tvlqr``
+(:mod:`brachiation_mj.control.choice`) and ``tvlqr-predictor``: TVLQR behind
+:class:`~brachiation_mj.control.predictor.DelayPredictor`, told the delay of the episode (a
+delay measured once on the robot: the criterion's level). Work units are chunks of episodes
+of one controller (:func:`brachiation_mj.studies.robustness.chunk_size`); a worker keeps one
+environment per time limit (:func:`.episode.environment`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from brachiation_mj._checks import Progress, check_choice, check_int, check_number, check_seed
+from brachiation_mj.errors import ParameterError
+from brachiation_mj.planning.trajectory import Trajectory
+from brachiation_mj.studies.realaigym import episode as ep
+from brachiation_mj.studies.realaigym import scoring
+from brachiation_mj.studies.realaigym.criteria import CRITERIA, LEVELS, PARAMETERS, check_criteria, default_criteria, model_value
+from brachiation_mj.studies.realaigym.perturbation import Perturbation, random_profile
+
+#: Controller names the protocol knows, in the order it reports them.
+CONTROLLERS: tuple[str, ...] = ("pd", "tvlqr", "tvlqr-predictor")
+#: The swing task's time limit (s) on the first attempt.
+TIME_LIMIT_S: float = 1.5
+
+
+def check_controllers(names) -> tuple[str, ...]:
+    """Controller names (one or several), each one of :data:`CONTROLLERS`."""
+    if isinstance(names, str):
+        names = (names,)
+    out = tuple(check_choice("controller", n, CONTROLLERS) for n in names)
+    if not out:
+        raise ParameterError("no controller given")
+    return out
+
+
+def make_controller(name: str, trajectory: Trajectory, perturbation: Perturbation):
+    """Controller ``name`` on ``trajectory`` for an episode under ``perturbation``."""
+    from brachiation_mj.control import choice
+
+    check_choice("controller", name, CONTROLLERS)
+    if name == "tvlqr-predictor":
+        from brachiation_mj.control.predictor import DelayPredictor
+
+        return DelayPredictor(choice.make("tvlqr", trajectory), perturbation.delay)
+    return choice.make(name, trajectory)
+
+
+@dataclasses.dataclass(frozen=True)
+class Config:
+    """A protocol run: controllers, criteria (None = all six), the run's seed, levels per
+    criterion (the benchmark's 21), the task's time limit (s) and where to run
+    (``workers``: local processes, 0 = serial here; ``scheduler``: a dask address)."""
+
+    controllers: tuple[str, ...] = ("tvlqr",)
+    criteria: tuple[str, ...] | None = None
+    seed: int = 0
+    levels: int = LEVELS
+    time_limit: float = TIME_LIMIT_S
+    workers: int | None = None
+    scheduler: str | None = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "controllers", check_controllers(self.controllers))
+        object.__setattr__(self, "criteria", check_criteria(self.criteria))
+        check_seed("seed", self.seed)
+        check_int("levels", self.levels, low=1)
+        object.__setattr__(self, "time_limit", check_number("time_limit", self.time_limit, low=0.0, low_open=True))
+        if self.workers is not None:
+            check_int("workers", self.workers, low=0 if self.scheduler is None else 1)
+
+
+@dataclasses.dataclass(frozen=True)
+class EpisodeSpec:
+    """One episode of the protocol: where it sits (criterion, parameter, level index and value,
+    repetition) and its perturbation."""
+
+    criterion: str
+    parameter: str | None
+    level_index: int
+    level: float
+    repetition: int
+    perturbation: Perturbation
+
+
+@dataclasses.dataclass(frozen=True)
+class EpisodeRecord:
+    """An episode's place and outcome (the task's status, its time in s)."""
+
+    controller: str
+    criterion: str
+    parameter: str | None
+    level_index: int
+    level: float
+    repetition: int
+    seed: int
+    status: str
+    time_s: float | None
+
+    @property
+    def grasped(self) -> bool:
+        return self.status == "grasped"
+
+
+def episode_seed(seed: int, criterion: str, parameter: str | None, level_index: int, repetition: int) -> int:
+    """The seed of one episode's draws (module docstring)."""
+    c = CRITERIA.index(criterion)
+    p = PARAMETERS.index(parameter) if parameter is not None else 0
+    ss = np.random.SeedSequence((seed, c, p, level_index, repetition))
+    return int(ss.generate_state(1)[0])
+
+
+def episode_specs(criterion: str, seed: int, window_s: float, levels: int = LEVELS) -> list[EpisodeSpec]:
+    """Every episode of ``criterion`` in a run with ``seed``; pulses over ``[0, window_s]``."""
+    crit = default_criteria(levels)[check_choice("criterion", criterion, CRITERIA)]
+    out = []
+    params = crit.parameters or (None,)
+    for p in params:
+        for i, level in enumerate(crit.levels):
+            for r in range(crit.repetitions):
+                s = episode_seed(seed, criterion, p, i, r)
+                if criterion == "model":
+                    value = model_value(p, level)
+                    pert = Perturbation(parameter=p, value=value, seed=s)
+                    level = value
+                elif criterion == "velocity":
+                    pert = Perturbation(velocity_noise=level, seed=s)
+                elif criterion == "torque":
+                    pert = Perturbation(torque_noise=level, seed=s)
+                elif criterion == "response":
+                    pert = Perturbation(response=level, seed=s)
+                elif criterion == "delay":
+                    pert = Perturbation(delay=level, seed=s)
+                else:
+                    pert = Perturbation(pulses=random_profile(np.random.default_rng(s), window_s), seed=s)
+                out.append(EpisodeSpec(criterion, p, i, float(level), r, pert))
+    return out
+
+
+def play(trajectory: Trajectory, controller: str, spec: EpisodeSpec, time_limit: float = TIME_LIMIT_S) -> EpisodeRecord:
+    """Play one episode here (a fresh controller, this process's environment)."""
+    env = ep.environment(time_limit)
+    ctrl = make_controller(controller, trajectory, spec.perturbation)
+    o = ep.run(env, ctrl, spec.perturbation)
+    return EpisodeRecord(controller, spec.criterion, spec.parameter, spec.level_index, spec.level,
+                         spec.repetition, spec.perturbation.seed, o.status, o.time_s)
+
+
+def run_unit(unit: tuple) -> list[EpisodeRecord]:
+    """A work unit (trajectory, controller, time limit, [EpisodeSpec, ...]) -> its records."""
+    trajectory, controller, time_limit, specs = unit
+    return [play(trajectory, controller, s, time_limit) for s in specs]
+
+
+@dataclasses.dataclass(frozen=True)
+class Result:
+    """The records of a run, their scores per controller and where it ran."""
+
+    config: Config
+    records: tuple[EpisodeRecord, ...]
+    engine: dict[str, Any]
+
+    def scores(self, controller: str) -> dict[str, float]:
+        """Each criterion's score of ``controller`` (:mod:`.scoring`)."""
+        recs = [r for r in self.records if r.controller == controller]
+        return {c: scoring.criterion_score(c, scoring.successes_by_level(recs, c)) for c in self.config.criteria}
+
+    def overall(self, controller: str) -> float:
+        return scoring.overall(self.scores(controller))
+
+    def failures(self, controller: str, criterion: str) -> list[EpisodeRecord]:
+        return [r for r in self.records if r.controller == controller and r.criterion == criterion and not r.grasped]
+
+    def to_dict(self) -> dict[str, Any]:
+        out: dict[str, Any] = {"protocol": "realaigym", "seed": self.config.seed, "levels": self.config.levels,
+                               "time_limit_s": self.config.time_limit, "criteria": list(self.config.criteria),
+                               "engine": self.engine, "controllers": {}}
+        for c in self.config.controllers:
+            recs = [r for r in self.records if r.controller == c]
+            out["controllers"][c] = {
+                "scores": self.scores(c), "overall": self.overall(c), "episodes": len(recs),
+                "failed": [dataclasses.asdict(r) for r in recs if not r.grasped]}
+        return out
+
+
+def run(trajectory: Trajectory, config: Config, progress: Progress | None = None) -> Result:
+    """Every episode of ``config`` (the criteria, for each controller) on the Dask layer."""
+    from brachiation_mj.planning.gaps import check_swing_task_gap
+    from brachiation_mj.studies import engine
+    from brachiation_mj.studies.robustness import chunk_size
+
+    if not isinstance(trajectory, Trajectory):
+        raise ParameterError(f"trajectory must be a Trajectory, got {type(trajectory).__name__}")
+    if not isinstance(config, Config):
+        raise ParameterError(f"config must be a Config, got {config!r}")
+    check_swing_task_gap(trajectory, "the RealAIGym protocol")
+    start = time.perf_counter()
+    window = float(trajectory.t[-1])
+    specs = [s for c in config.criteria for s in episode_specs(c, config.seed, window, config.levels)]
+    got: list[EpisodeRecord] = []
+
+    def units(n_workers: int) -> tuple[list, int]:
+        size = chunk_size(len(specs), n_workers)
+        return [(trajectory, c, config.time_limit, specs[a:a + size])
+                for c in config.controllers for a in range(0, len(specs), size)], size
+
+    info, size = engine.run_units(run_unit, units, workers=config.workers, scheduler=config.scheduler,
+                                  on_result=lambda unit, recs: got.extend(recs), weight=lambda u: len(u[3]),
+                                  progress=progress, what="episodes")
+    order = {c: i for i, c in enumerate(config.controllers)}
+    key = {(s.criterion, s.parameter, s.level_index, s.repetition): i for i, s in enumerate(specs)}
+    got.sort(key=lambda r: (order[r.controller], key[(r.criterion, r.parameter, r.level_index, r.repetition)]))
+    info |= {"chunk_size": size, "wall_time_s": time.perf_counter() - start, "episodes": len(got)}
+    return Result(config, tuple(got), info)
+
+
+def episodes_per_controller(criteria: Sequence[str] | None = None, levels: int = LEVELS) -> int:
+    """How many episodes a run plays per controller."""
+    crits = default_criteria(levels)
+    return sum(crits[c].episodes for c in check_criteria(criteria))
+
+
+__all__ = ["CONTROLLERS", "Config", "EpisodeRecord", "EpisodeSpec", "Result", "TIME_LIMIT_S", "check_controllers",
+           "episode_seed", "episode_specs", "episodes_per_controller", "make_controller", "play", "run", "run_unit"]
