@@ -6,7 +6,7 @@ The agent drives the motors of ``suite.load("brachiation", "ladder", task_kwargs
 N})`` (2 ms per action, the hands follow the ladder's rules by themselves) as a residual to
 the gait's planned feed-forward: the applied supply fractions are
 ``clip(ff + RESIDUAL_SCALE * a, -1, 1)``, ``ff`` the planned torque of the current swing
-(``sim.gait.plan_swing``, either hand, in the holding hand's view) through the current drive
+(``sim.swing_plans.plan_swing``, either hand, in the holding hand's view) through the current drive
 with zero feedback gains (:class:`LadderFeedForward`); the policy learns the feedback. The
 observation is the task's dict flattened (gymnasium's FlattenObservation, keys alphabetical)
 plus the time since the current swing let go. Seeds: training env i draws its episodes from
@@ -37,7 +37,8 @@ from brachiation_mj.control.tracking import TrackingController
 from brachiation_mj.mjcf import free
 from brachiation_mj.mjcf.conventions import to_paper
 from brachiation_mj.robot.params import bar_spacing
-from brachiation_mj.sim import gait
+from brachiation_mj.sim.swing_plans import plan_swing
+from brachiation_mj.sim.swing_tracker import SwingTracker
 from brachiation_mj.suite.swing import _GAUSSIAN_SCALE
 
 EVAL_SEED_BASE = 10**6
@@ -48,11 +49,11 @@ class LadderFeedForward:
     """The gait's feed-forward of the current swing as supply fractions (the PD gains 0)."""
 
     def __init__(self):
-        self._trackers: dict[int, gait.SwingTracker] = {}
+        self._trackers: dict[int, SwingTracker] = {}
 
-    def tracker(self, hand: int) -> gait.SwingTracker:
+    def tracker(self, hand: int) -> SwingTracker:
         if hand not in self._trackers:
-            tracker = gait.SwingTracker(gait.plan_swing(hand))
+            tracker = SwingTracker(plan_swing(hand))
             tracker.controller = TrackingController(tracker.plan.trajectory, tracker.motor,
                                                     kp=(0.0, 0.0), kd=(0.0, 0.0))
             self._trackers[hand] = tracker

@@ -32,8 +32,8 @@ def mirrored_least_effort():
 
 @pytest.fixture(scope="session")
 def gait_plans(least_effort, mirrored_least_effort):
-    """The gait's plans of the regular ladder, (hand 1's, hand 2's), put in sim.gait's plan cache
+    """The gait's plans of the regular ladder, (hand 1's, hand 2's), put in sim.swing_plans' plan cache
     from the session's two solves (so no test plans twice)."""
-    from brachiation_mj.sim import gait
+    from brachiation_mj.sim import swing_plans
 
-    return gait.remember_plan(1, mirrored_least_effort), gait.remember_plan(2, least_effort)
+    return swing_plans.remember_plan(1, mirrored_least_effort), swing_plans.remember_plan(2, least_effort)

@@ -1,5 +1,6 @@
 """The gait on the free model: both hands' grasp and release, a fall, the mirrored swing, a
-short traversal end to end, bad input (sim/gait.py, sim/traversal.py, mjcf/free.py's hands)."""
+short traversal end to end, bad input (sim/gait.py, sim/swing_plans.py, sim/swing_tracker.py,
+sim/traversal.py, mjcf/ladder_model.py, mjcf/free.py's hands)."""
 
 from __future__ import annotations
 
@@ -14,7 +15,8 @@ from brachiation_mj.errors import ParameterError
 from brachiation_mj.mjcf import free, hands
 from brachiation_mj.mjcf.conventions import to_mujoco, to_paper
 from brachiation_mj.robot.params import FINAL_POSTURE, INITIAL_POSTURE, PAPER_ROBOT, bar_spacing, mirror_state
-from brachiation_mj.sim import gait
+from brachiation_mj.mjcf import ladder_model as lm
+from brachiation_mj.sim import gait, swing_plans, swing_tracker
 from brachiation_mj.sim import traversal as tv
 from brachiation_mj.sim.hands import Hand
 
@@ -24,7 +26,7 @@ MASS = PAPER_ROBOT.m0 + PAPER_ROBOT.m1 + PAPER_ROBOT.m2 + PAPER_ROBOT.m3
 
 @pytest.fixture(scope="module")
 def ladder4():
-    return tv.ladder_model(tv.ladder_geometry(4))
+    return lm.ladder_model(lm.ladder_geometry(4))
 
 
 def _fresh(model):
@@ -112,7 +114,7 @@ def test_mirrored_torques_do_the_same_work():
     rng = np.random.default_rng(0)
     for _ in range(20):
         u_view = rng.normal(size=2)
-        tracker = gait.SwingTracker.__new__(gait.SwingTracker)
+        tracker = swing_tracker.SwingTracker.__new__(swing_tracker.SwingTracker)
         tracker.mirrored, tracker.controller = True, Fixed(u_view)
         q, qd = rng.normal(size=3), rng.normal(size=3)
         u = tracker.joint_torque(0.0, q, qd)
@@ -122,7 +124,7 @@ def test_mirrored_torques_do_the_same_work():
 
 
 def test_view_state_wraps_the_unbounded_hinges():
-    tracker = gait.SwingTracker.__new__(gait.SwingTracker)
+    tracker = swing_tracker.SwingTracker.__new__(swing_tracker.SwingTracker)
     tracker.mirrored = False
     q = np.array(FINAL_POSTURE) + [2 * math.pi, -2 * math.pi, 4 * math.pi]
     np.testing.assert_allclose(tracker.view_state(q, np.zeros(3))[0], FINAL_POSTURE, atol=1e-12)
@@ -154,7 +156,7 @@ def test_hand1_swing_tracked_on_the_free_model_lands_on_the_next_bar(gait_plans)
             err[rec.hand] = np.maximum(err[rec.hand], e)
 
     # the PD's errors (the default tvlqr trades angle error for the hand's position)
-    trackers = {1: gait.SwingTracker(plan1, "pd"), 2: gait.SwingTracker(plan2, "pd")}
+    trackers = {1: swing_tracker.SwingTracker(plan1, "pd"), 2: swing_tracker.SwingTracker(plan2, "pd")}
     res = gait.run_gait(4, seed=0, angle_noise=0.0, velocity_noise=0.0, frame_callback=watch, controller="pd")
     assert res.reached_end, res.outcome.message
     s1 = res.outcome.swings[1]
@@ -188,16 +190,16 @@ def test_short_traversal_end_to_end(gait_plans):
 
 
 def test_infeasible_gap_stops_before_it_with_the_partial_traversal(gait_plans, monkeypatch):
-    real = gait.plan_swing
+    real = swing_plans.plan_swing
     calls = []
 
     def plan(hand, *args, **kwargs):
-        calls.append((hand, kwargs.get("tilt_start", 0.0)))
+        calls.append((hand, kwargs.get("tilt", (0.0, 0.0))[0]))
         if len(calls) >= 3:  # the third swing: neither hanging nor tilted
-            raise gait.NoFeasibleSwing("no motor-feasible swing (test)")
+            raise swing_plans.NoFeasibleSwing("no motor-feasible swing (test)")
         return real(hand, *args, **kwargs)
 
-    monkeypatch.setattr(gait, "plan_swing", plan)
+    monkeypatch.setattr(swing_plans, "plan_swing", plan)
     res = gait.run_gait(6, seed=0)
     d = res.to_dict()
     assert d["status"] == tv.NO_FEASIBLE_SWING and d["swings_completed"] == 2 and len(d["swings"]) == 2
@@ -214,17 +216,17 @@ def test_plan_ladder_swing_tilts_only_where_the_hanging_start_fails(monkeypatch)
     asked = []
 
     def fake(hand, spacing, height, **kw):
-        asked.append(kw.get("tilt_start", 0.0))
+        asked.append(kw.get("tilt", (0.0, 0.0))[0])
         if asked[-1] in (0.0, -0.2):
-            raise gait.NoFeasibleSwing("none (test)")
+            raise swing_plans.NoFeasibleSwing("none (test)")
         return ("plan", hand, asked[-1])
 
-    monkeypatch.setattr(gait, "plan_swing", fake)
-    xz = bar_positions(tv.ladder_geometry(6), PAPER_ROBOT)
-    assert gait.plan_ladder_swing(2, xz, 4) == ("plan", 2, -0.4) and asked == [0.0, -0.2, -0.4]
+    monkeypatch.setattr(swing_plans, "plan_swing", fake)
+    xz = bar_positions(lm.ladder_geometry(6), PAPER_ROBOT)
+    assert swing_plans.plan_ladder_swing(2, xz, 4) == ("plan", 2, -0.4) and asked == [0.0, -0.2, -0.4]
     asked.clear()
-    with pytest.raises(gait.NoFeasibleSwing, match=r"none \(test\)$"):
-        gait.plan_ladder_swing(2, xz, 2)
+    with pytest.raises(swing_plans.NoFeasibleSwing, match=r"none \(test\)$"):
+        swing_plans.plan_ladder_swing(2, xz, 2)
     assert asked == [0.0]
 
 
@@ -243,14 +245,14 @@ def test_a_tilted_swing_starts_after_the_dwell_turned_the_body(gait_plans, monke
     from brachiation_mj.sim import scenario as sc
 
     long = X0 + 0.005
-    real = gait.plan_swing
+    real = swing_plans.plan_swing
 
     def plan(hand, spacing=None, height=0.0, **kw):
-        if spacing is not None and abs(spacing - long) < 1e-9 and kw.get("tilt_start", 0.0) == 0.0:
-            raise gait.NoFeasibleSwing("stubbed: no swing from the hanging posture")
+        if spacing is not None and abs(spacing - long) < 1e-9 and kw.get("tilt", (0.0, 0.0))[0] == 0.0:
+            raise swing_plans.NoFeasibleSwing("stubbed: no swing from the hanging posture")
         return real(hand, spacing, height, **kw)
 
-    monkeypatch.setattr(gait, "plan_swing", plan)
+    monkeypatch.setattr(swing_plans, "plan_swing", plan)
     hinges = list(free.HINGE_DOFS)
     start = {}
 
@@ -261,7 +263,7 @@ def test_a_tilted_swing_starts_after_the_dwell_turned_the_body(gait_plans, monke
             q, qd = to_paper(d.qpos[hinges]), to_paper(d.qvel[hinges])
             start.update(phi=float(_wrapped(q[0] + q[2])), rate=float(qd[0] + qd[2]), t=d.time)
 
-    ladder = tv.ladder_geometry(bars, (X0,) * (bars - 2) + (long,))
+    ladder = lm.ladder_geometry(bars, (X0,) * (bars - 2) + (long,))
     res = gait.run_gait(ladder=ladder, seed=0, frame_callback=watch,
                         scenario=None if scenario is None else sc.get(scenario))
     assert res.reached_end and [p.tilt_start_rad for p in res.plans] == [0.0] * last + [-0.2]
@@ -290,22 +292,22 @@ def test_irregular_plans_start_where_the_robot_is(seed, monkeypatch):
 
     def no_plan(hand, spacing, height, **kw):
         asked.append((hand, spacing, height, kw["spacing_rear"], kw["height_rear"]))
-        raise gait.NoFeasibleSwing("not planned in this test")
+        raise swing_plans.NoFeasibleSwing("not planned in this test")
 
-    monkeypatch.setattr(gait, "plan_swing", no_plan)
+    monkeypatch.setattr(swing_plans, "plan_swing", no_plan)
     assert gait.run_gait(6, irregular=True, seed=seed).outcome.status == tv.NO_FEASIBLE_SWING
-    ladder = tv.irregular_ladder(np.random.RandomState(seed), 6)
+    ladder = lm.irregular_ladder(np.random.RandomState(seed), 6)
     xz = np.asarray(bar_positions(ladder, PAPER_ROBOT))
     assert abs(xz[0, 1] - xz[1, 1]) > 1e-3  # the rear bar is at another height than the pivot
-    assert asked == [(2, *gait.swing_bars(xz, 2))]
+    assert asked == [(2, *swing_plans.swing_bars(xz, 2))]
     end = None
     for to_bar in range(2, 6):
         hand = 2 if to_bar % 2 == 0 else 1
-        spacing, height, rear, rear_height = gait.swing_bars(xz, to_bar)
+        spacing, height, rear, rear_height = swing_plans.swing_bars(xz, to_bar)
         assert (rear, rear_height) == (xz[to_bar - 1, 0] - xz[to_bar - 2, 0], xz[to_bar - 2, 1] - xz[to_bar - 1, 1])
         q0, q1 = swing_gap(hand, (rear, spacing), (rear_height, height)).postures(PAPER_ROBOT)
         if end is None:
-            np.testing.assert_allclose(q0, gait.start_posture(ladder), atol=1e-12)
+            np.testing.assert_allclose(q0, tv.start_posture(ladder), atol=1e-12)
         else:
             np.testing.assert_allclose(_wrapped(q0 - mirror_state(end)), 0.0, atol=1e-9)  # an involution
         end = q1
@@ -323,15 +325,17 @@ def test_bad_input_names_the_value(kwargs, match):
 
 def test_plan_swing_bad_input():
     with pytest.raises(ParameterError, match="hand"):
-        gait.plan_swing(3)
+        swing_plans.plan_swing(3)
     with pytest.raises(ParameterError, match="spacing"):
-        gait.plan_swing(2, float("nan"))
+        swing_plans.plan_swing(2, float("nan"))
     with pytest.raises(ParameterError, match="height"):
-        gait.plan_swing(2, X0, float("inf"))
-    with pytest.raises(ParameterError, match=r"tilt_start .*0\.8 rad, got 1\.0"):
-        gait.plan_swing(2, X0, tilt_start=1.0)
-    with pytest.raises(ParameterError, match="tilt_end"):
-        gait.plan_swing(2, X0, tilt_end=float("nan"))
+        swing_plans.plan_swing(2, X0, float("inf"))
+    with pytest.raises(ParameterError, match=r"tilt \(start\) .*0\.8 rad, got 1\.0"):
+        swing_plans.plan_swing(2, X0, tilt=(1.0, 0.0))
+    with pytest.raises(ParameterError, match=r"tilt \(end\)"):
+        swing_plans.plan_swing(2, X0, tilt=(0.0, float("nan")))
+    with pytest.raises(ParameterError, match=r"tilt must be a \(start, end\) pair"):
+        swing_plans.plan_swing(2, X0, tilt=0.2)
 
 
 def test_cli_ladder_json(gait_plans, capsys):
@@ -356,7 +360,7 @@ def test_cli_ladder_json(gait_plans, capsys):
 @pytest.mark.parametrize("plan_index", [0, 1], ids=["hand1", "hand2"])
 def test_fast_voltage_is_voltage(gait_plans, plan_index):
     """The per-step scalar path gives drive_voltage of the mirror_state-mapped torques."""
-    tracker = gait.SwingTracker(gait_plans[plan_index])
+    tracker = swing_tracker.SwingTracker(gait_plans[plan_index])
     rng = np.random.default_rng(1)
     for _ in range(50):
         q = np.array(INITIAL_POSTURE) + rng.normal(scale=2.0, size=3) + 2 * math.pi * rng.integers(-2, 3, 3)

@@ -14,19 +14,20 @@ from brachiation_mj.mjcf import free
 from brachiation_mj.mjcf.conventions import ACTUATORS, to_mujoco, to_paper
 from brachiation_mj.robot.motor import drive_voltage
 from brachiation_mj.robot.params import INITIAL_POSTURE, PAPER_MOTOR, PAPER_ROBOT
-from brachiation_mj.sim import gait
+from brachiation_mj.mjcf import ladder_model as lm
+from brachiation_mj.sim import gait, swing_tracker
 from brachiation_mj.sim import traversal as tv
 
 
 def _held(q):
     """The free ladder model with hand 1 on bar 1 and hand 2 on bar 0 (both equalities on),
     at posture ``q`` (paper order, at rest)."""
-    model = tv.ladder_model(tv.ladder_geometry(3))
+    model = lm.ladder_model(lm.ladder_geometry(3))
     data = mujoco.MjData(model)
     trav = tv.Traversal(model, data, 3)
     data.qpos[list(free.HINGE_DOFS)] = to_mujoco(np.asarray(q, dtype=float))
     trav.start()
-    trav.hands[2].grasp(tv.bar_name(0))
+    trav.hands[2].grasp(lm.bar_name(0))
     trav.hands[2].open()
     return model, data
 
@@ -152,7 +153,7 @@ def test_gait_dwell_holds_the_body_for_the_next_swing(gait_plans):
     swings = sum(s.energy_j for s in res.outcome.swings)
     assert res.outcome.electrical_energy_j - swings == pytest.approx(energy[-1] - energy[0], abs=1e-4)
     assert speed[0] > 1.5
-    tracker = gait.tracker_for(res.plans[1])
+    tracker = swing_tracker.tracker_for(res.plans[1])
     vq, vqd = tracker.view_state(*start[0])
     err, rate = vq - res.plans[1].trajectory.q[0], vqd - res.plans[1].trajectory.qd[0]
     assert abs(err[0]) < 1e-7 and abs(err[1] + err[2]) < 1e-7  # the arms: the bars hold them

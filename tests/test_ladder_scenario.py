@@ -1,6 +1,6 @@
 """The ladder under a scenario (sim/gait.py with sim/scenario.py and sim/sensing.py), the lean
 per-step TVLQR path against the controller's own, and the ladder's episodes on dask workers
-(studies/ladder.py)."""
+(studies/traversals.py)."""
 
 from __future__ import annotations
 
@@ -13,17 +13,18 @@ import pytest
 
 from brachiation_mj.control import tvlqr
 from brachiation_mj.mjcf import free, hands
-from brachiation_mj.sim import gait
+from brachiation_mj.mjcf import ladder_model as lm
+from brachiation_mj.robot.params import BAR_RADIUS, PAPER_MOTOR, PAPER_ROBOT
+from brachiation_mj.sim import gait, gait_result, swing_tracker
 from brachiation_mj.sim import scenario as sc
 from brachiation_mj.sim import traversal as tv
-from brachiation_mj.robot.params import BAR_RADIUS
 from brachiation_mj.sim.hands import Hand
 
 FIELDS = ("body_mass", "body_ipos", "body_inertia", "actuator_gainprm", "actuator_forcerange", "dof_damping",
           "numeric_data")
 
 
-def _figures(res: gait.GaitResult) -> list[tuple]:
+def _figures(res: gait_result.GaitResult) -> list[tuple]:
     return [(s.hand, s.to_bar, s.status, s.grasp_time_s, s.impact_speed_mps, s.tip_distance_m, s.energy_j,
              s.positive_work_j) for s in res.outcome.swings]
 
@@ -40,11 +41,12 @@ def test_lean_tvlqr_torque_is_the_controllers(gait_plans, plan_index):
     """The per-step float path gives TVLQRController.torque, bit for bit (both sum -K e term
     by term, left to right): before, on and between the plan's samples, past T, at the
     envelope's edges."""
-    ctrl = gait.tracker_for(gait_plans[plan_index]).controller
-    lean = gait._LeanTVLQR(ctrl)
+    ctrl = swing_tracker.tracker_for(gait_plans[plan_index]).controller
+    lean = swing_tracker.LeanTVLQR(ctrl)
     rng = np.random.default_rng(3)
-    T = float(ctrl._t[-1])
-    times = np.concatenate([[-0.01, 0.0, T - 1e-10, T, T + 0.3], ctrl._t[::17], rng.uniform(0.0, T, 40)])
+    t_samples = ctrl.samples[0]
+    T = float(t_samples[-1])
+    times = np.concatenate([[-0.01, 0.0, T - 1e-10, T, T + 0.3], t_samples[::17], rng.uniform(0.0, T, 40)])
     for t in times:
         q = ctrl.planned(t)[0] + rng.normal(scale=0.05, size=3)
         qd = rng.normal(scale=4.0, size=3)  # up to the no-load speed: the clip acts
@@ -55,8 +57,8 @@ def test_lean_step_path_leaves_the_episode_unchanged(gait_plans, monkeypatch):
     """A seeded 4-bar episode (both hands) by the lean path and by the controller's numpy path
     (a tracker per swing, as before): the same outcome, figures equal to 1e-12."""
     lean = gait.run_gait(4, seed=11)
-    monkeypatch.setattr(gait, "_LeanTVLQR", None)
-    monkeypatch.setattr(gait, "tracker_for", lambda plan, controller, motor: gait.SwingTracker(plan, controller, motor))
+    monkeypatch.setattr(swing_tracker, "tracker_for",
+                        lambda plan, controller, motor: swing_tracker.SwingTracker(plan, controller, motor, lean=False))
     ref = gait.run_gait(4, seed=11)
     assert lean.reached_end and ref.reached_end
     _close(_figures(lean), _figures(ref), 1e-12)
@@ -66,7 +68,7 @@ def test_lean_step_path_leaves_the_episode_unchanged(gait_plans, monkeypatch):
 
 def model_finger_radius() -> float:
     """hook1's capsule radius (m) in the ladder model."""
-    model = tv.ladder_model(tv.ladder_geometry(3))
+    model = lm.ladder_model(lm.ladder_geometry(3))
     return float(model.geom_size[model.geom("hook1").id, 0])
 
 
@@ -80,14 +82,14 @@ def test_hand1_seat_offset_is_hook1s_finger(gait_plans):
     plan = gait_plans[0]
     assert plan.hand == 1
     traj = plan.trajectory
-    model = tv.ladder_model(tv.ladder_geometry(4))
+    model = lm.ladder_model(lm.ladder_geometry(4))
     data = mujoco.MjData(model)
     data.qpos[list(free.HINGE_DOFS)] = to_mujoco(mirror_state(traj.q[-1]))
     mujoco.mj_kinematics(model, data)
     finger = data.geom_xpos[model.geom("hook1").id, ::2] - data.site_xpos[model.site("hook1_tip").id, ::2]
     np.testing.assert_allclose(finger, free.HOOK_REACH * tvlqr.finger_direction(traj), atol=1e-12)
     for p in gait_plans:
-        ctrl = gait.tracker_for(p).controller
+        ctrl = swing_tracker.tracker_for(p).controller
         np.testing.assert_array_equal(ctrl.hand_target_offset_m, tvlqr.seat_offset(p.trajectory))
 
 
@@ -103,12 +105,13 @@ def test_realistic_hand1_catch_needs_the_seat(gait_plans, monkeypatch):
     assert seated.reached_end, seated.outcome.message
     assert all(s.tip_distance_m <= 0.005 and s.impact_speed_mps <= 0.2 for s in seated.outcome.swings)
     monkeypatch.setattr(tvlqr, "SEAT_DEPTH", 0.0)
-    monkeypatch.setattr(gait, "_TRACKERS", {})
+    monkeypatch.setattr(swing_tracker, "tracker_for",  # trackers made now, with no seat, and not kept
+                        lambda plan, controller, motor: swing_tracker.SwingTracker(plan, controller, motor))
     tip, finger = [], []
 
     def watch(model, data, trav):
         if trav.phase == tv.SWING and trav.swing.record.index == 1:
-            bar = data.xpos[model.body(tv.bar_name(3)).id, ::2]
+            bar = data.xpos[model.body(lm.bar_name(3)).id, ::2]
             tip.append(np.linalg.norm(data.site_xpos[model.site("hook1_tip").id, ::2] - bar))
             finger.append(np.linalg.norm(data.geom_xpos[model.geom("hook1").id, ::2] - bar))
 
@@ -126,7 +129,7 @@ def test_realistic_hand1_catch_needs_the_seat(gait_plans, monkeypatch):
 
 
 def test_scenario_on_the_free_model_sets_the_hook_friction_and_restores_exactly():
-    model = tv.ladder_model(tv.ladder_geometry(4))
+    model = lm.ladder_model(lm.ladder_geometry(4))
     before = {f: np.array(getattr(model, f), copy=True) for f in FIELDS}
     draw = sc.REALISTIC.draw(5)
     saved = sc.apply(model, draw)
@@ -135,7 +138,7 @@ def test_scenario_on_the_free_model_sets_the_hook_friction_and_restores_exactly(
     arm2 = model.body("arm2").id
     assert model.body_mass[arm2] == before["body_mass"][arm2] * draw.body_factors[3, 0]
     hand = Hand(hands.HANDS[0], model, mujoco.MjData(model))
-    hand.grasp(tv.bar_name(1))  # a grasp switches the drawn friction on
+    hand.grasp(lm.bar_name(1))  # a grasp switches the drawn friction on
     assert model.tendon_damping[model.tendon(hands.HANDS[0].hook_tendon).id] == draw.mu1
     sc.restore(model, saved)
     for f in FIELDS:
@@ -157,7 +160,7 @@ def test_realistic_ladder_is_seeded_and_restores_the_model(gait_plans):
     assert _figures(a) == _figures(b)  # the same seed: the same draw, start and episode, to the bit
     draw = sc.REALISTIC.draw(5)
     assert np.array_equal(a.draw.body_factors, draw.body_factors) and a.draw.mu1 == draw.mu1 == seen["mu1"]
-    nominal = gait._MODELS[(tv.ladder_geometry(3), gait.PAPER_ROBOT, gait.PAPER_MOTOR)]
+    nominal = lm.ladder_model(lm.ladder_geometry(3), PAPER_ROBOT, PAPER_MOTOR)
     torso = nominal.body("torso").id
     assert seen["mass"][torso] == nominal.body_mass[torso] * draw.body_factors[2, 0]
     for f in FIELDS:  # the run's model is back at the nominal bytes
@@ -177,7 +180,7 @@ def test_the_controller_sees_only_encoder_readings(gait_plans, monkeypatch):
     real = tvlqr.TVLQRController.torque
 
     def spy(self, t, q, qd):
-        hand = 2 if self.trajectory.robot == gait.PAPER_ROBOT else 1
+        hand = 2 if self.trajectory.robot == PAPER_ROBOT else 1
         calls.append((hand, t, np.array(q), np.array(qd), self.planned(t)[1]))
         return real(self, t, q, qd)
 
@@ -196,7 +199,7 @@ def test_the_controller_sees_only_encoder_readings(gait_plans, monkeypatch):
 
 
 def test_episodes_on_a_local_cluster_equal_the_serial_ones(gait_plans):
-    from brachiation_mj.studies import ladder as study
+    from brachiation_mj.studies import traversals as study
 
     kw = {"bars": 3, "scenario": sc.REALISTIC}
     serial, info0 = study.evaluate(2, 40, workers=0, **kw)

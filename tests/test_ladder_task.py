@@ -1,4 +1,4 @@
-"""The ladder tasks (suite/ladder.py): dm_env conformance, suite_test properties, the irregular
+"""The ladder tasks (suite/ladder_task.py): dm_env conformance, suite_test properties, the irregular
 ladder's geometry per reset, the start, the gait as a policy in the task, bad input."""
 
 from __future__ import annotations
@@ -14,9 +14,10 @@ from brachiation_mj.mjcf import free
 from brachiation_mj.mjcf.conventions import to_paper
 from brachiation_mj.mjcf.ladder import bar_positions
 from brachiation_mj.robot.params import INITIAL_POSTURE, bar_spacing
-from brachiation_mj.sim import gait
+from brachiation_mj.mjcf import ladder_model as lm
+from brachiation_mj.sim import gait, swing_plans, swing_tracker
 from brachiation_mj.sim import traversal as tv
-from brachiation_mj.suite import ladder as L
+from brachiation_mj.suite import ladder_task as L
 
 TASKS = ["ladder", "ladder_irregular"]
 X0 = bar_spacing()
@@ -67,7 +68,7 @@ def test_specs_rewards_discounts_and_names(task):
                        ("equality", "neq"), ("tendon", "ntendon"), ("actuator", "nu")):
         for i in range(getattr(model, size)):
             assert model.id2name(i, kind) != "", f"unnamed {kind} {i}"
-    assert model.neq == 2 * tv.LADDER_BARS and model.ncam >= 2
+    assert model.neq == 2 * lm.LADDER_BARS and model.ncam >= 2
     assert env.task.time_limit == pytest.approx(20 * 1.2)
 
 
@@ -122,7 +123,7 @@ def test_irregular_ladder_per_reset_and_restored_exactly():
         heights = np.array(lad.heights_m)
         assert np.all((gaps >= 0.85 * X0) & (gaps <= 1.15 * X0)) and np.ptp(gaps) > 0.1 * X0
         assert np.all(np.abs(heights) <= 0.02) and heights[1] == 0.0 and np.ptp(heights) > 0.01
-        xz = np.array([m.body_pos[m.body(tv.bar_name(i)).id, ::2] for i in range(tv.LADDER_BARS)])
+        xz = np.array([m.body_pos[m.body(lm.bar_name(i)).id, ::2] for i in range(lm.LADDER_BARS)])
         np.testing.assert_allclose(xz, bar_positions(lad), atol=1e-15)
         np.testing.assert_allclose(obs["next_gap"], [gaps[1], heights[2]], atol=1e-15)
         d = env.physics.data.ptr
@@ -138,8 +139,8 @@ def test_irregular_ladder_per_reset_and_restored_exactly():
                 for s in (-1, 1)]
         np.testing.assert_allclose(sorted(e[0] for e in ends), xz[[i, i + 1], 0], atol=1e-12)
     # the regular positions, put back by the same mover, are the compiled model's
-    mover = tv.BarMover(m, tv.LADDER_BARS)
-    mover.apply(tv.ladder_geometry(tv.LADDER_BARS))
+    mover = lm.BarMover(m, lm.LADDER_BARS)
+    mover.apply(lm.ladder_geometry(lm.LADDER_BARS))
     for now, then in zip((m.body_pos, m.geom_pos, m.geom_quat, m.geom_size), compiled):
         np.testing.assert_allclose(now, then, atol=1e-12)
     # and the same seed draws the same ladders
@@ -149,7 +150,7 @@ def test_irregular_ladder_per_reset_and_restored_exactly():
 
 
 class GaitPolicy:
-    """The gait's tracking as a policy of the task: supply fractions from sim.gait.SwingTracker
+    """The gait's tracking as a policy of the task: supply fractions from sim.swing_tracker.SwingTracker
     (its swing tracking, and its body hold while both hands hold)."""
 
     def __init__(self, env):
@@ -159,8 +160,8 @@ class GaitPolicy:
         trav = self.env.task.traversal
         phys = self.env.physics
         rec = trav.swing.record
-        plan = gait.plan_swing(rec.hand)
-        tracker = gait.SwingTracker(plan)
+        plan = swing_plans.plan_swing(rec.hand)
+        tracker = swing_tracker.SwingTracker(plan)
         d = phys.data.ptr
         hinges = list(free.HINGE_DOFS)
         q, qd = to_paper(d.qpos[hinges]), to_paper(d.qvel[hinges])
@@ -215,4 +216,4 @@ def test_bad_input():
 
 
 def test_start_posture_is_the_papers_on_the_regular_ladder():
-    np.testing.assert_array_equal(gait.start_posture(tv.ladder_geometry(22)), INITIAL_POSTURE)
+    np.testing.assert_array_equal(tv.start_posture(lm.ladder_geometry(22)), INITIAL_POSTURE)

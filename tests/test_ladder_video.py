@@ -1,4 +1,4 @@
-"""The ladder video (render/ladder.py): the frame-count rule, a camera that follows the shoulder
+"""The ladder video (render/ladder_video.py): the frame-count rule, a camera that follows the shoulder
 while the bars pass, numbered bars, the overlay's swing bookkeeping, atomic writes, bad input,
 and `brachiation-mj ladder --video`. A 4-bar traversal (2 swings, 1.35 s) at 480x270."""
 
@@ -13,9 +13,11 @@ import numpy as np
 import pytest
 
 from brachiation_mj.errors import ParameterError, StateError
-from brachiation_mj.render import ladder as L
+from brachiation_mj.render import ladder_video as L
 from brachiation_mj.render.scene import BAR_RGB, DOT_RGB, LINK_RGB
+from brachiation_mj.robot.params import bar_spacing
 from brachiation_mj.sim import gait
+from brachiation_mj.sim import traversal as tv
 
 W, H = 480, 270
 FAST = L.LadderVideoOptions(width=W, height=H, overlay=False)
@@ -55,10 +57,10 @@ def test_recording_is_the_traversal(traversal):
         k = np.searchsorted(a["t"], s.start_time_s + 0.5 * dt)
         assert (a["swing"][k], a["hand"][k], a["from_bar"][k], a["to_bar"][k]) == (
             s.index, s.hand, s.from_bar, s.to_bar)
-        assert L._PHASES[a["phase"][k]] == "swing"
+        assert tv.PHASES[a["phase"][k]] == "swing"
     grasp = np.searchsorted(a["t"], swings[0].start_time_s + swings[0].grasp_time_s + 0.5 * dt)
-    assert L._PHASES[a["phase"][grasp]] == "dwell"
-    np.testing.assert_allclose(rec.bars_xz[:, 0], np.arange(-1, 3) * gait.bar_spacing(), atol=1e-9)
+    assert tv.PHASES[a["phase"][grasp]] == "dwell"
+    np.testing.assert_allclose(rec.bars_xz[:, 0], np.arange(-1, 3) * bar_spacing(), atol=1e-9)
 
 
 def test_frame_count_rule(traversal, frames, tmp_path):
@@ -105,7 +107,7 @@ def test_camera_follows_the_shoulder_while_the_bars_move(traversal, frames):
     # the shoulder advanced ~2 X (0.5 m, 166 px); the smoothing holds the ends, so on this short
     # ladder the camera covers 3/4 of that (112 px)
     shoulder = (fr.points[-1, 1, 0] - fr.points[0, 1, 0]) * H / fr.extent
-    assert shoulder > 1.8 * gait.bar_spacing() * H / fr.extent and travelled > 0.7 * shoulder
+    assert shoulder > 1.8 * bar_spacing() * H / fr.extent and travelled > 0.7 * shoulder
 
 
 def test_bars_are_numbered(traversal):

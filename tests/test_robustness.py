@@ -144,7 +144,7 @@ def test_cli_json_keys_and_statistics(traj, tmp_path, capsys):
     assert out.err == ""
     doc = json.loads(out.out)
     assert set(doc) == {"scenario", "levels", "episodes", "seed", "engine", "controllers"}
-    assert doc["levels"] == rb.levels_dict(sc.REALISTIC)
+    assert doc["levels"] == sc.levels_dict(sc.REALISTIC)
     assert set(doc["controllers"]) == {"pd", "tvlqr"}
     for name, r in doc["controllers"].items():
         assert r["episodes"] == 3 and r["seeds"] == [10, 12]

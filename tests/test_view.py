@@ -248,18 +248,18 @@ def test_ladder_reference_policy_turns_the_body_for_a_tilted_swing(gait_plans, m
     short of the 0.2 rad tilt (measured; the gait's 0.3 s turn ends 0.5 mrad off)."""
     from brachiation_mj.mjcf import free
     from brachiation_mj.mjcf.conventions import to_paper
-    from brachiation_mj.sim import gait
+    from brachiation_mj.sim import swing_plans
     from brachiation_mj.sim import traversal as tv
     from brachiation_mj.suite import load
 
-    real = gait.plan_swing
+    real = swing_plans.plan_swing
 
     def plan(hand, spacing=None, height=0.0, **kw):
-        if hand == 1 and kw.get("tilt_start", 0.0) == 0.0 and spacing is not None:
-            raise gait.NoFeasibleSwing("stubbed: no swing from the hanging posture")
+        if hand == 1 and kw.get("tilt", (0.0, 0.0))[0] == 0.0 and spacing is not None:
+            raise swing_plans.NoFeasibleSwing("stubbed: no swing from the hanging posture")
         return real(hand, spacing, height, **kw)
 
-    monkeypatch.setattr(gait, "plan_swing", plan)
+    monkeypatch.setattr(swing_plans, "plan_swing", plan)
     env = load("brachiation", "ladder", task_kwargs={"random": 2, "bars": 4})
     policy = viewer.policy_factory("reference", task="ladder")(env)
     ts, phi = env.reset(), None

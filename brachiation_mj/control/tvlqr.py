@@ -333,6 +333,17 @@ class TVLQRController:
         self._dt = float(self._t[1] - self._t[0])
         self.reset()
 
+    @property
+    def samples(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The plan as :meth:`planned` interpolates it: times t (N + 1,) in s, states
+        x = (q, qd) (N + 1, 6) in rad and rad/s, torques u (N + 1, 2) in N m."""
+        return self._t, self._x, self._u
+
+    @property
+    def gain_step_s(self) -> float:
+        """The gain schedule's step (s): :meth:`gain` holds K of sample floor(t / step) until T."""
+        return self._dt
+
     def reset(self) -> None:
         """Forget any state (this controller keeps none; kept for the interface)."""
 

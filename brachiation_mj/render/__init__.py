@@ -12,7 +12,7 @@ OpenGL disabled; importing this package loads no GL library. The first render lo
 - :class:`VideoOptions` -- style (``stick`` or ``realistic``), size, fps, slow motion,
   overlay; :func:`frame_times` states the frame-count rule;
 - :func:`render_image` -- one frame as an image (PNG);
-- :mod:`brachiation_mj.render.ladder` -- the ladder video: ``LadderRecorder`` (a ``run_gait``
+- :mod:`brachiation_mj.render.ladder_video` -- the ladder video: ``LadderRecorder`` (a ``run_gait``
   frame callback), ``record_gait``, ``render_ladder`` (camera following the shoulder, bars numbered);
 - :mod:`brachiation_mj.render.viewer` (imported on its own) -- dm_control's on-screen viewer
   with a policy running (``brachiation-mj view``).
@@ -43,7 +43,7 @@ from brachiation_mj.render.video import (
     slowmo_name,
 )
 from brachiation_mj.planning.trajectory import Trajectory
-from brachiation_mj.render import ladder  # noqa: E402  (after the swing modules it builds on)
+from brachiation_mj.render import ladder_video  # noqa: E402  (after the swing modules it builds on)
 
 
 def trajectory_model(traj: Trajectory) -> mujoco.MjModel:
@@ -78,7 +78,7 @@ __all__ = [
     "VideoInfo",
     "VideoOptions",
     "frame_times",
-    "ladder",
+    "ladder_video",
     "output_suffix",
     "playback_label",
     "render_image",

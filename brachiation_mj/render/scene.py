@@ -113,7 +113,8 @@ class StickPainter:
                  inverted: bool = True):
         self.style = style
         self.inverted = inverted
-        self._bars = bar_circles(model)
+        #: The bars :meth:`paint` draws, [(centre (x, z), radius)] in m; the model's by default.
+        self.bars = bar_circles(model)
         self._eye = np.eye(3).ravel()
         # A cylinder's axis is its local z: turn it onto the world y axis (camera axis).
         self._along_y = np.array([1.0, 0, 0, 0, 0, -1, 0, 1, 0])
@@ -169,7 +170,7 @@ class StickPainter:
         first, then the current pose ``points`` (4, 2) in front."""
         if not self.inverted:
             self.backdrop(scene)
-        for centre, radius in self._bars:
+        for centre, radius in self.bars:
             self.disc(scene, centre, radius, BAR_RGB, _Y_BAR)
             self.disc(scene, centre, 0.55 * radius, BACKGROUND, _Y_BAR - 0.01)
         for k in range(len(trail) - 1):

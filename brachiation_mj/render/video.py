@@ -222,7 +222,7 @@ class FrameBuilder:
 # ---------------------------------------------------------------------------- encoders
 
 
-class _Mp4Sink:
+class Mp4Sink:
     """Streams bottom-up frames to ffmpeg, which flips (and, for inverted frames, negates)
     them in its own process."""
 
@@ -244,7 +244,10 @@ class _Mp4Sink:
         self._gen.close()
 
 
-class _GifSink:
+class GifSink:
+    """Collects bottom-up frames (flipped, and for inverted frames negated) and writes them as
+    one looping GIF at :meth:`close`."""
+
     def __init__(self, path: Path, width: int, height: int, fps: float, inverted: bool):
         self._inverted = inverted
         self._path = path
@@ -260,9 +263,9 @@ class _GifSink:
                     duration=self._ms, loop=0)
 
 
-def _pipeline(n: int, render: Callable[[int, np.ndarray], np.ndarray], new_buffer, sink,
-              on_frame: Callable[[int, np.ndarray], None] | None, progress: Progress | None,
-              n_buffers: int = 3) -> None:
+def render_pipeline(n: int, render: Callable[[int, np.ndarray], np.ndarray], new_buffer, sink,
+                    on_frame: Callable[[int, np.ndarray], None] | None, progress: Progress | None,
+                    n_buffers: int = 3) -> None:
     """Render frames 0..n-1 here while a thread feeds ``sink``; buffers are reused."""
     free: queue.Queue = queue.Queue()
     for _ in range(n_buffers):
@@ -328,10 +331,10 @@ def render_motion(model: mujoco.MjModel, motion: Motion, path: str | Path,
         builder = FrameBuilder(model, motion, options, screen)
         callback = None if on_frame is None else (lambda k, buf: on_frame(k, builder.image(buf)))
         with atomic_path(path) as tmp:
-            sink_cls = _Mp4Sink if suffix == ".mp4" else _GifSink
+            sink_cls = Mp4Sink if suffix == ".mp4" else GifSink
             sink = sink_cls(tmp, options.width, options.height, fps, builder.inverted)
             try:
-                _pipeline(len(times), lambda k, buf: builder.render(float(times[k]), buf),
+                render_pipeline(len(times), lambda k, buf: builder.render(float(times[k]), buf),
                           screen.new_buffer, sink, callback, progress)
             finally:
                 sink.close()

@@ -159,32 +159,33 @@ def _python_factory(path: Path) -> PolicyFactory:
 
 
 class LadderReferencePolicy:
-    """The ladder tasks' reference policy: the gait's tracking (:class:`~brachiation_mj.sim.gait.SwingTracker`,
+    """The ladder tasks' reference policy: the gait's tracking (:class:`~brachiation_mj.sim.swing_tracker.SwingTracker`,
     the default controller, the current drive) of each swing's plan and its hold in the dwells,
     as :func:`~brachiation_mj.sim.gait.run_gait` runs them, as supply fractions. The plan of each
-    swing comes from ``gait.plan_ladder_swing`` for the traversal's gap (cached per process); a
-    gap the planner cannot plan raises its :class:`~brachiation_mj.sim.gait.NoFeasibleSwing`,
+    swing comes from ``swing_plans.plan_ladder_swing`` for the traversal's gap (cached per process); a
+    gap the planner cannot plan raises its :class:`~brachiation_mj.sim.swing_plans.NoFeasibleSwing`,
     which the viewer shows as the episode's error. Before a swing planned with the body tilted
-    (:data:`~brachiation_mj.sim.gait.TILTS`) the gait makes the dwell ``hold.TURN_TIME`` longer
+    (:data:`~brachiation_mj.sim.swing_plans.TILTS`) the gait makes the dwell ``hold.TURN_TIME`` longer
     to turn the body; the task's dwell is fixed (``dwell_s``, 0.1 s), so here the turn
     (:class:`~brachiation_mj.control.hold.BodyTurn`) is made in the dwell as it is, at up to
     9x the gait's acceleration (a 0.4 rad turn in 0.1 s asks 2.3 N m of the two motors)."""
 
     def __init__(self, env):
-        from brachiation_mj.sim import gait
+        from brachiation_mj.robot.params import PAPER_MOTOR
+        from brachiation_mj.sim import swing_plans, swing_tracker
 
         self.env = env
-        self._gait = gait
+        self._plans, self._trackers = swing_plans, swing_tracker
         self._tracker = None
         self._swing: int | None = None
         self._turn = None  # (the dwell's swing index, BodyTurn or None, its start time)
-        self._supply = float(gait.PAPER_MOTOR.rated_voltage)
+        self._supply = float(PAPER_MOTOR.rated_voltage)
 
     def _tracker_for(self, trav):
         rec = trav.swing.record
         if rec.index != self._swing:
-            plan = self._gait.plan_ladder_swing(rec.hand, trav.bars_xz, rec.to_bar)
-            self._tracker = self._gait.tracker_for(plan)
+            plan = self._plans.plan_ladder_swing(rec.hand, trav.bars_xz, rec.to_bar)
+            self._tracker = self._trackers.tracker_for(plan)
             self._swing = rec.index
         return self._tracker, rec.start_time_s
 
@@ -195,9 +196,9 @@ class LadderReferencePolicy:
         if self._turn is None or self._turn[0] != index:
             turn, nxt = None, trav.next_swing()
             if nxt is not None:
-                plan = self._gait.plan_ladder_swing(nxt[0], trav.bars_xz, nxt[2])
+                plan = self._plans.plan_ladder_swing(nxt[0], trav.bars_xz, nxt[2])
                 if plan.tilt_start_rad != 0.0:
-                    turn = self._gait.tracker_for(plan).turn_from(phi, duration=max(trav.dwell_end_s - t, 1e-3))
+                    turn = self._trackers.tracker_for(plan).turn_from(phi, duration=max(trav.dwell_end_s - t, 1e-3))
             self._turn = (index, turn, t)
         return self._turn[1], self._turn[2]
 
@@ -229,10 +230,10 @@ def _ladder_factory(policy: str, trajectory, task: str) -> PolicyFactory:
         raise ParameterError(f"a trajectory is for the swing tasks; on {task!r} the reference policy "
                              "plans every swing itself (the gait's plans)")
     if policy == "reference":
-        from brachiation_mj.sim import gait
+        from brachiation_mj.sim import swing_plans
 
-        gait.plan_swing(2)  # the regular gap's two swings, once per process (cached)
-        gait.plan_swing(1)
+        swing_plans.plan_swing(2)  # the regular gap's two swings, once per process (cached)
+        swing_plans.plan_swing(1)
         return LadderReferencePolicy
     return policy_factory(policy)
 

@@ -54,6 +54,11 @@ class Hand:
         mu1 = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_NUMERIC, MU1_NUMERIC)
         self._mu1 = float(model.numeric_data[model.numeric_adr[mu1]]) if mu1 >= 0 else 0.0
 
+    @property
+    def tip_site_id(self) -> int:
+        """The model's id of the hand's tip site (``spec.tip_site``)."""
+        return self._site
+
     # -- opening -----------------------------------------------------------------------
     def open(self) -> None:
         """Open the hand: finger and forearm end make no contact (letting go of a bar)."""

@@ -49,6 +49,11 @@ FACTORS: tuple[str, ...] = ("mass", "motor", "friction", "start", "encoder", "de
 #: Hook joint whose viscous friction (MuJoCo damping) is mu1.
 HOOK_JOINT = "hook_pivot"
 
+#: The task's start noise without a scenario: each initial angle perturbed uniformly by +- this
+#: (rad, 1 deg), each initial angular velocity by +- :data:`VELOCITY_NOISE` (rad/s, 3 deg/s).
+ANGLE_NOISE: float = math.radians(1.0)
+VELOCITY_NOISE: float = math.radians(3.0)
+
 #: The fields :func:`apply` writes (and :func:`restore` puts back).
 _FIELDS: tuple[str, ...] = ("body_mass", "body_ipos", "body_inertia", "actuator_gainprm",
                             "actuator_forcerange", "dof_damping", "numeric_data")
@@ -151,6 +156,24 @@ class Draw:
     mu1: float | None
 
 
+def levels_dict(s: Scenario) -> dict:
+    """A scenario's levels as JSON, with units in the names."""
+    return {"mass": s.mass, "motor": s.motor, "friction_nms": s.friction,
+            "start_angle_deg": s.start[0], "start_velocity_degps": s.start[1],
+            "encoder_counts": s.encoder, "delay_s": s.delay}
+
+
+def draw_dict(d: Draw | None) -> dict | None:
+    """An episode's draw as JSON: per body (mass, COM distance, inertia) and per motor
+    (resistance, torque constant) factors, the hook friction (N m s; None: the model's own)."""
+    if d is None:
+        return None
+    return {"bodies": list(BODIES), "body_factor_columns": ["mass", "com", "inertia"],
+            "body_factors": d.body_factors.tolist(), "motors": list(conventions.ACTUATORS),
+            "motor_factor_columns": ["resistance", "torque_constant"],
+            "motor_factors": d.motor_factors.tolist(), "mu1_nms": d.mu1}
+
+
 def apply(model: mujoco.MjModel, draw: Draw) -> dict[str, np.ndarray]:
     """Write ``draw`` into ``model``; returns what :func:`restore` needs to undo it."""
     saved = {name: np.array(getattr(model, name), copy=True) for name in _FIELDS}
@@ -181,5 +204,5 @@ def restore(model: mujoco.MjModel, saved: dict[str, np.ndarray]) -> None:
         getattr(model, name)[...] = value
 
 
-__all__ = ["BODIES", "Draw", "FACTORS", "NOMINAL", "REALISTIC", "SCENARIOS", "Scenario",
-           "apply", "get", "restore"]
+__all__ = ["ANGLE_NOISE", "BODIES", "Draw", "FACTORS", "NOMINAL", "REALISTIC", "SCENARIOS", "Scenario",
+           "VELOCITY_NOISE", "apply", "draw_dict", "get", "levels_dict", "restore"]

@@ -1,12 +1,14 @@
 """The ladder's rules, hand over hand: which hand swings, when it lets go, catches and fails.
 
 One statement of the traversal that the gait (:mod:`brachiation_mj.sim.gait`) and the dm_control
-ladder tasks (:mod:`brachiation_mj.suite.ladder`) both apply, step by step, on the free model
-(:mod:`brachiation_mj.mjcf.free`, built by :func:`ladder_model`):
+ladder tasks (:mod:`brachiation_mj.suite.ladder_task`) both apply, step by step, on the ladder
+model (:func:`brachiation_mj.mjcf.ladder_model.ladder_model`):
 
 - **Start** (as the swing task): hand 1 holds bar 1 (the pivot, the world origin), hand 2 has
   just let go of bar 0: it is open until it has *released* the bar (the hand rule of
-  :mod:`brachiation_mj.mjcf.hands`), then closes. Swing 0 (hand 2, bar 0 -> bar 2) starts at t = 0.
+  :mod:`brachiation_mj.mjcf.hands`), then closes; the body hangs (:func:`start_posture`), each
+  angle and rate perturbed by the seeded start noise (:func:`start_state`). Swing 0 (hand 2,
+  bar 0 -> bar 2) starts at t = 0.
 - **Swing** k: the hand that does not hold bar k + 1 goes from bar k to bar k + 2 (hand 2 on
   even k, hand 1 on odd k). It *catches* bar k + 2 when its finger touches it (MuJoCo's contact
   list, gap :data:`~brachiation_mj.mjcf.hands.TOUCH_TOLERANCE`) with its tip within the capture
@@ -34,17 +36,17 @@ import mujoco
 import numpy as np
 
 from brachiation_mj._checks import check_nonnegative, check_positive
-from brachiation_mj.errors import ModelFileError, ParameterError, StateError
+from brachiation_mj.errors import ParameterError, StateError
 from brachiation_mj.mjcf import free
 from brachiation_mj.mjcf.conventions import COLLISION_GEOMS, to_mujoco
-from brachiation_mj.mjcf.hands import CAPTURE_RADIUS, HANDS, MAX_GRASP_SPEED, TOUCH_TOLERANCE
+from brachiation_mj.mjcf.hands import CAPTURE_RADIUS, HANDS, MAX_GRASP_SPEED
 from brachiation_mj.mjcf.ladder import Ladder, bar_positions
-from brachiation_mj.robot.params import PAPER_MOTOR, PAPER_ROBOT, MotorParams, RobotParams, bar_spacing
+from brachiation_mj.mjcf.ladder_model import REGULAR_TOL, bar_name
+from brachiation_mj.robot.params import INITIAL_POSTURE, PAPER_ROBOT, RobotParams, bar_spacing
+from brachiation_mj.robot.postures import hanging_posture
 from brachiation_mj.sim.energy import EnergyMeter
 from brachiation_mj.sim.hands import Hand
 
-#: Bars of the ladder tasks: 20 swings from hanging on bars 0 and 1 to a hand on bar 21.
-LADDER_BARS: int = 22
 #: Both hands hold this long (s) after each catch before the rear hand lets go.
 DWELL_TIME: float = 0.1
 #: Time allowed per swing (s); an episode of n bars has (n - 2) times this.
@@ -70,105 +72,18 @@ STATUSES: tuple[str, ...] = (RUNNING, REACHED_END, FELL, WRONG_BAR, OTHER_PART, 
 
 #: Phases.
 SWING, DWELL, DONE = "swing", "dwell", "done"
+PHASES: tuple[str, ...] = (SWING, DWELL, DONE)
 
 
-def bar_name(i: int) -> str:
-    """Name of bar ``i`` of a ladder built by :func:`ladder_model` (``bar_00`` ...)."""
-    return f"bar_{i:02d}"
-
-
-def ladder_geometry(n_bars: int = LADDER_BARS, spacings_m=None, heights_m=None) -> Ladder:
-    """The :class:`~brachiation_mj.mjcf.ladder.Ladder` of ``n_bars`` (>= 3) bars, the pivot bar 1
-    at the origin (hand 1 starts there). ParameterError names a bad value."""
-    if isinstance(n_bars, bool) or not isinstance(n_bars, (int, np.integer)) or n_bars < 3:
-        raise ParameterError(f"a ladder needs at least 3 bars (one to leave, one to hold, one to "
-                             f"reach), got bars={n_bars!r}")
-    return Ladder(n_bars=int(n_bars), spacings_m=spacings_m, heights_m=heights_m, pivot=1)
-
-
-def ladder_spec(ladder: Ladder, robot: RobotParams = PAPER_ROBOT, motor: MotorParams = PAPER_MOTOR
-                ) -> mujoco.MjSpec:
-    """The free dcmotor model on ``ladder`` as a spec, its collision geoms with the touch gap
-    :data:`~brachiation_mj.mjcf.hands.TOUCH_TOLERANCE` (margin 0), as the swing task's."""
-    spec = free.make_free_spec("dcmotor", robot, motor, ladder)
-    for name in COLLISION_GEOMS:
-        geom = spec.geom(name)
-        geom.margin = 0.0
-        geom.gap = TOUCH_TOLERANCE
-    return spec
-
-
-def ladder_model(ladder: Ladder, robot: RobotParams = PAPER_ROBOT, motor: MotorParams = PAPER_MOTOR
-                 ) -> mujoco.MjModel:
-    """Compile :func:`ladder_spec`."""
-    try:
-        return ladder_spec(ladder, robot, motor).compile()
-    except Exception as exc:
-        raise ModelFileError(f"cannot compile the ladder model: {exc}") from exc
-
-
-#: Range of each gap's spacing of an irregular ladder, as fractions of X0.
-SPACING_RANGE: tuple[float, float] = (0.85, 1.15)
-#: Half-width (m) of each bar's height on an irregular ladder.
-HEIGHT_RANGE: float = 0.02
-
-
-def irregular_ladder(random: np.random.RandomState, n_bars: int = LADDER_BARS,
-                     spacing_range: tuple[float, float] = SPACING_RANGE,
-                     height_range: float = HEIGHT_RANGE, robot: RobotParams = PAPER_ROBOT) -> Ladder:
-    """A ladder drawn from ``random``: the n - 1 spacings X0 * U(spacing_range), then the n
-    heights U(-height_range, height_range) (m), bar 1 (the origin) set to 0."""
-    x0 = bar_spacing(robot)
-    spacings = x0 * random.uniform(spacing_range[0], spacing_range[1], n_bars - 1)
-    heights = random.uniform(-height_range, height_range, n_bars)
-    heights[1] = 0.0
-    return ladder_geometry(n_bars, tuple(spacings), tuple(heights))
-
-
-class BarMover:
-    """Moves a compiled ladder model's bars (bodies, their axis sites, the rails) to another
-    ladder's positions in place, and back exactly: an irregular ladder per episode without
-    recompiling. The bars' names and count are fixed at compile time."""
-
-    def __init__(self, model: mujoco.MjModel, n_bars: int):
-        self._m = model
-        self.n_bars = n_bars
-        self._bodies = np.array([model.body(bar_name(i)).id for i in range(n_bars)])
-        self._rails = [[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, f"rail_{side}_{i:02d}")
-                        for i in range(n_bars - 1)] for side in ("left", "right")]
-        self._saved = (model.body_pos.copy(), model.geom_pos.copy(), model.geom_quat.copy(),
-                       model.geom_size.copy())
-
-    def restore(self) -> None:
-        """The model as compiled."""
-        body_pos, geom_pos, geom_quat, geom_size = self._saved
-        np.copyto(self._m.body_pos, body_pos)
-        np.copyto(self._m.geom_pos, geom_pos)
-        np.copyto(self._m.geom_quat, geom_quat)
-        np.copyto(self._m.geom_size, geom_size)
-
-    def apply(self, ladder: Ladder, robot: RobotParams = PAPER_ROBOT) -> np.ndarray:
-        """Put the bars at ``ladder``'s positions (n_bars must match); returns them (n, 2)."""
-        if ladder.n_bars != self.n_bars:
-            raise ParameterError(f"the model has {self.n_bars} bars, the ladder {ladder.n_bars}")
-        pos = bar_positions(ladder, robot)
-        m = self._m
-        m.body_pos[self._bodies, 0] = pos[:, 0]
-        m.body_pos[self._bodies, 2] = pos[:, 1]
-        for rails in self._rails:
-            for i, g in enumerate(rails):
-                if g < 0:
-                    continue
-                y = float(m.geom_pos[g, 1])
-                a = np.array([pos[i, 0], y, pos[i, 1]])
-                b = np.array([pos[i + 1, 0], y, pos[i + 1, 1]])
-                v = a - b  # the compiler's orientation of a fromto capsule (z from "to" to "from")
-                m.geom_pos[g] = 0.5 * (a + b)
-                m.geom_size[g, 1] = 0.5 * float(np.linalg.norm(v))
-                quat = np.zeros(4)
-                mujoco.mju_quatZ2Vec(quat, v / np.linalg.norm(v))
-                m.geom_quat[g] = quat
-        return pos
+def start_posture(ladder: Ladder, robot: RobotParams = PAPER_ROBOT) -> np.ndarray:
+    """Hand 1 on bar 1, hand 2 on bar 0, the body hanging: the paper's initial posture on the
+    regular ladder, :func:`~brachiation_mj.robot.postures.hanging_posture` on others (paper
+    order, rad)."""
+    pos = bar_positions(ladder, robot)
+    rear = pos[0] - pos[1]
+    if abs(rear[0] + bar_spacing(robot)) < REGULAR_TOL and rear[1] == 0.0:
+        return np.array(INITIAL_POSTURE)
+    return hanging_posture(float(rear[0]), float(rear[1]), robot)
 
 
 def start_state(model: mujoco.MjModel, data: mujoco.MjData, posture, random: np.random.RandomState,
@@ -259,7 +174,8 @@ class _Swing:
 
 
 class Traversal:
-    """The ladder's rules (module docstring) on ``model`` / ``data`` of :func:`ladder_model`.
+    """The ladder's rules (module docstring) on ``model`` / ``data`` of
+    :func:`~brachiation_mj.mjcf.ladder_model.ladder_model`.
 
     Call :meth:`start` after setting the start state, then :meth:`after_step` after every
     ``mj_step``. ``events`` after each call: ``"grasp"`` (a swing ended on its bar),
@@ -373,7 +289,7 @@ class Traversal:
     def tip_velocity(self, hand: int) -> np.ndarray:
         """The hand's tip (x, z) velocity in m/s."""
         mujoco.mj_objectVelocity(self._m, self._d, mujoco.mjtObj.mjOBJ_SITE,
-                                 self.hands[hand]._site, self._vel, 0)
+                                 self.hands[hand].tip_site_id, self._vel, 0)
         return self._vel[3::2].copy()
 
     def shoulder(self) -> np.ndarray:
@@ -521,10 +437,7 @@ def holding_hands(traversal: Traversal) -> dict[int, int | None]:
 
 
 __all__ = [
-    "BarMover", "HEIGHT_RANGE", "SPACING_RANGE", "irregular_ladder",
-    "DIVERGED", "DWELL", "DWELL_TIME", "FALL_DROP", "FELL", "LADDER_BARS", "NO_FEASIBLE_SWING",
-    "OTHER_PART", "REACHED_END", "RUNNING", "STATUSES", "SWING", "SWING_TIME_LIMIT", "SwingRecord",
-    "TIME_LIMIT", "Traversal", "TraversalOutcome", "WRONG_BAR", "bar_name", "holding_hands", "ladder_geometry",
-    "ladder_model", "ladder_spec", "start_state",
+    "DIVERGED", "DONE", "DWELL", "PHASES", "DWELL_TIME", "FALL_DROP", "FELL", "NO_FEASIBLE_SWING", "OTHER_PART",
+    "REACHED_END", "RUNNING", "STATUSES", "SWING", "SWING_TIME_LIMIT", "SwingRecord", "TIME_LIMIT", "Traversal",
+    "TraversalOutcome", "WRONG_BAR", "holding_hands", "start_posture", "start_state",
 ]
-

@@ -217,11 +217,11 @@ def run_demo(
 
         # 5. the ladder: 20 swings hand over hand (the gait; hand 2's plan is the swing above)
         stage("ladder")
-        from brachiation_mj.sim import gait
+        from brachiation_mj.sim import gait, swing_plans
 
         if auto.feasible:
-            gait.remember_plan(2, auto)
-        from brachiation_mj.render import ladder as ladder_video
+            swing_plans.remember_plan(2, auto)
+        from brachiation_mj.render import ladder_video
 
         recorder = ladder_video.LadderRecorder()
         lad = gait.run_gait(22, seed=seed, frame_callback=recorder, controller=controller)

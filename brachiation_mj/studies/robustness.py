@@ -39,6 +39,7 @@ from brachiation_mj.errors import ParameterError
 from brachiation_mj.planning.trajectory import Trajectory
 from brachiation_mj.robot.params import INITIAL_POSTURE
 from brachiation_mj.sim import scenario as sc
+from brachiation_mj.sim.scenario import levels_dict
 from brachiation_mj.sim.sensing import SensedPolicy
 from brachiation_mj.studies import lean
 
@@ -234,19 +235,15 @@ class Result:
                 "failed_episodes": [e.to_dict() for e in self.episodes if not e.grasped]}
 
 
-def levels_dict(s: sc.Scenario) -> dict[str, Any]:
-    return {"mass": s.mass, "motor": s.motor, "friction_nms": s.friction,
-            "start_angle_deg": s.start[0], "start_velocity_degps": s.start[1],
-            "encoder_counts": s.encoder, "delay_s": s.delay}
-
-
 def chunk_size(episodes: int, workers: int) -> int:
     """Episodes per work unit: about :data:`CHUNKS_PER_WORKER` units per worker (balance and
     progress), at most :data:`MAX_CHUNK` (a lost unit is cheap to redo), at least 1."""
     return max(1, min(MAX_CHUNK, math.ceil(episodes / (CHUNKS_PER_WORKER * max(1, workers)))))
 
 
-def _check_controllers(controllers) -> tuple[str, ...]:
+def check_controllers(controllers) -> tuple[str, ...]:
+    """The controllers of a study: ``"both"`` (every one of :data:`CONTROLLERS`), one name or a
+    sequence of names; ParameterError names a bad one."""
     if isinstance(controllers, str):
         if controllers == "both":
             controllers = CONTROLLERS
@@ -330,7 +327,7 @@ def sweep(trajectory: Trajectory, base: sc.Scenario, factor: str, levels: Sequen
     if not levels:
         raise ParameterError(f"the sweep of {factor} has no levels")
     scens = [with_level(base, factor, v) for v in levels]
-    controllers = _check_controllers(controllers)
+    controllers = check_controllers(controllers)
     jobs = [(c, f"{factor}={v:g}", s) for c in controllers for v, s in zip(levels, scens)]
     results, info = evaluate_many(trajectory, jobs, episodes, seed, **kw)
     table: dict[str, Any] = {"factor": factor, "meaning": SWEEP_FACTORS[factor], "levels": list(levels),
@@ -422,6 +419,6 @@ def condition(name: str) -> sc.Scenario:
     return scen
 
 
-__all__ = ["CONTROLLERS", "DEFAULT_CONTROLLER", "Episode", "Result", "SWEEP_FACTORS", "chunk_size",
-           "condition", "conditions", "evaluate_many", "levels_dict", "make_controller", "plot_results",
+__all__ = ["CONTROLLERS", "DEFAULT_CONTROLLER", "Episode", "Result", "SWEEP_FACTORS", "check_controllers",
+           "chunk_size", "condition", "conditions", "evaluate_many", "make_controller", "plot_results",
            "plot_sweep", "replay", "run_chunk", "run_episode", "sweep", "with_level"]

@@ -3,12 +3,12 @@
 
 The physics is :mod:`brachiation_mj.suite.physics`; the tasks are in
 :mod:`brachiation_mj.suite.swing` (``swing_grasp``, ``swing_grasp_exact``) and
-:mod:`brachiation_mj.suite.ladder` (``ladder``, ``ladder_irregular``).
+:mod:`brachiation_mj.suite.ladder_task` (``ladder``, ``ladder_irregular``).
 """
 
 from __future__ import annotations
 
-from brachiation_mj.suite import ladder as _ladder  # noqa: F401 (registers the ladder tasks in SUITE)
+from brachiation_mj.suite import ladder_task as _ladder_task  # noqa: F401 (registers the ladder tasks in SUITE)
 from brachiation_mj.suite.physics import BarContact, Physics
 from brachiation_mj.suite.swing import (
     ANGLE_NOISE,

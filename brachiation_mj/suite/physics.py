@@ -21,7 +21,8 @@ from brachiation_mj.mjcf.conventions import BARS, COLLISION_GEOMS, JOINTS
 from brachiation_mj.mjcf.hands import HAND1, HAND2
 from brachiation_mj.sim.hands import Hand
 
-_STATE_SPEC = mujoco.mjtState.mjSTATE_INTEGRATION
+#: The state a step saves and restores on divergence (mj_getState / mj_setState).
+STATE_SPEC = mujoco.mjtState.mjSTATE_INTEGRATION
 _RK4 = mujoco.mjtIntegrator.mjINT_RK4.value
 _WARNING_NAMES = list(mujoco.mjtWarning.__members__)
 #: The message of a diverging step, worded as dm_control's own PhysicsError.
@@ -75,7 +76,7 @@ class Physics(dm_mujoco.Physics):
         self._hand_site = m.site(HAND2.tip_site).id
         self._geom_names = {m.geom(n).id: n for n in (*COLLISION_GEOMS, *BARS)}
         self._bar_set = frozenset(m.geom(n).id for n in BARS)
-        self._saved_state = np.empty(mujoco.mj_stateSize(m, _STATE_SPEC))
+        self._saved_state = np.empty(mujoco.mj_stateSize(m, STATE_SPEC))
         self._velocity = np.empty(6)
         self.divergence: str | None = None
         self._qpos, self._qvel, self._ctrl = d.qpos, d.qvel, d.ctrl
@@ -97,7 +98,7 @@ class Physics(dm_mujoco.Physics):
         # warning counters are compared after the step, and on a new warning the state saved
         # before it is restored (as the PhysicsError dm_control would raise was handled).
         m, d = self._m, self._d
-        mujoco.mj_getState(m, d, self._saved_state, _STATE_SPEC)
+        mujoco.mj_getState(m, d, self._saved_state, STATE_SPEC)
         warnings = self._warnings
         before = warnings.tolist()
         if self.legacy_step:
@@ -125,7 +126,7 @@ class Physics(dm_mujoco.Physics):
             logging.warn(message)
             return
         self.divergence = message
-        mujoco.mj_setState(self._m, self._d, self._saved_state, _STATE_SPEC)
+        mujoco.mj_setState(self._m, self._d, self._saved_state, STATE_SPEC)
         with self.suppress_physics_errors(), self.model.disable("actuation"):
             self.forward()
 
@@ -231,4 +232,4 @@ class Physics(dm_mujoco.Physics):
         self.forward()
 
 
-__all__ = ["BarContact", "Physics"]
+__all__ = ["BarContact", "Physics", "STATE_SPEC"]

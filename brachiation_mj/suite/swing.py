@@ -40,7 +40,6 @@ from __future__ import annotations
 
 import collections
 import dataclasses
-import math
 from typing import NamedTuple
 
 import mujoco
@@ -58,16 +57,13 @@ from brachiation_mj.mjcf.loader import make_spec
 from brachiation_mj.robot import kinematics
 from brachiation_mj.robot.params import DT, INITIAL_POSTURE, bar_spacing
 from brachiation_mj.sim import scenario as _scenario
+from brachiation_mj.sim.scenario import ANGLE_NOISE, VELOCITY_NOISE
 from brachiation_mj.sim.sensing import DelayLine, Encoder
 from brachiation_mj.suite.physics import check_action, Physics
 
 _DEFAULT_TIME_LIMIT = 1.5  # s
 _CONTROL_TIMESTEP = DT  # s, one MuJoCo step per action
 
-#: Half-width of the uniform perturbation of each initial angle in swing_grasp (rad): 1 deg.
-ANGLE_NOISE: float = math.radians(1.0)
-#: Half-width of the uniform perturbation of each initial angular velocity (rad/s): 3 deg/s.
-VELOCITY_NOISE: float = math.radians(3.0)
 #: Time constant (s) of the grasp equality's constraint (critically damped): 2.5 DT, the
 #: stiffest MuJoCo's RK4 at DT integrates stably; the hook then stays within a millimetre
 #: of the bar's axis against both motors at full supply.

@@ -6,6 +6,8 @@ import argparse
 import json
 import sys
 
+from brachiation_mj.cli.scenario_args import add_factor_flags, apply_factor_flags, factor_levels
+
 
 def add_parser(subparsers) -> None:
     p = subparsers.add_parser(
@@ -28,14 +30,7 @@ def add_parser(subparsers) -> None:
                    help="the real robot differs from the planned one (sim/scenario.py, as `robustness`): "
                         "realistic = body and motor factors, hook friction, start noise, encoders, delay; "
                         "nominal = none of them (an exact start). Default: the start noise only, true state")
-    g = p.add_argument_group("factor levels (override the scenario's, or add to the default)")
-    g.add_argument("--mass", type=float, help="body mass/COM/inertia factor 1 +- L (realistic 0.1)")
-    g.add_argument("--motor", type=float, help="dcmotor R and Kt factor 1 +- L (realistic 0.1)")
-    g.add_argument("--friction", type=float, help="hook friction mu1 up to L N m s (realistic 0.02)")
-    g.add_argument("--start-angle", type=float, help="initial angles +- L deg (realistic and default 1)")
-    g.add_argument("--start-velocity", type=float, help="initial rates +- L deg/s (realistic and default 3)")
-    g.add_argument("--encoder", type=int, help="counts per revolution, 0 = true state (realistic 2000)")
-    g.add_argument("--delay", type=float, help="actuation delay in s (realistic 0.005)")
+    add_factor_flags(p, "factor levels (override the scenario's, or add to the default)", default_start=True)
     p.add_argument("--workers", type=int, default=None,
                    help="with --episodes > 1: local worker processes (default one per core; 0 = serially, "
                         "here); with --scheduler, the workers it must have")
@@ -67,7 +62,7 @@ def _check(args) -> None:
     if args.video is None:
         return None
     from brachiation_mj.cli.commands.render import parse_size
-    from brachiation_mj.render import ladder as video
+    from brachiation_mj.render import ladder_video as video
 
     if not (math.isfinite(args.slowmo) and args.slowmo > 0):
         raise ParameterError(f"--slowmo must be a finite number > 0, got {args.slowmo}")
@@ -82,22 +77,13 @@ def scenario(args):
     start noise, the true state)."""
     import math
 
-    from brachiation_mj.cli.commands.robustness import _FLAGS
-    from brachiation_mj.errors import ParameterError
-    from brachiation_mj.sim import gait
     from brachiation_mj.sim import scenario as sc
-    from brachiation_mj.studies.robustness import with_level
 
-    given = {factor: getattr(args, attr) for attr, factor in _FLAGS.items() if getattr(args, attr) is not None}
-    if args.scenario is None and not given:
+    if args.scenario is None and not factor_levels(args):
         return None
     s = (sc.get(args.scenario) if args.scenario is not None else
-         sc.Scenario(start=(math.degrees(gait.ANGLE_NOISE), math.degrees(gait.VELOCITY_NOISE))))
-    for factor, value in given.items():
-        if not math.isfinite(value) or value < 0:
-            raise ParameterError(f"--{factor} must be a finite number >= 0, got {value!r}")
-        s = with_level(s, factor, value)
-    return s
+         sc.Scenario(start=(math.degrees(sc.ANGLE_NOISE), math.degrees(sc.VELOCITY_NOISE))))
+    return apply_factor_flags(s, args)
 
 
 def _table(d: dict) -> str:
@@ -117,16 +103,18 @@ def run(args: argparse.Namespace) -> int:
 
     from brachiation_mj._checks import tqdm_progress
     from brachiation_mj.sim import gait
+    from brachiation_mj.sim.gait_result import ACROMONK_COST_OF_TRANSPORT, RICMONK_COST_OF_TRANSPORT, GaitEvaluation
+    from brachiation_mj.sim.scenario import levels_dict
 
     options = _check(args)
     scen = scenario(args)
     recorder = None
     if options is not None:
-        from brachiation_mj.render import ladder as video
+        from brachiation_mj.render import ladder_video as video
 
         recorder = video.LadderRecorder()
-    kwargs = {"bars": args.bars, "irregular": args.irregular, "controller": args.controller,
-              "dwell_s": args.dwell, "scenario": scen}
+    config = gait.GaitConfig(bars=args.bars, irregular=args.irregular, controller=args.controller,
+                             dwell_s=args.dwell, scenario=scen)
     engine_info = None
     if args.episodes == 1:  # one traversal: its swings are the progress (planning included)
         bar = tqdm(total=args.bars - 2, desc="swings", unit="swing", file=sys.stderr, disable=args.json)
@@ -134,18 +122,19 @@ def run(args: argparse.Namespace) -> int:
         bar = tqdm(total=args.episodes, desc="episodes", unit="ep", file=sys.stderr, disable=args.json)
     with bar:
         if args.episodes == 1:
-            ev = gait.GaitEvaluation((gait.run_gait(seed=args.seed, progress=tqdm_progress(bar),
-                                                    frame_callback=recorder, **kwargs),), args.seed)
+            ev = GaitEvaluation((gait.run_gait(seed=args.seed, config=config, progress=tqdm_progress(bar),
+                                               frame_callback=recorder),), args.seed)
         elif args.workers == 0:
             ev = gait.evaluate_gait(args.episodes, args.seed, progress=tqdm_progress(bar),
-                                    frame_callback=recorder, **kwargs)
+                                    frame_callback=recorder, config=config)
         else:
-            from brachiation_mj.studies import ladder as study
+            from brachiation_mj.studies import traversals
 
-            ev, engine_info = study.evaluate(args.episodes, args.seed, workers=args.workers,
-                                             scheduler=args.scheduler, progress=tqdm_progress(bar), **kwargs)
+            ev, engine_info = traversals.evaluate(args.episodes, args.seed, workers=args.workers,
+                                                  scheduler=args.scheduler, progress=tqdm_progress(bar),
+                                                  config=config)
             if recorder is not None:  # episode 0 again, here (the same seed: the same traversal)
-                gait.run_gait(seed=args.seed, frame_callback=recorder, **kwargs)
+                gait.run_gait(seed=args.seed, config=config, frame_callback=recorder)
     d = ev.to_dict()
     if engine_info is not None:
         d["engine"] = engine_info
@@ -173,7 +162,7 @@ def run(args: argparse.Namespace) -> int:
     first = ev.results[0]
     kind = "irregular" if args.irregular else "regular"
     if scen is not None:
-        kind += f" ({args.scenario or 'default'} scenario: {gait.scenario_levels(scen)})"
+        kind += f" ({args.scenario or 'default'} scenario: {levels_dict(scen)})"
     print(f"{kind} ladder of {args.bars} bars, seed {args.seed}, controller {args.controller}: "
           f"{d['status']} after {d['swings_completed']} of {args.bars - 2} swings ({d['message']})")
     print(_table(d))
@@ -181,7 +170,7 @@ def run(args: argparse.Namespace) -> int:
     if cot is not None:
         print(f"cost of transport E/(m g d): {cot:.3f} electrical ({first.outcome.electrical_energy_j:.3f} J over "
               f"{first.outcome.distance_m:.3f} m), {first.mechanical_cost_of_transport:.3f} positive mechanical work; "
-              f"hardware: RicMonk {gait.RICMONK_COST_OF_TRANSPORT}, AcroMonk {gait.ACROMONK_COST_OF_TRANSPORT}")
+              f"hardware: RicMonk {RICMONK_COST_OF_TRANSPORT}, AcroMonk {ACROMONK_COST_OF_TRANSPORT}")
     print(f"simulated {first.sim_time_s:.2f} s in {first.sim_wall_time_s:.2f} s wall without planning "
           f"({first.real_time_factor:.1f}x real time; {first.real_time_factor_cpu:.1f}x in CPU time); "
           f"planning {first.plan_time_s:.2f} s, longest plan {d['plan_time_max_s']:.2f} s")

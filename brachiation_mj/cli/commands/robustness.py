@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 from pathlib import Path
+
+from brachiation_mj.cli.scenario_args import add_factor_flags, apply_factor_flags
 
 
 def add_parser(subparsers) -> None:
@@ -26,14 +27,7 @@ def add_parser(subparsers) -> None:
     p.add_argument("--episodes", type=int, default=1000, help="episodes per controller and level (default 1000)")
     p.add_argument("--scenario", default="realistic", help="realistic or nominal (default realistic)")
     p.add_argument("--controller", default="both", help="pd, tvlqr or both (default both)")
-    g = p.add_argument_group("factor levels (override the scenario's)")
-    g.add_argument("--mass", type=float, help="body mass/COM/inertia factor 1 +- L (realistic 0.1)")
-    g.add_argument("--motor", type=float, help="dcmotor R and Kt factor 1 +- L (realistic 0.1)")
-    g.add_argument("--friction", type=float, help="hook friction mu1 up to L N m s (realistic 0.02)")
-    g.add_argument("--start-angle", type=float, help="initial angles +- L deg (realistic 1)")
-    g.add_argument("--start-velocity", type=float, help="initial rates +- L deg/s (realistic 3)")
-    g.add_argument("--encoder", type=int, help="counts per revolution, 0 = true state (realistic 2000)")
-    g.add_argument("--delay", type=float, help="actuation delay in s (realistic 0.005)")
+    add_factor_flags(p, "factor levels (override the scenario's)")
     p.add_argument("--sweep", nargs=2, metavar=("FACTOR", "RANGE"),
                    help=f"success against one factor's level: FACTOR in {', '.join(SWEEP_FACTORS)}, "
                         "RANGE start:stop:step (inclusive) or a,b,c")
@@ -50,24 +44,10 @@ def add_parser(subparsers) -> None:
     p.set_defaults(run=run)
 
 
-_FLAGS = {"mass": "mass", "motor": "motor", "friction": "friction", "start_angle": "start-angle",
-          "start_velocity": "start-velocity", "encoder": "encoder", "delay": "delay"}
-
-
 def _scenario(args):
-    from brachiation_mj.errors import ParameterError
     from brachiation_mj.sim import scenario as sc
-    from brachiation_mj.studies.robustness import with_level
 
-    s = sc.get(args.scenario)
-    for attr, factor in _FLAGS.items():
-        value = getattr(args, attr)
-        if value is None:
-            continue
-        if not math.isfinite(value) or value < 0:
-            raise ParameterError(f"--{factor} must be a finite number >= 0, got {value!r}")
-        s = with_level(s, factor, value)
-    return s
+    return apply_factor_flags(sc.get(args.scenario), args)
 
 
 def _print_result(r) -> None:
@@ -90,8 +70,9 @@ def run(args: argparse.Namespace) -> int:
 
     from brachiation_mj._checks import check_episode_seeds, tqdm_progress
     from brachiation_mj.atomic import check_output
-    from brachiation_mj.cli.commands.simulate import _trajectory
+    from brachiation_mj.cli.commands.simulate import swing_trajectory
     from brachiation_mj.errors import ParameterError
+    from brachiation_mj.sim.scenario import levels_dict
     from brachiation_mj.studies import robustness as rb
 
     args.seed, args.episodes = check_episode_seeds(args.seed, args.episodes)
@@ -99,7 +80,7 @@ def run(args: argparse.Namespace) -> int:
         check_output(args.plot, name="--plot")  # before the episodes, not after them
     if args.workers is not None and args.workers < (0 if args.scheduler is None else 1):
         raise ParameterError(f"--workers must be >= {0 if args.scheduler is None else 1}, got {args.workers}")
-    controllers = rb._check_controllers(args.controller)
+    controllers = rb.check_controllers(args.controller)
     scen = _scenario(args)
     sweep = None
     if args.sweep is not None:
@@ -115,13 +96,13 @@ def run(args: argparse.Namespace) -> int:
     if args.replay_episode is not None and not 0 <= args.replay_episode < args.episodes:
         raise ParameterError(f"--replay-episode {args.replay_episode} does not exist: "
                              f"the run has episodes 0..{args.episodes - 1}")
-    trajectory = _trajectory(args.trajectory, args.json)
+    trajectory = swing_trajectory(args.trajectory, args.json)
 
     if args.replay_episode is not None:
         out = [rb.replay(trajectory, c, scen, args.seed, args.replay_episode, args.episodes).to_dict()
                for c in controllers]
         if args.json:
-            print(json.dumps({"scenario": args.scenario, "levels": rb.levels_dict(scen), "episodes": out},
+            print(json.dumps({"scenario": args.scenario, "levels": levels_dict(scen), "episodes": out},
                              indent=2))
         else:
             for e in out:
@@ -144,7 +125,7 @@ def run(args: argparse.Namespace) -> int:
             rb.plot_sweep(table, args.plot)
         else:
             rb.plot_results(results, args.plot)
-    doc = {"scenario": args.scenario, "levels": rb.levels_dict(scen), "episodes": args.episodes,
+    doc = {"scenario": args.scenario, "levels": levels_dict(scen), "episodes": args.episodes,
            "seed": args.seed, "engine": info}
     if table is not None:
         doc["sweep"] = table

@@ -29,7 +29,9 @@ def add_parser(subparsers) -> None:
     p.set_defaults(run=run)
 
 
-def _trajectory(path: Path | None, quiet: bool):
+def swing_trajectory(path: Path | None, quiet: bool):
+    """The swing a command tracks: the trajectory saved at ``path``, or (None) the least-effort
+    swing solved now, its progress on stderr unless ``quiet``."""
     from brachiation_mj.planning.trajectory import Trajectory
 
     if path is not None:
@@ -51,7 +53,7 @@ def run(args: argparse.Namespace) -> int:
     from brachiation_mj.suite import reference
 
     args.seed, args.episodes = check_episode_seeds(args.seed, args.episodes)
-    trajectory = _trajectory(args.trajectory, args.json)
+    trajectory = swing_trajectory(args.trajectory, args.json)
     bar = tqdm(total=args.episodes, desc="episodes", unit="ep", file=sys.stderr, disable=args.json)
     with bar:
         result = reference.evaluate(trajectory, episodes=args.episodes, seed=args.seed,

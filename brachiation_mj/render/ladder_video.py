@@ -51,15 +51,16 @@ from brachiation_mj.render.scene import (
 from brachiation_mj.render.video import (
     STICK_TESSELLATION,
     FrameCallback,
+    GifSink,
+    Mp4Sink,
     VideoInfo,
     VideoOptions,
-    _GifSink,
-    _Mp4Sink,
-    _pipeline,
     frame_times,
     output_suffix,
     playback_label,
+    render_pipeline,
 )
+from brachiation_mj.sim.traversal import PHASES
 
 #: Default frame rates: MP4 30 fps (the ladder moves slower on screen than one swing does), GIF
 #: 25 fps (a GIF's fps must divide 100).
@@ -74,7 +75,6 @@ GHOST_WINDOW_S = 0.6
 LABEL_HEIGHT_M = 0.05
 LABEL_RGB = np.array([0.30, 0.30, 0.32])
 CAMERA = "side"
-_PHASES = ("swing", "dwell", "done")
 
 
 @dataclass(frozen=True)
@@ -167,7 +167,7 @@ class LadderRecorder:
         rec = self.recording
         sw = traversal.swing
         r = sw.record if sw is not None else None
-        phase = _PHASES.index(traversal.phase)
+        phase = PHASES.index(traversal.phase)
         rec.append(float(data.time), np.array(data.qpos), joint_torques(model, data),
                    np.array(data.ctrl[:2]), -1 if r is None else r.index, 0 if r is None else r.hand,
                    -1 if r is None else r.from_bar, -1 if r is None else r.to_bar, phase)
@@ -213,7 +213,7 @@ class LadderFrames:
         self.a = a
         self.option = stick_option()
         self.painter = StickPainter(self.model, options.stick, inverted=True)
-        self._all_bars = list(self.painter._bars)  # (centre, radius); only the visible are drawn
+        self._all_bars = list(self.painter.bars)  # (centre, radius); only the visible are drawn
         self.points = PoseSampler(self.model).points(a["qpos"])  # (K, 4, 2)
         dt = float(np.median(np.diff(self.t))) if self.t.size > 1 else 1.0
         self.camera_x = smooth(self.points[:, 1, 0], dt, options.camera_smoothing_s)
@@ -262,7 +262,7 @@ class LadderFrames:
         a, n = self.a, self.rec.n_swings
         left = ["time", "playback"]
         right = [f"{t + self.t0:.3f} s", playback_label(self.options.slowmo)]
-        swing, hand, phase = int(a["swing"][k]), int(a["hand"][k]), _PHASES[int(a["phase"][k])]
+        swing, hand, phase = int(a["swing"][k]), int(a["hand"][k]), PHASES[int(a["phase"][k])]
         bars = f"bar {a['from_bar'][k]} -> {a['to_bar'][k]}"
         if phase == "swing":
             left += ["swing", "hand"]
@@ -297,7 +297,7 @@ class LadderFrames:
 
     def decorate(self, scene, t: float, k: int, points: np.ndarray, camera_x: float) -> None:
         half = 0.5 * self.options.width * self.extent / self.options.height
-        self.painter._bars = [(c, r) for c, r in self._all_bars if abs(c[0] - camera_x) <= half + r]
+        self.painter.bars = [(c, r) for c, r in self._all_bars if abs(c[0] - camera_x) <= half + r]
         window = self.options.ghost_window_s
         ghosts = []
         for g in self.ghost_idx[(self.t[self.ghost_idx] <= t + 1e-9) & (self.t[self.ghost_idx] > t - window)]:
@@ -366,9 +366,9 @@ def render_ladder(rec: LadderRecording, path: str | Path,
         frames = LadderFrames(rec, options, screen)
         callback = None if on_frame is None else (lambda k, buf: on_frame(k, frames.image(buf)))
         with atomic_path(path) as tmp:
-            sink = (_Mp4Sink if suffix == ".mp4" else _GifSink)(tmp, options.width, options.height, fps, True)
+            sink = (Mp4Sink if suffix == ".mp4" else GifSink)(tmp, options.width, options.height, fps, True)
             try:
-                _pipeline(len(times), lambda k, buf: frames.render(float(times[k]), buf),
+                render_pipeline(len(times), lambda k, buf: frames.render(float(times[k]), buf),
                           screen.new_buffer, sink, callback, progress)
             finally:
                 sink.close()

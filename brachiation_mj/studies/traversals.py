@@ -1,6 +1,6 @@
 """Many seeded ladder traversals (:func:`brachiation_mj.sim.gait.run_gait`) spread over workers.
 
-Episode k of a run with seed S is ``run_gait(seed=S + k, **kwargs)`` (the ladder, the start
+Episode k of a run with seed S is ``run_gait(seed=S + k, config=config)`` (the ladder, the start
 noise and, with a ``scenario``, the model factors all drawn from S + k: the same episode
 wherever it runs). The episodes are cut into chunks (:func:`brachiation_mj.studies.robustness.chunk_size`)
 and run on :mod:`brachiation_mj.studies.engine` (a LocalCluster of one single-threaded worker
@@ -20,39 +20,41 @@ from typing import Any
 
 from brachiation_mj._checks import Progress, check_int, check_seed
 from brachiation_mj.errors import ParameterError
-from brachiation_mj.sim import gait
+from brachiation_mj.sim import swing_plans
+from brachiation_mj.sim.gait import GaitConfig, make_config, run_gait
+from brachiation_mj.sim.gait_result import GaitEvaluation, GaitResult
 
 
-def run_chunk(unit: tuple) -> list[gait.GaitResult]:
-    """A work unit: (seeds, run_gait kwargs, plans to adopt) -> the episodes' results, in order."""
-    seeds, kwargs, plans = unit
-    gait.adopt_plans(plans)
-    return [gait.run_gait(seed=s, **kwargs) for s in seeds]
+def run_chunk(unit: tuple) -> list[GaitResult]:
+    """A work unit: (seeds, GaitConfig, plans to adopt) -> the episodes' results, in order."""
+    seeds, config, plans = unit
+    swing_plans.adopt_plans(plans)
+    return [run_gait(seed=s, config=config) for s in seeds]
 
 
 def evaluate(episodes: int = 100, seed: int = 0, *, workers: int | None = None, scheduler: str | None = None,
-             progress: Progress | None = None, **kwargs) -> tuple[gait.GaitEvaluation, dict[str, Any]]:
-    """``episodes`` traversals at seeds ``seed`` .. ``seed + episodes - 1`` (``kwargs`` as
-    :func:`~brachiation_mj.sim.gait.run_gait`'s, less ``frame_callback``); returns them as a
-    :class:`~brachiation_mj.sim.gait.GaitEvaluation` (in index order) and where they ran
-    (engine info, chunk size, wall time). ``progress(done, total, "episodes")``."""
+             progress: Progress | None = None, **options) -> tuple[GaitEvaluation, dict[str, Any]]:
+    """``episodes`` traversals at seeds ``seed`` .. ``seed + episodes - 1`` (``options`` as
+    :func:`~brachiation_mj.sim.gait.run_gait`'s: ``config`` and GaitConfig fields, no
+    ``frame_callback``); returns them as a :class:`~brachiation_mj.sim.gait_result.GaitEvaluation`
+    (in index order) and where they ran (engine info, chunk size, wall time).
+    ``progress(done, total, "episodes")``."""
     from brachiation_mj.studies.robustness import chunk_size
 
     episodes = check_int("episodes", episodes, low=1)
     seed = check_seed("seed", seed)
-    if "frame_callback" in kwargs:
+    if "frame_callback" in options:
         raise ParameterError("frame_callback cannot be sent to worker processes; use sim.gait.run_gait")
+    config: GaitConfig = make_config(options.pop("config", None), **options)
     start = time.perf_counter()
-    robot = kwargs.get("robot", gait.PAPER_ROBOT)
-    motor = kwargs.get("motor", gait.PAPER_MOTOR)
     for hand in (1, 2):  # the regular swings, once, here
-        gait.plan_swing(hand, robot=robot, motor=motor)
-    plans = gait.known_plans()
-    got: dict[int, gait.GaitResult] = {}
+        swing_plans.plan_swing(hand, robot=config.robot, motor=config.motor)
+    plans = swing_plans.known_plans()
+    got: dict[int, GaitResult] = {}
 
     def units(n_workers: int) -> tuple[list[tuple], int]:
         size = chunk_size(episodes, n_workers)
-        return [(tuple(seed + k for k in range(a, min(episodes, a + size))), dict(kwargs), plans)
+        return [(tuple(seed + k for k in range(a, min(episodes, a + size))), config, plans)
                 for a in range(0, episodes, size)], size
 
     def on_result(unit, results) -> None:
@@ -64,7 +66,7 @@ def evaluate(episodes: int = 100, seed: int = 0, *, workers: int | None = None, 
     info, size = engine.run_units(run_chunk, units, workers=workers, scheduler=scheduler, on_result=on_result,
                                   weight=lambda u: len(u[0]), progress=progress, what="episodes")
     info |= {"chunk_size": size, "wall_time_s": time.perf_counter() - start}
-    return gait.GaitEvaluation(tuple(got[k] for k in range(episodes)), seed), info
+    return GaitEvaluation(tuple(got[k] for k in range(episodes)), seed), info
 
 
 __all__ = ["evaluate", "run_chunk"]

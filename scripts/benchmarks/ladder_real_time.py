@@ -2,10 +2,11 @@
 by the gait with its plans cached, TVLQR (the default) and PD, simulated time over CPU time
 and over wall time of the run (the planner excluded: the plans are read before timing).
 
-Goal (issue 9): at least 10x real time with the default TVLQR. The baseline, in the same run,
-is the same episode with the per-step path before the lean one (TVLQR's numpy ``torque`` per
-step, a tracker and its Riccati recursion made per swing). The load average at the start and
-the end is reported: other jobs share the machine, which stretches wall time, not CPU time.
+Goal: at least 10x real time with the default TVLQR. The baseline, in the same run, is the same
+episode with TVLQR's per-step path through the controller's numpy ``torque`` (no
+:class:`~brachiation_mj.sim.swing_tracker.LeanTVLQR`) and a tracker, with its Riccati
+recursion, made per swing. The load average at the start and the end is reported beside the
+figures: other jobs sharing the machine stretch wall time, not CPU time.
 """
 
 from __future__ import annotations
@@ -31,30 +32,29 @@ def _episode(gait, controller: str, seed: int, repeats: int) -> tuple[float, flo
 
 
 def run(quick: bool = False) -> list[dict]:
-    from brachiation_mj.sim import gait
+    from brachiation_mj.sim import gait, swing_plans, swing_tracker
 
     repeats = 1 if quick else 3
-    gait.plan_swing(1), gait.plan_swing(2)  # read from the plan cache (or planned) before timing
+    swing_plans.plan_swing(1), swing_plans.plan_swing(2)  # read from the plan cache (or planned) before timing
     gait.run_gait(3, seed=0)  # TVLQR's linearization of each plan, once per process
     load0 = os.getloadavg()[0]
     rows = []
     figures = {c: _episode(gait, c, 0, repeats) for c in ("tvlqr", "pd")}
-    # the baseline: the per-step path before the lean one
-    lean, trackers = gait._LeanTVLQR, gait.tracker_for
+    # the baseline: the controller's own torque per step, a tracker per swing
+    cached = swing_tracker.tracker_for
     try:
-        gait._LeanTVLQR = None
-        gait.tracker_for = lambda plan, controller, motor: gait.SwingTracker(plan, controller, motor)
+        swing_tracker.tracker_for = lambda plan, controller, motor: swing_tracker.SwingTracker(
+            plan, controller, motor, lean=False)
         base = _episode(gait, "tvlqr", 0, repeats)
     finally:
-        gait._LeanTVLQR, gait.tracker_for = lean, trackers
-        gait._TRACKERS.clear()
+        swing_tracker.tracker_for = cached
     load1 = os.getloadavg()[0]
     for controller, (sim, cpu, wall) in figures.items():
         rows.append({
             "name": f"22-bar episode, {controller}, simulated / CPU time (seed 0, {sim:.2f} s simulated; "
                     f"wall {sim / wall:.1f}x; load average {load0:.1f} -> {load1:.1f})",
             "value": sim / cpu, "unit": "x real time",
-            "baseline_name": "tvlqr, the per-step path before the lean one (CPU)",
+            "baseline_name": "tvlqr through the controller's own torque, a tracker per swing (CPU)",
             "baseline_value": base[0] / base[1], "ratio": (sim / cpu) / (base[0] / base[1]),
             "goal": f">= {GOAL_X:g}x" if controller == "tvlqr" else "(pd: reported)",
             "met": sim / cpu >= GOAL_X if controller == "tvlqr" else True,

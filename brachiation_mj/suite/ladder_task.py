@@ -4,7 +4,7 @@
 at one height); ``"ladder_irregular"``: each gap's spacing uniform in X0 * [0.85, 1.15] and each
 bar's height uniform in +-0.02 m (bar 1, the origin, at 0), drawn from the task's RandomState at
 every reset (before the start noise). The model is compiled once; an irregular reset moves the
-bars (bodies, axis sites, rails) in place (:class:`~brachiation_mj.sim.traversal.BarMover`).
+bars (bodies, axis sites, rails) in place (:class:`~brachiation_mj.mjcf.ladder_model.BarMover`).
 
 The robot is the free model (:mod:`brachiation_mj.mjcf.free`) and the hands follow the ladder's
 rules of :mod:`brachiation_mj.sim.traversal`, the gait's: the episode starts as the swing task
@@ -47,12 +47,13 @@ from brachiation_mj.mjcf import free
 from brachiation_mj.mjcf.conventions import ACTUATORS
 from brachiation_mj.mjcf.hands import CAPTURE_RADIUS, MAX_GRASP_SPEED
 from brachiation_mj.mjcf.ladder import Ladder
+from brachiation_mj.mjcf.ladder_model import (HEIGHT_RANGE, LADDER_BARS, SPACING_RANGE, BarMover, irregular_ladder,
+                                              ladder_geometry, ladder_model)
 from brachiation_mj.robot.params import DT, bar_spacing
 from brachiation_mj.sim import traversal as tv
-from brachiation_mj.sim.traversal import HEIGHT_RANGE, SPACING_RANGE, irregular_ladder
-from brachiation_mj.sim.gait import start_posture
-from brachiation_mj.suite.physics import check_action, _STATE_SPEC, Physics
-from brachiation_mj.suite.swing import ANGLE_NOISE, SUITE, VELOCITY_NOISE
+from brachiation_mj.sim.scenario import ANGLE_NOISE, VELOCITY_NOISE
+from brachiation_mj.suite.physics import STATE_SPEC, Physics, check_action
+from brachiation_mj.suite.swing import SUITE
 
 #: Weight of the shaping term of the reward (see the module docstring).
 SHAPING_WEIGHT: float = 0.1
@@ -68,7 +69,7 @@ class LadderPhysics(Physics):
         m, d = self.model.ptr, self.data.ptr
         self._m, self._d = m, d
         self._opt = m.opt
-        self._saved_state = np.empty(mujoco.mj_stateSize(m, _STATE_SPEC))
+        self._saved_state = np.empty(mujoco.mj_stateSize(m, STATE_SPEC))
         self.divergence = None
         self._hinges = np.array(free.HINGE_DOFS)
         self._ctrl, self._ctrl_max = d.ctrl, m.actuator_ctrlrange[:, 1]
@@ -85,8 +86,9 @@ class LadderPhysics(Physics):
         return self._d.qpos[:2].copy(), self._d.qvel[:2].copy()
 
 
-def regular_ladder(n_bars: int = tv.LADDER_BARS) -> Ladder:
-    return tv.ladder_geometry(n_bars)
+def regular_ladder(n_bars: int = LADDER_BARS) -> Ladder:
+    """The regular ladder of ``n_bars`` bars (:func:`~brachiation_mj.mjcf.ladder_model.ladder_geometry`)."""
+    return ladder_geometry(n_bars)
 
 
 def _environment(task: LadderTask, time_limit: float | None, environment_kwargs) -> control.Environment:
@@ -94,7 +96,7 @@ def _environment(task: LadderTask, time_limit: float | None, environment_kwargs)
     if "n_sub_steps" not in kwargs:
         kwargs.setdefault("control_timestep", DT)
     # from the compiled model, not its XML (which rounds positions to 6 digits): the gait's model
-    model = tv.ladder_model(regular_ladder(task.n_bars))
+    model = ladder_model(regular_ladder(task.n_bars))
     physics = LadderPhysics.from_model(dm_mujoco.wrapper.MjModel(model))
     limit = task.time_limit if time_limit is None else time_limit
     return control.Environment(physics, task, time_limit=limit, **kwargs)
@@ -102,7 +104,7 @@ def _environment(task: LadderTask, time_limit: float | None, environment_kwargs)
 
 @SUITE.add("benchmarking")
 def ladder(time_limit: float | None = None, random=None, environment_kwargs=None,
-           bars: int = tv.LADDER_BARS, dwell_s: float = tv.DWELL_TIME,
+           bars: int = LADDER_BARS, dwell_s: float = tv.DWELL_TIME,
            angle_noise: float = ANGLE_NOISE, velocity_noise: float = VELOCITY_NOISE,
            capture_radius: float = CAPTURE_RADIUS, max_grasp_speed: float = MAX_GRASP_SPEED
            ) -> control.Environment:
@@ -115,7 +117,7 @@ def ladder(time_limit: float | None = None, random=None, environment_kwargs=None
 
 @SUITE.add("benchmarking")
 def ladder_irregular(time_limit: float | None = None, random=None, environment_kwargs=None,
-                     bars: int = tv.LADDER_BARS, dwell_s: float = tv.DWELL_TIME,
+                     bars: int = LADDER_BARS, dwell_s: float = tv.DWELL_TIME,
                      angle_noise: float = ANGLE_NOISE, velocity_noise: float = VELOCITY_NOISE,
                      capture_radius: float = CAPTURE_RADIUS, max_grasp_speed: float = MAX_GRASP_SPEED
                      ) -> control.Environment:
@@ -128,7 +130,7 @@ def ladder_irregular(time_limit: float | None = None, random=None, environment_k
 class LadderTask(base.Task):
     """Brachiate to the last bar (see the module docstring)."""
 
-    def __init__(self, irregular: bool = False, n_bars: int = tv.LADDER_BARS,
+    def __init__(self, irregular: bool = False, n_bars: int = LADDER_BARS,
                  dwell_s: float = tv.DWELL_TIME, angle_noise: float = ANGLE_NOISE,
                  velocity_noise: float = VELOCITY_NOISE, capture_radius: float = CAPTURE_RADIUS,
                  max_grasp_speed: float = MAX_GRASP_SPEED, time_limit: float | None = None,
@@ -144,7 +146,7 @@ class LadderTask(base.Task):
                             else check_positive("time_limit", time_limit))
         self._reward_margin = 2.0 * bar_spacing()
         self._trav: tv.Traversal | None = None
-        self._mover: tv.BarMover | None = None
+        self._mover: BarMover | None = None
         self._physics_id: int | None = None
         self._in_reset = False
         self._new_grasp = False
@@ -176,7 +178,7 @@ class LadderTask(base.Task):
         m, d = physics.model.ptr, physics.data.ptr
         if self._trav is None or self._physics_id != id(d):
             # made once per physics, on the model as compiled (a hand reads its closed state)
-            self._mover = tv.BarMover(m, self.n_bars)
+            self._mover = BarMover(m, self.n_bars)
             self._trav = tv.Traversal(m, d, self.n_bars, self.dwell_s, self._capture_radius,
                                       self._max_grasp_speed)
             self._physics_id = id(d)
@@ -191,7 +193,7 @@ class LadderTask(base.Task):
             self._mover.apply(self.ladder)
         else:
             self._mover.restore()
-        posture = start_posture(self.ladder)
+        posture = tv.start_posture(self.ladder)
         mujoco.mj_resetData(m, d)
         for hand in trav.hands.values():  # the start's penetration check sees both hands closed,
             hand.close()                  # whatever the last episode left: the same seed, the same start
