@@ -1,7 +1,9 @@
 """brachiation_mj: the three-link brachiation robot of the 1994 paper, in MuJoCo.
 
-Data flows one way: ``params`` -> ``analytic`` and ``model`` (MJCF) -> trajectories ->
-controllers -> tasks -> rendering -> ``cli``.
+Data flows one way: ``robot`` (parameters, eq. 2-9, kinematics, the motor) -> ``mjcf`` (the
+MuJoCo models, the ladder) -> ``planning`` (swings) -> ``control`` (controllers) -> ``sim``
+(hands, the ladder's traversal and the gait, scenarios) -> ``suite`` and ``vector`` (tasks) ->
+``studies`` -> ``render`` -> ``cli``.
 """
 
 # Import mujoco and dm_control with OpenGL disabled before anything else imports them: no GL

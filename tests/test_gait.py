@@ -162,12 +162,12 @@ def test_hand1_swing_tracked_on_the_free_model_lands_on_the_next_bar(gait_plans)
     s1 = res.outcome.swings[1]
     assert (s1.hand, s1.from_bar, s1.to_bar, s1.status) == (1, 1, 3, "grasped")
     assert s1.tip_distance_m < hands.CAPTURE_RADIUS and s1.impact_speed_mps < hands.MAX_GRASP_SPEED
-    assert 0.6 < s1.grasp_time_s <= plan1.T  # caught as the plan arrives (measured 0.664 s)
+    assert 0.6 < s1.grasp_time_s <= plan1.T  # caught as the plan arrives (here 0.664 s)
     # hand 1's swing starts where the dwell's body hold left the robot (control/hold.py: the
     # body's PD at 20 1/s takes up 60 % of a tilt in the 0.1 s dwell), 16 mrad off the plan in
     # both motor joints; hand 2's starts on the plan (its start is the task's, no dwell before)
-    assert np.max(start[1]) < 0.02 and np.max(start[2]) < 1e-5  # rad (measured 1.63e-2, 6.3e-6)
-    assert np.max(err[1]) < 0.01 and np.max(err[2]) < 0.004  # rad (measured 7.8e-3, 2.8e-3)
+    assert np.max(start[1]) < 0.02 and np.max(start[2]) < 1e-5  # rad (here 1.63e-2, 6.3e-6)
+    assert np.max(err[1]) < 0.01 and np.max(err[2]) < 0.004  # rad (here 7.8e-3, 2.8e-3)
 
 
 def test_short_traversal_end_to_end(gait_plans):
@@ -235,10 +235,10 @@ def test_a_tilted_swing_starts_after_the_dwell_turned_the_body(gait_plans, monke
     """A gap whose swing from the hanging posture is refused (stubbed; the last gap 5 mm
     longer) is planned with the body turned back 0.2 rad (TILTS[0]); the dwell before it lasts
     the dwell plus hold.TURN_TIME and turns the body there; the tilted swing catches its bar.
-    With 5 bars a hand-2 swing on the true state (measured 0.5 mrad off, 9 mrad/s; caught at
+    With 5 bars a hand-2 swing on the true state (here 0.5 mrad off, 9 mrad/s; caught at
     4.6 mm, 0.17 m/s); with 6 bars a hand-1 swing (the turn planned in the mirrored view, the
     dwell's state in the paper view) under the realistic scenario, from the encoders' readings
-    through the 5 ms delay, the controller knowing the nominal robot only (measured 3.98 mrad
+    through the 5 ms delay, the controller knowing the nominal robot only (here 3.98 mrad
     off, 2 mrad/s: the drawn body's gravity against the nominal feed-forward; caught at 3.9 mm,
     0.19 m/s)."""
     from brachiation_mj.control import hold
@@ -283,7 +283,7 @@ def _wrapped(a):
 @pytest.mark.parametrize("seed", [100, 102, 200])
 def test_irregular_plans_start_where_the_robot_is(seed, monkeypatch):
     """On an irregular ladder the first plan starts in the start posture (both hooks on their
-    actual bars, the rear bar's height with its sign: it was flipped, 8 deg off at seed 100),
+    actual bars, the rear bar's height with its sign),
     and every swing ends in the posture the next one starts from (mirrored for the other hand)."""
     from brachiation_mj.mjcf.ladder import bar_positions
     from brachiation_mj.planning.gaps import swing_gap

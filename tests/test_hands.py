@@ -12,18 +12,30 @@ from brachiation_mj.errors import ModelFileError, StateError
 from brachiation_mj.mjcf.conventions import COLLISION_GEOMS, set_state
 from brachiation_mj.mjcf.hands import HAND1, HAND2, HANDS, grasp_equality
 from brachiation_mj.mjcf.loader import load_model
-from brachiation_mj.robot.params import HAND_RELEASE_DISTANCE, INITIAL_POSTURE
+from brachiation_mj.robot.params import HAND_RELEASE_DISTANCE, INITIAL_POSTURE, PAPER_ROBOT
 from brachiation_mj.sim.hands import Hand
 
 
 def test_description_names_model_elements_and_the_release_distance():
+    """Each hand's names are the model's: its open geoms are collision geoms, its tip site is on
+    the same link as its finger, at the link's end (l1 = l2 = 0.295 m from the shoulder), and in
+    the initial posture on its bar's axis (hand 1 on bar_pivot, hand 2 on bar_rear)."""
     model = load_model()
+    data = mujoco.MjData(model)
+    set_state(model, data, INITIAL_POSTURE)
+    shoulder = data.xpos[model.body("joint_lump").id]
     assert [h.index for h in HANDS] == [1, 2]
     assert HAND2.open_geoms == ("hook2", "arm2_collision")
     assert HAND1.open_geoms == ("hook1", "arm1_collision")
-    for hand in HANDS:
+    for hand, link, bar, length in ((HAND1, "arm1", "bar_pivot", PAPER_ROBOT.l1),
+                                    (HAND2, "arm2", "bar_rear", PAPER_ROBOT.l2)):
         assert set(hand.open_geoms) <= set(COLLISION_GEOMS)
-        assert model.site(hand.tip_site).id >= 0
+        site = model.site(hand.tip_site)
+        assert model.body(int(site.bodyid[0])).name == link
+        assert {model.body(int(model.geom(g).bodyid[0])).name for g in hand.finger_geoms} == {link}
+        tip = data.site_xpos[site.id]
+        assert np.linalg.norm(tip - shoulder) == pytest.approx(length, abs=1e-12)
+        assert np.linalg.norm(tip - data.xpos[model.body(bar).id]) < 1e-12
         assert hand.release_distance_m == HAND_RELEASE_DISTANCE == 0.03
     assert (HAND2.capture_radius_m, HAND2.max_grasp_speed_mps) == (0.005, 0.2)
     assert (suite.brachiation.CAPTURE_RADIUS, suite.brachiation.MAX_GRASP_SPEED) == (0.005, 0.2)

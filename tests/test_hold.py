@@ -53,7 +53,7 @@ def test_hold_torque_balances_the_tilted_body_in_the_closed_chain():
     assert u[1] - u[0] == pytest.approx(p.m3 * p.g * p.a3 * math.sin(q[0] + q[2]), rel=1e-12)
     model, data = _held(q)
     free_fall = _body_acceleration(model, data, (0.0, 0.0))
-    # the body about the shoulder: m3 g a3 sin(phi3) / (I3 + m3 a3^2), the arms held (measured
+    # the body about the shoulder: m3 g a3 sin(phi3) / (I3 + m3 a3^2), the arms held (here
     # 3.2e-5 relative: the hooks' soft equalities leave 1e-4 of a free acceleration)
     assert free_fall == pytest.approx(-p.m3 * p.g * p.a3 * math.sin(d) / (p.I3 + p.m3 * p.a3**2), rel=1e-4)
     held = _body_acceleration(model, data, hold.braking_voltage(u))
@@ -103,7 +103,7 @@ def test_body_turn_moves_the_held_body_into_a_tilted_start():
     the midpoint halfway), after it the torque is BodyHold's at q_to; in MuJoCo, both hooks
     pinned, the body turned from hanging to -0.4 rad in TURN_TIME (0.3 s, bare R i, true
     state, 2 ms steps) is within 0.2 mrad of it and slower than 5 mrad/s after the dwell's 0.1 s
-    more (measured 0.08 mrad, 1.6 mrad/s), never 2 mrad off the reference on the way (1.05),
+    more (here 0.08 mrad, 1.6 mrad/s), never 2 mrad off the reference on the way (1.05),
     and the arms do not move."""
     q_hold = np.array(INITIAL_POSTURE)
     q_to = q_hold + np.array([0.0, 0.4, -0.4])

@@ -190,7 +190,7 @@ def test_hand1_j_hook_is_hand2s_seen_from_the_bar():
 
 
 def test_hanging_from_either_hand_is_the_pinned_chain(free_torque):
-    """The measured figures of ``crosscheck --ladder`` at 200 states: a few 1e-5, inside the
+    """The figures of ``crosscheck --ladder`` at 200 states: a few 1e-5, inside the
     impedance's floor (1 - 0.9999) / 0.9999 = 1e-4."""
     e1, e2 = C.floating_qacc_errors(states=200, seed=1)
     assert e1 < 1e-4 and e2 < 1e-4
@@ -239,7 +239,7 @@ def _com_acceleration(m, d):
 def test_tracked_swing_lands_where_the_pinned_one_does(least_effort):
     rep = C.run_ladder(states=50, seed=0, trajectory=least_effort.trajectory)
     assert rep.passed, rep.failures
-    assert rep.landing_difference_m < 1e-6  # measured 3e-8 m
+    assert rep.landing_difference_m < 1e-6  # here 3e-8 m
     assert rep.hold_constraint_max_m < 1e-6  # hand 1 stays on bar_pivot's axis
     d = rep.to_dict()
     for key in ("floating_qacc_max_rel_err_hand1", "floating_qacc_max_rel_err_hand2", "landing_difference_m"):

@@ -99,8 +99,7 @@ def test_realistic_hand1_catch_needs_the_seat(gait_plans, monkeypatch):
     when the tip comes within 1.3 mm of the axis it is on the finger's side of it and the finger
     is out of touching distance (14.5 mm from the axis: bar radius, finger radius, touch gap)
     at every step the tip is inside the radius; the arm falls back and the body hits bar 1.
-    Aimed 2.5 mm into the hook, it catches, both swings. (Seed 31 showed this with the plan
-    tracked through the dwells; with the hold it catches on the axis too.)"""
+    Aimed 2.5 mm into the hook, it catches, both swings."""
     seated = gait.run_gait(4, seed=72, scenario=sc.REALISTIC)
     assert seated.reached_end, seated.outcome.message
     assert all(s.tip_distance_m <= 0.005 and s.impact_speed_mps <= 0.2 for s in seated.outcome.swings)
@@ -166,7 +165,12 @@ def test_realistic_ladder_is_seeded_and_restores_the_model(gait_plans):
     for f in FIELDS:  # the run's model is back at the nominal bytes
         assert getattr(seen["model"], f).tobytes() == getattr(nominal, f).tobytes(), f
     c = gait.run_gait(3, seed=6, scenario=sc.REALISTIC)
-    assert _figures(c) != _figures(a)
+    other = sc.REALISTIC.draw(6)  # another seed, another robot: its own draw, every factor new
+    assert np.array_equal(c.draw.body_factors, other.body_factors) and c.draw.mu1 == other.mu1
+    assert np.all(other.body_factors != draw.body_factors) and np.all(other.motor_factors != draw.motor_factors)
+    assert np.all(np.abs(other.body_factors - 1.0) <= sc.REALISTIC.mass) and 0.0 <= other.mu1 <= sc.REALISTIC.friction
+    assert c.reached_end, c.outcome.message
+    assert all(x[3] != y[3] and x[6] != y[6] for x, y in zip(_figures(c), _figures(a), strict=True))
     assert json.loads(json.dumps(a.to_dict()))["draw"]["mu1_nms"] == draw.mu1
 
 

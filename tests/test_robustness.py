@@ -156,7 +156,7 @@ def test_cli_json_keys_and_statistics(traj, tmp_path, capsys):
         assert r["successes"] == {"pd": 2, "tvlqr": 3}[name]
         v, t = r["impact_speed_mps"], r["grasp_time_s"]
         assert 0.0 < v["min"] <= v["mean"] <= v["max"] <= MAX_GRASP_SPEED
-        # caught while docking, in the swing's last 0.1 s (measured 0.582-0.630 s of 0.646 s)
+        # caught while docking, in the swing's last 0.1 s (here 0.582-0.630 s of 0.646 s)
         assert traj.T - 0.1 < t["min"] <= t["mean"] <= t["max"] <= traj.T
     fail = doc["controllers"]["pd"]["failed_episodes"][0]  # episode 2 = seed 12 (the replay test)
     assert (fail["index"], fail["seed"], fail["status"]) == (2, 12, "time_limit")

@@ -136,11 +136,30 @@ def test_encoder_quantizes_and_estimates_velocity():
     q = np.array([0.1234, -1.0, 2.5])
     np.testing.assert_allclose(enc.read(q), np.round(q / r) * r, rtol=0, atol=1e-15)
     assert np.max(np.abs(enc.read(q) - q)) <= r / 2
-    # a steady 2 rad/s motion read over 0.2 s: the filtered estimate averages the counts
-    enc = Encoder(2000, dt=0.002)
-    w = np.array([2.0, -1.0, 0.5])
+    # a steady motion (2, -1, 0.5 rad/s) over 0.2 s = 25 filter time constants (8 ms)
+    dt, w = 0.002, np.array([2.0, -1.0, 0.5])
+    exact, enc = Encoder(0, dt=dt), Encoder(2000, dt=dt)
+    alpha = math.exp(-dt / 0.008)
+    assert enc.alpha == pytest.approx(alpha, rel=1e-15)
+    rate, prev, errors = np.zeros(3), None, []
     for k in range(101):
-        _, qd = enc(k * 0.002, 0.3 + w * k * 0.002)
+        q = 0.3 + w * k * dt
+        _, qd_exact = exact(k * dt, q)
+        _, qd = enc(k * dt, q)
+        read = np.round(q / r) * r  # the filter of the count differences, stated here
+        if prev is not None:
+            rate = alpha * rate + (1.0 - alpha) * (read - prev) / dt
+        prev = read
+        np.testing.assert_allclose(qd, rate, rtol=0, atol=1e-9)
+        if k > 50:
+            errors.append(qd - w)
+    # on the true angles the estimate is the rate, but for the filter's start transient w alpha^100
+    np.testing.assert_allclose(qd_exact, w, rtol=0, atol=1e-9)
+    # with counts: within one count per step through the filter's gain, (1 - alpha) r / dt
+    # (0.35 rad/s), at every step of the last 0.1 s; their mean within one count over it
+    errors = np.array(errors)
+    assert np.max(np.abs(errors)) <= (1.0 - alpha) * r / dt
+    assert np.max(np.abs(errors.mean(axis=0))) <= r / (len(errors) * dt)
     np.testing.assert_allclose(qd, w, atol=0.25)
     assert Encoder(0).read(q) is not q and np.array_equal(Encoder(0).read(q), q)
 

@@ -74,7 +74,7 @@ s_N = J^T W (y*, 0), and the optimal control gains an affine term
 the same K and P; after T the feedback's reference is the terminal cost's minimum
 e* = Q_f^-1 s_N (k_N = K_N e*). :func:`seat_offset` aims the tip :data:`SEAT_DEPTH` (2.5 mm,
 the middle of the catch region along the finger's direction) from the axis away from the
-finger: the bar seats into the hook's curl. The gait (``sim/gait.py``) tracks with it; the
+finger: the bar seats into the hook's curl. The gait (``sim/swing_tracker.py``) tracks with it; the
 swing studies keep the plain controller. Why: in the realistic ladder (``brachiation-mj
 ladder --scenario realistic``) hand 1 (the mirrored swing) approaches from the finger's side and
 stopped 1.6-2.7 mm short on that side: the tip inside the capture radius, the finger 15.7-18 mm
@@ -378,7 +378,7 @@ class TVLQRController:
         q_p, qd_p, _ = self.planned(t)
         err = np.concatenate([np.asarray(q, dtype=float) - q_p, np.asarray(qd, dtype=float) - qd_p])
         # -K e summed term by term, left to right (not a BLAS dot, whose order and fused
-        # multiply-adds vary): the gait's per-step float path (sim/gait.py) sums the same way,
+        # multiply-adds vary): the gait's per-step float path (sim/swing_tracker.py) sums the same way,
         # so both give the same bits
         k = -self.gain(t)
         fb = k[:, 0] * err[0]

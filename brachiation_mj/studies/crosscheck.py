@@ -9,7 +9,7 @@ compares, with MuJoCo's contacts disabled (this is about the equations, not the 
 - MuJoCo's ``qacc`` under random shoulder torques against ``dynamics.forward_dynamics``;
 - a 0.7 s trajectory under a smooth torque history, MuJoCo's RK4 against analytic RK4 at DT;
 - energy over 10 s of free swing with mu = 0, in both models;
-- every printed term of eq. 2-9 and eqs. 3-1 .. 3-3 (:mod:`printed_equations`), each evaluated
+- every printed term of eq. 2-9 and eqs. 3-1 .. 3-3 (:mod:`brachiation_mj.robot.printed`), each evaluated
   with every other quantity correct so that each typo shows alone.
 
 Relative errors are max over states of |x - ref| divided by max over states of |ref|, taken
