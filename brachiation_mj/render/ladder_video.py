@@ -126,8 +126,10 @@ class LadderRecording:
         """Swings of the whole ladder (n_bars - 2)."""
         return self.n_bars - 2
 
-    def append(self, t, qpos, torque, volts, swing, hand, from_bar, to_bar, phase) -> None:
-        self._rows.append((t, qpos, torque, volts, swing, hand, from_bar, to_bar, phase))
+    def append(self, t, qpos, torque, volts, bookkeeping: tuple[int, int, int, int, int]) -> None:
+        """One physics step: time (s), qpos, torques (N m), voltages (V) and the traversal's
+        (swing index, hand, from bar, to bar, phase index of ``PHASES``)."""
+        self._rows.append((t, qpos, torque, volts, *bookkeeping))
         self._arrays = None
 
     def arrays(self) -> dict[str, np.ndarray]:
@@ -169,8 +171,8 @@ class LadderRecorder:
         r = sw.record if sw is not None else None
         phase = PHASES.index(traversal.phase)
         rec.append(float(data.time), np.array(data.qpos), joint_torques(model, data),
-                   np.array(data.ctrl[:2]), -1 if r is None else r.index, 0 if r is None else r.hand,
-                   -1 if r is None else r.from_bar, -1 if r is None else r.to_bar, phase)
+                   np.array(data.ctrl[:2]), (-1 if r is None else r.index, 0 if r is None else r.hand,
+                                             -1 if r is None else r.from_bar, -1 if r is None else r.to_bar, phase))
         rec.status = traversal.status
 
 
