@@ -14,19 +14,20 @@ from brachiation_mj.mjcf import free
 from brachiation_mj.mjcf.conventions import ACTUATORS, to_mujoco, to_paper
 from brachiation_mj.robot.motor import drive_voltage
 from brachiation_mj.robot.params import INITIAL_POSTURE, PAPER_MOTOR, PAPER_ROBOT
-from brachiation_mj.sim import gait
+from brachiation_mj.mjcf import ladder_model as lm
+from brachiation_mj.sim import gait, swing_tracker
 from brachiation_mj.sim import traversal as tv
 
 
 def _held(q):
     """The free ladder model with hand 1 on bar 1 and hand 2 on bar 0 (both equalities on),
     at posture ``q`` (paper order, at rest)."""
-    model = tv.ladder_model(tv.ladder_geometry(3))
+    model = lm.ladder_model(lm.ladder_geometry(3))
     data = mujoco.MjData(model)
     trav = tv.Traversal(model, data, 3)
     data.qpos[list(free.HINGE_DOFS)] = to_mujoco(np.asarray(q, dtype=float))
     trav.start()
-    trav.hands[2].grasp(tv.bar_name(0))
+    trav.hands[2].grasp(lm.bar_name(0))
     trav.hands[2].open()
     return model, data
 
@@ -52,7 +53,7 @@ def test_hold_torque_balances_the_tilted_body_in_the_closed_chain():
     assert u[1] - u[0] == pytest.approx(p.m3 * p.g * p.a3 * math.sin(q[0] + q[2]), rel=1e-12)
     model, data = _held(q)
     free_fall = _body_acceleration(model, data, (0.0, 0.0))
-    # the body about the shoulder: m3 g a3 sin(phi3) / (I3 + m3 a3^2), the arms held (measured
+    # the body about the shoulder: m3 g a3 sin(phi3) / (I3 + m3 a3^2), the arms held (here
     # 3.2e-5 relative: the hooks' soft equalities leave 1e-4 of a free acceleration)
     assert free_fall == pytest.approx(-p.m3 * p.g * p.a3 * math.sin(d) / (p.I3 + p.m3 * p.a3**2), rel=1e-4)
     held = _body_acceleration(model, data, hold.braking_voltage(u))
@@ -102,7 +103,7 @@ def test_body_turn_moves_the_held_body_into_a_tilted_start():
     the midpoint halfway), after it the torque is BodyHold's at q_to; in MuJoCo, both hooks
     pinned, the body turned from hanging to -0.4 rad in TURN_TIME (0.3 s, bare R i, true
     state, 2 ms steps) is within 0.2 mrad of it and slower than 5 mrad/s after the dwell's 0.1 s
-    more (measured 0.08 mrad, 1.6 mrad/s), never 2 mrad off the reference on the way (1.05),
+    more (here 0.08 mrad, 1.6 mrad/s), never 2 mrad off the reference on the way (1.05),
     and the arms do not move."""
     q_hold = np.array(INITIAL_POSTURE)
     q_to = q_hold + np.array([0.0, 0.4, -0.4])
@@ -152,7 +153,7 @@ def test_gait_dwell_holds_the_body_for_the_next_swing(gait_plans):
     swings = sum(s.energy_j for s in res.outcome.swings)
     assert res.outcome.electrical_energy_j - swings == pytest.approx(energy[-1] - energy[0], abs=1e-4)
     assert speed[0] > 1.5
-    tracker = gait.tracker_for(res.plans[1])
+    tracker = swing_tracker.tracker_for(res.plans[1])
     vq, vqd = tracker.view_state(*start[0])
     err, rate = vq - res.plans[1].trajectory.q[0], vqd - res.plans[1].trajectory.qd[0]
     assert abs(err[0]) < 1e-7 and abs(err[1] + err[2]) < 1e-7  # the arms: the bars hold them
