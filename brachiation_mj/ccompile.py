@@ -1,9 +1,9 @@
 """C compiled once into the project's cache: the compiler, and shared libraries built atomically.
 
-The collocation solver cache (:mod:`brachiation_mj.planning.collocation.cache`) and the batched
-environment's per-step bookkeeping (:mod:`brachiation_mj.suite.vector_kernel`) compile C with
-the same compiler: ``$CC`` if set, else ``cc``. Nothing here prints; a missing compiler is
-reported by :func:`compiler_available` (callers fall back to their Python paths).
+The collocation solver cache (:mod:`brachiation_mj.planning.collocation.cache`) compiles its
+generated C with ``$CC`` if set, else ``cc``, at run time (the batched environment's kernel is
+not compiled here: it is built with the package, see setup.py). Nothing here prints; a missing
+compiler is reported by :func:`compiler_available` (callers fall back to their Python paths).
 """
 
 from __future__ import annotations

@@ -38,7 +38,7 @@ from brachiation_mj.mjcf import free
 from brachiation_mj.mjcf.conventions import to_paper
 from brachiation_mj.robot.params import bar_spacing
 from brachiation_mj.sim import gait
-from brachiation_mj.suite.swing import _GAUSSIAN_SCALE
+from brachiation_mj.suite.swing import GAUSSIAN_SCALE
 
 EVAL_SEED_BASE = 10**6
 RESIDUAL_SCALE = 0.5
@@ -73,7 +73,7 @@ def ladder_potential(observation, scale: float = 10.0) -> float:
     distance d to its next bar (1 on the axis, 0.1 at twice the spacing): progress along the
     ladder, for potential-based shaping (``--reward potential``)."""
     d = float(np.hypot(*observation["hand_to_next_bar"]))
-    x = d / (2.0 * bar_spacing()) * _GAUSSIAN_SCALE
+    x = d / (2.0 * bar_spacing()) * GAUSSIAN_SCALE
     return scale * (float(observation["bars_reached"][0]) + math.exp(-0.5 * x * x))
 
 

@@ -2,7 +2,7 @@
 
     python scripts/train_rl.py --task swing_grasp_rl --seed 0 --minutes 30 --out runs/ppo
 
-Trains Stable-Baselines3's PPO on ``brachiation_mj.vector.make(task, num_envs, seed)``
+Trains Stable-Baselines3's PPO on ``brachiation_mj.suite.batched.make(task, num_envs, seed)``
 through :class:`SB3VecEnv` (SB3 2.9 has its own VecEnv API, not gymnasium's VectorEnv),
 logs a learning curve, saves the policy and evaluates it. Writes into ``--out`` (each file
 atomically): ``curve.csv`` and ``curve.png`` (grasp rate and mean return of the episodes
@@ -31,12 +31,12 @@ from pathlib import Path
 
 import numpy as np
 
-from brachiation_mj import vector
+from brachiation_mj.suite import batched
 from brachiation_mj.atomic import atomic_path
 from brachiation_mj.mjcf.hands import MAX_GRASP_SPEED
 from brachiation_mj.robot.params import bar_spacing
 from brachiation_mj.suite.swing_rl import shaped_reward
-from brachiation_mj.suite.vector import STATUSES
+from brachiation_mj.suite.batched import STATUSES
 
 EVAL_SEED_BASE = 10**6
 GRASPED = STATUSES.index("grasped")
@@ -118,7 +118,7 @@ def applied_actions(actions: np.ndarray, obs: np.ndarray, feed_forward: FeedForw
 
 
 class SB3VecEnv(VecEnv):
-    """A :class:`brachiation_mj.suite.vector.BrachiationVectorEnv` with SB3's VecEnv API.
+    """A :class:`brachiation_mj.suite.batched.BrachiationVectorEnv` with SB3's VecEnv API.
 
     SB3 resets an environment in the step that ends its episode: the returned observation is
     the next episode's first, the last one is ``infos[i]["terminal_observation"]``,
@@ -130,7 +130,7 @@ class SB3VecEnv(VecEnv):
     the actions are residuals to it (:func:`applied_actions`).
     """
 
-    def __init__(self, env: vector.BrachiationVectorEnv, feed_forward: FeedForward | None = None):
+    def __init__(self, env: batched.BrachiationVectorEnv, feed_forward: FeedForward | None = None):
         self.env = env
         self.feed_forward = feed_forward
         self._obs = None
@@ -209,7 +209,7 @@ class SB3VecEnv(VecEnv):
 class SuiteVectorEnv:
     """B dm_control environments ``suite.load("brachiation", task, task_kwargs={"random":
     seed + i, **task_kwargs})`` with the interface of
-    :class:`~brachiation_mj.suite.vector.BrachiationVectorEnv` that :class:`SB3VecEnv` and
+    :class:`~brachiation_mj.suite.batched.BrachiationVectorEnv` that :class:`SB3VecEnv` and
     :func:`evaluate` use (flat float32 observations in the order of ``OBSERVATION_LAYOUT``,
     ``info["status"]``, ``reset(options={"reset_mask": ...})``), stepped one after another
     in Python: for the task options the batched environment does not have (``randomize``).
@@ -228,9 +228,9 @@ class SuiteVectorEnv:
         first = self.envs[0].task
         self.time_limit_s = first.time_limit
         self.single_observation_space = gymnasium.spaces.Box(
-            -np.inf, np.inf, shape=(vector.OBSERVATION_SIZE,), dtype=np.float32)
+            -np.inf, np.inf, shape=(batched.OBSERVATION_SIZE,), dtype=np.float32)
         self.single_action_space = gymnasium.spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
-        self._obs = np.zeros((num_envs, vector.OBSERVATION_SIZE), dtype=np.float32)
+        self._obs = np.zeros((num_envs, batched.OBSERVATION_SIZE), dtype=np.float32)
         self._status = np.zeros(num_envs, dtype=np.int8)
 
     # the grasp test, read and set as the batched environment's attributes (ToleranceCurriculum
@@ -256,7 +256,7 @@ class SuiteVectorEnv:
     @staticmethod
     def _flat(observation) -> np.ndarray:
         return np.concatenate([np.asarray(observation[k], dtype=np.float64).ravel()
-                               for k, _ in vector.OBSERVATION_LAYOUT]).astype(np.float32)
+                               for k, _ in batched.OBSERVATION_LAYOUT]).astype(np.float32)
 
     def reset(self, *, seed=None, options=None):
         mask = (options or {}).get("reset_mask")
@@ -293,7 +293,7 @@ def make_env(task: str, num_envs: int, seed: int, nthread: int | None = None, **
     """The batched environment, or :class:`SuiteVectorEnv` for ``randomize``."""
     if task_kwargs.get("randomize") is not None:
         return SuiteVectorEnv(task, num_envs, seed, **task_kwargs)
-    return vector.make(task, num_envs=num_envs, seed=seed, nthread=nthread, **task_kwargs)
+    return batched.make(task, num_envs=num_envs, seed=seed, nthread=nthread, **task_kwargs)
 
 
 def potential(obs: np.ndarray, scale: float, max_grasp_speed_mps: float = MAX_GRASP_SPEED) -> np.ndarray:
@@ -620,7 +620,7 @@ def _load() -> str:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--task", default="swing_grasp_rl", choices=vector.TASKS)
+    parser.add_argument("--task", default="swing_grasp_rl", choices=batched.TASKS)
     parser.add_argument("--seed", type=int, default=0, help="0..998 (training seeds 1000*seed+i)")
     parser.add_argument("--steps", type=int, default=50_000_000, help="environment steps budget")
     parser.add_argument("--minutes", type=float, default=30.0, help="wall-clock training budget")

@@ -184,7 +184,7 @@ def test_core_imports_without_gymnasium_or_torch():
     """Every module imports with the optional extras blocked (gym, rl, sweep), except the
     Gymnasium modules themselves, which fail naming gymnasium."""
     blocked = ("gymnasium", "shimmy", "torch", "stable_baselines3", "dask", "distributed", "xarray", "zarr")
-    gym_modules = ("brachiation_mj.suite.gym", "brachiation_mj.suite.vector", "brachiation_mj.vector")
+    gym_modules = ("brachiation_mj.suite.gym", "brachiation_mj.suite.batched")
     code = ("import sys\n" + "".join(f"sys.modules[{m!r}] = None\n" for m in blocked) + textwrap.dedent(f"""
         import pkgutil, importlib, brachiation_mj
         gym_modules = {gym_modules!r}

@@ -121,9 +121,9 @@ def test_a_seed_gives_the_same_start_whatever_the_last_episode_left(task):
             for key in fresh:
                 np.testing.assert_array_equal(start[key], fresh[key], err_msg=f"seed {seed}, {key}")
     # the vector env's envs start as the task does, twice with one seed
-    from brachiation_mj import vector
+    from brachiation_mj.suite import batched
 
-    envs = vector.make(task, num_envs=4, seed=0)
+    envs = batched.make(task, num_envs=4, seed=0)
     try:
         a, _ = envs.reset(seed=3)
         b, _ = envs.reset(seed=3)

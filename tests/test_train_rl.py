@@ -81,10 +81,10 @@ def test_same_dynamics_and_outcomes_as_swing_grasp_with_held_actions():
 
 
 def test_batched_equals_dm_control_task():
-    from brachiation_mj import vector
+    from brachiation_mj.suite import batched
 
     B = 4
-    vec = vector.make("swing_grasp_rl", num_envs=B, seed=7)
+    vec = batched.make("swing_grasp_rl", num_envs=B, seed=7)
     envs = [suite.load("brachiation", "swing_grasp_rl", task_kwargs={"random": 7 + i})
             for i in range(B)]
     obs, _ = vec.reset()
@@ -120,10 +120,10 @@ def train_rl():
 
 
 def test_adapter_follows_sb3_vecenv_contract(train_rl):
-    from brachiation_mj import vector
+    from brachiation_mj.suite import batched
 
     B = 3
-    venv = train_rl.SB3VecEnv(vector.make("swing_grasp_rl", num_envs=B, seed=0, time_limit=0.05))
+    venv = train_rl.SB3VecEnv(batched.make("swing_grasp_rl", num_envs=B, seed=0, time_limit=0.05))
     obs = venv.reset()
     assert obs.shape == (B, 14) and obs.dtype == np.float32
     np.testing.assert_allclose(obs[:, 13], 0.05)  # time remaining (s)
@@ -222,10 +222,10 @@ def test_potential_shaping_telescopes_and_keeps_the_grasp(train_rl):
 
 
 def test_potential_shaping_wrapper_on_the_adapter(train_rl):
-    from brachiation_mj import vector
+    from brachiation_mj.suite import batched
 
     B, gamma = 3, 0.99
-    venv = train_rl.SB3VecEnv(vector.make("swing_grasp_rl", num_envs=B, seed=0, time_limit=0.05))
+    venv = train_rl.SB3VecEnv(batched.make("swing_grasp_rl", num_envs=B, seed=0, time_limit=0.05))
     shaped = train_rl.PotentialShaping(venv, gamma, 10.0)
     obs = shaped.reset()
     for _ in range(5):
@@ -239,9 +239,9 @@ def test_potential_shaping_wrapper_on_the_adapter(train_rl):
 
 
 def test_tolerance_curriculum_moves_to_the_tasks_limits(train_rl):
-    from brachiation_mj import vector
+    from brachiation_mj.suite import batched
 
-    venv = train_rl.SB3VecEnv(vector.make("swing_grasp_rl", num_envs=2, seed=0))
+    venv = train_rl.SB3VecEnv(batched.make("swing_grasp_rl", num_envs=2, seed=0))
     cur = train_rl.ToleranceCurriculum(venv, window=4, promote=0.5, levels=2)
     assert (venv.env.capture_radius_m, venv.env.max_grasp_speed_mps) == (0.02, 1.0)
     venv.episodes.extend([(0.0, 1, "grasped")] * 2 + [(0.0, 1, "time_limit")] * 2)
@@ -278,10 +278,10 @@ def test_tolerance_curriculum_reaches_the_randomized_envs_tasks(train_rl):
 
 # ---------------------------------------------------------------- randomized training
 def test_suite_vector_env_equals_the_batched_env(train_rl):
-    from brachiation_mj import vector
+    from brachiation_mj.suite import batched
 
     B = 3
-    a = vector.make("swing_grasp_rl", num_envs=B, seed=5, time_limit=0.2)
+    a = batched.make("swing_grasp_rl", num_envs=B, seed=5, time_limit=0.2)
     b = train_rl.SuiteVectorEnv("swing_grasp_rl", B, 5, time_limit=0.2)
     oa, _ = a.reset()
     ob, _ = b.reset()
@@ -324,11 +324,11 @@ def test_swing_grasp_rl_randomized_is_seeded_and_sensed():
     counts = q / (2 * np.pi / env.task.randomize.encoder)
     np.testing.assert_allclose(counts, np.round(counts), atol=1e-6)
     assert env.control_timestep() == pytest.approx(0.010)
-    from brachiation_mj import vector
+    from brachiation_mj.suite import batched
     from brachiation_mj.errors import ParameterError
 
     with pytest.raises(ParameterError, match="randomize"):
-        vector.make("swing_grasp_rl", num_envs=1, seed=0, randomize="realistic")
+        batched.make("swing_grasp_rl", num_envs=1, seed=0, randomize="realistic")
 
 
 def test_reference_evaluation_reads_the_observation(train_rl, least_effort):
@@ -375,9 +375,9 @@ def test_ladder_residual_env_applies_the_feed_forward(gait_plans):
 
 def test_sb3_seeding_follows_the_scripts_convention(train_rl):
     """PPO(seed=s) calls VecEnv.seed(s): training env i then starts from RandomState(1000 s + i)."""
-    from brachiation_mj import vector
+    from brachiation_mj.suite import batched
 
-    venv = train_rl.SB3VecEnv(vector.make("swing_grasp_rl", num_envs=2, seed=0))
+    venv = train_rl.SB3VecEnv(batched.make("swing_grasp_rl", num_envs=2, seed=0))
     assert venv.seed(2) == [2000, 2001]
-    expected, _ = vector.make("swing_grasp_rl", num_envs=2, seed=2000).reset()
+    expected, _ = batched.make("swing_grasp_rl", num_envs=2, seed=2000).reset()
     np.testing.assert_array_equal(venv.reset(), expected)

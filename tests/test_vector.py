@@ -1,24 +1,25 @@
-"""brachiation_mj.vector: batched swing_grasp equals the dm_control task transition by transition."""
+"""brachiation_mj.suite.batched: batched swing_grasp equals the dm_control task transition by transition."""
 
 import numpy as np
 import pytest
 
 gymnasium = pytest.importorskip("gymnasium")
 
-from brachiation_mj import suite, vector  # noqa: E402
+from brachiation_mj import suite  # noqa: E402
+from brachiation_mj.suite import batched  # noqa: E402
 from brachiation_mj.errors import ParameterError, StateError  # noqa: E402
 from brachiation_mj.suite import brachiation as B  # noqa: E402
 
 
 def _flat(ts) -> np.ndarray:
-    return np.concatenate([np.ravel(ts.observation[k]) for k, _ in vector.OBSERVATION_LAYOUT])
+    return np.concatenate([np.ravel(ts.observation[k]) for k, _ in batched.OBSERVATION_LAYOUT])
 
 
 class Pair:
     """A vector env and the dm_control envs it must reproduce (env i <-> random = seed + i)."""
 
     def __init__(self, task: str, num_envs: int, seed: int, **task_kwargs):
-        self.vec = vector.make(task, num_envs=num_envs, seed=seed, **task_kwargs)
+        self.vec = batched.make(task, num_envs=num_envs, seed=seed, **task_kwargs)
         self.envs = [suite.load("brachiation", task, task_kwargs={"random": seed + i, **task_kwargs})
                      for i in range(num_envs)]
         self.ends: list[str] = []
@@ -37,7 +38,7 @@ class Pair:
     def step(self, actions: np.ndarray) -> None:
         obs, rewards, terminated, truncated, info = self.vec.step(actions)
         rejected = self.vec.rejected_touches
-        hand_velocity = self.vec._hand_velocity()  # float64, as the task's grasp test reads it
+        hand_velocity = self.vec.hand_velocity()  # float64, as the task's grasp test reads it
         for i, env in enumerate(self.envs):
             ts = env.step(actions[i])
             self.last[i] = ts
@@ -47,7 +48,7 @@ class Pair:
             assert terminated[i] == (ts.last() and ts.discount == 0.0), (self.steps, i)
             assert truncated[i] == (ts.last() and ts.discount == 1.0), (self.steps, i)
             if not ts.first():
-                assert vector.STATUSES[info["status"][i]] == env.task.outcome.status
+                assert batched.STATUSES[info["status"][i]] == env.task.outcome.status
                 assert rejected[i] == len(env.task.outcome.rejected_touches)
             if ts.last():
                 self.ends.append(env.task.outcome.status)
@@ -113,8 +114,8 @@ def test_touches_of_bar_target_from_placed_states():
         _set(env, axis + offset * u, speed * u)
         mujoco.mj_getState(env.physics.model.ptr, env.physics.data.ptr, row,
                            mujoco.mjtState.mjSTATE_INTEGRATION)
-        pair.vec._state[i] = row
-    pair.vec._batch.forward(None, stage=mujoco.mjtStage.mjSTAGE_VEL.value)
+        pair.vec.buffers.state[i] = row
+    pair.vec.batch.forward(None, stage=mujoco.mjtStage.mjSTAGE_VEL.value)
     reasons = set()
     for _ in range(60):
         pair.step(np.zeros((2, 2)))
@@ -135,8 +136,8 @@ def test_reset_seeds_map_to_the_task_random_state():
     obs, _ = pair.vec.reset(options={"reset_mask": np.array([False, True, False])})
     assert (obs[[0, 2]] == before[[0, 2]]).all() and obs[1, 13] == 1.5
     assert not (obs[1] == before[1]).all()
-    other = vector.make("swing_grasp", num_envs=3, seed=2)
-    again = vector.make("swing_grasp", num_envs=3, seed=2)
+    other = batched.make("swing_grasp", num_envs=3, seed=2)
+    again = batched.make("swing_grasp", num_envs=3, seed=2)
     np.testing.assert_array_equal(other.reset()[0], again.reset()[0])
 
 
@@ -145,11 +146,11 @@ def test_divergence_restores_the_state_and_terminates():
     pair.reset()
     pair.step(np.zeros((2, 2)))
     pair.envs[1].physics.data.qvel[:] = 1e9  # rad/s: the next step overflows
-    pair.vec._qvel[1] = 1e9
+    pair.vec.buffers.qvel[1] = 1e9
     obs, _, terminated, _, info = pair.vec.step(np.zeros((2, 2)))
     ts = pair.envs[1].step(np.zeros(2))
     assert pair.envs[1].task.outcome.status == B.DIVERGED
-    assert terminated.tolist() == [False, True] and vector.STATUSES[info["status"][1]] == B.DIVERGED
+    assert terminated.tolist() == [False, True] and batched.STATUSES[info["status"][1]] == B.DIVERGED
     np.testing.assert_array_equal(obs[1], _flat(ts).astype(np.float32))
     assert pair.vec.divergence_messages[1] == pair.envs[1].task.outcome.message
     obs, rewards, terminated, truncated, _ = pair.vec.step(np.zeros((2, 2)))  # autoreset of env 1
@@ -170,28 +171,28 @@ def test_divergence_twice_with_a_control_restores_whole_states():
     for episode in range(2):
         pair.step(action)
         pair.envs[1].physics.data.qvel[:] = 1e9  # rad/s: the next step overflows
-        pair.vec._qvel[1] = 1e9
+        pair.vec.buffers.qvel[1] = 1e9
         pair.step(action)
         physics = pair.envs[1].physics
         assert pair.envs[1].task.outcome.status == B.DIVERGED
-        assert vector.STATUSES[pair.vec._status[1]] == B.DIVERGED, episode
+        assert batched.STATUSES[pair.vec.buffers.status[1]] == B.DIVERGED, episode
         row = np.empty(mujoco.mj_stateSize(physics.model.ptr, spec))
         mujoco.mj_getState(physics.model.ptr, physics.data.ptr, row, spec)
         np.testing.assert_array_equal(pair.vec.state(1), row)
-        assert (pair.vec._ctrl[1] != 0.0).all()
+        assert (pair.vec.buffers.ctrl[1] != 0.0).all()
         pair.step(action)  # the autoreset of env 1 (dm_control: the step after LAST resets)
     assert pair.ends == [B.DIVERGED, B.DIVERGED]
 
 
 def test_spaces_metadata_and_layout():
-    env = vector.make("swing_grasp", num_envs=3, seed=0)
+    env = batched.make("swing_grasp", num_envs=3, seed=0)
     assert isinstance(env, gymnasium.vector.VectorEnv) and env.num_envs == 3
     assert env.metadata["autoreset_mode"] == gymnasium.vector.AutoresetMode.NEXT_STEP
     assert env.single_action_space == gymnasium.spaces.Box(-1, 1, (2,), np.float32)
     assert env.action_space.shape == (3, 2) and env.action_space.dtype == np.float32
     assert env.observation_space.shape == (3, 14) and env.observation_space.dtype == np.float32
     task_obs = suite.load("brachiation", "swing_grasp").observation_spec()
-    assert [(k, int(np.prod(s.shape))) for k, s in task_obs.items()] == list(vector.OBSERVATION_LAYOUT)
+    assert [(k, int(np.prod(s.shape))) for k, s in task_obs.items()] == list(batched.OBSERVATION_LAYOUT)
     obs, _ = env.reset()
     assert obs.shape == (3, 14) and env.observation_space.contains(obs)
     obs2, *_ = env.step(env.action_space.sample())
@@ -202,18 +203,18 @@ def test_spaces_metadata_and_layout():
 
 def test_bad_input_raises_parameter_errors():
     with pytest.raises(ParameterError, match="num_envs"):
-        vector.make("swing_grasp", num_envs=0)
+        batched.make("swing_grasp", num_envs=0)
     with pytest.raises(ParameterError, match="task"):
-        vector.make("swing_nothing", num_envs=2)
+        batched.make("swing_nothing", num_envs=2)
     with pytest.raises(ParameterError, match="seed"):
-        vector.make("swing_grasp", num_envs=2, seed=1.5)
+        batched.make("swing_grasp", num_envs=2, seed=1.5)
     with pytest.raises(ParameterError, match="seed"):
-        vector.make("swing_grasp", num_envs=2, seed=-1)
+        batched.make("swing_grasp", num_envs=2, seed=-1)
     with pytest.raises(ParameterError, match="angle_noise"):
-        vector.make("swing_grasp_exact", num_envs=2, angle_noise=0.1)
+        batched.make("swing_grasp_exact", num_envs=2, angle_noise=0.1)
     with pytest.raises(ParameterError, match="capture_radius"):
-        vector.make("swing_grasp", num_envs=2, capture_radius=-1.0)
-    env = vector.make("swing_grasp", num_envs=3, seed=0)
+        batched.make("swing_grasp", num_envs=2, capture_radius=-1.0)
+    env = batched.make("swing_grasp", num_envs=3, seed=0)
     with pytest.raises(StateError, match="reset"):
         env.step(np.zeros((3, 2)))
     env.reset()
@@ -243,13 +244,14 @@ def test_contact_free_bound_is_conservative():
     # contacts equals the step without them bit for bit, and nothing touches a bar at its end.
     import mujoco
 
-    from brachiation_mj.suite.vector import _batch_model, _ContactFreeSteps
+    from brachiation_mj.suite.batched.contact_bound import ContactFreeSteps
+    from brachiation_mj.suite.batched.model import batch_model
 
-    model = _batch_model()
+    model = batch_model()
     link2 = np.array([model.geom(n).id for n in ("hook2", "arm2_collision")])
-    bound = _ContactFreeSteps(model, link2)
+    bound = ContactFreeSteps(model, link2)
     with_contacts, without = mujoco.MjData(model), mujoco.MjData(model)
-    free_model = _batch_model()
+    free_model = batch_model()
     free_model.opt.disableflags |= int(bound.FLAGS)
     rng = np.random.RandomState(0)
     far_count = near_touching = 0
@@ -281,13 +283,14 @@ def test_multi_step_contact_free_bound_is_conservative():
     # bit for bit and finds no contact at its end.
     import mujoco
 
-    from brachiation_mj.suite.vector import _batch_model, _ContactFreeSteps
+    from brachiation_mj.suite.batched.contact_bound import ContactFreeSteps
+    from brachiation_mj.suite.batched.model import batch_model
 
-    model = _batch_model()
+    model = batch_model()
     link2 = np.array([model.geom(n).id for n in ("hook2", "arm2_collision")])
-    bound = _ContactFreeSteps(model, link2)
+    bound = ContactFreeSteps(model, link2)
     with_contacts, without = mujoco.MjData(model), mujoco.MjData(model)
-    free_model = _batch_model()
+    free_model = batch_model()
     free_model.opt.disableflags |= int(bound.FLAGS)
     rng = np.random.RandomState(1)
     covered = long_horizons = exceeded = 0
@@ -327,17 +330,18 @@ def test_profiler_off_only_inside_the_context():
     # the physics is the same either way.
     import mujoco
 
-    from brachiation_mj.suite.vector import _PROFILER_OFF, _batch_model
+    from brachiation_mj.suite.batched.model import batch_model
+    from brachiation_mj.suite.batched.profiler import PROFILER_OFF
 
-    assert _PROFILER_OFF.available
-    model = _batch_model()
+    assert PROFILER_OFF.available
+    model = batch_model()
     on, off = mujoco.MjData(model), mujoco.MjData(model)
     for d in (on, off):
         mujoco.mj_resetDataKeyframe(model, d, 0)
         d.ctrl[:] = [6.0, -6.0]
     step_timer = mujoco.mjtTimer.mjTIMER_STEP
-    with _PROFILER_OFF:
-        with _PROFILER_OFF:
+    with PROFILER_OFF:
+        with PROFILER_OFF:
             mujoco.mj_step(model, off, 20)
         mujoco.mj_step(model, off, 20)
     assert off.timer[step_timer].number == 40 and off.timer[step_timer].duration == 0.0
@@ -347,33 +351,49 @@ def test_profiler_off_only_inside_the_context():
     np.testing.assert_array_equal(on.qvel, off.qvel)
 
 
-def _kernel_or_skip():
-    from brachiation_mj.suite import vector_kernel
+def _kernel():
+    """The kernel module, its library built with the package (pip install -e . or a wheel)."""
+    from brachiation_mj.suite.batched import kernel
 
-    if not vector_kernel.available():
-        pytest.skip("no C compiler here: the batched env runs its numpy bound (tested above)")
-    return vector_kernel
+    assert kernel.available(), kernel.unavailable_reason()
+    return kernel
+
+
+def test_the_installed_package_has_its_built_kernel():
+    # the kernel is an extension module built at install, beside kernel.py, loaded from there
+    # with ctypes: no compiler at run time, and a make() that runs it by default
+    import importlib.util
+    from pathlib import Path
+
+    vk = _kernel()
+    spec = importlib.util.find_spec(vk.EXTENSION)
+    assert spec is not None and spec.origin is not None
+    assert Path(spec.origin).parent == Path(vk.__file__).parent
+    env = batched.make("swing_grasp", num_envs=2, seed=0)
+    assert env.backend == "c" and env.kernel is not None
+    assert batched.make("swing_grasp", num_envs=2, seed=0, use_kernel=True).backend == "c"
 
 
 def test_c_bound_equals_the_numpy_bound():
-    # the C kernel's clear_steps (vector_kernel.c) against _ContactFreeSteps.clear_steps on 256
+    # the C kernel's clear_steps (kernel.c) against ContactFreeSteps.clear_steps on 256
     # random states (postures, velocities up to 6 rad/s, a third with the hand open, one NaN),
     # for all envs and for a subset in arbitrary order
-    _kernel_or_skip()
-    env = vector.make("swing_grasp", num_envs=256, seed=3)
+    _kernel()
+    env = batched.make("swing_grasp", num_envs=256, seed=3)
     env.reset(seed=3)
+    bf = env.buffers
     rng = np.random.RandomState(5)
-    env._qpos[:] = rng.uniform(-np.pi, np.pi, env._qpos.shape)
-    env._qvel[:] = rng.uniform(-6.0, 6.0, env._qvel.shape)
-    env._hand_open[:] = rng.uniform(size=256) < 1 / 3
-    env._batch.forward(stage=mujoco_stage_vel())
-    env._qvel[7, 0] = np.nan  # after the forward pass, which would reset a NaN state
-    cf, k = env._contact_free, env._kernel
-    want = cf.clear_steps(env._geom_xpos, env._geom_xmat, env._qvel, env._hand_open)
+    bf.qpos[:] = rng.uniform(-np.pi, np.pi, bf.qpos.shape)
+    bf.qvel[:] = rng.uniform(-6.0, 6.0, bf.qvel.shape)
+    bf.hand_open[:] = rng.uniform(size=256) < 1 / 3
+    env.batch.forward(stage=mujoco_stage_vel())
+    bf.qvel[7, 0] = np.nan  # after the forward pass, which would reset a NaN state
+    cf, k = env.bound, env.kernel
+    want = cf.clear_steps(bf.geom_xpos, bf.geom_xmat, bf.qvel, bf.hand_open)
     np.testing.assert_array_equal(k.clear_steps(), want)
     ids = rng.permutation(256)[:40]
-    np.testing.assert_array_equal(k.clear_steps(ids), cf.clear_steps(env._geom_xpos, env._geom_xmat, env._qvel,
-                                                                       env._hand_open, ids))
+    np.testing.assert_array_equal(k.clear_steps(ids), cf.clear_steps(bf.geom_xpos, bf.geom_xmat, bf.qvel,
+                                                                       bf.hand_open, ids))
     # the states cover every case: near a bar (0), short and the longest horizons, the NaN state
     assert want[7] == 0 and (want == 0).sum() > 10 and (want >= 4).sum() > 20, np.bincount(want)
     assert want.max() <= cf.MAX_STEPS
@@ -385,44 +405,57 @@ def mujoco_stage_vel() -> int:
     return mujoco.mjtStage.mjSTAGE_VEL.value
 
 
-def test_c_and_numpy_bounds_give_identical_transitions(monkeypatch):
-    # the same env twice, one with the C bound and one forced to numpy, over episodes that end
-    # in grasp-free failures, time limits and autoresets; with QDD_MAX lowered to 300 rad/s^2
-    # the acceleration check fails often, so that the redo path is taken in both
-    _kernel_or_skip()
-    from brachiation_mj.suite.vector import _ContactFreeSteps
+@pytest.mark.parametrize("task, qdd_max, min_redone", [
+    ("swing_grasp", 300.0, 1000),   # the acceleration check fails often: the redo path in both
+    ("swing_grasp", None, 0),       # the bound as the env runs it
+    ("swing_grasp_rl", None, 0),    # five substeps per action, the shaped reward (numpy's)
+])
+def test_c_and_numpy_bookkeeping_give_identical_transitions(monkeypatch, task, qdd_max, min_redone):
+    # the same env twice, one with the C kernel and one in numpy, over episodes that end in
+    # grasp-free failures, time limits and autoresets: every returned array and every buffer
+    # of the episode (state rows, statuses, releases, rejected touches, step counts, bounds)
+    # equal after every step
+    _kernel()
+    from brachiation_mj.suite.batched.contact_bound import ContactFreeSteps
 
-    monkeypatch.setattr(_ContactFreeSteps, "QDD_MAX", 300.0)
-    c_env = vector.make("swing_grasp", num_envs=8, seed=21)
-    np_env = vector.make("swing_grasp", num_envs=8, seed=21)
-    np_env._kernel = None
-    assert (c_env.bound_backend, np_env.bound_backend) == ("c", "numpy")
+    if qdd_max is not None:
+        monkeypatch.setattr(ContactFreeSteps, "QDD_MAX", qdd_max)
+    c_env = batched.make(task, num_envs=8, seed=21)
+    np_env = batched.make(task, num_envs=8, seed=21, use_kernel=False)
+    assert (c_env.backend, np_env.backend) == ("c", "numpy")
     rng = np.random.RandomState(2)
     fixed = np.array([[0.0, 0.0], [1.0, -1.0], [-1.0, 1.0], [0.3, 0.3]])
     for env in (c_env, np_env):
         env.reset(seed=21)
-    ended = 0
-    for step in range(1600):
+    ended = released = 0
+    n_steps = 1600 if task == "swing_grasp" else 400
+    for step in range(n_steps):
         actions = np.vstack([fixed, rng.uniform(-1.0, 1.0, (4, 2))])
         out_c, out_np = c_env.step(actions), np_env.step(actions)
         for a, b in zip(out_c[:4], out_np[:4]):
             np.testing.assert_array_equal(a, b, err_msg=f"step {step}")
         np.testing.assert_array_equal(out_c[4]["status"], out_np[4]["status"])
-        np.testing.assert_array_equal(c_env._clear_left, np_env._clear_left)
+        for name in ("state", "status", "released", "release_time", "rejected", "steps", "needs_reset",
+                     "clear_left", "hand_open", "contype", "conaffinity"):
+            np.testing.assert_array_equal(getattr(c_env.buffers, name), getattr(np_env.buffers, name),
+                                          err_msg=f"{name}, step {step}")
         ended += int((out_c[2] | out_c[3]).sum())
+        released += int(c_env.buffers.released.sum())
     assert (c_env.contact_free_steps, c_env.redone_steps) == (np_env.contact_free_steps, np_env.redone_steps)
-    assert c_env.redone_steps > 1000 and c_env.contact_free_steps > 4 * 1600 and ended >= 30, (
-        c_env.redone_steps, c_env.contact_free_steps, ended)
+    sub = 5 if task == "swing_grasp_rl" else 1
+    assert c_env.redone_steps >= min_redone and c_env.contact_free_steps > 4 * sub * n_steps, (
+        c_env.redone_steps, c_env.contact_free_steps)
+    assert ended >= (30 if task == "swing_grasp" else 8) and released > 0, (ended, released)
 
 
 def test_c_bound_with_frequent_redos_still_matches_the_task(monkeypatch):
     # the redo path of the C bound (QDD_MAX lowered to 300 rad/s^2) against dm_control itself
-    _kernel_or_skip()
-    from brachiation_mj.suite.vector import _ContactFreeSteps
+    _kernel()
+    from brachiation_mj.suite.batched.contact_bound import ContactFreeSteps
 
-    monkeypatch.setattr(_ContactFreeSteps, "QDD_MAX", 300.0)
+    monkeypatch.setattr(ContactFreeSteps, "QDD_MAX", 300.0)
     pair = Pair("swing_grasp", num_envs=3, seed=4)
-    assert pair.vec.bound_backend == "c"
+    assert pair.vec.backend == "c"
     pair.reset()
     rng = np.random.RandomState(9)
     for _ in range(900):
@@ -437,106 +470,119 @@ def test_c_release_test_leaves_the_margin_to_numpy():
     # and every other env is classified as numpy's test classifies it. An env that releases and
     # touches nothing (ncon == 0) is released in C, as _release does: released, its release
     # time, the hand closed with link 2's filters back to the model's, its bound dropped.
-    vk = _kernel_or_skip()
-    env = vector.make("swing_grasp", num_envs=16, seed=5)
+    import dataclasses
+
+    from brachiation_mj.suite.batched.env import row_norms
+
+    vk = _kernel()
+    env = batched.make("swing_grasp", num_envs=16, seed=5)
     env.reset(seed=5)
     rng = np.random.RandomState(3)
     for _ in range(40):
         env.step(rng.uniform(-1.0, 1.0, (16, 2)))
-    assert (env._status == 0).all() and (env._ncon == 0).all()
-    env._released[:] = False
-    env._release_time[:] = np.nan
-    env._hand_open[:] = True
-    env._set_hand(np.arange(16))
-    env._clear_left[:] = 7
-    d = env._norm(env._xpos[:, env._rear_body, ::2] - env._hand_xz())
-    env._release_distance = float(d[3])
-    diverged, touching, release, ambiguous, late = vk.VectorKernel(env).detect(None)
+    bf, lay = env.buffers, env.layout
+    assert (bf.status == 0).all() and (bf.ncon == 0).all()
+    bf.released[:] = False
+    bf.release_time[:] = np.nan
+    bf.hand_open[:] = True
+    env.set_hand_filters(np.arange(16))
+    bf.clear_left[:] = 7
+    d = row_norms(bf.xpos[:, lay.rear_body, ::2] - bf.site_xpos[:, lay.hand_site, ::2])
+    layout = dataclasses.replace(lay, release_distance_m=float(d[3]))
+    k = vk.VectorKernel(bf, layout, env.bound, env.computed_hand_velocity)
+    diverged, touching, release, ambiguous, late = k.detect(None)
     assert diverged.size == 0 and touching.size == 0 and not late
     assert ambiguous.tolist() == [3], (ambiguous, d)
     assert release.size == 0  # no contacts: every release done in C
     want = d > d[3]
-    np.testing.assert_array_equal(env._released, want)
-    np.testing.assert_array_equal(env._release_time[want], env._time[want])
-    assert np.isnan(env._release_time[~want]).all()
-    np.testing.assert_array_equal(env._hand_open, ~want)
-    np.testing.assert_array_equal(env._clear_left, np.where(want, 0, 7))
-    link2 = env._link2_geoms
+    np.testing.assert_array_equal(bf.released, want)
+    np.testing.assert_array_equal(bf.release_time[want], bf.time[want])
+    assert np.isnan(bf.release_time[~want]).all()
+    np.testing.assert_array_equal(bf.hand_open, ~want)
+    np.testing.assert_array_equal(bf.clear_left, np.where(want, 0, 7))
+    link2 = lay.link2_geoms
     shape = (int(want.sum()), len(link2))
-    np.testing.assert_array_equal(env._contype[want][:, link2], np.broadcast_to(env._link2_closed[0], shape))
-    np.testing.assert_array_equal(env._conaffinity[want][:, link2], np.broadcast_to(env._link2_closed[1], shape))
-    assert (env._contype[~want][:, link2] == 0).all() and (env._conaffinity[~want][:, link2] == 0).all()
-    assert (env._link2_closed[0] > 0).all()
+    np.testing.assert_array_equal(bf.contype[want][:, link2], np.broadcast_to(lay.link2_closed_contype, shape))
+    np.testing.assert_array_equal(bf.conaffinity[want][:, link2],
+                                  np.broadcast_to(lay.link2_closed_conaffinity, shape))
+    assert (bf.contype[~want][:, link2] == 0).all() and (bf.conaffinity[~want][:, link2] == 0).all()
+    assert (lay.link2_closed_contype > 0).all()
     assert len(set(np.round(d, 3))) > 8  # the envs are spread out, on both sides of env 3
     assert 3 < want.sum() < 15
 
 
 def test_c_observation_equals_numpy_observation():
     # the kernel's observation (libm sin and cos, used only where they equal numpy's on
-    # 400,000 angles) against the numpy _observe, float64 buffer and float32 result, on
+    # 400,000 angles) against the numpy observe, float64 buffer and float32 result, on
     # 256 random states
-    vk = _kernel_or_skip()
-    env = vector.make("swing_grasp", num_envs=256, seed=8)
+    vk = _kernel()
+    env = batched.make("swing_grasp", num_envs=256, seed=8)
     env.reset(seed=8)
-    assert env._kernel.observes == vk.trig_matches_numpy()
-    if not env._kernel.observes:
+    assert env.kernel.observes == vk.trig_matches_numpy()
+    if not env.kernel.observes:
         pytest.skip("this C library's sin/cos differ from numpy's: the env observes in numpy")
+    bf = env.buffers
     rng = np.random.RandomState(4)
-    env._qpos[:] = rng.uniform(-6.0, 6.0, env._qpos.shape)
-    env._qvel[:] = rng.uniform(-20.0, 20.0, env._qvel.shape)
-    env._time[:] = rng.uniform(0.0, 1.5, 256)
-    env._batch.forward(stage=mujoco_stage_vel())
-    want = env._observe()
-    want64 = env._obs64.copy()
-    env._obs64[:] = np.nan
-    got = env._kernel.observe()
+    bf.qpos[:] = rng.uniform(-6.0, 6.0, bf.qpos.shape)
+    bf.qvel[:] = rng.uniform(-20.0, 20.0, bf.qvel.shape)
+    bf.time[:] = rng.uniform(0.0, 1.5, 256)
+    env.batch.forward(stage=mujoco_stage_vel())
+    want = env.observe()
+    want64 = bf.obs64.copy()
+    bf.obs64[:] = np.nan
+    got = env.kernel.observe()
     np.testing.assert_array_equal(got, want)
-    np.testing.assert_array_equal(env._obs64, want64)
+    np.testing.assert_array_equal(bf.obs64, want64)
     assert got.dtype == np.float32 and np.abs(want64[:, 6:9]).max() > 10.0
 
 
 def test_c_reward_equals_numpy_reward():
-    # the kernel's reward exponent (sqrt of numpy's own BLAS ddot, C pow), exponentiated by
-    # numpy, against the numpy _rewards: bit for bit on 256 random observations, with envs
-    # grasped (1), at distance 0 (1) and NaN (NaN)
-    vk = _kernel_or_skip()
-    env = vector.make("swing_grasp", num_envs=256, seed=9)
+    # the kernel's reward exponent (C pow of numpy's distances), exponentiated by numpy,
+    # against the numpy rewards: bit for bit on 256 random observations, with envs grasped
+    # (1), at distance 0 (1) and NaN (NaN)
+    from brachiation_mj.suite.batched.env import row_norms
+
+    _kernel()
+    env = batched.make("swing_grasp", num_envs=256, seed=9)
     env.reset(seed=9)
-    assert env._kernel.rewards == (env._kernel.observes and vk.norms_match_numpy())
-    if not env._kernel.rewards:
-        pytest.skip("numpy's BLAS ddot was not found or differs: the env's reward stays in numpy")
+    assert env.kernel.rewards == env.kernel.observes
+    if not env.kernel.rewards:
+        pytest.skip("this C library's sin/cos differ from numpy's: the env's reward stays in numpy")
+    bf = env.buffers
     rng = np.random.RandomState(5)
-    env._obs64[:] = rng.uniform(-0.6, 0.6, env._obs64.shape)
-    env._obs64[:64, 9:11] *= 1e-3  # near the bar: rewards near 1
-    env._obs64[7, 9:11] = 0.0
-    env._obs64[8, 9] = np.nan
-    env._status[[3, 8, 200]] = vector.STATUSES.index("grasped")
-    want = env._rewards()
-    got = np.exp(env._kernel.reward_arg())
+    bf.obs64[:] = rng.uniform(-0.6, 0.6, bf.obs64.shape)
+    bf.obs64[:64, 9:11] *= 1e-3  # near the bar: rewards near 1
+    bf.obs64[7, 9:11] = 0.0
+    bf.obs64[8, 9] = np.nan
+    bf.status[[3, 8, 200]] = batched.STATUSES.index("grasped")
+    want = env.rewards()
+    got = np.exp(env.kernel.reward_arg(row_norms(bf.obs64[:, 9:11])))
     np.testing.assert_array_equal(got, want)
     assert got[3] == got[7] == got[8] == 1.0
-    env._status[8] = 0
-    assert np.isnan(np.exp(env._kernel.reward_arg())[8]) and np.isnan(env._rewards()[8])
+    bf.status[8] = 0
+    assert np.isnan(np.exp(env.kernel.reward_arg(row_norms(bf.obs64[:, 9:11])))[8]) and np.isnan(env.rewards()[8])
     assert 0.0 < want.min() and (want > 0.999).sum() >= 60
 
 
 def test_reset_without_reset_context_gives_dm_control_states():
-    # _reset_envs runs initialize_episode after mj_resetData alone (dm_control's reset_context
+    # a reset runs initialize_episode after mj_resetData alone (dm_control's reset_context
     # adds two mj_forward calls, which write no integration state): the state rows equal those
     # of the task reset through reset_context, for 40 seeds, with the hand left open or closed
     import mujoco
 
-    env = vector.make("swing_grasp", num_envs=4, seed=11, angle_noise=0.05, velocity_noise=0.2)
+    env = batched.make("swing_grasp", num_envs=4, seed=11, angle_noise=0.05, velocity_noise=0.2)
     env.reset(seed=11)
     want_task = suite.load("brachiation", "swing_grasp",
                            task_kwargs={"random": 0, "angle_noise": 0.05, "velocity_noise": 0.2})
     spec = mujoco.mjtState.mjSTATE_INTEGRATION
-    row = np.empty(env._state.shape[1])
+    bf = env.buffers
+    row = np.empty(bf.state.shape[1])
     for k in range(40):
         i = k % 4
-        env._hand_open[i] = bool(k % 3)
-        env._tasks[i].random.seed(100 + k)
-        env._reset_envs(np.array([i]))
+        bf.hand_open[i] = bool(k % 3)
+        seeds = [0] * 4
+        seeds[i] = 100 + k
+        env.reset(seed=seeds, options={"reset_mask": np.arange(4) == i})
         task, physics = want_task.task, want_task.physics
         task.random.seed(100 + k)
         if k % 3:
@@ -546,28 +592,33 @@ def test_reset_without_reset_context_gives_dm_control_states():
         with physics.reset_context():
             task.initialize_episode(physics)
         mujoco.mj_getState(physics.model.ptr, physics.data.ptr, row, spec)
-        np.testing.assert_array_equal(env._state[i], row, err_msg=f"reset {k}")
-        assert env._hand_open[i] == physics.hand2.is_open
-    assert len({tuple(r) for r in env._state}) == 4
+        np.testing.assert_array_equal(bf.state[i], row, err_msg=f"reset {k}")
+        assert bf.hand_open[i] == physics.hand2.is_open
+    assert len({tuple(r) for r in bf.state}) == 4
 
 
 def test_hand_velocity_from_the_position_stage_equals_the_sensor():
-    # _HandVelocity (cdof * qvel summed as mj_comVel does, moved to the site) against the
+    # HandVelocity (cdof * qvel summed as mj_comVel does, moved to the site) against the
     # framelinvel sensor (mj_objectVelocity after the velocity stage): bit for bit on 20,000
-    # random states of the batch, as the env's load-time check found on 2,000
+    # random states of the batch, as the env's load-time check found on 2,000; the env then
+    # stops its steps at the position stage and reads the computed velocity
     import mujoco
 
-    env = vector.make("swing_grasp", num_envs=20_000, seed=0, nthread=1)
-    assert env.hand_velocity_source in ("computed", "sensor")
-    if env.hand_velocity_source == "sensor":
-        pytest.skip("this MuJoCo build fuses the velocity sums: the env reads the sensor (tested below)")
-    assert env._step_stage == mujoco.mjtStage.mjSTAGE_POS.value
+    from brachiation_mj.suite.batched.hand_velocity import HandVelocity
+    from brachiation_mj.suite.batched.model import batch_model
+
+    env = batched.make("swing_grasp", num_envs=20_000, seed=0, nthread=1)
+    assert env.hand_velocity_source == "computed"
+    assert env.layout.step_stage == mujoco.mjtStage.mjSTAGE_POS.value
+    bf = env.buffers
     rng = np.random.RandomState(6)
-    env._qpos[:] = rng.uniform(-8.0, 8.0, env._qpos.shape)
-    env._qvel[:] = rng.uniform(-40.0, 40.0, env._qvel.shape)
-    env._batch.forward(stage=mujoco.mjtStage.mjSTAGE_VEL.value)
-    got = env._hand_velocity()
-    np.testing.assert_array_equal(got, env._sensordata[:, env._hand_velocity_cols])
+    bf.qpos[:] = rng.uniform(-8.0, 8.0, bf.qpos.shape)
+    bf.qvel[:] = rng.uniform(-40.0, 40.0, bf.qvel.shape)
+    env.batch.forward(stage=mujoco.mjtStage.mjSTAGE_VEL.value)
+    sensor = bf.sensordata[:, env.layout.hand_velocity_cols]
+    got = HandVelocity(batch_model()).compute(bf.cdof, bf.qvel, bf.site_xpos, bf.subtree_com)
+    np.testing.assert_array_equal(got, sensor)
+    np.testing.assert_array_equal(env.hand_velocity(), sensor)
     assert np.abs(got).max() > 10.0 and len(np.unique(got[:, 0])) > 19_000
 
 
@@ -576,31 +627,41 @@ def test_hand_velocity_from_the_sensor_where_the_check_fails(monkeypatch):
     # through the velocity stage and reads the sensor: the same transitions as dm_control
     import mujoco
 
-    from brachiation_mj.suite import vector as vector_module
+    from brachiation_mj.suite.batched import env as env_module
 
-    monkeypatch.setattr(vector_module, "_HAND_VELOCITY_EXACT", False)
+    monkeypatch.setattr(env_module, "hand_velocity_exact", lambda model: False)
     pair = Pair("swing_grasp", 4, seed=21)
     assert pair.vec.hand_velocity_source == "sensor"
-    assert pair.vec._step_stage == mujoco.mjtStage.mjSTAGE_VEL.value
+    assert pair.vec.layout.step_stage == mujoco.mjtStage.mjSTAGE_VEL.value
     pair.reset(seed=21)
     rng = np.random.RandomState(2)
     for _ in range(300):
         pair.step(rng.uniform(-1.0, 1.0, (4, 2)))
 
 
-def test_without_a_c_compiler_the_numpy_path_runs(monkeypatch):
-    # $CC names no compiler: the env falls back to its numpy bookkeeping, and still steps
-    monkeypatch.setenv("CC", "no-such-compiler-brachiation-mj")
-    env = vector.make("swing_grasp", num_envs=3, seed=2)
-    assert env.bound_backend == "numpy"
-    env.reset(seed=2)
-    obs, rewards, terminated, truncated, info = env.step(np.zeros((3, 2)))
-    assert obs.shape == (3, 14) and np.isfinite(rewards).all() and not terminated.any()
+def test_without_the_built_kernel_the_numpy_path_matches_the_task(monkeypatch):
+    # a source checkout without a build: make() steps in numpy, says so, and gives the task's
+    # transitions (Pair compares each against dm_control) through falls onto the bars and
+    # autoresets; use_kernel=True refuses to run without the kernel
+    from brachiation_mj.suite.batched import kernel
+
+    monkeypatch.setattr(kernel, "available", lambda: False)
+    monkeypatch.setattr(kernel, "unavailable_reason", lambda: "not built (test)")
+    with pytest.raises(StateError, match="not built"):
+        batched.make("swing_grasp", num_envs=3, seed=2, use_kernel=True)
+    pair = Pair("swing_grasp", num_envs=3, seed=2)
+    assert pair.vec.backend == "numpy" and pair.vec.kernel is None
+    pair.reset()
+    fixed = np.array([[0.0, 0.0], [1.0, -1.0], [-1.0, 1.0]])
+    for _ in range(800):
+        pair.step(fixed)
+    assert {B.WRONG_BAR, B.OTHER_PART} <= set(pair.ends) and len(pair.ends) >= 3, pair.ends
+    assert 0 < pair.vec.contact_free_steps < 3 * pair.steps
 
 
 def test_reset_after_close_is_a_state_error_and_a_seed_seeds_np_random():
     """As step after close; and reset(seed=s) sets np_random_seed, as gymnasium's VectorEnv does."""
-    envs = vector.make("swing_grasp", num_envs=2, seed=0)
+    envs = batched.make("swing_grasp", num_envs=2, seed=0)
     envs.reset(seed=7)
     assert envs.np_random_seed == 7
     envs.close()

@@ -23,9 +23,10 @@ from brachiation_mj.sim.hands import Hand
 
 _STATE_SPEC = mujoco.mjtState.mjSTATE_INTEGRATION
 _RK4 = mujoco.mjtIntegrator.mjINT_RK4.value
-_WARNING_NAMES = list(mujoco.mjtWarning.__members__)
+#: MuJoCo's warning names (mjtWarning), by index of ``mjData.warning``.
+WARNING_NAMES = list(mujoco.mjtWarning.__members__)
 #: The message of a diverging step, worded as dm_control's own PhysicsError.
-_INVALID_PHYSICS_STATE = "Physics state is invalid. Warning(s) raised: {warning_names}"
+INVALID_PHYSICS_STATE = "Physics state is invalid. Warning(s) raised: {warning_names}"
 _TARGET = "bar_target"
 
 
@@ -119,8 +120,8 @@ class Physics(dm_mujoco.Physics):
         np.greater(self._warnings, self._warnings_before, out=self._new_warnings)
         if not any(self._new_warnings):
             return
-        names = np.compress(self._new_warnings, _WARNING_NAMES)
-        message = _INVALID_PHYSICS_STATE.format(warning_names=", ".join(names))
+        names = np.compress(self._new_warnings, WARNING_NAMES)
+        message = INVALID_PHYSICS_STATE.format(warning_names=", ".join(names))
         if not self._warnings_cause_exception:
             logging.warn(message)
             return

@@ -72,13 +72,14 @@ VELOCITY_NOISE: float = math.radians(3.0)
 #: stiffest MuJoCo's RK4 at DT integrates stably; the hook then stays within a millimetre
 #: of the bar's axis against both motors at full supply.
 GRASP_TIMECONST: float = 0.005
-_TARGET, _REAR, _PIVOT = "bar_target", "bar_rear", "bar_pivot"
+#: The bars of the swing: the one to grasp, the one hand 2 starts on, the one hand 1 holds.
+TARGET_BAR, REAR_BAR, PIVOT_BAR = "bar_target", "bar_rear", "bar_pivot"
 _FINGER = HAND2.finger_geoms
 _OPEN = HAND2.open_geoms
 #: The scale of dm_control's gaussian sigmoid for value_at_margin = 0.1, computed as
 #: ``rewards._sigmoids`` does (same numpy operations, hence the same values).
 _REWARD_VALUE_AT_MARGIN = 0.1
-_GAUSSIAN_SCALE = np.sqrt(-2 * np.log(_REWARD_VALUE_AT_MARGIN))
+GAUSSIAN_SCALE = np.sqrt(-2 * np.log(_REWARD_VALUE_AT_MARGIN))
 #: Penetration (m) of the exact initial posture from rounding in the MJCF (about 1e-7 m).
 _PENETRATION_TOLERANCE = 1e-6
 
@@ -102,7 +103,7 @@ def get_model_and_assets() -> tuple[str, dict[str, bytes]]:
     robot's collision geoms.
     """
     spec = make_spec("dcmotor")
-    add_grasp(spec, HAND2, _TARGET, GRASP_TIMECONST)
+    add_grasp(spec, HAND2, TARGET_BAR, GRASP_TIMECONST)
     for name in COLLISION_GEOMS:
         geom = spec.geom(name)
         geom.margin = 0.0
@@ -383,23 +384,23 @@ class SwingGrasp(base.Task):
             self._end(physics, DIVERGED, physics.divergence)
             return
         hand = physics.hand2
-        if not self._released and hand.released_from(_REAR):
+        if not self._released and hand.released_from(REAR_BAR):
             self._released = True
             self._release_time = t
             hand.close()  # the hook closes again, ready to catch bar_target
         grasp = None
         for c in physics.bar_contacts():
-            if c.bar == _REAR and c.part in _OPEN and not self._released:
+            if c.bar == REAR_BAR and c.part in _OPEN and not self._released:
                 continue  # link 2 still on the bar it starts from
             if c.part not in _FINGER:
                 self._end(physics, OTHER_PART, f"{c.part} touched {c.bar} at t={t:.3f} s",
                           part=c.part, bar=c.bar)
                 return
-            if c.bar == _PIVOT or (c.bar == _REAR and self._released):
+            if c.bar == PIVOT_BAR or (c.bar == REAR_BAR and self._released):
                 self._end(physics, WRONG_BAR, f"{c.part} touched {c.bar} at t={t:.3f} s",
                           part=c.part, bar=c.bar)
                 return
-            if c.bar == _TARGET:
+            if c.bar == TARGET_BAR:
                 grasp = c
         if grasp is not None:
             distance = physics.hand_distance_to_target()
@@ -409,8 +410,8 @@ class SwingGrasp(base.Task):
             elif speed > self._max_grasp_speed:
                 self._rejected.append(RejectedTouch("too_fast", t, distance, speed))
             else:
-                self._end(physics, GRASPED, f"{grasp.part} grasped {_TARGET} at t={t:.3f} s",
-                          part=grasp.part, bar=_TARGET)
+                self._end(physics, GRASPED, f"{grasp.part} grasped {TARGET_BAR} at t={t:.3f} s",
+                          part=grasp.part, bar=TARGET_BAR)
                 physics.set_grasp(True)
                 return
         if t >= self._time_limit - 0.5 * physics.timestep():
@@ -449,7 +450,7 @@ class SwingGrasp(base.Task):
         # (distance >= 0; NaN propagates as there)
         if distance == 0.0:
             return 1.0
-        x = np.float64(distance / self._reward_margin) * _GAUSSIAN_SCALE
+        x = np.float64(distance / self._reward_margin) * GAUSSIAN_SCALE
         return float(np.exp(-0.5 * x ** 2))
 
     def get_termination(self, physics: Physics) -> float | None:

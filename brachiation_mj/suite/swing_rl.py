@@ -38,7 +38,7 @@ from brachiation_mj.robot.params import DT
 from brachiation_mj.suite.physics import Physics
 from brachiation_mj.suite.swing import (
     _DEFAULT_TIME_LIMIT,
-    _GAUSSIAN_SCALE,
+    GAUSSIAN_SCALE,
     ANGLE_NOISE,
     GRASPED,
     SUITE,
@@ -59,7 +59,7 @@ SPEED_MARGIN: float = 1.0
 
 def _gaussian(x, margin: float):
     """dm_control's gaussian tolerance outside bounds (0, 0): 0.1 at ``margin``."""
-    scaled = np.asarray(x, dtype=float) / margin * _GAUSSIAN_SCALE
+    scaled = np.asarray(x, dtype=float) / margin * GAUSSIAN_SCALE
     return np.exp(-0.5 * scaled * scaled)
 
 

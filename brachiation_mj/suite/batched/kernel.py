@@ -1,35 +1,39 @@
-"""The batched environment's per-step bookkeeping in C (``vector_kernel.c``).
+"""The batched environment's per-step bookkeeping in C (``kernel.c``), built with the package.
 
-Each step, :class:`~brachiation_mj.suite.vector.BrachiationVectorEnv` checks and clips the
+Each step, :class:`~brachiation_mj.suite.batched.env.BrachiationVectorEnv` checks and clips the
 actions, saves the state, decides which environments cannot come within the touch gap of a
-bar (``_ContactFreeSteps``) and steps those with MuJoCo's contact and constraint stages off,
-checks the bound's assumption after the step, looks for divergence, contacts, the release and
-the time limit, and counts the episode's steps. In numpy that is some sixty calls a step, each
-a few microseconds whatever the batch size: at B = 256 on 2 threads a fifth of the step. This
-module does it in a few C loops over the environments, compiled once into the project's
-cache (:mod:`brachiation_mj.ccompile`) and called through ctypes. The observations, rewards,
-contact lists and touches stay in numpy (their float64 values are the task's). The numpy path
-stays the specification and the fallback where no C compiler is found; both give the same
-transitions (tests/test_vector.py).
+bar (:class:`~.contact_bound.ContactFreeSteps`) and steps those with MuJoCo's contact and
+constraint stages off, checks the bound's assumption after the step, looks for divergence,
+contacts, the release and the time limit, and counts the episode's steps. In numpy that is some
+sixty calls a step, each a few microseconds whatever the batch size: at B = 256 on 2 threads a
+fifth of the step. ``kernel.c`` does it in a few C loops over the environments. It is compiled
+when the package is built (setup.py: the extension module :data:`EXTENSION`, a plain C library
+with an empty ``PyInit``), found with :func:`importlib.util.find_spec` and called through
+ctypes; nothing is compiled at run time. The contact lists, the touches, the reward's distance
+and ``exp`` stay in numpy (their float64 values are the task's). The numpy path stays the
+specification, and runs where the extension is not built (a source checkout without a build):
+:func:`available` and the env's ``backend`` say which runs; both give the same transitions
+(tests/test_vector.py).
 """
 
 from __future__ import annotations
 
 import ctypes
-from pathlib import Path
+import importlib.util
+
 import numpy as np
 
-from brachiation_mj import ccompile
-from brachiation_mj.errors import ParameterError
+from brachiation_mj.suite.batched.buffers import BatchBuffers, BatchLayout
+from brachiation_mj.suite.batched.contact_bound import ContactFreeSteps
+from brachiation_mj.suite.batched.grasp import GRASPED_CODE, RUNNING_CODE, TIME_LIMIT_CODE
+from brachiation_mj.suite.batched.hand_velocity import HandVelocity
 
-#: The C source, beside this module.
-SOURCE: Path = Path(__file__).with_name("vector_kernel.c")
-#: Compiler flags: no -ffast-math or contraction, so that the bound is the same IEEE arithmetic
-#: as numpy's (NaN states included).
-FLAGS: tuple[str, ...] = ("-O2", "-ffp-contract=off", "-fPIC", "-shared")
+#: The extension module setup.py builds from kernel.c (loaded with ctypes, not imported).
+EXTENSION = "brachiation_mj.suite.batched.kernel_c"
 
 _P = ctypes.c_void_p
 _LIB: ctypes.CDLL | None = None
+_MISSING: str | None = None  # why the library could not be loaded, once tried
 
 
 class _Bound(ctypes.Structure):
@@ -67,10 +71,25 @@ class _Observe(ctypes.Structure):
 
 
 def library() -> ctypes.CDLL:
-    """The compiled kernel (built on first use); ParameterError if it cannot be built."""
-    global _LIB
+    """The kernel library built with the package (:data:`EXTENSION`), loaded once a process;
+    OSError naming what is missing where it is not built (see :func:`available`)."""
+    global _LIB, _MISSING
     if _LIB is None:
-        lib = ctypes.CDLL(str(ccompile.shared_library(SOURCE, FLAGS, "the batched environment's kernel")))
+        if _MISSING is not None:
+            raise OSError(_MISSING)
+        try:
+            spec = importlib.util.find_spec(EXTENSION)
+        except ImportError:  # pragma: no cover - the package itself is not importable
+            spec = None
+        if spec is None or not spec.origin:
+            _MISSING = (f"the batched environment's C kernel {EXTENSION} is not built (a source "
+                        "checkout without a build: pip install -e . builds it)")
+            raise OSError(_MISSING)
+        try:
+            lib = ctypes.CDLL(spec.origin)
+        except OSError as exc:
+            _MISSING = f"the batched environment's C kernel {spec.origin} does not load: {exc}"
+            raise OSError(_MISSING) from exc
         lib.cf_clear_steps.restype = None
         lib.cf_clear_steps.argtypes = [_P, ctypes.c_int, _P, _P, _P, _P, _P, _P]
         i, i8, d = ctypes.c_int, ctypes.c_int8, ctypes.c_double
@@ -90,9 +109,7 @@ def library() -> ctypes.CDLL:
         lib.vk_observe.restype = None
         lib.vk_observe.argtypes = [i, _P]
         lib.vk_reward_arg.restype = None
-        lib.vk_reward_arg.argtypes = [i, _P, _P, i8, d, d, _P, _P]
-        lib.vk_norms.restype = None
-        lib.vk_norms.argtypes = [ctypes.c_int64, _P, _P, _P]
+        lib.vk_reward_arg.argtypes = [i, _P, _P, i8, d, d, _P]
         _LIB = lib
     return _LIB
 
@@ -122,65 +139,18 @@ def trig_matches_numpy() -> bool:
     return _TRIG_SAME
 
 
-_DDOT: int | None = None
-_DDOT_SEARCHED = False
-#: numpy's BLAS ddot (64-bit integer interface) in the scipy-openblas wheels' library.
-_DDOT_SYMBOLS: tuple[str, ...] = ("scipy_cblas_ddot64_",)
-
-
-def numpy_ddot() -> int | None:
-    """The address of the BLAS ``cblas_ddot`` (64-bit integers) that numpy's float64 dot calls,
-    from the OpenBLAS numpy ships (``numpy.libs``), or None where it is not found (another
-    BLAS): the kernel's reward then stays in numpy. Looked up once a process."""
-    global _DDOT, _DDOT_SEARCHED
-    if not _DDOT_SEARCHED:
-        _DDOT_SEARCHED = True
-        libs = Path(np.__file__).resolve().parent.parent / "numpy.libs"
-        for path in sorted(libs.glob("libscipy_openblas64_*")) if libs.is_dir() else ():
-            try:
-                lib = ctypes.CDLL(str(path))
-            except OSError:  # pragma: no cover - a broken wheel
-                continue
-            for name in _DDOT_SYMBOLS:
-                if hasattr(lib, name):
-                    _DDOT = ctypes.cast(getattr(lib, name), ctypes.c_void_p).value
-                    break
-            if _DDOT is not None:
-                break
-    return _DDOT
-
-
-_NORMS_SAME: bool | None = None
-
-
-def norms_match_numpy() -> bool:
-    """Whether the kernel's distances (sqrt of numpy's BLAS ddot, :func:`numpy_ddot`) give
-    numpy's ``sqrt(vecdot(v, v))`` (the task's ``sqrt(v.dot(v))``) bit for bit, on 200,000
-    vectors (uniform in [-2, 2] m, and near 0); only then does the kernel compute the reward's
-    exponent (:meth:`VectorKernel.reward_arg`). Checked once a process."""
-    global _NORMS_SAME
-    if _NORMS_SAME is None:
-        ddot = numpy_ddot()
-        if ddot is None:
-            _NORMS_SAME = False
-        else:
-            rng = np.random.default_rng(1)
-            v = np.concatenate([rng.uniform(-2.0, 2.0, (150_000, 2)), rng.normal(0.0, 1e-3, (50_000, 2))])
-            out = np.empty(len(v))
-            library().vk_norms(len(v), v.ctypes.data, ddot, out.ctypes.data)
-            _NORMS_SAME = bool(np.array_equal(out, np.sqrt(np.vecdot(v, v))))
-    return _NORMS_SAME
-
-
 def available() -> bool:
-    """Whether the kernel can be used here: a C compiler is found and the kernel builds."""
-    if not ccompile.compiler_available():
-        return False
+    """Whether the kernel built with the package is here and loads (else the env steps in numpy)."""
     try:
         library()
-    except (ParameterError, OSError):
+    except OSError:
         return False
     return True
+
+
+def unavailable_reason() -> str | None:
+    """Why :func:`available` is False (the extension is not built, or does not load), else None."""
+    return None if available() else _MISSING
 
 
 def _rows(a: np.ndarray, what: str, dtype=np.float64) -> int:
@@ -200,42 +170,44 @@ def _spaced(a: np.ndarray, what: str) -> int:
 
 
 class VectorKernel:
-    """The C twin of a :class:`~brachiation_mj.suite.vector.BrachiationVectorEnv`'s per-step
-    bookkeeping, over that env's batch buffers (views of the batch's memory, which stays put,
-    and the env's own state arrays, updated in place and never replaced)."""
+    """The C twin of a batched env's per-step bookkeeping, over that env's
+    :class:`~.buffers.BatchBuffers` (views of the batch's memory, which stays put, and the env's
+    own arrays, updated in place and never replaced: the C side holds their addresses) and
+    :class:`~.buffers.BatchLayout`, with the env's contact-free ``bound`` and ``hand`` velocity
+    (None where the env reads the velocity sensor)."""
 
-    def __init__(self, env) -> None:
+    def __init__(self, buffers: BatchBuffers, layout: BatchLayout, bound: ContactFreeSteps,
+                 hand: HandVelocity | None) -> None:
         self._lib = library()
-        B = env.num_envs
-        bound = env._contact_free
-        left, hand_open, flags = env._clear_left, env._hand_open, env._flags
+        bf, lay = buffers, layout
+        B = len(bf.state)
+        left, hand_open, flags = bf.clear_left, bf.hand_open, bf.disable_flags
         if (left.dtype != np.int64 or hand_open.dtype != np.bool_ or flags.dtype != np.int32
                 or not (left.flags.c_contiguous and hand_open.flags.c_contiguous and flags.flags.c_contiguous)):
             raise ValueError("left (int64), hand_open (bool) and flags (int32) must be contiguous")
-        for name in ("_status", "_steps", "_needs_reset", "_released", "_ncon", "_state", "_saved",
-                     "_saved_warnings"):
-            if not getattr(env, name).flags.c_contiguous:
+        for name in ("status", "steps", "needs_reset", "released", "ncon", "state", "saved", "saved_warnings"):
+            if not getattr(bf, name).flags.c_contiguous:
                 raise ValueError(f"{name} must be contiguous")
-        if env._status.dtype != np.int8 or env._ncon.dtype != np.int32 or env._steps.dtype != np.int64:
+        if bf.status.dtype != np.int8 or bf.ncon.dtype != np.int32 or bf.steps.dtype != np.int64:
             raise ValueError("status (int8), ncon (int32) and steps (int64) expected")
-        P = len(bound._pair_geom)
-        rows = bound._pair_rows
+        P = len(bound.pair_geom)
+        rows = bound.pair_rows
         self._keep: list[np.ndarray] = []  # every array whose address the C side holds
 
         ptr = self._ptr
 
-        xz, axis = bound._xz_cols, bound._axis_cols
-        geom_xpos, geom_xmat, qvel = env._geom_xpos, env._geom_xmat, env._qvel
+        xz, axis = bound.xz_cols, bound.axis_cols
+        geom_xpos, geom_xmat, qvel = bf.geom_xpos, bf.geom_xmat, bf.qvel
         self._bound = _Bound(
-            P=P, n_link2=bound._n_link2, ndof=len(bound.dofs),
+            P=P, n_link2=bound.n_link2, ndof=len(bound.dofs),
             cx=ptr(xz[rows[:P]], np.int64), cz=ptr(xz[rows[P:]], np.int64),
             ax=ptr(axis[rows[:P]], np.int64), az=ptr(axis[rows[P:]], np.int64),
             dofs=ptr(bound.dofs, np.int64),
-            bx=ptr(bound._pair_bar_xz[:P, 0], np.float64), bz=ptr(bound._pair_bar_xz[P:, 0], np.float64),
-            half=ptr(bound._pair_half2[:P, 0], np.float64),
-            gapc=ptr(bound._pair_gap_clearance[:, 0], np.float64),
-            Lh=ptr(bound._pair_L_h, np.float64), accel=ptr(bound._pair_accel[:, 0], np.float64),
-            v0=ptr(bound._pair_v0[:, 0], np.float64), far=float(bound._FAR), max_steps=float(bound.MAX_STEPS),
+            bx=ptr(bound.pair_bar_xz[:P, 0], np.float64), bz=ptr(bound.pair_bar_xz[P:, 0], np.float64),
+            half=ptr(bound.pair_half2[:P, 0], np.float64),
+            gapc=ptr(bound.pair_gap_clearance[:, 0], np.float64),
+            Lh=ptr(bound.pair_L_h, np.float64), accel=ptr(bound.pair_accel[:, 0], np.float64),
+            v0=ptr(bound.pair_v0[:, 0], np.float64), far=float(bound.FAR), max_steps=float(bound.MAX_STEPS),
             sxp=_rows(geom_xpos.reshape(B, -1), "geom_xpos"), sxm=_rows(geom_xmat.reshape(B, -1), "geom_xmat"),
             sqv=_rows(qvel, "qvel"))
         if len(bound.dofs) > 8:
@@ -247,93 +219,101 @@ class VectorKernel:
         self._n_free = np.zeros(1, dtype=np.int64)
         self._lists = np.zeros((4, B), dtype=np.int64)  # diverged, touching, released, ambiguous
         self._counts = np.zeros(4, dtype=np.int64)
-        eq_grasp = env._eq_active[:, env._eq_grasp]
+        eq_grasp = bf.eq_active[:, lay.eq_grasp]
         self._keep.append(eq_grasp)
         self._pre = (left.ctypes.data, geom_xpos.ctypes.data, geom_xmat.ctypes.data, qvel.ctypes.data,
                      hand_open.ctypes.data, eq_grasp.ctypes.data, _spaced(eq_grasp, "eq_active"),
-                     flags.ctypes.data, int(env._free_flags), self.free.ctypes.data)
-        state, warn = env._state, env._warning_number
+                     flags.ctypes.data, int(lay.free_flags), self.free.ctypes.data)
+        state, warn = bf.state, bf.warning_number
         if warn.dtype != np.int32 or warn.ndim != 2 or warn.strides[0] % 4 or warn.strides[1] % 4:
             raise ValueError(f"warning counters: int32 rows expected, got {warn.dtype} {warn.strides}")
         w_rows, w_elems = warn.strides[0] // 4, warn.strides[1] // 4
-        self._save = (state.ctypes.data, env._saved.ctypes.data, state.shape[1], warn.ctypes.data,
-                      w_rows, w_elems, env._saved_warnings.ctypes.data, warn.shape[1])
-        saved_qvel = env._saved_qvel
+        self._save = (state.ctypes.data, bf.saved.ctypes.data, state.shape[1], warn.ctypes.data,
+                      w_rows, w_elems, bf.saved_warnings.ctypes.data, warn.shape[1])
+        saved_qvel = bf.saved_qvel
         self._post = (qvel.ctypes.data, saved_qvel.ctypes.data, _rows(saved_qvel, "saved_qvel"),
-                      float(env._dqvel_max), self.free.ctypes.data, left.ctypes.data, flags.ctypes.data,
-                      int(env._base_flags), self._redo.ctypes.data, self._n_free.ctypes.data)
+                      float(lay.dqvel_max), self.free.ctypes.data, left.ctypes.data, flags.ctypes.data,
+                      int(lay.base_flags), self._redo.ctypes.data, self._n_free.ctypes.data)
         self._xyz = (geom_xpos.ctypes.data, geom_xmat.ctypes.data, qvel.ctypes.data, hand_open.ctypes.data)
-        ctrl = env._ctrl
-        self._ctrl = (ctrl.ctypes.data, _rows(ctrl, "ctrl"), ptr(env._ctrl_max, np.float64))
-        hand = env._site_xpos[:, env._hand_site]
-        rear = env._xpos[:, env._rear_body]
-        t = env._time
+        ctrl = bf.ctrl
+        self._ctrl = (ctrl.ctypes.data, _rows(ctrl, "ctrl"), ptr(lay.ctrl_max, np.float64))
+        hand_site = bf.site_xpos[:, lay.hand_site]
+        rear = bf.xpos[:, lay.rear_body]
+        t = bf.time
         lists, counts = self._lists, self._counts
-        contype, conaffinity = env._contype, env._conaffinity
+        contype, conaffinity = bf.contype, bf.conaffinity
         for name, a in (("geom_contype", contype), ("geom_conaffinity", conaffinity)):
             if a.dtype != np.int32 or not a.flags.c_contiguous or a.shape != contype.shape:
                 raise ValueError(f"{name}: (B, ngeom) contiguous int32 expected, got {a.dtype} {a.shape}")
-        if not env._release_time.flags.c_contiguous or env._release_time.dtype != np.float64:
+        if not bf.release_time.flags.c_contiguous or bf.release_time.dtype != np.float64:
             raise ValueError("release_time must be contiguous float64")
         self._detect_args = _Detect(
-            env._status.ctypes.data, int(env._running), warn.ctypes.data, w_rows, w_elems,
-            env._saved_warnings.ctypes.data, warn.shape[1], env._ncon.ctypes.data,
-            env._released.ctypes.data, hand[:, 0].ctypes.data, hand[:, 2].ctypes.data,
-            _spaced(hand[:, 0], "site_xpos"), rear[:, 0].ctypes.data, rear[:, 2].ctypes.data,
-            _spaced(rear[:, 0], "xpos"), float(env._release_distance), t.ctypes.data,
-            _spaced(t, "time"), float(env._late_time_s),
+            bf.status.ctypes.data, RUNNING_CODE, warn.ctypes.data, w_rows, w_elems,
+            bf.saved_warnings.ctypes.data, warn.shape[1], bf.ncon.ctypes.data,
+            bf.released.ctypes.data, hand_site[:, 0].ctypes.data, hand_site[:, 2].ctypes.data,
+            _spaced(hand_site[:, 0], "site_xpos"), rear[:, 0].ctypes.data, rear[:, 2].ctypes.data,
+            _spaced(rear[:, 0], "xpos"), float(lay.release_distance_m), t.ctypes.data,
+            _spaced(t, "time"), float(lay.late_time_s),
             lists[0].ctypes.data, counts[0:].ctypes.data, lists[1].ctypes.data, counts[1:].ctypes.data,
             lists[2].ctypes.data, counts[2:].ctypes.data, lists[3].ctypes.data, counts[3:].ctypes.data,
-            env._released.ctypes.data, env._release_time.ctypes.data, hand_open.ctypes.data, left.ctypes.data,
-            contype.ctypes.data, conaffinity.ctypes.data, contype.shape[1], len(env._link2_geoms),
-            ptr(env._link2_geoms, np.int64), ptr(env._link2_closed[0], np.int32),
-            ptr(env._link2_closed[1], np.int32))
+            bf.released.ctypes.data, bf.release_time.ctypes.data, hand_open.ctypes.data, left.ctypes.data,
+            contype.ctypes.data, conaffinity.ctypes.data, contype.shape[1], len(lay.link2_geoms),
+            ptr(lay.link2_geoms, np.int64), ptr(lay.link2_closed_contype, np.int32),
+            ptr(lay.link2_closed_conaffinity, np.int32))
         self._detect = ctypes.addressof(self._detect_args)
-        self._end = (env._status.ctypes.data, int(env._running), int(env._time_limit_code), env._steps.ctypes.data,
-                     float(env._step_limit))
-        self._needs_reset = env._needs_reset.ctypes.data
+        self._end = (bf.status.ctypes.data, RUNNING_CODE, TIME_LIMIT_CODE, bf.steps.ctypes.data,
+                     float(lay.step_limit))
+        self._needs_reset = bf.needs_reset.ctypes.data
         # the observation: state columns, bound-field columns, the buffers
-        target, hv = env._xpos[:, env._target_body], env._hand_velocity_view
+        target = bf.xpos[:, lay.target_body]
+        hv = bf.sensordata[:, lay.hand_velocity_cols[0]:]  # the sensor's x (column 0) and z (column 2)
         self._obs32 = np.zeros((B, 14), dtype=np.float32)
-        obs64 = env._obs64
+        obs64 = bf.obs64
         if obs64.shape != (B, 14) or not obs64.flags.c_contiguous:
             raise ValueError("the float64 observation buffer must be (B, 14) contiguous")
+        if lay.hand_velocity_cols[1] - lay.hand_velocity_cols[0] != 2:
+            raise ValueError("the velocity sensor's (x, z) columns expected 2 apart")  # pragma: no cover
         self._observe_args = _Observe(
-            state.ctypes.data, state.shape[1], ptr(env._obs_cols, np.int64),
+            state.ctypes.data, state.shape[1], ptr(lay.obs_cols, np.int64),
             target[:, 0].ctypes.data, target[:, 2].ctypes.data, _spaced(target[:, 0], "xpos"),
-            hand[:, 0].ctypes.data, hand[:, 2].ctypes.data, _spaced(hand[:, 0], "site_xpos"),
-            hv[:, 0].ctypes.data, hv[:, 1].ctypes.data, _spaced(hv[:, 0], "sensordata"),
-            float(env.time_limit_s), obs64.ctypes.data, self._obs32.ctypes.data,
-            *self._hand_velocity_args(env))
+            hand_site[:, 0].ctypes.data, hand_site[:, 2].ctypes.data, _spaced(hand_site[:, 0], "site_xpos"),
+            hv[:, 0].ctypes.data, hv[:, 2].ctypes.data, _spaced(hv[:, 0], "sensordata"),
+            float(lay.time_limit_s), obs64.ctypes.data, self._obs32.ctypes.data,
+            *self._hand_velocity_args(bf, lay, hand))
         self._observe = ctypes.addressof(self._observe_args)
         self._late = ctypes.c_int(0)
         self._late_ptr = ctypes.addressof(self._late)
         #: Whether :meth:`observe` may be used (the C library's sin and cos are numpy's).
         self.observes = trig_matches_numpy()
-        #: Whether :meth:`reward_arg` may be used (swing_grasp's reward; the distances are numpy's).
-        self.rewards = self.observes and env.task_name != "swing_grasp_rl" and norms_match_numpy()
-        self._reward = (env._obs64.ctypes.data, env._status.ctypes.data, int(env._grasped_code),
-                        float(env._reward_margin), float(env._gaussian_scale), numpy_ddot())
+        #: Whether :meth:`reward_arg` may be used (swing_grasp's Gaussian reward, whose
+        #: observation the kernel computes).
+        self.rewards = self.observes and lay.gaussian_reward
+        self._reward = (bf.status.ctypes.data, GRASPED_CODE, float(lay.reward_margin_m),
+                        float(lay.gaussian_scale))
         self._reward_out = np.zeros(B)
         self._reward_out_ptr = self._reward_out.ctypes.data
+        self._distance = np.zeros(B)
+        self._distance_ptr = self._distance.ctypes.data
         # buffers whose addresses are taken once (an array's .ctypes costs microseconds)
         self._action = np.zeros((B, 2))
         self._action_ptr = self._action.ctypes.data
         self._terminated, self._truncated = np.zeros(B, dtype=bool), np.zeros(B, dtype=bool)
         self._flags_out = (self._terminated.ctypes.data, self._truncated.ctypes.data)
 
-    def _hand_velocity_args(self, env) -> tuple:
-        """observe_t's fields for hook2_tip's velocity: computed from the position stage (the
-        env's :class:`~brachiation_mj.suite.vector._HandVelocity`) or read from the sensor."""
-        hv, B = env._hand_vel, env.num_envs
-        cdof = env._cdof.reshape(B, -1)
-        if not np.shares_memory(cdof, env._cdof):
+    def _hand_velocity_args(self, bf: BatchBuffers, lay: BatchLayout, hand: HandVelocity | None) -> tuple:
+        """observe_t's fields for hook2_tip's velocity: computed from the position stage
+        (``hand``) or, where it is None, read from the sensor."""
+        B = len(bf.state)
+        cdof = bf.cdof.reshape(B, -1)
+        if not np.shares_memory(cdof, bf.cdof):
             raise ValueError("cdof: the batch's rows expected")
-        site = env._site_xpos[:, hv.site]
-        com = env._subtree_com[:, hv.root]
-        return (int(env.hand_velocity_source == "computed"), cdof.ctypes.data, _rows(cdof, "cdof"),
-                len(hv.dofs), self._ptr(hv.dofs, np.int64), int(env._qvel_col), site.ctypes.data,
-                com.ctypes.data, _rows(com, "subtree_com"))
+        if hand is None:
+            return (0, cdof.ctypes.data, _rows(cdof, "cdof"), 0, None, int(lay.qvel_col),
+                    bf.site_xpos.ctypes.data, bf.subtree_com.ctypes.data, _rows(bf.subtree_com[:, 0], "subtree_com"))
+        site = bf.site_xpos[:, hand.site]
+        com = bf.subtree_com[:, hand.root]
+        return (1, cdof.ctypes.data, _rows(cdof, "cdof"), len(hand.dofs), self._ptr(hand.dofs, np.int64),
+                int(lay.qvel_col), site.ctypes.data, com.ctypes.data, _rows(com, "subtree_com"))
 
     def _ptr(self, a, dtype) -> int:
         """The address of ``a`` as a contiguous ``dtype`` array (a copy if need be), kept alive
@@ -383,11 +363,13 @@ class VectorKernel:
         self._lib.vk_observe(self.B, self._observe)
         return self._obs32.copy()
 
-    def reward_arg(self) -> np.ndarray:
-        """The reward's exponent per env at the observation last computed (its float64 buffer)
-        and the statuses: ``np.exp`` of it is the task's reward (only where :attr:`rewards`).
-        Returns the kernel's own buffer, overwritten by the next call."""
-        self._lib.vk_reward_arg(self.B, *self._reward, self._reward_out_ptr)
+    def reward_arg(self, distance: np.ndarray) -> np.ndarray:
+        """The reward's exponent per env from each env's (B,) ``distance`` in m, hook2_tip to
+        bar_target (numpy's, the task's dot product: ``row_norms`` of the observation's
+        hand_to_target), and the statuses: ``np.exp`` of it is the task's reward (only where
+        :attr:`rewards`). Returns the kernel's own buffer, overwritten by the next call."""
+        np.copyto(self._distance, distance)
+        self._lib.vk_reward_arg(self.B, self._distance_ptr, *self._reward, self._reward_out_ptr)
         return self._reward_out
 
     def copy_observation(self) -> np.ndarray:
@@ -415,5 +397,4 @@ class VectorKernel:
         return out
 
 
-__all__ = ["FLAGS", "SOURCE", "VectorKernel", "available", "library", "norms_match_numpy", "numpy_ddot",
-           "trig_matches_numpy"]
+__all__ = ["EXTENSION", "VectorKernel", "available", "library", "trig_matches_numpy", "unavailable_reason"]

@@ -1,9 +1,9 @@
-"""Batched stepping: brachiation_mj.vector at B = 256 vs the dm_control task's env.step.
+"""Batched stepping: brachiation_mj.suite.batched at B = 256 vs the dm_control task's env.step.
 
 Both run swing_grasp in the same process with seeded uniform random actions in [-1, 1] (one
 2 ms control step per action), episodes resetting when they end (the vector env's autoreset,
 ``env.reset()`` for dm_control). The vector env's figure counts environment steps: B per
-``step`` call. Goals (issue 12): >= 200,000 environment steps/s at B = 256 on the project's
+``step`` call. Goals: >= 200,000 environment steps/s at B = 256 on the project's
 2-core machine, and >= 8x the dm_control env.step rate measured in the same run. The
 machine's 1-minute load average is reported with each row: on a shared machine every
 figure is a lower bound. The vector env is timed with 1 thread and with one per CPU,
@@ -41,8 +41,11 @@ import mujoco.batch
 import numpy as np
 from mujoco import rollout
 
-from brachiation_mj import suite, vector
-from brachiation_mj.suite import vector as vector_module
+from brachiation_mj import suite
+from brachiation_mj.suite import batched
+from brachiation_mj.suite.batched.contact_bound import ContactFreeSteps
+from brachiation_mj.suite.batched.model import batch_model
+from brachiation_mj.suite.batched.profiler import PROFILER_OFF
 
 NUM_ENVS = 256
 GOAL_RATE = 200_000.0  # environment steps per second
@@ -62,7 +65,7 @@ def _dm_control_rate(n_steps: int, repeats: int, profiler: bool = True) -> float
                 if env.step(a).last():
                     env.reset()
         else:
-            with vector_module._PROFILER_OFF:
+            with PROFILER_OFF:
                 for a in actions:
                     if env.step(a).last():
                         env.reset()
@@ -119,9 +122,9 @@ class _Ceilings:
 
     def __init__(self, env, nthread: int, nstep: int):
         self.nthread, self.nstep, B = nthread, nstep, env.num_envs
-        self.stage = env._step_stage  # the stages the env computes at each new state
+        self.stage = env.layout.step_stage  # the stages the env computes at each new state
         env.reset(seed=0)
-        self.rows = env._state.copy()                      # mjSTATE_INTEGRATION
+        self.rows = env.buffers.state.copy()                      # mjSTATE_INTEGRATION
         # stock MuJoCo: mujoco.rollout of the task's model (full-physics states)
         self.model = suite.load("brachiation", "swing_grasp").physics.model.ptr
         scratch = mujoco.MjData(self.model)
@@ -136,11 +139,11 @@ class _Ceilings:
         self.sensordata = np.empty((B, nstep, self.model.nsensordata))
         self.pool = rollout.Rollout(nthread=nthread)
         # the env's own physics: a Batch of its model, bound as the env binds it
-        self.batch = self._batch(vector_module._batch_model(), B, nthread)
+        self.batch = self._batch(batch_model(), B, nthread)
         # its variants, to show what each saving is worth: the contact stages on, and
         # (a different model, for comparison only) the implicitfast integrator
-        self.with_contacts = self._batch(vector_module._batch_model(), B, nthread, free=False)
-        implicit = vector_module._batch_model()
+        self.with_contacts = self._batch(batch_model(), B, nthread, free=False)
+        implicit = batch_model()
         implicit.opt.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
         self.implicitfast = self._batch(implicit, B, nthread, persistent=True)
 
@@ -151,7 +154,7 @@ class _Ceilings:
                      "geom_xpos", "geom_xmat", "cdof", "subtree_com"):
             batch.bind(name)
         if free:
-            batch.expand("opt.disableflags")[:] |= int(vector_module._ContactFreeSteps.FLAGS)
+            batch.expand("opt.disableflags")[:] |= int(ContactFreeSteps.FLAGS)
         return batch
 
     def rollout_rate(self) -> float:
@@ -167,7 +170,7 @@ class _Ceilings:
         batch.forward(stage=_STAGE_VEL)
         start = time.perf_counter()
         if profiler_off:
-            with vector_module._PROFILER_OFF:
+            with PROFILER_OFF:
                 for _ in range(self.nstep):
                     batch.step(stage=self.stage)
         else:
@@ -182,7 +185,7 @@ class _Ceilings:
 def run(quick: bool) -> list[dict]:
     n_steps, n_calls, repeats = (1000, 20, 2) if quick else (3000, 200, 4)
     threads = sorted({1, os.cpu_count() or 1})
-    envs = {n: vector.make("swing_grasp", num_envs=NUM_ENVS, seed=0, nthread=n) for n in threads}
+    envs = {n: batched.make("swing_grasp", num_envs=NUM_ENVS, seed=0, nthread=n) for n in threads}
     ceilings = {n: _Ceilings(envs[n], n, n_calls) for n in threads}
     # warm up both, then measure each in turn, interleaved to share any drift in load
     for env in envs.values():
@@ -215,9 +218,9 @@ def run(quick: bool) -> list[dict]:
                                        600 if quick else 3000)
     listed = ", ".join(f"{r:.2f}" for r in spread)
     per_thread = ", ".join(f"{n} thread{'s' * (n > 1)}: {r:.0f}/s" for n, r in rates.items())
-    backend = envs[best].bound_backend
-    name = (f"vector.make swing_grasp B={NUM_ENVS} ({per_thread}; {os.cpu_count()} CPUs, "
-            f"load {load:.1f}; contact-free bound in {backend})")
+    backend = envs[best].backend
+    name = (f"batched.make swing_grasp B={NUM_ENVS} ({per_thread}; {os.cpu_count()} CPUs, "
+            f"load {load:.1f}; bookkeeping in {backend})")
     base_name = "suite swing_grasp env.step (dm_control, one process)"
     for env in envs.values():
         env.close()
@@ -237,7 +240,7 @@ def run(quick: bool) -> list[dict]:
         t = f"{n} thread{'s' * (n > 1)}"
         env_name = f"vector env, {t} (ratio: its fraction of this ceiling)"
         rows += [
-            {"name": f"vector.make swing_grasp B={NUM_ENVS}, {t}, per CPU-second of the process",
+            {"name": f"batched.make swing_grasp B={NUM_ENVS}, {t}, per CPU-second of the process",
              "value": cpu_rates[n], "unit": "env steps/CPU-s", "baseline_name": "wall-clock rate",
              "baseline_value": rates[n], "ratio": cpu_rates[n] / rates[n], "goal": "info",
              "met": True, "load_1min": load, "threads": n},
@@ -258,7 +261,7 @@ def run(quick: bool) -> list[dict]:
                      "value": variants[key], "unit": "env steps/s", "baseline_name": own_name,
                      "baseline_value": own[1], "ratio": variants[key] / own[1], "goal": "info",
                      "met": True, "load_1min": load, "threads": 1})
-    rows.append({"name": "suite swing_grasp env.step with the profiler off (vector._PROFILER_OFF)",
+    rows.append({"name": "suite swing_grasp env.step with the profiler off (batched.profiler.PROFILER_OFF)",
                  "value": baseline_quiet, "unit": "steps/s", "baseline_name": base_name,
                  "baseline_value": baseline, "ratio": baseline_quiet / baseline, "goal": "info",
                  "met": True, "load_1min": load, "threads": 1})

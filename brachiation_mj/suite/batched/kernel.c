@@ -1,16 +1,20 @@
 /* The batched environment's per-step bookkeeping, in C.
 
-   The same computations as brachiation_mj/suite/vector.py's numpy path (the specification):
-   _ContactFreeSteps.clear_steps and BrachiationVectorEnv._contact_free_step (the contact-free
-   bound), the actions' check and clipping, the detection flags of _detect, and the episode
-   bookkeeping at the end of step; each a loop over the envs instead of a few numpy calls of a
-   few microseconds each. Nothing here computes a value the task returns other than by exact
-   copies, comparisons and clipping (observations and rewards stay in numpy); the release
-   distance is compared with a margin, and envs within it are left to numpy's exact test.
-   Loaded by brachiation_mj/suite/vector_kernel.py (ctypes), which fills bound_t from a
-   _ContactFreeSteps. Units: m, s, rad. */
+   The same computations as the numpy path of brachiation_mj/suite/batched/ (the
+   specification): ContactFreeSteps.clear_steps (contact_bound.py) and
+   BrachiationVectorEnv._contact_free_step (env.py; the contact-free bound), the actions' check
+   and clipping, the detection flags of _detect, the observation, the reward's exponent from
+   numpy's distances, and the episode bookkeeping at the end of step; each a loop over the envs
+   instead of a few numpy calls of a few microseconds each. The release distance is compared
+   with a margin, and envs within it are left to numpy's exact test.
 
-#define _GNU_SOURCE
+   Built with the package (setup.py) as the extension module brachiation_mj.suite.batched.kernel_c:
+   a plain C library whose PyInit_kernel_c makes an empty module, so that setuptools builds,
+   names and installs it as any extension; brachiation_mj/suite/batched/kernel.py loads it with
+   ctypes and fills bound_t from a ContactFreeSteps. Units: m, s, rad. */
+
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>   /* first, as Python requires: it sets _GNU_SOURCE (glibc's sincos) */
 #include <math.h>
 #include <stdint.h>
 
@@ -395,33 +399,37 @@ int vk_post(const bound_t *b, int B, const uint8_t *stepping, const double *qvel
 
 /* The reward's exponent of each env, for numpy's exp (whose float64 values are the task's, and
    not always the C library's): the task's get_reward -0.5 * x ** 2 with x = distance / margin *
-   scale, distance = sqrt(0 + ddot(hand_to_target, hand_to_target)) (numpy's dot, by the BLAS
-   function it calls: ddot), and 0 (exp: 1) on the grasp or at distance 0. x ** 2 of a numpy
-   scalar is C pow(x, 2), called through a pointer so that the compiler cannot turn it into
-   x * x (which differs in the last bit for about 1 value in 2,000). obs64: (B, 14) contiguous,
-   hand_to_target at columns 9 and 10. */
-typedef double (*ddot_t)(int64_t n, const double *x, int64_t incx, const double *y, int64_t incy);
+   scale, and 0 (exp: 1) on the grasp or at distance 0. distance: (B,) contiguous, numpy's
+   sqrt(v . v) of each env's hand_to_target (the task's dot product is numpy's BLAS call, so it is
+   computed there). x ** 2 of a numpy scalar is C pow(x, 2), called through a pointer so that the
+   compiler cannot turn it into x * x (which differs in the last bit for about 1 value in 2,000). */
 static double (*volatile pow_fn)(double, double) = pow;
 
-void vk_reward_arg(int B, const double *obs64, const int8_t *status, int8_t grasped, double margin,
-                   double scale, ddot_t ddot, double *arg)
+void vk_reward_arg(int B, const double *distance, const int8_t *status, int8_t grasped, double margin,
+                   double scale, double *arg)
 {
     double (*p)(double, double) = pow_fn;
     for (int64_t i = 0; i < B; i++) {
-        const double *v = obs64 + i * 14 + 9;
-        double distance = sqrt(0.0 + ddot(2, v, 1, v, 1));
-        if (status[i] == grasped || distance == 0.0) {
+        double d = distance[i];
+        if (status[i] == grasped || d == 0.0) {
             arg[i] = 0.0;
             continue;
         }
-        double x = distance / margin;
+        double x = d / margin;
         x *= scale;
         arg[i] = p(x, 2.0) * -0.5;
     }
 }
 
-/* distance = sqrt(0 + ddot(v, v)) of n (x, z) rows of v (contiguous): the tests compare it with numpy's. */
-void vk_norms(int64_t n, const double *v, ddot_t ddot, double *out)
+/* The extension module's entry point: an empty module. The functions above are called through
+   ctypes (brachiation_mj/suite/batched/kernel.py), not through Python's C API. */
+static struct PyModuleDef kernel_c_module = {
+    PyModuleDef_HEAD_INIT, "kernel_c",
+    "The batched environment's C kernel: a library loaded with ctypes (brachiation_mj.suite.batched.kernel).",
+    0, NULL, NULL, NULL, NULL, NULL,
+};
+
+PyMODINIT_FUNC PyInit_kernel_c(void)
 {
-    for (int64_t i = 0; i < n; i++) out[i] = sqrt(0.0 + ddot(2, v + 2 * i, 1, v + 2 * i, 1));
+    return PyModule_Create(&kernel_c_module);
 }
