@@ -15,7 +15,9 @@ in pyproject.toml's [project] table; this file says what goes into the wheel:
 The sdist's extra files (tests, scripts, Makefile, docs/paper.md) are listed in MANIFEST.in.
 """
 
+import hashlib
 import sys
+from pathlib import Path
 
 from setuptools import Extension, find_packages, setup
 from setuptools.command.build_ext import build_ext
@@ -27,12 +29,16 @@ MSVC_FLAGS = ["/O2", "/fp:precise"]
 
 
 class BuildKernel(build_ext):
-    """build_ext with the kernel's floating-point flags for the compiler in use."""
+    """build_ext with the kernel's floating-point flags for the compiler in use, and the
+    SHA-256 of its source compiled in (the loader refuses a library built from another
+    kernel.c: an editable install whose C changed since)."""
 
     def build_extensions(self):
         flags = MSVC_FLAGS if self.compiler.compiler_type == "msvc" else UNIX_FLAGS
         for ext in self.extensions:
             ext.extra_compile_args = [*ext.extra_compile_args, *flags]
+            digest = hashlib.sha256(Path(ext.sources[0]).read_bytes()).hexdigest()
+            ext.define_macros = [*ext.define_macros, ("KERNEL_SOURCE_SHA256", f'"{digest}"')]
         super().build_extensions()
 
 

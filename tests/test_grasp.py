@@ -36,7 +36,7 @@ def _placement(tip_xz):
     return np.array([theta1, phi2 - theta1 - theta3, theta3])
 
 
-def _set(env, tip_xz, velocity_xz=(0.0, 0.0)) -> None:
+def place_hand(env, tip_xz, velocity_xz=(0.0, 0.0)) -> None:
     """Place the robot (after a reset) with hook2_tip at ``tip_xz`` moving at ``velocity_xz``."""
     physics = env.physics
     q = _placement(tip_xz)
@@ -52,7 +52,7 @@ def _set(env, tip_xz, velocity_xz=(0.0, 0.0)) -> None:
     np.testing.assert_allclose(physics.hand_velocity(), velocity_xz, atol=1e-9)
 
 
-def _arm_direction(env) -> tuple[np.ndarray, np.ndarray]:
+def arm_direction(env) -> tuple[np.ndarray, np.ndarray]:
     """(f, n): the unit vector from hook2_tip to the finger's axis (x, z), and its normal.
 
     With hook2_tip on a bar's axis the finger touches the bar (14 mm from the tip); moving
@@ -74,7 +74,7 @@ def test_blow_against_the_wrong_bar_fails(env):
     # into bar_rear from 35 mm below at 0.8 m/s.
     env.reset()
     tip = np.array([-X, 0.0]) + np.array([0.0, -0.035])
-    _set(env, tip, (0.0, 0.8))
+    place_hand(env, tip, (0.0, 0.8))
     for _ in range(100):
         ts = env.step(np.zeros(2))
         if ts.last():
@@ -93,12 +93,12 @@ def test_blow_against_the_wrong_bar_fails(env):
 def test_hook_passing_within_capture_radius_without_touching_does_not_count(env):
     env.reset()
     axis = np.array([X, 0.0])
-    _set(env, axis)
-    u, n = _arm_direction(env)
+    place_hand(env, axis)
+    u, n = arm_direction(env)
     a = 0.001  # 1 mm from the axis toward the finger: the finger 1 mm clear of the bar
     closest = math.inf
     for b in np.linspace(-0.008, 0.008, 33):
-        _set(env, axis + a * u + b * n, 0.02 * n)  # sliding across the bar at 2 cm/s
+        place_hand(env, axis + a * u + b * n, 0.02 * n)  # sliding across the bar at 2 cm/s
         ts = env.step(np.zeros(2))
         closest = min(closest, float(np.linalg.norm(ts.observation["hand_to_target"])))
         assert not any(c.bar == "bar_target" for c in env.physics.bar_contacts())
@@ -111,11 +111,11 @@ def test_hook_passing_within_capture_radius_without_touching_does_not_count(env)
 def test_fast_impact_does_not_count(env):
     env.reset()
     axis = np.array([X, 0.0])
-    _set(env, axis)
-    u, _ = _arm_direction(env)
+    place_hand(env, axis)
+    u, _ = arm_direction(env)
     # 1.5 mm from the axis toward the finger (the finger 1.5 mm clear of the bar), then the
     # finger drops onto the bar at 1 m/s
-    _set(env, axis + 0.0015 * u, -1.0 * u)
+    place_hand(env, axis + 0.0015 * u, -1.0 * u)
     for _ in range(5):
         ts = env.step(np.zeros(2))
         if env.task.outcome.rejected_touches:
@@ -131,9 +131,9 @@ def test_fast_impact_does_not_count(env):
 def test_slow_touch_grasps_and_the_equality_holds_for_one_second(env):
     env.reset()
     axis = np.array([X, 0.0])
-    _set(env, axis)
-    u, _ = _arm_direction(env)
-    _set(env, axis + 0.0012 * u, -0.05 * u)  # the same drop at 5 cm/s
+    place_hand(env, axis)
+    u, _ = arm_direction(env)
+    place_hand(env, axis + 0.0012 * u, -0.05 * u)  # the same drop at 5 cm/s
     for _ in range(50):
         ts = env.step(np.zeros(2))
         if ts.last():

@@ -101,7 +101,7 @@ def test_touches_of_bar_target_from_placed_states():
     # hook2's finger dropped onto bar_target (test_grasp's placements): at 1 m/s the touch is
     # rejected as too fast and the episode goes on; at 5 cm/s it is a grasp
     import mujoco
-    from test_grasp import X, _arm_direction, _set
+    from test_grasp import X, arm_direction, place_hand
 
     pair = Pair("swing_grasp_exact", num_envs=2, seed=0)
     pair.reset()
@@ -109,9 +109,9 @@ def test_touches_of_bar_target_from_placed_states():
     row = np.empty(pair.vec.state(0).size)
     for i, (offset, speed) in enumerate([(0.0015, -1.0), (0.0012, -0.05)]):
         env = pair.envs[i]
-        _set(env, axis)
-        u, _ = _arm_direction(env)
-        _set(env, axis + offset * u, speed * u)
+        place_hand(env, axis)
+        u, _ = arm_direction(env)
+        place_hand(env, axis + offset * u, speed * u)
         mujoco.mj_getState(env.physics.model.ptr, env.physics.data.ptr, row,
                            mujoco.mjtState.mjSTATE_INTEGRATION)
         pair.vec.buffers.state[i] = row
@@ -361,7 +361,9 @@ def _kernel():
 
 def test_the_installed_package_has_its_built_kernel():
     # the kernel is an extension module built at install, beside kernel.py, loaded from there
-    # with ctypes: no compiler at run time, and a make() that runs it by default
+    # with ctypes: no compiler at run time, built from the kernel.c beside it (its SHA-256
+    # compiled in), and a make() that runs it by default
+    import hashlib
     import importlib.util
     from pathlib import Path
 
@@ -369,6 +371,7 @@ def test_the_installed_package_has_its_built_kernel():
     spec = importlib.util.find_spec(vk.EXTENSION)
     assert spec is not None and spec.origin is not None
     assert Path(spec.origin).parent == Path(vk.__file__).parent
+    assert vk.library().vk_source_sha256().decode() == hashlib.sha256(vk.SOURCE.read_bytes()).hexdigest()
     env = batched.make("swing_grasp", num_envs=2, seed=0)
     assert env.backend == "c" and env.kernel is not None
     assert batched.make("swing_grasp", num_envs=2, seed=0, use_kernel=True).backend == "c"

@@ -217,6 +217,13 @@ def run(quick: bool) -> list[dict]:
     ratio, spread = _interleaved_ratio(envs[best], 6 if quick else 30, 20 if quick else 100,
                                        600 if quick else 3000)
     listed = ", ".join(f"{r:.2f}" for r in spread)
+    # the same speed-up with the bookkeeping in numpy (the path of a checkout without the built kernel)
+    numpy_env = batched.make("swing_grasp", num_envs=NUM_ENVS, seed=0, nthread=best, use_kernel=False)
+    _vector_rate(numpy_env, 5, 1)
+    ratio_np, spread_np = _interleaved_ratio(numpy_env, 6 if quick else 30, 20 if quick else 100,
+                                             600 if quick else 3000)
+    numpy_env.close()
+    listed_np = ", ".join(f"{r:.2f}" for r in spread_np)
     per_thread = ", ".join(f"{n} thread{'s' * (n > 1)}: {r:.0f}/s" for n, r in rates.items())
     backend = envs[best].backend
     name = (f"batched.make swing_grasp B={NUM_ENVS} ({per_thread}; {os.cpu_count()} CPUs, "
@@ -235,6 +242,11 @@ def run(quick: bool) -> list[dict]:
          "baseline_value": baseline, "ratio": ratio,
          "goal": f">= {GOAL_RATIO:g}x baseline",
          "met": bool(ratio >= GOAL_RATIO), "load_1min": load, "threads": best},
+        {"name": f"batched.make swing_grasp B={NUM_ENVS}, bookkeeping in numpy (use_kernel=False), speed-up "
+                 f"(interleaved 0.2 s slices, {best} threads; groups of five: {listed_np})",
+         "value": ratio_np, "unit": "x", "baseline_name": base_name + ", in the slices between",
+         "baseline_value": baseline, "ratio": ratio_np, "goal": "info", "met": True, "load_1min": load,
+         "threads": best},
     ]
     for n in threads:
         t = f"{n} thread{'s' * (n > 1)}"

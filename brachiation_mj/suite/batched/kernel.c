@@ -421,6 +421,16 @@ void vk_reward_arg(int B, const double *distance, const int8_t *status, int8_t g
     }
 }
 
+/* The SHA-256 of this file's bytes, compiled in by setup.py (the loader compares it with the
+   kernel.c beside it: a library built from another version is not used). */
+#ifndef KERNEL_SOURCE_SHA256
+#define KERNEL_SOURCE_SHA256 ""
+#endif
+const char *vk_source_sha256(void)
+{
+    return KERNEL_SOURCE_SHA256;
+}
+
 /* The extension module's entry point: an empty module. The functions above are called through
    ctypes (brachiation_mj/suite/batched/kernel.py), not through Python's C API. */
 static struct PyModuleDef kernel_c_module = {

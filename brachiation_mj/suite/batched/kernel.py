@@ -19,7 +19,9 @@ specification, and runs where the extension is not built (a source checkout with
 from __future__ import annotations
 
 import ctypes
+import hashlib
 import importlib.util
+from pathlib import Path
 
 import numpy as np
 
@@ -30,6 +32,8 @@ from brachiation_mj.suite.batched.hand_velocity import HandVelocity
 
 #: The extension module setup.py builds from kernel.c (loaded with ctypes, not imported).
 EXTENSION = "brachiation_mj.suite.batched.kernel_c"
+#: The C source, beside this module (installed with it).
+SOURCE: Path = Path(__file__).with_name("kernel.c")
 
 _P = ctypes.c_void_p
 _LIB: ctypes.CDLL | None = None
@@ -90,6 +94,13 @@ def library() -> ctypes.CDLL:
         except OSError as exc:
             _MISSING = f"the batched environment's C kernel {spec.origin} does not load: {exc}"
             raise OSError(_MISSING) from exc
+        lib.vk_source_sha256.restype = ctypes.c_char_p
+        lib.vk_source_sha256.argtypes = []
+        built = lib.vk_source_sha256().decode()
+        if SOURCE.is_file() and built != hashlib.sha256(SOURCE.read_bytes()).hexdigest():
+            _MISSING = (f"the batched environment's C kernel {spec.origin} was built from another "
+                        f"{SOURCE.name} (an editable install older than its source: pip install -e . again)")
+            raise OSError(_MISSING)
         lib.cf_clear_steps.restype = None
         lib.cf_clear_steps.argtypes = [_P, ctypes.c_int, _P, _P, _P, _P, _P, _P]
         i, i8, d = ctypes.c_int, ctypes.c_int8, ctypes.c_double
@@ -397,4 +408,4 @@ class VectorKernel:
         return out
 
 
-__all__ = ["EXTENSION", "VectorKernel", "available", "library", "trig_matches_numpy", "unavailable_reason"]
+__all__ = ["EXTENSION", "SOURCE", "VectorKernel", "available", "library", "trig_matches_numpy", "unavailable_reason"]
