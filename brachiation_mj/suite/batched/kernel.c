@@ -285,7 +285,7 @@ void vk_sincos(int64_t n, const double *x, double *s, double *c)
 }
 
 /* The observation of every env from its state row and the bound fields, as the numpy
-   _observe: sin(theta1..3), cos(theta1..3), their velocities, bar_target - hook2_tip (x, z),
+   BrachiationVectorEnv.observe: sin(theta1..3), cos(theta1..3), their velocities, bar_target - hook2_tip (x, z),
    hook2_tip's velocity (x, z), time_limit - time; in float64 (obs64, (B, 14) contiguous, which
    the reward reads) and cast to float32 (obs32). cols: the state columns of theta1..3, their
    velocities and the time. The other inputs are columns of bound fields (rows spaced). */
@@ -303,7 +303,7 @@ typedef struct {
     double *obs64;
     float *obs32;
     /* hook2_tip's velocity computed from position-stage fields (computed != 0; else vx, vz are
-       the sensor's), as _HandVelocity.compute: cdof rows (s_cdof doubles apart) of the chain's
+       the sensor's), as HandVelocity.compute: cdof rows (s_cdof doubles apart) of the chain's
        n_chain dofs, qvel (state rows, at qvel_col), the site's xyz (sx, s_h apart: site_xpos)
        and the root's subtree_com xyz (cx, s_c apart) */
     int computed;
@@ -317,7 +317,7 @@ typedef struct {
     int s_c;
 } observe_t;
 
-/* _HandVelocity.compute for env i: the same operations in the same order (no contraction:
+/* HandVelocity.compute for env i: the same operations in the same order (no contraction:
    -ffp-contract=off). */
 static inline void hand_velocity(const observe_t *b, int64_t i, double *vx, double *vz)
 {

@@ -41,7 +41,7 @@ _MISSING: str | None = None  # why the library could not be loaded, once tried
 
 
 class _Bound(ctypes.Structure):
-    """``bound_t`` of vector_kernel.c."""
+    """``bound_t`` of kernel.c."""
 
     _fields_ = [("P", ctypes.c_int), ("n_link2", ctypes.c_int), ("ndof", ctypes.c_int),
                 ("cx", _P), ("cz", _P), ("ax", _P), ("az", _P), ("dofs", _P),
@@ -51,7 +51,7 @@ class _Bound(ctypes.Structure):
 
 
 class _Detect(ctypes.Structure):
-    """``detect_t`` of vector_kernel.c."""
+    """``detect_t`` of kernel.c."""
 
     _fields_ = [("status", _P), ("running", ctypes.c_int8), ("warn", _P), ("s_warn", ctypes.c_int),
                 ("e_warn", ctypes.c_int), ("saved_warn", _P), ("n_warn", ctypes.c_int), ("ncon", _P),
@@ -65,7 +65,7 @@ class _Detect(ctypes.Structure):
 
 
 class _Observe(ctypes.Structure):
-    """``observe_t`` of vector_kernel.c."""
+    """``observe_t`` of kernel.c."""
 
     _fields_ = [("state", _P), ("n_state", ctypes.c_int), ("cols", _P), ("tx", _P), ("tz", _P),
                 ("s_t", ctypes.c_int), ("hx", _P), ("hz", _P), ("s_h", ctypes.c_int), ("vx", _P), ("vz", _P),
@@ -369,7 +369,7 @@ class VectorKernel:
         return self._terminated.copy(), self._truncated.copy()
 
     def observe(self) -> np.ndarray:
-        """The env's ``_observe`` in C: its float64 buffer filled, and a (B, 14) float32 copy
+        """The env's ``observe`` in C: its float64 buffer filled, and a (B, 14) float32 copy
         returned (only where :attr:`observes`)."""
         self._lib.vk_observe(self.B, self._observe)
         return self._obs32.copy()
@@ -400,7 +400,7 @@ class VectorKernel:
         return self._redo[:0], int(self._n_free[0]), self._detected(self._late.value)
 
     def clear_steps(self, ids: np.ndarray | None = None) -> np.ndarray:
-        """``_ContactFreeSteps.clear_steps`` at the buffers' current state, for ``ids`` (default
+        """``ContactFreeSteps.clear_steps`` at the buffers' current state, for ``ids`` (default
         all): (n,) int64."""
         ids = np.arange(self.B, dtype=np.int64) if ids is None else np.ascontiguousarray(ids, dtype=np.int64)
         out = np.empty(len(ids), dtype=np.int64)
