@@ -185,7 +185,7 @@ def test_core_imports_without_gymnasium_or_torch():
     Gymnasium modules themselves, which fail naming gymnasium, and brachiation_mj.rl's (extra
     rl), which fail naming gymnasium or stable_baselines3 -- all but its options, curves and runs."""
     blocked = ("gymnasium", "shimmy", "torch", "stable_baselines3", "dask", "distributed", "xarray", "zarr")
-    gym_modules = ("brachiation_mj.suite.gym", "brachiation_mj.suite.vector", "brachiation_mj.vector")
+    gym_modules = ("brachiation_mj.suite.gym", "brachiation_mj.suite.batched")
     rl_core = ("brachiation_mj.rl", "brachiation_mj.rl.config", "brachiation_mj.rl.curves", "brachiation_mj.rl.runs")
     code = ("import sys\n" + "".join(f"sys.modules[{m!r}] = None\n" for m in blocked) + textwrap.dedent(f"""
         import pkgutil, importlib, brachiation_mj

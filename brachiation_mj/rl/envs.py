@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from brachiation_mj.vector import (
+from brachiation_mj.suite.batched import (
     OBSERVATION_LAYOUT,
     OBSERVATION_SIZE,
     STATUSES,

@@ -18,7 +18,7 @@ SEED_STRIDE: int = 1000
 
 
 class SB3VecEnv(VecEnv):
-    """A :class:`brachiation_mj.suite.vector.BrachiationVectorEnv` (or
+    """A :class:`brachiation_mj.suite.batched.BrachiationVectorEnv` (or
     :class:`~brachiation_mj.rl.envs.SuiteVectorEnv`) with SB3's VecEnv API.
 
     SB3 resets an environment in the step that ends its episode: the returned observation is
