@@ -147,19 +147,19 @@ def test_make_vec_gives_the_batched_env(env_id):
     """gymnasium.make_vec with the vector entry point (and by default) builds the batched env of
     the id's task; a seeded reset starts where the batched env made directly starts, and the
     same actions give the same transitions."""
-    from brachiation_mj import vector
+    from brachiation_mj.suite import batched
 
     task = brachiation_mj.suite.gym.ENV_IDS[env_id]
     envs = gymnasium.make_vec(env_id, num_envs=3, vectorization_mode="vector_entry_point")
     default = gymnasium.make_vec(env_id, num_envs=2)
-    direct = vector.make(task, num_envs=3)
+    direct = batched.make(task, num_envs=3)
     try:
-        assert type(envs) is vector.BrachiationVectorEnv and envs.num_envs == 3
-        assert type(default) is vector.BrachiationVectorEnv and default.num_envs == 2
+        assert type(envs) is batched.BrachiationVectorEnv and envs.num_envs == 3
+        assert type(default) is batched.BrachiationVectorEnv and default.num_envs == 2
         assert envs.unwrapped.spec.id == env_id and envs.task_name == task
         a, _ = envs.reset(seed=11)
         b, _ = direct.reset(seed=11)
-        assert a.shape == (3, vector.OBSERVATION_SIZE) and a.dtype == np.float32
+        assert a.shape == (3, batched.OBSERVATION_SIZE) and a.dtype == np.float32
         np.testing.assert_array_equal(a, b)
         actions = np.random.default_rng(0).uniform(-1, 1, (3, 2))
         for _ in range(5):

@@ -127,9 +127,9 @@ def make_env(task_name: str = "swing_grasp", render_mode: str | None = None,
 def make_vector_env(num_envs: int = 1, task_name: str = "swing_grasp", seed: int | None = None,
                     nthread: int | None = None, **task_kwargs):
     """``num_envs`` episodes of the suite task ``task_name`` stepped together (the batched
-    environment, ``brachiation_mj.vector.make``): ``gymnasium.make_vec``'s vector entry point.
+    environment, ``brachiation_mj.suite.batched.make``): ``gymnasium.make_vec``'s vector entry point.
     ``seed``: env i starts from RandomState(seed + i) (``reset(seed=...)`` reseeds as well)."""
-    from brachiation_mj.vector import make
+    from brachiation_mj.suite.batched import make
 
     return make(task_name, num_envs=num_envs, seed=seed, nthread=nthread, **task_kwargs)
 

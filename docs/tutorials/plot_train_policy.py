@@ -87,12 +87,12 @@ fig.tight_layout()
 # %%
 # The batched environment
 # -----------------------
-# :func:`brachiation_mj.vector.make` steps many copies of a task together, in one MuJoCo batch,
+# :func:`brachiation_mj.suite.batched.make` steps many copies of a task together, in one MuJoCo batch,
 # with transitions bit-identical to the dm_control task's. It is a Gymnasium ``VectorEnv``
 # (``scripts/train_rl.py`` adapts it to Stable-Baselines3's own VecEnv for training).
-from brachiation_mj import vector
+from brachiation_mj.suite import batched
 
-envs = vector.make("swing_grasp_rl", num_envs=16, seed=0)
+envs = batched.make("swing_grasp_rl", num_envs=16, seed=0)
 obs, info = envs.reset()
 rng = np.random.default_rng(0)
 for _ in range(20):
