@@ -7,6 +7,7 @@ import json
 import sys
 from pathlib import Path
 
+from brachiation_mj.cli.commands import protocol_args
 from brachiation_mj.cli.scenario_args import add_factor_flags, apply_factor_flags
 
 
@@ -41,6 +42,7 @@ def add_parser(subparsers) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object, no progress bar")
     p.add_argument("--plot", type=Path, default=None,
                    help="PNG: the sweep (success against level), else grasp time / impact speed histograms")
+    protocol_args.add_arguments(p)
     p.set_defaults(run=run)
 
 
@@ -66,6 +68,8 @@ def _print_result(r) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.protocol is not None:
+        return protocol_args.run(args)
     from tqdm import tqdm
 
     from brachiation_mj._checks import check_episode_seeds, tqdm_progress

@@ -29,7 +29,8 @@ from brachiation_mj.errors import ParameterError
 from brachiation_mj.planning.trajectory import Trajectory
 from brachiation_mj.studies.realaigym import episode as ep
 from brachiation_mj.studies.realaigym import scoring
-from brachiation_mj.studies.realaigym.criteria import CRITERIA, LEVELS, PARAMETERS, check_criteria, default_criteria, model_value
+from brachiation_mj.studies.realaigym.criteria import (
+    CRITERIA, LEVELS, PARAMETERS, check_criteria, default_criteria, model_value)
 from brachiation_mj.studies.realaigym.perturbation import Perturbation, random_profile
 
 #: Controller names the protocol knows, in the order it reports them.
