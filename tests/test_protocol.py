@@ -224,3 +224,13 @@ def test_plot(tmp_path):
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     with pytest.raises(ParameterError):
         plot_scores({}, tmp_path / "q.png")
+
+
+def test_the_estimator_finds_an_unknown_delay(plan):
+    from brachiation_mj.control import choice
+    from brachiation_mj.control.predictor import DelayPredictor
+
+    for delay, steps in ((0.0, 0), (0.012, 6), (0.04, 20)):
+        c = DelayPredictor(choice.make("tvlqr", plan), None)
+        o = ep.run(ep.environment(1.5), c, Perturbation(delay=delay))
+        assert c.steps == steps and o.grasped and o.time_s == pytest.approx(0.584)

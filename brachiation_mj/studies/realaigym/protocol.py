@@ -10,7 +10,8 @@ window is the plan's swing, [0, T].
 Controllers by name (:data:`CONTROLLERS`): ``pd`` and ``tvlqr``
 (:mod:`brachiation_mj.control.choice`) and ``tvlqr-predictor``: TVLQR behind
 :class:`~brachiation_mj.control.predictor.DelayPredictor`, told the delay of the episode (a
-delay measured once on the robot: the criterion's level). Work units are chunks of episodes
+delay measured once on the robot: the criterion's level) and ``tvlqr-estimator``: the same
+predictor not told the delay, estimating it from its log (up to 40 ms). Work units are chunks of episodes
 of one controller (:func:`brachiation_mj.studies.robustness.chunk_size`); a worker keeps one
 environment per time limit (:func:`.episode.environment`).
 """
@@ -34,7 +35,7 @@ from brachiation_mj.studies.realaigym.criteria import (
 from brachiation_mj.studies.realaigym.perturbation import Perturbation, random_profile
 
 #: Controller names the protocol knows, in the order it reports them.
-CONTROLLERS: tuple[str, ...] = ("pd", "tvlqr", "tvlqr-predictor")
+CONTROLLERS: tuple[str, ...] = ("pd", "tvlqr", "tvlqr-predictor", "tvlqr-estimator")
 #: The swing task's time limit (s) on the first attempt.
 TIME_LIMIT_S: float = 1.5
 
@@ -58,6 +59,10 @@ def make_controller(name: str, trajectory: Trajectory, perturbation: Perturbatio
         from brachiation_mj.control.predictor import DelayPredictor
 
         return DelayPredictor(choice.make("tvlqr", trajectory), perturbation.delay)
+    if name == "tvlqr-estimator":
+        from brachiation_mj.control.predictor import DelayPredictor
+
+        return DelayPredictor(choice.make("tvlqr", trajectory), None)
     return choice.make(name, trajectory)
 
 
