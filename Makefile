@@ -17,17 +17,17 @@ $(BIN)/python:
 TORCH_PIP_ARGS ?= torch --index-url https://download.pytorch.org/whl/cpu
 
 # The demo needs the package alone; the tests need every extra.
-$(VENV)/.installed-core: pyproject.toml | $(BIN)/python
+$(VENV)/.installed-core: pyproject.toml setup.py brachiation_mj/suite/batched/kernel.c | $(BIN)/python
 	$(BIN)/python -m pip install --quiet -e .
 	touch $@
 
-$(VENV)/.installed: pyproject.toml | $(BIN)/python
+$(VENV)/.installed: pyproject.toml setup.py brachiation_mj/suite/batched/kernel.c | $(BIN)/python
 	$(BIN)/python -m pip install --quiet $(TORCH_PIP_ARGS)
 	$(BIN)/python -m pip install --quiet -e ".[test,gym,sweep,rl,docs]"
 	touch $@
 
 # The documentation site's tools (the docs extra) and what its tutorials run (the rl extra).
-$(VENV)/.installed-docs: pyproject.toml | $(BIN)/python
+$(VENV)/.installed-docs: pyproject.toml setup.py brachiation_mj/suite/batched/kernel.c | $(BIN)/python
 	$(BIN)/python -m pip install --quiet $(TORCH_PIP_ARGS)
 	$(BIN)/python -m pip install --quiet -e ".[docs]"
 	touch $@

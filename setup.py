@@ -12,7 +12,7 @@ in pyproject.toml's [project] table; this file says what goes into the wheel:
   it inside the installed package, else, in a source checkout or an editable install, beside
   the package).
 
-The sdist's extra files (tests, scripts, Makefile, docs/paper.md) are listed in MANIFEST.in.
+The sdist's extra files (tests, scripts, Makefile, docs/background/paper.md) are listed in MANIFEST.in.
 """
 
 import hashlib
