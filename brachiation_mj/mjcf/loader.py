@@ -140,10 +140,11 @@ def apply_robot(spec: mujoco.MjSpec, robot: RobotParams) -> None:
     spec.option.gravity = [0.0, 0.0, -robot.g]
 
 
-def apply_motor(spec: mujoco.MjSpec, motor: MotorParams) -> None:
-    """Write ``motor`` into both dcmotor actuators (nominal parameters, gear, current limit)."""
+def apply_motor(spec: mujoco.MjSpec, motor: MotorParams, actuators: tuple[str, ...] = ACTUATORS) -> None:
+    """Write ``motor`` into the dcmotor ``actuators`` (default both: nominal parameters, gear,
+    current limit)."""
     kt = motor.torque_constant
-    for name in ACTUATORS:
+    for name in actuators:
         act = _require("actuator", spec.actuator(name), name)
         act.gear = [motor.gear_ratio * motor.gear_efficiency, 0, 0, 0, 0, 0]
         prm = np.zeros(10)

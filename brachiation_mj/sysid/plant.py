@@ -1,0 +1,165 @@
+"""The plant: one robot as identified, with its two motors and its sensing delay, and its model.
+
+A :class:`Plant` is what a parameter file holds (:mod:`brachiation_mj.sysid.params_file`):
+Table 2's :class:`~brachiation_mj.robot.params.RobotParams`, one
+:class:`~brachiation_mj.robot.params.MotorParams` per actuator (U2 = ``shoulder2_motor``,
+U3 = ``shoulder1_motor``: two real motors differ) and the delay (s) from an encoder sample to
+the voltage reaching the motor.
+
+Its physical parameters have names (:data:`PARAMETER_NAMES`): the robot's fields
+(``m0`` .. ``mu3``), each motor's armature resistance and torque constant at the motor
+(``R2``, ``Kt2``, ``R3``, ``Kt3``: ohm, N m/A) and ``delay``. A motor's (R, Kt) at its rated
+voltage V are the catalogue numbers no-load speed V / Kt and stall torque V Kt / R
+(:class:`MotorParams`'s own relations), so a plant built from names round-trips.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import mujoco
+
+from brachiation_mj._checks import check_nonnegative
+from brachiation_mj.errors import ModelFileError, ParameterError
+from brachiation_mj.mjcf.conventions import ACTUATORS
+from brachiation_mj.mjcf.loader import apply_motor, make_spec
+from brachiation_mj.robot.params import PAPER_MOTOR, PAPER_ROBOT, ROBOT_FIELDS, MotorParams, RobotParams
+
+#: Motor labels in the actuators' order (:data:`~brachiation_mj.mjcf.conventions.ACTUATORS`).
+MOTOR_LABELS: tuple[str, str] = ("U2", "U3")
+#: Named physical parameters of a plant.
+MOTOR_PARAMETERS: tuple[str, ...] = ("R2", "Kt2", "R3", "Kt3")
+PARAMETER_NAMES: tuple[str, ...] = ROBOT_FIELDS + MOTOR_PARAMETERS + ("delay",)
+#: Parameter groups (the ``--params`` words of ``brachiation-mj identify``).
+GROUPS: dict[str, tuple[str, ...]] = {
+    "masses": ("m0", "m1", "m2", "m3"),
+    "coms": ("a1", "a2", "a3"),
+    "inertias": ("I1", "I2", "I3"),
+    "friction": ("mu1",),
+    "motor": MOTOR_PARAMETERS,
+    "delay": ("delay",),
+}
+#: Units of each named parameter, for reports.
+UNITS: dict[str, str] = {**{n: "kg" for n in ("m0", "m1", "m2", "m3")},
+                         **{n: "m" for n in ("l1", "l2", "l3", "a1", "a2", "a3")},
+                         **{n: "kg m^2" for n in ("I1", "I2", "I3")},
+                         **{n: "N m s/rad" for n in ("mu1", "mu2", "mu3")}, "g": "m/s^2",
+                         "R2": "ohm", "R3": "ohm", "Kt2": "N m/A", "Kt3": "N m/A", "delay": "s"}
+
+
+def motor_from_constants(motor: MotorParams, resistance: float, torque_constant: float) -> MotorParams:
+    """``motor`` with armature resistance R (ohm) and torque constant Kt (N m/A, motor side):
+    no-load speed V / Kt and stall torque V Kt / R at its rated voltage V."""
+    for name, value in (("resistance", resistance), ("torque_constant", torque_constant)):
+        if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+            raise ParameterError(f"motor {name} must be a finite number > 0, got {value!r}")
+    v = motor.rated_voltage
+    return motor.replace(no_load_speed_motor=v / torque_constant, stall_torque_motor=v * torque_constant / resistance)
+
+
+@dataclasses.dataclass(frozen=True)
+class Plant:
+    """A robot, its motors (U2, U3) and its sensing delay (s). Defaults: the paper's, no delay."""
+
+    robot: RobotParams = PAPER_ROBOT
+    motors: tuple[MotorParams, MotorParams] = (PAPER_MOTOR, PAPER_MOTOR)
+    delay: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.robot, RobotParams):
+            raise ParameterError(f"robot must be a RobotParams, got {type(self.robot).__name__}")
+        motors = tuple(self.motors)
+        if len(motors) != 2 or not all(isinstance(m, MotorParams) for m in motors):
+            raise ParameterError(f"motors must be two MotorParams (U2, U3), got {self.motors!r}")
+        object.__setattr__(self, "motors", motors)
+        object.__setattr__(self, "delay", check_nonnegative("delay", self.delay))
+
+    @property
+    def motor(self) -> MotorParams:
+        """One motor for code that assumes two alike (planning, the controllers' envelope): the
+        motors themselves if they are equal, else the envelope both can deliver (the smaller
+        stall torque and the smaller no-load speed, at the first motor's rated voltage)."""
+        a, b = self.motors
+        if a == b:
+            return a
+        return a.replace(stall_torque_motor=min(a.stall_torque_motor, b.stall_torque_motor),
+                         no_load_speed_motor=min(a.no_load_speed_motor, b.no_load_speed_motor))
+
+    def value(self, name: str) -> float:
+        """The named physical parameter (:data:`PARAMETER_NAMES`)."""
+        check_names([name])
+        if name in ROBOT_FIELDS:
+            return float(getattr(self.robot, name))
+        if name == "delay":
+            return self.delay
+        motor = self.motors[0 if name.endswith("2") else 1]
+        return motor.resistance if name.startswith("R") else motor.torque_constant
+
+    def values(self, names) -> dict[str, float]:
+        return {n: self.value(n) for n in names}
+
+    def with_values(self, values: dict[str, float]) -> Plant:
+        """A copy with the named parameters set (validated by RobotParams and MotorParams)."""
+        check_names(values)
+        robot = self.robot.replace(**{k: float(v) for k, v in values.items() if k in ROBOT_FIELDS})
+        motors = list(self.motors)
+        for i, suffix in enumerate(("2", "3")):
+            r, kt = values.get("R" + suffix), values.get("Kt" + suffix)
+            if r is not None or kt is not None:
+                m = motors[i]
+                motors[i] = motor_from_constants(m, float(m.resistance if r is None else r),
+                                                 float(m.torque_constant if kt is None else kt))
+        delay = float(values.get("delay", self.delay))
+        return Plant(robot, (motors[0], motors[1]), delay)
+
+    def spec(self, contacts: bool = True) -> mujoco.MjSpec:
+        """The swing scene's spec for this robot and its two motors (``contacts=False``: the
+        robot hanging free of the bars, as identification simulates it)."""
+        spec = make_spec("dcmotor", self.robot, self.motors[0])
+        if self.motors[1] != self.motors[0]:
+            apply_motor(spec, self.motors[1], actuators=(ACTUATORS[1],))
+        if not contacts:
+            spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
+        return spec
+
+    def model(self, contacts: bool = True) -> mujoco.MjModel:
+        """The compiled model of :meth:`spec`."""
+        try:
+            return self.spec(contacts).compile()
+        except Exception as exc:
+            raise ModelFileError(f"cannot compile the plant's model: {exc}") from exc
+
+
+def check_names(names) -> list[str]:
+    """``names`` as a list if each is a plant parameter, else ParameterError naming it."""
+    out = []
+    for name in names:
+        if name not in PARAMETER_NAMES:
+            raise ParameterError(f"unknown parameter {name!r}; valid: {', '.join(PARAMETER_NAMES)}")
+        out.append(name)
+    return out
+
+
+def expand_groups(spec: str) -> list[str]:
+    """Parameter names from a comma list of groups (:data:`GROUPS`) and names, in
+    :data:`PARAMETER_NAMES` order; ParameterError naming an unknown word."""
+    words = [w.strip() for w in str(spec).split(",") if w.strip()]
+    if not words:
+        raise ParameterError(f"no parameters named in {spec!r}; groups: {', '.join(GROUPS)}")
+    chosen: set[str] = set()
+    for word in words:
+        if word in GROUPS:
+            chosen.update(GROUPS[word])
+        elif word in PARAMETER_NAMES:
+            chosen.add(word)
+        else:
+            raise ParameterError(f"unknown parameter or group {word!r}; groups: {', '.join(GROUPS)}; "
+                                 f"names: {', '.join(PARAMETER_NAMES)}")
+    return [n for n in PARAMETER_NAMES if n in chosen]
+
+
+PAPER_PLANT = Plant()
+
+__all__ = ["GROUPS", "MOTOR_LABELS", "MOTOR_PARAMETERS", "PAPER_PLANT", "PARAMETER_NAMES", "Plant", "UNITS",
+           "check_names", "expand_groups", "motor_from_constants"]
