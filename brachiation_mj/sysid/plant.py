@@ -19,6 +19,7 @@ import dataclasses
 import math
 
 import mujoco
+import numpy as np
 
 from brachiation_mj._checks import check_nonnegative
 from brachiation_mj.errors import ModelFileError, ParameterError
@@ -131,6 +132,23 @@ class Plant:
             raise ModelFileError(f"cannot compile the plant's model: {exc}") from exc
 
 
+def armature_currents(model: mujoco.MjModel, voltage, qvel) -> np.ndarray:
+    """Armature currents (A) of the dcmotors (U2, U3) of ``model`` at ``voltage`` (..., 2) V and
+    MuJoCo joint velocities ``qvel`` (..., nv): i = clip((v - Kt gear omega) / R, +-F / Kt), the
+    dcmotor's own law with R, Kt (``gainprm``), gear and force limit F read from the model."""
+    voltage = np.asarray(voltage, dtype=float)
+    qvel = np.asarray(qvel, dtype=float)
+    out = np.empty(voltage.shape)
+    for j, name in enumerate(ACTUATORS):
+        a = model.actuator(name).id
+        dof = model.jnt_dofadr[model.actuator_trnid[a, 0]]
+        r, kt = model.actuator_gainprm[a, 0], model.actuator_gainprm[a, 1]
+        gear = model.actuator_gear[a, 0]
+        limit = model.actuator_forcerange[a, 1] / kt
+        out[..., j] = np.clip((voltage[..., j] - kt * gear * qvel[..., dof]) / r, -limit, limit)
+    return out
+
+
 def check_names(names) -> list[str]:
     """``names`` as a list if each is a plant parameter, else ParameterError naming it."""
     out = []
@@ -161,5 +179,5 @@ def expand_groups(spec: str) -> list[str]:
 
 PAPER_PLANT = Plant()
 
-__all__ = ["GROUPS", "MOTOR_LABELS", "MOTOR_PARAMETERS", "PAPER_PLANT", "PARAMETER_NAMES", "Plant", "UNITS",
+__all__ = ["GROUPS", "armature_currents", "MOTOR_LABELS", "MOTOR_PARAMETERS", "PAPER_PLANT", "PARAMETER_NAMES", "Plant", "UNITS",
            "check_names", "expand_groups", "motor_from_constants"]

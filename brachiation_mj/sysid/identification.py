@@ -1,0 +1,353 @@
+"""Identification with ``mujoco.sysid``: the plant's parameters fitted to logs, with intervals.
+
+The model is the plant hanging free of the bars (contacts off), built for each candidate by the
+robot's own model building (:meth:`Plant.model <brachiation_mj.sysid.plant.Plant.model>`,
+:func:`brachiation_mj.mjcf.loader.make_spec`). Each log is one ``mujoco.sysid`` sequence: its
+commanded voltages, held over each model step, drive a rollout from the log's first sample
+(velocities zero); the predicted angles and armature currents
+(:func:`~brachiation_mj.sysid.plant.armature_currents`) are shifted by the sensing delay and
+resampled at the log's times (``apply_resample_and_delay``: the robot is at rest before the
+first command, so a command delayed by d is the whole response delayed by d). The residual is
+(measured - predicted) / sigma per channel (``angle_sigma`` rad, ``current_sigma`` A), so that
+one noise variance fits all channels, as ``calculate_intervals`` assumes.
+
+Each parameter is fitted in units of its prior value (``scale``; 1 mN m s for frictions and 1 ms
+for the delay when the prior is 0). Physical consistency is kept by the bounds: masses, inertias,
+R and Kt within a factor ``bound_factor`` of the prior (so positive), each COM on its link
+(0 <= a <= l), frictions >= 0, the delay in [0, ``max_delay``].
+
+Which parameters are fitted: only those the logs determine
+(:mod:`brachiation_mj.sysid.identifiability`); the others keep the prior's values.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import dataclasses
+import math
+import os
+
+import mujoco
+import numpy as np
+
+from brachiation_mj._checks import check_int, check_positive
+from brachiation_mj.errors import BrachiationError, ParameterError
+from brachiation_mj.mjcf.conventions import to_mujoco, to_paper
+from brachiation_mj.sysid.log import Log
+from brachiation_mj.sysid.plant import PARAMETER_NAMES, Plant, armature_currents, check_names
+
+#: Default noise levels: a 2000-count encoder's quantization (rad) and 10 mA of current noise.
+ANGLE_SIGMA: float = 2.0 * math.pi / 2000 / math.sqrt(12.0)
+CURRENT_SIGMA: float = 0.01
+
+
+class SysidMissingError(BrachiationError, ImportError):
+    """``mujoco.sysid`` is not usable: the ``sysid`` extra is not installed."""
+
+
+def sysid():
+    """The ``mujoco.sysid`` module, or SysidMissingError naming the extra to install."""
+    import mujoco.sysid as ms
+
+    if not hasattr(ms, "optimize"):
+        raise SysidMissingError(f"mujoco.sysid needs its extra: pip install 'mujoco[sysid]=={mujoco.__version__}' "
+                                "(or brachiation_mj[sysid])")
+    return ms
+
+
+@contextlib.contextmanager
+def quiet_absl():
+    """mujoco.sysid logs through absl; the library never prints: silenced while it runs."""
+    from absl import logging as absl_logging
+
+    old = absl_logging.get_verbosity()
+    absl_logging.set_verbosity(absl_logging.ERROR)
+    try:
+        yield
+    finally:
+        absl_logging.set_verbosity(old)
+
+
+@dataclasses.dataclass(frozen=True)
+class IdentifyConfig:
+    """Options of one identification (see the module docstring for their meaning)."""
+
+    max_iters: int = 50
+    angle_sigma: float = ANGLE_SIGMA
+    current_sigma: float = CURRENT_SIGMA
+    bound_factor: float = 4.0
+    max_delay: float = 0.05
+    rank_tol: float = 1e-6
+    threads: int = 0  # 0: os.cpu_count()
+
+    def __post_init__(self) -> None:
+        check_int("max_iters", self.max_iters, low=0)
+        for name in ("angle_sigma", "current_sigma", "max_delay", "rank_tol"):
+            check_positive(name, getattr(self, name))
+        if not check_positive("bound_factor", self.bound_factor) > 1.0:
+            raise ParameterError(f"bound_factor must be > 1, got {self.bound_factor!r}")
+        check_int("threads", self.threads, low=0)
+
+    @property
+    def n_threads(self) -> int:
+        return self.threads or (os.cpu_count() or 1)
+
+
+def scale_of(name: str, prior: float) -> float:
+    """The unit a parameter is fitted in: its prior's size, else 1e-3 (N m s, s)."""
+    return abs(prior) if prior != 0.0 else 1e-3
+
+
+def bounds_of(name: str, prior: Plant, config: IdentifyConfig) -> tuple[float, float]:
+    """Physical (lower, upper) bounds of a parameter (see the module docstring)."""
+    value = prior.value(name)
+    if name.startswith("a"):
+        return 0.0, prior.value("l" + name[1])
+    if name.startswith("mu"):
+        return 0.0, max(10.0 * value, 0.05)
+    if name == "delay":
+        return 0.0, config.max_delay
+    return value / config.bound_factor, value * config.bound_factor
+
+
+@dataclasses.dataclass(frozen=True)
+class Sequence:
+    """One log prepared for the rollout: the model-step grid, its voltages, the log's samples."""
+
+    log: Log
+    grid: np.ndarray  # model-step times from 0
+    grid_voltage: np.ndarray  # (len(grid), 2), the command held over each step
+    times: np.ndarray  # the log's times from 0
+    measured: np.ndarray  # (n, channels)
+    channels: tuple[str, ...]
+    q0: np.ndarray  # initial angles, paper order
+
+
+def prepare(log: Log, dt: float) -> Sequence:
+    """The log on the model's step grid (voltages held from the last command at or before each
+    step) and its measured channels (angles measured, then currents if logged)."""
+    times = log.time - log.time[0]
+    grid = np.arange(int(math.floor(times[-1] / dt + 1e-9)) + 1) * dt
+    idx = np.clip(np.searchsorted(times, grid + 1e-12, side="right") - 1, 0, times.size - 1)
+    channels = (("theta1",) if log.hook_measured else ()) + ("theta2", "theta3") + \
+        (("i2", "i3") if log.has_currents else ())
+    cols = log.columns()
+    measured = np.stack([cols[c] for c in channels], axis=1)
+    return Sequence(log, grid, log.voltage[idx], times, measured, channels, log.angles()[0].copy())
+
+
+def predict(model: mujoco.MjModel, seq: Sequence, state: np.ndarray | None, delay: float) -> np.ndarray:
+    """Predicted channels of ``seq`` at its log times for ``model`` with sensing ``delay`` (s).
+
+    ``state``: the rollout's states after each step (mjSTATE_FULLPHYSICS rows, time first),
+    or None to roll out here."""
+    ms = sysid()
+    if state is None:
+        state = rollout(model, seq)
+    nq = model.nq
+    qpos = np.vstack([to_mujoco(seq.q0)[None, :], state[:, 1:1 + nq]])[: seq.grid.size]
+    qvel = np.vstack([np.zeros((1, model.nv)), state[:, 1 + nq:1 + nq + model.nv]])[: seq.grid.size]
+    signals = [to_paper(qpos)]
+    if "i2" in seq.channels:
+        signals.append(armature_currents(model, seq.grid_voltage, qvel))
+    grid_data = np.hstack(signals)
+    ts = ms.TimeSeries(seq.grid, grid_data)
+    shifted = ms.apply_resample_and_delay(ts, seq.times, delay, predicted_data=True).data
+    pick = [("theta1", "theta2", "theta3", "i2", "i3").index(c) for c in seq.channels]
+    return shifted[:, pick]
+
+
+def initial_state(model: mujoco.MjModel, q0) -> np.ndarray:
+    ms = sysid()
+    return ms.create_initial_state(model, to_mujoco(np.asarray(q0, dtype=float)), np.zeros(model.nv))
+
+
+def rollout(model: mujoco.MjModel, seq: Sequence) -> np.ndarray:
+    """States after each model step of ``seq``'s voltages from its first sample."""
+    from mujoco import rollout as mj_rollout
+
+    state, _ = mj_rollout.rollout(model, mujoco.MjData(model), initial_state(model, seq.q0), seq.grid_voltage[:-1])
+    return np.asarray(state)[0]
+
+
+def weights(seq: Sequence, config: IdentifyConfig) -> np.ndarray:
+    return np.array([1.0 / (config.current_sigma if c.startswith("i") else config.angle_sigma)
+                     for c in seq.channels])
+
+
+class Problem:
+    """The least-squares problem of ``names`` (fitted) given ``logs`` and the ``prior`` plant.
+
+    ``params`` is the ``mujoco.sysid`` ParameterDict (scaled values, see the module docstring);
+    :meth:`residual` is ``build_residual_fn``'s closure; :meth:`plant` maps a scaled vector back.
+    """
+
+    def __init__(self, logs: list[Log], prior: Plant, names, config: IdentifyConfig = IdentifyConfig()) -> None:
+        ms = sysid()
+        if not logs:
+            raise ParameterError("identification needs at least one log")
+        self.names = check_names(names)
+        if not self.names:
+            raise ParameterError("no parameters to identify")
+        self.prior = prior
+        self.config = config
+        base_spec = prior.spec(contacts=False)
+        self.dt = float(base_spec.option.timestep)
+        self.sequences = [prepare(log, self.dt) for log in logs]
+        supply = max(m.rated_voltage for m in prior.motors)
+        for i, log in enumerate(logs):
+            worst = float(np.max(np.abs(log.voltage)))
+            if worst > supply * (1 + 1e-9):
+                raise ParameterError(f"log {i}: a commanded voltage of {worst:.6g} V is beyond the motors' "
+                                     f"supply of +-{supply:g} V (columns v2, v3 in volts?)")
+        self.scale = {n: scale_of(n, prior.value(n)) for n in self.names}
+        self.params = ms.ParameterDict()
+        for n in self.names:
+            lo, hi = bounds_of(n, prior, config)
+            s = self.scale[n]
+            self.params.add(ms.Parameter(n, prior.value(n) / s, lo / s, hi / s))
+        model0 = prior.model(contacts=False)
+        self._by_id: dict[int, Sequence] = {}
+        controls, sensors, states = [], [], []
+        for seq in self.sequences:
+            control = ms.TimeSeries(seq.grid, seq.grid_voltage)
+            sensor = ms.TimeSeries(seq.times, seq.measured,
+                                   {c: (ms.SignalType.CustomObs, np.array([j])) for j, c in enumerate(seq.channels)})
+            self._by_id[id(sensor)] = seq
+            controls.append(control)
+            sensors.append(sensor)
+            states.append(initial_state(model0, seq.q0))
+        with quiet_absl():
+            self.model_sequences = ms.ModelSequences("brachiation", base_spec, [f"log{i}" for i in range(len(logs))],
+                                                     states, controls, sensors, allow_missing_sensors=True)
+        self.residual = ms.build_residual_fn(models_sequences=[self.model_sequences], build_model=self._build,
+                                             modify_residual=self._modify, n_threads=config.n_threads,
+                                             resample_true=False)
+
+    def values(self, params=None) -> dict[str, float]:
+        """Physical values of the fitted parameters in ``params`` (default: the problem's own)."""
+        params = self.params if params is None else params
+        return {n: float(params[n].value[0]) * self.scale[n] for n in self.names}
+
+    def plant(self, params=None) -> Plant:
+        return self.prior.with_values(self.values(params))
+
+    def _build(self, params, spec) -> mujoco.MjModel:
+        values = self.values(params)
+        values.pop("delay", None)
+        return self.prior.with_values(values).model(contacts=False)
+
+    def _delay(self, params) -> float:
+        return float(params["delay"].value[0]) * self.scale["delay"] if "delay" in self.names else self.prior.delay
+
+    def _modify(self, params, pred_sensordata, measured_sensordata, model, return_pred_all, state=None,
+                **_unused):
+        ms = sysid()
+        seq = self._by_id[id(measured_sensordata)]
+        pred = predict(model, seq, state, self._delay(params))
+        res = (seq.measured - pred) * weights(seq, self.config)
+        return res.ravel(), ms.TimeSeries(seq.times, pred, measured_sensordata.signal_mapping), measured_sensordata
+
+    def residual_vector(self, x: np.ndarray) -> np.ndarray:
+        """The stacked residual at scaled ``x`` (n,) or the columns of ``x`` (n, k): (m,) or (m, k)."""
+        params = self.params.copy()
+        with quiet_absl():
+            res, _, _ = self.residual(np.asarray(x, dtype=float), params)
+        return np.concatenate(res, axis=0)
+
+    def predictions(self, plant: Plant) -> list[np.ndarray]:
+        """Each log's channels predicted by ``plant`` (rolled out afresh)."""
+        model = plant.model(contacts=False)
+        return [predict(model, seq, None, plant.delay) for seq in self.sequences]
+
+
+@dataclasses.dataclass(frozen=True)
+class ParameterEstimate:
+    """One parameter's result: value (SI), its 95 % half-width (None when not determined), the
+    prior's value, and whether the logs determine it."""
+
+    name: str
+    value: float
+    interval: float | None
+    prior: float
+    determined: bool
+
+    def to_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+@dataclasses.dataclass(frozen=True)
+class Identification:
+    """The identified plant, each parameter's estimate, the identifiability analysis and fit figures."""
+
+    plant: Plant
+    estimates: tuple[ParameterEstimate, ...]
+    analysis: object  # identifiability.Analysis
+    cost_prior: float
+    cost: float
+    iterations: int
+    rms: dict[str, float]
+
+    def estimate(self, name: str) -> ParameterEstimate:
+        for e in self.estimates:
+            if e.name == name:
+                return e
+        raise ParameterError(f"no estimate of {name!r}; identified: {', '.join(e.name for e in self.estimates)}")
+
+    def to_dict(self) -> dict:
+        return {"parameters": [e.to_dict() for e in self.estimates], "analysis": self.analysis.to_dict(),
+                "cost_prior": self.cost_prior, "cost": self.cost, "iterations": self.iterations,
+                "rms": self.rms}
+
+
+def rms_by_channel(problem: Problem, plant: Plant) -> dict[str, float]:
+    """RMS error of ``plant``'s predictions over all logs, per channel (rad, A)."""
+    sums: dict[str, list[float]] = {}
+    for seq, pred in zip(problem.sequences, problem.predictions(plant)):
+        for j, c in enumerate(seq.channels):
+            sums.setdefault(c, []).extend(((seq.measured[:, j] - pred[:, j]) ** 2).tolist())
+    return {c: float(np.sqrt(np.mean(v))) for c, v in sums.items()}
+
+
+def identify(logs: list[Log], prior: Plant, names=PARAMETER_NAMES, config: IdentifyConfig = IdentifyConfig(),
+             progress=None) -> Identification:
+    """Identify ``names`` of the plant from ``logs``, starting from (and keeping undetermined
+    parameters at) ``prior``. ``progress(done, total, what)`` is told of the stages."""
+    from brachiation_mj._checks import report
+    from brachiation_mj.sysid import identifiability
+
+    ms = sysid()
+    names = [n for n in check_names(names)]
+    problem = Problem(logs, prior, names, config)
+    report(progress, 0, 3, "identifiability")
+    analysis = identifiability.analyse(problem)
+    fitted = list(analysis.determined)
+    report(progress, 1, 3, f"fitting {len(fitted)} parameters")
+    fit = Problem(logs, prior, fitted, config) if fitted else None
+    if fit is not None:
+        with quiet_absl():
+            opt, result = ms.optimize(fit.params, fit.residual, optimizer="mujoco", verbose=False,
+                                      max_iters=config.max_iters, output=io.StringIO())
+        plant = fit.plant(opt)
+        x = opt.as_vector()
+        report(progress, 2, 3, "intervals")
+        J = identifiability.jacobian(fit, x)
+        r = fit.residual_vector(x)
+        _, half = ms.calculate_intervals([r], J)
+        intervals = {n: float(half[i]) * fit.scale[n] for i, n in enumerate(fitted)}
+        cost = 0.5 * float(r @ r)
+        iterations = int(len(result.get("extras", {}).get("objective", [])) or 0)
+    else:
+        plant, intervals, cost, iterations = prior, {}, float("nan"), 0
+    r0 = problem.residual_vector(problem.params.as_vector())
+    estimates = tuple(ParameterEstimate(n, plant.value(n), intervals.get(n), prior.value(n), n in fitted)
+                      for n in names)
+    report(progress, 3, 3, "done")
+    return Identification(plant, estimates, analysis, 0.5 * float(r0 @ r0), cost if fit else 0.5 * float(r0 @ r0),
+                          iterations, rms_by_channel(problem, plant))
+
+
+__all__ = ["ANGLE_SIGMA", "CURRENT_SIGMA", "IdentifyConfig", "Identification", "ParameterEstimate", "Problem",
+           "SysidMissingError", "bounds_of", "identify", "predict", "prepare", "quiet_absl", "rms_by_channel",
+           "scale_of", "sysid"]
