@@ -147,7 +147,7 @@ def validate(columns: dict[str, np.ndarray], where: str = "log") -> dict[str, np
             raise LogError(f"{where}: column {name!r} has {values.size} rows, 'time' has {n}")
         bad = np.flatnonzero(~np.isfinite(values))
         if bad.size:
-            raise LogError(f"{where}: column {name!r} has a non-finite value {values[bad[0]]!r} "
+            raise LogError(f"{where}: column {name!r} has a non-finite value {float(values[bad[0]])!r} "
                            f"at row {int(bad[0])}")
         out[name] = values
     if n is None or n < 2:
@@ -157,7 +157,7 @@ def validate(columns: dict[str, np.ndarray], where: str = "log") -> dict[str, np
     if bad.size:
         i = int(bad[0])
         raise LogError(f"{where}: column 'time' does not increase at row {i + 1}: "
-                       f"{out['time'][i]!r} s then {out['time'][i + 1]!r} s")
+                       f"{float(out['time'][i])!r} s then {float(out['time'][i + 1])!r} s")
     for name in ("theta1", "theta2", "theta3"):
         if name in out:
             worst = float(np.max(np.abs(out[name])))
@@ -187,7 +187,8 @@ def write_log(log: Log, path: str | Path) -> Path:
     with atomic_path(path) as tmp:
         if suffix == ".npz":
             meta = np.array([f"{k}: {v}" for k, v in log.meta.items()], dtype=str)
-            np.savez(tmp, format=np.array(LOG_FORMAT), version=np.array(LOG_VERSION), meta=meta, **cols)
+            with open(tmp, "wb") as handle:  # a handle: savez would append .npz to the temporary name
+                np.savez(handle, format=np.array(LOG_FORMAT), version=np.array(LOG_VERSION), meta=meta, **cols)
         else:
             buf = io.StringIO()
             buf.write(f"# {LOG_FORMAT} version {LOG_VERSION}\n")

@@ -71,9 +71,10 @@ def write_schedule(schedule: Schedule, path: str | Path) -> Path:
         raise ParameterError(f"schedule file {str(path)!r} must end in .csv or .npz")
     with atomic_path(path) as tmp:
         if suffix == ".npz":
-            np.savez(tmp, format=np.array(SCHEDULE_FORMAT), version=np.array(SCHEDULE_VERSION),
-                     time=schedule.time, v2=schedule.voltage[:, 0], v3=schedule.voltage[:, 1],
-                     meta=np.array([f"{k}: {v}" for k, v in schedule.meta.items()], dtype=str))
+            with open(tmp, "wb") as handle:  # a handle: savez would append .npz to the temporary name
+                np.savez(handle, format=np.array(SCHEDULE_FORMAT), version=np.array(SCHEDULE_VERSION),
+                         time=schedule.time, v2=schedule.voltage[:, 0], v3=schedule.voltage[:, 1],
+                         meta=np.array([f"{k}: {v}" for k, v in schedule.meta.items()], dtype=str))
         else:
             buf = io.StringIO()
             buf.write(f"# {SCHEDULE_FORMAT} version {SCHEDULE_VERSION}\n")
