@@ -179,5 +179,5 @@ def expand_groups(spec: str) -> list[str]:
 
 PAPER_PLANT = Plant()
 
-__all__ = ["GROUPS", "armature_currents", "MOTOR_LABELS", "MOTOR_PARAMETERS", "PAPER_PLANT", "PARAMETER_NAMES", "Plant", "UNITS",
-           "check_names", "expand_groups", "motor_from_constants"]
+__all__ = ["GROUPS", "MOTOR_LABELS", "MOTOR_PARAMETERS", "PAPER_PLANT", "PARAMETER_NAMES", "Plant", "UNITS",
+           "armature_currents", "check_names", "expand_groups", "motor_from_constants"]
