@@ -23,7 +23,7 @@ $(VENV)/.installed-core: pyproject.toml setup.py brachiation_mj/suite/batched/ke
 
 $(VENV)/.installed: pyproject.toml setup.py brachiation_mj/suite/batched/kernel.c | $(BIN)/python
 	$(BIN)/python -m pip install --quiet $(TORCH_PIP_ARGS)
-	$(BIN)/python -m pip install --quiet -e ".[test,gym,sweep,rl,docs]"
+	$(BIN)/python -m pip install --quiet -e ".[test,gym,sweep,rl,docs,sysid]"
 	touch $@
 
 # The documentation site's tools (the docs extra) and what its tutorials run (the rl extra).
