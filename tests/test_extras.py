@@ -1,4 +1,5 @@
-"""`make test` installs the extras its tests need (pyproject's ``test``, ``gym``, ``sweep``, ``rl``, ``docs`` and ``sysid``).
+"""`make test` installs the extras its tests need: every extra of pyproject.toml (``test``, ``gym``,
+``sweep``, ``rl``, ``docs`` and ``sysid``).
 
 Tests of the optional parts skip, naming the extra, where it is not installed (a plain
 ``pip install .`` user running pytest). Under ``make test`` (which sets

@@ -2,7 +2,7 @@
 
 This module is the single Python source of truth for every number of the paper. The MJCF
 (``assets/brachiation_robot.xml``) holds the same numbers once more, and
-``tests/test_model.py`` proves that the two agree.
+``tests/mjcf/test_loader.py`` proves that the two agree.
 
 Conventions (paper eqs. 2-1 .. 2-8): x forward, y up (z up in MuJoCo). ``theta1`` is link 1's
 angle from the downward vertical at the hook, ``theta3`` link 3's angle relative to link 1,

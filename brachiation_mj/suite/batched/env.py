@@ -300,7 +300,7 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
 
     def _step_c(self, actions) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict]:
         """:meth:`step` with its bookkeeping in C (:mod:`.kernel`) where at least one env
-        steps: the same transitions as the numpy path (tests/test_vector.py)."""
+        steps: the same transitions as the numpy path (tests/suite/batched/test_env.py)."""
         k, bf = self._kernel, self.buffers
         a = self._as_actions(actions)
         stepping = ids = st8 = None
@@ -496,7 +496,7 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
         forward writes the integration state (they compute derived fields, which the batch
         computes again at the copied state), and ``initialize_episode`` computes the kinematics
         and collisions it reads itself, so the scratch Physics gets ``mj_resetData`` alone:
-        the same state rows (tests/test_vector.py) for about half the time."""
+        the same state rows (tests/suite/batched/test_env.py) for about half the time."""
         ps, tasks, pm, pd, bf = self._physics, self._tasks, self._pm, self._pd, self.buffers
         row = np.empty(bf.state.shape[1])
         hand = ps.hand2

@@ -13,7 +13,7 @@ ctypes; nothing is compiled at run time. The contact lists, the touches, the rew
 and ``exp`` stay in numpy (their float64 values are the task's). The numpy path stays the
 specification, and runs where the extension is not built (a source checkout without a build):
 :func:`available` and the env's ``backend`` say which runs; both give the same transitions
-(tests/test_vector.py).
+(tests/suite/batched/test_env.py).
 """
 
 from __future__ import annotations

@@ -267,7 +267,7 @@ def test_view_policy_without_a_display_is_one_clear_line(tiny_run):
     import sys
     from pathlib import Path
 
-    repo = Path(__file__).resolve().parent.parent
+    repo = Path(__file__).resolve().parents[2]
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
     env["PYTHONPATH"] = str(repo)
     proc = subprocess.run([sys.executable, "-m", "brachiation_mj.cli", "view", "--policy", str(tiny_run[0])],

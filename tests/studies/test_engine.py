@@ -10,6 +10,7 @@ import socket
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pytest
 
@@ -242,7 +243,7 @@ def test_scheduler_and_workers_as_separate_processes():
     env = dict(os.environ)
     # the workers must import what the client sends (here this test module's function), as on
     # any dask cluster: the same environment on every machine
-    here = os.path.dirname(os.path.abspath(__file__))
+    here = str(Path(__file__).resolve().parents[2])  # the repository root: tests.studies.test_engine
     env["PYTHONPATH"] = os.pathsep.join(p for p in (here, env.get("PYTHONPATH", "")) if p)
     env.update(engine.compute_environ())  # as the README starts them: dask's fast monitors off
     procs = [subprocess.Popen([dask_cli, "scheduler", "--host", "127.0.0.1", "--port", str(port),

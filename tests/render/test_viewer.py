@@ -17,7 +17,7 @@ import pytest
 from brachiation_mj.errors import ParameterError
 from brachiation_mj.render import viewer
 
-REPO = Path(__file__).resolve().parent.parent
+REPO = Path(__file__).resolve().parents[2]
 WIDTH, HEIGHT = 640, 480
 
 
@@ -168,7 +168,7 @@ def _regions(image: np.ndarray) -> dict[str, np.ndarray]:
 
 def test_viewer_shows_the_robot_and_pauses(xvfb, tmp_path):
     sys.path.insert(0, str(REPO / "tests"))
-    from test_render import swing
+    from tests.render.test_video import swing
 
     swing().save(tmp_path / "swing.npz")
     env = _cli_env(DISPLAY=xvfb)

@@ -24,7 +24,7 @@ from brachiation_mj.robot.params import (
     bar_spacing,
 )
 
-REPO = Path(__file__).resolve().parent.parent
+REPO = Path(__file__).resolve().parents[2]
 
 
 @pytest.fixture(scope="module")

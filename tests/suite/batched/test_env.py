@@ -101,7 +101,7 @@ def test_touches_of_bar_target_from_placed_states():
     # hook2's finger dropped onto bar_target (test_grasp's placements): at 1 m/s the touch is
     # rejected as too fast and the episode goes on; at 5 cm/s it is a grasp
     import mujoco
-    from test_grasp import X, arm_direction, place_hand
+    from tests.suite.test_swing import X, arm_direction, place_hand
 
     pair = Pair("swing_grasp_exact", num_envs=2, seed=0)
     pair.reset()
