@@ -194,12 +194,13 @@ def test_solver_cache_key_location_and_unreadable_entry(tmp_path, monkeypatch):
     monkeypatch.setenv("BRACHIATION_MJ_CACHE_DIR", str(tmp_path / "c"))
     assert cache.cache_root() == tmp_path / "c" / "collocation"
     opts = {"ipopt.tol": 1e-8}
-    key = cache.problem_key(PAPER_ROBOT, collocation.problem().motor, 71, "l2", True, opts)
-    assert key == cache.problem_key(PAPER_ROBOT, collocation.problem().motor, 71, "l2", True, dict(opts))
-    others = {cache.problem_key(PAPER_ROBOT.replace(m2=0.9), collocation.problem().motor, 71, "l2", True, opts),
-              cache.problem_key(PAPER_ROBOT, collocation.problem().motor, 41, "l2", True, opts),
-              cache.problem_key(PAPER_ROBOT, collocation.problem().motor, 71, "l1", True, opts),
-              cache.problem_key(PAPER_ROBOT, collocation.problem().motor, 71, "l2", True, {"ipopt.tol": 1e-9})}
+    spec = collocation.ProblemSpec(PAPER_ROBOT, collocation.problem().motor, 71, "l2", True)
+    key = cache.problem_key(spec, opts)
+    assert key == cache.problem_key(spec.replace(), dict(opts))
+    others = {cache.problem_key(spec.replace(robot=PAPER_ROBOT.replace(m2=0.9)), opts),
+              cache.problem_key(spec.replace(knots=41), opts),
+              cache.problem_key(spec.replace(objective="l1"), opts),
+              cache.problem_key(spec, {"ipopt.tol": 1e-9})}
     assert key not in others and len(others) == 4
     entry = cache.cache_root() / key
     entry.mkdir(parents=True)
@@ -226,8 +227,8 @@ def test_every_constraint_row_depends_on_a_free_variable(hand):
     for base in (0, 3 * M):  # Q and V, points 0 and M - 1
         fixed[base:base + 3] = fixed[base + 3 * (M - 1):base + 3 * M] = True
     fixed[9 * M] = True  # T, fixed in every fixed-T solve
-    jac = prob._solvers["solver"].get_function("nlp_jac_g").sparsity_out(1)
+    jac = prob.functions.solvers["solver"].get_function("nlp_jac_g").sparsity_out(1)
     rows, cols = (np.array(v) for v in jac.get_triplet())
-    assert jac.size1() == prob.n_g == len(prob._lbg)
+    assert jac.size1() == prob.n_g == len(prob.functions.lbg)
     free_rows = np.unique(rows[~fixed[cols]])
     assert len(free_rows) == prob.n_g, sorted(set(range(prob.n_g)) - set(free_rows.tolist()))[:10]

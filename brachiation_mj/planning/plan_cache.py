@@ -4,8 +4,10 @@
 a directory ``<key>/`` holding ``trajectory.npz`` (:meth:`Trajectory.save`) and ``result.json``
 (:meth:`CollocationResult.to_dict` plus the key's description). The key is a SHA-256 of
 everything the plan depends on: robot and motor parameters, hand, spacings and heights, the T
-rule (a number of seconds or ``"auto"``), the options (margin, knots, objective, dock time,
-seed, guesses, T range) and the planner's code version (the text of every module that states
+rule (a number of seconds or ``"auto"``), the other options of its
+:class:`~brachiation_mj.planning.collocation.SwingOptions` (margin, knots, objective, dock time,
+seed, guesses, T range; not the solver cache, on which the swing does not depend) and the
+planner's code version (the text of every module that states
 the problem or measures the result, and the MJCF the capsules are read from). Entries are
 written atomically (a temporary directory renamed into place); an entry that cannot be read,
 or whose stored description is not its key's, is removed and planned again, never trusted.
@@ -16,8 +18,8 @@ Location: ``$BRACHIATION_MJ_CACHE_DIR/plans`` if set, else ``$XDG_CACHE_HOME/bra
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
-import importlib
 import json
 import shutil
 import time
@@ -25,11 +27,16 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from brachiation_mj.atomic import cache_dir
-from brachiation_mj.atomic import cache_entry
+from brachiation_mj._checks import Progress
+from brachiation_mj.atomic import cache_dir, cache_entry
 from brachiation_mj.errors import ParameterError
+from brachiation_mj.planning.collocation.options import (
+    SwingOptions,
+    check_swing_time,
+    swing_options,
+)
 from brachiation_mj.planning.trajectory import Trajectory
-from brachiation_mj.robot.params import PAPER_MOTOR, PAPER_ROBOT, SWING_TIME, MotorParams, RobotParams
+from brachiation_mj.robot.params import SWING_TIME
 
 #: Bumped whenever the layout of an entry changes.
 FORMAT_VERSION: int = 1
@@ -37,11 +44,16 @@ FORMAT_VERSION: int = 1
 NEAR_ROUTES: tuple[str, ...] = ("near", "continuation", "anchor")
 #: The modules whose text is the planner's code version.
 PLANNER_MODULES: tuple[str, ...] = (
-    "planning.collocation.problem", "planning.collocation.search", "planning.collocation.sequence",
+    "planning.collocation.options", "planning.collocation.spec", "planning.collocation.problem",
+    "planning.collocation.result", "planning.collocation.fixed_time", "planning.collocation.window",
+    "planning.collocation.search", "planning.collocation.continuation", "planning.collocation.sequence",
     "planning.collocation.clearance", "planning.collocation.symbolic", "planning.collocation.resample",
     "planning.gaps", "planning.metrics", "planning.trajectory", "robot.dynamics", "robot.kinematics",
     "robot.motor", "robot.params", "robot.postures", "mjcf.hands", "mjcf.ladder", "mjcf.loader",
 )
+#: The options of :class:`SwingOptions` that are not in a key: the gap's (in the key as the
+#: gap), the robot's and motor's (in it as their parameters), and the solver cache's.
+UNKEYED_OPTIONS: tuple[str, ...] = ("robot", "motor", "hand", "spacing", "height", "tilt", "solver_cache")
 
 
 def cache_root() -> Path:
@@ -50,10 +62,12 @@ def cache_root() -> Path:
 
 
 def code_version() -> str:
-    """SHA-256 (hex, 16) of the planner's sources and the robot's MJCF."""
+    """SHA-256 (hex, 16) of the planner's sources and the robot's MJCF (read as files:
+    nothing is imported but the MJCF's loader)."""
     h = hashlib.sha256()
+    package = Path(__file__).resolve().parents[1]
     for name in PLANNER_MODULES:
-        h.update(Path(importlib.import_module(f"brachiation_mj.{name}").__file__).read_bytes())
+        h.update((package / (name.replace(".", "/") + ".py")).read_bytes())
     from brachiation_mj.mjcf import loader
 
     for name in (loader.SCENE_FILE, loader.ROBOT_FILE):
@@ -61,52 +75,38 @@ def code_version() -> str:
     return h.hexdigest()[:16]
 
 
-def describe(T, *, robot: RobotParams, motor: MotorParams, hand: int, spacing, height, options: dict[str, Any],
-             tilt=0.0) -> dict[str, Any]:
-    """The description a key hashes (JSON-ready)."""
+def describe(T, options: SwingOptions) -> dict[str, Any]:
+    """The description a key hashes (JSON-ready): the T rule and ``options``."""
     from brachiation_mj.planning.gaps import swing_gap
 
-    gap = swing_gap(hand, spacing, height, robot, tilt)
+    gap = swing_gap(options.hand, options.spacing, options.height, options.robot, options.tilt)
     if isinstance(T, str):
         if T.strip().lower() != "auto":
             raise ParameterError(f"T must be a number of seconds or 'auto', got {T!r}")
         rule: Any = "auto"
     else:
-        from brachiation_mj.planning.collocation import check_swing_time
-
         # any T > 0, as solve takes (ParameterError naming it otherwise), to 1e-12 s: a T one
         # rounding away from another is the same plan
         rule = round(check_swing_time(T), 12)
-    return {"format": FORMAT_VERSION, "code": code_version(), "robot": robot.to_dict(),
-            "motor": motor.to_dict(), "gap": gap.to_dict(), "T": rule,
-            "options": {k: options[k] for k in sorted(options)}}
+    return {"format": FORMAT_VERSION, "code": code_version(), "robot": options.robot.to_dict(),
+            "motor": options.motor.to_dict(), "gap": gap.to_dict(), "T": rule,
+            "options": keyed_options(options)}
 
 
-def keyed_options(options: dict[str, Any]) -> dict[str, Any]:
-    """``solve``'s options as the key sees them: every default filled in (so that giving a
-    default explicitly is the same plan); ``solver_cache`` left out (the result does not depend
-    on it). ParameterError for an unknown option."""
-    from brachiation_mj.planning import collocation
-
-    allowed = {"margin", "knots", "objective", "dock_time_s", "seed", "guesses", "T_range", "solver_cache"}
-    unknown = set(options) - allowed
-    if unknown:
-        raise ParameterError(f"unknown planning option(s): {sorted(unknown)}")
-    keyed = {"margin": 0.0, "knots": collocation.DEFAULT_KNOTS, "objective": "l2",
-             "dock_time_s": collocation.DOCK_TIME_S, "seed": 0, "guesses": 4,
-             "T_range": list(collocation.T_SEARCH_RANGE)}
-    keyed.update({k: (list(v) if k == "T_range" else v) for k, v in options.items() if k != "solver_cache"})
-    return keyed
+def keyed_options(options: SwingOptions) -> dict[str, Any]:
+    """The options of ``options`` a key holds (JSON-ready, ``T_range`` a list): all but
+    :data:`UNKEYED_OPTIONS`."""
+    return {f.name: (list(getattr(options, f.name)) if f.name == "T_range" else getattr(options, f.name))
+            for f in sorted(dataclasses.fields(options), key=lambda f: f.name) if f.name not in UNKEYED_OPTIONS}
 
 
-def key_for(T: float | str = SWING_TIME, *, robot: RobotParams = PAPER_ROBOT, motor: MotorParams = PAPER_MOTOR,
-            hand: int = 2, spacing=None, height=0.0, tilt=0.0, **options: Any) -> str:
+def key_for(T: float | str = SWING_TIME, options: SwingOptions | None = None, **overrides: Any) -> str:
     """The key :func:`plan` would file these arguments under (nothing planned)."""
-    return plan_key(describe(T, robot=robot, motor=motor, hand=hand, spacing=spacing, height=height,
-                             options=keyed_options(options), tilt=tilt))
+    return plan_key(describe(T, swing_options(options, overrides)))
 
 
 def plan_key(description: dict[str, Any]) -> str:
+    """The SHA-256 (hex, 32) of a description (:func:`describe`)."""
     return hashlib.sha256(json.dumps(description, sort_keys=True, default=repr).encode()).hexdigest()[:32]
 
 
@@ -162,55 +162,30 @@ def _store(path: Path, trajectory: Trajectory, description: dict[str, Any], figu
     return path
 
 
-def plan(
-    T: float | str = SWING_TIME,
-    *,
-    robot: RobotParams = PAPER_ROBOT,
-    motor: MotorParams = PAPER_MOTOR,
-    hand: int = 2,
-    spacing=None,
-    height=0.0,
-    tilt=0.0,
-    cache: bool = True,
-    **options: Any,
-) -> Plan:
-    """:func:`~brachiation_mj.planning.collocation.solve` (same arguments; ``options`` are its
-    keyword options: margin, knots, objective, dock_time_s, seed, guesses, T_range,
-    solver_cache) behind the disk cache. ``cache=False`` plans and stores nothing."""
+def plan(T: float | str = SWING_TIME, options: SwingOptions | None = None, *, cache: bool = True,
+         progress: Progress | None = None, **overrides: Any) -> Plan:
+    """:func:`~brachiation_mj.planning.collocation.solve` (same arguments: ``options`` a
+    :class:`SwingOptions`, ``overrides`` its field names) behind the disk cache.
+    ``cache=False`` plans and stores nothing. ``progress`` as ``solve``'s (a hit reports none)."""
     from brachiation_mj.planning import collocation
 
     t0 = time.perf_counter()
-    description = describe(T, robot=robot, motor=motor, hand=hand, spacing=spacing, height=height,
-                           options=keyed_options(options), tilt=tilt)
+    opts = swing_options(options, overrides)
+    description = describe(T, opts)
     key = plan_key(description)
     path = cache_root() / key
     if cache:
         hit = _load(path, description)
         if hit is not None:
             return Plan(hit[0], hit[1], True, time.perf_counter() - t0, key, path)
-    kwargs = dict(options)
-    if "T_range" in kwargs:
-        kwargs["T_range"] = tuple(kwargs["T_range"])
-    res = collocation.solve(T, robot=robot, motor=motor, hand=hand, spacing=spacing, height=height, tilt=tilt,
-                            **kwargs)
+    res = collocation.solve(T, options=opts, progress=progress)
     figures = res.to_dict()
     stored_path = _store(path, res.trajectory, description, figures) if cache else None
     return Plan(res.trajectory, figures, False, time.perf_counter() - t0, key, stored_path)
 
 
-def plan_near(
-    start: Trajectory,
-    start_key: str,
-    *,
-    robot: RobotParams = PAPER_ROBOT,
-    motor: MotorParams = PAPER_MOTOR,
-    hand: int = 2,
-    spacing=None,
-    height=0.0,
-    tilt=0.0,
-    cache: bool = True,
-    **options: Any,
-) -> Plan:
+def plan_near(start: Trajectory, start_key: str, options: SwingOptions | None = None, *, cache: bool = True,
+              **overrides: Any) -> Plan:
     """The least-effort swing of ``hand`` across a gap, from ``start`` (the trajectory of a plan
     of the same hand across a neighbouring gap, e.g. the regular one; ``start_key`` its key,
     :func:`key_for`), by the first of :data:`NEAR_ROUTES` that reaches a motor-feasible swing:
@@ -228,14 +203,13 @@ def plan_near(
     at T / ceil(T / DT)), and where none is feasible the anchor, infeasible (its figures say how
     far).
     Behind the disk cache like :func:`plan` (the key adds ``start_key`` and the routes;
-    ``options`` as there; ``seed`` and ``guesses`` do not enter). ``figures["method"]``:
+    ``options`` and ``overrides`` as there; ``seed`` and ``guesses`` are not used). ``figures["method"]``:
     ``near``, ``continuation``, ``anchor``, ``anchor (T off the DT grid)`` or ``anchor (infeasible)``."""
     from brachiation_mj.planning import collocation
 
     t0 = time.perf_counter()
-    keyed = keyed_options(options)
-    description = describe("auto", robot=robot, motor=motor, hand=hand, spacing=spacing, height=height,
-                           options=keyed, tilt=tilt)
+    opts = swing_options(options, overrides)
+    description = describe("auto", opts)
     description["start"] = str(start_key)
     description["routes"] = list(NEAR_ROUTES)
     key = plan_key(description)
@@ -244,21 +218,15 @@ def plan_near(
         hit = _load(path, description)
         if hit is not None:
             return Plan(hit[0], hit[1], True, time.perf_counter() - t0, key, path)
-    kwargs = {k: v for k, v in options.items() if k not in ("seed", "guesses")}
-    if "T_range" in kwargs:
-        kwargs["T_range"] = tuple(kwargs["T_range"])
-    gap = dict(robot=robot, motor=motor, hand=hand, spacing=spacing, height=height, tilt=tilt)
-    res = collocation.solve_near(start, **gap, **kwargs)
+    res = collocation.solve_near(start, options=opts)
     method = "near"
     if res is None:  # the same branch followed in small steps of the gap's geometry
-        res = collocation.solve_by_continuation(start, **gap, **kwargs)
+        res = collocation.solve_by_continuation(start, options=opts)
         method = "continuation"
     if res is None:  # the gap's own least-effort swing, from a cold start (as solve("auto") starts)
-        anchor_kw = {k: v for k, v in kwargs.items() if k in ("margin", "knots", "dock_time_s", "solver_cache")}
-        anchor = collocation.least_effort_swing(tuple(kwargs.get("T_range", collocation.T_SEARCH_RANGE)),
-                                                **gap, **anchor_kw)
+        anchor = collocation.least_effort_swing(opts.T_range, options=opts)
         method = "anchor"
-        res = collocation.solve_near(anchor.trajectory, **gap, **kwargs) if anchor.feasible else None
+        res = collocation.solve_near(anchor.trajectory, options=opts) if anchor.feasible else None
         if res is None:  # the anchor itself: feasible at its own T (off the DT grid), or how far
             res = anchor
             method = "anchor (T off the DT grid)" if anchor.feasible else "anchor (infeasible)"
@@ -267,5 +235,5 @@ def plan_near(
     return Plan(res.trajectory, figures, False, time.perf_counter() - t0, key, stored_path)
 
 
-__all__ = ["FORMAT_VERSION", "NEAR_ROUTES", "PLANNER_MODULES", "Plan", "cache_root", "code_version", "describe",
-           "key_for", "keyed_options", "plan", "plan_key", "plan_near"]
+__all__ = ["FORMAT_VERSION", "NEAR_ROUTES", "PLANNER_MODULES", "UNKEYED_OPTIONS", "Plan", "cache_root",
+           "code_version", "describe", "key_for", "keyed_options", "plan", "plan_key", "plan_near"]

@@ -67,9 +67,7 @@ def _twin(prob) -> tuple[object, dict]:
 
     problem_module.ca.nlpsol = capture
     try:
-        twin = problem_module.CollocationProblem(prob.robot, prob.motor, prob.knots, prob.objective,
-                                                 prob.with_clearance, cache="off", gap=prob.gap,
-                                                 dock_time_s=prob.dock_time_s)
+        twin = problem_module.CollocationProblem(prob.spec, cache="off")
     finally:
         problem_module.ca.nlpsol = real
     if "nlp" not in captured:  # a twin of this key was already built in this process
@@ -86,7 +84,7 @@ def _bounds(twin, T: float) -> dict:
         lbx[base + 3 * (M - 1):base + 3 * M] = ubx[base + 3 * (M - 1):base + 3 * M] = final
     lbx[3 * n] = ubx[3 * n] = T
     lbx[3 * n + 1], ubx[3 * n + 1] = twin.slack_bounds()
-    return {"lbx": lbx, "ubx": ubx, "lbg": twin._lbg, "ubg": twin._ubg, "p": [0.0, 1e-3, 1.0, *twin.bar_params]}
+    return {"lbx": lbx, "ubx": ubx, "lbg": twin.functions.lbg, "ubg": twin.functions.ubg, "p": [0.0, 1e-3, 1.0, *twin.bar_params]}
 
 
 @contextlib.contextmanager

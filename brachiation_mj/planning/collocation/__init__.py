@@ -35,14 +35,19 @@ The solution is resampled to DT from the Hermite-Simpson interpolants (theta'' q
 through the knot/midpoint/knot values, theta' its integral, theta the integral of the
 quadratic through theta'), and u is recomputed as the inverse dynamics of the resampled
 (theta, theta', theta''). The passive residual (eq. 2-9's first row) is zero at the collocation
-points to IPOPT's tolerance; between them, on the DT grid, it is the interpolants' error:
-4.8e-4 N m for hand 2's least-effort swing, 2.0e-3 N m for hand 1's (see tests).
+points to IPOPT's tolerance; between them, on the DT grid, it is the interpolants' error
+(bounded in tests/test_collocation.py).
 
-The package: :mod:`.symbolic` (eq. 2-9 on CasADi symbols), :mod:`.clearance` (capsules and
-bars), :mod:`.problem` (the NLP), :mod:`.cache` (the compiled solver on disk), :mod:`.resample`
-(to DT), :mod:`.search` (``solve``, the window, least violation), :mod:`.sequence`
-(``solve_sequence``: a run of T by warm-started continuation); the public names are re-exported
-here. ``solve(hand=1|2, spacing=, height=, tilt=, dock_time_s=)`` plans either hand across any
+The package: :mod:`.options` (:class:`SwingOptions`, what every entry point takes),
+:mod:`.symbolic` (eq. 2-9 on CasADi symbols), :mod:`.clearance` (capsules and bars),
+:mod:`.spec` (what shapes a problem), :mod:`.problem` (the NLP), :mod:`.cache` (the compiled
+solver on disk, built in the background by :mod:`.compile_worker`), :mod:`.resample` (to DT),
+:mod:`.result` (a solved swing and how it is measured), :mod:`.fixed_time` (a fixed T, the
+least violation), :mod:`.window` (``T="auto"``: the least-effort T and its feasible window),
+:mod:`.search` (``solve``, the entry point of both), :mod:`.continuation` (from a solved swing:
+across a neighbouring gap, and in T), :mod:`.sequence` (``solve_sequence``: a run of T by
+warm-started continuation; ``solve_line``: the atlas's unit); the public names are
+re-exported here. ``solve(hand=1|2, spacing=, height=, tilt=, dock_time_s=)`` plans either hand across any
 reachable gap, the body hanging or turned at either end (:mod:`brachiation_mj.planning.gaps`).
 """
 
@@ -55,12 +60,26 @@ from brachiation_mj.planning.collocation.clearance import (
     clearance,
     clearance_geometry,
 )
+from brachiation_mj.planning.collocation.continuation import (
+    GAP_MAX_SOLVES,
+    GAP_STEPS,
+    POLISH_MARGINS,
+    solve_by_continuation,
+    solve_near,
+    violation_by_continuation,
+)
+from brachiation_mj.planning.collocation.fixed_time import CONTINUATION_START, T_STEP, least_violation
+from brachiation_mj.planning.collocation.options import (
+    DEFAULT_KNOTS,
+    DOCK_TIME_S,
+    T_SEARCH_RANGE,
+    SwingOptions,
+    check_swing_time,
+)
 from brachiation_mj.planning.collocation.problem import (
     CACHE_MODES,
-    DEFAULT_KNOTS,
     DOCK_FRACTION,
     DOCK_SPEED,
-    DOCK_TIME_S,
     OBJECTIVES,
     WARM_START_OPTIONS,
     CollocationProblem,
@@ -69,25 +88,13 @@ from brachiation_mj.planning.collocation.problem import (
     problem,
 )
 from brachiation_mj.planning.collocation.resample import resample
-from brachiation_mj.planning.collocation.search import (
-    CONTINUATION_START,
+from brachiation_mj.planning.collocation.result import (
     ENVELOPE_TOL,
-    GAP_MAX_SOLVES,
-    GAP_STEPS,
-    POLISH_MARGINS,
     RESAMPLED_ENVELOPE_TOL,
-    T_SEARCH_RANGE,
-    T_STEP,
-    WINDOW_TOL,
     CollocationResult,
     ScanPoint,
-    check_swing_time,
-    least_violation,
-    solve,
-    solve_by_continuation,
-    solve_near,
-    violation_by_continuation,
 )
+from brachiation_mj.planning.collocation.search import solve
 from brachiation_mj.planning.collocation.sequence import (
     LINE_PARTS,
     LineStart,
@@ -98,7 +105,9 @@ from brachiation_mj.planning.collocation.sequence import (
     solve_line_run,
     solve_sequence,
 )
+from brachiation_mj.planning.collocation.spec import ProblemSpec
 from brachiation_mj.planning.collocation.symbolic import bias_forces_sx, mass_matrix_sx
+from brachiation_mj.planning.collocation.window import WINDOW_TOL
 
 __all__ = [
     "CACHE_MODES",
@@ -122,7 +131,9 @@ __all__ = [
     "CollocationProblem",
     "CollocationResult",
     "Objective",
+    "ProblemSpec",
     "ScanPoint",
+    "SwingOptions",
     "LINE_PARTS",
     "LineStart",
     "SequencePoint",

@@ -36,15 +36,21 @@ import casadi as ca
 import numpy as np
 
 from brachiation_mj._checks import check_choice, check_int, check_number
+from brachiation_mj.planning.collocation import cache as solver_cache
+from brachiation_mj.planning.collocation.cache import SolverFunctions
 from brachiation_mj.planning.collocation.clearance import (
     HOOK_WINDOW_FRACTION,
+    bar_xz,
     capsule_distance2,
     clearance_geometry,
     hook_exempt,
     pair_set,
+    resolve_gap,
 )
-from brachiation_mj.planning.collocation import cache as solver_cache
+from brachiation_mj.planning.collocation.options import DEFAULT_KNOTS, DOCK_TIME_S
+from brachiation_mj.planning.collocation.spec import ProblemSpec
 from brachiation_mj.planning.collocation.symbolic import inverse_dynamics_rows
+from brachiation_mj.planning.gaps import SwingGap
 from brachiation_mj.robot import dynamics, kinematics
 from brachiation_mj.robot.params import (
     PAPER_MOTOR,
@@ -53,19 +59,13 @@ from brachiation_mj.robot.params import (
     MotorParams,
     RobotParams,
 )
-from brachiation_mj.planning.collocation.clearance import bar_xz, resolve_gap
-from brachiation_mj.planning.gaps import SwingGap
 
-#: Default number of knot points (70 intervals).
-DEFAULT_KNOTS: int = 71
 #: Fewest knot points accepted.
 MIN_KNOTS: int = 20
 #: Fraction of T at the end during which hook2_tip moves slower than DOCK_SPEED (0.06 s of
 #: 0.7 s): the hand creeps onto bar_target, so a touch a little early or late is still slow
 #: enough to be a grasp in the dm_control task (its default max_grasp_speed is 0.2 m/s).
-DOCK_FRACTION: float = 0.06 / 0.7
-#: Default docking time (s) of a 0.7 s swing (the phase is dock_time_s / 0.7 of T).
-DOCK_TIME_S: float = 0.06
+DOCK_FRACTION: float = DOCK_TIME_S / SWING_TIME
 #: Largest speed (m/s) of hook2_tip while docking.
 DOCK_SPEED: float = 0.1
 #: IPOPT options of the warm-started solves of the window search (``solve(T="auto")``: steps of
@@ -75,43 +75,51 @@ DOCK_SPEED: float = 0.1
 #: another local optimum).
 WARM_START_OPTIONS: dict[str, Any] = {"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-3}
 #: IPOPT options of the warm-started solves along an atlas line (``solve_line``/``solve_sequence``:
-#: steps of 5 ms in T). mu_init 1e-4 took a third fewer iterations than 1e-3 along the
-#: least-slack continuation in 5 ms steps, and no more along the least-effort one. Converging
-#: warm solves take 12-60 iterations; one that reaches 75 is crawling or has left its branch, and
-#: is restarted (least slack) or handed on (least effort, :func:`.sequence.solve_sequence`). The
-#: limit was 150: on two default-atlas lines (hand 1 at 0.24 m, hand 2 at 0.25 m, 162 points)
-#: 75 and the restart took 8,379 iterations instead of 12,754, with the same feasibility and
-#: efforts at every point.
-#: (In the window search's 20 ms steps the same options followed a worse least-slack branch:
-#: hand 2's window at X0 came out [0.6036, 0.665] s instead of [0.597, 0.665] s, in twice the
-#: time; hence two sets.)
+#: steps of 5 ms in T): a smaller barrier parameter than the window search's, for the smaller
+#: steps. A warm solve that reaches the iteration limit is crawling or has left its branch,
+#: and is restarted (least slack) or handed on (least effort, :func:`.sequence.solve_sequence`).
+#: The window search keeps :data:`WARM_START_OPTIONS`: in its 20 ms steps these options follow
+#: a worse least-slack branch.
 LINE_WARM_OPTIONS: dict[str, Any] = {"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-4,
                                      "ipopt.max_iter": 75}
 
 #: IPOPT options of the cold solves along an atlas line (``warm="line"`` without multipliers:
-#: a point whose warm solve failed, started as ``solve`` starts it alone). Such a solve that
-#: converges takes 20-60 iterations; without a limit, one at an infeasible point runs to the
-#: default 400 (on hand 2's line at 0.25 m that was 1,600 of 5,100 iterations).
+#: a point whose warm solve failed, started as ``solve`` starts it alone): an iteration limit,
+#: so that a solve at an infeasible point stops early.
 LINE_COLD_OPTIONS: dict[str, Any] = {"ipopt.max_iter": 100}
 
 #: IPOPT's tolerance (its scaled NLP error) of the least-effort solves (``mode="effort"`` and
 #: ``"free"``, whose optimum is the least-effort swing where the envelope is not active), tighter
 #: than the problem's 1e-8: the same point solved alone (cold, ``find``) and in a sweep (warm
-#: from its neighbour) must agree in effort within 1e-6 relative. At 1e-8 they stopped apart:
-#: hand 2 at X0, T = 0.650 s (the envelope active), 1.6e-6 relative, each 2-3e-6 above the
-#: optimum; at 1e-10 2e-10, for 3 more iterations each. The least-slack solves keep 1e-8.
+#: from its neighbour) must agree in effort within 1e-6 relative. The least-slack solves keep 1e-8.
 EFFORT_TOL: float = 1e-10
 #: The solvers of a problem: (name, IPOPT options added to the problem's) -- a cold solve, the
 #: warm start of the window search, the atlas line's warm and cold solves -- each also with an
 #: ``_effort`` twin at :data:`EFFORT_TOL`, the one ``mode="effort"`` and ``"free"`` use.
-_SOLVER_KINDS: tuple[tuple[str, dict[str, Any]], ...] = (
+SOLVER_KINDS: tuple[tuple[str, dict[str, Any]], ...] = (
     ("solver", {}), ("warm_solver", WARM_START_OPTIONS), ("line_solver", LINE_WARM_OPTIONS),
     ("line_cold_solver", LINE_COLD_OPTIONS))
+#: IPOPT options of every problem (a spec's ``ipopt_options`` are added to them).
+#: ``min_refinement_steps`` 0: no iterative refinement unless a direction's residual asks for
+#: it (IPOPT's default refines once every iteration, a second back-solve and residual).
+DEFAULT_IPOPT_OPTIONS: dict[str, Any] = {
+    "ipopt.print_level": 0,
+    "ipopt.sb": "yes",
+    "print_time": False,
+    "ipopt.linear_solver": "mumps",
+    "ipopt.tol": 1e-8,
+    "ipopt.constr_viol_tol": 1e-9,
+    "ipopt.acceptable_tol": 1e-6,
+    "ipopt.max_iter": 400,
+    "ipopt.mu_strategy": "monotone",
+    "ipopt.bound_relax_factor": 0.0,
+    "ipopt.min_refinement_steps": 0,
+}
 
 
 def solver_option_sets(opts: dict[str, Any]) -> dict[str, dict[str, Any]]:
     """Each solver's name and full IPOPT options, from the problem's options ``opts``."""
-    sets = {name: {**opts, **extra} for name, extra in _SOLVER_KINDS}
+    sets = {name: {**opts, **extra} for name, extra in SOLVER_KINDS}
     tol = min(float(opts.get("ipopt.tol", EFFORT_TOL)), EFFORT_TOL)
     sets.update({f"{name}_effort": {**o, "ipopt.tol": tol} for name, o in list(sets.items())})
     return sets
@@ -119,15 +127,17 @@ def solver_option_sets(opts: dict[str, Any]) -> dict[str, dict[str, Any]]:
 Objective = Literal["l2", "l1"]
 OBJECTIVES: tuple[str, ...] = ("l2", "l1")
 #: How a problem uses the solver cache (:mod:`.cache`): ``"load"`` a compiled entry if there is
-#: one (else build in memory), ``"build"`` also compile and store one on a miss (a few seconds,
-#: once), ``"auto"`` (the default) builds like ``"build"`` where a C compiler is found and like
-#: ``"load"`` elsewhere, ``"off"`` neither reads nor writes the cache.
+#: one (else build in memory: CasADi's virtual machine), ``"build"`` also compile and store one
+#: on a miss before solving (seconds, once), ``"auto"`` (the default) loads one if there is one,
+#: else builds in memory and, where a C compiler is found, compiles the entry in a background
+#: process (:func:`.cache.build_in_background`) that later problems load; ``"off"`` neither
+#: reads nor writes the cache. The swing does not depend on the mode.
 CACHE_MODES: tuple[str, ...] = ("auto", "load", "build", "off")
 #: The bars whose (x, z) (m, about the holding bar) are the problem's parameters, in order.
 BAR_ORDER: tuple[str, ...] = ("bar_rear", "bar_pivot", "bar_target")
 #: Built transcriptions of this process by (cache key, cache used): every gap with the same key
 #: shares one (its bars are parameters).
-_TRANSCRIPTIONS: dict[tuple[str, bool], dict[str, Any]] = {}
+_TRANSCRIPTIONS: dict[tuple[str, bool], SolverFunctions] = {}
 #: Shapes of :meth:`CollocationProblem.initial_guess`.
 GUESS_SHAPES: tuple[str, ...] = ("quintic", "cubic", "sine")
 
@@ -151,28 +161,26 @@ def check_knots(knots) -> int:
 class CollocationProblem:
     """The transcribed swing problem; :meth:`solve_nlp` solves it for a T (fixed or a range).
 
+    Built from a :class:`~.spec.ProblemSpec` (``spec``, default ``ProblemSpec()``, with the
+    fields of ``overrides`` replaced) and a cache mode (:data:`CACHE_MODES`).
     Decision vector: Q, V, Acc (3 x M each, M = 2N + 1 points, knots at even columns), then
     T (s), then the envelope slack s (N m), then (L1 only) z (2 x M) with z >= |U|.
-    Parameters: margin, weight of the effort, weight of the slack.
+    Parameters: margin, weight of the effort, weight of the slack, the bars' (x, z).
+    :attr:`functions` (:class:`~.cache.SolverFunctions`) are its solvers, read-outs and
+    constraint bounds, compiled (:attr:`cache_path` their entry) or in the virtual machine.
     """
 
-    def __init__(
-        self,
-        robot: RobotParams = PAPER_ROBOT,
-        motor: MotorParams = PAPER_MOTOR,
-        knots: int = DEFAULT_KNOTS,
-        objective: Objective = "l2",
-        with_clearance: bool = True,
-        ipopt_options: dict[str, Any] | None = None,
-        cache: str = "auto",
-        gap: SwingGap | None = None,
-        dock_time_s: float = DOCK_TIME_S,
-    ) -> None:
-        objective = check_choice("objective", objective, OBJECTIVES)
-        knots = check_knots(knots)
+    def __init__(self, spec: ProblemSpec | None = None, cache: str = "auto", **overrides: Any) -> None:
+        spec = (spec or ProblemSpec()).replace(**overrides) if overrides else (spec or ProblemSpec())
+        robot, motor = spec.robot, spec.motor
+        objective = check_choice("objective", spec.objective, OBJECTIVES)
+        knots = check_knots(spec.knots)
+        with_clearance = bool(spec.with_clearance)
         self.robot, self.motor, self.knots, self.objective = robot, motor, knots, objective
-        self.gap = resolve_gap(robot, gap)
-        self.dock_time_s = check_dock_time(dock_time_s)
+        self.gap = resolve_gap(robot, spec.gap)
+        self.dock_time_s = check_dock_time(spec.dock_time_s)
+        self.spec = spec.replace(knots=knots, objective=objective, with_clearance=with_clearance, gap=self.gap,
+                                 dock_time_s=self.dock_time_s)
         # the boundary postures (of the physical robot's gap, in the planning robot's angles)
         q_start, q_end = self.gap.postures(self.gap.planning_robot(robot))
         self.q_start, self.q_end = np.array(q_start, dtype=float), np.array(q_end, dtype=float)
@@ -181,70 +189,81 @@ class CollocationProblem:
         M = 2 * N + 1
         self.N, self.M = N, M
         self.tau = np.linspace(0.0, 1.0, M)  # normalized time of each point
-        opts = {
-            "ipopt.print_level": 0,
-            "ipopt.sb": "yes",
-            "print_time": False,
-            "ipopt.linear_solver": "mumps",
-            "ipopt.tol": 1e-8,
-            "ipopt.constr_viol_tol": 1e-9,
-            "ipopt.acceptable_tol": 1e-6,
-            "ipopt.max_iter": 400,
-            "ipopt.mu_strategy": "monotone",
-            "ipopt.bound_relax_factor": 0.0,
-            # no iterative refinement unless a direction's residual asks for it (IPOPT's
-            # default always refines once: a second back-solve and residual every iteration).
-            # Two lines solved side by side at the same moment, with and without: 5-11 % less
-            # CPU an iteration; the default atlas kept every feasibility and effort (1e-14)
-            # and took 161,911 iterations against 162,125 (docs/atlas-speed.md, 2026-12-23).
-            "ipopt.min_refinement_steps": 0,
-        }
-        opts.update(ipopt_options or {})
+        opts = {**DEFAULT_IPOPT_OPTIONS, **spec.ipopt_dict()}
         self.ipopt_options = opts
         # the bars' (x, z) about the holding bar: parameters of the shared transcription
         xz = bar_xz(robot, self.gap)
         self.bar_params = np.array([c for name in BAR_ORDER for c in xz[name]], dtype=float)
         self.pairs = pair_set(robot, self.gap) if with_clearance else ()
-        self.cache_key = solver_cache.problem_key(robot, motor, knots, objective, with_clearance, opts,
-                                                  self.gap, self.dock_time_s, self.pairs)
-        self.cache_path: Path | None = None  # the cache entry the functions were loaded from
+        self.cache_key = solver_cache.problem_key(self.spec, opts, self.pairs)
         self.build_time_s = 0.0
         t0 = time.perf_counter()
         mode = self.cache_mode = check_choice("cache", cache, CACHE_MODES)
-        entry = _TRANSCRIPTIONS.get((self.cache_key, mode != "off"))
-        compiled = mode == "build" or (mode == "auto" and solver_cache.compiler_available())
-        if mode != "off" and (entry is None or (compiled and entry["path"] is None)):
-            entry = solver_cache.load(self.cache_key, solver_option_sets(opts)) or entry
-        if entry is None:
-            self._build(robot, motor, objective, with_clearance, opts)
-            entry = self._entry()
-        if compiled and entry["path"] is None:  # compile and keep it, then use the compiled one
-            self._adopt(entry)
-            solver_cache.store(self.cache_key, self)
-            entry = solver_cache.load(self.cache_key, solver_option_sets(opts)) or entry
-        self._adopt(entry)
-        _TRANSCRIPTIONS[(self.cache_key, mode != "off")] = entry
+        functions = _TRANSCRIPTIONS.get((self.cache_key, mode != "off"))
+        compiler = mode in ("auto", "build") and solver_cache.compiler_available()
+        if mode != "off" and (functions is None or (compiler and functions.path is None)):
+            functions = solver_cache.load(self.cache_key, solver_option_sets(opts)) or functions
+        if functions is None:
+            functions = self._build(robot, motor, objective, with_clearance, opts)
+        if compiler and functions.path is None:
+            if mode == "build":  # compile and keep it, then use the compiled one
+                solver_cache.store(self.cache_key, functions)
+                functions = solver_cache.load(self.cache_key, solver_option_sets(opts)) or functions
+            else:  # "auto": solve in the virtual machine now; the compiled entry serves later problems
+                solver_cache.build_in_background(self.cache_key, self.spec)
+        self.functions: SolverFunctions = functions
+        _TRANSCRIPTIONS[(self.cache_key, mode != "off")] = functions
         self.build_time_s = time.perf_counter() - t0
 
-    def _entry(self) -> dict[str, Any]:
-        """The built solvers and functions as a cache entry (what :meth:`_adopt` takes)."""
-        return {"solvers": self._solvers, "envelope": self._env_fn,
-                "effort": self._effort_fn, "u": self._u_fn, "lbg": self._lbg, "ubg": self._ubg,
-                "n_x": self.n_x, "n_g": self.n_g, "clearance_pairs": self.clearance_pairs, "path": None}
+    @property
+    def cache_path(self) -> Path | None:
+        """The cache entry the functions were loaded from (None: built in memory)."""
+        return self.functions.path
 
-    def _adopt(self, entry: dict[str, Any]) -> None:
-        """Take the solvers and functions of a cache entry (:mod:`.cache`)."""
-        self._solvers = entry["solvers"]
-        self._solver = self._solvers["solver"]
-        self._env_fn, self._effort_fn, self._u_fn = entry["envelope"], entry["effort"], entry["u"]
-        self._lbg, self._ubg = entry["lbg"], entry["ubg"]
-        self.n_x, self.n_g = int(entry["n_x"]), int(entry["n_g"])
-        self.clearance_pairs = int(entry["clearance_pairs"])
-        self.cache_path = entry["path"]
+    @property
+    def clearance_pairs(self) -> int:
+        """The number of clearance rows (capsule-bar pairs times their collocation points)."""
+        return self.functions.clearance_pairs
+
+    @property
+    def n_x(self) -> int:
+        """The number of decision variables."""
+        return self.functions.n_x
+
+    @property
+    def n_g(self) -> int:
+        """The number of constraint rows."""
+        return self.functions.n_g
+
+    def adopt_compiled(self) -> bool:
+        """Switch to the compiled entry of this problem once it is on disk (a background build,
+        :data:`CACHE_MODES`), if the functions are in the virtual machine and the mode reads the
+        cache (``"auto"``: starting the background build if none is under way). Returns whether
+        the functions are compiled now. The swing does not change."""
+        if self.functions.path is not None or self.cache_mode == "off":
+            return self.functions.path is not None
+        shared = _TRANSCRIPTIONS.get((self.cache_key, True))
+        if shared is not None and shared.path is not None:
+            self.functions = shared
+            return True
+        if not solver_cache.has_entry(self.cache_key):
+            if self.cache_mode == "auto" and solver_cache.compiler_available():
+                solver_cache.build_in_background(self.cache_key, self.spec)  # if none is under way
+            return False
+        loaded = solver_cache.load(self.cache_key, solver_option_sets(self.ipopt_options))
+        if loaded is None:
+            return False
+        self.functions = _TRANSCRIPTIONS[(self.cache_key, True)] = loaded
+        return True
+
+    def torques(self, x) -> np.ndarray:
+        """(U1, U2, U3) (N m) at the 2N + 1 collocation points of the decision vector ``x``
+        (3 x M; U1 is the passive hook's residual)."""
+        return np.array(self.functions.torques(x))
 
     def _build(self, robot: RobotParams, motor: MotorParams, objective: str, with_clearance: bool,
-               opts: dict[str, Any]) -> None:
-        """Build the CasADi graph and the IPOPT solvers (about 0.1 s on an idle core).
+               opts: dict[str, Any]) -> SolverFunctions:
+        """Build the CasADi graph and the IPOPT solvers, in memory.
 
         The graph is an MX expression of per-point SX functions mapped over the collocation
         points (eq. 2-9's rows, each capsule-bar distance, the docking speed), so that building
@@ -300,16 +319,16 @@ class CollocationProblem:
             le0(u[:, inner] - tau_s * (1.0 - x) - s)
             le0(-u - tau_s - s)
             le0(-u[:, inner] - tau_s * (1.0 + x) - s)
-        assert (n_before, len(g_list)) == (5, 13)  # the envelope rows, for _env_fn
+        assert (n_before, len(g_list)) == (5, 13)  # the envelope rows, for the envelope read-out
         # Rows at the two end points depend on the boundary postures alone (Q and V fixed there):
         # constants, left out. The final posture puts the hook on bar_target, so its clearance
         # row there is zero to rounding (+1e-15 for hand 1's mirrored robot, -1e-6 for hand 2): a
-        # constant active row whose slack IPOPT cannot move stalled warm least-slack solves (a
-        # multiplier of 1e27 and 75 iterations of steps of 3e-5 on hand 1's 0.24 m line at 0.84 s).
+        # constant active row whose slack IPOPT cannot move stalls warm least-slack solves (its
+        # multiplier grows without bound).
         moving = np.zeros(M, dtype=bool)
         moving[1:M - 1] = True
         # clearance
-        self.clearance_pairs = 0
+        clearance_pairs = 0
         if with_clearance:
             _, bar_r, _ = clearance_geometry(robot, self.gap)
             hand = self.gap.hand_spec
@@ -319,7 +338,7 @@ class CollocationProblem:
                 fn = ca.Function(f"clear_{cap.geom}_{bar}", [q, bx, bz], [1.0 - d2 / (bar_r + cap.radius) ** 2])
                 i = BAR_ORDER.index(bar)
                 le0(fn.map(len(cols))(Q[:, [int(c) for c in cols]], bars[2 * i], bars[2 * i + 1]))
-                self.clearance_pairs += len(cols)
+                clearance_pairs += len(cols)
             # the opened hand closes again release_distance_m from bar_rear: be there by the end
             # of the release window (hook2_xz of the planning robot: the moving hand's tip)
             j = int(np.flatnonzero(tau >= HOOK_WINDOW_FRACTION - 1e-12)[0])
@@ -350,22 +369,21 @@ class CollocationProblem:
             effort = effort_l2
         f = w_eff * effort + w_slack * s
         g = ca.vertcat(*g_list)
-        self.n_x = X.numel()
-        self.n_g = g.numel()
-        self._lbg = np.concatenate(lbg)
-        self._ubg = np.concatenate(ubg)
+        lbg_all, ubg_all = np.concatenate(lbg), np.concatenate(ubg)
         nlp = {"x": X, "f": f, "g": g, "p": ca.vertcat(margin, w_eff, w_slack, bars)}
-        self._solver = ca.nlpsol("swing", "ipopt", nlp, opts)
+        first = ca.nlpsol("swing", "ipopt", nlp, opts)
         # the other solvers reuse the first one's derivative functions
-        derivatives = {name: self._solver.get_function(f"nlp_{fn}")
+        derivatives = {name: first.get_function(f"nlp_{fn}")
                        for name, fn in (("hess_lag", "hess_l"), ("jac_g", "jac_g"), ("grad_f", "grad_f"))}
-        self._solvers = {"solver": self._solver}
+        solvers = {"solver": first}
         for name, o in solver_option_sets(opts).items():
             if name != "solver":
-                self._solvers[name] = ca.nlpsol(f"swing_{name}", "ipopt", nlp, {**o, **derivatives})
-        self._env_fn = ca.Function("envelope", [X, margin], [ca.vertcat(*g_list[5:13])])
-        self._effort_fn = ca.Function("effort", [X], [effort_l2, effort])
-        self._u_fn = ca.Function("u", [X], [ca.vertcat(u1, u2, u3)])
+                solvers[name] = ca.nlpsol(f"swing_{name}", "ipopt", nlp, {**o, **derivatives})
+        envelope = ca.Function("envelope", [X, margin], [ca.vertcat(*g_list[5:13])])
+        effort_fn = ca.Function("effort", [X], [effort_l2, effort])
+        torques = ca.Function("u", [X], [ca.vertcat(u1, u2, u3)])
+        return SolverFunctions(solvers, envelope, effort_fn, torques, lbg_all, ubg_all, int(X.numel()),
+                               int(g.numel()), clearance_pairs)
 
     # -- decision-vector layout ---------------------------------------------------------
     def unpack(self, x) -> dict[str, Any]:
@@ -467,7 +485,8 @@ class CollocationProblem:
             p = [margin, 1e-3, 1.0]
         x0 = np.array(x0, dtype=float)
         x0[3 * n] = float(np.clip(x0[3 * n], *T_bounds))
-        args = dict(x0=x0, lbx=lbx, ubx=ubx, lbg=self._lbg, ubg=self._ubg, p=[*p, *self.bar_params])
+        fns = self.functions
+        args = dict(x0=x0, lbx=lbx, ubx=ubx, lbg=fns.lbg, ubg=fns.ubg, p=[*p, *self.bar_params])
         if lam is not None:
             args["lam_x0"], args["lam_g0"] = lam
         if warm and lam is not None:
@@ -476,7 +495,7 @@ class CollocationProblem:
             kind = "line_cold_solver"
         else:
             kind = "solver"
-        solver = self._solvers[kind if mode == "slack" else f"{kind}_effort"]
+        solver = fns.solvers[kind if mode == "slack" else f"{kind}_effort"]
         sol = solver(**args)
         stats = solver.stats()
         x = np.array(sol["x"]).ravel()
@@ -486,7 +505,7 @@ class CollocationProblem:
         out["status"] = str(stats.get("return_status", "unknown"))
         out["success"] = bool(stats.get("success", False))
         out["iterations"] = int(stats.get("iter_count", -1))
-        e2, e_obj = self._effort_fn(x)
+        e2, e_obj = fns.effort(x)
         out["effort_l2"] = float(e2)
         out["effort_objective"] = float(e_obj)
         return out
@@ -499,10 +518,9 @@ class CollocationProblem:
     def slack_free_multipliers(self, lam) -> tuple[np.ndarray, np.ndarray]:
         """Copies of the multipliers ``lam`` = (lam_x, lam_g) with s's bound multiplier cleared:
         those of a solution with s fixed (least effort) as a start of one with s free inside
-        its bounds (least slack), or the reverse (:meth:`as_effort_solution`). Warm from a
-        least-effort neighbour's multipliers, hand 1's least slack at 0.235 m, T = 0.725 s ended
-        inside the envelope (s = -0.585 N m, 53 iterations); cold from the same point (which
-        needs 0.024 N m) at s = 12.26 N m, on another branch, in 120."""
+        its bounds (least slack), or the reverse (:meth:`as_effort_solution`): the warm start
+        keeps the solve on its neighbour's branch of local optima, where a cold start may land
+        on another."""
         lam_x = np.array(lam[0], dtype=float)
         lam_x[self.slack_index] = 0.0
         return lam_x, np.array(lam[1], dtype=float)
@@ -517,7 +535,7 @@ class CollocationProblem:
         collocation point (<= 0: inside with -value N m to spare)."""
         x = np.array(x, dtype=float)
         x[self.slack_index] = 0.0
-        return float(np.max(np.array(self._env_fn(x, margin))))
+        return float(np.max(np.array(self.functions.envelope(x, margin))))
 
     def as_effort_solution(self, free: dict[str, Any], margin: float = 0.0,
                            tol: float = 1e-3) -> dict[str, Any] | None:
@@ -546,35 +564,47 @@ def problem(
     gap: SwingGap | None = None,
     dock_time_s: float = DOCK_TIME_S,
 ) -> CollocationProblem:
-    """The built problem, kept per process (building the CasADi graph and IPOPT costs ~0.8 s;
-    a compiled entry of the solver cache, :mod:`.cache`, loads in milliseconds). The key is the
+    """The built problem, kept per process (a compiled entry of the solver cache, :mod:`.cache`,
+    loads in milliseconds; building the CasADi graph and IPOPT takes longer). The key is the
     full argument tuple, so ``problem()`` and ``problem(PAPER_ROBOT, ...)`` share it. ``robot``
-    is the planning robot (``robot.mirrored()`` for a swing of hand 1, as ``gap`` says)."""
-    return _problem(robot, motor, int(knots), objective, bool(with_clearance), cache,
-                    resolve_gap(robot, gap), check_dock_time(dock_time_s))
+    is the planning robot (``robot.mirrored()`` for a swing of hand 1, as ``gap`` says). A kept
+    problem in the virtual machine switches to its compiled entry once a background build has
+    written it (:meth:`CollocationProblem.adopt_compiled`)."""
+    spec = ProblemSpec(robot, motor, int(knots), objective, bool(with_clearance), resolve_gap(robot, gap),
+                       check_dock_time(dock_time_s))
+    prob = _problem(spec, cache)
+    prob.adopt_compiled()
+    return prob
 
 
 @lru_cache(maxsize=32)
-def _problem(robot, motor, knots, objective, with_clearance, cache, gap, dock_time_s) -> CollocationProblem:
-    return CollocationProblem(robot, motor, knots, objective, with_clearance, cache=cache, gap=gap,
-                              dock_time_s=dock_time_s)
+def _problem(spec: ProblemSpec, cache: str) -> CollocationProblem:
+    return CollocationProblem(spec, cache=cache)
 
 
 __all__ = [
     "BAR_ORDER",
     "CACHE_MODES",
+    "DEFAULT_IPOPT_OPTIONS",
     "DEFAULT_KNOTS",
     "DOCK_FRACTION",
     "DOCK_SPEED",
     "DOCK_TIME_S",
+    "EFFORT_TOL",
+    "GUESS_SHAPES",
     "LINE_COLD_OPTIONS",
     "LINE_WARM_OPTIONS",
+    "MIN_KNOTS",
     "OBJECTIVES",
+    "SOLVER_KINDS",
     "WARM_START_OPTIONS",
     "CollocationProblem",
     "Objective",
+    "ProblemSpec",
+    "SolverFunctions",
     "check_dock_time",
     "check_knots",
     "dock_fraction",
     "problem",
+    "solver_option_sets",
 ]

@@ -10,10 +10,8 @@ in the order given, each from its neighbour's solution (stretched to the new T,
   converged, that is the point (feasible or not: the figures say). If it does not converge,
   the least effort as ``solve(T=...)`` starts alone (the quintic guess, the envelope free
   first, then least effort, cold, :data:`~.problem.LINE_COLD_OPTIONS`); converged, that is
-  the point. (Without this step a line
-  could leave its feasible band on a far least-slack branch: hand 1 at 0.26 m, T = 0.69 s was
-  infeasible with a least violation of 42 N m in the line and feasible alone, and the line's
-  least violation at 0.50 s was 78 N m instead of 6.1.) Where the warm solve converges but
+  the point. (Without this step a line could leave its feasible band on a far least-slack
+  branch, infeasible where the point solved alone is feasible.) Where the warm solve converges but
   its swing fails the single-swing test (the envelope on the DT grid) next to a neighbour that
   passed it, the quintic start is tried as well, and kept if its swing passes;
 - otherwise the least envelope slack, warm from the neighbour's least-slack solution, or from
@@ -32,7 +30,7 @@ in the order given, each from its neighbour's solution (stretched to the new T,
 swing (:func:`least_effort_swing`'s anchor), in two steps that can run apart: :func:`line_start`
 (the anchor) and :func:`solve_line_run` (each of the two runs from it; the sweep runs them as
 tasks side by side). Every figure is measured as :func:`~.search.solve`
-measures it (:func:`~.search._result` on the DT-resampled swing), so a point solved alone and
+measures it (:func:`~.result.measure` on the DT-resampled swing), so a point solved alone and
 in a sequence agree where both land on the same local optimum (tests/test_gaps.py,
 tests/test_atlas_find.py: effort within 1e-6 relative).
 """
@@ -43,27 +41,30 @@ import time
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
+
 from brachiation_mj._checks import Progress, check_int, check_seed, check_T_range, report
 from brachiation_mj.errors import ParameterError
+from brachiation_mj.planning.collocation.fixed_time import (
+    CONTINUATION_START,
+    effort_from_least_slack,
+    quintic_effort,
+    solve_fixed,
+)
+from brachiation_mj.planning.collocation.options import (
+    SwingOptions,
+    check_swing_time,
+    l2_only,
+    swing_options,
+)
 from brachiation_mj.planning.collocation.problem import (
-    DEFAULT_KNOTS,
-    DOCK_TIME_S,
+    CollocationProblem,
     check_dock_time,
     check_knots,
     problem,
 )
-from brachiation_mj.planning.collocation.search import (
-    CONTINUATION_START,
-    CollocationResult,
-    _effort_from_least_slack,
-    _quintic_effort,
-    _result,
-    _solve_fixed,
-    _swing_time,
-)
-from brachiation_mj.planning.gaps import swing_gap
+from brachiation_mj.planning.collocation.result import CollocationResult, measure
 from brachiation_mj.robot.motor import check_margin
-from brachiation_mj.robot.params import PAPER_MOTOR, PAPER_ROBOT, MotorParams, RobotParams
 
 
 @dataclass(frozen=True)
@@ -99,28 +100,18 @@ def _point(res: CollocationResult, iterations: int, wall: float, warm: bool) -> 
 
 def solve_sequence(
     Ts,
+    options: SwingOptions | None = None,
     *,
-    robot: RobotParams = PAPER_ROBOT,
-    motor: MotorParams = PAPER_MOTOR,
-    hand: int = 2,
-    spacing: float | tuple[float, float] | None = None,
-    height: float | tuple[float, float] = 0.0,
-    tilt: float | tuple[float, float] = 0.0,
-    dock_time_s: float = DOCK_TIME_S,
-    margin: float = 0.0,
-    knots: int = DEFAULT_KNOTS,
-    seed: int = 0,
-    guesses: int = 4,
-    solver_cache: str = "auto",
     keep_results: bool = False,
     progress: Progress | None = None,
     start: dict[str, Any] | None = None,
     cold_fallback: bool = True,
+    **overrides: Any,
 ) -> list[SequencePoint]:
     """Each T (s) of ``Ts`` solved by warm-started continuation from its neighbour (module doc).
 
-    Arguments as :func:`~.search.solve` (``hand``, ``spacing``, ``height``, ``tilt``,
-    ``dock_time_s``, ``margin``); ``Ts`` (s, any T > 0; a T off the DT grid is sampled as
+    ``options`` and ``overrides`` as :func:`~.search.solve`'s (:class:`~.options.SwingOptions`;
+    the L2 problem; ``T_range`` is not used); ``Ts`` (s, any T > 0; a T off the DT grid is sampled as
     ``solve`` samples it), neighbours adjacent (e.g. 0.50, 0.505, ...).
     ``keep_results``: keep each point's full :class:`~.search.CollocationResult` (trajectory
     included) in ``SequencePoint.result``. ``progress(done, total, what)`` after each point.
@@ -132,19 +123,16 @@ def solve_sequence(
     failed solve's status and no figures; the next point starts from the last solved one.
     """
     try:
-        Ts = [_swing_time(T) for T in Ts]
+        Ts = [check_swing_time(T) for T in Ts]
     except TypeError as exc:
         raise ParameterError(f"Ts must be a sequence of swing times (s), got {Ts!r}") from exc
     if not Ts:
         raise ParameterError("Ts must hold at least one swing time, got none")
-    margin = check_margin(margin)
-    knots = check_knots(knots)
-    dock_time_s = check_dock_time(dock_time_s)
-    seed = check_seed("seed", seed)
-    guesses = check_int("guesses", guesses, low=1)
-    gap = swing_gap(hand, spacing, height, robot, tilt)
-    plan_robot = gap.planning_robot(robot)
-    prob = problem(plan_robot, motor, knots, "l2", True, solver_cache, gap, dock_time_s)
+    opts = l2_only(swing_options(options, overrides), "solve_sequence")
+    margin = check_margin(opts.margin)
+    seed = check_seed("seed", opts.seed)
+    guesses = check_int("guesses", opts.guesses, low=1)
+    prob = _problem_of(opts)
     out: list[SequencePoint] = []
     effort_prev: dict[str, Any] | None = None  # the neighbour's least-effort solution (feasible)
     slack_prev: dict[str, Any] | None = None  # the neighbour's least-slack solution
@@ -169,18 +157,18 @@ def solve_sequence(
                 last_status = sol["status"]
                 cold_sol = None
                 if not sol["success"]:  # as solve(T) starts alone: the quintic guess, envelope free first
-                    cold, n_cold = _quintic_effort(prob, T, margin, line=True)
+                    cold, n_cold = quintic_effort(prob, T, margin, line=True)
                     its += n_cold
                     if cold["success"]:
                         sol = cold_sol = cold
                 if sol["success"]:  # the branch's least-effort swing (feasible or not between points)
-                    point, effort_prev, slack_prev = _result(prob, sol, margin, 0.0), sol, None
+                    point, effort_prev, slack_prev = measure(prob, sol, margin, 0.0), sol, None
                     if not point.feasible and prev_feasible and sol is not cold_sol:
                         # the band's edge, warm: the swing of the quintic start may still be feasible
-                        cold, n_cold = _quintic_effort(prob, T, margin, line=True)
+                        cold, n_cold = quintic_effort(prob, T, margin, line=True)
                         its += n_cold
                         if cold["success"]:
-                            alone = _result(prob, cold, margin, 0.0)
+                            alone = measure(prob, cold, margin, 0.0)
                             if alone.feasible:
                                 point, effort_prev = alone, cold
             begin = slack_prev if slack_prev is not None else effort_prev
@@ -206,7 +194,7 @@ def solve_sequence(
                     its += slack["iterations"]
                 last_status = slack["status"]
                 if slack["success"] and slack["s"] > 0.0:
-                    point = _result(prob, slack, margin, 0.0, least_violation_nm=float(slack["s"]))
+                    point = measure(prob, slack, margin, 0.0, least_violation_nm=float(slack["s"]))
                     effort_prev, slack_prev = None, slack
                 elif slack["success"]:  # inside at the points: polish least effort from it, as solve() does
                     x0 = prob.pack(slack["q"], slack["qd"], slack["qdd"], T)
@@ -214,7 +202,7 @@ def solve_sequence(
                     its += sol["iterations"]
                     last_status = sol["status"]
                     if sol["success"]:
-                        point, effort_prev, slack_prev = _result(prob, sol, margin, 0.0), sol, None
+                        point, effort_prev, slack_prev = measure(prob, sol, margin, 0.0), sol, None
                     else:
                         effort_prev, slack_prev = None, slack
         warm = point is not None
@@ -226,7 +214,7 @@ def solve_sequence(
             prev_feasible = False
             continue
         if point is None:  # the first point, or warm solves that failed: solve()'s own path
-            point, sol = _solve_fixed(prob, T, margin, guesses, seed, lambda _m: None, t0)
+            point, sol = solve_fixed(prob, T, margin, guesses, seed, lambda _m: None, t0)
             its += point.iterations
             effort_prev = sol if point.feasible else None
             slack_prev = sol if (not point.feasible and point.least_violation_nm is not None) else None
@@ -240,12 +228,10 @@ def solve_sequence(
     return out
 
 
-def time_scaled(prob, x, T: float):
+def time_scaled(prob: CollocationProblem, x, T: float) -> np.ndarray:
     """The decision vector ``x`` of a swing of another duration, stretched to last ``T`` (s):
     the same angles at each normalized time, rates times T_x / T, accelerations times
     (T_x / T)^2 (the predictor of the continuation in T)."""
-    import numpy as np
-
     x = np.array(x, dtype=float)
     n = 3 * prob.M
     r = float(x[3 * n]) / float(T)
@@ -255,20 +241,24 @@ def time_scaled(prob, x, T: float):
     return x
 
 
-def with_needed_slack(prob, x, margin: float = 0.0):
+def with_needed_slack(prob: CollocationProblem, x, margin: float = 0.0) -> np.ndarray:
     """The decision vector ``x`` with its envelope slack s set to the least that ``x`` needs at
     the collocation points (:meth:`~.problem.CollocationProblem.envelope_slack_needed`, clipped
     to the slack's bounds): a least-slack solve from a least-effort swing (s = 0) then starts
-    inside its envelope rows instead of over them (on hand 1's line at 0.26 m: 6,858 IPOPT
-    iterations instead of 7,502, the same feasibility everywhere)."""
-    import numpy as np
-
+    inside its envelope rows instead of over them."""
     x = np.array(x, dtype=float)
     x[prob.slack_index] = float(np.clip(prob.envelope_slack_needed(x, margin), *prob.slack_bounds()))
     return x
 
 
-def _anchor(prob, lo: float, hi: float, margin: float) -> tuple[dict[str, Any], int]:
+def _problem_of(opts: SwingOptions) -> CollocationProblem:
+    """The L2 problem of ``opts``'s gap (checked), as the sequence functions solve it."""
+    gap = opts.gap()
+    return problem(gap.planning_robot(opts.robot), opts.motor, check_knots(opts.knots), "l2", True,
+                   opts.solver_cache, gap, check_dock_time(opts.dock_time_s))
+
+
+def line_anchor(prob: CollocationProblem, lo: float, hi: float, margin: float) -> tuple[dict[str, Any], int]:
     """The least-effort swing with T free in [lo, hi] (s), as ``solve(T="auto")`` starts: the
     free-envelope optimum at :data:`~.search.CONTINUATION_START` (clipped into the range) from
     the quintic guess, then least effort with the envelope and T free. If that does not
@@ -285,41 +275,29 @@ def _anchor(prob, lo: float, hi: float, margin: float) -> tuple[dict[str, Any], 
     its += best["iterations"]
     if best["success"]:
         return {**best, "feasible": True}, its
-    slack, best, n = _effort_from_least_slack(prob, prob, (lo, hi), x, margin)
+    slack, best, n = effort_from_least_slack(prob, prob, (lo, hi), x, margin)
     its += n
     if best is not None and best["success"]:
         return {**best, "feasible": True}, its
     return {**slack, "feasible": False}, its
 
 
-def least_effort_swing(
-    T_range: tuple[float, float] = (0.30, 1.40),
-    *,
-    robot: RobotParams = PAPER_ROBOT,
-    motor: MotorParams = PAPER_MOTOR,
-    hand: int = 2,
-    spacing: float | tuple[float, float] | None = None,
-    height: float | tuple[float, float] = 0.0,
-    tilt: float | tuple[float, float] = 0.0,
-    dock_time_s: float = DOCK_TIME_S,
-    margin: float = 0.0,
-    knots: int = DEFAULT_KNOTS,
-    solver_cache: str = "auto",
-) -> CollocationResult:
+def least_effort_swing(T_range: tuple[float, float] | None = None, options: SwingOptions | None = None,
+                       **overrides: Any) -> CollocationResult:
     """The least-effort swing with T free over ``T_range`` (s): :func:`solve_line`'s anchor,
     measured as ``solve`` measures a swing (its T is the optimum's, not rounded to DT). Its
     ``feasible`` says whether a motor-feasible swing exists for some T of the range (the
     branch of the cold start's local optimum; where none converges inside the envelope, the
-    least-slack swing with ``least_violation_nm``)."""
-    lo, hi = check_T_range(T_range)
-    margin = check_margin(margin)
-    gap = swing_gap(hand, spacing, height, robot, tilt)
-    prob = problem(gap.planning_robot(robot), motor, check_knots(knots), "l2", True, solver_cache, gap,
-                   check_dock_time(dock_time_s))
+    least-slack swing with ``least_violation_nm``). ``T_range`` None: the options' ``T_range``;
+    ``options`` and ``overrides`` as :func:`solve_sequence`'s."""
+    opts = l2_only(swing_options(options, overrides), "least_effort_swing")
+    lo, hi = check_T_range(opts.T_range if T_range is None else T_range)
+    margin = check_margin(opts.margin)
+    prob = _problem_of(opts)
     t0 = time.perf_counter()
-    anchor, its = _anchor(prob, lo, hi, margin)
+    anchor, its = line_anchor(prob, lo, hi, margin)
     extra = {} if anchor["feasible"] else {"least_violation_nm": float(anchor["s"])}
-    return _result(prob, anchor, margin, time.perf_counter() - t0, least_effort_T_s=float(anchor["T"]), **extra)
+    return measure(prob, anchor, margin, time.perf_counter() - t0, least_effort_T_s=float(anchor["T"]), **extra)
 
 
 @dataclass(frozen=True)
@@ -327,13 +305,13 @@ class LineStart:
     """A line's anchor (:func:`line_start`), from which its two runs (:func:`solve_line_run`)
     start: the Ts of the line (sorted, without repeats), the anchor's NLP solution (``x``,
     ``lam``, ``feasible``, ``T``, ...), its IPOPT iterations and wall time (s), and the
-    line's settings (:func:`solve_sequence`'s keyword arguments)."""
+    line's options (checked)."""
 
     Ts: tuple[float, ...]
     anchor: dict[str, Any] = field(repr=False)
     iterations: int
     wall_s: float
-    settings: dict[str, Any] = field(repr=False)
+    options: SwingOptions = field(repr=False)
 
     def run(self, part: str) -> list[float]:
         """The Ts of one run: ``"up"``, the Ts at and above the anchor's T in increasing order,
@@ -355,42 +333,23 @@ class LineStart:
 LINE_PARTS: tuple[str, ...] = ("up", "down")
 
 
-def line_start(
-    Ts,
-    *,
-    robot: RobotParams = PAPER_ROBOT,
-    motor: MotorParams = PAPER_MOTOR,
-    hand: int = 2,
-    spacing: float | tuple[float, float] | None = None,
-    height: float | tuple[float, float] = 0.0,
-    tilt: float | tuple[float, float] = 0.0,
-    dock_time_s: float = DOCK_TIME_S,
-    margin: float = 0.0,
-    knots: int = DEFAULT_KNOTS,
-    seed: int = 0,
-    guesses: int = 4,
-    solver_cache: str = "auto",
-) -> LineStart:
+def line_start(Ts, options: SwingOptions | None = None, **overrides: Any) -> LineStart:
     """Step 1 of :func:`solve_line`: the line's anchor, the least-effort swing with T free over
-    [min Ts, max Ts] (:func:`_anchor`; where no swing inside the envelope converges, the least
+    [min Ts, max Ts] (:func:`line_anchor`; where no swing inside the envelope converges, the least
     envelope slack with T free). Arguments as :func:`solve_line`."""
     try:
-        Ts = sorted({_swing_time(T) for T in Ts})
+        Ts = sorted({check_swing_time(T) for T in Ts})
     except TypeError as exc:
         raise ParameterError(f"Ts must be a sequence of swing times (s), got {Ts!r}") from exc
     if not Ts:
         raise ParameterError("Ts must hold at least one swing time, got none")
-    margin = check_margin(margin)
-    knots = check_knots(knots)
-    dock_time_s = check_dock_time(dock_time_s)
-    gap = swing_gap(hand, spacing, height, robot, tilt)
-    prob = problem(gap.planning_robot(robot), motor, knots, "l2", True, solver_cache, gap, dock_time_s)
+    opts = l2_only(swing_options(options, overrides), "line_start")
+    opts = opts.replace(margin=check_margin(opts.margin), knots=check_knots(opts.knots),
+                        dock_time_s=check_dock_time(opts.dock_time_s))
+    prob = _problem_of(opts)
     t0 = time.perf_counter()
-    anchor, its = _anchor(prob, Ts[0], Ts[-1], margin)
-    settings = dict(robot=robot, motor=motor, hand=hand, spacing=spacing, height=height, tilt=tilt,
-                    dock_time_s=dock_time_s, margin=margin, knots=knots, seed=seed, guesses=guesses,
-                    solver_cache=solver_cache)
-    return LineStart(tuple(Ts), anchor, its, time.perf_counter() - t0, settings)
+    anchor, its = line_anchor(prob, Ts[0], Ts[-1], opts.margin)
+    return LineStart(tuple(Ts), anchor, its, time.perf_counter() - t0, opts)
 
 
 def solve_line_run(start: LineStart, part: str, *, keep_results: bool = False,
@@ -403,8 +362,8 @@ def solve_line_run(start: LineStart, part: str, *, keep_results: bool = False,
     run = start.run(part)
     if not run:
         return []
-    pts = solve_sequence(run, progress=progress, keep_results=keep_results, start=start.anchor,
-                         cold_fallback=False, **start.settings)
+    pts = solve_sequence(run, start.options, progress=progress, keep_results=keep_results, start=start.anchor,
+                         cold_fallback=False)
     if part == start.first_part():
         first = pts[0]
         pts[0] = SequencePoint(**{**first.__dict__, "iterations": first.iterations + start.iterations,
@@ -412,29 +371,13 @@ def solve_line_run(start: LineStart, part: str, *, keep_results: bool = False,
     return pts
 
 
-def solve_line(
-    Ts,
-    *,
-    robot: RobotParams = PAPER_ROBOT,
-    motor: MotorParams = PAPER_MOTOR,
-    hand: int = 2,
-    spacing: float | tuple[float, float] | None = None,
-    height: float | tuple[float, float] = 0.0,
-    tilt: float | tuple[float, float] = 0.0,
-    dock_time_s: float = DOCK_TIME_S,
-    margin: float = 0.0,
-    knots: int = DEFAULT_KNOTS,
-    seed: int = 0,
-    guesses: int = 4,
-    solver_cache: str = "auto",
-    keep_results: bool = False,
-    progress: Progress | None = None,
-) -> list[SequencePoint]:
+def solve_line(Ts, options: SwingOptions | None = None, *, keep_results: bool = False,
+               progress: Progress | None = None, **overrides: Any) -> list[SequencePoint]:
     """The swings of one line of the atlas (fixed hand, gap, robot and motor) at each T of
     ``Ts``, on the branch of the line's least-effort swing (the sweep's work unit).
 
     1. The anchor (:func:`line_start`): the least-effort swing with T free over [min Ts, max Ts]
-       (:func:`_anchor`; where no swing inside the envelope converges, the least envelope slack
+       (:func:`line_anchor`; where no swing inside the envelope converges, the least envelope slack
        with T free).
     2. From the anchor outward both ways (:func:`solve_line_run`): the Ts above it in
        increasing order and those below in decreasing order, each run a :func:`solve_sequence`
@@ -445,9 +388,7 @@ def solve_line(
     Arguments as :func:`solve_sequence`. Returned in the order of ``Ts`` (sorted, without
     repeats); the anchor's iterations are counted in the first point solved after it.
     """
-    start = line_start(Ts, robot=robot, motor=motor, hand=hand, spacing=spacing, height=height, tilt=tilt,
-                       dock_time_s=dock_time_s, margin=margin, knots=knots, seed=seed, guesses=guesses,
-                       solver_cache=solver_cache)
+    start = line_start(Ts, options, **overrides)
     done = 0
 
     def relay(_done: int, _total: int | None, what: str) -> None:
@@ -466,6 +407,7 @@ __all__ = [
     "LineStart",
     "SequencePoint",
     "least_effort_swing",
+    "line_anchor",
     "line_start",
     "solve_line",
     "solve_line_run",

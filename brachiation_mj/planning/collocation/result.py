@@ -1,0 +1,207 @@
+"""A solved swing (:class:`CollocationResult`, :class:`ScanPoint`) and how it is measured.
+
+Every figure of a :class:`CollocationResult` is measured on the DT-resampled trajectory
+(:mod:`.resample`) with :mod:`brachiation_mj.planning.metrics` (:func:`measure`), except
+``envelope_margin_min_nm_points`` and ``least_violation_nm``, which are at the 2N + 1
+collocation points the NLP constrains.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from brachiation_mj.planning import metrics
+from brachiation_mj.planning.collocation.clearance import HOOK_WINDOW_FRACTION, clearance
+from brachiation_mj.planning.collocation.problem import CollocationProblem
+from brachiation_mj.planning.collocation.resample import resample
+from brachiation_mj.planning.gaps import describe
+from brachiation_mj.planning.trajectory import Trajectory
+from brachiation_mj.robot import dynamics
+from brachiation_mj.robot.params import DT
+
+#: Envelope violation (N m) at the collocation points below which a solution is inside.
+ENVELOPE_TOL: float = 1e-6
+#: Envelope violation (N m) allowed between collocation points on the DT-resampled swing
+#: (the interpolants may overshoot an active bound slightly; 0.3 % of the stall torque).
+RESAMPLED_ENVELOPE_TOL: float = 0.005
+
+
+@dataclass(frozen=True)
+class ScanPoint:
+    """One swing time of the free-T search: the least envelope slack reachable (N m)."""
+
+    T: float  # s
+    slack_nm: float  # <= 0: motor-feasible with -slack N m to spare; > 0: least violation
+    status: str
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"T": self.T, "slack_nm": self.slack_nm, "status": self.status}
+
+
+@dataclass(frozen=True)
+class CollocationResult:
+    """A solved swing. Figures are measured on the saved (DT-resampled) trajectory, except
+    ``envelope_margin_min_nm_points`` and ``least_violation_nm``: at the collocation points.
+
+    ``envelope_margin_min_nm`` is the least distance inside the *full* motor envelope (no
+    margin) over the DT samples; ``least_violation_nm`` (infeasible only) is the least slack
+    s on the *margined* envelope at the 2N + 1 collocation points. The two differ by the
+    interpolants' overshoot between points (and by ``margin`` times the stall torque).
+    """
+
+    trajectory: Trajectory
+    feasible: bool
+    T: float  # s
+    effort_n2m2s: float  # integral of U2^2 + U3^2 (N^2 m^2 s)
+    effort_l1_nms: float  # integral of |U2| + |U3| (N m s)
+    envelope_margin_min_nm: float  # least distance inside the full motor envelope, DT grid (N m)
+    envelope_margin_min_nm_points: float  # the same on the margined envelope, collocation points
+    theta1_end_error_rad: float
+    end_velocity_max_abs_rad_s: float
+    clearance_min_m: float
+    passive_residual_max_nm: float
+    status: str
+    success: bool
+    iterations: int
+    wall_time_s: float
+    margin: float  # fraction of the envelope kept free
+    objective: str
+    knots: int
+    least_violation_nm: float | None = None  # when infeasible: the least envelope slack reachable
+    window_s: tuple[float, float] | None = None  # T="auto": feasible swing times (s)
+    least_effort_T_s: float | None = None
+    scan: tuple[ScanPoint, ...] = ()
+    attempts: tuple[dict[str, Any], ...] = ()
+
+    def to_dict(self) -> dict[str, Any]:
+        """Every figure, JSON-ready (no trajectory arrays). Keys as in earlier releases:
+        ``effort``, ``effort_l1``, ``end_velocity_max_abs``, ``window``, ``least_effort_T``
+        are the attributes ``effort_n2m2s``, ``effort_l1_nms``, ``end_velocity_max_abs_rad_s``,
+        ``window_s``, ``least_effort_T_s``."""
+        return {
+            "feasible": self.feasible,
+            "T": self.T,
+            "effort": self.effort_n2m2s,
+            "effort_l1": self.effort_l1_nms,
+            "envelope_margin_min_nm": self.envelope_margin_min_nm,
+            "envelope_margin_min_nm_points": self.envelope_margin_min_nm_points,
+            "theta1_end_error_rad": self.theta1_end_error_rad,
+            "end_velocity_max_abs": self.end_velocity_max_abs_rad_s,
+            "clearance_min_m": self.clearance_min_m,
+            "passive_residual_max_nm": self.passive_residual_max_nm,
+            "status": self.status,
+            "success": self.success,
+            "iterations": self.iterations,
+            "wall_time_s": self.wall_time_s,
+            "margin": self.margin,
+            "objective": self.objective,
+            "knots": self.knots,
+            "least_violation_nm": self.least_violation_nm,
+            "window": list(self.window_s) if self.window_s else None,
+            "least_effort_T": self.least_effort_T_s,
+            "scan": [p.to_dict() for p in self.scan],
+            "attempts": list(self.attempts),
+        }
+
+    def summary(self) -> dict[str, Any]:
+        """The figures ``brachiation-mj find --json`` prints (:func:`summary_of` of
+        :meth:`to_dict` and the trajectory)."""
+        return summary_of(self.to_dict(), self.trajectory)
+
+
+def summary_of(figures: dict[str, Any], trajectory: Trajectory) -> dict[str, Any]:
+    """The figures ``brachiation-mj find --json`` prints, from a result's :meth:`~CollocationResult.to_dict`
+    (``figures``, e.g. a plan cache entry's) and its trajectory (E1, E2 by
+    :func:`brachiation_mj.planning.metrics.score` on it)."""
+    e1, e2 = metrics.score(trajectory)
+    return {
+        "method": "collocation",
+        "T": figures["T"],
+        "feasible": figures["feasible"],
+        "theta1_end_error_rad": figures["theta1_end_error_rad"],
+        "end_velocity_max_abs": figures["end_velocity_max_abs"],
+        "envelope_margin_min_nm": figures["envelope_margin_min_nm"],
+        "effort": figures["effort"],
+        "E1": e1,
+        "E2": e2,
+        "wall_time_s": figures["wall_time_s"],
+        "status": figures["status"],
+        "least_violation_nm": figures["least_violation_nm"],
+        "window": figures["window"],
+        "least_effort_T": figures["least_effort_T"],
+        "clearance_min_m": figures["clearance_min_m"],
+        "hand": trajectory.info.get("hand", 2),
+        "gap": trajectory.info.get("gap"),
+        "dock_time_s": trajectory.info.get("dock_time_s"),
+    }
+
+
+def measure(prob: CollocationProblem, sol: dict[str, Any], margin: float, wall: float,
+            **extra: Any) -> CollocationResult:
+    """The :class:`CollocationResult` of the NLP solution ``sol`` of ``prob``: resampled to DT
+    (:mod:`.resample`) and measured there, the envelope also at the collocation points; feasible
+    if the solve succeeded and the swing is inside the ``margin``-ed envelope at the points (to
+    :data:`ENVELOPE_TOL`) and on the DT grid (to :data:`RESAMPLED_ENVELOPE_TOL`). ``wall`` (s)
+    and ``extra`` (fields of the result) are stored as given."""
+    robot, motor = prob.robot, prob.motor
+    T = sol["T"]
+    t, q, qd, qdd, u = resample(sol["q"], sol["qd"], sol["qdd"], T, DT, robot)
+    residual = dynamics.inverse_dynamics(q, qd, qdd, robot)[:, 0]
+    env = metrics.envelope_margins(u, qd[:, 1:], motor)
+    env_margined = metrics.envelope_margins(u, qd[:, 1:], motor, margin)
+    effort = metrics.effort(t, u)
+    effort_l1 = metrics.effort_l1(t, u)
+    gap = clearance(q, robot, t, T, gap=prob.gap)
+    # knots and midpoints: the points the NLP constrains
+    u_pts = prob.torques(sol["x"])[1:].T
+    env_pts = metrics.envelope_margins(u_pts, sol["qd"][:, 1:], motor, margin)
+    feasible = bool(sol["success"] and env_pts.min() >= -ENVELOPE_TOL
+                    and env_margined.min() >= -RESAMPLED_ENVELOPE_TOL)
+    info = {
+        "T": T,
+        "knots": prob.knots,
+        "objective": prob.objective,
+        "margin": margin,
+        "solver_status": sol["status"],
+        "iterations": sol["iterations"],
+        "effort_collocation": sol["effort_l2"],
+        "envelope_margin_min_nm_knots": float(env_pts.min()),
+        "hook_window_s": HOOK_WINDOW_FRACTION * T,
+        "interpolation": "hermite-simpson",
+        "dock_time_s": prob.dock_time_s,
+        "hand": prob.gap.hand,
+        "gap": describe(prob.gap, prob.gap.planning_robot(robot)),
+    }
+    for key, name in (("least_violation_nm", "least_violation_nm"), ("window_s", "window"),
+                      ("least_effort_T_s", "least_effort_T")):
+        if extra.get(key) is not None:
+            info[name] = extra[key]
+    traj = Trajectory(t, q, qd, qdd, u, method="collocation", robot=robot, motor=motor,
+                      status=sol["status"], info=info)
+    return CollocationResult(
+        trajectory=traj,
+        feasible=feasible,
+        T=T,
+        effort_n2m2s=effort,
+        effort_l1_nms=effort_l1,
+        envelope_margin_min_nm=float(env.min()),
+        envelope_margin_min_nm_points=float(env_pts.min()),
+        theta1_end_error_rad=float(abs(q[-1, 0] - prob.q_end[0])),
+        end_velocity_max_abs_rad_s=float(np.max(np.abs(qd[-1]))),
+        clearance_min_m=float(gap.min()),
+        passive_residual_max_nm=float(np.max(np.abs(residual))),
+        status=sol["status"],
+        success=sol["success"],
+        iterations=sol["iterations"],
+        wall_time_s=wall,
+        margin=margin,
+        objective=prob.objective,
+        knots=prob.knots,
+        **extra,
+    )
+
+
+__all__ = ["ENVELOPE_TOL", "RESAMPLED_ENVELOPE_TOL", "CollocationResult", "ScanPoint", "measure", "summary_of"]

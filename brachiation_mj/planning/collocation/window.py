@@ -1,0 +1,153 @@
+"""The least-effort swing time and its feasible window (``solve(T="auto")``).
+
+Least effort with T free, then a warm-started continuation of the least envelope slack in T
+both ways from it and a safeguarded secant on each edge of the feasible window (to
+:data:`WINDOW_TOL`); the optimum's T is rounded to whole DT steps inside the window and
+solved once more at that T.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import Any
+
+from brachiation_mj._checks import check_T_range
+from brachiation_mj.planning.collocation.fixed_time import (
+    CONTINUATION_START,
+    T_STEP,
+    effort_from_least_slack,
+    l2_problem,
+    least_violation_of,
+)
+from brachiation_mj.planning.collocation.problem import CollocationProblem
+from brachiation_mj.planning.collocation.result import CollocationResult, ScanPoint, measure
+from brachiation_mj.robot.params import DT
+
+#: Tolerance (s) on the edges of the feasible window.
+WINDOW_TOL: float = 0.002
+
+
+def solve_window(prob: CollocationProblem, margin: float, seed: int, guesses: int,
+                 T_range: tuple[float, float], note, start: float) -> CollocationResult:
+    """The ``T="auto"`` path of :func:`~.search.solve` on ``prob``: least effort with T free
+    over ``T_range`` (from a cold start at CONTINUATION_START), then continuation in T from that
+    optimum both ways (warm-started from the previous point's solution and multipliers) until
+    the least envelope slack turns positive, with a safeguarded secant on the slack at each
+    edge: the feasible window. Where no least-effort swing converges, the multi-start least
+    violation at the start's T (``guesses``, ``seed``). ``note(message)`` after each stage,
+    ``start`` the :func:`time.perf_counter` the wall time counts from."""
+    lo, hi = check_T_range(T_range)
+    slack_prob = l2_problem(prob)
+    scan: dict[float, ScanPoint] = {}
+    sols: dict[float, dict[str, Any]] = {}
+
+    # 1. least effort with T free over the whole range, from a cold start at CONTINUATION_START
+    T0 = min(max(CONTINUATION_START, lo), hi)
+    x_cold = slack_prob.initial_guess(T0)
+    free0 = slack_prob.solve_nlp((T0, T0), x_cold, margin=margin, mode="free")
+    if free0["success"]:
+        x_cold = free0["x"]
+    best = prob.solve_nlp((lo, hi), x_cold, margin=margin, mode="effort")
+    note(f"least effort with T free: T = {best['T']:.4f} s ({best['status']})")
+    if not best["success"]:
+        # as the atlas line's anchor does (:func:`.sequence.line_anchor`): the least envelope
+        # slack with T free, and where that is inside the envelope, the least effort with T free
+        # from it (a route to the same optimum where the effort solve from the free one stalls)
+        _, retry, _ = effort_from_least_slack(prob, slack_prob, (lo, hi), x_cold, margin)
+        if retry is not None:
+            note(f"least effort with T free from the least slack: T = {retry['T']:.4f} s ({retry['status']})")
+            if retry["success"]:
+                best = retry
+    if not best["success"]:
+        first = slack_prob.solve_nlp((T0, T0), x_cold, margin=margin, mode="slack")
+        scan[T0] = ScanPoint(T0, float(first["s"]) if first["success"] else math.inf, first["status"])
+        if first["success"] and first["s"] <= 0.0:
+            best = prob.solve_nlp((lo, hi), first["x"], margin=margin, mode="effort")
+        if not best["success"]:
+            viol, records, least = least_violation_of(prob, T0, margin, guesses, seed)
+            return measure(slack_prob, least or first, margin, time.perf_counter() - start,
+                           least_violation_nm=float(viol),
+                           scan=tuple(sorted(scan.values(), key=lambda p: p.T)), attempts=tuple(records))
+    T_star = float(best["T"])
+    T0 = round(T_star / DT) * DT
+    if prob is slack_prob:  # same NLP: start from the optimum's primal and dual values
+        first = slack_prob.solve_nlp((T0, T0), best["x"], margin=margin, mode="slack", lam=best["lam"],
+                                     warm=True)
+    else:
+        first = slack_prob.solve_nlp((T0, T0), best["x"], margin=margin, mode="slack")
+    sols[T0] = first
+    scan[T0] = ScanPoint(T0, float(first["s"]) if first["success"] else math.inf, first["status"])
+
+    def at_from(T: float, T_from: float) -> float:
+        """Least slack at T, warm-started from the solution at T_from (on the same branch)."""
+        src = sols[T_from]
+        sol = slack_prob.solve_nlp((T, T), src["x"], margin=margin, mode="slack", lam=src["lam"], warm=True)
+        if not sol["success"]:  # a warm start that fails: retry cold, as before
+            sol = slack_prob.solve_nlp((T, T), src["x"], margin=margin, mode="slack")
+        value = float(sol["s"]) if sol["success"] else math.inf
+        sols[T] = sol
+        scan[T] = ScanPoint(float(T), value, sol["status"])
+        note(f"T={T:.3f} s: least envelope slack {sol['s']:+.4f} N m ({sol['status']})")
+        return value
+
+    edges = []
+    for direction, limit in ((-1.0, lo), (+1.0, hi)):
+        T_in = T0
+        T_out = None
+        # continuation along the branch of solutions, warm-started step by step; once the
+        # slack's slope through the last two points puts its zero within a step, the step
+        # ends a quarter of WINDOW_TOL short of it instead (no far overshoot to solve)
+        T_prev = None
+        while True:
+            step = T_STEP
+            if T_prev is not None:
+                s_in, s_prev = scan[T_in].slack_nm, scan[T_prev].slack_nm
+                slope = (s_in - s_prev) / abs(T_in - T_prev)  # per second outwards
+                if slope > 0.0 and s_in < 0.0:
+                    step = min(T_STEP, max(0.5 * WINDOW_TOL, -s_in / slope - 0.25 * WINDOW_TOL))
+            Tn = round(T_in + direction * step, 6)
+            if (direction < 0 and Tn < limit - 1e-9) or (direction > 0 and Tn > limit + 1e-9):
+                break
+            if at_from(Tn, T_in) <= 0.0:
+                T_prev, T_in = T_in, Tn
+            else:
+                T_out = Tn
+                break
+        if T_out is not None:
+            # the edge: a safeguarded secant (regula falsi) on the slack, which is smooth along
+            # the branch, aimed a quarter of WINDOW_TOL inside the estimated root and at least
+            # half of it from either end, so that a good estimate and one more step close the
+            # bracket; bisection after two moves of the same end (regula falsi's slow case)
+            a, b = T_in, T_out
+            d, half = direction, 0.5 * WINDOW_TOL  # d: from a (inside) towards b (outside)
+            last, repeats = None, 0
+            while abs(b - a) > WINDOW_TOL:
+                sa, sb = scan[a].slack_nm, scan[b].slack_nm
+                if repeats >= 2 or not (math.isfinite(sb) and sb > sa):
+                    c = 0.5 * (a + b)
+                else:
+                    c = a + (b - a) * (-sa) / (sb - sa) - d * 0.25 * WINDOW_TOL
+                    c = min(max(d * (c - a), half), d * (b - a) - half) * d + a
+                c = round(c, 6)
+                moved = "a" if at_from(c, a) <= 0.0 else "b"
+                if moved == "a":
+                    a = c
+                else:
+                    b = c
+                repeats = repeats + 1 if moved == last else 1
+                last = moved
+                if repeats > 2:
+                    repeats = 0
+            T_in = a
+        edges.append(T_in)
+    window = (float(edges[0]), float(edges[1]))
+    note(f"feasible window {window[0]:.3f} .. {window[1]:.3f} s")
+    T_fixed = min(max(T0, math.ceil(window[0] / DT - 1e-9) * DT), math.floor(window[1] / DT + 1e-9) * DT)
+    final = prob.solve_nlp((T_fixed, T_fixed), best["x"], margin=margin, mode="effort")
+    note(f"least-effort T = {T_star:.4f} s (saved at {T_fixed:.3f} s)")
+    return measure(prob, final, margin, time.perf_counter() - start, window_s=window,
+                   least_effort_T_s=float(T_star), scan=tuple(sorted(scan.values(), key=lambda p: p.T)))
+
+
+__all__ = ["WINDOW_TOL", "solve_window"]
