@@ -108,7 +108,8 @@ def test_the_swing_scene_needs_three_bars_around_the_pivot():
 from brachiation_mj.mjcf import free as F  # noqa: E402
 from brachiation_mj.robot import dynamics  # noqa: E402
 from brachiation_mj.robot.params import FINAL_POSTURE, INITIAL_POSTURE  # noqa: E402
-from brachiation_mj.studies import crosscheck as C  # noqa: E402
+from brachiation_mj.studies import crosscheck_equations as CE  # noqa: E402
+from brachiation_mj.studies import crosscheck_ladder as C  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -198,7 +199,7 @@ def test_hanging_from_either_hand_is_the_pinned_chain(free_torque):
 
 def test_hook_friction_acts_on_the_holding_links_absolute_rotation():
     robot = PAPER_ROBOT.replace(mu1=0.5)  # large, so a wrong sign or joint shows
-    q, qd, u, _ = C.sample_states(200, 5)
+    q, qd, u, _ = CE.sample_states(200, 5)
     for hand in F.HANDS:
         m = F.load_free_model("torque", robot=robot)
         d = mujoco.MjData(m)
@@ -209,8 +210,8 @@ def test_hook_friction_acts_on_the_holding_links_absolute_rotation():
         expected = [-0.5 * w, 0.0, 0.0] if hand == F.HAND1 else [-0.5 * w] * 3
         np.testing.assert_allclose(d.qfrc_passive[list(F.HINGE_DOFS)], expected, rtol=1e-12)
         np.testing.assert_allclose(d.qfrc_passive[:2], 0.0, atol=0)
-    e1 = C._rel_err(C.free_model_accelerations(F.HAND1, q, qd, u, robot), dynamics.forward_dynamics(q, qd, u, robot))
-    no_friction = C._rel_err(C.free_model_accelerations(F.HAND1, q, qd, u, robot),
+    e1 = CE.rel_err(C.free_model_accelerations(F.HAND1, q, qd, u, robot), dynamics.forward_dynamics(q, qd, u, robot))
+    no_friction = CE.rel_err(C.free_model_accelerations(F.HAND1, q, qd, u, robot),
                              dynamics.forward_dynamics(q, qd, u, robot.replace(mu1=0.0)))
     assert e1 < 1e-4 < 1e-2 < no_friction
 

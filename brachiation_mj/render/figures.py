@@ -3,26 +3,27 @@
 Fig. 3 torques U2, U3 with each motor's envelope at its own joint speed (time-varying
 limits), Figs. 4-6 angles, angular velocities and accelerations (in degrees for reading),
 Fig. 7 the stick diagram of the swing with the three bars. Files are written atomically.
+matplotlib is imported when a figure is drawn: :func:`save_figures_cached` copies the figures
+of a swing drawn before (the figure cache, keyed by the swing's plan key and this module's
+code) without importing it.
 """
 
 from __future__ import annotations
 
+import hashlib
+import shutil
+from importlib import metadata
 from pathlib import Path
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.patches import Circle  # noqa: E402
-
-from brachiation_mj.robot import kinematics  # noqa: E402
+from brachiation_mj.atomic import atomic_path, cache_dir, cache_entry
+from brachiation_mj.errors import ParameterError
+from brachiation_mj.mjcf.ladder import bar_position_dict
+from brachiation_mj.planning.trajectory import Trajectory
+from brachiation_mj.robot import kinematics
 from brachiation_mj.robot import motor as motor_mod
-from brachiation_mj.atomic import atomic_path  # noqa: E402
-from brachiation_mj.errors import ParameterError  # noqa: E402
-from brachiation_mj.mjcf.ladder import bar_position_dict  # noqa: E402
-from brachiation_mj.robot.params import BAR_RADIUS  # noqa: E402
-from brachiation_mj.planning.trajectory import Trajectory  # noqa: E402
+from brachiation_mj.robot.params import BAR_RADIUS
 
 #: Time between two drawn postures of the stick diagram (s).
 STICK_INTERVAL = 0.05
@@ -31,11 +32,27 @@ _LABELS = (r"$\theta_1$ (link 1, hook)", r"$\theta_2$ (link 2, reaching arm)",
 _COLORS = ("tab:blue", "tab:orange", "tab:green")
 
 
+#: The figures' file names (after the prefix), in the order :func:`save_figures` writes them.
+FIGURE_NAMES: tuple[str, ...] = ("fig3_torques.png", "fig4_angles.png", "fig5_velocities.png",
+                                 "fig6_accelerations.png", "fig7_stick.png")
+
+
+def _pyplot():
+    """matplotlib's pyplot on the Agg backend (imported on first use)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
 def _title(tr: Trajectory, what: str) -> str:
     return f"{what}: method {tr.method}, T = {tr.T:.3f} s"
 
 
 def _save(fig, path: Path) -> Path:
+    plt = _pyplot()
     with atomic_path(path, suffix=".png") as tmp:
         fig.savefig(tmp, format="png", dpi=110)
     plt.close(fig)
@@ -43,6 +60,7 @@ def _save(fig, path: Path) -> Path:
 
 
 def _torques(tr: Trajectory, path: Path) -> Path:
+    plt = _pyplot()
     fig, axes = plt.subplots(2, 1, figsize=(7.5, 6.0), sharex=True)
     for ax, j, name, joint in ((axes[0], 0, "U2 (link 2 motor)", 1),
                                (axes[1], 1, "U3 (link 3 motor)", 2)):
@@ -65,6 +83,7 @@ def _torques(tr: Trajectory, path: Path) -> Path:
 
 
 def _series(tr: Trajectory, data: np.ndarray, ylabel: str, what: str, path: Path) -> Path:
+    plt = _pyplot()
     fig, ax = plt.subplots(figsize=(7.5, 4.5))
     for i in range(3):
         ax.plot(tr.t, np.degrees(data[:, i]), color=_COLORS[i], lw=1.8, label=_LABELS[i])
@@ -85,6 +104,9 @@ def _stick(tr: Trajectory, path: Path) -> Path:
     times = np.linspace(0.0, tr.T, n_draw)
     idx = np.unique(np.searchsorted(tr.t, times - 1e-9).clip(0, tr.t.size - 1))
     pts = kinematics.link_points(tr.q[idx], robot)
+    plt = _pyplot()
+    from matplotlib.patches import Circle
+
     fig, ax = plt.subplots(figsize=(7.5, 5.5))
     cmap = plt.get_cmap("viridis")
     for n, i in enumerate(idx):
@@ -121,16 +143,45 @@ def save_figures(trajectory: Trajectory, out_dir: str | Path, prefix: str = "") 
         raise ParameterError(f"prefix must be a file-name prefix without separators, got {prefix!r}")
     out = Path(out_dir)
     tr = trajectory
+    torques, angles, velocities, accelerations, stick = (out / f"{prefix}{name}" for name in FIGURE_NAMES)
     paths = [
-        _torques(tr, out / f"{prefix}fig3_torques.png"),
-        _series(tr, tr.q, "angle (deg)", "Fig. 4 joint angles", out / f"{prefix}fig4_angles.png"),
-        _series(tr, tr.qd, "angular velocity (deg/s)", "Fig. 5 angular velocities",
-                out / f"{prefix}fig5_velocities.png"),
-        _series(tr, tr.qdd, "angular acceleration (deg/s²)", "Fig. 6 angular accelerations",
-                out / f"{prefix}fig6_accelerations.png"),
-        _stick(tr, out / f"{prefix}fig7_stick.png"),
+        _torques(tr, torques),
+        _series(tr, tr.q, "angle (deg)", "Fig. 4 joint angles", angles),
+        _series(tr, tr.qd, "angular velocity (deg/s)", "Fig. 5 angular velocities", velocities),
+        _series(tr, tr.qdd, "angular acceleration (deg/s²)", "Fig. 6 angular accelerations", accelerations),
+        _stick(tr, stick),
     ]
     return paths
 
 
-__all__ = ["STICK_INTERVAL", "save_figures"]
+def figures_key(plan_key: str) -> str:
+    """The figure cache's key of the figures of the swing filed under ``plan_key`` (a
+    :mod:`brachiation_mj.planning.plan_cache` key): a SHA-256 (hex, 32) of it, this module's
+    source and matplotlib's version."""
+    h = hashlib.sha256(str(plan_key).encode())
+    h.update(Path(__file__).read_bytes())
+    h.update(metadata.version("matplotlib").encode())
+    return h.hexdigest()[:32]
+
+
+def save_figures_cached(trajectory: Trajectory, out_dir: str | Path, plan_key: str) -> list[Path]:
+    """:func:`save_figures` (no prefix) for the swing filed under ``plan_key``, copied from the
+    figure cache (``cache_dir("figures")``, :func:`figures_key`) where they were drawn before,
+    else drawn and kept there (atomically). The files are the ones :func:`save_figures` writes."""
+    entry = cache_dir("figures") / figures_key(plan_key)
+    out = Path(out_dir)
+    if all((entry / name).is_file() for name in FIGURE_NAMES):
+        paths = []
+        for name in FIGURE_NAMES:
+            with atomic_path(out / name, suffix=".png") as tmp:
+                shutil.copyfile(entry / name, tmp)
+            paths.append(out / name)
+        return paths
+    paths = save_figures(trajectory, out)
+    with cache_entry(entry) as tmp:
+        for path in paths:
+            shutil.copyfile(path, tmp / path.name)
+    return paths
+
+
+__all__ = ["FIGURE_NAMES", "STICK_INTERVAL", "figures_key", "save_figures", "save_figures_cached"]

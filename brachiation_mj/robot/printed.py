@@ -1,7 +1,7 @@
 """Eq. 2-9 and eqs. 3-1 .. 3-3 exactly as the seed prints them, typos included.
 
-Kept only so that :mod:`brachiation_mj.studies.crosscheck` can show, term by term, where the printed
-text is wrong. Never use these for simulation: :mod:`brachiation_mj.robot.dynamics` is right.
+Kept only so that :mod:`brachiation_mj.studies.crosscheck_equations` can show, term by term,
+where the printed text is wrong. Never use these for simulation: :mod:`brachiation_mj.robot.dynamics` is right.
 
 The printed differences (see docs/paper.md, "The five printed typos"):
 1. eq. 2-9 multiplies A by theta' instead of theta'';

@@ -99,7 +99,7 @@ def run_demo(
     seed = check_seed("seed", seed)
     check_output(out_dir, kind="folder", name="out_dir")
     from brachiation_mj.planning import collocation
-    from brachiation_mj.studies import crosscheck
+    from brachiation_mj.studies import crosscheck_equations
     from brachiation_mj.render import figures
     from brachiation_mj.planning import metrics, paper_method
     from brachiation_mj import render
@@ -119,8 +119,8 @@ def run_demo(
     with atomic_directory(out_dir) as tmp:
         # 1. cross-check
         stage("cross-check")
-        cc = crosscheck.run(states=crosscheck_states, seed=seed)
-        table = crosscheck.format_table(cc)
+        cc = crosscheck_equations.run(states=crosscheck_states, seed=seed)
+        table = crosscheck_equations.format_table(cc)
         (tmp / "crosscheck.txt").write_text(table + "\n")
         report["crosscheck"] = cc.to_dict()
 

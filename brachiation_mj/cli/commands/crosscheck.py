@@ -6,14 +6,14 @@ import argparse
 import json
 import sys
 
-from brachiation_mj.studies import crosscheck
 
 
 def add_parser(subparsers) -> None:
     p = subparsers.add_parser(
         "crosscheck",
         help="compare MuJoCo with the paper's equations of motion",
-        description=crosscheck.__doc__.splitlines()[0],
+        description="The proof that the pinned MJCF robot and the paper's eq. 2-9 are the same dynamics "
+                    "(--ladder: the free model on the ladder against the pinned one).",
     )
     p.add_argument("--states", type=int, default=1000, help="random states to compare (default 1000)")
     p.add_argument("--seed", type=int, default=0, help="seed of the random states (default 0)")
@@ -30,17 +30,21 @@ def run(args: argparse.Namespace) -> int:
         return 2
     if args.ladder:
         return _run_ladder(args)
-    report = crosscheck.run(states=args.states, seed=args.seed)
+    from brachiation_mj.studies import crosscheck_equations
+
+    report = crosscheck_equations.run(states=args.states, seed=args.seed)
     if args.json:
         print(json.dumps(report.to_dict(), indent=2))
     else:
-        print(crosscheck.format_table(report))
+        print(crosscheck_equations.format_table(report))
     return 0 if report.passed else 1
 
 
 def _run_ladder(args: argparse.Namespace) -> int:
+    from brachiation_mj.studies import crosscheck_ladder
+
     if args.json:
-        report = crosscheck.run_ladder(states=args.states, seed=args.seed)
+        report = crosscheck_ladder.run_ladder(states=args.states, seed=args.seed)
         print(json.dumps(report.to_dict(), indent=2))
     else:
         from tqdm import tqdm
@@ -48,6 +52,6 @@ def _run_ladder(args: argparse.Namespace) -> int:
         from brachiation_mj._checks import tqdm_progress
 
         with tqdm(total=4, desc="crosscheck --ladder", file=sys.stderr) as bar:
-            report = crosscheck.run_ladder(states=args.states, seed=args.seed, progress=tqdm_progress(bar))
-        print(crosscheck.format_ladder_table(report))
+            report = crosscheck_ladder.run_ladder(states=args.states, seed=args.seed, progress=tqdm_progress(bar))
+        print(crosscheck_ladder.format_ladder_table(report))
     return 0 if report.passed else 1

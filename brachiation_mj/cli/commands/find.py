@@ -1,4 +1,10 @@
-"""``brachiation-mj find``: find the swing (the paper's method or collocation) and save it."""
+"""``brachiation-mj find``: find the swing (the paper's method or collocation) and save it.
+
+A collocation swing is planned through the plan cache
+(:func:`brachiation_mj.planning.plan_cache.plan`) and its figures through the figure cache
+(:func:`brachiation_mj.render.figures.save_figures_cached`): asked again with the same inputs,
+it is read from disk.
+"""
 
 from __future__ import annotations
 
@@ -27,8 +33,9 @@ def add_parser(subparsers) -> None:
     p.add_argument("--knots", type=int, default=71, help="collocation knot points (default 71)")
     p.add_argument("--solver-cache", choices=("auto", "load", "build", "off"), default="auto",
                    help="collocation: the compiled solver kept under $XDG_CACHE_HOME/brachiation_mj: "
-                        "'auto' (default) loads it, or compiles it on a miss where a C compiler is found "
-                        "(once, seconds); 'load' only loads; 'build' always compiles on a miss; 'off'")
+                        "'auto' (default) loads it, or on a miss solves without it while it is compiled in "
+                        "the background where a C compiler is found; 'load' only loads; 'build' compiles "
+                        "on a miss before solving; 'off'. The swing is the same with each")
     p.add_argument("--hand", default="2",
                    help="the hand that swings: 2 (the paper's swing, link 1 holds; default) or 1 "
                         "(link 2 holds: the mirrored robot; collocation only)")
@@ -41,6 +48,9 @@ def add_parser(subparsers) -> None:
                         "START,END, or one number for both ends as --spacing and --height (default 0: "
                         "hanging; e.g. --tilt -23,0 starts it turned back 0.4 rad, as "
                         "the gait does before a long front gap)")
+    p.add_argument("--no-plan-cache", action="store_true",
+                   help="collocation: plan again, neither reading nor writing the plan and figure caches "
+                        "(by default a swing planned before with the same inputs is read from disk)")
     p.add_argument("--dock-time", type=float, default=None,
                    help="docking phase (hand slower than 0.1 m/s) in s of a 0.7 s swing, scaled with T; "
                         "0 turns it off (default 0.06)")
@@ -90,7 +100,8 @@ def _progress(quiet: bool):
 
 def run(args: argparse.Namespace) -> int:
     from brachiation_mj.atomic import atomic_directory
-    from brachiation_mj.planning import collocation, paper_method
+    from brachiation_mj.planning.collocation.options import DOCK_TIME_S, SwingOptions, check_swing_time
+    from brachiation_mj.planning.collocation.problem import check_dock_time
     from brachiation_mj.robot.motor import check_margin
     from brachiation_mj.robot.params import swing_steps
 
@@ -98,13 +109,12 @@ def run(args: argparse.Namespace) -> int:
     if T_arg != "auto":
         if args.method == "paper":
             swing_steps(args.T)  # ParameterError naming the value unless whole DT steps
-        T = collocation.check_swing_time(args.T)
+        T = check_swing_time(args.T)
     elif args.method == "paper":
         raise ParameterError("--T auto is for --method collocation only")
     else:
         T = "auto"
     margin = check_margin(args.margin)
-    from brachiation_mj.planning.collocation import DOCK_TIME_S, check_dock_time
     from brachiation_mj.planning.gaps import check_hand, swing_gap
 
     hand = check_hand(args.hand)
@@ -124,25 +134,41 @@ def run(args: argparse.Namespace) -> int:
     check_seed("--seed", args.seed)
     check_output(args.out, kind="folder", name="--out")  # before the work, not after it
     bar, progress = _progress(args.json)
+    plan = None
     try:
         if args.method == "collocation":
-            res = collocation.solve(T, margin=margin, knots=args.knots, seed=args.seed,
-                                    progress=progress, solver_cache=args.solver_cache, hand=hand,
-                                    spacing=spacing, height=height, tilt=tilt, dock_time_s=dock)
+            from brachiation_mj.planning import plan_cache
+
+            options = SwingOptions(margin=margin, knots=args.knots, seed=args.seed, solver_cache=args.solver_cache,
+                                   hand=hand, spacing=spacing, height=height, tilt=tilt, dock_time_s=dock)
+            plan = plan_cache.plan(T, options, cache=not args.no_plan_cache, progress=progress)
         else:
+            from brachiation_mj.planning import paper_method
+
             res = paper_method.find(T, seed=args.seed, progress=progress)
     finally:
         if bar is not None:
             bar.close()
-    traj = res.trajectory
-    summary = res.summary()
+    if plan is not None:
+        from brachiation_mj.planning.collocation.result import summary_of
+
+        traj = plan.trajectory
+        summary = summary_of(plan.figures, traj)
+        summary["wall_time_s"] = plan.plan_time_s  # this call's planning, read from disk or solved
+        summary["cached"] = plan.cached
+    else:
+        traj = res.trajectory
+        summary = res.summary()
     out = Path(args.out)
     with atomic_directory(out) as tmp:
         traj.save(tmp / "trajectory.npz")
         traj.save_csv(tmp / "trajectory.csv")
-        from brachiation_mj.render.figures import save_figures
+        from brachiation_mj.render import figures as figure_files
 
-        figures = [p.name for p in save_figures(traj, tmp)]
+        if plan is not None and plan.path is not None:
+            figures = [p.name for p in figure_files.save_figures_cached(traj, tmp, plan.key)]
+        else:
+            figures = [p.name for p in figure_files.save_figures(traj, tmp)]
         (tmp / "summary.json").write_text(json.dumps(summary, indent=2, default=float) + "\n")
     summary["trajectory_file"] = str(out / "trajectory.npz")
     summary["figures"] = [str(out / f) for f in figures]

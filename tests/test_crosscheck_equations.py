@@ -7,7 +7,7 @@ import sys
 import numpy as np
 import pytest
 
-from brachiation_mj.studies import crosscheck
+from brachiation_mj.studies import crosscheck_equations as crosscheck
 from brachiation_mj.cli.main import main
 
 
@@ -59,7 +59,7 @@ def test_a_wrong_model_is_caught():
     truth = crosscheck.mujoco_terms(q, qd, u, qdd, PAPER_ROBOT.replace(m0=0.27))
     from brachiation_mj.robot import dynamics
 
-    assert crosscheck._rel_err(dynamics.mass_matrix(q), truth["A"]) > 1e-3
+    assert crosscheck.rel_err(dynamics.mass_matrix(q), truth["A"]) > 1e-3
 
 
 def test_seeded_and_reproducible():
