@@ -23,15 +23,19 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from brachiation_mj._checks import Progress, check_nonnegative, report
 from brachiation_mj.errors import ParameterError
+from brachiation_mj.planning.overrides import with_overrides
 from brachiation_mj.robot.params import PAPER_MOTOR, PAPER_ROBOT
 from brachiation_mj.studies import engine
 from brachiation_mj.studies.atlas_store import AtlasStore, Grid, WorkUnit, plan_units
+
+if TYPE_CHECKING:  # pragma: no cover
+    from brachiation_mj.planning.collocation.options import SwingOptions
 
 #: The default docking time (s) and envelope margin of the sweep (the planner's own defaults).
 DEFAULT_OPTIONS: dict[str, float] = {"dock_time_s": 0.06, "margin": 0.0}
@@ -149,13 +153,25 @@ class SweepResult:
                 "wall_time_s": self.wall_time_s, "points_per_s": self.points_per_s, "engine": self.engine}
 
 
-def run_sweep(grid: Grid, out: str | Path, *, scheduler: str | None = None, workers: int | None = None,
-              overwrite: bool = False, progress: Progress | None = None,
-              on_start: Callable[[engine.EngineInfo], None] | None = None,
+@dataclass(frozen=True)
+class SweepOptions:
+    """Where a sweep runs: on ``scheduler`` (an address; None: a local cluster of ``workers``,
+    None: :func:`.engine.default_workers`), and whether it may ``overwrite`` a store of
+    another grid."""
+
+    scheduler: str | None = None
+    workers: int | None = None
+    overwrite: bool = False
+
+
+def run_sweep(grid: Grid, out: str | Path, options: SweepOptions | None = None, *,
+              progress: Progress | None = None, on_start: Callable[[engine.EngineInfo], None] | None = None,
               solver: Callable[[WorkUnit], list[dict[str, Any]]] | None = None,
-              stages: tuple[Callable[..., Any], Callable[..., Any]] | None = None) -> SweepResult:
+              stages: tuple[Callable[..., Any], Callable[..., Any]] | None = None,
+              **overrides: Any) -> SweepResult:
     """Compute the grid's missing points into the store ``out`` (created, or resumed).
 
+    ``options`` a :class:`SweepOptions`, ``overrides`` its field names (``workers=2``).
     Each line runs as three tasks (:func:`.engine.run_staged`): its anchor (``stages[0]``,
     default :func:`unit_start`), then its two runs from the anchor (``stages[1]``, default
     :func:`unit_run`, up and down in T) side by side, each stored as it finishes. With
@@ -165,6 +181,8 @@ def run_sweep(grid: Grid, out: str | Path, *, scheduler: str | None = None, work
     ones already stored included.
     """
     start = time.perf_counter()
+    o = with_overrides(SweepOptions, options, overrides)
+    scheduler, workers, overwrite = o.scheduler, o.workers, o.overwrite
     AtlasStore.check(out, grid, overwrite=overwrite)  # refuse another grid before starting anything
     with engine.client(scheduler, workers) as (cl, info):
         store = AtlasStore(out, grid, overwrite=overwrite)
@@ -218,14 +236,19 @@ class SpacingPoint:
 
 
 def spacing_study(*, hand=(1, 2), spacing, gear=(PAPER_MOTOR.gear_ratio,), payload=(0.0,), height: float = 0.0,
-                  dock_time_s: float = DEFAULT_OPTIONS["dock_time_s"], margin: float = DEFAULT_OPTIONS["margin"],
-                  T_range: tuple[float, float] = (0.30, 1.40),
-                  progress: Progress | None = None) -> list[SpacingPoint]:
+                  options: SwingOptions | None = None, progress: Progress | None = None,
+                  **overrides: Any) -> list[SpacingPoint]:
     """For each hand, gear, payload and regular spacing: the least-effort swing with T free over
-    ``T_range`` (``collocation.least_effort_swing``, one line's anchor). A spacing is travelled
-    by a regular ladder if that swing is motor-feasible for both hands."""
+    the options' ``T_range`` (``collocation.least_effort_swing``, one line's anchor). A spacing is
+    travelled by a regular ladder if that swing is motor-feasible for both hands. ``options``
+    (a :class:`~brachiation_mj.planning.collocation.SwingOptions`) and ``overrides`` (its field
+    names) give ``dock_time_s``, ``margin``, ``T_range``, ``knots`` and ``solver_cache``; the
+    robot, motor and gap are the study's axes."""
     from brachiation_mj.planning import collocation
+    from brachiation_mj.planning.collocation.options import swing_options
 
+    opts = swing_options(options, overrides)
+    dock_time_s, margin, T_range = opts.dock_time_s, opts.margin, opts.T_range
     grid = make_grid(hand=hand, T=(1.0,), spacing=spacing, gear=gear, payload=payload, dock_time_s=dock_time_s,
                      margin=margin)
     out: list[SpacingPoint] = []
@@ -236,9 +259,10 @@ def spacing_study(*, hand=(1, 2), spacing, gear=(PAPER_MOTOR.gear_ratio,), paylo
                 robot, motor = PAPER_ROBOT.with_payload(m), PAPER_MOTOR.replace(gear_ratio=g)
                 for x in grid.spacing:
                     try:
-                        r = collocation.least_effort_swing(T_range, robot=robot, motor=motor, hand=h, spacing=(x, x),
-                                                           height=(-height, height), dock_time_s=dock_time_s,
-                                                           margin=margin)
+                        r = collocation.least_effort_swing(T_range, opts, robot=robot, motor=motor, hand=h,
+                                                           spacing=(x, x), height=(-height, height),
+                                                           dock_time_s=grid.options["dock_time_s"],
+                                                           margin=grid.options["margin"])
                         p = SpacingPoint(h, g, m, x, r.feasible, r.T, r.effort_n2m2s if r.feasible else None,
                                          r.least_violation_nm, r.status)
                     except ParameterError:  # no hanging posture reaches this gap

@@ -41,6 +41,7 @@ from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from brachiation_mj.planning.overrides import with_overrides
 from brachiation_mj._checks import Progress, check_int, check_positive, report
 from brachiation_mj.errors import BrachiationError, ParameterError
 
@@ -55,11 +56,9 @@ CONNECT_TIMEOUT_S: float = 10.0
 #: dask configuration of a LocalCluster (scheduler, nannies and workers) for long compute units:
 #: no statistical profiler (dask samples the compute thread's stack every 10 ms on the worker's
 #: event loop), and the event-loop tick, the system monitor and the memory monitor at 1, 5 and
-#: 1 s instead of 20 ms, 500 ms and 100 ms. Measured on a 2-worker sweep of two atlas lines
-#: (hand 2, 0.24 and 0.25 m, 0.60-0.70 s), the CPU of everything but the two compute threads
-#: fell from 0.19 of a core (the client's process 0.065, each worker's event loop 0.064) to
-#: 0.022, and the compute threads rose from 0.88-0.92 to 0.98-0.99 of a core. The dashboard
-#: still works; its profile page stays empty and its system plots update every 5 s.
+#: 1 s instead of dask's 20 ms, 500 ms and 100 ms, so that the compute threads keep their cores
+#: to themselves. The dashboard still works; its profile page stays empty and its system plots
+#: update every 5 s.
 COMPUTE_CONFIG: dict[str, Any] = {
     "distributed.worker.profile.enabled": False,
     "distributed.admin.tick.interval": "1s",
@@ -71,9 +70,8 @@ COMPUTE_CONFIG: dict[str, Any] = {
 #: The level of the ``distributed`` loggers in a LocalCluster's worker processes (set through
 #: ``distributed.nanny.pre-spawn-environ``, so before they import dask). dask's
 #: ``silence_logs`` quiets only the handlers of the ``distributed`` logger, and something the
-#: workers import (absl, logging once) gives the root logger a handler: each worker's start and
-#: stop came to stderr as ``INFO:distributed.worker:...`` lines, 28-34 of them a sweep, ``--json``
-#: or not. Workers of a cluster of your own log as their ``dask worker`` command sets.
+#: workers import (absl, logging once) gives the root logger a handler, and each worker's start
+#: and stop would come to stderr as ``INFO:distributed.worker:...`` lines. Workers of a cluster of your own log as their ``dask worker`` command sets.
 WORKER_LOG_LEVEL: str = "warning"
 _PRE_SPAWN = "distributed.nanny.pre-spawn-environ"
 
@@ -91,9 +89,8 @@ _M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD = -1, -3
 #: The heap a work unit runs with (bytes): free memory is kept up to HEAP_TRIM_BYTES at the
 #: top of the heap, and blocks up to HEAP_MMAP_BYTES come from the heap (glibc's largest mmap
 #: threshold on 64-bit, 32 MiB) instead of their own mappings. Dask's worker default (trim
-#: 64 KiB, mmap 128 KiB fixed) cost a default-atlas line (hand 2, 0.25 m, 0.56-0.70 s, 2,084
-#: IPOPT iterations) 1.53 million page faults and 2.8-3.0 s of system time against 9,000 and
-#: none, and 20-30 % more wall time.
+#: 64 KiB, mmap 128 KiB fixed) makes an IPOPT solve page-fault on every large block it frees
+#: and allocates again.
 HEAP_TRIM_BYTES: int = 256 * 1024 * 1024
 HEAP_MMAP_BYTES: int = 32 * 1024 * 1024
 
@@ -226,8 +223,8 @@ def client(scheduler: str | None = None, workers: int | None = None, *,
 
 
 #: Seconds a LocalCluster's workers wait, their heartbeats stopped, before the cluster closes
-#: (:func:`_quiet_heartbeats`): 50 times a heartbeat's round trip on this machine (the workers'
-#: ``latency``, 1.7-2.4 ms on a LocalCluster of 2).
+#: (:func:`_quiet_heartbeats`): many times a heartbeat's round trip on a LocalCluster (the
+#: workers' ``latency``, milliseconds).
 HEARTBEAT_SETTLE_S: float = 0.1
 
 
@@ -290,14 +287,24 @@ def run(fn: Callable[..., Any], units: Sequence[Any], *, cl: Any,
     return len(futures)
 
 
+@dataclass(frozen=True)
+class StagedReport:
+    """How :func:`run_staged` reports: ``progress(done, total, what)`` after each part, with
+    ``weight(result)`` (default 1) counting a part's items out of ``total`` (None: unknown)."""
+
+    progress: Progress | None = None
+    weight: Callable[[Any], int] | None = None
+    total: int | None = None
+    what: str = "units"
+
+
 def run_staged(first: Callable[[Any], Any], then: Callable[[Any, Any, Any], Any], units: Sequence[Any],
-               parts: Sequence[Any], *, cl: Any, on_result: Callable[[Any, Any, Any], None],
-               progress: Progress | None = None, weight: Callable[[Any], int] | None = None,
-               total: int | None = None, what: str = "units") -> int:
+               parts: Sequence[Any], options: StagedReport | None = None, *, cl: Any,
+               on_result: Callable[[Any, Any, Any], None], **overrides: Any) -> int:
     """Run each unit in two stages on ``cl``: ``first(unit)`` once, then ``then(unit, head, part)``
     for each of ``parts``, with ``head`` the first stage's result, each part its own task.
-    ``on_result(unit, part, result)`` as each part finishes; ``weight(result)`` counts its
-    points for ``progress(done, total, what)``.
+    ``on_result(unit, part, result)`` as each part finishes; ``options`` (a
+    :class:`StagedReport`, ``overrides`` its field names) say how progress is reported.
 
     The parts are submitted when their unit's first stage is done, with ``head`` as data, not as
     a dask dependency (as a dependency, dask ran both parts of a unit on the worker holding its
@@ -306,8 +313,10 @@ def run_staged(first: Callable[[Any], Any], then: Callable[[Any, Any, Any], Any]
     new ones (a worker that frees up before they are submitted may start a new unit). Returns
     the number of parts run. A task that raises stops the run with that error, as :func:`run`.
     """
+    o = with_overrides(StagedReport, options, overrides)
+    progress, total, what = o.progress, o.total, o.what
     distributed = _require_dask()
-    weight = weight or (lambda _r: 1)
+    weight = o.weight or (lambda _r: 1)
     done = 0
     report(progress, 0, total, what)
     head_task, part_task = InWorker(first), InWorker(then)

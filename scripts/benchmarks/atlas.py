@@ -1,4 +1,4 @@
-"""The default atlas from the command line (goal <= 600 s on this 2-core machine), beside the
+"""The default atlas from the command line (goal <= 600 s on 2 workers), beside the
 wall it would take at this run's machine speed with both workers always busy.
 
 The command is the README's: ``brachiation-mj sweep --hand 1,2 --T 0.50:0.90:0.005 --spacing
@@ -6,9 +6,9 @@ The command is the README's: ``brachiation-mj sweep --hand 1,2 --T 0.50:0.90:0.0
 0.24 and 0.25 m, 162 points, against 600 s x 162 / 3,402), run as a user runs it, in its own
 process, into a new store. The compiled solver is built (or loaded) before the clock starts.
 
-The machine's speed drifts by up to 2x between hours (7-15 ms an IPOPT iteration on the same
-line), and every run of the same code takes the same iterations, so the goal is met or missed
-by the machine as much as by the code. The baseline says which: a reference line (hand 2 at
+A machine's speed may drift between runs while every run of the same code takes the same
+IPOPT iterations, so the goal is met or missed by the machine as much as by the code. The
+baseline says which: a reference line (hand 2 at
 0.25 m, T 0.60-0.70 s by 5 ms; ``solve_line`` in this process, alone) is solved before and
 after the atlas, and its mean wall per IPOPT iteration times the atlas's iterations over 2
 workers is the atlas's wall at this moment's speed with no start-up and no idle worker. The
@@ -26,7 +26,7 @@ import time
 
 import numpy as np
 
-#: The atlas's goal (s) on this 2-core machine (issue 11), for the default grid.
+#: The atlas's goal (s) on 2 workers, for the default grid.
 GOAL_S: float = 600.0
 #: The default atlas's axes as the README's command spells them, and the quick run's.
 DEFAULT_AXES: dict[str, str] = {"hand": "1,2", "T": "0.50:0.90:0.005", "spacing": "0.20:0.30:0.005"}

@@ -1,4 +1,4 @@
-"""A solver of another kind on the atlas's warm least-slack points (issue 11's goal: <= 0.15 s a
+"""A solver of another kind on the atlas's warm least-slack points (the sweep's goal: <= 0.15 s a
 point on 1 worker): a filter SQP whose QPs are solved by an active-set method, beside IPOPT.
 
 The warm-started IPOPT continuation has a floor (``warm_floor``): IPOPT re-centres a warm start
@@ -145,4 +145,4 @@ def run(quick: bool = False) -> list[dict]:
         "value": uno_cpu, "unit": "s",
         "baseline_name": "IPOPT's CPU a point (the line's warm options and compiled functions)",
         "baseline_value": ip_cpu, "ratio": ip_cpu / uno_cpu,
-        "goal": "<= 0.15 s a point (issue 11)", "met": uno_cpu <= 0.15}]
+        "goal": "<= 0.15 s a point (the sweep's goal)", "met": uno_cpu <= 0.15}]

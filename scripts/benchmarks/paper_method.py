@@ -125,8 +125,8 @@ def run(quick: bool) -> list[dict]:
          "baseline_name": "paper_method.rollout called per candidate (batch of 1)",
          "baseline_value": one_rate, "ratio": batch_rate / one_rate,
          "goal": ">= 30x", "met": bool(batch_rate / one_rate >= 30)},
-        # The same per CPU-second of this process: what the code does when the shared
-        # 2-core machine is busy with other work (wall-clock rates then drop with the load).
+        # The same per CPU-second of this process: what the code does when the machine is
+        # busy with other work (wall-clock rates then drop).
         {"name": "paper_method batch rollouts per CPU-second", "value": batch_cpu,
          "unit": "rollouts/CPU-s", "baseline_name": "plain Python loop, per CPU-second",
          "baseline_value": loop_cpu, "ratio": batch_cpu / loop_cpu,

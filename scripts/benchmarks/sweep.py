@@ -9,8 +9,7 @@ points; ``--quick``: 2 lines). A unit is a whole line, so a grid of few lines ca
 workers equally busy; the default atlas has 42. The compiled solver is built (or loaded) before
 the clock starts, as a user's workers would find it on disk.
 
-The machine's own speed drifts by up to 1.7x within minutes (the same solve alone measured 7.7
-to 11.9 ms an IPOPT iteration within two minutes), more than the effect measured. So the
+A machine's own speed may drift within minutes by more than the effect measured. So the
 phases run in the order 1, 2, 2, 1 workers (ABBA: a drift linear in time weighs both sides
 alike) and the speed-up is the ratio of the two sides' summed walls; each adjacent pair's ratio
 is reported too. Beside it, each run's busy fraction: the summed wall of the points solved

@@ -1,4 +1,4 @@
-"""The floor under the atlas's cost per point (issue 11's goal: <= 0.15 s a point on 1 worker):
+"""The floor under the atlas's cost per point (the sweep's goal: <= 0.15 s a point on 1 worker):
 what IPOPT's warm start costs when its start is perfect.
 
 A line of the atlas (``solve_line``: hand 1 and hand 2 at 0.25 m, T 0.50-0.90 s by 5 ms;
@@ -94,6 +94,6 @@ def run(quick: bool = False) -> list[dict]:
                      f"largest acceleration change (largest accelerations: median {f['acc']:.0f} rad/s^2)"),
             "value": floor_point, "unit": "s", "baseline_name": "the line's own wall a point (solve_line)",
             "baseline_value": f["line_wall"] / n, "ratio": f["line_wall"] / f["floor_wall"],
-            "goal": "<= 0.15 s (issue 11's goal a point: reachable only above this floor)",
+            "goal": "<= 0.15 s (the sweep's goal a point: reachable only above this floor)",
             "met": floor_point <= 0.15})
     return rows

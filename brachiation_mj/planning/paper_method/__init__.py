@@ -52,10 +52,11 @@ from brachiation_mj.planning.paper_method.profiles import (
     theta3T,
     via_times,
 )
-from brachiation_mj.planning.paper_method.rollout import RolloutResult, build_trajectory, rollout
+from brachiation_mj.planning.paper_method.rollout import RolloutOptions, RolloutResult, build_trajectory, rollout
 from brachiation_mj.planning.paper_method.search import (
     DEFAULT_VIA_BOUNDS,
     PaperResult,
+    SearchOptions,
     evaluate,
     find,
 )
@@ -65,6 +66,8 @@ __all__ = [
     "SPLINE_BCS",
     "THETA2_PROFILES",
     "PaperResult",
+    "RolloutOptions",
+    "SearchOptions",
     "RolloutResult",
     "Weights",
     "build_trajectory",

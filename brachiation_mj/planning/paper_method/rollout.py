@@ -19,6 +19,7 @@ from brachiation_mj._checks import check_choice, check_int
 from brachiation_mj.errors import StateError
 from brachiation_mj.planning import metrics
 from brachiation_mj.planning.metrics import Weights, default_weights
+from brachiation_mj.planning.overrides import with_overrides
 from brachiation_mj.planning.paper_method.profiles import (
     SPLINE_BCS,
     THETA2_PROFILES,
@@ -179,16 +180,36 @@ def _rollout_chunk(v: np.ndarray, g: _Grid, robot: RobotParams, dt: float,
     return u2, u3, th1[n], w1[n], w3_end, arrays
 
 
-def rollout(via_points, T: float = SWING_TIME, *, theta2_profile: str = "quintic",
-            bc: str = "natural", weights: Weights | None = None,
-            robot: RobotParams = PAPER_ROBOT, motor: MotorParams = PAPER_MOTOR,
-            return_arrays: bool = False, chunk_size: int = 2048, dt: float = DT,
-            initial=INITIAL_POSTURE, final=FINAL_POSTURE) -> RolloutResult:
+@dataclass(frozen=True)
+class RolloutOptions:
+    """How :func:`rollout` turns via points into a swing: ``theta2_profile`` and ``bc`` (the
+    spline's end condition) of the profiles, ``weights`` of E1 and E2 (None:
+    :func:`~brachiation_mj.planning.metrics.default_weights`), the robot and motor,
+    ``chunk_size`` candidates per vectorized batch, the step ``dt`` (s), and the ``initial``
+    and ``final`` postures (rad)."""
+
+    theta2_profile: str = "quintic"
+    bc: str = "natural"
+    weights: Weights | None = None
+    robot: RobotParams = PAPER_ROBOT
+    motor: MotorParams = PAPER_MOTOR
+    chunk_size: int = 2048
+    dt: float = DT
+    initial: tuple[float, float, float] = INITIAL_POSTURE
+    final: tuple[float, float, float] = FINAL_POSTURE
+
+
+def rollout(via_points, T: float = SWING_TIME, options: RolloutOptions | None = None, *,
+            return_arrays: bool = False, **overrides: Any) -> RolloutResult:
     """Steps 3-5 for a batch of via-point sets (n, K) (or one set (K,)), vectorized.
 
-    Returns E1, E2 and the objective E1 + E2 of each candidate; with ``return_arrays`` the
-    sampled q, qd, qdd (N+1, n, 3) and u = (U2, U3) (N+1, n, 2) on the DT grid.
+    ``options`` a :class:`RolloutOptions`, ``overrides`` its field names. Returns E1, E2 and
+    the objective E1 + E2 of each candidate; with ``return_arrays`` the sampled q, qd, qdd
+    (N+1, n, 3) and u = (U2, U3) (N+1, n, 2) on the DT grid.
     """
+    o = with_overrides(RolloutOptions, options, overrides)
+    theta2_profile, bc, weights, robot, motor = o.theta2_profile, o.bc, o.weights, o.robot, o.motor
+    chunk_size, dt, initial, final = o.chunk_size, o.dt, o.initial, o.final
     v = via_batch(via_points)
     K = v.shape[1]
     check_choice("theta2 profile", theta2_profile, THETA2_PROFILES)
@@ -230,8 +251,8 @@ def build_trajectory(via_points, T: float = SWING_TIME, *, theta2_profile: str =
     v = via_batch(via_points)
     if v.shape[0] != 1:
         raise StateError(f"build_trajectory takes one via-point set (K,), got shape {v.shape}")
-    r = rollout(v, T, theta2_profile=theta2_profile, bc=bc, robot=robot, motor=motor,
-                return_arrays=True, dt=dt)
+    r = rollout(v, T, RolloutOptions(theta2_profile=theta2_profile, bc=bc, robot=robot, motor=motor, dt=dt),
+                return_arrays=True)
     q = r.arrays["q"][:, 0]
     qd = r.arrays["qd"][:, 0]
     qdd = r.arrays["qdd"][:, 0].copy()
@@ -252,4 +273,4 @@ def build_trajectory(via_points, T: float = SWING_TIME, *, theta2_profile: str =
                       status=status, info=meta)
 
 
-__all__ = ["RolloutResult", "build_trajectory", "rollout"]
+__all__ = ["RolloutOptions", "RolloutResult", "build_trajectory", "rollout"]

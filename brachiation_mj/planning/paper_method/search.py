@@ -21,7 +21,8 @@ from brachiation_mj._checks import (
 from brachiation_mj.planning import metrics
 from brachiation_mj.planning.metrics import Weights, default_weights
 from brachiation_mj.planning.paper_method.profiles import SPLINE_BCS, THETA2_PROFILES, check_K
-from brachiation_mj.planning.paper_method.rollout import build_trajectory, rollout
+from brachiation_mj.planning.overrides import with_overrides
+from brachiation_mj.planning.paper_method.rollout import RolloutOptions, build_trajectory, rollout
 from brachiation_mj.planning.trajectory import Trajectory
 from brachiation_mj.robot.params import (
     FINAL_POSTURE,
@@ -108,13 +109,32 @@ def evaluate(trajectory: Trajectory, weights: Weights | None = None) -> dict[str
     }
 
 
-def find(T: float = SWING_TIME, K: int = 3, *, theta2_profile: str = "quintic",
-         bc: str = "natural", weights: Weights | None = None,
-         bounds: tuple[float, float] = DEFAULT_VIA_BOUNDS, seed: int = 0,
-         n_candidates: int = 4096, refine: bool = True, n_starts: int = 3, maxiter: int = 100,
-         robot: RobotParams = PAPER_ROBOT, motor: MotorParams = PAPER_MOTOR,
-         progress: Progress | None = None) -> PaperResult:
+@dataclass(frozen=True)
+class SearchOptions:
+    """The options of :func:`find`: the profiles' ``theta2_profile`` and ``bc``, ``weights``
+    of E1 and E2 (None: :func:`~brachiation_mj.planning.metrics.default_weights`), the via
+    points' ``bounds`` (rad), ``seed``, ``n_candidates`` random sets, whether to ``refine`` the
+    ``n_starts`` best with SLSQP (at most ``maxiter`` iterations each), the robot and motor."""
+
+    theta2_profile: str = "quintic"
+    bc: str = "natural"
+    weights: Weights | None = None
+    bounds: tuple[float, float] = DEFAULT_VIA_BOUNDS
+    seed: int = 0
+    n_candidates: int = 4096
+    refine: bool = True
+    n_starts: int = 3
+    maxiter: int = 100
+    robot: RobotParams = PAPER_ROBOT
+    motor: MotorParams = PAPER_MOTOR
+
+
+def find(T: float = SWING_TIME, K: int = 3, options: SearchOptions | None = None, *,
+         progress: Progress | None = None, **overrides: Any) -> PaperResult:
     """The paper's search: seeded random via points, keep the best, refine locally.
+
+    ``options`` a :class:`SearchOptions`, ``overrides`` its field names (e.g.
+    ``find(T, n_candidates=256, seed=3)``).
 
     ``n_candidates`` via-point sets are drawn by a seeded Latin hypercube in ``bounds``
     (rad, each via point), rolled out in batches; the ``n_starts`` best are each refined with
@@ -125,6 +145,10 @@ def find(T: float = SWING_TIME, K: int = 3, *, theta2_profile: str = "quintic",
     where they take more, the total grows with what is done).
     """
     t_start = time.perf_counter()
+    o = with_overrides(SearchOptions, options, overrides)
+    theta2_profile, bc, weights, bounds, seed = o.theta2_profile, o.bc, o.weights, o.bounds, o.seed
+    n_candidates, refine, n_starts, maxiter, robot, motor = (o.n_candidates, o.refine, o.n_starts, o.maxiter,
+                                                             o.robot, o.motor)
     swing_steps(T)
     K = check_K(K)
     check_choice("theta2 profile", theta2_profile, THETA2_PROFILES)
@@ -136,7 +160,7 @@ def find(T: float = SWING_TIME, K: int = 3, *, theta2_profile: str = "quintic",
     n_starts = check_int("n_starts", n_starts, low=1)
     maxiter = check_int("maxiter", maxiter, low=1)
     w = weights if weights is not None else default_weights(T, robot, motor)
-    opts = dict(theta2_profile=theta2_profile, bc=bc, weights=w, robot=robot, motor=motor)
+    opts = RolloutOptions(theta2_profile=theta2_profile, bc=bc, weights=w, robot=robot, motor=motor)
     rng = np.random.default_rng(seed)
     # Latin hypercube: one stratum per candidate in each dimension, strata shuffled per axis.
     strata = np.stack([rng.permutation(n_candidates) for _ in range(K)], axis=1)
@@ -149,7 +173,7 @@ def find(T: float = SWING_TIME, K: int = 3, *, theta2_profile: str = "quintic",
     chunk = 1024
     objective = np.empty(n_candidates)
     for s in range(0, n_candidates, chunk):
-        r = rollout(cands[s:s + chunk], T, **opts)
+        r = rollout(cands[s:s + chunk], T, opts)
         objective[s:s + chunk] = r.objective
         done += r.objective.size
         report(progress, done, total, "random search")
@@ -169,7 +193,7 @@ def find(T: float = SWING_TIME, K: int = 3, *, theta2_profile: str = "quintic",
             v = np.asarray(z[:K], dtype=float)
             key = v.tobytes()
             if key not in cache:
-                r = rollout(v[None, :] + steps, T, **opts)
+                r = rollout(v[None, :] + steps, T, opts)
                 d = w.Q3 * (qf1 - r.theta1_end_rad)
                 grad = lambda f: (f[1:K + 1] - f[K + 1:]) / (2.0 * eps)  # noqa: E731
                 cache.clear()
@@ -240,4 +264,4 @@ def find(T: float = SWING_TIME, K: int = 3, *, theta2_profile: str = "quintic",
     )
 
 
-__all__ = ["DEFAULT_VIA_BOUNDS", "PaperResult", "evaluate", "find"]
+__all__ = ["DEFAULT_VIA_BOUNDS", "PaperResult", "SearchOptions", "evaluate", "find"]
