@@ -232,3 +232,57 @@ def test_every_constraint_row_depends_on_a_free_variable(hand):
     assert jac.size1() == prob.n_g == len(prob.functions.lbg)
     free_rows = np.unique(rows[~fixed[cols]])
     assert len(free_rows) == prob.n_g, sorted(set(range(prob.n_g)) - set(free_rows.tolist()))[:10]
+
+
+def test_one_background_build_at_a_time(tmp_path, monkeypatch):
+    """The background compile (no process started here): a second build is not started while
+    one is under way (its marker fresh), one whose marker is stale is; the marker holds the key
+    and the spec the worker rebuilds the problem from."""
+    import pickle
+    import subprocess
+
+    from brachiation_mj.planning.collocation import cache
+
+    monkeypatch.setenv("BRACHIATION_MJ_CACHE_DIR", str(tmp_path))
+    started = []
+    monkeypatch.setattr(subprocess, "Popen", lambda cmd, **kw: started.append(cmd) or object())
+    spec = collocation.ProblemSpec(knots=21)
+    assert cache.build_in_background("a" * 32, spec) and len(started) == 1
+    assert started[0][1:3] == ["-m", "brachiation_mj.planning.collocation.compile_worker"]
+    job = pickle.loads(cache.build_marker("a" * 32).read_bytes())
+    assert job == {"key": "a" * 32, "spec": spec}
+    assert not cache.build_in_background("b" * 32, spec) and len(started) == 1  # one at a time
+    import os
+
+    old = cache.build_marker("a" * 32)
+    os.utime(old, (0, 0))  # a build that died long ago
+    assert cache.build_in_background("b" * 32, spec) and len(started) == 2
+
+
+@pytest.mark.slow
+def test_virtual_machine_and_compiled_solver_give_the_same_swing(tmp_path, monkeypatch):
+    """A fresh cache: the default mode solves in CasADi's virtual machine while the compiled
+    solver is built in the background; once it is on disk, the kept problem switches to it,
+    and the swing at the least-effort T and the window search come out the same (the compiled
+    functions evaluate the same IEEE operations: equal to the last bit here, within solver
+    tolerance by contract)."""
+    import time
+
+    from brachiation_mj.planning.collocation import cache
+
+    monkeypatch.setenv("BRACHIATION_MJ_CACHE_DIR", str(tmp_path))
+    gap_robot = PAPER_ROBOT
+    vm = collocation.problem(gap_robot, knots=41)
+    assert vm.cache_path is None and cache.compiler_available()
+    vm_auto = collocation.solve("auto", knots=41)
+    vm_fixed = collocation.solve(vm_auto.T, knots=41)
+    deadline = time.monotonic() + 600
+    while not cache.has_entry(vm.cache_key) and time.monotonic() < deadline:
+        time.sleep(0.5)
+    assert collocation.problem(gap_robot, knots=41).cache_path == cache.cache_root() / vm.cache_key
+    compiled_auto = collocation.solve("auto", knots=41)
+    compiled_fixed = collocation.solve(vm_auto.T, knots=41)
+    for a, b in ((vm_auto, compiled_auto), (vm_fixed, compiled_fixed)):
+        assert a.feasible and b.feasible and a.T == b.T and a.window_s == b.window_s
+        assert b.effort_n2m2s == pytest.approx(a.effort_n2m2s, rel=1e-12)
+        np.testing.assert_allclose(b.trajectory.u, a.trajectory.u, rtol=0, atol=1e-9)

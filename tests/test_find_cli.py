@@ -137,3 +137,28 @@ def test_values_starting_with_a_minus_reach_the_commands_own_checks(tmp_path, ca
     assert main(["find", "--tilt", "-99,0", "--out", str(tmp_path / "o"), "--json"]) == 2
     assert "--tilt (start) must be within" in capsys.readouterr().err
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_second_find_reads_the_plan_and_figures_of_the_first(tmp_path, capsys, monkeypatch, least_effort):
+    """The second find with the same inputs solves nothing: its swing, summary figures and PNG
+    files are the first one's, byte for byte, and it says it was read from disk;
+    --no-plan-cache solves again and gives the same swing."""
+    from brachiation_mj.planning import collocation
+
+    monkeypatch.setenv("BRACHIATION_MJ_CACHE_DIR", str(tmp_path / "cache"))
+    T = f"{least_effort.T:.3f}"
+    argv = ["find", "--T", T, "--solver-cache", "off", "--json"]
+    assert main([*argv, "--out", str(tmp_path / "a")]) == 0
+    first = json.loads(capsys.readouterr().out)
+    real, calls = collocation.solve, []
+    monkeypatch.setattr(collocation, "solve", lambda *a, **k: calls.append(a) or real(*a, **k))
+    assert main([*argv, "--out", str(tmp_path / "b")]) == 0
+    second = json.loads(capsys.readouterr().out)
+    assert calls == [] and first["cached"] is False and second["cached"] is True
+    skip = {"wall_time_s", "cached", "trajectory_file", "figures"}
+    assert {k: v for k, v in second.items() if k not in skip} == {k: v for k, v in first.items() if k not in skip}
+    for name in ("fig3_torques.png", "fig7_stick.png", "trajectory.csv"):
+        assert (tmp_path / "b" / name).read_bytes() == (tmp_path / "a" / name).read_bytes()
+    assert main([*argv, "--no-plan-cache", "--out", str(tmp_path / "c")]) == 0
+    third = json.loads(capsys.readouterr().out)
+    assert len(calls) == 1 and third["cached"] is False and third["effort"] == first["effort"]
