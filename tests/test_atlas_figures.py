@@ -42,5 +42,16 @@ def test_pictures_are_written(tmp_path):
     paths = draw_atlas(_synthetic(tmp_path, gears=(30.0, 33.1, 40.0)), tmp_path / "fig")
     names = sorted(p.name for p in paths)
     assert names == ["atlas_gear.png", "atlas_hand1.png", "atlas_hand2.png"]
-    img = mpimg.imread(paths[0])
-    assert img.shape[0] > 400 and img.shape[1] > 600
+    assert sorted(p.name for p in (tmp_path / "fig").iterdir()) == names  # nothing else left behind
+    from brachiation_mj.render import atlas_figures
+    from brachiation_mj.render.figures import DPI
+
+    sizes = {"atlas_hand1.png": atlas_figures.MAP_SIZE_IN, "atlas_hand2.png": atlas_figures.MAP_SIZE_IN,
+             "atlas_gear.png": atlas_figures.SWEEP_SIZE_IN}
+    for p in paths:
+        img = mpimg.imread(p)
+        w_in, h_in = sizes[p.name]
+        assert img.shape == (round(h_in * DPI), round(w_in * DPI), 4)  # the whole figure, RGBA
+    for p in paths[:2]:  # each hand's map marks the paper's point (0.7 s, X0) with a red star
+        rgb = mpimg.imread(p)[..., :3]
+        assert int(np.sum(np.all(np.abs(rgb - [1.0, 0.0, 0.0]) < 2 / 255, axis=-1))) >= 50

@@ -24,14 +24,27 @@ def test_save_figures_writes_five_readable_pngs(trajectory, tmp_path):
     assert [p.name for p in paths] == ["paper_" + n for n in NAMES]
     # nothing else left behind (no temporary files)
     assert sorted(p.name for p in (tmp_path / "out").iterdir()) == sorted(p.name for p in paths)
-    for p in paths:
+    sizes = [figures.TORQUES_SIZE_IN] + [figures.SERIES_SIZE_IN] * 3 + [figures.STICK_SIZE_IN]
+    for p, (w_in, h_in) in zip(paths, sizes):
         img = mpimg.imread(p)
-        assert img.ndim == 3 and img.shape[0] >= 400 and img.shape[1] >= 600
+        # the whole figure, RGBA, at its size in inches times the resolution
+        assert img.shape == (round(h_in * figures.DPI), round(w_in * figures.DPI), 4)
         # real drawing: a good share of non-white pixels, several distinct colours
         ink = np.mean(np.any(img[..., :3] < 0.9, axis=-1))
         assert 0.03 < ink < 0.9
         rgb = (img[..., :3] * 255).astype(np.int64)
         assert np.unique(rgb[..., 0] * 65536 + rgb[..., 1] * 256 + rgb[..., 2]).size > 50
+    # each angle's curve is drawn in Figs. 4-6 (its joint's colour at the centre of a 1.8 pt line),
+    # and Fig. 3 draws U2 and U3 in their joints' colours
+    from matplotlib.colors import to_rgb
+
+    def has(path, colour) -> bool:
+        rgb = mpimg.imread(path)[..., :3]
+        return int(np.sum(np.all(np.abs(rgb - np.array(to_rgb(colour))) < 2 / 255, axis=-1))) >= 100
+
+    for p in paths[1:4]:
+        assert all(has(p, c) for c in figures.JOINT_COLORS)
+    assert has(paths[0], figures.JOINT_COLORS[1]) and has(paths[0], figures.JOINT_COLORS[2])
 
 
 def test_envelope_drawn_is_the_motor_envelope(trajectory, tmp_path, monkeypatch):

@@ -21,12 +21,17 @@ import numpy as np  # noqa: E402
 from matplotlib.colors import LogNorm  # noqa: E402
 
 from brachiation_mj.atomic import atomic_path  # noqa: E402
+from brachiation_mj.render.figures import DPI  # noqa: E402
 from brachiation_mj.robot.params import PAPER_MOTOR, PAPER_ROBOT, SWING_TIME, bar_spacing  # noqa: E402
+
+#: Sizes (width, height) in inches of a hand's T x spacing map and of the gear/payload plots.
+MAP_SIZE_IN: tuple[float, float] = (7.5, 5.5)
+SWEEP_SIZE_IN: tuple[float, float] = (7.0, 6.0)
 
 
 def _save(fig, path: Path) -> Path:
     with atomic_path(path, suffix=".png") as tmp:
-        fig.savefig(tmp, format="png", dpi=110)
+        fig.savefig(tmp, format="png", dpi=DPI)
     plt.close(fig)
     return path
 
@@ -94,7 +99,7 @@ def draw_atlas(ds: Any, out_dir: str | Path) -> list[Path]:
         feas = feas_all[ih, :, :, iz, ig, ip]
         effort = eff_all[ih, :, :, iz, ig, ip]
         done = ds["done"].values[ih, :, :, iz, ig, ip]
-        fig, ax = plt.subplots(figsize=(7.5, 5.5))
+        fig, ax = plt.subplots(figsize=MAP_SIZE_IN)
         if norm is not None and np.any(feas):
             mesh = ax.pcolormesh(T, X, np.where(feas, effort, np.nan).T, shading="nearest", cmap="viridis", norm=norm)
             fig.colorbar(mesh, ax=ax, label=r"least effort $\int U_2^2 + U_3^2\,dt$ (N² m² s)")
@@ -122,7 +127,7 @@ def draw_atlas(ds: Any, out_dir: str | Path) -> list[Path]:
         values = ds[axis].values
         if len(values) < 2:
             continue
-        fig, (a1, a2) = plt.subplots(2, 1, figsize=(7.0, 6.0), sharex=True)
+        fig, (a1, a2) = plt.subplots(2, 1, figsize=SWEEP_SIZE_IN, sharex=True)
         for ih, hand in enumerate(ds["hand"].values):
             sel = [slice(None)] * 6
             sel[0], sel[2], sel[3] = ih, jx, iz

@@ -25,11 +25,18 @@ from brachiation_mj.robot import kinematics
 from brachiation_mj.robot import motor as motor_mod
 from brachiation_mj.robot.params import BAR_RADIUS
 
+#: Resolution of the PNG files (pixels per inch of the figure sizes).
+DPI: int = 110
+#: Sizes (width, height) in inches of Fig. 3, of Figs. 4-6 and of Fig. 7.
+TORQUES_SIZE_IN: tuple[float, float] = (7.5, 6.0)
+SERIES_SIZE_IN: tuple[float, float] = (7.5, 4.5)
+STICK_SIZE_IN: tuple[float, float] = (7.5, 5.5)
 #: Time between two drawn postures of the stick diagram (s).
 STICK_INTERVAL = 0.05
 _LABELS = (r"$\theta_1$ (link 1, hook)", r"$\theta_2$ (link 2, reaching arm)",
            r"$\theta_3$ (link 3, body)")
-_COLORS = ("tab:blue", "tab:orange", "tab:green")
+#: The colour of each joint's curves (theta1, theta2, theta3; U2 and U3 in their joints' colours).
+JOINT_COLORS: tuple[str, str, str] = ("tab:blue", "tab:orange", "tab:green")
 
 
 #: The figures' file names (after the prefix), in the order :func:`save_figures` writes them.
@@ -54,21 +61,21 @@ def _title(tr: Trajectory, what: str) -> str:
 def _save(fig, path: Path) -> Path:
     plt = _pyplot()
     with atomic_path(path, suffix=".png") as tmp:
-        fig.savefig(tmp, format="png", dpi=110)
+        fig.savefig(tmp, format="png", dpi=DPI)
     plt.close(fig)
     return path
 
 
 def _torques(tr: Trajectory, path: Path) -> Path:
     plt = _pyplot()
-    fig, axes = plt.subplots(2, 1, figsize=(7.5, 6.0), sharex=True)
+    fig, axes = plt.subplots(2, 1, figsize=TORQUES_SIZE_IN, sharex=True)
     for ax, j, name, joint in ((axes[0], 0, "U2 (link 2 motor)", 1),
                                (axes[1], 1, "U3 (link 3 motor)", 2)):
         lower, upper = motor_mod.torque_limits(tr.qd[:, joint], tr.motor)
         ax.fill_between(tr.t, lower, upper, color="0.9", label="motor envelope at its speed")
         ax.plot(tr.t, upper, color="0.5", lw=0.8)
         ax.plot(tr.t, lower, color="0.5", lw=0.8)
-        ax.plot(tr.t, tr.u[:, j], color=_COLORS[joint], lw=1.8, label=name)
+        ax.plot(tr.t, tr.u[:, j], color=JOINT_COLORS[joint], lw=1.8, label=name)
         outside = motor_mod.envelope_margin(tr.u[:, j], tr.qd[:, joint], tr.motor) < 0
         if np.any(outside):
             ax.plot(tr.t[outside], tr.u[outside, j], "r.", ms=3, label="outside the envelope")
@@ -84,9 +91,9 @@ def _torques(tr: Trajectory, path: Path) -> Path:
 
 def _series(tr: Trajectory, data: np.ndarray, ylabel: str, what: str, path: Path) -> Path:
     plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(7.5, 4.5))
+    fig, ax = plt.subplots(figsize=SERIES_SIZE_IN)
     for i in range(3):
-        ax.plot(tr.t, np.degrees(data[:, i]), color=_COLORS[i], lw=1.8, label=_LABELS[i])
+        ax.plot(tr.t, np.degrees(data[:, i]), color=JOINT_COLORS[i], lw=1.8, label=_LABELS[i])
     ax.axhline(0.0, color="k", lw=0.5)
     ax.set_xlabel("time (s)")
     ax.set_ylabel(ylabel)
@@ -107,7 +114,7 @@ def _stick(tr: Trajectory, path: Path) -> Path:
     plt = _pyplot()
     from matplotlib.patches import Circle
 
-    fig, ax = plt.subplots(figsize=(7.5, 5.5))
+    fig, ax = plt.subplots(figsize=STICK_SIZE_IN)
     cmap = plt.get_cmap("viridis")
     for n, i in enumerate(idx):
         col = cmap(n / max(1, len(idx) - 1))
@@ -184,4 +191,5 @@ def save_figures_cached(trajectory: Trajectory, out_dir: str | Path, plan_key: s
     return paths
 
 
-__all__ = ["FIGURE_NAMES", "STICK_INTERVAL", "figures_key", "save_figures", "save_figures_cached"]
+__all__ = ["DPI", "FIGURE_NAMES", "JOINT_COLORS", "SERIES_SIZE_IN", "STICK_INTERVAL", "STICK_SIZE_IN",
+           "TORQUES_SIZE_IN", "figures_key", "save_figures", "save_figures_cached"]
