@@ -307,8 +307,8 @@ def run_staged(first: Callable[[Any], Any], then: Callable[[Any, Any, Any], Any]
     :class:`StagedReport`, ``overrides`` its field names) say how progress is reported.
 
     The parts are submitted when their unit's first stage is done, with ``head`` as data, not as
-    a dask dependency (as a dependency, dask ran both parts of a unit on the worker holding its
-    ``head``, one after the other, while the other worker idled), and with a higher priority than
+    a dask dependency (as a dependency, dask would run both parts of a unit on the worker holding its
+    ``head``, one after the other, while the other worker idles), and with a higher priority than
     the first stages still waiting, so the parts of started units go before the first stages of
     new ones (a worker that frees up before they are submitted may start a new unit). Returns
     the number of parts run. A task that raises stops the run with that error, as :func:`run`.
