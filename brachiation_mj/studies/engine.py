@@ -71,7 +71,8 @@ COMPUTE_CONFIG: dict[str, Any] = {
 #: ``distributed.nanny.pre-spawn-environ``, so before they import dask). dask's
 #: ``silence_logs`` quiets only the handlers of the ``distributed`` logger, and something the
 #: workers import (absl, logging once) gives the root logger a handler, and each worker's start
-#: and stop would come to stderr as ``INFO:distributed.worker:...`` lines. Workers of a cluster of your own log as their ``dask worker`` command sets.
+#: and stop would come to stderr as ``INFO:distributed.worker:...`` lines. Workers of a
+#: cluster of your own log as their ``dask worker`` command sets.
 WORKER_LOG_LEVEL: str = "warning"
 _PRE_SPAWN = "distributed.nanny.pre-spawn-environ"
 

@@ -84,7 +84,8 @@ def _bounds(twin, T: float) -> dict:
         lbx[base + 3 * (M - 1):base + 3 * M] = ubx[base + 3 * (M - 1):base + 3 * M] = final
     lbx[3 * n] = ubx[3 * n] = T
     lbx[3 * n + 1], ubx[3 * n + 1] = twin.slack_bounds()
-    return {"lbx": lbx, "ubx": ubx, "lbg": twin.functions.lbg, "ubg": twin.functions.ubg, "p": [0.0, 1e-3, 1.0, *twin.bar_params]}
+    return {"lbx": lbx, "ubx": ubx, "lbg": twin.functions.lbg, "ubg": twin.functions.ubg,
+            "p": [0.0, 1e-3, 1.0, *twin.bar_params]}
 
 
 @contextlib.contextmanager
