@@ -23,6 +23,10 @@ a 0.7 s swing by default, :data:`DOCK_FRACTION`) the moving hook's tip
 (:func:`brachiation_mj.robot.kinematics.hook2_speed2` of the planning robot) moves slower than
 DOCK_SPEED; ``dock_time_s=0`` leaves docking out. A swing of hand 1 is the same problem for
 ``robot.mirrored()`` (the problem's ``robot`` is then the mirrored one; ``gap`` says so).
+
+One concept in one module (over 500 lines): the transcribed NLP, i.e. its graph, the layout of
+its decision vector and its one solve, which all follow one column order (Q, V, Acc, T, s, z)
+and one row order of the constraints; split apart, each part would restate them.
 """
 
 from __future__ import annotations
