@@ -18,6 +18,7 @@ robot about hook 1, which moves hook 2 by X per radian) puts hook 2 one bar radi
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -121,6 +122,33 @@ def trajectory_envelope_margin_min(trajectory: Trajectory, margin: float = 0.0) 
     return envelope_margin_min(tr.u, tr.qd[:, 1:], tr.motor, margin)
 
 
+def find_summary(figures: dict[str, Any], trajectory: Trajectory) -> dict[str, Any]:
+    """The figures ``brachiation-mj find --json`` prints of a collocation swing, from its
+    result's :meth:`~brachiation_mj.planning.collocation.CollocationResult.to_dict` (``figures``,
+    e.g. a plan cache entry's) and its trajectory (E1, E2 by :func:`score` on it)."""
+    e1, e2 = score(trajectory)
+    return {
+        "method": "collocation",
+        "T": figures["T"],
+        "feasible": figures["feasible"],
+        "theta1_end_error_rad": figures["theta1_end_error_rad"],
+        "end_velocity_max_abs": figures["end_velocity_max_abs"],
+        "envelope_margin_min_nm": figures["envelope_margin_min_nm"],
+        "effort": figures["effort"],
+        "E1": e1,
+        "E2": e2,
+        "wall_time_s": figures["wall_time_s"],
+        "status": figures["status"],
+        "least_violation_nm": figures["least_violation_nm"],
+        "window": figures["window"],
+        "least_effort_T": figures["least_effort_T"],
+        "clearance_min_m": figures["clearance_min_m"],
+        "hand": trajectory.info.get("hand", 2),
+        "gap": trajectory.info.get("gap"),
+        "dock_time_s": trajectory.info.get("dock_time_s"),
+    }
+
+
 __all__ = [
     "Weights",
     "default_weights",
@@ -128,6 +156,7 @@ __all__ = [
     "effort_l1",
     "envelope_margin_min",
     "envelope_margins",
+    "find_summary",
     "score",
     "scores",
     "trajectory_envelope_margin_min",

@@ -30,7 +30,7 @@ from typing import Any
 from brachiation_mj._checks import Progress
 from brachiation_mj.atomic import cache_dir, cache_entry
 from brachiation_mj.errors import ParameterError
-from brachiation_mj.planning.collocation.options import (
+from brachiation_mj.planning.swing_options import (
     SwingOptions,
     check_swing_time,
     swing_options,
@@ -44,7 +44,7 @@ FORMAT_VERSION: int = 1
 NEAR_ROUTES: tuple[str, ...] = ("near", "continuation", "anchor")
 #: The modules whose text is the planner's code version.
 PLANNER_MODULES: tuple[str, ...] = (
-    "planning.collocation.options", "planning.collocation.spec", "planning.collocation.problem",
+    "planning.swing_options", "planning.collocation.spec", "planning.collocation.problem",
     "planning.collocation.result", "planning.collocation.fixed_time", "planning.collocation.window",
     "planning.collocation.search", "planning.collocation.continuation", "planning.collocation.sequence",
     "planning.collocation.clearance", "planning.collocation.symbolic", "planning.collocation.resample",
@@ -167,8 +167,6 @@ def plan(T: float | str = SWING_TIME, options: SwingOptions | None = None, *, ca
     """:func:`~brachiation_mj.planning.collocation.solve` (same arguments: ``options`` a
     :class:`SwingOptions`, ``overrides`` its field names) behind the disk cache.
     ``cache=False`` plans and stores nothing. ``progress`` as ``solve``'s (a hit reports none)."""
-    from brachiation_mj.planning import collocation
-
     t0 = time.perf_counter()
     opts = swing_options(options, overrides)
     description = describe(T, opts)
@@ -178,6 +176,8 @@ def plan(T: float | str = SWING_TIME, options: SwingOptions | None = None, *, ca
         hit = _load(path, description)
         if hit is not None:
             return Plan(hit[0], hit[1], True, time.perf_counter() - t0, key, path)
+    from brachiation_mj.planning import collocation  # the solver, imported only on a miss
+
     res = collocation.solve(T, options=opts, progress=progress)
     figures = res.to_dict()
     stored_path = _store(path, res.trajectory, description, figures) if cache else None
@@ -205,8 +205,6 @@ def plan_near(start: Trajectory, start_key: str, options: SwingOptions | None = 
     Behind the disk cache like :func:`plan` (the key adds ``start_key`` and the routes;
     ``options`` and ``overrides`` as there; ``seed`` and ``guesses`` are not used). ``figures["method"]``:
     ``near``, ``continuation``, ``anchor``, ``anchor (T off the DT grid)`` or ``anchor (infeasible)``."""
-    from brachiation_mj.planning import collocation
-
     t0 = time.perf_counter()
     opts = swing_options(options, overrides)
     description = describe("auto", opts)
@@ -218,6 +216,8 @@ def plan_near(start: Trajectory, start_key: str, options: SwingOptions | None = 
         hit = _load(path, description)
         if hit is not None:
             return Plan(hit[0], hit[1], True, time.perf_counter() - t0, key, path)
+    from brachiation_mj.planning import collocation  # the solver, imported only on a miss
+
     res = collocation.solve_near(start, options=opts)
     method = "near"
     if res is None:  # the same branch followed in small steps of the gap's geometry

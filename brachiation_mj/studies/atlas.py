@@ -35,7 +35,7 @@ from brachiation_mj.studies import engine
 from brachiation_mj.studies.atlas_store import AtlasStore, Grid, WorkUnit, plan_units
 
 if TYPE_CHECKING:  # pragma: no cover
-    from brachiation_mj.planning.collocation.options import SwingOptions
+    from brachiation_mj.planning.swing_options import SwingOptions
 
 #: The default docking time (s) and envelope margin of the sweep (the planner's own defaults).
 DEFAULT_OPTIONS: dict[str, float] = {"dock_time_s": 0.06, "margin": 0.0}
@@ -245,7 +245,7 @@ def spacing_study(*, hand=(1, 2), spacing, gear=(PAPER_MOTOR.gear_ratio,), paylo
     names) give ``dock_time_s``, ``margin``, ``T_range``, ``knots`` and ``solver_cache``; the
     robot, motor and gap are the study's axes."""
     from brachiation_mj.planning import collocation
-    from brachiation_mj.planning.collocation.options import swing_options
+    from brachiation_mj.planning.swing_options import swing_options
 
     opts = swing_options(options, overrides)
     dock_time_s, margin, T_range = opts.dock_time_s, opts.margin, opts.T_range

@@ -100,8 +100,13 @@ def _progress(quiet: bool):
 
 def run(args: argparse.Namespace) -> int:
     from brachiation_mj.atomic import atomic_directory
-    from brachiation_mj.planning.collocation.options import DOCK_TIME_S, SwingOptions, check_swing_time
-    from brachiation_mj.planning.collocation.problem import check_dock_time
+    from brachiation_mj.planning.swing_options import (
+        DOCK_TIME_S,
+        SwingOptions,
+        check_dock_time,
+        check_knots,
+        check_swing_time,
+    )
     from brachiation_mj.robot.motor import check_margin
     from brachiation_mj.robot.params import swing_steps
 
@@ -128,7 +133,6 @@ def run(args: argparse.Namespace) -> int:
                              "collocation only")
     from brachiation_mj._checks import check_seed
     from brachiation_mj.atomic import check_output
-    from brachiation_mj.planning.collocation.problem import check_knots
 
     check_knots(args.knots)  # these before the progress bar, so an error is a line of its own
     check_seed("--seed", args.seed)
@@ -150,10 +154,10 @@ def run(args: argparse.Namespace) -> int:
         if bar is not None:
             bar.close()
     if plan is not None:
-        from brachiation_mj.planning.collocation.result import summary_of
+        from brachiation_mj.planning.metrics import find_summary
 
         traj = plan.trajectory
-        summary = summary_of(plan.figures, traj)
+        summary = find_summary(plan.figures, traj)
         summary["wall_time_s"] = plan.plan_time_s  # this call's planning, read from disk or solved
         summary["cached"] = plan.cached
     else:

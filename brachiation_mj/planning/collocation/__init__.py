@@ -38,7 +38,7 @@ quadratic through theta'), and u is recomputed as the inverse dynamics of the re
 points to IPOPT's tolerance; between them, on the DT grid, it is the interpolants' error
 (bounded in tests/test_collocation.py).
 
-The package: :mod:`.options` (:class:`SwingOptions`, what every entry point takes),
+The package: :mod:`brachiation_mj.planning.swing_options` (:class:`SwingOptions`, what every entry point takes),
 :mod:`.symbolic` (eq. 2-9 on CasADi symbols), :mod:`.clearance` (capsules and bars),
 :mod:`.spec` (what shapes a problem), :mod:`.problem` (the NLP), :mod:`.cache` (the compiled
 solver on disk, built in the background by :mod:`.compile_worker`), :mod:`.resample` (to DT),
@@ -69,11 +69,12 @@ from brachiation_mj.planning.collocation.continuation import (
     violation_by_continuation,
 )
 from brachiation_mj.planning.collocation.fixed_time import CONTINUATION_START, T_STEP, least_violation
-from brachiation_mj.planning.collocation.options import (
+from brachiation_mj.planning.swing_options import (
     DEFAULT_KNOTS,
     DOCK_TIME_S,
     T_SEARCH_RANGE,
     SwingOptions,
+    check_dock_time,
     check_swing_time,
 )
 from brachiation_mj.planning.collocation.problem import (
@@ -84,7 +85,6 @@ from brachiation_mj.planning.collocation.problem import (
     WARM_START_OPTIONS,
     CollocationProblem,
     Objective,
-    check_dock_time,
     problem,
 )
 from brachiation_mj.planning.collocation.resample import resample

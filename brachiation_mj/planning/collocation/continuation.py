@@ -17,9 +17,11 @@ import numpy as np
 
 from brachiation_mj._checks import Progress, check_int, check_positive, check_T_range
 from brachiation_mj.errors import ParameterError
-from brachiation_mj.planning.collocation.options import (
+from brachiation_mj.planning.swing_options import (
     DOCK_TIME_S,
     SwingOptions,
+    check_dock_time,
+    check_knots,
     check_swing_time,
     l2_only,
     progress_notes,
@@ -27,8 +29,6 @@ from brachiation_mj.planning.collocation.options import (
 )
 from brachiation_mj.planning.collocation.problem import (
     CollocationProblem,
-    check_dock_time,
-    check_knots,
     problem,
 )
 from brachiation_mj.planning.collocation.result import (
@@ -80,7 +80,8 @@ def solve_near(start: Trajectory, options: SwingOptions | None = None, **overrid
     whole DT steps, warm-started. The local optimum next to ``start``'s, in two solves instead
     of ``solve(T="auto")``'s window search (no window is measured). None if either solve fails
     or the swing is not motor-feasible (then ``solve(T="auto")`` is the way). ``options`` and
-    ``overrides``: the target gap's :class:`~.options.SwingOptions` (the L2 problem; ``seed``
+    ``overrides``: the target gap's
+    :class:`~brachiation_mj.planning.swing_options.SwingOptions` (the L2 problem; ``seed``
     and ``guesses`` are not used)."""
     t0 = time.perf_counter()
     opts = l2_only(swing_options(options, overrides), "solve_near")

@@ -16,16 +16,16 @@ from typing import Any
 import numpy as np
 
 from brachiation_mj._checks import check_int, check_seed
-from brachiation_mj.planning.collocation.options import (
+from brachiation_mj.planning.swing_options import (
     SwingOptions,
+    check_dock_time,
+    check_knots,
     check_swing_time,
     l2_only,
     swing_options,
 )
 from brachiation_mj.planning.collocation.problem import (
     CollocationProblem,
-    check_dock_time,
-    check_knots,
     problem,
 )
 from brachiation_mj.planning.collocation.result import CollocationResult, measure
@@ -101,7 +101,7 @@ def least_violation(T: float, options: SwingOptions | None = None, *, continuati
     in steps of :data:`T_STEP`. Returns (best slack, one record per attempt, best solution). A
     slack <= 0 means a motor-feasible swing exists with that much torque to spare at its
     tightest point; > 0 is the least violation found. ``options``/``overrides``: the swing's
-    :class:`~.options.SwingOptions` (robot, motor, hand, gap, dock time, margin, knots,
+    :class:`~brachiation_mj.planning.swing_options.SwingOptions` (robot, motor, hand, gap, dock time, margin, knots,
     guesses, seed, solver cache; the L2 problem).
     """
     opts = l2_only(swing_options(options, overrides), "least_violation")

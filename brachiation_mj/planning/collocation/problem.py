@@ -39,7 +39,7 @@ from typing import Any, Literal
 import casadi as ca
 import numpy as np
 
-from brachiation_mj._checks import check_choice, check_int, check_number
+from brachiation_mj._checks import check_choice
 from brachiation_mj.planning.collocation import cache as solver_cache
 from brachiation_mj.planning.collocation.cache import SolverFunctions
 from brachiation_mj.planning.collocation.clearance import (
@@ -51,7 +51,7 @@ from brachiation_mj.planning.collocation.clearance import (
     pair_set,
     resolve_gap,
 )
-from brachiation_mj.planning.collocation.options import DEFAULT_KNOTS, DOCK_TIME_S
+from brachiation_mj.planning.swing_options import DEFAULT_KNOTS, DOCK_TIME_S, check_dock_time, check_knots
 from brachiation_mj.planning.collocation.spec import ProblemSpec
 from brachiation_mj.planning.collocation.symbolic import inverse_dynamics_rows
 from brachiation_mj.planning.gaps import SwingGap
@@ -64,8 +64,6 @@ from brachiation_mj.robot.params import (
     RobotParams,
 )
 
-#: Fewest knot points accepted.
-MIN_KNOTS: int = 20
 #: Fraction of T at the end during which hook2_tip moves slower than DOCK_SPEED (0.06 s of
 #: 0.7 s): the hand creeps onto bar_target, so a touch a little early or late is still slow
 #: enough to be a grasp in the dm_control task (its default max_grasp_speed is 0.2 m/s).
@@ -146,20 +144,9 @@ _TRANSCRIPTIONS: dict[tuple[str, bool], SolverFunctions] = {}
 GUESS_SHAPES: tuple[str, ...] = ("quintic", "cubic", "sine")
 
 
-def check_dock_time(dock_time_s) -> float:
-    """The docking time (s) as a float in [0, 0.35] (at most half of a 0.7 s swing), else
-    ParameterError naming the value."""
-    return check_number("dock_time_s", dock_time_s, low=0.0, high=0.5 * SWING_TIME)
-
-
 def dock_fraction(dock_time_s: float) -> float:
     """Fraction of T over which the hand docks: ``dock_time_s`` of a 0.7 s swing."""
     return DOCK_FRACTION if dock_time_s == DOCK_TIME_S else dock_time_s / SWING_TIME
-
-
-def check_knots(knots) -> int:
-    """The number of knot points as an int >= :data:`MIN_KNOTS`, else ParameterError."""
-    return check_int("knots", knots, low=MIN_KNOTS)
 
 
 class CollocationProblem:
@@ -598,7 +585,6 @@ __all__ = [
     "GUESS_SHAPES",
     "LINE_COLD_OPTIONS",
     "LINE_WARM_OPTIONS",
-    "MIN_KNOTS",
     "OBJECTIVES",
     "SOLVER_KINDS",
     "WARM_START_OPTIONS",
@@ -606,8 +592,6 @@ __all__ = [
     "Objective",
     "ProblemSpec",
     "SolverFunctions",
-    "check_dock_time",
-    "check_knots",
     "dock_fraction",
     "problem",
     "solver_option_sets",

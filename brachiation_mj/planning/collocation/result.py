@@ -107,36 +107,9 @@ class CollocationResult:
         }
 
     def summary(self) -> dict[str, Any]:
-        """The figures ``brachiation-mj find --json`` prints (:func:`summary_of` of
-        :meth:`to_dict` and the trajectory)."""
-        return summary_of(self.to_dict(), self.trajectory)
-
-
-def summary_of(figures: dict[str, Any], trajectory: Trajectory) -> dict[str, Any]:
-    """The figures ``brachiation-mj find --json`` prints, from a result's :meth:`~CollocationResult.to_dict`
-    (``figures``, e.g. a plan cache entry's) and its trajectory (E1, E2 by
-    :func:`brachiation_mj.planning.metrics.score` on it)."""
-    e1, e2 = metrics.score(trajectory)
-    return {
-        "method": "collocation",
-        "T": figures["T"],
-        "feasible": figures["feasible"],
-        "theta1_end_error_rad": figures["theta1_end_error_rad"],
-        "end_velocity_max_abs": figures["end_velocity_max_abs"],
-        "envelope_margin_min_nm": figures["envelope_margin_min_nm"],
-        "effort": figures["effort"],
-        "E1": e1,
-        "E2": e2,
-        "wall_time_s": figures["wall_time_s"],
-        "status": figures["status"],
-        "least_violation_nm": figures["least_violation_nm"],
-        "window": figures["window"],
-        "least_effort_T": figures["least_effort_T"],
-        "clearance_min_m": figures["clearance_min_m"],
-        "hand": trajectory.info.get("hand", 2),
-        "gap": trajectory.info.get("gap"),
-        "dock_time_s": trajectory.info.get("dock_time_s"),
-    }
+        """The figures ``brachiation-mj find --json`` prints
+        (:func:`brachiation_mj.planning.metrics.find_summary` of :meth:`to_dict` and the trajectory)."""
+        return metrics.find_summary(self.to_dict(), self.trajectory)
 
 
 def measure(prob: CollocationProblem, sol: dict[str, Any], margin: float, wall: float,
@@ -204,4 +177,4 @@ def measure(prob: CollocationProblem, sol: dict[str, Any], margin: float, wall: 
     )
 
 
-__all__ = ["ENVELOPE_TOL", "RESAMPLED_ENVELOPE_TOL", "CollocationResult", "ScanPoint", "measure", "summary_of"]
+__all__ = ["ENVELOPE_TOL", "RESAMPLED_ENVELOPE_TOL", "CollocationResult", "ScanPoint", "measure"]

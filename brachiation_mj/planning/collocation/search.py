@@ -8,16 +8,16 @@ from typing import Any
 
 from brachiation_mj._checks import Progress, check_choice, check_int, check_seed
 from brachiation_mj.planning.collocation.fixed_time import solve_fixed
-from brachiation_mj.planning.collocation.options import (
+from brachiation_mj.planning.swing_options import (
     SwingOptions,
+    check_dock_time,
+    check_knots,
     check_swing_time,
     progress_notes,
     swing_options,
 )
 from brachiation_mj.planning.collocation.problem import (
     OBJECTIVES,
-    check_dock_time,
-    check_knots,
     problem,
 )
 from brachiation_mj.planning.collocation.result import CollocationResult
@@ -30,7 +30,8 @@ def solve(T: float | str = SWING_TIME, options: SwingOptions | None = None, *,
           progress: Progress | None = None, **overrides: Any) -> CollocationResult:
     """The least-effort motor-feasible swing at ``T`` (s), or with ``T="auto"`` the least-effort T.
 
-    ``options`` (a :class:`~.options.SwingOptions`) and ``overrides`` (its field names, e.g.
+    ``options`` (a :class:`~brachiation_mj.planning.swing_options.SwingOptions`) and
+    ``overrides`` (its field names, e.g.
     ``solve(T="auto", hand=1, spacing=0.26)``): ``hand`` 2 (the paper's swing, link 1 holds)
     or 1 (the mirrored robot, link 2 holds: the result's trajectory is in
     ``robot.mirrored()``'s angles, its metadata says so); ``spacing`` (m) the distance to the

@@ -51,16 +51,16 @@ from brachiation_mj.planning.collocation.fixed_time import (
     quintic_effort,
     solve_fixed,
 )
-from brachiation_mj.planning.collocation.options import (
+from brachiation_mj.planning.swing_options import (
     SwingOptions,
+    check_dock_time,
+    check_knots,
     check_swing_time,
     l2_only,
     swing_options,
 )
 from brachiation_mj.planning.collocation.problem import (
     CollocationProblem,
-    check_dock_time,
-    check_knots,
     problem,
 )
 from brachiation_mj.planning.collocation.result import CollocationResult, measure
@@ -110,7 +110,8 @@ def solve_sequence(
 ) -> list[SequencePoint]:
     """Each T (s) of ``Ts`` solved by warm-started continuation from its neighbour (module doc).
 
-    ``options`` and ``overrides`` as :func:`~.search.solve`'s (:class:`~.options.SwingOptions`;
+    ``options`` and ``overrides`` as :func:`~.search.solve`'s
+    (:class:`~brachiation_mj.planning.swing_options.SwingOptions`;
     the L2 problem; ``T_range`` is not used); ``Ts`` (s, any T > 0; a T off the DT grid is sampled as
     ``solve`` samples it), neighbours adjacent (e.g. 0.50, 0.505, ...).
     ``keep_results``: keep each point's full :class:`~.search.CollocationResult` (trajectory

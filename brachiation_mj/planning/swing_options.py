@@ -1,4 +1,6 @@
-"""The options of a swing's planning (:class:`SwingOptions`) and the checks of its inputs.
+"""The options of a swing's planning by collocation (:class:`SwingOptions`) and the checks of
+its inputs. Outside the collocation package, so that reading a planned swing back from the plan
+cache (:mod:`brachiation_mj.planning.plan_cache`) imports no solver.
 
 Every planning entry point of the package (``solve``, ``least_violation``, ``solve_near``,
 ``solve_by_continuation``, ``solve_sequence``, ``least_effort_swing``, ``line_start``,
@@ -17,13 +19,15 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from brachiation_mj._checks import Progress, report
+from brachiation_mj._checks import Progress, check_int, check_number, report
 from brachiation_mj.errors import ParameterError
 from brachiation_mj.planning.overrides import with_overrides
-from brachiation_mj.robot.params import DT, PAPER_MOTOR, PAPER_ROBOT, MotorParams, RobotParams
+from brachiation_mj.robot.params import DT, PAPER_MOTOR, PAPER_ROBOT, SWING_TIME, MotorParams, RobotParams
 
 #: Default number of knot points (70 intervals).
 DEFAULT_KNOTS: int = 71
+#: Fewest knot points accepted.
+MIN_KNOTS: int = 20
 #: Default docking time (s) of a 0.7 s swing (the phase is dock_time_s / 0.7 of T).
 DOCK_TIME_S: float = 0.06
 #: Range of swing times (s) searched by ``solve(T="auto")`` and the T-free solves.
@@ -109,6 +113,17 @@ def check_swing_time(T, dt: float = DT) -> float:
     return round(value, 12)
 
 
+def check_knots(knots) -> int:
+    """The number of knot points as an int >= :data:`MIN_KNOTS`, else ParameterError."""
+    return check_int("knots", knots, low=MIN_KNOTS)
+
+
+def check_dock_time(dock_time_s) -> float:
+    """The docking time (s) as a float in [0, 0.35] (at most half of a 0.7 s swing), else
+    ParameterError naming the value."""
+    return check_number("dock_time_s", dock_time_s, low=0.0, high=0.5 * SWING_TIME)
+
+
 def progress_notes(progress: Progress | None):
     """A ``note(message)`` that reports stage after stage to ``progress`` (total unknown)."""
     done = 0
@@ -124,9 +139,12 @@ def progress_notes(progress: Progress | None):
 __all__ = [
     "DEFAULT_KNOTS",
     "DOCK_TIME_S",
+    "MIN_KNOTS",
     "OPTION_NAMES",
     "T_SEARCH_RANGE",
     "SwingOptions",
+    "check_dock_time",
+    "check_knots",
     "check_swing_time",
     "l2_only",
     "progress_notes",
