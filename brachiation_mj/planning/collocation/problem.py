@@ -454,7 +454,11 @@ class CollocationProblem:
         envelope (a start for the other two). ``warm=True`` (with ``lam``, the multipliers of
         the solution ``x0`` comes from): IPOPT's warm start (:data:`WARM_START_OPTIONS`);
         ``warm="line"``: with :data:`LINE_WARM_OPTIONS` (the atlas line's small steps); without
-        ``lam``, a cold solve with :data:`LINE_COLD_OPTIONS` (the line's iteration limit)."""
+        ``lam``, a cold solve with :data:`LINE_COLD_OPTIONS` (the line's iteration limit).
+        Functions in the virtual machine switch to the compiled ones first if a background
+        build has written them (:meth:`adopt_compiled`; the same solution either way)."""
+        if self.functions.path is None and self.cache_mode != "off":
+            self.adopt_compiled()
         M = self.M
         lbx = np.full(self.n_x, -np.inf)
         ubx = np.full(self.n_x, np.inf)
