@@ -1,4 +1,4 @@
-"""A solver of another kind on the atlas's warm least-slack points (issue 11's goal: <= 0.15 s a
+"""A solver of another kind on the atlas's warm least-slack points (the sweep's goal: <= 0.15 s a
 point on 1 worker): a filter SQP whose QPs are solved by an active-set method, beside IPOPT.
 
 The warm-started IPOPT continuation has a floor (``warm_floor``): IPOPT re-centres a warm start
@@ -67,9 +67,7 @@ def _twin(prob) -> tuple[object, dict]:
 
     problem_module.ca.nlpsol = capture
     try:
-        twin = problem_module.CollocationProblem(prob.robot, prob.motor, prob.knots, prob.objective,
-                                                 prob.with_clearance, cache="off", gap=prob.gap,
-                                                 dock_time_s=prob.dock_time_s)
+        twin = problem_module.CollocationProblem(prob.spec, cache="off")
     finally:
         problem_module.ca.nlpsol = real
     if "nlp" not in captured:  # a twin of this key was already built in this process
@@ -86,7 +84,8 @@ def _bounds(twin, T: float) -> dict:
         lbx[base + 3 * (M - 1):base + 3 * M] = ubx[base + 3 * (M - 1):base + 3 * M] = final
     lbx[3 * n] = ubx[3 * n] = T
     lbx[3 * n + 1], ubx[3 * n + 1] = twin.slack_bounds()
-    return {"lbx": lbx, "ubx": ubx, "lbg": twin._lbg, "ubg": twin._ubg, "p": [0.0, 1e-3, 1.0, *twin.bar_params]}
+    return {"lbx": lbx, "ubx": ubx, "lbg": twin.functions.lbg, "ubg": twin.functions.ubg,
+            "p": [0.0, 1e-3, 1.0, *twin.bar_params]}
 
 
 @contextlib.contextmanager
@@ -147,4 +146,4 @@ def run(quick: bool = False) -> list[dict]:
         "value": uno_cpu, "unit": "s",
         "baseline_name": "IPOPT's CPU a point (the line's warm options and compiled functions)",
         "baseline_value": ip_cpu, "ratio": ip_cpu / uno_cpu,
-        "goal": "<= 0.15 s a point (issue 11)", "met": uno_cpu <= 0.15}]
+        "goal": "<= 0.15 s a point (the sweep's goal)", "met": uno_cpu <= 0.15}]
