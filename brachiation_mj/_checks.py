@@ -56,8 +56,15 @@ def _is_real(value: Any) -> bool:
     return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_))
 
 
-def check_number(name: str, value: Any, *, low: float | None = None, high: float | None = None,
-                 low_open: bool = False, high_open: bool = False) -> float:
+def check_number(
+    name: str,
+    value: Any,
+    *,
+    low: float | None = None,
+    high: float | None = None,
+    low_open: bool = False,
+    high_open: bool = False,
+) -> float:
     """``value`` as a finite float within the bounds given, else ParameterError naming ``name``."""
     if not _is_real(value) or not math.isfinite(float(value)):
         raise ParameterError(f"{name} must be a finite number, got {value!r}")
@@ -138,8 +145,9 @@ def check_environment_kwargs(kwargs: dict[str, Any] | None) -> dict[str, Any]:
     if "n_sub_steps" in kwargs:
         kwargs["n_sub_steps"] = check_int("n_sub_steps", kwargs["n_sub_steps"], low=1)
     if "control_timestep" in kwargs:
-        kwargs["control_timestep"] = check_number("control_timestep", kwargs["control_timestep"], low=0.0,
-                                                  low_open=True)
+        kwargs["control_timestep"] = check_number(
+            "control_timestep", kwargs["control_timestep"], low=0.0, low_open=True
+        )
     return kwargs
 
 
@@ -149,6 +157,7 @@ def check_episode_seeds(seed: Any, episodes: Any) -> tuple[int, int]:
     episodes = check_int("--episodes", episodes, low=1)
     seed = check_seed("--seed", seed)
     if seed + episodes - 1 > MAX_SEED:
-        raise ParameterError(f"--seed {seed} with --episodes {episodes} would use seeds up to "
-                             f"{seed + episodes - 1}, above {MAX_SEED}")
+        raise ParameterError(
+            f"--seed {seed} with --episodes {episodes} would use seeds up to {seed + episodes - 1}, above {MAX_SEED}"
+        )
     return seed, episodes

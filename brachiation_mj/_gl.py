@@ -66,12 +66,14 @@ _verified = False
 def _hook(module: ModuleType, names: tuple[str, ...]):
     """A module ``__getattr__`` (PEP 562) that runs :func:`activate` on the first use of
     ``names``, then answers from the reloaded module."""
+
     def __getattr__(name: str):
         if name in names:
             activate()
             if name in module.__dict__:
                 return module.__dict__[name]
         raise AttributeError(f"module {module.__name__!r} has no attribute {name!r}")
+
     return __getattr__
 
 
@@ -232,16 +234,12 @@ def require_backend() -> None:
         context = cls(16, 16)
         try:
             context.make_current()
-            model = mujoco.MjModel.from_xml_string(
-                "<mujoco><worldbody><geom size='1'/></worldbody></mujoco>"
-            )
+            model = mujoco.MjModel.from_xml_string("<mujoco><worldbody><geom size='1'/></worldbody></mujoco>")
             mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_100.value).free()
         finally:
             context.free()
     except Exception as exc:
-        raise backend_error(
-            f"MUJOCO_GL={backend}{hint}: cannot create an OpenGL context: {exc}"
-        ) from exc
+        raise backend_error(f"MUJOCO_GL={backend}{hint}: cannot create an OpenGL context: {exc}") from exc
     _verified = True
 
 

@@ -9,7 +9,6 @@ import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 
-
 #: What an output path names (:func:`check_output`): a file written there, a folder replaced
 #: there as a whole, or a folder that files are written into (made if missing, kept).
 OUTPUT_KINDS: tuple[str, ...] = ("file", "folder", "files_in")
@@ -39,8 +38,10 @@ def check_output(path: str | Path, *, kind: str = "file", name: str = "output") 
         if kind == "folder":
             cwd = Path.cwd().resolve()
             if full.resolve() == cwd or full.resolve() in cwd.parents:
-                raise OutputPathError(f"{name} {str(path)!r} is the current folder or holds it, and this "
-                                      "output replaces its folder as a whole: choose a new folder")
+                raise OutputPathError(
+                    f"{name} {str(path)!r} is the current folder or holds it, and this "
+                    "output replaces its folder as a whole: choose a new folder"
+                )
     above = full.parent
     while not above.exists():
         above = above.parent
@@ -49,8 +50,10 @@ def check_output(path: str | Path, *, kind: str = "file", name: str = "output") 
     try:
         os.rmdir(tempfile.mkdtemp(prefix=".brachiation_mj-check.", dir=above))
     except OSError as exc:
-        raise OutputPathError(f"{name} {str(path)!r} cannot be written: no new entry can be made in "
-                              f"{str(above)!r} ({exc.strerror or exc})") from exc
+        raise OutputPathError(
+            f"{name} {str(path)!r} cannot be written: no new entry can be made in "
+            f"{str(above)!r} ({exc.strerror or exc})"
+        ) from exc
     return path
 
 
@@ -79,7 +82,8 @@ def atomic_path(path: str | Path, suffix: str | None = None) -> Iterator[Path]:
     path = check_output(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(
-        prefix=f".{path.name}.", suffix=(path.suffix if suffix is None else suffix) + ".tmp",
+        prefix=f".{path.name}.",
+        suffix=(path.suffix if suffix is None else suffix) + ".tmp",
         dir=path.parent,
     )
     os.close(fd)

@@ -46,8 +46,17 @@ source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
 root_doc = "index"
 # The run logs of the speed work are kept beside the site's sources but are not pages of it.
 # _generated holds fragments that pages include; tutorials/ the gallery's sources.
-exclude_patterns = ["_build", "_generated", "atlas-speed.md", "speed-history.md", "rl_runs",
-                    "tutorials", "tutorials_gallery/*.ipynb", "tutorials_gallery/*.py", "tutorials_gallery/*.zip"]
+exclude_patterns = [
+    "_build",
+    "_generated",
+    "atlas-speed.md",
+    "speed-history.md",
+    "rl_runs",
+    "tutorials",
+    "tutorials_gallery/*.ipynb",
+    "tutorials_gallery/*.py",
+    "tutorials_gallery/*.zip",
+]
 templates_path = ["_templates"]
 
 myst_enable_extensions = ["colon_fence", "dollarmath", "amsmath", "deflist"]

@@ -42,9 +42,15 @@ def main(out: str = str(Path(__file__).with_name("realistic.png"))) -> None:
     model = views_model()
     q = np.array(INITIAL_POSTURE)[[0, 2, 1]]  # paper order (theta1, theta2, theta3) -> MuJoCo's
     motion = Motion(np.array([0.0]), q[None], np.full((1, 2), np.nan))
-    images = [render.render_image(model, motion, 0.0, render.VideoOptions(
-        style="realistic", width=w, height=h, overlay=False, camera=name, shadows=True))
-        for name, _, _, _, w, h in VIEWS]
+    images = [
+        render.render_image(
+            model,
+            motion,
+            0.0,
+            render.VideoOptions(style="realistic", width=w, height=h, overlay=False, camera=name, shadows=True),
+        )
+        for name, _, _, _, w, h in VIEWS
+    ]
     picture = np.concatenate([images[0], np.concatenate(images[1:], axis=0)], axis=1)
     with atomic_path(out) as tmp:
         iio.imwrite(tmp, picture, extension=".png")

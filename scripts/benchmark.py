@@ -14,9 +14,9 @@ every results file in DIR (scripts/benchmarks_page.py).
 from __future__ import annotations
 
 import argparse
+import datetime
 import importlib.util
 import json
-import datetime
 import os
 import platform
 import sys
@@ -54,10 +54,18 @@ def machine() -> dict:
 def record(folder: Path, name: str, rows: list[dict], quick: bool) -> None:
     """One benchmark's run as DIR/<name>.json."""
     command = f"python scripts/benchmark.py --only {name}" + (" --quick" if quick else "")
-    date = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    date = datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d %H:%M UTC")
     folder.mkdir(parents=True, exist_ok=True)
-    text = json.dumps({"benchmark": name, "command": command, "machine": machine(), "date": date,
-                       "rows": [{k: v for k, v in r.items() if k != "benchmark"} for r in rows]}, indent=2)
+    text = json.dumps(
+        {
+            "benchmark": name,
+            "command": command,
+            "machine": machine(),
+            "date": date,
+            "rows": [{k: v for k, v in r.items() if k != "benchmark"} for r in rows],
+        },
+        indent=2,
+    )
     tmp = folder / f".{name}.json.tmp"
     tmp.write_text(text + "\n")
     os.replace(tmp, folder / f"{name}.json")
@@ -70,8 +78,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--only", nargs="+", choices=sorted(found), help="run only these benchmarks")
     parser.add_argument("--json", action="store_true", help="print one JSON list of the figures")
     parser.add_argument("--results", type=Path, help="write each benchmark's run to DIR/<name>.json")
-    parser.add_argument("--markdown", type=Path, metavar="FILE",
-                        help="write the benchmarks page from the results in --results DIR (default docs/benchmarks)")
+    parser.add_argument(
+        "--markdown",
+        type=Path,
+        metavar="FILE",
+        help="write the benchmarks page from the results in --results DIR (default docs/benchmarks)",
+    )
     args = parser.parse_args(argv)
     results = args.results or (HERE.parent / "docs" / "benchmarks" if args.markdown else None)
     rows = []

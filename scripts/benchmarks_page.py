@@ -66,8 +66,11 @@ def machine_label(machine: dict) -> str:
 
 def render(results: list[dict]) -> str:
     """The page's Markdown."""
-    lines = [HEADER, "| benchmark | figure | value | baseline (same run) | ratio | goal | met | command "
-             "| machine | date |", "|---|---|---|---|---|---|---|---|---|---|"]
+    lines = [
+        HEADER,
+        "| benchmark | figure | value | baseline (same run) | ratio | goal | met | command | machine | date |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
     for result in results:
         for row in result["rows"]:
             baseline = ""
@@ -79,7 +82,8 @@ def render(results: list[dict]) -> str:
             lines.append(
                 f"| {result['benchmark']} | {_cell(row['name'])} | {_cell(value)} | {baseline} | {ratio} "
                 f"| {_cell(row.get('goal', ''))} | {met} | `{_cell(result['command'])}` "
-                f"| {_cell(machine_label(result.get('machine', {})))} | {result.get('date', '')} |")
+                f"| {_cell(machine_label(result.get('machine', {})))} | {result.get('date', '')} |"
+            )
     notes = [r for r in results if r.get("note")]
     if notes:
         lines += ["", "## Notes", ""]
@@ -99,8 +103,9 @@ def write(text: str, path: Path) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--results", type=Path, default=RESULTS,
-                        help="folder of results JSON (default docs/benchmarks)")
+    parser.add_argument(
+        "--results", type=Path, default=RESULTS, help="folder of results JSON (default docs/benchmarks)"
+    )
     parser.add_argument("--out", type=Path, default=PAGE, help="the page to write (default docs/benchmarks.md)")
     parser.add_argument("--check", action="store_true", help="write nothing; exit 1 if the page differs")
     args = parser.parse_args(argv)
@@ -108,8 +113,9 @@ def main(argv: list[str] | None = None) -> int:
     if args.check:
         same = args.out.is_file() and args.out.read_text() == text
         if not same:
-            print(f"{args.out} is not the page of {args.results}: run python scripts/benchmarks_page.py",
-                  file=sys.stderr)
+            print(
+                f"{args.out} is not the page of {args.results}: run python scripts/benchmarks_page.py", file=sys.stderr
+            )
         return 0 if same else 1
     write(text, args.out)
     return 0

@@ -48,8 +48,11 @@ def test_check_int_bounds_and_seed():
         C.check_seed("seed", 2**32)
     assert C.check_episode_seeds(7, 3) == (7, 3)
     assert C.check_episode_seeds(2**32 - 3, 3) == (2**32 - 3, 3)
-    with pytest.raises(ParameterError, match=r"--seed 4294967294 with --episodes 3 would use seeds up to "
-                                             r"4294967296, above 4294967295"):
+    with pytest.raises(
+        ParameterError,
+        match=r"--seed 4294967294 with --episodes 3 would use seeds up to "
+        r"4294967296, above 4294967295",
+    ):
         C.check_episode_seeds(2**32 - 2, 3)
     with pytest.raises(ParameterError, match=r"--episodes must be >= 1, got 0"):
         C.check_episode_seeds(0, 0)
@@ -57,11 +60,14 @@ def test_check_int_bounds_and_seed():
 
 def test_check_T_range_names_the_value():
     assert C.check_T_range((0.5, 0.9)) == (0.5, 0.9) and C.check_T_range(np.array([1, 2])) == (1.0, 2.0)
-    for bad, message in ((0.5, r"T_range must be a pair \(lo, hi\) of seconds, got 0.5"),
-                         (("a", "b"), r"must be a pair \(lo, hi\) of seconds, got \('a', 'b'\)"),
-                         ((0.5, 0.6, 0.7), "must be a pair"),
-                         ((0.9, 0.5), r"T_range must be 0 < lo < hi, both finite, got \(0.9, 0.5\)"),
-                         ((0.0, 0.5), "0 < lo < hi"), ((0.5, float("inf")), "both finite")):
+    for bad, message in (
+        (0.5, r"T_range must be a pair \(lo, hi\) of seconds, got 0.5"),
+        (("a", "b"), r"must be a pair \(lo, hi\) of seconds, got \('a', 'b'\)"),
+        ((0.5, 0.6, 0.7), "must be a pair"),
+        ((0.9, 0.5), r"T_range must be 0 < lo < hi, both finite, got \(0.9, 0.5\)"),
+        ((0.0, 0.5), "0 < lo < hi"),
+        ((0.5, float("inf")), "both finite"),
+    ):
         with pytest.raises(ParameterError, match=message):
             C.check_T_range(bad)
 

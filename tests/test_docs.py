@@ -36,27 +36,54 @@ def _need_sphinx() -> None:
 def site(tmp_path_factory) -> Path:
     _need_sphinx()
     work = tmp_path_factory.mktemp("site")
-    shutil.copytree(ROOT / "docs", work / "docs",
-                    ignore=lambda d, names: [n for n in names
-                                             if (Path(d) / n).relative_to(ROOT / "docs").as_posix() in GENERATED])
+    shutil.copytree(
+        ROOT / "docs",
+        work / "docs",
+        ignore=lambda d, names: [n for n in names if (Path(d) / n).relative_to(ROOT / "docs").as_posix() in GENERATED],
+    )
     for name in ("pyproject.toml", "CHANGELOG.md"):
         shutil.copy(ROOT / name, work / name)
-    env = dict(os.environ, BRACHIATION_MJ_DOCS_BUDGET="small", MUJOCO_GL=os.environ.get("MUJOCO_GL", "egl"),
-               PYTHONPATH=os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]))
+    env = dict(
+        os.environ,
+        BRACHIATION_MJ_DOCS_BUDGET="small",
+        MUJOCO_GL=os.environ.get("MUJOCO_GL", "egl"),
+        PYTHONPATH=os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]),
+    )
     out = work / "html"
-    run = subprocess.run([sys.executable, "-m", "sphinx", "-W", "--keep-going", "-q", "-b", "html",
-                          str(work / "docs"), str(out)], cwd=work, env=env, capture_output=True, text=True,
-                         timeout=600)
+    run = subprocess.run(
+        [sys.executable, "-m", "sphinx", "-W", "--keep-going", "-q", "-b", "html", str(work / "docs"), str(out)],
+        cwd=work,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert run.returncode == 0, f"sphinx -W failed:\n{run.stderr[-6000:]}"
     return out
 
 
 @pytest.mark.slow
 def test_every_page_is_built(site):
-    for page in ("index", "getting-started", "guide/robot", "guide/planning", "guide/controllers",
-                 "guide/tasks/index", "guide/ladder", "guide/robustness", "guide/atlas", "guide/rl",
-                 "guide/rendering", "guide/cli", "api/index", "benchmarks", "background/paper",
-                 "background/model", "contributing", "changelog"):
+    for page in (
+        "index",
+        "getting-started",
+        "guide/robot",
+        "guide/planning",
+        "guide/controllers",
+        "guide/tasks/index",
+        "guide/ladder",
+        "guide/robustness",
+        "guide/atlas",
+        "guide/rl",
+        "guide/rendering",
+        "guide/cli",
+        "api/index",
+        "benchmarks",
+        "background/paper",
+        "background/model",
+        "contributing",
+        "changelog",
+    ):
         assert (site / f"{page}.html").is_file(), page
 
 
@@ -66,8 +93,15 @@ def test_a_page_per_task(site):
 
     for _domain, task in suite.ALL_TASKS:
         html = (site / "guide" / "tasks" / f"{task}.html").read_text()
-        for section in ("Action space", "Observation space", "Rewards", "Starting state", "Episode end",
-                        "Arguments", "Version history"):
+        for section in (
+            "Action space",
+            "Observation space",
+            "Rewards",
+            "Starting state",
+            "Episode end",
+            "Arguments",
+            "Version history",
+        ):
             assert section in html, (task, section)
 
 
@@ -95,6 +129,7 @@ def test_the_api_reference_covers_the_subpackages(site):
 
 
 def test_the_benchmarks_page_is_its_results():
-    run = subprocess.run([sys.executable, str(ROOT / "scripts" / "benchmarks_page.py"), "--check"],
-                         capture_output=True, text=True)
+    run = subprocess.run(
+        [sys.executable, str(ROOT / "scripts" / "benchmarks_page.py"), "--check"], capture_output=True, text=True
+    )
     assert run.returncode == 0, run.stderr

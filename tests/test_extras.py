@@ -31,8 +31,10 @@ def test_the_makefile_installs_these_extras():
     assert f'pip install --quiet -e ".[{",".join(MAKE_TEST_EXTRAS)}]"' in (ROOT / "Makefile").read_text()
 
 
-@pytest.mark.skipif(os.environ.get("BRACHIATION_MJ_TEST_EXTRAS") != "1",
-                    reason="checked under make test, which sets BRACHIATION_MJ_TEST_EXTRAS=1")
+@pytest.mark.skipif(
+    os.environ.get("BRACHIATION_MJ_TEST_EXTRAS") != "1",
+    reason="checked under make test, which sets BRACHIATION_MJ_TEST_EXTRAS=1",
+)
 def test_make_test_has_every_extra_its_tests_need():
     missing = []
     for extra in MAKE_TEST_EXTRAS:

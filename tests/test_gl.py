@@ -65,8 +65,9 @@ def _run(code: str, mujoco_gl: str | None, timeout: float = 120) -> subprocess.C
     env["PYTHONPATH"] = str(ROOT) + os.pathsep + env.get("PYTHONPATH", "")
     if mujoco_gl is not None:
         env["MUJOCO_GL"] = mujoco_gl
-    return subprocess.run([sys.executable, "-c", code], env=env, cwd=ROOT, capture_output=True,
-                          text=True, timeout=timeout)
+    return subprocess.run(
+        [sys.executable, "-c", code], env=env, cwd=ROOT, capture_output=True, text=True, timeout=timeout
+    )
 
 
 def _result(out: subprocess.CompletedProcess) -> dict:
@@ -173,8 +174,10 @@ SECOND_LLVM = {
 @pytest.mark.parametrize("library", sorted(SECOND_LLVM))
 def test_second_llvm_after_stepping_then_render(library):
     if find_spec(library) is None:
-        pytest.skip(f"{library} is not installed (it brings its own LLVM; triton comes with CUDA "
-                    "builds of torch, llvmlite with numba)")
+        pytest.skip(
+            f"{library} is not installed (it brings its own LLVM; triton comes with CUDA "
+            "builds of torch, llvmlite with numba)"
+        )
     result = _result(_run(PRELUDE + SECOND_LLVM[library] + RENDER, "egl", timeout=300))
     assert result["after_step"] == []
     assert result["ours_std"] > 5.0 and result["dm_control_std"] > 5.0
@@ -187,7 +190,10 @@ def test_core_imports_without_gymnasium_or_torch():
     blocked = ("gymnasium", "shimmy", "torch", "stable_baselines3", "dask", "distributed", "xarray", "zarr")
     gym_modules = ("brachiation_mj.suite.gym", "brachiation_mj.suite.batched")
     rl_core = ("brachiation_mj.rl", "brachiation_mj.rl.config", "brachiation_mj.rl.curves", "brachiation_mj.rl.runs")
-    code = ("import sys\n" + "".join(f"sys.modules[{m!r}] = None\n" for m in blocked) + textwrap.dedent(f"""
+    code = (
+        "import sys\n"
+        + "".join(f"sys.modules[{m!r}] = None\n" for m in blocked)
+        + textwrap.dedent(f"""
         import pkgutil, importlib, brachiation_mj
         gym_modules = {gym_modules!r}
         every = [m.name for m in pkgutil.walk_packages(brachiation_mj.__path__, "brachiation_mj.")
@@ -208,7 +214,8 @@ def test_core_imports_without_gymnasium_or_torch():
             except ImportError as exc:
                 errors.append("gymnasium" in str(exc) or "stable_baselines3" in str(exc))
         print(len(names), sum(errors), len(gym_modules) + len(extra))
-    """))
+    """)
+    )
     out = _run(code, "egl")
     assert out.returncode == 0, out.stderr[-3000:]
     count, failed, expected = (int(x) for x in out.stdout.split())
@@ -221,7 +228,10 @@ def test_sb3_ppo_after_stepping():
     for name in ("stable_baselines3", "shimmy"):
         if find_spec(name) is None:
             pytest.skip(f"{name} is not installed (extras 'rl' and 'gym')")
-    code = PRELUDE + GYM + textwrap.dedent("""
+    code = (
+        PRELUDE
+        + GYM
+        + textwrap.dedent("""
         from gymnasium.wrappers import FlattenObservation
         from stable_baselines3 import PPO
         model = PPO("MlpPolicy", FlattenObservation(g), n_steps=64, batch_size=32, n_epochs=1,
@@ -234,6 +244,7 @@ def test_sb3_ppo_after_stepping():
         result["after_learn"] = gl_libs()
         print(json.dumps(result))
     """)
+    )
     result = _result(_run(code, "egl", timeout=300))
     assert result["steps"] == 64 and result["after_step"] == [] and result["after_learn"] == []
 

@@ -10,9 +10,25 @@ import sys
 from brachiation_mj.errors import BrachiationError
 
 #: Subcommands, each a module in brachiation_mj.cli.commands.
-COMMANDS: tuple[str, ...] = ("crosscheck", "find", "track", "simulate", "render", "demo", "view", "ladder",
-                             "robustness", "sweep", "atlas", "spacings", "train", "evaluate",
-                             "excite", "record", "identify")
+COMMANDS: tuple[str, ...] = (
+    "crosscheck",
+    "find",
+    "track",
+    "simulate",
+    "render",
+    "demo",
+    "view",
+    "ladder",
+    "robustness",
+    "sweep",
+    "atlas",
+    "spacings",
+    "train",
+    "evaluate",
+    "excite",
+    "record",
+    "identify",
+)
 
 
 class _Parser(argparse.ArgumentParser):

@@ -19,11 +19,23 @@ from brachiation_mj.sysid.plant import PAPER_PLANT, Plant
 def add_plant_options(parser: argparse.ArgumentParser, params: bool = True, plant: bool = True) -> None:
     """Add ``--params`` (if ``params``) and ``--plant`` (if ``plant``) to ``parser``."""
     if params:
-        parser.add_argument("--params", dest="params_file", type=Path, default=None, metavar="PARAMS.toml",
-                            help="parameter file of the robot the planner and controller assume (default: the paper's)")
+        parser.add_argument(
+            "--params",
+            dest="params_file",
+            type=Path,
+            default=None,
+            metavar="PARAMS.toml",
+            help="parameter file of the robot the planner and controller assume (default: the paper's)",
+        )
     if plant:
-        parser.add_argument("--plant", dest="plant_file", type=Path, default=None, metavar="PARAMS.toml",
-                            help="parameter file of the robot that is simulated (default: --params, else the paper's)")
+        parser.add_argument(
+            "--plant",
+            dest="plant_file",
+            type=Path,
+            default=None,
+            metavar="PARAMS.toml",
+            help="parameter file of the robot that is simulated (default: --params, else the paper's)",
+        )
 
 
 def resolve_params(args: argparse.Namespace) -> Plant:

@@ -12,8 +12,15 @@ import math
 
 #: Parsed-argument name -> the factor (and flag) name of
 #: :func:`brachiation_mj.studies.robustness.with_level`.
-FLAGS: dict[str, str] = {"mass": "mass", "motor": "motor", "friction": "friction", "start_angle": "start-angle",
-                         "start_velocity": "start-velocity", "encoder": "encoder", "delay": "delay"}
+FLAGS: dict[str, str] = {
+    "mass": "mass",
+    "motor": "motor",
+    "friction": "friction",
+    "start_angle": "start-angle",
+    "start_velocity": "start-velocity",
+    "encoder": "encoder",
+    "delay": "delay",
+}
 
 
 def add_factor_flags(parser: argparse.ArgumentParser, title: str, default_start: bool = False) -> None:

@@ -72,8 +72,9 @@ def winding_damping(motor: MotorParams = PAPER_MOTOR) -> float:
     return motor.torque_constant**2 * motor.gear_ratio**2 * motor.gear_efficiency / motor.resistance
 
 
-def hold_gains(robot: RobotParams = PAPER_ROBOT, motor: MotorParams = PAPER_MOTOR,
-               bandwidth: float = HOLD_BANDWIDTH) -> tuple[float, float]:
+def hold_gains(
+    robot: RobotParams = PAPER_ROBOT, motor: MotorParams = PAPER_MOTOR, bandwidth: float = HOLD_BANDWIDTH
+) -> tuple[float, float]:
     """(kp, kd) in N m/rad, N m s/rad on the body's angle phi3: with gravity's stiffness
     m3 g a3 and the two shorted windings' 2 Kt^2 gear^2 eta / R (both act on phi3 with the arms
     held) the body's poles are both at -``bandwidth``: J w^2 = m3 g a3 + kp, 2 J w = 2 c + kd
@@ -92,16 +93,25 @@ class BodyHold:
     ``motor``: :func:`hold_torque` plus the PD of :func:`hold_gains` on the body's angle,
     least-norm; in Python floats (it runs at every step of a dwell)."""
 
-    def __init__(self, q_hold, robot: RobotParams = PAPER_ROBOT, motor: MotorParams = PAPER_MOTOR,
-                 bandwidth: float = HOLD_BANDWIDTH) -> None:
+    def __init__(
+        self,
+        q_hold,
+        robot: RobotParams = PAPER_ROBOT,
+        motor: MotorParams = PAPER_MOTOR,
+        bandwidth: float = HOLD_BANDWIDTH,
+    ) -> None:
         self.q_hold = as_state("q_hold", q_hold).copy()
         self.gravity_torque = hold_torque(self.q_hold, robot)
         self.kp, self.kd = hold_gains(robot, motor, bandwidth)
         self.motor = motor
         self._phi = float(self.q_hold[0] + self.q_hold[2])
         self._u0 = tuple(self.gravity_torque.tolist())
-        self._drive = (motor.gear_ratio * motor.gear_efficiency * motor.torque_constant, motor.stall_current,
-                       motor.resistance, motor.rated_voltage)
+        self._drive = (
+            motor.gear_ratio * motor.gear_efficiency * motor.torque_constant,
+            motor.stall_current,
+            motor.resistance,
+            motor.rated_voltage,
+        )
 
     def torque(self, q, qd) -> tuple[float, float]:
         """(U2, U3) in N m at the state (q, qd) (paper order):
@@ -135,8 +145,15 @@ class BodyTurn:
     phi3 and its rate are the same in either hand's view, and so is this torque in the model's
     joints (U2 = -U3): it can run on either tracker's view of the state."""
 
-    def __init__(self, phi_from: float, q_to, robot: RobotParams = PAPER_ROBOT, motor: MotorParams = PAPER_MOTOR,
-                 duration: float = TURN_TIME, bandwidth: float = HOLD_BANDWIDTH) -> None:
+    def __init__(
+        self,
+        phi_from: float,
+        q_to,
+        robot: RobotParams = PAPER_ROBOT,
+        motor: MotorParams = PAPER_MOTOR,
+        duration: float = TURN_TIME,
+        bandwidth: float = HOLD_BANDWIDTH,
+    ) -> None:
         if not math.isfinite(phi_from):
             raise ParameterError(f"phi_from must be a finite angle (rad), got {phi_from!r}")
         if not (math.isfinite(duration) and duration > 0):
@@ -161,8 +178,13 @@ class BodyTurn:
         phi, w, a = self.reference(t)
         q_ref = self.q_to + (phi - self.phi_to) * np.array(BODY_TURN)
         g = hold_torque(q_ref, self.robot)
-        f = (float(g[1] - g[0]) + self._j * a + self._c2 * w
-             - self.kp * ((q[0] + q[2]) - phi) - self.kd * ((qd[0] + qd[2]) - w))
+        f = (
+            float(g[1] - g[0])
+            + self._j * a
+            + self._c2 * w
+            - self.kp * ((q[0] + q[2]) - phi)
+            - self.kd * ((qd[0] + qd[2]) - w)
+        )
         return -0.5 * f, 0.5 * f
 
 
@@ -171,10 +193,22 @@ def braking_voltage(torque, motor: MotorParams = PAPER_MOTOR) -> np.ndarray:
     compensation: at rest the torque, in motion the back-EMF's current brakes the joint.
     The current is clipped to the stall current, the voltage to the rated one."""
     u = np.asarray(torque, dtype=float)
-    cur = np.clip(u / (motor.gear_ratio * motor.gear_efficiency * motor.torque_constant),
-                  -motor.stall_current, motor.stall_current)
+    cur = np.clip(
+        u / (motor.gear_ratio * motor.gear_efficiency * motor.torque_constant),
+        -motor.stall_current,
+        motor.stall_current,
+    )
     return np.clip(motor.resistance * cur, -motor.rated_voltage, motor.rated_voltage)
 
 
-__all__ = ["HOLD_BANDWIDTH", "TURN_TIME", "BodyHold", "BodyTurn", "body_inertia", "braking_voltage", "hold_gains",
-           "hold_torque", "winding_damping"]
+__all__ = [
+    "HOLD_BANDWIDTH",
+    "TURN_TIME",
+    "BodyHold",
+    "BodyTurn",
+    "body_inertia",
+    "braking_voltage",
+    "hold_gains",
+    "hold_torque",
+    "winding_damping",
+]

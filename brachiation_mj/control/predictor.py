@@ -51,8 +51,7 @@ class DelayPredictor:
         self.controller = controller
         self.dt = check_positive("dt", dt)
         self.estimated = delay is None
-        self.delay = check_nonnegative("max_delay" if delay is None else "delay",
-                                       max_delay if delay is None else delay)
+        self.delay = check_nonnegative("max_delay" if delay is None else "delay", max_delay if delay is None else delay)
         self._max_steps = int(math.floor(self.delay / self.dt + 1e-9))
         self._steps = 0 if self.estimated else self._max_steps
         self._model = mujoco.MjModel.from_xml_string(*get_model_and_assets())
@@ -106,7 +105,7 @@ class DelayPredictor:
                 pq, pqd = q_prev, qd_prev
             else:
                 pq, pqd = self._step_from(q_prev, qd_prev, [sent[j]])
-            self._errors[n] += float(np.sum((pq - q) ** 2) + self.dt ** 2 * np.sum((pqd - qd) ** 2))
+            self._errors[n] += float(np.sum((pq - q) ** 2) + self.dt**2 * np.sum((pqd - qd) ** 2))
         self._steps = int(np.argmin(self._errors))
 
     def predict(self, q, qd) -> tuple[np.ndarray, np.ndarray]:

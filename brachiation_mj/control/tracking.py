@@ -22,10 +22,10 @@ from __future__ import annotations
 import numpy as np
 
 from brachiation_mj.errors import ParameterError
+from brachiation_mj.planning.trajectory import Trajectory
 from brachiation_mj.robot.dynamics import shoulder_inertias
 from brachiation_mj.robot.motor import drive_voltage
 from brachiation_mj.robot.params import PAPER_MOTOR, PAPER_ROBOT, MotorParams, RobotParams
-from brachiation_mj.planning.trajectory import Trajectory
 
 #: Closed-loop bandwidth (rad/s) of the default PD gains.
 BANDWIDTH: float = 30.0
@@ -41,6 +41,7 @@ def default_gains(robot: RobotParams = PAPER_ROBOT, bandwidth: float = BANDWIDTH
 
 
 DEFAULT_KP, DEFAULT_KD = default_gains()
+
 
 class TrackingController:
     """Planned torque plus PD on theta2 and theta3, and the dcmotor voltages that deliver it."""

@@ -192,9 +192,12 @@ def hand_jacobian(q, qd, robot: RobotParams, eps: float = 1e-7) -> np.ndarray:
     return J
 
 
-def terminal_cost(trajectory: Trajectory, position_scale: float = HAND_POSITION_SCALE,
-                  speed_scale: float = HAND_SPEED_SCALE,
-                  regularization: float = TERMINAL_REGULARIZATION) -> np.ndarray:
+def terminal_cost(
+    trajectory: Trajectory,
+    position_scale: float = HAND_POSITION_SCALE,
+    speed_scale: float = HAND_SPEED_SCALE,
+    regularization: float = TERMINAL_REGULARIZATION,
+) -> np.ndarray:
     """Q_f = J^T W J + eps I (6 x 6) at the plan's final state (see the module docstring)."""
     p = _positive("position_scale", position_scale)
     v = _positive("speed_scale", speed_scale)
@@ -227,8 +230,9 @@ def seat_offset(trajectory: Trajectory, depth: float = SEAT_DEPTH) -> np.ndarray
     return -depth * finger_direction(trajectory)
 
 
-def terminal_feedforward(A: np.ndarray, B: np.ndarray, R: np.ndarray, K: np.ndarray, P: np.ndarray,
-                         Qf: np.ndarray, s_terminal: np.ndarray) -> np.ndarray:
+def terminal_feedforward(
+    A: np.ndarray, B: np.ndarray, R: np.ndarray, K: np.ndarray, P: np.ndarray, Qf: np.ndarray, s_terminal: np.ndarray
+) -> np.ndarray:
     """The affine part of the LQR whose terminal cost is e^T Q_f e - 2 s_N^T e (a target
     away from the plan's end): k_k = (R + B_k^T P_{k+1} B_k)^-1 B_k^T s_{k+1},
     s_k = (A_k - B_k K_k)^T s_{k+1}; shape (N + 1, 2). After T (k = N) the feedback's
@@ -295,36 +299,47 @@ class TVLQRController:
         self.Q = np.diag(_check_vector("state_weights", state_weights, 6))
         self.R = _positive("torque_weight", torque_weight) * np.eye(2)
         if terminal is None:
-            self.Qf = terminal_cost(trajectory, hand_position_scale, hand_speed_scale,
-                                    terminal_regularization)
+            self.Qf = terminal_cost(trajectory, hand_position_scale, hand_speed_scale, terminal_regularization)
         else:
             self.Qf = np.asarray(terminal, dtype=float)
-            if (self.Qf.shape != (6, 6) or not np.all(np.isfinite(self.Qf))
-                    or not np.allclose(self.Qf, self.Qf.T)
-                    or np.linalg.eigvalsh(self.Qf).min() < 0):
-                raise ParameterError("terminal must be a symmetric positive semi-definite 6 x 6 "
-                                     f"matrix, got {terminal!r}")
+            if (
+                self.Qf.shape != (6, 6)
+                or not np.all(np.isfinite(self.Qf))
+                or not np.allclose(self.Qf, self.Qf.T)
+                or np.linalg.eigvalsh(self.Qf).min() < 0
+            ):
+                raise ParameterError(
+                    f"terminal must be a symmetric positive semi-definite 6 x 6 matrix, got {terminal!r}"
+                )
         if linearization is None:
             linearization = linearize(trajectory)
         A, B = (np.asarray(m, dtype=float) for m in linearization)
         n = trajectory.t.size - 1
         if A.shape != (n, 6, 6) or B.shape != (n, 6, 2):
-            raise ParameterError(f"linearization must have shapes ({n}, 6, 6) and ({n}, 6, 2), "
-                                 f"got {A.shape} and {B.shape}")
+            raise ParameterError(
+                f"linearization must have shapes ({n}, 6, 6) and ({n}, 6, 2), got {A.shape} and {B.shape}"
+            )
         self.A, self.B = A, B
         self.K, self.P = riccati(A, B, self.Q, self.R, self.Qf)
         offset = np.asarray(hand_target_offset_m, dtype=float)
         if offset.shape != (2,) or not np.all(np.isfinite(offset)):
-            raise ParameterError(f"hand_target_offset_m must be two finite numbers (x, z) in m, "
-                                 f"got {hand_target_offset_m!r}")
+            raise ParameterError(
+                f"hand_target_offset_m must be two finite numbers (x, z) in m, got {hand_target_offset_m!r}"
+            )
         self.hand_target_offset_m = offset
         self.ff = np.zeros((n + 1, 2))
         if np.any(offset != 0.0):
             if terminal is not None:
                 raise ParameterError("hand_target_offset_m needs the hand-space terminal cost, not a given terminal")
             J = hand_jacobian(trajectory.q[-1], trajectory.qd[-1], trajectory.robot)
-            W = np.diag([1 / hand_position_scale**2, 1 / hand_position_scale**2,
-                         1 / hand_speed_scale**2, 1 / hand_speed_scale**2])
+            W = np.diag(
+                [
+                    1 / hand_position_scale**2,
+                    1 / hand_position_scale**2,
+                    1 / hand_speed_scale**2,
+                    1 / hand_speed_scale**2,
+                ]
+            )
             s_n = J.T @ W @ np.array([offset[0], offset[1], 0.0, 0.0])
             self.ff = terminal_feedforward(A, B, self.R, self.K, self.P, self.Qf, s_n)
         self._t = trajectory.t
@@ -399,7 +414,19 @@ class TVLQRController:
         return drive_voltage(self.torque(t, q, qd), qd[1:], self.motor)
 
 
-__all__ = ["HAND_POSITION_SCALE", "HAND_SPEED_SCALE", "SEAT_DEPTH", "STATE_WEIGHTS",
-           "TERMINAL_REGULARIZATION", "TORQUE_WEIGHT", "TVLQRController", "finger_direction",
-           "hand_jacobian", "linearize", "riccati", "seat_offset", "terminal_cost",
-           "terminal_feedforward"]
+__all__ = [
+    "HAND_POSITION_SCALE",
+    "HAND_SPEED_SCALE",
+    "SEAT_DEPTH",
+    "STATE_WEIGHTS",
+    "TERMINAL_REGULARIZATION",
+    "TORQUE_WEIGHT",
+    "TVLQRController",
+    "finger_direction",
+    "hand_jacobian",
+    "linearize",
+    "riccati",
+    "seat_offset",
+    "terminal_cost",
+    "terminal_feedforward",
+]

@@ -58,6 +58,15 @@ def keyframe_posture(model: mujoco.MjModel, name: str) -> np.ndarray:
 
 
 __all__ = [
-    "ACTUATORS", "BARS", "COLLISION_GEOMS", "JOINTS", "MJ_FROM_PAPER", "PAPER_FROM_MJ",
-    "keyframe_posture", "paper_mass_matrix", "set_state", "to_mujoco", "to_paper",
+    "ACTUATORS",
+    "BARS",
+    "COLLISION_GEOMS",
+    "JOINTS",
+    "MJ_FROM_PAPER",
+    "PAPER_FROM_MJ",
+    "keyframe_posture",
+    "paper_mass_matrix",
+    "set_state",
+    "to_mujoco",
+    "to_paper",
 ]

@@ -38,6 +38,7 @@ Contacts are the pinned scene's (arm1 never touches the pivot bar it starts on).
 from __future__ import annotations
 
 import math
+
 import mujoco
 import numpy as np
 
@@ -112,10 +113,17 @@ def make_free_spec(
     spec.add_numeric(name=MU1_NUMERIC, data=[mu1])
     spec.delete(pivot)
     for name, axis in zip(ROOT_SLIDES, ([1.0, 0.0, 0.0], [0.0, 0.0, 1.0])):
-        arm1.add_joint(name=name, type=mujoco.mjtJoint.mjJNT_SLIDE, axis=axis,
-                       damping=0.0, armature=0.0, frictionloss=0.0)
-    arm1.add_joint(name="hook_pivot", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0.0, -1.0, 0.0],
-                   damping=0.0, armature=0.0, frictionloss=0.0)
+        arm1.add_joint(
+            name=name, type=mujoco.mjtJoint.mjJNT_SLIDE, axis=axis, damping=0.0, armature=0.0, frictionloss=0.0
+        )
+    arm1.add_joint(
+        name="hook_pivot",
+        type=mujoco.mjtJoint.mjJNT_HINGE,
+        axis=[0.0, -1.0, 0.0],
+        damping=0.0,
+        armature=0.0,
+        frictionloss=0.0,
+    )
     _j_hook_hand1(spec)
     for hand in HANDS:
         tendon = spec.add_tendon(name=hand.hook_tendon, damping=0.0)

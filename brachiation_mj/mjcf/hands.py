@@ -81,11 +81,9 @@ class HandSpec:
 
 
 #: Link 1's hand: hangs on bar_pivot in the paper's swing.
-HAND1 = HandSpec(index=1, tip_site="hook1_tip", finger_geoms=("hook1",),
-                 forearm_geoms=("arm1_collision",))
+HAND1 = HandSpec(index=1, tip_site="hook1_tip", finger_geoms=("hook1",), forearm_geoms=("arm1_collision",))
 #: Link 2's hand: lets go of bar_rear and catches bar_target in the paper's swing.
-HAND2 = HandSpec(index=2, tip_site="hook2_tip", finger_geoms=("hook2",),
-                 forearm_geoms=("arm2_collision",))
+HAND2 = HandSpec(index=2, tip_site="hook2_tip", finger_geoms=("hook2",), forearm_geoms=("arm2_collision",))
 #: Both hands, by index - 1.
 HANDS: tuple[HandSpec, HandSpec] = (HAND1, HAND2)
 
@@ -138,5 +136,17 @@ def add_grasp(spec, hand: HandSpec, bar: str, timeconst_s: float) -> None:
     )
 
 
-__all__ = ["BY_NAME", "CAPTURE_RADIUS", "HAND1", "HAND2", "HANDS", "MAX_GRASP_SPEED", "TOUCH_TOLERANCE",
-           "HandSpec", "add_grasp", "grasp_equality", "grasp_site", "hand_spec"]
+__all__ = [
+    "BY_NAME",
+    "CAPTURE_RADIUS",
+    "HAND1",
+    "HAND2",
+    "HANDS",
+    "MAX_GRASP_SPEED",
+    "TOUCH_TOLERANCE",
+    "HandSpec",
+    "add_grasp",
+    "grasp_equality",
+    "grasp_site",
+    "hand_spec",
+]

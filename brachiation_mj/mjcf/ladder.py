@@ -134,15 +134,17 @@ def bar_positions(ladder: Ladder = SWING_LADDER, robot: RobotParams = PAPER_ROBO
     return np.stack([x, z], axis=-1)
 
 
-def bar_position_dict(ladder: Ladder = SWING_LADDER,
-                      robot: RobotParams = PAPER_ROBOT) -> dict[str, tuple[float, float]]:
+def bar_position_dict(
+    ladder: Ladder = SWING_LADDER, robot: RobotParams = PAPER_ROBOT
+) -> dict[str, tuple[float, float]]:
     """``{name: (x, z)}`` of :func:`bar_positions`."""
     pos = bar_positions(ladder, robot)
     return {name: (float(p[0]), float(p[1])) for name, p in zip(ladder.bar_names, pos)}
 
 
-def add_bars(spec: mujoco.MjSpec, ladder: Ladder = SWING_LADDER, robot: RobotParams = PAPER_ROBOT,
-             rails: bool = True) -> tuple[str, ...]:
+def add_bars(
+    spec: mujoco.MjSpec, ladder: Ladder = SWING_LADDER, robot: RobotParams = PAPER_ROBOT, rails: bool = True
+) -> tuple[str, ...]:
     """Add ``ladder``'s bars (and its visual side rails) to ``spec``'s world; returns the names.
 
     Each bar: a body at its axis (x, 0, z) named as the bar, with one capsule geom of the same

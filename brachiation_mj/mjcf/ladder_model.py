@@ -42,14 +42,19 @@ def ladder_geometry(n_bars: int = LADDER_BARS, spacings_m=None, heights_m=None) 
     """The :class:`~brachiation_mj.mjcf.ladder.Ladder` of ``n_bars`` (>= 3) bars, the pivot bar 1
     at the origin (hand 1 starts there). ParameterError names a bad value."""
     if isinstance(n_bars, bool) or not isinstance(n_bars, (int, np.integer)) or n_bars < 3:
-        raise ParameterError(f"a ladder needs at least 3 bars (one to leave, one to hold, one to "
-                             f"reach), got bars={n_bars!r}")
+        raise ParameterError(
+            f"a ladder needs at least 3 bars (one to leave, one to hold, one to reach), got bars={n_bars!r}"
+        )
     return Ladder(n_bars=int(n_bars), spacings_m=spacings_m, heights_m=heights_m, pivot=1)
 
 
-def irregular_ladder(random: np.random.RandomState, n_bars: int = LADDER_BARS,
-                     spacing_range: tuple[float, float] = SPACING_RANGE,
-                     height_range: float = HEIGHT_RANGE, robot: RobotParams = PAPER_ROBOT) -> Ladder:
+def irregular_ladder(
+    random: np.random.RandomState,
+    n_bars: int = LADDER_BARS,
+    spacing_range: tuple[float, float] = SPACING_RANGE,
+    height_range: float = HEIGHT_RANGE,
+    robot: RobotParams = PAPER_ROBOT,
+) -> Ladder:
     """A ladder drawn from ``random``: the n - 1 spacings X0 * U(spacing_range), then the n
     heights U(-height_range, height_range) (m), bar 1 (the origin) set to 0."""
     x0 = bar_spacing(robot)
@@ -59,8 +64,7 @@ def irregular_ladder(random: np.random.RandomState, n_bars: int = LADDER_BARS,
     return ladder_geometry(n_bars, tuple(spacings), tuple(heights))
 
 
-def ladder_spec(ladder: Ladder, robot: RobotParams = PAPER_ROBOT, motor: MotorParams = PAPER_MOTOR
-                ) -> mujoco.MjSpec:
+def ladder_spec(ladder: Ladder, robot: RobotParams = PAPER_ROBOT, motor: MotorParams = PAPER_MOTOR) -> mujoco.MjSpec:
     """The free dcmotor model on ``ladder`` as a spec, its collision geoms with the touch gap
     :data:`~brachiation_mj.mjcf.hands.TOUCH_TOLERANCE` (margin 0), as the swing task's."""
     spec = free.make_free_spec("dcmotor", robot, motor, ladder)
@@ -71,8 +75,7 @@ def ladder_spec(ladder: Ladder, robot: RobotParams = PAPER_ROBOT, motor: MotorPa
     return spec
 
 
-def ladder_model(ladder: Ladder, robot: RobotParams = PAPER_ROBOT, motor: MotorParams = PAPER_MOTOR
-                 ) -> mujoco.MjModel:
+def ladder_model(ladder: Ladder, robot: RobotParams = PAPER_ROBOT, motor: MotorParams = PAPER_MOTOR) -> mujoco.MjModel:
     """Compile :func:`ladder_spec`."""
     try:
         return ladder_spec(ladder, robot, motor).compile()
@@ -83,8 +86,9 @@ def ladder_model(ladder: Ladder, robot: RobotParams = PAPER_ROBOT, motor: MotorP
 _MODELS: dict[tuple, mujoco.MjModel] = {}
 
 
-def ladder_model_copy(ladder: Ladder, robot: RobotParams = PAPER_ROBOT, motor: MotorParams = PAPER_MOTOR
-                      ) -> mujoco.MjModel:
+def ladder_model_copy(
+    ladder: Ladder, robot: RobotParams = PAPER_ROBOT, motor: MotorParams = PAPER_MOTOR
+) -> mujoco.MjModel:
     """A fresh copy of :func:`ladder_model` (compiled once per ladder, robot and motor in this
     process): a run writes its model (open hands' contact bits, the hook friction), and a hand
     reads its closed state from the model it is made on."""
@@ -103,10 +107,11 @@ class BarMover:
         self._m = model
         self.n_bars = n_bars
         self._bodies = np.array([model.body(bar_name(i)).id for i in range(n_bars)])
-        self._rails = [[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, f"rail_{side}_{i:02d}")
-                        for i in range(n_bars - 1)] for side in ("left", "right")]
-        self._saved = (model.body_pos.copy(), model.geom_pos.copy(), model.geom_quat.copy(),
-                       model.geom_size.copy())
+        self._rails = [
+            [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, f"rail_{side}_{i:02d}") for i in range(n_bars - 1)]
+            for side in ("left", "right")
+        ]
+        self._saved = (model.body_pos.copy(), model.geom_pos.copy(), model.geom_quat.copy(), model.geom_size.copy())
 
     def restore(self) -> None:
         """The model as compiled."""
@@ -140,5 +145,16 @@ class BarMover:
         return pos
 
 
-__all__ = ["BarMover", "HEIGHT_RANGE", "LADDER_BARS", "REGULAR_TOL", "SPACING_RANGE", "bar_name",
-           "irregular_ladder", "ladder_geometry", "ladder_model", "ladder_model_copy", "ladder_spec"]
+__all__ = [
+    "BarMover",
+    "HEIGHT_RANGE",
+    "LADDER_BARS",
+    "REGULAR_TOL",
+    "SPACING_RANGE",
+    "bar_name",
+    "irregular_ladder",
+    "ladder_geometry",
+    "ladder_model",
+    "ladder_model_copy",
+    "ladder_spec",
+]

@@ -41,9 +41,7 @@ def asset_dir() -> Path:
     source = Path(__file__).resolve().parents[2] / "assets"
     if (source / SCENE_FILE).is_file():
         return source
-    raise ModelFileError(
-        f"cannot find {SCENE_FILE}: looked in {packaged} and {source}; reinstall brachiation_mj"
-    )
+    raise ModelFileError(f"cannot find {SCENE_FILE}: looked in {packaged} and {source}; reinstall brachiation_mj")
 
 
 def scene_path() -> Path:
@@ -111,8 +109,11 @@ def apply_robot(spec: mujoco.MjSpec, robot: RobotParams) -> None:
     torso.pos = [0.0, 0.0, -robot.l1]
     spec.site("torso_tip").pos = [0.0, 0.0, -robot.l3]
     spec.site("hook2_tip").pos = [0.0, 0.0, -robot.l2]
-    for body, length, paper in ((arm1, robot.l1, PAPER_ROBOT.l1), (torso, robot.l3, PAPER_ROBOT.l3),
-                                (arm2, robot.l2, PAPER_ROBOT.l2)):
+    for body, length, paper in (
+        (arm1, robot.l1, PAPER_ROBOT.l1),
+        (torso, robot.l3, PAPER_ROBOT.l3),
+        (arm2, robot.l2, PAPER_ROBOT.l2),
+    ):
         _stretch_visuals(body, length / paper)
     geom = _require("geom", spec.geom("torso_collision"), "torso_collision")
     ft = list(geom.fromto)
@@ -187,8 +188,10 @@ def make_spec(
     if not isinstance(motor, MotorParams):
         raise ParameterError(f"motor must be a MotorParams, got {type(motor).__name__}")
     if not isinstance(ladder, Ladder) or ladder.n_bars < 3:
-        raise ParameterError(f"the scene's ladder must be a Ladder of >= 3 bars (a bar to leave, one to "
-                             f"hang from, one to reach), got {ladder!r}")
+        raise ParameterError(
+            f"the scene's ladder must be a Ladder of >= 3 bars (a bar to leave, one to "
+            f"hang from, one to reach), got {ladder!r}"
+        )
     spec = load_spec(path)
     add_bars(spec, ladder, robot)
     spec.add_exclude(name="arm1_on_pivot", bodyname1="arm1", bodyname2=ladder.pivot_name)

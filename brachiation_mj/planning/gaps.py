@@ -47,7 +47,6 @@ import numpy as np
 from brachiation_mj._checks import check_number
 from brachiation_mj.errors import ParameterError
 from brachiation_mj.mjcf.hands import HAND1, HAND2, HandSpec
-from brachiation_mj.robot.postures import BODY_TURN
 from brachiation_mj.robot.params import (
     FINAL_POSTURE,
     INITIAL_POSTURE,
@@ -55,6 +54,7 @@ from brachiation_mj.robot.params import (
     RobotParams,
     bar_spacing,
 )
+from brachiation_mj.robot.postures import BODY_TURN
 
 #: The hands that can swing (the paper's link numbers).
 HAND_CHOICES: tuple[int, int] = (1, 2)
@@ -71,13 +71,13 @@ def check_hand(hand: Any) -> int:
     return int(hand)
 
 
-def _pair(name: str, value: Any, *, positive: bool, sides: tuple[str, str] = ("rear", "front"),
-          unit: str = "m") -> tuple[float, float]:
+def _pair(
+    name: str, value: Any, *, positive: bool, sides: tuple[str, str] = ("rear", "front"), unit: str = "m"
+) -> tuple[float, float]:
     """A number or a (rear, front) pair of finite numbers (m; ``sides`` and ``unit`` name them)."""
     if isinstance(value, (tuple, list, np.ndarray)):
         if len(value) != 2:
-            raise ParameterError(f"{name} must be a number or a ({sides[0]}, {sides[1]}) pair ({unit}), "
-                                 f"got {value!r}")
+            raise ParameterError(f"{name} must be a number or a ({sides[0]}, {sides[1]}) pair ({unit}), got {value!r}")
         first, second = value
     else:
         first = second = value
@@ -113,8 +113,12 @@ class SwingGap:
     def is_paper_gap(self, robot: RobotParams) -> bool:
         """True at the ladder's default gap: X0 = 2 l1 sin 25 deg both ways, equal heights."""
         x0 = bar_spacing(robot)
-        return (self.spacing_rear_m == x0 and self.spacing_front_m == x0
-                and self.height_rear_m == 0.0 and self.height_front_m == 0.0)
+        return (
+            self.spacing_rear_m == x0
+            and self.spacing_front_m == x0
+            and self.height_rear_m == 0.0
+            and self.height_front_m == 0.0
+        )
 
     def postures(self, robot: RobotParams) -> tuple[np.ndarray, np.ndarray]:
         """(initial, final) angles (rad, paper order) of the planning robot (see the module):
@@ -124,8 +128,13 @@ class SwingGap:
         else:
             from brachiation_mj.robot.postures import gap_postures
 
-            q0, q1 = gap_postures(self.spacing_rear_m, self.spacing_front_m, self.height_rear_m,
-                                  self.height_front_m, self.planning_robot(robot))
+            q0, q1 = gap_postures(
+                self.spacing_rear_m,
+                self.spacing_front_m,
+                self.height_rear_m,
+                self.height_front_m,
+                self.planning_robot(robot),
+            )
         n = np.array(BODY_TURN)
         if self.tilt_start_rad != 0.0:
             q0 = q0 + self.tilt_start_rad * n
@@ -140,18 +149,29 @@ class SwingGap:
 
         if self.is_paper_gap(robot):
             return SWING_LADDER
-        return Ladder(n_bars=3, spacings_m=(self.spacing_rear_m, self.spacing_front_m),
-                      heights_m=(self.height_rear_m, 0.0, self.height_front_m), pivot=1, names=BARS)
+        return Ladder(
+            n_bars=3,
+            spacings_m=(self.spacing_rear_m, self.spacing_front_m),
+            heights_m=(self.height_rear_m, 0.0, self.height_front_m),
+            pivot=1,
+            names=BARS,
+        )
 
     def to_dict(self) -> dict[str, Any]:
-        return {"hand": self.hand, "spacing_rear_m": self.spacing_rear_m,
-                "spacing_front_m": self.spacing_front_m, "height_rear_m": self.height_rear_m,
-                "height_front_m": self.height_front_m, "tilt_start_rad": self.tilt_start_rad,
-                "tilt_end_rad": self.tilt_end_rad}
+        return {
+            "hand": self.hand,
+            "spacing_rear_m": self.spacing_rear_m,
+            "spacing_front_m": self.spacing_front_m,
+            "height_rear_m": self.height_rear_m,
+            "height_front_m": self.height_front_m,
+            "tilt_start_rad": self.tilt_start_rad,
+            "tilt_end_rad": self.tilt_end_rad,
+        }
 
 
-def swing_gap(hand: Any = 2, spacing: Any = None, height: Any = 0.0,
-              robot: RobotParams = PAPER_ROBOT, tilt: Any = 0.0) -> SwingGap:
+def swing_gap(
+    hand: Any = 2, spacing: Any = None, height: Any = 0.0, robot: RobotParams = PAPER_ROBOT, tilt: Any = 0.0
+) -> SwingGap:
     """The checked :class:`SwingGap`. ``spacing`` (m): a number, a (rear, front) pair, or None
     for the ladder's X0; ``height`` (m, the bars above the holding bar): a number or a pair;
     ``tilt`` (rad): the body's turn from the vertical at the (start, end), a pair or one number
@@ -180,8 +200,13 @@ def capsules_for(gap: SwingGap, robot: RobotParams):
 
     spec = make_spec("torque", robot)
     out = []
-    for geom, link in (("arm1_collision", 1), ("torso_collision", 3), ("arm2_collision", 2),
-                       ("hook1", 1), ("hook2", 2)):
+    for geom, link in (
+        ("arm1_collision", 1),
+        ("torso_collision", 3),
+        ("arm2_collision", 2),
+        ("hook1", 1),
+        ("hook2", 2),
+    ):
         g = spec.geom(geom)
         if abs(float(g.fromto[0]) - float(g.fromto[3])) > 1e-12:
             raise ParameterError(f"collision capsule {geom} must lie along the link or along y")
@@ -216,14 +241,19 @@ def check_swing_task_gap(trajectory, what: str) -> None:
     height = (float(gap.get("height_rear_m", 0.0)), float(gap.get("height_front_m", 0.0)))
     tilt = (float(gap.get("tilt_start_rad", 0.0)), float(gap.get("tilt_end_rad", 0.0)))
     hand = int(gap.get("hand", 2))
-    if (hand == 2 and all(math.isclose(s, x0, rel_tol=0.0, abs_tol=1e-12) for s in spacing)
-            and height == (0.0, 0.0) and tilt == (0.0, 0.0)):
+    if (
+        hand == 2
+        and all(math.isclose(s, x0, rel_tol=0.0, abs_tol=1e-12) for s in spacing)
+        and height == (0.0, 0.0)
+        and tilt == (0.0, 0.0)
+    ):
         return
     raise ParameterError(
         f"{what} runs the swing task's scene (hand 2 across X0 = {x0:.5f} m both ways, the bars level, "
         f"the body untilted), but this trajectory was planned for hand {hand}, spacings "
         f"({spacing[0]:.5f}, {spacing[1]:.5f}) m, heights ({height[0]:g}, {height[1]:g}) m, tilt "
-        f"({tilt[0]:g}, {tilt[1]:g}) rad; `brachiation-mj ladder` runs either hand over other gaps")
+        f"({tilt[0]:g}, {tilt[1]:g}) rad; `brachiation-mj ladder` runs either hand over other gaps"
+    )
 
 
 def describe(gap: SwingGap, robot: RobotParams) -> dict[str, Any]:
@@ -231,11 +261,24 @@ def describe(gap: SwingGap, robot: RobotParams) -> dict[str, Any]:
     and the frame: for hand 1, q is the mirrored robot's (``mirror_state`` maps it back)."""
     q0, q1 = gap.postures(robot)
     d = gap.to_dict()
-    d.update({"initial_posture_rad": [float(v) for v in q0], "final_posture_rad": [float(v) for v in q1],
-              "holding_link": 1 if gap.hand == 2 else 2,
-              "frame": "paper" if gap.hand == 2 else "mirrored (link 2 holds; robot.mirrored())"})
+    d.update(
+        {
+            "initial_posture_rad": [float(v) for v in q0],
+            "final_posture_rad": [float(v) for v in q1],
+            "holding_link": 1 if gap.hand == 2 else 2,
+            "frame": "paper" if gap.hand == 2 else "mirrored (link 2 holds; robot.mirrored())",
+        }
+    )
     return d
 
 
-__all__ = ["HAND_CHOICES", "TILT_LIMIT", "SwingGap", "capsules_for", "check_hand", "check_swing_task_gap",
-           "describe", "swing_gap"]
+__all__ = [
+    "HAND_CHOICES",
+    "TILT_LIMIT",
+    "SwingGap",
+    "capsules_for",
+    "check_hand",
+    "check_swing_task_gap",
+    "describe",
+    "swing_gap",
+]

@@ -55,8 +55,7 @@ class Weights:
         return {"Q1": self.Q1, "Q2": self.Q2, "Q3": self.Q3}
 
 
-def weights_for_samples(n_samples: int, robot: RobotParams = PAPER_ROBOT,
-                        motor: MotorParams = PAPER_MOTOR) -> Weights:
+def weights_for_samples(n_samples: int, robot: RobotParams = PAPER_ROBOT, motor: MotorParams = PAPER_MOTOR) -> Weights:
     """Default weights for a swing of ``n_samples`` samples: Q1 = 1/(n_samples tau_s),
     Q2 = 1/omega_0, Q3 = X / r_bar."""
     return Weights(
@@ -66,14 +65,14 @@ def weights_for_samples(n_samples: int, robot: RobotParams = PAPER_ROBOT,
     )
 
 
-def default_weights(T: float = SWING_TIME, robot: RobotParams = PAPER_ROBOT,
-                    motor: MotorParams = PAPER_MOTOR, dt: float = DT) -> Weights:
+def default_weights(
+    T: float = SWING_TIME, robot: RobotParams = PAPER_ROBOT, motor: MotorParams = PAPER_MOTOR, dt: float = DT
+) -> Weights:
     """:func:`weights_for_samples` for the N + 1 samples of T at ``dt`` (T checked)."""
     return weights_for_samples(swing_steps(T, dt) + 1, robot, motor)
 
 
-def scores(u2, u3, theta1_end, theta3d_end, weights: Weights,
-           theta1_final: float = FINAL_POSTURE[0]):
+def scores(u2, u3, theta1_end, theta3d_end, weights: Weights, theta1_final: float = FINAL_POSTURE[0]):
     """(E1, E2) of eqs. 3-4/3-5 from torques (N+1, ...) and end values (...) (numpy, batched)."""
     u4 = np.sum(np.abs(u2) + np.abs(u3), axis=0)
     e1 = weights.Q1 * u4 + weights.Q2 * np.abs(theta3d_end)
@@ -81,8 +80,9 @@ def scores(u2, u3, theta1_end, theta3d_end, weights: Weights,
     return e1, e2
 
 
-def score(trajectory: Trajectory, weights: Weights | None = None,
-          theta1_final: float = FINAL_POSTURE[0]) -> tuple[float, float]:
+def score(
+    trajectory: Trajectory, weights: Weights | None = None, theta1_final: float = FINAL_POSTURE[0]
+) -> tuple[float, float]:
     """(E1, E2) of eqs. 3-4/3-5 for any Trajectory (U4 summed over its samples).
 
     Default weights are :func:`weights_for_samples` for the trajectory's own sample count,

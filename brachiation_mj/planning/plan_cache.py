@@ -44,12 +44,29 @@ FORMAT_VERSION: int = 1
 NEAR_ROUTES: tuple[str, ...] = ("near", "continuation", "anchor")
 #: The modules whose text is the planner's code version.
 PLANNER_MODULES: tuple[str, ...] = (
-    "planning.swing_options", "planning.collocation.spec", "planning.collocation.problem",
-    "planning.collocation.result", "planning.collocation.fixed_time", "planning.collocation.window",
-    "planning.collocation.search", "planning.collocation.continuation", "planning.collocation.sequence",
-    "planning.collocation.clearance", "planning.collocation.symbolic", "planning.collocation.resample",
-    "planning.gaps", "planning.metrics", "planning.trajectory", "robot.dynamics", "robot.kinematics",
-    "robot.motor", "robot.params", "robot.postures", "mjcf.hands", "mjcf.ladder", "mjcf.loader",
+    "planning.swing_options",
+    "planning.collocation.spec",
+    "planning.collocation.problem",
+    "planning.collocation.result",
+    "planning.collocation.fixed_time",
+    "planning.collocation.window",
+    "planning.collocation.search",
+    "planning.collocation.continuation",
+    "planning.collocation.sequence",
+    "planning.collocation.clearance",
+    "planning.collocation.symbolic",
+    "planning.collocation.resample",
+    "planning.gaps",
+    "planning.metrics",
+    "planning.trajectory",
+    "robot.dynamics",
+    "robot.kinematics",
+    "robot.motor",
+    "robot.params",
+    "robot.postures",
+    "mjcf.hands",
+    "mjcf.ladder",
+    "mjcf.loader",
 )
 #: The options of :class:`SwingOptions` that are not in a key: the gap's (in the key as the
 #: gap), the robot's and motor's (in it as their parameters), and the solver cache's.
@@ -88,16 +105,25 @@ def describe(T, options: SwingOptions) -> dict[str, Any]:
         # any T > 0, as solve takes (ParameterError naming it otherwise), to 1e-12 s: a T one
         # rounding away from another is the same plan
         rule = round(check_swing_time(T), 12)
-    return {"format": FORMAT_VERSION, "code": code_version(), "robot": options.robot.to_dict(),
-            "motor": options.motor.to_dict(), "gap": gap.to_dict(), "T": rule,
-            "options": keyed_options(options)}
+    return {
+        "format": FORMAT_VERSION,
+        "code": code_version(),
+        "robot": options.robot.to_dict(),
+        "motor": options.motor.to_dict(),
+        "gap": gap.to_dict(),
+        "T": rule,
+        "options": keyed_options(options),
+    }
 
 
 def keyed_options(options: SwingOptions) -> dict[str, Any]:
     """The options of ``options`` a key holds (JSON-ready, ``T_range`` a list): all but
     :data:`UNKEYED_OPTIONS`."""
-    return {f.name: (list(getattr(options, f.name)) if f.name == "T_range" else getattr(options, f.name))
-            for f in sorted(dataclasses.fields(options), key=lambda f: f.name) if f.name not in UNKEYED_OPTIONS}
+    return {
+        f.name: (list(getattr(options, f.name)) if f.name == "T_range" else getattr(options, f.name))
+        for f in sorted(dataclasses.fields(options), key=lambda f: f.name)
+        if f.name not in UNKEYED_OPTIONS
+    }
 
 
 def key_for(T: float | str = SWING_TIME, options: SwingOptions | None = None, **overrides: Any) -> str:
@@ -157,13 +183,20 @@ def _store(path: Path, trajectory: Trajectory, description: dict[str, Any], figu
     process published first is kept, :func:`~brachiation_mj.atomic.cache_entry`); returns ``path``."""
     with cache_entry(path) as tmp:
         trajectory.save(tmp / "trajectory.npz")
-        (tmp / "result.json").write_text(json.dumps({"description": description, "figures": figures},
-                                                    default=float, indent=1))
+        (tmp / "result.json").write_text(
+            json.dumps({"description": description, "figures": figures}, default=float, indent=1)
+        )
     return path
 
 
-def plan(T: float | str = SWING_TIME, options: SwingOptions | None = None, *, cache: bool = True,
-         progress: Progress | None = None, **overrides: Any) -> Plan:
+def plan(
+    T: float | str = SWING_TIME,
+    options: SwingOptions | None = None,
+    *,
+    cache: bool = True,
+    progress: Progress | None = None,
+    **overrides: Any,
+) -> Plan:
     """:func:`~brachiation_mj.planning.collocation.solve` (same arguments: ``options`` a
     :class:`SwingOptions`, ``overrides`` its field names) behind the disk cache.
     ``cache=False`` plans and stores nothing. ``progress`` as ``solve``'s (a hit reports none)."""
@@ -184,8 +217,9 @@ def plan(T: float | str = SWING_TIME, options: SwingOptions | None = None, *, ca
     return Plan(res.trajectory, figures, False, time.perf_counter() - t0, key, stored_path)
 
 
-def plan_near(start: Trajectory, start_key: str, options: SwingOptions | None = None, *, cache: bool = True,
-              **overrides: Any) -> Plan:
+def plan_near(
+    start: Trajectory, start_key: str, options: SwingOptions | None = None, *, cache: bool = True, **overrides: Any
+) -> Plan:
     """The least-effort swing of ``hand`` across a gap, from ``start`` (the trajectory of a plan
     of the same hand across a neighbouring gap, e.g. the regular one; ``start_key`` its key,
     :func:`key_for`), by the first of :data:`NEAR_ROUTES` that reaches a motor-feasible swing:
@@ -235,5 +269,18 @@ def plan_near(start: Trajectory, start_key: str, options: SwingOptions | None = 
     return Plan(res.trajectory, figures, False, time.perf_counter() - t0, key, stored_path)
 
 
-__all__ = ["FORMAT_VERSION", "NEAR_ROUTES", "PLANNER_MODULES", "UNKEYED_OPTIONS", "Plan", "cache_root",
-           "code_version", "describe", "key_for", "keyed_options", "plan", "plan_key", "plan_near"]
+__all__ = [
+    "FORMAT_VERSION",
+    "NEAR_ROUTES",
+    "PLANNER_MODULES",
+    "UNKEYED_OPTIONS",
+    "Plan",
+    "cache_root",
+    "code_version",
+    "describe",
+    "key_for",
+    "keyed_options",
+    "plan",
+    "plan_key",
+    "plan_near",
+]

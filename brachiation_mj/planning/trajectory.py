@@ -55,9 +55,7 @@ class Trajectory:
         n = t.size
         for name, width in (("q", 3), ("qd", 3), ("qdd", 3), ("u", 2)):
             if arrays[name].shape != (n, width):
-                raise TrajectoryFileError(
-                    f"trajectory {name} must have shape ({n}, {width}), got {arrays[name].shape}"
-                )
+                raise TrajectoryFileError(f"trajectory {name} must have shape ({n}, {width}), got {arrays[name].shape}")
         for name, arr in arrays.items():
             if not np.all(np.isfinite(arr)):
                 raise TrajectoryFileError(f"trajectory {name} has non-finite values")
@@ -134,8 +132,10 @@ class Trajectory:
         if not path.is_file():
             raise TrajectoryFileError(f"trajectory file not found: {path}")
         if not zipfile.is_zipfile(path):
-            raise TrajectoryFileError(f"{path} is not a trajectory file: not a .npz archive (Trajectory.save "
-                                      "and `brachiation-mj find` write one, trajectory.npz)")
+            raise TrajectoryFileError(
+                f"{path} is not a trajectory file: not a .npz archive (Trajectory.save "
+                "and `brachiation-mj find` write one, trajectory.npz)"
+            )
         try:
             with np.load(path, allow_pickle=False) as data:
                 missing = [k for k in (*_ARRAYS, "metadata") if k not in data.files]
@@ -174,8 +174,7 @@ class Trajectory:
         qd = CubicHermiteSpline(self.t, self.qd, self.qdd, axis=0)(t_new)
         qdd = np.stack([np.interp(t_new, self.t, self.qdd[:, i]) for i in range(3)], axis=-1)
         u = np.stack([np.interp(t_new, self.t, self.u[:, i]) for i in range(2)], axis=-1)
-        return Trajectory(t_new, q, qd, qdd, u, self.method, self.robot, self.motor,
-                          self.status, dict(self.info))
+        return Trajectory(t_new, q, qd, qdd, u, self.method, self.robot, self.motor, self.status, dict(self.info))
 
 
 def _json_default(obj: Any) -> Any:

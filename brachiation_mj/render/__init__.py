@@ -18,13 +18,14 @@ OpenGL disabled; importing this package loads no GL library. The first render lo
   with a policy running (``brachiation-mj view``).
 """
 
-from brachiation_mj import _gl  # noqa: F401  (must precede mujoco)
-
 from pathlib import Path
 
 import mujoco
 
+from brachiation_mj import _gl  # noqa: F401  (must precede mujoco)
 from brachiation_mj.mjcf.loader import load_model
+from brachiation_mj.planning.trajectory import Trajectory
+from brachiation_mj.render import ladder_video  # noqa: E402  (after the swing modules it builds on)
 from brachiation_mj.render.motion import Motion
 from brachiation_mj.render.recorder import FrameRecorder
 from brachiation_mj.render.scene import STYLES, StickStyle
@@ -42,8 +43,6 @@ from brachiation_mj.render.video import (
     render_stick_diagram,
     slowmo_name,
 )
-from brachiation_mj.planning.trajectory import Trajectory
-from brachiation_mj.render import ladder_video  # noqa: E402  (after the swing modules it builds on)
 
 
 def trajectory_model(traj: Trajectory) -> mujoco.MjModel:
@@ -51,19 +50,28 @@ def trajectory_model(traj: Trajectory) -> mujoco.MjModel:
     return load_model("torque", traj.robot, traj.motor)
 
 
-def render_trajectory(traj: Trajectory, path: str | Path, options: VideoOptions = VideoOptions(),
-                      *, model: mujoco.MjModel | None = None, progress: Progress | None = None,
-                      on_frame: FrameCallback | None = None) -> VideoInfo:
+def render_trajectory(
+    traj: Trajectory,
+    path: str | Path,
+    options: VideoOptions = VideoOptions(),
+    *,
+    model: mujoco.MjModel | None = None,
+    progress: Progress | None = None,
+    on_frame: FrameCallback | None = None,
+) -> VideoInfo:
     """Render a planned swing: qpos from ``traj.q`` (resampled with cubic Hermite splines)
     at each frame time, torques (U2, U3) from ``traj.u`` for the overlay."""
     model = trajectory_model(traj) if model is None else model
-    return render_motion(model, Motion.from_trajectory(traj), path, options,
-                         progress=progress, on_frame=on_frame)
+    return render_motion(model, Motion.from_trajectory(traj), path, options, progress=progress, on_frame=on_frame)
 
 
-def stick_diagram(traj: Trajectory, path: str | Path,
-                  options: VideoOptions = VideoOptions(overlay=False), *,
-                  model: mujoco.MjModel | None = None) -> Path:
+def stick_diagram(
+    traj: Trajectory,
+    path: str | Path,
+    options: VideoOptions = VideoOptions(overlay=False),
+    *,
+    model: mujoco.MjModel | None = None,
+) -> Path:
     """The whole swing as a static stick diagram (PNG), like the paper's Fig. 7."""
     model = trajectory_model(traj) if model is None else model
     return render_stick_diagram(model, Motion.from_trajectory(traj), path, options)

@@ -38,9 +38,11 @@ def _save(fig, path: Path) -> Path:
 
 def base_index(ds: Any) -> tuple[int, int, int]:
     """Indices of (height, gear, payload) nearest the paper's robot: level bars, its gear, no payload."""
-    return (int(np.argmin(np.abs(ds["height"].values))),
-            int(np.argmin(np.abs(ds["gear"].values - PAPER_MOTOR.gear_ratio))),
-            int(np.argmin(np.abs(ds["payload"].values))))
+    return (
+        int(np.argmin(np.abs(ds["height"].values))),
+        int(np.argmin(np.abs(ds["gear"].values - PAPER_MOTOR.gear_ratio))),
+        int(np.argmin(np.abs(ds["payload"].values))),
+    )
 
 
 def _least_effort_point(T: np.ndarray, X: np.ndarray, effort: np.ndarray) -> tuple[float, float] | None:
@@ -58,9 +60,13 @@ def summarize(ds: Any) -> dict[str, Any]:
     X = ds["spacing"].values
     jx = int(np.argmin(np.abs(X - X0)))
     iz, ig, ip = base_index(ds)
-    out: dict[str, Any] = {"paper_spacing_m": float(X[jx]), "height_m": float(ds["height"].values[iz]),
-                           "gear": float(ds["gear"].values[ig]), "payload_kg": float(ds["payload"].values[ip]),
-                           "hands": {}}
+    out: dict[str, Any] = {
+        "paper_spacing_m": float(X[jx]),
+        "height_m": float(ds["height"].values[iz]),
+        "gear": float(ds["gear"].values[ig]),
+        "payload_kg": float(ds["payload"].values[ip]),
+        "hands": {},
+    }
     for ih, hand in enumerate(ds["hand"].values):
         feas = ds["feasible"].values[ih, :, :, iz, ig, ip] & ds["done"].values[ih, :, :, iz, ig, ip]
         effort = np.where(feas, ds["effort"].values[ih, :, :, iz, ig, ip], np.nan)
@@ -103,15 +109,18 @@ def draw_atlas(ds: Any, out_dir: str | Path) -> list[Path]:
         if norm is not None and np.any(feas):
             mesh = ax.pcolormesh(T, X, np.where(feas, effort, np.nan).T, shading="nearest", cmap="viridis", norm=norm)
             fig.colorbar(mesh, ax=ax, label=r"least effort $\int U_2^2 + U_3^2\,dt$ (N² m² s)")
-        ax.pcolormesh(T, X, np.where(done & ~feas, 1.0, np.nan).T, shading="nearest", cmap="Greys",
-                      vmin=0, vmax=3, alpha=0.6)
+        ax.pcolormesh(
+            T, X, np.where(done & ~feas, 1.0, np.nan).T, shading="nearest", cmap="Greys", vmin=0, vmax=3, alpha=0.6
+        )
         if np.any(~done):
-            ax.pcolormesh(T, X, np.where(~done, 1.0, np.nan).T, shading="nearest", cmap="Reds", vmin=0, vmax=2,
-                          alpha=0.4)
+            ax.pcolormesh(
+                T, X, np.where(~done, 1.0, np.nan).T, shading="nearest", cmap="Reds", vmin=0, vmax=2, alpha=0.4
+            )
         if feas.any() and (~feas).any() and len(T) > 1 and len(X) > 1:
             ax.contour(T, X, feas.T.astype(float), levels=[0.5], colors="k", linewidths=1.2)
-        ridge_T = [T[np.nanargmin(effort[:, j])] if np.any(np.isfinite(effort[:, j])) else np.nan
-                   for j in range(len(X))]
+        ridge_T = [
+            T[np.nanargmin(effort[:, j])] if np.any(np.isfinite(effort[:, j])) else np.nan for j in range(len(X))
+        ]
         ax.plot(ridge_T, X, "w--", lw=1.2, label="least-effort T per spacing")
         ax.plot([SWING_TIME], [X0], "r*", ms=14, label="the paper's point (0.7 s, 0.249 m)")
         best = _least_effort_point(T, X, effort)
@@ -138,8 +147,12 @@ def draw_atlas(ds: Any, out_dir: str | Path) -> list[Path]:
             lo = [T[feas[:, k]].min() if feas[:, k].any() else np.nan for k in range(len(values))]
             hi = [T[feas[:, k]].max() if feas[:, k].any() else np.nan for k in range(len(values))]
             a1.fill_between(values, lo, hi, alpha=0.3, label=f"hand {int(hand)} feasible T")
-            a2.plot(values, [np.nanmin(eff[:, k]) if np.any(np.isfinite(eff[:, k])) else np.nan
-                             for k in range(len(values))], "o-", label=f"hand {int(hand)}")
+            a2.plot(
+                values,
+                [np.nanmin(eff[:, k]) if np.any(np.isfinite(eff[:, k])) else np.nan for k in range(len(values))],
+                "o-",
+                label=f"hand {int(hand)}",
+            )
         a1.set_ylabel("T (s)")
         a1.legend(fontsize=8)
         a2.set_ylabel("least effort (N² m² s)")

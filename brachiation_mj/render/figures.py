@@ -33,15 +33,19 @@ SERIES_SIZE_IN: tuple[float, float] = (7.5, 4.5)
 STICK_SIZE_IN: tuple[float, float] = (7.5, 5.5)
 #: Time between two drawn postures of the stick diagram (s).
 STICK_INTERVAL = 0.05
-_LABELS = (r"$\theta_1$ (link 1, hook)", r"$\theta_2$ (link 2, reaching arm)",
-           r"$\theta_3$ (link 3, body)")
+_LABELS = (r"$\theta_1$ (link 1, hook)", r"$\theta_2$ (link 2, reaching arm)", r"$\theta_3$ (link 3, body)")
 #: The colour of each joint's curves (theta1, theta2, theta3; U2 and U3 in their joints' colours).
 JOINT_COLORS: tuple[str, str, str] = ("tab:blue", "tab:orange", "tab:green")
 
 
 #: The figures' file names (after the prefix), in the order :func:`save_figures` writes them.
-FIGURE_NAMES: tuple[str, ...] = ("fig3_torques.png", "fig4_angles.png", "fig5_velocities.png",
-                                 "fig6_accelerations.png", "fig7_stick.png")
+FIGURE_NAMES: tuple[str, ...] = (
+    "fig3_torques.png",
+    "fig4_angles.png",
+    "fig5_velocities.png",
+    "fig6_accelerations.png",
+    "fig7_stick.png",
+)
 
 
 def _pyplot():
@@ -69,8 +73,7 @@ def _save(fig, path: Path) -> Path:
 def _torques(tr: Trajectory, path: Path) -> Path:
     plt = _pyplot()
     fig, axes = plt.subplots(2, 1, figsize=TORQUES_SIZE_IN, sharex=True)
-    for ax, j, name, joint in ((axes[0], 0, "U2 (link 2 motor)", 1),
-                               (axes[1], 1, "U3 (link 3 motor)", 2)):
+    for ax, j, name, joint in ((axes[0], 0, "U2 (link 2 motor)", 1), (axes[1], 1, "U3 (link 3 motor)", 2)):
         lower, upper = motor_mod.torque_limits(tr.qd[:, joint], tr.motor)
         ax.fill_between(tr.t, lower, upper, color="0.9", label="motor envelope at its speed")
         ax.plot(tr.t, upper, color="0.5", lw=0.8)
@@ -119,23 +122,24 @@ def _stick(tr: Trajectory, path: Path) -> Path:
     for n, i in enumerate(idx):
         col = cmap(n / max(1, len(idx) - 1))
         s = pts["shoulder"][n]
-        for a, b, lw in ((pts["hook1"][n], s, 2.0), (s, pts["hook2"][n], 1.4),
-                         (s, pts["torso_tip"][n], 2.6)):
+        for a, b, lw in ((pts["hook1"][n], s, 2.0), (s, pts["hook2"][n], 1.4), (s, pts["torso_tip"][n], 2.6)):
             ax.plot([a[0], b[0]], [a[1], b[1]], color=col, lw=lw, solid_capstyle="round")
         ax.plot(*s, "o", color=col, ms=3)
     hook2 = kinematics.hook2(tr.q, robot)
     ax.plot(hook2[:, 0], hook2[:, 1], "k--", lw=0.8, label="hook 2 path")
     for name, (xb, zb) in bars.items():
         ax.add_patch(Circle((xb, zb), BAR_RADIUS, color="k"))
-        ax.annotate(name, (xb, zb), xytext=(0, 8), textcoords="offset points",
-                    ha="center", fontsize=8)
+        ax.annotate(name, (xb, zb), xytext=(0, 8), textcoords="offset points", ha="center", fontsize=8)
     sm = plt.cm.ScalarMappable(cmap=cmap, norm=plt.Normalize(0.0, tr.T))
     fig.colorbar(sm, ax=ax, label="time (s)", shrink=0.8)
     ax.set_aspect("equal")
     ax.set_xlabel("x, forward (m)")
     ax.set_ylabel("z, up (m)")
-    ax.set_title(_title(tr, f"Fig. 7 stick diagram every {STICK_INTERVAL:g} s") +
-                 "\nlink 1 (medium), link 2 (thin), link 3 body (thick)", fontsize=10)
+    ax.set_title(
+        _title(tr, f"Fig. 7 stick diagram every {STICK_INTERVAL:g} s")
+        + "\nlink 1 (medium), link 2 (thin), link 3 body (thick)",
+        fontsize=10,
+    )
     ax.legend(loc="lower right", fontsize=8)
     ax.grid(alpha=0.3)
     fig.tight_layout()
@@ -191,5 +195,15 @@ def save_figures_cached(trajectory: Trajectory, out_dir: str | Path, plan_key: s
     return paths
 
 
-__all__ = ["DPI", "FIGURE_NAMES", "JOINT_COLORS", "SERIES_SIZE_IN", "STICK_INTERVAL", "STICK_SIZE_IN",
-           "TORQUES_SIZE_IN", "figures_key", "save_figures", "save_figures_cached"]
+__all__ = [
+    "DPI",
+    "FIGURE_NAMES",
+    "JOINT_COLORS",
+    "SERIES_SIZE_IN",
+    "STICK_INTERVAL",
+    "STICK_SIZE_IN",
+    "TORQUES_SIZE_IN",
+    "figures_key",
+    "save_figures",
+    "save_figures_cached",
+]

@@ -140,8 +140,7 @@ class LadderRecording:
         if self._arrays is None:
             cols = list(zip(*self._rows))
             names = ("t", "qpos", "torque", "volts", "swing", "hand", "from_bar", "to_bar", "phase")
-            self._arrays = {n: np.array(c, dtype=float if k < 4 else int)
-                            for k, (n, c) in enumerate(zip(names, cols))}
+            self._arrays = {n: np.array(c, dtype=float if k < 4 else int) for k, (n, c) in enumerate(zip(names, cols))}
         return self._arrays
 
     @property
@@ -170,9 +169,19 @@ class LadderRecorder:
         sw = traversal.swing
         r = sw.record if sw is not None else None
         phase = PHASES.index(traversal.phase)
-        rec.append(float(data.time), np.array(data.qpos), joint_torques(model, data),
-                   np.array(data.ctrl[:2]), (-1 if r is None else r.index, 0 if r is None else r.hand,
-                                             -1 if r is None else r.from_bar, -1 if r is None else r.to_bar, phase))
+        rec.append(
+            float(data.time),
+            np.array(data.qpos),
+            joint_torques(model, data),
+            np.array(data.ctrl[:2]),
+            (
+                -1 if r is None else r.index,
+                0 if r is None else r.hand,
+                -1 if r is None else r.from_bar,
+                -1 if r is None else r.to_bar,
+                phase,
+            ),
+        )
         rec.status = traversal.status
 
 
@@ -226,8 +235,11 @@ class LadderFrames:
         self.camera_z = float(self.data.cam_xpos[self._cam, 2])
         self.extent = float(self.model.cam_fovy[self._cam])  # orthographic: visible height (m)
         interval = options.stick.ghost_interval
-        self.ghost_idx = (np.searchsorted(self.t, np.arange(0.0, self.t[-1] + 1e-9, interval))
-                          if interval > 0 and options.ghost_window_s > 0 else np.zeros(0, int))
+        self.ghost_idx = (
+            np.searchsorted(self.t, np.arange(0.0, self.t[-1] + 1e-9, interval))
+            if interval > 0 and options.ghost_window_s > 0
+            else np.zeros(0, int)
+        )
         self.ghost_idx = np.minimum(self.ghost_idx, self.t.size - 1)
         self._starts = {}
         for k, s in enumerate(a["swing"]):
@@ -311,7 +323,7 @@ class LadderFrames:
         if swing >= 0 and hand in self._hand_site:
             start = self._starts[swing]
             site = self._hand_site[hand]
-            trail = np.concatenate([self.points[start:k + 1:3, site], points[site][None]])
+            trail = np.concatenate([self.points[start : k + 1 : 3, site], points[site][None]])
         line_px = max(1.0, 2.0 * self.options.height / 720)
         self.painter.paint(scene, points, ghosts, trail, line_px)
 
@@ -339,8 +351,7 @@ def check_video(path: str | Path, options: LadderVideoOptions) -> Path:
         if getattr(options, name) < 16:
             raise ParameterError(f"video {name} must be >= 16 px, got {getattr(options, name)}")
     if suffix == ".mp4" and (options.width % 2 or options.height % 2):
-        raise ParameterError(
-            f"an MP4 (yuv420p) needs an even width and height, got {options.width}x{options.height}")
+        raise ParameterError(f"an MP4 (yuv420p) needs an even width and height, got {options.width}x{options.height}")
     return path
 
 
@@ -351,9 +362,14 @@ def _check_recording(rec) -> LadderRecording:
     return rec
 
 
-def render_ladder(rec: LadderRecording, path: str | Path,
-                  options: LadderVideoOptions = LadderVideoOptions(), *,
-                  progress: Progress | None = None, on_frame: FrameCallback | None = None) -> VideoInfo:
+def render_ladder(
+    rec: LadderRecording,
+    path: str | Path,
+    options: LadderVideoOptions = LadderVideoOptions(),
+    *,
+    progress: Progress | None = None,
+    on_frame: FrameCallback | None = None,
+) -> VideoInfo:
     """Render a recorded traversal to ``path`` (.mp4 or .gif by extension), atomically.
     ``progress(done, total, "frames")`` after each frame; ``on_frame(k, image)`` gets each
     frame as a top-down RGB image."""
@@ -370,16 +386,31 @@ def render_ladder(rec: LadderRecording, path: str | Path,
         with atomic_path(path) as tmp:
             sink = (Mp4Sink if suffix == ".mp4" else GifSink)(tmp, options.width, options.height, fps, True)
             try:
-                render_pipeline(len(times), lambda k, buf: frames.render(float(times[k]), buf),
-                          screen.new_buffer, sink, callback, progress)
+                render_pipeline(
+                    len(times),
+                    lambda k, buf: frames.render(float(times[k]), buf),
+                    screen.new_buffer,
+                    sink,
+                    callback,
+                    progress,
+                )
             finally:
                 sink.close()
-    return VideoInfo(path, len(times), fps, options.width, options.height, len(times) / fps,
-                     rec.duration, time.perf_counter() - start)
+    return VideoInfo(
+        path,
+        len(times),
+        fps,
+        options.width,
+        options.height,
+        len(times) / fps,
+        rec.duration,
+        time.perf_counter() - start,
+    )
 
 
-def render_ladder_image(rec: LadderRecording, t: float, options: LadderVideoOptions = LadderVideoOptions(),
-                        path: str | Path | None = None) -> np.ndarray:
+def render_ladder_image(
+    rec: LadderRecording, t: float, options: LadderVideoOptions = LadderVideoOptions(), path: str | Path | None = None
+) -> np.ndarray:
     """The frame of time ``t`` (s from the first step) as a top-down RGB image; also a PNG at
     ``path`` if given."""
     import imageio.v3 as iio
@@ -397,6 +428,19 @@ def render_ladder_image(rec: LadderRecording, t: float, options: LadderVideoOpti
     return image
 
 
-__all__ = ["BAR_RGB", "CAMERA_SMOOTHING_S", "DEFAULT_FPS", "DEFAULT_SLOWMO", "GHOST_WINDOW_S",
-           "LadderFrames", "LadderRecorder", "check_video", "LadderRecording", "LadderVideoOptions", "record_gait",
-           "render_ladder", "render_ladder_image", "smooth"]
+__all__ = [
+    "BAR_RGB",
+    "CAMERA_SMOOTHING_S",
+    "DEFAULT_FPS",
+    "DEFAULT_SLOWMO",
+    "GHOST_WINDOW_S",
+    "LadderFrames",
+    "LadderRecorder",
+    "check_video",
+    "LadderRecording",
+    "LadderVideoOptions",
+    "record_gait",
+    "render_ladder",
+    "render_ladder_image",
+    "smooth",
+]

@@ -10,8 +10,8 @@ import numpy as np
 
 from brachiation_mj.errors import StateError
 from brachiation_mj.mjcf.conventions import to_mujoco
-from brachiation_mj.render.scene import site_ids
 from brachiation_mj.planning.trajectory import Trajectory
+from brachiation_mj.render.scene import site_ids
 
 #: Grid on which a trajectory is resampled (cubic Hermite) before linear interpolation (s).
 RESAMPLE_DT = 0.001
@@ -58,8 +58,7 @@ class Motion:
         motion's span)."""
         times = np.clip(np.atleast_1d(np.asarray(times, dtype=float)), 0.0, self.duration)
         if self.t.size == 1:
-            return (np.repeat(self.qpos, times.size, axis=0),
-                    np.repeat(self.torque, times.size, axis=0))
+            return (np.repeat(self.qpos, times.size, axis=0), np.repeat(self.torque, times.size, axis=0))
         qpos = np.stack([np.interp(times, self.t, c) for c in self.qpos.T], axis=-1)
         torque = np.stack([np.interp(times, self.t, c) for c in self.torque.T], axis=-1)
         return qpos, torque

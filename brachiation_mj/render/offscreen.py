@@ -16,8 +16,10 @@ from brachiation_mj.errors import ParameterError
 
 def check_size(model: mujoco.MjModel, width: int, height: int) -> None:
     """Image size within 16 px and the model's offscreen buffer (``<visual><global offwidth>``)."""
-    for name, value, limit in (("width", width, model.vis.global_.offwidth),
-                               ("height", height, model.vis.global_.offheight)):
+    for name, value, limit in (
+        ("width", width, model.vis.global_.offwidth),
+        ("height", height, model.vis.global_.offheight),
+    ):
         if not isinstance(value, (int, np.integer)) or isinstance(value, bool):
             raise ParameterError(f"image {name} must be an integer, got {value!r}")
         if not 16 <= value <= limit:
@@ -32,8 +34,9 @@ def _font_scale(height: int) -> int:
     return int(min(300, max(100, 50 * round(height / 480 * 100 / 50))))
 
 
-def make_mjr_context(model: mujoco.MjModel, font_scale: int,
-                     tessellation: tuple[int, int] | None = None) -> mujoco.MjrContext:
+def make_mjr_context(
+    model: mujoco.MjModel, font_scale: int, tessellation: tuple[int, int] | None = None
+) -> mujoco.MjrContext:
     """An MjrContext for the current GL context, with ``tessellation`` (slices, stacks) for
     the built-in capsule/cylinder/sphere meshes if given."""
     quality = model.vis.quality
@@ -49,8 +52,14 @@ def make_mjr_context(model: mujoco.MjModel, font_scale: int,
 class Offscreen:
     """A GL context, MuJoCo render context and scene for ``width`` x ``height`` images."""
 
-    def __init__(self, model: mujoco.MjModel, width: int, height: int, max_geom: int = 4000,
-                 tessellation: tuple[int, int] | None = None):
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        width: int,
+        height: int,
+        max_geom: int = 4000,
+        tessellation: tuple[int, int] | None = None,
+    ):
         """``tessellation`` (slices, stacks) overrides the model's ``<visual><quality
         numslices numstacks>`` for this context's built-in meshes (the model is restored)."""
         check_size(model, width, height)
@@ -76,27 +85,41 @@ class Offscreen:
             raise ParameterError(f"the model has no camera named {camera!r}")
         self.camera.type = mujoco.mjtCamera.mjCAMERA_FIXED
         self.camera.fixedcamid = cam_id
-        mujoco.mjv_updateScene(self.model, data, option, None, self.camera,
-                               mujoco.mjtCatBit.mjCAT_ALL.value, self.scene)
+        mujoco.mjv_updateScene(
+            self.model, data, option, None, self.camera, mujoco.mjtCatBit.mjCAT_ALL.value, self.scene
+        )
 
     def char_width_px(self) -> float:
         """Mean width (px) of a digit in the normal font."""
         widths = self._mjr.charWidth
         return float(np.mean([widths[ord(c)] for c in "0123456789"]))
 
-    def render(self, out: np.ndarray, overlay: tuple[str, str] | None = None,
-               texts=None) -> np.ndarray:
+    def render(self, out: np.ndarray, overlay: tuple[str, str] | None = None, texts=None) -> np.ndarray:
         """Render the scene into ``out`` (H, W, 3) uint8, rows bottom-up; returns ``out``.
         ``texts``: [(text, x, y, rgb)] drawn with ``mjr_text`` at relative coordinates (0..1
         from the bottom left) before the overlay."""
         self._context.make_current()
         mujoco.mjr_render(self._rect, self.scene, self._mjr)
         for text, x, y, rgb in texts or ():
-            mujoco.mjr_text(mujoco.mjtFont.mjFONT_NORMAL, text, self._mjr, float(x), float(y),
-                            float(rgb[0]), float(rgb[1]), float(rgb[2]))
+            mujoco.mjr_text(
+                mujoco.mjtFont.mjFONT_NORMAL,
+                text,
+                self._mjr,
+                float(x),
+                float(y),
+                float(rgb[0]),
+                float(rgb[1]),
+                float(rgb[2]),
+            )
         if overlay is not None:
-            mujoco.mjr_overlay(mujoco.mjtFont.mjFONT_NORMAL, mujoco.mjtGridPos.mjGRID_BOTTOMLEFT,
-                               self._rect, overlay[0], overlay[1], self._mjr)
+            mujoco.mjr_overlay(
+                mujoco.mjtFont.mjFONT_NORMAL,
+                mujoco.mjtGridPos.mjGRID_BOTTOMLEFT,
+                self._rect,
+                overlay[0],
+                overlay[1],
+                self._mjr,
+            )
         mujoco.mjr_readPixels(out, None, self._rect, self._mjr)
         return out
 

@@ -36,8 +36,7 @@ def plot_scores(scores: Mapping[str, Mapping[str, float]], path: str | Path, tit
     fig, ax = plt.subplots(figsize=(1.4 * len(criteria) + 2.0, 3.8))
     for i, c in enumerate(controllers):
         vals = [scores[c][k] for k in criteria]
-        ax.bar(x + (i - (len(controllers) - 1) / 2) * width, vals, width,
-               label=f"{c} (overall {np.mean(vals):.3f})")
+        ax.bar(x + (i - (len(controllers) - 1) / 2) * width, vals, width, label=f"{c} (overall {np.mean(vals):.3f})")
     ax.set_xticks(x, criteria)
     ax.set_ylim(0, 1.05)
     ax.set_ylabel("score")

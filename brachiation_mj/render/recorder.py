@@ -46,8 +46,7 @@ class FrameRecorder:
     torso_tip and the cameras); by default the model of the first recorded Physics.
     """
 
-    def __init__(self, model: mujoco.MjModel | None = None,
-                 options: VideoOptions = VideoOptions()):
+    def __init__(self, model: mujoco.MjModel | None = None, options: VideoOptions = VideoOptions()):
         self.model = model
         self.options = options
         self._t: list[float] = []
@@ -71,9 +70,7 @@ class FrameRecorder:
                 raise StateError("FrameRecorder needs a model: pass model= or a Physics")
             self.model = model
         if data.qpos.shape[0] != self.model.nq:
-            raise StateError(
-                f"recorded qpos has {data.qpos.shape[0]} entries, the model has nq={self.model.nq}"
-            )
+            raise StateError(f"recorded qpos has {data.qpos.shape[0]} entries, the model has nq={self.model.nq}")
         t = float(data.time if t is None else t)
         while self._t and t <= self._t[-1]:
             if t < self._t[-1]:
@@ -91,20 +88,19 @@ class FrameRecorder:
             raise StateError("nothing recorded yet")
         return Motion(np.array(self._t), np.array(self._qpos), np.array(self._torque))
 
-    def write(self, path: str | Path, *, slowmo: float | None = None,
-              progress: Progress | None = None, on_frame=None) -> VideoInfo:
+    def write(
+        self, path: str | Path, *, slowmo: float | None = None, progress: Progress | None = None, on_frame=None
+    ) -> VideoInfo:
         """Render the recorded episode to ``path`` (.mp4 or .gif); ``slowmo`` overrides the
         options' slow-motion factor (2 = half speed)."""
         from dataclasses import replace
 
         motion = self.motion()
         options = self.options if slowmo is None else replace(self.options, slowmo=slowmo)
-        return render_motion(self.model, motion, path, options, progress=progress,
-                             on_frame=on_frame)
+        return render_motion(self.model, motion, path, options, progress=progress, on_frame=on_frame)
 
     def write_stick_diagram(self, path: str | Path) -> Path:
         """The recorded episode as a static stick diagram (PNG)."""
         from dataclasses import replace
 
-        return render_stick_diagram(self.model, self.motion(), path,
-                                    replace(self.options, overlay=False))
+        return render_stick_diagram(self.model, self.motion(), path, replace(self.options, overlay=False))

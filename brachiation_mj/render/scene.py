@@ -109,8 +109,7 @@ class StickPainter:
     backdrop (which costs about 20 % of a frame under multisampling on a CPU renderer).
     """
 
-    def __init__(self, model: mujoco.MjModel, style: StickStyle = StickStyle(),
-                 inverted: bool = True):
+    def __init__(self, model: mujoco.MjModel, style: StickStyle = StickStyle(), inverted: bool = True):
         self.style = style
         self.inverted = inverted
         #: The bars :meth:`paint` draws, [(centre (x, z), radius)] in m; the model's by default.
@@ -128,9 +127,14 @@ class StickPainter:
         g = scene.geoms[scene.ngeom]
         scene.ngeom += 1
         self._rgba[:3] = (1.0 - np.asarray(rgb)) if self.inverted else rgb
-        mujoco.mjv_initGeom(g, kind, self._size if size is None else size,
-                            self._pos if pos is None else pos,
-                            self._eye if mat is None else mat, self._rgba)
+        mujoco.mjv_initGeom(
+            g,
+            kind,
+            self._size if size is None else size,
+            self._pos if pos is None else pos,
+            self._eye if mat is None else mat,
+            self._rgba,
+        )
         g.emission = EMISSION
         g.specular = 0.0
         g.shininess = 0.0
@@ -140,22 +144,34 @@ class StickPainter:
 
     def stick(self, scene, a, b, radius: float, rgb, y: float) -> None:
         g = self._geom(scene, mujoco.mjtGeom.mjGEOM_CAPSULE, rgb)
-        mujoco.mjv_connector(g, mujoco.mjtGeom.mjGEOM_CAPSULE, radius,
-                             np.array([a[0], y, a[1]]), np.array([b[0], y, b[1]]))
+        mujoco.mjv_connector(
+            g, mujoco.mjtGeom.mjGEOM_CAPSULE, radius, np.array([a[0], y, a[1]]), np.array([b[0], y, b[1]])
+        )
 
     def line(self, scene, a, b, width_px: float, rgb, y: float) -> None:
         g = self._geom(scene, mujoco.mjtGeom.mjGEOM_LINE, rgb)
-        mujoco.mjv_connector(g, mujoco.mjtGeom.mjGEOM_LINE, width_px,
-                             np.array([a[0], y, a[1]]), np.array([b[0], y, b[1]]))
+        mujoco.mjv_connector(
+            g, mujoco.mjtGeom.mjGEOM_LINE, width_px, np.array([a[0], y, a[1]]), np.array([b[0], y, b[1]])
+        )
 
     def disc(self, scene, centre, radius: float, rgb, y: float) -> None:
-        self._geom(scene, mujoco.mjtGeom.mjGEOM_CYLINDER, rgb,
-                   size=np.array([radius, 0.001, 0.0]),
-                   pos=np.array([centre[0], y, centre[1]]), mat=self._along_y)
+        self._geom(
+            scene,
+            mujoco.mjtGeom.mjGEOM_CYLINDER,
+            rgb,
+            size=np.array([radius, 0.001, 0.0]),
+            pos=np.array([centre[0], y, centre[1]]),
+            mat=self._along_y,
+        )
 
     def backdrop(self, scene) -> None:
-        self._geom(scene, mujoco.mjtGeom.mjGEOM_BOX, BACKGROUND,
-                   size=np.array([50.0, 0.001, 50.0]), pos=np.array([0.0, _Y_BACK, 0.0]))
+        self._geom(
+            scene,
+            mujoco.mjtGeom.mjGEOM_BOX,
+            BACKGROUND,
+            size=np.array([50.0, 0.001, 50.0]),
+            pos=np.array([0.0, _Y_BACK, 0.0]),
+        )
 
     def pose(self, scene, points: np.ndarray, strength: float = 1.0, y: float = _Y_POSE) -> None:
         """One pose from its four site points (4, 2) = (x, z) of SITES."""
@@ -164,8 +180,14 @@ class StickPainter:
             self.stick(scene, points[i], points[j], r, faded(rgb, strength), y)
         self.disc(scene, points[1], self.style.dot_radius, faded(DOT_RGB, strength), y - 0.01)
 
-    def paint(self, scene, points: np.ndarray | None, ghosts: list[tuple[np.ndarray, float]],
-              trail: np.ndarray, line_px: float = 2.0) -> None:
+    def paint(
+        self,
+        scene,
+        points: np.ndarray | None,
+        ghosts: list[tuple[np.ndarray, float]],
+        trail: np.ndarray,
+        line_px: float = 2.0,
+    ) -> None:
         """Bars, trail (M, 2) as ``line_px`` wide lines, ghosts [(points, strength)] oldest
         first, then the current pose ``points`` (4, 2) in front."""
         if not self.inverted:

@@ -51,6 +51,7 @@ X264_PARAMS = ["-preset", "superfast", "-crf", "18"]
 STICK_TESSELLATION = (12, 6)
 
 from brachiation_mj._checks import Progress, report  # noqa: E402  (the one progress type)
+
 FrameCallback = Callable[[int, np.ndarray], None]
 
 
@@ -75,12 +76,10 @@ class VideoOptions:
         if self.style not in STYLES:
             raise ParameterError(f"unknown style {self.style!r}; valid: {', '.join(STYLES)}")
         if self.fps is not None and not (
-            isinstance(self.fps, (int, float)) and math.isfinite(self.fps)
-            and 0 < self.fps <= MAX_FPS
+            isinstance(self.fps, (int, float)) and math.isfinite(self.fps) and 0 < self.fps <= MAX_FPS
         ):
             raise ParameterError(f"fps must be a number in (0, {MAX_FPS:g}], got {self.fps!r}")
-        if not (isinstance(self.slowmo, (int, float)) and math.isfinite(self.slowmo)
-                and 0.01 <= self.slowmo <= 100):
+        if not (isinstance(self.slowmo, (int, float)) and math.isfinite(self.slowmo) and 0.01 <= self.slowmo <= 100):
             raise ParameterError(f"slowmo must be a number in [0.01, 100], got {self.slowmo!r}")
 
     @property
@@ -94,9 +93,7 @@ class VideoOptions:
     def fps_for(self, suffix: str) -> float:
         fps = DEFAULT_FPS[suffix] if self.fps is None else float(self.fps)
         if suffix == ".gif" and abs(100.0 / fps - round(100.0 / fps)) > 1e-9:
-            raise ParameterError(
-                f"a GIF's fps must divide 100 (frame delays are whole centiseconds), got {fps:g}"
-            )
+            raise ParameterError(f"a GIF's fps must divide 100 (frame delays are whole centiseconds), got {fps:g}")
         return fps
 
 
@@ -134,9 +131,7 @@ def slowmo_name(path: str | Path, slowmo: float) -> Path:
 def output_suffix(path: str | Path) -> str:
     suffix = Path(path).suffix.lower()
     if suffix not in FORMATS:
-        raise ParameterError(
-            f"cannot write video {str(path)!r}: the name must end in {' or '.join(FORMATS)}"
-        )
+        raise ParameterError(f"cannot write video {str(path)!r}: the name must end in {' or '.join(FORMATS)}")
     return suffix
 
 
@@ -146,8 +141,7 @@ def output_suffix(path: str | Path) -> str:
 class FrameBuilder:
     """Renders the frame of a motion at any time into a buffer (rows bottom-up)."""
 
-    def __init__(self, model: mujoco.MjModel, motion: Motion, options: VideoOptions,
-                 offscreen: Offscreen | None):
+    def __init__(self, model: mujoco.MjModel, motion: Motion, options: VideoOptions, offscreen: Offscreen | None):
         self.model = model
         self.motion = motion
         self.options = options
@@ -159,14 +153,13 @@ class FrameBuilder:
         self.painter = StickPainter(model, options.stick, inverted=self.inverted)
         self.sampler = PoseSampler(model)
         interval = options.stick.ghost_interval
-        self.ghost_t = np.arange(0.0, motion.duration + 1e-9, interval) if interval > 0 else \
-            np.zeros(0)
-        self.ghost_points = self.sampler.points(motion.at(self.ghost_t)[0]) if self.ghost_t.size \
-            else np.zeros((0, 4, 2))
+        self.ghost_t = np.arange(0.0, motion.duration + 1e-9, interval) if interval > 0 else np.zeros(0)
+        self.ghost_points = (
+            self.sampler.points(motion.at(self.ghost_t)[0]) if self.ghost_t.size else np.zeros((0, 4, 2))
+        )
         self.trail_t = np.linspace(0.0, motion.duration, max(2, int(motion.duration / 0.005) + 1))
         self.trail_points = self.sampler.points(motion.at(self.trail_t)[0])[:, 2]
-        self.fade = options.stick.ghost_fade if options.stick.ghost_fade is not None \
-            else max(motion.duration, 1e-9)
+        self.fade = options.stick.ghost_fade if options.stick.ghost_fade is not None else max(motion.duration, 1e-9)
         bar = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, options.target_bar)
         self._bar = None
         if bar >= 0:
@@ -189,16 +182,19 @@ class FrameBuilder:
             right.append(f"{1000 * float(np.hypot(*(hand - self._bar))):.1f} mm")
         return "\n".join(left), "\n".join(right)
 
-    def decorate(self, scene: mujoco.MjvScene, t: float, ghosts_until: float | None = None,
-                 points: np.ndarray | None = None) -> np.ndarray:
+    def decorate(
+        self, scene: mujoco.MjvScene, t: float, ghosts_until: float | None = None, points: np.ndarray | None = None
+    ) -> np.ndarray:
         """Append the stick geoms of time ``t`` to ``scene`` (any scene filled from this
         model, e.g. a ``mujoco.Renderer``'s); returns the pose's site points (4, 2)."""
         if points is None:
             points = self.sampler.points(self.motion.at(t)[0])[0]
         until = t if ghosts_until is None else ghosts_until
         shown = self.ghost_t <= until + 1e-9
-        ghosts = [(p, self.painter.ghost_strength(until - gt, self.fade))
-                  for p, gt in zip(self.ghost_points[shown], self.ghost_t[shown])]
+        ghosts = [
+            (p, self.painter.ghost_strength(until - gt, self.fade))
+            for p, gt in zip(self.ghost_points[shown], self.ghost_t[shown])
+        ]
         trail = np.concatenate([self.trail_points[self.trail_t < t], points[2][None]])
         line_px = max(1.0, 2.0 * self.options.height / 720)
         self.painter.paint(scene, points, ghosts, trail, line_px)
@@ -231,8 +227,15 @@ class Mp4Sink:
 
         filters = "vflip,negate" if inverted else "vflip"
         self._gen = imageio_ffmpeg.write_frames(
-            str(path), (width, height), fps=fps, codec="libx264", pix_fmt_in="rgb24",
-            pix_fmt_out="yuv420p", quality=None, macro_block_size=1, ffmpeg_log_level="error",
+            str(path),
+            (width, height),
+            fps=fps,
+            codec="libx264",
+            pix_fmt_in="rgb24",
+            pix_fmt_out="yuv420p",
+            quality=None,
+            macro_block_size=1,
+            ffmpeg_log_level="error",
             output_params=["-vf", filters, *X264_PARAMS, "-f", "mp4"],
         )
         self._gen.send(None)
@@ -259,13 +262,18 @@ class GifSink:
         self._frames.append(255 - image if self._inverted else image.copy())
 
     def close(self) -> None:
-        iio.imwrite(self._path, np.stack(self._frames), extension=".gif", plugin="pillow",
-                    duration=self._ms, loop=0)
+        iio.imwrite(self._path, np.stack(self._frames), extension=".gif", plugin="pillow", duration=self._ms, loop=0)
 
 
-def render_pipeline(n: int, render: Callable[[int, np.ndarray], np.ndarray], new_buffer, sink,
-                    on_frame: Callable[[int, np.ndarray], None] | None, progress: Progress | None,
-                    n_buffers: int = 3) -> None:
+def render_pipeline(
+    n: int,
+    render: Callable[[int, np.ndarray], np.ndarray],
+    new_buffer,
+    sink,
+    on_frame: Callable[[int, np.ndarray], None] | None,
+    progress: Progress | None,
+    n_buffers: int = 3,
+) -> None:
     """Render frames 0..n-1 here while a thread feeds ``sink``; buffers are reused."""
     free: queue.Queue = queue.Queue()
     for _ in range(n_buffers):
@@ -313,18 +321,22 @@ def _screen(model: mujoco.MjModel, options: VideoOptions) -> Offscreen:
     return Offscreen(model, options.width, options.height, tessellation=tess)
 
 
-def render_motion(model: mujoco.MjModel, motion: Motion, path: str | Path,
-                  options: VideoOptions = VideoOptions(), *, progress: Progress | None = None,
-                  on_frame: FrameCallback | None = None) -> VideoInfo:
+def render_motion(
+    model: mujoco.MjModel,
+    motion: Motion,
+    path: str | Path,
+    options: VideoOptions = VideoOptions(),
+    *,
+    progress: Progress | None = None,
+    on_frame: FrameCallback | None = None,
+) -> VideoInfo:
     """Render ``motion`` of ``model`` to ``path`` (.mp4 or .gif by extension)."""
     path = Path(path)
     suffix = output_suffix(path)
     fps = options.fps_for(suffix)
     check_size(model, options.width, options.height)
     if suffix == ".mp4" and (options.width % 2 or options.height % 2):
-        raise ParameterError(
-            f"an MP4 (yuv420p) needs an even width and height, got {options.width}x{options.height}"
-        )
+        raise ParameterError(f"an MP4 (yuv420p) needs an even width and height, got {options.width}x{options.height}")
     times = frame_times(motion.duration, fps, options.slowmo)
     start = time.perf_counter()
     with _screen(model, options) as screen:
@@ -334,16 +346,31 @@ def render_motion(model: mujoco.MjModel, motion: Motion, path: str | Path,
             sink_cls = Mp4Sink if suffix == ".mp4" else GifSink
             sink = sink_cls(tmp, options.width, options.height, fps, builder.inverted)
             try:
-                render_pipeline(len(times), lambda k, buf: builder.render(float(times[k]), buf),
-                          screen.new_buffer, sink, callback, progress)
+                render_pipeline(
+                    len(times),
+                    lambda k, buf: builder.render(float(times[k]), buf),
+                    screen.new_buffer,
+                    sink,
+                    callback,
+                    progress,
+                )
             finally:
                 sink.close()
-    return VideoInfo(path, len(times), fps, options.width, options.height,
-                     len(times) / fps, motion.duration, time.perf_counter() - start)
+    return VideoInfo(
+        path,
+        len(times),
+        fps,
+        options.width,
+        options.height,
+        len(times) / fps,
+        motion.duration,
+        time.perf_counter() - start,
+    )
 
 
-def render_stick_diagram(model: mujoco.MjModel, motion: Motion, path: str | Path,
-                         options: VideoOptions = VideoOptions(overlay=False)) -> Path:
+def render_stick_diagram(
+    model: mujoco.MjModel, motion: Motion, path: str | Path, options: VideoOptions = VideoOptions(overlay=False)
+) -> Path:
     """The static stick diagram (Fig. 7): every ghost over the whole swing, the final pose in
     full colour, the whole hook2_tip trail; PNG, rendered like the video's frames."""
     path = Path(path)
@@ -358,9 +385,13 @@ def render_stick_diagram(model: mujoco.MjModel, motion: Motion, path: str | Path
     return path
 
 
-def render_image(model: mujoco.MjModel, motion: Motion, t: float,
-                 options: VideoOptions = VideoOptions(overlay=False),
-                 path: str | Path | None = None) -> np.ndarray:
+def render_image(
+    model: mujoco.MjModel,
+    motion: Motion,
+    t: float,
+    options: VideoOptions = VideoOptions(overlay=False),
+    path: str | Path | None = None,
+) -> np.ndarray:
     """The frame of time ``t`` (s) of ``motion`` as a top-down RGB image (H, W, 3) uint8,
     rendered exactly like a video frame; also written to ``path`` (PNG) if given."""
     if not (isinstance(t, (int, float)) and math.isfinite(t) and 0 <= t <= motion.duration):

@@ -157,8 +157,7 @@ def _python_factory(path: Path) -> PolicyFactory:
     factory = getattr(module, "make_policy", None)
     if not callable(factory):
         raise ParameterError(
-            f"the policy file {str(path)!r} must define make_policy(env) returning "
-            "policy(time_step) -> action"
+            f"the policy file {str(path)!r} must define make_policy(env) returning policy(time_step) -> action"
         )
     return factory
 
@@ -223,8 +222,9 @@ class LadderReferencePolicy:
         if trav.phase == traversal.DWELL:  # both hands hold: the gait's body hold, as run_gait's
             vq, vqd = tracker.view_state(qp, qdp)
             turn, turn_t0 = self._turn_for(trav, d.time, float(vq[0] + vq[2]))
-            volts = (tracker.hold_voltage(vq, vqd) if turn is None
-                     else tracker.turn_voltage(turn, d.time - turn_t0, vq, vqd))
+            volts = (
+                tracker.hold_voltage(vq, vqd) if turn is None else tracker.turn_voltage(turn, d.time - turn_t0, vq, vqd)
+            )
         else:
             volts = tracker.fast_voltage(d.time - t0, qp, qdp)
         return np.clip(np.asarray(volts) / self._supply, -1.0, 1.0)
@@ -232,8 +232,10 @@ class LadderReferencePolicy:
 
 def _ladder_factory(policy: str, trajectory, task: str) -> PolicyFactory:
     if trajectory is not None or (policy not in POLICIES and policy.lower().endswith(".npz")):
-        raise ParameterError(f"a trajectory is for the swing tasks; on {task!r} the reference policy "
-                             "plans every swing itself (the gait's plans)")
+        raise ParameterError(
+            f"a trajectory is for the swing tasks; on {task!r} the reference policy "
+            "plans every swing itself (the gait's plans)"
+        )
     if policy == "reference":
         from brachiation_mj.sim import swing_plans
 
@@ -243,9 +245,13 @@ def _ladder_factory(policy: str, trajectory, task: str) -> PolicyFactory:
     return policy_factory(policy)
 
 
-def policy_factory(policy: str = "reference", trajectory: str | Path | None = None,
-                   progress: Progress | None = None, *, task: str = "swing_grasp"
-                   ) -> PolicyFactory:
+def policy_factory(
+    policy: str = "reference",
+    trajectory: str | Path | None = None,
+    progress: Progress | None = None,
+    *,
+    task: str = "swing_grasp",
+) -> PolicyFactory:
     """``env -> policy`` for a policy name (``reference``, ``zero``) or file (``.npz``
     trajectory tracked by the reference policy, ``.py`` defining ``make_policy(env)``). On the
     ladder tasks ``reference`` is :class:`LadderReferencePolicy` (both hands' regular swings
@@ -273,8 +279,7 @@ def policy_factory(policy: str = "reference", trajectory: str | Path | None = No
         if not path.is_file():
             raise ParameterError(f"policy file not found: {str(path)!r}")
         if trajectory is not None:
-            raise ParameterError(f"give a trajectory either as --policy {policy} or as "
-                                 "--trajectory, not both")
+            raise ParameterError(f"give a trajectory either as --policy {policy} or as --trajectory, not both")
         if path.suffix.lower() == ".py":
             return _python_factory(path)
         trajectory = path
@@ -289,8 +294,7 @@ class Session:
     (``task`` with ``task_kwargs``) and a new policy for it; the seeded random state runs on
     across restarts, so restart k of seed s is the same episode every time."""
 
-    def __init__(self, task: str, factory: PolicyFactory, seed: int = 0,
-                 task_kwargs: dict[str, Any] | None = None):
+    def __init__(self, task: str, factory: PolicyFactory, seed: int = 0, task_kwargs: dict[str, Any] | None = None):
         from brachiation_mj._checks import check_choice, check_seed
 
         self.task = check_choice("task", task, TASKS)
@@ -313,10 +317,18 @@ class Session:
         return self._policy(time_step)
 
 
-def launch(task: str = "swing_grasp", policy: str = "reference",
-           trajectory: str | Path | None = None, *, seed: int = 0, width: int = 1024,
-           height: int = 768, progress: Progress | None = None, factory: PolicyFactory | None = None,
-           task_kwargs: dict[str, Any] | None = None) -> None:
+def launch(
+    task: str = "swing_grasp",
+    policy: str = "reference",
+    trajectory: str | Path | None = None,
+    *,
+    seed: int = 0,
+    width: int = 1024,
+    height: int = 768,
+    progress: Progress | None = None,
+    factory: PolicyFactory | None = None,
+    task_kwargs: dict[str, Any] | None = None,
+) -> None:
     """Open dm_control's viewer on ``brachiation/<task>`` (``task_kwargs``) with ``policy``
     running -- or, if given, the policies of ``factory`` (``policy`` then only names it in
     the title); returns when the window is closed. See the module docstring for policies and keys."""
@@ -331,8 +343,9 @@ def launch(task: str = "swing_grasp", policy: str = "reference",
     from dm_control.viewer import application
 
     if _render.BACKEND != BACKEND:
-        raise RenderBackendError(f"dm_control chose the {_render.BACKEND!r} backend; the viewer "
-                                 f"needs {BACKEND!r} (set MUJOCO_GL={BACKEND})")
+        raise RenderBackendError(
+            f"dm_control chose the {_render.BACKEND!r} backend; the viewer needs {BACKEND!r} (set MUJOCO_GL={BACKEND})"
+        )
     title = f"brachiation/{task}: {Path(policy).name} policy"
     app_cls = _ladder_application() if task in LADDER_TASKS else application.Application
     app = app_cls(title=title, width=width, height=height)  # what dm_control.viewer.launch does

@@ -20,8 +20,16 @@ class CurveLogger(BaseCallback):
     (``time.perf_counter()`` s). Each row is reported to ``progress`` as
     ``(steps, total_steps, "grasp 12.5 %  return 3.21")``."""
 
-    def __init__(self, venv: SB3VecEnv, out: Path, interval: int, deadline: float, title: str,
-                 progress: Progress | None = None, total_steps: int | None = None):
+    def __init__(
+        self,
+        venv: SB3VecEnv,
+        out: Path,
+        interval: int,
+        deadline: float,
+        title: str,
+        progress: Progress | None = None,
+        total_steps: int | None = None,
+    ):
         super().__init__()
         self.venv, self.out, self.interval, self.deadline = venv, out, interval, deadline
         self.title = title
@@ -41,7 +49,7 @@ class CurveLogger(BaseCallback):
 
     def log_row(self) -> None:
         """Add a row for the episodes finished since the last one (none: no row)."""
-        new = self.venv.episodes[self._seen:]
+        new = self.venv.episodes[self._seen :]
         self._seen = len(self.venv.episodes)
         if not new:
             return
@@ -56,6 +64,10 @@ class CurveLogger(BaseCallback):
             "max_grasp_speed_mps": self.venv.env.max_grasp_speed_mps,
         }
         self.rows.append(row)
-        report(self.progress, row["steps"], self.total_steps,
-               f"{row['wall_s']:.0f} s  grasp {row['success_rate']:.1%}  return {row['mean_return']:.2f}")
+        report(
+            self.progress,
+            row["steps"],
+            self.total_steps,
+            f"{row['wall_s']:.0f} s  grasp {row['success_rate']:.1%}  return {row['mean_return']:.2f}",
+        )
         write_curve(self.rows, self.out, self.title)

@@ -27,9 +27,9 @@ MAX_NUM_ENVS: int = 1000
 class Hyperparameters:
     """PPO settings (SB3 names). Defaults: SB3's PPO defaults except where commented."""
 
-    num_envs: int = 64            # batched episodes (SB3 default: 1 env)
-    n_steps: int = 64             # steps per env per rollout: 4096 transitions (default 2048)
-    batch_size: int = 1024        # (default 64)
+    num_envs: int = 64  # batched episodes (SB3 default: 1 env)
+    n_steps: int = 64  # steps per env per rollout: 4096 transitions (default 2048)
+    batch_size: int = 1024  # (default 64)
     n_epochs: int = 10
     learning_rate: float = 3e-4
     gamma: float = 0.99
@@ -38,14 +38,14 @@ class Hyperparameters:
     ent_coef: float = 0.0
     vf_coef: float = 0.5
     max_grad_norm: float = 0.5
-    log_std_init: float = -0.5    # initial action std 0.61 (default 0: std 1)
+    log_std_init: float = -0.5  # initial action std 0.61 (default 0: std 1)
     net_arch: tuple[int, ...] = (128, 128)  # policy and value MLPs (default 64, 64)
-    normalize: bool = True        # VecNormalize of observations and rewards (default: none)
-    use_sde: bool = False         # gSDE: state-dependent exploration noise, held sde_sample_freq steps
-    sde_sample_freq: int = -1     # -1: one noise matrix per rollout
-    reward: str = "task"          # REWARDS: "task" or "potential" (PotentialShaping)
+    normalize: bool = True  # VecNormalize of observations and rewards (default: none)
+    use_sde: bool = False  # gSDE: state-dependent exploration noise, held sde_sample_freq steps
+    sde_sample_freq: int = -1  # -1: one noise matrix per rollout
+    reward: str = "task"  # REWARDS: "task" or "potential" (PotentialShaping)
     potential_scale: float = 10.0  # c of the potential c * shaped_reward (reward "potential")
-    curriculum: str = "none"      # CURRICULA: "none" or "tolerance" (ToleranceCurriculum)
+    curriculum: str = "none"  # CURRICULA: "none" or "tolerance" (ToleranceCurriculum)
 
     def __post_init__(self) -> None:
         check_int("num_envs", self.num_envs, low=1, high=MAX_NUM_ENVS)

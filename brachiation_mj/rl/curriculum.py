@@ -36,9 +36,9 @@ class ToleranceCurriculum(BaseCallback):
         self._since = len(self.venv.episodes)
 
     def _on_step(self) -> bool:
-        recent = self.venv.episodes[self._since:]
+        recent = self.venv.episodes[self._since :]
         if self.level < self.levels and len(recent) >= self.window:
-            rate = sum(s == "grasped" for _, _, s in recent[-self.window:]) / self.window
+            rate = sum(s == "grasped" for _, _, s in recent[-self.window :]) / self.window
             if rate >= self.promote:
                 self.level += 1
                 self._apply()
@@ -46,5 +46,6 @@ class ToleranceCurriculum(BaseCallback):
 
     def levels_record(self) -> list[dict[str, float | int]]:
         """:attr:`history` as the run's config.json lists it."""
-        return [{"steps": n, "level": k, "capture_radius_m": r, "max_grasp_speed_mps": v}
-                for n, k, r, v in self.history]
+        return [
+            {"steps": n, "level": k, "capture_radius_m": r, "max_grasp_speed_mps": v} for n, k, r, v in self.history
+        ]

@@ -14,8 +14,16 @@ from brachiation_mj.atomic import atomic_path
 #: The columns of curve.csv, one row per logging interval: the interval's last step, the wall
 #: time (s), the training episodes finished in it, their grasp rate, mean return and length
 #: (steps), and the grasp test they ran with (the curriculum's, else the task's).
-CURVE_FIELDS: tuple[str, ...] = ("steps", "wall_s", "episodes", "success_rate", "mean_return",
-                                 "mean_length", "capture_radius_m", "max_grasp_speed_mps")
+CURVE_FIELDS: tuple[str, ...] = (
+    "steps",
+    "wall_s",
+    "episodes",
+    "success_rate",
+    "mean_return",
+    "mean_length",
+    "capture_radius_m",
+    "max_grasp_speed_mps",
+)
 
 
 def _pyplot():
@@ -63,9 +71,11 @@ def run_label(config: dict, evaluation: dict) -> str:
         parts.append("curriculum")
     randomize = config.get("task_kwargs", {}).get("randomize")
     task = config["task"] + (f" ({randomize})" if randomize else "")
-    return (f"{task}, {' + '.join(parts)}, seed {config['seed']}: "
-            f"{config['wall_s'] / 60:.0f} min, eval {100 * evaluation['success_rate']:.0f} % "
-            f"of {evaluation['episodes']}, load {config['load_average_before'].split()[0]}")
+    return (
+        f"{task}, {' + '.join(parts)}, seed {config['seed']}: "
+        f"{config['wall_s'] / 60:.0f} min, eval {100 * evaluation['success_rate']:.0f} % "
+        f"of {evaluation['episodes']}, load {config['load_average_before'].split()[0]}"
+    )
 
 
 def plot_runs(runs: list[Path], out_png: Path) -> None:
@@ -90,7 +100,7 @@ def plot_runs(runs: list[Path], out_png: Path) -> None:
         ax2.plot(steps, ret, color=color, lw=1.4)
         if loose.any():
             last = int(np.flatnonzero(loose)[-1]) + 1
-            ax.plot(steps[:last + 1], rate[:last + 1], color="white", lw=1.6, ls=(0, (1, 2)))
+            ax.plot(steps[: last + 1], rate[: last + 1], color="white", lw=1.6, ls=(0, (1, 2)))
     ax.set_xlabel("environment steps (10 ms control steps)")
     ax.set_ylabel("grasps among the training episodes of the interval (%)")
     ax.set_ylim(-2, 102)
@@ -100,9 +110,11 @@ def plot_runs(runs: list[Path], out_png: Path) -> None:
     fig.legend(*ax.get_legend_handles_labels(), fontsize=8, loc="outside lower center")
     for a in (ax, ax2):
         a.grid(alpha=0.3)
-    fig.suptitle(f"PPO (stable-baselines3), {os.cpu_count()} CPUs shared (1-min load average at "
-                 "the start of each run); dotted: grasp test looser than the task's (curriculum)",
-                 fontsize=9)
+    fig.suptitle(
+        f"PPO (stable-baselines3), {os.cpu_count()} CPUs shared (1-min load average at "
+        "the start of each run); dotted: grasp test looser than the task's (curriculum)",
+        fontsize=9,
+    )
     with atomic_path(out_png) as tmp:
         fig.savefig(tmp, format="png", dpi=100)
     plt.close(fig)

@@ -39,10 +39,10 @@ def columns(key: str) -> slice:
     raise KeyError(key)
 
 
-ORIENTATIONS = columns("orientations")   # sin(theta1..3), cos(theta1..3)
-VELOCITY = columns("velocity")           # theta1..3' (rad/s)
+ORIENTATIONS = columns("orientations")  # sin(theta1..3), cos(theta1..3)
+VELOCITY = columns("velocity")  # theta1..3' (rad/s)
 HAND_TO_TARGET = columns("hand_to_target")  # hook2_tip -> bar_target (x, z) (m)
-HAND_VELOCITY = columns("hand_velocity")    # hook2_tip's velocity (x, z) (m/s)
+HAND_VELOCITY = columns("hand_velocity")  # hook2_tip's velocity (x, z) (m/s)
 TIME_REMAINING = columns("time_remaining").start  # the time limit minus the time (s)
 
 
@@ -65,8 +65,9 @@ def hand_speed(obs: np.ndarray) -> np.ndarray:
 
 def flat_observation(observation: dict[str, Any]) -> np.ndarray:
     """A dm_control observation dict as the batched environment's float32 row (14,)."""
-    return np.concatenate([np.asarray(observation[k], dtype=np.float64).ravel()
-                           for k, _ in OBSERVATION_LAYOUT]).astype(np.float32)
+    return np.concatenate([np.asarray(observation[k], dtype=np.float64).ravel() for k, _ in OBSERVATION_LAYOUT]).astype(
+        np.float32
+    )
 
 
 class SuiteVectorEnv:
@@ -87,12 +88,14 @@ class SuiteVectorEnv:
         from brachiation_mj import suite
 
         self.num_envs = num_envs
-        self.envs = [suite.load("brachiation", task, task_kwargs={"random": seed + i, **task_kwargs})
-                     for i in range(num_envs)]
+        self.envs = [
+            suite.load("brachiation", task, task_kwargs={"random": seed + i, **task_kwargs}) for i in range(num_envs)
+        ]
         first = self.envs[0].task
         self.time_limit_s = first.time_limit
         self.single_observation_space = gymnasium.spaces.Box(
-            -np.inf, np.inf, shape=(OBSERVATION_SIZE,), dtype=np.float32)
+            -np.inf, np.inf, shape=(OBSERVATION_SIZE,), dtype=np.float32
+        )
         self.single_action_space = gymnasium.spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
         self._obs = np.zeros((num_envs, OBSERVATION_SIZE), dtype=np.float32)
         self._status = np.zeros(num_envs, dtype=np.int8)
@@ -151,8 +154,7 @@ class SuiteVectorEnv:
 VectorEnv = BrachiationVectorEnv | SuiteVectorEnv
 
 
-def make_env(task: str, num_envs: int, seed: int, nthread: int | None = None,
-             **task_kwargs: Any) -> VectorEnv:
+def make_env(task: str, num_envs: int, seed: int, nthread: int | None = None, **task_kwargs: Any) -> VectorEnv:
     """The batched environment, or :class:`SuiteVectorEnv` for ``randomize``; env i starts
     from ``RandomState(seed + i)``."""
     if task_kwargs.get("randomize") is not None:
@@ -160,7 +162,25 @@ def make_env(task: str, num_envs: int, seed: int, nthread: int | None = None,
     return make(task, num_envs=num_envs, seed=seed, nthread=nthread, **task_kwargs)
 
 
-__all__ = ["GRASPED", "HAND_TO_TARGET", "HAND_VELOCITY", "OBSERVATION_LAYOUT", "OBSERVATION_SIZE",
-           "ORIENTATIONS", "RUNNING", "STATUSES", "TASKS", "TIME_REMAINING", "VELOCITY",
-           "BrachiationVectorEnv", "SuiteVectorEnv", "VectorEnv", "columns", "flat_observation",
-           "hand_distance", "hand_speed", "joint_angles", "make_env"]
+__all__ = [
+    "GRASPED",
+    "HAND_TO_TARGET",
+    "HAND_VELOCITY",
+    "OBSERVATION_LAYOUT",
+    "OBSERVATION_SIZE",
+    "ORIENTATIONS",
+    "RUNNING",
+    "STATUSES",
+    "TASKS",
+    "TIME_REMAINING",
+    "VELOCITY",
+    "BrachiationVectorEnv",
+    "SuiteVectorEnv",
+    "VectorEnv",
+    "columns",
+    "flat_observation",
+    "hand_distance",
+    "hand_speed",
+    "joint_angles",
+    "make_env",
+]

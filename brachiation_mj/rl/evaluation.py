@@ -18,7 +18,6 @@ from brachiation_mj.rl.envs import STATUSES, hand_distance, hand_speed, make_env
 from brachiation_mj.rl.residual import FeedForward, applied_actions
 
 
-
 def failures(statuses: list[str]) -> dict[str, int]:
     """How many episodes ended in each status other than ``grasped``."""
     return dict(Counter(s for s in statuses if s != "grasped"))
@@ -29,16 +28,26 @@ def seeds_text(seed: int, episodes: int) -> str:
     return f"RandomState({seed} + k), k = 0..{episodes - 1}"
 
 
-def evaluate(model, task: str, episodes: int, normalizer=None, feed_forward: FeedForward | None = None,
-             *, seed: int = EVAL_SEED_BASE, **task_kwargs: Any) -> dict:
+def evaluate(
+    model,
+    task: str,
+    episodes: int,
+    normalizer=None,
+    feed_forward: FeedForward | None = None,
+    *,
+    seed: int = EVAL_SEED_BASE,
+    **task_kwargs: Any,
+) -> dict:
     """``episodes`` episodes of ``task`` (``task_kwargs``) run by ``model`` (SB3's ``predict``,
     deterministic) through ``normalizer`` (a VecNormalize's observation statistics, or None)
     and ``feed_forward`` (the actions are residuals to it, or None); episode k from
     RandomState(seed + k). Per episode the status, return, and hook2_tip's closest approach to
     bar_target (distance, and speed there) -- what a failed grasp missed by."""
     env = make_env(task, episodes, seed, **task_kwargs)
-    grasp_test = {"capture_radius_m": float(env.capture_radius_m),
-                  "max_grasp_speed_mps": float(env.max_grasp_speed_mps)}
+    grasp_test = {
+        "capture_radius_m": float(env.capture_radius_m),
+        "max_grasp_speed_mps": float(env.max_grasp_speed_mps),
+    }
     obs, _ = env.reset()
     done = np.zeros(episodes, dtype=bool)
     status = np.zeros(episodes, dtype=np.int64)
@@ -64,7 +73,10 @@ def evaluate(model, task: str, episodes: int, normalizer=None, feed_forward: Fee
     env.close()
     names = [STATUSES[int(s)] for s in status]
     return {
-        "task": task, "task_kwargs": task_kwargs, "episodes": episodes, "seed": seed,
+        "task": task,
+        "task_kwargs": task_kwargs,
+        "episodes": episodes,
+        "seed": seed,
         "seeds": seeds_text(seed, episodes),
         "grasp_test": grasp_test,
         "success_rate": names.count("grasped") / episodes,
@@ -73,16 +85,22 @@ def evaluate(model, task: str, episodes: int, normalizer=None, feed_forward: Fee
         "closest_distance_m": {"median": float(np.median(closest)), "min": float(closest.min())},
         "speed_at_closest_mps": {"median": float(np.median(speed_there))},
         "episodes_detail": [
-            {"seed": seed + k, "status": names[k], "return": float(ret[k]),
-             "steps": int(steps[k]), "closest_distance_m": float(closest[k]),
-             "speed_at_closest_mps": float(speed_there[k])}
+            {
+                "seed": seed + k,
+                "status": names[k],
+                "return": float(ret[k]),
+                "steps": int(steps[k]),
+                "closest_distance_m": float(closest[k]),
+                "speed_at_closest_mps": float(speed_there[k]),
+            }
             for k in range(episodes)
         ],
     }
 
 
-def evaluate_reference(trajectory, task: str, episodes: int, controller: str = "tvlqr",
-                       *, seed: int = EVAL_SEED_BASE, **task_kwargs: Any) -> dict:
+def evaluate_reference(
+    trajectory, task: str, episodes: int, controller: str = "tvlqr", *, seed: int = EVAL_SEED_BASE, **task_kwargs: Any
+) -> dict:
     """The planned swing tracked by ``controller`` (tvlqr or pd) on the evaluation episodes
     (RandomState(seed + k)): the controller reads the *observation* (angles from
     ``orientations``, ``velocity``, the time from ``time_remaining``), what the policy sees --
@@ -107,11 +125,19 @@ def evaluate_reference(trajectory, task: str, episodes: int, controller: str = "
         if out.grasped:
             times.append(out.time_s)
             speeds.append(out.impact_speed_mps)
-    return {"task": task, "task_kwargs": task_kwargs, "controller": controller,
-            "episodes": episodes, "seed": seed, "seeds": seeds_text(seed, episodes),
-            "success_rate": names.count("grasped") / episodes, "failures": failures(names),
-            "grasp_time_s": times, "impact_speed_mps": speeds,
-            "statuses": names}
+    return {
+        "task": task,
+        "task_kwargs": task_kwargs,
+        "controller": controller,
+        "episodes": episodes,
+        "seed": seed,
+        "seeds": seeds_text(seed, episodes),
+        "success_rate": names.count("grasped") / episodes,
+        "failures": failures(names),
+        "grasp_time_s": times,
+        "impact_speed_mps": speeds,
+        "statuses": names,
+    }
 
 
 __all__ = ["EVAL_SEED_BASE", "evaluate", "evaluate_reference", "failures", "seeds_text"]

@@ -38,8 +38,9 @@ class LadderFeedForward:
         """Hand ``hand``'s regular swing's tracker with zero feedback gains (made once)."""
         if hand not in self._trackers:
             tracker = SwingTracker(plan_swing(hand))
-            tracker.controller = TrackingController(tracker.plan.trajectory, tracker.motor,
-                                                    kp=(0.0, 0.0), kd=(0.0, 0.0))
+            tracker.controller = TrackingController(
+                tracker.plan.trajectory, tracker.motor, kp=(0.0, 0.0), kd=(0.0, 0.0)
+            )
             self._trackers[hand] = tracker
         return self._trackers[hand]
 
@@ -83,8 +84,7 @@ class ResidualLadder(gymnasium.Env):
     instead of the task's per-step term. :attr:`feed_forward_action` is the feed-forward of
     the last observation."""
 
-    def __init__(self, bars: int, seed: int, residual: bool = True, reward: str = "task",
-                 gamma: float = 0.995):
+    def __init__(self, bars: int, seed: int, residual: bool = True, reward: str = "task", gamma: float = 0.995):
         self.env = suite.load("brachiation", "ladder", task_kwargs={"bars": bars, "random": seed})
         self.ff = LadderFeedForward()
         self.residual = residual
@@ -125,5 +125,4 @@ class ResidualLadder(gymnasium.Env):
         return obs, reward, terminated, truncated, info
 
 
-__all__ = ["LadderFeedForward", "ResidualLadder", "ladder_observation", "ladder_potential",
-           "residual_action"]
+__all__ = ["LadderFeedForward", "ResidualLadder", "ladder_observation", "ladder_potential", "residual_action"]

@@ -34,8 +34,9 @@ LADDER_CURVE_FIELDS: tuple[str, ...] = ("steps", "wall_s", "episodes", "mean_bar
 EPISODES_PER_ROW: int = 32
 
 
-def evaluate_ladder(model, normalizer, bars: int, episodes: int, residual: bool = True, *,
-                    seed: int = EVAL_SEED_BASE) -> dict:
+def evaluate_ladder(
+    model, normalizer, bars: int, episodes: int, residual: bool = True, *, seed: int = EVAL_SEED_BASE
+) -> dict:
     """``episodes`` episodes of :class:`ResidualLadder` (``bars`` bars), episode k from
     RandomState(seed + k), run by ``model`` (deterministic; None: zero residuals) through
     ``normalizer`` (or None); ``residual`` False: the feed-forward alone."""
@@ -53,16 +54,27 @@ def evaluate_ladder(model, normalizer, bars: int, episodes: int, residual: bool 
             obs, _, term, trunc, info = env.step(action)
             done = term or trunc
         out = env.env.task.outcome
-        rows.append({"seed": seed + k, "bars_reached": int(out.bars_reached),
-                     "status": out.status,
-                     "impact_speeds_mps": [s.impact_speed_mps for s in out.swings
-                                           if s.status == "grasped"]})
+        rows.append(
+            {
+                "seed": seed + k,
+                "bars_reached": int(out.bars_reached),
+                "status": out.status,
+                "impact_speeds_mps": [s.impact_speed_mps for s in out.swings if s.status == "grasped"],
+            }
+        )
     reached = [r["bars_reached"] for r in rows]
-    return {"task": "ladder", "bars": bars, "swings_to_do": bars - 2, "episodes": episodes,
-            "seed": seed, "seeds": seeds_text(seed, episodes),
-            "mean_bars_reached": float(np.mean(reached)),
-            "bars_reached_histogram": {str(n): reached.count(n) for n in range(bars - 1)},
-            "outcomes": dict(Counter(r["status"] for r in rows)), "episodes_detail": rows}
+    return {
+        "task": "ladder",
+        "bars": bars,
+        "swings_to_do": bars - 2,
+        "episodes": episodes,
+        "seed": seed,
+        "seeds": seeds_text(seed, episodes),
+        "mean_bars_reached": float(np.mean(reached)),
+        "bars_reached_histogram": {str(n): reached.count(n) for n in range(bars - 1)},
+        "outcomes": dict(Counter(r["status"] for r in rows)),
+        "episodes_detail": rows,
+    }
 
 
 class BarsLogger(BaseCallback):
@@ -83,12 +95,18 @@ class BarsLogger(BaseCallback):
                 self._buf.append(int(info["bars_reached"]))
         now = time.perf_counter()
         if (len(self._buf) >= EPISODES_PER_ROW or now >= self.deadline) and self._buf:
-            self.rows.append({"steps": self.num_timesteps, "wall_s": round(now - self._t0, 1),
-                              "episodes": len(self._buf),
-                              "mean_bars_reached": float(np.mean(self._buf)),
-                              "all_reached": float(np.mean(np.array(self._buf) == self.bars - 2))})
-            report(self.progress, self.num_timesteps, None,
-                   f"mean bars reached {self.rows[-1]['mean_bars_reached']:.2f}")
+            self.rows.append(
+                {
+                    "steps": self.num_timesteps,
+                    "wall_s": round(now - self._t0, 1),
+                    "episodes": len(self._buf),
+                    "mean_bars_reached": float(np.mean(self._buf)),
+                    "all_reached": float(np.mean(np.array(self._buf) == self.bars - 2)),
+                }
+            )
+            report(
+                self.progress, self.num_timesteps, None, f"mean bars reached {self.rows[-1]['mean_bars_reached']:.2f}"
+            )
             self._buf = []
         return time.perf_counter() < self.deadline
 
@@ -107,14 +125,25 @@ def train_ladder(config: LadderConfig, progress: Progress | None = None) -> dict
     out.mkdir(parents=True, exist_ok=True)
     torch.set_num_threads(1)
     load_before = load_average()
-    envs = [lambda i=i: ResidualLadder(config.bars, config.seed + i, reward=config.reward,
-                                       gamma=config.gamma) for i in range(config.num_envs)]
+    envs = [
+        lambda i=i: ResidualLadder(config.bars, config.seed + i, reward=config.reward, gamma=config.gamma)
+        for i in range(config.num_envs)
+    ]
     venv = VecMonitor(DummyVecEnv(envs), info_keywords=("bars_reached",))
     train_env = VecNormalize(venv, gamma=config.gamma)
-    model = PPO("MlpPolicy", train_env, n_steps=config.n_steps, batch_size=1024, n_epochs=10,
-                learning_rate=3e-4, gamma=config.gamma, gae_lambda=0.95, seed=config.seed,
-                device="cpu", policy_kwargs={"log_std_init": config.log_std_init,
-                                             "net_arch": {"pi": [128, 128], "vf": [128, 128]}})
+    model = PPO(
+        "MlpPolicy",
+        train_env,
+        n_steps=config.n_steps,
+        batch_size=1024,
+        n_epochs=10,
+        learning_rate=3e-4,
+        gamma=config.gamma,
+        gae_lambda=0.95,
+        seed=config.seed,
+        device="cpu",
+        policy_kwargs={"log_std_init": config.log_std_init, "net_arch": {"pi": [128, 128], "vf": [128, 128]}},
+    )
     model.set_logger(Logger(folder=None, output_formats=[]))  # SB3's own would leave /tmp/SB3-<date>
     t0 = time.perf_counter()
     logger = BarsLogger(config.bars, t0 + 60 * config.minutes, progress)
@@ -125,19 +154,35 @@ def train_ladder(config: LadderConfig, progress: Progress | None = None) -> dict
         w.writeheader()
         w.writerows(logger.rows)
     files = runs.save_policy(out, model, train_env)
-    report(progress, int(model.num_timesteps), None,
-           f"trained in {wall:.0f} s; evaluating {config.eval_episodes} episodes")
-    result = {"residual_policy": evaluate_ladder(model, train_env, config.bars, config.eval_episodes),
-              "feed_forward_alone": evaluate_ladder(None, None, config.bars, config.eval_episodes, False)}
-    record = {"kind": "ladder", "task": "ladder", "task_kwargs": {"bars": config.bars}, **files,
-              "residual": {"scale": RESIDUAL_SCALE, "feed_forward": "gait",
-                           "rule": "clip(feed_forward + scale * action, -1, 1), feed-forward of "
-                                   "the gait's planned swing"},
-              "bars": config.bars, "seed": config.seed, "reward": config.reward,
-              "num_envs": config.num_envs, "n_steps": config.n_steps, "gamma": config.gamma,
-              "log_std_init": config.log_std_init, "steps_trained": int(model.num_timesteps),
-              "wall_s": round(wall, 1), "load_average_before": load_before,
-              "load_average_after": load_average()}
+    report(
+        progress, int(model.num_timesteps), None, f"trained in {wall:.0f} s; evaluating {config.eval_episodes} episodes"
+    )
+    result = {
+        "residual_policy": evaluate_ladder(model, train_env, config.bars, config.eval_episodes),
+        "feed_forward_alone": evaluate_ladder(None, None, config.bars, config.eval_episodes, False),
+    }
+    record = {
+        "kind": "ladder",
+        "task": "ladder",
+        "task_kwargs": {"bars": config.bars},
+        **files,
+        "residual": {
+            "scale": RESIDUAL_SCALE,
+            "feed_forward": "gait",
+            "rule": "clip(feed_forward + scale * action, -1, 1), feed-forward of the gait's planned swing",
+        },
+        "bars": config.bars,
+        "seed": config.seed,
+        "reward": config.reward,
+        "num_envs": config.num_envs,
+        "n_steps": config.n_steps,
+        "gamma": config.gamma,
+        "log_std_init": config.log_std_init,
+        "steps_trained": int(model.num_timesteps),
+        "wall_s": round(wall, 1),
+        "load_average_before": load_before,
+        "load_average_after": load_average(),
+    }
     runs.write_json(out / runs.CONFIG_FILE, record)
     runs.write_json(out / runs.EVALUATION_FILE, result)
     return result

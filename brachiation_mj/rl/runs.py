@@ -104,18 +104,24 @@ def read_config(run_dir: str | Path) -> dict[str, Any]:
     path = run_dir / CONFIG_FILE
     if not path.is_file():
         if (run_dir / POLICY_FILE).is_file():
-            raise ParameterError(f"run directory {str(run_dir)!r} has a policy but no {CONFIG_FILE} "
-                                 f"describing its task ({str(path)!r} not found)")
-        raise ParameterError(f"{str(run_dir)!r} holds no trained policy: neither "
-                             f"{str(run_dir / POLICY_FILE)!r} nor {str(path)!r} exists (a run "
-                             "directory is written by `brachiation-mj train`)")
+            raise ParameterError(
+                f"run directory {str(run_dir)!r} has a policy but no {CONFIG_FILE} "
+                f"describing its task ({str(path)!r} not found)"
+            )
+        raise ParameterError(
+            f"{str(run_dir)!r} holds no trained policy: neither "
+            f"{str(run_dir / POLICY_FILE)!r} nor {str(path)!r} exists (a run "
+            "directory is written by `brachiation-mj train`)"
+        )
     try:
         config = json.loads(path.read_text())
     except json.JSONDecodeError as exc:
         raise ParameterError(f"{str(path)!r} is not JSON: {exc}") from exc
     if not isinstance(config, dict) or config.get("kind") not in KINDS or "task" not in config:
-        raise ParameterError(f"{str(path)!r} does not describe a policy (no kind of {', '.join(KINDS)} "
-                             "and task): a run directory written by `brachiation-mj train`?")
+        raise ParameterError(
+            f"{str(path)!r} does not describe a policy (no kind of {', '.join(KINDS)} "
+            "and task): a run directory written by `brachiation-mj train`?"
+        )
     _file(run_dir, config, "policy")
     return config
 
@@ -165,9 +171,11 @@ def load_run(run_dir: str | Path) -> Run:
             raise ParameterError(f"{str(normalizer_path)!r} is not this run's VecNormalize: {exc}") from exc
         normalizer.training = False
     if model.observation_space.shape != probe.observation_space.shape:
-        raise ParameterError(f"run directory {str(run_dir)!r}: the policy takes observations of shape "
-                             f"{model.observation_space.shape}, the task {config['task']!r} gives "
-                             f"{probe.observation_space.shape}")
+        raise ParameterError(
+            f"run directory {str(run_dir)!r}: the policy takes observations of shape "
+            f"{model.observation_space.shape}, the task {config['task']!r} gives "
+            f"{probe.observation_space.shape}"
+        )
     probe.close()
     return Run(run_dir, config, model, normalizer, feed_forward)
 
@@ -176,12 +184,10 @@ def _residual_trajectory(run_dir: Path, config: dict) -> Path:
     residual = config["residual"]
     name = residual.get("trajectory") if isinstance(residual, dict) else None
     if not isinstance(name, str):
-        raise ParameterError(f"run directory {str(run_dir)!r}: a residual run's {CONFIG_FILE} names "
-                             "no trajectory file")
+        raise ParameterError(f"run directory {str(run_dir)!r}: a residual run's {CONFIG_FILE} names no trajectory file")
     path = run_dir / name
     if not path.is_file():
-        raise ParameterError(f"run directory {str(run_dir)!r} lacks its planned swing: "
-                             f"{str(path)!r} not found")
+        raise ParameterError(f"run directory {str(run_dir)!r} lacks its planned swing: {str(path)!r} not found")
     return path
 
 
@@ -196,8 +202,7 @@ def evaluate_run(run: Run, episodes: int, seed: int) -> dict:
         return evaluate_ladder(run.model, run.normalizer, int(run.task_kwargs["bars"]), episodes, seed=seed)
     from brachiation_mj.rl.evaluation import evaluate
 
-    return evaluate(run.model, run.task, episodes, run.normalizer, run.feed_forward, seed=seed,
-                    **run.task_kwargs)
+    return evaluate(run.model, run.task, episodes, run.normalizer, run.feed_forward, seed=seed, **run.task_kwargs)
 
 
 def viewer_policy(run: Run) -> Callable[[Any], Callable[[Any], np.ndarray]]:

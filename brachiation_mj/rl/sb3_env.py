@@ -78,8 +78,11 @@ class SB3VecEnv(VecEnv):
                 infos[i] = {
                     "terminal_observation": obs[i].copy(),
                     "TimeLimit.truncated": bool(truncated[i] and not terminated[i]),
-                    "episode": {"r": float(self._return[i]), "l": int(self._length[i]),
-                                "t": round(time.perf_counter() - self._start, 6)},
+                    "episode": {
+                        "r": float(self._return[i]),
+                        "l": int(self._length[i]),
+                        "t": round(time.perf_counter() - self._start, 6),
+                    },
                     "is_success": bool(status[i] == GRASPED),
                     "status": name,
                 }

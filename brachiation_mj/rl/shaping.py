@@ -16,9 +16,14 @@ def potential(obs: np.ndarray, scale: float, max_grasp_speed_mps: float = MAX_GR
     its speed, read from the flat observations (B, 14): swing_grasp_rl's step reward
     (:func:`~brachiation_mj.suite.swing_rl.shaped_reward`, not grasped) used as a potential."""
     obs = np.asarray(obs, dtype=np.float64).reshape(-1, OBSERVATION_SIZE)
-    return scale * shaped_reward(hand_distance(obs), hand_speed(obs), False, 0.0,
-                                 reward_margin_m=2.0 * bar_spacing(),
-                                 max_grasp_speed_mps=max_grasp_speed_mps)
+    return scale * shaped_reward(
+        hand_distance(obs),
+        hand_speed(obs),
+        False,
+        0.0,
+        reward_margin_m=2.0 * bar_spacing(),
+        max_grasp_speed_mps=max_grasp_speed_mps,
+    )
 
 
 def shaped_rewards(reward, grasped, terminated, phi, phi_next, gamma: float) -> np.ndarray:
@@ -57,7 +62,6 @@ class PotentialShaping(VecEnvWrapper):
             last[i] = infos[i]["terminal_observation"]
             terminated[i] = not infos[i]["TimeLimit.truncated"]
             grasped[i] = infos[i]["is_success"]
-        shaped = shaped_rewards(rewards, grasped, terminated, self._phi,
-                                potential(last, self.scale), self.gamma)
+        shaped = shaped_rewards(rewards, grasped, terminated, self._phi, potential(last, self.scale), self.gamma)
         self._phi = potential(obs, self.scale)  # the next episode's first state where reset
         return obs, shaped.astype(np.float32), dones, infos

@@ -64,16 +64,18 @@ def train(config: TrainConfig, progress: Progress | None = None) -> dict:
     torch.set_num_threads(config.threads)
     load_before = load_average()
     task_kwargs = config.task_kwargs
-    base = make_env(config.task, hp.num_envs, SEED_STRIDE * config.seed, nthread=config.nthread,
-                    **task_kwargs)
+    base = make_env(config.task, hp.num_envs, SEED_STRIDE * config.seed, nthread=config.nthread, **task_kwargs)
     feed_forward = None
     residual = None
     if config.residual:
         trajectory = planned_swing(config.trajectory, progress)
         feed_forward = FeedForward(trajectory, base.time_limit_s)
         trajectory.save(out / runs.TRAJECTORY_FILE)
-        residual = {"scale": RESIDUAL_SCALE, "trajectory": runs.TRAJECTORY_FILE,
-                    "rule": "clip(feed_forward + scale * action, -1, 1), feed-forward of the planned swing"}
+        residual = {
+            "scale": RESIDUAL_SCALE,
+            "trajectory": runs.TRAJECTORY_FILE,
+            "rule": "clip(feed_forward + scale * action, -1, 1), feed-forward of the planned swing",
+        }
     venv = SB3VecEnv(base, feed_forward)
     train_env = venv
     if hp.reward == "potential":
@@ -81,22 +83,33 @@ def train(config: TrainConfig, progress: Progress | None = None) -> dict:
     if hp.normalize:
         train_env = VecNormalize(train_env, norm_obs=True, norm_reward=True, gamma=hp.gamma)
     model = PPO(
-        "MlpPolicy", train_env, n_steps=hp.n_steps, batch_size=hp.batch_size,
-        n_epochs=hp.n_epochs, learning_rate=hp.learning_rate, gamma=hp.gamma,
-        gae_lambda=hp.gae_lambda, clip_range=hp.clip_range, ent_coef=hp.ent_coef,
-        vf_coef=hp.vf_coef, max_grad_norm=hp.max_grad_norm, seed=config.seed, device="cpu",
-        use_sde=hp.use_sde, sde_sample_freq=hp.sde_sample_freq,
-        policy_kwargs={"log_std_init": hp.log_std_init,
-                       "net_arch": {"pi": list(hp.net_arch), "vf": list(hp.net_arch)}},
+        "MlpPolicy",
+        train_env,
+        n_steps=hp.n_steps,
+        batch_size=hp.batch_size,
+        n_epochs=hp.n_epochs,
+        learning_rate=hp.learning_rate,
+        gamma=hp.gamma,
+        gae_lambda=hp.gae_lambda,
+        clip_range=hp.clip_range,
+        ent_coef=hp.ent_coef,
+        vf_coef=hp.vf_coef,
+        max_grad_norm=hp.max_grad_norm,
+        seed=config.seed,
+        device="cpu",
+        use_sde=hp.use_sde,
+        sde_sample_freq=hp.sde_sample_freq,
+        policy_kwargs={"log_std_init": hp.log_std_init, "net_arch": {"pi": list(hp.net_arch), "vf": list(hp.net_arch)}},
     )
     # SB3's own logger would make an empty SB3-<date> directory in the system's temp directory
     # at every run; the run keeps its own record (the curve and the evaluation in ``out``)
     model.set_logger(Logger(folder=None, output_formats=[]))
     t0 = time.perf_counter()
-    title = (f"PPO{' (residual to the planned feed-forward)' if config.residual else ''} on "
-             f"{config.task}, seed {config.seed}, {hp.num_envs} envs (load {load_before})")
-    logger = CurveLogger(venv, out, config.log_every, t0 + 60.0 * config.minutes, title,
-                         progress, config.steps)
+    title = (
+        f"PPO{' (residual to the planned feed-forward)' if config.residual else ''} on "
+        f"{config.task}, seed {config.seed}, {hp.num_envs} envs (load {load_before})"
+    )
+    logger = CurveLogger(venv, out, config.log_every, t0 + 60.0 * config.minutes, title, progress, config.steps)
     callbacks = [logger]
     curriculum = None
     if hp.curriculum == "tolerance":
@@ -108,17 +121,32 @@ def train(config: TrainConfig, progress: Progress | None = None) -> dict:
     load_after = load_average()
     normalizer = train_env if hp.normalize else None
     files = runs.save_policy(out, model, normalizer)
-    report(progress, int(model.num_timesteps), config.steps,
-           f"trained in {wall:.0f} s; evaluating {config.eval_episodes} episodes")
+    report(
+        progress,
+        int(model.num_timesteps),
+        config.steps,
+        f"trained in {wall:.0f} s; evaluating {config.eval_episodes} episodes",
+    )
     result = evaluate(model, config.task, config.eval_episodes, normalizer, feed_forward, **task_kwargs)
     record = {
-        "kind": "swing", "task": config.task, "task_kwargs": task_kwargs, **files,
-        "residual": residual, "seed": config.seed, "algorithm": "PPO (stable-baselines3)",
-        "hyperparameters": dataclasses.asdict(hp), "steps_trained": int(model.num_timesteps),
-        "wall_s": round(wall, 1), "budget_minutes": config.minutes, "budget_steps": config.steps,
+        "kind": "swing",
+        "task": config.task,
+        "task_kwargs": task_kwargs,
+        **files,
+        "residual": residual,
+        "seed": config.seed,
+        "algorithm": "PPO (stable-baselines3)",
+        "hyperparameters": dataclasses.asdict(hp),
+        "steps_trained": int(model.num_timesteps),
+        "wall_s": round(wall, 1),
+        "budget_minutes": config.minutes,
+        "budget_steps": config.steps,
         "training_seeds": f"RandomState({SEED_STRIDE} * {config.seed} + i), i = 0..{hp.num_envs - 1}",
-        "evaluation_seeds": result["seeds"], "load_average_before": load_before,
-        "load_average_after": load_after, "cpus": os.cpu_count(), "torch_threads": config.threads,
+        "evaluation_seeds": result["seeds"],
+        "load_average_before": load_before,
+        "load_average_after": load_after,
+        "cpus": os.cpu_count(),
+        "torch_threads": config.threads,
         "env_threads": config.nthread,
     }
     if curriculum is not None:

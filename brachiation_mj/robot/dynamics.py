@@ -72,8 +72,15 @@ def lumped_constants(params: RobotParams = PAPER_ROBOT) -> LumpedConstants:
         G2=p.g * p.m2 * p.a2,
         G3=p.g * p.m3 * p.a3,
         GM=p.g * (p.m0 * p.l1 + p.m1 * p.a1 + p.m2 * p.l1 + p.m3 * p.l1),
-        a0=(p.m0 * p.l1**2 + p.m1 * p.a1**2 + p.I1 + p.m2 * (p.l1**2 + p.a2**2) + p.I2
-            + p.m3 * (p.l1**2 + p.a3**2) + p.I3),
+        a0=(
+            p.m0 * p.l1**2
+            + p.m1 * p.a1**2
+            + p.I1
+            + p.m2 * (p.l1**2 + p.a2**2)
+            + p.I2
+            + p.m3 * (p.l1**2 + p.a3**2)
+            + p.I3
+        ),
         mu1=p.mu1,
         mu2=p.mu2,
         mu3=p.mu3,
@@ -237,8 +244,7 @@ class Eq31Terms(NamedTuple):
     h3s3: Any
 
 
-def theta1_acceleration_terms(c2, s2, c3, s3, w2, w3, a2, a3,
-                              params: RobotParams = PAPER_ROBOT) -> Eq31Terms:
+def theta1_acceleration_terms(c2, s2, c3, s3, w2, w3, a2, a3, params: RobotParams = PAPER_ROBOT) -> Eq31Terms:
     """:class:`Eq31Terms` from cos/sin of theta2 and theta3 and the rates (w) and accelerations
     (a) of theta2, theta3; elementwise (numpy arrays broadcast, or CasADi expressions).
 
@@ -270,8 +276,7 @@ def theta1_acceleration_terms(c2, s2, c3, s3, w2, w3, a2, a3,
     return Eq31Terms(al, be, ga, de, c3, s3, c23, s23, h2s23, a12, a13, a2, a3, w2, w3, h3s3)
 
 
-def shoulder_torques_from_terms(terms: Eq31Terms, s1, c1, w1, acc1,
-                                params: RobotParams = PAPER_ROBOT):
+def shoulder_torques_from_terms(terms: Eq31Terms, s1, c1, w1, acc1, params: RobotParams = PAPER_ROBOT):
     """Eqs. 3-2/3-3, (U2, U3), from :func:`theta1_acceleration_terms` and link 1's sin, cos,
     rate and acceleration; equal to :func:`shoulder_torques` (the angle sums expanded)."""
     c = lumped_constants(params)
@@ -282,8 +287,7 @@ def shoulder_torques_from_terms(terms: Eq31Terms, s1, c1, w1, acc1,
     cw = w1 * w1
     common = t.h2s23 * cw + g2
     u2 = t.a12 * acc1 + c.k2 * (t.a2 + t.a3) + common + c.mu2 * t.w2
-    u3 = (t.a13 * acc1 + c.k2 * t.a2 + (c.k2 + c.k3) * t.a3 + common + t.h3s3 * cw + g3
-          + c.mu3 * t.w3)
+    u3 = t.a13 * acc1 + c.k2 * t.a2 + (c.k2 + c.k3) * t.a3 + common + t.h3s3 * cw + g3 + c.mu3 * t.w3
     return u2, u3
 
 

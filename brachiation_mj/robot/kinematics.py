@@ -23,17 +23,17 @@ def hook2_xz(t1, t2, t3, params: RobotParams = PAPER_ROBOT, sin=np.sin, cos=np.c
 
     (phi2 is formed once per coordinate: on CasADi symbols the expression graph, and so the
     rounding of its derivatives, is then the one the collocation problem was tuned with.)"""
-    return (params.l1 * sin(t1) + params.l2 * sin(t1 + t2 + t3),
-            -params.l1 * cos(t1) - params.l2 * cos(t1 + t2 + t3))
+    return (params.l1 * sin(t1) + params.l2 * sin(t1 + t2 + t3), -params.l1 * cos(t1) - params.l2 * cos(t1 + t2 + t3))
 
 
-def hook2_velocity_xz(t1, t2, t3, w1, w2, w3, params: RobotParams = PAPER_ROBOT,
-                      sin=np.sin, cos=np.cos):
+def hook2_velocity_xz(t1, t2, t3, w1, w2, w3, params: RobotParams = PAPER_ROBOT, sin=np.sin, cos=np.cos):
     """Hook 2's tip velocity (vx, vz) (m/s), elementwise (w = theta')."""
     phi2 = t1 + t2 + t3
     wphi = w1 + w2 + w3
-    return (params.l1 * w1 * cos(t1) + params.l2 * wphi * cos(phi2),
-            params.l1 * w1 * sin(t1) + params.l2 * wphi * sin(phi2))
+    return (
+        params.l1 * w1 * cos(t1) + params.l2 * wphi * cos(phi2),
+        params.l1 * w1 * sin(t1) + params.l2 * wphi * sin(phi2),
+    )
 
 
 def hook2_speed2(t1, t2, t3, w1, w2, w3, params: RobotParams = PAPER_ROBOT, cos=np.cos):

@@ -94,8 +94,7 @@ class RobotParams:
             _check_nonnegative(a_name, a)
             if a > length:
                 raise ParameterError(
-                    f"{a_name}={a!r} m puts the centre of mass outside its link "
-                    f"({l_name}={length!r} m)"
+                    f"{a_name}={a!r} m puts the centre of mass outside its link ({l_name}={length!r} m)"
                 )
         for name in ("mu1", "mu2", "mu3", "g"):
             _check_nonnegative(name, getattr(self, name))
@@ -140,8 +139,12 @@ class RobotParams:
         m3' = m3 + mp, a3' = (m3 a3 + mp l3) / m3', I3' = I3 + m3 (a3 - a3')^2 + mp (l3 - a3')^2.
         ``with_payload(0)`` is the robot itself.
         """
-        if isinstance(mass_kg, bool) or not isinstance(mass_kg, (int, float)) or not math.isfinite(mass_kg) \
-                or mass_kg < 0.0:
+        if (
+            isinstance(mass_kg, bool)
+            or not isinstance(mass_kg, (int, float))
+            or not math.isfinite(mass_kg)
+            or mass_kg < 0.0
+        ):
             raise ParameterError(f"payload mass must be a finite number >= 0 kg, got {mass_kg!r}")
         if mass_kg == 0.0:
             return self
@@ -187,9 +190,7 @@ class MotorParams:
         _check_positive("gear_ratio", self.gear_ratio)
         _check_positive("gear_efficiency", self.gear_efficiency)
         if self.gear_efficiency > 1.0:
-            raise ParameterError(
-                f"gear_efficiency must be in (0, 1], got {self.gear_efficiency!r}"
-            )
+            raise ParameterError(f"gear_efficiency must be in (0, 1], got {self.gear_efficiency!r}")
         _check_positive("power", self.power)
 
     @property

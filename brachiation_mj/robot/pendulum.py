@@ -42,9 +42,12 @@ class LockedPendulum:
         return 4.0 * math.sqrt(self.inertia_kgm2 / self.gravity_torque_nm) * float(ellipk(math.sin(a / 2.0) ** 2))
 
     def to_dict(self) -> dict[str, float]:
-        return {"inertia_kgm2": self.inertia_kgm2, "gravity_torque_nm": self.gravity_torque_nm,
-                "equilibrium_theta1_rad": self.equilibrium_theta1_rad,
-                "period_small_s": self.period_s(0.0)}
+        return {
+            "inertia_kgm2": self.inertia_kgm2,
+            "gravity_torque_nm": self.gravity_torque_nm,
+            "equilibrium_theta1_rad": self.equilibrium_theta1_rad,
+            "period_small_s": self.period_s(0.0),
+        }
 
 
 def locked_pendulum(posture, robot: RobotParams = PAPER_ROBOT) -> LockedPendulum:
@@ -61,5 +64,6 @@ def locked_pendulum(posture, robot: RobotParams = PAPER_ROBOT) -> LockedPendulum
     c0 = p.m0 * p.l1 + p.m1 * p.a1 + p.m2 * p.l1 + p.m3 * p.l1
     C = p.g * (c0 + p.m2 * p.a2 * math.cos(t2 + t3) + p.m3 * p.a3 * math.cos(t3))
     S = p.g * (p.m2 * p.a2 * math.sin(t2 + t3) + p.m3 * p.a3 * math.sin(t3))
-    return LockedPendulum(inertia_kgm2=inertia, gravity_torque_nm=math.hypot(C, S),
-                          equilibrium_theta1_rad=-math.atan2(S, C))
+    return LockedPendulum(
+        inertia_kgm2=inertia, gravity_torque_nm=math.hypot(C, S), equilibrium_theta1_rad=-math.atan2(S, C)
+    )

@@ -51,7 +51,8 @@ def hanging_posture(dx: float, dz: float, robot: RobotParams = PAPER_ROBOT) -> n
         raise ParameterError(
             f"no hanging posture reaches a bar at (dx={dx:g} m, dz={dz:g} m): its distance {d:.4f} m "
             f"from the holding bar must be within [{near:.4f}, {far:.4f}] m for l1={robot.l1:g} m, "
-            f"l2={robot.l2:g} m")
+            f"l2={robot.l2:g} m"
+        )
     # shoulder: the lower intersection of |S| = l1 and |S - P| = l2
     a = (robot.l1**2 - robot.l2**2 + d * d) / (2.0 * d)  # along P from the origin
     h = math.sqrt(max(robot.l1**2 - a * a, 0.0))
@@ -63,8 +64,13 @@ def hanging_posture(dx: float, dz: float, robot: RobotParams = PAPER_ROBOT) -> n
     return np.array([phi1, phi2, -phi1])
 
 
-def gap_postures(spacing_rear: float, spacing_front: float, height_rear: float = 0.0,
-                 height_front: float = 0.0, robot: RobotParams = PAPER_ROBOT) -> tuple[np.ndarray, np.ndarray]:
+def gap_postures(
+    spacing_rear: float,
+    spacing_front: float,
+    height_rear: float = 0.0,
+    height_front: float = 0.0,
+    robot: RobotParams = PAPER_ROBOT,
+) -> tuple[np.ndarray, np.ndarray]:
     """(initial, final) postures of one swing of hand 2 about the holding bar.
 
     Hand 2 leaves the bar ``spacing_rear`` behind (and ``height_rear`` above) the holding bar
@@ -73,5 +79,4 @@ def gap_postures(spacing_rear: float, spacing_front: float, height_rear: float =
     """
     for name, value in (("spacing_rear", spacing_rear), ("spacing_front", spacing_front)):
         check_number(name, value, low=0.0, low_open=True)
-    return (hanging_posture(-spacing_rear, height_rear, robot),
-            hanging_posture(spacing_front, height_front, robot))
+    return (hanging_posture(-spacing_rear, height_rear, robot), hanging_posture(spacing_front, height_front, robot))

@@ -36,15 +36,11 @@ def printed_mass_matrix(q, params: RobotParams = PAPER_ROBOT) -> np.ndarray:
         + p.I3
     )
     A[..., 0, 1] = p.m2 * (p.l1**2 + p.l1 * p.a2 * c23) + p.I2
-    A[..., 0, 2] = (
-        p.m2 * (p.l1**2 + p.l1 * p.a3 * c23) + p.I2 + p.m3 * (p.l1**2 + p.l1 * p.a3 * c3) + p.I3
-    )
+    A[..., 0, 2] = p.m2 * (p.l1**2 + p.l1 * p.a3 * c23) + p.I2 + p.m3 * (p.l1**2 + p.l1 * p.a3 * c3) + p.I3
     A[..., 1, 0] = p.m2 * (p.l1**2 + p.l1 * p.a2 * c23) + p.I2
     A[..., 1, 1] = p.m2 * p.a2**2 + p.I2
     A[..., 1, 2] = p.m2 * p.a2**2 + p.I2
-    A[..., 2, 0] = (
-        p.m2 * (p.l1**2 + p.l1 * p.a2 * c23) + p.I2 + p.m3 * (p.l1**2 + p.l1 * p.a3 * c3) + p.I3
-    )
+    A[..., 2, 0] = p.m2 * (p.l1**2 + p.l1 * p.a2 * c23) + p.I2 + p.m3 * (p.l1**2 + p.l1 * p.a3 * c3) + p.I3
     A[..., 2, 1] = p.m2 * p.a2**2 + p.I2
     A[..., 2, 2] = p.m2 * p.a2**2 + p.I2 + p.m3 * p.a3**2 + p.I3
     return A
@@ -70,9 +66,7 @@ def printed_bias_forces(q, qd, params: RobotParams = PAPER_ROBOT) -> np.ndarray:
         + p.m3 * p.g * (p.l1 * np.sin(t1) + p.a3 * np.sin(t1 + t3))
         + p.mu1 * w1
     )
-    W[..., 1] = (
-        p.m2 * p.l1 * p.a2 * w1**2 * s23 + p.m2 * p.g * p.a2 * np.sin(t1 + t2 + t3) + p.mu2 * w2
-    )
+    W[..., 1] = p.m2 * p.l1 * p.a2 * w1**2 * s23 + p.m2 * p.g * p.a2 * np.sin(t1 + t2 + t3) + p.mu2 * w2
     W[..., 2] = (
         p.m2 * p.l1 * p.a2 * w1**2 * s23
         + p.m3 * p.l1 * p.a3 * w1**2 * s3
@@ -102,5 +96,3 @@ def printed_eq_3_2(A, W, qd, qdd) -> np.ndarray:
 def printed_eq_3_3(A, W, qd, qdd) -> np.ndarray:
     """U3 = A31 theta1' + A32 theta2T'' + A33 theta3T'' + W3 as printed (theta1' for theta1'')."""
     return A[..., 2, 0] * qd[..., 0] + A[..., 2, 1] * qdd[..., 1] + A[..., 2, 2] * qdd[..., 2] + W[..., 2]
-
-

@@ -18,7 +18,6 @@ literature's cost of transport does. The cost of transport is E / (m g d) for a 
 from __future__ import annotations
 
 import math
-
 from dataclasses import dataclass
 
 import mujoco
@@ -98,5 +97,6 @@ class EnergyMeter:
 
 def cost_of_transport(energy_j: float, mass_kg: float, distance_m: float, g: float = 9.81) -> float:
     """Dimensionless cost of transport E / (m g d)."""
-    return float(energy_j) / (check_positive("mass_kg", mass_kg) * check_positive("g", g)
-                              * check_positive("distance_m", distance_m))
+    return float(energy_j) / (
+        check_positive("mass_kg", mass_kg) * check_positive("g", g) * check_positive("distance_m", distance_m)
+    )

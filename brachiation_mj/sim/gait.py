@@ -26,8 +26,8 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import mujoco
 import numpy as np
@@ -103,9 +103,14 @@ class GaitConfig:
         elif not isinstance(ladder, Ladder) or ladder.pivot != 1 or ladder.n_bars < 3:
             raise ParameterError(f"ladder must be a Ladder of >= 3 bars with pivot 1, got {ladder!r}")
         object.__setattr__(self, "controller", check_choice("controller", self.controller, CONTROLLERS))
-        for name, check in (("dwell_s", check_nonnegative), ("swing_time_limit_s", check_positive),
-                            ("angle_noise", check_nonnegative), ("velocity_noise", check_nonnegative),
-                            ("capture_radius", check_positive), ("max_grasp_speed", check_positive)):
+        for name, check in (
+            ("dwell_s", check_nonnegative),
+            ("swing_time_limit_s", check_positive),
+            ("angle_noise", check_nonnegative),
+            ("velocity_noise", check_nonnegative),
+            ("capture_radius", check_positive),
+            ("max_grasp_speed", check_positive),
+        ):
             object.__setattr__(self, name, check(name, getattr(self, name)))
         if self.scenario is not None and not isinstance(self.scenario, sc.Scenario):
             raise ParameterError(f"scenario must be a Scenario or None, got {self.scenario!r}")
@@ -135,9 +140,15 @@ def make_config(config: GaitConfig | None = None, **options) -> GaitConfig:
     return dataclasses.replace(base, **options) if options else base
 
 
-def run_gait(bars: int | None = None, *, seed: int = 0, config: GaitConfig | None = None,
-             progress: Progress | None = None, frame_callback: FrameCallback | None = None,
-             **options) -> GaitResult:
+def run_gait(
+    bars: int | None = None,
+    *,
+    seed: int = 0,
+    config: GaitConfig | None = None,
+    progress: Progress | None = None,
+    frame_callback: FrameCallback | None = None,
+    **options,
+) -> GaitResult:
     """Brachiate a ladder (``bars`` bars, else ``config``'s; ``options`` are :class:`GaitConfig`
     fields replacing ``config``'s, e.g. ``run_gait(4, seed=2, controller="pd")``) from the
     seeded start (``seed``: the swing task's start noise, drawn after the ladder) to the last
@@ -234,15 +245,18 @@ def _run(ep: _Episode) -> GaitResult:
     while trav.phase != tv.DONE:
         if trav.phase == tv.DWELL:  # both hands hold: the closed chain's hold, not the plan
             if encoder is not None:
-                vq, vqd = encoder.estimate(data.time - swing_t0, tracker.view_angles(
-                    encoder.read((qpos[i1], qpos[i2], qpos[i3]))))
+                vq, vqd = encoder.estimate(
+                    data.time - swing_t0, tracker.view_angles(encoder.read((qpos[i1], qpos[i2], qpos[i3])))
+                )
             else:
                 vq, vqd = tracker.view_state((qpos[i1], qpos[i2], qpos[i3]), (qvel[i1], qvel[i2], qvel[i3]))
-            volts = (tracker.hold_voltage(vq, vqd) if turn is None
-                     else tracker.turn_voltage(turn, data.time - turn_t0, vq, vqd))
+            volts = (
+                tracker.hold_voltage(vq, vqd)
+                if turn is None
+                else tracker.turn_voltage(turn, data.time - turn_t0, vq, vqd)
+            )
         elif encoder is not None:
-            volts = tracker.sensed_voltage(data.time - swing_t0, encoder.read((qpos[i1], qpos[i2], qpos[i3])),
-                                           encoder)
+            volts = tracker.sensed_voltage(data.time - swing_t0, encoder.read((qpos[i1], qpos[i2], qpos[i3])), encoder)
         else:
             qp, qv = qpos.tolist(), qvel.tolist()
             volts = tracker.fast_voltage(data.time - swing_t0, (qp[i1], qp[i2], qp[i3]), (qv[i1], qv[i2], qv[i3]))
@@ -263,14 +277,16 @@ def _run(ep: _Episode) -> GaitResult:
                 try:
                     plans.append(plan_for(nxt[0], nxt[2]))
                 except NoFeasibleSwing as exc:
-                    trav.stop(tv.NO_FEASIBLE_SWING, f"before gap {nxt[2] - 1} -> {nxt[2]} "
-                                                    f"(swing {len(plans)}): {exc}")
+                    trav.stop(tv.NO_FEASIBLE_SWING, f"before gap {nxt[2] - 1} -> {nxt[2]} (swing {len(plans)}): {exc}")
                     break
                 next_tracker = tracker_for(plans[-1], controller, motor)
                 if plans[-1].tilt_start_rad != 0.0:  # turn the body into its start in a longer dwell
                     q_now = (qpos[i1], qpos[i2], qpos[i3])
-                    q = (tracker.view_angles(encoder.read(q_now)) if encoder is not None
-                         else tracker.view_state(q_now, (0.0, 0.0, 0.0))[0])
+                    q = (
+                        tracker.view_angles(encoder.read(q_now))
+                        if encoder is not None
+                        else tracker.view_state(q_now, (0.0, 0.0, 0.0))[0]
+                    )
                     turn, turn_t0 = next_tracker.turn_from(float(q[0] + q[2])), data.time
                     trav.extend_dwell(turn.duration)
         if "swing" in events:
@@ -286,15 +302,23 @@ def _result(ep: _Episode, trav: tv.Traversal, plans: list[SwingPlan], data: mujo
     out = trav.outcome()
     started = len(out.swings)
     robot, (wall0, cpu0) = ep.config.robot, ep.clocks
-    return GaitResult(bars=ep.ladder.n_bars, outcome=out, plans=tuple(plans[:started]),
-                      controller=ep.config.controller, seed=ep.seed, wall_time_s=time.perf_counter() - wall0,
-                      sim_time_s=float(data.time), cpu_time_s=time.process_time() - cpu0,
-                      robot_mass_kg=robot.m0 + robot.m1 + robot.m2 + robot.m3, g=robot.g,
-                      scenario=ep.config.scenario, draw=ep.draw)
+    return GaitResult(
+        bars=ep.ladder.n_bars,
+        outcome=out,
+        plans=tuple(plans[:started]),
+        controller=ep.config.controller,
+        seed=ep.seed,
+        wall_time_s=time.perf_counter() - wall0,
+        sim_time_s=float(data.time),
+        cpu_time_s=time.process_time() - cpu0,
+        robot_mass_kg=robot.m0 + robot.m1 + robot.m2 + robot.m3,
+        g=robot.g,
+        scenario=ep.config.scenario,
+        draw=ep.draw,
+    )
 
 
-def evaluate_gait(episodes: int = 100, seed: int = 0, progress: Progress | None = None,
-                  **kwargs) -> GaitEvaluation:
+def evaluate_gait(episodes: int = 100, seed: int = 0, progress: Progress | None = None, **kwargs) -> GaitEvaluation:
     """:func:`run_gait` at seeds ``seed`` .. ``seed + episodes - 1`` (``kwargs`` as there);
     the first episode's traversal is the report's (``to_dict``)."""
     from brachiation_mj._checks import check_int

@@ -59,16 +59,14 @@ class GaitResult:
         no swing was completed)."""
         if self.outcome.distance_m <= 0.0:
             return None
-        return cost_of_transport(self.outcome.electrical_energy_j, self.robot_mass_kg,
-                                 self.outcome.distance_m, self.g)
+        return cost_of_transport(self.outcome.electrical_energy_j, self.robot_mass_kg, self.outcome.distance_m, self.g)
 
     @property
     def mechanical_cost_of_transport(self) -> float | None:
         """Positive mechanical work over m g d."""
         if self.outcome.distance_m <= 0.0:
             return None
-        return cost_of_transport(self.outcome.positive_work_j, self.robot_mass_kg,
-                                 self.outcome.distance_m, self.g)
+        return cost_of_transport(self.outcome.positive_work_j, self.robot_mass_kg, self.outcome.distance_m, self.g)
 
     @property
     def plan_time_s(self) -> float:
@@ -94,15 +92,25 @@ class GaitResult:
     def to_dict(self) -> dict:
         swings = []
         for rec, plan in zip(self.outcome.swings, self.plans):
-            swings.append({
-                "hand": rec.hand, "from_bar": rec.from_bar, "to_bar": rec.to_bar,
-                "spacing_m": rec.spacing_m, "height_m": rec.height_m, "tilt_start_rad": plan.tilt_start_rad,
-                "T": plan.T,
-                "effort": plan.effort_n2m2s, "plan_time_s": plan.plan_time_s,
-                "grasp_time_s": rec.grasp_time_s, "impact_speed_mps": rec.impact_speed_mps,
-                "energy_j": rec.energy_j, "positive_work_j": rec.positive_work_j,
-                "tip_distance_m": rec.tip_distance_m, "status": rec.status,
-            })
+            swings.append(
+                {
+                    "hand": rec.hand,
+                    "from_bar": rec.from_bar,
+                    "to_bar": rec.to_bar,
+                    "spacing_m": rec.spacing_m,
+                    "height_m": rec.height_m,
+                    "tilt_start_rad": plan.tilt_start_rad,
+                    "T": plan.T,
+                    "effort": plan.effort_n2m2s,
+                    "plan_time_s": plan.plan_time_s,
+                    "grasp_time_s": rec.grasp_time_s,
+                    "impact_speed_mps": rec.impact_speed_mps,
+                    "energy_j": rec.energy_j,
+                    "positive_work_j": rec.positive_work_j,
+                    "tip_distance_m": rec.tip_distance_m,
+                    "status": rec.status,
+                }
+            )
         plan_times = [p.plan_time_s for p in self.plans]
         return {
             "bars": self.bars,
@@ -126,8 +134,11 @@ class GaitResult:
             "real_time_factor_cpu": self.real_time_factor_cpu,
             "controller": self.controller,
             "seed": self.seed,
-            **({} if self.scenario is None else {"scenario_levels": sc.levels_dict(self.scenario),
-                                                 "draw": sc.draw_dict(self.draw)}),
+            **(
+                {}
+                if self.scenario is None
+                else {"scenario_levels": sc.levels_dict(self.scenario), "draw": sc.draw_dict(self.draw)}
+            ),
         }
 
 
@@ -166,10 +177,14 @@ class GaitEvaluation:
             "seeds": [self.seed, self.seed + self.episodes - 1],
             "failed_episodes": [failure_dict(k, r) for k, r in enumerate(self.results) if not r.reached_end],
             "cost_of_transport_mean": float(np.mean(cots)) if cots else None,
-            "impact_speed_max_mps": max((s.impact_speed_mps for r in self.results for s in r.outcome.swings
-                                         if s.impact_speed_mps is not None), default=None),
-            "tip_distance_max_m": max((s.tip_distance_m for r in self.results for s in r.outcome.swings
-                                       if s.tip_distance_m is not None), default=None),
+            "impact_speed_max_mps": max(
+                (s.impact_speed_mps for r in self.results for s in r.outcome.swings if s.impact_speed_mps is not None),
+                default=None,
+            ),
+            "tip_distance_max_m": max(
+                (s.tip_distance_m for r in self.results for s in r.outcome.swings if s.tip_distance_m is not None),
+                default=None,
+            ),
             "real_time_factor_min": min(r.real_time_factor for r in self.results),
             "real_time_factor_cpu_min": min(r.real_time_factor_cpu for r in self.results),
             "wall_time_s_total": sum(r.wall_time_s for r in self.results),
@@ -180,16 +195,27 @@ def failure_dict(index: int, r: GaitResult) -> dict:
     """A failed episode for the JSON: its index and seed, status and message, the swing it
     failed in (hand, bars, gap) and, with a scenario, its draw."""
     failed = next((s for s in r.outcome.swings if s.status != "grasped"), None)
-    out = {"index": index, "seed": r.seed, "status": r.outcome.status, "message": r.outcome.message,
-           "swings_completed": r.swings_completed,
-           "failed_swing": None if failed is None else {
-               "index": failed.index, "hand": failed.hand, "from_bar": failed.from_bar, "to_bar": failed.to_bar,
-               "spacing_m": failed.spacing_m, "height_m": failed.height_m,
-               "rejected_touches": failed.rejected_touches}}
+    out = {
+        "index": index,
+        "seed": r.seed,
+        "status": r.outcome.status,
+        "message": r.outcome.message,
+        "swings_completed": r.swings_completed,
+        "failed_swing": None
+        if failed is None
+        else {
+            "index": failed.index,
+            "hand": failed.hand,
+            "from_bar": failed.from_bar,
+            "to_bar": failed.to_bar,
+            "spacing_m": failed.spacing_m,
+            "height_m": failed.height_m,
+            "rejected_touches": failed.rejected_touches,
+        },
+    }
     if r.draw is not None:
         out["draw"] = sc.draw_dict(r.draw)
     return out
 
 
-__all__ = ["ACROMONK_COST_OF_TRANSPORT", "GaitEvaluation", "GaitResult", "RICMONK_COST_OF_TRANSPORT",
-           "failure_dict"]
+__all__ = ["ACROMONK_COST_OF_TRANSPORT", "GaitEvaluation", "GaitResult", "RICMONK_COST_OF_TRANSPORT", "failure_dict"]

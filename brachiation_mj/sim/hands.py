@@ -41,11 +41,9 @@ class Hand:
         self._m, self._d = model, data
         self._site = _id(model, mujoco.mjtObj.mjOBJ_SITE, spec.tip_site)
         self._open_ids = tuple(_id(model, mujoco.mjtObj.mjOBJ_GEOM, g) for g in spec.open_geoms)
-        self._finger_ids = frozenset(
-            _id(model, mujoco.mjtObj.mjOBJ_GEOM, g) for g in spec.finger_geoms)
+        self._finger_ids = frozenset(_id(model, mujoco.mjtObj.mjOBJ_GEOM, g) for g in spec.finger_geoms)
         self._open_set = frozenset(self._open_ids)
-        self._closed = {g: (int(model.geom_contype[g]), int(model.geom_conaffinity[g]))
-                        for g in self._open_ids}
+        self._closed = {g: (int(model.geom_contype[g]), int(model.geom_conaffinity[g])) for g in self._open_ids}
         self._tip_xz = data.site_xpos[self._site, ::2]  # a view of (x, z)
         self._bar_xz: dict[str, np.ndarray] = {}
         self._bar_geom: dict[str, int] = {}
@@ -76,8 +74,7 @@ class Hand:
 
     @property
     def is_open(self) -> bool:
-        return bool(self._m.geom_contype[self._open_ids[0]] == 0
-                    and self._m.geom_conaffinity[self._open_ids[0]] == 0)
+        return bool(self._m.geom_contype[self._open_ids[0]] == 0 and self._m.geom_conaffinity[self._open_ids[0]] == 0)
 
     # -- geometry ----------------------------------------------------------------------
     def tip_position(self) -> np.ndarray:
@@ -117,15 +114,13 @@ class Hand:
     def released_from(self, bar: str) -> bool:
         """The hand rule's release: the tip farther than the release distance from ``bar``'s
         axis and none of the opened geoms touching it."""
-        return (self.distance_to(bar) > self.spec.release_distance_m
-                and not self.touching(bar, "open"))
+        return self.distance_to(bar) > self.spec.release_distance_m and not self.touching(bar, "open")
 
     # -- grasping ----------------------------------------------------------------------
     def _eq(self, bar: str) -> int:
         i = self._equality.get(bar)
         if i is None:
-            i = self._equality[bar] = _id(self._m, mujoco.mjtObj.mjOBJ_EQUALITY,
-                                          grasp_equality(self.spec, bar))
+            i = self._equality[bar] = _id(self._m, mujoco.mjtObj.mjOBJ_EQUALITY, grasp_equality(self.spec, bar))
         return i
 
     def grasp(self, bar: str) -> None:
@@ -152,7 +147,7 @@ class Hand:
         for i in range(self._m.neq):
             name = mujoco.mj_id2name(self._m, mujoco.mjtObj.mjOBJ_EQUALITY, i) or ""
             if name.startswith(prefix):
-                out.append(name[len(prefix):])
+                out.append(name[len(prefix) :])
         return out
 
     @property

@@ -55,8 +55,15 @@ ANGLE_NOISE: float = math.radians(1.0)
 VELOCITY_NOISE: float = math.radians(3.0)
 
 #: The fields :func:`apply` writes (and :func:`restore` puts back).
-_FIELDS: tuple[str, ...] = ("body_mass", "body_ipos", "body_inertia", "actuator_gainprm",
-                            "actuator_forcerange", "dof_damping", "numeric_data")
+_FIELDS: tuple[str, ...] = (
+    "body_mass",
+    "body_ipos",
+    "body_inertia",
+    "actuator_gainprm",
+    "actuator_forcerange",
+    "dof_damping",
+    "numeric_data",
+)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -86,8 +93,9 @@ class Scenario:
             a, v = start
         except (TypeError, ValueError) as exc:
             raise ParameterError(f"start must be (deg, deg/s), got {self.start!r}") from exc
-        object.__setattr__(self, "start", (check_nonnegative("start angle (deg)", a),
-                                           check_nonnegative("start rate (deg/s)", v)))
+        object.__setattr__(
+            self, "start", (check_nonnegative("start angle (deg)", a), check_nonnegative("start rate (deg/s)", v))
+        )
         enc = self.encoder
         if isinstance(enc, (bool, np.bool_)) or not isinstance(enc, (int, np.integer)) or enc < 0:
             raise ParameterError(f"encoder must be an integer >= 0 (counts per revolution), got {enc!r}")
@@ -103,15 +111,24 @@ class Scenario:
 
     def task_kwargs(self, seed: int) -> dict:
         """``task_kwargs`` for ``suite.load('brachiation', 'swing_grasp', ...)``."""
-        return {"random": check_seed("seed", seed), "angle_noise": self.angle_noise_rad,
-                "velocity_noise": self.velocity_noise_radps}
+        return {
+            "random": check_seed("seed", seed),
+            "angle_noise": self.angle_noise_rad,
+            "velocity_noise": self.velocity_noise_radps,
+        }
 
     def scaled(self, factor: float) -> Scenario:
         """Every level times ``factor`` (encoder counts divided by it: coarser)."""
         f = check_nonnegative("factor", factor)
         enc = 0 if self.encoder == 0 or f == 0 else max(1, int(round(self.encoder / f)))
-        return Scenario(self.mass * f, self.motor * f, self.friction * f,
-                        (self.start[0] * f, self.start[1] * f), enc, self.delay * f)
+        return Scenario(
+            self.mass * f,
+            self.motor * f,
+            self.friction * f,
+            (self.start[0] * f, self.start[1] * f),
+            enc,
+            self.delay * f,
+        )
 
     def only(self, factor: str) -> Scenario:
         """This scenario with every factor but ``factor`` off."""
@@ -158,9 +175,15 @@ class Draw:
 
 def levels_dict(s: Scenario) -> dict:
     """A scenario's levels as JSON, with units in the names."""
-    return {"mass": s.mass, "motor": s.motor, "friction_nms": s.friction,
-            "start_angle_deg": s.start[0], "start_velocity_degps": s.start[1],
-            "encoder_counts": s.encoder, "delay_s": s.delay}
+    return {
+        "mass": s.mass,
+        "motor": s.motor,
+        "friction_nms": s.friction,
+        "start_angle_deg": s.start[0],
+        "start_velocity_degps": s.start[1],
+        "encoder_counts": s.encoder,
+        "delay_s": s.delay,
+    }
 
 
 def draw_dict(d: Draw | None) -> dict | None:
@@ -168,10 +191,15 @@ def draw_dict(d: Draw | None) -> dict | None:
     (resistance, torque constant) factors, the hook friction (N m s; None: the model's own)."""
     if d is None:
         return None
-    return {"bodies": list(BODIES), "body_factor_columns": ["mass", "com", "inertia"],
-            "body_factors": d.body_factors.tolist(), "motors": list(conventions.ACTUATORS),
-            "motor_factor_columns": ["resistance", "torque_constant"],
-            "motor_factors": d.motor_factors.tolist(), "mu1_nms": d.mu1}
+    return {
+        "bodies": list(BODIES),
+        "body_factor_columns": ["mass", "com", "inertia"],
+        "body_factors": d.body_factors.tolist(),
+        "motors": list(conventions.ACTUATORS),
+        "motor_factor_columns": ["resistance", "torque_constant"],
+        "motor_factors": d.motor_factors.tolist(),
+        "mu1_nms": d.mu1,
+    }
 
 
 def apply(model: mujoco.MjModel, draw: Draw) -> dict[str, np.ndarray]:
@@ -204,5 +232,19 @@ def restore(model: mujoco.MjModel, saved: dict[str, np.ndarray]) -> None:
         getattr(model, name)[...] = value
 
 
-__all__ = ["ANGLE_NOISE", "BODIES", "Draw", "FACTORS", "NOMINAL", "REALISTIC", "SCENARIOS", "Scenario",
-           "VELOCITY_NOISE", "apply", "draw_dict", "get", "levels_dict", "restore"]
+__all__ = [
+    "ANGLE_NOISE",
+    "BODIES",
+    "Draw",
+    "FACTORS",
+    "NOMINAL",
+    "REALISTIC",
+    "SCENARIOS",
+    "Scenario",
+    "VELOCITY_NOISE",
+    "apply",
+    "draw_dict",
+    "get",
+    "levels_dict",
+    "restore",
+]

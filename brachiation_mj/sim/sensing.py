@@ -44,8 +44,7 @@ VELOCITY_FILTER_TAU: float = 0.008
 class Encoder:
     """Quantized angles and filtered velocity estimates from them (see the module docstring)."""
 
-    def __init__(self, counts: int = 0, dt: float = DT, tau: float = VELOCITY_FILTER_TAU,
-                 planned=None) -> None:
+    def __init__(self, counts: int = 0, dt: float = DT, tau: float = VELOCITY_FILTER_TAU, planned=None) -> None:
         if isinstance(counts, bool) or not isinstance(counts, (int, np.integer)) or counts < 0:
             raise ParameterError(f"counts must be an integer >= 0 (per revolution), got {counts!r}")
         self.counts = int(counts)
@@ -138,9 +137,17 @@ class DelayLine:
 class SensedPolicy:
     """TimeStep -> action through encoders, a velocity estimate and an actuation delay."""
 
-    def __init__(self, physics, controller, counts: int = 0, delay: float = 0.0,
-                 control_timestep: float = DT, tau: float = VELOCITY_FILTER_TAU,
-                 plan_relative: bool = True, supply: float | None = None) -> None:
+    def __init__(
+        self,
+        physics,
+        controller,
+        counts: int = 0,
+        delay: float = 0.0,
+        control_timestep: float = DT,
+        tau: float = VELOCITY_FILTER_TAU,
+        plan_relative: bool = True,
+        supply: float | None = None,
+    ) -> None:
         self._physics = physics
         self.controller = controller
         if supply is None:

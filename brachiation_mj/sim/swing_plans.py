@@ -62,10 +62,17 @@ def view_robot(hand: int, robot: RobotParams = PAPER_ROBOT) -> RobotParams:
     return robot if hand == 2 else robot.mirrored()
 
 
-def plan_swing(hand: int, spacing: float | None = None, height: float = 0.0, *,
-               spacing_rear: float | None = None, height_rear: float = 0.0,
-               tilt: tuple[float, float] = (0.0, 0.0),
-               robot: RobotParams = PAPER_ROBOT, motor: MotorParams = PAPER_MOTOR) -> SwingPlan:
+def plan_swing(
+    hand: int,
+    spacing: float | None = None,
+    height: float = 0.0,
+    *,
+    spacing_rear: float | None = None,
+    height_rear: float = 0.0,
+    tilt: tuple[float, float] = (0.0, 0.0),
+    robot: RobotParams = PAPER_ROBOT,
+    motor: MotorParams = PAPER_MOTOR,
+) -> SwingPlan:
     """The least-effort motor-feasible swing of ``hand`` from the bar ``spacing_rear`` behind
     (``height_rear`` above) the holding bar to the bar ``spacing`` ahead (``height`` above), in
     the holding hand's view; spacings default to the regular X = 2 l1 sin 25 deg (m).
@@ -96,61 +103,96 @@ def plan_swing(hand: int, spacing: float | None = None, height: float = 0.0, *,
     except (TypeError, ValueError) as exc:
         raise ParameterError(f"tilt must be a (start, end) pair of angles (rad), got {tilt!r}") from exc
     for name, value in (("tilt (start)", tilt_start), ("tilt (end)", tilt_end)):
-        if (isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value)
-                or abs(value) > TILT_LIMIT):
+        if (
+            isinstance(value, bool)
+            or not isinstance(value, (int, float))
+            or not math.isfinite(value)
+            or abs(value) > TILT_LIMIT
+        ):
             raise ParameterError(f"{name} must be a finite number within +-{TILT_LIMIT} rad, got {value!r}")
     tilt_start, tilt_end = float(tilt_start) + 0.0, float(tilt_end) + 0.0
     key = _plan_key(hand, (spacing, height, spacing_rear, height_rear), (tilt_start, tilt_end), robot, motor)
     if key in _PLANS:
         return _cached(_PLANS[key])
     view = view_robot(hand, robot)
-    regular = (abs(spacing - x0) <= REGULAR_TOL and abs(spacing_rear - x0) <= REGULAR_TOL
-               and height == 0.0 and height_rear == 0.0 and tilt_start == 0.0 and tilt_end == 0.0)
+    regular = (
+        abs(spacing - x0) <= REGULAR_TOL
+        and abs(spacing_rear - x0) <= REGULAR_TOL
+        and height == 0.0
+        and height_rear == 0.0
+        and tilt_start == 0.0
+        and tilt_end == 0.0
+    )
     if not regular:  # the regular gap's swing first: the start of this one
         base = plan_swing(hand, robot=robot, motor=motor)
-        base_key = plan_cache.key_for("auto", robot=robot, motor=motor, hand=hand, spacing=(x0, x0),
-                                      height=(0.0, 0.0))
+        base_key = plan_cache.key_for("auto", robot=robot, motor=motor, hand=hand, spacing=(x0, x0), height=(0.0, 0.0))
     start, cpu_start = time.perf_counter(), time.process_time()
     try:
         if regular:
             res = plan_cache.plan("auto", robot=robot, motor=motor, hand=hand, spacing=(x0, x0), height=(0.0, 0.0))
         else:  # from the regular gap's swing (two solves), solve("auto") only where that fails
-            res = plan_cache.plan_near(base.trajectory, base_key, robot=robot, motor=motor, hand=hand,
-                                       spacing=(float(spacing_rear), float(spacing)),
-                                       height=(float(height_rear), float(height)),
-                                       tilt=(tilt_start, tilt_end))
+            res = plan_cache.plan_near(
+                base.trajectory,
+                base_key,
+                robot=robot,
+                motor=motor,
+                hand=hand,
+                spacing=(float(spacing_rear), float(spacing)),
+                height=(float(height_rear), float(height)),
+                tilt=(tilt_start, tilt_end),
+            )
     except ParameterError as exc:  # no hanging posture reaches this gap
         raise NoFeasibleSwing(
             f"no swing of hand {hand} across the gap of {spacing:.5f} m, {height:+.4f} m "
             f"(rear bar {spacing_rear:.5f} m behind, {height_rear:+.4f} m{_tilts(tilt_start, tilt_end)}): "
-            f"{exc}") from exc
+            f"{exc}"
+        ) from exc
     wall, cpu = time.perf_counter() - start, time.process_time() - cpu_start
     if not res.feasible:
         fig = res.figures
         if fig.get("least_violation_nm") is not None:
             why = f"the least envelope violation is {fig['least_violation_nm']:.4g} N m"
         else:  # a converged swing that fails the checks between the collocation points
+
             def g(key: str) -> str:
                 v = fig.get(key)
                 return f"{v:.4g}" if isinstance(v, (int, float)) else str(v)
 
-            why = (f"the best swing found (T {float(res.T):.3f} s, effort {g('effort')} N^2 m^2 s) has an "
-                   f"envelope margin of {g('envelope_margin_min_nm')} N m between the collocation points "
-                   f"({g('envelope_margin_min_nm_points')} N m at them), clearance {g('clearance_min_m')} m")
+            why = (
+                f"the best swing found (T {float(res.T):.3f} s, effort {g('effort')} N^2 m^2 s) has an "
+                f"envelope margin of {g('envelope_margin_min_nm')} N m between the collocation points "
+                f"({g('envelope_margin_min_nm_points')} N m at them), clearance {g('clearance_min_m')} m"
+            )
         raise NoFeasibleSwing(
             f"no motor-feasible swing of hand {hand} across the gap of {spacing:.5f} m, "
             f"{height:+.4f} m (rear bar {spacing_rear:.5f} m behind, {height_rear:+.4f} m"
-            f"{_tilts(tilt_start, tilt_end)}): {why} ({fig.get('status')}, {fig.get('method', 'auto')})")
-    plan = SwingPlan(hand=hand, spacing_m=float(spacing), height_m=float(height),
-                     trajectory=res.trajectory, view_robot=view, T=float(res.T),
-                     effort_n2m2s=float(res.effort_n2m2s), feasible=True, plan_time_s=wall,
-                     plan_cpu_time_s=cpu, tilt_start_rad=tilt_start, tilt_end_rad=tilt_end)
+            f"{_tilts(tilt_start, tilt_end)}): {why} ({fig.get('status')}, {fig.get('method', 'auto')})"
+        )
+    plan = SwingPlan(
+        hand=hand,
+        spacing_m=float(spacing),
+        height_m=float(height),
+        trajectory=res.trajectory,
+        view_robot=view,
+        T=float(res.T),
+        effort_n2m2s=float(res.effort_n2m2s),
+        feasible=True,
+        plan_time_s=wall,
+        plan_cpu_time_s=cpu,
+        tilt_start_rad=tilt_start,
+        tilt_end_rad=tilt_end,
+    )
     _PLANS[key] = plan
     return plan
 
 
-def remember_plan(hand: int, result, robot: RobotParams = PAPER_ROBOT, motor: MotorParams = PAPER_MOTOR,
-                  plan_time_s: float | None = None) -> SwingPlan:
+def remember_plan(
+    hand: int,
+    result,
+    robot: RobotParams = PAPER_ROBOT,
+    motor: MotorParams = PAPER_MOTOR,
+    plan_time_s: float | None = None,
+) -> SwingPlan:
     """Put an already solved regular-gap swing (a ``CollocationResult`` of
     ``solve(T="auto", robot=robot, motor=motor, hand=hand)``) into the plan cache, so that
     :func:`plan_swing` does not solve it again."""
@@ -162,20 +204,37 @@ def remember_plan(hand: int, result, robot: RobotParams = PAPER_ROBOT, motor: Mo
         raise NoFeasibleSwing(f"the given hand-{hand} swing is not motor-feasible ({result.status})")
     x0 = bar_spacing(robot)
     key = _plan_key(hand, (x0, 0.0, x0, 0.0), (0.0, 0.0), robot, motor)
-    _PLANS[key] = SwingPlan(hand=hand, spacing_m=x0, height_m=0.0, trajectory=result.trajectory,
-                            view_robot=view, T=float(result.T), effort_n2m2s=float(result.effort_n2m2s),
-                            feasible=True, plan_time_s=float(result.wall_time_s if plan_time_s is None
-                                                             else plan_time_s))
+    _PLANS[key] = SwingPlan(
+        hand=hand,
+        spacing_m=x0,
+        height_m=0.0,
+        trajectory=result.trajectory,
+        view_robot=view,
+        T=float(result.T),
+        effort_n2m2s=float(result.effort_n2m2s),
+        feasible=True,
+        plan_time_s=float(result.wall_time_s if plan_time_s is None else plan_time_s),
+    )
     return _PLANS[key]
 
 
-def _plan_key(hand: int, gap: tuple[float, float, float, float], tilt: tuple[float, float],
-              robot: RobotParams, motor: MotorParams) -> tuple:
+def _plan_key(
+    hand: int, gap: tuple[float, float, float, float], tilt: tuple[float, float], robot: RobotParams, motor: MotorParams
+) -> tuple:
     """The process cache's key: the hand, the gap (spacing, height, spacing_rear, height_rear)
     and the tilts (start, end) rounded to 1e-9, the robot and the motor."""
     spacing, height, spacing_rear, height_rear = gap
-    return (hand, round(float(spacing), 9), round(float(height), 9), round(float(spacing_rear), 9),
-            round(float(height_rear), 9), robot, motor, round(tilt[0], 9), round(tilt[1], 9))
+    return (
+        hand,
+        round(float(spacing), 9),
+        round(float(height), 9),
+        round(float(spacing_rear), 9),
+        round(float(height_rear), 9),
+        robot,
+        motor,
+        round(tilt[0], 9),
+        round(tilt[1], 9),
+    )
 
 
 def _tilts(tilt_start: float, tilt_end: float) -> str:
@@ -191,8 +250,9 @@ def _tilts(tilt_start: float, tilt_end: float) -> str:
 TILTS: tuple[float, ...] = (-0.2, -0.4, 0.2, 0.4)
 
 
-def plan_ladder_swing(hand: int, bars_xz, to_bar: int, robot: RobotParams = PAPER_ROBOT,
-                      motor: MotorParams = PAPER_MOTOR) -> SwingPlan:
+def plan_ladder_swing(
+    hand: int, bars_xz, to_bar: int, robot: RobotParams = PAPER_ROBOT, motor: MotorParams = PAPER_MOTOR
+) -> SwingPlan:
     """The swing of ``hand`` to bar ``to_bar`` of a ladder (``bars_xz``, the bars' (x, z)), the
     one place the gait and the ladder tasks' reference policy plan a swing: :func:`plan_swing`
     from the hanging posture; where that has no motor-feasible swing (a long front gap after a
@@ -212,8 +272,9 @@ def plan_ladder_swing(hand: int, bars_xz, to_bar: int, robot: RobotParams = PAPE
                 return plan_swing(hand, spacing, height, tilt=(tilt, 0.0), **kw)
             except NoFeasibleSwing:
                 continue
-        raise NoFeasibleSwing(f"{exc}; nor with the body tilted by any of "
-                              f"{', '.join(f'{t:+.1f}' for t in TILTS)} rad at the start") from exc
+        raise NoFeasibleSwing(
+            f"{exc}; nor with the body tilted by any of {', '.join(f'{t:+.1f}' for t in TILTS)} rad at the start"
+        ) from exc
 
 
 def _cached(plan: SwingPlan) -> SwingPlan:
@@ -236,16 +297,25 @@ def adopt_plans(plans: dict[tuple, SwingPlan]) -> None:
         _PLANS.setdefault(key, plan)
 
 
-
 def swing_bars(bars_xz, to_bar: int) -> tuple[float, float, float, float]:
     """(spacing, height, spacing_rear, height_rear) in m of the swing to bar ``to_bar``, as
     :func:`plan_swing` takes them: about the holding bar ``to_bar - 1``, the target bar
     ``spacing`` ahead and ``height`` above, the rear bar ``to_bar - 2`` ``spacing_rear`` behind
     and ``height_rear`` above (``bars_xz``: the bars' (x, z), e.g. ``Traversal.bars_xz``)."""
     rear, hold, target = (np.asarray(bars_xz[i], dtype=float) for i in (to_bar - 2, to_bar - 1, to_bar))
-    return (float(target[0] - hold[0]), float(target[1] - hold[1]),
-            float(hold[0] - rear[0]), float(rear[1] - hold[1]))
+    return (float(target[0] - hold[0]), float(target[1] - hold[1]), float(hold[0] - rear[0]), float(rear[1] - hold[1]))
 
 
-__all__ = ["NoFeasibleSwing", "SwingPlan", "TILTS", "adopt_plans", "clear_plan_cache", "known_plans",
-           "plan_ladder_swing", "plan_swing", "remember_plan", "swing_bars", "view_robot"]
+__all__ = [
+    "NoFeasibleSwing",
+    "SwingPlan",
+    "TILTS",
+    "adopt_plans",
+    "clear_plan_cache",
+    "known_plans",
+    "plan_ladder_swing",
+    "plan_swing",
+    "remember_plan",
+    "swing_bars",
+    "view_robot",
+]

@@ -55,8 +55,12 @@ def make_controller(kind: str, trajectory: Trajectory, motor: MotorParams, robot
         return TrackingController(trajectory, motor, kp, kd)
     from brachiation_mj.control import choice, tvlqr
 
-    return choice.make("tvlqr", trajectory, motor,  # its linearization kept per plan
-                       hand_target_offset_m=tvlqr.seat_offset(trajectory, tvlqr.SEAT_DEPTH))
+    return choice.make(
+        "tvlqr",
+        trajectory,
+        motor,  # its linearization kept per plan
+        hand_target_offset_m=tvlqr.seat_offset(trajectory, tvlqr.SEAT_DEPTH),
+    )
 
 
 class LeanTVLQR:
@@ -78,8 +82,7 @@ class LeanTVLQR:
         self._scale = motor.stall_torque * 1.0  # torque_limits' scale at margin 0
         self._w0 = motor.no_load_speed
 
-    def torque(self, t: float, q1: float, q2: float, q3: float, w1: float, w2: float, w3: float
-               ) -> tuple[float, float]:
+    def torque(self, t: float, q1: float, q2: float, q3: float, w1: float, w2: float, w3: float) -> tuple[float, float]:
         """(U2, U3) in N m at time ``t`` (s) of the view's state."""
         tr, n = self._t, self._n
         if t >= tr[-1]:
@@ -115,8 +118,9 @@ class SwingTracker:
     ``lean``: a TVLQR controller's torque on the per-step path by :class:`LeanTVLQR` (False: by
     the controller's own ``torque``, the same numbers)."""
 
-    def __init__(self, plan: SwingPlan, controller: str = DEFAULT_CONTROLLER, motor: MotorParams = PAPER_MOTOR,
-                 lean: bool = True):
+    def __init__(
+        self, plan: SwingPlan, controller: str = DEFAULT_CONTROLLER, motor: MotorParams = PAPER_MOTOR, lean: bool = True
+    ):
         self.plan = plan
         self.motor = motor
         self.mirrored = plan.hand == 1
@@ -125,8 +129,13 @@ class SwingTracker:
 
         self._lean = LeanTVLQR(self.controller) if lean and isinstance(self.controller, TVLQRController) else None
         kt = motor.torque_constant  # drive_voltage's constants: i = U / (gear eta Kt), v = R i + Kt gear w
-        self._drive = (motor.gear_ratio * motor.gear_efficiency * kt, motor.stall_current, motor.resistance,
-                       kt * motor.gear_ratio, motor.rated_voltage)
+        self._drive = (
+            motor.gear_ratio * motor.gear_efficiency * kt,
+            motor.stall_current,
+            motor.resistance,
+            kt * motor.gear_ratio,
+            motor.rated_voltage,
+        )
         #: The hold after the catch at the plan's rest posture, in the view (control/hold.py).
         self.hold = BodyHold(plan.trajectory.q[-1], plan.view_robot, motor)
 
@@ -177,8 +186,7 @@ class SwingTracker:
         if self.mirrored:
             phi2, phi3 = t1 + t2 + t3, t1 + t3
             n1 = phi2 - pi
-            vq = ((n1 + pi) % two_pi - pi, ((t1 + pi) - phi3 + pi) % two_pi - pi,
-                  ((phi3 - n1) + pi) % two_pi - pi)
+            vq = ((n1 + pi) % two_pi - pi, ((t1 + pi) - phi3 + pi) % two_pi - pi, ((phi3 - n1) + pi) % two_pi - pi)
             vqd = (w1 + w2 + w3, w1 - (w1 + w3), (w1 + w3) - (w1 + w2 + w3))
         else:
             vq = ((t1 + pi) % two_pi - pi, (t2 + pi) % two_pi - pi, (t3 + pi) % two_pi - pi)
@@ -215,8 +223,9 @@ class SwingTracker:
 _TRACKERS: dict[tuple, tuple[Trajectory, SwingTracker]] = {}
 
 
-def tracker_for(plan: SwingPlan, controller: str = DEFAULT_CONTROLLER, motor: MotorParams = PAPER_MOTOR
-                ) -> SwingTracker:
+def tracker_for(
+    plan: SwingPlan, controller: str = DEFAULT_CONTROLLER, motor: MotorParams = PAPER_MOTOR
+) -> SwingTracker:
     """The :class:`SwingTracker` of ``plan``, made once per plan and process (a tracker keeps no
     state; a TVLQR tracker's Riccati recursion is solved once per plan, not once per swing)."""
     key = (id(plan.trajectory), plan.hand, controller, motor)

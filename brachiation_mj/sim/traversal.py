@@ -67,8 +67,7 @@ OTHER_PART = "other_part_on_bar"
 DIVERGED = "diverged"
 TIME_LIMIT = "time_limit"
 NO_FEASIBLE_SWING = "no_feasible_swing"
-STATUSES: tuple[str, ...] = (RUNNING, REACHED_END, FELL, WRONG_BAR, OTHER_PART, DIVERGED, TIME_LIMIT,
-                             NO_FEASIBLE_SWING)
+STATUSES: tuple[str, ...] = (RUNNING, REACHED_END, FELL, WRONG_BAR, OTHER_PART, DIVERGED, TIME_LIMIT, NO_FEASIBLE_SWING)
 
 #: Phases.
 SWING, DWELL, DONE = "swing", "dwell", "done"
@@ -86,8 +85,14 @@ def start_posture(ladder: Ladder, robot: RobotParams = PAPER_ROBOT) -> np.ndarra
     return hanging_posture(float(rear[0]), float(rear[1]), robot)
 
 
-def start_state(model: mujoco.MjModel, data: mujoco.MjData, posture, random: np.random.RandomState,
-                angle_noise: float, velocity_noise: float) -> tuple[np.ndarray, np.ndarray]:
+def start_state(
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    posture,
+    random: np.random.RandomState,
+    angle_noise: float,
+    velocity_noise: float,
+) -> tuple[np.ndarray, np.ndarray]:
     """Set the hanging start: hand 1's tip on bar 1's axis (slides 0), the hinges at
     ``posture`` (paper order, rad) with each angle and velocity perturbed uniformly by
     +-``angle_noise`` (rad) and +-``velocity_noise`` (rad/s), drawn from ``random`` exactly as the
@@ -95,8 +100,11 @@ def start_state(model: mujoco.MjModel, data: mujoco.MjData, posture, random: np.
     Returns the paper-order (q, qd)."""
     hinges = list(free.HINGE_DOFS)
     q0 = np.asarray(posture, dtype=float)
-    bar_geoms = {g for g in (mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, bar_name(i))
-                             for i in range(model.nbody)) if g >= 0}
+    bar_geoms = {
+        g
+        for g in (mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, bar_name(i)) for i in range(model.nbody))
+        if g >= 0
+    }
     for _ in range(1000):
         q = q0 + random.uniform(-1.0, 1.0, 3) * angle_noise
         qd = random.uniform(-1.0, 1.0, 3) * velocity_noise
@@ -106,12 +114,17 @@ def start_state(model: mujoco.MjModel, data: mujoco.MjData, posture, random: np.
         data.qvel[hinges] = to_mujoco(qd)
         mujoco.mj_kinematics(model, data)
         mujoco.mj_collision(model, data)
-        deep = [c for c in data.contact[: data.ncon]
-                if (int(c.geom1) in bar_geoms or int(c.geom2) in bar_geoms) and c.dist < -PENETRATION_TOLERANCE]
+        deep = [
+            c
+            for c in data.contact[: data.ncon]
+            if (int(c.geom1) in bar_geoms or int(c.geom2) in bar_geoms) and c.dist < -PENETRATION_TOLERANCE
+        ]
         if not deep:
             return q, qd
-    raise ParameterError(f"no start state without bar penetration in 1000 draws with angle_noise="
-                         f"{angle_noise!r} rad; use a smaller perturbation")
+    raise ParameterError(
+        f"no start state without bar penetration in 1000 draws with angle_noise="
+        f"{angle_noise!r} rad; use a smaller perturbation"
+    )
 
 
 @dataclass(frozen=True)
@@ -182,9 +195,16 @@ class Traversal:
     ``"swing"`` (the rear hand let go: a new swing started) or nothing.
     """
 
-    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, n_bars: int,
-                 dwell_s: float = DWELL_TIME, capture_radius: float = CAPTURE_RADIUS,
-                 max_grasp_speed: float = MAX_GRASP_SPEED, robot: RobotParams = PAPER_ROBOT):
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        data: mujoco.MjData,
+        n_bars: int,
+        dwell_s: float = DWELL_TIME,
+        capture_radius: float = CAPTURE_RADIUS,
+        max_grasp_speed: float = MAX_GRASP_SPEED,
+        robot: RobotParams = PAPER_ROBOT,
+    ):
         self._m, self._d = model, data
         self.n_bars = int(n_bars)
         self.dwell_s = check_nonnegative("dwell_s", dwell_s)
@@ -242,17 +262,22 @@ class Traversal:
         to_bar = from_bar + 2
         hold = self.bars_xz[from_bar + 1]
         target = self.bars_xz[to_bar]
-        rec = SwingRecord(index=len(self.records), hand=hand, from_bar=from_bar, to_bar=to_bar,
-                          spacing_m=float(target[0] - hold[0]), height_m=float(target[1] - hold[1]),
-                          start_time_s=float(t))
+        rec = SwingRecord(
+            index=len(self.records),
+            hand=hand,
+            from_bar=from_bar,
+            to_bar=to_bar,
+            spacing_m=float(target[0] - hold[0]),
+            height_m=float(target[1] - hold[1]),
+            start_time_s=float(t),
+        )
         self.records.append(rec)
         h = self.hands[hand]
         h.release()
         h.open()  # letting go: open until released
         self.held[hand] = None
         tot = self.meter.totals
-        return _Swing(rec, h, self.hands[3 - hand], energy0=tot.electrical_energy_j,
-                      work0=tot.positive_work_j)
+        return _Swing(rec, h, self.hands[3 - hand], energy0=tot.electrical_energy_j, work0=tot.positive_work_j)
 
     @property
     def swinging_hand(self) -> int:
@@ -288,8 +313,7 @@ class Traversal:
 
     def tip_velocity(self, hand: int) -> np.ndarray:
         """The hand's tip (x, z) velocity in m/s."""
-        mujoco.mj_objectVelocity(self._m, self._d, mujoco.mjtObj.mjOBJ_SITE,
-                                 self.hands[hand].tip_site_id, self._vel, 0)
+        mujoco.mj_objectVelocity(self._m, self._d, mujoco.mjtObj.mjOBJ_SITE, self.hands[hand].tip_site_id, self._vel, 0)
         return self._vel[3::2].copy()
 
     def shoulder(self) -> np.ndarray:
@@ -332,8 +356,7 @@ class Traversal:
                 self.events = ("swing",)
         if self.phase != DONE and self.held[1] is None and self.held[2] is None:
             if self.shoulder()[1] < float(self.bars_xz[:, 1].min()) - FALL_DROP:
-                self._end(FELL, f"no hand holds and the shoulder fell {FALL_DROP} m below the bars "
-                                f"at t={t:.3f} s")
+                self._end(FELL, f"no hand holds and the shoulder fell {FALL_DROP} m below the bars at t={t:.3f} s")
         return self.events
 
     def _contacts(self, t: float, sw: _Swing | None) -> bool:
@@ -353,12 +376,15 @@ class Traversal:
                 continue
             bar = bars[g2]
             if g1 not in finger:
-                self._end(OTHER_PART, f"{names[g1]} touched {bar_name(bar)} at t={t:.3f} s",
-                          part=names[g1], bar=bar)
+                self._end(OTHER_PART, f"{names[g1]} touched {bar_name(bar)} at t={t:.3f} s", part=names[g1], bar=bar)
                 return False
             if bar != target:
-                self._end(WRONG_BAR, f"{names[g1]} touched {bar_name(bar)} (not {bar_name(target)}) "
-                                     f"at t={t:.3f} s", part=names[g1], bar=bar)
+                self._end(
+                    WRONG_BAR,
+                    f"{names[g1]} touched {bar_name(bar)} (not {bar_name(target)}) at t={t:.3f} s",
+                    part=names[g1],
+                    bar=bar,
+                )
                 return False
             touch = True
         return touch
@@ -372,17 +398,26 @@ class Traversal:
             sw.rejected += 1
             return
         tot = self.meter.totals
-        sw.record = replace(rec, grasp_time_s=float(t - rec.start_time_s), impact_speed_mps=speed,
-                            tip_distance_m=distance, rejected_touches=sw.rejected,
-                            energy_j=tot.electrical_energy_j - sw.energy0,
-                            positive_work_j=tot.positive_work_j - sw.work0, status="grasped")
+        sw.record = replace(
+            rec,
+            grasp_time_s=float(t - rec.start_time_s),
+            impact_speed_mps=speed,
+            tip_distance_m=distance,
+            rejected_touches=sw.rejected,
+            energy_j=tot.electrical_energy_j - sw.energy0,
+            positive_work_j=tot.positive_work_j - sw.work0,
+            status="grasped",
+        )
         self.records[rec.index] = sw.record
         self._hold(rec.hand, rec.to_bar)
         mujoco.mj_forward(self._m, self._d)
         self.events = ("grasp",)
         if rec.to_bar >= self.n_bars - 1:
-            self._end(REACHED_END, f"hand {rec.hand} holds the last bar {bar_name(rec.to_bar)} at "
-                                   f"t={t:.3f} s", keep_record=True)
+            self._end(
+                REACHED_END,
+                f"hand {rec.hand} holds the last bar {bar_name(rec.to_bar)} at t={t:.3f} s",
+                keep_record=True,
+            )
             self.events = ("grasp",)
             return
         self.phase = DWELL
@@ -396,16 +431,16 @@ class Traversal:
             raise StateError(f"extend_dwell needs a dwell under way; the traversal is in {self.phase!r}")
         self.dwell_end_s += seconds
 
-    def _end(self, status: str, message: str, part: str | None = None, bar: int | None = None,
-             keep_record: bool = False) -> None:
+    def _end(
+        self, status: str, message: str, part: str | None = None, bar: int | None = None, keep_record: bool = False
+    ) -> None:
         self.status = status
         self.message = message
         self.part, self.fail_bar = part, bar
         self.phase = DONE
         self.end_time_s = float(self._d.time)
         if self.swing is not None and not keep_record and self.swing.record.status == RUNNING:
-            self.swing.record = replace(self.swing.record, status=status,
-                                        rejected_touches=self.swing.rejected)
+            self.swing.record = replace(self.swing.record, status=status, rejected_touches=self.swing.rejected)
             self.records[self.swing.record.index] = self.swing.record
 
     def stop(self, status: str, message: str) -> None:
@@ -425,10 +460,17 @@ class Traversal:
         front = grasped[-1].to_bar if grasped else 1
         tot = self.meter.totals
         return TraversalOutcome(
-            status=self.status, time_s=self.end_time_s, bars_reached=len(grasped),
-            swings=tuple(self.records), message=self.message, part=self.part, bar=self.fail_bar,
-            electrical_energy_j=tot.electrical_energy_j, positive_work_j=tot.positive_work_j,
-            distance_m=float(self.bars_xz[front, 0] - self.bars_xz[1, 0]))
+            status=self.status,
+            time_s=self.end_time_s,
+            bars_reached=len(grasped),
+            swings=tuple(self.records),
+            message=self.message,
+            part=self.part,
+            bar=self.fail_bar,
+            electrical_energy_j=tot.electrical_energy_j,
+            positive_work_j=tot.positive_work_j,
+            distance_m=float(self.bars_xz[front, 0] - self.bars_xz[1, 0]),
+        )
 
 
 def holding_hands(traversal: Traversal) -> dict[int, int | None]:
@@ -437,7 +479,26 @@ def holding_hands(traversal: Traversal) -> dict[int, int | None]:
 
 
 __all__ = [
-    "DIVERGED", "DONE", "DWELL", "PHASES", "DWELL_TIME", "FALL_DROP", "FELL", "NO_FEASIBLE_SWING", "OTHER_PART",
-    "REACHED_END", "RUNNING", "STATUSES", "SWING", "SWING_TIME_LIMIT", "SwingRecord", "TIME_LIMIT", "Traversal",
-    "TraversalOutcome", "WRONG_BAR", "holding_hands", "start_posture", "start_state",
+    "DIVERGED",
+    "DONE",
+    "DWELL",
+    "PHASES",
+    "DWELL_TIME",
+    "FALL_DROP",
+    "FELL",
+    "NO_FEASIBLE_SWING",
+    "OTHER_PART",
+    "REACHED_END",
+    "RUNNING",
+    "STATUSES",
+    "SWING",
+    "SWING_TIME_LIMIT",
+    "SwingRecord",
+    "TIME_LIMIT",
+    "Traversal",
+    "TraversalOutcome",
+    "WRONG_BAR",
+    "holding_hands",
+    "start_posture",
+    "start_state",
 ]

@@ -28,8 +28,8 @@ from brachiation_mj.control.tracking import DEFAULT_KD, DEFAULT_KP, TrackingCont
 from brachiation_mj.mjcf.conventions import ACTUATORS, BARS, COLLISION_GEOMS, set_state, to_paper
 from brachiation_mj.mjcf.hands import HAND2
 from brachiation_mj.mjcf.loader import load_model
-from brachiation_mj.robot.motor import dcmotor_torque
 from brachiation_mj.planning.trajectory import Trajectory
+from brachiation_mj.robot.motor import dcmotor_torque
 from brachiation_mj.sim.hands import Hand
 
 #: The bar link 2's hand lets go of at the start.
@@ -73,8 +73,7 @@ class VerificationResult:
         pairs: dict[str, dict[str, float]] = {}
         for c in self.contacts:
             key = f"{c.robot_geom}-{c.bar}"
-            rec = pairs.setdefault(key, {"first_t": c.time_s, "last_t": c.time_s,
-                                         "max_depth_m": 0.0, "steps": 0})
+            rec = pairs.setdefault(key, {"first_t": c.time_s, "last_t": c.time_s, "max_depth_m": 0.0, "steps": 0})
             rec["last_t"] = c.time_s
             rec["max_depth_m"] = max(rec["max_depth_m"], c.depth_m)
             rec["steps"] += 1
@@ -148,8 +147,7 @@ def _run(trajectory: Trajectory, variant: str, ctrl_fn) -> tuple:
     target = data.xpos[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "bar_target")]
     dist = float(np.hypot(pos[0] - target[0], pos[2] - target[2]))
     speed = float(np.linalg.norm(vel[3:]))
-    return (model, t, q, qd, torque, ctrl, contacts, (float(pos[0]), float(pos[2])), dist, speed,
-            release_time)
+    return (model, t, q, qd, torque, ctrl, contacts, (float(pos[0]), float(pos[2])), dist, speed, release_time)
 
 
 def _errors(trajectory: Trajectory, t: np.ndarray, q: np.ndarray) -> tuple[float, float, float]:
@@ -170,10 +168,23 @@ def replay(trajectory: Trajectory) -> VerificationResult:
         i = min(int(round(t / dt)), n_plan - 1)
         return u_mid[i]
 
-    model, t, q, qd, torque, ctrl, contacts, tip, dist, speed, release = _run(
-        trajectory, "torque", ctrl_fn)
-    return VerificationResult("replay", trajectory.T, tip, dist, speed, _errors(trajectory, t, q),
-                              0.0, tuple(contacts), release, t, q, qd, torque, ctrl)
+    model, t, q, qd, torque, ctrl, contacts, tip, dist, speed, release = _run(trajectory, "torque", ctrl_fn)
+    return VerificationResult(
+        "replay",
+        trajectory.T,
+        tip,
+        dist,
+        speed,
+        _errors(trajectory, t, q),
+        0.0,
+        tuple(contacts),
+        release,
+        t,
+        q,
+        qd,
+        torque,
+        ctrl,
+    )
 
 
 def track(
@@ -198,14 +209,27 @@ def track(
         asked.append(controller.torque(t, q, qd))
         return controller.voltage(t, q, qd)
 
-    model, t, q, qd, torque, ctrl, contacts, tip, dist, speed, release = _run(
-        trajectory, "dcmotor", ctrl_fn)
+    model, t, q, qd, torque, ctrl, contacts, tip, dist, speed, release = _run(trajectory, "dcmotor", ctrl_fn)
     n = t.size - 1
     # saturation: the drive's quasi-static torque at the step's start differs from the ask
     delivered = dcmotor_torque(ctrl[:n], qd[:n, 1:], trajectory.motor)
     sat = np.any(np.abs(delivered - np.asarray(asked)[:n]) > 1e-6, axis=1)
-    return VerificationResult("track", trajectory.T, tip, dist, speed, _errors(trajectory, t, q),
-                              float(np.mean(sat)), tuple(contacts), release, t, q, qd, torque, ctrl)
+    return VerificationResult(
+        "track",
+        trajectory.T,
+        tip,
+        dist,
+        speed,
+        _errors(trajectory, t, q),
+        float(np.mean(sat)),
+        tuple(contacts),
+        release,
+        t,
+        q,
+        qd,
+        torque,
+        ctrl,
+    )
 
 
 __all__ = ["Contact", "VerificationResult", "replay", "track"]

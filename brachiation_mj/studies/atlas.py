@@ -41,13 +41,28 @@ if TYPE_CHECKING:  # pragma: no cover
 DEFAULT_OPTIONS: dict[str, float] = {"dock_time_s": 0.06, "margin": 0.0}
 
 #: What each point stores (see atlas_store.VARIABLES).
-POINT_KEYS: tuple[str, ...] = ("feasible", "effort", "envelope_margin_min_nm", "least_violation_nm",
-                               "status", "solve_time_s", "iterations")
+POINT_KEYS: tuple[str, ...] = (
+    "feasible",
+    "effort",
+    "envelope_margin_min_nm",
+    "least_violation_nm",
+    "status",
+    "solve_time_s",
+    "iterations",
+)
 
 
-def make_grid(*, hand=(1, 2), T, spacing, height=(0.0,), gear=(PAPER_MOTOR.gear_ratio,), payload=(0.0,),
-              dock_time_s: float = DEFAULT_OPTIONS["dock_time_s"],
-              margin: float = DEFAULT_OPTIONS["margin"]) -> Grid:
+def make_grid(
+    *,
+    hand=(1, 2),
+    T,
+    spacing,
+    height=(0.0,),
+    gear=(PAPER_MOTOR.gear_ratio,),
+    payload=(0.0,),
+    dock_time_s: float = DEFAULT_OPTIONS["dock_time_s"],
+    margin: float = DEFAULT_OPTIONS["margin"],
+) -> Grid:
     """A validated grid with the sweep's fixed options."""
     from brachiation_mj.planning.collocation import check_dock_time
 
@@ -55,10 +70,21 @@ def make_grid(*, hand=(1, 2), T, spacing, height=(0.0,), gear=(PAPER_MOTOR.gear_
     margin = check_nonnegative("margin", margin)
     if margin >= 1.0:
         raise ParameterError(f"margin must be in [0, 1), got {margin!r}")
-    axes = {name: _axis(name, values) for name, values in
-            (("hand", hand), ("T", T), ("spacing", spacing), ("height", height), ("gear", gear), ("payload", payload))}
-    axes["hand"] = tuple(int(h) if isinstance(h, (int, float, np.integer, np.floating)) and float(h).is_integer()
-                         else h for h in axes["hand"])
+    axes = {
+        name: _axis(name, values)
+        for name, values in (
+            ("hand", hand),
+            ("T", T),
+            ("spacing", spacing),
+            ("height", height),
+            ("gear", gear),
+            ("payload", payload),
+        )
+    }
+    axes["hand"] = tuple(
+        int(h) if isinstance(h, (int, float, np.integer, np.floating)) and float(h).is_integer() else h
+        for h in axes["hand"]
+    )
     return Grid(**axes, options={"dock_time_s": dock_time_s, "margin": margin})
 
 
@@ -80,14 +106,30 @@ def _point(result: Any) -> dict[str, Any]:
 def _line_settings(unit: WorkUnit) -> dict[str, Any]:
     """The keyword arguments of ``collocation.solve_line`` for a unit's line."""
     opts = dict(unit.options)
-    return dict(robot=PAPER_ROBOT.with_payload(unit.payload), motor=PAPER_MOTOR.replace(gear_ratio=unit.gear),
-                hand=unit.hand, spacing=(unit.spacing, unit.spacing), height=(-unit.height, unit.height),
-                dock_time_s=opts["dock_time_s"], margin=opts["margin"])
+    return dict(
+        robot=PAPER_ROBOT.with_payload(unit.payload),
+        motor=PAPER_MOTOR.replace(gear_ratio=unit.gear),
+        hand=unit.hand,
+        spacing=(unit.spacing, unit.spacing),
+        height=(-unit.height, unit.height),
+        dock_time_s=opts["dock_time_s"],
+        margin=opts["margin"],
+    )
 
 
 def _unreachable(n: int, wall: float) -> list[dict[str, Any]]:
-    return [{"feasible": False, "effort": None, "envelope_margin_min_nm": None, "least_violation_nm": None,
-             "status": "unreachable_posture", "solve_time_s": wall, "iterations": 0} for _ in range(n)]
+    return [
+        {
+            "feasible": False,
+            "effort": None,
+            "envelope_margin_min_nm": None,
+            "least_violation_nm": None,
+            "status": "unreachable_posture",
+            "solve_time_s": wall,
+            "iterations": 0,
+        }
+        for _ in range(n)
+    ]
 
 
 def solve_unit(unit: WorkUnit) -> list[dict[str, Any]]:
@@ -148,9 +190,16 @@ class SweepResult:
         return self.points_computed / self.wall_time_s if self.wall_time_s > 0 else 0.0
 
     def to_dict(self) -> dict[str, Any]:
-        return {"store": self.store, "points_total": self.points_total, "points_computed": self.points_computed,
-                "points_already_done": self.points_already_done, "units_computed": self.units_computed,
-                "wall_time_s": self.wall_time_s, "points_per_s": self.points_per_s, "engine": self.engine}
+        return {
+            "store": self.store,
+            "points_total": self.points_total,
+            "points_computed": self.points_computed,
+            "points_already_done": self.points_already_done,
+            "units_computed": self.units_computed,
+            "wall_time_s": self.wall_time_s,
+            "points_per_s": self.points_per_s,
+            "engine": self.engine,
+        }
 
 
 @dataclass(frozen=True)
@@ -164,11 +213,17 @@ class SweepOptions:
     overwrite: bool = False
 
 
-def run_sweep(grid: Grid, out: str | Path, options: SweepOptions | None = None, *,
-              progress: Progress | None = None, on_start: Callable[[engine.EngineInfo], None] | None = None,
-              solver: Callable[[WorkUnit], list[dict[str, Any]]] | None = None,
-              stages: tuple[Callable[..., Any], Callable[..., Any]] | None = None,
-              **overrides: Any) -> SweepResult:
+def run_sweep(
+    grid: Grid,
+    out: str | Path,
+    options: SweepOptions | None = None,
+    *,
+    progress: Progress | None = None,
+    on_start: Callable[[engine.EngineInfo], None] | None = None,
+    solver: Callable[[WorkUnit], list[dict[str, Any]]] | None = None,
+    stages: tuple[Callable[..., Any], Callable[..., Any]] | None = None,
+    **overrides: Any,
+) -> SweepResult:
     """Compute the grid's missing points into the store ``out`` (created, or resumed).
 
     ``options`` a :class:`SweepOptions`, ``overrides`` its field names (``workers=2``).
@@ -197,8 +252,9 @@ def run_sweep(grid: Grid, out: str | Path, options: SweepOptions | None = None, 
             report(progress, base + done, grid.size, what)
 
         if solver is not None:
-            n = engine.run(solver, units, cl=cl, on_result=store.write, progress=relay,
-                           weight=lambda u: u.points, what="points")
+            n = engine.run(
+                solver, units, cl=cl, on_result=store.write, progress=relay, weight=lambda u: u.points, what="points"
+            )
         else:
             from brachiation_mj.planning.collocation import LINE_PARTS
 
@@ -208,13 +264,29 @@ def run_sweep(grid: Grid, out: str | Path, options: SweepOptions | None = None, 
                     store.write(replace(unit, t_indices=t_indices, T=tuple(grid.T[i] for i in t_indices)), points)
 
             first, then = stages or (unit_start, unit_run)
-            engine.run_staged(first, then, units, LINE_PARTS, cl=cl, on_result=on_part,
-                              progress=relay, weight=lambda r: len(r[0]), total=todo, what="points")
+            engine.run_staged(
+                first,
+                then,
+                units,
+                LINE_PARTS,
+                cl=cl,
+                on_result=on_part,
+                progress=relay,
+                weight=lambda r: len(r[0]),
+                total=todo,
+                what="points",
+            )
             n = len(units)
         engine_info = info.to_dict()
-    return SweepResult(store=str(out), points_total=grid.size, points_computed=todo,
-                       points_already_done=done_before, units_computed=n,
-                       wall_time_s=time.perf_counter() - start, engine=engine_info)
+    return SweepResult(
+        store=str(out),
+        points_total=grid.size,
+        points_computed=todo,
+        points_already_done=done_before,
+        units_computed=n,
+        wall_time_s=time.perf_counter() - start,
+        engine=engine_info,
+    )
 
 
 @dataclass(frozen=True)
@@ -235,9 +307,17 @@ class SpacingPoint:
         return dict(self.__dict__)
 
 
-def spacing_study(*, hand=(1, 2), spacing, gear=(PAPER_MOTOR.gear_ratio,), payload=(0.0,), height: float = 0.0,
-                  options: SwingOptions | None = None, progress: Progress | None = None,
-                  **overrides: Any) -> list[SpacingPoint]:
+def spacing_study(
+    *,
+    hand=(1, 2),
+    spacing,
+    gear=(PAPER_MOTOR.gear_ratio,),
+    payload=(0.0,),
+    height: float = 0.0,
+    options: SwingOptions | None = None,
+    progress: Progress | None = None,
+    **overrides: Any,
+) -> list[SpacingPoint]:
     """For each hand, gear, payload and regular spacing: the least-effort swing with T free over
     the options' ``T_range`` (``collocation.least_effort_swing``, one line's anchor). A spacing is
     travelled by a regular ladder if that swing is motor-feasible for both hands. ``options``
@@ -249,8 +329,9 @@ def spacing_study(*, hand=(1, 2), spacing, gear=(PAPER_MOTOR.gear_ratio,), paylo
 
     opts = swing_options(options, overrides)
     dock_time_s, margin, T_range = opts.dock_time_s, opts.margin, opts.T_range
-    grid = make_grid(hand=hand, T=(1.0,), spacing=spacing, gear=gear, payload=payload, dock_time_s=dock_time_s,
-                     margin=margin)
+    grid = make_grid(
+        hand=hand, T=(1.0,), spacing=spacing, gear=gear, payload=payload, dock_time_s=dock_time_s, margin=margin
+    )
     out: list[SpacingPoint] = []
     total = len(grid.hand) * len(grid.gear) * len(grid.payload) * len(grid.spacing)
     for h in grid.hand:
@@ -259,12 +340,28 @@ def spacing_study(*, hand=(1, 2), spacing, gear=(PAPER_MOTOR.gear_ratio,), paylo
                 robot, motor = PAPER_ROBOT.with_payload(m), PAPER_MOTOR.replace(gear_ratio=g)
                 for x in grid.spacing:
                     try:
-                        r = collocation.least_effort_swing(T_range, opts, robot=robot, motor=motor, hand=h,
-                                                           spacing=(x, x), height=(-height, height),
-                                                           dock_time_s=grid.options["dock_time_s"],
-                                                           margin=grid.options["margin"])
-                        p = SpacingPoint(h, g, m, x, r.feasible, r.T, r.effort_n2m2s if r.feasible else None,
-                                         r.least_violation_nm, r.status)
+                        r = collocation.least_effort_swing(
+                            T_range,
+                            opts,
+                            robot=robot,
+                            motor=motor,
+                            hand=h,
+                            spacing=(x, x),
+                            height=(-height, height),
+                            dock_time_s=grid.options["dock_time_s"],
+                            margin=grid.options["margin"],
+                        )
+                        p = SpacingPoint(
+                            h,
+                            g,
+                            m,
+                            x,
+                            r.feasible,
+                            r.T,
+                            r.effort_n2m2s if r.feasible else None,
+                            r.least_violation_nm,
+                            r.status,
+                        )
                     except ParameterError:  # no hanging posture reaches this gap
                         p = SpacingPoint(h, g, m, x, False, float("nan"), None, None, "unreachable_posture")
                     out.append(p)
@@ -288,9 +385,14 @@ def spacing_ranges(points: list[SpacingPoint]) -> list[dict[str, Any]]:
         def rng(values):
             return [min(values), max(values)] if values else None
 
-        rows.append({"gear": g, "payload_kg": m,
-                     "hands": {h: {"spacing_range_m": rng(ok[h]), "count": len(ok[h])} for h in hands},
-                     "ladder_spacing_range_m": None if both is None else rng(both),
-                     "ladder_count": None if both is None else len(both),
-                     "spacings_tried": len({p.spacing_m for p in sel})})
+        rows.append(
+            {
+                "gear": g,
+                "payload_kg": m,
+                "hands": {h: {"spacing_range_m": rng(ok[h]), "count": len(ok[h])} for h in hands},
+                "ladder_spacing_range_m": None if both is None else rng(both),
+                "ladder_count": None if both is None else len(both),
+                "spacings_tried": len({p.spacing_m for p in sel}),
+            }
+        )
     return rows

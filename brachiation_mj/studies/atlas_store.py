@@ -58,10 +58,19 @@ VARIABLES: dict[str, tuple[str, Any, str]] = {
 
 #: Solver statuses stored as small integers (the code list is kept in the store's attributes).
 STATUS_CODES: tuple[str, ...] = (
-    "Solve_Succeeded", "Solved_To_Acceptable_Level", "Infeasible_Problem_Detected",
-    "Maximum_Iterations_Exceeded", "Restoration_Failed", "Error_In_Step_Computation",
-    "Search_Direction_Becomes_Too_Small", "Not_Enough_Degrees_Of_Freedom", "Invalid_Number_Detected",
-    "Maximum_CpuTime_Exceeded", "unreachable_posture", "warm_failed", "other",
+    "Solve_Succeeded",
+    "Solved_To_Acceptable_Level",
+    "Infeasible_Problem_Detected",
+    "Maximum_Iterations_Exceeded",
+    "Restoration_Failed",
+    "Error_In_Step_Computation",
+    "Search_Direction_Becomes_Too_Small",
+    "Not_Enough_Degrees_Of_Freedom",
+    "Invalid_Number_Detected",
+    "Maximum_CpuTime_Exceeded",
+    "unreachable_posture",
+    "warm_failed",
+    "other",
 )
 
 FORMAT_VERSION = 1
@@ -108,8 +117,10 @@ def parse_range(name: str, text: str | float | Sequence[float]) -> tuple[float, 
                 raise ParameterError(f"--{name} {text!r}: the range is reversed (stop {stop:g} < start {start:g})")
             n = (stop - start) / step
             if abs(n - round(n)) > 1e-6:
-                raise ParameterError(f"--{name} {text!r}: the step {step:g} does not divide the range "
-                                     f"{start:g}..{stop:g} ({n:.4f} steps)")
+                raise ParameterError(
+                    f"--{name} {text!r}: the step {step:g} does not divide the range "
+                    f"{start:g}..{stop:g} ({n:.4f} steps)"
+                )
             nd = max(_decimals(start), _decimals(step))
             return tuple(round(start + k * step, nd) for k in range(int(round(n)) + 1))
         values = tuple(float(p) for p in s.split(","))
@@ -169,8 +180,9 @@ class Grid:
         for name in AXES:
             values = getattr(self, name)
             if any(not b > a for a, b in zip(values, values[1:])):
-                raise ParameterError(f"the {name} axis must be strictly increasing (sorted, no repeats), "
-                                     f"got {values!r}")
+                raise ParameterError(
+                    f"the {name} axis must be strictly increasing (sorted, no repeats), got {values!r}"
+                )
 
     @property
     def shape(self) -> tuple[int, ...]:
@@ -190,9 +202,11 @@ class Grid:
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> Grid:
-        return cls(hand=tuple(int(h) for h in d["hand"]),
-                   **{a: tuple(float(v) for v in d[a]) for a in AXES[1:]},
-                   options=dict(d.get("options", {})))
+        return cls(
+            hand=tuple(int(h) for h in d["hand"]),
+            **{a: tuple(float(v) for v in d[a]) for a in AXES[1:]},
+            options=dict(d.get("options", {})),
+        )
 
     def differences(self, other: Grid) -> list[str]:
         """How ``other`` differs from this grid, one line per axis or option."""
@@ -242,8 +256,14 @@ def plan_units(grid: Grid, workers: int, done: np.ndarray | None = None) -> list
     """
     workers = check_int("workers", workers, low=1)
     nT = len(grid.T)
-    lines = list(itertools.product(*(range(n) for n in (len(grid.hand), len(grid.spacing), len(grid.height),
-                                                         len(grid.gear), len(grid.payload)))))
+    lines = list(
+        itertools.product(
+            *(
+                range(n)
+                for n in (len(grid.hand), len(grid.spacing), len(grid.height), len(grid.gear), len(grid.payload))
+            )
+        )
+    )
     length = nT  # a whole line per unit (module docstring)
     units = []
     opts = tuple(sorted(grid.options.items()))
@@ -252,9 +272,19 @@ def plan_units(grid: Grid, workers: int, done: np.ndarray | None = None) -> list
             ts = tuple(range(start, min(nT, start + length)))
             if done is not None and bool(np.all(done[ih, list(ts), ix, iz, ig, ip])):
                 continue
-            units.append(WorkUnit(index=(ih, ix, iz, ig, ip), t_indices=ts, hand=grid.hand[ih],
-                                  spacing=grid.spacing[ix], height=grid.height[iz], gear=grid.gear[ig],
-                                  payload=grid.payload[ip], T=tuple(grid.T[i] for i in ts), options=opts))
+            units.append(
+                WorkUnit(
+                    index=(ih, ix, iz, ig, ip),
+                    t_indices=ts,
+                    hand=grid.hand[ih],
+                    spacing=grid.spacing[ix],
+                    height=grid.height[iz],
+                    gear=grid.gear[ig],
+                    payload=grid.payload[ip],
+                    T=tuple(grid.T[i] for i in ts),
+                    options=opts,
+                )
+            )
     return units
 
 
@@ -288,13 +318,16 @@ class AtlasStore:
         if stored is not None and not stored.differences(grid):
             return True
         if stored is None:
-            raise AtlasStoreError(f"{path} exists and is not an atlas store (--overwrite replaces only an "
-                                  "atlas); choose another --out")
+            raise AtlasStoreError(
+                f"{path} exists and is not an atlas store (--overwrite replaces only an atlas); choose another --out"
+            )
         check_output(path, kind="files_in", name="atlas store")
         if not overwrite:
             diff = "; ".join(stored.differences(grid))
-            raise AtlasStoreError(f"{path} holds an atlas of another grid ({diff}); "
-                                  "pass --overwrite to replace it, or choose another --out")
+            raise AtlasStoreError(
+                f"{path} holds an atlas of another grid ({diff}); "
+                "pass --overwrite to replace it, or choose another --out"
+            )
         return False
 
     @staticmethod
@@ -329,11 +362,11 @@ class AtlasStore:
             arr[:] = values
             arr.attrs["units"] = AXIS_UNITS[a]
         for name, (dtype, fill, unit) in VARIABLES.items():
-            arr = g.create_array(name, shape=shape, chunks=chunks, dtype=dtype, fill_value=fill,
-                                 dimension_names=AXES)
+            arr = g.create_array(name, shape=shape, chunks=chunks, dtype=dtype, fill_value=fill, dimension_names=AXES)
             arr.attrs["units"] = unit
-        g.attrs.update({"brachiation_mj_atlas": FORMAT_VERSION, "grid": self.grid.to_dict(),
-                        "status_codes": list(STATUS_CODES)})
+        g.attrs.update(
+            {"brachiation_mj_atlas": FORMAT_VERSION, "grid": self.grid.to_dict(), "status_codes": list(STATUS_CODES)}
+        )
         # consolidated metadata: a plain ``xarray.open_zarr(path)`` then opens the store without
         # a RuntimeWarning. Written once, here: later writes change chunks, never metadata.
         # (zarr-python warns that Zarr format 3 does not yet specify consolidation; xarray and

@@ -27,12 +27,10 @@ from dataclasses import asdict, dataclass, field
 import mujoco
 import numpy as np
 
-from brachiation_mj.robot import dynamics
-
 from brachiation_mj._checks import Progress, check_seed, report
-from brachiation_mj.robot import printed
 from brachiation_mj.mjcf.conventions import paper_mass_matrix, set_state, to_mujoco, to_paper
 from brachiation_mj.mjcf.loader import load_model
+from brachiation_mj.robot import dynamics, printed
 from brachiation_mj.robot.params import DT, INITIAL_POSTURE, PAPER_ROBOT, SWING_TIME, RobotParams
 
 #: Tolerances of the cross-check.
@@ -54,8 +52,22 @@ KNOWN_TYPOS: tuple[tuple[str, tuple[str, ...], str], ...] = (
     ("eqs. 3-2, 3-3", ("eq. 3-2", "eq. 3-3"), "A21, A31 multiply theta1' where theta1'' belongs"),
 )
 PRINTED_TERMS: tuple[str, ...] = (
-    "A11", "A12", "A13", "A21", "A22", "A23", "A31", "A32", "A33",
-    "W1", "W2", "W3", "eq. 2-9", "eq. 3-1", "eq. 3-2", "eq. 3-3",
+    "A11",
+    "A12",
+    "A13",
+    "A21",
+    "A22",
+    "A23",
+    "A31",
+    "A32",
+    "A33",
+    "W1",
+    "W2",
+    "W3",
+    "eq. 2-9",
+    "eq. 3-1",
+    "eq. 3-2",
+    "eq. 3-3",
 )
 ENERGY_DURATION: float = 10.0
 VELOCITY_RANGE: float = 20.0
@@ -305,8 +317,11 @@ def format_table(report: CrosscheckReport) -> str:
         ("mass matrix A, max rel. error", report.mass_matrix_max_rel_err, "mass_matrix_max_rel_err"),
         ("bias forces W, max rel. error", report.bias_max_rel_err, "bias_max_rel_err"),
         ("forward dynamics, max rel. error", report.forward_dynamics_max_rel_err, "forward_dynamics_max_rel_err"),
-        (f"{report.trajectory_duration_s:g} s trajectory, max |d theta| (rad)",
-         report.trajectory_max_abs_err_rad, "trajectory_max_abs_err_rad"),
+        (
+            f"{report.trajectory_duration_s:g} s trajectory, max |d theta| (rad)",
+            report.trajectory_max_abs_err_rad,
+            "trajectory_max_abs_err_rad",
+        ),
         ("10 s free swing, energy drift (rel.)", report.energy_drift_rel, "energy_drift_rel"),
     ]
     for label, value, key in rows:
@@ -334,7 +349,24 @@ def format_table(report: CrosscheckReport) -> str:
     return "\n".join(lines)
 
 
-__all__ = ["ENERGY_DURATION", "KNOWN_TYPOS", "PRINTED_DISAGREES", "PRINTED_TERMS", "TOLERANCES", "TORQUE_RANGE",
-           "VELOCITY_RANGE", "CrosscheckReport", "TermError", "energy_drift", "format_table", "mujoco_terms",
-           "no_contact", "printed_term_errors", "rel_err", "run", "sample_states", "smooth_torques",
-           "trajectory_error"]
+__all__ = [
+    "ENERGY_DURATION",
+    "KNOWN_TYPOS",
+    "PRINTED_DISAGREES",
+    "PRINTED_TERMS",
+    "TOLERANCES",
+    "TORQUE_RANGE",
+    "VELOCITY_RANGE",
+    "CrosscheckReport",
+    "TermError",
+    "energy_drift",
+    "format_table",
+    "mujoco_terms",
+    "no_contact",
+    "printed_term_errors",
+    "rel_err",
+    "run",
+    "sample_states",
+    "smooth_torques",
+    "trajectory_error",
+]

@@ -21,7 +21,6 @@ from brachiation_mj.robot import dynamics
 from brachiation_mj.robot.params import PAPER_ROBOT, RobotParams
 from brachiation_mj.studies.crosscheck_equations import no_contact, rel_err, sample_states
 
-
 #: Tolerances of the ladder cross-check: the hold equality is soft (MuJoCo's impedance stops at
 #: 0.9999, which leaves a few 1e-4 of relative acceleration), the landing point within 0.5 mm.
 LADDER_TOLERANCES: dict[str, float] = {
@@ -79,8 +78,10 @@ def _hand2_from_hand1(q, qd, robot: RobotParams) -> tuple[np.ndarray, np.ndarray
     phi = kinematics.link_angles(q)
     w = np.stack([qd[..., 0], qd[..., 0] + qd[..., 1] + qd[..., 2]], axis=-1)
     pos = kinematics.hook2(q, robot)
-    vel = (robot.l1 * np.stack([np.cos(phi[..., 0]), np.sin(phi[..., 0])], axis=-1) * w[..., :1]
-           + robot.l2 * np.stack([np.cos(phi[..., 1]), np.sin(phi[..., 1])], axis=-1) * w[..., 1:])
+    vel = (
+        robot.l1 * np.stack([np.cos(phi[..., 0]), np.sin(phi[..., 0])], axis=-1) * w[..., :1]
+        + robot.l2 * np.stack([np.cos(phi[..., 1]), np.sin(phi[..., 1])], axis=-1) * w[..., 1:]
+    )
     return pos, vel
 
 
@@ -228,14 +229,23 @@ def format_ladder_table(rep: LadderCrosscheckReport) -> str:
     for label, key in rows:
         value, tol = getattr(rep, key), rep.tolerances[key]
         lines.append(f"{label:<46} {value:>12.2e} {tol:>10.0e}  {'ok' if value <= tol else 'FAIL'}")
-    lines.append(f"  hook2_tip at T: pinned ({rep.landing_pinned_m[0]:.6f}, {rep.landing_pinned_m[1]:.6f}) m, "
-                 f"free ({rep.landing_free_m[0]:.6f}, {rep.landing_free_m[1]:.6f}) m; hand 1 off its bar "
-                 f"by at most {rep.hold_constraint_max_m * 1e6:.3f} um")
+    lines.append(
+        f"  hook2_tip at T: pinned ({rep.landing_pinned_m[0]:.6f}, {rep.landing_pinned_m[1]:.6f}) m, "
+        f"free ({rep.landing_free_m[0]:.6f}, {rep.landing_free_m[1]:.6f}) m; hand 1 off its bar "
+        f"by at most {rep.hold_constraint_max_m * 1e6:.3f} um"
+    )
     lines.append(f"  hold equality: solref {list(rep.solref)}, solimp {list(rep.solimp)}")
     lines.append("")
     lines.append("PASS" if rep.passed else "FAIL: " + "; ".join(rep.failures))
     return "\n".join(lines)
 
 
-__all__ = ["LADDER_TOLERANCES", "LadderCrosscheckReport", "floating_qacc_errors", "format_ladder_table",
-           "free_model_accelerations", "run_ladder", "track_free"]
+__all__ = [
+    "LADDER_TOLERANCES",
+    "LadderCrosscheckReport",
+    "floating_qacc_errors",
+    "format_ladder_table",
+    "free_model_accelerations",
+    "run_ladder",
+    "track_free",
+]

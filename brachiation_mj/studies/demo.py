@@ -66,9 +66,15 @@ def _jsonable(obj: Any) -> Any:
 
 
 def _video_summary(info) -> dict[str, Any]:
-    return {"frames": info.frames, "fps": info.fps, "width": info.width, "height": info.height,
-            "duration_s": info.duration, "motion_time_s": info.motion_time,
-            "render_wall_time_s": info.render_seconds}
+    return {
+        "frames": info.frames,
+        "fps": info.fps,
+        "width": info.width,
+        "height": info.height,
+        "duration_s": info.duration,
+        "motion_time_s": info.motion_time,
+        "render_wall_time_s": info.render_seconds,
+    }
 
 
 def _track_summary(result) -> dict[str, Any]:
@@ -98,12 +104,11 @@ def run_demo(
     check_number("slowmo", slowmo, low=1.0, high=100.0)
     seed = check_seed("seed", seed)
     check_output(out_dir, kind="folder", name="out_dir")
-    from brachiation_mj.planning import collocation
-    from brachiation_mj.studies import crosscheck_equations
-    from brachiation_mj.render import figures
-    from brachiation_mj.planning import metrics, paper_method
     from brachiation_mj import render
+    from brachiation_mj.planning import collocation, metrics, paper_method
+    from brachiation_mj.render import figures
     from brachiation_mj.sim.verification import track
+    from brachiation_mj.studies import crosscheck_equations
     from brachiation_mj.suite import load as load_task
     from brachiation_mj.suite.reference import ReferencePolicy
 
@@ -142,8 +147,11 @@ def run_demo(
         report["collocation_auto"] = auto.to_dict()
         e1, e2 = metrics.score(least.trajectory)
         report["collocation_auto"]["E1"], report["collocation_auto"]["E2"] = e1, e2
-        continuation, path = (collocation.violation_by_continuation(auto, SWING_TIME)
-                              if auto.feasible and not at_07.feasible else (None, ()))
+        continuation, path = (
+            collocation.violation_by_continuation(auto, SWING_TIME)
+            if auto.feasible and not at_07.feasible
+            else (None, ())
+        )
         report["feasibility_0.7s"] = {
             "feasible": bool(at_07.feasible),
             "envelope_margin_min_nm": at_07.envelope_margin_min_nm,
@@ -168,9 +176,7 @@ def run_demo(
         stage("dm_control episode")
         env = load_task("brachiation", "swing_grasp_exact")
         policy = ReferencePolicy(env.physics, least.trajectory, controller)
-        recorder = render.FrameRecorder(
-            options=render.VideoOptions(width=video_size[0], height=video_size[1])
-        )
+        recorder = render.FrameRecorder(options=render.VideoOptions(width=video_size[0], height=video_size[1]))
         time_step = env.reset()
         recorder.record(env.physics)
         while not time_step.last():
@@ -202,15 +208,16 @@ def run_demo(
             videos[info.path.name] = _video_summary(info) | {"slowmo": factor}
         recorder.write_stick_diagram(tmp / "stick_diagram.png")
         info = render.render_trajectory(
-            least.trajectory, tmp / "swing_stick.gif",
+            least.trajectory,
+            tmp / "swing_stick.gif",
             render.VideoOptions(width=480, height=270, slowmo=2.0),
         )
         videos["swing_stick.gif"] = _video_summary(info) | {"slowmo": 2.0}
         for factor in speeds:
             info = render.render_trajectory(
-                least.trajectory, render.slowmo_name(tmp / "swing_realistic.mp4", factor),
-                render.VideoOptions(style="realistic", width=640, height=360, shadows=False,
-                                    slowmo=factor),
+                least.trajectory,
+                render.slowmo_name(tmp / "swing_realistic.mp4", factor),
+                render.VideoOptions(style="realistic", width=640, height=360, shadows=False, slowmo=factor),
             )
             videos[info.path.name] = _video_summary(info) | {"slowmo": factor}
         report["videos"] = videos
@@ -228,8 +235,11 @@ def run_demo(
         report["ladder"] = lad.to_dict()
         (tmp / "ladder.json").write_text(json.dumps(_jsonable(report["ladder"]), indent=2) + "\n")
         # its video: the stick style following the robot, 2x slow motion, 960x540 at 30 fps
-        info = ladder_video.render_ladder(recorder.recording, render.slowmo_name(
-            tmp / "ladder.mp4", ladder_video.DEFAULT_SLOWMO), ladder_video.LadderVideoOptions())
+        info = ladder_video.render_ladder(
+            recorder.recording,
+            render.slowmo_name(tmp / "ladder.mp4", ladder_video.DEFAULT_SLOWMO),
+            ladder_video.LadderVideoOptions(),
+        )
         videos[info.path.name] = _video_summary(info) | {"slowmo": ladder_video.DEFAULT_SLOWMO}
 
         # 6. the report
@@ -278,16 +288,18 @@ def format_report(report: dict[str, Any], crosscheck_table: str) -> str:
         "",
         "## 2. Can these motors make the 0.7 s swing?",
         "",
-        (f"**Yes.** A motor-feasible swing exists at T = 0.7 s (least effort "
-         f"{_fmt(f['effort'])} N^2 m^2 s, envelope margin {_fmt(f['envelope_margin_min_nm'])} N m)."
-         if f["feasible"] else
-         f"**No.** No motor-feasible swing was found at T = 0.7 s: the least envelope violation "
-         f"reached is {_fmt(f['least_violation_nm'])} N m from {len(f['cold_start_guesses'])} cold "
-         f"starting guesses, and {_fmt(f.get('least_violation_by_continuation_nm'))} N m by "
-         f"continuation in T from the least-effort swing (the stall torque is 1.784 N m). "
-         f"These are measured at the collocation points the optimizer constrains; the same swing "
-         f"resampled to DT dips to {_fmt(f['envelope_margin_min_nm'])} N m between them (the table's "
-         f"envelope margin)."),
+        (
+            f"**Yes.** A motor-feasible swing exists at T = 0.7 s (least effort "
+            f"{_fmt(f['effort'])} N^2 m^2 s, envelope margin {_fmt(f['envelope_margin_min_nm'])} N m)."
+            if f["feasible"]
+            else f"**No.** No motor-feasible swing was found at T = 0.7 s: the least envelope violation "
+            f"reached is {_fmt(f['least_violation_nm'])} N m from {len(f['cold_start_guesses'])} cold "
+            f"starting guesses, and {_fmt(f.get('least_violation_by_continuation_nm'))} N m by "
+            f"continuation in T from the least-effort swing (the stall torque is 1.784 N m). "
+            f"These are measured at the collocation points the optimizer constrains; the same swing "
+            f"resampled to DT dips to {_fmt(f['envelope_margin_min_nm'])} N m between them (the table's "
+            f"envelope margin)."
+        ),
         "",
     ]
     if f.get("cold_start_guesses"):
@@ -295,12 +307,16 @@ def format_report(report: dict[str, Any], crosscheck_table: str) -> str:
         lines += [f"| {g['guess']} | {_fmt(g['slack_nm'])} | {g['status']} |" for g in f["cold_start_guesses"]]
         lines += [""]
     if f.get("continuation_path"):
-        lines += ["Continuation from the least-effort swing (slack <= 0: motor-feasible):", "",
-                  "| T (s) | least envelope slack (N m) |", "|---|---|"]
+        lines += [
+            "Continuation from the least-effort swing (slack <= 0: motor-feasible):",
+            "",
+            "| T (s) | least envelope slack (N m) |",
+            "|---|---|",
+        ]
         lines += [f"| {p['T']:.4f} | {_fmt(p['slack_nm'])} |" for p in f["continuation_path"]]
         lines += [""]
     lines += [
-        f"- Feasible window of T: {('%.4f s to %.4f s' % tuple(window)) if window else 'n/a'}",
+        f"- Feasible window of T: {f'{window[0]:.4f} s to {window[1]:.4f} s' if window else 'n/a'}",
         f"- Least-effort T: {_fmt(f['least_effort_T_s'])} s, effort {_fmt(f['least_effort'])} N^2 m^2 s",
         "",
         "| swing | T (s) | inside envelope | min envelope margin (N m) | effort (N^2 m^2 s) "
@@ -324,9 +340,13 @@ def format_report(report: dict[str, Any], crosscheck_table: str) -> str:
         f"| paper method | {_fmt(1e3 * tp['hook2_distance_m'], '.3f')} | {_fmt(tp['hook2_speed_mps'], '.4f')} |",
         "",
         f"dm_control `{ep['task']}` with the reference policy on the least-effort swing: "
-        f"**{ep['status']}**" + (f" at t = {_fmt(ep['time_s'], '.3f')} s on {ep['bar']}, impact speed "
-                                 f"{_fmt(ep['impact_speed_mps'], '.4f')} m/s."
-                                 if ep["grasped"] else f" ({ep['message']})."),
+        f"**{ep['status']}**"
+        + (
+            f" at t = {_fmt(ep['time_s'], '.3f')} s on {ep['bar']}, impact speed "
+            f"{_fmt(ep['impact_speed_mps'], '.4f')} m/s."
+            if ep["grasped"]
+            else f" ({ep['message']})."
+        ),
         "",
         "## 4. Figures and videos",
         "",
@@ -350,19 +370,25 @@ def _controller_name(kind: str) -> str:
 def format_ladder(lad: dict[str, Any]) -> list[str]:
     """The report's ladder section: the outcome, the cost of transport and one row per swing."""
     lines: list[str] = []
-    lines += [f"## 5. Brachiating a ladder ({lad['bars']} bars, {lad['bars'] - 2} swings, "
-              f"{_controller_name(lad.get('controller', 'tvlqr'))})", "",
-              f"**{lad['status']}**: {lad['swings_completed']} swings ({lad['message']}). Cost of transport "
-              f"E/(m g d) {_fmt(lad['cost_of_transport'], '.3f')} (electrical, dwells included; positive "
-              f"mechanical work {_fmt(lad['mechanical_cost_of_transport'], '.3f')}); hardware: RicMonk 0.276, "
-              f"AcroMonk 0.336. {_fmt(lad['sim_time_s'], '.2f')} s simulated, "
-              f"{_fmt(lad['real_time_factor'], '.1f')}x real time without planning.", "",
-              "| # | hand | bars | gap (m) | T (s) | grasp (s) | impact (m/s) | energy (J) |",
-              "|---|---|---|---|---|---|---|---|"]
+    lines += [
+        f"## 5. Brachiating a ladder ({lad['bars']} bars, {lad['bars'] - 2} swings, "
+        f"{_controller_name(lad.get('controller', 'tvlqr'))})",
+        "",
+        f"**{lad['status']}**: {lad['swings_completed']} swings ({lad['message']}). Cost of transport "
+        f"E/(m g d) {_fmt(lad['cost_of_transport'], '.3f')} (electrical, dwells included; positive "
+        f"mechanical work {_fmt(lad['mechanical_cost_of_transport'], '.3f')}); hardware: RicMonk 0.276, "
+        f"AcroMonk 0.336. {_fmt(lad['sim_time_s'], '.2f')} s simulated, "
+        f"{_fmt(lad['real_time_factor'], '.1f')}x real time without planning.",
+        "",
+        "| # | hand | bars | gap (m) | T (s) | grasp (s) | impact (m/s) | energy (J) |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
     for i, sw in enumerate(lad["swings"]):
-        lines.append(f"| {i} | {sw['hand']} | {sw['from_bar']} -> {sw['to_bar']} | "
-                     f"{_fmt(sw['spacing_m'], '.4f')} | {_fmt(sw['T'], '.3f')} | "
-                     f"{_fmt(sw['grasp_time_s'], '.3f')} | {_fmt(sw['impact_speed_mps'], '.3f')} | "
-                     f"{_fmt(sw['energy_j'], '.3f')} |")
+        lines.append(
+            f"| {i} | {sw['hand']} | {sw['from_bar']} -> {sw['to_bar']} | "
+            f"{_fmt(sw['spacing_m'], '.4f')} | {_fmt(sw['T'], '.3f')} | "
+            f"{_fmt(sw['grasp_time_s'], '.3f')} | {_fmt(sw['impact_speed_mps'], '.3f')} | "
+            f"{_fmt(sw['energy_j'], '.3f')} |"
+        )
     lines += [""]
     return lines

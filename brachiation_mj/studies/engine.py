@@ -41,9 +41,9 @@ from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from brachiation_mj.planning.overrides import with_overrides
 from brachiation_mj._checks import Progress, check_int, check_positive, report
 from brachiation_mj.errors import BrachiationError, ParameterError
+from brachiation_mj.planning.overrides import with_overrides
 
 
 class EngineError(BrachiationError, RuntimeError):
@@ -81,8 +81,9 @@ def compute_environ() -> dict[str, str]:
     """:data:`COMPUTE_CONFIG` as the environment variables dask reads at start-up (for the
     shell that runs ``dask scheduler`` and ``dask worker``), e.g.
     ``DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED=False``."""
-    return {"DASK_" + key.upper().replace(".", "__").replace("-", "_"): str(value)
-            for key, value in COMPUTE_CONFIG.items()}
+    return {
+        "DASK_" + key.upper().replace(".", "__").replace("-", "_"): str(value) for key, value in COMPUTE_CONFIG.items()
+    }
 
 
 #: glibc's mallopt(3) parameters (malloc.h).
@@ -126,8 +127,7 @@ def _require_dask():
         import distributed  # noqa: F401
     except ImportError as exc:  # pragma: no cover - exercised where the extra is missing
         raise EngineError(
-            "this study runs on dask.distributed, which is not installed: "
-            "pip install 'brachiation_mj[sweep]'"
+            "this study runs on dask.distributed, which is not installed: pip install 'brachiation_mj[sweep]'"
         ) from exc
     return distributed
 
@@ -161,8 +161,9 @@ def default_workers() -> int:
 
 
 @contextlib.contextmanager
-def client(scheduler: str | None = None, workers: int | None = None, *,
-           timeout_s: float = CONNECT_TIMEOUT_S) -> Iterator[tuple[Any, EngineInfo]]:
+def client(
+    scheduler: str | None = None, workers: int | None = None, *, timeout_s: float = CONNECT_TIMEOUT_S
+) -> Iterator[tuple[Any, EngineInfo]]:
     """A connected ``distributed.Client`` and what it runs on; closed (and the cluster stopped) on exit.
 
     ``scheduler`` is an address such as ``tcp://127.0.0.1:8786`` (an existing cluster; then
@@ -191,13 +192,15 @@ def client(scheduler: str | None = None, workers: int | None = None, *,
                     have = len(cl.scheduler_info()["workers"])
                     raise EngineError(
                         f"the scheduler at {scheduler} has {have} worker(s); {workers} were asked for "
-                        f"(none more joined within {timeout_s:g} s)") from exc
+                        f"(none more joined within {timeout_s:g} s)"
+                    ) from exc
             else:
                 try:
                     cl.wait_for_workers(1, timeout=timeout_s)
                 except TimeoutError as exc:
-                    raise EngineError(f"the scheduler at {scheduler} has no workers "
-                                      f"(none joined within {timeout_s:g} s)") from exc
+                    raise EngineError(
+                        f"the scheduler at {scheduler} has no workers (none joined within {timeout_s:g} s)"
+                    ) from exc
             yield cl, _info(cl, local=False)
         finally:
             cl.close()
@@ -209,7 +212,10 @@ def client(scheduler: str | None = None, workers: int | None = None, *,
     # they import dask (their INFO lines reached stderr through a root handler that absl installs)
     with dask.config.set({**COMPUTE_CONFIG, f"{_PRE_SPAWN}.DASK_LOGGING__DISTRIBUTED": WORKER_LOG_LEVEL}):
         cluster = distributed.LocalCluster(
-            n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
+            n_workers=n,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=":0",
             silence_logs=logging.ERROR,
         )
     try:
@@ -251,13 +257,25 @@ def _info(cl: Any, *, local: bool) -> EngineInfo:
         dashboard = cl.dashboard_link if "dashboard" in info.get("services", {}) else None
     except Exception:  # pragma: no cover - dashboards need bokeh; absent is fine
         dashboard = None
-    return EngineInfo(scheduler=str(cl.scheduler.address), workers=len(threads),
-                      threads_per_worker=threads, local=local, dashboard_url=dashboard)
+    return EngineInfo(
+        scheduler=str(cl.scheduler.address),
+        workers=len(threads),
+        threads_per_worker=threads,
+        local=local,
+        dashboard_url=dashboard,
+    )
 
 
-def run(fn: Callable[..., Any], units: Sequence[Any], *, cl: Any,
-        on_result: Callable[[Any, Any], None], progress: Progress | None = None,
-        weight: Callable[[Any], int] | None = None, what: str = "units") -> int:
+def run(
+    fn: Callable[..., Any],
+    units: Sequence[Any],
+    *,
+    cl: Any,
+    on_result: Callable[[Any, Any], None],
+    progress: Progress | None = None,
+    weight: Callable[[Any], int] | None = None,
+    what: str = "units",
+) -> int:
     """Run ``fn(unit)`` for every unit on ``cl`` (as :class:`InWorker`: the worker's heap set
     for compute first); ``on_result(unit, result)`` as each finishes.
 
@@ -299,9 +317,17 @@ class StagedReport:
     what: str = "units"
 
 
-def run_staged(first: Callable[[Any], Any], then: Callable[[Any, Any, Any], Any], units: Sequence[Any],
-               parts: Sequence[Any], options: StagedReport | None = None, *, cl: Any,
-               on_result: Callable[[Any, Any, Any], None], **overrides: Any) -> int:
+def run_staged(
+    first: Callable[[Any], Any],
+    then: Callable[[Any, Any, Any], Any],
+    units: Sequence[Any],
+    parts: Sequence[Any],
+    options: StagedReport | None = None,
+    *,
+    cl: Any,
+    on_result: Callable[[Any, Any, Any], None],
+    **overrides: Any,
+) -> int:
     """Run each unit in two stages on ``cl``: ``first(unit)`` once, then ``then(unit, head, part)``
     for each of ``parts``, with ``head`` the first stage's result, each part its own task.
     ``on_result(unit, part, result)`` as each part finishes; ``options`` (a
@@ -322,8 +348,10 @@ def run_staged(first: Callable[[Any], Any], then: Callable[[Any, Any, Any], Any]
     report(progress, 0, total, what)
     head_task, part_task = InWorker(first), InWorker(then)
     stamp = time.monotonic_ns()
-    heads = {cl.submit(head_task, unit, pure=False, key=f"unit-{i}-first-{stamp}", priority=0): (i, unit)
-             for i, unit in enumerate(units)}
+    heads = {
+        cl.submit(head_task, unit, pure=False, key=f"unit-{i}-first-{stamp}", priority=0): (i, unit)
+        for i, unit in enumerate(units)
+    }
     futures: dict[Any, tuple[Any, Any]] = {}
     pending = distributed.as_completed(list(heads), loop=cl.loop)
     try:
@@ -333,8 +361,7 @@ def run_staged(first: Callable[[Any], Any], then: Callable[[Any, Any, Any], Any]
                 head = fut.result()
                 fut.release()
                 for part in parts:
-                    pf = cl.submit(part_task, unit, head, part, pure=False, key=f"unit-{i}-{part}-{stamp}",
-                                   priority=1)
+                    pf = cl.submit(part_task, unit, head, part, pure=False, key=f"unit-{i}-{part}-{stamp}", priority=1)
                     futures[pf] = (unit, part)
                     pending.add(pf)
                 continue
@@ -350,10 +377,17 @@ def run_staged(first: Callable[[Any], Any], then: Callable[[Any, Any, Any], Any]
     return len(futures)
 
 
-def run_units(fn: Callable[[Any], Any], make_units: Callable[[int], tuple[list[Any], int]], *,
-              workers: int | None, scheduler: str | None = None,
-              on_result: Callable[[Any, Any], None], weight: Callable[[Any], int],
-              progress: Progress | None = None, what: str = "items") -> tuple[dict[str, Any], int]:
+def run_units(
+    fn: Callable[[Any], Any],
+    make_units: Callable[[int], tuple[list[Any], int]],
+    *,
+    workers: int | None,
+    scheduler: str | None = None,
+    on_result: Callable[[Any, Any], None],
+    weight: Callable[[Any], int],
+    progress: Progress | None = None,
+    what: str = "items",
+) -> tuple[dict[str, Any], int]:
     """``fn`` over the units ``make_units(n_workers)`` returns (with its chunk size):
     ``workers=0`` serially in this process (progress after each unit), else on :func:`client`
     (a LocalCluster of ``workers``, or ``scheduler``) through :func:`run`. ``on_result(unit,

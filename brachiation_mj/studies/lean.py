@@ -75,9 +75,17 @@ class _Plan:
         w = (t - tr[i]) / (tr[i + 1] - tr[i])
         a = 1.0 - w
         xa, xb, ua, ub = self.x[i], self.x[i + 1], self.u[i], self.u[i + 1]
-        return ([a * xa[0] + w * xb[0], a * xa[1] + w * xb[1], a * xa[2] + w * xb[2],
-                 a * xa[3] + w * xb[3], a * xa[4] + w * xb[4], a * xa[5] + w * xb[5]],
-                [a * ua[0] + w * ub[0], a * ua[1] + w * ub[1]])
+        return (
+            [
+                a * xa[0] + w * xb[0],
+                a * xa[1] + w * xb[1],
+                a * xa[2] + w * xb[2],
+                a * xa[3] + w * xb[3],
+                a * xa[4] + w * xb[4],
+                a * xa[5] + w * xb[5],
+            ],
+            [a * ua[0] + w * ub[0], a * ua[1] + w * ub[1]],
+        )
 
 
 def _rint_times(x: float, r: float) -> float:
@@ -144,9 +152,11 @@ class LeanPolicy:
             if prev is not None:
                 dt, a = self._enc_dt, self._alpha
                 b = 1.0 - a
-                self._rate = rate = [a * rate[0] + b * ((dev[0] - prev[0]) / dt),
-                                     a * rate[1] + b * ((dev[1] - prev[1]) / dt),
-                                     a * rate[2] + b * ((dev[2] - prev[2]) / dt)]
+                self._rate = rate = [
+                    a * rate[0] + b * ((dev[0] - prev[0]) / dt),
+                    a * rate[1] + b * ((dev[1] - prev[1]) / dt),
+                    a * rate[2] + b * ((dev[2] - prev[2]) / dt),
+                ]
             self._prev = dev
             qd = [qd_ref[0] + rate[0], qd_ref[1] + rate[1], qd_ref[2] + rate[2]]
         w2, w3 = qd[1], qd[2]
@@ -156,8 +166,10 @@ class LeanPolicy:
             err = (q[0] - x_p[0], q[1] - x_p[1], q[2] - x_p[2], qd[0] - x_p[3], w2 - x_p[4], w3 - x_p[5])
             # -K(t) (x - x_plan), summed term by term left to right as TVLQRController.feedback
             a, b = self._neg_k[k].tolist()
-            fb = [a[0] * err[0] + a[1] * err[1] + a[2] * err[2] + a[3] * err[3] + a[4] * err[4] + a[5] * err[5],
-                  b[0] * err[0] + b[1] * err[1] + b[2] * err[2] + b[3] * err[3] + b[4] * err[4] + b[5] * err[5]]
+            fb = [
+                a[0] * err[0] + a[1] * err[1] + a[2] * err[2] + a[3] * err[3] + a[4] * err[4] + a[5] * err[5],
+                b[0] * err[0] + b[1] * err[1] + b[2] * err[2] + b[3] * err[3] + b[4] * err[4] + b[5] * err[5],
+            ]
             u2, u3 = u_p[0] + fb[0], u_p[1] + fb[1]
             scale, w0 = self._scale, self._w0  # np.clip(u, *motor.torque_limits(qd[1:]))
             x2, x3 = w2 / w0, w3 / w0
@@ -176,8 +188,7 @@ class LeanPolicy:
             u2 = u_p[0] + kp[0] * (x_p[1] - q[1]) + kd[0] * (x_p[4] - w2)
             u3 = u_p[1] + kp[1] * (x_p[2] - q[2]) + kd[1] * (x_p[5] - w3)
         # motor.drive_voltage, then SensedPolicy's np.clip(volts / supply, -1, 1)
-        denom, i_max, v_max, res, kt, gear = (self._denom, self._i_max, self._v_max,
-                                              self._res, self._kt, self._gear)
+        denom, i_max, v_max, res, kt, gear = (self._denom, self._i_max, self._v_max, self._res, self._kt, self._gear)
         i2, i3 = u2 / denom, u3 / denom
         i2 = -i_max if i2 < -i_max else i2
         i2 = i_max if i2 > i_max else i2
@@ -223,8 +234,11 @@ def supported(env) -> bool:
     """Whether :func:`run` can play ``env``'s episodes: one RK4 physics step per control step,
     dm_control's legacy step (mj_step then mj_step1)."""
     physics = env.physics
-    return (env.control_timestep() == physics.timestep() and bool(physics.legacy_step)
-            and physics.model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4)
+    return (
+        env.control_timestep() == physics.timestep()
+        and bool(physics.legacy_step)
+        and physics.model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4
+    )
 
 
 def run(env, policy: LeanPolicy) -> bool:

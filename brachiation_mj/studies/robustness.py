@@ -117,7 +117,8 @@ def _env(task_scenario: sc.Scenario):
 
     if task_scenario not in _ENVS:
         _ENVS[task_scenario] = suite.load(
-            "brachiation", "swing_grasp", task_kwargs={"random": 0, "randomize": task_scenario})
+            "brachiation", "swing_grasp", task_kwargs={"random": 0, "randomize": task_scenario}
+        )
     return _ENVS[task_scenario]
 
 
@@ -138,14 +139,19 @@ def _episode(env, policy, controller: str, index: int, seed: int, fast=None) -> 
             time_step = env.step(policy(time_step))
     o = env.task.outcome
     d = env.task.draw
-    draw = {"draw_seed": env.task.draw_seed,
-            "body_factors": d.body_factors.tolist(), "body_factor_columns": ["mass", "com", "inertia"],
-            "bodies": list(sc.BODIES), "motor_factors": d.motor_factors.tolist(),
-            "motor_factor_columns": ["resistance", "torque_constant"], "mu1_nms": d.mu1,
-            "start_offset_rad": q0.tolist(), "start_rate_radps": qd0.tolist()}
+    draw = {
+        "draw_seed": env.task.draw_seed,
+        "body_factors": d.body_factors.tolist(),
+        "body_factor_columns": ["mass", "com", "inertia"],
+        "bodies": list(sc.BODIES),
+        "motor_factors": d.motor_factors.tolist(),
+        "motor_factor_columns": ["resistance", "torque_constant"],
+        "mu1_nms": d.mu1,
+        "start_offset_rad": q0.tolist(),
+        "start_rate_radps": qd0.tolist(),
+    }
     env.task.restore_model(env.physics)
-    return Episode(index, seed, controller, o.status, o.time_s, o.impact_speed_mps,
-                   o.tip_distance_m, o.message, draw)
+    return Episode(index, seed, controller, o.status, o.time_s, o.impact_speed_mps, o.tip_distance_m, o.message, draw)
 
 
 def run_chunk(unit: tuple, fast: bool = True) -> list[Episode]:
@@ -156,8 +162,14 @@ def run_chunk(unit: tuple, fast: bool = True) -> list[Episode]:
     trajectory, name, scenario, items, sensing = unit
     env = _env(_task_scenario(scenario))
     ctrl = _make(name, trajectory)
-    policy = SensedPolicy(env.physics, ctrl, counts=scenario.encoder, delay=scenario.delay,
-                          control_timestep=env.control_timestep(), **sensing)
+    policy = SensedPolicy(
+        env.physics,
+        ctrl,
+        counts=scenario.encoder,
+        delay=scenario.delay,
+        control_timestep=env.control_timestep(),
+        **sensing,
+    )
     lean_policy = lean.lean_policy(policy) if fast and lean.supported(env) else None
     return [_episode(env, policy, name, k, s, lean_policy) for k, s in items]
 
@@ -167,10 +179,19 @@ def run_episode(controller, scenario: sc.Scenario, seed: int, **sensing):
     (the environment is built fresh: the reference of what a reused one must give)."""
     from brachiation_mj import suite
 
-    env = suite.load("brachiation", "swing_grasp",
-                     task_kwargs={"random": check_seed("seed", seed), "randomize": _task_scenario(scenario)})
-    policy = SensedPolicy(env.physics, controller, counts=scenario.encoder, delay=scenario.delay,
-                          control_timestep=env.control_timestep(), **sensing)
+    env = suite.load(
+        "brachiation",
+        "swing_grasp",
+        task_kwargs={"random": check_seed("seed", seed), "randomize": _task_scenario(scenario)},
+    )
+    policy = SensedPolicy(
+        env.physics,
+        controller,
+        counts=scenario.encoder,
+        delay=scenario.delay,
+        control_timestep=env.control_timestep(),
+        **sensing,
+    )
     time_step = env.reset()
     try:
         while not time_step.last():
@@ -183,8 +204,12 @@ def run_episode(controller, scenario: sc.Scenario, seed: int, **sensing):
 def _stats(values: Sequence[float]) -> dict[str, float | None]:
     if not values:
         return {"mean": None, "std": None, "min": None, "max": None}
-    return {"mean": statistics.fmean(values), "std": statistics.pstdev(values) if len(values) > 1 else 0.0,
-            "min": min(values), "max": max(values)}
+    return {
+        "mean": statistics.fmean(values),
+        "std": statistics.pstdev(values) if len(values) > 1 else 0.0,
+        "min": min(values),
+        "max": max(values),
+    }
 
 
 @dataclasses.dataclass(frozen=True)
@@ -226,13 +251,20 @@ class Result:
         return [float(e.impact_speed_mps) for e in self.episodes if e.grasped]
 
     def to_dict(self) -> dict[str, Any]:
-        return {"controller": self.controller, "scenario": self.scenario,
-                "levels": levels_dict(self.levels), "seed": self.seed, "episodes": self.n,
-                "seeds": [self.seed, self.seed + self.n - 1], "successes": self.successes,
-                "success_rate": self.success_rate, "failures": self.failures(),
-                "grasp_time_s": _stats(self.grasp_times_s),
-                "impact_speed_mps": _stats(self.impact_speeds_mps),
-                "failed_episodes": [e.to_dict() for e in self.episodes if not e.grasped]}
+        return {
+            "controller": self.controller,
+            "scenario": self.scenario,
+            "levels": levels_dict(self.levels),
+            "seed": self.seed,
+            "episodes": self.n,
+            "seeds": [self.seed, self.seed + self.n - 1],
+            "successes": self.successes,
+            "success_rate": self.success_rate,
+            "failures": self.failures(),
+            "grasp_time_s": _stats(self.grasp_times_s),
+            "impact_speed_mps": _stats(self.impact_speeds_mps),
+            "failed_episodes": [e.to_dict() for e in self.episodes if not e.grasped],
+        }
 
 
 def chunk_size(episodes: int, workers: int) -> int:
@@ -255,9 +287,17 @@ def check_controllers(controllers) -> tuple[str, ...]:
     return out
 
 
-def evaluate_many(trajectory: Trajectory, jobs: Sequence[tuple[str, str, sc.Scenario]], episodes: int,
-                  seed: int = 0, *, workers: int | None = None, scheduler: str | None = None,
-                  progress: Progress | None = None, **sensing) -> tuple[list[Result], dict[str, Any]]:
+def evaluate_many(
+    trajectory: Trajectory,
+    jobs: Sequence[tuple[str, str, sc.Scenario]],
+    episodes: int,
+    seed: int = 0,
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    progress: Progress | None = None,
+    **sensing,
+) -> tuple[list[Result], dict[str, Any]]:
     """Run ``episodes`` episodes (seeds seed .. seed + episodes - 1) of every job
     (controller, scenario label, Scenario); returns the results (in job order) and where they
     ran (engine info, chunk size, wall time). ``workers=0``: in this process."""
@@ -292,10 +332,19 @@ def evaluate_many(trajectory: Trajectory, jobs: Sequence[tuple[str, str, sc.Scen
 
     from brachiation_mj.studies import engine
 
-    info, size = engine.run_units(_run_unit, units, workers=workers, scheduler=scheduler, on_result=on_result,
-                                  weight=lambda u: len(u[1][3]), progress=progress, what="episodes")
-    results = [Result(c, label, s, seed, tuple(sorted(got[j], key=lambda e: e.index)))
-               for j, (c, label, s) in enumerate(jobs)]
+    info, size = engine.run_units(
+        _run_unit,
+        units,
+        workers=workers,
+        scheduler=scheduler,
+        on_result=on_result,
+        weight=lambda u: len(u[1][3]),
+        progress=progress,
+        what="episodes",
+    )
+    results = [
+        Result(c, label, s, seed, tuple(sorted(got[j], key=lambda e: e.index))) for j, (c, label, s) in enumerate(jobs)
+    ]
     info |= {"chunk_size": size, "wall_time_s": time.perf_counter() - start}
     return results, info
 
@@ -304,8 +353,9 @@ def _run_unit(unit):
     return run_chunk(unit[1])
 
 
-def replay(trajectory: Trajectory, controller: str, scenario: sc.Scenario, seed: int, index: int,
-           episodes: int, **sensing) -> Episode:
+def replay(
+    trajectory: Trajectory, controller: str, scenario: sc.Scenario, seed: int, index: int, episodes: int, **sensing
+) -> Episode:
     """Episode ``index`` (0 .. episodes - 1) of a run with ``seed``, alone, in this process."""
     from brachiation_mj.planning.gaps import check_swing_task_gap
 
@@ -315,12 +365,27 @@ def replay(trajectory: Trajectory, controller: str, scenario: sc.Scenario, seed:
     if not 0 <= index < episodes:
         raise ParameterError(f"replay episode {index} does not exist: the run has episodes 0..{episodes - 1}")
     seed = check_seed("seed", seed)
-    return run_chunk((trajectory, check_choice("controller", controller, CONTROLLERS), scenario,
-                      [(index, seed + index)], dict(sensing)))[0]
+    return run_chunk(
+        (
+            trajectory,
+            check_choice("controller", controller, CONTROLLERS),
+            scenario,
+            [(index, seed + index)],
+            dict(sensing),
+        )
+    )[0]
 
 
-def sweep(trajectory: Trajectory, base: sc.Scenario, factor: str, levels: Sequence[float],
-          controllers=CONTROLLERS, episodes: int = 100, seed: int = 0, **kw) -> tuple[dict, list[Result], dict]:
+def sweep(
+    trajectory: Trajectory,
+    base: sc.Scenario,
+    factor: str,
+    levels: Sequence[float],
+    controllers=CONTROLLERS,
+    episodes: int = 100,
+    seed: int = 0,
+    **kw,
+) -> tuple[dict, list[Result], dict]:
     """Success rate against the level of one factor (the others as in ``base``), per controller."""
     check_choice("factor", factor, SWEEP_FACTORS)
     levels = tuple(levels)
@@ -330,10 +395,17 @@ def sweep(trajectory: Trajectory, base: sc.Scenario, factor: str, levels: Sequen
     controllers = check_controllers(controllers)
     jobs = [(c, f"{factor}={v:g}", s) for c in controllers for v, s in zip(levels, scens)]
     results, info = evaluate_many(trajectory, jobs, episodes, seed, **kw)
-    table: dict[str, Any] = {"factor": factor, "meaning": SWEEP_FACTORS[factor], "levels": list(levels),
-                             "episodes": episodes, "seed": seed, "success_rate": {}, "failures": {}}
+    table: dict[str, Any] = {
+        "factor": factor,
+        "meaning": SWEEP_FACTORS[factor],
+        "levels": list(levels),
+        "episodes": episodes,
+        "seed": seed,
+        "success_rate": {},
+        "failures": {},
+    }
     for i, c in enumerate(controllers):
-        rs = results[i * len(levels):(i + 1) * len(levels)]
+        rs = results[i * len(levels) : (i + 1) * len(levels)]
         table["success_rate"][c] = [r.success_rate for r in rs]
         table["failures"][c] = [r.failures() for r in rs]
     return table, results, info
@@ -408,8 +480,10 @@ def condition(name: str) -> sc.Scenario:
     elif base in sc.FACTORS:
         scen = sc.REALISTIC.only(base)
     else:
-        raise ParameterError(f"unknown condition {name!r}: use nominal, realistic or one of "
-                             f"{', '.join(sc.FACTORS)}, optionally with ' x<scale>'")
+        raise ParameterError(
+            f"unknown condition {name!r}: use nominal, realistic or one of "
+            f"{', '.join(sc.FACTORS)}, optionally with ' x<scale>'"
+        )
     if scale:
         try:
             k = float(scale)
@@ -419,6 +493,23 @@ def condition(name: str) -> sc.Scenario:
     return scen
 
 
-__all__ = ["CONTROLLERS", "DEFAULT_CONTROLLER", "Episode", "Result", "SWEEP_FACTORS", "check_controllers",
-           "chunk_size", "condition", "conditions", "evaluate_many", "make_controller", "plot_results",
-           "plot_sweep", "replay", "run_chunk", "run_episode", "sweep", "with_level"]
+__all__ = [
+    "CONTROLLERS",
+    "DEFAULT_CONTROLLER",
+    "Episode",
+    "Result",
+    "SWEEP_FACTORS",
+    "check_controllers",
+    "chunk_size",
+    "condition",
+    "conditions",
+    "evaluate_many",
+    "make_controller",
+    "plot_results",
+    "plot_sweep",
+    "replay",
+    "run_chunk",
+    "run_episode",
+    "sweep",
+    "with_level",
+]

@@ -32,8 +32,15 @@ def run_chunk(unit: tuple) -> list[GaitResult]:
     return [run_gait(seed=s, config=config) for s in seeds]
 
 
-def evaluate(episodes: int = 100, seed: int = 0, *, workers: int | None = None, scheduler: str | None = None,
-             progress: Progress | None = None, **options) -> tuple[GaitEvaluation, dict[str, Any]]:
+def evaluate(
+    episodes: int = 100,
+    seed: int = 0,
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    progress: Progress | None = None,
+    **options,
+) -> tuple[GaitEvaluation, dict[str, Any]]:
     """``episodes`` traversals at seeds ``seed`` .. ``seed + episodes - 1`` (``options`` as
     :func:`~brachiation_mj.sim.gait.run_gait`'s: ``config`` and GaitConfig fields, no
     ``frame_callback``); returns them as a :class:`~brachiation_mj.sim.gait_result.GaitEvaluation`
@@ -54,8 +61,10 @@ def evaluate(episodes: int = 100, seed: int = 0, *, workers: int | None = None, 
 
     def units(n_workers: int) -> tuple[list[tuple], int]:
         size = chunk_size(episodes, n_workers)
-        return [(tuple(seed + k for k in range(a, min(episodes, a + size))), config, plans)
-                for a in range(0, episodes, size)], size
+        return [
+            (tuple(seed + k for k in range(a, min(episodes, a + size))), config, plans)
+            for a in range(0, episodes, size)
+        ], size
 
     def on_result(unit, results) -> None:
         for s, r in zip(unit[0], results):
@@ -63,8 +72,16 @@ def evaluate(episodes: int = 100, seed: int = 0, *, workers: int | None = None, 
 
     from brachiation_mj.studies import engine
 
-    info, size = engine.run_units(run_chunk, units, workers=workers, scheduler=scheduler, on_result=on_result,
-                                  weight=lambda u: len(u[0]), progress=progress, what="episodes")
+    info, size = engine.run_units(
+        run_chunk,
+        units,
+        workers=workers,
+        scheduler=scheduler,
+        on_result=on_result,
+        weight=lambda u: len(u[0]),
+        progress=progress,
+        what="episodes",
+    )
     info |= {"chunk_size": size, "wall_time_s": time.perf_counter() - start}
     return GaitEvaluation(tuple(got[k] for k in range(episodes)), seed), info
 

@@ -29,9 +29,13 @@ BENCHMARKING: tuple[tuple[str, str], ...] = tuple(
 TASKS_BY_DOMAIN: dict[str, tuple[str, ...]] = {d: tuple(m.SUITE) for d, m in _DOMAINS.items()}
 
 
-def load(domain_name: str, task_name: str, task_kwargs: dict | None = None,
-         environment_kwargs: dict | None = None, visualize_reward: bool = False
-         ) -> control.Environment:
+def load(
+    domain_name: str,
+    task_name: str,
+    task_kwargs: dict | None = None,
+    environment_kwargs: dict | None = None,
+    visualize_reward: bool = False,
+) -> control.Environment:
     """An environment of ``domain_name``/``task_name`` with optional settings.
 
     Same signature and semantics as ``dm_control.suite.load``: ``task_kwargs`` go to the
@@ -43,23 +47,17 @@ def load(domain_name: str, task_name: str, task_kwargs: dict | None = None,
         raise ParameterError(f"unknown domain {domain_name!r}; valid: {', '.join(sorted(_DOMAINS))}")
     domain = _DOMAINS[domain_name]
     if task_name not in domain.SUITE:
-        raise ParameterError(
-            f"unknown task {task_name!r} in domain {domain_name!r}; valid: {', '.join(domain.SUITE)}"
-        )
+        raise ParameterError(f"unknown task {task_name!r} in domain {domain_name!r}; valid: {', '.join(domain.SUITE)}")
     factory = domain.SUITE[task_name]
     if task_kwargs is not None and not isinstance(task_kwargs, dict):
         raise ParameterError(f"task_kwargs must be a dict, got {type(task_kwargs).__name__}")
     if environment_kwargs is not None and not isinstance(environment_kwargs, dict):
-        raise ParameterError(
-            f"environment_kwargs must be a dict, got {type(environment_kwargs).__name__}"
-        )
+        raise ParameterError(f"environment_kwargs must be a dict, got {type(environment_kwargs).__name__}")
     task_kwargs = dict(task_kwargs or {})
     valid = [p for p in inspect.signature(factory).parameters if p != "environment_kwargs"]
     unknown = sorted(set(task_kwargs) - set(valid))
     if unknown:
-        raise ParameterError(
-            f"unknown task_kwargs {unknown} for {domain_name}/{task_name}; valid: {', '.join(valid)}"
-        )
+        raise ParameterError(f"unknown task_kwargs {unknown} for {domain_name}/{task_name}; valid: {', '.join(valid)}")
     if environment_kwargs is not None:
         task_kwargs["environment_kwargs"] = environment_kwargs
     env = factory(**task_kwargs)

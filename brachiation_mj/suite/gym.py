@@ -53,8 +53,11 @@ ENV_IDS: dict[str, str] = {
     "Brachiation/SwingGraspRL-v0": "swing_grasp_rl",  # suite.swing_rl: 10 ms step, shaped reward
 }
 #: The ids with a vector entry point: their tasks have a batched environment.
-VECTOR_IDS: tuple[str, ...] = ("Brachiation/SwingGrasp-v0", "Brachiation/SwingGraspExact-v0",
-                               "Brachiation/SwingGraspRL-v0")
+VECTOR_IDS: tuple[str, ...] = (
+    "Brachiation/SwingGrasp-v0",
+    "Brachiation/SwingGraspExact-v0",
+    "Brachiation/SwingGraspRL-v0",
+)
 DTYPE = np.float32
 _FINITE = float(np.finfo(DTYPE).max)
 
@@ -77,8 +80,13 @@ class BrachiationEnv(DmControlCompatibilityV0):
     """shimmy's wrapper with float32 spaces, an optional flat observation, and a
     ``reset(seed=...)`` that also reseeds the dm_control task."""
 
-    def __init__(self, env, render_mode: str | None = None,
-                 render_kwargs: dict[str, Any] | None = None, flat_observation: bool = False):
+    def __init__(
+        self,
+        env,
+        render_mode: str | None = None,
+        render_kwargs: dict[str, Any] | None = None,
+        flat_observation: bool = False,
+    ):
         if not isinstance(flat_observation, bool):
             raise ParameterError(f"flat_observation must be a bool, got {flat_observation!r}")
         # shimmy writes render_fps into the metadata it finds (its class's dict, shared by every
@@ -89,11 +97,13 @@ class BrachiationEnv(DmControlCompatibilityV0):
         self.metadata["render_fps"] = round(1.0 / env.control_timestep(), 9)
         self.flat_observation = flat_observation
         self.dict_observation_space = _observation_space(env)
-        self.observation_space = (spaces.flatten_space(self.dict_observation_space)
-                                  if flat_observation else self.dict_observation_space)
+        self.observation_space = (
+            spaces.flatten_space(self.dict_observation_space) if flat_observation else self.dict_observation_space
+        )
         spec = env.action_spec()
-        self.action_space = spaces.Box(spec.minimum.astype(DTYPE), spec.maximum.astype(DTYPE),
-                                       shape=spec.shape, dtype=DTYPE)
+        self.action_space = spaces.Box(
+            spec.minimum.astype(DTYPE), spec.maximum.astype(DTYPE), shape=spec.shape, dtype=DTYPE
+        )
 
     def _observation(self, obs: dict[str, np.ndarray]):
         """float32 arrays; time_remaining clipped at 0 (the last step can overshoot by one ulp)."""
@@ -112,20 +122,27 @@ class BrachiationEnv(DmControlCompatibilityV0):
         return self._observation(obs), float(reward), terminated, truncated, info
 
 
-def make_env(task_name: str = "swing_grasp", render_mode: str | None = None,
-             render_kwargs: dict[str, Any] | None = None, task_kwargs: dict | None = None,
-             environment_kwargs: dict | None = None, flat_observation: bool = False
-             ) -> BrachiationEnv:
+def make_env(
+    task_name: str = "swing_grasp",
+    render_mode: str | None = None,
+    render_kwargs: dict[str, Any] | None = None,
+    task_kwargs: dict | None = None,
+    environment_kwargs: dict | None = None,
+    flat_observation: bool = False,
+) -> BrachiationEnv:
     """The suite task ``task_name`` as a Gymnasium environment (``flat_observation``: one
     float32 Box instead of the Dict)."""
-    env = suite.load("brachiation", task_name, task_kwargs=task_kwargs,
-                     environment_kwargs=environment_kwargs)
-    return BrachiationEnv(env, render_mode=render_mode, render_kwargs=render_kwargs,
-                          flat_observation=flat_observation)
+    env = suite.load("brachiation", task_name, task_kwargs=task_kwargs, environment_kwargs=environment_kwargs)
+    return BrachiationEnv(env, render_mode=render_mode, render_kwargs=render_kwargs, flat_observation=flat_observation)
 
 
-def make_vector_env(num_envs: int = 1, task_name: str = "swing_grasp", seed: int | None = None,
-                    nthread: int | None = None, **task_kwargs):
+def make_vector_env(
+    num_envs: int = 1,
+    task_name: str = "swing_grasp",
+    seed: int | None = None,
+    nthread: int | None = None,
+    **task_kwargs,
+):
     """``num_envs`` episodes of the suite task ``task_name`` stepped together (the batched
     environment, ``brachiation_mj.suite.batched.make``): ``gymnasium.make_vec``'s vector entry point.
     ``seed``: env i starts from RandomState(seed + i) (``reset(seed=...)`` reseeds as well)."""
@@ -139,8 +156,9 @@ def register() -> None:
     for env_id, task_name in ENV_IDS.items():
         if env_id not in gymnasium.registry:
             vector = make_vector_env if env_id in VECTOR_IDS else None
-            gymnasium.register(id=env_id, entry_point=make_env, vector_entry_point=vector,
-                               kwargs={"task_name": task_name})
+            gymnasium.register(
+                id=env_id, entry_point=make_env, vector_entry_point=vector, kwargs={"task_name": task_name}
+            )
 
 
 register()

@@ -47,8 +47,15 @@ from brachiation_mj.mjcf import free
 from brachiation_mj.mjcf.conventions import ACTUATORS
 from brachiation_mj.mjcf.hands import CAPTURE_RADIUS, MAX_GRASP_SPEED
 from brachiation_mj.mjcf.ladder import Ladder
-from brachiation_mj.mjcf.ladder_model import (HEIGHT_RANGE, LADDER_BARS, SPACING_RANGE, BarMover, irregular_ladder,
-                                              ladder_geometry, ladder_model)
+from brachiation_mj.mjcf.ladder_model import (
+    HEIGHT_RANGE,
+    LADDER_BARS,
+    SPACING_RANGE,
+    BarMover,
+    irregular_ladder,
+    ladder_geometry,
+    ladder_model,
+)
 from brachiation_mj.robot.params import DT, bar_spacing
 from brachiation_mj.sim import traversal as tv
 from brachiation_mj.sim.scenario import ANGLE_NOISE, VELOCITY_NOISE
@@ -103,38 +110,59 @@ def _environment(task: LadderTask, time_limit: float | None, environment_kwargs)
 
 
 @SUITE.add("benchmarking")
-def ladder(time_limit: float | None = None, random=None, environment_kwargs=None,
-           bars: int = LADDER_BARS, dwell_s: float = tv.DWELL_TIME,
-           angle_noise: float = ANGLE_NOISE, velocity_noise: float = VELOCITY_NOISE,
-           capture_radius: float = CAPTURE_RADIUS, max_grasp_speed: float = MAX_GRASP_SPEED
-           ) -> control.Environment:
+def ladder(
+    time_limit: float | None = None,
+    random=None,
+    environment_kwargs=None,
+    bars: int = LADDER_BARS,
+    dwell_s: float = tv.DWELL_TIME,
+    angle_noise: float = ANGLE_NOISE,
+    velocity_noise: float = VELOCITY_NOISE,
+    capture_radius: float = CAPTURE_RADIUS,
+    max_grasp_speed: float = MAX_GRASP_SPEED,
+) -> control.Environment:
     """Brachiate the regular ladder from bars 0 and 1 to bar ``bars - 1`` (time limit: 1.2 s
     per swing unless given)."""
-    task = LadderTask(False, bars, dwell_s, angle_noise, velocity_noise, capture_radius,
-                      max_grasp_speed, time_limit, random=random)
+    task = LadderTask(
+        False, bars, dwell_s, angle_noise, velocity_noise, capture_radius, max_grasp_speed, time_limit, random=random
+    )
     return _environment(task, time_limit, environment_kwargs)
 
 
 @SUITE.add("benchmarking")
-def ladder_irregular(time_limit: float | None = None, random=None, environment_kwargs=None,
-                     bars: int = LADDER_BARS, dwell_s: float = tv.DWELL_TIME,
-                     angle_noise: float = ANGLE_NOISE, velocity_noise: float = VELOCITY_NOISE,
-                     capture_radius: float = CAPTURE_RADIUS, max_grasp_speed: float = MAX_GRASP_SPEED
-                     ) -> control.Environment:
+def ladder_irregular(
+    time_limit: float | None = None,
+    random=None,
+    environment_kwargs=None,
+    bars: int = LADDER_BARS,
+    dwell_s: float = tv.DWELL_TIME,
+    angle_noise: float = ANGLE_NOISE,
+    velocity_noise: float = VELOCITY_NOISE,
+    capture_radius: float = CAPTURE_RADIUS,
+    max_grasp_speed: float = MAX_GRASP_SPEED,
+) -> control.Environment:
     """The same on a ladder drawn at every reset (module docstring)."""
-    task = LadderTask(True, bars, dwell_s, angle_noise, velocity_noise, capture_radius,
-                      max_grasp_speed, time_limit, random=random)
+    task = LadderTask(
+        True, bars, dwell_s, angle_noise, velocity_noise, capture_radius, max_grasp_speed, time_limit, random=random
+    )
     return _environment(task, time_limit, environment_kwargs)
 
 
 class LadderTask(base.Task):
     """Brachiate to the last bar (see the module docstring)."""
 
-    def __init__(self, irregular: bool = False, n_bars: int = LADDER_BARS,
-                 dwell_s: float = tv.DWELL_TIME, angle_noise: float = ANGLE_NOISE,
-                 velocity_noise: float = VELOCITY_NOISE, capture_radius: float = CAPTURE_RADIUS,
-                 max_grasp_speed: float = MAX_GRASP_SPEED, time_limit: float | None = None,
-                 random=None):
+    def __init__(
+        self,
+        irregular: bool = False,
+        n_bars: int = LADDER_BARS,
+        dwell_s: float = tv.DWELL_TIME,
+        angle_noise: float = ANGLE_NOISE,
+        velocity_noise: float = VELOCITY_NOISE,
+        capture_radius: float = CAPTURE_RADIUS,
+        max_grasp_speed: float = MAX_GRASP_SPEED,
+        time_limit: float | None = None,
+        random=None,
+    ):
         self.irregular = bool(irregular)
         self.n_bars = check_int("bars", n_bars, low=3)
         self.dwell_s = check_nonnegative("dwell_s", dwell_s)
@@ -142,8 +170,9 @@ class LadderTask(base.Task):
         self._velocity_noise = check_nonnegative("velocity_noise", velocity_noise)
         self._capture_radius = check_positive("capture_radius", capture_radius)
         self._max_grasp_speed = check_positive("max_grasp_speed", max_grasp_speed)
-        self._time_limit = ((self.n_bars - 2) * tv.SWING_TIME_LIMIT if time_limit is None
-                            else check_positive("time_limit", time_limit))
+        self._time_limit = (
+            (self.n_bars - 2) * tv.SWING_TIME_LIMIT if time_limit is None else check_positive("time_limit", time_limit)
+        )
         self._reward_margin = 2.0 * bar_spacing()
         self._trav: tv.Traversal | None = None
         self._mover: BarMover | None = None
@@ -171,16 +200,16 @@ class LadderTask(base.Task):
 
     def action_spec(self, physics) -> specs.BoundedArray:
         n = len(ACTUATORS)
-        return specs.BoundedArray(shape=(n,), dtype=float, minimum=np.full(n, -1.0),
-                                  maximum=np.full(n, 1.0), name="\t".join(ACTUATORS))
+        return specs.BoundedArray(
+            shape=(n,), dtype=float, minimum=np.full(n, -1.0), maximum=np.full(n, 1.0), name="\t".join(ACTUATORS)
+        )
 
     def _bind(self, physics: LadderPhysics) -> tv.Traversal:
         m, d = physics.model.ptr, physics.data.ptr
         if self._trav is None or self._physics_id != id(d):
             # made once per physics, on the model as compiled (a hand reads its closed state)
             self._mover = BarMover(m, self.n_bars)
-            self._trav = tv.Traversal(m, d, self.n_bars, self.dwell_s, self._capture_radius,
-                                      self._max_grasp_speed)
+            self._trav = tv.Traversal(m, d, self.n_bars, self.dwell_s, self._capture_radius, self._max_grasp_speed)
             self._physics_id = id(d)
         return self._trav
 
@@ -196,7 +225,7 @@ class LadderTask(base.Task):
         posture = tv.start_posture(self.ladder)
         mujoco.mj_resetData(m, d)
         for hand in trav.hands.values():  # the start's penetration check sees both hands closed,
-            hand.close()                  # whatever the last episode left: the same seed, the same start
+            hand.close()  # whatever the last episode left: the same seed, the same start
         tv.start_state(m, d, posture, self.random, self._angle_noise, self._velocity_noise)
         trav.start()
         self._new_grasp = False
@@ -251,7 +280,7 @@ class LadderTask(base.Task):
         to_bar, _, _ = self._free_hand(physics)
         distance = math.sqrt(float(to_bar.dot(to_bar)))
         x = np.float64(distance / self._reward_margin) * _GAUSSIAN_SCALE
-        return SHAPING_WEIGHT * float(np.exp(-0.5 * x ** 2))
+        return SHAPING_WEIGHT * float(np.exp(-0.5 * x**2))
 
     def get_termination(self, physics: LadderPhysics) -> float | None:
         trav = self._trav
@@ -260,5 +289,14 @@ class LadderTask(base.Task):
         return None
 
 
-__all__ = ["HEIGHT_RANGE", "LadderPhysics", "LadderTask", "SHAPING_WEIGHT", "SPACING_RANGE",
-           "irregular_ladder", "ladder", "ladder_irregular", "regular_ladder"]
+__all__ = [
+    "HEIGHT_RANGE",
+    "LadderPhysics",
+    "LadderTask",
+    "SHAPING_WEIGHT",
+    "SPACING_RANGE",
+    "irregular_ladder",
+    "ladder",
+    "ladder_irregular",
+    "regular_ladder",
+]

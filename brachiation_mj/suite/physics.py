@@ -40,8 +40,9 @@ def check_action(action) -> list[float]:
     except (TypeError, ValueError) as exc:
         raise StateError(f"action must be 2 numbers, got {action!r}") from exc
     if a.shape != (2,):
-        raise StateError(f"action must have shape (2,) (shoulder2_motor, shoulder1_motor), "
-                         f"got shape {a.shape}: {action!r}")
+        raise StateError(
+            f"action must have shape (2,) (shoulder2_motor, shoulder1_motor), got shape {a.shape}: {action!r}"
+        )
     values = a.tolist()
     if not all(map(math.isfinite, values)):
         raise StateError(f"action must be finite, got {values!r}")
@@ -191,15 +192,13 @@ class Physics(dm_mujoco.Physics):
 
     def hand_velocity(self) -> np.ndarray:
         """hook2_tip's linear velocity (x, z) in m/s."""
-        mujoco.mj_objectVelocity(self._m, self._d, mujoco.mjtObj.mjOBJ_SITE,
-                                 self._hand_site, self._velocity, 0)
+        mujoco.mj_objectVelocity(self._m, self._d, mujoco.mjtObj.mjOBJ_SITE, self._hand_site, self._velocity, 0)
         return self._velocity[3::2].copy()
 
     def hand_speed(self) -> float:
         """hook2_tip's speed (m/s) in the plane of motion."""
         v = self._velocity
-        mujoco.mj_objectVelocity(self._m, self._d, mujoco.mjtObj.mjOBJ_SITE,
-                                 self._hand_site, v, 0)
+        mujoco.mj_objectVelocity(self._m, self._d, mujoco.mjtObj.mjOBJ_SITE, self._hand_site, v, 0)
         v = v[3::2].copy()
         return math.sqrt(v.dot(v))  # np.linalg.norm's arithmetic, without its wrapper
 

@@ -20,23 +20,22 @@ from brachiation_mj._checks import Progress, check_choice, check_int, check_seed
 from brachiation_mj.control.choice import CONTROLLERS, DEFAULT_CONTROLLER
 from brachiation_mj.control.choice import make as make_controller
 from brachiation_mj.errors import ParameterError
+from brachiation_mj.planning.trajectory import Trajectory
 from brachiation_mj.suite.physics import Physics
 from brachiation_mj.suite.swing import Outcome
-from brachiation_mj.planning.trajectory import Trajectory
 
 
 class ReferencePolicy:
     """TimeStep -> action in [-1, 1]^2: ``controller.voltage / supply``."""
 
-    def __init__(self, physics: Physics, trajectory: Trajectory, controller: str = DEFAULT_CONTROLLER,
-                 **controller_kwargs):
+    def __init__(
+        self, physics: Physics, trajectory: Trajectory, controller: str = DEFAULT_CONTROLLER, **controller_kwargs
+    ):
         """``controller``: ``tvlqr`` (default) or ``pd``; ``controller_kwargs`` go to its
         constructor (``motor``; ``kp``, ``kd`` for the PD); the motor defaults to the
         trajectory's."""
         if not isinstance(physics, Physics):
-            raise ParameterError(
-                f"physics must be a brachiation_mj.suite Physics, got {type(physics).__name__}"
-            )
+            raise ParameterError(f"physics must be a brachiation_mj.suite Physics, got {type(physics).__name__}")
         if not isinstance(trajectory, Trajectory):
             raise ParameterError(f"trajectory must be a Trajectory, got {type(trajectory).__name__}")
         from brachiation_mj.planning.gaps import check_swing_task_gap
@@ -102,19 +101,32 @@ class Evaluation:
             "impact_speed_mps": self.impact_speeds_mps,
             "failures": self.failures(),
             "outcomes": [
-                {"status": o.status, "time_s": o.time_s, "bar": o.bar, "part": o.part,
-                 "impact_speed_mps": o.impact_speed_mps, "tip_distance_m": o.tip_distance_m,
-                 "release_time_s": o.release_time_s, "rejected_touches": len(o.rejected_touches),
-                 "message": o.message}
+                {
+                    "status": o.status,
+                    "time_s": o.time_s,
+                    "bar": o.bar,
+                    "part": o.part,
+                    "impact_speed_mps": o.impact_speed_mps,
+                    "tip_distance_m": o.tip_distance_m,
+                    "release_time_s": o.release_time_s,
+                    "rejected_touches": len(o.rejected_touches),
+                    "message": o.message,
+                }
                 for o in self.outcomes
             ],
         }
 
 
-def evaluate(trajectory: Trajectory, episodes: int = 100, seed: int = 0,
-             task_name: str = "swing_grasp", task_kwargs: dict | None = None,
-             progress: Progress | None = None, controller: str = DEFAULT_CONTROLLER,
-             **controller_kwargs) -> Evaluation:
+def evaluate(
+    trajectory: Trajectory,
+    episodes: int = 100,
+    seed: int = 0,
+    task_name: str = "swing_grasp",
+    task_kwargs: dict | None = None,
+    progress: Progress | None = None,
+    controller: str = DEFAULT_CONTROLLER,
+    **controller_kwargs,
+) -> Evaluation:
     """Run ``episodes`` episodes of one environment seeded with ``seed`` (episode k is the
     k-th reset of that environment) with the reference policy (``controller``: tvlqr or pd);
     after each,

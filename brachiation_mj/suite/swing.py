@@ -59,7 +59,7 @@ from brachiation_mj.robot.params import DT, INITIAL_POSTURE, bar_spacing
 from brachiation_mj.sim import scenario as _scenario
 from brachiation_mj.sim.scenario import ANGLE_NOISE, VELOCITY_NOISE
 from brachiation_mj.sim.sensing import DelayLine, Encoder
-from brachiation_mj.suite.physics import check_action, Physics
+from brachiation_mj.suite.physics import Physics, check_action
 
 _DEFAULT_TIME_LIMIT = 1.5  # s
 _CONTROL_TIMESTEP = DT  # s, one MuJoCo step per action
@@ -130,8 +130,15 @@ def swing_grasp(
 ) -> control.Environment:
     """Swing and grasp from a seeded, slightly perturbed initial posture; ``randomize``: a
     scenario (name or Scenario) drawn per episode (module docstring)."""
-    task = SwingGrasp(angle_noise, velocity_noise, capture_radius, max_grasp_speed,
-                      time_limit=time_limit, random=random, randomize=randomize)
+    task = SwingGrasp(
+        angle_noise,
+        velocity_noise,
+        capture_radius,
+        max_grasp_speed,
+        time_limit=time_limit,
+        random=random,
+        randomize=randomize,
+    )
     return _environment(task, time_limit, environment_kwargs)
 
 
@@ -146,8 +153,9 @@ def swing_grasp_exact(
 ) -> control.Environment:
     """Swing and grasp from the paper's initial posture exactly, at rest (with ``randomize``,
     the scenario's start level perturbs it)."""
-    task = SwingGrasp(0.0, 0.0, capture_radius, max_grasp_speed,
-                      time_limit=time_limit, random=random, randomize=randomize)
+    task = SwingGrasp(
+        0.0, 0.0, capture_radius, max_grasp_speed, time_limit=time_limit, random=random, randomize=randomize
+    )
     return _environment(task, time_limit, environment_kwargs)
 
 
@@ -197,9 +205,16 @@ class Outcome:
 class SwingGrasp(base.Task):
     """Swing from bar_rear and grasp bar_target (see the module docstring)."""
 
-    def __init__(self, angle_noise: float = ANGLE_NOISE, velocity_noise: float = VELOCITY_NOISE,
-                 capture_radius: float = CAPTURE_RADIUS, max_grasp_speed: float = MAX_GRASP_SPEED,
-                 time_limit: float = _DEFAULT_TIME_LIMIT, random=None, randomize=None):
+    def __init__(
+        self,
+        angle_noise: float = ANGLE_NOISE,
+        velocity_noise: float = VELOCITY_NOISE,
+        capture_radius: float = CAPTURE_RADIUS,
+        max_grasp_speed: float = MAX_GRASP_SPEED,
+        time_limit: float = _DEFAULT_TIME_LIMIT,
+        random=None,
+        randomize=None,
+    ):
         """Angle noise in rad, velocity noise in rad/s (uniform half-widths), capture radius
         in m, grasp speed in m/s, time limit in s; ``random``: RandomState, seed or None;
         ``randomize``: None, a scenario name (``realistic``, ``nominal``) or a Scenario."""
@@ -208,8 +223,10 @@ class SwingGrasp(base.Task):
         elif isinstance(randomize, str):
             self._scenario = _scenario.get(randomize)
         else:
-            raise ParameterError(f"randomize must be None, a scenario name "
-                                 f"({', '.join(_scenario.SCENARIOS)}) or a Scenario, got {randomize!r}")
+            raise ParameterError(
+                f"randomize must be None, a scenario name "
+                f"({', '.join(_scenario.SCENARIOS)}) or a Scenario, got {randomize!r}"
+            )
         if self._scenario is not None:
             angle_noise = self._scenario.angle_noise_rad
             velocity_noise = self._scenario.velocity_noise_radps
@@ -304,8 +321,9 @@ class SwingGrasp(base.Task):
     def action_spec(self, physics: Physics) -> specs.BoundedArray:
         """Two supply fractions in [-1, 1]: (shoulder2_motor, shoulder1_motor)."""
         n = len(ACTUATORS)
-        return specs.BoundedArray(shape=(n,), dtype=float, minimum=np.full(n, -1.0),
-                                  maximum=np.full(n, 1.0), name="\t".join(ACTUATORS))
+        return specs.BoundedArray(
+            shape=(n,), dtype=float, minimum=np.full(n, -1.0), maximum=np.full(n, 1.0), name="\t".join(ACTUATORS)
+        )
 
     def initialize_episode(self, physics: Physics) -> None:
         """Initial posture at rest, each angle and velocity perturbed uniformly.
@@ -367,11 +385,14 @@ class SwingGrasp(base.Task):
 
     def _end(self, physics: Physics, status: str, message: str, **fields) -> None:
         self._outcome = Outcome(
-            status=status, time_s=physics.time(),
+            status=status,
+            time_s=physics.time(),
             impact_speed_mps=physics.hand_speed(),
             tip_distance_m=physics.hand_distance_to_target(),
-            release_time_s=self._release_time, rejected_touches=tuple(self._rejected),
-            message=message, **fields,
+            release_time_s=self._release_time,
+            rejected_touches=tuple(self._rejected),
+            message=message,
+            **fields,
         )
 
     def _detect(self, physics: Physics) -> None:
@@ -389,12 +410,10 @@ class SwingGrasp(base.Task):
             if c.bar == REAR_BAR and c.part in _OPEN and not self._released:
                 continue  # link 2 still on the bar it starts from
             if c.part not in _FINGER:
-                self._end(physics, OTHER_PART, f"{c.part} touched {c.bar} at t={t:.3f} s",
-                          part=c.part, bar=c.bar)
+                self._end(physics, OTHER_PART, f"{c.part} touched {c.bar} at t={t:.3f} s", part=c.part, bar=c.bar)
                 return
             if c.bar == PIVOT_BAR or (c.bar == REAR_BAR and self._released):
-                self._end(physics, WRONG_BAR, f"{c.part} touched {c.bar} at t={t:.3f} s",
-                          part=c.part, bar=c.bar)
+                self._end(physics, WRONG_BAR, f"{c.part} touched {c.bar} at t={t:.3f} s", part=c.part, bar=c.bar)
                 return
             if c.bar == TARGET_BAR:
                 grasp = c
@@ -406,8 +425,13 @@ class SwingGrasp(base.Task):
             elif speed > self._max_grasp_speed:
                 self._rejected.append(RejectedTouch("too_fast", t, distance, speed))
             else:
-                self._end(physics, GRASPED, f"{grasp.part} grasped {TARGET_BAR} at t={t:.3f} s",
-                          part=grasp.part, bar=TARGET_BAR)
+                self._end(
+                    physics,
+                    GRASPED,
+                    f"{grasp.part} grasped {TARGET_BAR} at t={t:.3f} s",
+                    part=grasp.part,
+                    bar=TARGET_BAR,
+                )
                 physics.set_grasp(True)
                 return
         if t >= self._time_limit - 0.5 * physics.timestep():
@@ -447,7 +471,7 @@ class SwingGrasp(base.Task):
         if distance == 0.0:
             return 1.0
         x = np.float64(distance / self._reward_margin) * GAUSSIAN_SCALE
-        return float(np.exp(-0.5 * x ** 2))
+        return float(np.exp(-0.5 * x**2))
 
     def get_termination(self, physics: Physics) -> float | None:
         """0 (terminal) once the episode has an outcome other than the time limit."""
@@ -465,8 +489,23 @@ class SwingGrasp(base.Task):
 
 
 __all__ = [
-    "ANGLE_NOISE", "CAPTURE_RADIUS", "DIVERGED", "GRASPED", "GRASP_TIMECONST", "MAX_GRASP_SPEED",
-    "OTHER_PART", "Outcome", "RUNNING", "RejectedTouch", "SUITE", "SwingGrasp", "TIME_LIMIT",
-    "TOUCH_TOLERANCE", "VELOCITY_NOISE", "WRONG_BAR", "get_model_and_assets", "swing_grasp",
+    "ANGLE_NOISE",
+    "CAPTURE_RADIUS",
+    "DIVERGED",
+    "GRASPED",
+    "GRASP_TIMECONST",
+    "MAX_GRASP_SPEED",
+    "OTHER_PART",
+    "Outcome",
+    "RUNNING",
+    "RejectedTouch",
+    "SUITE",
+    "SwingGrasp",
+    "TIME_LIMIT",
+    "TOUCH_TOLERANCE",
+    "VELOCITY_NOISE",
+    "WRONG_BAR",
+    "get_model_and_assets",
+    "swing_grasp",
     "swing_grasp_exact",
 ]

@@ -38,8 +38,8 @@ from brachiation_mj.robot.params import DT
 from brachiation_mj.suite.physics import Physics
 from brachiation_mj.suite.swing import (
     _DEFAULT_TIME_LIMIT,
-    GAUSSIAN_SCALE,
     ANGLE_NOISE,
+    GAUSSIAN_SCALE,
     GRASPED,
     SUITE,
     VELOCITY_NOISE,
@@ -64,8 +64,15 @@ def gaussian(x, margin: float):
     return np.exp(-0.5 * scaled * scaled)
 
 
-def shaped_reward(distance_m, speed_mps, grasped, time_remaining_s, *, reward_margin_m: float,
-                  max_grasp_speed_mps: float = MAX_GRASP_SPEED):
+def shaped_reward(
+    distance_m,
+    speed_mps,
+    grasped,
+    time_remaining_s,
+    *,
+    reward_margin_m: float,
+    max_grasp_speed_mps: float = MAX_GRASP_SPEED,
+):
     """The step reward of swing_grasp_rl (module docstring), elementwise over arrays.
 
     ``distance_m``: hook2_tip to bar_target's axis; ``speed_mps``: hook2_tip's speed;
@@ -114,10 +121,16 @@ class SwingGraspRL(SwingGrasp):
 
     def get_reward(self, physics: Physics) -> float:
         """:func:`shaped_reward` of the current state."""
-        return float(shaped_reward(
-            physics.hand_distance_to_target(), physics.hand_speed(),
-            self._outcome.status == GRASPED, self._time_limit - physics.time(),
-            reward_margin_m=self._reward_margin, max_grasp_speed_mps=self._max_grasp_speed))
+        return float(
+            shaped_reward(
+                physics.hand_distance_to_target(),
+                physics.hand_speed(),
+                self._outcome.status == GRASPED,
+                self._time_limit - physics.time(),
+                reward_margin_m=self._reward_margin,
+                max_grasp_speed_mps=self._max_grasp_speed,
+            )
+        )
 
 
 @SUITE.add()
@@ -134,8 +147,15 @@ def swing_grasp_rl(
     """swing_grasp with a 10 ms control step and the shaped reward (module docstring);
     ``randomize``: a scenario (name or Scenario) drawn per episode, as swing_grasp's: the
     encoders' differences and the delay FIFO count in control steps of 10 ms."""
-    task = SwingGraspRL(angle_noise, velocity_noise, capture_radius, max_grasp_speed,
-                        time_limit=time_limit, random=random, randomize=randomize)
+    task = SwingGraspRL(
+        angle_noise,
+        velocity_noise,
+        capture_radius,
+        max_grasp_speed,
+        time_limit=time_limit,
+        random=random,
+        randomize=randomize,
+    )
     kwargs = check_environment_kwargs(environment_kwargs)
     if "n_sub_steps" not in kwargs:
         kwargs.setdefault("control_timestep", CONTROL_TIMESTEP)
@@ -145,5 +165,14 @@ def swing_grasp_rl(
     return env
 
 
-__all__ = ["CONTROL_TIMESTEP", "NEAR_MARGIN", "SPEED_MARGIN", "SUB_STEPS", "SubstepPhysics",
-           "SwingGraspRL", "gaussian", "shaped_reward", "swing_grasp_rl"]
+__all__ = [
+    "CONTROL_TIMESTEP",
+    "NEAR_MARGIN",
+    "SPEED_MARGIN",
+    "SUB_STEPS",
+    "SubstepPhysics",
+    "SwingGraspRL",
+    "gaussian",
+    "shaped_reward",
+    "swing_grasp_rl",
+]

@@ -28,8 +28,7 @@ from brachiation_mj.sysid.plant import Plant, armature_currents, check_names
 from brachiation_mj.sysid.schedule import Schedule
 
 #: Parameters an excitation is chosen for by default (the masses come from a scale).
-INFORMATION_PARAMETERS: tuple[str, ...] = ("a1", "a2", "a3", "I1", "I2", "I3", "mu1", "R2", "Kt2", "R3", "Kt3",
-                                           "delay")
+INFORMATION_PARAMETERS: tuple[str, ...] = ("a1", "a2", "a3", "I1", "I2", "I3", "mu1", "R2", "Kt2", "R3", "Kt3", "delay")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -83,13 +82,16 @@ def _excess(plant: Plant, schedule: Schedule, config: ExcitationConfig) -> float
     model = plant.model(contacts=False)
     seq = prepare(log, float(model.opt.timestep))
     state = rollout(model, seq)
-    theta = to_paper(state[:, 1:1 + model.nq])
-    qvel = np.vstack([np.zeros((1, model.nv)), state[:, 1 + model.nq:1 + model.nq + model.nv]])
+    theta = to_paper(state[:, 1 : 1 + model.nq])
+    qvel = np.vstack([np.zeros((1, model.nv)), state[:, 1 + model.nq : 1 + model.nq + model.nv]])
     i = armature_currents(model, seq.grid_voltage, qvel)
     i_lim = np.array([m.stall_current for m in plant.motors])
-    return max(np.max(np.abs(theta[:, 0])) / config.max_theta1, np.max(np.abs(theta[:, 2])) / config.max_theta3,
-               np.max(np.abs(theta[:, 1] + theta[:, 2])) / config.max_link2,
-               float(np.max(np.abs(i) / i_lim)) / 0.95)
+    return max(
+        np.max(np.abs(theta[:, 0])) / config.max_theta1,
+        np.max(np.abs(theta[:, 2])) / config.max_theta3,
+        np.max(np.abs(theta[:, 1] + theta[:, 2])) / config.max_link2,
+        float(np.max(np.abs(i) / i_lim)) / 0.95,
+    )
 
 
 def scaled_schedule(plant: Plant, config: ExcitationConfig, phases: np.ndarray) -> Schedule:
@@ -145,10 +147,21 @@ def design(plant: Plant, config: ExcitationConfig = ExcitationConfig(), progress
             best = (schedule, cond)
     report(progress, config.candidates, config.candidates, "candidates")
     schedule, cond = best
-    meta = {"source": "brachiation_mj excite", "condition_number": f"{cond:.6g}", "seed": str(config.seed),
-            "frequencies_hz": f"{config.f_min:g}..{config.f_max:g} x {config.n_freqs} per motor"}
+    meta = {
+        "source": "brachiation_mj excite",
+        "condition_number": f"{cond:.6g}",
+        "seed": str(config.seed),
+        "frequencies_hz": f"{config.f_min:g}..{config.f_max:g} x {config.n_freqs} per motor",
+    }
     return Excitation(Schedule(schedule.time, schedule.voltage, meta), cond, tuple(conds))
 
 
-__all__ = ["INFORMATION_PARAMETERS", "Excitation", "ExcitationConfig", "condition_number", "design", "multisine",
-           "scaled_schedule"]
+__all__ = [
+    "INFORMATION_PARAMETERS",
+    "Excitation",
+    "ExcitationConfig",
+    "condition_number",
+    "design",
+    "multisine",
+    "scaled_schedule",
+]

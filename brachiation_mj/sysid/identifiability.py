@@ -30,8 +30,30 @@ import numpy as np
 from brachiation_mj.sysid.identification import Problem
 
 #: The order in which parameters are taken as determined (the later, the sooner left to the prior).
-PRIORITY: tuple[str, ...] = ("a1", "a2", "a3", "I1", "I2", "I3", "mu1", "mu2", "mu3", "Kt2", "Kt3", "delay",
-                             "R2", "R3", "m1", "m2", "m3", "m0", "l1", "l2", "l3", "g")
+PRIORITY: tuple[str, ...] = (
+    "a1",
+    "a2",
+    "a3",
+    "I1",
+    "I2",
+    "I3",
+    "mu1",
+    "mu2",
+    "mu3",
+    "Kt2",
+    "Kt3",
+    "delay",
+    "R2",
+    "R3",
+    "m1",
+    "m2",
+    "m3",
+    "m0",
+    "l1",
+    "l2",
+    "l3",
+    "g",
+)
 #: Relative finite-difference step (in units of each parameter's prior).
 STEP: float = 1e-5
 
@@ -76,11 +98,16 @@ class Analysis:
         return len(self.determined)
 
     def to_dict(self) -> dict:
-        return {"determined": list(self.determined), "undetermined": list(self.undetermined),
-                "rank": self.rank, "singular_values": list(self.singular_values),
-                "null_space": [dict(v) for v in self.null_space], "rank_tol": self.rank_tol,
-                "method": "greedy rank of the column-normalized identification Jacobian (central differences "
-                          "at the prior), priority: " + ", ".join(p for p in PRIORITY if p in self.names)}
+        return {
+            "determined": list(self.determined),
+            "undetermined": list(self.undetermined),
+            "rank": self.rank,
+            "singular_values": list(self.singular_values),
+            "null_space": [dict(v) for v in self.null_space],
+            "rank_tol": self.rank_tol,
+            "method": "greedy rank of the column-normalized identification Jacobian (central differences "
+            "at the prior), priority: " + ", ".join(p for p in PRIORITY if p in self.names),
+        }
 
 
 def analyse_jacobian(J: np.ndarray, names, rank_tol: float) -> Analysis:
@@ -104,8 +131,14 @@ def analyse_jacobian(J: np.ndarray, names, rank_tol: float) -> Analysis:
         v = v / np.max(np.abs(v))
         null.append({names[j]: float(v[j]) for j in range(len(names)) if abs(v[j]) > 1e-3})
     determined = tuple(n for n in names if names.index(n) in chosen)
-    return Analysis(tuple(names), determined, tuple(n for n in names if n not in determined),
-                    tuple(float(v) for v in s), tuple(null), rank_tol)
+    return Analysis(
+        tuple(names),
+        determined,
+        tuple(n for n in names if n not in determined),
+        tuple(float(v) for v in s),
+        tuple(null),
+        rank_tol,
+    )
 
 
 def analyse(problem: Problem) -> Analysis:

@@ -23,8 +23,8 @@ Which parameters are fitted: only those the logs determine
 from __future__ import annotations
 
 import contextlib
-import io
 import dataclasses
+import io
 import math
 import os
 
@@ -51,8 +51,10 @@ def sysid():
     import mujoco.sysid as ms
 
     if not hasattr(ms, "optimize"):
-        raise SysidMissingError(f"mujoco.sysid needs its extra: pip install 'mujoco[sysid]=={mujoco.__version__}' "
-                                "(or brachiation_mj[sysid])")
+        raise SysidMissingError(
+            f"mujoco.sysid needs its extra: pip install 'mujoco[sysid]=={mujoco.__version__}' "
+            "(or brachiation_mj[sysid])"
+        )
     return ms
 
 
@@ -130,8 +132,9 @@ def prepare(log: Log, dt: float) -> Sequence:
     times = log.time - log.time[0]
     grid = np.arange(int(math.floor(times[-1] / dt + 1e-9)) + 1) * dt
     idx = np.clip(np.searchsorted(times, grid + 1e-12, side="right") - 1, 0, times.size - 1)
-    channels = (("theta1",) if log.hook_measured else ()) + ("theta2", "theta3") + \
-        (("i2", "i3") if log.has_currents else ())
+    channels = (
+        (("theta1",) if log.hook_measured else ()) + ("theta2", "theta3") + (("i2", "i3") if log.has_currents else ())
+    )
     cols = log.columns()
     measured = np.stack([cols[c] for c in channels], axis=1)
     return Sequence(log, grid, log.voltage[idx], times, measured, channels, log.angles()[0].copy())
@@ -146,8 +149,8 @@ def predict(model: mujoco.MjModel, seq: Sequence, state: np.ndarray | None, dela
     if state is None:
         state = rollout(model, seq)
     nq = model.nq
-    qpos = np.vstack([to_mujoco(seq.q0)[None, :], state[:, 1:1 + nq]])[: seq.grid.size]
-    qvel = np.vstack([np.zeros((1, model.nv)), state[:, 1 + nq:1 + nq + model.nv]])[: seq.grid.size]
+    qpos = np.vstack([to_mujoco(seq.q0)[None, :], state[:, 1 : 1 + nq]])[: seq.grid.size]
+    qvel = np.vstack([np.zeros((1, model.nv)), state[:, 1 + nq : 1 + nq + model.nv]])[: seq.grid.size]
     signals = [to_paper(qpos)]
     if "i2" in seq.channels:
         signals.append(armature_currents(model, seq.grid_voltage, qvel))
@@ -172,8 +175,7 @@ def rollout(model: mujoco.MjModel, seq: Sequence) -> np.ndarray:
 
 
 def weights(seq: Sequence, config: IdentifyConfig) -> np.ndarray:
-    return np.array([1.0 / (config.current_sigma if c.startswith("i") else config.angle_sigma)
-                     for c in seq.channels])
+    return np.array([1.0 / (config.current_sigma if c.startswith("i") else config.angle_sigma) for c in seq.channels])
 
 
 class Problem:
@@ -199,8 +201,10 @@ class Problem:
         for i, log in enumerate(logs):
             worst = float(np.max(np.abs(log.voltage)))
             if worst > supply * (1 + 1e-9):
-                raise ParameterError(f"log {i}: a commanded voltage of {worst:.6g} V is beyond the motors' "
-                                     f"supply of +-{supply:g} V (columns v2, v3 in volts?)")
+                raise ParameterError(
+                    f"log {i}: a commanded voltage of {worst:.6g} V is beyond the motors' "
+                    f"supply of +-{supply:g} V (columns v2, v3 in volts?)"
+                )
         self.scale = {n: scale_of(n, prior.value(n)) for n in self.names}
         self.params = ms.ParameterDict()
         for n in self.names:
@@ -212,18 +216,32 @@ class Problem:
         controls, sensors, states = [], [], []
         for seq in self.sequences:
             control = ms.TimeSeries(seq.grid, seq.grid_voltage)
-            sensor = ms.TimeSeries(seq.times, seq.measured,
-                                   {c: (ms.SignalType.CustomObs, np.array([j])) for j, c in enumerate(seq.channels)})
+            sensor = ms.TimeSeries(
+                seq.times,
+                seq.measured,
+                {c: (ms.SignalType.CustomObs, np.array([j])) for j, c in enumerate(seq.channels)},
+            )
             self._by_id[id(sensor)] = seq
             controls.append(control)
             sensors.append(sensor)
             states.append(initial_state(model0, seq.q0))
         with quiet_absl():
-            self.model_sequences = ms.ModelSequences("brachiation", base_spec, [f"log{i}" for i in range(len(logs))],
-                                                     states, controls, sensors, allow_missing_sensors=True)
-        self.residual = ms.build_residual_fn(models_sequences=[self.model_sequences], build_model=self._build,
-                                             modify_residual=self._modify, n_threads=config.n_threads,
-                                             resample_true=False)
+            self.model_sequences = ms.ModelSequences(
+                "brachiation",
+                base_spec,
+                [f"log{i}" for i in range(len(logs))],
+                states,
+                controls,
+                sensors,
+                allow_missing_sensors=True,
+            )
+        self.residual = ms.build_residual_fn(
+            models_sequences=[self.model_sequences],
+            build_model=self._build,
+            modify_residual=self._modify,
+            n_threads=config.n_threads,
+            resample_true=False,
+        )
 
     def values(self, params=None) -> dict[str, float]:
         """Physical values of the fitted parameters in ``params`` (default: the problem's own)."""
@@ -241,8 +259,7 @@ class Problem:
     def _delay(self, params) -> float:
         return float(params["delay"].value[0]) * self.scale["delay"] if "delay" in self.names else self.prior.delay
 
-    def _modify(self, params, pred_sensordata, measured_sensordata, model, return_pred_all, state=None,
-                **_unused):
+    def _modify(self, params, pred_sensordata, measured_sensordata, model, return_pred_all, state=None, **_unused):
         ms = sysid()
         seq = self._by_id[id(measured_sensordata)]
         pred = predict(model, seq, state, self._delay(params))
@@ -296,9 +313,14 @@ class Identification:
         raise ParameterError(f"no estimate of {name!r}; identified: {', '.join(e.name for e in self.estimates)}")
 
     def to_dict(self) -> dict:
-        return {"parameters": [e.to_dict() for e in self.estimates], "analysis": self.analysis.to_dict(),
-                "cost_prior": self.cost_prior, "cost": self.cost, "iterations": self.iterations,
-                "rms": self.rms}
+        return {
+            "parameters": [e.to_dict() for e in self.estimates],
+            "analysis": self.analysis.to_dict(),
+            "cost_prior": self.cost_prior,
+            "cost": self.cost,
+            "iterations": self.iterations,
+            "rms": self.rms,
+        }
 
 
 def rms_by_channel(problem: Problem, plant: Plant) -> dict[str, float]:
@@ -310,8 +332,9 @@ def rms_by_channel(problem: Problem, plant: Plant) -> dict[str, float]:
     return {c: float(np.sqrt(np.mean(v))) for c, v in sums.items()}
 
 
-def identify(logs: list[Log], prior: Plant, names=PARAMETER_NAMES, config: IdentifyConfig = IdentifyConfig(),
-             progress=None) -> Identification:
+def identify(
+    logs: list[Log], prior: Plant, names=PARAMETER_NAMES, config: IdentifyConfig = IdentifyConfig(), progress=None
+) -> Identification:
     """Identify ``names`` of the plant from ``logs``, starting from (and keeping undetermined
     parameters at) ``prior``. ``progress(done, total, what)`` is told of the stages."""
     from brachiation_mj._checks import report
@@ -327,8 +350,14 @@ def identify(logs: list[Log], prior: Plant, names=PARAMETER_NAMES, config: Ident
     fit = Problem(logs, prior, fitted, config) if fitted else None
     if fit is not None:
         with quiet_absl():
-            opt, result = ms.optimize(fit.params, fit.residual, optimizer="mujoco", verbose=False,
-                                      max_iters=config.max_iters, output=io.StringIO())
+            opt, result = ms.optimize(
+                fit.params,
+                fit.residual,
+                optimizer="mujoco",
+                verbose=False,
+                max_iters=config.max_iters,
+                output=io.StringIO(),
+            )
         plant = fit.plant(opt)
         x = opt.as_vector()
         report(progress, 2, 3, "intervals")
@@ -341,13 +370,35 @@ def identify(logs: list[Log], prior: Plant, names=PARAMETER_NAMES, config: Ident
     else:
         plant, intervals, cost, iterations = prior, {}, float("nan"), 0
     r0 = problem.residual_vector(problem.params.as_vector())
-    estimates = tuple(ParameterEstimate(n, plant.value(n), intervals.get(n), prior.value(n), n in fitted)
-                      for n in names)
+    estimates = tuple(
+        ParameterEstimate(n, plant.value(n), intervals.get(n), prior.value(n), n in fitted) for n in names
+    )
     report(progress, 3, 3, "done")
-    return Identification(plant, estimates, analysis, 0.5 * float(r0 @ r0), cost if fit else 0.5 * float(r0 @ r0),
-                          iterations, rms_by_channel(problem, plant))
+    return Identification(
+        plant,
+        estimates,
+        analysis,
+        0.5 * float(r0 @ r0),
+        cost if fit else 0.5 * float(r0 @ r0),
+        iterations,
+        rms_by_channel(problem, plant),
+    )
 
 
-__all__ = ["ANGLE_SIGMA", "CURRENT_SIGMA", "IdentifyConfig", "Identification", "ParameterEstimate", "Problem",
-           "SysidMissingError", "bounds_of", "identify", "predict", "prepare", "quiet_absl", "rms_by_channel",
-           "scale_of", "sysid"]
+__all__ = [
+    "ANGLE_SIGMA",
+    "CURRENT_SIGMA",
+    "IdentifyConfig",
+    "Identification",
+    "ParameterEstimate",
+    "Problem",
+    "SysidMissingError",
+    "bounds_of",
+    "identify",
+    "predict",
+    "prepare",
+    "quiet_absl",
+    "rms_by_channel",
+    "scale_of",
+    "sysid",
+]

@@ -128,8 +128,7 @@ def validate(columns: dict[str, np.ndarray], where: str = "log") -> dict[str, np
     if missing:
         raise LogError(f"{where}: missing column(s) {missing}; a log needs {', '.join(REQUIRED_COLUMNS)}")
     if ("i2" in columns) != ("i3" in columns):
-        raise LogError(f"{where}: currents need both columns i2 and i3, got only "
-                       f"{'i2' if 'i2' in columns else 'i3'}")
+        raise LogError(f"{where}: currents need both columns i2 and i3, got only {'i2' if 'i2' in columns else 'i3'}")
     out: dict[str, np.ndarray] = {}
     n = None
     for name in COLUMNS:
@@ -147,8 +146,9 @@ def validate(columns: dict[str, np.ndarray], where: str = "log") -> dict[str, np
             raise LogError(f"{where}: column {name!r} has {values.size} rows, 'time' has {n}")
         bad = np.flatnonzero(~np.isfinite(values))
         if bad.size:
-            raise LogError(f"{where}: column {name!r} has a non-finite value {float(values[bad[0]])!r} "
-                           f"at row {int(bad[0])}")
+            raise LogError(
+                f"{where}: column {name!r} has a non-finite value {float(values[bad[0]])!r} at row {int(bad[0])}"
+            )
         out[name] = values
     if n is None or n < 2:
         raise LogError(f"{where}: a log needs at least 2 rows, got {n or 0}")
@@ -156,25 +156,34 @@ def validate(columns: dict[str, np.ndarray], where: str = "log") -> dict[str, np
     bad = np.flatnonzero(dt <= 0.0)
     if bad.size:
         i = int(bad[0])
-        raise LogError(f"{where}: column 'time' does not increase at row {i + 1}: "
-                       f"{float(out['time'][i])!r} s then {float(out['time'][i + 1])!r} s")
+        raise LogError(
+            f"{where}: column 'time' does not increase at row {i + 1}: "
+            f"{float(out['time'][i])!r} s then {float(out['time'][i + 1])!r} s"
+        )
     for name in ("theta1", "theta2", "theta3"):
         if name in out:
             worst = float(np.max(np.abs(out[name])))
             if worst > MAX_ANGLE:
-                raise LogError(f"{where}: column {name!r} reaches {worst:.6g}, more than one turn "
-                               f"({MAX_ANGLE:.4f} rad): degrees where radians belong?")
+                raise LogError(
+                    f"{where}: column {name!r} reaches {worst:.6g}, more than one turn "
+                    f"({MAX_ANGLE:.4f} rad): degrees where radians belong?"
+                )
     return out
 
 
-def from_columns(columns: dict[str, np.ndarray], meta: dict[str, str] | None = None,
-                 where: str = "log") -> Log:
+def from_columns(columns: dict[str, np.ndarray], meta: dict[str, str] | None = None, where: str = "log") -> Log:
     """A :class:`Log` from named columns (validated)."""
     cols = validate(columns, where)
     current = np.stack([cols["i2"], cols["i3"]], axis=1) if "i2" in cols else None
-    return Log(time=cols["time"], theta1=cols.get("theta1"), theta2=cols["theta2"], theta3=cols["theta3"],
-               voltage=np.stack([cols["v2"], cols["v3"]], axis=1), current=current,
-               meta=dict(meta or {}))
+    return Log(
+        time=cols["time"],
+        theta1=cols.get("theta1"),
+        theta2=cols["theta2"],
+        theta3=cols["theta3"],
+        voltage=np.stack([cols["v2"], cols["v3"]], axis=1),
+        current=current,
+        meta=dict(meta or {}),
+    )
 
 
 def write_log(log: Log, path: str | Path) -> Path:
@@ -221,7 +230,7 @@ def _read_csv(path: Path) -> tuple[dict[str, np.ndarray], dict[str, str]]:
     if len(set(names)) != len(names):
         raise LogError(f"{path}: a column is named twice in the header {names}")
     rows = []
-    for k, line in enumerate(lines[i + 1:], start=i + 2):
+    for k, line in enumerate(lines[i + 1 :], start=i + 2):
         if not line.strip():
             continue
         fields = line.split(",")
@@ -269,5 +278,17 @@ def read_log(path: str | Path) -> Log:
     return from_columns(columns, meta, where=str(path))
 
 
-__all__ = ["COLUMNS", "LOG_FORMAT", "LOG_VERSION", "Log", "LogError", "MAX_ANGLE", "OPTIONAL_COLUMNS",
-           "REQUIRED_COLUMNS", "from_columns", "read_log", "validate", "write_log"]
+__all__ = [
+    "COLUMNS",
+    "LOG_FORMAT",
+    "LOG_VERSION",
+    "Log",
+    "LogError",
+    "MAX_ANGLE",
+    "OPTIONAL_COLUMNS",
+    "REQUIRED_COLUMNS",
+    "from_columns",
+    "read_log",
+    "validate",
+    "write_log",
+]

@@ -81,14 +81,12 @@ def parse_params(text: str, path: str | Path = "<params>") -> Plant:
     version = doc.get("version", PARAMS_VERSION)
     if version != PARAMS_VERSION or isinstance(version, bool):
         raise ParamsFileError(f"{path}: version {version!r} is not supported (this reads {PARAMS_VERSION})")
-    robot = _build(path, "robot", RobotParams, PAPER_ROBOT,
-                   _fields(path, "robot", doc.get("robot", {}), ROBOT_FIELDS))
+    robot = _build(path, "robot", RobotParams, PAPER_ROBOT, _fields(path, "robot", doc.get("robot", {}), ROBOT_FIELDS))
     motor_doc = doc.get("motor", {})
     if not isinstance(motor_doc, dict):
         raise ParamsFileError(f"{path}: motor must be a table, got {motor_doc!r}")
     common = {k: v for k, v in motor_doc.items() if k not in MOTOR_LABELS}
-    common_motor = _build(path, "motor", MotorParams, PAPER_MOTOR,
-                          _fields(path, "motor", common, MOTOR_FIELDS))
+    common_motor = _build(path, "motor", MotorParams, PAPER_MOTOR, _fields(path, "motor", common, MOTOR_FIELDS))
     motors = []
     for label in MOTOR_LABELS:
         own = _fields(path, f"motor.{label}", motor_doc.get(label, {}), MOTOR_FIELDS)
@@ -118,9 +116,13 @@ def _line(key: str, value: float) -> str:
 
 def format_params(plant: Plant, comment: str = "") -> str:
     """The TOML text of ``plant`` (every field; floats as their shortest round-trip repr)."""
-    out = [f"# brachiation_mj parameter file{': ' + comment if comment else ''}\n",
-           "# SI units; robot: Table 2's fields; motor.U2 drives theta2 (shoulder2_motor), motor.U3 theta3.\n",
-           f'format = "{PARAMS_FORMAT}"\n', f"version = {PARAMS_VERSION}\n", "\n[robot]\n"]
+    out = [
+        f"# brachiation_mj parameter file{': ' + comment if comment else ''}\n",
+        "# SI units; robot: Table 2's fields; motor.U2 drives theta2 (shoulder2_motor), motor.U3 theta3.\n",
+        f'format = "{PARAMS_FORMAT}"\n',
+        f"version = {PARAMS_VERSION}\n",
+        "\n[robot]\n",
+    ]
     out += [_line(k, getattr(plant.robot, k)) for k in ROBOT_FIELDS]
     for label, motor in zip(MOTOR_LABELS, plant.motors):
         out.append(f"\n[motor.{label}]\n")
@@ -138,5 +140,12 @@ def save_params(plant: Plant, path: str | Path, comment: str = "") -> Path:
     return path
 
 
-__all__ = ["PARAMS_FORMAT", "PARAMS_VERSION", "ParamsFileError", "format_params", "load_params",
-           "parse_params", "save_params"]
+__all__ = [
+    "PARAMS_FORMAT",
+    "PARAMS_VERSION",
+    "ParamsFileError",
+    "format_params",
+    "load_params",
+    "parse_params",
+    "save_params",
+]

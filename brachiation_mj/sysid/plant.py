@@ -42,11 +42,18 @@ GROUPS: dict[str, tuple[str, ...]] = {
     "delay": ("delay",),
 }
 #: Units of each named parameter, for reports.
-UNITS: dict[str, str] = {**{n: "kg" for n in ("m0", "m1", "m2", "m3")},
-                         **{n: "m" for n in ("l1", "l2", "l3", "a1", "a2", "a3")},
-                         **{n: "kg m^2" for n in ("I1", "I2", "I3")},
-                         **{n: "N m s/rad" for n in ("mu1", "mu2", "mu3")}, "g": "m/s^2",
-                         "R2": "ohm", "R3": "ohm", "Kt2": "N m/A", "Kt3": "N m/A", "delay": "s"}
+UNITS: dict[str, str] = {
+    **{n: "kg" for n in ("m0", "m1", "m2", "m3")},
+    **{n: "m" for n in ("l1", "l2", "l3", "a1", "a2", "a3")},
+    **{n: "kg m^2" for n in ("I1", "I2", "I3")},
+    **{n: "N m s/rad" for n in ("mu1", "mu2", "mu3")},
+    "g": "m/s^2",
+    "R2": "ohm",
+    "R3": "ohm",
+    "Kt2": "N m/A",
+    "Kt3": "N m/A",
+    "delay": "s",
+}
 
 
 def motor_from_constants(motor: MotorParams, resistance: float, torque_constant: float) -> MotorParams:
@@ -84,8 +91,10 @@ class Plant:
         a, b = self.motors
         if a == b:
             return a
-        return a.replace(stall_torque_motor=min(a.stall_torque_motor, b.stall_torque_motor),
-                         no_load_speed_motor=min(a.no_load_speed_motor, b.no_load_speed_motor))
+        return a.replace(
+            stall_torque_motor=min(a.stall_torque_motor, b.stall_torque_motor),
+            no_load_speed_motor=min(a.no_load_speed_motor, b.no_load_speed_motor),
+        )
 
     def value(self, name: str) -> float:
         """The named physical parameter (:data:`PARAMETER_NAMES`)."""
@@ -109,8 +118,9 @@ class Plant:
             r, kt = values.get("R" + suffix), values.get("Kt" + suffix)
             if r is not None or kt is not None:
                 m = motors[i]
-                motors[i] = motor_from_constants(m, float(m.resistance if r is None else r),
-                                                 float(m.torque_constant if kt is None else kt))
+                motors[i] = motor_from_constants(
+                    m, float(m.resistance if r is None else r), float(m.torque_constant if kt is None else kt)
+                )
         delay = float(values.get("delay", self.delay))
         return Plant(robot, (motors[0], motors[1]), delay)
 
@@ -172,12 +182,24 @@ def expand_groups(spec: str) -> list[str]:
         elif word in PARAMETER_NAMES:
             chosen.add(word)
         else:
-            raise ParameterError(f"unknown parameter or group {word!r}; groups: {', '.join(GROUPS)}; "
-                                 f"names: {', '.join(PARAMETER_NAMES)}")
+            raise ParameterError(
+                f"unknown parameter or group {word!r}; groups: {', '.join(GROUPS)}; names: {', '.join(PARAMETER_NAMES)}"
+            )
     return [n for n in PARAMETER_NAMES if n in chosen]
 
 
 PAPER_PLANT = Plant()
 
-__all__ = ["GROUPS", "MOTOR_LABELS", "MOTOR_PARAMETERS", "PAPER_PLANT", "PARAMETER_NAMES", "Plant", "UNITS",
-           "armature_currents", "check_names", "expand_groups", "motor_from_constants"]
+__all__ = [
+    "GROUPS",
+    "MOTOR_LABELS",
+    "MOTOR_PARAMETERS",
+    "PAPER_PLANT",
+    "PARAMETER_NAMES",
+    "Plant",
+    "UNITS",
+    "armature_currents",
+    "check_names",
+    "expand_groups",
+    "motor_from_constants",
+]

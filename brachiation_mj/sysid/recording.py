@@ -51,8 +51,9 @@ def record(plant: Plant, schedule: Schedule, config: RecordConfig = RecordConfig
     """Simulate ``plant`` playing ``schedule`` under ``config``; the log of the run."""
     model = plant.model(contacts=True)
     if abs(schedule.dt - model.opt.timestep) > 1e-12:
-        raise ParameterError(f"the schedule's step {schedule.dt!r} s must be the model's timestep "
-                             f"{model.opt.timestep!r} s")
+        raise ParameterError(
+            f"the schedule's step {schedule.dt!r} s must be the model's timestep {model.opt.timestep!r} s"
+        )
     schedule.check_envelope(max(m.rated_voltage for m in plant.motors))
     sc = config.scenario
     scenarios.apply(model, sc.draw(config.seed))
@@ -72,18 +73,30 @@ def record(plant: Plant, schedule: Schedule, config: RecordConfig = RecordConfig
         mujoco.mj_step(model, data)
         if data.ncon:
             c = data.contact[0]
-            raise ParameterError(f"the schedule makes the robot touch the bars at t = {data.time:.3f} s "
-                                 f"(geoms {model.geom(c.geom1).name} and {model.geom(c.geom2).name}): "
-                                 "choose smaller limits or voltages")
+            raise ParameterError(
+                f"the schedule makes the robot touch the bars at t = {data.time:.3f} s "
+                f"(geoms {model.geom(c.geom1).name} and {model.geom(c.geom2).name}): "
+                "choose smaller limits or voltages"
+            )
         if not np.all(np.isfinite(data.qpos)):
             raise ParameterError(f"the simulation diverged at t = {data.time:.3f} s")
     if config.current_noise:
         currents = currents + rng.normal(0.0, config.current_noise, currents.shape)
-    meta = {"source": "brachiation_mj record", "scenario": repr(sc), "seed": str(config.seed),
-            "delay_s": repr(plant.delay + sc.delay)}
-    return Log(time=schedule.time.copy(), theta1=angles[:, 0] if config.hook else None,
-               theta2=angles[:, 1], theta3=angles[:, 2], voltage=schedule.voltage.copy(),
-               current=currents if config.currents else None, meta=meta)
+    meta = {
+        "source": "brachiation_mj record",
+        "scenario": repr(sc),
+        "seed": str(config.seed),
+        "delay_s": repr(plant.delay + sc.delay),
+    }
+    return Log(
+        time=schedule.time.copy(),
+        theta1=angles[:, 0] if config.hook else None,
+        theta2=angles[:, 1],
+        theta3=angles[:, 2],
+        voltage=schedule.voltage.copy(),
+        current=currents if config.currents else None,
+        meta=meta,
+    )
 
 
 __all__ = ["RecordConfig", "record"]

@@ -38,8 +38,10 @@ class Schedule:
             raise ParameterError("a schedule's times and voltages must be finite")
         dt = np.diff(t)
         if t[0] != 0.0 or np.any(dt <= 0) or np.ptp(dt) > 1e-9 * max(1.0, float(t[-1])):
-            raise ParameterError(f"a schedule's times must start at 0 and step evenly, got t0={t[0]!r}, "
-                                 f"steps {dt.min()!r}..{dt.max()!r} s")
+            raise ParameterError(
+                f"a schedule's times must start at 0 and step evenly, got t0={t[0]!r}, "
+                f"steps {dt.min()!r}..{dt.max()!r} s"
+            )
         object.__setattr__(self, "time", t)
         object.__setattr__(self, "voltage", v)
 
@@ -57,8 +59,10 @@ class Schedule:
         for j, label in enumerate(("v2", "v3")):
             worst = int(np.argmax(np.abs(self.voltage[:, j])))
             if abs(self.voltage[worst, j]) > supply * (1.0 + 1e-12):
-                raise ParameterError(f"the schedule's {label} = {self.voltage[worst, j]:.6g} V at t = "
-                                     f"{self.time[worst]:.4f} s is beyond the motor's supply of +-{supply:g} V")
+                raise ParameterError(
+                    f"the schedule's {label} = {self.voltage[worst, j]:.6g} V at t = "
+                    f"{self.time[worst]:.4f} s is beyond the motor's supply of +-{supply:g} V"
+                )
         if np.any(self.voltage[0] != 0.0):
             raise ParameterError(f"a schedule must start at 0 V (the robot hanging still), got {self.voltage[0]}")
 
@@ -72,16 +76,28 @@ def write_schedule(schedule: Schedule, path: str | Path) -> Path:
     with atomic_path(path) as tmp:
         if suffix == ".npz":
             with open(tmp, "wb") as handle:  # a handle: savez would append .npz to the temporary name
-                np.savez(handle, format=np.array(SCHEDULE_FORMAT), version=np.array(SCHEDULE_VERSION),
-                         time=schedule.time, v2=schedule.voltage[:, 0], v3=schedule.voltage[:, 1],
-                         meta=np.array([f"{k}: {v}" for k, v in schedule.meta.items()], dtype=str))
+                np.savez(
+                    handle,
+                    format=np.array(SCHEDULE_FORMAT),
+                    version=np.array(SCHEDULE_VERSION),
+                    time=schedule.time,
+                    v2=schedule.voltage[:, 0],
+                    v3=schedule.voltage[:, 1],
+                    meta=np.array([f"{k}: {v}" for k, v in schedule.meta.items()], dtype=str),
+                )
         else:
             buf = io.StringIO()
             buf.write(f"# {SCHEDULE_FORMAT} version {SCHEDULE_VERSION}\n")
             for k, v in schedule.meta.items():
                 buf.write(f"# {k}: {v}\n")
-            np.savetxt(buf, np.column_stack([schedule.time, schedule.voltage]), delimiter=",",
-                       header="time,v2,v3", comments="", fmt="%.17g")
+            np.savetxt(
+                buf,
+                np.column_stack([schedule.time, schedule.voltage]),
+                delimiter=",",
+                header="time,v2,v3",
+                comments="",
+                fmt="%.17g",
+            )
             tmp.write_text(buf.getvalue())
     return path
 
@@ -108,7 +124,7 @@ def read_schedule(path: str | Path) -> Schedule:
             i += 1
         if i >= len(lines) or [c.strip() for c in lines[i].split(",")] != ["time", "v2", "v3"]:
             raise ParameterError(f"{path}: the header must be 'time,v2,v3'")
-        table = np.loadtxt(lines[i + 1:], delimiter=",", ndmin=2)
+        table = np.loadtxt(lines[i + 1 :], delimiter=",", ndmin=2)
         return Schedule(table[:, 0], table[:, 1:3], meta)
     except (KeyError, ValueError) as exc:
         if isinstance(exc, ParameterError):

@@ -54,7 +54,9 @@ def _write(app: Sphinx, exception: BaseException | None, keeper: DocstringWarnin
     if keeper.kept:
         logging.getLogger("sphinx.docstring_warnings").info(
             "%d docstring warnings tolerated (docstring_warnings_tolerated in conf.py), listed in %s",
-            len(set(keeper.kept)), path)
+            len(set(keeper.kept)),
+            path,
+        )
 
 
 def setup(app: Sphinx) -> dict:

@@ -44,11 +44,15 @@ def task_markdown(domain: str, task: str, gym_ids: dict[str, str]) -> dict[str, 
     try:
         action = env.action_spec()
         names = ", ".join(f"`{n}`" for n in (getattr(action, "name", "") or "action").split("\t"))
-        actions = ["| names | shape | dtype | minimum | maximum |", "|---|---|---|---|---|",
-                   f"| {names} | {tuple(action.shape)} | {action.dtype} | {_value(action.minimum)} "
-                   f"| {_value(action.maximum)} |", "",
-                   f"One action every {env.control_timestep() * 1000:g} ms (physics steps of "
-                   f"{env.physics.timestep() * 1000:g} ms)."]
+        actions = [
+            "| names | shape | dtype | minimum | maximum |",
+            "|---|---|---|---|---|",
+            f"| {names} | {tuple(action.shape)} | {action.dtype} | {_value(action.minimum)} "
+            f"| {_value(action.maximum)} |",
+            "",
+            f"One action every {env.control_timestep() * 1000:g} ms (physics steps of "
+            f"{env.physics.timestep() * 1000:g} ms).",
+        ]
         observations = ["| key | shape | dm_control dtype |", "|---|---|---|"]
         for key, spec in env.observation_spec().items():
             observations.append(f"| `{key}` | {tuple(spec.shape)} | {spec.dtype} |")
@@ -65,10 +69,16 @@ def task_markdown(domain: str, task: str, gym_ids: dict[str, str]) -> dict[str, 
                 default = f"`{p.default!r}`"
             arguments.append(f"| `{name}` | {default} |")
         env_id = gym_ids.get(task)
-        arguments += ["", f"Time limit by default: {float(env.task.time_limit):g} s. "
-                      + (f"Gymnasium id: `{env_id}`." if env_id else "No Gymnasium id.")]
-        return {"actions": "\n".join(actions) + "\n", "observations": "\n".join(observations) + "\n",
-                "arguments": "\n".join(arguments) + "\n"}
+        arguments += [
+            "",
+            f"Time limit by default: {float(env.task.time_limit):g} s. "
+            + (f"Gymnasium id: `{env_id}`." if env_id else "No Gymnasium id."),
+        ]
+        return {
+            "actions": "\n".join(actions) + "\n",
+            "observations": "\n".join(observations) + "\n",
+            "arguments": "\n".join(arguments) + "\n",
+        }
     finally:
         env.close()
 
@@ -90,8 +100,9 @@ def generate(app: Sphinx) -> None:
             logger.warning("the task %r has no page %s/%s.md", task, PAGES, task)
     for page in (src / PAGES).glob("*.md"):
         if page.stem not in tasks and page.stem != "index":
-            logger.warning("%s/%s documents a task that does not exist (suite.ALL_TASKS: %s)",
-                           PAGES, page.name, ", ".join(tasks))
+            logger.warning(
+                "%s/%s documents a task that does not exist (suite.ALL_TASKS: %s)", PAGES, page.name, ", ".join(tasks)
+            )
 
 
 def setup(app: Sphinx) -> dict:

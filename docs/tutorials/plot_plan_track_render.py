@@ -53,8 +53,9 @@ fig.tight_layout()
 from brachiation_mj.sim import verification
 
 tracked = verification.track(swing)
-print(f"hook 2 at T: {1000 * tracked.hook2_distance_m:.2f} mm from bar_target's axis, "
-      f"{tracked.hook2_speed_mps:.4f} m/s")
+print(
+    f"hook 2 at T: {1000 * tracked.hook2_distance_m:.2f} mm from bar_target's axis, {tracked.hook2_speed_mps:.4f} m/s"
+)
 
 # %%
 # Run it in the task

@@ -40,8 +40,9 @@ print(robustness.SWEEP_FACTORS["friction"])
 # Episode k of each level has the seed 1000 + k, so both controllers meet the same draws.
 # ``workers=0`` runs the episodes in this process; without it they go to a Dask cluster of one
 # worker per core.
-table, results, info = robustness.sweep(swing, scenario.NOMINAL, "friction", LEVELS,
-                                        episodes=EPISODES, seed=1000, workers=0)
+table, results, info = robustness.sweep(
+    swing, scenario.NOMINAL, "friction", LEVELS, episodes=EPISODES, seed=1000, workers=0
+)
 for controller, rates in table["success_rate"].items():
     print(controller, ", ".join(f"L={level:g}: {100 * rate:.0f} %" for level, rate in zip(LEVELS, rates)))
 

@@ -45,8 +45,7 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.logger import Logger
 
-venv = make_vec_env("Brachiation/SwingGraspRL-v0", n_envs=4, seed=0,
-                    env_kwargs={"flat_observation": True})
+venv = make_vec_env("Brachiation/SwingGraspRL-v0", n_envs=4, seed=0, env_kwargs={"flat_observation": True})
 model = PPO("MlpPolicy", venv, n_steps=256, batch_size=256, seed=0, device="cpu", verbose=0)
 model.set_logger(Logger(folder=None, output_formats=[]))
 model.learn(total_timesteps=STEPS)

@@ -64,8 +64,18 @@ def run(quick: bool = False) -> list[dict]:
     ms_before, ref_its = _reference_ms_per_iteration()
     with tempfile.TemporaryDirectory() as tmp:
         store = f"{tmp}/atlas.zarr"
-        cmd = [sys.executable, "-m", "brachiation_mj.cli.main", "sweep", *grid, "--workers", "2", "--out", store,
-               "--json"]
+        cmd = [
+            sys.executable,
+            "-m",
+            "brachiation_mj.cli.main",
+            "sweep",
+            *grid,
+            "--workers",
+            "2",
+            "--out",
+            store,
+            "--json",
+        ]
         t0 = time.perf_counter()
         out = subprocess.run(cmd, check=True, capture_output=True, text=True, env=dict(os.environ))
         wall = time.perf_counter() - t0
@@ -82,13 +92,19 @@ def run(quick: bool = False) -> list[dict]:
     goal = GOAL_S * points / _points(DEFAULT_AXES)
     stderr_lines = [line for line in out.stderr.splitlines() if line.strip()]
     return [
-        {"name": f"the {'quick' if quick else 'default'} atlas, {points} points on a LocalCluster of 2 workers "
-                 f"(the command's own wall {reported['wall_time_s']:.1f} s; {its} IPOPT iterations, "
-                 f"{1000 * wall * 2 / its:.2f} ms of wall x 2 workers an iteration; workers busy {busy:.3f}; "
-                 f"feasible points by hand {feasible}; {len(stderr_lines)} line(s) on stderr; "
-                 f"reference line alone {ms_before:.2f} ms an iteration before, {ms_after:.2f} after "
-                 f"({ref_its} iterations); load average {load0:.1f} -> {load1:.1f})",
-         "value": wall, "unit": "s",
-         "baseline_name": "its iterations at the reference line's ms an iteration, over 2 workers",
-         "baseline_value": ideal, "ratio": ideal / wall, "goal": f"<= {goal:.0f} s", "met": wall <= goal},
+        {
+            "name": f"the {'quick' if quick else 'default'} atlas, {points} points on a LocalCluster of 2 workers "
+            f"(the command's own wall {reported['wall_time_s']:.1f} s; {its} IPOPT iterations, "
+            f"{1000 * wall * 2 / its:.2f} ms of wall x 2 workers an iteration; workers busy {busy:.3f}; "
+            f"feasible points by hand {feasible}; {len(stderr_lines)} line(s) on stderr; "
+            f"reference line alone {ms_before:.2f} ms an iteration before, {ms_after:.2f} after "
+            f"({ref_its} iterations); load average {load0:.1f} -> {load1:.1f})",
+            "value": wall,
+            "unit": "s",
+            "baseline_name": "its iterations at the reference line's ms an iteration, over 2 workers",
+            "baseline_value": ideal,
+            "ratio": ideal / wall,
+            "goal": f"<= {goal:.0f} s",
+            "met": wall <= goal,
+        },
     ]

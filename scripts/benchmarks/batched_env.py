@@ -124,7 +124,7 @@ class _Ceilings:
         self.nthread, self.nstep, B = nthread, nstep, env.num_envs
         self.stage = env.layout.step_stage  # the stages the env computes at each new state
         env.reset(seed=0)
-        self.rows = env.buffers.state.copy()                      # mjSTATE_INTEGRATION
+        self.rows = env.buffers.state.copy()  # mjSTATE_INTEGRATION
         # stock MuJoCo: mujoco.rollout of the task's model (full-physics states)
         self.model = suite.load("brachiation", "swing_grasp").physics.model.ptr
         scratch = mujoco.MjData(self.model)
@@ -150,8 +150,19 @@ class _Ceilings:
     @staticmethod
     def _batch(model, B: int, nthread: int, free: bool = True, persistent: bool = False):
         batch = mujoco.batch.Batch(model, B, nthread, persistent)
-        for name in ("qpos", "qvel", "time", "site_xpos", "xpos", "sensordata", "ncon",
-                     "geom_xpos", "geom_xmat", "cdof", "subtree_com"):
+        for name in (
+            "qpos",
+            "qvel",
+            "time",
+            "site_xpos",
+            "xpos",
+            "sensordata",
+            "ncon",
+            "geom_xpos",
+            "geom_xmat",
+            "cdof",
+            "subtree_com",
+        ):
             batch.bind(name)
         if free:
             batch.expand("opt.disableflags")[:] |= int(ContactFreeSteps.FLAGS)
@@ -159,8 +170,15 @@ class _Ceilings:
 
     def rollout_rate(self) -> float:
         start = time.perf_counter()
-        self.pool.rollout(self.model, self.datas, self.initial, self.control, nstep=self.nstep,
-                          state=self.state, sensordata=self.sensordata)
+        self.pool.rollout(
+            self.model,
+            self.datas,
+            self.initial,
+            self.control,
+            nstep=self.nstep,
+            state=self.state,
+            sensordata=self.sensordata,
+        )
         return self.state.shape[0] * self.nstep / (time.perf_counter() - start)
 
     def batch_rate(self, batch=None, profiler_off: bool = True) -> float:
@@ -206,77 +224,151 @@ def run(quick: bool) -> list[dict]:
             stock[n] = max(stock[n], ceilings[n].rollout_rate())
             own[n] = max(own[n], ceilings[n].batch_rate())
         one = ceilings[1]
-        for key, rate in (("profiler on", one.batch_rate(profiler_off=False)),
-                          ("contact stages on", one.batch_rate(one.with_contacts)),
-                          ("implicitfast", one.batch_rate(one.implicitfast))):
+        for key, rate in (
+            ("profiler on", one.batch_rate(profiler_off=False)),
+            ("contact stages on", one.batch_rate(one.with_contacts)),
+            ("implicitfast", one.batch_rate(one.implicitfast)),
+        ):
             variants[key] = max(variants[key], rate)
     baseline_quiet = _dm_control_rate(n_steps, 3, profiler=False)
     best = max(rates, key=rates.get)
     value = rates[best]
     load = os.getloadavg()[0]
-    ratio, spread = _interleaved_ratio(envs[best], 6 if quick else 30, 20 if quick else 100,
-                                       600 if quick else 3000)
+    ratio, spread = _interleaved_ratio(envs[best], 6 if quick else 30, 20 if quick else 100, 600 if quick else 3000)
     listed = ", ".join(f"{r:.2f}" for r in spread)
     # the same speed-up with the bookkeeping in numpy (the path of a checkout without the built kernel)
     numpy_env = batched.make("swing_grasp", num_envs=NUM_ENVS, seed=0, nthread=best, use_kernel=False)
     _vector_rate(numpy_env, 5, 1)
-    ratio_np, spread_np = _interleaved_ratio(numpy_env, 6 if quick else 30, 20 if quick else 100,
-                                             600 if quick else 3000)
+    ratio_np, spread_np = _interleaved_ratio(
+        numpy_env, 6 if quick else 30, 20 if quick else 100, 600 if quick else 3000
+    )
     numpy_env.close()
     listed_np = ", ".join(f"{r:.2f}" for r in spread_np)
     per_thread = ", ".join(f"{n} thread{'s' * (n > 1)}: {r:.0f}/s" for n, r in rates.items())
     backend = envs[best].backend
-    name = (f"batched.make swing_grasp B={NUM_ENVS} ({per_thread}; {os.cpu_count()} CPUs, "
-            f"load {load:.1f}; bookkeeping in {backend})")
+    name = (
+        f"batched.make swing_grasp B={NUM_ENVS} ({per_thread}; {os.cpu_count()} CPUs, "
+        f"load {load:.1f}; bookkeeping in {backend})"
+    )
     base_name = "suite swing_grasp env.step (dm_control, one process)"
     for env in envs.values():
         env.close()
     for c in ceilings.values():
         c.close()
     rows = [
-        {"name": name + " rate", "value": value, "unit": "env steps/s", "baseline_name": base_name + " (best repeat)",
-         "baseline_value": baseline, "ratio": value / baseline, "goal": f">= {GOAL_RATE:.0f} env steps/s",
-         "met": bool(value >= GOAL_RATE), "load_1min": load, "threads": best},
-        {"name": name + f" speed-up (interleaved 0.2 s slices, {best} threads; groups of five: {listed})",
-         "value": ratio, "unit": "x", "baseline_name": base_name + ", in the slices between",
-         "baseline_value": baseline, "ratio": ratio,
-         "goal": f">= {GOAL_RATIO:g}x baseline",
-         "met": bool(ratio >= GOAL_RATIO), "load_1min": load, "threads": best},
-        {"name": f"batched.make swing_grasp B={NUM_ENVS}, bookkeeping in numpy (use_kernel=False), speed-up "
-                 f"(interleaved 0.2 s slices, {best} threads; groups of five: {listed_np})",
-         "value": ratio_np, "unit": "x", "baseline_name": base_name + ", in the slices between",
-         "baseline_value": baseline, "ratio": ratio_np, "goal": "info", "met": True, "load_1min": load,
-         "threads": best},
+        {
+            "name": name + " rate",
+            "value": value,
+            "unit": "env steps/s",
+            "baseline_name": base_name + " (best repeat)",
+            "baseline_value": baseline,
+            "ratio": value / baseline,
+            "goal": f">= {GOAL_RATE:.0f} env steps/s",
+            "met": bool(value >= GOAL_RATE),
+            "load_1min": load,
+            "threads": best,
+        },
+        {
+            "name": name + f" speed-up (interleaved 0.2 s slices, {best} threads; groups of five: {listed})",
+            "value": ratio,
+            "unit": "x",
+            "baseline_name": base_name + ", in the slices between",
+            "baseline_value": baseline,
+            "ratio": ratio,
+            "goal": f">= {GOAL_RATIO:g}x baseline",
+            "met": bool(ratio >= GOAL_RATIO),
+            "load_1min": load,
+            "threads": best,
+        },
+        {
+            "name": f"batched.make swing_grasp B={NUM_ENVS}, bookkeeping in numpy (use_kernel=False), speed-up "
+            f"(interleaved 0.2 s slices, {best} threads; groups of five: {listed_np})",
+            "value": ratio_np,
+            "unit": "x",
+            "baseline_name": base_name + ", in the slices between",
+            "baseline_value": baseline,
+            "ratio": ratio_np,
+            "goal": "info",
+            "met": True,
+            "load_1min": load,
+            "threads": best,
+        },
     ]
     for n in threads:
         t = f"{n} thread{'s' * (n > 1)}"
         env_name = f"vector env, {t} (ratio: its fraction of this ceiling)"
         rows += [
-            {"name": f"batched.make swing_grasp B={NUM_ENVS}, {t}, per CPU-second of the process",
-             "value": cpu_rates[n], "unit": "env steps/CPU-s", "baseline_name": "wall-clock rate",
-             "baseline_value": rates[n], "ratio": cpu_rates[n] / rates[n], "goal": "info",
-             "met": True, "load_1min": load, "threads": n},
-            {"name": f"physics ceiling, mujoco.rollout of the task model, B={NUM_ENVS}, zero control, {t}",
-             "value": stock[n], "unit": "env steps/s", "baseline_name": env_name,
-             "baseline_value": rates[n], "ratio": rates[n] / stock[n], "goal": "info", "met": True,
-             "load_1min": load, "threads": n},
-            {"name": f"physics ceiling, the vector env's Batch alone (contact stages and profiler off), {t}",
-             "value": own[n], "unit": "env steps/s", "baseline_name": env_name,
-             "baseline_value": rates[n], "ratio": rates[n] / own[n], "goal": "info", "met": True,
-             "load_1min": load, "threads": n},
+            {
+                "name": f"batched.make swing_grasp B={NUM_ENVS}, {t}, per CPU-second of the process",
+                "value": cpu_rates[n],
+                "unit": "env steps/CPU-s",
+                "baseline_name": "wall-clock rate",
+                "baseline_value": rates[n],
+                "ratio": cpu_rates[n] / rates[n],
+                "goal": "info",
+                "met": True,
+                "load_1min": load,
+                "threads": n,
+            },
+            {
+                "name": f"physics ceiling, mujoco.rollout of the task model, B={NUM_ENVS}, zero control, {t}",
+                "value": stock[n],
+                "unit": "env steps/s",
+                "baseline_name": env_name,
+                "baseline_value": rates[n],
+                "ratio": rates[n] / stock[n],
+                "goal": "info",
+                "met": True,
+                "load_1min": load,
+                "threads": n,
+            },
+            {
+                "name": f"physics ceiling, the vector env's Batch alone (contact stages and profiler off), {t}",
+                "value": own[n],
+                "unit": "env steps/s",
+                "baseline_name": env_name,
+                "baseline_value": rates[n],
+                "ratio": rates[n] / own[n],
+                "goal": "info",
+                "met": True,
+                "load_1min": load,
+                "threads": n,
+            },
         ]
     own_name = "the vector env's Batch alone, 1 thread (ratio: this variant's speed against it)"
-    for key, label in (("profiler on", "with MuJoCo's profiler on (the bindings' default)"),
-                       ("contact stages on", "with the contact and constraint stages on"),
-                       ("implicitfast", "with the implicitfast integrator (a different model)")):
-        rows.append({"name": f"physics, the vector env's Batch alone, 1 thread, {label}",
-                     "value": variants[key], "unit": "env steps/s", "baseline_name": own_name,
-                     "baseline_value": own[1], "ratio": variants[key] / own[1], "goal": "info",
-                     "met": True, "load_1min": load, "threads": 1})
-    rows.append({"name": "suite swing_grasp env.step with the profiler off (batched.profiler.PROFILER_OFF)",
-                 "value": baseline_quiet, "unit": "steps/s", "baseline_name": base_name,
-                 "baseline_value": baseline, "ratio": baseline_quiet / baseline, "goal": "info",
-                 "met": True, "load_1min": load, "threads": 1})
+    for key, label in (
+        ("profiler on", "with MuJoCo's profiler on (the bindings' default)"),
+        ("contact stages on", "with the contact and constraint stages on"),
+        ("implicitfast", "with the implicitfast integrator (a different model)"),
+    ):
+        rows.append(
+            {
+                "name": f"physics, the vector env's Batch alone, 1 thread, {label}",
+                "value": variants[key],
+                "unit": "env steps/s",
+                "baseline_name": own_name,
+                "baseline_value": own[1],
+                "ratio": variants[key] / own[1],
+                "goal": "info",
+                "met": True,
+                "load_1min": load,
+                "threads": 1,
+            }
+        )
+    rows.append(
+        {
+            "name": "suite swing_grasp env.step with the profiler off (batched.profiler.PROFILER_OFF)",
+            "value": baseline_quiet,
+            "unit": "steps/s",
+            "baseline_name": base_name,
+            "baseline_value": baseline,
+            "ratio": baseline_quiet / baseline,
+            "goal": "info",
+            "met": True,
+            "load_1min": load,
+            "threads": 1,
+        }
+    )
     return rows
 
 

@@ -32,8 +32,13 @@ print(json.dumps({{"import_s": t1 - t0, "solve_wall_s": r.wall_time_s, "total_s"
 
 def _cold(T: float, mode: str) -> dict:
     """``collocation.solve(T)`` in a fresh Python process (nothing built or imported yet)."""
-    out = subprocess.run([sys.executable, "-c", _COLD.format(T=T, mode=mode)], check=True,
-                         capture_output=True, text=True, env=dict(os.environ))
+    out = subprocess.run(
+        [sys.executable, "-c", _COLD.format(T=T, mode=mode)],
+        check=True,
+        capture_output=True,
+        text=True,
+        env=dict(os.environ),
+    )
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
@@ -55,8 +60,9 @@ def _cold_plan(T: float, hand: int, plans_dir: str) -> dict:
     compiled solver cache is read from its usual place."""
     env = dict(os.environ)
     redirect = f"plan_cache.cache_root = lambda: __import__('pathlib').Path({plans_dir!r})"
-    code = _PLAN.format(T=T, hand=hand).replace("from brachiation_mj.planning import plan_cache",
-                                                 "from brachiation_mj.planning import plan_cache\n" + redirect)
+    code = _PLAN.format(T=T, hand=hand).replace(
+        "from brachiation_mj.planning import plan_cache", "from brachiation_mj.planning import plan_cache\n" + redirect
+    )
     out = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True, env=env)
     return json.loads(out.stdout.strip().splitlines()[-1])
 
@@ -94,8 +100,7 @@ def _cold_near(plans_dir: str, fill: bool = False) -> dict | None:
     redirect = f"plan_cache.cache_root = lambda: __import__('pathlib').Path({plans_dir!r})"
     head = "from brachiation_mj.planning import collocation, plan_cache"
     code = f"FILL = {fill!r}\n" + _NEAR.replace(head, head + "\n" + redirect)
-    out = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True,
-                         env=dict(os.environ))
+    out = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True, env=dict(os.environ))
     return None if fill else json.loads(out.stdout.strip().splitlines()[-1])
 
 
@@ -116,27 +121,47 @@ def sequence_rows(quick: bool) -> list[dict]:
     t0 = time.perf_counter()
     alone = [collocation.solve(T) for T in Ts]
     cold = (time.perf_counter() - t0) / len(Ts)
-    agree = all(p.feasible == a.feasible and (not p.feasible or abs(p.effort_n2m2s - a.effort_n2m2s)
-                                             <= 1e-6 * a.effort_n2m2s) for p, a in zip(pts, alone))
+    agree = all(
+        p.feasible == a.feasible and (not p.feasible or abs(p.effort_n2m2s - a.effort_n2m2s) <= 1e-6 * a.effort_n2m2s)
+        for p, a in zip(pts, alone)
+    )
     with tempfile.TemporaryDirectory() as tmp:
         plan = _cold_plan(0.646, 2, tmp)
         _cold_near(tmp, fill=True)  # the regular swings into this plan cache (solve("auto"), seconds)
         near = _cold_near(tmp)
     return [
-        {"name": f"solve_sequence, {len(Ts)} T from {Ts[0]} s down by 5 ms, mean wall per point "
-                 f"(CPU {seq_cpu:.3f} s; {sum(p.feasible for p in pts)} feasible)", "value": seq, "unit": "s",
-         "baseline_name": "the same points solved alone (cold solve(T), problem built)", "baseline_value": cold,
-         "ratio": cold / seq, "goal": "<= 0.15 s, agreeing with solve alone", "met": seq <= 0.15 and agree},
-        {"name": "cold plan of one swing (new process, empty plan cache, T=0.646 s hand 2)",
-         "value": plan["plan_s"], "unit": "s", "baseline_name": "the same plan read from the plan cache",
-         "baseline_value": plan["again_s"], "ratio": plan["plan_s"] / max(plan["again_s"], 1e-9),
-         "goal": "<= 0.5 s; cached ~0", "met": plan["plan_s"] <= 0.5 and plan["again_cached"] and plan["feasible"]},
-        {"name": f"cold plan of an irregular gap from the regular swing (plan_near, new process; hand 1 "
-                 f"{near['near_s'][0]:.3f} s, hand 2 {near['near_s'][1]:.3f} s; {near['method']})",
-         "value": max(near["near_s"]), "unit": "s", "baseline_name": "the same gap by solve(T='auto')",
-         "baseline_value": near["auto_s"], "ratio": near["auto_s"] / max(near["near_s"]),
-         "goal": "<= 0.5 s; cached ~0",
-         "met": max(near["near_s"]) <= 0.5 and near["again_cached"] and near["feasible"]},
+        {
+            "name": f"solve_sequence, {len(Ts)} T from {Ts[0]} s down by 5 ms, mean wall per point "
+            f"(CPU {seq_cpu:.3f} s; {sum(p.feasible for p in pts)} feasible)",
+            "value": seq,
+            "unit": "s",
+            "baseline_name": "the same points solved alone (cold solve(T), problem built)",
+            "baseline_value": cold,
+            "ratio": cold / seq,
+            "goal": "<= 0.15 s, agreeing with solve alone",
+            "met": seq <= 0.15 and agree,
+        },
+        {
+            "name": "cold plan of one swing (new process, empty plan cache, T=0.646 s hand 2)",
+            "value": plan["plan_s"],
+            "unit": "s",
+            "baseline_name": "the same plan read from the plan cache",
+            "baseline_value": plan["again_s"],
+            "ratio": plan["plan_s"] / max(plan["again_s"], 1e-9),
+            "goal": "<= 0.5 s; cached ~0",
+            "met": plan["plan_s"] <= 0.5 and plan["again_cached"] and plan["feasible"],
+        },
+        {
+            "name": f"cold plan of an irregular gap from the regular swing (plan_near, new process; hand 1 "
+            f"{near['near_s'][0]:.3f} s, hand 2 {near['near_s'][1]:.3f} s; {near['method']})",
+            "value": max(near["near_s"]),
+            "unit": "s",
+            "baseline_name": "the same gap by solve(T='auto')",
+            "baseline_value": near["auto_s"],
+            "ratio": near["auto_s"] / max(near["near_s"]),
+            "goal": "<= 0.5 s; cached ~0",
+            "met": max(near["near_s"]) <= 0.5 and near["again_cached"] and near["feasible"],
+        },
     ]
 
 
@@ -156,8 +181,9 @@ def run(quick: bool) -> list[dict]:
     # baseline, same run: a fresh problem with IPOPT's stock options (adaptive mu, bound
     # relaxation), built and solved from the same guess
     t0 = time.perf_counter()
-    base = collocation.CollocationProblem(ipopt_options={"ipopt.mu_strategy": "adaptive",
-                                                         "ipopt.bound_relax_factor": 1e-8}, cache="off")
+    base = collocation.CollocationProblem(
+        ipopt_options={"ipopt.mu_strategy": "adaptive", "ipopt.bound_relax_factor": 1e-8}, cache="off"
+    )
     free = base.solve_nlp((T, T), base.initial_guess(T), mode="free")
     base.solve_nlp((T, T), free["x"], mode="effort")
     baseline = time.perf_counter() - t0
@@ -173,25 +199,66 @@ def run(quick: bool) -> list[dict]:
     fresh = min((_cold(T, "off") for _ in range(repeats)), key=lambda d: d["solve_wall_s"])
     same = abs(warm["effort"] - fresh["effort"]) <= 1e-9 * fresh["effort"] and warm["feasible"] == fresh["feasible"]
     rows = [
-        {"name": f"collocation cold process, fixed T={T:.3f} s, compiled solver cache (solve wall)",
-         "value": warm["solve_wall_s"], "unit": "s", "baseline_name": "cold process building the problem",
-         "baseline_value": fresh["solve_wall_s"], "ratio": fresh["solve_wall_s"] / warm["solve_wall_s"],
-         "goal": "<= 0.5 s, same effort", "met": warm["solve_wall_s"] <= 0.5 and same},
-        {"name": "collocation cold process incl. imports, compiled solver cache", "value": warm["total_s"],
-         "unit": "s", "baseline_name": "cold process building the problem, incl. imports",
-         "baseline_value": fresh["total_s"], "ratio": fresh["total_s"] / warm["total_s"], "goal": "info",
-         "met": True},
-        {"name": "collocation solver cache: compile once" if compiled_now else "collocation solver cache: load",
-         "value": compile_s, "unit": "s", "baseline_name": "-", "baseline_value": compile_s, "ratio": 1.0,
-         "goal": "info", "met": True},
-        {"name": f"collocation fixed T={T:.3f} s (built problem)", "value": fixed, "unit": "s",
-         "baseline_name": "fresh build + stock IPOPT options", "baseline_value": baseline,
-         "ratio": baseline / fixed, "goal": "<= 1 s, feasible", "met": fixed <= 1.0 and res.feasible},
-        {"name": "collocation problem build (once per process)", "value": build, "unit": "s",
-         "baseline_name": "-", "baseline_value": build, "ratio": 1.0, "goal": "info", "met": True},
-        {"name": "collocation free-T search", "value": wall_auto, "unit": "s",
-         "baseline_name": "fixed-T solve x solves in the search", "baseline_value": fixed * max(1, len(auto.scan) + 2),
-         "ratio": fixed * max(1, len(auto.scan) + 2) / wall_auto, "goal": "<= 5 s", "met": wall_auto <= 5.0},
+        {
+            "name": f"collocation cold process, fixed T={T:.3f} s, compiled solver cache (solve wall)",
+            "value": warm["solve_wall_s"],
+            "unit": "s",
+            "baseline_name": "cold process building the problem",
+            "baseline_value": fresh["solve_wall_s"],
+            "ratio": fresh["solve_wall_s"] / warm["solve_wall_s"],
+            "goal": "<= 0.5 s, same effort",
+            "met": warm["solve_wall_s"] <= 0.5 and same,
+        },
+        {
+            "name": "collocation cold process incl. imports, compiled solver cache",
+            "value": warm["total_s"],
+            "unit": "s",
+            "baseline_name": "cold process building the problem, incl. imports",
+            "baseline_value": fresh["total_s"],
+            "ratio": fresh["total_s"] / warm["total_s"],
+            "goal": "info",
+            "met": True,
+        },
+        {
+            "name": "collocation solver cache: compile once" if compiled_now else "collocation solver cache: load",
+            "value": compile_s,
+            "unit": "s",
+            "baseline_name": "-",
+            "baseline_value": compile_s,
+            "ratio": 1.0,
+            "goal": "info",
+            "met": True,
+        },
+        {
+            "name": f"collocation fixed T={T:.3f} s (built problem)",
+            "value": fixed,
+            "unit": "s",
+            "baseline_name": "fresh build + stock IPOPT options",
+            "baseline_value": baseline,
+            "ratio": baseline / fixed,
+            "goal": "<= 1 s, feasible",
+            "met": fixed <= 1.0 and res.feasible,
+        },
+        {
+            "name": "collocation problem build (once per process)",
+            "value": build,
+            "unit": "s",
+            "baseline_name": "-",
+            "baseline_value": build,
+            "ratio": 1.0,
+            "goal": "info",
+            "met": True,
+        },
+        {
+            "name": "collocation free-T search",
+            "value": wall_auto,
+            "unit": "s",
+            "baseline_name": "fixed-T solve x solves in the search",
+            "baseline_value": fixed * max(1, len(auto.scan) + 2),
+            "ratio": fixed * max(1, len(auto.scan) + 2) / wall_auto,
+            "goal": "<= 5 s",
+            "met": wall_auto <= 5.0,
+        },
     ]
     return rows + sequence_rows(quick)
 

@@ -28,9 +28,14 @@ def _find(cache: Path, out: Path, T: str, *extra: str) -> tuple[float, dict]:
     """Wall time (s) of one ``find`` subprocess and its JSON summary."""
     env = dict(os.environ, BRACHIATION_MJ_CACHE_DIR=str(cache))
     t0 = time.perf_counter()
-    res = subprocess.run([sys.executable, "-m", "brachiation_mj.cli", "find", "--T", T, "--json",
-                          "--out", str(out), *extra], cwd=ROOT, env=env, capture_output=True, text=True,
-                         check=True)
+    res = subprocess.run(
+        [sys.executable, "-m", "brachiation_mj.cli", "find", "--T", T, "--json", "--out", str(out), *extra],
+        cwd=ROOT,
+        env=env,
+        capture_output=True,
+        text=True,
+        check=True,
+    )
     return time.perf_counter() - t0, json.loads(res.stdout)
 
 
@@ -46,7 +51,7 @@ def _wait_for_compiled(cache: Path, timeout_s: float = 600.0) -> None:
 
 def run(quick: bool) -> list[dict]:
     rows = []
-    for T in (("auto",) if quick else ("auto", "0.7")):
+    for T in ("auto",) if quick else ("auto", "0.7"):
         with tempfile.TemporaryDirectory() as tmp:
             tmp = Path(tmp)
             cold, first = _find(tmp / "fresh", tmp / "o1", T)
@@ -54,15 +59,34 @@ def run(quick: bool) -> list[dict]:
             _wait_for_compiled(tmp / "fresh")
             # the solve alone with the compiled solver present: plans and figures not cached
             warm, third = _find(tmp / "fresh", tmp / "o3", T, "--no-plan-cache")
-        same = all(abs(s["effort"] - first["effort"]) <= 1e-12 * abs(first["effort"]) and s["T"] == first["T"]
-                   and s["feasible"] == first["feasible"] for s in (second, third))
-        rows.append({"name": f"first find --T {T} after a fresh install (cleared cache), process wall",
-                     "value": cold, "unit": "s",
-                     "baseline_name": "the same find with the compiled solver present (no plan cached)",
-                     "baseline_value": warm, "ratio": cold / warm, "goal": f"<= {GOAL_S} s, same swing",
-                     "met": cold <= GOAL_S and same})
-        rows.append({"name": f"second find --T {T} (the plan and figures of the first on disk), process wall",
-                     "value": again, "unit": "s", "baseline_name": "the first find", "baseline_value": cold,
-                     "ratio": again / cold, "goal": f"<= {GOAL_S} s, same swing, read from disk",
-                     "met": again <= GOAL_S and same and bool(second.get("cached"))})
+        same = all(
+            abs(s["effort"] - first["effort"]) <= 1e-12 * abs(first["effort"])
+            and s["T"] == first["T"]
+            and s["feasible"] == first["feasible"]
+            for s in (second, third)
+        )
+        rows.append(
+            {
+                "name": f"first find --T {T} after a fresh install (cleared cache), process wall",
+                "value": cold,
+                "unit": "s",
+                "baseline_name": "the same find with the compiled solver present (no plan cached)",
+                "baseline_value": warm,
+                "ratio": cold / warm,
+                "goal": f"<= {GOAL_S} s, same swing",
+                "met": cold <= GOAL_S and same,
+            }
+        )
+        rows.append(
+            {
+                "name": f"second find --T {T} (the plan and figures of the first on disk), process wall",
+                "value": again,
+                "unit": "s",
+                "baseline_name": "the first find",
+                "baseline_value": cold,
+                "ratio": again / cold,
+                "goal": f"<= {GOAL_S} s, same swing, read from disk",
+                "met": again <= GOAL_S and same and bool(second.get("cached")),
+            }
+        )
     return rows

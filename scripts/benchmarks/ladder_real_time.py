@@ -44,21 +44,29 @@ def run(quick: bool = False) -> list[dict]:
     cached = swing_tracker.tracker_for
     try:
         swing_tracker.tracker_for = lambda plan, controller, motor: swing_tracker.SwingTracker(
-            plan, controller, motor, lean=False)
+            plan, controller, motor, lean=False
+        )
         base = _episode(gait, "tvlqr", 0, repeats)
     finally:
         swing_tracker.tracker_for = cached
     load1 = os.getloadavg()[0]
     for controller, (sim, cpu, wall) in figures.items():
-        rows.append({
-            "name": f"22-bar episode, {controller}, simulated / CPU time (seed 0, {sim:.2f} s simulated; "
-                    f"wall {sim / wall:.1f}x; load average {load0:.1f} -> {load1:.1f})",
-            "value": sim / cpu, "unit": "x real time",
-            "baseline_name": "tvlqr through the controller's own torque, a tracker per swing (CPU)",
-            "baseline_value": base[0] / base[1], "ratio": (sim / cpu) / (base[0] / base[1]),
-            "goal": f">= {GOAL_X:g}x" if controller == "tvlqr" else "(pd: reported)",
-            "met": sim / cpu >= GOAL_X if controller == "tvlqr" else True,
-            "wall_real_time_factor": sim / wall, "cpu_s": cpu, "wall_s": wall, "sim_s": sim,
-            "load_average": [load0, load1],
-        })
+        rows.append(
+            {
+                "name": f"22-bar episode, {controller}, simulated / CPU time (seed 0, {sim:.2f} s simulated; "
+                f"wall {sim / wall:.1f}x; load average {load0:.1f} -> {load1:.1f})",
+                "value": sim / cpu,
+                "unit": "x real time",
+                "baseline_name": "tvlqr through the controller's own torque, a tracker per swing (CPU)",
+                "baseline_value": base[0] / base[1],
+                "ratio": (sim / cpu) / (base[0] / base[1]),
+                "goal": f">= {GOAL_X:g}x" if controller == "tvlqr" else "(pd: reported)",
+                "met": sim / cpu >= GOAL_X if controller == "tvlqr" else True,
+                "wall_real_time_factor": sim / wall,
+                "cpu_s": cpu,
+                "wall_s": wall,
+                "sim_s": sim,
+                "load_average": [load0, load1],
+            }
+        )
     return rows

@@ -80,12 +80,17 @@ def _bounds(twin, T: float) -> dict:
     M, n = twin.M, 3 * twin.M
     lbx, ubx = np.full(twin.n_x, -np.inf), np.full(twin.n_x, np.inf)
     for base, first, final in ((0, twin.q_start, twin.q_end), (n, np.zeros(3), np.zeros(3))):
-        lbx[base:base + 3] = ubx[base:base + 3] = first
-        lbx[base + 3 * (M - 1):base + 3 * M] = ubx[base + 3 * (M - 1):base + 3 * M] = final
+        lbx[base : base + 3] = ubx[base : base + 3] = first
+        lbx[base + 3 * (M - 1) : base + 3 * M] = ubx[base + 3 * (M - 1) : base + 3 * M] = final
     lbx[3 * n] = ubx[3 * n] = T
     lbx[3 * n + 1], ubx[3 * n + 1] = twin.slack_bounds()
-    return {"lbx": lbx, "ubx": ubx, "lbg": twin.functions.lbg, "ubg": twin.functions.ubg,
-            "p": [0.0, 1e-3, 1.0, *twin.bar_params]}
+    return {
+        "lbx": lbx,
+        "ubx": ubx,
+        "lbg": twin.functions.lbg,
+        "ubg": twin.functions.ubg,
+        "p": [0.0, 1e-3, 1.0, *twin.bar_params],
+    }
 
 
 @contextlib.contextmanager
@@ -115,8 +120,12 @@ def run(quick: bool = False) -> list[dict]:
     prob, last = _line(T_range, 2, 0.25)
     twin, nlp = _twin(prob)
     jit = {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O2", "-ffp-contract=off"], "verbose": False}}
-    uno = ca.nlpsol("uno_filtersqp", "uno", nlp, {"uno": {"preset": "filtersqp", "logger": "SILENT"},
-                                                  "print_time": False, "error_on_fail": False, **jit})
+    uno = ca.nlpsol(
+        "uno_filtersqp",
+        "uno",
+        nlp,
+        {"uno": {"preset": "filtersqp", "logger": "SILENT"}, "print_time": False, "error_on_fail": False, **jit},
+    )
     Ts = sorted(T for T, out in last.items() if out["mode"] == "slack")
     rows_ipopt, rows_uno = [], []
     for before, T in zip(Ts, Ts[1:]):
@@ -130,20 +139,27 @@ def run(quick: bool = False) -> list[dict]:
         cpu = time.process_time() - c0
         stats = uno.stats()
         x = np.array(sol["x"]).ravel()
-        rows_uno.append((cpu, int(stats.get("iter_count", -1)), float(x[twin.slack_index]),
-                         bool(stats.get("success"))))
+        rows_uno.append((cpu, int(stats.get("iter_count", -1)), float(x[twin.slack_index]), bool(stats.get("success"))))
     n = len(rows_uno)
     uno_cpu = sum(r[0] for r in rows_uno) / n
     ip_cpu = sum(r[0] for r in rows_ipopt) / n
     ds = max(abs(u[2] - last[T]["s"]) for u, T in zip(rows_uno, Ts[1:]))
-    return [{
-        "name": (f"Uno filtersqp (BQPD QPs) on {n} warm least-slack points of hand 2 at 0.25 m "
-                 f"({', '.join(map(str, Ts[1:]))} s), "
-                 f"from the neighbour stretched to T: {sum(r[3] for r in rows_uno)} of {n} converged, "
-                 f"{sum(r[1] for r in rows_uno) / n:.1f} SQP iterations a point against IPOPT's "
-                 f"{sum(r[1] for r in rows_ipopt) / n:.1f} ({sum(r[3] for r in rows_ipopt)} of {n} converged), "
-                 f"CPU a point; least slack at most {ds:.2e} N m from the line's"),
-        "value": uno_cpu, "unit": "s",
-        "baseline_name": "IPOPT's CPU a point (the line's warm options and compiled functions)",
-        "baseline_value": ip_cpu, "ratio": ip_cpu / uno_cpu,
-        "goal": "<= 0.15 s a point (the sweep's goal)", "met": uno_cpu <= 0.15}]
+    return [
+        {
+            "name": (
+                f"Uno filtersqp (BQPD QPs) on {n} warm least-slack points of hand 2 at 0.25 m "
+                f"({', '.join(map(str, Ts[1:]))} s), "
+                f"from the neighbour stretched to T: {sum(r[3] for r in rows_uno)} of {n} converged, "
+                f"{sum(r[1] for r in rows_uno) / n:.1f} SQP iterations a point against IPOPT's "
+                f"{sum(r[1] for r in rows_ipopt) / n:.1f} ({sum(r[3] for r in rows_ipopt)} of {n} converged), "
+                f"CPU a point; least slack at most {ds:.2e} N m from the line's"
+            ),
+            "value": uno_cpu,
+            "unit": "s",
+            "baseline_name": "IPOPT's CPU a point (the line's warm options and compiled functions)",
+            "baseline_value": ip_cpu,
+            "ratio": ip_cpu / uno_cpu,
+            "goal": "<= 0.15 s a point (the sweep's goal)",
+            "met": uno_cpu <= 0.15,
+        }
+    ]

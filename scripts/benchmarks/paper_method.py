@@ -49,9 +49,14 @@ def scalar_rollout(via, T: float = SWING_TIME, dt: float = DT, p=PAPER_ROBOT):
         a11 = a0 + 2 * h2 * c23 + 2 * h3 * c3
         a12 = k2 + h2 * c23
         a13 = a12 + k3 + h3 * c3
-        w1 = (-h2 * (2 * w + w2 + w3) * (w2 + w3) * s23 - h3 * (2 * w * w3 + w3 * w3) * sn3
-              + gm * sin(x) + p.g * p.m2 * p.a2 * sin(x + t2 + t3)
-              + p.g * p.m3 * p.a3 * sin(x + t3) + p.mu1 * w)
+        w1 = (
+            -h2 * (2 * w + w2 + w3) * (w2 + w3) * s23
+            - h3 * (2 * w * w3 + w3 * w3) * sn3
+            + gm * sin(x)
+            + p.g * p.m2 * p.a2 * sin(x + t2 + t3)
+            + p.g * p.m3 * p.a3 * sin(x + t3)
+            + p.mu1 * w
+        )
         return (-w1 - a12 * a2 - a13 * a3) / a11
 
     def torques(j, x, w, a1):
@@ -60,8 +65,16 @@ def scalar_rollout(via, T: float = SWING_TIME, dt: float = DT, p=PAPER_ROBOT):
         g2 = p.g * p.m2 * p.a2 * sin(x + t2 + t3)
         g3 = p.g * p.m3 * p.a3 * sin(x + t3)
         u2 = (k2 + h2 * c23) * a1 + k2 * (a2 + a3) + h2 * w * w * s23 + g2 + p.mu2 * w2
-        u3 = (k2 + h2 * c23 + k3 + h3 * c3) * a1 + k2 * a2 + (k2 + k3) * a3 \
-            + h2 * w * w * s23 + h3 * w * w * sn3 + g2 + g3 + p.mu3 * w3
+        u3 = (
+            (k2 + h2 * c23 + k3 + h3 * c3) * a1
+            + k2 * a2
+            + (k2 + k3) * a3
+            + h2 * w * w * s23
+            + h3 * w * w * sn3
+            + g2
+            + g3
+            + p.mu3 * w3
+        )
         return u2, u3
 
     x, w, u4 = INITIAL_POSTURE[0], 0.0, 0.0
@@ -103,8 +116,7 @@ def run(quick: bool) -> list[dict]:
     for i in range(n_loop):  # the two implementations agree before anything is timed
         e1, e2 = scalar_rollout(via[i])
         if not (abs(e1 - ref.E1[i]) < 1e-9 and abs(e2 - ref.E2[i]) < 1e-9):
-            raise AssertionError(f"batch and loop disagree on candidate {i}: {e1, e2} vs "
-                                 f"{ref.E1[i], ref.E2[i]}")
+            raise AssertionError(f"batch and loop disagree on candidate {i}: {e1, e2} vs {ref.E1[i], ref.E2[i]}")
     pm.rollout(via[:2])  # warm the grid cache
     t_batch = _timed(lambda: pm.rollout(via), 1 if quick else 3)
     t_loop = _timed(lambda: [scalar_rollout(v) for v in via[:n_loop]], 1 if quick else 2)
@@ -115,23 +127,38 @@ def run(quick: bool) -> list[dict]:
     batch_cpu = n_batch / t_batch[1]
     loop_cpu = n_loop / t_loop[1]
     return [
-        {"name": "paper_method batch rollouts (T=0.7 s, DT=0.002, K=3)", "value": batch_rate,
-         "unit": "rollouts/s", "baseline_name": "plain Python loop, one candidate at a time",
-         "baseline_value": loop_rate, "ratio": batch_rate / loop_rate,
-         "goal": ">= 10000 rollouts/s and >= 30x the loop",
-         "met": bool(batch_rate >= 10000 and batch_rate / loop_rate >= 30)},
-        {"name": "paper_method batch vs numpy rollout of one candidate at a time",
-         "value": batch_rate, "unit": "rollouts/s",
-         "baseline_name": "paper_method.rollout called per candidate (batch of 1)",
-         "baseline_value": one_rate, "ratio": batch_rate / one_rate,
-         "goal": ">= 30x", "met": bool(batch_rate / one_rate >= 30)},
+        {
+            "name": "paper_method batch rollouts (T=0.7 s, DT=0.002, K=3)",
+            "value": batch_rate,
+            "unit": "rollouts/s",
+            "baseline_name": "plain Python loop, one candidate at a time",
+            "baseline_value": loop_rate,
+            "ratio": batch_rate / loop_rate,
+            "goal": ">= 10000 rollouts/s and >= 30x the loop",
+            "met": bool(batch_rate >= 10000 and batch_rate / loop_rate >= 30),
+        },
+        {
+            "name": "paper_method batch vs numpy rollout of one candidate at a time",
+            "value": batch_rate,
+            "unit": "rollouts/s",
+            "baseline_name": "paper_method.rollout called per candidate (batch of 1)",
+            "baseline_value": one_rate,
+            "ratio": batch_rate / one_rate,
+            "goal": ">= 30x",
+            "met": bool(batch_rate / one_rate >= 30),
+        },
         # The same per CPU-second of this process: what the code does when the machine is
         # busy with other work (wall-clock rates then drop).
-        {"name": "paper_method batch rollouts per CPU-second", "value": batch_cpu,
-         "unit": "rollouts/CPU-s", "baseline_name": "plain Python loop, per CPU-second",
-         "baseline_value": loop_cpu, "ratio": batch_cpu / loop_cpu,
-         "goal": ">= 10000 rollouts/CPU-s and >= 30x the loop",
-         "met": bool(batch_cpu >= 10000 and batch_cpu / loop_cpu >= 30)},
+        {
+            "name": "paper_method batch rollouts per CPU-second",
+            "value": batch_cpu,
+            "unit": "rollouts/CPU-s",
+            "baseline_name": "plain Python loop, per CPU-second",
+            "baseline_value": loop_cpu,
+            "ratio": batch_cpu / loop_cpu,
+            "goal": ">= 10000 rollouts/CPU-s and >= 30x the loop",
+            "met": bool(batch_cpu >= 10000 and batch_cpu / loop_cpu >= 30),
+        },
     ]
 
 

@@ -37,12 +37,19 @@ def run(quick: bool = False) -> list[dict]:
     base, _ = _timed(trajectory, protocol.Config(controllers=(CONTROLLER,), criteria=criteria, workers=0))
     load1 = os.getloadavg()[0]
     scope = "delay and pulses" if quick else "all six criteria"
-    return [{
-        "name": f"RealAIGym protocol, {CONTROLLER}, {scope} ({episodes} episodes), 2 workers, wall time "
-                f"(overall {result.overall(CONTROLLER):.3f}; load average {load0:.1f} -> {load1:.1f})",
-        "value": wall, "unit": "s",
-        "baseline_name": "the same protocol serially in one process",
-        "baseline_value": base, "ratio": base / wall,
-        "goal": f"<= {GOAL_S:g} s (all six criteria)", "met": wall <= GOAL_S if not quick else True,
-        "episodes": episodes, "scores": result.scores(CONTROLLER), "load_average": [load0, load1],
-    }]
+    return [
+        {
+            "name": f"RealAIGym protocol, {CONTROLLER}, {scope} ({episodes} episodes), 2 workers, wall time "
+            f"(overall {result.overall(CONTROLLER):.3f}; load average {load0:.1f} -> {load1:.1f})",
+            "value": wall,
+            "unit": "s",
+            "baseline_name": "the same protocol serially in one process",
+            "baseline_value": base,
+            "ratio": base / wall,
+            "goal": f"<= {GOAL_S:g} s (all six criteria)",
+            "met": wall <= GOAL_S if not quick else True,
+            "episodes": episodes,
+            "scores": result.scores(CONTROLLER),
+            "load_average": [load0, load1],
+        }
+    ]

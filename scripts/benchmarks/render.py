@@ -10,8 +10,6 @@ pipeline >= 0.7 x baseline.
 
 from __future__ import annotations
 
-from brachiation_mj import render  # noqa: I001  (brachiation_mj._gl before mujoco)
-
 import tempfile
 import time
 from pathlib import Path
@@ -19,12 +17,13 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from brachiation_mj.robot.dynamics import inverse_dynamics
-from brachiation_mj.robot.params import FINAL_POSTURE, INITIAL_POSTURE, SWING_TIME
+from brachiation_mj import render  # noqa: I001  (brachiation_mj._gl before mujoco)
+from brachiation_mj.planning.trajectory import Trajectory
 from brachiation_mj.render.motion import Motion
 from brachiation_mj.render.scene import set_flags
 from brachiation_mj.render.video import STICK_TESSELLATION, FrameBuilder, frame_times
-from brachiation_mj.planning.trajectory import Trajectory
+from brachiation_mj.robot.dynamics import inverse_dynamics
+from brachiation_mj.robot.params import FINAL_POSTURE, INITIAL_POSTURE, SWING_TIME
 
 SIZES = ((1280, 720), (640, 480))
 GOAL = 0.7
@@ -70,8 +69,9 @@ def _baseline_fps(model, motion, options, times) -> float:
 
 def _pipeline_fps(traj, options, tmp: Path) -> float:
     stamps = []
-    render.render_trajectory(traj, tmp / "bench.mp4", options,
-                             progress=lambda done, total: stamps.append(time.perf_counter()))
+    render.render_trajectory(
+        traj, tmp / "bench.mp4", options, progress=lambda done, total: stamps.append(time.perf_counter())
+    )
     end = time.perf_counter()  # after the encoder has written the last frame
     return (len(stamps) - 1) / (end - stamps[0])
 
@@ -92,16 +92,18 @@ def run(quick: bool) -> list[dict]:
                 base.append(_baseline_fps(model, motion, options, times))
                 ours.append(_pipeline_fps(traj, options, Path(tmp)))
             b, o = max(base), max(ours)
-            results.append({
-                "name": f"stick video render+encode {width}x{height} ({len(times)} frames)",
-                "value": round(o, 2),
-                "unit": "frames/s",
-                "baseline_name": f"bare mujoco.Renderer.render, same scene {width}x{height}",
-                "baseline_value": round(b, 2),
-                "ratio": round(o / b, 3),
-                "goal": f">= {GOAL}x baseline",
-                "met": bool(o / b >= GOAL),
-            })
+            results.append(
+                {
+                    "name": f"stick video render+encode {width}x{height} ({len(times)} frames)",
+                    "value": round(o, 2),
+                    "unit": "frames/s",
+                    "baseline_name": f"bare mujoco.Renderer.render, same scene {width}x{height}",
+                    "baseline_value": round(b, 2),
+                    "ratio": round(o / b, 3),
+                    "goal": f">= {GOAL}x baseline",
+                    "met": bool(o / b >= GOAL),
+                }
+            )
     return results
 
 

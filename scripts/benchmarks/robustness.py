@@ -3,8 +3,8 @@ of one worker per core, against the same episodes run serially in this process, 
 and the lean episode loop (studies.lean) against dm_control's loop (the reference) per episode,
 on the first 50 of them (the same outcomes asserted).
 
-Goal: 1,000 episodes in at most 30 s wall on 2 cores (cluster start-up included). The load average at the start and the end is reported: other jobs share
-the machine.
+Goal: 1,000 episodes in at most 30 s wall on 2 cores (cluster start-up included). The load
+average at the start and the end is reported: other jobs share the machine.
 """
 
 from __future__ import annotations
@@ -62,20 +62,30 @@ def run(quick: bool = False) -> list[dict]:
     env.task.restore_model(env.physics)
     load2 = os.getloadavg()[0]
     goal_s = GOAL_S * episodes / 1000
-    return [{
-        "name": f"{episodes} realistic episodes (tvlqr), LocalCluster of {workers} workers, "
-                f"chunks of {info['chunk_size']}, {parallel[0].successes} grasped "
-                f"(load average {load0:.1f} -> {load1:.1f})",
-        "value": parallel_s, "unit": "s",
-        "baseline_name": "the same episodes serially in this process", "baseline_value": serial_s,
-        "ratio": serial_s / parallel_s, "goal": f"<= {goal_s:g} s", "met": parallel_s <= goal_s,
-        "successes": parallel[0].successes,
-    }, {
-        "name": f"lean episode loop, first {n} of them serially; MuJoCo's steps alone "
-                f"{1e3 * physics_s / n:.2f} ms/episode, {1e6 * physics_s / steps:.1f} us/step "
-                f"(load average {load1:.1f} -> {load2:.1f})",
-        "value": 1e3 * fast_s / n, "unit": "ms/episode",
-        "baseline_name": "dm_control's loop (the reference), the same episodes",
-        "baseline_value": 1e3 * ref_s / n, "ratio": ref_s / fast_s,
-        "goal": "same episodes", "met": True,
-    }]
+    return [
+        {
+            "name": f"{episodes} realistic episodes (tvlqr), LocalCluster of {workers} workers, "
+            f"chunks of {info['chunk_size']}, {parallel[0].successes} grasped "
+            f"(load average {load0:.1f} -> {load1:.1f})",
+            "value": parallel_s,
+            "unit": "s",
+            "baseline_name": "the same episodes serially in this process",
+            "baseline_value": serial_s,
+            "ratio": serial_s / parallel_s,
+            "goal": f"<= {goal_s:g} s",
+            "met": parallel_s <= goal_s,
+            "successes": parallel[0].successes,
+        },
+        {
+            "name": f"lean episode loop, first {n} of them serially; MuJoCo's steps alone "
+            f"{1e3 * physics_s / n:.2f} ms/episode, {1e6 * physics_s / steps:.1f} us/step "
+            f"(load average {load1:.1f} -> {load2:.1f})",
+            "value": 1e3 * fast_s / n,
+            "unit": "ms/episode",
+            "baseline_name": "dm_control's loop (the reference), the same episodes",
+            "baseline_value": 1e3 * ref_s / n,
+            "ratio": ref_s / fast_s,
+            "goal": "same episodes",
+            "met": True,
+        },
+    ]

@@ -53,16 +53,18 @@ def run(quick: bool) -> list[dict]:
     value = _steps_per_second(ours, n_steps, repeats)
     baseline = _steps_per_second(base, n_steps, repeats)
     ratio = value / baseline
-    return [{
-        "name": "suite.swing_grasp env.step throughput (control timestep 2 ms)",
-        "value": value,
-        "unit": "steps/s",
-        "baseline_name": "dm_control acrobot swingup env.step (timestep and control timestep 2 ms)",
-        "baseline_value": baseline,
-        "ratio": ratio,
-        "goal": f">= {GOAL_RATIO}x baseline",
-        "met": bool(ratio >= GOAL_RATIO),
-    }]
+    return [
+        {
+            "name": "suite.swing_grasp env.step throughput (control timestep 2 ms)",
+            "value": value,
+            "unit": "steps/s",
+            "baseline_name": "dm_control acrobot swingup env.step (timestep and control timestep 2 ms)",
+            "baseline_value": baseline,
+            "ratio": ratio,
+            "goal": f">= {GOAL_RATIO}x baseline",
+            "met": bool(ratio >= GOAL_RATIO),
+        }
+    ]
 
 
 if __name__ == "__main__":

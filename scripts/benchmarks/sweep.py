@@ -60,8 +60,10 @@ def run(quick: bool = False) -> list[dict]:
             busy[workers].append(float(np.nansum(times)) / (workers * wall))
             if workers == 1:
                 per_point.append(float(np.nanmean(times)))
-    same = all(np.array_equal(results[0][0], f) and np.allclose(results[0][1], e, rtol=1e-9, equal_nan=True)
-               for f, e in results[1:])
+    same = all(
+        np.array_equal(results[0][0], f) and np.allclose(results[0][1], e, rtol=1e-9, equal_nan=True)
+        for f, e in results[1:]
+    )
     walls = {w: [t for k, t in runs if k == w] for w in (1, 2)}
     ratio = sum(walls[1]) / sum(walls[2])
     # adjacent pairs of the ABBA order: (run 0, run 1) and (run 3, run 2)
@@ -77,15 +79,28 @@ def run(quick: bool = False) -> list[dict]:
     mean_point = float(np.mean(per_point))
     walls_txt = ", ".join(f"{w} worker(s) {t:.1f} s" for w, t in runs)
     return [
-        {"name": f"sweep of {n} points, LocalCluster of 2 workers, runs in the order 1, 2, 2, 1 workers "
-                 f"({walls_txt}; pair ratios {pairs[0]:.2f}x, {pairs[1]:.2f}x; busy fraction {busy[1][0]:.3f}, "
-                 f"{busy[1][1]:.3f} on 1 worker, {busy[2][0]:.3f}, {busy[2][1]:.3f} on 2; the points' summed wall "
-                 f"on 2 workers {work[2] / work[1]:.3f}x that on 1; load average {load0:.1f} -> {load1:.1f}; "
-                 f"same results in all four runs: {same})",
-         "value": sum(walls[2]), "unit": "s", "baseline_name": "the same grid on 1 worker, twice",
-         "baseline_value": sum(walls[1]), "ratio": ratio, "goal": ">= 1.8x, same results",
-         "met": ratio >= 1.8 and same},
-        {"name": "mean solve time per point on 1 worker (solve_line: anchor + continuation; both 1-worker runs)",
-         "value": mean_point, "unit": "s", "baseline_name": f"cold solve(T) alone, mean of {len(sample)} points",
-         "baseline_value": cold, "ratio": cold / mean_point, "goal": "<= 0.15 s", "met": mean_point <= 0.15},
+        {
+            "name": f"sweep of {n} points, LocalCluster of 2 workers, runs in the order 1, 2, 2, 1 workers "
+            f"({walls_txt}; pair ratios {pairs[0]:.2f}x, {pairs[1]:.2f}x; busy fraction {busy[1][0]:.3f}, "
+            f"{busy[1][1]:.3f} on 1 worker, {busy[2][0]:.3f}, {busy[2][1]:.3f} on 2; the points' summed wall "
+            f"on 2 workers {work[2] / work[1]:.3f}x that on 1; load average {load0:.1f} -> {load1:.1f}; "
+            f"same results in all four runs: {same})",
+            "value": sum(walls[2]),
+            "unit": "s",
+            "baseline_name": "the same grid on 1 worker, twice",
+            "baseline_value": sum(walls[1]),
+            "ratio": ratio,
+            "goal": ">= 1.8x, same results",
+            "met": ratio >= 1.8 and same,
+        },
+        {
+            "name": "mean solve time per point on 1 worker (solve_line: anchor + continuation; both 1-worker runs)",
+            "value": mean_point,
+            "unit": "s",
+            "baseline_name": f"cold solve(T) alone, mean of {len(sample)} points",
+            "baseline_value": cold,
+            "ratio": cold / mean_point,
+            "goal": "<= 0.15 s",
+            "met": mean_point <= 0.15,
+        },
     ]

@@ -73,21 +73,39 @@ def main(argv=None) -> int:
             seq = problem.sequences[0]
             ang = [j for j, c in enumerate(seq.channels) if c.startswith("theta")]
             rms[label] = float(np.sqrt(np.mean((seq.measured[:, ang] - pred[:, ang]) ** 2)))
-        errors = {e.name: (e.value - truth_delayed.value(e.name)) / truth_delayed.value(e.name)
-                  for e in result.estimates if e.determined and e.name != "delay"}
-        covered = {e.name: abs(e.value - truth_delayed.value(e.name)) <= e.interval
-                   for e in result.estimates if e.determined}
-        rows.append({"robot": k, "seconds": seconds, "determined": list(result.analysis.determined),
-                     "rel_error": errors, "covered": covered,
-                     "delay_error_s": result.plant.delay - sensing.delay, "rms_first_second": rms})
-        print(f"robot {k}: {seconds:.1f} s, worst rel error {max(abs(v) for v in errors.values()):.4f}, "
-              f"covered {sum(covered.values())}/{len(covered)}, delay error {rows[-1]['delay_error_s']*1e3:.3f} ms, "
-              f"rms nominal {rms['nominal']:.4g} identified {rms['identified']:.4g} rad", file=sys.stderr)
+        errors = {
+            e.name: (e.value - truth_delayed.value(e.name)) / truth_delayed.value(e.name)
+            for e in result.estimates
+            if e.determined and e.name != "delay"
+        }
+        covered = {
+            e.name: abs(e.value - truth_delayed.value(e.name)) <= e.interval for e in result.estimates if e.determined
+        }
+        rows.append(
+            {
+                "robot": k,
+                "seconds": seconds,
+                "determined": list(result.analysis.determined),
+                "rel_error": errors,
+                "covered": covered,
+                "delay_error_s": result.plant.delay - sensing.delay,
+                "rms_first_second": rms,
+            }
+        )
+        print(
+            f"robot {k}: {seconds:.1f} s, worst rel error {max(abs(v) for v in errors.values()):.4f}, "
+            f"covered {sum(covered.values())}/{len(covered)}, delay error {rows[-1]['delay_error_s'] * 1e3:.3f} ms, "
+            f"rms nominal {rms['nominal']:.4g} identified {rms['identified']:.4g} rad",
+            file=sys.stderr,
+        )
     all_err = np.array([abs(v) for r in rows for v in r["rel_error"].values()])
     all_cov = np.array([v for r in rows for v in r["covered"].values()])
     summary = {
-        "robots": args.robots, "log_s": args.duration, "spread": args.spread,
-        "share_within_2pct": float(np.mean(all_err <= 0.02)), "worst_rel_error": float(all_err.max()),
+        "robots": args.robots,
+        "log_s": args.duration,
+        "spread": args.spread,
+        "share_within_2pct": float(np.mean(all_err <= 0.02)),
+        "worst_rel_error": float(all_err.max()),
         "worst_rel_error_by_param": {n: float(max(abs(r["rel_error"][n]) for r in rows)) for n in rows[0]["rel_error"]},
         "interval_coverage": float(np.mean(all_cov)),
         "robots_all_covered": int(sum(all(r["covered"].values()) for r in rows)),
@@ -102,8 +120,11 @@ def main(argv=None) -> int:
         log = record(truth, excite, RecordConfig(scenario=sensing, seed=99, current_noise=args.current_noise))
         t0 = time.perf_counter()
         identify([log], prior, NAMES, config)
-        summary["one_fit_seconds"] = {"log_s": log.duration, "threads": args.threads,
-                                      "seconds": time.perf_counter() - t0}
+        summary["one_fit_seconds"] = {
+            "log_s": log.duration,
+            "threads": args.threads,
+            "seconds": time.perf_counter() - t0,
+        }
     print(json.dumps(summary, indent=2))
     return 0
 

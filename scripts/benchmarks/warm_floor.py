@@ -51,8 +51,15 @@ def _floor(T_range: str, hand: int, spacing: float) -> dict:
             continue
         prob, T_bounds, out, kw = last[round(p.T, 6)]
         t0 = time.perf_counter()
-        again = solve_nlp(prob, T_bounds, out["x"], margin=kw.get("margin", 0.0), mode=kw.get("mode", "effort"),
-                          lam=out["lam"], warm="line")
+        again = solve_nlp(
+            prob,
+            T_bounds,
+            out["x"],
+            margin=kw.get("margin", 0.0),
+            mode=kw.get("mode", "effort"),
+            lam=out["lam"],
+            warm="line",
+        )
         walls.append(time.perf_counter() - t0)
         its.append(again["iterations"])
     # how far a neighbour is: neighbouring least-slack optima, the first stretched to the second's T
@@ -64,13 +71,21 @@ def _floor(T_range: str, hand: int, spacing: float) -> dict:
             n = 3 * prob.M
             d = np.abs(time_scaled(prob, a["x"], Tb) - b["x"])
             dq.append(d[:n].max())
-            dacc.append(d[2 * n:3 * n].max())
-            acc.append(np.abs(b["x"][2 * n:3 * n]).max())
-    return {"points": len(pts), "floored": len(its), "line_its": sum(p.iterations for p in pts), "line_wall": line_wall,
-            "floor_its": sum(its), "floor_median": float(np.median(its)), "floor_wall": sum(walls),
-            "pairs": len(dq), "dq": float(np.median(dq)) if dq else float("nan"),
-            "dacc": float(np.median(dacc)) if dacc else float("nan"),
-            "acc": float(np.median(acc)) if acc else float("nan")}
+            dacc.append(d[2 * n : 3 * n].max())
+            acc.append(np.abs(b["x"][2 * n : 3 * n]).max())
+    return {
+        "points": len(pts),
+        "floored": len(its),
+        "line_its": sum(p.iterations for p in pts),
+        "line_wall": line_wall,
+        "floor_its": sum(its),
+        "floor_median": float(np.median(its)),
+        "floor_wall": sum(walls),
+        "pairs": len(dq),
+        "dq": float(np.median(dq)) if dq else float("nan"),
+        "dacc": float(np.median(dacc)) if dacc else float("nan"),
+        "acc": float(np.median(acc)) if acc else float("nan"),
+    }
 
 
 def run(quick: bool = False) -> list[dict]:
@@ -83,17 +98,25 @@ def run(quick: bool = False) -> list[dict]:
         f = _floor(T_range, hand, spacing)
         n = f["points"]
         floor_point = f["floor_wall"] / f["floored"]
-        rows.append({
-            "name": (f"floor a point, hand {hand} at {spacing} m, T {T_range} s ({n} points): each point re-solved "
-                     f"warm from its own optimum and multipliers ({f['floored']} of them converged in the line), "
-                     f"{f['floor_its'] / f['floored']:.1f} IPOPT iterations a point "
-                     f"(median {f['floor_median']:.0f}) against the line's {f['line_its'] / n:.1f}, "
-                     f"{1000.0 * f['floor_wall'] / f['floor_its']:.2f} ms an iteration; {f['pairs']} pairs of "
-                     f"neighbouring least-slack optima, the first time-scaled to the second's T, differ by a median "
-                     f"of {f['dq']:.3f} rad in their largest angle change and {f['dacc']:.0f} rad/s^2 in their "
-                     f"largest acceleration change (largest accelerations: median {f['acc']:.0f} rad/s^2)"),
-            "value": floor_point, "unit": "s", "baseline_name": "the line's own wall a point (solve_line)",
-            "baseline_value": f["line_wall"] / n, "ratio": f["line_wall"] / f["floor_wall"],
-            "goal": "<= 0.15 s (the sweep's goal a point: reachable only above this floor)",
-            "met": floor_point <= 0.15})
+        rows.append(
+            {
+                "name": (
+                    f"floor a point, hand {hand} at {spacing} m, T {T_range} s ({n} points): each point re-solved "
+                    f"warm from its own optimum and multipliers ({f['floored']} of them converged in the line), "
+                    f"{f['floor_its'] / f['floored']:.1f} IPOPT iterations a point "
+                    f"(median {f['floor_median']:.0f}) against the line's {f['line_its'] / n:.1f}, "
+                    f"{1000.0 * f['floor_wall'] / f['floor_its']:.2f} ms an iteration; {f['pairs']} pairs of "
+                    f"neighbouring least-slack optima, the first time-scaled to the second's T, differ by a median "
+                    f"of {f['dq']:.3f} rad in their largest angle change and {f['dacc']:.0f} rad/s^2 in their "
+                    f"largest acceleration change (largest accelerations: median {f['acc']:.0f} rad/s^2)"
+                ),
+                "value": floor_point,
+                "unit": "s",
+                "baseline_name": "the line's own wall a point (solve_line)",
+                "baseline_value": f["line_wall"] / n,
+                "ratio": f["line_wall"] / f["floor_wall"],
+                "goal": "<= 0.15 s (the sweep's goal a point: reachable only above this floor)",
+                "met": floor_point <= 0.15,
+            }
+        )
     return rows

@@ -24,8 +24,11 @@ def test_an_output_folder_never_replaces_a_file_and_is_checked_before_the_work(t
     exit status 2, at once (before the search), and nothing of the user's replaced."""
     mine = tmp_path / "f"
     mine.write_text("keep me")
-    cases = [(mine, "is a file; it must be a folder"), (mine / "sub", "cannot be written: "),
-             (tmp_path, "is the current folder or holds it")]
+    cases = [
+        (mine, "is a file; it must be a folder"),
+        (mine / "sub", "cannot be written: "),
+        (tmp_path, "is the current folder or holds it"),
+    ]
     monkeypatch.chdir(tmp_path)
     for out, message in cases:
         assert main(["find", "--method", "paper", "--T", "0.7", "--out", str(out), "--json"]) == 2
@@ -39,8 +42,9 @@ def test_find_bad_margin(tmp_path, capsys):
     assert "1.5" in capsys.readouterr().err
 
 
-def test_track_simulate_and_robustness_refuse_a_swing_of_another_gap(tmp_path, capsys, least_effort,
-                                                                    mirrored_least_effort):
+def test_track_simulate_and_robustness_refuse_a_swing_of_another_gap(
+    tmp_path, capsys, least_effort, mirrored_least_effort
+):
     """They run the swing task's scene (hand 2 across X0, level): a swing planned for another
     gap or the other hand is refused naming both, not tracked to a meaningless figure."""
     import dataclasses
@@ -56,8 +60,10 @@ def test_track_simulate_and_robustness_refuse_a_swing_of_another_gap(tmp_path, c
     ReferencePolicy(load("brachiation", "swing_grasp").physics, own)
     gap = dict(own.info["gap"], spacing_rear_m=0.23, spacing_front_m=0.26)
     other = dataclasses.replace(own, info=dict(own.info, gap=gap))
-    message = (r"runs the swing task's scene \(hand 2 across X0 = 0.24934 m both ways, the bars level, the body "
-               r"untilted\), but this trajectory was planned for hand 2, spacings \(0.23000, 0.26000\) m")
+    message = (
+        r"runs the swing task's scene \(hand 2 across X0 = 0.24934 m both ways, the bars level, the body "
+        r"untilted\), but this trajectory was planned for hand 2, spacings \(0.23000, 0.26000\) m"
+    )
     with pytest.raises(ParameterError, match="the verification " + message):
         track(other)
     with pytest.raises(ParameterError, match="the reference policy " + message):
@@ -99,11 +105,19 @@ def test_find_bad_hand_and_gap_write_nothing(tmp_path, capsys):
     """A hand that is not 1 or 2, a gap no posture reaches, NaN, a bad dock time: exit 2,
     the message names the value, nothing written."""
     out = tmp_path / "out"
-    for argv, word in ((["--hand", "3"], "3"), (["--spacing", "0.7"], "0.7"), (["--spacing", "nan"], "nan"),
-                       (["--height", "0,0.6"], "0.6"), (["--height", "a,b"], "a,b"),
-                       (["--dock-time", "-0.1"], "-0.1"), (["--method", "paper", "--hand", "1"], "--hand"),
-                       (["--tilt", "-50"], "-50"), (["--tilt", "0,x"], "0,x"), (["--tilt", "nan"], "nan"),
-                       (["--method", "paper", "--tilt", "5"], "--tilt")):
+    for argv, word in (
+        (["--hand", "3"], "3"),
+        (["--spacing", "0.7"], "0.7"),
+        (["--spacing", "nan"], "nan"),
+        (["--height", "0,0.6"], "0.6"),
+        (["--height", "a,b"], "a,b"),
+        (["--dock-time", "-0.1"], "-0.1"),
+        (["--method", "paper", "--hand", "1"], "--hand"),
+        (["--tilt", "-50"], "-50"),
+        (["--tilt", "0,x"], "0,x"),
+        (["--tilt", "nan"], "nan"),
+        (["--method", "paper", "--tilt", "5"], "--tilt"),
+    ):
         assert main(["find", *argv, "--out", str(out), "--json"]) == 2
         assert word in capsys.readouterr().err
         assert not out.exists()

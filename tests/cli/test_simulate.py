@@ -35,8 +35,7 @@ def test_missing_trajectory_file_is_an_error(capsys, tmp_path):
 
 
 def test_json_output(capsys, least_effort_path):
-    assert main(["simulate", "--trajectory", str(least_effort_path), "--episodes", "3", "--seed", "1",
-                     "--json"]) == 0
+    assert main(["simulate", "--trajectory", str(least_effort_path), "--episodes", "3", "--seed", "1", "--json"]) == 0
     captured = capsys.readouterr()
     data = json.loads(captured.out)
     assert data["episodes"] == 3 and data["success_rate"] == 1.0

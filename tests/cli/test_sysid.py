@@ -4,10 +4,9 @@ from __future__ import annotations
 
 import json
 
+import mujoco.sysid
 import numpy as np
 import pytest
-
-import mujoco.sysid
 
 from brachiation_mj.cli.main import main
 
@@ -24,8 +23,9 @@ def test_excite_record_identify(tmp_path, capsys):
     assert excite["duration_s"] == pytest.approx(1.5) and max(excite["peak_voltage_v"]) <= 0.8 * 24 + 1e-9
     assert main(["record", str(sched), "--out", str(log), "--plant", str(truth), "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["samples"] == 751
-    assert main(["identify", str(log), "--params", "coms,delay", "--out", str(out), "--report", str(rep),
-                 "--json"]) == 0
+    assert (
+        main(["identify", str(log), "--params", "coms,delay", "--out", str(out), "--report", str(rep), "--json"]) == 0
+    )
     result = json.loads(capsys.readouterr().out)
     by_name = {p["name"]: p for p in result["parameters"]}
     assert set(by_name) == {"a1", "a2", "a3", "delay"}
@@ -39,12 +39,15 @@ def test_excite_record_identify(tmp_path, capsys):
     assert {p.name for p in rep.iterdir()} == {"traces_0.png", "residuals_0.png", "identification.json", "params.toml"}
 
 
-@pytest.mark.parametrize("args, message", [
-    (["identify", "LOG", "--params", "mass"], "unknown parameter or group 'mass'"),
-    (["identify", "LOG", "--prior", "BAD"], "unknown key robot.mass1"),
-    (["identify", "DEGREES"], "column 'theta2' reaches"),
-    (["record", "SCHED", "--out", "x.csv", "--plant", "BAD"], "unknown key robot.mass1"),
-])
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["identify", "LOG", "--params", "mass"], "unknown parameter or group 'mass'"),
+        (["identify", "LOG", "--prior", "BAD"], "unknown key robot.mass1"),
+        (["identify", "DEGREES"], "column 'theta2' reaches"),
+        (["record", "SCHED", "--out", "x.csv", "--plant", "BAD"], "unknown key robot.mass1"),
+    ],
+)
 def test_bad_input_is_one_line_naming_it(tmp_path, capsys, args, message):
     from brachiation_mj.sysid.log import from_columns, write_log
 
@@ -54,8 +57,12 @@ def test_bad_input_is_one_line_naming_it(tmp_path, capsys, args, message):
     (tmp_path / "deg.csv").write_text((tmp_path / "log.csv").read_text().replace("\n0,0,", "\n0,90,"))
     (tmp_path / "bad.toml").write_text("[robot]\nmass1 = 1\n")
     (tmp_path / "s.csv").write_text("# brachiation_mj.schedule version 1\ntime,v2,v3\n0,0,0\n0.002,1,1\n")
-    subst = {"LOG": tmp_path / "log.csv", "BAD": tmp_path / "bad.toml", "DEGREES": tmp_path / "deg.csv",
-             "SCHED": tmp_path / "s.csv"}
+    subst = {
+        "LOG": tmp_path / "log.csv",
+        "BAD": tmp_path / "bad.toml",
+        "DEGREES": tmp_path / "deg.csv",
+        "SCHED": tmp_path / "s.csv",
+    }
     argv = [str(subst.get(a, a)) for a in args]
     assert main(argv) == 2
     err = capsys.readouterr().err

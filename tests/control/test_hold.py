@@ -11,10 +11,10 @@ import pytest
 from brachiation_mj.control import hold
 from brachiation_mj.errors import ParameterError
 from brachiation_mj.mjcf import free
+from brachiation_mj.mjcf import ladder_model as lm
 from brachiation_mj.mjcf.conventions import ACTUATORS, to_mujoco, to_paper
 from brachiation_mj.robot.motor import drive_voltage
 from brachiation_mj.robot.params import INITIAL_POSTURE, PAPER_MOTOR, PAPER_ROBOT
-from brachiation_mj.mjcf import ladder_model as lm
 from brachiation_mj.sim import gait, swing_tracker
 from brachiation_mj.sim import traversal as tv
 
@@ -65,9 +65,10 @@ def test_hold_torque_balances_the_tilted_body_in_the_closed_chain():
 def test_hold_torque_bad_input():
     with pytest.raises(ParameterError, match="q_hold"):
         hold.hold_torque(np.zeros((2, 3)))
-    np.testing.assert_array_equal(hold.braking_voltage([50.0, -50.0]),
-                                  [PAPER_MOTOR.resistance * PAPER_MOTOR.stall_current,
-                                   -PAPER_MOTOR.resistance * PAPER_MOTOR.stall_current])
+    np.testing.assert_array_equal(
+        hold.braking_voltage([50.0, -50.0]),
+        [PAPER_MOTOR.resistance * PAPER_MOTOR.stall_current, -PAPER_MOTOR.resistance * PAPER_MOTOR.stall_current],
+    )
 
 
 def test_hold_gains_settle_the_body_within_the_dwell():
@@ -78,8 +79,11 @@ def test_hold_gains_settle_the_body_within_the_dwell():
     (the constraint carries the PD's reaction)."""
     kp, kd = hold.hold_gains()
     p = PAPER_ROBOT
-    np.testing.assert_allclose(np.roots([hold.body_inertia(), kd + 2 * hold.winding_damping(), kp + p.m3 * p.g * p.a3]),
-                               [-20.0, -20.0], rtol=1e-6)
+    np.testing.assert_allclose(
+        np.roots([hold.body_inertia(), kd + 2 * hold.winding_damping(), kp + p.m3 * p.g * p.a3]),
+        [-20.0, -20.0],
+        rtol=1e-6,
+    )
     q_hold = np.array(INITIAL_POSTURE)
     body = hold.BodyHold(q_hold)
     assert (body.kp, body.kd) == (kp, kd)

@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from brachiation_mj.sim import verification
 from brachiation_mj.control.tracking import TrackingController
 from brachiation_mj.errors import ParameterError
+from brachiation_mj.sim import verification
 
 
 @pytest.fixture(scope="module")
@@ -44,4 +44,3 @@ def test_controller_is_feedforward_on_plan(traj):
 def test_bad_gains(traj):
     with pytest.raises(ParameterError, match="kp"):
         TrackingController(traj, kp=(-1.0, 1.0))
-

@@ -124,8 +124,7 @@ def _hand_error_at_T(controller, traj, dq):
     data = mujoco.MjData(model)
     conventions.set_state(model, data, traj.q[0] + dq)
     for _ in range(len(traj.t) - 1):
-        data.ctrl[:] = controller.voltage(data.time, conventions.to_paper(data.qpos),
-                                          conventions.to_paper(data.qvel))
+        data.ctrl[:] = controller.voltage(data.time, conventions.to_paper(data.qpos), conventions.to_paper(data.qvel))
         mujoco.mj_step(model, data)
     q = conventions.to_paper(data.qpos)
     return float(np.linalg.norm(kinematics.hook2(q) - kinematics.hook2(traj.q[-1])))
@@ -177,8 +176,7 @@ def test_hand_target_offset_seats_the_bar_in_the_hook(ctrl, traj, lin):
     e_star = np.linalg.solve(seated.Qf, J.T @ W @ np.r_[offset, 0.0, 0.0])
     np.testing.assert_allclose(J[:2] @ e_star, offset, atol=1e-6)
     T = float(traj.t[-1])
-    np.testing.assert_allclose(seated.feedback(T + 0.1, traj.q[-1] + e_star[:3], np.zeros(3)), np.zeros(2),
-                               atol=1e-12)
+    np.testing.assert_allclose(seated.feedback(T + 0.1, traj.q[-1] + e_star[:3], np.zeros(3)), np.zeros(2), atol=1e-12)
     plain_end, seated_end = _hand_end(ctrl, traj), _hand_end(seated, traj)
     assert np.linalg.norm(plain_end) < 5e-5
     depth = -float(seated_end @ u)  # past the axis, away from the finger
@@ -219,7 +217,11 @@ def test_realistic_episode_pd_misses_tvlqr_grasps(ctrl, traj):
     assert lqr.tip_distance_m <= 0.005 and lqr.impact_speed_mps <= 0.2
     again = robustness.run_episode(ctrl, sc.REALISTIC, 12)
     assert (again.status, again.time_s, again.tip_distance_m, again.impact_speed_mps) == (
-        lqr.status, lqr.time_s, lqr.tip_distance_m, lqr.impact_speed_mps)
+        lqr.status,
+        lqr.time_s,
+        lqr.tip_distance_m,
+        lqr.impact_speed_mps,
+    )
 
 
 def test_condition_names():
@@ -228,8 +230,16 @@ def test_condition_names():
 
     assert robustness.condition("realistic x3") == sc.REALISTIC.scaled(3.0)
     assert robustness.condition("delay x2") == sc.Scenario(delay=0.01)
-    assert set(robustness.conditions()) == {"nominal", "realistic", "mass x2", "motor x2",
-                                            "friction x2", "start x2", "encoder x2", "delay x2"}
+    assert set(robustness.conditions()) == {
+        "nominal",
+        "realistic",
+        "mass x2",
+        "motor x2",
+        "friction x2",
+        "start x2",
+        "encoder x2",
+        "delay x2",
+    }
     with pytest.raises(ParameterError, match="'wind x2'"):
         robustness.condition("wind x2")
     with pytest.raises(ParameterError, match="controller"):

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from brachiation_mj.errors import ParameterError
-from brachiation_mj.mjcf import ladder as L
 from brachiation_mj.mjcf import conventions
+from brachiation_mj.mjcf import ladder as L
 from brachiation_mj.mjcf import loader as M
 from brachiation_mj.robot.params import BAR_RADIUS, PAPER_ROBOT
 
@@ -74,23 +74,27 @@ def test_a_22_bar_ladder_has_its_spacings_and_heights():
     d = mujoco.MjData(m)
     mujoco.mj_forward(m, d)
     r = m.geom("rail_left_07").id
-    np.testing.assert_allclose(d.geom_xpos[r], [0.5 * (pos[7, 0] + pos[8, 0]), L.BAR_HALF_LENGTH,
-                                                0.5 * (heights[7] + heights[8])], atol=1e-12)
+    np.testing.assert_allclose(
+        d.geom_xpos[r], [0.5 * (pos[7, 0] + pos[8, 0]), L.BAR_HALF_LENGTH, 0.5 * (heights[7] + heights[8])], atol=1e-12
+    )
 
 
-@pytest.mark.parametrize("kwargs,named", [
-    ({"n_bars": 1, "pivot": 0}, "n_bars"),
-    ({"n_bars": 3, "spacings_m": (0.25, -0.1)}, "spacings_m[1]"),
-    ({"n_bars": 3, "spacings_m": (0.25, 0.0)}, "spacings_m[1]"),
-    ({"n_bars": 3, "spacings_m": (0.25, float("nan"))}, "spacings_m[1]"),
-    ({"n_bars": 3, "spacings_m": (0.25, 0.25, 0.25)}, "spacings_m"),
-    ({"n_bars": 3, "heights_m": (0.0, 0.0)}, "heights_m"),
-    ({"n_bars": 3, "heights_m": (float("inf"), 0.0, 0.0)}, "heights_m[0]"),
-    ({"n_bars": 3, "heights_m": (0.0, 0.1, 0.0)}, "heights_m[1]"),
-    ({"n_bars": 3, "pivot": 3}, "pivot"),
-    ({"n_bars": 2.0}, "n_bars"),
-    ({"n_bars": 3, "names": ("a", "a", "b")}, "names"),
-])
+@pytest.mark.parametrize(
+    "kwargs,named",
+    [
+        ({"n_bars": 1, "pivot": 0}, "n_bars"),
+        ({"n_bars": 3, "spacings_m": (0.25, -0.1)}, "spacings_m[1]"),
+        ({"n_bars": 3, "spacings_m": (0.25, 0.0)}, "spacings_m[1]"),
+        ({"n_bars": 3, "spacings_m": (0.25, float("nan"))}, "spacings_m[1]"),
+        ({"n_bars": 3, "spacings_m": (0.25, 0.25, 0.25)}, "spacings_m"),
+        ({"n_bars": 3, "heights_m": (0.0, 0.0)}, "heights_m"),
+        ({"n_bars": 3, "heights_m": (float("inf"), 0.0, 0.0)}, "heights_m[0]"),
+        ({"n_bars": 3, "heights_m": (0.0, 0.1, 0.0)}, "heights_m[1]"),
+        ({"n_bars": 3, "pivot": 3}, "pivot"),
+        ({"n_bars": 2.0}, "n_bars"),
+        ({"n_bars": 3, "names": ("a", "a", "b")}, "names"),
+    ],
+)
 def test_bad_ladders_raise_naming_the_value(kwargs, named):
     with pytest.raises(ParameterError, match=named.replace("[", r"\[").replace("]", r"\]")):
         L.Ladder(**kwargs)
@@ -183,9 +187,11 @@ def test_hand1_j_hook_is_hand2s_seen_from_the_bar():
     # the drawn hook is hand 2's seen from the bar too (its arc ends at the finger), in the
     # plane of motion (each arm's hook is drawn on its own side, y = +-17 mm)
     for i in range(1, 7):
-        np.testing.assert_allclose((d.geom(f"hook1_visual_{i}").xpos - d.site("hook1_tip").xpos)[::2],
-                                   (dp.geom(f"hook2_visual_{i}").xpos - dp.site("hook2_tip").xpos)[::2],
-                                   atol=1e-6)
+        np.testing.assert_allclose(
+            (d.geom(f"hook1_visual_{i}").xpos - d.site("hook1_tip").xpos)[::2],
+            (dp.geom(f"hook2_visual_{i}").xpos - dp.site("hook2_tip").xpos)[::2],
+            atol=1e-6,
+        )
     # the pinned model's hook 1 is untouched
     np.testing.assert_allclose(M.load_model().geom("hook1").pos, [0.0, 0.0, 0.014], atol=1e-15)
 
@@ -211,8 +217,10 @@ def test_hook_friction_acts_on_the_holding_links_absolute_rotation():
         np.testing.assert_allclose(d.qfrc_passive[list(F.HINGE_DOFS)], expected, rtol=1e-12)
         np.testing.assert_allclose(d.qfrc_passive[:2], 0.0, atol=0)
     e1 = CE.rel_err(C.free_model_accelerations(F.HAND1, q, qd, u, robot), dynamics.forward_dynamics(q, qd, u, robot))
-    no_friction = CE.rel_err(C.free_model_accelerations(F.HAND1, q, qd, u, robot),
-                             dynamics.forward_dynamics(q, qd, u, robot.replace(mu1=0.0)))
+    no_friction = CE.rel_err(
+        C.free_model_accelerations(F.HAND1, q, qd, u, robot),
+        dynamics.forward_dynamics(q, qd, u, robot.replace(mu1=0.0)),
+    )
     assert e1 < 1e-4 < 1e-2 < no_friction
 
 

@@ -9,11 +9,11 @@ import mujoco
 import numpy as np
 import pytest
 
+from brachiation_mj.errors import ModelFileError, ParameterError
 from brachiation_mj.mjcf import conventions as C
 from brachiation_mj.mjcf import ladder
 from brachiation_mj.mjcf import loader as M
 from brachiation_mj.robot import motor as motor_model
-from brachiation_mj.errors import ModelFileError, ParameterError
 from brachiation_mj.robot.params import (
     BAR_RADIUS,
     DT,
@@ -39,8 +39,11 @@ def mj():
 
 def test_table2_read_back_from_the_compiled_model(mj):
     p = PAPER_ROBOT
-    for body, mass, com, inertia in (("arm1", p.m1, p.a1, p.I1), ("torso", p.m3, p.a3, p.I3),
-                                     ("arm2", p.m2, p.a2, p.I2)):
+    for body, mass, com, inertia in (
+        ("arm1", p.m1, p.a1, p.I1),
+        ("torso", p.m3, p.a3, p.I3),
+        ("arm2", p.m2, p.a2, p.I2),
+    ):
         b = mj.body(body)
         assert b.mass[0] == pytest.approx(mass, rel=1e-12), body
         np.testing.assert_allclose(b.ipos, [0.0, 0.0, -com], atol=1e-12, err_msg=body)
@@ -126,15 +129,18 @@ def test_keyframes_are_the_postures_with_hooks_on_bars(mj):
         mujoco.mj_forward(mj, d)
         np.testing.assert_allclose(d.site("hook2_tip").xpos, d.body(bar).xpos, atol=1e-12)
         np.testing.assert_allclose(d.site("hook1_tip").xpos, d.body("bar_pivot").xpos, atol=1e-15)
-        np.testing.assert_allclose(d.site("shoulder").xpos[[0, 2]],
-                                   [PAPER_ROBOT.l1 * np.sin(posture[0]), -PAPER_ROBOT.l1 * np.cos(posture[0])],
-                                   atol=1e-15)
+        np.testing.assert_allclose(
+            d.site("shoulder").xpos[[0, 2]],
+            [PAPER_ROBOT.l1 * np.sin(posture[0]), -PAPER_ROBOT.l1 * np.cos(posture[0])],
+            atol=1e-15,
+        )
 
 
 def test_collision_filtering(mj):
     """Robot parts collide with bars only; arm1 and hook1 never with bar_pivot."""
-    robot = [g for g in range(mj.ngeom) if mj.geom_contype[g] or mj.geom_conaffinity[g]
-             if mj.geom(g).name not in C.BARS]
+    robot = [
+        g for g in range(mj.ngeom) if mj.geom_contype[g] or mj.geom_conaffinity[g] if mj.geom(g).name not in C.BARS
+    ]
     names = {mj.geom(g).name for g in robot}
     assert names == {"hook1", "hook2", "arm1_collision", "torso_collision", "arm2_collision"}
     assert names == set(C.COLLISION_GEOMS)
@@ -150,14 +156,23 @@ def test_collision_filtering(mj):
     for g in range(mj.ngeom):
         if mj.geom_group[g] == 2:
             assert mj.geom_contype[g] == 0 and mj.geom_conaffinity[g] == 0
-    excluded = {(mj.body(mj.exclude_signature[i] >> 16).name, mj.body(mj.exclude_signature[i] & 0xFFFF).name)
-                for i in range(mj.nexclude)}
+    excluded = {
+        (mj.body(mj.exclude_signature[i] >> 16).name, mj.body(mj.exclude_signature[i] & 0xFFFF).name)
+        for i in range(mj.nexclude)
+    }
     assert excluded == {("arm1", "bar_pivot")} or excluded == {("bar_pivot", "arm1")}
 
 
 def test_every_element_named_and_two_cameras(mj):
-    for kind, count in (("body", mj.nbody), ("geom", mj.ngeom), ("joint", mj.njnt), ("site", mj.nsite),
-                        ("actuator", mj.nu), ("camera", mj.ncam), ("light", mj.nlight)):
+    for kind, count in (
+        ("body", mj.nbody),
+        ("geom", mj.ngeom),
+        ("joint", mj.njnt),
+        ("site", mj.nsite),
+        ("actuator", mj.nu),
+        ("camera", mj.ncam),
+        ("light", mj.nlight),
+    ):
         for i in range(1 if kind == "body" else 0, count):
             assert getattr(mj, kind)(i).name, f"unnamed {kind} {i}"
     assert mj.ncam >= 2
@@ -193,14 +208,19 @@ def test_installed_package_finds_its_mjcf(tmp_path):
     target = tmp_path / "site"
     subprocess.run(
         [sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--target", str(target), str(REPO)],
-        check=True, capture_output=True, timeout=300,
+        check=True,
+        capture_output=True,
+        timeout=300,
     )
     assert (target / "brachiation_mj" / "assets" / "brachiation.xml").is_file()
     env = {**os.environ, "PYTHONPATH": str(target)}
-    code = ("import brachiation_mj.mjcf.loader as M; m = M.load_model(); "
-            "print(M.scene_path()); print(m.nu, m.body('arm1').mass[0])")
-    out = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=env, check=True,
-                         capture_output=True, text=True, timeout=120).stdout.split("\n")
+    code = (
+        "import brachiation_mj.mjcf.loader as M; m = M.load_model(); "
+        "print(M.scene_path()); print(m.nu, m.body('arm1').mass[0])"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], cwd=tmp_path, env=env, check=True, capture_output=True, text=True, timeout=120
+    ).stdout.split("\n")
     assert out[0].startswith(str(target))
     assert out[1] == "2 0.47"
 

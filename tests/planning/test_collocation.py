@@ -4,13 +4,11 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from brachiation_mj.robot import dynamics
-
-from brachiation_mj.planning import collocation
 from brachiation_mj.errors import ParameterError
+from brachiation_mj.planning import collocation
+from brachiation_mj.robot import dynamics
 from brachiation_mj.robot.motor import envelope_margin
 from brachiation_mj.robot.params import FINAL_POSTURE, INITIAL_POSTURE, PAPER_ROBOT
-
 
 
 @pytest.fixture(scope="module")
@@ -152,8 +150,14 @@ def test_hand_kinematics_numpy_and_casadi_agree():
     np.testing.assert_allclose(vz, (zp - zm) / (2 * h), atol=1e-7)
     np.testing.assert_allclose(kinematics.hook2_speed2(*q.T, *w.T), vx**2 + vz**2, rtol=1e-12)
     qs, ws = ca.SX.sym("q", 3), ca.SX.sym("w", 3)
-    f = ca.Function("f", [qs, ws], [ca.vertcat(*kinematics.hook2_xz(*ca.vertsplit(qs), sin=ca.sin, cos=ca.cos)),
-                                    kinematics.hook2_speed2(*ca.vertsplit(qs), *ca.vertsplit(ws), cos=ca.cos)])
+    f = ca.Function(
+        "f",
+        [qs, ws],
+        [
+            ca.vertcat(*kinematics.hook2_xz(*ca.vertsplit(qs), sin=ca.sin, cos=ca.cos)),
+            kinematics.hook2_speed2(*ca.vertsplit(qs), *ca.vertsplit(ws), cos=ca.cos),
+        ],
+    )
     p, s2 = f(q[0], w[0])
     np.testing.assert_allclose(np.array(p).ravel(), [x[0], z[0]], atol=1e-15)
     assert float(s2) == pytest.approx(vx[0] ** 2 + vz[0] ** 2, rel=1e-12)
@@ -168,8 +172,11 @@ def test_summary_and_to_dict(result):
     assert s["effort"] == result.effort_n2m2s == metrics.effort(result.trajectory.t, result.trajectory.u)
     assert s["window"] == list(result.window_s) and s["least_effort_T"] == result.least_effort_T_s
     d = result.to_dict()
-    assert d["envelope_margin_min_nm"] == result.envelope_margin_min_nm == \
-        metrics.trajectory_envelope_margin_min(result.trajectory)
+    assert (
+        d["envelope_margin_min_nm"]
+        == result.envelope_margin_min_nm
+        == metrics.trajectory_envelope_margin_min(result.trajectory)
+    )
     assert d["scan"] and all(set(p) == {"T", "slack_nm", "status"} for p in d["scan"])
     # the NLP's own points are inside the (margined) envelope; the DT samples may only
     # overshoot between them by RESAMPLED_ENVELOPE_TOL
@@ -197,10 +204,12 @@ def test_solver_cache_key_location_and_unreadable_entry(tmp_path, monkeypatch):
     spec = collocation.ProblemSpec(PAPER_ROBOT, collocation.problem().motor, 71, "l2", True)
     key = cache.problem_key(spec, opts)
     assert key == cache.problem_key(spec.replace(), dict(opts))
-    others = {cache.problem_key(spec.replace(robot=PAPER_ROBOT.replace(m2=0.9)), opts),
-              cache.problem_key(spec.replace(knots=41), opts),
-              cache.problem_key(spec.replace(objective="l1"), opts),
-              cache.problem_key(spec, {"ipopt.tol": 1e-9})}
+    others = {
+        cache.problem_key(spec.replace(robot=PAPER_ROBOT.replace(m2=0.9)), opts),
+        cache.problem_key(spec.replace(knots=41), opts),
+        cache.problem_key(spec.replace(objective="l1"), opts),
+        cache.problem_key(spec, {"ipopt.tol": 1e-9}),
+    }
     assert key not in others and len(others) == 4
     entry = cache.cache_root() / key
     entry.mkdir(parents=True)
@@ -225,7 +234,7 @@ def test_every_constraint_row_depends_on_a_free_variable(hand):
     M = prob.M
     fixed = np.zeros(prob.n_x, dtype=bool)
     for base in (0, 3 * M):  # Q and V, points 0 and M - 1
-        fixed[base:base + 3] = fixed[base + 3 * (M - 1):base + 3 * M] = True
+        fixed[base : base + 3] = fixed[base + 3 * (M - 1) : base + 3 * M] = True
     fixed[9 * M] = True  # T, fixed in every fixed-T solve
     jac = prob.functions.solvers["solver"].get_function("nlp_jac_g").sparsity_out(1)
     rows, cols = (np.array(v) for v in jac.get_triplet())

@@ -66,8 +66,9 @@ def test_tilted_postures_turn_the_body_and_keep_the_hooks_on_the_bars(hand):
     assert swing_gap(hand, **kw, tilt=0.1).tilt_end_rad == 0.1  # one number: both ends
 
 
-@pytest.mark.parametrize("tilt, word", [((0.9, 0.0), "0.9"), ((0.0, -1.2), "-1.2"), (math.nan, "nan"),
-                                        ((0.1, 0.2, 0.3), "pair")])
+@pytest.mark.parametrize(
+    "tilt, word", [((0.9, 0.0), "0.9"), ((0.0, -1.2), "-1.2"), (math.nan, "nan"), ((0.1, 0.2, 0.3), "pair")]
+)
 def test_bad_tilt_names_the_value(tilt, word):
     with pytest.raises(ParameterError, match=r"tilt.*" + word.replace(".", r"\.")):
         swing_gap(2, tilt=tilt)
@@ -109,12 +110,22 @@ def test_hand1_capsules_are_the_same_geoms_seen_from_the_other_hand():
     assert caps1["hook1"] == caps2["hook2"] and caps1["arm1_collision"] == caps2["arm2_collision"]
 
 
-@pytest.mark.parametrize("kwargs, word", [
-    ({"hand": 3}, "3"), ({"hand": "left"}, "left"), ({"hand": True}, "True"),
-    ({"spacing": math.nan}, "nan"), ({"spacing": 0.7}, "0.7"), ({"spacing": (0.2, -0.1)}, "-0.1"),
-    ({"height": math.nan}, "nan"), ({"height": (0.0, 0.6)}, "0.6"), ({"dock_time_s": math.nan}, "nan"),
-    ({"dock_time_s": -0.01}, "-0.01"), ({"tilt": (0.0, 0.85)}, "0.85"),
-])
+@pytest.mark.parametrize(
+    "kwargs, word",
+    [
+        ({"hand": 3}, "3"),
+        ({"hand": "left"}, "left"),
+        ({"hand": True}, "True"),
+        ({"spacing": math.nan}, "nan"),
+        ({"spacing": 0.7}, "0.7"),
+        ({"spacing": (0.2, -0.1)}, "-0.1"),
+        ({"height": math.nan}, "nan"),
+        ({"height": (0.0, 0.6)}, "0.6"),
+        ({"dock_time_s": math.nan}, "nan"),
+        ({"dock_time_s": -0.01}, "-0.01"),
+        ({"tilt": (0.0, 0.85)}, "0.85"),
+    ],
+)
 def test_bad_gap_input_names_the_value(kwargs, word):
     with pytest.raises(ParameterError, match=word.replace(".", r"\.")):
         collocation.solve(0.7, **kwargs)
@@ -148,8 +159,19 @@ def test_sequence_agrees_with_solve_alone():
         assert p.feasible == alone.feasible is True
         assert abs(p.effort_n2m2s - alone.effort_n2m2s) <= 1e-6 * alone.effort_n2m2s
         d = p.to_dict()
-        assert set(d) >= {"feasible", "effort_n2m2s", "envelope_margin_min_nm", "least_violation_nm", "status",
-                          "iterations", "solve_time_s"} and d["least_violation_nm"] is None
+        assert (
+            set(d)
+            >= {
+                "feasible",
+                "effort_n2m2s",
+                "envelope_margin_min_nm",
+                "least_violation_nm",
+                "status",
+                "iterations",
+                "solve_time_s",
+            }
+            and d["least_violation_nm"] is None
+        )
     with pytest.raises(ParameterError, match="-0.1"):
         collocation.solve_sequence([0.644, -0.1])
 
@@ -181,8 +203,10 @@ def test_plan_cache_hits_and_rebuilds_a_corrupted_entry(tmp_path, monkeypatch, l
     assert second.cached and len(calls) == 1 and second.key == first.key
     np.testing.assert_array_equal(second.trajectory.u, least_effort.trajectory.u)
     assert second.effort_n2m2s == least_effort.effort_n2m2s
-    for bad in ((first.path / "trajectory.npz", b"garbage"),
-                (first.path / "result.json", json.dumps({"description": {}, "figures": {}}).encode())):
+    for bad in (
+        (first.path / "trajectory.npz", b"garbage"),
+        (first.path / "result.json", json.dumps({"description": {}, "figures": {}}).encode()),
+    ):
         bad[0].write_bytes(bad[1])
         again = plan_cache.plan(least_effort.T)
         assert not again.cached and again.path.is_dir()
@@ -190,11 +214,18 @@ def test_plan_cache_hits_and_rebuilds_a_corrupted_entry(tmp_path, monkeypatch, l
     assert len(calls) == 3
     T = least_effort.T
     assert plan_cache.key_for(T) == first.key == plan_cache.key_for(T, margin=0.0, dock_time_s=0.06)
-    keys = {first.key, plan_cache.key_for("auto"), plan_cache.key_for(T, hand=1),
-            plan_cache.key_for(T, spacing=0.25), plan_cache.key_for(T, spacing=(X0, 0.25)),
-            plan_cache.key_for(T, height=0.01), plan_cache.key_for(T, dock_time_s=0.0),
-            plan_cache.key_for(T, margin=0.1), plan_cache.key_for(T, robot=PAPER_ROBOT.with_payload(0.1)),
-            plan_cache.key_for(T, motor=least_effort.trajectory.motor.replace(gear_ratio=40.0))}
+    keys = {
+        first.key,
+        plan_cache.key_for("auto"),
+        plan_cache.key_for(T, hand=1),
+        plan_cache.key_for(T, spacing=0.25),
+        plan_cache.key_for(T, spacing=(X0, 0.25)),
+        plan_cache.key_for(T, height=0.01),
+        plan_cache.key_for(T, dock_time_s=0.0),
+        plan_cache.key_for(T, margin=0.1),
+        plan_cache.key_for(T, robot=PAPER_ROBOT.with_payload(0.1)),
+        plan_cache.key_for(T, motor=least_effort.trajectory.motor.replace(gear_ratio=40.0)),
+    }
     assert len(keys) == 10
     monkeypatch.setattr(plan_cache, "code_version", lambda: "another planner")
     assert plan_cache.key_for(T) not in keys
@@ -288,8 +319,9 @@ def test_plan_near_falls_back_to_the_gaps_own_least_effort_swing(tmp_path, monke
 
     monkeypatch.setenv("BRACHIATION_MJ_CACHE_DIR", str(tmp_path))
     real = collocation.solve_near
-    monkeypatch.setattr(collocation, "solve_near",
-                        lambda start, **kw: None if start is least_effort.trajectory else real(start, **kw))
+    monkeypatch.setattr(
+        collocation, "solve_near", lambda start, **kw: None if start is least_effort.trajectory else real(start, **kw)
+    )
     monkeypatch.setattr(collocation, "solve_by_continuation", lambda start, **kw: None)
     gap = dict(hand=2, spacing=(0.26, 0.24), height=(0.01, -0.005))
     p = plan_cache.plan_near(least_effort.trajectory, "regular-key", **gap)

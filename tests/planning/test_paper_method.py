@@ -9,11 +9,10 @@ import pytest
 from scipy.integrate import simpson, solve_ivp
 from scipy.interpolate import CubicSpline
 
-from brachiation_mj.robot import dynamics
-
-from brachiation_mj.robot import motor
-from brachiation_mj.planning import paper_method as pm
 from brachiation_mj.errors import ParameterError, StateError
+from brachiation_mj.planning import paper_method as pm
+from brachiation_mj.planning.trajectory import Trajectory
+from brachiation_mj.robot import dynamics, motor
 from brachiation_mj.robot.params import (
     BAR_RADIUS,
     DT,
@@ -22,7 +21,6 @@ from brachiation_mj.robot.params import (
     PAPER_MOTOR,
     bar_spacing,
 )
-from brachiation_mj.planning.trajectory import Trajectory
 
 T = 0.7
 VIA = np.radians([[34.35, 33.05, -12.92], [10.0, 0.0, -10.0], [60.0, -40.0, 80.0]])
@@ -51,8 +49,7 @@ def test_theta2_profile_ends_and_derivatives(profile):
         assert abs(vel[0]) < 1e-15 and abs(vel[-1]) < 1e-12
         assert abs(acc[0]) < 1e-15 and abs(acc[-1]) < 1e-10
         # peak speed of a quintic rest-to-rest move: 15/8 of the mean speed, at T/2
-        assert vel.max() == pytest.approx(15 / 8 * (FINAL_POSTURE[1] - INITIAL_POSTURE[1]) / T,
-                                          rel=1e-12)
+        assert vel.max() == pytest.approx(15 / 8 * (FINAL_POSTURE[1] - INITIAL_POSTURE[1]) / T, rel=1e-12)
     else:
         np.testing.assert_allclose(vel, (FINAL_POSTURE[1] - INITIAL_POSTURE[1]) / T, rtol=1e-14)
         assert np.all(acc == 0.0)
@@ -109,15 +106,13 @@ def test_rollout_arrays_obey_eqs_3_1_to_3_3(profile, bc):
     assert q.shape == (351, 3, 3) and u.shape == (351, 3, 2)
     np.testing.assert_allclose(q[0], np.broadcast_to(INITIAL_POSTURE, (3, 3)), atol=1e-14)
     assert np.all(qd[0, :, 0] == 0.0)
-    np.testing.assert_allclose(
-        qdd[..., 0], dynamics.theta1_acceleration(q, qd, qdd[..., 1], qdd[..., 2]), atol=1e-12)
+    np.testing.assert_allclose(qdd[..., 0], dynamics.theta1_acceleration(q, qd, qdd[..., 1], qdd[..., 2]), atol=1e-12)
     np.testing.assert_allclose(u, dynamics.shoulder_torques(q, qd, qdd), atol=1e-13)
     t2 = pm.theta2T(a["t"], T, profile)
     t3 = pm.theta3T(a["t"], VIA, T, bc)
     for d in range(3):
         arr = (q, qd, qdd)[d]
-        np.testing.assert_allclose(arr[:, :, 1], np.broadcast_to(t2[d][:, None], (351, 3)),
-                                   atol=1e-12)
+        np.testing.assert_allclose(arr[:, :, 1], np.broadcast_to(t2[d][:, None], (351, 3)), atol=1e-12)
         np.testing.assert_allclose(arr[:, :, 2], t3[d].T, atol=1e-11)
     # U4, E1, E2 from their definitions (eqs. 3-4, 3-5)
     w = pm.default_weights(T)
@@ -141,8 +136,7 @@ def _reference_theta1(via, t_eval):
     y = [INITIAL_POSTURE[0], 0.0]
     knots = pm.via_times(T, len(via))
     for a, b in zip(knots[:-1], knots[1:]):
-        sol = solve_ivp(rhs, (a, b), y, method="DOP853", rtol=1e-12, atol=1e-13,
-                        dense_output=True)
+        sol = solve_ivp(rhs, (a, b), y, method="DOP853", rtol=1e-12, atol=1e-13, dense_output=True)
         m = (t_eval >= a) & (t_eval <= b)
         out[m] = sol.sol(t_eval[m])[0]
         y = sol.y[:, -1]
@@ -211,8 +205,7 @@ def test_custom_weights_scale_scores():
 def test_found_trajectory_satisfies_the_equations_of_motion(found, tmp_path):
     for tr in (found.trajectory, Trajectory.load(found.trajectory.save(tmp_path / "p.npz"))):
         assert tr.method == "paper" and tr.t.size == 351 and tr.T == pytest.approx(T, abs=1e-15)
-        np.testing.assert_allclose(tr.u, dynamics.inverse_dynamics(tr.q, tr.qd, tr.qdd)[:, 1:],
-                                   rtol=0, atol=1e-13)
+        np.testing.assert_allclose(tr.u, dynamics.inverse_dynamics(tr.q, tr.qd, tr.qdd)[:, 1:], rtol=0, atol=1e-13)
         A = dynamics.mass_matrix(tr.q)
         W = dynamics.bias_forces(tr.q, tr.qd)
         residual = np.einsum("kj,kj->k", A[:, 0, :], tr.qdd) + W[:, 0]
@@ -237,8 +230,7 @@ def test_found_result_figures(found):
     assert abs(r.theta1_velocity_end_rad_s) > 0.5  # not at rest: link 1 swings on past the bar
     assert r.end_velocity_max_abs_rad_s == pytest.approx(np.abs(tr.qd[-1]).max(), abs=0)
     assert r.torque_peaks_nm == (np.abs(tr.u[:, 0]).max(), np.abs(tr.u[:, 1]).max())
-    m = min(motor.envelope_margin(tr.u[:, 0], tr.qd[:, 1]).min(),
-            motor.envelope_margin(tr.u[:, 1], tr.qd[:, 2]).min())
+    m = min(motor.envelope_margin(tr.u[:, 0], tr.qd[:, 1]).min(), motor.envelope_margin(tr.u[:, 1], tr.qd[:, 2]).min())
     assert r.envelope_margin_min_nm == pytest.approx(m, abs=0)
     assert r.feasible == (m >= 0) and r.feasible
     assert r.effort_n2m2s == pytest.approx(np.trapezoid((tr.u**2).sum(axis=1), tr.t), rel=1e-14)
@@ -246,8 +238,9 @@ def test_found_result_figures(found):
     assert r.objective <= r.info["search"]["objective_random_search"]
     assert tr.info["via_points_rad"] == pytest.approx(list(r.via_points_rad), abs=0)
     assert r.summary()["feasible"] is True
-    assert r.summary()["effort"] == r.effort_n2m2s and r.summary()["end_velocity_max_abs"] == \
-        r.end_velocity_max_abs_rad_s
+    assert (
+        r.summary()["effort"] == r.effort_n2m2s and r.summary()["end_velocity_max_abs"] == r.end_velocity_max_abs_rad_s
+    )
 
 
 def test_score_of_any_trajectory_matches_rollout():
@@ -275,8 +268,9 @@ def test_search_is_seeded_and_reports_progress():
             self.what = s
 
     bar = Bar()
-    a = pm.find(T, n_candidates=64, refine=False, seed=7,
-                progress=lambda done, total, what: calls.append((done, total, what)))
+    a = pm.find(
+        T, n_candidates=64, refine=False, seed=7, progress=lambda done, total, what: calls.append((done, total, what))
+    )
     b = pm.find(T, n_candidates=64, refine=False, seed=7, progress=tqdm_progress(bar))
     c = pm.find(T, n_candidates=64, refine=False, seed=8)
     np.testing.assert_array_equal(a.via_points_rad, b.via_points_rad)
@@ -334,14 +328,13 @@ def test_rollout_terms_are_dynamics_eq_3_1_to_3_3():
     q = rng.uniform(-np.pi, np.pi, (200, 3))
     qd = rng.uniform(-15.0, 15.0, (200, 3))
     a2, a3 = rng.uniform(-200.0, 200.0, (2, 200))
-    terms = dynamics.theta1_acceleration_terms(np.cos(q[:, 1]), np.sin(q[:, 1]), np.cos(q[:, 2]),
-                                               np.sin(q[:, 2]), qd[:, 1], qd[:, 2], a2, a3)
-    acc1 = (terms.al * qd[:, 0] + terms.be + terms.ga * np.sin(q[:, 0])
-            + terms.de * np.cos(q[:, 0]))
+    terms = dynamics.theta1_acceleration_terms(
+        np.cos(q[:, 1]), np.sin(q[:, 1]), np.cos(q[:, 2]), np.sin(q[:, 2]), qd[:, 1], qd[:, 2], a2, a3
+    )
+    acc1 = terms.al * qd[:, 0] + terms.be + terms.ga * np.sin(q[:, 0]) + terms.de * np.cos(q[:, 0])
     ref = dynamics.theta1_acceleration(q, qd, a2, a3)
     np.testing.assert_allclose(acc1, ref, rtol=0, atol=1e-11 * np.abs(ref).max())
-    u2, u3 = dynamics.shoulder_torques_from_terms(terms, np.sin(q[:, 0]), np.cos(q[:, 0]),
-                                                  qd[:, 0], acc1)
+    u2, u3 = dynamics.shoulder_torques_from_terms(terms, np.sin(q[:, 0]), np.cos(q[:, 0]), qd[:, 0], acc1)
     u = dynamics.shoulder_torques(q, qd, np.stack([acc1, a2, a3], axis=-1))
     np.testing.assert_allclose(np.stack([u2, u3], -1), u, rtol=0, atol=1e-10 * np.abs(u).max())
     c = dynamics.lumped_constants()

@@ -5,11 +5,11 @@ import json
 import numpy as np
 import pytest
 
-from brachiation_mj.robot import dynamics
 from brachiation_mj.atomic import atomic_directory, atomic_path
 from brachiation_mj.errors import TrajectoryFileError
-from brachiation_mj.robot.params import DT, FINAL_POSTURE, INITIAL_POSTURE
 from brachiation_mj.planning.trajectory import Trajectory
+from brachiation_mj.robot import dynamics
+from brachiation_mj.robot.params import DT, FINAL_POSTURE, INITIAL_POSTURE
 
 
 def make_traj(n=50):
@@ -68,8 +68,11 @@ def test_malformed_files(tmp_path):
         Trajectory.load(csv)
     folder = tmp_path / "found"
     make_traj().save(folder / "trajectory.npz")
-    with pytest.raises(TrajectoryFileError, match=r"found is a folder, not a trajectory file \(find writes "
-                                                  r"FOLDER/trajectory.npz\)"):
+    with pytest.raises(
+        TrajectoryFileError,
+        match=r"found is a folder, not a trajectory file \(find writes "
+        r"FOLDER/trajectory.npz\)",
+    ):
         Trajectory.load(folder)
     broken = tmp_path / "broken.npz"  # a zip archive of the right names whose entries np.load cannot read
     import zipfile
@@ -85,8 +88,9 @@ def test_malformed_files(tmp_path):
         Trajectory.load(partial)
     tr = make_traj()
     bad_shape = tmp_path / "shape.npz"
-    np.savez(bad_shape, t=tr.t, q=tr.q[:, :2], qd=tr.qd, qdd=tr.qdd, u=tr.u,
-             metadata=np.array(json.dumps(tr.metadata())))
+    np.savez(
+        bad_shape, t=tr.t, q=tr.q[:, :2], qd=tr.qd, qdd=tr.qdd, u=tr.u, metadata=np.array(json.dumps(tr.metadata()))
+    )
     with pytest.raises(TrajectoryFileError, match=r"q must have shape \(51, 3\)"):
         Trajectory.load(bad_shape)
 

@@ -13,17 +13,26 @@ from brachiation_mj.studies.atlas_store import AtlasStore, Grid, open_dataset, p
 
 
 def _synthetic(tmp_path, gears=(33.1,)):
-    g = Grid(hand=(1, 2), T=tuple(np.round(np.arange(0.56, 0.7001, 0.01), 3)),
-             spacing=(0.23, 0.24, 0.25, 0.26), gear=gears)
+    g = Grid(
+        hand=(1, 2), T=tuple(np.round(np.arange(0.56, 0.7001, 0.01), 3)), spacing=(0.23, 0.24, 0.25, 0.26), gear=gears
+    )
     store = AtlasStore(tmp_path / "a.zarr", g)
     for u in plan_units(g, workers=1):
         res = []
         for T in u.T:
             centre = 0.62 + (0.02 if u.hand == 2 else 0.0) + 0.5 * (u.spacing - 0.25)
             ok = abs(T - centre) <= 0.03 + 0.01 * (u.gear - 33.1) + 1e-9
-            res.append({"feasible": ok, "effort": 0.01 + (T - centre) ** 2 + (u.spacing - 0.25) ** 2 if ok else None,
-                        "envelope_margin_min_nm": 0.1 if ok else -0.2, "least_violation_nm": None if ok else 0.2,
-                        "status": "Solve_Succeeded", "solve_time_s": 0.1, "iterations": 10})
+            res.append(
+                {
+                    "feasible": ok,
+                    "effort": 0.01 + (T - centre) ** 2 + (u.spacing - 0.25) ** 2 if ok else None,
+                    "envelope_margin_min_nm": 0.1 if ok else -0.2,
+                    "least_violation_nm": None if ok else 0.2,
+                    "status": "Solve_Succeeded",
+                    "solve_time_s": 0.1,
+                    "iterations": 10,
+                }
+            )
         store.write(u, res)
     return open_dataset(tmp_path / "a.zarr")
 
@@ -46,8 +55,11 @@ def test_pictures_are_written(tmp_path):
     from brachiation_mj.render import atlas_figures
     from brachiation_mj.render.figures import DPI
 
-    sizes = {"atlas_hand1.png": atlas_figures.MAP_SIZE_IN, "atlas_hand2.png": atlas_figures.MAP_SIZE_IN,
-             "atlas_gear.png": atlas_figures.SWEEP_SIZE_IN}
+    sizes = {
+        "atlas_hand1.png": atlas_figures.MAP_SIZE_IN,
+        "atlas_hand2.png": atlas_figures.MAP_SIZE_IN,
+        "atlas_gear.png": atlas_figures.SWEEP_SIZE_IN,
+    }
     for p in paths:
         img = mpimg.imread(p)
         w_in, h_in = sizes[p.name]

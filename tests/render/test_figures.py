@@ -6,12 +6,11 @@ import matplotlib.image as mpimg
 import numpy as np
 import pytest
 
-from brachiation_mj.render import figures
-from brachiation_mj.planning import paper_method as pm
 from brachiation_mj.errors import ParameterError
+from brachiation_mj.planning import paper_method as pm
+from brachiation_mj.render import figures
 
-NAMES = ["fig3_torques.png", "fig4_angles.png", "fig5_velocities.png",
-         "fig6_accelerations.png", "fig7_stick.png"]
+NAMES = ["fig3_torques.png", "fig4_angles.png", "fig5_velocities.png", "fig6_accelerations.png", "fig7_stick.png"]
 
 
 @pytest.fixture(scope="module")

@@ -6,12 +6,11 @@ from __future__ import annotations
 
 import json
 
-from brachiation_mj import render  # noqa: I001  (imports brachiation_mj._gl before mujoco)
-
 import imageio.v3 as iio
 import numpy as np
 import pytest
 
+from brachiation_mj import render  # noqa: I001  (imports brachiation_mj._gl before mujoco)
 from brachiation_mj.errors import ParameterError, StateError
 from brachiation_mj.render import ladder_video as L
 from brachiation_mj.render.scene import BAR_RGB, DOT_RGB, LINK_RGB
@@ -34,8 +33,9 @@ def frames(traversal, tmp_path_factory):
     """Every frame of the default-speed (2x) video at 480x270 without the overlay, and its info."""
     _, rec = traversal
     images = []
-    info = L.render_ladder(rec, tmp_path_factory.mktemp("ladder") / "ladder.mp4", FAST,
-                           on_frame=lambda k, im: images.append(im))
+    info = L.render_ladder(
+        rec, tmp_path_factory.mktemp("ladder") / "ladder.mp4", FAST, on_frame=lambda k, im: images.append(im)
+    )
     return info, images
 
 
@@ -56,7 +56,11 @@ def test_recording_is_the_traversal(traversal):
     for s in swings:  # the swing bookkeeping switches when the rear hand lets go
         k = np.searchsorted(a["t"], s.start_time_s + 0.5 * dt)
         assert (a["swing"][k], a["hand"][k], a["from_bar"][k], a["to_bar"][k]) == (
-            s.index, s.hand, s.from_bar, s.to_bar)
+            s.index,
+            s.hand,
+            s.from_bar,
+            s.to_bar,
+        )
         assert tv.PHASES[a["phase"][k]] == "swing"
     grasp = np.searchsorted(a["t"], swings[0].start_time_s + swings[0].grasp_time_s + 0.5 * dt)
     assert tv.PHASES[a["phase"][grasp]] == "dwell"
@@ -73,8 +77,9 @@ def test_frame_count_rule(traversal, frames, tmp_path):
     assert info.frames == round(rec.duration * 2.0 * 30.0) + 1 == len(images) == 83
     video = iio.imread(info.path, index=None)
     assert video.shape == (info.frames, H, W, 3)
-    gif = L.render_ladder(rec, tmp_path / "l.gif", L.LadderVideoOptions(width=96, height=54, slowmo=1,
-                                                                        overlay=False, bar_numbers=False))
+    gif = L.render_ladder(
+        rec, tmp_path / "l.gif", L.LadderVideoOptions(width=96, height=54, slowmo=1, overlay=False, bar_numbers=False)
+    )
     assert gif.fps == 25.0 and gif.frames == round(rec.duration * 25.0) + 1
     assert iio.imread(gif.path).shape[0] == gif.frames
 
@@ -115,8 +120,7 @@ def test_bars_are_numbered(traversal):
     _, rec = traversal
     t = 0.3
     numbered = L.render_ladder_image(rec, t, FAST)
-    plain = L.render_ladder_image(rec, t, L.LadderVideoOptions(width=W, height=H, overlay=False,
-                                                               bar_numbers=False))
+    plain = L.render_ladder_image(rec, t, L.LadderVideoOptions(width=W, height=H, overlay=False, bar_numbers=False))
     diff = np.abs(numbered.astype(int) - plain.astype(int)).max(axis=-1) > 40
     fr = L.LadderFrames(rec, FAST, None)
     _, _, cx = fr.sample(t)

@@ -9,17 +9,18 @@ import subprocess
 import sys
 from pathlib import Path
 
-from brachiation_mj import render  # noqa: I001  (imports brachiation_mj._gl before mujoco)
-
 import imageio.v3 as iio
 import mujoco
 import numpy as np
 import pytest
 
-from brachiation_mj.robot.dynamics import inverse_dynamics
+from brachiation_mj import render  # noqa: I001  (imports brachiation_mj._gl before mujoco)
 from brachiation_mj.errors import ParameterError
 from brachiation_mj.mjcf.conventions import set_state
 from brachiation_mj.mjcf.loader import load_model
+from brachiation_mj.planning.trajectory import Trajectory
+from brachiation_mj.render.scene import BAR_RGB, DOT_RGB, LINK_RGB, TRAIL_RGB
+from brachiation_mj.robot.dynamics import inverse_dynamics
 from brachiation_mj.robot.params import (
     FINAL_POSTURE,
     INITIAL_POSTURE,
@@ -27,8 +28,6 @@ from brachiation_mj.robot.params import (
     SWING_TIME,
     bar_spacing,
 )
-from brachiation_mj.render.scene import BAR_RGB, DOT_RGB, LINK_RGB, TRAIL_RGB
-from brachiation_mj.planning.trajectory import Trajectory
 
 W, H = 640, 480
 FPS = 30.0
@@ -84,8 +83,7 @@ def stick_video(tmp_path_factory, traj):
     path = tmp_path_factory.mktemp("video") / "swing.mp4"
     raw = {}
     options = render.VideoOptions(width=W, height=H, fps=FPS)
-    info = render.render_trajectory(traj, path, options,
-                                    on_frame=lambda k, image: raw.setdefault(k, image))
+    info = render.render_trajectory(traj, path, options, on_frame=lambda k, image: raw.setdefault(k, image))
     return path, info, raw
 
 
@@ -132,8 +130,7 @@ def test_hand_pixel_shows_link2_stick(stick_video, traj, model, which):
 
 
 def test_stick_diagram_png(tmp_path, traj, model):
-    path = render.stick_diagram(traj, tmp_path / "fig7.png",
-                                render.VideoOptions(width=W, height=H, overlay=False))
+    path = render.stick_diagram(traj, tmp_path / "fig7.png", render.VideoOptions(width=W, height=H, overlay=False))
     image = iio.imread(path)
     assert image.shape == (H, W, 3)
     row, col = hand_pixel(model, traj.q[-1], W, H)
@@ -146,8 +143,9 @@ def test_stick_diagram_png(tmp_path, traj, model):
 
 def test_gif_by_extension(tmp_path, traj):
     short = swing(T=0.2, n=10)
-    info = render.render_trajectory(short, tmp_path / "s.gif",
-                                    render.VideoOptions(width=160, height=120, overlay=False))
+    info = render.render_trajectory(
+        short, tmp_path / "s.gif", render.VideoOptions(width=160, height=120, overlay=False)
+    )
     frames = iio.imread(info.path, index=None)
     assert info.fps == 50.0 and frames.shape[:3] == (11, 120, 160)
     assert iio.immeta(info.path, index=0)["duration"] == pytest.approx(20.0)
@@ -156,10 +154,12 @@ def test_gif_by_extension(tmp_path, traj):
 def test_realistic_style_not_blank(tmp_path):
     short = swing(T=0.1, n=5)
     frames = {}
-    render.render_trajectory(short, tmp_path / "r.mp4",
-                             render.VideoOptions(style="realistic", width=320, height=240,
-                                                 fps=20),
-                             on_frame=lambda k, im: frames.setdefault(k, im))
+    render.render_trajectory(
+        short,
+        tmp_path / "r.mp4",
+        render.VideoOptions(style="realistic", width=320, height=240, fps=20),
+        on_frame=lambda k, im: frames.setdefault(k, im),
+    )
     assert len(frames) == 3
     assert frames[0].std() > 10
 
@@ -194,14 +194,12 @@ def test_interrupted_render_leaves_no_file(tmp_path, traj, error):
             raise error("stop")
 
     with pytest.raises(error):
-        render.render_trajectory(traj, out, render.VideoOptions(width=160, height=120),
-                                 on_frame=stop)
+        render.render_trajectory(traj, out, render.VideoOptions(width=160, height=120), on_frame=stop)
     assert list(tmp_path.iterdir()) == []
     # An existing file is left as it was.
     out.write_bytes(b"old")
     with pytest.raises(error):
-        render.render_trajectory(traj, out, render.VideoOptions(width=160, height=120),
-                                 on_frame=stop)
+        render.render_trajectory(traj, out, render.VideoOptions(width=160, height=120), on_frame=stop)
     assert out.read_bytes() == b"old" and list(tmp_path.iterdir()) == [out]
 
 
@@ -246,10 +244,12 @@ def test_render_command_missing_backend(tmp_path, traj, entry):
     traj.save(tmp_path / "t.npz")
     out = tmp_path / "v.mp4"
     argv = ["render", "--trajectory", str(tmp_path / "t.npz"), "--out", str(out)]
-    code = ("import sys, brachiation_mj._gl; from brachiation_mj.cli.main import main; "
-            f"sys.exit(main({argv!r}))")
-    args = ([sys.executable, "-c", code] if entry == "gl-first"
-            else [sys.executable, "-m", "brachiation_mj.cli.main", *argv])
+    code = f"import sys, brachiation_mj._gl; from brachiation_mj.cli.main import main; sys.exit(main({argv!r}))"
+    args = (
+        [sys.executable, "-c", code]
+        if entry == "gl-first"
+        else [sys.executable, "-m", "brachiation_mj.cli.main", *argv]
+    )
     bad = _run(args, "nonexistent", tmp_path)
     assert bad.returncode == 2, bad.stderr
     assert DOCUMENTED in bad.stderr and all(p in bad.stderr for p in PACKAGES)
@@ -268,8 +268,11 @@ def test_slow_motion_frames_name_and_overlay(tmp_path, traj):
     for factor in (1.0, 4.0):
         options = render.VideoOptions(width=320, height=240, fps=FPS, slowmo=factor)
         infos[factor] = render.render_trajectory(
-            traj, render.slowmo_name(tmp_path / "s.mp4", factor), options,
-            on_frame=lambda k, im, f=factor: first.setdefault(f, im) if k == 0 else None)
+            traj,
+            render.slowmo_name(tmp_path / "s.mp4", factor),
+            options,
+            on_frame=lambda k, im, f=factor: first.setdefault(f, im) if k == 0 else None,
+        )
     assert infos[1.0].frames == 22 and infos[4.0].frames == 85  # round(0.7 * 4 * 30) + 1
     assert infos[4.0].duration == pytest.approx(85 / FPS) and infos[4.0].motion_time == traj.T
     assert len(list(iio.imiter(tmp_path / "s_4x.mp4"))) == 85
@@ -287,15 +290,22 @@ def test_realistic_visual_geoms_add_no_mass_and_collide_with_nothing():
     from brachiation_mj.mjcf.loader import make_spec
 
     def robot_visuals(spec):
-        return [g for b in ("arm1", "joint_lump", "torso", "arm2") for g in spec.body(b).geoms
-                if g.group == 2]
+        return [g for b in ("arm1", "joint_lump", "torso", "arm2") for g in spec.body(b).geoms if g.group == 2]
 
     spec = make_spec("dcmotor")
     visual = robot_visuals(spec)
     names = {g.name for g in visual}
-    assert {"shoulder1_motor_visual", "shoulder2_motor_visual", "shoulder1_gearhead_visual",
-            "shoulder2_gearhead_visual", "arm1_visual", "arm2_visual", "torso_visual",
-            "hook1_visual_shank", "hook2_visual_6"} <= names
+    assert {
+        "shoulder1_motor_visual",
+        "shoulder2_motor_visual",
+        "shoulder1_gearhead_visual",
+        "shoulder2_gearhead_visual",
+        "arm1_visual",
+        "arm2_visual",
+        "torso_visual",
+        "hook1_visual_shank",
+        "hook2_visual_6",
+    } <= names
     for g in visual:
         assert g.contype == 0 and g.conaffinity == 0 and g.density == 0, g.name
     full = spec.compile()
@@ -319,7 +329,7 @@ def test_realistic_visual_geoms_add_no_mass_and_collide_with_nothing():
             d.ctrl[:] = (12.0 * np.sin(9 * d.time), -10.0)
             mujoco.mj_step(m, d)
             contacts += d.ncon
-            for c in d.contact[:d.ncon]:
+            for c in d.contact[: d.ncon]:
                 assert m.geom_group[c.geom1] != 2 and m.geom_group[c.geom2] != 2
         runs.append((np.array(d.qpos), np.array(d.qvel), contacts))
     np.testing.assert_array_equal(runs[0][0], runs[1][0])

@@ -29,9 +29,15 @@ def _cli_env(**changes) -> dict[str, str]:
 
 
 def _view(args, env, **kwargs):
-    return subprocess.Popen([sys.executable, "-m", "brachiation_mj.cli", "view", *args], env=env,
-                            cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            **kwargs)
+    return subprocess.Popen(
+        [sys.executable, "-m", "brachiation_mj.cli", "view", *args],
+        env=env,
+        cwd=REPO,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        **kwargs,
+    )
 
 
 @pytest.mark.parametrize("display", [None, ":187"])
@@ -54,8 +60,9 @@ def test_policy_factory_by_name_and_file(tmp_path):
     zero = viewer.policy_factory("zero")(env)
     np.testing.assert_array_equal(zero(env.reset()), [0.0, 0.0])
     script = tmp_path / "mine.py"
-    script.write_text("import numpy as np\n\ndef make_policy(env):\n"
-                      "    return lambda ts: np.full(env.action_spec().shape, 0.25)\n")
+    script.write_text(
+        "import numpy as np\n\ndef make_policy(env):\n    return lambda ts: np.full(env.action_spec().shape, 0.25)\n"
+    )
     mine = viewer.policy_factory(str(script))(env)
     np.testing.assert_array_equal(mine(env.reset()), [0.25, 0.25])
     (tmp_path / "bad.py").write_text("x = 1\n")
@@ -90,8 +97,11 @@ def xvfb():
     if shutil.which("Xvfb") is None or shutil.which("xwd") is None or shutil.which("xdotool") is None:
         pytest.skip("Xvfb, xwd or xdotool not installed (apt-get install xvfb x11-apps xdotool)")
     read, write = os.pipe()
-    server = subprocess.Popen(["Xvfb", "-displayfd", str(write), "-screen", "0", "1024x768x24",
-                               "-nolisten", "tcp"], pass_fds=(write,), stderr=subprocess.DEVNULL)
+    server = subprocess.Popen(
+        ["Xvfb", "-displayfd", str(write), "-screen", "0", "1024x768x24", "-nolisten", "tcp"],
+        pass_fds=(write,),
+        stderr=subprocess.DEVNULL,
+    )
     os.close(write)
     with os.fdopen(read) as fh:
         number = fh.readline().strip()  # Xvfb picks a free display and writes its number
@@ -108,8 +118,9 @@ def _window(display: str, proc, timeout: float = 180.0) -> str:
     while time.monotonic() < deadline:
         if proc.poll() is not None:
             raise AssertionError(f"view exited early: {proc.stderr.read()}")
-        found = subprocess.run(["xdotool", "search", "--name", "brachiation/"], capture_output=True,
-                               text=True, env={"DISPLAY": display})
+        found = subprocess.run(
+            ["xdotool", "search", "--name", "brachiation/"], capture_output=True, text=True, env={"DISPLAY": display}
+        )
         if found.stdout.strip():
             return found.stdout.split()[0]
         time.sleep(0.5)
@@ -124,7 +135,7 @@ def _xwd_rgb(raw: bytes) -> np.ndarray:
     byte_order, bpp, bytes_per_line, ncolors = (int(header[i]) for i in (7, 11, 12, 19))
     assert version == 7 and bpp == 32, f"xwd dump version {version}, {bpp} bits a pixel: expected 7 and 32"
     start = header_size + 12 * ncolors  # each XWDColor is 12 bytes
-    rows = np.frombuffer(raw[start:start + height * bytes_per_line], dtype="<u4" if byte_order == 0 else ">u4")
+    rows = np.frombuffer(raw[start : start + height * bytes_per_line], dtype="<u4" if byte_order == 0 else ">u4")
     pixels = rows.reshape(height, bytes_per_line // 4)[:, :width]
     channels = []
     for mask in (int(header[14]), int(header[15]), int(header[16])):  # red, green, blue masks
@@ -161,8 +172,11 @@ def _first_frame(display: str, window: str, path: Path, timeout: float = 120.0) 
 def _regions(image: np.ndarray) -> dict[str, np.ndarray]:
     """Pixels (row, col) of each link's lit colour: blue link 1, red link 2, green link 3."""
     r, g, b = image[..., 0], image[..., 1], image[..., 2]
-    masks = {"link1": (b - r > 80) & (b - g > 30), "link2": (r - g > 80) & (r - b > 80),
-             "link3": (g - r > 60) & (g - b > 50)}
+    masks = {
+        "link1": (b - r > 80) & (b - g > 30),
+        "link2": (r - g > 80) & (r - b > 80),
+        "link3": (g - r > 60) & (g - b > 50),
+    }
     return {k: np.argwhere(m) for k, m in masks.items()}
 
 
@@ -172,8 +186,9 @@ def test_viewer_shows_the_robot_and_pauses(xvfb, tmp_path):
 
     swing().save(tmp_path / "swing.npz")
     env = _cli_env(DISPLAY=xvfb)
-    proc = _view(["--task", "swing_grasp_exact", "--policy", str(tmp_path / "swing.npz"),
-                  "--size", f"{WIDTH}x{HEIGHT}"], env)
+    proc = _view(
+        ["--task", "swing_grasp_exact", "--policy", str(tmp_path / "swing.npz"), "--size", f"{WIDTH}x{HEIGHT}"], env
+    )
     try:
         window = _window(xvfb, proc)
         paused = _first_frame(xvfb, window, tmp_path / "paused.png")
@@ -187,17 +202,20 @@ def test_viewer_shows_the_robot_and_pauses(xvfb, tmp_path):
         assert centre["link2"][1] < centre["link1"][1] - 40
         assert centre["link3"][0] > max(centre["link1"][0], centre["link2"][0]) + 40
         # They meet at the shoulder: link 1's and link 2's lowest pixels and the body's top.
-        ends = np.array([regions["link1"][regions["link1"][:, 0].argmax()],
-                         regions["link2"][regions["link2"][:, 0].argmax()],
-                         regions["link3"][regions["link3"][:, 0].argmin()]])
+        ends = np.array(
+            [
+                regions["link1"][regions["link1"][:, 0].argmax()],
+                regions["link2"][regions["link2"][:, 0].argmax()],
+                regions["link3"][regions["link3"][:, 0].argmin()],
+            ]
+        )
         assert np.ptp(ends, axis=0).max() < 0.1 * HEIGHT, ends
         # Still paused (dm_control's viewer starts paused): the same picture a second later.
         time.sleep(1.0)
         again = _regions(_shot(xvfb, window, tmp_path / "paused2.png"))["link2"]
         assert abs(len(again) - len(regions["link2"])) < 0.02 * len(regions["link2"])
         # Space resumes: the reference policy swings link 2 toward the target bar.
-        subprocess.run(["xdotool", "key", "--window", window, "space"], check=True,
-                       env={"DISPLAY": xvfb})
+        subprocess.run(["xdotool", "key", "--window", window, "space"], check=True, env={"DISPLAY": xvfb})
         moved = None
         for _ in range(20):
             time.sleep(1.0)
@@ -308,9 +326,11 @@ def test_viewer_follows_the_robot_along_the_ladder(xvfb, tmp_path):
                 moved = now
         if moved is None:
             proc.kill()
-            raise AssertionError(f"link 2 did not swing after Space: its columns {columns} against "
-                                 f"{regions['link2'].mean(axis=0)[1]:.0f} paused; the viewer's "
-                                 f"stderr: {proc.communicate(timeout=10)[1][-3000:]}")
+            raise AssertionError(
+                f"link 2 did not swing after Space: its columns {columns} against "
+                f"{regions['link2'].mean(axis=0)[1]:.0f} paused; the viewer's "
+                f"stderr: {proc.communicate(timeout=10)[1][-3000:]}"
+            )
         robot = np.vstack([v for v in moved.values() if len(v)])
         assert WIDTH / 4 < robot[:, 1].mean() < 3 * WIDTH / 4  # still followed
     finally:

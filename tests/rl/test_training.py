@@ -41,7 +41,8 @@ def test_shaped_reward_values():
     # at NEAR_MARGIN, slow: near = 0.1
     far = math.exp(-0.5 * (NEAR_MARGIN / margin) ** 2 * (-2 * math.log(0.1)))
     assert shaped_reward(NEAR_MARGIN, 0.1, False, 1.0, reward_margin_m=margin) == pytest.approx(
-        0.5 * far + 0.05, rel=1e-12)
+        0.5 * far + 0.05, rel=1e-12
+    )
     # at the axis, 1 m/s above the grasp speed: slow = 0.1
     assert shaped_reward(0.0, 1.2, False, 1.0, reward_margin_m=margin) == pytest.approx(0.55)
     # a grasp with 0.85 s left pays 1 + 85 steps: more than hovering (<= 1 per step) could
@@ -66,8 +67,7 @@ def test_same_dynamics_and_outcomes_as_swing_grasp_with_held_actions():
             b_ts = coarse.step(action)
             if not fine.task.outcome.done:
                 np.testing.assert_array_equal(fine.physics.angles(), coarse.physics.angles())
-                np.testing.assert_array_equal(fine.physics.velocities(),
-                                              coarse.physics.velocities())
+                np.testing.assert_array_equal(fine.physics.velocities(), coarse.physics.velocities())
         assert a_ts.last() and b_ts.discount == a_ts.discount
         assert coarse.task.outcome.status == fine.task.outcome.status
         assert coarse.task.outcome.time_s == fine.task.outcome.time_s
@@ -83,8 +83,7 @@ def test_batched_equals_dm_control_task():
 
     B = 4
     vec = batched.make("swing_grasp_rl", num_envs=B, seed=7)
-    envs = [suite.load("brachiation", "swing_grasp_rl", task_kwargs={"random": 7 + i})
-            for i in range(B)]
+    envs = [suite.load("brachiation", "swing_grasp_rl", task_kwargs={"random": 7 + i}) for i in range(B)]
     obs, _ = vec.reset()
     last = [env.reset() for env in envs]
     rng = np.random.default_rng(0)
@@ -101,8 +100,7 @@ def test_batched_equals_dm_control_task():
                 assert rewards[i] == pytest.approx(last[i].reward, rel=1e-12, abs=1e-15)
                 assert last[i].last() == bool(terminated[i] or truncated[i])
                 ends += last[i].last()
-            np.testing.assert_allclose(obs[i, :6], np.float32(
-                last[i].observation["orientations"]), rtol=0, atol=0)
+            np.testing.assert_allclose(obs[i, :6], np.float32(last[i].observation["orientations"]), rtol=0, atol=0)
     assert ends >= 8
 
 
@@ -113,8 +111,8 @@ def sb3():
 
 
 def test_adapter_follows_sb3_vecenv_contract(sb3):
-    from brachiation_mj.suite import batched
     from brachiation_mj.rl.sb3_env import SB3VecEnv
+    from brachiation_mj.suite import batched
 
     B = 3
     venv = SB3VecEnv(batched.make("swing_grasp_rl", num_envs=B, seed=0, time_limit=0.05))
@@ -154,17 +152,34 @@ def tiny_run(sb3, tmp_path_factory):
     out = tmp_path_factory.mktemp("rl") / "run"
     stdout, stderr = io.StringIO(), io.StringIO()
     with contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(stderr):
-        code = main(["train", "swing", "--steps", "2048", "--num-envs", "8", "--n-steps", "64",
-                     "--batch-size", "256", "--log-every", "256", "--eval-episodes", "4",
-                     "--out", str(out), "--json"])
+        code = main(
+            [
+                "train",
+                "swing",
+                "--steps",
+                "2048",
+                "--num-envs",
+                "8",
+                "--n-steps",
+                "64",
+                "--batch-size",
+                "256",
+                "--log-every",
+                "256",
+                "--eval-episodes",
+                "4",
+                "--out",
+                str(out),
+                "--json",
+            ]
+        )
     assert code == 0, stderr.getvalue()
     return out, stdout.getvalue(), stderr.getvalue()
 
 
 def test_tiny_training_run_writes_curve_policy_and_evaluation(tiny_run):
     out, stdout, stderr = tiny_run
-    for name in ("curve.csv", "curve.png", "policy.zip", "vecnormalize.pkl",
-                 "evaluation.json", "config.json"):
+    for name in ("curve.csv", "curve.png", "policy.zip", "vecnormalize.pkl", "evaluation.json", "config.json"):
         assert (out / name).stat().st_size > 0, name
     assert not list(out.glob(".*.tmp"))  # no temporary file left
     assert stderr == ""  # --json: no progress
@@ -181,7 +196,8 @@ def test_tiny_training_run_writes_curve_policy_and_evaluation(tiny_run):
     assert sum(int(r["episodes"]) for r in rows) >= 8  # each env ended its first episode
     for r in rows:
         assert float(r["success_rate"]) * int(r["episodes"]) == pytest.approx(
-            round(float(r["success_rate"]) * int(r["episodes"])), abs=1e-9)  # grasps / episodes
+            round(float(r["success_rate"]) * int(r["episodes"])), abs=1e-9
+        )  # grasps / episodes
         assert (float(r["capture_radius_m"]), float(r["max_grasp_speed_mps"])) == (0.005, 0.2)
     evaluation = json.loads((out / "evaluation.json").read_text())
     assert evaluation["episodes"] == 4 and len(evaluation["episodes_detail"]) == 4
@@ -195,8 +211,13 @@ def test_tiny_training_run_writes_curve_policy_and_evaluation(tiny_run):
     assert config["steps_trained"] == 2048 and config["hyperparameters"]["num_envs"] == 8
     # self-describing: what rebuilds the policy's environment
     assert {k: config[k] for k in ("kind", "task", "task_kwargs", "policy", "normalizer", "residual")} == {
-        "kind": "swing", "task": "swing_grasp_rl", "task_kwargs": {}, "policy": "policy.zip",
-        "normalizer": "vecnormalize.pkl", "residual": None}
+        "kind": "swing",
+        "task": "swing_grasp_rl",
+        "task_kwargs": {},
+        "policy": "policy.zip",
+        "normalizer": "vecnormalize.pkl",
+        "residual": None,
+    }
 
 
 def test_a_loaded_run_reproduces_its_evaluation(tiny_run):
@@ -232,8 +253,10 @@ def test_evaluate_cli_prints_the_success_rate_and_failures(tiny_run, capsys):
     assert main(["evaluate", "--policy", str(out), "--episodes", "4"]) == 0
     lines = capsys.readouterr().out.splitlines()
     grasped = round(4 * evaluation["success_rate"])
-    assert lines[0] == (f"swing_grasp_rl: {grasped}/4 grasped (success rate {evaluation['success_rate']:.1%}), "
-                        "seeds RandomState(1000000 + k), k = 0..3")
+    assert lines[0] == (
+        f"swing_grasp_rl: {grasped}/4 grasped (success rate {evaluation['success_rate']:.1%}), "
+        "seeds RandomState(1000000 + k), k = 0..3"
+    )
     by = ", ".join(f"{k} {n}" for k, n in sorted(evaluation["failures"].items())) or "none"
     assert lines[1] == f"  failures: {by}"
     assert lines[2] == "  the task's grasp test: within 5 mm of the bar's axis, slower than 0.2 m/s"
@@ -270,13 +293,20 @@ def test_view_policy_without_a_display_is_one_clear_line(tiny_run):
     repo = Path(__file__).resolve().parents[2]
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
     env["PYTHONPATH"] = str(repo)
-    proc = subprocess.run([sys.executable, "-m", "brachiation_mj.cli", "view", "--policy", str(tiny_run[0])],
-                          env=env, cwd=repo, capture_output=True, text=True, timeout=120)
+    proc = subprocess.run(
+        [sys.executable, "-m", "brachiation_mj.cli", "view", "--policy", str(tiny_run[0])],
+        env=env,
+        cwd=repo,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert proc.returncode == 2 and proc.stdout == ""
     assert proc.stderr.strip().splitlines() == [
         "brachiation-mj view: error: the viewer needs a display: neither DISPLAY nor WAYLAND_DISPLAY "
         "is set (run it on a desktop, over `ssh -X`, or under Xvfb: `xvfb-run -s '-screen 0 "
-        "1280x1024x24' brachiation-mj view`)"]
+        "1280x1024x24' brachiation-mj view`)"
+    ]
 
 
 def test_bad_run_directories_are_named(sb3, tmp_path, capsys):
@@ -288,13 +318,16 @@ def test_bad_run_directories_are_named(sb3, tmp_path, capsys):
         load_run(tmp_path / "missing")
     empty = tmp_path / "empty"
     empty.mkdir()
-    with pytest.raises(ParameterError, match=f"'{empty}' holds no trained policy: neither "
-                                             f"'{empty / 'policy.zip'}' nor '{empty / 'config.json'}' exists"):
+    with pytest.raises(
+        ParameterError,
+        match=f"'{empty}' holds no trained policy: neither "
+        f"'{empty / 'policy.zip'}' nor '{empty / 'config.json'}' exists",
+    ):
         load_run(empty)
-    (empty / "config.json").write_text(json.dumps({"kind": "swing", "task": "swing_grasp_rl",
-                                                   "policy": "policy.zip"}))
-    with pytest.raises(ParameterError, match=f"run directory '{empty}' lacks its policy: "
-                                             f"'{empty / 'policy.zip'}' not found"):
+    (empty / "config.json").write_text(json.dumps({"kind": "swing", "task": "swing_grasp_rl", "policy": "policy.zip"}))
+    with pytest.raises(
+        ParameterError, match=f"run directory '{empty}' lacks its policy: '{empty / 'policy.zip'}' not found"
+    ):
         load_run(empty)
     (empty / "config.json").write_text(json.dumps({"task": "swing_grasp_rl"}))
     with pytest.raises(ParameterError, match="does not describe a policy"):
@@ -303,13 +336,13 @@ def test_bad_run_directories_are_named(sb3, tmp_path, capsys):
     (empty / "policy.zip").write_text("not a zip")
     with pytest.raises(ParameterError, match=f"run directory '{empty}' has a policy but no config.json"):
         load_run(empty)
-    (empty / "config.json").write_text(json.dumps({"kind": "swing", "task": "swing_grasp_rl",
-                                                   "policy": "policy.zip"}))
+    (empty / "config.json").write_text(json.dumps({"kind": "swing", "task": "swing_grasp_rl", "policy": "policy.zip"}))
     with pytest.raises(ParameterError, match=f"'{empty / 'policy.zip'}' is not a Stable-Baselines3 PPO policy"):
         load_run(empty)
     assert main(["evaluate", "--policy", str(tmp_path / "missing")]) == 2
-    assert capsys.readouterr().err == (f"brachiation-mj evaluate: error: run directory not found: "
-                                       f"'{tmp_path / 'missing'}'\n")
+    assert capsys.readouterr().err == (
+        f"brachiation-mj evaluate: error: run directory not found: '{tmp_path / 'missing'}'\n"
+    )
 
 
 def test_bad_arguments_exit_with_a_message(sb3, capsys):
@@ -324,8 +357,9 @@ def test_bad_arguments_exit_with_a_message(sb3, capsys):
     with pytest.raises(SystemExit) as exc:
         main(["train", "swing", "--task", "swing"])
     assert exc.value.code == 2
-    assert ("argument --task: invalid choice: 'swing' (choose from 'swing_grasp', 'swing_grasp_exact', "
-            "'swing_grasp_rl')") in capsys.readouterr().err
+    assert (
+        "argument --task: invalid choice: 'swing' (choose from 'swing_grasp', 'swing_grasp_exact', 'swing_grasp_rl')"
+    ) in capsys.readouterr().err
 
 
 def test_variant_registered():
@@ -348,7 +382,7 @@ def test_potential_shaping_telescopes_and_keeps_the_grasp(sb3):
     task_rewards = rng.uniform(0, 1, T)  # the task's per-step terms are dropped
     r = shaped_rewards(task_rewards, none, none, phi[:-1], phi[1:], gamma)
     discounted = float(np.sum(gamma ** np.arange(T) * r))
-    assert discounted == pytest.approx(gamma ** T * phi[-1] - phi[0], abs=1e-12)
+    assert discounted == pytest.approx(gamma**T * phi[-1] - phi[0], abs=1e-12)
     # a grasp at the last step: its reward stays, the absorbing state's potential is 0
     grasp = none.copy()
     grasp[-1] = True
@@ -363,7 +397,6 @@ def test_potential_shaping_telescopes_and_keeps_the_grasp(sb3):
 def test_potential_shaping_wrapper_on_the_adapter(sb3):
     from brachiation_mj.rl.sb3_env import SB3VecEnv
     from brachiation_mj.rl.shaping import PotentialShaping, potential
-
     from brachiation_mj.suite import batched
 
     B, gamma = 3, 0.99
@@ -382,8 +415,8 @@ def test_potential_shaping_wrapper_on_the_adapter(sb3):
 
 def test_tolerance_curriculum_moves_to_the_tasks_limits(sb3):
     from brachiation_mj.rl.curriculum import ToleranceCurriculum
-    from brachiation_mj.suite import batched
     from brachiation_mj.rl.sb3_env import SB3VecEnv
+    from brachiation_mj.suite import batched
 
     venv = SB3VecEnv(batched.make("swing_grasp_rl", num_envs=2, seed=0))
     cur = ToleranceCurriculum(venv, window=4, promote=0.5, levels=2)
@@ -427,7 +460,6 @@ def test_tolerance_curriculum_reaches_the_randomized_envs_tasks(sb3):
 # ---------------------------------------------------------------- randomized training
 def test_suite_vector_env_equals_the_batched_env(sb3):
     from brachiation_mj.rl.envs import SuiteVectorEnv
-
     from brachiation_mj.suite import batched
 
     B = 3
@@ -454,8 +486,7 @@ def test_suite_vector_env_equals_the_batched_env(sb3):
 
 def test_swing_grasp_rl_randomized_is_seeded_and_sensed():
     def episode(seed):
-        env = suite.load("brachiation", "swing_grasp_rl",
-                         task_kwargs={"random": seed, "randomize": "realistic"})
+        env = suite.load("brachiation", "swing_grasp_rl", task_kwargs={"random": seed, "randomize": "realistic"})
         ts = env.reset()
         obs = [ts.observation["orientations"].copy()]
         for _ in range(5):
@@ -474,8 +505,8 @@ def test_swing_grasp_rl_randomized_is_seeded_and_sensed():
     counts = q / (2 * np.pi / env.task.randomize.encoder)
     np.testing.assert_allclose(counts, np.round(counts), atol=1e-6)
     assert env.control_timestep() == pytest.approx(0.010)
-    from brachiation_mj.suite import batched
     from brachiation_mj.errors import ParameterError
+    from brachiation_mj.suite import batched
 
     with pytest.raises(ParameterError, match="randomize"):
         batched.make("swing_grasp_rl", num_envs=1, seed=0, randomize="realistic")
@@ -520,8 +551,8 @@ def test_ladder_residual_env_applies_the_feed_forward(sb3, gait_plans):
 
 def test_sb3_seeding_follows_the_runs_convention(sb3):
     """PPO(seed=s) calls VecEnv.seed(s): training env i then starts from RandomState(1000 s + i)."""
-    from brachiation_mj.suite import batched
     from brachiation_mj.rl.sb3_env import SB3VecEnv
+    from brachiation_mj.suite import batched
 
     venv = SB3VecEnv(batched.make("swing_grasp_rl", num_envs=2, seed=0))
     assert venv.seed(2) == [2000, 2001]
@@ -538,8 +569,15 @@ def test_a_residual_run_saves_its_planned_swing_and_loads_again(sb3, least_effor
 
     plan = least_effort.trajectory.save(tmp_path / "plan.npz")
     out = tmp_path / "residual"
-    config = TrainConfig(out=out, steps=512, residual=True, trajectory=plan, eval_episodes=2, log_every=256,
-                         hyperparameters=Hyperparameters(num_envs=4, n_steps=64, batch_size=128))
+    config = TrainConfig(
+        out=out,
+        steps=512,
+        residual=True,
+        trajectory=plan,
+        eval_episodes=2,
+        log_every=256,
+        hyperparameters=Hyperparameters(num_envs=4, n_steps=64, batch_size=128),
+    )
     evaluation = train(config)
     recorded = json.loads((out / "config.json").read_text())
     assert recorded["residual"]["scale"] == 0.5 and recorded["residual"]["trajectory"] == "trajectory.npz"
@@ -550,6 +588,7 @@ def test_a_residual_run_saves_its_planned_swing_and_loads_again(sb3, least_effor
     (out / "trajectory.npz").unlink()
     from brachiation_mj.errors import ParameterError
 
-    with pytest.raises(ParameterError, match=f"run directory '{out}' lacks its planned swing: "
-                                             f"'{out / 'trajectory.npz'}' not found"):
+    with pytest.raises(
+        ParameterError, match=f"run directory '{out}' lacks its planned swing: '{out / 'trajectory.npz'}' not found"
+    ):
         load_run(out)

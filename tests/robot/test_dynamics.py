@@ -8,10 +8,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from brachiation_mj.robot import dynamics
-
-from brachiation_mj.robot import kinematics
 from brachiation_mj.errors import StateError
+from brachiation_mj.robot import dynamics, kinematics
 from brachiation_mj.robot.params import FINAL_POSTURE, INITIAL_POSTURE, PAPER_ROBOT, bar_spacing
 
 angles = arrays(np.float64, 3, elements=st.floats(-np.pi, np.pi, allow_nan=False))

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from brachiation_mj.robot import motor
 from brachiation_mj.errors import ParameterError
+from brachiation_mj.robot import motor
 from brachiation_mj.robot.params import PAPER_MOTOR
 
 

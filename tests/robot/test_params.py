@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from brachiation_mj.robot import kinematics
 from brachiation_mj.errors import ParameterError
+from brachiation_mj.robot import kinematics
 from brachiation_mj.robot.params import (
     DT,
     FINAL_POSTURE,
@@ -83,8 +83,13 @@ def test_gear_ratio_must_be_positive(value):
 
 @pytest.mark.parametrize(
     "field,value",
-    [("rated_voltage", 0.0), ("stall_torque_motor", -1.0), ("no_load_speed_motor", math.inf),
-     ("gear_efficiency", 1.5), ("gear_efficiency", 0.0)],
+    [
+        ("rated_voltage", 0.0),
+        ("stall_torque_motor", -1.0),
+        ("no_load_speed_motor", math.inf),
+        ("gear_efficiency", 1.5),
+        ("gear_efficiency", 0.0),
+    ],
 )
 def test_motor_validation(field, value):
     with pytest.raises(ParameterError, match=field):
@@ -125,9 +130,7 @@ def test_mirrored_view_is_the_same_physics():
     qd = np.stack([np.zeros(50), s, -s], axis=-1)
     mq, mqd = mirror_state(q, qd)
     mir = PAPER_ROBOT.mirrored()
-    np.testing.assert_allclose(
-        dynamics.kinetic_energy(mq, mqd, mir), dynamics.kinetic_energy(q, qd), rtol=1e-12
-    )
+    np.testing.assert_allclose(dynamics.kinetic_energy(mq, mqd, mir), dynamics.kinetic_energy(q, qd), rtol=1e-12)
     # Potential differs by a constant shift of the reference point (hook 2 vs hook 1 height).
     h2 = kinematics.hook2(q)[:, 1]
     m_total = PAPER_ROBOT.m0 + PAPER_ROBOT.m1 + PAPER_ROBOT.m2 + PAPER_ROBOT.m3
@@ -154,6 +157,7 @@ def test_payload_is_a_point_mass_at_the_body_tip():
     phi3 = q[0] + q[2]
     tip_z = -p.l1 * np.cos(q[0]) - p.l3 * np.cos(phi3)
     assert dynamics.potential_energy(q, r) == pytest.approx(
-        dynamics.potential_energy(q, p) + mp * p.g * tip_z, rel=1e-12)
+        dynamics.potential_energy(q, p) + mp * p.g * tip_z, rel=1e-12
+    )
     with pytest.raises(ParameterError, match=r"payload mass must be a finite number >= 0 kg, got -0.1"):
         PAPER_ROBOT.with_payload(-0.1)

@@ -13,9 +13,9 @@ import pytest
 
 from brachiation_mj.errors import ParameterError
 from brachiation_mj.mjcf import free, hands
+from brachiation_mj.mjcf import ladder_model as lm
 from brachiation_mj.mjcf.conventions import to_mujoco, to_paper
 from brachiation_mj.robot.params import FINAL_POSTURE, INITIAL_POSTURE, PAPER_ROBOT, bar_spacing, mirror_state
-from brachiation_mj.mjcf import ladder_model as lm
 from brachiation_mj.sim import gait, swing_plans, swing_tracker
 from brachiation_mj.sim import traversal as tv
 from brachiation_mj.sim.hands import Hand
@@ -180,8 +180,9 @@ def test_short_traversal_end_to_end(gait_plans):
         assert s["plan_time_s"] == 0.0  # cached
         assert 0.0 < s["positive_work_j"] < s["energy_j"] < 1.0  # the copper losses come on top
     assert d["distance_m"] == pytest.approx(2 * X0, abs=1e-12)
-    assert d["cost_of_transport"] == pytest.approx(d["electrical_energy_j"] / (MASS * PAPER_ROBOT.g * 2 * X0),
-                                                   rel=1e-12)
+    assert d["cost_of_transport"] == pytest.approx(
+        d["electrical_energy_j"] / (MASS * PAPER_ROBOT.g * 2 * X0), rel=1e-12
+    )
     assert d["electrical_energy_j"] > sum(s["energy_j"] for s in d["swings"])  # the dwell draws too
     json.dumps(d)
     # the same seed, the same traversal
@@ -264,8 +265,9 @@ def test_a_tilted_swing_starts_after_the_dwell_turned_the_body(gait_plans, monke
             start.update(phi=float(_wrapped(q[0] + q[2])), rate=float(qd[0] + qd[2]), t=d.time)
 
     ladder = lm.ladder_geometry(bars, (X0,) * (bars - 2) + (long,))
-    res = gait.run_gait(ladder=ladder, seed=0, frame_callback=watch,
-                        scenario=None if scenario is None else sc.get(scenario))
+    res = gait.run_gait(
+        ladder=ladder, seed=0, frame_callback=watch, scenario=None if scenario is None else sc.get(scenario)
+    )
     assert res.reached_end and [p.tilt_start_rad for p in res.plans] == [0.0] * last + [-0.2]
     assert res.plans[-1].hand == (2 if bars == 5 else 1)
     before = res.outcome.swings[last - 1]
@@ -313,11 +315,18 @@ def test_irregular_plans_start_where_the_robot_is(seed, monkeypatch):
         end = q1
 
 
-@pytest.mark.parametrize("kwargs, match", [
-    ({"bars": 2}, "bars=2"), ({"bars": 3.5}, "3.5"), ({"seed": -1}, "seed"),
-    ({"controller": "lqr"}, "lqr"), ({"dwell_s": float("nan")}, "dwell_s"),
-    ({"swing_time_limit_s": 0.0}, "swing_time_limit_s"), ({"irregular": "yes"}, "irregular"),
-])
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"bars": 2}, "bars=2"),
+        ({"bars": 3.5}, "3.5"),
+        ({"seed": -1}, "seed"),
+        ({"controller": "lqr"}, "lqr"),
+        ({"dwell_s": float("nan")}, "dwell_s"),
+        ({"swing_time_limit_s": 0.0}, "swing_time_limit_s"),
+        ({"irregular": "yes"}, "irregular"),
+    ],
+)
 def test_bad_input_names_the_value(kwargs, match):
     with pytest.raises(ParameterError, match=match):
         gait.run_gait(**kwargs)
@@ -344,8 +353,19 @@ def test_cli_ladder_json(gait_plans, capsys):
     assert main(["ladder", "--bars", "4", "--json"]) == 0
     d = json.loads(capsys.readouterr().out)
     assert d["reached_end"] and d["bars"] == 4 and d["swings_completed"] == 2
-    keys = {"hand", "from_bar", "to_bar", "spacing_m", "height_m", "T", "effort", "plan_time_s",
-            "grasp_time_s", "impact_speed_mps", "energy_j"}
+    keys = {
+        "hand",
+        "from_bar",
+        "to_bar",
+        "spacing_m",
+        "height_m",
+        "T",
+        "effort",
+        "plan_time_s",
+        "grasp_time_s",
+        "impact_speed_mps",
+        "energy_j",
+    }
     assert all(keys <= set(s) and s["tilt_start_rad"] == 0.0 for s in d["swings"])
     assert {"cost_of_transport", "plan_time_max_s", "wall_time_s"} <= set(d)
     assert main(["ladder", "--bars", "4", "--episodes", "2", "--workers", "0", "--json"]) == 0
@@ -366,5 +386,6 @@ def test_fast_voltage_is_voltage(gait_plans, plan_index):
         q = np.array(INITIAL_POSTURE) + rng.normal(scale=2.0, size=3) + 2 * math.pi * rng.integers(-2, 3, 3)
         qd = rng.normal(scale=3.0, size=3)
         t = rng.uniform(0.0, 1.0)
-        np.testing.assert_allclose(tracker.fast_voltage(t, q.tolist(), qd.tolist()), tracker.voltage(t, q, qd),
-                                   rtol=1e-12, atol=1e-9)
+        np.testing.assert_allclose(
+            tracker.fast_voltage(t, q.tolist(), qd.tolist()), tracker.voltage(t, q, qd), rtol=1e-12, atol=1e-9
+        )

@@ -20,13 +20,31 @@ from brachiation_mj.sim import scenario as sc
 from brachiation_mj.sim import traversal as tv
 from brachiation_mj.sim.hands import Hand
 
-FIELDS = ("body_mass", "body_ipos", "body_inertia", "actuator_gainprm", "actuator_forcerange", "dof_damping",
-          "numeric_data")
+FIELDS = (
+    "body_mass",
+    "body_ipos",
+    "body_inertia",
+    "actuator_gainprm",
+    "actuator_forcerange",
+    "dof_damping",
+    "numeric_data",
+)
 
 
 def _figures(res: gait_result.GaitResult) -> list[tuple]:
-    return [(s.hand, s.to_bar, s.status, s.grasp_time_s, s.impact_speed_mps, s.tip_distance_m, s.energy_j,
-             s.positive_work_j) for s in res.outcome.swings]
+    return [
+        (
+            s.hand,
+            s.to_bar,
+            s.status,
+            s.grasp_time_s,
+            s.impact_speed_mps,
+            s.tip_distance_m,
+            s.energy_j,
+            s.positive_work_j,
+        )
+        for s in res.outcome.swings
+    ]
 
 
 def _close(a: list[tuple], b: list[tuple], tol: float) -> None:
@@ -57,8 +75,11 @@ def test_lean_step_path_leaves_the_episode_unchanged(gait_plans, monkeypatch):
     """A seeded 4-bar episode (both hands) by the lean path and by the controller's numpy path
     (a tracker per swing, as before): the same outcome, figures equal to 1e-12."""
     lean = gait.run_gait(4, seed=11)
-    monkeypatch.setattr(swing_tracker, "tracker_for",
-                        lambda plan, controller, motor: swing_tracker.SwingTracker(plan, controller, motor, lean=False))
+    monkeypatch.setattr(
+        swing_tracker,
+        "tracker_for",
+        lambda plan, controller, motor: swing_tracker.SwingTracker(plan, controller, motor, lean=False),
+    )
     ref = gait.run_gait(4, seed=11)
     assert lean.reached_end and ref.reached_end
     _close(_figures(lean), _figures(ref), 1e-12)
@@ -104,8 +125,11 @@ def test_realistic_hand1_catch_needs_the_seat(gait_plans, monkeypatch):
     assert seated.reached_end, seated.outcome.message
     assert all(s.tip_distance_m <= 0.005 and s.impact_speed_mps <= 0.2 for s in seated.outcome.swings)
     monkeypatch.setattr(tvlqr, "SEAT_DEPTH", 0.0)
-    monkeypatch.setattr(swing_tracker, "tracker_for",  # trackers made now, with no seat, and not kept
-                        lambda plan, controller, motor: swing_tracker.SwingTracker(plan, controller, motor))
+    monkeypatch.setattr(
+        swing_tracker,
+        "tracker_for",  # trackers made now, with no seat, and not kept
+        lambda plan, controller, motor: swing_tracker.SwingTracker(plan, controller, motor),
+    )
     tip, finger = [], []
 
     def watch(model, data, trav):
@@ -217,11 +241,37 @@ def test_episodes_on_a_local_cluster_equal_the_serial_ones(gait_plans):
 def test_cli_ladder_scenario(gait_plans, capsys):
     from brachiation_mj.cli.main import main
 
-    assert main(["ladder", "--bars", "3", "--scenario", "realistic", "--friction", "0.01", "--episodes", "2",
-                 "--workers", "0", "--seed", "9", "--json"]) == 0
+    assert (
+        main(
+            [
+                "ladder",
+                "--bars",
+                "3",
+                "--scenario",
+                "realistic",
+                "--friction",
+                "0.01",
+                "--episodes",
+                "2",
+                "--workers",
+                "0",
+                "--seed",
+                "9",
+                "--json",
+            ]
+        )
+        == 0
+    )
     d = json.loads(capsys.readouterr().out)
-    assert d["scenario_levels"] == {"mass": 0.1, "motor": 0.1, "friction_nms": 0.01, "start_angle_deg": 1.0,
-                                    "start_velocity_degps": 3.0, "encoder_counts": 2000, "delay_s": 0.005}
+    assert d["scenario_levels"] == {
+        "mass": 0.1,
+        "motor": 0.1,
+        "friction_nms": 0.01,
+        "start_angle_deg": 1.0,
+        "start_velocity_degps": 3.0,
+        "encoder_counts": 2000,
+        "delay_s": 0.005,
+    }
     assert d["seeds"] == [9, 10] and 0.0 <= d["draw"]["mu1_nms"] <= 0.01
     assert main(["ladder", "--bars", "3", "--mass", "nan"]) == 2
     assert "--mass must be a finite number >= 0, got nan" in capsys.readouterr().err

@@ -27,8 +27,10 @@ def test_description_names_model_elements_and_the_release_distance():
     assert [h.index for h in HANDS] == [1, 2]
     assert HAND2.open_geoms == ("hook2", "arm2_collision")
     assert HAND1.open_geoms == ("hook1", "arm1_collision")
-    for hand, link, bar, length in ((HAND1, "arm1", "bar_pivot", PAPER_ROBOT.l1),
-                                    (HAND2, "arm2", "bar_rear", PAPER_ROBOT.l2)):
+    for hand, link, bar, length in (
+        (HAND1, "arm1", "bar_pivot", PAPER_ROBOT.l1),
+        (HAND2, "arm2", "bar_rear", PAPER_ROBOT.l2),
+    ):
         assert set(hand.open_geoms) <= set(COLLISION_GEOMS)
         site = model.site(hand.tip_site)
         assert model.body(int(site.bodyid[0])).name == link
@@ -49,8 +51,11 @@ def test_open_and_close_switch_exactly_the_open_geoms():
     assert not hand.is_open
     hand.open()
     assert hand.is_open
-    off = {model.geom(i).name for i in range(model.ngeom)
-           if model.geom_contype[i] == 0 and model.geom_conaffinity[i] == 0 and before[0][i] != 0}
+    off = {
+        model.geom(i).name
+        for i in range(model.ngeom)
+        if model.geom_contype[i] == 0 and model.geom_conaffinity[i] == 0 and before[0][i] != 0
+    }
     assert off == {"hook2", "arm2_collision"}
     hand.close()
     assert not hand.is_open
@@ -101,8 +106,7 @@ def test_grasp_release_and_holding():
     with pytest.raises(ModelFileError, match="hand2_on_bar_pivot"):
         hand.grasp("bar_pivot")  # the task's model has no such equality
     with pytest.raises(ModelFileError, match="hook9"):
-        Hand(HAND2.__class__(9, "hook2_tip", ("hook9",), ()), env.physics.model.ptr,
-             env.physics.data.ptr)
+        Hand(HAND2.__class__(9, "hook2_tip", ("hook9",), ()), env.physics.model.ptr, env.physics.data.ptr)
 
 
 def test_plain_model_start_has_the_tip_on_bar_rear():
@@ -122,8 +126,9 @@ def test_task_and_verification_release_at_the_same_step(least_effort, controller
     from brachiation_mj.suite import reference
 
     tracked = verification.track(least_effort.trajectory, controller=controller)
-    episode = reference.evaluate(least_effort.trajectory, episodes=1, controller=controller,
-                                 task_name="swing_grasp_exact").outcomes[0]
+    episode = reference.evaluate(
+        least_effort.trajectory, episodes=1, controller=controller, task_name="swing_grasp_exact"
+    ).outcomes[0]
     assert episode.grasped, episode.message
     assert tracked.release_time_s == pytest.approx(episode.release_time_s, abs=1e-9)
     assert tracked.release_time_s == pytest.approx(release_s, abs=1e-9)

@@ -37,8 +37,14 @@ def test_apply_restore_is_exact(env):
     before = _fields(model)
     saved = sc.apply(model, sc.REALISTIC.draw(7))
     changed = [k for k, v in _fields(model).items() if v != before[k]]
-    assert set(changed) == {"body_mass", "body_ipos", "body_inertia", "actuator_gainprm",
-                            "actuator_forcerange", "dof_damping"}
+    assert set(changed) == {
+        "body_mass",
+        "body_ipos",
+        "body_inertia",
+        "actuator_gainprm",
+        "actuator_forcerange",
+        "dof_damping",
+    }
     sc.restore(model, saved)
     after = _fields(model)
     assert after.keys() == before.keys()
@@ -72,8 +78,12 @@ def test_draw_changes_the_physics_as_stated():
         dof = model.joint(name.replace("_motor", "")).dofadr[0]
         assert data.qfrc_actuator[dof] == pytest.approx(expected, rel=1e-9)
     assert dcmotor_torque(10.0, 3.0) == pytest.approx(
-        PAPER_MOTOR.gear_ratio * PAPER_MOTOR.torque_constant / PAPER_MOTOR.resistance
-        * (10.0 - PAPER_MOTOR.torque_constant * PAPER_MOTOR.gear_ratio * 3.0), rel=1e-12)
+        PAPER_MOTOR.gear_ratio
+        * PAPER_MOTOR.torque_constant
+        / PAPER_MOTOR.resistance
+        * (10.0 - PAPER_MOTOR.torque_constant * PAPER_MOTOR.gear_ratio * 3.0),
+        rel=1e-12,
+    )
 
 
 def test_draws_are_seeded_and_bounded():
@@ -103,7 +113,13 @@ def test_levels_only_and_scaled():
     assert sc.get("realistic") == sc.REALISTIC
     two = sc.REALISTIC.scaled(2.0)
     assert (two.mass, two.motor, two.friction, two.start, two.encoder, two.delay) == (
-        0.2, 0.2, 0.04, (2.0, 6.0), 1000, 0.01)
+        0.2,
+        0.2,
+        0.04,
+        (2.0, 6.0),
+        1000,
+        0.01,
+    )
     enc = sc.REALISTIC.only("encoder")
     assert enc == sc.Scenario(encoder=2000)
     kw = sc.REALISTIC.task_kwargs(4)
@@ -111,11 +127,20 @@ def test_levels_only_and_scaled():
     assert sc.NOMINAL.task_kwargs(4)["angle_noise"] == 0.0
 
 
-@pytest.mark.parametrize("kwargs, name", [
-    ({"mass": -0.1}, "mass"), ({"mass": 1.0}, "mass"), ({"motor": float("nan")}, "motor"),
-    ({"friction": -1}, "friction"), ({"encoder": 2.5}, "encoder"), ({"encoder": -1}, "encoder"),
-    ({"delay": -0.001}, "delay"), ({"start": (1.0,)}, "start"), ({"start": (1.0, -3.0)}, "start"),
-])
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [
+        ({"mass": -0.1}, "mass"),
+        ({"mass": 1.0}, "mass"),
+        ({"motor": float("nan")}, "motor"),
+        ({"friction": -1}, "friction"),
+        ({"encoder": 2.5}, "encoder"),
+        ({"encoder": -1}, "encoder"),
+        ({"delay": -0.001}, "delay"),
+        ({"start": (1.0,)}, "start"),
+        ({"start": (1.0, -3.0)}, "start"),
+    ],
+)
 def test_bad_levels_are_named(kwargs, name):
     with pytest.raises(ParameterError, match=name):
         sc.Scenario(**kwargs)
@@ -181,8 +206,9 @@ class _Counter:
         return np.array([self.k, -self.k], dtype=float)
 
 
-@pytest.mark.parametrize("delay, expected", [(0.0, [1, 2, 3, 4, 5]), (0.004, [1, 1, 1, 2, 3]),
-                                             (0.005, [1, 1, 1, 1.5, 2.5])])
+@pytest.mark.parametrize(
+    "delay, expected", [(0.0, [1, 2, 3, 4, 5]), (0.004, [1, 1, 1, 2, 3]), (0.005, [1, 1, 1, 1.5, 2.5])]
+)
 def test_delay_fifo(env, delay, expected):
     policy = SensedPolicy(env.physics, _Counter(), delay=delay, control_timestep=0.002)
     ts = env.reset()

@@ -28,10 +28,17 @@ def fake_solver(unit):
     for T in unit.T:
         centre = _centre(unit.hand, unit.spacing)
         ok = abs(T - centre) <= 0.03 + 1e-9
-        out.append({"feasible": ok, "effort": 0.01 + (T - centre) ** 2 + (unit.spacing - 0.25) ** 2 if ok else None,
-                    "envelope_margin_min_nm": 0.3 - 10 * abs(T - centre),
-                    "least_violation_nm": None if ok else 10 * abs(T - centre) - 0.3,
-                    "status": "Solve_Succeeded", "solve_time_s": 0.01, "iterations": 7})
+        out.append(
+            {
+                "feasible": ok,
+                "effort": 0.01 + (T - centre) ** 2 + (unit.spacing - 0.25) ** 2 if ok else None,
+                "envelope_margin_min_nm": 0.3 - 10 * abs(T - centre),
+                "least_violation_nm": None if ok else 10 * abs(T - centre) - 0.3,
+                "status": "Solve_Succeeded",
+                "solve_time_s": 0.01,
+                "iterations": 7,
+            }
+        )
     return out
 
 
@@ -51,8 +58,7 @@ def _assert_every_point_holds_the_stand_in_answer(out, grid):
 
 
 def _grid():
-    return atlas.make_grid(hand=(1, 2), T=tuple(np.round(np.arange(0.55, 0.7001, 0.01), 3)),
-                           spacing=(0.23, 0.24, 0.25))
+    return atlas.make_grid(hand=(1, 2), T=tuple(np.round(np.arange(0.55, 0.7001, 0.01), 3)), spacing=(0.23, 0.24, 0.25))
 
 
 def test_sweep_resumes_after_an_interruption_and_computes_only_what_is_missing(tmp_path):
@@ -137,8 +143,22 @@ def test_cli_sweep_and_atlas_pictures(tmp_path, capsys, monkeypatch):
     monkeypatch.setattr(atlas, "solve_unit", fake_solver)
     monkeypatch.setattr(atlas.run_sweep, "__kwdefaults__", {**atlas.run_sweep.__kwdefaults__, "solver": fake_solver})
     out = tmp_path / "a.zarr"
-    rc = main(["sweep", "--hand", "1,2", "--T", "0.55:0.70:0.01", "--spacing", "0.23,0.24,0.25",
-               "--workers", "1", "--out", str(out), "--json"])
+    rc = main(
+        [
+            "sweep",
+            "--hand",
+            "1,2",
+            "--T",
+            "0.55:0.70:0.01",
+            "--spacing",
+            "0.23,0.24,0.25",
+            "--workers",
+            "1",
+            "--out",
+            str(out),
+            "--json",
+        ]
+    )
     cap = capsys.readouterr()
     assert rc == 0 and cap.err == ""
     d = json.loads(cap.out)
@@ -150,14 +170,17 @@ def test_cli_sweep_and_atlas_pictures(tmp_path, capsys, monkeypatch):
     assert math.isclose(s["hands"]["2"]["least_effort_T_s"], 0.64)
 
 
-@pytest.mark.parametrize("argv, message", [
-    (["--T", "0.9:0.5:0.01"], "reversed"),
-    (["--T", "0.5:0.9:0.03"], "does not divide"),
-    (["--payload", "-0.1"], "payload must be >= 0"),
-    (["--gear", "0"], "gear must be > 0"),
-    (["--hand", "3"], "hand must be 1 or 2"),
-    (["--dock-time", "1"], "dock_time_s must be <= 0.35, got 1.0"),
-])
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--T", "0.9:0.5:0.01"], "reversed"),
+        (["--T", "0.5:0.9:0.03"], "does not divide"),
+        (["--payload", "-0.1"], "payload must be >= 0"),
+        (["--gear", "0"], "gear must be > 0"),
+        (["--hand", "3"], "hand must be 1 or 2"),
+        (["--dock-time", "1"], "dock_time_s must be <= 0.35, got 1.0"),
+    ],
+)
 def test_cli_bad_input_names_the_value(tmp_path, capsys, argv, message):
     rc = main(["sweep", "--out", str(tmp_path / "x.zarr"), "--workers", "1", *argv, "--json"])
     assert rc == 2 and message in capsys.readouterr().err
@@ -170,7 +193,19 @@ def test_unreachable_scheduler_from_the_cli(tmp_path, capsys):
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
-    rc = main(["sweep", "--T", "0.6", "--spacing", "0.25", "--out", str(tmp_path / "y.zarr"),
-               "--scheduler", f"tcp://127.0.0.1:{port}", "--json"])
+    rc = main(
+        [
+            "sweep",
+            "--T",
+            "0.6",
+            "--spacing",
+            "0.25",
+            "--out",
+            str(tmp_path / "y.zarr"),
+            "--scheduler",
+            f"tcp://127.0.0.1:{port}",
+            "--json",
+        ]
+    )
     assert rc == 2 and f"cannot reach the dask scheduler at tcp://127.0.0.1:{port}" in capsys.readouterr().err
     assert not (tmp_path / "y.zarr").exists()

@@ -56,8 +56,11 @@ def test_grid_validation_names_the_value():
         _grid(hand=(3,))
     # a line runs along T in the grid's order and stores each answer at its index: an unsorted
     # or repeated axis would file answers under another T (or never finish the line)
-    with pytest.raises(ParameterError, match=r"the T axis must be strictly increasing \(sorted, no repeats\), "
-                                             r"got \(0.65, 0.64\)"):
+    with pytest.raises(
+        ParameterError,
+        match=r"the T axis must be strictly increasing \(sorted, no repeats\), "
+        r"got \(0.65, 0.64\)",
+    ):
         _grid(T=(0.65, 0.64))
     with pytest.raises(ParameterError, match=r"the T axis must be strictly increasing .*got \(0.645, 0.645\)"):
         _grid(T=(0.645, 0.645))
@@ -98,17 +101,30 @@ def test_store_resumes_refuses_another_grid_and_overwrites(tmp_path):
     units = plan_units(g, workers=1)
     assert store.done().shape == g.shape and not store.done().any()
     u = units[0]
-    store.write(u, [{"feasible": True, "effort": 0.01 * (k + 1), "envelope_margin_min_nm": 0.2,
-                     "least_violation_nm": None, "status": "Solve_Succeeded", "solve_time_s": 0.1,
-                     "iterations": 12} for k in range(u.points)])
+    store.write(
+        u,
+        [
+            {
+                "feasible": True,
+                "effort": 0.01 * (k + 1),
+                "envelope_margin_min_nm": 0.2,
+                "least_violation_nm": None,
+                "status": "Solve_Succeeded",
+                "solve_time_s": 0.1,
+                "iterations": 12,
+            }
+            for k in range(u.points)
+        ],
+    )
     # reopened with the same grid: the finished unit is not planned again
     again = AtlasStore(path, g)
     left = plan_units(g, workers=1, done=again.done())
     assert len(left) == len(units) - 1 and u not in left
     ds = open_dataset(path)
     ih, ix, iz, ig, ip = u.index
-    np.testing.assert_allclose(ds["effort"].values[ih, list(u.t_indices), ix, iz, ig, ip],
-                               [0.01 * (k + 1) for k in range(u.points)])
+    np.testing.assert_allclose(
+        ds["effort"].values[ih, list(u.t_indices), ix, iz, ig, ip], [0.01 * (k + 1) for k in range(u.points)]
+    )
     assert ds["status_name"].values[ih, u.t_indices[0], ix, iz, ig, ip] == "Solve_Succeeded"
     assert ds["status_name"].values[ih, u.t_indices[0], 1 - ix, iz, ig, ip] == "not computed"
     assert ds["effort"].attrs["units"] == "N^2 m^2 s"
@@ -132,15 +148,28 @@ def test_store_opens_with_plain_xarray_without_warnings(tmp_path):
     path = tmp_path / "atlas.zarr"
     store = AtlasStore(path, g)
     u = plan_units(g, workers=1)[0]
-    store.write(u, [{"feasible": False, "effort": None, "envelope_margin_min_nm": -0.5,
-                     "least_violation_nm": 0.25 + k, "status": "Solve_Succeeded", "solve_time_s": 0.1,
-                     "iterations": 30} for k in range(u.points)])
+    store.write(
+        u,
+        [
+            {
+                "feasible": False,
+                "effort": None,
+                "envelope_margin_min_nm": -0.5,
+                "least_violation_nm": 0.25 + k,
+                "status": "Solve_Succeeded",
+                "solve_time_s": 0.1,
+                "iterations": 30,
+            }
+            for k in range(u.points)
+        ],
+    )
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # consolidated metadata: no fallback warning
         ds = xr.open_zarr(str(path))
         ih, ix, iz, ig, ip = u.index
-        np.testing.assert_array_equal(ds["least_violation_nm"].values[ih, list(u.t_indices), ix, iz, ig, ip],
-                                      [0.25 + k for k in range(u.points)])
+        np.testing.assert_array_equal(
+            ds["least_violation_nm"].values[ih, list(u.t_indices), ix, iz, ig, ip], [0.25 + k for k in range(u.points)]
+        )
         assert int(ds["done"].sum()) == u.points
 
 

@@ -7,8 +7,8 @@ import sys
 import numpy as np
 import pytest
 
-from brachiation_mj.studies import crosscheck_equations as crosscheck
 from brachiation_mj.cli.main import main
+from brachiation_mj.studies import crosscheck_equations as crosscheck
 
 
 @pytest.fixture(scope="module")
@@ -40,8 +40,7 @@ def test_exactly_the_five_typos_of_the_spec(report):
 
 
 def test_w1_typo_is_exactly_the_sign_of_the_joint_lump_term():
-    from brachiation_mj.robot import dynamics
-    from brachiation_mj.robot import printed
+    from brachiation_mj.robot import dynamics, printed
     from brachiation_mj.robot.params import PAPER_ROBOT as p
 
     rng = np.random.default_rng(1)
@@ -75,8 +74,15 @@ def test_seeded_and_reproducible():
 def test_cli_json(capsys):
     assert main(["crosscheck", "--json", "--states", "1000"]) == 0
     out = json.loads(capsys.readouterr().out)
-    for key in ("states", "mass_matrix_max_rel_err", "bias_max_rel_err", "forward_dynamics_max_rel_err",
-                "trajectory_max_abs_err_rad", "energy_drift_rel", "printed_typos"):
+    for key in (
+        "states",
+        "mass_matrix_max_rel_err",
+        "bias_max_rel_err",
+        "forward_dynamics_max_rel_err",
+        "trajectory_max_abs_err_rad",
+        "energy_drift_rel",
+        "printed_typos",
+    ):
         assert key in out
     assert out["states"] == 1000 and out["passed"] is True
     assert len(out["printed_typos"]) == 5
@@ -84,10 +90,18 @@ def test_cli_json(capsys):
 
 
 def test_cli_table_and_bad_input():
-    res = subprocess.run([sys.executable, "-m", "brachiation_mj.cli.main", "crosscheck", "--states", "200"],
-                         capture_output=True, text=True, timeout=120)
+    res = subprocess.run(
+        [sys.executable, "-m", "brachiation_mj.cli.main", "crosscheck", "--states", "200"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert res.returncode == 0, res.stderr
     assert "mass matrix A" in res.stdout and "Typos found: 5" in res.stdout and "PASS" in res.stdout
-    res = subprocess.run([sys.executable, "-m", "brachiation_mj.cli.main", "crosscheck", "--states", "0"],
-                         capture_output=True, text=True, timeout=60)
+    res = subprocess.run(
+        [sys.executable, "-m", "brachiation_mj.cli.main", "crosscheck", "--states", "0"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert res.returncode == 2 and "--states must be >= 1, got 0" in res.stderr

@@ -55,10 +55,22 @@ def test_report_has_every_stage(result):
 def test_outputs_replace_the_old_directory(result):
     names = {p.name for p in result.out_dir.iterdir()}
     assert "stale.txt" not in names
-    for name in ("report.md", "report.json", "crosscheck.txt", "least_effort.npz", "paper.npz",
-                 "swing_stick.mp4", "swing_stick_4x.mp4", "swing_stick.gif", "swing_realistic.mp4",
-                 "swing_realistic_4x.mp4", "stick_diagram.png",
-                 "least_effort_fig3_torques.png", "paper_fig7_stick.png", "ladder.json"):
+    for name in (
+        "report.md",
+        "report.json",
+        "crosscheck.txt",
+        "least_effort.npz",
+        "paper.npz",
+        "swing_stick.mp4",
+        "swing_stick_4x.mp4",
+        "swing_stick.gif",
+        "swing_realistic.mp4",
+        "swing_realistic_4x.mp4",
+        "stick_diagram.png",
+        "least_effort_fig3_torques.png",
+        "paper_fig7_stick.png",
+        "ladder.json",
+    ):
         assert name in names, name
     assert not [p for p in result.out_dir.parent.iterdir() if p.name.startswith(".outputs")]
 
@@ -91,8 +103,12 @@ def test_slow_motion_videos(result):
 
 @pytest.mark.slow
 def test_videos_decode(result):
-    for name, (w, h) in (("swing_stick.mp4", (1280, 720)), ("swing_realistic.mp4", (640, 360)),
-                         ("swing_stick_4x.mp4", (1280, 720)), ("swing_realistic_4x.mp4", (640, 360))):
+    for name, (w, h) in (
+        ("swing_stick.mp4", (1280, 720)),
+        ("swing_realistic.mp4", (640, 360)),
+        ("swing_stick_4x.mp4", (1280, 720)),
+        ("swing_realistic_4x.mp4", (640, 360)),
+    ):
         path = result.out_dir / name
         meta = iio.immeta(path)
         frames = iio.imread(path)
@@ -116,8 +132,6 @@ def test_interrupted_run_keeps_the_old_outputs(tmp_path):
     assert [p.name for p in out.iterdir()] == ["report.md"]
     assert (out / "report.md").read_text() == "old results"
     assert [p.name for p in tmp_path.iterdir()] == ["outputs"]
-
-
 
 
 def test_ladder_section_of_the_report(gait_plans):

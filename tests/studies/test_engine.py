@@ -37,8 +37,14 @@ def test_local_cluster_runs_every_unit_on_separate_processes():
     got, seen = {}, []
     with engine.client(workers=2) as (cl, info):
         assert info.local and info.workers == 2 and info.threads_per_worker == (1, 1)
-        n = engine.run(_square_pid, list(range(12)), cl=cl, on_result=lambda u, r: got.__setitem__(u, r),
-                       progress=lambda d, t, w: seen.append((d, t, w)), what="points")
+        n = engine.run(
+            _square_pid,
+            list(range(12)),
+            cl=cl,
+            on_result=lambda u, r: got.__setitem__(u, r),
+            progress=lambda d, t, w: seen.append((d, t, w)),
+            what="points",
+        )
     assert n == 12 and {u: r[0] for u, r in got.items()} == {u: u * u for u in range(12)}
     assert all(pid != os.getpid() for _, pid in got.values())  # worker processes, not this one
     assert seen[0] == (0, 12, "points") and seen[-1] == (12, 12, "points")
@@ -179,14 +185,23 @@ def test_staged_units_run_their_parts_side_by_side_on_two_workers():
     own unit's first stage; a part that raises stops the run with its error."""
     got, seen = [], []
     with engine.client(workers=2) as (cl, _):
-        n = engine.run_staged(_tens, _part_after_a_while, [1], ("up", "down"), cl=cl,
-                              on_result=lambda u, p, r: got.append(r))
+        n = engine.run_staged(
+            _tens, _part_after_a_while, [1], ("up", "down"), cl=cl, on_result=lambda u, p, r: got.append(r)
+        )
         assert n == 2 and sorted(r[:3] for r in got) == [(1, 10, "down"), (1, 10, "up")]
         assert len({r[3] for r in got}) == 2 and os.getpid() not in {r[3] for r in got}
         got.clear()
-        engine.run_staged(_tens, _part_after_a_while, [1, 2, 3], ("up", "down"), cl=cl,
-                          on_result=lambda u, p, r: got.append(r), weight=lambda r: 4, total=24,
-                          progress=lambda d, t, w: seen.append((d, t)))
+        engine.run_staged(
+            _tens,
+            _part_after_a_while,
+            [1, 2, 3],
+            ("up", "down"),
+            cl=cl,
+            on_result=lambda u, p, r: got.append(r),
+            weight=lambda r: 4,
+            total=24,
+            progress=lambda d, t, w: seen.append((d, t)),
+        )
         assert sorted(r[:3] for r in got) == [(u, 10 * u, p) for u in (1, 2, 3) for p in ("down", "up")]
         assert seen[0] == (0, 24) and seen[-1] == (24, 24)
         with pytest.raises(ValueError, match="unit -1 cannot be solved"):
@@ -208,8 +223,14 @@ def test_weighted_progress_and_a_failing_unit_keeps_the_finished_ones():
 
     bar, got = Bar(), []
     with engine.client(workers=1) as (cl, _):
-        engine.run(math.sqrt, [4.0, 9.0], cl=cl, on_result=lambda u, r: got.append(r),
-                   progress=tqdm_progress(bar), weight=lambda u: 5)
+        engine.run(
+            math.sqrt,
+            [4.0, 9.0],
+            cl=cl,
+            on_result=lambda u, r: got.append(r),
+            progress=tqdm_progress(bar),
+            weight=lambda u: 5,
+        )
         assert (bar.n, bar.total) == (10, 10) and sorted(got) == [2.0, 3.0]
         with pytest.raises(ValueError, match="math domain error"):
             engine.run(math.sqrt, [-1.0], cl=cl, on_result=lambda u, r: None)
@@ -246,13 +267,24 @@ def test_scheduler_and_workers_as_separate_processes():
     here = str(Path(__file__).resolve().parents[2])  # the repository root: tests.studies.test_engine
     env["PYTHONPATH"] = os.pathsep.join(p for p in (here, env.get("PYTHONPATH", "")) if p)
     env.update(engine.compute_environ())  # as the README starts them: dask's fast monitors off
-    procs = [subprocess.Popen([dask_cli, "scheduler", "--host", "127.0.0.1", "--port", str(port),
-                               "--no-dashboard"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)]
+    procs = [
+        subprocess.Popen(
+            [dask_cli, "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+            env=env,
+        )
+    ]
     try:
         time.sleep(1.0)
-        procs.append(subprocess.Popen([dask_cli, "worker", addr, "--nworkers", "2", "--nthreads", "1",
-                                       "--no-dashboard"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                                      env=env))
+        procs.append(
+            subprocess.Popen(
+                [dask_cli, "worker", addr, "--nworkers", "2", "--nthreads", "1", "--no-dashboard"],
+                stdout=subprocess.DEVNULL,
+                stderr=subprocess.DEVNULL,
+                env=env,
+            )
+        )
         got = {}
         with engine.client(addr, workers=2, timeout_s=30) as (cl, info):
             assert not info.local and info.workers == 2 and info.scheduler == addr

@@ -27,10 +27,17 @@ def _final(env) -> tuple:
 
 def _both(traj, controller: str, scenario: sc.Scenario, seed: int, **sensing):
     """(reference, lean): the final time, state, control and outcome of episode ``seed``."""
-    env = suite.load("brachiation", "swing_grasp",
-                     task_kwargs={"random": seed, "randomize": rb._task_scenario(scenario)})
-    policy = SensedPolicy(env.physics, make(controller, traj), counts=scenario.encoder,
-                          delay=scenario.delay, control_timestep=env.control_timestep(), **sensing)
+    env = suite.load(
+        "brachiation", "swing_grasp", task_kwargs={"random": seed, "randomize": rb._task_scenario(scenario)}
+    )
+    policy = SensedPolicy(
+        env.physics,
+        make(controller, traj),
+        counts=scenario.encoder,
+        delay=scenario.delay,
+        control_timestep=env.control_timestep(),
+        **sensing,
+    )
     out = []
     for fast in (False, True):
         env.task.reseed(seed)
@@ -45,13 +52,16 @@ def _both(traj, controller: str, scenario: sc.Scenario, seed: int, **sensing):
     return out
 
 
-@pytest.mark.parametrize("controller, scenario, seed, sensing", [
-    ("pd", sc.REALISTIC, 1024, {}),  # the PD's first realistic failure of seed 1000's run
-    ("tvlqr", sc.REALISTIC, 1024, {}),
-    # a delay of 1.5 control steps (mixed commands), raw velocity differences, coarse encoders
-    ("tvlqr", dataclasses.replace(sc.REALISTIC, delay=0.003, encoder=500), 7, {"plan_relative": False}),
-    ("pd", dataclasses.replace(sc.REALISTIC, encoder=0, delay=0.0), 3, {}),  # the true state
-])
+@pytest.mark.parametrize(
+    "controller, scenario, seed, sensing",
+    [
+        ("pd", sc.REALISTIC, 1024, {}),  # the PD's first realistic failure of seed 1000's run
+        ("tvlqr", sc.REALISTIC, 1024, {}),
+        # a delay of 1.5 control steps (mixed commands), raw velocity differences, coarse encoders
+        ("tvlqr", dataclasses.replace(sc.REALISTIC, delay=0.003, encoder=500), 7, {"plan_relative": False}),
+        ("pd", dataclasses.replace(sc.REALISTIC, encoder=0, delay=0.0), 3, {}),  # the true state
+    ],
+)
 def test_lean_loop_ends_in_the_reference_state(traj, controller, scenario, seed, sensing):
     """Same step count, state, last command and outcome as dm_control's loop (bytes equal)."""
     ref, fast = _both(traj, controller, scenario, seed, **sensing)
@@ -87,8 +97,7 @@ def test_no_lean_form_for_other_controllers(traj):
     env = suite.load("brachiation", "swing_grasp", task_kwargs={"random": 0})
     assert lean.lean_policy(SensedPolicy(env.physics, Held())) is None
     assert lean.supported(env)
-    coarse = suite.load("brachiation", "swing_grasp", task_kwargs={"random": 0},
-                        environment_kwargs={"n_sub_steps": 2})
+    coarse = suite.load("brachiation", "swing_grasp", task_kwargs={"random": 0}, environment_kwargs={"n_sub_steps": 2})
     assert not lean.supported(coarse)
 
 

@@ -17,8 +17,11 @@ from brachiation_mj.studies import robustness as rb
 
 
 def _fields(model: mujoco.MjModel) -> dict[str, bytes]:
-    return {n: getattr(model, n).tobytes() for n in dir(model)
-            if not n.startswith("_") and isinstance(getattr(model, n), np.ndarray)}
+    return {
+        n: getattr(model, n).tobytes()
+        for n in dir(model)
+        if not n.startswith("_") and isinstance(getattr(model, n), np.ndarray)
+    }
 
 
 @pytest.fixture(scope="module")
@@ -27,6 +30,7 @@ def traj(least_effort):
 
 
 # --- the task's randomize option -------------------------------------------------------------
+
 
 def test_randomize_restores_the_model_exactly_after_many_resets():
     env = suite.load("brachiation", "swing_grasp", task_kwargs={"random": 5, "randomize": "realistic"})
@@ -102,6 +106,7 @@ def test_randomize_bad_value_is_named():
 
 # --- the study -------------------------------------------------------------------------------
 
+
 def test_reused_env_chunk_equals_fresh_episodes_and_replay_reproduces_a_failure(traj):
     """Seed 0's run, episodes 10-13: the PD misses episode 12 (time limit: the hand passes the
     bar), TVLQR grasps it. A chunk (one env and controller reused) gives what a fresh
@@ -110,7 +115,11 @@ def test_reused_env_chunk_equals_fresh_episodes_and_replay_reproduces_a_failure(
     fresh = [rb.run_episode(rb.make_controller("pd", traj), sc.REALISTIC, k) for k in range(10, 14)]
     for e, o in zip(chunk, fresh):
         assert (e.status, e.time_s, e.impact_speed_mps, e.tip_distance_m) == (
-            o.status, o.time_s, o.impact_speed_mps, o.tip_distance_m)
+            o.status,
+            o.time_s,
+            o.impact_speed_mps,
+            o.tip_distance_m,
+        )
     failed = [e for e in chunk if not e.grasped]
     assert [e.index for e in failed] == [12] and failed[0].status == "time_limit"
     again = rb.replay(traj, "pd", sc.REALISTIC, seed=0, index=12, episodes=20)
@@ -138,8 +147,25 @@ def test_chunk_size():
 def test_cli_json_keys_and_statistics(traj, tmp_path, capsys):
     path = traj.save(tmp_path / "swing.npz")
     plot = tmp_path / "hist.png"
-    assert main(["robustness", "--trajectory", str(path), "--episodes", "3", "--seed", "10",
-                 "--workers", "0", "--json", "--plot", str(plot)]) == 0
+    assert (
+        main(
+            [
+                "robustness",
+                "--trajectory",
+                str(path),
+                "--episodes",
+                "3",
+                "--seed",
+                "10",
+                "--workers",
+                "0",
+                "--json",
+                "--plot",
+                str(plot),
+            ]
+        )
+        == 0
+    )
     out = capsys.readouterr()
     assert out.err == ""
     doc = json.loads(out.out)
@@ -167,43 +193,105 @@ def test_cli_json_keys_and_statistics(traj, tmp_path, capsys):
 def test_cli_sweep_and_replay(traj, tmp_path, capsys):
     path = traj.save(tmp_path / "swing.npz")
     plot = tmp_path / "sweep.png"
-    assert main(["robustness", "--trajectory", str(path), "--episodes", "2", "--scenario", "nominal",
-                 "--controller", "tvlqr", "--sweep", "delay", "0:0.01:0.005", "--workers", "0",
-                 "--json", "--plot", str(plot)]) == 0
+    assert (
+        main(
+            [
+                "robustness",
+                "--trajectory",
+                str(path),
+                "--episodes",
+                "2",
+                "--scenario",
+                "nominal",
+                "--controller",
+                "tvlqr",
+                "--sweep",
+                "delay",
+                "0:0.01:0.005",
+                "--workers",
+                "0",
+                "--json",
+                "--plot",
+                str(plot),
+            ]
+        )
+        == 0
+    )
     doc = json.loads(capsys.readouterr().out)
     assert doc["sweep"]["levels"] == [0.0, 0.005, 0.01]
     assert doc["sweep"]["success_rate"] == {"tvlqr": [1.0, 1.0, 1.0]}
     assert [r["levels"]["delay_s"] for r in doc["results"]] == [0.0, 0.005, 0.01]
     assert plot.stat().st_size > 1000
     # the text table states its episodes, seeds and failures by reason, as the JSON does
-    assert main(["robustness", "--trajectory", str(path), "--episodes", "2", "--seed", "11", "--scenario",
-                 "nominal", "--controller", "tvlqr", "--sweep", "delay", "0:0.01:0.005", "--workers", "0"]) == 0
+    assert (
+        main(
+            [
+                "robustness",
+                "--trajectory",
+                str(path),
+                "--episodes",
+                "2",
+                "--seed",
+                "11",
+                "--scenario",
+                "nominal",
+                "--controller",
+                "tvlqr",
+                "--sweep",
+                "delay",
+                "0:0.01:0.005",
+                "--workers",
+                "0",
+            ]
+        )
+        == 0
+    )
     out = capsys.readouterr().out
     assert "failures by reason (2 episodes a level, seeds 11..12 at every level):" in out
     assert "tvlqr at 0: none" in out and "tvlqr at 0.01: none" in out
-    assert main(["robustness", "--trajectory", str(path), "--episodes", "13", "--seed", "0",
-                 "--controller", "pd", "--replay-episode", "12", "--json"]) == 0
+    assert (
+        main(
+            [
+                "robustness",
+                "--trajectory",
+                str(path),
+                "--episodes",
+                "13",
+                "--seed",
+                "0",
+                "--controller",
+                "pd",
+                "--replay-episode",
+                "12",
+                "--json",
+            ]
+        )
+        == 0
+    )
     doc = json.loads(capsys.readouterr().out)
     (e,) = doc["episodes"]
     assert (e["index"], e["seed"], e["status"]) == (12, 12, "time_limit")
 
 
-@pytest.mark.parametrize("argv, message", [
-    (["--scenario", "windy"], "unknown scenario 'windy'"),
-    (["--controller", "mpc"], "'mpc'"),
-    (["--mass", "-0.1"], "--mass must be a finite number >= 0, got -0.1"),
-    (["--delay", "nan"], "--delay must be a finite number >= 0, got nan"),
-    (["--mass", "1.5"], "mass level must be in [0, 1), got 1.5"),
-    (["--sweep", "wind", "0:1:0.5"], "unknown sweep factor 'wind'"),
-    (["--sweep", "mass", "0.2:0:0.02"], "reversed"),
-    (["--sweep", "mass", ""], "empty"),
-    # a leading space: argparse would take "-0.01:..." for an option
-    (["--sweep", "delay", " -0.01:0.01:0.01"], "delay level must be >= 0"),
-    (["--replay-episode", "5", "--episodes", "5"], "--replay-episode 5 does not exist: the run has episodes 0..4"),
-    (["--replay-episode", "-1"], "--replay-episode -1 does not exist"),
-    (["--episodes", "0"], "--episodes must be >= 1, got 0"),
-    (["--workers", "-1"], "--workers must be >= 0, got -1"),
-])
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--scenario", "windy"], "unknown scenario 'windy'"),
+        (["--controller", "mpc"], "'mpc'"),
+        (["--mass", "-0.1"], "--mass must be a finite number >= 0, got -0.1"),
+        (["--delay", "nan"], "--delay must be a finite number >= 0, got nan"),
+        (["--mass", "1.5"], "mass level must be in [0, 1), got 1.5"),
+        (["--sweep", "wind", "0:1:0.5"], "unknown sweep factor 'wind'"),
+        (["--sweep", "mass", "0.2:0:0.02"], "reversed"),
+        (["--sweep", "mass", ""], "empty"),
+        # a leading space: argparse would take "-0.01:..." for an option
+        (["--sweep", "delay", " -0.01:0.01:0.01"], "delay level must be >= 0"),
+        (["--replay-episode", "5", "--episodes", "5"], "--replay-episode 5 does not exist: the run has episodes 0..4"),
+        (["--replay-episode", "-1"], "--replay-episode -1 does not exist"),
+        (["--episodes", "0"], "--episodes must be >= 1, got 0"),
+        (["--workers", "-1"], "--workers must be >= 0, got -1"),
+    ],
+)
 def test_cli_bad_input(argv, message, tmp_path, capsys):
     assert main(["robustness", "--trajectory", str(tmp_path / "none.npz"), *argv]) == 2
     assert message in capsys.readouterr().err
@@ -212,10 +300,26 @@ def test_cli_bad_input(argv, message, tmp_path, capsys):
 def test_more_workers_than_the_scheduler_has(traj, tmp_path, capsys):
     distributed = pytest.importorskip("distributed")
     path = traj.save(tmp_path / "swing.npz")
-    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
-                                  dashboard_address=None) as cluster:
-        assert main(["robustness", "--trajectory", str(path), "--episodes", "1", "--json",
-                     "--scheduler", cluster.scheduler_address, "--workers", "3"]) == 2
+    with distributed.LocalCluster(
+        n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None
+    ) as cluster:
+        assert (
+            main(
+                [
+                    "robustness",
+                    "--trajectory",
+                    str(path),
+                    "--episodes",
+                    "1",
+                    "--json",
+                    "--scheduler",
+                    cluster.scheduler_address,
+                    "--workers",
+                    "3",
+                ]
+            )
+            == 2
+        )
     err = capsys.readouterr().err
     assert "has 1 worker(s); 3 were asked for" in err
 
@@ -226,8 +330,22 @@ def test_simulate_and_track_take_the_controller(traj, tmp_path, capsys):
     got = {}
     for c in ("tvlqr", "pd"):
         extra = [] if c == "tvlqr" else ["--controller", c]
-        assert main(["simulate", "--trajectory", str(path), "--task", "swing_grasp_exact",
-                     "--episodes", "1", "--json", *extra]) == 0
+        assert (
+            main(
+                [
+                    "simulate",
+                    "--trajectory",
+                    str(path),
+                    "--task",
+                    "swing_grasp_exact",
+                    "--episodes",
+                    "1",
+                    "--json",
+                    *extra,
+                ]
+            )
+            == 0
+        )
         sim = json.loads(capsys.readouterr().out)
         assert sim["controller"] == c and sim["success_rate"] == 1.0
         assert main(["track", "--trajectory", str(path), "--json", *extra]) == 0

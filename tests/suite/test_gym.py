@@ -29,8 +29,10 @@ def test_env_checker_passes_without_any_warning(env_id, flat):
     np.testing.assert_array_equal(env.action_space.low, [-1.0, -1.0])
     np.testing.assert_array_equal(env.action_space.high, [1.0, 1.0])
     spaces = [env.observation_space] if flat else list(env.observation_space.values())
-    assert all(space.dtype == np.float32 and np.all(np.isfinite(space.low))
-               and np.all(np.isfinite(space.high)) for space in spaces)
+    assert all(
+        space.dtype == np.float32 and np.all(np.isfinite(space.low)) and np.all(np.isfinite(space.high))
+        for space in spaces
+    )
     if not flat:
         np.testing.assert_array_equal(env.observation_space["orientations"].low, -1.0)
         limit = 20 * 1.2 if "Ladder" in env_id else 1.5  # the ladder: 1.2 s for each of 20 swings
@@ -107,8 +109,9 @@ def test_rgb_array_render_after_steps_and_checker_render_check():
     """OpenGL loads at this first render (not at import); the checker's render check passes."""
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        env = gymnasium.make("Brachiation/SwingGrasp-v0", render_mode="rgb_array",
-                             render_kwargs={"width": 64, "height": 48})
+        env = gymnasium.make(
+            "Brachiation/SwingGrasp-v0", render_mode="rgb_array", render_kwargs={"width": 64, "height": 48}
+        )
         env.reset(seed=0)
         env.step(np.zeros(2, dtype=np.float32))
         frame = env.render()
@@ -119,9 +122,11 @@ def test_rgb_array_render_after_steps_and_checker_render_check():
     # link 2 on the rear bar's side, the body hanging below the shoulder
     im = frame.astype(int)
     r, g, b = im[..., 0], im[..., 1], im[..., 2]
-    links = {"link1": np.argwhere((b - r > 80) & (b - g > 30)),
-             "link2": np.argwhere((r - g > 80) & (r - b > 80)),
-             "link3": np.argwhere((g - r > 60) & (g - b > 50))}
+    links = {
+        "link1": np.argwhere((b - r > 80) & (b - g > 30)),
+        "link2": np.argwhere((r - g > 80) & (r - b > 80)),
+        "link3": np.argwhere((g - r > 60) & (g - b > 50)),
+    }
     assert all(len(px) >= 10 for px in links.values()), {k: len(v) for k, v in links.items()}
     (top1, _), (bottom1, _) = links["link1"].min(axis=0), links["link1"].max(axis=0)
     (top2, _), (bottom2, _) = links["link2"].min(axis=0), links["link2"].max(axis=0)

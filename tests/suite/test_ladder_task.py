@@ -11,19 +11,29 @@ from dm_env import test_utils
 from brachiation_mj import suite
 from brachiation_mj.errors import ParameterError, StateError
 from brachiation_mj.mjcf import free
+from brachiation_mj.mjcf import ladder_model as lm
 from brachiation_mj.mjcf.conventions import to_paper
 from brachiation_mj.mjcf.ladder import bar_positions
 from brachiation_mj.robot.params import INITIAL_POSTURE, bar_spacing
-from brachiation_mj.mjcf import ladder_model as lm
 from brachiation_mj.sim import gait, swing_plans, swing_tracker
 from brachiation_mj.sim import traversal as tv
 from brachiation_mj.suite import ladder_task as L
 
 TASKS = ["ladder", "ladder_irregular"]
 X0 = bar_spacing()
-OBS = {"orientations": 6, "velocity": 3, "root_position": 2, "root_velocity": 2, "holding": 2,
-       "held_bars": 2, "hand_to_next_bar": 2, "hand_velocity": 2, "next_gap": 2, "bars_reached": 1,
-       "time_remaining": 1}
+OBS = {
+    "orientations": 6,
+    "velocity": 3,
+    "root_position": 2,
+    "root_velocity": 2,
+    "holding": 2,
+    "held_bars": 2,
+    "hand_to_next_bar": 2,
+    "hand_velocity": 2,
+    "next_gap": 2,
+    "bars_reached": 1,
+    "time_remaining": 1,
+}
 
 
 class LadderConformance(test_utils.EnvironmentTestMixin, absltest.TestCase):
@@ -64,8 +74,15 @@ def test_specs_rewards_discounts_and_names(task):
             assert isinstance(ts.reward, float) and 0.0 <= ts.reward <= L.SHAPING_WEIGHT
             assert ts.discount == 1.0
     model = env.physics.model
-    for kind, size in (("body", "nbody"), ("joint", "njnt"), ("geom", "ngeom"), ("site", "nsite"),
-                       ("equality", "neq"), ("tendon", "ntendon"), ("actuator", "nu")):
+    for kind, size in (
+        ("body", "nbody"),
+        ("joint", "njnt"),
+        ("geom", "ngeom"),
+        ("site", "nsite"),
+        ("equality", "neq"),
+        ("tendon", "ntendon"),
+        ("actuator", "nu"),
+    ):
         for i in range(getattr(model, size)):
             assert model.id2name(i, kind) != "", f"unnamed {kind} {i}"
     assert model.neq == 2 * lm.LADDER_BARS and model.ncam >= 2
@@ -135,8 +152,10 @@ def test_irregular_ladder_per_reset_and_restored_exactly():
     for i in (0, 10):
         g = m.geom(f"rail_left_{i:02d}").id
         half = m.geom_size[g, 1]
-        ends = [env.physics.data.ptr.geom_xpos[g] + s * half * env.physics.data.ptr.geom_xmat[g].reshape(3, 3)[:, 2]
-                for s in (-1, 1)]
+        ends = [
+            env.physics.data.ptr.geom_xpos[g] + s * half * env.physics.data.ptr.geom_xmat[g].reshape(3, 3)[:, 2]
+            for s in (-1, 1)
+        ]
         np.testing.assert_allclose(sorted(e[0] for e in ends), xz[[i, i + 1], 0], atol=1e-12)
     # the regular positions, put back by the same mover, are the compiled model's
     mover = lm.BarMover(m, lm.LADDER_BARS)

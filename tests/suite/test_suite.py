@@ -12,10 +12,21 @@ from brachiation_mj import suite
 from brachiation_mj.errors import ParameterError, StateError
 
 TASKS = [task for _, task in suite.ALL_TASKS if task.startswith("swing")]  # the ladder's: test_ladder_task.py
-_OBJECTS = [("body", "nbody"), ("joint", "njnt"), ("geom", "ngeom"), ("site", "nsite"),
-            ("camera", "ncam"), ("light", "nlight"), ("mesh", "nmesh"), ("texture", "ntex"),
-            ("material", "nmat"), ("equality", "neq"), ("tendon", "ntendon"),
-            ("actuator", "nu"), ("sensor", "nsensor")]
+_OBJECTS = [
+    ("body", "nbody"),
+    ("joint", "njnt"),
+    ("geom", "ngeom"),
+    ("site", "nsite"),
+    ("camera", "ncam"),
+    ("light", "nlight"),
+    ("mesh", "nmesh"),
+    ("texture", "ntex"),
+    ("material", "nmat"),
+    ("equality", "neq"),
+    ("tendon", "ntendon"),
+    ("actuator", "nu"),
+    ("sensor", "nsensor"),
+]
 
 
 def _random_policy(spec, seed):
@@ -47,9 +58,13 @@ class SwingGraspExactConformance(test_utils.EnvironmentTestMixin, absltest.TestC
 
 
 def test_all_tasks():
-    assert suite.ALL_TASKS == (("brachiation", "swing_grasp"), ("brachiation", "swing_grasp_exact"),
-                               ("brachiation", "ladder"), ("brachiation", "ladder_irregular"),
-                               ("brachiation", "swing_grasp_rl"))
+    assert suite.ALL_TASKS == (
+        ("brachiation", "swing_grasp"),
+        ("brachiation", "swing_grasp_exact"),
+        ("brachiation", "ladder"),
+        ("brachiation", "ladder_irregular"),
+        ("brachiation", "swing_grasp_rl"),
+    )
     assert set(suite.BENCHMARKING) == set(suite.ALL_TASKS[:-1])  # not the training variant
 
 
@@ -216,8 +231,10 @@ def test_bad_names_and_kwargs_raise():
         with pytest.raises(ParameterError, match="control_timestep must be > 0, got -0.01"):
             suite.load("brachiation", task, environment_kwargs={"control_timestep": -0.01})
     # a RandomState is taken as dm_control takes it: the same starts as the seed it was made from
-    first = [suite.load("brachiation", "swing_grasp", task_kwargs={"random": r}).reset().observation
-             for r in (np.random.RandomState(3), 3)]
+    first = [
+        suite.load("brachiation", "swing_grasp", task_kwargs={"random": r}).reset().observation
+        for r in (np.random.RandomState(3), 3)
+    ]
     for key in first[1]:
         np.testing.assert_array_equal(first[0][key], first[1][key])
 
@@ -231,10 +248,18 @@ def test_visualize_reward_tints_link2():
     ts = env.step(np.zeros(2))
     # hook2 starts on bar_rear, two bar spacings (0.499 m) from bar_target: far's Gaussian 0.1
     assert ts.reward == pytest.approx(0.1, abs=1e-4)
-    np.testing.assert_allclose(env.physics.named.model.mat_rgba["arm2_mat"],
-                               ts.reward ** 4 * yellow + (1 - ts.reward ** 4) * red, rtol=0, atol=1e-7)
+    np.testing.assert_allclose(
+        env.physics.named.model.mat_rgba["arm2_mat"],
+        ts.reward**4 * yellow + (1 - ts.reward**4) * red,
+        rtol=0,
+        atol=1e-7,
+    )
     for _ in range(100):  # full supply swings hook2 toward bar_target: the reward doubles
         ts = env.step(np.ones(2))
     assert ts.reward == pytest.approx(0.19995, abs=1e-4)
-    np.testing.assert_allclose(env.physics.named.model.mat_rgba["arm2_mat"],
-                               ts.reward ** 4 * yellow + (1 - ts.reward ** 4) * red, rtol=0, atol=1e-7)
+    np.testing.assert_allclose(
+        env.physics.named.model.mat_rgba["arm2_mat"],
+        ts.reward**4 * yellow + (1 - ts.reward**4) * red,
+        rtol=0,
+        atol=1e-7,
+    )

@@ -181,11 +181,10 @@ def test_divergence_ends_the_episode_with_finite_observations(env):
 
 
 def test_reference_policy_grasps_in_the_exact_task(least_effort_path):
-    from brachiation_mj.suite import reference
     from brachiation_mj.planning.trajectory import Trajectory
+    from brachiation_mj.suite import reference
 
-    result = reference.evaluate(Trajectory.load(least_effort_path), episodes=1,
-                                task_name="swing_grasp_exact")
+    result = reference.evaluate(Trajectory.load(least_effort_path), episodes=1, task_name="swing_grasp_exact")
     out = result.outcomes[0]
     assert out.status == B.GRASPED, out.message
     assert out.impact_speed_mps < MAX_SPEED and out.tip_distance_m < CAPTURE
@@ -194,11 +193,10 @@ def test_reference_policy_grasps_in_the_exact_task(least_effort_path):
 
 
 def test_reference_policy_grasps_in_95_of_100_perturbed_episodes(least_effort_path):
-    from brachiation_mj.suite import reference
     from brachiation_mj.planning.trajectory import Trajectory
+    from brachiation_mj.suite import reference
 
-    result = reference.evaluate(Trajectory.load(least_effort_path), episodes=100, seed=0,
-                                task_name="swing_grasp")
+    result = reference.evaluate(Trajectory.load(least_effort_path), episodes=100, seed=0, task_name="swing_grasp")
     assert result.success_rate >= 0.95, result.failures()
     assert all(v < MAX_SPEED for v in result.impact_speeds_mps)
 

@@ -3,10 +3,9 @@ determine (the base-parameter theory), intervals that shrink with longer logs, b
 
 from __future__ import annotations
 
+import mujoco.sysid
 import numpy as np
 import pytest
-
-import mujoco.sysid
 
 if not hasattr(mujoco.sysid, "optimize"):
     pytest.skip("mujoco.sysid needs its extra: pip install brachiation_mj[sysid]", allow_module_level=True)
@@ -22,8 +21,22 @@ from brachiation_mj.sysid.schedule import Schedule  # noqa: E402
 FITTED = ("a1", "a2", "a3", "I1", "I2", "I3", "mu1", "R2", "Kt2", "R3", "Kt3", "delay")
 ALL = ("m0", "m1", "m2", "m3") + FITTED
 #: A robot off the paper's on every fitted parameter (by 5 to 20 %), with a whole-step delay.
-TRUTH = PAPER_PLANT.with_values({"a1": 0.205, "a2": 0.060, "a3": 0.140, "I1": 0.0092, "I2": 0.0030, "I3": 0.0026,
-                                 "mu1": 0.0062, "R2": 17.5, "Kt2": 0.047, "R3": 21.0, "Kt3": 0.040, "delay": 0.004})
+TRUTH = PAPER_PLANT.with_values(
+    {
+        "a1": 0.205,
+        "a2": 0.060,
+        "a3": 0.140,
+        "I1": 0.0092,
+        "I2": 0.0030,
+        "I3": 0.0026,
+        "mu1": 0.0062,
+        "R2": 17.5,
+        "Kt2": 0.047,
+        "R3": 21.0,
+        "Kt3": 0.040,
+        "delay": 0.004,
+    }
+)
 
 
 def schedule(duration: float, seed: int = 0) -> Schedule:

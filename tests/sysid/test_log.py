@@ -12,8 +12,16 @@ from brachiation_mj.sysid.log import LogError, from_columns, read_log, write_log
 
 def columns(n=50):
     t = np.arange(n) * 0.002
-    return {"time": t, "theta1": 0.1 * np.sin(t), "theta2": 0.5 * np.sin(3 * t), "theta3": -0.4 * np.sin(2 * t),
-            "v2": 3.0 * np.sin(5 * t), "v3": -2.0 * np.cos(5 * t), "i2": 0.1 * t, "i3": -0.2 * t}
+    return {
+        "time": t,
+        "theta1": 0.1 * np.sin(t),
+        "theta2": 0.5 * np.sin(3 * t),
+        "theta3": -0.4 * np.sin(2 * t),
+        "v2": 3.0 * np.sin(5 * t),
+        "v3": -2.0 * np.cos(5 * t),
+        "i2": 0.1 * t,
+        "i3": -0.2 * t,
+    }
 
 
 @pytest.mark.parametrize("suffix", [".csv", ".npz"])
@@ -33,15 +41,18 @@ def test_log_without_hook_and_currents(tmp_path):
     assert np.all(back.angles()[:, 0] == 0.0)
 
 
-@pytest.mark.parametrize("change, message", [
-    (lambda c: c.pop("v3"), r"missing column\(s\) \['v3'\]"),
-    (lambda c: c.update(torque=c["time"]), r"unknown column\(s\) \['torque'\]"),
-    (lambda c: c.pop("i3"), "currents need both columns i2 and i3"),
-    (lambda c: c["theta2"].__setitem__(7, math.nan), "column 'theta2' has a non-finite value nan at row 7"),
-    (lambda c: c["time"].__setitem__(10, c["time"][9]), "column 'time' does not increase at row 10"),
-    (lambda c: c.update(theta3=np.degrees(c["theta3"]) * 40), "column 'theta3' reaches .* degrees where radians"),
-    (lambda c: c.update(v2=c["v2"][:-1]), "column 'v2' has 49 rows, 'time' has 50"),
-])
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        (lambda c: c.pop("v3"), r"missing column\(s\) \['v3'\]"),
+        (lambda c: c.update(torque=c["time"]), r"unknown column\(s\) \['torque'\]"),
+        (lambda c: c.pop("i3"), "currents need both columns i2 and i3"),
+        (lambda c: c["theta2"].__setitem__(7, math.nan), "column 'theta2' has a non-finite value nan at row 7"),
+        (lambda c: c["time"].__setitem__(10, c["time"][9]), "column 'time' does not increase at row 10"),
+        (lambda c: c.update(theta3=np.degrees(c["theta3"]) * 40), "column 'theta3' reaches .* degrees where radians"),
+        (lambda c: c.update(v2=c["v2"][:-1]), "column 'v2' has 49 rows, 'time' has 50"),
+    ],
+)
 def test_bad_log_is_refused_naming_the_column(change, message):
     cols = {k: v.copy() for k, v in columns().items()}
     change(cols)

@@ -4,15 +4,24 @@ from __future__ import annotations
 
 import pytest
 
+from brachiation_mj.errors import ParameterError
 from brachiation_mj.robot.params import PAPER_MOTOR, PAPER_ROBOT
 from brachiation_mj.sysid.params_file import ParamsFileError, load_params, parse_params, save_params
 from brachiation_mj.sysid.plant import PAPER_PLANT, Plant, expand_groups
-from brachiation_mj.errors import ParameterError
 
 
 def test_round_trip_is_exact(tmp_path):
-    plant = PAPER_PLANT.with_values({"m1": 0.4712345678901234, "a2": 0.0541, "I3": 2.93e-3 * 1.1, "mu1": 1e-7,
-                                     "R2": 17.123456789, "Kt3": 0.0451, "delay": 0.0047})
+    plant = PAPER_PLANT.with_values(
+        {
+            "m1": 0.4712345678901234,
+            "a2": 0.0541,
+            "I3": 2.93e-3 * 1.1,
+            "mu1": 1e-7,
+            "R2": 17.123456789,
+            "Kt3": 0.0451,
+            "delay": 0.0047,
+        }
+    )
     back = load_params(save_params(plant, tmp_path / "p.toml"))
     assert back == plant
     assert back.value("R2") == pytest.approx(17.123456789, rel=1e-15)
@@ -28,18 +37,21 @@ def test_defaults_are_the_papers():
     assert parse_params("") == Plant()
 
 
-@pytest.mark.parametrize("text, message", [
-    ("[robot]\nmass1 = 0.5\n", "unknown key robot.mass1"),
-    ("[robot]\nm1 = 'heavy'\n", "robot.m1 must be a number"),
-    ("[robot]\nm1 = -0.5\n", r"\[robot\] m1 must be a finite number > 0"),
-    ("[robot]\na1 = 0.4\n", "a1=0.4 m puts the centre of mass outside its link"),
-    ("[motor.U2]\nvoltage = 24.0\n", "unknown key motor.U2.voltage"),
-    ("[sensing]\ndelay = -0.001\n", "delay must be"),
-    ("[sensing]\nlag = 0.001\n", "unknown key sensing.lag"),
-    ("[planner]\nx = 1\n", "unknown key 'planner'"),
-    ("version = 2\n", "version 2 is not supported"),
-    ("[robot\nm1 = 1\n", "not valid TOML"),
-])
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ("[robot]\nmass1 = 0.5\n", "unknown key robot.mass1"),
+        ("[robot]\nm1 = 'heavy'\n", "robot.m1 must be a number"),
+        ("[robot]\nm1 = -0.5\n", r"\[robot\] m1 must be a finite number > 0"),
+        ("[robot]\na1 = 0.4\n", "a1=0.4 m puts the centre of mass outside its link"),
+        ("[motor.U2]\nvoltage = 24.0\n", "unknown key motor.U2.voltage"),
+        ("[sensing]\ndelay = -0.001\n", "delay must be"),
+        ("[sensing]\nlag = 0.001\n", "unknown key sensing.lag"),
+        ("[planner]\nx = 1\n", "unknown key 'planner'"),
+        ("version = 2\n", "version 2 is not supported"),
+        ("[robot\nm1 = 1\n", "not valid TOML"),
+    ],
+)
 def test_malformed_file_is_refused_naming_the_key(text, message):
     with pytest.raises(ParamsFileError, match=message):
         parse_params(text)

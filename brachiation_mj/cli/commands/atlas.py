@@ -7,8 +7,11 @@ import json
 
 
 def add_parser(subparsers) -> None:
-    p = subparsers.add_parser("atlas", help="draw a feasibility atlas (T x spacing maps, gear and payload)",
-                              description=__doc__.splitlines()[0])
+    p = subparsers.add_parser(
+        "atlas",
+        help="draw a feasibility atlas (T x spacing maps, gear and payload)",
+        description=__doc__.splitlines()[0],
+    )
     p.add_argument("store", help="the Zarr store written by brachiation-mj sweep")
     p.add_argument("--out", default="outputs/atlas", help="folder for the PNGs (default outputs/atlas)")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
@@ -16,9 +19,9 @@ def add_parser(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from brachiation_mj.atomic import check_output
     from brachiation_mj.render.atlas_figures import draw_atlas, summarize
     from brachiation_mj.studies.atlas_store import open_dataset
-    from brachiation_mj.atomic import check_output
 
     ds = open_dataset(args.store)
     check_output(args.out, kind="files_in", name="--out")
@@ -31,10 +34,18 @@ def run(args: argparse.Namespace) -> int:
     for hand, h in summary["hands"].items():
         window = h["window_at_paper_spacing_s"]
         w = f"{window[0]:.3f}-{window[1]:.3f} s" if window else "none"
-        le = (f"T = {h['least_effort_T_s']:.3f} s at {h['least_effort_spacing_m']:.3f} m "
-              f"({h['least_effort_n2m2s']:.4g} N^2 m^2 s)") if h["least_effort_T_s"] is not None else "none"
-        print(f"hand {hand}: window at {summary['paper_spacing_m']:.3f} m: {w}; least effort {le}; "
-              f"{h['points_feasible']} of {h['points_done']} points feasible")
+        le = (
+            (
+                f"T = {h['least_effort_T_s']:.3f} s at {h['least_effort_spacing_m']:.3f} m "
+                f"({h['least_effort_n2m2s']:.4g} N^2 m^2 s)"
+            )
+            if h["least_effort_T_s"] is not None
+            else "none"
+        )
+        print(
+            f"hand {hand}: window at {summary['paper_spacing_m']:.3f} m: {w}; least effort {le}; "
+            f"{h['points_feasible']} of {h['points_done']} points feasible"
+        )
     for p in paths:
         print(p)
     return 0

@@ -7,20 +7,22 @@ import json
 import sys
 
 
-
 def add_parser(subparsers) -> None:
     p = subparsers.add_parser(
         "crosscheck",
         help="compare MuJoCo with the paper's equations of motion",
         description="The proof that the pinned MJCF robot and the paper's eq. 2-9 are the same dynamics "
-                    "(--ladder: the free model on the ladder against the pinned one).",
+        "(--ladder: the free model on the ladder against the pinned one).",
     )
     p.add_argument("--states", type=int, default=1000, help="random states to compare (default 1000)")
     p.add_argument("--seed", type=int, default=0, help="seed of the random states (default 0)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
-    p.add_argument("--ladder", action="store_true",
-                   help="check the free model on the ladder instead: either hand holding, and a tracked "
-                        "swing's landing point against the pinned model")
+    p.add_argument(
+        "--ladder",
+        action="store_true",
+        help="check the free model on the ladder instead: either hand holding, and a tracked "
+        "swing's landing point against the pinned model",
+    )
     p.set_defaults(run=run)
 
 

@@ -11,25 +11,40 @@ def add_parser(subparsers) -> None:
     from brachiation_mj.rl.config import EVAL_SEED_BASE, RANDOMIZE
 
     p = subparsers.add_parser(
-        "evaluate", help="run a trained policy (--policy RUN_DIR, extra rl) on evaluation episodes",
+        "evaluate",
+        help="run a trained policy (--policy RUN_DIR, extra rl) on evaluation episodes",
         description="Load the policy of a run directory written by `brachiation-mj train` and run "
         "it (deterministic actions) on --episodes episodes of its task, episode k from "
         f"RandomState(seed + k) (default seed {EVAL_SEED_BASE}, the training's own evaluation), "
         "with the task's own grasp test; print the success rate, the failures by status, and "
         "the grasp test. --reference tvlqr|pd instead evaluates the planned swing tracked by "
-        "that controller from the observations.")
+        "that controller from the observations.",
+    )
     what = p.add_mutually_exclusive_group(required=True)
     what.add_argument("--policy", type=Path, metavar="RUN_DIR", help="a training run's directory")
-    what.add_argument("--reference", choices=("tvlqr", "pd"),
-                      help="the planned swing tracked by this controller (no policy)")
+    what.add_argument(
+        "--reference", choices=("tvlqr", "pd"), help="the planned swing tracked by this controller (no policy)"
+    )
     p.add_argument("--episodes", type=int, default=100, help="episodes (default 100)")
-    p.add_argument("--seed", type=int, default=EVAL_SEED_BASE,
-                   help=f"episode k starts from RandomState(seed + k) (default {EVAL_SEED_BASE})")
-    p.add_argument("--task", choices=("swing_grasp", "swing_grasp_exact", "swing_grasp_rl"),
-                   default="swing_grasp_rl", help="--reference's task (default swing_grasp_rl)")
+    p.add_argument(
+        "--seed",
+        type=int,
+        default=EVAL_SEED_BASE,
+        help=f"episode k starts from RandomState(seed + k) (default {EVAL_SEED_BASE})",
+    )
+    p.add_argument(
+        "--task",
+        choices=("swing_grasp", "swing_grasp_exact", "swing_grasp_rl"),
+        default="swing_grasp_rl",
+        help="--reference's task (default swing_grasp_rl)",
+    )
     p.add_argument("--randomize", choices=RANDOMIZE, default=None, help="--reference's scenario")
-    p.add_argument("--trajectory", type=Path, default=None,
-                   help="--reference's planned swing (.npz); default: solve the least-effort swing")
+    p.add_argument(
+        "--trajectory",
+        type=Path,
+        default=None,
+        help="--reference's planned swing (.npz); default: solve the least-effort swing",
+    )
     p.add_argument("--out", type=Path, default=None, help="also write the full result (JSON) here")
     p.add_argument("--json", action="store_true", help="print one JSON object, no progress")
     p.set_defaults(run=run)
@@ -43,17 +58,24 @@ def _lines(result: dict) -> list[str]:
     failures = result.get("failures", result.get("outcomes", {}))
     by = ", ".join(f"{name} {n}" for name, n in sorted(failures.items())) or "none"
     if "mean_bars_reached" in result:
-        head = (f"ladder ({result['bars']} bars): mean bars reached {result['mean_bars_reached']:.2f} "
-                f"of {result['swings_to_do']} over {result['episodes']} episodes, seeds {result['seeds']}")
+        head = (
+            f"ladder ({result['bars']} bars): mean bars reached {result['mean_bars_reached']:.2f} "
+            f"of {result['swings_to_do']} over {result['episodes']} episodes, seeds {result['seeds']}"
+        )
         return [head, f"  outcomes: {by}"]
     grasped = round(result["success_rate"] * result["episodes"])
-    lines = [f"{result['task']}{' ' + json.dumps(result['task_kwargs']) if result['task_kwargs'] else ''}: "
-             f"{grasped}/{result['episodes']} grasped (success rate {result['success_rate']:.1%}), "
-             f"seeds {result['seeds']}", f"  failures: {by}"]
+    lines = [
+        f"{result['task']}{' ' + json.dumps(result['task_kwargs']) if result['task_kwargs'] else ''}: "
+        f"{grasped}/{result['episodes']} grasped (success rate {result['success_rate']:.1%}), "
+        f"seeds {result['seeds']}",
+        f"  failures: {by}",
+    ]
     if "grasp_test" in result:
         g = result["grasp_test"]
-        lines.append(f"  the task's grasp test: within {g['capture_radius_m'] * 1e3:g} mm of the bar's "
-                     f"axis, slower than {g['max_grasp_speed_mps']:g} m/s")
+        lines.append(
+            f"  the task's grasp test: within {g['capture_radius_m'] * 1e3:g} mm of the bar's "
+            f"axis, slower than {g['max_grasp_speed_mps']:g} m/s"
+        )
     return lines
 
 

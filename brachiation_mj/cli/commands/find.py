@@ -18,42 +18,69 @@ from brachiation_mj.errors import ParameterError
 
 
 def add_parser(subparsers) -> None:
-    p = subparsers.add_parser("find", help="find a swing from bar to bar and save it",
-                              description=__doc__.splitlines()[0])
-    p.add_argument("--method", choices=("paper", "collocation"), default="collocation",
-                   help="the paper's via-point search or motor-respecting collocation (default)")
-    p.add_argument("--T", default="0.7",
-                   help="swing time in seconds, or 'auto' (collocation only; default 0.7)")
-    p.add_argument("--out", default="outputs/find",
-                   help="output folder, replaced as a whole when the swing is found (default outputs/find)")
+    p = subparsers.add_parser(
+        "find", help="find a swing from bar to bar and save it", description=__doc__.splitlines()[0]
+    )
+    p.add_argument(
+        "--method",
+        choices=("paper", "collocation"),
+        default="collocation",
+        help="the paper's via-point search or motor-respecting collocation (default)",
+    )
+    p.add_argument("--T", default="0.7", help="swing time in seconds, or 'auto' (collocation only; default 0.7)")
+    p.add_argument(
+        "--out",
+        default="outputs/find",
+        help="output folder, replaced as a whole when the swing is found (default outputs/find)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object; no progress")
     p.add_argument("--seed", type=int, default=0, help="seed of every random choice (default 0)")
-    p.add_argument("--margin", type=float, default=0.0,
-                   help="fraction of the motor envelope kept free for feedback, in [0, 1)")
+    p.add_argument(
+        "--margin", type=float, default=0.0, help="fraction of the motor envelope kept free for feedback, in [0, 1)"
+    )
     p.add_argument("--knots", type=int, default=71, help="collocation knot points (default 71)")
-    p.add_argument("--solver-cache", choices=("auto", "load", "build", "off"), default="auto",
-                   help="collocation: the compiled solver kept under $XDG_CACHE_HOME/brachiation_mj: "
-                        "'auto' (default) loads it, or on a miss solves without it while it is compiled in "
-                        "the background where a C compiler is found; 'load' only loads; 'build' compiles "
-                        "on a miss before solving; 'off'. The swing is the same with each")
-    p.add_argument("--hand", default="2",
-                   help="the hand that swings: 2 (the paper's swing, link 1 holds; default) or 1 "
-                        "(link 2 holds: the mirrored robot; collocation only)")
-    p.add_argument("--spacing", default=None,
-                   help="bar spacing in m: X, or REAR,FRONT (default: the ladder's X0 = 0.24934 m)")
-    p.add_argument("--height", default="0",
-                   help="height of the rear and front bars above the holding bar in m: DZ, or REAR,FRONT")
-    p.add_argument("--tilt", default="0",
-                   help="the body turned from the vertical in degrees, positive toward the front bar: "
-                        "START,END, or one number for both ends as --spacing and --height (default 0: "
-                        "hanging; e.g. --tilt -23,0 starts it turned back 0.4 rad, as "
-                        "the gait does before a long front gap)")
-    p.add_argument("--no-plan-cache", action="store_true",
-                   help="collocation: plan again, neither reading nor writing the plan and figure caches "
-                        "(by default a swing planned before with the same inputs is read from disk)")
-    p.add_argument("--dock-time", type=float, default=None,
-                   help="docking phase (hand slower than 0.1 m/s) in s of a 0.7 s swing, scaled with T; "
-                        "0 turns it off (default 0.06)")
+    p.add_argument(
+        "--solver-cache",
+        choices=("auto", "load", "build", "off"),
+        default="auto",
+        help="collocation: the compiled solver kept under $XDG_CACHE_HOME/brachiation_mj: "
+        "'auto' (default) loads it, or on a miss solves without it while it is compiled in "
+        "the background where a C compiler is found; 'load' only loads; 'build' compiles "
+        "on a miss before solving; 'off'. The swing is the same with each",
+    )
+    p.add_argument(
+        "--hand",
+        default="2",
+        help="the hand that swings: 2 (the paper's swing, link 1 holds; default) or 1 "
+        "(link 2 holds: the mirrored robot; collocation only)",
+    )
+    p.add_argument(
+        "--spacing", default=None, help="bar spacing in m: X, or REAR,FRONT (default: the ladder's X0 = 0.24934 m)"
+    )
+    p.add_argument(
+        "--height", default="0", help="height of the rear and front bars above the holding bar in m: DZ, or REAR,FRONT"
+    )
+    p.add_argument(
+        "--tilt",
+        default="0",
+        help="the body turned from the vertical in degrees, positive toward the front bar: "
+        "START,END, or one number for both ends as --spacing and --height (default 0: "
+        "hanging; e.g. --tilt -23,0 starts it turned back 0.4 rad, as "
+        "the gait does before a long front gap)",
+    )
+    p.add_argument(
+        "--no-plan-cache",
+        action="store_true",
+        help="collocation: plan again, neither reading nor writing the plan and figure caches "
+        "(by default a swing planned before with the same inputs is read from disk)",
+    )
+    p.add_argument(
+        "--dock-time",
+        type=float,
+        default=None,
+        help="docking phase (hand slower than 0.1 m/s) in s of a 0.7 s swing, scaled with T; "
+        "0 turns it off (default 0.06)",
+    )
     p.set_defaults(run=run)
 
 
@@ -81,8 +108,9 @@ def _tilt(text: str):
 
     for side, deg in (("start", start), ("end", end)):
         if not math.isfinite(deg) or abs(deg) > math.degrees(TILT_LIMIT):
-            raise ParameterError(f"--tilt ({side}) must be within +-{math.degrees(TILT_LIMIT):.1f} degrees, "
-                                 f"got {deg!r}")
+            raise ParameterError(
+                f"--tilt ({side}) must be within +-{math.degrees(TILT_LIMIT):.1f} degrees, got {deg!r}"
+            )
     return math.radians(start), math.radians(end)
 
 
@@ -127,10 +155,10 @@ def run(args: argparse.Namespace) -> int:
     dock = DOCK_TIME_S if args.dock_time is None else check_dock_time(args.dock_time)
     tilt = _tilt(args.tilt)
     swing_gap(hand, spacing, height, tilt=tilt)  # ParameterError naming the bad value, before any work
-    if args.method == "paper" and (hand != 2 or spacing is not None or height != 0.0 or tilt != (0.0, 0.0)
-                                   or args.dock_time is not None):
-        raise ParameterError("--hand, --spacing, --height, --tilt and --dock-time are for --method "
-                             "collocation only")
+    if args.method == "paper" and (
+        hand != 2 or spacing is not None or height != 0.0 or tilt != (0.0, 0.0) or args.dock_time is not None
+    ):
+        raise ParameterError("--hand, --spacing, --height, --tilt and --dock-time are for --method collocation only")
     from brachiation_mj._checks import check_seed
     from brachiation_mj.atomic import check_output
 
@@ -143,8 +171,17 @@ def run(args: argparse.Namespace) -> int:
         if args.method == "collocation":
             from brachiation_mj.planning import plan_cache
 
-            options = SwingOptions(margin=margin, knots=args.knots, seed=args.seed, solver_cache=args.solver_cache,
-                                   hand=hand, spacing=spacing, height=height, tilt=tilt, dock_time_s=dock)
+            options = SwingOptions(
+                margin=margin,
+                knots=args.knots,
+                seed=args.seed,
+                solver_cache=args.solver_cache,
+                hand=hand,
+                spacing=spacing,
+                height=height,
+                tilt=tilt,
+                dock_time_s=dock,
+            )
             plan = plan_cache.plan(T, options, cache=not args.no_plan_cache, progress=progress)
         else:
             from brachiation_mj.planning import paper_method

@@ -9,16 +9,26 @@ from pathlib import Path
 
 
 def add_parser(subparsers) -> None:
-    p = subparsers.add_parser("identify", help="identify the robot's parameters from logs",
-                              description="Fit the parameters the logs determine (rank of the identification "
-                                          "Jacobian) with mujoco.sysid; the others keep the --prior file's values.")
+    p = subparsers.add_parser(
+        "identify",
+        help="identify the robot's parameters from logs",
+        description="Fit the parameters the logs determine (rank of the identification "
+        "Jacobian) with mujoco.sysid; the others keep the --prior file's values.",
+    )
     p.add_argument("logs", type=Path, nargs="+", metavar="LOG", help="log files (.csv or .npz)")
-    p.add_argument("--params", default="masses,coms,inertias,friction,motor,delay",
-                   help="groups or names to identify, comma-separated (default: all six groups: "
-                        "masses,coms,inertias,friction,motor,delay)")
-    p.add_argument("--prior", type=Path, default=None, metavar="PARAMS.toml",
-                   help="parameter file of the starting values, kept for what the logs do not determine "
-                        "(default: the paper's)")
+    p.add_argument(
+        "--params",
+        default="masses,coms,inertias,friction,motor,delay",
+        help="groups or names to identify, comma-separated (default: all six groups: "
+        "masses,coms,inertias,friction,motor,delay)",
+    )
+    p.add_argument(
+        "--prior",
+        type=Path,
+        default=None,
+        metavar="PARAMS.toml",
+        help="parameter file of the starting values, kept for what the logs do not determine (default: the paper's)",
+    )
     p.add_argument("--out", type=Path, default=None, metavar="PARAMS.toml", help="write the identified parameters")
     p.add_argument("--report", type=Path, default=None, metavar="DIR", help="write figures and a summary (folder)")
     p.add_argument("--max-iters", type=int, default=50, help="solver iterations at most (default 50)")
@@ -57,9 +67,11 @@ def run(args: argparse.Namespace) -> int:
         print(json.dumps(result.to_dict(), indent=2))
         return 0
     a = result.analysis
-    print(f"{len(logs)} log(s); the logs determine {a.rank} of {len(names)} parameters "
-          f"(rank of the identification Jacobian); {len(a.undetermined)} from the prior"
-          f"{': ' + ', '.join(a.undetermined) if a.undetermined else ''}")
+    print(
+        f"{len(logs)} log(s); the logs determine {a.rank} of {len(names)} parameters "
+        f"(rank of the identification Jacobian); {len(a.undetermined)} from the prior"
+        f"{': ' + ', '.join(a.undetermined) if a.undetermined else ''}"
+    )
     for e in result.estimates:
         unit = UNITS.get(e.name, "")
         if e.determined:

@@ -22,15 +22,26 @@ PROTOCOLS: tuple[str, ...] = ("realaigym",)
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """The protocol's flags on the robustness command's parser."""
     g = p.add_argument_group("scored protocol")
-    g.add_argument("--protocol", default=None,
-                   help="run a scored protocol instead of the Monte Carlo: realaigym (the RealAIGym "
-                        "double-pendulum benchmark's six robustness criteria, scaled to this robot)")
-    g.add_argument("--criterion", action="append", default=None, metavar="NAME",
-                   help="one criterion only (repeatable): model, velocity, torque, response, delay, pulses")
-    g.add_argument("--levels", type=int, default=None,
-                   help="levels per criterion (default 21, the benchmark's)")
-    g.add_argument("--policy", type=Path, default=None,
-                   help="a trained Stable-Baselines3 policy (.zip) to score beside the controllers")
+    g.add_argument(
+        "--protocol",
+        default=None,
+        help="run a scored protocol instead of the Monte Carlo: realaigym (the RealAIGym "
+        "double-pendulum benchmark's six robustness criteria, scaled to this robot)",
+    )
+    g.add_argument(
+        "--criterion",
+        action="append",
+        default=None,
+        metavar="NAME",
+        help="one criterion only (repeatable): model, velocity, torque, response, delay, pulses",
+    )
+    g.add_argument("--levels", type=int, default=None, help="levels per criterion (default 21, the benchmark's)")
+    g.add_argument(
+        "--policy",
+        type=Path,
+        default=None,
+        help="a trained Stable-Baselines3 policy (.zip) to score beside the controllers",
+    )
 
 
 def controllers(text: str) -> tuple[str, ...]:
@@ -54,11 +65,18 @@ def config(args: argparse.Namespace):
     if args.policy is not None:
         if not args.policy.is_file():
             raise ParameterError(f"--policy {args.policy}: no such file")
-        raise ParameterError(f"--policy {args.policy}: trained policies are not scored by the "
-                             f"protocol yet (the controllers are: use --controller)")
-    return Config(controllers=controllers(args.controller), criteria=args.criterion, seed=args.seed,
-                  levels=LEVELS if args.levels is None else args.levels, workers=args.workers,
-                  scheduler=args.scheduler)
+        raise ParameterError(
+            f"--policy {args.policy}: trained policies are not scored by the "
+            f"protocol yet (the controllers are: use --controller)"
+        )
+    return Config(
+        controllers=controllers(args.controller),
+        criteria=args.criterion,
+        seed=args.seed,
+        levels=LEVELS if args.levels is None else args.levels,
+        workers=args.workers,
+        scheduler=args.scheduler,
+    )
 
 
 def print_result(result) -> None:
@@ -66,8 +84,10 @@ def print_result(result) -> None:
     crits = result.config.criteria
     e = result.engine
     where = "serial" if e.get("serial") else f"{e['workers']} worker(s)"
-    print(f"RealAIGym protocol, seed {result.config.seed}, {result.config.levels} levels, "
-          f"{e['episodes']} episodes, {where}, {e['wall_time_s']:.1f} s")
+    print(
+        f"RealAIGym protocol, seed {result.config.seed}, {result.config.levels} levels, "
+        f"{e['episodes']} episodes, {where}, {e['wall_time_s']:.1f} s"
+    )
     print(f"  {'controller':<16}" + "".join(f"{c:>10}" for c in crits) + f"{'overall':>10}")
     for c in result.config.controllers:
         s = result.scores(c)
@@ -76,9 +96,11 @@ def print_result(result) -> None:
         for k in crits:
             failed = result.failures(c, k)
             if failed:
-                shown = ", ".join(f"{r.parameter + '=' if r.parameter else ''}{r.level:g}"
-                                  f"{'#' + str(r.repetition) if r.repetition else ''}: {r.status}"
-                                  for r in failed[:6])
+                shown = ", ".join(
+                    f"{r.parameter + '=' if r.parameter else ''}{r.level:g}"
+                    f"{'#' + str(r.repetition) if r.repetition else ''}: {r.status}"
+                    for r in failed[:6]
+                )
                 print(f"  {c} {k}: {len(failed)} failed ({shown}{' ...' if len(failed) > 6 else ''})")
 
 
@@ -101,8 +123,9 @@ def run(args: argparse.Namespace) -> int:
     if args.plot is not None:
         from brachiation_mj.render.protocol_plot import plot_scores
 
-        plot_scores({c: result.scores(c) for c in cfg.controllers}, args.plot,
-                    title=f"RealAIGym protocol (seed {cfg.seed})")
+        plot_scores(
+            {c: result.scores(c) for c in cfg.controllers}, args.plot, title=f"RealAIGym protocol (seed {cfg.seed})"
+        )
     if args.json:
         print(json.dumps(result.to_dict(), indent=2))
         return 0

@@ -10,10 +10,13 @@ from brachiation_mj.cli.plant_options import add_plant_options
 
 
 def add_parser(subparsers) -> None:
-    p = subparsers.add_parser("record", help="log a simulated run of a voltage schedule",
-                              description="The robot (--plant) hangs still from one bar and plays SCHEDULE "
-                                          "through the scenario's sensing (encoders, delay) and model factors; "
-                                          "the log (time, angles, commanded voltages, currents) is written to --out.")
+    p = subparsers.add_parser(
+        "record",
+        help="log a simulated run of a voltage schedule",
+        description="The robot (--plant) hangs still from one bar and plays SCHEDULE "
+        "through the scenario's sensing (encoders, delay) and model factors; "
+        "the log (time, angles, commanded voltages, currents) is written to --out.",
+    )
     p.add_argument("schedule", type=Path, help="schedule file (.csv or .npz, from brachiation-mj excite)")
     p.add_argument("--out", type=Path, required=True, help="log file to write (.csv or .npz)")
     add_plant_options(p, params=False)
@@ -35,17 +38,30 @@ def run(args: argparse.Namespace) -> int:
     from brachiation_mj.sysid.schedule import read_schedule
 
     plant = resolve_plant(args)
-    config = RecordConfig(scenario=scenario.get(args.scenario), seed=args.seed, hook=not args.no_hook,
-                          currents=not args.no_currents, current_noise=args.current_noise)
+    config = RecordConfig(
+        scenario=scenario.get(args.scenario),
+        seed=args.seed,
+        hook=not args.no_hook,
+        currents=not args.no_currents,
+        current_noise=args.current_noise,
+    )
     schedule = read_schedule(args.schedule)
     check_output(args.out, name="--out")
     log = record(plant, schedule, config)
     write_log(log, args.out)
-    summary = {"out": str(args.out), "samples": log.n, "duration_s": log.duration,
-               "columns": list(log.columns()), "scenario": args.scenario, "seed": args.seed}
+    summary = {
+        "out": str(args.out),
+        "samples": log.n,
+        "duration_s": log.duration,
+        "columns": list(log.columns()),
+        "scenario": args.scenario,
+        "seed": args.seed,
+    }
     if args.json:
         print(json.dumps(summary, indent=2))
     else:
-        print(f"wrote {args.out}: {log.n} samples over {log.duration:g} s, columns {', '.join(log.columns())} "
-              f"(scenario {args.scenario}, seed {args.seed})")
+        print(
+            f"wrote {args.out}: {log.n} samples over {log.duration:g} s, columns {', '.join(log.columns())} "
+            f"(scenario {args.scenario}, seed {args.seed})"
+        )
     return 0

@@ -33,6 +33,7 @@ def _positive(name: str):
         if not value > 0 or value != value or value == float("inf"):
             raise argparse.ArgumentTypeError(f"{name} must be a finite number > 0, got {text!r}")
         return value
+
     return parse
 
 
@@ -44,21 +45,33 @@ def add_parser(subparsers) -> None:
         "output's extension, a GIF. Stick style: the paper's Fig. 7 with fading ghosts and "
         "the hand's trail; realistic style: the model's own geoms.",
     )
-    parser.add_argument("--trajectory", required=True, metavar="FILE",
-                        help="trajectory .npz (from `brachiation-mj find`)")
-    parser.add_argument("--out", required=True, metavar="FILE",
-                        help="output video, .mp4 or .gif")
+    parser.add_argument(
+        "--trajectory", required=True, metavar="FILE", help="trajectory .npz (from `brachiation-mj find`)"
+    )
+    parser.add_argument("--out", required=True, metavar="FILE", help="output video, .mp4 or .gif")
     parser.add_argument("--style", choices=("stick", "realistic"), default="stick")
-    parser.add_argument("--fps", type=_positive("--fps"), default=None,
-                        help="frames per second (default 60 for MP4, 50 for GIF)")
-    parser.add_argument("--size", default="1280x720", metavar="WxH",
-                        help="image size in pixels (default 1280x720, at most 1920x1080)")
-    parser.add_argument("--slowmo", type=_positive("--slowmo"), default=1.0, metavar="F",
-                        help="slow-motion factor: 2 plays at half speed (default 1, real time)")
-    parser.add_argument("--overlay", action=argparse.BooleanOptionalAction, default=True,
-                        help="time, joint torques and the hand's distance to the target bar")
-    parser.add_argument("--diagram", metavar="FILE.png", default=None,
-                        help="also write the static stick diagram (Fig. 7) as a PNG")
+    parser.add_argument(
+        "--fps", type=_positive("--fps"), default=None, help="frames per second (default 60 for MP4, 50 for GIF)"
+    )
+    parser.add_argument(
+        "--size", default="1280x720", metavar="WxH", help="image size in pixels (default 1280x720, at most 1920x1080)"
+    )
+    parser.add_argument(
+        "--slowmo",
+        type=_positive("--slowmo"),
+        default=1.0,
+        metavar="F",
+        help="slow-motion factor: 2 plays at half speed (default 1, real time)",
+    )
+    parser.add_argument(
+        "--overlay",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="time, joint torques and the hand's distance to the target bar",
+    )
+    parser.add_argument(
+        "--diagram", metavar="FILE.png", default=None, help="also write the static stick diagram (Fig. 7) as a PNG"
+    )
     parser.add_argument("--json", action="store_true", help="print a JSON summary, no progress")
     parser.set_defaults(run=run)
 
@@ -68,8 +81,9 @@ def run(args) -> int:
     from brachiation_mj import render  # imports brachiation_mj._gl before mujoco
     from brachiation_mj.planning.trajectory import Trajectory
 
-    options = render.VideoOptions(style=args.style, width=width, height=height, fps=args.fps,
-                                  slowmo=args.slowmo, overlay=args.overlay)
+    options = render.VideoOptions(
+        style=args.style, width=width, height=height, fps=args.fps, slowmo=args.slowmo, overlay=args.overlay
+    )
     render.output_suffix(args.out)
     from brachiation_mj.atomic import check_output
 
@@ -86,9 +100,9 @@ def run(args) -> int:
 
         def progress(done: int, total: int | None, what: str) -> None:  # _checks.Progress
             if not bars:  # created on the first frame, so errors before it print no bar
-                bars.append(tqdm(total=total, unit="frame", desc="render", file=sys.stderr,
-                                 leave=False))
+                bars.append(tqdm(total=total, unit="frame", desc="render", file=sys.stderr, leave=False))
             bars[0].update(done - bars[0].n)
+
     try:
         info = render.render_trajectory(traj, args.out, options, progress=progress)
     finally:
@@ -96,19 +110,28 @@ def run(args) -> int:
             bar.close()
     diagram = None
     if args.diagram:
-        diagram = render.stick_diagram(traj, args.diagram,
-                                       render.VideoOptions(width=width, height=height,
-                                                           overlay=False))
-    summary = {"out": str(info.path), "frames": info.frames, "fps": info.fps,
-               "width": info.width, "height": info.height, "duration_s": info.duration,
-               "motion_time_s": info.motion_time, "render_s": round(info.render_seconds, 3),
-               "diagram": None if diagram is None else str(diagram)}
+        diagram = render.stick_diagram(
+            traj, args.diagram, render.VideoOptions(width=width, height=height, overlay=False)
+        )
+    summary = {
+        "out": str(info.path),
+        "frames": info.frames,
+        "fps": info.fps,
+        "width": info.width,
+        "height": info.height,
+        "duration_s": info.duration,
+        "motion_time_s": info.motion_time,
+        "render_s": round(info.render_seconds, 3),
+        "diagram": None if diagram is None else str(diagram),
+    }
     if args.json:
         print(json.dumps(summary))
     else:
-        print(f"wrote {info.path}: {info.frames} frames, {info.width}x{info.height} at "
-              f"{info.fps:g} fps ({info.duration:.3f} s of video for {info.motion_time:.3f} s "
-              f"of motion) in {info.render_seconds:.1f} s")
+        print(
+            f"wrote {info.path}: {info.frames} frames, {info.width}x{info.height} at "
+            f"{info.fps:g} fps ({info.duration:.3f} s of video for {info.motion_time:.3f} s "
+            f"of motion) in {info.render_seconds:.1f} s"
+        )
         if diagram is not None:
             print(f"wrote {diagram}")
     return 0

@@ -18,30 +18,50 @@ def add_parser(subparsers) -> None:
         "robustness",
         help="Monte Carlo: grasps of pd/tvlqr under model error, encoders and delay",
         description="Run N seeded swing_grasp episodes (episode k has seed S + k) under a "
-                    "scenario, in parallel on dask.distributed (a LocalCluster of one worker "
-                    "per core, or --scheduler), and report the success rate, failures by "
-                    "status with each failure's seed and draw, and grasp time and impact speed "
-                    "statistics.",
+        "scenario, in parallel on dask.distributed (a LocalCluster of one worker "
+        "per core, or --scheduler), and report the success rate, failures by "
+        "status with each failure's seed and draw, and grasp time and impact speed "
+        "statistics.",
     )
-    p.add_argument("--trajectory", type=Path, default=None,
-                   help="saved swing (.npz); default: solve the least-effort swing (about 10 s)")
+    p.add_argument(
+        "--trajectory",
+        type=Path,
+        default=None,
+        help="saved swing (.npz); default: solve the least-effort swing (about 10 s)",
+    )
     p.add_argument("--episodes", type=int, default=1000, help="episodes per controller and level (default 1000)")
     p.add_argument("--scenario", default="realistic", help="realistic or nominal (default realistic)")
     p.add_argument("--controller", default="both", help="pd, tvlqr or both (default both)")
     add_factor_flags(p, "factor levels (override the scenario's)")
-    p.add_argument("--sweep", nargs=2, metavar=("FACTOR", "RANGE"),
-                   help=f"success against one factor's level: FACTOR in {', '.join(SWEEP_FACTORS)}, "
-                        "RANGE start:stop:step (inclusive) or a,b,c")
-    p.add_argument("--replay-episode", type=int, metavar="K",
-                   help="run episode K (0..N-1) alone, here, and print its outcome and draw")
-    p.add_argument("--workers", type=int, default=None,
-                   help="local worker processes (default one per core; 0 = serial, in this process); "
-                        "with --scheduler, the workers it must have")
+    p.add_argument(
+        "--sweep",
+        nargs=2,
+        metavar=("FACTOR", "RANGE"),
+        help=f"success against one factor's level: FACTOR in {', '.join(SWEEP_FACTORS)}, "
+        "RANGE start:stop:step (inclusive) or a,b,c",
+    )
+    p.add_argument(
+        "--replay-episode",
+        type=int,
+        metavar="K",
+        help="run episode K (0..N-1) alone, here, and print its outcome and draw",
+    )
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        help="local worker processes (default one per core; 0 = serial, in this process); "
+        "with --scheduler, the workers it must have",
+    )
     p.add_argument("--scheduler", default=None, help="address of an existing dask scheduler (tcp://host:8786)")
     p.add_argument("--seed", type=int, default=0, help="seed of episode 0 (default 0)")
     p.add_argument("--json", action="store_true", help="print one JSON object, no progress bar")
-    p.add_argument("--plot", type=Path, default=None,
-                   help="PNG: the sweep (success against level), else grasp time / impact speed histograms")
+    p.add_argument(
+        "--plot",
+        type=Path,
+        default=None,
+        help="PNG: the sweep (success against level), else grasp time / impact speed histograms",
+    )
     protocol_args.add_arguments(p)
     p.set_defaults(run=run)
 
@@ -53,14 +73,14 @@ def _scenario(args):
 
 
 def _print_result(r) -> None:
-    print(f"{r.controller}: {r.successes}/{r.n} grasped ({r.success_rate:.1%}) under {r.scenario}, "
-          f"seeds {r.seed}..{r.seed + r.n - 1}")
-    for name, values, unit in (("grasp time", r.grasp_times_s, "s"),
-                               ("impact speed", r.impact_speeds_mps, "m/s")):
+    print(
+        f"{r.controller}: {r.successes}/{r.n} grasped ({r.success_rate:.1%}) under {r.scenario}, "
+        f"seeds {r.seed}..{r.seed + r.n - 1}"
+    )
+    for name, values, unit in (("grasp time", r.grasp_times_s, "s"), ("impact speed", r.impact_speeds_mps, "m/s")):
         if values:
             d = r.to_dict()["grasp_time_s" if unit == "s" else "impact_speed_mps"]
-            print(f"  {name}: mean {d['mean']:.4f}  std {d['std']:.4f}  min {d['min']:.4f}  "
-                  f"max {d['max']:.4f} {unit}")
+            print(f"  {name}: mean {d['mean']:.4f}  std {d['std']:.4f}  min {d['min']:.4f}  max {d['max']:.4f} {unit}")
     for status, count in r.failures().items():
         ks = [e.index for e in r.episodes if e.status == status]
         shown = ", ".join(map(str, ks[:12])) + (" ..." if len(ks) > 12 else "")
@@ -98,16 +118,17 @@ def run(args: argparse.Namespace) -> int:
             rb.with_level(scen, factor, v)  # validates every level before any work
         sweep = (factor, levels)
     if args.replay_episode is not None and not 0 <= args.replay_episode < args.episodes:
-        raise ParameterError(f"--replay-episode {args.replay_episode} does not exist: "
-                             f"the run has episodes 0..{args.episodes - 1}")
+        raise ParameterError(
+            f"--replay-episode {args.replay_episode} does not exist: the run has episodes 0..{args.episodes - 1}"
+        )
     trajectory = swing_trajectory(args.trajectory, args.json)
 
     if args.replay_episode is not None:
-        out = [rb.replay(trajectory, c, scen, args.seed, args.replay_episode, args.episodes).to_dict()
-               for c in controllers]
+        out = [
+            rb.replay(trajectory, c, scen, args.seed, args.replay_episode, args.episodes).to_dict() for c in controllers
+        ]
         if args.json:
-            print(json.dumps({"scenario": args.scenario, "levels": levels_dict(scen), "episodes": out},
-                             indent=2))
+            print(json.dumps({"scenario": args.scenario, "levels": levels_dict(scen), "episodes": out}, indent=2))
         else:
             for e in out:
                 print(f"{e['controller']}: episode {e['index']} (seed {e['seed']}): {e['status']} -- {e['message']}")
@@ -118,8 +139,9 @@ def run(args: argparse.Namespace) -> int:
     kw = {"workers": args.workers, "scheduler": args.scheduler, "progress": tqdm_progress(bar)}
     with bar:
         if sweep is not None:
-            table, results, info = rb.sweep(trajectory, scen, sweep[0], sweep[1], controllers,
-                                            args.episodes, args.seed, **kw)
+            table, results, info = rb.sweep(
+                trajectory, scen, sweep[0], sweep[1], controllers, args.episodes, args.seed, **kw
+            )
         else:
             jobs = [(c, args.scenario, scen) for c in controllers]
             table = None
@@ -129,8 +151,13 @@ def run(args: argparse.Namespace) -> int:
             rb.plot_sweep(table, args.plot)
         else:
             rb.plot_results(results, args.plot)
-    doc = {"scenario": args.scenario, "levels": levels_dict(scen), "episodes": args.episodes,
-           "seed": args.seed, "engine": info}
+    doc = {
+        "scenario": args.scenario,
+        "levels": levels_dict(scen),
+        "episodes": args.episodes,
+        "seed": args.seed,
+        "engine": info,
+    }
     if table is not None:
         doc["sweep"] = table
         doc["results"] = [r.to_dict() for r in results]
@@ -140,8 +167,7 @@ def run(args: argparse.Namespace) -> int:
         print(json.dumps(doc, indent=2))
         return 0
     where = "serial" if info.get("serial") else f"{info['workers']} worker(s) at {info['scheduler']}"
-    print(f"{args.episodes} episode(s) per run, {where}, chunks of {info['chunk_size']}, "
-          f"{info['wall_time_s']:.1f} s")
+    print(f"{args.episodes} episode(s) per run, {where}, chunks of {info['chunk_size']}, {info['wall_time_s']:.1f} s")
     if table is not None:
         print(f"sweep of {table['factor']} ({table['meaning']}):")
         print("  level     " + "  ".join(f"{c:>8}" for c in table["success_rate"]))

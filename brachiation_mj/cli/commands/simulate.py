@@ -14,17 +14,29 @@ def add_parser(subparsers) -> None:
         "simulate",
         help="run the reference policy in the swing-and-grasp task",
         description="Track a planned swing with a controller (tvlqr or pd) in the dm_control task "
-                    "brachiation/<task> for N seeded episodes; print the success rate, grasp "
-                    "times and impact speeds.",
+        "brachiation/<task> for N seeded episodes; print the success rate, grasp "
+        "times and impact speeds.",
     )
-    p.add_argument("--trajectory", type=Path, default=None,
-                   help="saved trajectory (.npz); default: solve the least-effort swing (T free, about 10 s)")
+    p.add_argument(
+        "--trajectory",
+        type=Path,
+        default=None,
+        help="saved trajectory (.npz); default: solve the least-effort swing (T free, about 10 s)",
+    )
     p.add_argument("--episodes", type=int, default=100, help="episodes to run (default 100)")
     p.add_argument("--seed", type=int, default=0, help="seed of the task's perturbations (default 0)")
-    p.add_argument("--task", choices=("swing_grasp", "swing_grasp_exact"), default="swing_grasp",
-                   help="suite task (default swing_grasp)")
-    p.add_argument("--controller", choices=("pd", "tvlqr"), default="tvlqr",
-                   help="tvlqr (full-state time-varying LQR, default) or pd (feed-forward + PD)")
+    p.add_argument(
+        "--task",
+        choices=("swing_grasp", "swing_grasp_exact"),
+        default="swing_grasp",
+        help="suite task (default swing_grasp)",
+    )
+    p.add_argument(
+        "--controller",
+        choices=("pd", "tvlqr"),
+        default="tvlqr",
+        help="tvlqr (full-state time-varying LQR, default) or pd (feed-forward + PD)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object, no progress bar")
     p.set_defaults(run=run)
 
@@ -56,20 +68,30 @@ def run(args: argparse.Namespace) -> int:
     trajectory = swing_trajectory(args.trajectory, args.json)
     bar = tqdm(total=args.episodes, desc="episodes", unit="ep", file=sys.stderr, disable=args.json)
     with bar:
-        result = reference.evaluate(trajectory, episodes=args.episodes, seed=args.seed,
-                                    task_name=args.task, progress=tqdm_progress(bar),
-                                    controller=args.controller)
+        result = reference.evaluate(
+            trajectory,
+            episodes=args.episodes,
+            seed=args.seed,
+            task_name=args.task,
+            progress=tqdm_progress(bar),
+            controller=args.controller,
+        )
     if args.json:
         print(json.dumps(result.to_dict(), indent=2))
         return 0
-    print(f"task brachiation/{args.task}, controller {args.controller}, seed {args.seed}: "
-          f"{sum(o.grasped for o in result.outcomes)}/{result.episodes} grasped "
-          f"(success rate {result.success_rate:.1%})")
-    for name, values, unit in (("grasp time", result.grasp_times_s, "s"),
-                               ("impact speed", result.impact_speeds_mps, "m/s")):
+    print(
+        f"task brachiation/{args.task}, controller {args.controller}, seed {args.seed}: "
+        f"{sum(o.grasped for o in result.outcomes)}/{result.episodes} grasped "
+        f"(success rate {result.success_rate:.1%})"
+    )
+    for name, values, unit in (
+        ("grasp time", result.grasp_times_s, "s"),
+        ("impact speed", result.impact_speeds_mps, "m/s"),
+    ):
         if values:
-            print(f"{name}: min {min(values):.4f}  median {statistics.median(values):.4f}  "
-                  f"max {max(values):.4f} {unit}")
+            print(
+                f"{name}: min {min(values):.4f}  median {statistics.median(values):.4f}  max {max(values):.4f} {unit}"
+            )
     for status, count in sorted(result.failures().items()):
         examples = [o.message for o in result.outcomes if o.status == status][:3]
         print(f"failed ({status}): {count}  e.g. {'; '.join(examples)}")

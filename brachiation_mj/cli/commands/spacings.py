@@ -10,15 +10,24 @@ from brachiation_mj.robot.params import PAPER_MOTOR
 
 
 def add_parser(subparsers) -> None:
-    p = subparsers.add_parser("spacings", help="the regular spacings with a motor-feasible swing (any T), per gear",
-                              description=__doc__.splitlines()[0])
+    p = subparsers.add_parser(
+        "spacings",
+        help="the regular spacings with a motor-feasible swing (any T), per gear",
+        description=__doc__.splitlines()[0],
+    )
     p.add_argument("--hand", default="1,2", help="hands: 1, 2 or 1,2 (default 1,2)")
     p.add_argument("--spacing", default="0.20:0.30:0.01", help="bar spacings in m (default 0.20:0.30:0.01)")
-    p.add_argument("--gear", default=str(PAPER_MOTOR.gear_ratio),
-                   help=f"gear ratios (default {PAPER_MOTOR.gear_ratio})")
+    p.add_argument(
+        "--gear", default=str(PAPER_MOTOR.gear_ratio), help=f"gear ratios (default {PAPER_MOTOR.gear_ratio})"
+    )
     p.add_argument("--payload", default="0", help="point masses at the body's tip in kg (default 0)")
-    p.add_argument("--dock-time", type=float, default=0.06, dest="dock_time",
-                   help="docking phase at the end of each swing in s, 0 for none (default 0.06)")
+    p.add_argument(
+        "--dock-time",
+        type=float,
+        default=0.06,
+        dest="dock_time",
+        help="docking phase at the end of each swing in s, 0 for none (default 0.06)",
+    )
     p.add_argument("--margin", type=float, default=0.0, help="fraction of the envelope kept free (default 0)")
     p.add_argument("--json", action="store_true", help="print one JSON object; no progress")
     p.set_defaults(run=run)
@@ -28,9 +37,14 @@ def run(args: argparse.Namespace) -> int:
     from brachiation_mj.studies import atlas
     from brachiation_mj.studies.atlas_store import parse_range
 
-    kw = dict(hand=parse_range("hand", args.hand), spacing=parse_range("spacing", args.spacing),
-              gear=parse_range("gear", args.gear), payload=parse_range("payload", args.payload),
-              dock_time_s=args.dock_time, margin=args.margin)
+    kw = dict(
+        hand=parse_range("hand", args.hand),
+        spacing=parse_range("spacing", args.spacing),
+        gear=parse_range("gear", args.gear),
+        payload=parse_range("payload", args.payload),
+        dock_time_s=args.dock_time,
+        margin=args.margin,
+    )
     atlas.make_grid(T=(1.0,), **kw)  # a clear error for any bad range before any work
     bar, progress = None, None
     if not args.json:
@@ -51,7 +65,10 @@ def run(args: argparse.Namespace) -> int:
         return 0
     for r in ranges:
         per_hand = ", ".join(f"hand {h}: {v['spacing_range_m']} ({v['count']})" for h, v in r["hands"].items())
-        ladder = (f"ladder {r['ladder_spacing_range_m']} m ({r['ladder_count']} of {r['spacings_tried']} spacings)"
-                  if r["ladder_count"] is not None else "ladder: not known (it needs both hands, --hand 1,2)")
+        ladder = (
+            f"ladder {r['ladder_spacing_range_m']} m ({r['ladder_count']} of {r['spacings_tried']} spacings)"
+            if r["ladder_count"] is not None
+            else "ladder: not known (it needs both hands, --hand 1,2)"
+        )
         print(f"gear {r['gear']:g}, payload {r['payload_kg']:g} kg: {ladder}; {per_hand}")
     return 0

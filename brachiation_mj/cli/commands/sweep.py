@@ -10,23 +10,37 @@ from brachiation_mj.robot.params import PAPER_MOTOR
 
 
 def add_parser(subparsers) -> None:
-    p = subparsers.add_parser("sweep", help="which swings the motors can make, over a grid, on dask",
-                              description=__doc__.splitlines()[0])
+    p = subparsers.add_parser(
+        "sweep", help="which swings the motors can make, over a grid, on dask", description=__doc__.splitlines()[0]
+    )
     p.add_argument("--hand", default="1,2", help="hands: 1, 2 or 1,2 (default 1,2)")
-    p.add_argument("--T", default="0.50:0.90:0.005",
-                   help="swing times in s: start:stop:step (inclusive) or a,b,c (default 0.50:0.90:0.005)")
+    p.add_argument(
+        "--T",
+        default="0.50:0.90:0.005",
+        help="swing times in s: start:stop:step (inclusive) or a,b,c (default 0.50:0.90:0.005)",
+    )
     p.add_argument("--spacing", default="0.20:0.30:0.005", help="bar spacings in m (default 0.20:0.30:0.005)")
-    p.add_argument("--height", default="0", help="height step between bars in m (the front bar above, the rear "
-                                                 "below; default 0)")
-    p.add_argument("--gear", default=str(PAPER_MOTOR.gear_ratio),
-                   help=f"gear ratios (default {PAPER_MOTOR.gear_ratio})")
+    p.add_argument(
+        "--height", default="0", help="height step between bars in m (the front bar above, the rear below; default 0)"
+    )
+    p.add_argument(
+        "--gear", default=str(PAPER_MOTOR.gear_ratio), help=f"gear ratios (default {PAPER_MOTOR.gear_ratio})"
+    )
     p.add_argument("--payload", default="0", help="point masses at the body's tip in kg (default 0)")
-    p.add_argument("--dock-time", type=float, default=0.06, dest="dock_time",
-                   help="docking phase at the end of each swing in s, 0 for none (default 0.06)")
+    p.add_argument(
+        "--dock-time",
+        type=float,
+        default=0.06,
+        dest="dock_time",
+        help="docking phase at the end of each swing in s, 0 for none (default 0.06)",
+    )
     p.add_argument("--margin", type=float, default=0.0, help="fraction of the envelope kept free (default 0)")
     p.add_argument("--out", required=True, help="the Zarr store (created, or resumed if it holds this grid)")
-    p.add_argument("--overwrite", action="store_true",
-                   help="replace a store that holds an atlas of another grid (never anything else)")
+    p.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace a store that holds an atlas of another grid (never anything else)",
+    )
     where = p.add_mutually_exclusive_group()
     where.add_argument("--scheduler", help="address of an existing dask scheduler, e.g. tcp://host:8786")
     where.add_argument("--workers", type=int, help="worker processes of the local cluster (default: one per core)")
@@ -39,10 +53,15 @@ def run(args: argparse.Namespace) -> int:
     from brachiation_mj.studies.atlas_store import parse_range
 
     grid = atlas.make_grid(
-        hand=parse_range("hand", args.hand), T=parse_range("T", args.T),
-        spacing=parse_range("spacing", args.spacing), height=parse_range("height", args.height),
-        gear=parse_range("gear", args.gear), payload=parse_range("payload", args.payload),
-        dock_time_s=args.dock_time, margin=args.margin)
+        hand=parse_range("hand", args.hand),
+        T=parse_range("T", args.T),
+        spacing=parse_range("spacing", args.spacing),
+        height=parse_range("height", args.height),
+        gear=parse_range("gear", args.gear),
+        payload=parse_range("payload", args.payload),
+        dock_time_s=args.dock_time,
+        margin=args.margin,
+    )
     bar, progress = None, None
     if not args.json:
         from tqdm import tqdm
@@ -56,18 +75,29 @@ def run(args: argparse.Namespace) -> int:
         if not args.json:
             where = "local cluster" if info.local else "cluster"
             dash = f", dashboard {info.dashboard_url}" if info.dashboard_url else ""
-            print(f"sweep: {grid.size} points on a {where} of {info.workers} worker(s) at {info.scheduler}{dash}",
-                  file=sys.stderr)
+            print(
+                f"sweep: {grid.size} points on a {where} of {info.workers} worker(s) at {info.scheduler}{dash}",
+                file=sys.stderr,
+            )
 
     try:
-        result = atlas.run_sweep(grid, args.out, scheduler=args.scheduler, workers=args.workers,
-                                 overwrite=args.overwrite, progress=progress, on_start=on_start)
+        result = atlas.run_sweep(
+            grid,
+            args.out,
+            scheduler=args.scheduler,
+            workers=args.workers,
+            overwrite=args.overwrite,
+            progress=progress,
+            on_start=on_start,
+        )
     finally:
         if bar is not None:
             bar.close()
     if args.json:
         print(json.dumps(result.to_dict(), indent=2))
     else:
-        print(f"{result.points_computed} points computed ({result.points_already_done} already stored) in "
-              f"{result.wall_time_s:.1f} s, {result.points_per_s:.1f} points/s: {args.out}")
+        print(
+            f"{result.points_computed} points computed ({result.points_already_done} already stored) in "
+            f"{result.wall_time_s:.1f} s, {result.points_per_s:.1f} points/s: {args.out}"
+        )
     return 0

@@ -7,11 +7,16 @@ import json
 
 
 def add_parser(subparsers) -> None:
-    p = subparsers.add_parser("track", help="track a saved trajectory in MuJoCo with the motors",
-                              description=__doc__.splitlines()[0])
+    p = subparsers.add_parser(
+        "track", help="track a saved trajectory in MuJoCo with the motors", description=__doc__.splitlines()[0]
+    )
     p.add_argument("--trajectory", required=True, help="a .npz written by 'brachiation-mj find'")
-    p.add_argument("--controller", choices=("pd", "tvlqr"), default="tvlqr",
-                   help="tvlqr (full-state time-varying LQR, default) or pd (feed-forward + PD)")
+    p.add_argument(
+        "--controller",
+        choices=("pd", "tvlqr"),
+        default="tvlqr",
+        help="tvlqr (full-state time-varying LQR, default) or pd (feed-forward + PD)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(run=run)
 

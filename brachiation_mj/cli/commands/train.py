@@ -21,8 +21,9 @@ def require_rl() -> None:
     """MissingExtraError naming the install command where the rl extra is missing."""
     missing = [m for m in RL_MODULES if importlib.util.find_spec(m) is None]
     if missing:
-        raise MissingExtraError(f"this needs the rl extra ({', '.join(missing)} not installed): "
-                                "pip install 'brachiation_mj[rl]'")
+        raise MissingExtraError(
+            f"this needs the rl extra ({', '.join(missing)} not installed): pip install 'brachiation_mj[rl]'"
+        )
 
 
 def stderr_progress(quiet: bool):
@@ -45,14 +46,15 @@ def _swing_parser(sub) -> None:
 
     hp = Hyperparameters()
     p = sub.add_parser(
-        "swing", help="PPO on a batched swing task (default swing_grasp_rl)",
+        "swing",
+        help="PPO on a batched swing task (default swing_grasp_rl)",
         description="Train Stable-Baselines3's PPO on the batched environment of a swing task; "
         "write the run directory --out (config.json, policy.zip, vecnormalize.pkl, curve.csv, "
         "curve.png, evaluation.json; trajectory.npz with --residual), which `brachiation-mj "
         "evaluate --policy` and `brachiation-mj view --policy` load. Training env i starts from "
-        "RandomState(1000 * seed + i); evaluation episode k from RandomState(10**6 + k).")
-    p.add_argument("--task", default="swing_grasp_rl",
-                   choices=("swing_grasp", "swing_grasp_exact", "swing_grasp_rl"))
+        "RandomState(1000 * seed + i); evaluation episode k from RandomState(10**6 + k).",
+    )
+    p.add_argument("--task", default="swing_grasp_rl", choices=("swing_grasp", "swing_grasp_exact", "swing_grasp_rl"))
     p.add_argument("--seed", type=int, default=0, help="0..998 (training seeds 1000*seed+i)")
     p.add_argument("--steps", type=int, default=50_000_000, help="environment steps budget")
     p.add_argument("--minutes", type=float, default=30.0, help="wall-clock training budget")
@@ -65,22 +67,36 @@ def _swing_parser(sub) -> None:
     p.add_argument("--ent-coef", type=float, default=hp.ent_coef)
     p.add_argument("--use-sde", action="store_true", help="gSDE exploration (Raffin et al. 2021)")
     p.add_argument("--sde-sample-freq", type=int, default=hp.sde_sample_freq)
-    p.add_argument("--reward", choices=REWARDS, default=hp.reward,
-                   help="potential: the sparse grasp reward plus potential-based shaping")
+    p.add_argument(
+        "--reward",
+        choices=REWARDS,
+        default=hp.reward,
+        help="potential: the sparse grasp reward plus potential-based shaping",
+    )
     p.add_argument("--potential-scale", type=float, default=hp.potential_scale)
-    p.add_argument("--curriculum", choices=CURRICULA, default=hp.curriculum,
-                   help="tolerance: start with a loose grasp test (ToleranceCurriculum)")
-    p.add_argument("--randomize", choices=RANDOMIZE, default=None,
-                   help="a scenario per episode (dm_control envs stepped in Python)")
-    p.add_argument("--nthread", type=int, default=None,
-                   help="threads of the batched environment (default: the CPUs)")
+    p.add_argument(
+        "--curriculum",
+        choices=CURRICULA,
+        default=hp.curriculum,
+        help="tolerance: start with a loose grasp test (ToleranceCurriculum)",
+    )
+    p.add_argument(
+        "--randomize",
+        choices=RANDOMIZE,
+        default=None,
+        help="a scenario per episode (dm_control envs stepped in Python)",
+    )
+    p.add_argument("--nthread", type=int, default=None, help="threads of the batched environment (default: the CPUs)")
     p.add_argument("--eval-episodes", type=int, default=100)
     p.add_argument("--log-every", type=int, default=50_000, help="steps per curve row")
     p.add_argument("--threads", type=int, default=1, help="torch threads")
-    p.add_argument("--residual", action="store_true",
-                   help="act as a residual to the planned swing's feed-forward")
-    p.add_argument("--trajectory", type=Path, default=None,
-                   help="planned swing (.npz) for --residual; default: collocation.solve(T='auto')")
+    p.add_argument("--residual", action="store_true", help="act as a residual to the planned swing's feed-forward")
+    p.add_argument(
+        "--trajectory",
+        type=Path,
+        default=None,
+        help="planned swing (.npz) for --residual; default: collocation.solve(T='auto')",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object, no progress")
     p.set_defaults(run=run_swing)
 
@@ -90,11 +106,13 @@ def _ladder_parser(sub) -> None:
 
     d = LadderConfig(out=Path("runs/ladder"))
     p = sub.add_parser(
-        "ladder", help="residual PPO on the ladder's first swings",
+        "ladder",
+        help="residual PPO on the ladder's first swings",
         description="Train PPO as a residual to the gait's feed-forward on the ladder task with "
         "--bars bars for --minutes of wall time; write the run directory --out. Training env i "
         "draws its episodes from RandomState(seed + i), evaluation episode k from "
-        "RandomState(10**6 + k).")
+        "RandomState(10**6 + k).",
+    )
     p.add_argument("--bars", type=int, default=d.bars)
     p.add_argument("--seed", type=int, default=d.seed)
     p.add_argument("--minutes", type=float, default=d.minutes)
@@ -110,9 +128,12 @@ def _ladder_parser(sub) -> None:
 
 
 def _plot_parser(sub) -> None:
-    p = sub.add_parser("plot", help="several swing runs' learning curves in one PNG",
-                       description="Plot the grasp rate and mean return of the runs' curve.csv "
-                       "against steps, each labelled by its config.json and evaluation.json.")
+    p = sub.add_parser(
+        "plot",
+        help="several swing runs' learning curves in one PNG",
+        description="Plot the grasp rate and mean return of the runs' curve.csv "
+        "against steps, each labelled by its config.json and evaluation.json.",
+    )
     p.add_argument("runs", type=Path, nargs="+", metavar="RUN_DIR")
     p.add_argument("--out", type=Path, default=Path("docs/rl_learning_curve.png"))
     p.set_defaults(run=run_plot)
@@ -120,9 +141,11 @@ def _plot_parser(sub) -> None:
 
 def add_parser(subparsers) -> None:
     p = subparsers.add_parser(
-        "train", help="train a PPO policy (extra rl): swing, ladder, or plot runs",
+        "train",
+        help="train a PPO policy (extra rl): swing, ladder, or plot runs",
         description="Train Stable-Baselines3's PPO (extra rl) on a batched swing task (`train "
-        "swing`) or the ladder (`train ladder`), or plot runs' learning curves (`train plot`).")
+        "swing`) or the ladder (`train ladder`), or plot runs' learning curves (`train plot`).",
+    )
     sub = p.add_subparsers(dest="what", metavar="WHAT", required=True)
     _swing_parser(sub)
     _ladder_parser(sub)
@@ -135,16 +158,34 @@ def run_swing(args: argparse.Namespace) -> int:
     from brachiation_mj.rl.config import Hyperparameters, TrainConfig
     from brachiation_mj.rl.training import train
 
-    hp = Hyperparameters(num_envs=args.num_envs, n_steps=args.n_steps, batch_size=args.batch_size,
-                         log_std_init=args.log_std_init, gamma=args.gamma, ent_coef=args.ent_coef,
-                         use_sde=args.use_sde, sde_sample_freq=args.sde_sample_freq,
-                         reward=args.reward, potential_scale=args.potential_scale,
-                         curriculum=args.curriculum)
-    config = TrainConfig(out=args.out, task=args.task, seed=args.seed, steps=args.steps,
-                         minutes=args.minutes, hyperparameters=hp, residual=args.residual,
-                         trajectory=args.trajectory, randomize=args.randomize, nthread=args.nthread,
-                         eval_episodes=args.eval_episodes, log_every=args.log_every,
-                         threads=args.threads)
+    hp = Hyperparameters(
+        num_envs=args.num_envs,
+        n_steps=args.n_steps,
+        batch_size=args.batch_size,
+        log_std_init=args.log_std_init,
+        gamma=args.gamma,
+        ent_coef=args.ent_coef,
+        use_sde=args.use_sde,
+        sde_sample_freq=args.sde_sample_freq,
+        reward=args.reward,
+        potential_scale=args.potential_scale,
+        curriculum=args.curriculum,
+    )
+    config = TrainConfig(
+        out=args.out,
+        task=args.task,
+        seed=args.seed,
+        steps=args.steps,
+        minutes=args.minutes,
+        hyperparameters=hp,
+        residual=args.residual,
+        trajectory=args.trajectory,
+        randomize=args.randomize,
+        nthread=args.nthread,
+        eval_episodes=args.eval_episodes,
+        log_every=args.log_every,
+        threads=args.threads,
+    )
     result = train(config, stderr_progress(args.json))
     print_evaluation(result, args.json, args.out)
     return 0
@@ -156,10 +197,18 @@ def run_ladder(args: argparse.Namespace) -> int:
     from brachiation_mj.rl.config import LadderConfig
     from brachiation_mj.rl.ladder_training import train_ladder
 
-    config = LadderConfig(out=args.out, bars=args.bars, seed=args.seed, minutes=args.minutes,
-                          num_envs=args.num_envs, n_steps=args.n_steps, gamma=args.gamma,
-                          log_std_init=args.log_std_init, eval_episodes=args.eval_episodes,
-                          reward=args.reward)
+    config = LadderConfig(
+        out=args.out,
+        bars=args.bars,
+        seed=args.seed,
+        minutes=args.minutes,
+        num_envs=args.num_envs,
+        n_steps=args.n_steps,
+        gamma=args.gamma,
+        log_std_init=args.log_std_init,
+        eval_episodes=args.eval_episodes,
+        reward=args.reward,
+    )
     result = train_ladder(config, stderr_progress(args.json))
     print_evaluation(result, args.json, args.out)
     return 0

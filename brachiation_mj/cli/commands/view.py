@@ -30,19 +30,29 @@ def add_parser(subparsers) -> None:
         "options. The viewer always uses "
         "MuJoCo's glfw backend, whatever MUJOCO_GL says. " + KEYS + ".",
     )
-    p.add_argument("--task", choices=("swing_grasp", "swing_grasp_exact", "swing_grasp_rl", "ladder",
-                                      "ladder_irregular"),
-                   default=None,
-                   help="suite task (default swing_grasp: a seeded perturbed start; with a RUN_DIR the "
-                        "run's task); on the ladder tasks the reference policy is the gait's tracking "
-                        "and the camera follows the robot")
-    p.add_argument("--policy", default="reference", metavar="reference|zero|FILE|RUN_DIR",
-                   help="reference (default), zero, a trajectory FILE.npz, FILE.py, or a training "
-                        "run's directory")
-    p.add_argument("--trajectory", default=None, metavar="FILE",
-                   help="trajectory .npz for the reference policy (default: solve the least-effort swing)")
-    p.add_argument("--seed", type=int, default=0,
-                   help="seed of the task's perturbations; each restart draws the next (default 0)")
+    p.add_argument(
+        "--task",
+        choices=("swing_grasp", "swing_grasp_exact", "swing_grasp_rl", "ladder", "ladder_irregular"),
+        default=None,
+        help="suite task (default swing_grasp: a seeded perturbed start; with a RUN_DIR the "
+        "run's task); on the ladder tasks the reference policy is the gait's tracking "
+        "and the camera follows the robot",
+    )
+    p.add_argument(
+        "--policy",
+        default="reference",
+        metavar="reference|zero|FILE|RUN_DIR",
+        help="reference (default), zero, a trajectory FILE.npz, FILE.py, or a training run's directory",
+    )
+    p.add_argument(
+        "--trajectory",
+        default=None,
+        metavar="FILE",
+        help="trajectory .npz for the reference policy (default: solve the least-effort swing)",
+    )
+    p.add_argument(
+        "--seed", type=int, default=0, help="seed of the task's perturbations; each restart draws the next (default 0)"
+    )
     p.add_argument("--size", default="1024x768", metavar="WxH", help="window size (default 1024x768)")
     p.set_defaults(run=run)
 
@@ -52,9 +62,11 @@ DEFAULT_TASK = "swing_grasp"
 
 
 def _argv(args) -> list[str]:
-    return (["view", "--policy", args.policy, "--seed", str(args.seed), "--size", args.size]
-            + ([] if args.task is None else ["--task", args.task])
-            + ([] if args.trajectory is None else ["--trajectory", args.trajectory]))
+    return (
+        ["view", "--policy", args.policy, "--seed", str(args.seed), "--size", args.size]
+        + ([] if args.task is None else ["--task", args.task])
+        + ([] if args.trajectory is None else ["--trajectory", args.trajectory])
+    )
 
 
 def _trained(args):
@@ -99,9 +111,21 @@ def run(args) -> int:
         task, task_kwargs, factory = _trained(args)
     elif args.policy == "reference" and args.trajectory is None:
         ladder = task.startswith("ladder")
-        print("planning both hands' swings (the gait's plans) ..." if ladder
-              else "solving the least-effort swing (T free) ...", file=sys.stderr)
+        print(
+            "planning both hands' swings (the gait's plans) ..."
+            if ladder
+            else "solving the least-effort swing (T free) ...",
+            file=sys.stderr,
+        )
     print(f"brachiation-mj view: {KEYS}", file=sys.stderr)
-    viewer.launch(task, args.policy, args.trajectory, seed=args.seed, width=width,
-                  height=height, factory=factory, task_kwargs=task_kwargs)
+    viewer.launch(
+        task,
+        args.policy,
+        args.trajectory,
+        seed=args.seed,
+        width=width,
+        height=height,
+        factory=factory,
+        task_kwargs=task_kwargs,
+    )
     return 0

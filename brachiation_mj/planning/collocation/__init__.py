@@ -69,14 +69,6 @@ from brachiation_mj.planning.collocation.continuation import (
     violation_by_continuation,
 )
 from brachiation_mj.planning.collocation.fixed_time import CONTINUATION_START, T_STEP, least_violation
-from brachiation_mj.planning.swing_options import (
-    DEFAULT_KNOTS,
-    DOCK_TIME_S,
-    T_SEARCH_RANGE,
-    SwingOptions,
-    check_dock_time,
-    check_swing_time,
-)
 from brachiation_mj.planning.collocation.problem import (
     CACHE_MODES,
     DOCK_FRACTION,
@@ -108,6 +100,14 @@ from brachiation_mj.planning.collocation.sequence import (
 from brachiation_mj.planning.collocation.spec import ProblemSpec
 from brachiation_mj.planning.collocation.symbolic import bias_forces_sx, mass_matrix_sx
 from brachiation_mj.planning.collocation.window import WINDOW_TOL
+from brachiation_mj.planning.swing_options import (
+    DEFAULT_KNOTS,
+    DOCK_TIME_S,
+    T_SEARCH_RANGE,
+    SwingOptions,
+    check_dock_time,
+    check_swing_time,
+)
 
 __all__ = [
     "CACHE_MODES",

@@ -51,9 +51,15 @@ AUX_FUNCTIONS: tuple[str, ...] = ("envelope", "effort", "u")
 #: The modules (under ``brachiation_mj/``) whose text shapes the problem: a change there
 #: invalidates every entry.
 SOURCE_MODULES: tuple[str, ...] = (
-    "planning/collocation/problem.py", "planning/collocation/symbolic.py", "planning/gaps.py",
-    "planning/collocation/clearance.py", "robot/dynamics.py", "robot/kinematics.py", "robot/motor.py",
-    "robot/params.py")
+    "planning/collocation/problem.py",
+    "planning/collocation/symbolic.py",
+    "planning/gaps.py",
+    "planning/collocation/clearance.py",
+    "robot/dynamics.py",
+    "robot/kinematics.py",
+    "robot/motor.py",
+    "robot/params.py",
+)
 #: Age (s) after which a background build's marker is taken for a build that died.
 BUILD_MARKER_STALE_S: float = 900.0
 
@@ -152,8 +158,15 @@ def store(key: str, functions: SolverFunctions) -> Path:
         _compile(tmp / "aux.c", tmp / "aux.so")
         for name in ("nlp.c", "aux.c"):
             (tmp / name).unlink()
-        np.savez(tmp / "meta.npz", lbg=functions.lbg, ubg=functions.ubg, n_x=functions.n_x, n_g=functions.n_g,
-                 clearance_pairs=functions.clearance_pairs, key=key)
+        np.savez(
+            tmp / "meta.npz",
+            lbg=functions.lbg,
+            ubg=functions.ubg,
+            n_x=functions.n_x,
+            n_g=functions.n_g,
+            clearance_pairs=functions.clearance_pairs,
+            key=key,
+        )
     return path
 
 
@@ -231,16 +244,37 @@ def build_in_background(key: str, spec: ProblemSpec) -> bool:
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join(p for p in (package_parent, env.get("PYTHONPATH", "")) if p)
     try:
-        _BUILDS.append(subprocess.Popen(
-            [sys.executable, "-m", "brachiation_mj.planning.collocation.compile_worker", str(marker)],
-            stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-            cwd=str(marker.parent), env=env, start_new_session=True, close_fds=True))
+        _BUILDS.append(
+            subprocess.Popen(
+                [sys.executable, "-m", "brachiation_mj.planning.collocation.compile_worker", str(marker)],
+                stdin=subprocess.DEVNULL,
+                stdout=subprocess.DEVNULL,
+                stderr=subprocess.DEVNULL,
+                cwd=str(marker.parent),
+                env=env,
+                start_new_session=True,
+                close_fds=True,
+            )
+        )
     except OSError:
         marker.unlink(missing_ok=True)
         return False
     return True
 
 
-__all__ = ["AUX_FUNCTIONS", "BUILD_MARKER_STALE_S", "COMPILER_FLAGS", "FORMAT_VERSION", "SOURCE_MODULES",
-           "SolverFunctions", "build_in_background", "build_marker", "cache_root", "compiler_available",
-           "has_entry", "load", "problem_key", "store"]
+__all__ = [
+    "AUX_FUNCTIONS",
+    "BUILD_MARKER_STALE_S",
+    "COMPILER_FLAGS",
+    "FORMAT_VERSION",
+    "SOURCE_MODULES",
+    "SolverFunctions",
+    "build_in_background",
+    "build_marker",
+    "cache_root",
+    "compiler_available",
+    "has_entry",
+    "load",
+    "problem_key",
+    "store",
+]

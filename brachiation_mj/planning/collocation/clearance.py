@@ -78,8 +78,9 @@ class Capsule:
 
 
 @lru_cache(maxsize=64)
-def clearance_geometry(robot: RobotParams = PAPER_ROBOT, gap: SwingGap | None = None
-                       ) -> tuple[dict[str, float], float, tuple[Capsule, ...]]:
+def clearance_geometry(
+    robot: RobotParams = PAPER_ROBOT, gap: SwingGap | None = None
+) -> tuple[dict[str, float], float, tuple[Capsule, ...]]:
     """(bar x positions, bar radius, robot capsules) read from the MJCF's collision geoms.
 
     The capsules are the free model's, in the planning robot's link frames
@@ -119,8 +120,9 @@ def pair_set(robot: RobotParams = PAPER_ROBOT, gap: SwingGap | None = None) -> t
     return tuple((cap, bar) for cap in caps for bar in cap.bars)
 
 
-def capsule_distance2(cap: Capsule, bar_xpos: float, t1, t2, t3, robot: RobotParams = PAPER_ROBOT,
-                      lib=ca, bar_zpos: float = 0.0):
+def capsule_distance2(
+    cap: Capsule, bar_xpos: float, t1, t2, t3, robot: RobotParams = PAPER_ROBOT, lib=ca, bar_zpos: float = 0.0
+):
     """Squared distance (m^2) from a bar's axis to the capsule's core segment.
 
     With b the bar from the link's joint, e the link's unit vector and n its normal in the
@@ -154,8 +156,7 @@ def hook_exempt(cap: Capsule, bar: str, t, T: float, hand=HAND2):
     return np.zeros(t.shape, dtype=bool)
 
 
-def clearance(q, robot: RobotParams = PAPER_ROBOT, t=None, T: float | None = None,
-              gap: SwingGap | None = None):
+def clearance(q, robot: RobotParams = PAPER_ROBOT, t=None, T: float | None = None, gap: SwingGap | None = None):
     """Least surface gap (m) between the robot's collision capsules and the bars, per sample.
 
     ``q`` (..., 3), the planning robot's angles (``robot``: mirrored for a swing of hand 1, as

@@ -17,16 +17,6 @@ import numpy as np
 
 from brachiation_mj._checks import Progress, check_int, check_positive, check_T_range
 from brachiation_mj.errors import ParameterError
-from brachiation_mj.planning.swing_options import (
-    DOCK_TIME_S,
-    SwingOptions,
-    check_dock_time,
-    check_knots,
-    check_swing_time,
-    l2_only,
-    progress_notes,
-    swing_options,
-)
 from brachiation_mj.planning.collocation.problem import (
     CollocationProblem,
     problem,
@@ -38,6 +28,16 @@ from brachiation_mj.planning.collocation.result import (
     measure,
 )
 from brachiation_mj.planning.gaps import SwingGap, swing_gap
+from brachiation_mj.planning.swing_options import (
+    DOCK_TIME_S,
+    SwingOptions,
+    check_dock_time,
+    check_knots,
+    check_swing_time,
+    l2_only,
+    progress_notes,
+    swing_options,
+)
 from brachiation_mj.planning.trajectory import Trajectory
 from brachiation_mj.robot.motor import check_margin
 from brachiation_mj.robot.params import DT
@@ -61,10 +61,14 @@ def guess_from(prob: CollocationProblem, trajectory: Trajectory) -> np.ndarray:
     tau = prob.tau
     t_pts = tau * T
     tr = trajectory
-    q, qd, qdd = (np.stack([np.interp(t_pts, tr.t, arr[:, i]) for i in range(3)], axis=-1)
-                  for arr in (tr.q, tr.qd, tr.qdd))
-    b, db, ddb = (10 * tau**3 - 15 * tau**4 + 6 * tau**5, 30 * tau**2 - 60 * tau**3 + 30 * tau**4,
-                  60 * tau - 180 * tau**2 + 120 * tau**3)
+    q, qd, qdd = (
+        np.stack([np.interp(t_pts, tr.t, arr[:, i]) for i in range(3)], axis=-1) for arr in (tr.q, tr.qd, tr.qdd)
+    )
+    b, db, ddb = (
+        10 * tau**3 - 15 * tau**4 + 6 * tau**5,
+        30 * tau**2 - 60 * tau**3 + 30 * tau**4,
+        60 * tau - 180 * tau**2 + 120 * tau**3,
+    )
     d0, d1 = prob.q_start - tr.q[0], prob.q_end - tr.q[-1]
     q = q + (1.0 - b)[:, None] * d0 + b[:, None] * d1
     qd = qd + (db[:, None] * (d1 - d0)) / T
@@ -91,16 +95,25 @@ def solve_near(start: Trajectory, options: SwingOptions | None = None, **overrid
     if start.robot != plan_robot:
         raise ParameterError(f"start was planned for another robot than hand {gap.hand}'s view")
     lo, hi = check_T_range(opts.T_range)
-    prob = problem(plan_robot, opts.motor, check_knots(opts.knots), "l2", True, opts.solver_cache, gap,
-                   check_dock_time(opts.dock_time_s))
+    prob = problem(
+        plan_robot,
+        opts.motor,
+        check_knots(opts.knots),
+        "l2",
+        True,
+        opts.solver_cache,
+        gap,
+        check_dock_time(opts.dock_time_s),
+    )
     best = prob.solve_nlp((lo, hi), guess_from(prob, start), margin=margin, mode="effort")
     if not best["success"]:
         return None
     return finish_on_dt_grid(prob, best, margin, (lo, hi), t0)
 
 
-def finish_on_dt_grid(prob: CollocationProblem, best: dict[str, Any], margin: float,
-                      T_range: tuple[float, float], t0: float) -> CollocationResult | None:
+def finish_on_dt_grid(
+    prob: CollocationProblem, best: dict[str, Any], margin: float, T_range: tuple[float, float], t0: float
+) -> CollocationResult | None:
     """The least-effort swing with T free (``best``, converged) saved at its T rounded to whole
     DT steps inside ``T_range`` (warm-started), measured; None unless motor-feasible. A swing
     inside the envelope at the collocation points whose DT-resampled swing overshoots it (by
@@ -135,8 +148,14 @@ def finish_on_dt_grid(prob: CollocationProblem, best: dict[str, Any], margin: fl
         if not sol["success"]:
             sol = prob.solve_nlp((T_fixed, T_fixed), final["x"], margin=m, mode="effort")
         if sol["success"]:  # measured (and judged) on the envelope asked for, as any swing
-            res = measure(prob, sol, margin, time.perf_counter() - t0, least_effort_T_s=T_star,
-                          attempts=({"polish_margin": m, "status": sol["status"]},))
+            res = measure(
+                prob,
+                sol,
+                margin,
+                time.perf_counter() - t0,
+                least_effort_T_s=T_star,
+                attempts=({"polish_margin": m, "status": sol["status"]},),
+            )
             if res.feasible:
                 return res
     return None
@@ -147,8 +166,11 @@ def posture_shift(prob: CollocationProblem, x: np.ndarray, q_start: np.ndarray, 
     ``prob``'s postures by the quintic blend of :func:`guess_from` (at rest at both ends)."""
     sol = prob.unpack(x)
     T, tau = sol["T"], prob.tau
-    b, db, ddb = (10 * tau**3 - 15 * tau**4 + 6 * tau**5, 30 * tau**2 - 60 * tau**3 + 30 * tau**4,
-                  60 * tau - 180 * tau**2 + 120 * tau**3)
+    b, db, ddb = (
+        10 * tau**3 - 15 * tau**4 + 6 * tau**5,
+        30 * tau**2 - 60 * tau**3 + 30 * tau**4,
+        60 * tau - 180 * tau**2 + 120 * tau**3,
+    )
     d0, d1 = prob.q_start - q_start, prob.q_end - q_end
     q = sol["q"] + (1.0 - b)[:, None] * d0 + b[:, None] * d1
     qd = sol["qd"] + (db[:, None] * (d1 - d0)) / T
@@ -156,8 +178,14 @@ def posture_shift(prob: CollocationProblem, x: np.ndarray, q_start: np.ndarray, 
     return prob.pack(q, qd, qdd, T)
 
 
-def solve_by_continuation(start: Trajectory, options: SwingOptions | None = None, *, steps: int = GAP_STEPS,
-                          max_solves: int = GAP_MAX_SOLVES, **overrides: Any) -> CollocationResult | None:
+def solve_by_continuation(
+    start: Trajectory,
+    options: SwingOptions | None = None,
+    *,
+    steps: int = GAP_STEPS,
+    max_solves: int = GAP_MAX_SOLVES,
+    **overrides: Any,
+) -> CollocationResult | None:
     """:func:`solve_near` by continuation in the gap's geometry: the bars moved from ``start``'s
     gap (its metadata) to the target in ``steps`` equal steps of the spacings, heights and tilts, the
     least effort with T free solved at each from the previous step's solution (its postures
@@ -182,8 +210,12 @@ def solve_by_continuation(start: Trajectory, options: SwingOptions | None = None
         raise ParameterError(f"start is a swing of hand {origin.hand}, not of hand {target.hand}")
     lo, hi = check_T_range(opts.T_range)
     knots, dock_time_s = check_knots(opts.knots), check_dock_time(opts.dock_time_s)
-    a0, a1 = (np.array([g.spacing_rear_m, g.spacing_front_m, g.height_rear_m, g.height_front_m,
-                        g.tilt_start_rad, g.tilt_end_rad]) for g in (origin, target))
+    a0, a1 = (
+        np.array(
+            [g.spacing_rear_m, g.spacing_front_m, g.height_rear_m, g.height_front_m, g.tilt_start_rad, g.tilt_end_rad]
+        )
+        for g in (origin, target)
+    )
 
     def prob_at(f: float) -> CollocationProblem:
         v = a1 if f >= 1.0 else a0 + f * (a1 - a0)
@@ -216,9 +248,15 @@ def gap_of(trajectory: Trajectory) -> SwingGap | None:
     g = trajectory.info.get("gap")
     if not g:
         return None
-    return SwingGap(int(g["hand"]), float(g["spacing_rear_m"]), float(g["spacing_front_m"]),
-                    float(g["height_rear_m"]), float(g["height_front_m"]),
-                    float(g.get("tilt_start_rad", 0.0)), float(g.get("tilt_end_rad", 0.0)))
+    return SwingGap(
+        int(g["hand"]),
+        float(g["spacing_rear_m"]),
+        float(g["spacing_front_m"]),
+        float(g["height_rear_m"]),
+        float(g["height_front_m"]),
+        float(g.get("tilt_start_rad", 0.0)),
+        float(g.get("tilt_end_rad", 0.0)),
+    )
 
 
 def violation_by_continuation(
@@ -242,8 +280,15 @@ def violation_by_continuation(
     margin = check_margin(margin)
     note = progress_notes(progress)
     info = start.trajectory.info
-    prob = problem(start.trajectory.robot, start.trajectory.motor, start.knots, "l2", True,
-                   gap=gap_of(start.trajectory), dock_time_s=float(info.get("dock_time_s", DOCK_TIME_S)))
+    prob = problem(
+        start.trajectory.robot,
+        start.trajectory.motor,
+        start.knots,
+        "l2",
+        True,
+        gap=gap_of(start.trajectory),
+        dock_time_s=float(info.get("dock_time_s", DOCK_TIME_S)),
+    )
     n = max(1, int(math.ceil(abs(T_target - start.T) / step)))
     Ts = [round(start.T + (T_target - start.T) * (k + 1) / n, 9) for k in range(n)]
     Ts[-1] = T_target

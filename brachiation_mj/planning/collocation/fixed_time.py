@@ -16,6 +16,11 @@ from typing import Any
 import numpy as np
 
 from brachiation_mj._checks import check_int, check_seed
+from brachiation_mj.planning.collocation.problem import (
+    CollocationProblem,
+    problem,
+)
+from brachiation_mj.planning.collocation.result import CollocationResult, measure
 from brachiation_mj.planning.swing_options import (
     SwingOptions,
     check_dock_time,
@@ -24,11 +29,6 @@ from brachiation_mj.planning.swing_options import (
     l2_only,
     swing_options,
 )
-from brachiation_mj.planning.collocation.problem import (
-    CollocationProblem,
-    problem,
-)
-from brachiation_mj.planning.collocation.result import CollocationResult, measure
 from brachiation_mj.robot.motor import check_margin
 
 #: Swing time (s) from which the continuation in T starts (a cold start converges there).
@@ -40,9 +40,11 @@ T_STEP: float = 0.02
 def starting_guesses(prob: CollocationProblem, T: float, n: int, seed: int) -> list[tuple[str, np.ndarray]]:
     """``n`` named starting guesses at ``T``: the quintic, sine and cubic blends, then quintic
     blends with smooth random bumps (seeded by ``seed``)."""
-    out = [("quintic", prob.initial_guess(T, "quintic")),
-           ("sine", prob.initial_guess(T, "sine")),
-           ("cubic", prob.initial_guess(T, "cubic"))]
+    out = [
+        ("quintic", prob.initial_guess(T, "quintic")),
+        ("sine", prob.initial_guess(T, "sine")),
+        ("cubic", prob.initial_guess(T, "cubic")),
+    ]
     rng = np.random.default_rng(seed)
     while len(out) < n:
         sub = int(rng.integers(2**31))
@@ -65,8 +67,9 @@ def l2_problem(prob: CollocationProblem) -> CollocationProblem:
     return problem(prob.robot, prob.motor, prob.knots, "l2", True, prob.cache_mode, prob.gap, prob.dock_time_s)
 
 
-def least_violation_of(prob: CollocationProblem, T: float, margin: float, guesses: int, seed: int,
-                       continuation: bool = True) -> tuple[float, list[dict[str, Any]], dict[str, Any] | None]:
+def least_violation_of(
+    prob: CollocationProblem, T: float, margin: float, guesses: int, seed: int, continuation: bool = True
+) -> tuple[float, list[dict[str, Any]], dict[str, Any] | None]:
     """:func:`least_violation` on the L2 problem of ``prob`` (:func:`l2_problem`)."""
     T = check_swing_time(T)
     margin = check_margin(margin)
@@ -90,10 +93,9 @@ def least_violation_of(prob: CollocationProblem, T: float, margin: float, guesse
     return best, records, best_sol
 
 
-
-
-def least_violation(T: float, options: SwingOptions | None = None, *, continuation: bool = True,
-                    **overrides: Any) -> tuple[float, list[dict[str, Any]], dict[str, Any] | None]:
+def least_violation(
+    T: float, options: SwingOptions | None = None, *, continuation: bool = True, **overrides: Any
+) -> tuple[float, list[dict[str, Any]], dict[str, Any] | None]:
     """The least envelope slack (N m) reachable at swing time ``T``.
 
     Tried from ``guesses`` starting guesses (each: least effort ignoring the envelope, then
@@ -106,14 +108,22 @@ def least_violation(T: float, options: SwingOptions | None = None, *, continuati
     """
     opts = l2_only(swing_options(options, overrides), "least_violation")
     gap = opts.gap()
-    prob = problem(gap.planning_robot(opts.robot), opts.motor, check_knots(opts.knots), "l2", True,
-                   opts.solver_cache, gap, check_dock_time(opts.dock_time_s))
-    return least_violation_of(prob, T, opts.margin, check_int("guesses", opts.guesses, low=1),
-                              check_seed("seed", opts.seed), continuation)
+    prob = problem(
+        gap.planning_robot(opts.robot),
+        opts.motor,
+        check_knots(opts.knots),
+        "l2",
+        True,
+        opts.solver_cache,
+        gap,
+        check_dock_time(opts.dock_time_s),
+    )
+    return least_violation_of(
+        prob, T, opts.margin, check_int("guesses", opts.guesses, low=1), check_seed("seed", opts.seed), continuation
+    )
 
 
-def quintic_effort(prob: CollocationProblem, T: float, margin: float,
-                    line: bool = False) -> tuple[dict[str, Any], int]:
+def quintic_effort(prob: CollocationProblem, T: float, margin: float, line: bool = False) -> tuple[dict[str, Any], int]:
     """The least-effort swing at ``T`` from the quintic guess, the envelope free first (the
     first step of :func:`~.search.solve` at a fixed T, and of a line's point whose warm solve failed,
     :func:`.sequence.solve_sequence`; there, ``line``: the effort solve with the line's
@@ -128,9 +138,13 @@ def quintic_effort(prob: CollocationProblem, T: float, margin: float,
     return sol, its
 
 
-def effort_from_least_slack(prob: CollocationProblem, slack_prob: CollocationProblem,
-                             T_bounds: tuple[float, float], x: np.ndarray,
-                             margin: float) -> tuple[dict[str, Any], dict[str, Any] | None, int]:
+def effort_from_least_slack(
+    prob: CollocationProblem,
+    slack_prob: CollocationProblem,
+    T_bounds: tuple[float, float],
+    x: np.ndarray,
+    margin: float,
+) -> tuple[dict[str, Any], dict[str, Any] | None, int]:
     """The least envelope slack over ``T_bounds`` from ``x`` (``slack_prob``, the L2 problem),
     and where that is inside the envelope (s <= 0), the least effort of ``prob`` from it.
     Returns (the least-slack solution, the least-effort one or None, IPOPT iterations)."""
@@ -138,13 +152,15 @@ def effort_from_least_slack(prob: CollocationProblem, slack_prob: CollocationPro
     its = slack["iterations"]
     if not (slack["success"] and slack["s"] <= 0.0):
         return slack, None, its
-    best = prob.solve_nlp(T_bounds, prob.pack(slack["q"], slack["qd"], slack["qdd"], slack["T"]),
-                          margin=margin, mode="effort")
+    best = prob.solve_nlp(
+        T_bounds, prob.pack(slack["q"], slack["qd"], slack["qdd"], slack["T"]), margin=margin, mode="effort"
+    )
     return slack, best, its + best["iterations"]
 
 
-def solve_fixed(prob: CollocationProblem, T: float, margin: float, guesses: int, seed: int, note,
-                start: float) -> tuple[CollocationResult, dict[str, Any] | None]:
+def solve_fixed(
+    prob: CollocationProblem, T: float, margin: float, guesses: int, seed: int, note, start: float
+) -> tuple[CollocationResult, dict[str, Any] | None]:
     """The fixed-T path of :func:`~.search.solve` on ``prob`` at ``T`` (s): the least effort
     from the quintic guess (:func:`quintic_effort`); where that fails, the multi-start least
     violation (``guesses``, ``seed``; :func:`least_violation_of`), and the least effort from its
@@ -169,9 +185,14 @@ def solve_fixed(prob: CollocationProblem, T: float, margin: float, guesses: int,
         best = sol
     else:
         prob = l2_problem(prob)  # the least-slack solution's
-    res = measure(prob, best, margin, time.perf_counter() - start,
-                  least_violation_nm=float(viol) if math.isfinite(viol) else None,
-                  attempts=tuple(attempts))
+    res = measure(
+        prob,
+        best,
+        margin,
+        time.perf_counter() - start,
+        least_violation_nm=float(viol) if math.isfinite(viol) else None,
+        attempts=tuple(attempts),
+    )
     return res, (best if best is not sol and best.get("success") else None)
 
 

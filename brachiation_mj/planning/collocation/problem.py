@@ -51,10 +51,10 @@ from brachiation_mj.planning.collocation.clearance import (
     pair_set,
     resolve_gap,
 )
-from brachiation_mj.planning.swing_options import DEFAULT_KNOTS, DOCK_TIME_S, check_dock_time, check_knots
 from brachiation_mj.planning.collocation.spec import ProblemSpec
 from brachiation_mj.planning.collocation.symbolic import inverse_dynamics_rows
 from brachiation_mj.planning.gaps import SwingGap
+from brachiation_mj.planning.swing_options import DEFAULT_KNOTS, DOCK_TIME_S, check_dock_time, check_knots
 from brachiation_mj.robot import dynamics, kinematics
 from brachiation_mj.robot.params import (
     PAPER_MOTOR,
@@ -82,8 +82,7 @@ WARM_START_OPTIONS: dict[str, Any] = {"ipopt.warm_start_init_point": "yes", "ipo
 #: and is restarted (least slack) or handed on (least effort, :func:`.sequence.solve_sequence`).
 #: The window search keeps :data:`WARM_START_OPTIONS`: in its 20 ms steps these options follow
 #: a worse least-slack branch.
-LINE_WARM_OPTIONS: dict[str, Any] = {"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-4,
-                                     "ipopt.max_iter": 75}
+LINE_WARM_OPTIONS: dict[str, Any] = {"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-4, "ipopt.max_iter": 75}
 
 #: IPOPT options of the cold solves along an atlas line (``warm="line"`` without multipliers:
 #: a point whose warm solve failed, started as ``solve`` starts it alone): an iteration limit,
@@ -99,8 +98,11 @@ EFFORT_TOL: float = 1e-10
 #: warm start of the window search, the atlas line's warm and cold solves -- each also with an
 #: ``_effort`` twin at :data:`EFFORT_TOL`, the one ``mode="effort"`` and ``"free"`` use.
 SOLVER_KINDS: tuple[tuple[str, dict[str, Any]], ...] = (
-    ("solver", {}), ("warm_solver", WARM_START_OPTIONS), ("line_solver", LINE_WARM_OPTIONS),
-    ("line_cold_solver", LINE_COLD_OPTIONS))
+    ("solver", {}),
+    ("warm_solver", WARM_START_OPTIONS),
+    ("line_solver", LINE_WARM_OPTIONS),
+    ("line_cold_solver", LINE_COLD_OPTIONS),
+)
 #: IPOPT options of every problem (a spec's ``ipopt_options`` are added to them).
 #: ``min_refinement_steps`` 0: no iterative refinement unless a direction's residual asks for
 #: it (IPOPT's default refines once every iteration, a second back-solve and residual).
@@ -125,6 +127,7 @@ def solver_option_sets(opts: dict[str, Any]) -> dict[str, dict[str, Any]]:
     tol = min(float(opts.get("ipopt.tol", EFFORT_TOL)), EFFORT_TOL)
     sets.update({f"{name}_effort": {**o, "ipopt.tol": tol} for name, o in list(sets.items())})
     return sets
+
 
 Objective = Literal["l2", "l1"]
 OBJECTIVES: tuple[str, ...] = ("l2", "l1")
@@ -170,8 +173,9 @@ class CollocationProblem:
         self.robot, self.motor, self.knots, self.objective = robot, motor, knots, objective
         self.gap = resolve_gap(robot, spec.gap)
         self.dock_time_s = check_dock_time(spec.dock_time_s)
-        self.spec = spec.replace(knots=knots, objective=objective, with_clearance=with_clearance, gap=self.gap,
-                                 dock_time_s=self.dock_time_s)
+        self.spec = spec.replace(
+            knots=knots, objective=objective, with_clearance=with_clearance, gap=self.gap, dock_time_s=self.dock_time_s
+        )
         # the boundary postures (of the physical robot's gap, in the planning robot's angles)
         q_start, q_end = self.gap.postures(self.gap.planning_robot(robot))
         self.q_start, self.q_end = np.array(q_start, dtype=float), np.array(q_end, dtype=float)
@@ -252,8 +256,9 @@ class CollocationProblem:
         (3 x M; U1 is the passive hook's residual)."""
         return np.array(self.functions.torques(x))
 
-    def _build(self, robot: RobotParams, motor: MotorParams, objective: str, with_clearance: bool,
-               opts: dict[str, Any]) -> SolverFunctions:
+    def _build(
+        self, robot: RobotParams, motor: MotorParams, objective: str, with_clearance: bool, opts: dict[str, Any]
+    ) -> SolverFunctions:
         """Build the CasADi graph and the IPOPT solvers, in memory.
 
         The graph is an MX expression of per-point SX functions mapped over the collocation
@@ -263,11 +268,11 @@ class CollocationProblem:
         every gap of a hand whose clearance pairs are the same (:meth:`pair_set`)."""
         N, M = self.N, self.M
         X = ca.MX.sym("x", 9 * M + 2 + (2 * M if objective == "l1" else 0))
-        Q = ca.reshape(X[0:3 * M], 3, M)
-        V = ca.reshape(X[3 * M:6 * M], 3, M)
-        Acc = ca.reshape(X[6 * M:9 * M], 3, M)
+        Q = ca.reshape(X[0 : 3 * M], 3, M)
+        V = ca.reshape(X[3 * M : 6 * M], 3, M)
+        Acc = ca.reshape(X[6 * M : 9 * M], 3, M)
         T, s = X[9 * M], X[9 * M + 1]
-        Z = ca.reshape(X[9 * M + 2:], 2, M) if objective == "l1" else None
+        Z = ca.reshape(X[9 * M + 2 :], 2, M) if objective == "l1" else None
         margin, w_eff, w_slack = ca.MX.sym("margin"), ca.MX.sym("w_eff"), ca.MX.sym("w_slack")
         bars = ca.MX.sym("bars", 2 * len(BAR_ORDER))  # (x, z) of each bar of BAR_ORDER (m)
         h = T / N
@@ -317,7 +322,7 @@ class CollocationProblem:
         # constant active row whose slack IPOPT cannot move stalls warm least-slack solves (its
         # multiplier grows without bound).
         moving = np.zeros(M, dtype=bool)
-        moving[1:M - 1] = True
+        moving[1 : M - 1] = True
         # clearance
         clearance_pairs = 0
         if with_clearance:
@@ -334,8 +339,9 @@ class CollocationProblem:
             # of the release window (hook2_xz of the planning robot: the moving hand's tip)
             j = int(np.flatnonzero(tau >= HOOK_WINDOW_FRACTION - 1e-12)[0])
             hx, hz = kinematics.hook2_xz(q[0], q[1], q[2], robot, sin=ca.sin, cos=ca.cos)
-            release = ca.Function("release", [q, bx, bz],
-                                  [1.0 - ((hx - bx) ** 2 + (hz - bz) ** 2) / hand.release_distance_m**2])
+            release = ca.Function(
+                "release", [q, bx, bz], [1.0 - ((hx - bx) ** 2 + (hz - bz) ** 2) / hand.release_distance_m**2]
+            )
             i = BAR_ORDER.index("bar_rear")
             le0(release(Q[:, j], bars[2 * i], bars[2 * i + 1]))
         # docking: the hand creeps onto bar_target (the task grasps only a slow hand)
@@ -364,8 +370,10 @@ class CollocationProblem:
         nlp = {"x": X, "f": f, "g": g, "p": ca.vertcat(margin, w_eff, w_slack, bars)}
         first = ca.nlpsol("swing", "ipopt", nlp, opts)
         # the other solvers reuse the first one's derivative functions
-        derivatives = {name: first.get_function(f"nlp_{fn}")
-                       for name, fn in (("hess_lag", "hess_l"), ("jac_g", "jac_g"), ("grad_f", "grad_f"))}
+        derivatives = {
+            name: first.get_function(f"nlp_{fn}")
+            for name, fn in (("hess_lag", "hess_l"), ("jac_g", "jac_g"), ("grad_f", "grad_f"))
+        }
         solvers = {"solver": first}
         for name, o in solver_option_sets(opts).items():
             if name != "solver":
@@ -373,8 +381,9 @@ class CollocationProblem:
         envelope = ca.Function("envelope", [X, margin], [ca.vertcat(*g_list[5:13])])
         effort_fn = ca.Function("effort", [X], [effort_l2, effort])
         torques = ca.Function("u", [X], [ca.vertcat(u1, u2, u3)])
-        return SolverFunctions(solvers, envelope, effort_fn, torques, lbg_all, ubg_all, int(X.numel()),
-                               int(g.numel()), clearance_pairs)
+        return SolverFunctions(
+            solvers, envelope, effort_fn, torques, lbg_all, ubg_all, int(X.numel()), int(g.numel()), clearance_pairs
+        )
 
     # -- decision-vector layout ---------------------------------------------------------
     def unpack(self, x) -> dict[str, Any]:
@@ -383,11 +392,11 @@ class CollocationProblem:
         n = 3 * M
         return {
             "q": x[0:n].reshape(M, 3),
-            "qd": x[n:2 * n].reshape(M, 3),
-            "qdd": x[2 * n:3 * n].reshape(M, 3),
+            "qd": x[n : 2 * n].reshape(M, 3),
+            "qdd": x[2 * n : 3 * n].reshape(M, 3),
             "T": float(x[3 * n]),
             "s": float(x[3 * n + 1]),
-            "z": x[3 * n + 2:].reshape(M, 2) if self.objective == "l1" else None,
+            "z": x[3 * n + 2 :].reshape(M, 2) if self.objective == "l1" else None,
         }
 
     def pack(self, q, qd, qdd, T: float, s: float = 0.0) -> np.ndarray:
@@ -398,8 +407,9 @@ class CollocationProblem:
             parts.append(np.abs(u).reshape(-1) + 1e-3)
         return np.concatenate(parts)
 
-    def initial_guess(self, T: float, shape: str = "quintic", seed: int | None = None,
-                      amplitude: float = 0.3) -> np.ndarray:
+    def initial_guess(
+        self, T: float, shape: str = "quintic", seed: int | None = None, amplitude: float = 0.3
+    ) -> np.ndarray:
         """A guess: each angle blends from the initial to the final posture along ``shape``.
 
         ``shape`` is ``quintic`` (rest-to-rest minimum jerk), ``cubic`` or ``sine`` (a cosine
@@ -409,8 +419,11 @@ class CollocationProblem:
         tau = self.tau
         check_choice("guess shape", shape, GUESS_SHAPES)
         if shape == "quintic":
-            b, db, ddb = (10 * tau**3 - 15 * tau**4 + 6 * tau**5, 30 * tau**2 - 60 * tau**3 + 30 * tau**4,
-                          60 * tau - 180 * tau**2 + 120 * tau**3)
+            b, db, ddb = (
+                10 * tau**3 - 15 * tau**4 + 6 * tau**5,
+                30 * tau**2 - 60 * tau**3 + 30 * tau**4,
+                60 * tau - 180 * tau**2 + 120 * tau**3,
+            )
         elif shape == "cubic":
             b, db, ddb = 3 * tau**2 - 2 * tau**3, 6 * tau - 6 * tau**2, 6 - 12 * tau
         else:  # sine
@@ -430,8 +443,9 @@ class CollocationProblem:
                 c[1] *= 0.5  # the reaching arm's path is the least free (bars)
                 env = np.sin(np.pi * tau) ** 2
                 bump = env * np.sin(j * np.pi * tau)
-                dbump = (2 * np.sin(np.pi * tau) * np.cos(np.pi * tau) * np.pi * np.sin(j * np.pi * tau)
-                         + env * j * np.pi * np.cos(j * np.pi * tau))
+                dbump = 2 * np.sin(np.pi * tau) * np.cos(np.pi * tau) * np.pi * np.sin(
+                    j * np.pi * tau
+                ) + env * j * np.pi * np.cos(j * np.pi * tau)
                 q = q + bump[:, None] * c
                 qd = qd + dbump[:, None] * c / T
                 # accelerations by finite differences of the analytic slope (guess only)
@@ -466,8 +480,8 @@ class CollocationProblem:
         q0, q1 = self.q_start, self.q_end
         # boundary conditions: rows 0 and M-1 of Q and V
         for base, first, last in ((0, q0, q1), (n, np.zeros(3), np.zeros(3))):
-            lbx[base:base + 3] = ubx[base:base + 3] = first
-            lbx[base + 3 * (M - 1):base + 3 * M] = ubx[base + 3 * (M - 1):base + 3 * M] = last
+            lbx[base : base + 3] = ubx[base : base + 3] = first
+            lbx[base + 3 * (M - 1) : base + 3 * M] = ubx[base + 3 * (M - 1) : base + 3 * M] = last
         lbx[3 * n], ubx[3 * n] = T_bounds
         if mode == "effort":
             lbx[3 * n + 1] = ubx[3 * n + 1] = 0.0
@@ -532,8 +546,7 @@ class CollocationProblem:
         x[self.slack_index] = 0.0
         return float(np.max(np.array(self.functions.envelope(x, margin))))
 
-    def as_effort_solution(self, free: dict[str, Any], margin: float = 0.0,
-                           tol: float = 1e-3) -> dict[str, Any] | None:
+    def as_effort_solution(self, free: dict[str, Any], margin: float = 0.0, tol: float = 1e-3) -> dict[str, Any] | None:
         """A solved ``mode="free"`` result as the ``mode="effort"`` solution at the same T, or
         None. Same objective and constraints but the envelope's: if the free optimum is inside
         the envelope by more than ``tol`` N m at every collocation point, those constraints are
@@ -565,8 +578,9 @@ def problem(
     is the planning robot (``robot.mirrored()`` for a swing of hand 1, as ``gap`` says). A kept
     problem in the virtual machine switches to its compiled entry once a background build has
     written it (:meth:`CollocationProblem.adopt_compiled`)."""
-    spec = ProblemSpec(robot, motor, int(knots), objective, bool(with_clearance), resolve_gap(robot, gap),
-                       check_dock_time(dock_time_s))
+    spec = ProblemSpec(
+        robot, motor, int(knots), objective, bool(with_clearance), resolve_gap(robot, gap), check_dock_time(dock_time_s)
+    )
     prob = _problem(spec, cache)
     prob.adopt_compiled()
     return prob

@@ -112,8 +112,9 @@ class CollocationResult:
         return metrics.find_summary(self.to_dict(), self.trajectory)
 
 
-def measure(prob: CollocationProblem, sol: dict[str, Any], margin: float, wall: float,
-            **extra: Any) -> CollocationResult:
+def measure(
+    prob: CollocationProblem, sol: dict[str, Any], margin: float, wall: float, **extra: Any
+) -> CollocationResult:
     """The :class:`CollocationResult` of the NLP solution ``sol`` of ``prob``: resampled to DT
     (:mod:`.resample`) and measured there, the envelope also at the collocation points; feasible
     if the solve succeeded and the swing is inside the ``margin``-ed envelope at the points (to
@@ -131,8 +132,7 @@ def measure(prob: CollocationProblem, sol: dict[str, Any], margin: float, wall: 
     # knots and midpoints: the points the NLP constrains
     u_pts = prob.torques(sol["x"])[1:].T
     env_pts = metrics.envelope_margins(u_pts, sol["qd"][:, 1:], motor, margin)
-    feasible = bool(sol["success"] and env_pts.min() >= -ENVELOPE_TOL
-                    and env_margined.min() >= -RESAMPLED_ENVELOPE_TOL)
+    feasible = bool(sol["success"] and env_pts.min() >= -ENVELOPE_TOL and env_margined.min() >= -RESAMPLED_ENVELOPE_TOL)
     info = {
         "T": T,
         "knots": prob.knots,
@@ -148,12 +148,14 @@ def measure(prob: CollocationProblem, sol: dict[str, Any], margin: float, wall: 
         "hand": prob.gap.hand,
         "gap": describe(prob.gap, prob.gap.planning_robot(robot)),
     }
-    for key, name in (("least_violation_nm", "least_violation_nm"), ("window_s", "window"),
-                      ("least_effort_T_s", "least_effort_T")):
+    for key, name in (
+        ("least_violation_nm", "least_violation_nm"),
+        ("window_s", "window"),
+        ("least_effort_T_s", "least_effort_T"),
+    ):
         if extra.get(key) is not None:
             info[name] = extra[key]
-    traj = Trajectory(t, q, qd, qdd, u, method="collocation", robot=robot, motor=motor,
-                      status=sol["status"], info=info)
+    traj = Trajectory(t, q, qd, qdd, u, method="collocation", robot=robot, motor=motor, status=sol["status"], info=info)
     return CollocationResult(
         trajectory=traj,
         feasible=feasible,

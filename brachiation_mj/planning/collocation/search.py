@@ -8,6 +8,12 @@ from typing import Any
 
 from brachiation_mj._checks import Progress, check_choice, check_int, check_seed
 from brachiation_mj.planning.collocation.fixed_time import solve_fixed
+from brachiation_mj.planning.collocation.problem import (
+    OBJECTIVES,
+    problem,
+)
+from brachiation_mj.planning.collocation.result import CollocationResult
+from brachiation_mj.planning.collocation.window import solve_window
 from brachiation_mj.planning.swing_options import (
     SwingOptions,
     check_dock_time,
@@ -16,18 +22,17 @@ from brachiation_mj.planning.swing_options import (
     progress_notes,
     swing_options,
 )
-from brachiation_mj.planning.collocation.problem import (
-    OBJECTIVES,
-    problem,
-)
-from brachiation_mj.planning.collocation.result import CollocationResult
-from brachiation_mj.planning.collocation.window import solve_window
 from brachiation_mj.robot.motor import check_margin
 from brachiation_mj.robot.params import SWING_TIME
 
 
-def solve(T: float | str = SWING_TIME, options: SwingOptions | None = None, *,
-          progress: Progress | None = None, **overrides: Any) -> CollocationResult:
+def solve(
+    T: float | str = SWING_TIME,
+    options: SwingOptions | None = None,
+    *,
+    progress: Progress | None = None,
+    **overrides: Any,
+) -> CollocationResult:
     """The least-effort motor-feasible swing at ``T`` (s), or with ``T="auto"`` the least-effort T.
 
     ``options`` (a :class:`~brachiation_mj.planning.swing_options.SwingOptions`) and

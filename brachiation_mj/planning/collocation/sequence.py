@@ -51,6 +51,11 @@ from brachiation_mj.planning.collocation.fixed_time import (
     quintic_effort,
     solve_fixed,
 )
+from brachiation_mj.planning.collocation.problem import (
+    CollocationProblem,
+    problem,
+)
+from brachiation_mj.planning.collocation.result import CollocationResult, measure
 from brachiation_mj.planning.swing_options import (
     SwingOptions,
     check_dock_time,
@@ -59,11 +64,6 @@ from brachiation_mj.planning.swing_options import (
     l2_only,
     swing_options,
 )
-from brachiation_mj.planning.collocation.problem import (
-    CollocationProblem,
-    problem,
-)
-from brachiation_mj.planning.collocation.result import CollocationResult, measure
 from brachiation_mj.robot.motor import check_margin
 
 
@@ -84,18 +84,32 @@ class SequencePoint:
     result: CollocationResult | None = field(default=None, repr=False, compare=False)
 
     def to_dict(self) -> dict[str, Any]:
-        return {"T": self.T, "feasible": self.feasible, "effort_n2m2s": self.effort_n2m2s,
-                "envelope_margin_min_nm": self.envelope_margin_min_nm,
-                "least_violation_nm": self.least_violation_nm, "status": self.status,
-                "iterations": self.iterations, "solve_time_s": self.solve_time_s, "warm": self.warm}
+        return {
+            "T": self.T,
+            "feasible": self.feasible,
+            "effort_n2m2s": self.effort_n2m2s,
+            "envelope_margin_min_nm": self.envelope_margin_min_nm,
+            "least_violation_nm": self.least_violation_nm,
+            "status": self.status,
+            "iterations": self.iterations,
+            "solve_time_s": self.solve_time_s,
+            "warm": self.warm,
+        }
 
 
 def _point(res: CollocationResult, iterations: int, wall: float, warm: bool) -> SequencePoint:
     return SequencePoint(
-        T=res.T, feasible=res.feasible, effort_n2m2s=res.effort_n2m2s if res.feasible else None,
+        T=res.T,
+        feasible=res.feasible,
+        effort_n2m2s=res.effort_n2m2s if res.feasible else None,
         envelope_margin_min_nm=res.envelope_margin_min_nm,
         least_violation_nm=None if res.feasible else res.least_violation_nm,
-        status=res.status, iterations=iterations, solve_time_s=wall, warm=warm, result=res)
+        status=res.status,
+        iterations=iterations,
+        solve_time_s=wall,
+        warm=warm,
+        result=res,
+    )
 
 
 def solve_sequence(
@@ -152,8 +166,14 @@ def solve_sequence(
             if effort_prev is not None:
                 # least effort with the envelope, warm from the neighbour (time-scaled to T);
                 # where the envelope is not active this is the free optimum solve() returns
-                sol = prob.solve_nlp((T, T), time_scaled(prob, effort_prev["x"], T), margin=margin,
-                                     mode="effort", lam=effort_prev["lam"], warm="line")
+                sol = prob.solve_nlp(
+                    (T, T),
+                    time_scaled(prob, effort_prev["x"], T),
+                    margin=margin,
+                    mode="effort",
+                    lam=effort_prev["lam"],
+                    warm="line",
+                )
                 its += sol["iterations"]
                 last_status = sol["status"]
                 cold_sol = None
@@ -183,15 +203,20 @@ def solve_sequence(
                 its += slack["iterations"]
                 if not slack["success"] and slack["status"] == "Maximum_Iterations_Exceeded":
                     # crawling (module doc): restart from where it stopped, with its multipliers
-                    slack = prob.solve_nlp((T, T), slack["x"], margin=margin, mode="slack", lam=slack["lam"],
-                                           warm="line")
+                    slack = prob.solve_nlp(
+                        (T, T), slack["x"], margin=margin, mode="slack", lam=slack["lam"], warm="line"
+                    )
                     its += slack["iterations"]
                 # a failed warm solve is retried cold from the same point, then from the start
                 for retry in [x0] + ([start["x"]] if start is not None else []):
                     if slack["success"]:
                         break
-                    slack = prob.solve_nlp((T, T), with_needed_slack(prob, time_scaled(prob, retry, T), margin),
-                                           margin=margin, mode="slack")
+                    slack = prob.solve_nlp(
+                        (T, T),
+                        with_needed_slack(prob, time_scaled(prob, retry, T), margin),
+                        margin=margin,
+                        mode="slack",
+                    )
                     its += slack["iterations"]
                 last_status = slack["status"]
                 if slack["success"] and slack["s"] > 0.0:
@@ -208,9 +233,19 @@ def solve_sequence(
                         effort_prev, slack_prev = None, slack
         warm = point is not None
         if point is None and not cold_fallback and (i > 0 or start is not None):
-            out.append(SequencePoint(T=T, feasible=False, effort_n2m2s=None, envelope_margin_min_nm=float("nan"),
-                                     least_violation_nm=None, status=f"warm_failed: {last_status}",
-                                     iterations=its, solve_time_s=time.perf_counter() - t0, warm=True))
+            out.append(
+                SequencePoint(
+                    T=T,
+                    feasible=False,
+                    effort_n2m2s=None,
+                    envelope_margin_min_nm=float("nan"),
+                    least_violation_nm=None,
+                    status=f"warm_failed: {last_status}",
+                    iterations=its,
+                    solve_time_s=time.perf_counter() - t0,
+                    warm=True,
+                )
+            )
             report(progress, i + 1, len(Ts), f"T={T:.3f} s: warm solves failed")
             prev_feasible = False
             continue
@@ -236,8 +271,8 @@ def time_scaled(prob: CollocationProblem, x, T: float) -> np.ndarray:
     x = np.array(x, dtype=float)
     n = 3 * prob.M
     r = float(x[3 * n]) / float(T)
-    x[n:2 * n] *= r
-    x[2 * n:3 * n] *= r * r
+    x[n : 2 * n] *= r
+    x[2 * n : 3 * n] *= r * r
     x[3 * n] = float(T)
     return x
 
@@ -255,8 +290,16 @@ def with_needed_slack(prob: CollocationProblem, x, margin: float = 0.0) -> np.nd
 def _problem_of(opts: SwingOptions) -> CollocationProblem:
     """The L2 problem of ``opts``'s gap (checked), as the sequence functions solve it."""
     gap = opts.gap()
-    return problem(gap.planning_robot(opts.robot), opts.motor, check_knots(opts.knots), "l2", True,
-                   opts.solver_cache, gap, check_dock_time(opts.dock_time_s))
+    return problem(
+        gap.planning_robot(opts.robot),
+        opts.motor,
+        check_knots(opts.knots),
+        "l2",
+        True,
+        opts.solver_cache,
+        gap,
+        check_dock_time(opts.dock_time_s),
+    )
 
 
 def line_anchor(prob: CollocationProblem, lo: float, hi: float, margin: float) -> tuple[dict[str, Any], int]:
@@ -283,8 +326,9 @@ def line_anchor(prob: CollocationProblem, lo: float, hi: float, margin: float) -
     return {**slack, "feasible": False}, its
 
 
-def least_effort_swing(T_range: tuple[float, float] | None = None, options: SwingOptions | None = None,
-                       **overrides: Any) -> CollocationResult:
+def least_effort_swing(
+    T_range: tuple[float, float] | None = None, options: SwingOptions | None = None, **overrides: Any
+) -> CollocationResult:
     """The least-effort swing with T free over ``T_range`` (s): :func:`solve_line`'s anchor,
     measured as ``solve`` measures a swing (its T is the optimum's, not rounded to DT). Its
     ``feasible`` says whether a motor-feasible swing exists for some T of the range (the
@@ -345,16 +389,18 @@ def line_start(Ts, options: SwingOptions | None = None, **overrides: Any) -> Lin
     if not Ts:
         raise ParameterError("Ts must hold at least one swing time, got none")
     opts = l2_only(swing_options(options, overrides), "line_start")
-    opts = opts.replace(margin=check_margin(opts.margin), knots=check_knots(opts.knots),
-                        dock_time_s=check_dock_time(opts.dock_time_s))
+    opts = opts.replace(
+        margin=check_margin(opts.margin), knots=check_knots(opts.knots), dock_time_s=check_dock_time(opts.dock_time_s)
+    )
     prob = _problem_of(opts)
     t0 = time.perf_counter()
     anchor, its = line_anchor(prob, Ts[0], Ts[-1], opts.margin)
     return LineStart(tuple(Ts), anchor, its, time.perf_counter() - t0, opts)
 
 
-def solve_line_run(start: LineStart, part: str, *, keep_results: bool = False,
-                   progress: Progress | None = None) -> list[SequencePoint]:
+def solve_line_run(
+    start: LineStart, part: str, *, keep_results: bool = False, progress: Progress | None = None
+) -> list[SequencePoint]:
     """Step 2 of :func:`solve_line`, one run: the Ts of ``start.run(part)``, in that order, by
     :func:`solve_sequence` from the anchor. The first run with points (:meth:`LineStart.first_part`)
     counts the anchor's iterations and time in its first point. The two runs depend only on
@@ -363,17 +409,29 @@ def solve_line_run(start: LineStart, part: str, *, keep_results: bool = False,
     run = start.run(part)
     if not run:
         return []
-    pts = solve_sequence(run, start.options, progress=progress, keep_results=keep_results, start=start.anchor,
-                         cold_fallback=False)
+    pts = solve_sequence(
+        run, start.options, progress=progress, keep_results=keep_results, start=start.anchor, cold_fallback=False
+    )
     if part == start.first_part():
         first = pts[0]
-        pts[0] = SequencePoint(**{**first.__dict__, "iterations": first.iterations + start.iterations,
-                                  "solve_time_s": first.solve_time_s + start.wall_s})
+        pts[0] = SequencePoint(
+            **{
+                **first.__dict__,
+                "iterations": first.iterations + start.iterations,
+                "solve_time_s": first.solve_time_s + start.wall_s,
+            }
+        )
     return pts
 
 
-def solve_line(Ts, options: SwingOptions | None = None, *, keep_results: bool = False,
-               progress: Progress | None = None, **overrides: Any) -> list[SequencePoint]:
+def solve_line(
+    Ts,
+    options: SwingOptions | None = None,
+    *,
+    keep_results: bool = False,
+    progress: Progress | None = None,
+    **overrides: Any,
+) -> list[SequencePoint]:
     """The swings of one line of the atlas (fixed hand, gap, robot and motor) at each T of
     ``Ts``, on the branch of the line's least-effort swing (the sweep's work unit).
 

@@ -12,8 +12,8 @@ from dataclasses import dataclass
 from typing import Any
 
 from brachiation_mj.errors import ParameterError
-from brachiation_mj.planning.swing_options import DEFAULT_KNOTS, DOCK_TIME_S
 from brachiation_mj.planning.gaps import SwingGap
+from brachiation_mj.planning.swing_options import DEFAULT_KNOTS, DOCK_TIME_S
 from brachiation_mj.robot.params import PAPER_MOTOR, PAPER_ROBOT, MotorParams, RobotParams
 
 

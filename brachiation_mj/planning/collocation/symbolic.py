@@ -22,9 +22,7 @@ def _w_entries(t1, t2, t3, w1, w2, w3, p: RobotParams):
 def mass_matrix_sx(q, params: RobotParams = PAPER_ROBOT) -> ca.SX:
     """A(theta) of eq. 2-9 as a 3x3 CasADi expression of the 3-vector ``q`` (paper order)."""
     a11, a12, a13, a22, a33 = _a_entries(q[1], q[2], params)
-    return ca.vertcat(
-        ca.horzcat(a11, a12, a13), ca.horzcat(a12, a22, a22), ca.horzcat(a13, a22, a33)
-    )
+    return ca.vertcat(ca.horzcat(a11, a12, a13), ca.horzcat(a12, a22, a22), ca.horzcat(a13, a22, a33))
 
 
 def bias_forces_sx(q, qd, params: RobotParams = PAPER_ROBOT) -> ca.SX:

@@ -28,8 +28,9 @@ from brachiation_mj.robot.params import DT
 WINDOW_TOL: float = 0.002
 
 
-def solve_window(prob: CollocationProblem, margin: float, seed: int, guesses: int,
-                 T_range: tuple[float, float], note, start: float) -> CollocationResult:
+def solve_window(
+    prob: CollocationProblem, margin: float, seed: int, guesses: int, T_range: tuple[float, float], note, start: float
+) -> CollocationResult:
     """The ``T="auto"`` path of :func:`~.search.solve` on ``prob``: least effort with T free
     over ``T_range`` (from a cold start at CONTINUATION_START), then continuation in T from that
     optimum both ways (warm-started from the previous point's solution and multipliers) until
@@ -66,14 +67,19 @@ def solve_window(prob: CollocationProblem, margin: float, seed: int, guesses: in
             best = prob.solve_nlp((lo, hi), first["x"], margin=margin, mode="effort")
         if not best["success"]:
             viol, records, least = least_violation_of(prob, T0, margin, guesses, seed)
-            return measure(slack_prob, least or first, margin, time.perf_counter() - start,
-                           least_violation_nm=float(viol),
-                           scan=tuple(sorted(scan.values(), key=lambda p: p.T)), attempts=tuple(records))
+            return measure(
+                slack_prob,
+                least or first,
+                margin,
+                time.perf_counter() - start,
+                least_violation_nm=float(viol),
+                scan=tuple(sorted(scan.values(), key=lambda p: p.T)),
+                attempts=tuple(records),
+            )
     T_star = float(best["T"])
     T0 = round(T_star / DT) * DT
     if prob is slack_prob:  # same NLP: start from the optimum's primal and dual values
-        first = slack_prob.solve_nlp((T0, T0), best["x"], margin=margin, mode="slack", lam=best["lam"],
-                                     warm=True)
+        first = slack_prob.solve_nlp((T0, T0), best["x"], margin=margin, mode="slack", lam=best["lam"], warm=True)
     else:
         first = slack_prob.solve_nlp((T0, T0), best["x"], margin=margin, mode="slack")
     sols[T0] = first
@@ -146,8 +152,15 @@ def solve_window(prob: CollocationProblem, margin: float, seed: int, guesses: in
     T_fixed = min(max(T0, math.ceil(window[0] / DT - 1e-9) * DT), math.floor(window[1] / DT + 1e-9) * DT)
     final = prob.solve_nlp((T_fixed, T_fixed), best["x"], margin=margin, mode="effort")
     note(f"least-effort T = {T_star:.4f} s (saved at {T_fixed:.3f} s)")
-    return measure(prob, final, margin, time.perf_counter() - start, window_s=window,
-                   least_effort_T_s=float(T_star), scan=tuple(sorted(scan.values(), key=lambda p: p.T)))
+    return measure(
+        prob,
+        final,
+        margin,
+        time.perf_counter() - start,
+        window_s=window,
+        least_effort_T_s=float(T_star),
+        scan=tuple(sorted(scan.values(), key=lambda p: p.T)),
+    )
 
 
 __all__ = ["WINDOW_TOL", "solve_window"]

@@ -39,8 +39,9 @@ def via_batch(via_points) -> np.ndarray:
 # --------------------------------------------------------------------------- profiles
 
 
-def theta2T(t, T: float = SWING_TIME, profile: str = "quintic",
-            start: float = INITIAL_POSTURE[1], end: float = FINAL_POSTURE[1]):
+def theta2T(
+    t, T: float = SWING_TIME, profile: str = "quintic", start: float = INITIAL_POSTURE[1], end: float = FINAL_POSTURE[1]
+):
     """Link 2's fixed profile (step 2): (theta2, theta2', theta2'') at times ``t`` in [0, T].
 
     ``"quintic"``: theta2 = start + (end - start) (10 s^3 - 15 s^4 + 6 s^5), s = t / T,
@@ -81,8 +82,14 @@ def theta3_basis(t, T: float, K: int, bc: str = "natural"):
     return spline(t), spline(t, 1), spline(t, 2)
 
 
-def theta3T(t, via_points, T: float = SWING_TIME, bc: str = "natural",
-            start: float = INITIAL_POSTURE[2], end: float = FINAL_POSTURE[2]):
+def theta3T(
+    t,
+    via_points,
+    T: float = SWING_TIME,
+    bc: str = "natural",
+    start: float = INITIAL_POSTURE[2],
+    end: float = FINAL_POSTURE[2],
+):
     """Link 3's spline target (step 3): (theta3, theta3', theta3'') at ``t``.
 
     ``via_points`` (K,) gives one profile of shape t.shape; (n, K) gives (n,) + t.shape.

@@ -65,8 +65,7 @@ def _grid(T: float, K: int, bc: str, profile: str, dt: float, robot: RobotParams
         # RK4 stage times t_k, t_k + dt/2, t_k + dt: the half-step grid (t_k = k T / N = k dt).
         th = np.linspace(0.0, float(T), 2 * n + 1)
         th2 = theta2T(th, T, profile)
-        g = _Grid(n, th[::2].copy(), theta3_basis(th, T, K, bc), th2,
-                  (np.cos(th2[0]), np.sin(th2[0]), th2[1], th2[2]))
+        g = _Grid(n, th[::2].copy(), theta3_basis(th, T, K, bc), th2, (np.cos(th2[0]), np.sin(th2[0]), th2[1], th2[2]))
         if len(_GRID_CACHE) > 32:
             _GRID_CACHE.clear()
         _GRID_CACHE[key] = g
@@ -88,11 +87,15 @@ class RolloutResult:
 
     def to_dict(self) -> dict[str, Any]:
         """The scores and end values as lists (JSON-ready; the arrays are left out)."""
-        return {"E1": self.E1.tolist(), "E2": self.E2.tolist(), "objective": self.objective.tolist(),
-                "theta1_end_rad": self.theta1_end_rad.tolist(),
-                "theta1_velocity_end_rad_s": self.theta1_velocity_end_rad_s.tolist(),
-                "theta3_velocity_end_rad_s": self.theta3_velocity_end_rad_s.tolist(),
-                "u_peak_nm": self.u_peak_nm.tolist()}
+        return {
+            "E1": self.E1.tolist(),
+            "E2": self.E2.tolist(),
+            "objective": self.objective.tolist(),
+            "theta1_end_rad": self.theta1_end_rad.tolist(),
+            "theta1_velocity_end_rad_s": self.theta1_velocity_end_rad_s.tolist(),
+            "theta3_velocity_end_rad_s": self.theta3_velocity_end_rad_s.tolist(),
+            "u_peak_nm": self.u_peak_nm.tolist(),
+        }
 
 
 def _block_terms(g: _Grid, knotsT: np.ndarray, rows: slice, robot: RobotParams) -> dynamics.Eq31Terms:
@@ -105,8 +108,7 @@ def _block_terms(g: _Grid, knotsT: np.ndarray, rows: slice, robot: RobotParams) 
 _BLOCK_STEPS = 10
 
 
-def _rollout_chunk(v: np.ndarray, g: _Grid, robot: RobotParams, dt: float,
-                   q0: tuple, qf: tuple, want_arrays: bool):
+def _rollout_chunk(v: np.ndarray, g: _Grid, robot: RobotParams, dt: float, q0: tuple, qf: tuple, want_arrays: bool):
     """RK4 of eq. 3-1 for via points ``v`` (nb, K); torques and states on the DT grid."""
     n = g.n
     nb = v.shape[0]
@@ -161,9 +163,10 @@ def _rollout_chunk(v: np.ndarray, g: _Grid, robot: RobotParams, dt: float,
             acc1[n] = al[r] * w + be[r] + ga[r] * sx + de[r] * cx
         # Eqs. 3-2/3-3 at the block's grid samples (even rows).
         k_end = k1 + 1 if last else k1
-        even = dynamics.Eq31Terms(*(term[0:2 * (k_end - k0):2] for term in terms))
+        even = dynamics.Eq31Terms(*(term[0 : 2 * (k_end - k0) : 2] for term in terms))
         u2[k0:k_end], u3[k0:k_end] = dynamics.shoulder_torques_from_terms(
-            even, s1[k0:k_end], c1[k0:k_end], w1[k0:k_end], acc1[k0:k_end], robot)
+            even, s1[k0:k_end], c1[k0:k_end], w1[k0:k_end], acc1[k0:k_end], robot
+        )
     w3_end = g.B[1][2 * n] @ knotsT
     arrays = None
     if want_arrays:
@@ -199,8 +202,14 @@ class RolloutOptions:
     final: tuple[float, float, float] = FINAL_POSTURE
 
 
-def rollout(via_points, T: float = SWING_TIME, options: RolloutOptions | None = None, *,
-            return_arrays: bool = False, **overrides: Any) -> RolloutResult:
+def rollout(
+    via_points,
+    T: float = SWING_TIME,
+    options: RolloutOptions | None = None,
+    *,
+    return_arrays: bool = False,
+    **overrides: Any,
+) -> RolloutResult:
     """Steps 3-5 for a batch of via-point sets (n, K) (or one set (K,)), vectorized.
 
     ``options`` a :class:`RolloutOptions`, ``overrides`` its field names. Returns E1, E2 and
@@ -221,8 +230,7 @@ def rollout(via_points, T: float = SWING_TIME, options: RolloutOptions | None = 
     w = weights if weights is not None else default_weights(T, robot, motor, dt)
     parts = []
     for start in range(0, v.shape[0], chunk_size):
-        parts.append(_rollout_chunk(v[start:start + chunk_size], g, robot, dt, q0, qf,
-                                    return_arrays))
+        parts.append(_rollout_chunk(v[start : start + chunk_size], g, robot, dt, q0, qf, return_arrays))
     u2 = np.concatenate([p[0] for p in parts], axis=1)
     u3 = np.concatenate([p[1] for p in parts], axis=1)
     th1e = np.concatenate([p[2] for p in parts])
@@ -238,10 +246,17 @@ def rollout(via_points, T: float = SWING_TIME, options: RolloutOptions | None = 
     return RolloutResult(e1, e2, e1 + e2, th1e, w1e, w3e, peaks, arrays)
 
 
-def build_trajectory(via_points, T: float = SWING_TIME, *, theta2_profile: str = "quintic",
-                     bc: str = "natural", robot: RobotParams = PAPER_ROBOT,
-                     motor: MotorParams = PAPER_MOTOR, dt: float = DT,
-                     info: dict[str, Any] | None = None) -> Trajectory:
+def build_trajectory(
+    via_points,
+    T: float = SWING_TIME,
+    *,
+    theta2_profile: str = "quintic",
+    bc: str = "natural",
+    robot: RobotParams = PAPER_ROBOT,
+    motor: MotorParams = PAPER_MOTOR,
+    dt: float = DT,
+    info: dict[str, Any] | None = None,
+) -> Trajectory:
     """The Trajectory of one candidate (step 6 of the paper: its angles, rates, torques).
 
     theta1 from the RK4 rollout; theta1'' from eq. 3-1 and u = (U2, U3) from eq. 2-9 by
@@ -251,8 +266,9 @@ def build_trajectory(via_points, T: float = SWING_TIME, *, theta2_profile: str =
     v = via_batch(via_points)
     if v.shape[0] != 1:
         raise StateError(f"build_trajectory takes one via-point set (K,), got shape {v.shape}")
-    r = rollout(v, T, RolloutOptions(theta2_profile=theta2_profile, bc=bc, robot=robot, motor=motor, dt=dt),
-                return_arrays=True)
+    r = rollout(
+        v, T, RolloutOptions(theta2_profile=theta2_profile, bc=bc, robot=robot, motor=motor, dt=dt), return_arrays=True
+    )
     q = r.arrays["q"][:, 0]
     qd = r.arrays["qd"][:, 0]
     qdd = r.arrays["qdd"][:, 0].copy()
@@ -266,11 +282,12 @@ def build_trajectory(via_points, T: float = SWING_TIME, *, theta2_profile: str =
     }
     meta.update(info or {})
     at_rest = bool(np.max(np.abs(qd[-1])) < 1e-6 and abs(q[-1, 0] - FINAL_POSTURE[0]) < 1e-6)
-    status = "paper method: ends at rest in the final posture" if at_rest else (
-        "paper method: link 1 is passive; the swing does not end exactly in the final "
-        "posture at rest (see info)")
-    return Trajectory(r.arrays["t"], q, qd, qdd, u, method="paper", robot=robot, motor=motor,
-                      status=status, info=meta)
+    status = (
+        "paper method: ends at rest in the final posture"
+        if at_rest
+        else ("paper method: link 1 is passive; the swing does not end exactly in the final posture at rest (see info)")
+    )
+    return Trajectory(r.arrays["t"], q, qd, qdd, u, method="paper", robot=robot, motor=motor, status=status, info=meta)
 
 
 __all__ = ["RolloutOptions", "RolloutResult", "build_trajectory", "rollout"]

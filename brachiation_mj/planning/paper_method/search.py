@@ -20,8 +20,8 @@ from brachiation_mj._checks import (
 )
 from brachiation_mj.planning import metrics
 from brachiation_mj.planning.metrics import Weights, default_weights
-from brachiation_mj.planning.paper_method.profiles import SPLINE_BCS, THETA2_PROFILES, check_K
 from brachiation_mj.planning.overrides import with_overrides
+from brachiation_mj.planning.paper_method.profiles import SPLINE_BCS, THETA2_PROFILES, check_K
 from brachiation_mj.planning.paper_method.rollout import RolloutOptions, build_trajectory, rollout
 from brachiation_mj.planning.trajectory import Trajectory
 from brachiation_mj.robot.params import (
@@ -129,8 +129,14 @@ class SearchOptions:
     motor: MotorParams = PAPER_MOTOR
 
 
-def find(T: float = SWING_TIME, K: int = 3, options: SearchOptions | None = None, *,
-         progress: Progress | None = None, **overrides: Any) -> PaperResult:
+def find(
+    T: float = SWING_TIME,
+    K: int = 3,
+    options: SearchOptions | None = None,
+    *,
+    progress: Progress | None = None,
+    **overrides: Any,
+) -> PaperResult:
     """The paper's search: seeded random via points, keep the best, refine locally.
 
     ``options`` a :class:`SearchOptions`, ``overrides`` its field names (e.g.
@@ -147,8 +153,14 @@ def find(T: float = SWING_TIME, K: int = 3, options: SearchOptions | None = None
     t_start = time.perf_counter()
     o = with_overrides(SearchOptions, options, overrides)
     theta2_profile, bc, weights, bounds, seed = o.theta2_profile, o.bc, o.weights, o.bounds, o.seed
-    n_candidates, refine, n_starts, maxiter, robot, motor = (o.n_candidates, o.refine, o.n_starts, o.maxiter,
-                                                             o.robot, o.motor)
+    n_candidates, refine, n_starts, maxiter, robot, motor = (
+        o.n_candidates,
+        o.refine,
+        o.n_starts,
+        o.maxiter,
+        o.robot,
+        o.motor,
+    )
     swing_steps(T)
     K = check_K(K)
     check_choice("theta2 profile", theta2_profile, THETA2_PROFILES)
@@ -173,8 +185,8 @@ def find(T: float = SWING_TIME, K: int = 3, options: SearchOptions | None = None
     chunk = 1024
     objective = np.empty(n_candidates)
     for s in range(0, n_candidates, chunk):
-        r = rollout(cands[s:s + chunk], T, opts)
-        objective[s:s + chunk] = r.objective
+        r = rollout(cands[s : s + chunk], T, opts)
+        objective[s : s + chunk] = r.objective
         done += r.objective.size
         report(progress, done, total, "random search")
     order = np.argsort(objective)
@@ -195,7 +207,7 @@ def find(T: float = SWING_TIME, K: int = 3, options: SearchOptions | None = None
             if key not in cache:
                 r = rollout(v[None, :] + steps, T, opts)
                 d = w.Q3 * (qf1 - r.theta1_end_rad)
-                grad = lambda f: (f[1:K + 1] - f[K + 1:]) / (2.0 * eps)  # noqa: E731
+                grad = lambda f: (f[1 : K + 1] - f[K + 1 :]) / (2.0 * eps)  # noqa: E731
                 cache.clear()
                 cache[key] = (float(r.E1[0]), grad(r.E1), float(d[0]), grad(d))
                 done += r.E1.size
@@ -212,35 +224,44 @@ def find(T: float = SWING_TIME, K: int = 3, options: SearchOptions | None = None
             return e1 + z[K], np.append(g1, 1.0)
 
         cons = [
-            {"type": "ineq", "fun": lambda z: z[K] - terms(z)[2],
-             "jac": lambda z: np.append(-terms(z)[3], 1.0)},
-            {"type": "ineq", "fun": lambda z: z[K] + terms(z)[2],
-             "jac": lambda z: np.append(terms(z)[3], 1.0)},
+            {"type": "ineq", "fun": lambda z: z[K] - terms(z)[2], "jac": lambda z: np.append(-terms(z)[3], 1.0)},
+            {"type": "ineq", "fun": lambda z: z[K] + terms(z)[2], "jac": lambda z: np.append(terms(z)[3], 1.0)},
         ]
         qf1 = float(FINAL_POSTURE[0])
         starts = []
         for i in order[:n_starts]:
             z0 = np.append(cands[i], float(objective[i]))
             z0[K] = abs(terms(z0)[2])
-            res = minimize(f, z0, jac=True, method="SLSQP", constraints=cons,
-                           bounds=[(lo, hi)] * K + [(0.0, None)],
-                           options={"maxiter": maxiter, "ftol": 1e-10})
+            res = minimize(
+                f,
+                z0,
+                jac=True,
+                method="SLSQP",
+                constraints=cons,
+                bounds=[(lo, hi)] * K + [(0.0, None)],
+                options={"maxiter": maxiter, "ftol": 1e-10},
+            )
             v = np.clip(np.asarray(res.x[:K], dtype=float), lo, hi)
             e1, _, d, _ = terms(v)
             fv = e1 + abs(d)
-            starts.append({"start_rad": cands[i].tolist(), "objective_start": float(objective[i]),
-                           "objective": fv, "nit": int(res.nit), "message": str(res.message)})
+            starts.append(
+                {
+                    "start_rad": cands[i].tolist(),
+                    "objective_start": float(objective[i]),
+                    "objective": fv,
+                    "nit": int(res.nit),
+                    "message": str(res.message),
+                }
+            )
             # The paper keeps the candidate with the smallest score.
             if fv < best_f:
                 best, best_f = v, fv
         opt_info.update({"refined": True, "starts": starts})
     info = {
-        "search": {"seed": int(seed), "n_candidates": int(n_candidates),
-                   "bounds_rad": [lo, hi], **opt_info},
+        "search": {"seed": int(seed), "n_candidates": int(n_candidates), "bounds_rad": [lo, hi], **opt_info},
         "weights": w.to_dict(),
     }
-    traj = build_trajectory(best, T, theta2_profile=theta2_profile, bc=bc, robot=robot,
-                            motor=motor, info=info)
+    traj = build_trajectory(best, T, theta2_profile=theta2_profile, bc=bc, robot=robot, motor=motor, info=info)
     fig = evaluate(traj, w)
     traj.info.update({k: v for k, v in fig.items()})
     return PaperResult(

@@ -166,7 +166,26 @@ def check_criteria(names) -> tuple[str, ...]:
     return out
 
 
-__all__ = ["BENCHMARK_TORQUE_LIMIT", "CRITERIA", "Criterion", "FRICTION_RANGE_NMS", "LEVELS", "MODEL_RANGE",
-           "NOISE_REPETITIONS", "PARAMETERS", "PASS_SHARE", "PULSES_PER_JOINT", "PULSE_AMPLITUDE_NM",
-           "PULSE_GAP_SHARE", "PULSE_PROFILES", "PULSE_WIDTH_S", "QUANTITIES", "TORQUE_SCALE",
-           "check_criteria", "check_levels", "default_criteria", "model_value", "parameter_levels"]
+__all__ = [
+    "BENCHMARK_TORQUE_LIMIT",
+    "CRITERIA",
+    "Criterion",
+    "FRICTION_RANGE_NMS",
+    "LEVELS",
+    "MODEL_RANGE",
+    "NOISE_REPETITIONS",
+    "PARAMETERS",
+    "PASS_SHARE",
+    "PULSES_PER_JOINT",
+    "PULSE_AMPLITUDE_NM",
+    "PULSE_GAP_SHARE",
+    "PULSE_PROFILES",
+    "PULSE_WIDTH_S",
+    "QUANTITIES",
+    "TORQUE_SCALE",
+    "check_criteria",
+    "check_levels",
+    "default_criteria",
+    "model_value",
+    "parameter_levels",
+]

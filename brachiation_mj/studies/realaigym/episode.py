@@ -44,8 +44,9 @@ class PerturbedPolicy:
     """``(t, q, qd) -> (f2, f3)`` supply fractions of ``controller`` under ``perturbation``
     (module docstring, steps 1-3), on the physics ``physics`` (for the pulses)."""
 
-    def __init__(self, controller, perturbation: Perturbation, physics, dt: float = DT,
-                 motor: MotorParams = PAPER_MOTOR) -> None:
+    def __init__(
+        self, controller, perturbation: Perturbation, physics, dt: float = DT, motor: MotorParams = PAPER_MOTOR
+    ) -> None:
         if not isinstance(perturbation, Perturbation):
             raise ParameterError(f"perturbation must be a Perturbation, got {perturbation!r}")
         self.controller = controller
@@ -119,8 +120,7 @@ def environment(time_limit: float):
 
     key = float(time_limit)
     if key not in _ENVS:
-        _ENVS[key] = suite.load("brachiation", "swing_grasp_exact",
-                                task_kwargs={"random": 0, "time_limit": key})
+        _ENVS[key] = suite.load("brachiation", "swing_grasp_exact", task_kwargs={"random": 0, "time_limit": key})
     return _ENVS[key]
 
 

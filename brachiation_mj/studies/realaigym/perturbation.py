@@ -29,7 +29,12 @@ import numpy as np
 from brachiation_mj._checks import check_choice, check_int, check_number, check_seed
 from brachiation_mj.errors import ParameterError
 from brachiation_mj.studies.realaigym.criteria import (
-    PARAMETERS, PULSE_AMPLITUDE_NM, PULSE_GAP_SHARE, PULSE_WIDTH_S, PULSES_PER_JOINT)
+    PARAMETERS,
+    PULSE_AMPLITUDE_NM,
+    PULSE_GAP_SHARE,
+    PULSE_WIDTH_S,
+    PULSES_PER_JOINT,
+)
 
 #: Joints the pulses act on, in the paper's order (theta1 the passive hook, theta2, theta3).
 PULSE_JOINTS: int = 3
@@ -49,8 +54,7 @@ class PulseProfile:
         arrays = [np.asarray(a, dtype=float) for a in (self.centres_s, self.widths_s, self.amplitudes_nm)]
         shape = arrays[0].shape
         if len(shape) != 2 or shape[0] != PULSE_JOINTS or any(a.shape != shape for a in arrays):
-            raise ParameterError(f"pulse arrays must all be ({PULSE_JOINTS}, n), got "
-                                 f"{[a.shape for a in arrays]}")
+            raise ParameterError(f"pulse arrays must all be ({PULSE_JOINTS}, n), got {[a.shape for a in arrays]}")
         if not all(np.all(np.isfinite(a)) for a in arrays):
             raise ParameterError("pulse centres, widths and amplitudes must be finite")
         if np.any(arrays[1] <= 0):
@@ -69,13 +73,20 @@ class PulseProfile:
         return np.sum(self.amplitudes_nm * self.widths_s, axis=1) * math.sqrt(2.0 * math.pi)
 
     def to_dict(self) -> dict:
-        return {"centres_s": self.centres_s.tolist(), "widths_s": self.widths_s.tolist(),
-                "amplitudes_nm": self.amplitudes_nm.tolist()}
+        return {
+            "centres_s": self.centres_s.tolist(),
+            "widths_s": self.widths_s.tolist(),
+            "amplitudes_nm": self.amplitudes_nm.tolist(),
+        }
 
 
-def random_profile(rng: np.random.Generator, window_s: float, per_joint: int = PULSES_PER_JOINT,
-                   widths_s: tuple[float, float] = PULSE_WIDTH_S,
-                   amplitudes_nm: tuple[float, float] = PULSE_AMPLITUDE_NM) -> PulseProfile:
+def random_profile(
+    rng: np.random.Generator,
+    window_s: float,
+    per_joint: int = PULSES_PER_JOINT,
+    widths_s: tuple[float, float] = PULSE_WIDTH_S,
+    amplitudes_nm: tuple[float, float] = PULSE_AMPLITUDE_NM,
+) -> PulseProfile:
     """The benchmark's random profile over ``[0, window_s]``: n = joints x ``per_joint`` centres
     in sequence, each at least g = :data:`PULSE_GAP_SHARE` x window after the last (plus a
     uniform share of the slack (window - (n + 1) g) / n), shuffled over the joints; widths
@@ -85,8 +96,7 @@ def random_profile(rng: np.random.Generator, window_s: float, per_joint: int = P
     lo_w, hi_w = (check_number("pulse width", w, low=0.0, low_open=True) for w in widths_s)
     lo_a, hi_a = (check_number("pulse amplitude", a, low=0.0) for a in amplitudes_nm)
     if hi_w < lo_w or hi_a < lo_a:
-        raise ParameterError(f"pulse ranges must be (low, high), got widths {widths_s!r}, "
-                             f"amplitudes {amplitudes_nm!r}")
+        raise ParameterError(f"pulse ranges must be (low, high), got widths {widths_s!r}, amplitudes {amplitudes_nm!r}")
     n = PULSE_JOINTS * per_joint
     gap = PULSE_GAP_SHARE * window_s
     slack = (window_s - (n + 1) * gap) / n
@@ -118,8 +128,13 @@ class Perturbation:
     def __post_init__(self) -> None:
         if self.parameter is not None:
             check_choice("model parameter", self.parameter, PARAMETERS)
-            object.__setattr__(self, "value", check_number(f"{self.parameter} value", self.value, low=0.0,
-                                                           low_open=self.parameter != "hook.friction"))
+            object.__setattr__(
+                self,
+                "value",
+                check_number(
+                    f"{self.parameter} value", self.value, low=0.0, low_open=self.parameter != "hook.friction"
+                ),
+            )
         for name in ("velocity_noise", "torque_noise", "delay"):
             object.__setattr__(self, name, check_number(name, getattr(self, name), low=0.0))
         object.__setattr__(self, "response", check_number("response", self.response, low=0.0, low_open=True))
@@ -129,8 +144,14 @@ class Perturbation:
 
     def is_nominal(self) -> bool:
         """True when nothing is perturbed (the episode is the nominal one)."""
-        return (self.parameter is None and self.velocity_noise == 0 and self.torque_noise == 0
-                and self.response == 1 and self.delay == 0 and self.pulses is None)
+        return (
+            self.parameter is None
+            and self.velocity_noise == 0
+            and self.torque_noise == 0
+            and self.response == 1
+            and self.delay == 0
+            and self.pulses is None
+        )
 
     def to_dict(self) -> dict:
         d = dataclasses.asdict(self)

@@ -31,7 +31,13 @@ from brachiation_mj.planning.trajectory import Trajectory
 from brachiation_mj.studies.realaigym import episode as ep
 from brachiation_mj.studies.realaigym import scoring
 from brachiation_mj.studies.realaigym.criteria import (
-    CRITERIA, LEVELS, PARAMETERS, check_criteria, default_criteria, model_value)
+    CRITERIA,
+    LEVELS,
+    PARAMETERS,
+    check_criteria,
+    default_criteria,
+    model_value,
+)
 from brachiation_mj.studies.realaigym.perturbation import Perturbation, random_profile
 
 #: Controller names the protocol knows, in the order it reports them.
@@ -162,8 +168,17 @@ def play(trajectory: Trajectory, controller: str, spec: EpisodeSpec, time_limit:
     env = ep.environment(time_limit)
     ctrl = make_controller(controller, trajectory, spec.perturbation)
     o = ep.run(env, ctrl, spec.perturbation)
-    return EpisodeRecord(controller, spec.criterion, spec.parameter, spec.level_index, spec.level,
-                         spec.repetition, spec.perturbation.seed, o.status, o.time_s)
+    return EpisodeRecord(
+        controller,
+        spec.criterion,
+        spec.parameter,
+        spec.level_index,
+        spec.level,
+        spec.repetition,
+        spec.perturbation.seed,
+        o.status,
+        o.time_s,
+    )
 
 
 def run_unit(unit: tuple) -> list[EpisodeRecord]:
@@ -192,14 +207,23 @@ class Result:
         return [r for r in self.records if r.controller == controller and r.criterion == criterion and not r.grasped]
 
     def to_dict(self) -> dict[str, Any]:
-        out: dict[str, Any] = {"protocol": "realaigym", "seed": self.config.seed, "levels": self.config.levels,
-                               "time_limit_s": self.config.time_limit, "criteria": list(self.config.criteria),
-                               "engine": self.engine, "controllers": {}}
+        out: dict[str, Any] = {
+            "protocol": "realaigym",
+            "seed": self.config.seed,
+            "levels": self.config.levels,
+            "time_limit_s": self.config.time_limit,
+            "criteria": list(self.config.criteria),
+            "engine": self.engine,
+            "controllers": {},
+        }
         for c in self.config.controllers:
             recs = [r for r in self.records if r.controller == c]
             out["controllers"][c] = {
-                "scores": self.scores(c), "overall": self.overall(c), "episodes": len(recs),
-                "failed": [dataclasses.asdict(r) for r in recs if not r.grasped]}
+                "scores": self.scores(c),
+                "overall": self.overall(c),
+                "episodes": len(recs),
+                "failed": [dataclasses.asdict(r) for r in recs if not r.grasped],
+            }
         return out
 
 
@@ -221,12 +245,22 @@ def run(trajectory: Trajectory, config: Config, progress: Progress | None = None
 
     def units(n_workers: int) -> tuple[list, int]:
         size = chunk_size(len(specs), n_workers)
-        return [(trajectory, c, config.time_limit, specs[a:a + size])
-                for c in config.controllers for a in range(0, len(specs), size)], size
+        return [
+            (trajectory, c, config.time_limit, specs[a : a + size])
+            for c in config.controllers
+            for a in range(0, len(specs), size)
+        ], size
 
-    info, size = engine.run_units(run_unit, units, workers=config.workers, scheduler=config.scheduler,
-                                  on_result=lambda unit, recs: got.extend(recs), weight=lambda u: len(u[3]),
-                                  progress=progress, what="episodes")
+    info, size = engine.run_units(
+        run_unit,
+        units,
+        workers=config.workers,
+        scheduler=config.scheduler,
+        on_result=lambda unit, recs: got.extend(recs),
+        weight=lambda u: len(u[3]),
+        progress=progress,
+        what="episodes",
+    )
     order = {c: i for i, c in enumerate(config.controllers)}
     key = {(s.criterion, s.parameter, s.level_index, s.repetition): i for i, s in enumerate(specs)}
     got.sort(key=lambda r: (order[r.controller], key[(r.criterion, r.parameter, r.level_index, r.repetition)]))
@@ -240,5 +274,19 @@ def episodes_per_controller(criteria: Sequence[str] | None = None, levels: int =
     return sum(crits[c].episodes for c in check_criteria(criteria))
 
 
-__all__ = ["CONTROLLERS", "Config", "EpisodeRecord", "EpisodeSpec", "Result", "TIME_LIMIT_S", "check_controllers",
-           "episode_seed", "episode_specs", "episodes_per_controller", "make_controller", "play", "run", "run_unit"]
+__all__ = [
+    "CONTROLLERS",
+    "Config",
+    "EpisodeRecord",
+    "EpisodeSpec",
+    "Result",
+    "TIME_LIMIT_S",
+    "check_controllers",
+    "episode_seed",
+    "episode_specs",
+    "episodes_per_controller",
+    "make_controller",
+    "play",
+    "run",
+    "run_unit",
+]

@@ -94,21 +94,39 @@ class BatchBuffers:
         saved = np.empty_like(state)
         qvel_at = state_offset(state, qvel)
         return cls(
-            state=state, qpos=b.bind("qpos"), qvel=qvel, ctrl=b.bind("ctrl"), time=b.bind("time"),
-            eq_active=b.bind("eq_active"), site_xpos=b.bind("site_xpos"), xpos=b.bind("xpos"),
-            geom_xpos=b.bind("geom_xpos"), geom_xmat=b.bind("geom_xmat"), cdof=b.bind("cdof"),
-            subtree_com=b.bind("subtree_com"), sensordata=b.bind("sensordata"), ncon=b.bind("ncon"),
-            contype=b.expand("geom_contype"), conaffinity=b.expand("geom_conaffinity"),
+            state=state,
+            qpos=b.bind("qpos"),
+            qvel=qvel,
+            ctrl=b.bind("ctrl"),
+            time=b.bind("time"),
+            eq_active=b.bind("eq_active"),
+            site_xpos=b.bind("site_xpos"),
+            xpos=b.bind("xpos"),
+            geom_xpos=b.bind("geom_xpos"),
+            geom_xmat=b.bind("geom_xmat"),
+            cdof=b.bind("cdof"),
+            subtree_com=b.bind("subtree_com"),
+            sensordata=b.bind("sensordata"),
+            ncon=b.bind("ncon"),
+            contype=b.expand("geom_contype"),
+            conaffinity=b.expand("geom_conaffinity"),
             disable_flags=b.expand("opt.disableflags"),
             warning_number=b.warning[..., 1],  # mjWarningStat (lastinfo, number)
-            status=np.zeros(B, dtype=np.int8), released=np.zeros(B, dtype=bool),
-            hand_open=np.zeros(B, dtype=bool), release_time=np.full(B, np.nan),
-            rejected=np.zeros(B, dtype=np.int64), steps=np.zeros(B, dtype=np.int64),
-            needs_reset=np.zeros(B, dtype=bool), clear_left=np.zeros(B, dtype=np.int64),
-            obs64=np.empty((B, observation_size)), saved=saved,
+            status=np.zeros(B, dtype=np.int8),
+            released=np.zeros(B, dtype=bool),
+            hand_open=np.zeros(B, dtype=bool),
+            release_time=np.full(B, np.nan),
+            rejected=np.zeros(B, dtype=np.int64),
+            steps=np.zeros(B, dtype=np.int64),
+            needs_reset=np.zeros(B, dtype=bool),
+            clear_left=np.zeros(B, dtype=np.int64),
+            obs64=np.empty((B, observation_size)),
+            saved=saved,
             saved_warnings=np.empty_like(b.warning[..., 1]),
-            saved_qvel=saved[:, qvel_at:qvel_at + qvel.shape[1]],
-            dqvel=np.empty((B, qvel.shape[1])), action=np.empty((B, 2)))
+            saved_qvel=saved[:, qvel_at : qvel_at + qvel.shape[1]],
+            dqvel=np.empty((B, qvel.shape[1])),
+            action=np.empty((B, 2)),
+        )
 
 
 @dataclass(frozen=True, eq=False)

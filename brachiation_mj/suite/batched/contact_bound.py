@@ -66,9 +66,13 @@ class ContactFreeSteps:
         for a, g in enumerate(self.geoms):
             for c, bar in enumerate(bars):
                 b1, b2 = sorted((int(model.geom_bodyid[g]), int(model.geom_bodyid[bar])))
-                pairable[a, c] = (bool(model.geom_contype[g] & model.geom_conaffinity[bar]
-                                       or model.geom_contype[bar] & model.geom_conaffinity[g])
-                                  and (b1, b2) not in excluded)
+                pairable[a, c] = (
+                    bool(
+                        model.geom_contype[g] & model.geom_conaffinity[bar]
+                        or model.geom_contype[bar] & model.geom_conaffinity[g]
+                    )
+                    and (b1, b2) not in excluded
+                )
         self.pairable = pairable
         self.link2 = np.isin(self.geoms, link2_geoms)
         # the pairs that can collide, as (geom index, bar index) arrays, link 2's first (their
@@ -84,19 +88,16 @@ class ContactFreeSteps:
         self.xz_cols = np.concatenate([3 * self.geoms, 3 * self.geoms + 2])
         self.axis_cols = np.concatenate([9 * self.geoms + 2, 9 * self.geoms + 8])
         self.pair_rows = np.concatenate([self.pair_geom, self.pair_geom + len(self.geoms)])
-        self.pair_bar_xz = np.concatenate([self.bar_x[self.pair_bar],
-                                            self.bar_z[self.pair_bar]])[:, None]
+        self.pair_bar_xz = np.concatenate([self.bar_x[self.pair_bar], self.bar_z[self.pair_bar]])[:, None]
         self.pair_half2 = np.tile(self.half[self.pair_geom], 2)[:, None]
-        self.pair_gap_clearance = (self.gap[self.pair_geom, self.pair_bar]
-                                    + self.CLEARANCE)[:, None]
+        self.pair_gap_clearance = (self.gap[self.pair_geom, self.pair_bar] + self.CLEARANCE)[:, None]
         # L[j, g]: bound of the distance of geom g's points from joint j's axis (0 if j does
         # not move g): joint offset + the bodies' offsets down the chain + the geom's reach
         joints = [model.joint(n) for n in bm_model.JOINTS]
         self.dofs = np.array([j.dofadr[0] for j in joints])
         L = np.zeros((len(joints), len(self.geoms)))
         for a, g in enumerate(self.geoms):
-            reach = (np.linalg.norm(model.geom_pos[g]) + model.geom_size[g, 1]
-                     + model.geom_size[g, 0])
+            reach = np.linalg.norm(model.geom_pos[g]) + model.geom_size[g, 1] + model.geom_size[g, 0]
             chain, body = [], int(model.geom_bodyid[g])
             while body != 0:
                 chain.append(body)
@@ -105,17 +106,21 @@ class ContactFreeSteps:
                 jb = int(joint.bodyid[0])
                 if jb in chain:
                     path = chain[: chain.index(jb)]  # bodies below the joint's body
-                    L[k, a] = (np.linalg.norm(joint.pos) + reach
-                               + sum(np.linalg.norm(model.body_pos[b]) for b in path))
+                    L[k, a] = np.linalg.norm(joint.pos) + reach + sum(np.linalg.norm(model.body_pos[b]) for b in path)
         self.L = L
-        self.pair_L_h = self.h * L[:, self.pair_geom].T                      # (P, J)
-        self.pair_accel = (self.h * self.h * self.QDD_MAX
-                            * L[:, self.pair_geom].sum(axis=0))[:, None]        # (P, 1)
+        self.pair_L_h = self.h * L[:, self.pair_geom].T  # (P, J)
+        self.pair_accel = (self.h * self.h * self.QDD_MAX * L[:, self.pair_geom].sum(axis=0))[:, None]  # (P, 1)
         self.pair_v0 = 0.5 * self.pair_accel
         self._works: dict[int, SimpleNamespace] = {}
 
-    def clear_steps(self, geom_xpos: np.ndarray, geom_xmat: np.ndarray, qvel: np.ndarray,
-                    hand_open: np.ndarray, ids: np.ndarray | None = None) -> np.ndarray:
+    def clear_steps(
+        self,
+        geom_xpos: np.ndarray,
+        geom_xmat: np.ndarray,
+        qvel: np.ndarray,
+        hand_open: np.ndarray,
+        ids: np.ndarray | None = None,
+    ) -> np.ndarray:
         """(n,) int: for each env (of ``ids``, default all), how many next steps (0 to
         :attr:`MAX_STEPS`) cannot bring a geom within the touch gap of a bar.
 
@@ -132,42 +137,42 @@ class ContactFreeSteps:
         w = self._work(n_all)
         rows = w.envs if ids is None else np.asarray(ids)
         n, P = len(rows), w.P
-        u, ax, prod = (b[:2 * P * n].reshape(2 * P, n) for b in (w.u, w.ax, w.prod))
-        t, v, root = (b[:P * n].reshape(P, n) for b in (w.t, w.v, w.root))
+        u, ax, prod = (b[: 2 * P * n].reshape(2 * P, n) for b in (w.u, w.ax, w.prod))
+        t, v, root = (b[: P * n].reshape(P, n) for b in (w.t, w.v, w.root))
         # (2P, n), x rows then z rows: bar - geom centre (u), the geom's half axis (ax); the
         # envs' rows, then the geoms' columns, then each pair's (cheaper than one 2-d gather)
         sel = slice(None) if ids is None else rows
-        c = geom_xpos.reshape(n_all, -1)[sel][:, self.xz_cols].T    # (2G, n)
+        c = geom_xpos.reshape(n_all, -1)[sel][:, self.xz_cols].T  # (2G, n)
         np.subtract(self.pair_bar_xz, c[self.pair_rows], out=u)
         m = geom_xmat.reshape(n_all, -1)[sel][:, self.axis_cols].T  # local z axis, x then z
         np.multiply(m[self.pair_rows], self.pair_half2, out=ax)
         np.multiply(u, ax, out=prod)
-        np.add(prod[:P], prod[P:], out=t)                     # u . a
+        np.add(prod[:P], prod[P:], out=t)  # u . a
         np.multiply(ax, ax, out=prod)
-        ab2 = np.add(prod[:P], prod[P:], out=prod[:P])        # a . a
+        ab2 = np.add(prod[:P], prod[P:], out=prod[:P])  # a . a
         np.divide(t, np.maximum(ab2, 1e-300, out=ab2), out=t)
-        np.minimum(np.maximum(t, -1.0, out=t), 1.0, out=t)    # the segment's nearest point
+        np.minimum(np.maximum(t, -1.0, out=t), 1.0, out=t)  # the segment's nearest point
         ax3, u3 = ax.reshape(2, P, n), u.reshape(2, P, n)
         np.multiply(ax3, t, out=ax3)
         np.subtract(u3, ax3, out=u3)
         np.multiply(u, u, out=u)
         margin = np.add(u[:P], u[P:], out=u[:P])
-        np.sqrt(margin, out=margin)                           # (P, n): distance in x-z
+        np.sqrt(margin, out=margin)  # (P, n): distance in x-z
         np.subtract(margin, self.pair_gap_clearance, out=margin)
-        np.maximum(margin, 0.0, out=margin)                   # within the margin already: k = 0
+        np.maximum(margin, 0.0, out=margin)  # within the margin already: k = 0
         open_ = hand_open if ids is None else hand_open[rows]
-        if open_.any():                                       # an open hand collides with nothing
-            np.copyto(margin[:self.n_link2], 2.0 * self.FAR, where=open_)
+        if open_.any():  # an open hand collides with nothing
+            np.copyto(margin[: self.n_link2], 2.0 * self.FAR, where=open_)
         np.matmul(self.pair_L_h, np.abs(qvel[rows[:, None], self.dofs]).T, out=v)  # (P, n)
-        np.add(v, self.pair_v0, out=v)       # k (v + a/2) + k^2 a/2 < m/2: the positive root
+        np.add(v, self.pair_v0, out=v)  # k (v + a/2) + k^2 a/2 < m/2: the positive root
         np.multiply(v, v, out=root)
         np.add(root, np.multiply(self.pair_accel, margin, out=prod[P:]), out=root)
         np.sqrt(root, out=root)
         np.add(root, v, out=root)
-        np.divide(margin, root, out=margin)                   # 2 (m/2) / (b + sqrt(b^2 + a m))
+        np.divide(margin, root, out=margin)  # 2 (m/2) / (b + sqrt(b^2 + a m))
         k = margin.min(axis=0)
-        k -= 1e-9                                             # strictly below the root
-        np.fmax(k, 0.0, out=k)                                # (and 0 for a NaN state)
+        k -= 1e-9  # strictly below the root
+        np.fmax(k, 0.0, out=k)  # (and 0 for a NaN state)
         np.minimum(k, self.MAX_STEPS, out=k)
         return k.astype(np.int64)
 
@@ -176,13 +181,18 @@ class ContactFreeSteps:
         if n not in self._works:
             P = len(self.pair_geom)
             self._works[n] = SimpleNamespace(
-                P=P, envs=np.arange(n),
-                u=np.empty(2 * P * n), ax=np.empty(2 * P * n), prod=np.empty(2 * P * n),
-                t=np.empty(P * n), v=np.empty(P * n), root=np.empty(P * n))
+                P=P,
+                envs=np.arange(n),
+                u=np.empty(2 * P * n),
+                ax=np.empty(2 * P * n),
+                prod=np.empty(2 * P * n),
+                t=np.empty(P * n),
+                v=np.empty(P * n),
+                root=np.empty(P * n),
+            )
         return self._works[n]
 
-    def far(self, geom_xpos: np.ndarray, geom_xmat: np.ndarray, qvel: np.ndarray,
-            hand_open: np.ndarray) -> np.ndarray:
+    def far(self, geom_xpos: np.ndarray, geom_xmat: np.ndarray, qvel: np.ndarray, hand_open: np.ndarray) -> np.ndarray:
         """(n,) bool: the envs whose next step cannot bring a geom within the touch gap."""
         return self.clear_steps(geom_xpos, geom_xmat, qvel, hand_open) > 0
 

@@ -62,7 +62,10 @@ TASKS: tuple[str, ...] = ("swing_grasp", "swing_grasp_exact", "swing_grasp_rl")
 _SUB_STEPS = {"swing_grasp_rl": SUB_STEPS}
 #: The flat observation: (key of the task's observation dict, width), in order.
 OBSERVATION_LAYOUT: tuple[tuple[str, int], ...] = (
-    ("orientations", 6), ("velocity", 3), ("hand_to_target", 2), ("hand_velocity", 2),
+    ("orientations", 6),
+    ("velocity", 3),
+    ("hand_to_target", 2),
+    ("hand_velocity", 2),
     ("time_remaining", 1),
 )
 OBSERVATION_SIZE: int = sum(n for _, n in OBSERVATION_LAYOUT)
@@ -98,8 +101,15 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
 
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
 
-    def __init__(self, task: str = "swing_grasp", num_envs: int = 1, seed: int | None = None,
-                 nthread: int | None = None, use_kernel: bool | None = None, **task_kwargs):
+    def __init__(
+        self,
+        task: str = "swing_grasp",
+        num_envs: int = 1,
+        seed: int | None = None,
+        nthread: int | None = None,
+        use_kernel: bool | None = None,
+        **task_kwargs,
+    ):
         """``task``: one of :data:`TASKS`; ``num_envs`` >= 1; ``seed``: integer >= 0 or None;
         ``nthread``: threads of the batch (default: the CPUs, at most ``num_envs``);
         ``use_kernel``: the per-step bookkeeping in the built C kernel (True: StateError if it
@@ -120,14 +130,21 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
         self.task_name = task
         p = _task_parameters(task, task_kwargs)
         if p.get("randomize") is not None:
-            raise ParameterError("randomize is not supported by the batched environment yet; "
-                                 "use suite.load(..., task_kwargs={'randomize': ...})")
+            raise ParameterError(
+                "randomize is not supported by the batched environment yet; "
+                "use suite.load(..., task_kwargs={'randomize': ...})"
+            )
         self._sub_steps = _SUB_STEPS.get(task, 1)
         task_class = SwingGraspRL if task == "swing_grasp_rl" else SwingGrasp
         self._tasks = [
-            task_class(p["angle_noise"], p["velocity_noise"], p["capture_radius"],
-                       p["max_grasp_speed"], time_limit=p["time_limit"],
-                       random=None if seed is None else seed + i)
+            task_class(
+                p["angle_noise"],
+                p["velocity_noise"],
+                p["capture_radius"],
+                p["max_grasp_speed"],
+                time_limit=p["time_limit"],
+                random=None if seed is None else seed + i,
+            )
             for i in range(self.num_envs)
         ]
         first = self._tasks[0]
@@ -166,25 +183,33 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
         base_flags = int(model.opt.disableflags)
         #: Indices and constants of the step (:class:`.buffers.BatchLayout`).
         self.layout = BatchLayout(
-            hand_site=model.site("hook2_tip").id, target_body=model.body(TARGET_BAR).id,
-            rear_body=model.body(REAR_BAR).id, eq_grasp=model.equality(GRASP_EQUALITY).id,
+            hand_site=model.site("hook2_tip").id,
+            target_body=model.body(TARGET_BAR).id,
+            rear_body=model.body(REAR_BAR).id,
+            eq_grasp=model.equality(GRASP_EQUALITY).id,
             link2_geoms=link2,
             # the closed hand's collision filters (the model's), restored at the release
             link2_closed_contype=model.geom_contype[link2].astype(np.int32),
             link2_closed_conaffinity=model.geom_conaffinity[link2].astype(np.int32),
             ctrl_max=model.actuator_ctrlrange[:, 1].copy(),
-            base_flags=base_flags, free_flags=base_flags | int(ContactFreeSteps.FLAGS),
-            obs_cols=np.concatenate([qpos_at + joint_ids, qvel_at + dof_ids,
-                                     [state_offset(bf.state, bf.time[:, None])]]),
-            qvel_col=qvel_at, hand_velocity_cols=np.array([adr, adr + 2]),  # (x, z)
+            base_flags=base_flags,
+            free_flags=base_flags | int(ContactFreeSteps.FLAGS),
+            obs_cols=np.concatenate(
+                [qpos_at + joint_ids, qvel_at + dof_ids, [state_offset(bf.state, bf.time[:, None])]]
+            ),
+            qvel_col=qvel_at,
+            hand_velocity_cols=np.array([adr, adr + 2]),  # (x, z)
             step_stage=_STAGE_POS if self.computed_hand_velocity is not None else _STAGE_VEL,
             # dm_control's control.Environment: one physics step per action (control timestep DT)
             step_limit=self.time_limit_s / (dt * self._sub_steps),
-            late_time_s=self.time_limit_s - 0.5 * dt, time_limit_s=self.time_limit_s,
+            late_time_s=self.time_limit_s - 0.5 * dt,
+            time_limit_s=self.time_limit_s,
             release_distance_m=RELEASE_DISTANCE,
             reward_margin_m=first._reward_margin,  # m, the Gaussian's margin (the task's)
-            gaussian_scale=float(GAUSSIAN_SCALE), dqvel_max=self.bound.h * ContactFreeSteps.QDD_MAX,
-            gaussian_reward=task != "swing_grasp_rl")
+            gaussian_scale=float(GAUSSIAN_SCALE),
+            dqvel_max=self.bound.h * ContactFreeSteps.QDD_MAX,
+            gaussian_reward=task != "swing_grasp_rl",
+        )
         #: Env steps taken with the contact and constraint stages off (see ContactFreeSteps).
         self.contact_free_steps = 0
         #: Contact-free env steps taken again with contacts: the bound's acceleration check failed.
@@ -199,7 +224,8 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
 
         B = self.num_envs
         self.single_observation_space = gymnasium.spaces.Box(
-            -np.inf, np.inf, shape=(OBSERVATION_SIZE,), dtype=np.float32)
+            -np.inf, np.inf, shape=(OBSERVATION_SIZE,), dtype=np.float32
+        )
         self.single_action_space = gymnasium.spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
         self.observation_space = batch_space(self.single_observation_space, B)
         self.action_space = batch_space(self.single_action_space, B)
@@ -208,8 +234,9 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
             self.action_space.seed(seed)
 
     # ------------------------------------------------------------------ gymnasium API
-    def reset(self, *, seed: int | Sequence[int] | None = None,
-              options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
+    def reset(
+        self, *, seed: int | Sequence[int] | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
         """Start every environment's episode; ``seed``: int s (env i gets s + i), a sequence
         of B ints, or None (keep drawing from each environment's RandomState);
         ``options={"reset_mask": (B,) bool}`` resets only those environments."""
@@ -222,8 +249,7 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
             elif isinstance(seed, (list, tuple, np.ndarray)) and len(seed) == B:
                 seeds = [check_int(f"seed[{i}]", s, low=0, high=MAX_SEED) for i, s in enumerate(seed)]
             else:
-                raise ParameterError(f"seed must be an integer >= 0, a sequence of {B} of them "
-                                     f"or None, got {seed!r}")
+                raise ParameterError(f"seed must be an integer >= 0, a sequence of {B} of them or None, got {seed!r}")
         else:
             seeds = None
         ids = np.arange(B)
@@ -342,8 +368,7 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
         terminated, truncated = k.end(st8)
         return obs, rewards, terminated, truncated, {"status": bf.status.copy()}
 
-    def _apply_detected(self, stepping: np.ndarray | None, diverged, touching, release, ambiguous,
-                        late) -> bool:
+    def _apply_detected(self, stepping: np.ndarray | None, diverged, touching, release, ambiguous, late) -> bool:
         """:meth:`_detect` from the flags of :meth:`.kernel.VectorKernel.detect`:
         divergence, contacts, the release and touches handled as there. Returns whether a
         diverged env's state was restored."""
@@ -429,10 +454,14 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
         obs = bf.obs64
         distance = row_norms(obs[:, 9:11])
         if not lay.gaussian_reward:
-            return shaped_reward(distance, row_norms(obs[:, 11:13]),
-                                 bf.status == GRASPED_CODE, self.time_limit_s - bf.time,
-                                 reward_margin_m=lay.reward_margin_m,
-                                 max_grasp_speed_mps=self.max_grasp_speed_mps)
+            return shaped_reward(
+                distance,
+                row_norms(obs[:, 11:13]),
+                bf.status == GRASPED_CODE,
+                self.time_limit_s - bf.time,
+                reward_margin_m=lay.reward_margin_m,
+                max_grasp_speed_mps=self.max_grasp_speed_mps,
+            )
         x = distance / lay.reward_margin_m
         x *= lay.gaussian_scale
         # x ** 2 of a numpy scalar is C pow(x, 2), which differs from x * x in the last bit
@@ -473,11 +502,12 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
         try:
             a = np.asarray(actions, dtype=np.float64)
         except (TypeError, ValueError) as exc:
-            raise ParameterError(f"actions must be numbers of shape ({self.num_envs}, 2), "
-                                 f"got {actions!r}") from exc
+            raise ParameterError(f"actions must be numbers of shape ({self.num_envs}, 2), got {actions!r}") from exc
         if a.shape != (self.num_envs, 2):
-            raise ParameterError(f"actions must have shape ({self.num_envs}, 2) "
-                                 f"(shoulder2_motor, shoulder1_motor per env), got shape {a.shape}")
+            raise ParameterError(
+                f"actions must have shape ({self.num_envs}, 2) "
+                f"(shoulder2_motor, shoulder1_motor per env), got shape {a.shape}"
+            )
         return a
 
     def _check_actions(self, actions) -> np.ndarray:
@@ -639,8 +669,7 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
         if outcome != TOUCHES_TARGET:
             bf.status[i] = outcome
             return
-        distance = float(row_norms(bf.xpos[i:i + 1, self.layout.target_body, ::2]
-                                   - self._hand_xz()[i:i + 1])[0])
+        distance = float(row_norms(bf.xpos[i : i + 1, self.layout.target_body, ::2] - self._hand_xz()[i : i + 1])[0])
         speed = float(row_norms(self.hand_velocity(slice(i, i + 1)))[0])
         if distance > self.capture_radius_m or speed > self.max_grasp_speed_mps:
             bf.rejected[i] += 1
@@ -649,13 +678,20 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
             bf.eq_active[i, self.layout.eq_grasp] = 1.0  # the grasp equality holds the hook
 
 
-def make(task: str = "swing_grasp", num_envs: int = 1, seed: int | None = None,
-         nthread: int | None = None, use_kernel: bool | None = None, **task_kwargs) -> BrachiationVectorEnv:
+def make(
+    task: str = "swing_grasp",
+    num_envs: int = 1,
+    seed: int | None = None,
+    nthread: int | None = None,
+    use_kernel: bool | None = None,
+    **task_kwargs,
+) -> BrachiationVectorEnv:
     """``num_envs`` environments of ``task`` stepped together; env i reproduces
     ``suite.load("brachiation", task, task_kwargs={"random": seed + i, **task_kwargs})``.
     ``use_kernel``: see :class:`BrachiationVectorEnv`."""
-    return BrachiationVectorEnv(task, num_envs=num_envs, seed=seed, nthread=nthread, use_kernel=use_kernel,
-                                **task_kwargs)
+    return BrachiationVectorEnv(
+        task, num_envs=num_envs, seed=seed, nthread=nthread, use_kernel=use_kernel, **task_kwargs
+    )
 
 
 __all__ = ["OBSERVATION_LAYOUT", "OBSERVATION_SIZE", "TASKS", "BrachiationVectorEnv", "make", "row_norms"]

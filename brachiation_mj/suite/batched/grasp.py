@@ -68,6 +68,20 @@ def touch_outcome(contacts: Iterable[BarContact], released: bool) -> int | None:
     return TOUCHES_TARGET if grasp else None
 
 
-__all__ = ["CODE", "DIVERGED_CODE", "GRASPED_CODE", "GRASP_EQUALITY", "HAND_GEOM", "LINK2_GEOMS",
-           "OTHER_PART_CODE", "RELEASE_DISTANCE", "RUNNING_CODE", "STATUSES", "TIME_LIMIT_CODE",
-           "TOUCHES_TARGET", "WRONG_BAR_CODE", "holds_rear", "touch_outcome"]
+__all__ = [
+    "CODE",
+    "DIVERGED_CODE",
+    "GRASPED_CODE",
+    "GRASP_EQUALITY",
+    "HAND_GEOM",
+    "LINK2_GEOMS",
+    "OTHER_PART_CODE",
+    "RELEASE_DISTANCE",
+    "RUNNING_CODE",
+    "STATUSES",
+    "TIME_LIMIT_CODE",
+    "TOUCHES_TARGET",
+    "WRONG_BAR_CODE",
+    "holds_rear",
+    "touch_outcome",
+]

@@ -49,15 +49,16 @@ class HandVelocity:
                 self.valid = False
             for k in range(n):
                 dof = int(model.body_dofadr[b]) + k
-                if int(model.jnt_type[model.dof_jntid[dof]]) not in (int(mujoco.mjtJoint.mjJNT_HINGE),
-                                                                     int(mujoco.mjtJoint.mjJNT_SLIDE)):
+                if int(model.jnt_type[model.dof_jntid[dof]]) not in (
+                    int(mujoco.mjtJoint.mjJNT_HINGE),
+                    int(mujoco.mjtJoint.mjJNT_SLIDE),
+                ):
                     self.valid = False
                 dofs.append(dof)
         #: The chain's dofs, root first (the order of the sums).
         self.dofs = np.array(dofs, dtype=np.int64)
 
-    def compute(self, cdof: np.ndarray, qvel: np.ndarray, site_xpos: np.ndarray,
-                subtree_com: np.ndarray) -> np.ndarray:
+    def compute(self, cdof: np.ndarray, qvel: np.ndarray, site_xpos: np.ndarray, subtree_com: np.ndarray) -> np.ndarray:
         """(n, 2): the site's velocity (x, z) from (n, nv, 6) ``cdof``, (n, nv) ``qvel``,
         (n, nsite, 3) ``site_xpos`` and (n, nbody, 3) ``subtree_com`` (the same operations, in
         the same order, as the kernel's ``hand_velocity``)."""

@@ -43,35 +43,104 @@ _MISSING: str | None = None  # why the library could not be loaded, once tried
 class _Bound(ctypes.Structure):
     """``bound_t`` of kernel.c."""
 
-    _fields_ = [("P", ctypes.c_int), ("n_link2", ctypes.c_int), ("ndof", ctypes.c_int),
-                ("cx", _P), ("cz", _P), ("ax", _P), ("az", _P), ("dofs", _P),
-                ("bx", _P), ("bz", _P), ("half", _P), ("gapc", _P), ("Lh", _P), ("accel", _P),
-                ("v0", _P), ("far", ctypes.c_double), ("max_steps", ctypes.c_double),
-                ("sxp", ctypes.c_int), ("sxm", ctypes.c_int), ("sqv", ctypes.c_int)]
+    _fields_ = [
+        ("P", ctypes.c_int),
+        ("n_link2", ctypes.c_int),
+        ("ndof", ctypes.c_int),
+        ("cx", _P),
+        ("cz", _P),
+        ("ax", _P),
+        ("az", _P),
+        ("dofs", _P),
+        ("bx", _P),
+        ("bz", _P),
+        ("half", _P),
+        ("gapc", _P),
+        ("Lh", _P),
+        ("accel", _P),
+        ("v0", _P),
+        ("far", ctypes.c_double),
+        ("max_steps", ctypes.c_double),
+        ("sxp", ctypes.c_int),
+        ("sxm", ctypes.c_int),
+        ("sqv", ctypes.c_int),
+    ]
 
 
 class _Detect(ctypes.Structure):
     """``detect_t`` of kernel.c."""
 
-    _fields_ = [("status", _P), ("running", ctypes.c_int8), ("warn", _P), ("s_warn", ctypes.c_int),
-                ("e_warn", ctypes.c_int), ("saved_warn", _P), ("n_warn", ctypes.c_int), ("ncon", _P),
-                ("released", _P), ("hx", _P), ("hz", _P), ("s_h", ctypes.c_int), ("rx", _P), ("rz", _P),
-                ("s_r", ctypes.c_int), ("release_m", ctypes.c_double), ("t", _P), ("s_t", ctypes.c_int),
-                ("late_s", ctypes.c_double), ("diverged", _P), ("n_div", _P), ("touching", _P),
-                ("n_touch", _P), ("release", _P), ("n_rel", _P), ("ambiguous", _P), ("n_amb", _P),
-                ("released_w", _P), ("release_time", _P), ("hand_open", _P), ("left", _P),
-                ("contype", _P), ("conaffinity", _P), ("s_geom", ctypes.c_int), ("n_link2", ctypes.c_int),
-                ("link2", _P), ("closed_contype", _P), ("closed_conaffinity", _P)]
+    _fields_ = [
+        ("status", _P),
+        ("running", ctypes.c_int8),
+        ("warn", _P),
+        ("s_warn", ctypes.c_int),
+        ("e_warn", ctypes.c_int),
+        ("saved_warn", _P),
+        ("n_warn", ctypes.c_int),
+        ("ncon", _P),
+        ("released", _P),
+        ("hx", _P),
+        ("hz", _P),
+        ("s_h", ctypes.c_int),
+        ("rx", _P),
+        ("rz", _P),
+        ("s_r", ctypes.c_int),
+        ("release_m", ctypes.c_double),
+        ("t", _P),
+        ("s_t", ctypes.c_int),
+        ("late_s", ctypes.c_double),
+        ("diverged", _P),
+        ("n_div", _P),
+        ("touching", _P),
+        ("n_touch", _P),
+        ("release", _P),
+        ("n_rel", _P),
+        ("ambiguous", _P),
+        ("n_amb", _P),
+        ("released_w", _P),
+        ("release_time", _P),
+        ("hand_open", _P),
+        ("left", _P),
+        ("contype", _P),
+        ("conaffinity", _P),
+        ("s_geom", ctypes.c_int),
+        ("n_link2", ctypes.c_int),
+        ("link2", _P),
+        ("closed_contype", _P),
+        ("closed_conaffinity", _P),
+    ]
 
 
 class _Observe(ctypes.Structure):
     """``observe_t`` of kernel.c."""
 
-    _fields_ = [("state", _P), ("n_state", ctypes.c_int), ("cols", _P), ("tx", _P), ("tz", _P),
-                ("s_t", ctypes.c_int), ("hx", _P), ("hz", _P), ("s_h", ctypes.c_int), ("vx", _P), ("vz", _P),
-                ("s_v", ctypes.c_int), ("time_limit", ctypes.c_double), ("obs64", _P), ("obs32", _P),
-                ("computed", ctypes.c_int), ("cdof", _P), ("s_cdof", ctypes.c_int), ("n_chain", ctypes.c_int),
-                ("chain", _P), ("qvel_col", ctypes.c_int), ("sx", _P), ("cx", _P), ("s_c", ctypes.c_int)]
+    _fields_ = [
+        ("state", _P),
+        ("n_state", ctypes.c_int),
+        ("cols", _P),
+        ("tx", _P),
+        ("tz", _P),
+        ("s_t", ctypes.c_int),
+        ("hx", _P),
+        ("hz", _P),
+        ("s_h", ctypes.c_int),
+        ("vx", _P),
+        ("vz", _P),
+        ("s_v", ctypes.c_int),
+        ("time_limit", ctypes.c_double),
+        ("obs64", _P),
+        ("obs32", _P),
+        ("computed", ctypes.c_int),
+        ("cdof", _P),
+        ("s_cdof", ctypes.c_int),
+        ("n_chain", ctypes.c_int),
+        ("chain", _P),
+        ("qvel_col", ctypes.c_int),
+        ("sx", _P),
+        ("cx", _P),
+        ("s_c", ctypes.c_int),
+    ]
 
 
 def library() -> ctypes.CDLL:
@@ -86,8 +155,10 @@ def library() -> ctypes.CDLL:
         except ImportError:  # pragma: no cover - the package itself is not importable
             spec = None
         if spec is None or not spec.origin:
-            _MISSING = (f"the batched environment's C kernel {EXTENSION} is not built (a source "
-                        "checkout without a build: pip install -e . builds it)")
+            _MISSING = (
+                f"the batched environment's C kernel {EXTENSION} is not built (a source "
+                "checkout without a build: pip install -e . builds it)"
+            )
             raise OSError(_MISSING)
         try:
             lib = ctypes.CDLL(spec.origin)
@@ -98,8 +169,10 @@ def library() -> ctypes.CDLL:
         lib.vk_source_sha256.argtypes = []
         built = lib.vk_source_sha256().decode()
         if SOURCE.is_file() and built != hashlib.sha256(SOURCE.read_bytes()).hexdigest():
-            _MISSING = (f"the batched environment's C kernel {spec.origin} was built from another "
-                        f"{SOURCE.name} (an editable install older than its source: pip install -e . again)")
+            _MISSING = (
+                f"the batched environment's C kernel {spec.origin} was built from another "
+                f"{SOURCE.name} (an editable install older than its source: pip install -e . again)"
+            )
             raise OSError(_MISSING)
         lib.cf_clear_steps.restype = None
         lib.cf_clear_steps.argtypes = [_P, ctypes.c_int, _P, _P, _P, _P, _P, _P]
@@ -107,8 +180,29 @@ def library() -> ctypes.CDLL:
         lib.vk_actions.restype = i
         lib.vk_actions.argtypes = [i, _P, _P, _P, i, _P]
         lib.vk_prepare.restype = i
-        lib.vk_prepare.argtypes = [_P, i, _P, _P, _P, i, _P, i, i, _P, i, _P, _P, _P, _P, _P, _P, i, _P,
-                                   ctypes.c_int32, _P]
+        lib.vk_prepare.argtypes = [
+            _P,
+            i,
+            _P,
+            _P,
+            _P,
+            i,
+            _P,
+            i,
+            i,
+            _P,
+            i,
+            _P,
+            _P,
+            _P,
+            _P,
+            _P,
+            _P,
+            i,
+            _P,
+            ctypes.c_int32,
+            _P,
+        ]
         lib.vk_detect.restype = i
         lib.vk_detect.argtypes = [i, _P, _P]
         lib.vk_post.restype = i
@@ -141,9 +235,12 @@ def trig_matches_numpy() -> bool:
     global _TRIG_SAME
     if _TRIG_SAME is None:
         rng = np.random.default_rng(0)
-        x = np.concatenate([rng.uniform(-8.0, 8.0, 300_000),
-                            np.repeat(np.arange(-40, 41) * np.pi / 4, 1235)[:100_000]
-                            + rng.normal(0.0, 1e-6, 100_000)])
+        x = np.concatenate(
+            [
+                rng.uniform(-8.0, 8.0, 300_000),
+                np.repeat(np.arange(-40, 41) * np.pi / 4, 1235)[:100_000] + rng.normal(0.0, 1e-6, 100_000),
+            ]
+        )
         s, c = np.empty_like(x), np.empty_like(x)
         library().vk_sincos(x.size, x.ctypes.data, s.ctypes.data, c.ctypes.data)
         _TRIG_SAME = bool(np.array_equal(s, np.sin(x)) and np.array_equal(c, np.cos(x)))
@@ -187,14 +284,19 @@ class VectorKernel:
     :class:`~.buffers.BatchLayout`, with the env's contact-free ``bound`` and ``hand`` velocity
     (None where the env reads the velocity sensor)."""
 
-    def __init__(self, buffers: BatchBuffers, layout: BatchLayout, bound: ContactFreeSteps,
-                 hand: HandVelocity | None) -> None:
+    def __init__(
+        self, buffers: BatchBuffers, layout: BatchLayout, bound: ContactFreeSteps, hand: HandVelocity | None
+    ) -> None:
         self._lib = library()
         bf, lay = buffers, layout
         B = len(bf.state)
         left, hand_open, flags = bf.clear_left, bf.hand_open, bf.disable_flags
-        if (left.dtype != np.int64 or hand_open.dtype != np.bool_ or flags.dtype != np.int32
-                or not (left.flags.c_contiguous and hand_open.flags.c_contiguous and flags.flags.c_contiguous)):
+        if (
+            left.dtype != np.int64
+            or hand_open.dtype != np.bool_
+            or flags.dtype != np.int32
+            or not (left.flags.c_contiguous and hand_open.flags.c_contiguous and flags.flags.c_contiguous)
+        ):
             raise ValueError("left (int64), hand_open (bool) and flags (int32) must be contiguous")
         for name in ("status", "steps", "needs_reset", "released", "ncon", "state", "saved", "saved_warnings"):
             if not getattr(bf, name).flags.c_contiguous:
@@ -210,41 +312,77 @@ class VectorKernel:
         xz, axis = bound.xz_cols, bound.axis_cols
         geom_xpos, geom_xmat, qvel = bf.geom_xpos, bf.geom_xmat, bf.qvel
         self._bound = _Bound(
-            P=P, n_link2=bound.n_link2, ndof=len(bound.dofs),
-            cx=ptr(xz[rows[:P]], np.int64), cz=ptr(xz[rows[P:]], np.int64),
-            ax=ptr(axis[rows[:P]], np.int64), az=ptr(axis[rows[P:]], np.int64),
+            P=P,
+            n_link2=bound.n_link2,
+            ndof=len(bound.dofs),
+            cx=ptr(xz[rows[:P]], np.int64),
+            cz=ptr(xz[rows[P:]], np.int64),
+            ax=ptr(axis[rows[:P]], np.int64),
+            az=ptr(axis[rows[P:]], np.int64),
             dofs=ptr(bound.dofs, np.int64),
-            bx=ptr(bound.pair_bar_xz[:P, 0], np.float64), bz=ptr(bound.pair_bar_xz[P:, 0], np.float64),
+            bx=ptr(bound.pair_bar_xz[:P, 0], np.float64),
+            bz=ptr(bound.pair_bar_xz[P:, 0], np.float64),
             half=ptr(bound.pair_half2[:P, 0], np.float64),
             gapc=ptr(bound.pair_gap_clearance[:, 0], np.float64),
-            Lh=ptr(bound.pair_L_h, np.float64), accel=ptr(bound.pair_accel[:, 0], np.float64),
-            v0=ptr(bound.pair_v0[:, 0], np.float64), far=float(bound.FAR), max_steps=float(bound.MAX_STEPS),
-            sxp=_rows(geom_xpos.reshape(B, -1), "geom_xpos"), sxm=_rows(geom_xmat.reshape(B, -1), "geom_xmat"),
-            sqv=_rows(qvel, "qvel"))
+            Lh=ptr(bound.pair_L_h, np.float64),
+            accel=ptr(bound.pair_accel[:, 0], np.float64),
+            v0=ptr(bound.pair_v0[:, 0], np.float64),
+            far=float(bound.FAR),
+            max_steps=float(bound.MAX_STEPS),
+            sxp=_rows(geom_xpos.reshape(B, -1), "geom_xpos"),
+            sxm=_rows(geom_xmat.reshape(B, -1), "geom_xmat"),
+            sqv=_rows(qvel, "qvel"),
+        )
         if len(bound.dofs) > 8:
             raise ValueError("the kernel bounds at most 8 joints")  # pragma: no cover
         self._b = ctypes.addressof(self._bound)
         self.B = B
-        self.free = np.zeros(B, dtype=np.uint8)    # the last step's free envs
+        self.free = np.zeros(B, dtype=np.uint8)  # the last step's free envs
         self._redo = np.zeros(B, dtype=np.int64)
         self._n_free = np.zeros(1, dtype=np.int64)
         self._lists = np.zeros((4, B), dtype=np.int64)  # diverged, touching, released, ambiguous
         self._counts = np.zeros(4, dtype=np.int64)
         eq_grasp = bf.eq_active[:, lay.eq_grasp]
         self._keep.append(eq_grasp)
-        self._pre = (left.ctypes.data, geom_xpos.ctypes.data, geom_xmat.ctypes.data, qvel.ctypes.data,
-                     hand_open.ctypes.data, eq_grasp.ctypes.data, _spaced(eq_grasp, "eq_active"),
-                     flags.ctypes.data, int(lay.free_flags), self.free.ctypes.data)
+        self._pre = (
+            left.ctypes.data,
+            geom_xpos.ctypes.data,
+            geom_xmat.ctypes.data,
+            qvel.ctypes.data,
+            hand_open.ctypes.data,
+            eq_grasp.ctypes.data,
+            _spaced(eq_grasp, "eq_active"),
+            flags.ctypes.data,
+            int(lay.free_flags),
+            self.free.ctypes.data,
+        )
         state, warn = bf.state, bf.warning_number
         if warn.dtype != np.int32 or warn.ndim != 2 or warn.strides[0] % 4 or warn.strides[1] % 4:
             raise ValueError(f"warning counters: int32 rows expected, got {warn.dtype} {warn.strides}")
         w_rows, w_elems = warn.strides[0] // 4, warn.strides[1] // 4
-        self._save = (state.ctypes.data, bf.saved.ctypes.data, state.shape[1], warn.ctypes.data,
-                      w_rows, w_elems, bf.saved_warnings.ctypes.data, warn.shape[1])
+        self._save = (
+            state.ctypes.data,
+            bf.saved.ctypes.data,
+            state.shape[1],
+            warn.ctypes.data,
+            w_rows,
+            w_elems,
+            bf.saved_warnings.ctypes.data,
+            warn.shape[1],
+        )
         saved_qvel = bf.saved_qvel
-        self._post = (qvel.ctypes.data, saved_qvel.ctypes.data, _rows(saved_qvel, "saved_qvel"),
-                      float(lay.dqvel_max), self.free.ctypes.data, left.ctypes.data, flags.ctypes.data,
-                      int(lay.base_flags), self._redo.ctypes.data, self._n_free.ctypes.data)
+        self._post = (
+            qvel.ctypes.data,
+            saved_qvel.ctypes.data,
+            _rows(saved_qvel, "saved_qvel"),
+            float(lay.dqvel_max),
+            self.free.ctypes.data,
+            left.ctypes.data,
+            flags.ctypes.data,
+            int(lay.base_flags),
+            self._redo.ctypes.data,
+            self._n_free.ctypes.data,
+        )
         self._xyz = (geom_xpos.ctypes.data, geom_xmat.ctypes.data, qvel.ctypes.data, hand_open.ctypes.data)
         ctrl = bf.ctrl
         self._ctrl = (ctrl.ctypes.data, _rows(ctrl, "ctrl"), ptr(lay.ctrl_max, np.float64))
@@ -259,25 +397,51 @@ class VectorKernel:
         if not bf.release_time.flags.c_contiguous or bf.release_time.dtype != np.float64:
             raise ValueError("release_time must be contiguous float64")
         self._detect_args = _Detect(
-            bf.status.ctypes.data, RUNNING_CODE, warn.ctypes.data, w_rows, w_elems,
-            bf.saved_warnings.ctypes.data, warn.shape[1], bf.ncon.ctypes.data,
-            bf.released.ctypes.data, hand_site[:, 0].ctypes.data, hand_site[:, 2].ctypes.data,
-            _spaced(hand_site[:, 0], "site_xpos"), rear[:, 0].ctypes.data, rear[:, 2].ctypes.data,
-            _spaced(rear[:, 0], "xpos"), float(lay.release_distance_m), t.ctypes.data,
-            _spaced(t, "time"), float(lay.late_time_s),
-            lists[0].ctypes.data, counts[0:].ctypes.data, lists[1].ctypes.data, counts[1:].ctypes.data,
-            lists[2].ctypes.data, counts[2:].ctypes.data, lists[3].ctypes.data, counts[3:].ctypes.data,
-            bf.released.ctypes.data, bf.release_time.ctypes.data, hand_open.ctypes.data, left.ctypes.data,
-            contype.ctypes.data, conaffinity.ctypes.data, contype.shape[1], len(lay.link2_geoms),
-            ptr(lay.link2_geoms, np.int64), ptr(lay.link2_closed_contype, np.int32),
-            ptr(lay.link2_closed_conaffinity, np.int32))
+            bf.status.ctypes.data,
+            RUNNING_CODE,
+            warn.ctypes.data,
+            w_rows,
+            w_elems,
+            bf.saved_warnings.ctypes.data,
+            warn.shape[1],
+            bf.ncon.ctypes.data,
+            bf.released.ctypes.data,
+            hand_site[:, 0].ctypes.data,
+            hand_site[:, 2].ctypes.data,
+            _spaced(hand_site[:, 0], "site_xpos"),
+            rear[:, 0].ctypes.data,
+            rear[:, 2].ctypes.data,
+            _spaced(rear[:, 0], "xpos"),
+            float(lay.release_distance_m),
+            t.ctypes.data,
+            _spaced(t, "time"),
+            float(lay.late_time_s),
+            lists[0].ctypes.data,
+            counts[0:].ctypes.data,
+            lists[1].ctypes.data,
+            counts[1:].ctypes.data,
+            lists[2].ctypes.data,
+            counts[2:].ctypes.data,
+            lists[3].ctypes.data,
+            counts[3:].ctypes.data,
+            bf.released.ctypes.data,
+            bf.release_time.ctypes.data,
+            hand_open.ctypes.data,
+            left.ctypes.data,
+            contype.ctypes.data,
+            conaffinity.ctypes.data,
+            contype.shape[1],
+            len(lay.link2_geoms),
+            ptr(lay.link2_geoms, np.int64),
+            ptr(lay.link2_closed_contype, np.int32),
+            ptr(lay.link2_closed_conaffinity, np.int32),
+        )
         self._detect = ctypes.addressof(self._detect_args)
-        self._end = (bf.status.ctypes.data, RUNNING_CODE, TIME_LIMIT_CODE, bf.steps.ctypes.data,
-                     float(lay.step_limit))
+        self._end = (bf.status.ctypes.data, RUNNING_CODE, TIME_LIMIT_CODE, bf.steps.ctypes.data, float(lay.step_limit))
         self._needs_reset = bf.needs_reset.ctypes.data
         # the observation: state columns, bound-field columns, the buffers
         target = bf.xpos[:, lay.target_body]
-        hv = bf.sensordata[:, lay.hand_velocity_cols[0]:]  # the sensor's x (column 0) and z (column 2)
+        hv = bf.sensordata[:, lay.hand_velocity_cols[0] :]  # the sensor's x (column 0) and z (column 2)
         self._obs32 = np.zeros((B, 14), dtype=np.float32)
         obs64 = bf.obs64
         if obs64.shape != (B, 14) or not obs64.flags.c_contiguous:
@@ -285,12 +449,23 @@ class VectorKernel:
         if lay.hand_velocity_cols[1] - lay.hand_velocity_cols[0] != 2:
             raise ValueError("the velocity sensor's (x, z) columns expected 2 apart")  # pragma: no cover
         self._observe_args = _Observe(
-            state.ctypes.data, state.shape[1], ptr(lay.obs_cols, np.int64),
-            target[:, 0].ctypes.data, target[:, 2].ctypes.data, _spaced(target[:, 0], "xpos"),
-            hand_site[:, 0].ctypes.data, hand_site[:, 2].ctypes.data, _spaced(hand_site[:, 0], "site_xpos"),
-            hv[:, 0].ctypes.data, hv[:, 2].ctypes.data, _spaced(hv[:, 0], "sensordata"),
-            float(lay.time_limit_s), obs64.ctypes.data, self._obs32.ctypes.data,
-            *self._hand_velocity_args(bf, lay, hand))
+            state.ctypes.data,
+            state.shape[1],
+            ptr(lay.obs_cols, np.int64),
+            target[:, 0].ctypes.data,
+            target[:, 2].ctypes.data,
+            _spaced(target[:, 0], "xpos"),
+            hand_site[:, 0].ctypes.data,
+            hand_site[:, 2].ctypes.data,
+            _spaced(hand_site[:, 0], "site_xpos"),
+            hv[:, 0].ctypes.data,
+            hv[:, 2].ctypes.data,
+            _spaced(hv[:, 0], "sensordata"),
+            float(lay.time_limit_s),
+            obs64.ctypes.data,
+            self._obs32.ctypes.data,
+            *self._hand_velocity_args(bf, lay, hand),
+        )
         self._observe = ctypes.addressof(self._observe_args)
         self._late = ctypes.c_int(0)
         self._late_ptr = ctypes.addressof(self._late)
@@ -299,8 +474,7 @@ class VectorKernel:
         #: Whether :meth:`reward_arg` may be used (swing_grasp's Gaussian reward, whose
         #: observation the kernel computes).
         self.rewards = self.observes and lay.gaussian_reward
-        self._reward = (bf.status.ctypes.data, GRASPED_CODE, float(lay.reward_margin_m),
-                        float(lay.gaussian_scale))
+        self._reward = (bf.status.ctypes.data, GRASPED_CODE, float(lay.reward_margin_m), float(lay.gaussian_scale))
         self._reward_out = np.zeros(B)
         self._reward_out_ptr = self._reward_out.ctypes.data
         self._distance = np.zeros(B)
@@ -319,12 +493,30 @@ class VectorKernel:
         if not np.shares_memory(cdof, bf.cdof):
             raise ValueError("cdof: the batch's rows expected")
         if hand is None:
-            return (0, cdof.ctypes.data, _rows(cdof, "cdof"), 0, None, int(lay.qvel_col),
-                    bf.site_xpos.ctypes.data, bf.subtree_com.ctypes.data, _rows(bf.subtree_com[:, 0], "subtree_com"))
+            return (
+                0,
+                cdof.ctypes.data,
+                _rows(cdof, "cdof"),
+                0,
+                None,
+                int(lay.qvel_col),
+                bf.site_xpos.ctypes.data,
+                bf.subtree_com.ctypes.data,
+                _rows(bf.subtree_com[:, 0], "subtree_com"),
+            )
         site = bf.site_xpos[:, hand.site]
         com = bf.subtree_com[:, hand.root]
-        return (1, cdof.ctypes.data, _rows(cdof, "cdof"), len(hand.dofs), self._ptr(hand.dofs, np.int64),
-                int(lay.qvel_col), site.ctypes.data, com.ctypes.data, _rows(com, "subtree_com"))
+        return (
+            1,
+            cdof.ctypes.data,
+            _rows(cdof, "cdof"),
+            len(hand.dofs),
+            self._ptr(hand.dofs, np.int64),
+            int(lay.qvel_col),
+            site.ctypes.data,
+            com.ctypes.data,
+            _rows(com, "subtree_com"),
+        )
 
     def _ptr(self, a, dtype) -> int:
         """The address of ``a`` as a contiguous ``dtype`` array (a copy if need be), kept alive
@@ -358,8 +550,13 @@ class VectorKernel:
     def _detected(self, late) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, bool]:
         c = self._counts
         lists = self._lists
-        return (lists[0, :c[0]].copy(), lists[1, :c[1]].copy(), lists[2, :c[2]].copy(),
-                lists[3, :c[3]].copy(), bool(late))
+        return (
+            lists[0, : c[0]].copy(),
+            lists[1, : c[1]].copy(),
+            lists[2, : c[2]].copy(),
+            lists[3, : c[3]].copy(),
+            bool(late),
+        )
 
     def end(self, stepping: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """At the end of a step (of the ``stepping`` envs, (B,) uint8, None for all): their
@@ -393,8 +590,9 @@ class VectorKernel:
         and, with ``observe``, :meth:`observe`. Returns (the envs to redo, the free steps that
         stand, the detection; None if there are envs to redo: detect and observe are then to
         be called after the redo)."""
-        n = self._lib.vk_post(self._b, self.B, _address(stepping), *self._post, self._detect, self._observe,
-                              int(observe), self._late_ptr)
+        n = self._lib.vk_post(
+            self._b, self.B, _address(stepping), *self._post, self._detect, self._observe, int(observe), self._late_ptr
+        )
         if n:
             return self._redo[:n].copy(), int(self._n_free[0]), None
         return self._redo[:0], int(self._n_free[0]), self._detected(self._late.value)

@@ -31,8 +31,12 @@ def batch_model() -> mujoco.MjModel:
     for geom in list(spec.geoms):
         if geom.contype == 0 and geom.conaffinity == 0:
             spec.delete(geom)
-    spec.add_sensor(name=HAND_VELOCITY_SENSOR, type=mujoco.mjtSensor.mjSENS_FRAMELINVEL,
-                    objtype=mujoco.mjtObj.mjOBJ_SITE, objname="hook2_tip")
+    spec.add_sensor(
+        name=HAND_VELOCITY_SENSOR,
+        type=mujoco.mjtSensor.mjSENS_FRAMELINVEL,
+        objtype=mujoco.mjtObj.mjOBJ_SITE,
+        objname="hook2_tip",
+    )
     model = spec.compile()
     model.opt.enableflags &= ~int(mujoco.mjtEnableBit.mjENBL_ENERGY)
     return model

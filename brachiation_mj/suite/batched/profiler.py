@@ -31,12 +31,15 @@ class ProfilerOff:
         self._depth = 0  # nested or concurrent entries: the outermost saves and restores
         self._lock = threading.Lock()
         here = Path(mujoco.__file__).parent
-        for name in ("libmujoco.so." + mujoco.__version__, "libmujoco.dylib",
-                     "libmujoco." + mujoco.__version__ + ".dylib", "mujoco.dll"):
+        for name in (
+            "libmujoco.so." + mujoco.__version__,
+            "libmujoco.dylib",
+            "libmujoco." + mujoco.__version__ + ".dylib",
+            "mujoco.dll",
+        ):
             if (here / name).exists():
                 try:
-                    self._pointer = ctypes.c_void_p.in_dll(ctypes.CDLL(str(here / name)),
-                                                           "mjcb_time")
+                    self._pointer = ctypes.c_void_p.in_dll(ctypes.CDLL(str(here / name)), "mjcb_time")
                 except (OSError, ValueError):  # pragma: no cover - another build of MuJoCo
                     self._pointer = None
                 break

@@ -56,8 +56,9 @@ def test_scores_as_the_benchmark_defines_them():
     assert scoring.criterion_score("velocity", [[1, 1, 0, 0], [1, 1, 1, 0]]) == 0.5
     assert scoring.criterion_score("delay", [1, 0, 1, 1]) == 0.75
     assert scoring.criterion_score("model", [[1, 0], [1, 1]]) == 0.75  # share of all episodes
-    assert scoring.overall({"model": 1.0, "velocity": 1.0, "torque": 1.0, "response": 1.0,
-                            "delay": 0.5, "pulses": 0.1}) == pytest.approx(4.6 / 6)
+    assert scoring.overall(
+        {"model": 1.0, "velocity": 1.0, "torque": 1.0, "response": 1.0, "delay": 0.5, "pulses": 0.1}
+    ) == pytest.approx(4.6 / 6)
 
 
 def test_random_profile_is_the_benchmarks_and_seeded():
@@ -68,8 +69,9 @@ def test_random_profile_is_the_benchmarks_and_seeded():
     mu = np.sort(a.centres_s.ravel())
     assert np.all(np.diff(mu) >= 0.1 * 0.646 - 1e-12) and mu[0] >= 0.0646 and mu[-1] <= 0.646
     assert np.all((a.widths_s >= 0.05) & (a.widths_s <= 0.1))
-    assert np.all((np.abs(a.amplitudes_nm) >= cr.PULSE_AMPLITUDE_NM[0])
-                  & (np.abs(a.amplitudes_nm) <= cr.PULSE_AMPLITUDE_NM[1]))
+    assert np.all(
+        (np.abs(a.amplitudes_nm) >= cr.PULSE_AMPLITUDE_NM[0]) & (np.abs(a.amplitudes_nm) <= cr.PULSE_AMPLITUDE_NM[1])
+    )
     # one pulse: A at its centre, impulse A sigma sqrt(2 pi)
     one = PulseProfile([[0.3], [0.0], [0.0]], [[0.05], [1.0], [1.0]], [[1.2], [0.0], [0.0]])
     assert one.torque(0.3)[0] == pytest.approx(1.2)
@@ -169,7 +171,11 @@ def test_zero_levels_are_the_nominal_episode(plan):
         pert = Perturbation() if spec is None else spec.perturbation
         o = ep.run(ep.environment(1.5), choice.make("tvlqr", plan), pert)
         assert (o.status, o.time_s, o.impact_speed_mps, o.tip_distance_m) == (
-            ref.status, ref.time_s, ref.impact_speed_mps, ref.tip_distance_m)
+            ref.status,
+            ref.time_s,
+            ref.impact_speed_mps,
+            ref.tip_distance_m,
+        )
 
 
 def test_episodes_are_seeded_and_reproducible(plan):
@@ -198,13 +204,26 @@ def test_bad_input_names_the_value(tmp_path):
     from brachiation_mj.cli.commands import protocol_args
 
     def ns(**kw):
-        base = dict(protocol="realaigym", policy=None, controller="tvlqr", criterion=None, seed=0,
-                    levels=None, workers=0, scheduler=None)
+        base = dict(
+            protocol="realaigym",
+            policy=None,
+            controller="tvlqr",
+            criterion=None,
+            seed=0,
+            levels=None,
+            workers=0,
+            scheduler=None,
+        )
         return argparse.Namespace(**(base | kw))
 
-    for kw, text in ((dict(protocol="gym"), "gym"), (dict(criterion=["speed"]), "speed"),
-                     (dict(controller="lqr"), "lqr"), (dict(levels=0), "levels"),
-                     (dict(policy=tmp_path / "none.zip"), "none.zip"), (dict(seed=-1), "-1")):
+    for kw, text in (
+        (dict(protocol="gym"), "gym"),
+        (dict(criterion=["speed"]), "speed"),
+        (dict(controller="lqr"), "lqr"),
+        (dict(levels=0), "levels"),
+        (dict(policy=tmp_path / "none.zip"), "none.zip"),
+        (dict(seed=-1), "-1"),
+    ):
         with pytest.raises(ParameterError, match=text):
             protocol_args.config(ns(**kw))
     for bad in ([], [float("nan")], [-0.1]):
@@ -219,8 +238,7 @@ def test_bad_input_names_the_value(tmp_path):
 def test_plot(tmp_path):
     from brachiation_mj.render.protocol_plot import plot_scores
 
-    out = plot_scores({"pd": {"delay": 0.6, "model": 1.0}, "tvlqr": {"delay": 0.7, "model": 1.0}},
-                      tmp_path / "p.png")
+    out = plot_scores({"pd": {"delay": 0.6, "model": 1.0}, "tvlqr": {"delay": 0.7, "model": 1.0}}, tmp_path / "p.png")
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     with pytest.raises(ParameterError):
         plot_scores({}, tmp_path / "q.png")

@@ -6,8 +6,8 @@ import pytest
 gymnasium = pytest.importorskip("gymnasium")
 
 from brachiation_mj import suite  # noqa: E402
-from brachiation_mj.suite import batched  # noqa: E402
 from brachiation_mj.errors import ParameterError, StateError  # noqa: E402
+from brachiation_mj.suite import batched  # noqa: E402
 from brachiation_mj.suite import brachiation as B  # noqa: E402
 
 
@@ -20,8 +20,9 @@ class Pair:
 
     def __init__(self, task: str, num_envs: int, seed: int, **task_kwargs):
         self.vec = batched.make(task, num_envs=num_envs, seed=seed, **task_kwargs)
-        self.envs = [suite.load("brachiation", task, task_kwargs={"random": seed + i, **task_kwargs})
-                     for i in range(num_envs)]
+        self.envs = [
+            suite.load("brachiation", task, task_kwargs={"random": seed + i, **task_kwargs}) for i in range(num_envs)
+        ]
         self.ends: list[str] = []
         self.steps = 0
 
@@ -77,8 +78,11 @@ def test_exact_task_and_float32_actions_match():
     rng = np.random.RandomState(1)
     for _ in range(400):
         pair.step(rng.uniform(-1, 1, (2, 2)).astype(np.float32))
-    assert pair.ends.count(B.TIME_LIMIT) + pair.ends.count(B.WRONG_BAR) + pair.ends.count(
-        B.OTHER_PART) == len(pair.ends) >= 2
+    assert (
+        pair.ends.count(B.TIME_LIMIT) + pair.ends.count(B.WRONG_BAR) + pair.ends.count(B.OTHER_PART)
+        == len(pair.ends)
+        >= 2
+    )
 
 
 def test_reference_policy_grasps_identically(least_effort):
@@ -101,6 +105,7 @@ def test_touches_of_bar_target_from_placed_states():
     # hook2's finger dropped onto bar_target (test_grasp's placements): at 1 m/s the touch is
     # rejected as too fast and the episode goes on; at 5 cm/s it is a grasp
     import mujoco
+
     from tests.suite.test_swing import X, arm_direction, place_hand
 
     pair = Pair("swing_grasp_exact", num_envs=2, seed=0)
@@ -112,8 +117,7 @@ def test_touches_of_bar_target_from_placed_states():
         place_hand(env, axis)
         u, _ = arm_direction(env)
         place_hand(env, axis + offset * u, speed * u)
-        mujoco.mj_getState(env.physics.model.ptr, env.physics.data.ptr, row,
-                           mujoco.mjtState.mjSTATE_INTEGRATION)
+        mujoco.mj_getState(env.physics.model.ptr, env.physics.data.ptr, row, mujoco.mjtState.mjSTATE_INTEGRATION)
         pair.vec.buffers.state[i] = row
     pair.vec.batch.forward(None, stage=mujoco.mjtStage.mjSTAGE_VEL.value)
     reasons = set()
@@ -126,9 +130,9 @@ def test_touches_of_bar_target_from_placed_states():
 
 def test_reset_seeds_map_to_the_task_random_state():
     pair = Pair("swing_grasp", num_envs=3, seed=2)
-    pair.reset()                 # random = 2, 3, 4
-    pair.reset()                 # each env's second draw
-    pair.reset(seed=100)         # reseeded: 100, 101, 102
+    pair.reset()  # random = 2, 3, 4
+    pair.reset()  # each env's second draw
+    pair.reset(seed=100)  # reseeded: 100, 101, 102
     obs, _ = pair.vec.reset(seed=[7, 7, 9])
     assert (obs[0] == obs[1]).all() and not (obs[0] == obs[2]).all()
     # a masked reset draws only for the envs it resets
@@ -261,8 +265,9 @@ def test_contact_free_bound_is_conservative():
             mujoco.mj_resetData(model, d)
             d.qpos[:], d.qvel[:] = q, qd
         mujoco.mj_forward(model, with_contacts)
-        far = bound.far(with_contacts.geom_xpos[None], with_contacts.geom_xmat[None],
-                        with_contacts.qvel[None], np.array([False]))[0]
+        far = bound.far(
+            with_contacts.geom_xpos[None], with_contacts.geom_xmat[None], with_contacts.qvel[None], np.array([False])
+        )[0]
         mujoco.mj_step(model, with_contacts)
         mujoco.mj_step1(model, with_contacts)
         if far:
@@ -302,11 +307,18 @@ def test_multi_step_contact_free_bound_is_conservative():
             mujoco.mj_resetData(model, d)
             d.qpos[:], d.qvel[:], d.ctrl[:] = q, qd, ctrl
         mujoco.mj_forward(model, with_contacts)
-        k = int(bound.clear_steps(with_contacts.geom_xpos[None], with_contacts.geom_xmat[None],
-                                  with_contacts.qvel[None], np.array([False]))[0])
+        k = int(
+            bound.clear_steps(
+                with_contacts.geom_xpos[None],
+                with_contacts.geom_xmat[None],
+                with_contacts.qvel[None],
+                np.array([False]),
+            )[0]
+        )
         assert 0 <= k <= bound.MAX_STEPS
-        assert (k > 0) == bound.far(with_contacts.geom_xpos[None], with_contacts.geom_xmat[None],
-                                    with_contacts.qvel[None], np.array([False]))[0]
+        assert (k > 0) == bound.far(
+            with_contacts.geom_xpos[None], with_contacts.geom_xmat[None], with_contacts.qvel[None], np.array([False])
+        )[0]
         long_horizons += k >= 4
         for _ in range(k):
             before = with_contacts.qvel[bound.dofs].copy()
@@ -321,8 +333,7 @@ def test_multi_step_contact_free_bound_is_conservative():
             np.testing.assert_array_equal(with_contacts.qvel, without.qvel)
             covered += 1
     # seed 1: 85 bounds of 4 steps or more, 743 covered steps, 2 cut short by an acceleration
-    assert long_horizons > 60 and covered > 600 and exceeded < 10, (long_horizons, covered,
-                                                                     exceeded)
+    assert long_horizons > 60 and covered > 600 and exceeded < 10, (long_horizons, covered, exceeded)
 
 
 def test_profiler_off_only_inside_the_context():
@@ -395,8 +406,9 @@ def test_c_bound_equals_the_numpy_bound():
     want = cf.clear_steps(bf.geom_xpos, bf.geom_xmat, bf.qvel, bf.hand_open)
     np.testing.assert_array_equal(k.clear_steps(), want)
     ids = rng.permutation(256)[:40]
-    np.testing.assert_array_equal(k.clear_steps(ids), cf.clear_steps(bf.geom_xpos, bf.geom_xmat, bf.qvel,
-                                                                       bf.hand_open, ids))
+    np.testing.assert_array_equal(
+        k.clear_steps(ids), cf.clear_steps(bf.geom_xpos, bf.geom_xmat, bf.qvel, bf.hand_open, ids)
+    )
     # the states cover every case: near a bar (0), short and the longest horizons, the NaN state
     assert want[7] == 0 and (want == 0).sum() > 10 and (want >= 4).sum() > 20, np.bincount(want)
     assert want.max() <= cf.MAX_STEPS
@@ -408,11 +420,14 @@ def mujoco_stage_vel() -> int:
     return mujoco.mjtStage.mjSTAGE_VEL.value
 
 
-@pytest.mark.parametrize("task, qdd_max, min_redone", [
-    ("swing_grasp", 300.0, 1000),   # the acceleration check fails often: the redo path in both
-    ("swing_grasp", None, 0),       # the bound as the env runs it
-    ("swing_grasp_rl", None, 0),    # five substeps per action, the shaped reward (numpy's)
-])
+@pytest.mark.parametrize(
+    "task, qdd_max, min_redone",
+    [
+        ("swing_grasp", 300.0, 1000),  # the acceleration check fails often: the redo path in both
+        ("swing_grasp", None, 0),  # the bound as the env runs it
+        ("swing_grasp_rl", None, 0),  # five substeps per action, the shaped reward (numpy's)
+    ],
+)
 def test_c_and_numpy_bookkeeping_give_identical_transitions(monkeypatch, task, qdd_max, min_redone):
     # the same env twice, one with the C kernel and one in numpy, over episodes that end in
     # grasp-free failures, time limits and autoresets: every returned array and every buffer
@@ -438,16 +453,30 @@ def test_c_and_numpy_bookkeeping_give_identical_transitions(monkeypatch, task, q
         for a, b in zip(out_c[:4], out_np[:4]):
             np.testing.assert_array_equal(a, b, err_msg=f"step {step}")
         np.testing.assert_array_equal(out_c[4]["status"], out_np[4]["status"])
-        for name in ("state", "status", "released", "release_time", "rejected", "steps", "needs_reset",
-                     "clear_left", "hand_open", "contype", "conaffinity"):
-            np.testing.assert_array_equal(getattr(c_env.buffers, name), getattr(np_env.buffers, name),
-                                          err_msg=f"{name}, step {step}")
+        for name in (
+            "state",
+            "status",
+            "released",
+            "release_time",
+            "rejected",
+            "steps",
+            "needs_reset",
+            "clear_left",
+            "hand_open",
+            "contype",
+            "conaffinity",
+        ):
+            np.testing.assert_array_equal(
+                getattr(c_env.buffers, name), getattr(np_env.buffers, name), err_msg=f"{name}, step {step}"
+            )
         ended += int((out_c[2] | out_c[3]).sum())
         released += int(c_env.buffers.released.sum())
     assert (c_env.contact_free_steps, c_env.redone_steps) == (np_env.contact_free_steps, np_env.redone_steps)
     sub = 5 if task == "swing_grasp_rl" else 1
     assert c_env.redone_steps >= min_redone and c_env.contact_free_steps > 4 * sub * n_steps, (
-        c_env.redone_steps, c_env.contact_free_steps)
+        c_env.redone_steps,
+        c_env.contact_free_steps,
+    )
     assert ended >= (30 if task == "swing_grasp" else 8) and released > 0, (ended, released)
 
 
@@ -506,8 +535,7 @@ def test_c_release_test_leaves_the_margin_to_numpy():
     link2 = lay.link2_geoms
     shape = (int(want.sum()), len(link2))
     np.testing.assert_array_equal(bf.contype[want][:, link2], np.broadcast_to(lay.link2_closed_contype, shape))
-    np.testing.assert_array_equal(bf.conaffinity[want][:, link2],
-                                  np.broadcast_to(lay.link2_closed_conaffinity, shape))
+    np.testing.assert_array_equal(bf.conaffinity[want][:, link2], np.broadcast_to(lay.link2_closed_conaffinity, shape))
     assert (bf.contype[~want][:, link2] == 0).all() and (bf.conaffinity[~want][:, link2] == 0).all()
     assert (lay.link2_closed_contype > 0).all()
     assert len(set(np.round(d, 3))) > 8  # the envs are spread out, on both sides of env 3
@@ -575,8 +603,9 @@ def test_reset_without_reset_context_gives_dm_control_states():
 
     env = batched.make("swing_grasp", num_envs=4, seed=11, angle_noise=0.05, velocity_noise=0.2)
     env.reset(seed=11)
-    want_task = suite.load("brachiation", "swing_grasp",
-                           task_kwargs={"random": 0, "angle_noise": 0.05, "velocity_noise": 0.2})
+    want_task = suite.load(
+        "brachiation", "swing_grasp", task_kwargs={"random": 0, "angle_noise": 0.05, "velocity_noise": 0.2}
+    )
     spec = mujoco.mjtState.mjSTATE_INTEGRATION
     bf = env.buffers
     row = np.empty(bf.state.shape[1])
