@@ -23,6 +23,17 @@ discount 0, as it does when hook2 touches the wrong bar, when any other part tou
 or when the physics diverges. At the time limit the episode ends (discount 1) without
 success. The outcome is :attr:`SwingGrasp.outcome`.
 
+**Attempts** (``max_attempts``, 1 by default). A swing that misses turns back: the task counts
+attempts on link 1's angle theta1 about bar_pivot (:class:`AttemptCounter`, a Schmitt trigger):
+attempt 1 starts at the reset; an attempt has missed when theta1 has fallen
+:data:`MISS_SWING_RAD` below its largest value in the attempt (the swing turned back), and the
+next attempt starts when theta1 has risen that much above its least value since (the robot
+swings forward again). :attr:`Outcome.attempt` is the attempt the episode ended in. With
+``max_attempts`` > 1 the episode ends (status ``missed``, discount 0) when its
+``max_attempts``-th attempt has missed; a longer ``time_limit`` (e.g. 5 s) leaves time for
+them. With ``max_attempts`` = 1 the attempts are counted but never end the episode: the task
+is the single-swing task, step for step. The grasp test is the same in every attempt.
+
 **Randomization** (``task_kwargs={"randomize": "realistic"}``, a
 :class:`~brachiation_mj.sim.scenario.Scenario`, or None): at each reset the model fields of
 the previous episode are restored exactly, a draw seed is taken from the task's RandomState
@@ -49,7 +60,13 @@ from dm_control.suite import base
 from dm_control.utils import containers
 from dm_env import specs
 
-from brachiation_mj._checks import check_environment_kwargs, check_nonnegative, check_positive, check_random
+from brachiation_mj._checks import (
+    check_environment_kwargs,
+    check_int,
+    check_nonnegative,
+    check_positive,
+    check_random,
+)
 from brachiation_mj.errors import ParameterError
 from brachiation_mj.mjcf.conventions import ACTUATORS, COLLISION_GEOMS
 from brachiation_mj.mjcf.hands import CAPTURE_RADIUS, HAND2, MAX_GRASP_SPEED, TOUCH_TOLERANCE, add_grasp
@@ -88,6 +105,51 @@ WRONG_BAR = "wrong_bar"
 OTHER_PART = "other_part_on_bar"
 DIVERGED = "diverged"
 TIME_LIMIT = "time_limit"
+MISSED = "missed"
+
+#: How far (rad) theta1 must turn back from its extreme for :class:`AttemptCounter` to count
+#: a turn of the swing: a tenth of the swing's 0.87 rad, above the hovering of a hand held at
+#: the bar (the planned swing's theta1 rises monotonically).
+MISS_SWING_RAD: float = 0.1
+
+
+class AttemptCounter:
+    """The swing's attempts from link 1's angle theta1 (rad), fed every control step: attempt
+    1 until theta1 falls ``hysteresis`` below its largest value (a miss), then the back swing
+    until it rises ``hysteresis`` above its least value (the next attempt starts)."""
+
+    def __init__(self, hysteresis: float = MISS_SWING_RAD) -> None:
+        self.hysteresis = check_positive("hysteresis", hysteresis)
+        self.reset()
+
+    def reset(self) -> None:
+        self.attempt = 1
+        self.misses = 0
+        self.forward = True
+        self._extreme: float | None = None
+
+    def update(self, theta1: float) -> bool:
+        """Feed theta1 (rad); True when this step declared a miss."""
+        th = float(theta1)
+        if self._extreme is None:
+            self._extreme = th
+            return False
+        if self.forward:
+            if th > self._extreme:
+                self._extreme = th
+            elif th < self._extreme - self.hysteresis:
+                self.misses += 1
+                self.forward = False
+                self._extreme = th
+                return True
+        else:
+            if th < self._extreme:
+                self._extreme = th
+            elif th > self._extreme + self.hysteresis:
+                self.attempt += 1
+                self.forward = True
+                self._extreme = th
+        return False
 
 
 def get_model_and_assets() -> tuple[str, dict[str, bytes]]:
@@ -127,9 +189,11 @@ def swing_grasp(
     capture_radius: float = CAPTURE_RADIUS,
     max_grasp_speed: float = MAX_GRASP_SPEED,
     randomize=None,
+    max_attempts: int = 1,
 ) -> control.Environment:
     """Swing and grasp from a seeded, slightly perturbed initial posture; ``randomize``: a
-    scenario (name or Scenario) drawn per episode (module docstring)."""
+    scenario (name or Scenario) drawn per episode; ``max_attempts``: swings allowed (module
+    docstring)."""
     task = SwingGrasp(
         angle_noise,
         velocity_noise,
@@ -138,6 +202,7 @@ def swing_grasp(
         time_limit=time_limit,
         random=random,
         randomize=randomize,
+        max_attempts=max_attempts,
     )
     return _environment(task, time_limit, environment_kwargs)
 
@@ -150,11 +215,19 @@ def swing_grasp_exact(
     capture_radius: float = CAPTURE_RADIUS,
     max_grasp_speed: float = MAX_GRASP_SPEED,
     randomize=None,
+    max_attempts: int = 1,
 ) -> control.Environment:
     """Swing and grasp from the paper's initial posture exactly, at rest (with ``randomize``,
-    the scenario's start level perturbs it)."""
+    the scenario's start level perturbs it); ``max_attempts``: swings allowed."""
     task = SwingGrasp(
-        0.0, 0.0, capture_radius, max_grasp_speed, time_limit=time_limit, random=random, randomize=randomize
+        0.0,
+        0.0,
+        capture_radius,
+        max_grasp_speed,
+        time_limit=time_limit,
+        random=random,
+        randomize=randomize,
+        max_attempts=max_attempts,
     )
     return _environment(task, time_limit, environment_kwargs)
 
@@ -181,7 +254,7 @@ class RejectedTouch(NamedTuple):
 @dataclasses.dataclass(frozen=True)
 class Outcome:
     """How an episode ended. ``status`` is one of running, grasped, wrong_bar,
-    other_part_on_bar, diverged, time_limit."""
+    other_part_on_bar, diverged, time_limit, missed; ``attempt``: the attempt it ended in."""
 
     status: str = RUNNING
     time_s: float | None = None
@@ -192,6 +265,7 @@ class Outcome:
     release_time_s: float | None = None  # when link 2's hand closed again
     rejected_touches: tuple[RejectedTouch, ...] = ()
     message: str = ""
+    attempt: int = 1
 
     @property
     def grasped(self) -> bool:
@@ -214,10 +288,12 @@ class SwingGrasp(base.Task):
         time_limit: float = _DEFAULT_TIME_LIMIT,
         random=None,
         randomize=None,
+        max_attempts: int = 1,
     ):
         """Angle noise in rad, velocity noise in rad/s (uniform half-widths), capture radius
         in m, grasp speed in m/s, time limit in s; ``random``: RandomState, seed or None;
-        ``randomize``: None, a scenario name (``realistic``, ``nominal``) or a Scenario."""
+        ``randomize``: None, a scenario name (``realistic``, ``nominal``) or a Scenario;
+        ``max_attempts``: swings allowed (an int >= 1)."""
         if randomize is None or isinstance(randomize, _scenario.Scenario):
             self._scenario = randomize
         elif isinstance(randomize, str):
@@ -242,6 +318,8 @@ class SwingGrasp(base.Task):
         self._capture_radius = check_positive("capture_radius", capture_radius)
         self._max_grasp_speed = check_positive("max_grasp_speed", max_grasp_speed)
         self._time_limit = check_positive("time_limit", time_limit)
+        self._max_attempts = check_int("max_attempts", max_attempts, low=1)
+        self._attempts = AttemptCounter()
         self._reward_margin = 2.0 * bar_spacing()
         self._outcome = Outcome()
         self._released = False
@@ -272,6 +350,16 @@ class SwingGrasp(base.Task):
     def time_limit(self) -> float:
         """s"""
         return self._time_limit
+
+    @property
+    def max_attempts(self) -> int:
+        """Swings allowed (1: the single-swing task)."""
+        return self._max_attempts
+
+    @property
+    def attempt(self) -> int:
+        """The current attempt (1-based)."""
+        return self._attempts.attempt
 
     @property
     def randomize(self) -> _scenario.Scenario | None:
@@ -316,7 +404,9 @@ class SwingGrasp(base.Task):
         rejected touches so far, until it ends)."""
         if self._outcome.done:
             return self._outcome
-        return Outcome(release_time_s=self._release_time, rejected_touches=tuple(self._rejected))
+        return Outcome(
+            release_time_s=self._release_time, rejected_touches=tuple(self._rejected), attempt=self._attempts.attempt
+        )
 
     def action_spec(self, physics: Physics) -> specs.BoundedArray:
         """Two supply fractions in [-1, 1]: (shoulder2_motor, shoulder1_motor)."""
@@ -363,6 +453,7 @@ class SwingGrasp(base.Task):
         self._released = False
         self._release_time = None
         self._rejected = []
+        self._attempts.reset()
         physics.hand2.open()  # the hand has just let go of bar_rear
         self._in_reset = True
         try:
@@ -392,6 +483,7 @@ class SwingGrasp(base.Task):
             release_time_s=self._release_time,
             rejected_touches=tuple(self._rejected),
             message=message,
+            attempt=self._attempts.attempt,
             **fields,
         )
 
@@ -434,6 +526,11 @@ class SwingGrasp(base.Task):
                 )
                 physics.set_grasp(True)
                 return
+        if self._attempts.update(physics.angles()[0]) and self._attempts.misses >= self._max_attempts > 1:
+            self._end(
+                physics, MISSED, f"attempt {self._attempts.attempt} of {self._max_attempts} missed at t={t:.3f} s"
+            )
+            return
         if t >= self._time_limit - 0.5 * physics.timestep():
             self._end(physics, TIME_LIMIT, f"no grasp within {self._time_limit} s")
 
@@ -490,11 +587,14 @@ class SwingGrasp(base.Task):
 
 __all__ = [
     "ANGLE_NOISE",
+    "AttemptCounter",
     "CAPTURE_RADIUS",
     "DIVERGED",
     "GRASPED",
     "GRASP_TIMECONST",
     "MAX_GRASP_SPEED",
+    "MISSED",
+    "MISS_SWING_RAD",
     "OTHER_PART",
     "Outcome",
     "RUNNING",

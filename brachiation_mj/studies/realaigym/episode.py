@@ -110,17 +110,21 @@ def parameter_draw(parameter: str, value: float) -> sc.Draw:
     return sc.Draw(body_factors, motor_factors, None)
 
 
-_ENVS: dict[float, object] = {}
+_ENVS: dict[tuple[float, int], object] = {}
 
 
-def environment(time_limit: float):
-    """``swing_grasp_exact`` with ``time_limit`` s, one per process (reused: each episode
-    starts from the same exact state)."""
+def environment(time_limit: float, max_attempts: int = 1):
+    """``swing_grasp_exact`` with ``time_limit`` s and ``max_attempts`` swings, one per process
+    and pair (reused: each episode starts from the same exact state)."""
     from brachiation_mj import suite
 
-    key = float(time_limit)
+    key = (float(time_limit), int(max_attempts))
     if key not in _ENVS:
-        _ENVS[key] = suite.load("brachiation", "swing_grasp_exact", task_kwargs={"random": 0, "time_limit": key})
+        _ENVS[key] = suite.load(
+            "brachiation",
+            "swing_grasp_exact",
+            task_kwargs={"random": 0, "time_limit": key[0], "max_attempts": key[1]},
+        )
     return _ENVS[key]
 
 

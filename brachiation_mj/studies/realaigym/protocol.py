@@ -11,9 +11,18 @@ Controllers by name (:data:`CONTROLLERS`): ``pd`` and ``tvlqr``
 (:mod:`brachiation_mj.control.choice`) and ``tvlqr-predictor``: TVLQR behind
 :class:`~brachiation_mj.control.predictor.DelayPredictor`, told the delay of the episode (a
 delay measured once on the robot: the criterion's level) and ``tvlqr-estimator``: the same
-predictor not told the delay, estimating it from its log (up to 40 ms). Work units are chunks of episodes
-of one controller (:func:`brachiation_mj.studies.robustness.chunk_size`); a worker keeps one
-environment per time limit (:func:`.episode.environment`).
+predictor not told the delay, estimating it from its log (up to 40 ms); ``tvlqr-retry``: the
+predictor (told the delay) in front of :class:`~brachiation_mj.control.retry.RetryController`,
+which swings back and tries again after a miss.
+
+**Retries** (``Config.max_attempts`` > 1, with a longer time limit, e.g. 5 s): the task's
+``max_attempts`` (:mod:`brachiation_mj.suite.swing`); each record keeps the attempt its episode
+ended in. The criteria's scores count first-attempt grasps only (the benchmark's success);
+:meth:`Result.with_retry` is the share of a criterion's episodes that grasp in any attempt.
+
+Work units are chunks of episodes of one controller
+(:func:`brachiation_mj.studies.robustness.chunk_size`); a worker keeps one environment per time
+limit and attempt count (:func:`.episode.environment`).
 """
 
 from __future__ import annotations
@@ -41,9 +50,11 @@ from brachiation_mj.studies.realaigym.criteria import (
 from brachiation_mj.studies.realaigym.perturbation import Perturbation, random_profile
 
 #: Controller names the protocol knows, in the order it reports them.
-CONTROLLERS: tuple[str, ...] = ("pd", "tvlqr", "tvlqr-predictor", "tvlqr-estimator")
+CONTROLLERS: tuple[str, ...] = ("pd", "tvlqr", "tvlqr-predictor", "tvlqr-estimator", "tvlqr-retry")
 #: The swing task's time limit (s) on the first attempt.
 TIME_LIMIT_S: float = 1.5
+#: The time limit (s) of an episode with retries.
+RETRY_TIME_LIMIT_S: float = 5.0
 
 
 def check_controllers(names) -> tuple[str, ...]:
@@ -69,28 +80,39 @@ def make_controller(name: str, trajectory: Trajectory, perturbation: Perturbatio
         from brachiation_mj.control.predictor import DelayPredictor
 
         return DelayPredictor(choice.make("tvlqr", trajectory), None)
+    if name == "tvlqr-retry":
+        from brachiation_mj.control.predictor import DelayPredictor
+        from brachiation_mj.control.retry import RetryController
+
+        return DelayPredictor(RetryController(choice.make("tvlqr", trajectory)), perturbation.delay)
     return choice.make(name, trajectory)
 
 
 @dataclasses.dataclass(frozen=True)
 class Config:
     """A protocol run: controllers, criteria (None = all six), the run's seed, levels per
-    criterion (the benchmark's 21), the task's time limit (s) and where to run
-    (``workers``: local processes, 0 = serial here; ``scheduler``: a dask address)."""
+    criterion (the benchmark's 21), the task's time limit (s; None: :data:`TIME_LIMIT_S`, or
+    :data:`RETRY_TIME_LIMIT_S` with retries), the swings allowed (``max_attempts``, the task's)
+    and where to run (``workers``: local processes, 0 = serial here; ``scheduler``: a dask
+    address)."""
 
     controllers: tuple[str, ...] = ("tvlqr",)
     criteria: tuple[str, ...] | None = None
     seed: int = 0
     levels: int = LEVELS
-    time_limit: float = TIME_LIMIT_S
+    time_limit: float | None = None
     workers: int | None = None
     scheduler: str | None = None
+    max_attempts: int = 1
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "controllers", check_controllers(self.controllers))
         object.__setattr__(self, "criteria", check_criteria(self.criteria))
         check_seed("seed", self.seed)
         check_int("levels", self.levels, low=1)
+        check_int("max_attempts", self.max_attempts, low=1)
+        if self.time_limit is None:
+            object.__setattr__(self, "time_limit", TIME_LIMIT_S if self.max_attempts == 1 else RETRY_TIME_LIMIT_S)
         object.__setattr__(self, "time_limit", check_number("time_limit", self.time_limit, low=0.0, low_open=True))
         if self.workers is not None:
             check_int("workers", self.workers, low=0 if self.scheduler is None else 1)
@@ -122,10 +144,17 @@ class EpisodeRecord:
     seed: int
     status: str
     time_s: float | None
+    attempt: int = 1
 
     @property
     def grasped(self) -> bool:
+        """Grasped in any attempt."""
         return self.status == "grasped"
+
+    @property
+    def first_attempt(self) -> bool:
+        """Grasped on the first attempt (the criteria's success)."""
+        return self.grasped and self.attempt == 1
 
 
 def episode_seed(seed: int, criterion: str, parameter: str | None, level_index: int, repetition: int) -> int:
@@ -163,9 +192,15 @@ def episode_specs(criterion: str, seed: int, window_s: float, levels: int = LEVE
     return out
 
 
-def play(trajectory: Trajectory, controller: str, spec: EpisodeSpec, time_limit: float = TIME_LIMIT_S) -> EpisodeRecord:
+def play(
+    trajectory: Trajectory,
+    controller: str,
+    spec: EpisodeSpec,
+    time_limit: float = TIME_LIMIT_S,
+    max_attempts: int = 1,
+) -> EpisodeRecord:
     """Play one episode here (a fresh controller, this process's environment)."""
-    env = ep.environment(time_limit)
+    env = ep.environment(time_limit, max_attempts)
     ctrl = make_controller(controller, trajectory, spec.perturbation)
     o = ep.run(env, ctrl, spec.perturbation)
     return EpisodeRecord(
@@ -178,13 +213,15 @@ def play(trajectory: Trajectory, controller: str, spec: EpisodeSpec, time_limit:
         spec.perturbation.seed,
         o.status,
         o.time_s,
+        o.attempt,
     )
 
 
 def run_unit(unit: tuple) -> list[EpisodeRecord]:
-    """A work unit (trajectory, controller, time limit, [EpisodeSpec, ...]) -> its records."""
-    trajectory, controller, time_limit, specs = unit
-    return [play(trajectory, controller, s, time_limit) for s in specs]
+    """A work unit (trajectory, controller, time limit, max attempts, [EpisodeSpec, ...]) ->
+    its records."""
+    trajectory, controller, time_limit, max_attempts, specs = unit
+    return [play(trajectory, controller, s, time_limit, max_attempts) for s in specs]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -198,13 +235,32 @@ class Result:
     def scores(self, controller: str) -> dict[str, float]:
         """Each criterion's score of ``controller`` (:mod:`.scoring`)."""
         recs = [r for r in self.records if r.controller == controller]
-        return {c: scoring.criterion_score(c, scoring.successes_by_level(recs, c)) for c in self.config.criteria}
+        return {
+            c: scoring.criterion_score(c, scoring.successes_by_level(recs, c, "first_attempt"))
+            for c in self.config.criteria
+        }
+
+    def with_retry(self, controller: str, criterion: str) -> float:
+        """The share of ``criterion``'s episodes of ``controller`` that grasp in any attempt."""
+        recs = [r for r in self.records if r.controller == controller and r.criterion == criterion]
+        if not recs:
+            raise ParameterError(f"no episodes of {controller!r} for criterion {criterion!r}")
+        return float(np.mean([r.grasped for r in recs]))
+
+    def first_attempt(self, controller: str, criterion: str) -> float:
+        """The share of ``criterion``'s episodes of ``controller`` that grasp on the first attempt."""
+        recs = [r for r in self.records if r.controller == controller and r.criterion == criterion]
+        if not recs:
+            raise ParameterError(f"no episodes of {controller!r} for criterion {criterion!r}")
+        return float(np.mean([r.first_attempt for r in recs]))
 
     def overall(self, controller: str) -> float:
         return scoring.overall(self.scores(controller))
 
     def failures(self, controller: str, criterion: str) -> list[EpisodeRecord]:
-        return [r for r in self.records if r.controller == controller and r.criterion == criterion and not r.grasped]
+        return [
+            r for r in self.records if r.controller == controller and r.criterion == criterion and not r.first_attempt
+        ]
 
     def to_dict(self) -> dict[str, Any]:
         out: dict[str, Any] = {
@@ -212,6 +268,7 @@ class Result:
             "seed": self.config.seed,
             "levels": self.config.levels,
             "time_limit_s": self.config.time_limit,
+            "max_attempts": self.config.max_attempts,
             "criteria": list(self.config.criteria),
             "engine": self.engine,
             "controllers": {},
@@ -222,7 +279,9 @@ class Result:
                 "scores": self.scores(c),
                 "overall": self.overall(c),
                 "episodes": len(recs),
-                "failed": [dataclasses.asdict(r) for r in recs if not r.grasped],
+                "first_attempt": {k: self.first_attempt(c, k) for k in self.config.criteria},
+                "with_retry": {k: self.with_retry(c, k) for k in self.config.criteria},
+                "failed": [dataclasses.asdict(r) for r in recs if not r.first_attempt],
             }
         return out
 
@@ -246,7 +305,7 @@ def run(trajectory: Trajectory, config: Config, progress: Progress | None = None
     def units(n_workers: int) -> tuple[list, int]:
         size = chunk_size(len(specs), n_workers)
         return [
-            (trajectory, c, config.time_limit, specs[a : a + size])
+            (trajectory, c, config.time_limit, config.max_attempts, specs[a : a + size])
             for c in config.controllers
             for a in range(0, len(specs), size)
         ], size
@@ -257,7 +316,7 @@ def run(trajectory: Trajectory, config: Config, progress: Progress | None = None
         workers=config.workers,
         scheduler=config.scheduler,
         on_result=lambda unit, recs: got.extend(recs),
-        weight=lambda u: len(u[3]),
+        weight=lambda u: len(u[4]),
         progress=progress,
         what="episodes",
     )
@@ -279,6 +338,7 @@ __all__ = [
     "Config",
     "EpisodeRecord",
     "EpisodeSpec",
+    "RETRY_TIME_LIMIT_S",
     "Result",
     "TIME_LIMIT_S",
     "check_controllers",

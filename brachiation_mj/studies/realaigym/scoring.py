@@ -47,14 +47,15 @@ def overall(scores: Mapping[str, float]) -> float:
     return float(np.mean(list(scores.values())))
 
 
-def successes_by_level(records: Iterable, criterion: str) -> np.ndarray:
+def successes_by_level(records: Iterable, criterion: str, success: str = "grasped") -> np.ndarray:
     """The (levels, repetitions) success array of ``criterion`` from episode records (objects
-    with ``criterion``, ``level_index``, ``repetition``, ``grasped``; all parameters together
-    for ``model``: its rows are (parameter, value) pairs)."""
+    with ``criterion``, ``level_index``, ``repetition`` and the boolean attribute ``success``,
+    e.g. ``grasped`` or ``first_attempt``; all parameters together for ``model``: its rows are
+    (parameter, value) pairs)."""
     rows: dict[tuple, dict[int, bool]] = {}
     for r in records:
         if r.criterion == criterion:
-            rows.setdefault((r.parameter, r.level_index), {})[r.repetition] = r.grasped
+            rows.setdefault((r.parameter, r.level_index), {})[r.repetition] = bool(getattr(r, success))
     if not rows:
         raise ParameterError(f"no episodes for criterion {criterion!r}")
     reps = max(len(v) for v in rows.values())
