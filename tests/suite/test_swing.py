@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from brachiation_mj import suite
+from brachiation_mj.errors import ParameterError
 from brachiation_mj.robot.params import PAPER_ROBOT, bar_spacing
 from brachiation_mj.suite import swing as B
 
@@ -203,3 +204,74 @@ def test_reference_policy_grasps_in_95_of_100_perturbed_episodes(least_effort_pa
 
 MAX_SPEED = B.MAX_GRASP_SPEED
 CAPTURE = B.CAPTURE_RADIUS
+
+
+def test_attempt_counter_counts_turns_of_the_swing_with_hysteresis():
+    c = B.AttemptCounter(0.1)
+    for th in (-0.4, -0.2, 0.0, 0.3, 0.25, 0.3, 0.35):  # a dip of 0.05 rad is no turn
+        assert not c.update(th)
+    assert (c.attempt, c.misses, c.forward) == (1, 0, True)
+    assert c.update(0.24)  # 0.11 below the largest value: the swing turned back
+    assert (c.attempt, c.misses, c.forward) == (1, 1, False)
+    for th in (0.0, -0.3, -0.25):
+        assert not c.update(th)
+    assert c.attempt == 1  # 0.05 above the least value: still swinging back
+    c.update(-0.19)
+    assert (c.attempt, c.forward) == (2, True)
+    with pytest.raises(ParameterError, match="hysteresis"):
+        B.AttemptCounter(0.0)
+
+
+@pytest.fixture(scope="module")
+def swing_hold():
+    """A policy holding the shoulders in the retry's swing shape: the body swings back and forth
+    under bar_pivot, clear of every bar, and never grasps."""
+    from brachiation_mj.control import choice
+    from brachiation_mj.control.retry import RetryController
+    from brachiation_mj.planning import plan_cache
+
+    rc = RetryController(choice.make("tvlqr", plan_cache.plan("auto").trajectory))
+    return lambda physics: rc.hold_voltage(physics.angles(), physics.velocities()) / 24.0
+
+
+def play_hold(policy, **task_kwargs):
+    env = suite.load("brachiation", "swing_grasp_exact", task_kwargs={"random": 0, **task_kwargs})
+    ts = env.reset()
+    steps = []
+    while not ts.last():
+        ts = env.step(policy(env.physics))
+        steps.append((ts.reward, ts.discount, np.concatenate(list(ts.observation.values()))))
+    return env.task.outcome, steps
+
+
+def test_max_attempts_ends_the_episode_at_the_last_miss(swing_hold):
+    one, steps1 = play_hold(swing_hold, time_limit=5.0)
+    two, steps2 = play_hold(swing_hold, time_limit=5.0, max_attempts=2)
+    three, steps3 = play_hold(swing_hold, time_limit=5.0, max_attempts=3)
+    # max_attempts = 1: the misses are counted but the episode runs to the time limit
+    assert one.status == B.TIME_LIMIT and one.attempt == 4 and len(steps1) == 2500
+    assert (two.status, two.attempt, three.status, three.attempt) == (B.MISSED, 2, B.MISSED, 3)
+    assert steps2[-1][1] == 0.0  # terminal
+    # one swing period (about 1.2 s for this shape) between the second and the third miss
+    assert 1.0 < three.time_s - two.time_s < 1.4
+    # the attempt counting does not touch the dynamics: the same steps until the end
+    for a, b in zip(steps1, steps3):
+        assert a[0] == b[0] and np.array_equal(a[2], b[2])
+
+
+def test_max_attempts_one_is_the_single_swing_task(swing_hold):
+    default, s0 = play_hold(swing_hold)
+    one, s1 = play_hold(swing_hold, max_attempts=1)
+    assert default == one and len(s0) == len(s1) == 750
+    assert all(a[0] == b[0] and a[1] == b[1] and np.array_equal(a[2], b[2]) for a, b in zip(s0, s1))
+    env = suite.load("brachiation", "swing_grasp_exact", task_kwargs={"max_attempts": 1})
+    assert env.task.max_attempts == 1 and list(env.observation_spec()) == [
+        "orientations",
+        "velocity",
+        "hand_to_target",
+        "hand_velocity",
+        "time_remaining",
+    ]
+    for bad in (0, 1.5, True):
+        with pytest.raises(ParameterError, match="max_attempts"):
+            suite.load("brachiation", "swing_grasp_exact", task_kwargs={"max_attempts": bad})

@@ -37,6 +37,18 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
     g.add_argument("--levels", type=int, default=None, help="levels per criterion (default 21, the benchmark's)")
     g.add_argument(
+        "--max-attempts",
+        type=int,
+        default=1,
+        help="swings allowed per episode (the task's max_attempts; default 1: the first attempt only)",
+    )
+    g.add_argument(
+        "--time-limit",
+        type=float,
+        default=None,
+        help="episode time limit in s (default 1.5, or 5 with --max-attempts above 1)",
+    )
+    g.add_argument(
         "--policy",
         type=Path,
         default=None,
@@ -74,6 +86,8 @@ def config(args: argparse.Namespace):
         criteria=args.criterion,
         seed=args.seed,
         levels=LEVELS if args.levels is None else args.levels,
+        time_limit=args.time_limit,
+        max_attempts=args.max_attempts,
         workers=args.workers,
         scheduler=args.scheduler,
     )
@@ -84,14 +98,19 @@ def print_result(result) -> None:
     crits = result.config.criteria
     e = result.engine
     where = "serial" if e.get("serial") else f"{e['workers']} worker(s)"
+    cfg = result.config
+    retries = f", up to {cfg.max_attempts} attempts in {cfg.time_limit:g} s" if cfg.max_attempts > 1 else ""
     print(
-        f"RealAIGym protocol, seed {result.config.seed}, {result.config.levels} levels, "
-        f"{e['episodes']} episodes, {where}, {e['wall_time_s']:.1f} s"
+        f"RealAIGym protocol, seed {cfg.seed}, {cfg.levels} levels, "
+        f"{e['episodes']} episodes{retries}, {where}, {e['wall_time_s']:.1f} s (scores: first attempt)"
     )
-    print(f"  {'controller':<16}" + "".join(f"{c:>10}" for c in crits) + f"{'overall':>10}")
+    print(f"  {'controller':<22}" + "".join(f"{c:>10}" for c in crits) + f"{'overall':>10}")
     for c in result.config.controllers:
         s = result.scores(c)
-        print(f"  {c:<16}" + "".join(f"{s[k]:10.3f}" for k in crits) + f"{result.overall(c):10.3f}")
+        print(f"  {c:<22}" + "".join(f"{s[k]:10.3f}" for k in crits) + f"{result.overall(c):10.3f}")
+    if cfg.max_attempts > 1:
+        for c in cfg.controllers:
+            print(f"  {c + ' retry':<22}" + "".join(f"{result.with_retry(c, k):10.3f}" for k in crits))
     for c in result.config.controllers:
         for k in crits:
             failed = result.failures(c, k)

@@ -252,3 +252,20 @@ def test_the_estimator_finds_an_unknown_delay(plan):
         c = DelayPredictor(choice.make("tvlqr", plan), None)
         o = ep.run(ep.environment(1.5), c, Perturbation(delay=delay))
         assert c.steps == steps and o.grasped and o.time_s == pytest.approx(0.584)
+
+
+def test_retries_are_reported_beside_the_first_attempt(plan):
+    cfg = pr.Config(controllers=("tvlqr-retry",), criteria=("pulses",), seed=1000, max_attempts=5, workers=0)
+    assert cfg.time_limit == pr.RETRY_TIME_LIMIT_S == 5.0
+    specs = pr.episode_specs("pulses", 1000, plan.T)[6:8]  # profile 6 grasps first time, 7 on attempt 3
+    recs = pr.run_unit((plan, "tvlqr-retry", cfg.time_limit, cfg.max_attempts, specs))
+    assert [(r.status, r.attempt, r.first_attempt) for r in recs] == [("grasped", 1, True), ("grasped", 3, False)]
+    res = pr.Result(cfg, tuple(recs), {})
+    assert res.scores("tvlqr-retry") == {"pulses": 0.5}  # the score counts the first attempt only
+    assert res.with_retry("tvlqr-retry", "pulses") == 1.0 and res.first_attempt("tvlqr-retry", "pulses") == 0.5
+    d = res.to_dict()["controllers"]["tvlqr-retry"]
+    assert d["with_retry"] == {"pulses": 1.0} and [f["attempt"] for f in d["failed"]] == [3]
+    with pytest.raises(ParameterError, match="max_attempts"):
+        pr.Config(max_attempts=0)
+    with pytest.raises(ParameterError, match="controller"):
+        pr.Config(controllers=("tvlqr-retries",))
