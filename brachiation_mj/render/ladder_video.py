@@ -51,14 +51,12 @@ from brachiation_mj.render.scene import (
 from brachiation_mj.render.video import (
     STICK_TESSELLATION,
     FrameCallback,
-    GifSink,
-    Mp4Sink,
     VideoInfo,
     VideoOptions,
+    encode_frames,
     frame_times,
     output_suffix,
     playback_label,
-    render_pipeline,
 )
 from brachiation_mj.sim.traversal import PHASES
 
@@ -382,30 +380,8 @@ def render_ladder(
     start = time.perf_counter()
     with Offscreen(rec.model, options.width, options.height, tessellation=STICK_TESSELLATION) as screen:
         frames = LadderFrames(rec, options, screen)
-        callback = None if on_frame is None else (lambda k, buf: on_frame(k, frames.image(buf)))
-        with atomic_path(path) as tmp:
-            sink = (Mp4Sink if suffix == ".mp4" else GifSink)(tmp, options.width, options.height, fps, True)
-            try:
-                render_pipeline(
-                    len(times),
-                    lambda k, buf: frames.render(float(times[k]), buf),
-                    screen.new_buffer,
-                    sink,
-                    callback,
-                    progress,
-                )
-            finally:
-                sink.close()
-    return VideoInfo(
-        path,
-        len(times),
-        fps,
-        options.width,
-        options.height,
-        len(times) / fps,
-        rec.duration,
-        time.perf_counter() - start,
-    )
+        n = encode_frames(path, frames, screen, times, options, on_frame=on_frame, progress=progress)
+    return VideoInfo(path, n, fps, options.width, options.height, n / fps, rec.duration, time.perf_counter() - start)
 
 
 def render_ladder_image(

@@ -22,6 +22,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import Protocol
 
 import imageio.v3 as iio
 import mujoco
@@ -316,6 +317,57 @@ def render_pipeline(
 # ---------------------------------------------------------------------------- public
 
 
+class FrameSource(Protocol):
+    """What :func:`encode_frames` draws from: the frame at any time into a screen buffer, and a
+    buffer as the top-down RGB image a frame callback receives."""
+
+    inverted: bool
+
+    def render(self, t: float, buf: np.ndarray) -> None: ...
+
+    def image(self, buf: np.ndarray) -> np.ndarray: ...
+
+
+class _SizedOptions(Protocol):
+    width: int
+    height: int
+
+    def fps_for(self, suffix: str) -> float: ...
+
+
+def encode_frames(
+    path: Path,
+    source: FrameSource,
+    screen: Offscreen,
+    times: np.ndarray,
+    options: _SizedOptions,
+    *,
+    on_frame: FrameCallback | None = None,
+    progress: Progress | None = None,
+) -> int:
+    """Render ``source`` at ``times`` (s) on ``screen`` and encode the frames to ``path`` (.mp4
+    through ffmpeg, .gif otherwise) at ``options``' size and frame rate, atomically: rendering
+    and encoding overlap (:func:`render_pipeline`). Returns the number of frames written."""
+    suffix = path.suffix.lower()
+    fps = options.fps_for(suffix)
+    callback = None if on_frame is None else (lambda k, buf: on_frame(k, source.image(buf)))
+    with atomic_path(path) as tmp:
+        sink_cls = Mp4Sink if suffix == ".mp4" else GifSink
+        sink = sink_cls(tmp, options.width, options.height, fps, source.inverted)
+        try:
+            render_pipeline(
+                len(times),
+                lambda k, buf: source.render(float(times[k]), buf),
+                screen.new_buffer,
+                sink,
+                callback,
+                progress,
+            )
+        finally:
+            sink.close()
+    return len(times)
+
+
 def _screen(model: mujoco.MjModel, options: VideoOptions) -> Offscreen:
     tess = STICK_TESSELLATION if options.style == "stick" else None
     return Offscreen(model, options.width, options.height, tessellation=tess)
@@ -341,30 +393,9 @@ def render_motion(
     start = time.perf_counter()
     with _screen(model, options) as screen:
         builder = FrameBuilder(model, motion, options, screen)
-        callback = None if on_frame is None else (lambda k, buf: on_frame(k, builder.image(buf)))
-        with atomic_path(path) as tmp:
-            sink_cls = Mp4Sink if suffix == ".mp4" else GifSink
-            sink = sink_cls(tmp, options.width, options.height, fps, builder.inverted)
-            try:
-                render_pipeline(
-                    len(times),
-                    lambda k, buf: builder.render(float(times[k]), buf),
-                    screen.new_buffer,
-                    sink,
-                    callback,
-                    progress,
-                )
-            finally:
-                sink.close()
+        frames = encode_frames(path, builder, screen, times, options, on_frame=on_frame, progress=progress)
     return VideoInfo(
-        path,
-        len(times),
-        fps,
-        options.width,
-        options.height,
-        len(times) / fps,
-        motion.duration,
-        time.perf_counter() - start,
+        path, frames, fps, options.width, options.height, frames / fps, motion.duration, time.perf_counter() - start
     )
 
 
