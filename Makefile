@@ -44,6 +44,8 @@ demo: $(VENV)/.installed-core check-gl
 # fixtures (the demo job's run) are built once. BRACHIATION_MJ_TEST_EXTRAS=1: a missing extra
 # fails (tests/test_extras.py) instead of skipping the tests that need it.
 test: $(VENV)/.installed
+	$(BIN)/ruff check .
+	$(BIN)/ruff format --check .
 	BRACHIATION_MJ_TEST_EXTRAS=1 $(BIN)/python -m pytest -q -n auto --dist loadscope
 
 # The documentation site into docs/_build/html, warnings as errors; its tutorials run at the
