@@ -86,8 +86,8 @@ def config(args: argparse.Namespace):
         criteria=args.criterion,
         seed=args.seed,
         levels=LEVELS if args.levels is None else args.levels,
-        time_limit=args.time_limit,
-        max_attempts=args.max_attempts,
+        time_limit=getattr(args, "time_limit", None),
+        max_attempts=getattr(args, "max_attempts", 1),
         workers=args.workers,
         scheduler=args.scheduler,
     )
