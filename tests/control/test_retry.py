@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from brachiation_mj.control import choice
-from brachiation_mj.control.retry import REENTRY_LEAD_S, RetryController
+from brachiation_mj.control.retry import PUMP_GAIN, REENTRY_LEAD_S, RetryController
 from brachiation_mj.errors import ParameterError
 from brachiation_mj.studies.realaigym import protocol as pr
 
@@ -61,3 +61,54 @@ def test_bad_retry_options(plan):
         RetryController(choice.make("tvlqr", plan), reentry_lead_s=plan.T)
     with pytest.raises(ParameterError, match="kp"):
         RetryController(choice.make("tvlqr", plan), kp=-1.0)
+
+
+def reentry_energy_errors(plan, spec, pump_gain):
+    """(t, E - E*) at each re-entry of the plan in ``spec``'s episode (5 attempts, 5 s)."""
+    from brachiation_mj.studies.realaigym import episode as ep
+
+    rc = RetryController(choice.make("tvlqr", plan), pump_gain=pump_gain)
+    entries = []
+
+    class Logged:
+        motor = rc.motor
+
+        def reset(self):
+            rc.reset()
+
+        def voltage(self, t, q, qd):
+            was = rc.tracking
+            v = rc.voltage(t, q, qd)
+            if rc.tracking and not was:
+                entries.append((t, rc.energy(q, qd) - rc.target_energy_j))
+            return v
+
+    ep.run(ep.environment(pr.RETRY_TIME_LIMIT_S, 5), Logged(), spec.perturbation)
+    return entries
+
+
+def test_the_pumping_hold_restores_the_energy_the_plain_hold_loses(plan):
+    # pulse profile 0 of seed 1000: the swing misses at 0.76 s; the plain hold re-enters 0.18 J
+    # short of the plan's energy at re-entry, the pumping hold within 0.04 J, one back swing later
+    spec = pr.episode_specs("pulses", 1000, plan.T)[0]
+    plain = reentry_energy_errors(plan, spec, 0.0)
+    pumped = reentry_energy_errors(plan, spec, PUMP_GAIN)
+    assert 1.5 < plain[0][0] < 1.9 and 1.5 < pumped[0][0] < 1.9  # one swing back and forth
+    assert plain[0][1] < -0.15
+    assert abs(pumped[0][1]) < 0.04
+    assert reentry_energy_errors(plan, spec, PUMP_GAIN) == pumped  # seeded: the same episode
+
+
+def test_the_pump_changes_only_the_hold(plan):
+    rc = RetryController(choice.make("tvlqr", plan), pump_gain=PUMP_GAIN)
+    plain = RetryController(choice.make("tvlqr", plan))
+    assert rc.target_energy_j == pytest.approx(rc.energy(*rc.controller.planned(rc.reentry_time_s)[:2]))
+    for t in np.linspace(0.0, plan.T, 20):
+        q, qd, _ = rc.controller.planned(t)
+        assert np.array_equal(rc.voltage(t, q, qd), plain.voltage(t, q, qd))
+    q = rc.reentry_posture.copy()
+    qd = np.array([-1.0, 0.5, -0.5])
+    # below the target energy the pump adds power on the shoulders' motion, above it removes it
+    u_plain, u_pump = plain.hold_voltage(q, qd), rc.hold_voltage(q, qd)
+    assert rc.energy(q, qd) < rc.target_energy_j
+    assert np.all(np.sign(u_pump - u_plain) == np.sign(qd[1:]))

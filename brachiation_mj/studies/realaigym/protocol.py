@@ -13,7 +13,9 @@ Controllers by name (:data:`CONTROLLERS`): ``pd`` and ``tvlqr``
 delay measured once on the robot: the criterion's level) and ``tvlqr-estimator``: the same
 predictor not told the delay, estimating it from its log (up to 40 ms); ``tvlqr-retry``: the
 predictor (told the delay) in front of :class:`~brachiation_mj.control.retry.RetryController`,
-which swings back and tries again after a miss.
+which swings back and tries again after a miss; ``tvlqr-pump``: the same with the pumping hold
+(``pump_gain`` :data:`~brachiation_mj.control.retry.PUMP_GAIN`), which works the swing's energy
+back toward the plan's between attempts.
 
 **Retries** (``Config.max_attempts`` > 1, with a longer time limit, e.g. 5 s): the task's
 ``max_attempts`` (:mod:`brachiation_mj.suite.swing`); each record keeps the attempt its episode
@@ -50,7 +52,7 @@ from brachiation_mj.studies.realaigym.criteria import (
 from brachiation_mj.studies.realaigym.perturbation import Perturbation, random_profile
 
 #: Controller names the protocol knows, in the order it reports them.
-CONTROLLERS: tuple[str, ...] = ("pd", "tvlqr", "tvlqr-predictor", "tvlqr-estimator", "tvlqr-retry")
+CONTROLLERS: tuple[str, ...] = ("pd", "tvlqr", "tvlqr-predictor", "tvlqr-estimator", "tvlqr-retry", "tvlqr-pump")
 #: The swing task's time limit (s) on the first attempt.
 TIME_LIMIT_S: float = 1.5
 #: The time limit (s) of an episode with retries.
@@ -80,11 +82,12 @@ def make_controller(name: str, trajectory: Trajectory, perturbation: Perturbatio
         from brachiation_mj.control.predictor import DelayPredictor
 
         return DelayPredictor(choice.make("tvlqr", trajectory), None)
-    if name == "tvlqr-retry":
+    if name in ("tvlqr-retry", "tvlqr-pump"):
         from brachiation_mj.control.predictor import DelayPredictor
-        from brachiation_mj.control.retry import RetryController
+        from brachiation_mj.control.retry import PUMP_GAIN, RetryController
 
-        return DelayPredictor(RetryController(choice.make("tvlqr", trajectory)), perturbation.delay)
+        gain = PUMP_GAIN if name == "tvlqr-pump" else 0.0
+        return DelayPredictor(RetryController(choice.make("tvlqr", trajectory), pump_gain=gain), perturbation.delay)
     return choice.make(name, trajectory)
 
 
