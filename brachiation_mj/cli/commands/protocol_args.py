@@ -52,7 +52,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "--policy",
         type=Path,
         default=None,
-        help="a trained Stable-Baselines3 policy (.zip) to score beside the controllers",
+        metavar="RUN_DIR",
+        help="a trained swing policy's run directory (written by `brachiation-mj train`) to score "
+        "beside the controllers, labelled 'policy'",
     )
 
 
@@ -69,18 +71,11 @@ def config(args: argparse.Namespace):
     """The run's :class:`~brachiation_mj.studies.realaigym.protocol.Config` from the flags
     (ParameterError naming a bad value)."""
     from brachiation_mj._checks import check_choice
-    from brachiation_mj.errors import ParameterError
     from brachiation_mj.studies.realaigym.criteria import LEVELS
     from brachiation_mj.studies.realaigym.protocol import Config
 
     check_choice("protocol", args.protocol, PROTOCOLS)
-    if args.policy is not None:
-        if not args.policy.is_file():
-            raise ParameterError(f"--policy {args.policy}: no such file")
-        raise ParameterError(
-            f"--policy {args.policy}: trained policies are not scored by the "
-            f"protocol yet (the controllers are: use --controller)"
-        )
+    policy = getattr(args, "policy", None)
     return Config(
         controllers=controllers(args.controller),
         criteria=args.criterion,
@@ -90,6 +85,7 @@ def config(args: argparse.Namespace):
         max_attempts=getattr(args, "max_attempts", 1),
         workers=args.workers,
         scheduler=args.scheduler,
+        policy=None if policy is None else str(policy),
     )
 
 

@@ -17,6 +17,10 @@ which swings back and tries again after a miss; ``tvlqr-pump``: the same with th
 (``pump_gain`` :data:`~brachiation_mj.control.retry.PUMP_GAIN`), which works the swing's energy
 back toward the plan's between attempts.
 
+**A trained policy** (``Config.policy``: a Stable-Baselines3 run directory) is scored beside
+the controllers under the label :data:`~.policy.POLICY` (:class:`~.policy.PolicyController`:
+the swing task's observation of the perturbed state); the RL extra is imported only then.
+
 **Retries** (``Config.max_attempts`` > 1, with a longer time limit, e.g. 5 s): the task's
 ``max_attempts`` (:mod:`brachiation_mj.suite.swing`); each record keeps the attempt its episode
 ended in. The criteria's scores count first-attempt grasps only (the benchmark's success);
@@ -50,6 +54,7 @@ from brachiation_mj.studies.realaigym.criteria import (
     model_value,
 )
 from brachiation_mj.studies.realaigym.perturbation import Perturbation, random_profile
+from brachiation_mj.studies.realaigym.policy import POLICY
 
 #: Controller names the protocol knows, in the order it reports them.
 CONTROLLERS: tuple[str, ...] = ("pd", "tvlqr", "tvlqr-predictor", "tvlqr-estimator", "tvlqr-retry", "tvlqr-pump")
@@ -69,10 +74,17 @@ def check_controllers(names) -> tuple[str, ...]:
     return out
 
 
-def make_controller(name: str, trajectory: Trajectory, perturbation: Perturbation):
-    """Controller ``name`` on ``trajectory`` for an episode under ``perturbation``."""
+def make_controller(
+    name: str, trajectory: Trajectory, perturbation: Perturbation, policy: str | None = None, time_limit: float = 0.0
+):
+    """Controller ``name`` on ``trajectory`` for an episode under ``perturbation``; ``name``
+    :data:`~.policy.POLICY`: the run directory ``policy``'s policy in episodes of ``time_limit`` s."""
     from brachiation_mj.control import choice
 
+    if name == POLICY and policy is not None:
+        from brachiation_mj.studies.realaigym.policy import PolicyController
+
+        return PolicyController(policy, time_limit)
     check_choice("controller", name, CONTROLLERS)
     if name == "tvlqr-predictor":
         from brachiation_mj.control.predictor import DelayPredictor
@@ -97,7 +109,8 @@ class Config:
     criterion (the benchmark's 21), the task's time limit (s; None: :data:`TIME_LIMIT_S`, or
     :data:`RETRY_TIME_LIMIT_S` with retries), the swings allowed (``max_attempts``, the task's)
     and where to run (``workers``: local processes, 0 = serial here; ``scheduler``: a dask
-    address)."""
+    address); ``policy``: a run directory whose policy is scored too (label
+    :data:`~.policy.POLICY`, after the controllers)."""
 
     controllers: tuple[str, ...] = ("tvlqr",)
     criteria: tuple[str, ...] | None = None
@@ -107,9 +120,18 @@ class Config:
     workers: int | None = None
     scheduler: str | None = None
     max_attempts: int = 1
+    policy: str | None = None
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "controllers", check_controllers(self.controllers))
+        names = (self.controllers,) if isinstance(self.controllers, str) else tuple(self.controllers)
+        if self.policy is None:
+            object.__setattr__(self, "controllers", check_controllers(names))
+        else:
+            from brachiation_mj.studies.realaigym.policy import check_run
+
+            object.__setattr__(self, "policy", check_run(self.policy))
+            names = tuple(c for c in names if c != POLICY)
+            object.__setattr__(self, "controllers", (check_controllers(names) if names else ()) + (POLICY,))
         object.__setattr__(self, "criteria", check_criteria(self.criteria))
         check_seed("seed", self.seed)
         check_int("levels", self.levels, low=1)
@@ -201,10 +223,12 @@ def play(
     spec: EpisodeSpec,
     time_limit: float = TIME_LIMIT_S,
     max_attempts: int = 1,
+    policy: str | None = None,
 ) -> EpisodeRecord:
-    """Play one episode here (a fresh controller, this process's environment)."""
+    """Play one episode here (a fresh controller, this process's environment); ``policy``: the
+    run directory of the controller :data:`~.policy.POLICY`."""
     env = ep.environment(time_limit, max_attempts)
-    ctrl = make_controller(controller, trajectory, spec.perturbation)
+    ctrl = make_controller(controller, trajectory, spec.perturbation, policy, time_limit)
     o = ep.run(env, ctrl, spec.perturbation)
     return EpisodeRecord(
         controller,
@@ -221,10 +245,10 @@ def play(
 
 
 def run_unit(unit: tuple) -> list[EpisodeRecord]:
-    """A work unit (trajectory, controller, time limit, max attempts, [EpisodeSpec, ...]) ->
-    its records."""
-    trajectory, controller, time_limit, max_attempts, specs = unit
-    return [play(trajectory, controller, s, time_limit, max_attempts) for s in specs]
+    """A work unit (trajectory, controller, time limit, max attempts, [EpisodeSpec, ...],
+    policy run directory or None) -> its records."""
+    trajectory, controller, time_limit, max_attempts, specs, policy = unit
+    return [play(trajectory, controller, s, time_limit, max_attempts, policy) for s in specs]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -272,6 +296,7 @@ class Result:
             "levels": self.config.levels,
             "time_limit_s": self.config.time_limit,
             "max_attempts": self.config.max_attempts,
+            "policy": self.config.policy,
             "criteria": list(self.config.criteria),
             "engine": self.engine,
             "controllers": {},
@@ -308,7 +333,7 @@ def run(trajectory: Trajectory, config: Config, progress: Progress | None = None
     def units(n_workers: int) -> tuple[list, int]:
         size = chunk_size(len(specs), n_workers)
         return [
-            (trajectory, c, config.time_limit, config.max_attempts, specs[a : a + size])
+            (trajectory, c, config.time_limit, config.max_attempts, specs[a : a + size], config.policy)
             for c in config.controllers
             for a in range(0, len(specs), size)
         ], size

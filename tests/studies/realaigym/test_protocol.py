@@ -258,7 +258,7 @@ def test_retries_are_reported_beside_the_first_attempt(plan):
     cfg = pr.Config(controllers=("tvlqr-retry",), criteria=("pulses",), seed=1000, max_attempts=5, workers=0)
     assert cfg.time_limit == pr.RETRY_TIME_LIMIT_S == 5.0
     specs = pr.episode_specs("pulses", 1000, plan.T)[6:8]  # profile 6 grasps first time, 7 on attempt 3
-    recs = pr.run_unit((plan, "tvlqr-retry", cfg.time_limit, cfg.max_attempts, specs))
+    recs = pr.run_unit((plan, "tvlqr-retry", cfg.time_limit, cfg.max_attempts, specs, None))
     assert [(r.status, r.attempt, r.first_attempt) for r in recs] == [("grasped", 1, True), ("grasped", 3, False)]
     res = pr.Result(cfg, tuple(recs), {})
     assert res.scores("tvlqr-retry") == {"pulses": 0.5}  # the score counts the first attempt only
