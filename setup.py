@@ -7,7 +7,8 @@ compiled at run time. The extension is a plain C library (an empty ``PyInit_kern
 brachiation_mj.suite.batched.kernel loads with ctypes. The metadata and the console script are
 in pyproject.toml's [project] table; this file says what goes into the wheel:
 
-* the package ``brachiation_mj`` (every subpackage) and the extension;
+* the package ``brachiation_mj`` (every subpackage), its ``py.typed`` marker (PEP 561: the
+  package's annotations are its type information) and the extension;
 * the source tree's ``assets/`` as ``brachiation_mj/assets`` (brachiation_mj.mjcf.loader finds
   it inside the installed package, else, in a source checkout or an editable install, beside
   the package).
@@ -45,7 +46,7 @@ class BuildKernel(build_ext):
 setup(
     packages=[*find_packages(include=["brachiation_mj", "brachiation_mj.*"]), "brachiation_mj.assets"],
     package_dir={"brachiation_mj.assets": "assets"},
-    package_data={"brachiation_mj.assets": ["*.xml"]},
+    package_data={"brachiation_mj": ["py.typed"], "brachiation_mj.assets": ["*.xml"]},
     ext_modules=[
         Extension(
             "brachiation_mj.suite.batched.kernel_c",
