@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable
-from typing import Any, Protocol
+from typing import Any, Protocol, TypeVar
 
 import numpy as np
 
@@ -23,7 +23,7 @@ from brachiation_mj.errors import ParameterError
 class Progress(Protocol):
     """``progress(done, total, what)``: ``done`` units of ``total`` (None if unknown) finished."""
 
-    def __call__(self, done: int, total: int | None, what: str) -> object: ...
+    def __call__(self, done: int, total: int | None, what: str, /) -> object: ...
 
 
 def report(progress: Progress | None, done: int, total: int | None, what: str = "") -> None:
@@ -98,12 +98,16 @@ def check_int(name: str, value: Any, *, low: int | None = None, high: int | None
     return n
 
 
-def check_choice(name: str, value: Any, choices: Iterable[str]) -> str:
+ChoiceT = TypeVar("ChoiceT", bound=str)
+
+
+def check_choice(name: str, value: Any, choices: Iterable[ChoiceT]) -> ChoiceT:
     """One of ``choices``; the error lists them."""
     options = tuple(choices)
-    if not isinstance(value, str) or value not in options:
-        raise ParameterError(f"{name} must be one of {', '.join(options)}; got {value!r}")
-    return value
+    for option in options:
+        if isinstance(value, str) and value == option:
+            return option
+    raise ParameterError(f"{name} must be one of {', '.join(options)}; got {value!r}")
 
 
 #: The largest seed: numpy's legacy seeding, gymnasium and Stable-Baselines3 take 32-bit seeds.

@@ -8,11 +8,14 @@ them, naming any unknown field.
 from __future__ import annotations
 
 import dataclasses
-from typing import Any, TypeVar
+from typing import TYPE_CHECKING, Any, TypeVar
 
 from brachiation_mj.errors import ParameterError
 
-OptionsT = TypeVar("OptionsT")
+if TYPE_CHECKING:
+    from _typeshed import DataclassInstance
+
+OptionsT = TypeVar("OptionsT", bound="DataclassInstance")
 
 
 def with_overrides(cls: type[OptionsT], options: OptionsT | None, overrides: dict[str, Any] | None) -> OptionsT:

@@ -116,7 +116,7 @@ def problem_key(spec: ProblemSpec, ipopt_options: dict[str, Any], pairs=None) ->
     pairs = pair_set(robot, gap) if pairs is None else pairs
     desc = {
         "format": FORMAT_VERSION,
-        "casadi": ca.__version__,
+        "casadi": ca.__version__,  # type: ignore[attr-defined]  # casadi's __init__.pyi omits __version__
         "compiler": [ccompile.compiler(), *COMPILER_FLAGS],
         "robot": robot.to_dict(),
         "motor": spec.motor.to_dict(),

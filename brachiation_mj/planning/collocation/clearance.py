@@ -121,7 +121,14 @@ def pair_set(robot: RobotParams = PAPER_ROBOT, gap: SwingGap | None = None) -> t
 
 
 def capsule_distance2(
-    cap: Capsule, bar_xpos: float, t1, t2, t3, robot: RobotParams = PAPER_ROBOT, lib=ca, bar_zpos: float = 0.0
+    cap: Capsule,
+    bar_xpos: float | ca.SX,
+    t1,
+    t2,
+    t3,
+    robot: RobotParams = PAPER_ROBOT,
+    lib=ca,
+    bar_zpos: float | ca.SX = 0.0,
 ):
     """Squared distance (m^2) from a bar's axis to the capsule's core segment.
 
@@ -169,15 +176,15 @@ def clearance(q, robot: RobotParams = PAPER_ROBOT, t=None, T: float | None = Non
     bar_z = {name: xz[1] for name, xz in bar_xz(robot, gap).items()}
     hand = gap.hand_spec
     t1, t2, t3 = q[..., 0], q[..., 1], q[..., 2]
-    gap = np.full(q.shape[:-1], np.inf)
+    least = np.full(q.shape[:-1], np.inf)
     for cap in caps:
         for bar in cap.bars:
             d2 = capsule_distance2(cap, bar_x[bar], t1, t2, t3, robot, np, bar_z[bar])
             d = np.sqrt(np.maximum(d2, 0.0)) - bar_r - cap.radius
             if t is not None and T is not None:
                 d = np.where(hook_exempt(cap, bar, t, T, hand), np.inf, d)
-            gap = np.minimum(gap, d)
-    return gap
+            least = np.minimum(least, d)
+    return least
 
 
 __all__ = [

@@ -239,6 +239,7 @@ def solve_by_continuation(
             continue
         done, x, prev = f, sol["x"], sol
         q_start, q_end = prob.q_start, prob.q_end
+    assert prev is not None  # the loop ends on a successful solve
     return finish_on_dt_grid(prob, prev, margin, (lo, hi), t0)
 
 

@@ -130,7 +130,7 @@ def solver_option_sets(opts: dict[str, Any]) -> dict[str, dict[str, Any]]:
 
 
 Objective = Literal["l2", "l1"]
-OBJECTIVES: tuple[str, ...] = ("l2", "l1")
+OBJECTIVES: tuple[Objective, ...] = ("l2", "l1")
 #: How a problem uses the solver cache (:mod:`.cache`): ``"load"`` a compiled entry if there is
 #: one (else build in memory: CasADi's virtual machine), ``"build"`` also compile and store one
 #: on a miss before solving (seconds, once), ``"auto"`` (the default) loads one if there is one,
@@ -358,6 +358,7 @@ class CollocationProblem:
         wq[0] = wq[-1] = 1.0  # Simpson weights on the interleaved points, times h/6
         effort_l2 = h / 6.0 * ca.dot(ca.DM(wq), ca.vec(u2**2 + u3**2))
         if objective == "l1":
+            assert Z is not None  # the L1 objective's variables exist
             for row, u in ((0, u2), (1, u3)):
                 le0(u - Z[row, :])
                 le0(-u - Z[row, :])

@@ -37,6 +37,7 @@ tests/studies/test_atlas_find.py: effort within 1e-6 relative).
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -250,15 +251,15 @@ def solve_sequence(
             prev_feasible = False
             continue
         if point is None:  # the first point, or warm solves that failed: solve()'s own path
-            point, sol = solve_fixed(prob, T, margin, guesses, seed, lambda _m: None, t0)
+            point, fixed = solve_fixed(prob, T, margin, guesses, seed, lambda _m: None, t0)
             its += point.iterations
-            effort_prev = sol if point.feasible else None
-            slack_prev = sol if (not point.feasible and point.least_violation_nm is not None) else None
+            effort_prev = fixed if point.feasible else None
+            slack_prev = fixed if (not point.feasible and point.least_violation_nm is not None) else None
         wall = time.perf_counter() - t0
         prev_feasible = point.feasible
         p = _point(point, its, wall, warm)
         if not keep_results:
-            p = SequencePoint(**{**p.__dict__, "result": None})
+            p = dataclasses.replace(p, result=None)
         out.append(p)
         report(progress, i + 1, len(Ts), f"T={T:.3f} s: {'feasible' if p.feasible else 'infeasible'}")
     return out
@@ -319,10 +320,10 @@ def line_anchor(prob: CollocationProblem, lo: float, hi: float, margin: float) -
     its += best["iterations"]
     if best["success"]:
         return {**best, "feasible": True}, its
-    slack, best, n = effort_from_least_slack(prob, prob, (lo, hi), x, margin)
+    slack, polished, n = effort_from_least_slack(prob, prob, (lo, hi), x, margin)
     its += n
-    if best is not None and best["success"]:
-        return {**best, "feasible": True}, its
+    if polished is not None and polished["success"]:
+        return {**polished, "feasible": True}, its
     return {**slack, "feasible": False}, its
 
 

@@ -269,9 +269,11 @@ def build_trajectory(
     r = rollout(
         v, T, RolloutOptions(theta2_profile=theta2_profile, bc=bc, robot=robot, motor=motor, dt=dt), return_arrays=True
     )
-    q = r.arrays["q"][:, 0]
-    qd = r.arrays["qd"][:, 0]
-    qdd = r.arrays["qdd"][:, 0].copy()
+    arrays = r.arrays
+    assert arrays is not None  # return_arrays=True
+    q = arrays["q"][:, 0]
+    qd = arrays["qd"][:, 0]
+    qdd = arrays["qdd"][:, 0].copy()
     qdd[:, 0] = dynamics.theta1_acceleration(q, qd, qdd[:, 1], qdd[:, 2], robot)
     u = dynamics.inverse_dynamics(q, qd, qdd, robot)[:, 1:]
     meta = {
@@ -287,7 +289,7 @@ def build_trajectory(
         if at_rest
         else ("paper method: link 1 is passive; the swing does not end exactly in the final posture at rest (see info)")
     )
-    return Trajectory(r.arrays["t"], q, qd, qdd, u, method="paper", robot=robot, motor=motor, status=status, info=meta)
+    return Trajectory(arrays["t"], q, qd, qdd, u, method="paper", robot=robot, motor=motor, status=status, info=meta)
 
 
 __all__ = ["RolloutOptions", "RolloutResult", "build_trajectory", "rollout"]
