@@ -250,7 +250,7 @@ def _run(ep: _Episode) -> GaitResult:
                 )
             else:
                 vq, vqd = tracker.view_state((qpos[i1], qpos[i2], qpos[i3]), (qvel[i1], qvel[i2], qvel[i3]))
-            volts = (
+            volts: tuple[float, float] | np.ndarray = (
                 tracker.hold_voltage(vq, vqd)
                 if turn is None
                 else tracker.turn_voltage(turn, data.time - turn_t0, vq, vqd)
@@ -290,6 +290,7 @@ def _run(ep: _Episode) -> GaitResult:
                     turn, turn_t0 = next_tracker.turn_from(float(q[0] + q[2])), data.time
                     trav.extend_dwell(turn.duration)
         if "swing" in events:
+            assert next_tracker is not None  # planned when the dwell before this swing began
             tracker, next_tracker, turn = next_tracker, None, None
             swing_t0 = data.time
             encoder = new_encoder()

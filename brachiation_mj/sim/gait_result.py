@@ -167,7 +167,7 @@ class GaitEvaluation:
 
     def to_dict(self) -> dict:
         first = self.results[0].to_dict()
-        cots = [r.cost_of_transport for r in self.results if r.reached_end]
+        cots = [c for r in self.results if r.reached_end and (c := r.cost_of_transport) is not None]
         return {
             **first,
             "episodes": self.episodes,

@@ -20,6 +20,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 
@@ -261,7 +262,7 @@ def plan_ladder_swing(
     first swing (to bar 2) starts where the episode starts, hanging. Raises
     :class:`NoFeasibleSwing` naming the gap and the tilts tried."""
     spacing, height, spacing_rear, height_rear = swing_bars(bars_xz, to_bar)
-    kw = dict(spacing_rear=spacing_rear, height_rear=height_rear, robot=robot, motor=motor)
+    kw: dict[str, Any] = dict(spacing_rear=spacing_rear, height_rear=height_rear, robot=robot, motor=motor)
     try:
         return plan_swing(hand, spacing, height, **kw)
     except NoFeasibleSwing as exc:

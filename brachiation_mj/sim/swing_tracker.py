@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import math
 from bisect import bisect_right
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -177,7 +178,7 @@ class SwingTracker:
         qd = np.asarray(qd, dtype=float)
         return drive_voltage(self.joint_torque(t, q, qd), qd[1:], self.motor)
 
-    def fast_voltage(self, t: float, q: list[float], qd: list[float]) -> tuple[float, float]:
+    def fast_voltage(self, t: float, q: Sequence[float], qd: Sequence[float]) -> tuple[float, float]:
         """:meth:`voltage` for Python-float (q, qd), the gait's per-step path: the same view map
         (mirror_state's formulas) and current drive (drive_voltage's) in scalar arithmetic."""
         t1, t2, t3 = q

@@ -335,6 +335,7 @@ class Traversal:
             return self.events
         sw = self.swing
         if self.phase == SWING:
+            assert sw is not None  # a swing phase has its swing
             if not sw.released and sw.hand.released_from(bar_name(sw.record.from_bar)):
                 sw.released = True
                 sw.record = replace(sw.record, release_time_s=float(t))
@@ -350,6 +351,7 @@ class Traversal:
                 return self.events
             if t >= self.dwell_end_s - 0.5 * self._m.opt.timestep:
                 nxt = self.next_swing()
+                assert nxt is not None  # a dwell ends into a swing (the last grasp ends the run)
                 self.swing = self._new_swing(nxt[0], nxt[1], t)
                 self.phase = SWING
                 mujoco.mj_forward(self._m, d)

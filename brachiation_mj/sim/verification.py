@@ -27,7 +27,7 @@ import numpy as np
 from brachiation_mj.control.tracking import DEFAULT_KD, DEFAULT_KP, TrackingController
 from brachiation_mj.mjcf.conventions import ACTUATORS, BARS, COLLISION_GEOMS, set_state, to_paper
 from brachiation_mj.mjcf.hands import HAND2
-from brachiation_mj.mjcf.loader import load_model
+from brachiation_mj.mjcf.loader import Variant, load_model
 from brachiation_mj.planning.trajectory import Trajectory
 from brachiation_mj.robot.motor import dcmotor_torque
 from brachiation_mj.sim.hands import Hand
@@ -104,7 +104,7 @@ def _robot_bar_contacts(model, data, t: float, ids: dict[int, str], bars: dict[i
     return out
 
 
-def _run(trajectory: Trajectory, variant: str, ctrl_fn) -> tuple:
+def _run(trajectory: Trajectory, variant: Variant, ctrl_fn) -> tuple:
     from brachiation_mj.planning.gaps import check_swing_task_gap
 
     check_swing_task_gap(trajectory, "the verification")
@@ -153,7 +153,7 @@ def _run(trajectory: Trajectory, variant: str, ctrl_fn) -> tuple:
 def _errors(trajectory: Trajectory, t: np.ndarray, q: np.ndarray) -> tuple[float, float, float]:
     plan = np.stack([np.interp(t, trajectory.t, trajectory.q[:, i]) for i in range(3)], axis=-1)
     err = np.max(np.abs(q - plan), axis=0)
-    return tuple(float(e) for e in err)
+    return float(err[0]), float(err[1]), float(err[2])
 
 
 def replay(trajectory: Trajectory) -> VerificationResult:
@@ -200,14 +200,14 @@ def track(
     from brachiation_mj.control import choice
 
     if check_choice("controller", controller, choice.CONTROLLERS) == "pd":
-        controller = TrackingController(trajectory, trajectory.motor, kp, kd)
+        tracker = TrackingController(trajectory, trajectory.motor, kp, kd)
     else:
-        controller = choice.make(controller, trajectory)
+        tracker = choice.make(controller, trajectory)
     asked: list[np.ndarray] = []  # torque asked at each step, N m
 
     def ctrl_fn(k, t, q, qd):
-        asked.append(controller.torque(t, q, qd))
-        return controller.voltage(t, q, qd)
+        asked.append(tracker.torque(t, q, qd))
+        return tracker.voltage(t, q, qd)
 
     model, t, q, qd, torque, ctrl, contacts, tip, dist, speed, release = _run(trajectory, "dcmotor", ctrl_fn)
     n = t.size - 1
