@@ -96,15 +96,15 @@ def _import_without_gl() -> None:
         mujoco = sys.modules["mujoco"]
         gl_context = sys.modules[_MUJOCO_GL_CONTEXT]
         _deferred.append(gl_context)
-        gl_context.__getattr__ = _hook(gl_context, _BACKEND_NAMES[_MUJOCO_GL_CONTEXT])
+        setattr(gl_context, "__getattr__", _hook(gl_context, _BACKEND_NAMES[_MUJOCO_GL_CONTEXT]))
         if not hasattr(mujoco, "__getattr__"):
-            mujoco.__getattr__ = _hook(mujoco, ("GLContext",))
+            setattr(mujoco, "__getattr__", _hook(mujoco, ("GLContext",)))
     if _DM_RENDER in pending:
         render = sys.modules[_DM_RENDER]
         for name in _BACKEND_NAMES[_DM_RENDER]:
             render.__dict__.pop(name, None)
         _deferred.append(render)
-        render.__getattr__ = _hook(render, _BACKEND_NAMES[_DM_RENDER])
+        setattr(render, "__getattr__", _hook(render, _BACKEND_NAMES[_DM_RENDER]))
 
 
 def requested_backend() -> str:
@@ -129,7 +129,7 @@ def activate() -> None:
         importlib.reload(module)
         _deferred.pop(0)
         if module.__name__ == _MUJOCO_GL_CONTEXT and "GLContext" in module.__dict__:
-            sys.modules["mujoco"].GLContext = module.GLContext
+            setattr(sys.modules["mujoco"], "GLContext", module.GLContext)
     _active = True
     if requested_backend() == "egl":
         _open_mujoco_egl_display()

@@ -122,7 +122,8 @@ class BodyHold:
     def voltage(self, u) -> tuple[float, float]:
         """:func:`braking_voltage` of the torques ``u`` (N m) in floats."""
         g, i_max, r, v_max = self._drive
-        return tuple(min(max(r * min(max(x / g, -i_max), i_max), -v_max), v_max) for x in u)
+        v2, v3 = (min(max(r * min(max(x / g, -i_max), i_max), -v_max), v_max) for x in u)
+        return v2, v3
 
 
 #: Time (s) a dwell takes to turn the body into a tilted swing's start posture

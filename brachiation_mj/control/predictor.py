@@ -97,6 +97,7 @@ class DelayPredictor:
 
     def _estimate(self, q: np.ndarray, qd: np.ndarray) -> None:
         """Add this measurement's one-step errors to each candidate's sum; update the estimate."""
+        assert self._last is not None  # called from the second measurement on
         q_prev, qd_prev = self._last
         sent = list(self._sent)
         for n in range(self._max_steps + 1):
