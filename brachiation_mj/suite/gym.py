@@ -65,7 +65,7 @@ _FINITE = float(np.finfo(DTYPE).max)
 def _observation_space(env) -> spaces.Dict:
     """float32 Boxes with the bounds stated in the module docstring."""
     time_limit = float(env.task.time_limit)
-    boxes = {}
+    boxes: dict[str, spaces.Space] = {}
     for key, spec in env.observation_spec().items():
         low, high = -_FINITE, _FINITE
         if key == "orientations":
@@ -79,6 +79,8 @@ def _observation_space(env) -> spaces.Dict:
 class BrachiationEnv(DmControlCompatibilityV0):
     """shimmy's wrapper with float32 spaces, an optional flat observation, and a
     ``reset(seed=...)`` that also reseeds the dm_control task."""
+
+    metadata: dict[str, Any]
 
     def __init__(
         self,
@@ -157,7 +159,11 @@ def register() -> None:
         if env_id not in gymnasium.registry:
             vector = make_vector_env if env_id in VECTOR_IDS else None
             gymnasium.register(
-                id=env_id, entry_point=make_env, vector_entry_point=vector, kwargs={"task_name": task_name}
+                id=env_id,
+                # gymnasium's EnvCreator protocol is a **kwargs-only callable; make_env takes the same names
+                entry_point=make_env,  # type: ignore[arg-type]
+                vector_entry_point=vector,
+                kwargs={"task_name": task_name},
             )
 
 

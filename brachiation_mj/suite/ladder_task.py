@@ -216,12 +216,14 @@ class LadderTask(base.Task):
     def initialize_episode(self, physics: LadderPhysics) -> None:
         """Draw the ladder (irregular task), then the start noise; hand 2 just let go of bar 0."""
         trav = self._bind(physics)
+        mover = self._mover
+        assert mover is not None  # made with the traversal by _bind
         m, d = physics.model.ptr, physics.data.ptr
         if self.irregular:
             self.ladder = irregular_ladder(self.random, self.n_bars)
-            self._mover.apply(self.ladder)
+            mover.apply(self.ladder)
         else:
-            self._mover.restore()
+            mover.restore()
         posture = tv.start_posture(self.ladder)
         mujoco.mj_resetData(m, d)
         for hand in trav.hands.values():  # the start's penetration check sees both hands closed,
@@ -250,6 +252,7 @@ class LadderTask(base.Task):
 
     def _free_hand(self, physics) -> tuple[np.ndarray, np.ndarray, int]:
         trav = self._trav
+        assert trav is not None  # bound by get_observation or initialize_episode
         hand = trav.swinging_hand
         bar = trav.next_bar
         h = trav.hands[hand]
@@ -266,7 +269,7 @@ class LadderTask(base.Task):
         obs["root_position"] = root
         obs["root_velocity"] = root_v
         obs["holding"] = np.array([float(trav.held[1] is not None), float(trav.held[2] is not None)])
-        obs["held_bars"] = np.array([-1.0 if trav.held[h] is None else float(trav.held[h]) for h in (1, 2)])
+        obs["held_bars"] = np.array([-1.0 if (b := trav.held[h]) is None else float(b) for h in (1, 2)])
         obs["hand_to_next_bar"] = to_bar
         obs["hand_velocity"] = v
         obs["next_gap"] = np.array(trav.gap(bar))

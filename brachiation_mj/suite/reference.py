@@ -75,12 +75,12 @@ class Evaluation:
     @property
     def grasp_times_s(self) -> list[float]:
         """Grasp times (s) of the successful episodes."""
-        return [float(o.time_s) for o in self.outcomes if o.grasped]
+        return [float(o.time_s) for o in self.outcomes if o.grasped and o.time_s is not None]
 
     @property
     def impact_speeds_mps(self) -> list[float]:
         """hook2_tip's speed (m/s) at the grasp, successful episodes."""
-        return [float(o.impact_speed_mps) for o in self.outcomes if o.grasped]
+        return [float(o.impact_speed_mps) for o in self.outcomes if o.grasped and o.impact_speed_mps is not None]
 
     def failures(self) -> dict[str, int]:
         """Number of failed episodes by status."""

@@ -29,6 +29,8 @@ The original swing_grasp is unchanged.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 from dm_control.rl import control
 
@@ -92,7 +94,7 @@ class SubstepPhysics(Physics):
     """The suite's Physics whose ``step(n)`` takes n single steps and calls
     :attr:`after_substep` (if set) after each, so a task sees every physics step."""
 
-    after_substep = None
+    after_substep: Callable[[Physics], None] | None = None
 
     def step(self, nstep: int = 1) -> None:
         for _ in range(nstep):

@@ -328,6 +328,7 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
         """:meth:`step` with its bookkeeping in C (:mod:`.kernel`) where at least one env
         steps: the same transitions as the numpy path (tests/suite/batched/test_env.py)."""
         k, bf = self._kernel, self.buffers
+        assert k is not None  # step() takes this path only with a kernel
         a = self._as_actions(actions)
         stepping = ids = st8 = None
         if bf.needs_reset.any():  # every action checked before anything changes, as in numpy
