@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
@@ -53,7 +54,7 @@ class CurveLogger(BaseCallback):
         self._seen = len(self.venv.episodes)
         if not new:
             return
-        row = {
+        row: dict[str, Any] = {
             "steps": self.num_timesteps,
             "wall_s": round(time.perf_counter() - self._t0, 3),
             "episodes": len(new),

@@ -96,7 +96,7 @@ class ResidualLadder(gymnasium.Env):
         self.observation_space = gymnasium.spaces.Box(-np.inf, np.inf, (size,), np.float32)
         self.action_space = gymnasium.spaces.Box(-1.0, 1.0, (2,), np.float32)
         self.feed_forward_action = np.zeros(2)
-        self._ts = None
+        self._ts: Any = None  # the last dm_env.TimeStep
 
     def _obs(self, ts) -> np.ndarray:
         self.feed_forward_action, t = self.ff(self.env)

@@ -12,9 +12,12 @@ reached and the outcome, the residual policy and the feed-forward alone), ``conf
 from __future__ import annotations
 
 import csv
+import functools
 import time
 from collections import Counter
+from collections.abc import Callable
 
+import gymnasium
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
@@ -125,8 +128,8 @@ def train_ladder(config: LadderConfig, progress: Progress | None = None) -> dict
     out.mkdir(parents=True, exist_ok=True)
     torch.set_num_threads(1)
     load_before = load_average()
-    envs = [
-        lambda i=i: ResidualLadder(config.bars, config.seed + i, reward=config.reward, gamma=config.gamma)
+    envs: list[Callable[[], gymnasium.Env]] = [
+        functools.partial(ResidualLadder, config.bars, config.seed + i, reward=config.reward, gamma=config.gamma)
         for i in range(config.num_envs)
     ]
     venv = VecMonitor(DummyVecEnv(envs), info_keywords=("bars_reached",))

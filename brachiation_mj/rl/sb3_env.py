@@ -52,8 +52,9 @@ class SB3VecEnv(VecEnv):
 
     def reset(self) -> np.ndarray:
         seed = None
-        if any(s is not None for s in self._seeds):
-            seed = [int(s) for s in self._seeds]
+        seeds = [s for s in self._seeds if s is not None]  # seed() sets all, _reset_seeds() clears all
+        if seeds:
+            seed = [int(s) for s in seeds]
         obs, _ = self.env.reset(seed=seed)
         self._obs = obs
         self._reset_seeds()
@@ -62,6 +63,7 @@ class SB3VecEnv(VecEnv):
         return obs
 
     def step_async(self, actions: np.ndarray) -> None:
+        assert self._obs is not None  # SB3 resets before it steps
         self._actions = applied_actions(actions, self._obs, self.feed_forward)
 
     def step_wait(self):

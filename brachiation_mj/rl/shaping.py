@@ -50,11 +50,13 @@ class PotentialShaping(VecEnvWrapper):
 
     def reset(self) -> np.ndarray:
         obs = self.venv.reset()
+        assert isinstance(obs, np.ndarray)  # an SB3VecEnv's observations are one array
         self._phi = potential(obs, self.scale)
         return obs
 
     def step_wait(self):
         obs, rewards, dones, infos = self.venv.step_wait()
+        assert isinstance(obs, np.ndarray)  # an SB3VecEnv's observations are one array
         last = obs.copy()
         terminated = np.zeros(len(dones), dtype=bool)
         grasped = np.zeros(len(dones), dtype=bool)

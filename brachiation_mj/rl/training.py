@@ -13,6 +13,7 @@ import dataclasses
 import os
 import time
 from pathlib import Path
+from typing import Any
 
 from brachiation_mj._checks import Progress, report
 from brachiation_mj.rl import runs
@@ -47,8 +48,9 @@ def train(config: TrainConfig, progress: Progress | None = None) -> dict:
     rate at each logging interval."""
     import torch
     from stable_baselines3 import PPO
+    from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.logger import Logger
-    from stable_baselines3.common.vec_env import VecNormalize
+    from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
     from brachiation_mj.atomic import check_output
     from brachiation_mj.rl.callbacks import CurveLogger
@@ -63,7 +65,7 @@ def train(config: TrainConfig, progress: Progress | None = None) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     torch.set_num_threads(config.threads)
     load_before = load_average()
-    task_kwargs = config.task_kwargs
+    task_kwargs: dict[str, Any] = config.task_kwargs
     base = make_env(config.task, hp.num_envs, SEED_STRIDE * config.seed, nthread=config.nthread, **task_kwargs)
     feed_forward = None
     residual = None
@@ -77,7 +79,7 @@ def train(config: TrainConfig, progress: Progress | None = None) -> dict:
             "rule": "clip(feed_forward + scale * action, -1, 1), feed-forward of the planned swing",
         }
     venv = SB3VecEnv(base, feed_forward)
-    train_env = venv
+    train_env: VecEnv = venv
     if hp.reward == "potential":
         train_env = PotentialShaping(venv, hp.gamma, hp.potential_scale)
     if hp.normalize:
@@ -110,7 +112,7 @@ def train(config: TrainConfig, progress: Progress | None = None) -> dict:
         f"{config.task}, seed {config.seed}, {hp.num_envs} envs (load {load_before})"
     )
     logger = CurveLogger(venv, out, config.log_every, t0 + 60.0 * config.minutes, title, progress, config.steps)
-    callbacks = [logger]
+    callbacks: list[BaseCallback] = [logger]
     curriculum = None
     if hp.curriculum == "tolerance":
         curriculum = ToleranceCurriculum(venv)
