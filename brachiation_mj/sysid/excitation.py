@@ -146,6 +146,7 @@ def design(plant: Plant, config: ExcitationConfig = ExcitationConfig(), progress
         if best is None or cond < best[1]:
             best = (schedule, cond)
     report(progress, config.candidates, config.candidates, "candidates")
+    assert best is not None  # candidates >= 1 (ExcitationConfig)
     schedule, cond = best
     meta = {
         "source": "brachiation_mj excite",

@@ -27,6 +27,7 @@ import dataclasses
 import io
 import math
 import os
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
@@ -36,6 +37,9 @@ from brachiation_mj.errors import BrachiationError, ParameterError
 from brachiation_mj.mjcf.conventions import to_mujoco, to_paper
 from brachiation_mj.sysid.log import Log
 from brachiation_mj.sysid.plant import PARAMETER_NAMES, Plant, armature_currents, check_names
+
+if TYPE_CHECKING:
+    from brachiation_mj.sysid import identifiability
 
 #: Default noise levels: a 2000-count encoder's quantization (rad) and 10 mA of current noise.
 ANGLE_SIGMA: float = 2.0 * math.pi / 2000 / math.sqrt(12.0)
@@ -162,6 +166,7 @@ def predict(model: mujoco.MjModel, seq: Sequence, state: np.ndarray | None, dela
 
 
 def initial_state(model: mujoco.MjModel, q0) -> np.ndarray:
+    """``mujoco.sysid``'s initial state of ``model`` at the paper-order angles ``q0``, at rest."""
     ms = sysid()
     return ms.create_initial_state(model, to_mujoco(np.asarray(q0, dtype=float)), np.zeros(model.nv))
 
@@ -175,6 +180,7 @@ def rollout(model: mujoco.MjModel, seq: Sequence) -> np.ndarray:
 
 
 def weights(seq: Sequence, config: IdentifyConfig) -> np.ndarray:
+    """Each channel's residual weight: 1 / its noise sigma (currents' or angles', ``config``)."""
     return np.array([1.0 / (config.current_sigma if c.startswith("i") else config.angle_sigma) for c in seq.channels])
 
 
@@ -300,7 +306,7 @@ class Identification:
 
     plant: Plant
     estimates: tuple[ParameterEstimate, ...]
-    analysis: object  # identifiability.Analysis
+    analysis: identifiability.Analysis
     cost_prior: float
     cost: float
     iterations: int

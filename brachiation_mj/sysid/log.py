@@ -197,7 +197,8 @@ def write_log(log: Log, path: str | Path) -> Path:
         if suffix == ".npz":
             meta = np.array([f"{k}: {v}" for k, v in log.meta.items()], dtype=str)
             with open(tmp, "wb") as handle:  # a handle: savez would append .npz to the temporary name
-                np.savez(handle, format=np.array(LOG_FORMAT), version=np.array(LOG_VERSION), meta=meta, **cols)
+                # numpy's stub reads **cols as possibly naming savez's allow_pickle; the names are the log's columns
+                np.savez(handle, format=np.array(LOG_FORMAT), version=np.array(LOG_VERSION), meta=meta, **cols)  # type: ignore[arg-type]
         else:
             buf = io.StringIO()
             buf.write(f"# {LOG_FORMAT} version {LOG_VERSION}\n")
