@@ -28,12 +28,15 @@ import warnings
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
 from brachiation_mj._checks import check_int, check_nonnegative, check_number
 from brachiation_mj.errors import BrachiationError, ParameterError
+
+if TYPE_CHECKING:
+    import zarr
 
 
 class AtlasStoreError(BrachiationError, ValueError):
@@ -95,7 +98,9 @@ def _decimals(x: float) -> int:
 def parse_range(name: str, text: str | float | Sequence[float]) -> tuple[float, ...]:
     """An axis from ``start:stop:step`` (inclusive; the step must divide the range), a comma
     list ``a,b,c`` (strictly increasing), one number, or a sequence of numbers."""
-    if isinstance(text, (int, float)) and not isinstance(text, bool):
+    if isinstance(text, bool):
+        raise ParameterError(f"--{name} must be numbers, got {text!r}")
+    if isinstance(text, (int, float)):
         return (check_number(name, text),)
     if not isinstance(text, str):
         values = tuple(check_number(f"{name}[{i}]", v) for i, v in enumerate(text))
@@ -341,8 +346,11 @@ class AtlasStore:
             return None
         if attrs.get("brachiation_mj_atlas") != FORMAT_VERSION or "grid" not in attrs:
             return None
+        grid = attrs["grid"]
+        if not isinstance(grid, dict):
+            return None
         try:
-            return Grid.from_dict(attrs["grid"])
+            return Grid.from_dict(grid)
         except (KeyError, TypeError, ValueError):
             return None
 
@@ -387,9 +395,13 @@ class AtlasStore:
             tmp.rename(self.path)
         self._group = zarr.open_group(str(self.path), mode="r+")
 
+    def _array(self, name: str) -> zarr.Array:
+        """The store's array ``name`` (every variable of :data:`VARIABLES` is an array of the group)."""
+        return cast("zarr.Array", self._group[name])
+
     def done(self) -> np.ndarray:
         """The grid-shaped mask of points already stored."""
-        return np.asarray(self._group["done"][...], dtype=bool)
+        return np.asarray(self._array("done")[...], dtype=bool)
 
     def write(self, unit: WorkUnit, results: Sequence[dict[str, Any]]) -> None:
         """Store one unit's results (one dict per T, in order); ``done`` is written last."""
@@ -406,8 +418,8 @@ class AtlasStore:
                 if name == "status":
                     v = status_code(v) if isinstance(v, str) else (fill if v is None else v)
                 vals.append(fill if v is None else v)
-            self._group[name][sel] = np.asarray(vals, dtype=dtype)
-        self._group["done"][sel] = np.ones(unit.points, dtype=bool)
+            self._array(name)[sel] = np.asarray(vals, dtype=dtype)
+        self._array("done")[sel] = np.ones(unit.points, dtype=bool)
 
 
 def open_dataset(path: str | Path):
@@ -436,4 +448,5 @@ def iter_points(grid: Grid) -> Iterator[dict[str, Any]]:
 
 
 def grid_json(grid: Grid) -> str:
+    """``grid`` as JSON, keys sorted (one text per grid)."""
     return json.dumps(grid.to_dict(), sort_keys=True)

@@ -14,7 +14,7 @@ compares, with MuJoCo's contacts disabled (this is about the equations, not the 
 - every printed term of eq. 2-9 and eqs. 3-1 .. 3-3 (:mod:`brachiation_mj.robot.printed`), each evaluated
   with every other quantity correct so that each typo shows alone.
 
-Relative errors are max over states of |x - ref| divided by max over states of |ref|, taken
+Relative errors are max over states of ``|x - ref|`` divided by max over states of ``|ref|``, taken
 per matrix entry or vector component and then maximised (a scale-aware relative error that
 stays meaningful where a component passes through zero).
 """
@@ -76,6 +76,8 @@ TORQUE_RANGE: float = 2.0
 
 @dataclass(frozen=True)
 class TermError:
+    """One printed term's largest relative error against the correct one, and whether it agrees."""
+
     term: str
     max_rel_err: float
     agrees: bool
@@ -125,7 +127,7 @@ class CrosscheckReport:
 
 
 def rel_err(x: np.ndarray, ref: np.ndarray) -> float:
-    """max |x - ref| / max |ref| over the batch (axis 0), maximised over the other axes."""
+    """``max |x - ref| / max |ref|`` over the batch (axis 0), maximised over the other axes."""
     x = np.asarray(x, dtype=float)
     ref = np.asarray(ref, dtype=float)
     scale = np.max(np.abs(ref), axis=0)
@@ -183,7 +185,7 @@ def smooth_torques(t: np.ndarray) -> np.ndarray:
 
 
 def trajectory_error(robot: RobotParams = PAPER_ROBOT, duration: float = SWING_TIME) -> float:
-    """Max |theta_mujoco - theta_analytic| (rad) over ``duration`` from the initial posture."""
+    """Max ``|theta_mujoco - theta_analytic|`` (rad) over ``duration`` from the initial posture."""
     nstep = int(round(duration / DT))
     t = np.arange(nstep) * DT
     u = smooth_torques(t)
@@ -203,7 +205,7 @@ def trajectory_error(robot: RobotParams = PAPER_ROBOT, duration: float = SWING_T
 def energy_drift(robot: RobotParams = PAPER_ROBOT, duration: float = ENERGY_DURATION) -> tuple[float, float]:
     """Relative drift of total energy over a free swing with mu = 0: (MuJoCo, analytic).
 
-    Drift is max |E(t) - E(0)| divided by the swing's energy scale, the largest kinetic energy
+    Drift is ``max |E(t) - E(0)|`` divided by the swing's energy scale, the largest kinetic energy
     reached (the energy exchanged between potential and kinetic forms).
     """
     free = robot.replace(mu1=0.0, mu2=0.0, mu3=0.0)

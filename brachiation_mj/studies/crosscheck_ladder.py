@@ -10,6 +10,7 @@ against the pinned one's (:func:`track_free`); :func:`run_ladder` gathers them i
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
@@ -20,6 +21,9 @@ from brachiation_mj.mjcf.conventions import ACTUATORS, to_mujoco, to_paper
 from brachiation_mj.robot import dynamics
 from brachiation_mj.robot.params import PAPER_ROBOT, RobotParams
 from brachiation_mj.studies.crosscheck_equations import no_contact, rel_err, sample_states
+
+if TYPE_CHECKING:
+    from brachiation_mj.mjcf.hands import HandSpec
 
 #: Tolerances of the ladder cross-check: the hold equality is soft (MuJoCo's impedance stops at
 #: 0.9999, which leaves a few 1e-4 of relative acceleration), the landing point within 0.5 mm.
@@ -85,7 +89,7 @@ def _hand2_from_hand1(q, qd, robot: RobotParams) -> tuple[np.ndarray, np.ndarray
     return pos, vel
 
 
-def free_model_accelerations(hand: str, q, qd, u, robot: RobotParams = PAPER_ROBOT) -> np.ndarray:
+def free_model_accelerations(hand: HandSpec, q, qd, u, robot: RobotParams = PAPER_ROBOT) -> np.ndarray:
     """The free model's (theta1'', theta2'', theta3'') with ``hand`` holding bar_pivot, contacts
     off, at n states (q, qd: paper order, the robot's own angles) under shoulder torques u (N m).
 
@@ -206,11 +210,11 @@ def run_ladder(
         floating_qacc_max_rel_err_hand1=err1,
         floating_qacc_max_rel_err_hand2=err2,
         landing_difference_m=float(np.hypot(landed[0] - pinned[0], landed[1] - pinned[1])),
-        landing_pinned_m=tuple(pinned),
+        landing_pinned_m=pinned,
         landing_free_m=landed,
         swing_T_s=float(trajectory.T),
         hold_constraint_max_m=drift,
-        solref=tuple(free.HOLD_SOLREF),
+        solref=free.HOLD_SOLREF,
         solimp=tuple(free.HOLD_SOLIMP),
     )
 

@@ -45,6 +45,8 @@ STAGES: tuple[str, ...] = (
 
 @dataclass(frozen=True)
 class DemoResult:
+    """The demo job's report, the folder it wrote, the files in it and the report as Markdown."""
+
     report: dict[str, Any]
     out_dir: Path
     files: tuple[str, ...]
@@ -160,7 +162,7 @@ def run_demo(
             "least_violation_by_continuation_nm": continuation,
             "continuation_path": [{"T": p.T, "slack_nm": p.slack_nm, "status": p.status} for p in path],
             "effort": at_07.effort_n2m2s,
-            "window_s": list(auto.window_s) if getattr(auto, "window_s", None) else None,
+            "window_s": list(window) if (window := getattr(auto, "window_s", None)) else None,
             "least_effort_T_s": auto.T,
             "least_effort": auto.effort_n2m2s,
         }
@@ -230,13 +232,14 @@ def run_demo(
             swing_plans.remember_plan(2, auto)
         from brachiation_mj.render import ladder_video
 
-        recorder = ladder_video.LadderRecorder()
-        lad = gait.run_gait(22, seed=seed, frame_callback=recorder, controller=controller)
+        ladder_recorder = ladder_video.LadderRecorder()
+        lad = gait.run_gait(22, seed=seed, frame_callback=ladder_recorder, controller=controller)
         report["ladder"] = lad.to_dict()
         (tmp / "ladder.json").write_text(json.dumps(_jsonable(report["ladder"]), indent=2) + "\n")
         # its video: the stick style following the robot, 2x slow motion, 960x540 at 30 fps
+        assert ladder_recorder.recording is not None  # run_gait called it at each step
         info = ladder_video.render_ladder(
-            recorder.recording,
+            ladder_recorder.recording,
             render.slowmo_name(tmp / "ladder.mp4", ladder_video.DEFAULT_SLOWMO),
             ladder_video.LadderVideoOptions(),
         )

@@ -42,6 +42,7 @@ from __future__ import annotations
 import collections
 import math
 from bisect import bisect_right
+from typing import Protocol
 
 import mujoco
 import numpy as np
@@ -241,7 +242,16 @@ def supported(env) -> bool:
     )
 
 
-def run(env, policy: LeanPolicy) -> bool:
+class FractionPolicy(Protocol):
+    """What :func:`run` plays: ``reset()`` before the episode, then ``(t, q, qd) -> (f2, f3)``
+    supply fractions from Python-float paper-order state (:class:`LeanPolicy`, or a perturbed one)."""
+
+    def reset(self) -> None: ...
+
+    def __call__(self, t: float, q: list[float], qd: list[float], /) -> tuple[float, float]: ...
+
+
+def run(env, policy: FractionPolicy) -> bool:
     """Play the episode ``env.reset()`` has just begun (``env`` a swing_grasp environment,
     :func:`supported`) under ``policy`` until dm_control's loop would end it; the outcome is
     ``env.task.outcome``, the model's draw is left applied (the caller restores it, as after
@@ -277,4 +287,4 @@ def run(env, policy: LeanPolicy) -> bool:
             return True  # dm_control's end of an episode
 
 
-__all__ = ["LeanPolicy", "lean_policy", "run", "supported"]
+__all__ = ["FractionPolicy", "LeanPolicy", "lean_policy", "run", "supported"]

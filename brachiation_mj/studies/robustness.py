@@ -77,7 +77,8 @@ def with_level(scenario: sc.Scenario, factor: str, level: float) -> sc.Scenario:
         if level != int(level):
             raise ParameterError(f"encoder level must be a whole number of counts, got {level!r}")
         return dataclasses.replace(scenario, encoder=int(level))
-    return dataclasses.replace(scenario, **{factor: level})
+    change: dict[str, Any] = {factor: level}
+    return dataclasses.replace(scenario, **change)
 
 
 def _task_scenario(scenario: sc.Scenario) -> sc.Scenario:
@@ -244,11 +245,11 @@ class Result:
 
     @property
     def grasp_times_s(self) -> list[float]:
-        return [float(e.time_s) for e in self.episodes if e.grasped]
+        return [float(e.time_s) for e in self.episodes if e.grasped and e.time_s is not None]
 
     @property
     def impact_speeds_mps(self) -> list[float]:
-        return [float(e.impact_speed_mps) for e in self.episodes if e.grasped]
+        return [float(e.impact_speed_mps) for e in self.episodes if e.grasped and e.impact_speed_mps is not None]
 
     def to_dict(self) -> dict[str, Any]:
         return {

@@ -146,6 +146,7 @@ def episode_specs(criterion: str, seed: int, window_s: float, levels: int = LEVE
             for r in range(crit.repetitions):
                 s = episode_seed(seed, criterion, p, i, r)
                 if criterion == "model":
+                    assert p is not None  # the model criterion's parameters are named
                     value = model_value(p, level)
                     pert = Perturbation(parameter=p, value=value, seed=s)
                     level = value
@@ -198,7 +199,10 @@ class Result:
     def scores(self, controller: str) -> dict[str, float]:
         """Each criterion's score of ``controller`` (:mod:`.scoring`)."""
         recs = [r for r in self.records if r.controller == controller]
-        return {c: scoring.criterion_score(c, scoring.successes_by_level(recs, c)) for c in self.config.criteria}
+        return {
+            c: scoring.criterion_score(c, scoring.successes_by_level(recs, c))
+            for c in check_criteria(self.config.criteria)
+        }
 
     def overall(self, controller: str) -> float:
         return scoring.overall(self.scores(controller))
@@ -212,7 +216,7 @@ class Result:
             "seed": self.config.seed,
             "levels": self.config.levels,
             "time_limit_s": self.config.time_limit,
-            "criteria": list(self.config.criteria),
+            "criteria": list(check_criteria(self.config.criteria)),
             "engine": self.engine,
             "controllers": {},
         }
@@ -240,7 +244,7 @@ def run(trajectory: Trajectory, config: Config, progress: Progress | None = None
     check_swing_task_gap(trajectory, "the RealAIGym protocol")
     start = time.perf_counter()
     window = float(trajectory.t[-1])
-    specs = [s for c in config.criteria for s in episode_specs(c, config.seed, window, config.levels)]
+    specs = [s for c in check_criteria(config.criteria) for s in episode_specs(c, config.seed, window, config.levels)]
     got: list[EpisodeRecord] = []
 
     def units(n_workers: int) -> tuple[list, int]:
