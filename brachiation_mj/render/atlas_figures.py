@@ -138,7 +138,7 @@ def draw_atlas(ds: Any, out_dir: str | Path) -> list[Path]:
             continue
         fig, (a1, a2) = plt.subplots(2, 1, figsize=SWEEP_SIZE_IN, sharex=True)
         for ih, hand in enumerate(ds["hand"].values):
-            sel = [slice(None)] * 6
+            sel: list[int | slice] = [slice(None)] * 6
             sel[0], sel[2], sel[3] = ih, jx, iz
             sel[4 if axis == "gear" else 5] = slice(None)
             sel[5 if axis == "gear" else 4] = ip if axis == "gear" else ig

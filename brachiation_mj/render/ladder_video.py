@@ -166,6 +166,7 @@ class LadderRecorder:
         elif traversal is not self._trav:
             return  # a later episode
         rec = self.recording
+        assert rec is not None  # made on the first call
         sw = traversal.swing
         r = sw.record if sw is not None else None
         phase = PHASES.index(traversal.phase)
@@ -241,7 +242,7 @@ class LadderFrames:
             else np.zeros(0, int)
         )
         self.ghost_idx = np.minimum(self.ghost_idx, self.t.size - 1)
-        self._starts = {}
+        self._starts: dict[int, int] = {}
         for k, s in enumerate(a["swing"]):
             self._starts.setdefault(int(s), k)
         self._hand_site = {1: SITES.index("hook1_tip"), 2: SITES.index("hook2_tip")}
@@ -249,7 +250,7 @@ class LadderFrames:
     # -- geometry -----------------------------------------------------------------------
     def index(self, t: float) -> int:
         """The last recorded step at or before ``t`` (s from the first)."""
-        return int(min(max(np.searchsorted(self.t, t + 1e-12, side="right") - 1, 0), self.t.size - 1))
+        return min(max(int(np.searchsorted(self.t, t + 1e-12, side="right")) - 1, 0), self.t.size - 1)
 
     def sample(self, t: float) -> tuple[np.ndarray, np.ndarray, float]:
         """(points (4, 2), qpos, camera x) at ``t`` (linear between steps)."""
@@ -328,17 +329,20 @@ class LadderFrames:
         self.painter.paint(scene, points, ghosts, trail, line_px)
 
     def render(self, t: float, out: np.ndarray) -> np.ndarray:
+        screen = self.screen
+        if screen is None:
+            raise StateError("these frames were made without an offscreen context: nothing to render into")
         points, qpos, cx = self.sample(t)
         k = self.index(t)
         self.data.qpos[:] = qpos
         mujoco.mj_forward(self.model, self.data)
         self.data.cam_xpos[self._cam, 0] = cx  # the side camera, moved along x only
-        self.screen.update(self.data, CAMERA, self.option)
-        set_flags(self.screen.scene, "stick", False)
-        self.decorate(self.screen.scene, t, k, points, cx)
+        screen.update(self.data, CAMERA, self.option)
+        set_flags(screen.scene, "stick", False)
+        self.decorate(screen.scene, t, k, points, cx)
         overlay = self.overlay(t, k) if self.options.overlay else None
         texts = self.labels(cx) if self.options.bar_numbers else None
-        return self.screen.render(out, overlay, texts)
+        return screen.render(out, overlay, texts)
 
 
 def check_video(path: str | Path, options: LadderVideoOptions) -> Path:

@@ -50,6 +50,7 @@ class StickStyle:
 
 
 def site_ids(model: mujoco.MjModel) -> np.ndarray:
+    """The ids of :data:`SITES` in ``model``, in that order."""
     ids = []
     for name in SITES:
         i = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, name)
@@ -72,6 +73,7 @@ def bar_circles(model: mujoco.MjModel) -> list[tuple[np.ndarray, float]]:
 
 
 def stick_option() -> mujoco.MjvOption:
+    """Visual options of the stick style: no geom or site group drawn (the sticks are added to the scene)."""
     opt = mujoco.MjvOption()
     opt.geomgroup[:] = 0
     opt.sitegroup[:] = 0
@@ -79,6 +81,7 @@ def stick_option() -> mujoco.MjvOption:
 
 
 def realistic_option() -> mujoco.MjvOption:
+    """Visual options of the realistic style: the world's and the robot's visual geoms, no sites."""
     opt = mujoco.MjvOption()
     opt.geomgroup[:] = 0
     opt.geomgroup[:3] = 1  # world (bars, floor) and the robot's visual geoms
@@ -87,6 +90,7 @@ def realistic_option() -> mujoco.MjvOption:
 
 
 def set_flags(scene: mujoco.MjvScene, style: str, shadows: bool) -> None:
+    """Set ``scene``'s render flags for ``style`` (shadows and reflections per ``shadows``)."""
     flags = scene.flags
     flags[mujoco.mjtRndFlag.mjRND_SHADOW] = int(shadows)
     flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = int(shadows)

@@ -28,7 +28,7 @@ import mujoco
 import numpy as np
 
 from brachiation_mj.atomic import atomic_path
-from brachiation_mj.errors import ParameterError
+from brachiation_mj.errors import ParameterError, StateError
 from brachiation_mj.render.motion import Motion, PoseSampler
 from brachiation_mj.render.offscreen import Offscreen, check_size
 from brachiation_mj.render.scene import (
@@ -99,6 +99,8 @@ class VideoOptions:
 
 @dataclass(frozen=True)
 class VideoInfo:
+    """A written video: its file, frame count, rate (fps), size (px) and durations (s)."""
+
     path: Path
     frames: int
     fps: float
@@ -129,6 +131,7 @@ def slowmo_name(path: str | Path, slowmo: float) -> Path:
 
 
 def output_suffix(path: str | Path) -> str:
+    """The video file's suffix (lower case), one of :data:`FORMATS`; ParameterError otherwise."""
     suffix = Path(path).suffix.lower()
     if suffix not in FORMATS:
         raise ParameterError(f"cannot write video {str(path)!r}: the name must end in {' or '.join(FORMATS)}")
@@ -203,16 +206,19 @@ class FrameBuilder:
     def render(self, t: float, out: np.ndarray, ghosts_until: float | None = None) -> np.ndarray:
         """Render the frame of time ``t`` into ``out`` (rows bottom-up, colours inverted in
         the stick style: see :meth:`image`)."""
+        screen = self.screen
+        if screen is None:
+            raise StateError("this builder was made without an offscreen context: nothing to render into")
         qpos, torque = self.motion.at(t)
         self.data.qpos[:] = qpos[0]
         mujoco.mj_forward(self.model, self.data)
-        self.screen.update(self.data, self.options.camera_name, self.option)
-        set_flags(self.screen.scene, self.options.style, self.options.shadows_on)
+        screen.update(self.data, self.options.camera_name, self.option)
+        set_flags(screen.scene, self.options.style, self.options.shadows_on)
         points = self.sampler.points(qpos)[0]
         if self.options.style == "stick":
-            self.decorate(self.screen.scene, t, ghosts_until, points)
+            self.decorate(screen.scene, t, ghosts_until, points)
         overlay = self._overlay(t, torque[0], points[2]) if self.options.overlay else None
-        return self.screen.render(out, overlay)
+        return screen.render(out, overlay)
 
 
 # ---------------------------------------------------------------------------- encoders

@@ -303,7 +303,7 @@ class Session:
         self.task_kwargs = dict(task_kwargs or {})
         if "random" in self.task_kwargs:
             raise ParameterError("task_kwargs must not hold random: the session seeds the task (seed)")
-        self._policy = None
+        self._policy: Callable[[Any], np.ndarray] | None = None
         self.env = None
 
     def load(self):
@@ -314,6 +314,7 @@ class Session:
         return self.env
 
     def __call__(self, time_step) -> np.ndarray:
+        assert self._policy is not None  # the viewer calls load() first
         return self._policy(time_step)
 
 
@@ -323,15 +324,16 @@ def launch(
     trajectory: str | Path | None = None,
     *,
     seed: int = 0,
-    width: int = 1024,
-    height: int = 768,
+    size: tuple[int, int] = (1024, 768),
     progress: Progress | None = None,
     factory: PolicyFactory | None = None,
     task_kwargs: dict[str, Any] | None = None,
 ) -> None:
     """Open dm_control's viewer on ``brachiation/<task>`` (``task_kwargs``) with ``policy``
     running -- or, if given, the policies of ``factory`` (``policy`` then only names it in
-    the title); returns when the window is closed. See the module docstring for policies and keys."""
+    the title); returns when the window is closed. ``size``: the window's (width, height) in
+    pixels. See the module docstring for policies and keys."""
+    width, height = size
     prepare_backend()
     from brachiation_mj._checks import check_choice
 

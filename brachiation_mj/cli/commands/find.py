@@ -142,7 +142,7 @@ def run(args: argparse.Namespace) -> int:
     if T_arg != "auto":
         if args.method == "paper":
             swing_steps(args.T)  # ParameterError naming the value unless whole DT steps
-        T = check_swing_time(args.T)
+        T: float | str = check_swing_time(args.T)
     elif args.method == "paper":
         raise ParameterError("--T auto is for --method collocation only")
     else:
@@ -186,6 +186,7 @@ def run(args: argparse.Namespace) -> int:
         else:
             from brachiation_mj.planning import paper_method
 
+            assert not isinstance(T, str)  # --T auto is refused for the paper method above
             res = paper_method.find(T, seed=args.seed, progress=progress)
     finally:
         if bar is not None:

@@ -5,8 +5,12 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from typing import TYPE_CHECKING
 
 from brachiation_mj.cli.scenario_args import add_factor_flags, apply_factor_flags, factor_levels
+
+if TYPE_CHECKING:
+    from brachiation_mj.render.ladder_video import LadderVideoOptions
 
 
 def add_parser(subparsers) -> None:
@@ -70,7 +74,7 @@ def add_parser(subparsers) -> None:
     p.set_defaults(run=run)
 
 
-def _check(args) -> None:
+def _check(args) -> LadderVideoOptions | None:
     import math
 
     from brachiation_mj._checks import check_episode_seeds
@@ -180,7 +184,7 @@ def run(args: argparse.Namespace) -> int:
     d = ev.to_dict()
     if engine_info is not None:
         d["engine"] = engine_info
-    if recorder is not None:
+    if recorder is not None and options is not None:  # both or neither
         from brachiation_mj.errors import StateError
         from brachiation_mj.render import slowmo_name
 

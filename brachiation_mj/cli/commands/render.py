@@ -7,6 +7,7 @@ import json
 import re
 import sys
 from pathlib import Path
+from typing import Any
 
 from brachiation_mj.errors import ParameterError
 
@@ -94,7 +95,7 @@ def run(args) -> int:
         check_output(args.diagram, name="--diagram")
     traj = Trajectory.load(args.trajectory)
     progress = None
-    bars = []
+    bars: list[Any] = []  # the tqdm bar, once made
     if not args.json:
         from tqdm import tqdm
 

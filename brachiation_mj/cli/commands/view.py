@@ -123,8 +123,7 @@ def run(args) -> int:
         args.policy,
         args.trajectory,
         seed=args.seed,
-        width=width,
-        height=height,
+        size=(width, height),
         factory=factory,
         task_kwargs=task_kwargs,
     )
