@@ -8,7 +8,9 @@ env = suite.load("brachiation", "swing_grasp", task_kwargs={"random": 0})
 
 from __future__ import annotations
 
+import dataclasses
 import inspect
+import typing
 
 from dm_control.rl import control
 
@@ -27,6 +29,20 @@ BENCHMARKING: tuple[tuple[str, str], ...] = tuple(
     (domain, task) for domain in sorted(_DOMAINS) for task in _DOMAINS[domain].SUITE.tagged("benchmarking")
 )
 TASKS_BY_DOMAIN: dict[str, tuple[str, ...]] = {d: tuple(m.SUITE) for d, m in _DOMAINS.items()}
+
+
+def task_option_names(factory) -> list[str]:
+    """The ``task_kwargs`` names a task factory takes: its named parameters but
+    ``environment_kwargs``, and where it takes ``options`` (an options dataclass) and
+    ``**overrides``, the dataclass's fields (:func:`brachiation_mj.planning.overrides.with_overrides`)."""
+    params = inspect.signature(factory).parameters
+    names = [n for n, p in params.items() if p.kind is not p.VAR_KEYWORD and n != "environment_kwargs"]
+    if "options" in params and any(p.kind is p.VAR_KEYWORD for p in params.values()):
+        hint = typing.get_type_hints(factory).get("options")
+        for cls in typing.get_args(hint) or (hint,):
+            if isinstance(cls, type) and dataclasses.is_dataclass(cls):
+                names += [f.name for f in dataclasses.fields(cls)]
+    return names
 
 
 def load(
@@ -54,7 +70,7 @@ def load(
     if environment_kwargs is not None and not isinstance(environment_kwargs, dict):
         raise ParameterError(f"environment_kwargs must be a dict, got {type(environment_kwargs).__name__}")
     task_kwargs = dict(task_kwargs or {})
-    valid = [p for p in inspect.signature(factory).parameters if p != "environment_kwargs"]
+    valid = task_option_names(factory)
     unknown = sorted(set(task_kwargs) - set(valid))
     if unknown:
         raise ParameterError(f"unknown task_kwargs {unknown} for {domain_name}/{task_name}; valid: {', '.join(valid)}")
@@ -67,4 +83,4 @@ def load(
     return env
 
 
-__all__ = ["ALL_TASKS", "BENCHMARKING", "SUITE", "TASKS_BY_DOMAIN", "load"]
+__all__ = ["ALL_TASKS", "BENCHMARKING", "SUITE", "TASKS_BY_DOMAIN", "load", "task_option_names"]

@@ -33,7 +33,9 @@ height, grasp time, impact speed, energy).
 from __future__ import annotations
 
 import collections
+import dataclasses
 import math
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -43,6 +45,7 @@ from dm_control.suite import base
 from dm_env import specs
 
 from brachiation_mj._checks import check_environment_kwargs, check_int, check_nonnegative, check_positive, check_random
+from brachiation_mj.errors import ParameterError
 from brachiation_mj.mjcf import free
 from brachiation_mj.mjcf.conventions import ACTUATORS
 from brachiation_mj.mjcf.hands import CAPTURE_RADIUS, MAX_GRASP_SPEED
@@ -56,6 +59,7 @@ from brachiation_mj.mjcf.ladder_model import (
     ladder_geometry,
     ladder_model,
 )
+from brachiation_mj.planning.overrides import with_overrides
 from brachiation_mj.robot.params import DT, bar_spacing
 from brachiation_mj.sim import traversal as tv
 from brachiation_mj.sim.scenario import ANGLE_NOISE, VELOCITY_NOISE
@@ -109,67 +113,83 @@ def _environment(task: LadderTask, time_limit: float | None, environment_kwargs)
     return control.Environment(physics, task, time_limit=limit, **kwargs)
 
 
+@dataclasses.dataclass(frozen=True)
+class LadderOptions:
+    """The ladder tasks' options (``suite.load(..., task_kwargs={...})`` takes the same names):
+    ``bars`` on the ladder (>= 3), the ``dwell_s`` both hands hold (s), the start noise
+    (``angle_noise`` rad, ``velocity_noise`` rad/s, as the swing task's), and the grasp's
+    ``capture_radius`` (m) and ``max_grasp_speed`` (m/s). Checked on construction."""
+
+    bars: int = LADDER_BARS
+    dwell_s: float = tv.DWELL_TIME
+    angle_noise: float = ANGLE_NOISE
+    velocity_noise: float = VELOCITY_NOISE
+    capture_radius: float = CAPTURE_RADIUS
+    max_grasp_speed: float = MAX_GRASP_SPEED
+
+    def __post_init__(self) -> None:
+        set_field = object.__setattr__
+        set_field(self, "bars", check_int("bars", self.bars, low=3))
+        set_field(self, "dwell_s", check_nonnegative("dwell_s", self.dwell_s))
+        set_field(self, "angle_noise", check_nonnegative("angle_noise", self.angle_noise))
+        set_field(self, "velocity_noise", check_nonnegative("velocity_noise", self.velocity_noise))
+        set_field(self, "capture_radius", check_positive("capture_radius", self.capture_radius))
+        set_field(self, "max_grasp_speed", check_positive("max_grasp_speed", self.max_grasp_speed))
+
+
 @SUITE.add("benchmarking")
 def ladder(
+    options: LadderOptions | None = None,
+    *,
     time_limit: float | None = None,
     random=None,
     environment_kwargs=None,
-    bars: int = LADDER_BARS,
-    dwell_s: float = tv.DWELL_TIME,
-    angle_noise: float = ANGLE_NOISE,
-    velocity_noise: float = VELOCITY_NOISE,
-    capture_radius: float = CAPTURE_RADIUS,
-    max_grasp_speed: float = MAX_GRASP_SPEED,
+    **overrides: Any,
 ) -> control.Environment:
     """Brachiate the regular ladder from bars 0 and 1 to bar ``bars - 1`` (time limit: 1.2 s
-    per swing unless given)."""
-    task = LadderTask(
-        False, bars, dwell_s, angle_noise, velocity_noise, capture_radius, max_grasp_speed, time_limit, random=random
-    )
+    per swing unless given); ``options`` (:class:`LadderOptions`, default its defaults) with
+    the fields ``overrides`` names replaced."""
+    task = LadderTask(False, with_overrides(LadderOptions, options, overrides), time_limit, random=random)
     return _environment(task, time_limit, environment_kwargs)
 
 
 @SUITE.add("benchmarking")
 def ladder_irregular(
+    options: LadderOptions | None = None,
+    *,
     time_limit: float | None = None,
     random=None,
     environment_kwargs=None,
-    bars: int = LADDER_BARS,
-    dwell_s: float = tv.DWELL_TIME,
-    angle_noise: float = ANGLE_NOISE,
-    velocity_noise: float = VELOCITY_NOISE,
-    capture_radius: float = CAPTURE_RADIUS,
-    max_grasp_speed: float = MAX_GRASP_SPEED,
+    **overrides: Any,
 ) -> control.Environment:
     """The same on a ladder drawn at every reset (module docstring)."""
-    task = LadderTask(
-        True, bars, dwell_s, angle_noise, velocity_noise, capture_radius, max_grasp_speed, time_limit, random=random
-    )
+    task = LadderTask(True, with_overrides(LadderOptions, options, overrides), time_limit, random=random)
     return _environment(task, time_limit, environment_kwargs)
 
 
 class LadderTask(base.Task):
-    """Brachiate to the last bar (see the module docstring)."""
+    """Brachiate to the last bar (see the module docstring): the regular ladder, or with
+    ``irregular`` one drawn at every reset; ``options`` (:class:`LadderOptions`), the
+    ``time_limit`` (s; default 1.2 s per swing) and the task's ``random``."""
 
     def __init__(
         self,
         irregular: bool = False,
-        n_bars: int = LADDER_BARS,
-        dwell_s: float = tv.DWELL_TIME,
-        angle_noise: float = ANGLE_NOISE,
-        velocity_noise: float = VELOCITY_NOISE,
-        capture_radius: float = CAPTURE_RADIUS,
-        max_grasp_speed: float = MAX_GRASP_SPEED,
+        options: LadderOptions | None = None,
         time_limit: float | None = None,
         random=None,
     ):
+        opts = LadderOptions() if options is None else options
+        if not isinstance(opts, LadderOptions):
+            raise ParameterError(f"options must be a LadderOptions, got {opts!r}")
         self.irregular = bool(irregular)
-        self.n_bars = check_int("bars", n_bars, low=3)
-        self.dwell_s = check_nonnegative("dwell_s", dwell_s)
-        self._angle_noise = check_nonnegative("angle_noise", angle_noise)
-        self._velocity_noise = check_nonnegative("velocity_noise", velocity_noise)
-        self._capture_radius = check_positive("capture_radius", capture_radius)
-        self._max_grasp_speed = check_positive("max_grasp_speed", max_grasp_speed)
+        self.options = opts
+        self.n_bars = opts.bars
+        self.dwell_s = opts.dwell_s
+        self._angle_noise = opts.angle_noise
+        self._velocity_noise = opts.velocity_noise
+        self._capture_radius = opts.capture_radius
+        self._max_grasp_speed = opts.max_grasp_speed
         self._time_limit = (
             (self.n_bars - 2) * tv.SWING_TIME_LIMIT if time_limit is None else check_positive("time_limit", time_limit)
         )
@@ -294,6 +314,7 @@ class LadderTask(base.Task):
 
 __all__ = [
     "HEIGHT_RANGE",
+    "LadderOptions",
     "LadderPhysics",
     "LadderTask",
     "SHAPING_WEIGHT",

@@ -96,6 +96,8 @@ class Physics(dm_mujoco.Physics):
         self.divergence = None
 
     def step(self, nstep: int = 1) -> None:
+        """Advance the simulation by ``nstep`` physics steps (one control step); a step that
+        raises a MuJoCo warning is undone and recorded as the divergence (see the class docstring)."""
         # dm_control's Physics.step (legacy or not) with its check_invalid_state inlined: the
         # warning counters are compared after the step, and on a new warning the state saved
         # before it is restored (as the PhysicsError dm_control would raise was handled).

@@ -97,6 +97,7 @@ class SubstepPhysics(Physics):
     after_substep: Callable[[Physics], None] | None = None
 
     def step(self, nstep: int = 1) -> None:
+        """``nstep`` single physics steps, :attr:`after_substep` called after each."""
         for _ in range(nstep):
             super().step(1)
             if self.after_substep is not None:
