@@ -64,7 +64,7 @@ puts the tip on the bar's axis at rest; there the finger (a 4 mm capsule 14 mm f
 is 14 mm from the axis, just short of the 14.5 mm at which it touches the 10 mm bar (touch
 gap 0.5 mm): the catch region is the part of the 5 mm capture disc on the far side of the
 axis from the finger. With a target offset y* = (dx, dz) the terminal cost becomes
-(J e_N - (y*, 0))^T W (J e_N - (y*, 0)) + eps |e_N|^2, i.e. e^T Q_f e - 2 s_N^T e with
+(J e_N - (y*, 0))^T W (J e_N - (y*, 0)) + eps ``|e_N|^2``, i.e. e^T Q_f e - 2 s_N^T e with
 s_N = J^T W (y*, 0), and the optimal control gains an affine term
 (:func:`terminal_feedforward`):
 
@@ -85,11 +85,15 @@ exact start (ideal torques) the tip ends 2.2 mm along the offset's direction (te
 
 from __future__ import annotations
 
+import dataclasses
+from typing import Any
+
 import mujoco
 import numpy as np
 
 from brachiation_mj.errors import ParameterError
 from brachiation_mj.mjcf import conventions, loader
+from brachiation_mj.planning.overrides import with_overrides
 from brachiation_mj.planning.trajectory import Trajectory
 from brachiation_mj.robot import kinematics
 from brachiation_mj.robot.motor import drive_voltage, torque_limits
@@ -265,14 +269,30 @@ def riccati(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray, Qf: np.n
     return K, P
 
 
+@dataclasses.dataclass(frozen=True)
+class TVLQRWeights:
+    """The costs of :class:`TVLQRController`: the running state weights (6, the diagonal of Q
+    on (q, qd) errors), the torque weight (R = weight * I), and the hand-space terminal cost's
+    scales (:func:`terminal_cost`: hand position in m, hand speed in m/s, the regularization
+    of the joint-space rest). Checked by the controller."""
+
+    state_weights: tuple[float, ...] = STATE_WEIGHTS
+    torque_weight: float = TORQUE_WEIGHT
+    hand_position_scale: float = HAND_POSITION_SCALE
+    hand_speed_scale: float = HAND_SPEED_SCALE
+    terminal_regularization: float = TERMINAL_REGULARIZATION
+
+
 class TVLQRController:
     """Planned torque minus K(t) times the full-state error, saturated, as dcmotor voltages.
 
     Same interface as :class:`~brachiation_mj.control.tracking.TrackingController`:
     ``reset()``, ``planned(t)``, ``torque(t, q, qd)``, ``voltage(t, q, qd)`` (paper order).
-    ``linearization=(A, B)`` reuses one from :func:`linearize` (it depends on the plan only);
-    ``terminal`` replaces the hand-space terminal cost by a given 6 x 6 Q_f (for comparisons,
-    e.g. the joint-space one the project first tried). ``hand_target_offset_m`` (x, z in m)
+    ``weights`` (:class:`TVLQRWeights`, default its defaults) with the fields ``overrides``
+    names replaced (``TVLQRController(traj, torque_weight=2.0)``). ``linearization=(A, B)``
+    reuses one from :func:`linearize` (it depends on the plan only); ``terminal`` replaces the
+    hand-space terminal cost by a given 6 x 6 Q_f (for comparisons, e.g. the joint-space one
+    the project first tried). ``hand_target_offset_m`` (x, z in m)
     moves the terminal cost's hand target off the plan's end (e.g. :func:`seat_offset`); its
     feed-forward is ``ff`` (N + 1, 2) in N m, zero without one.
     """
@@ -281,25 +301,24 @@ class TVLQRController:
         self,
         trajectory: Trajectory,
         motor: MotorParams = PAPER_MOTOR,
-        state_weights=STATE_WEIGHTS,
-        torque_weight: float = TORQUE_WEIGHT,
-        hand_position_scale: float = HAND_POSITION_SCALE,
-        hand_speed_scale: float = HAND_SPEED_SCALE,
-        terminal_regularization: float = TERMINAL_REGULARIZATION,
+        weights: TVLQRWeights | None = None,
         linearization: tuple[np.ndarray, np.ndarray] | None = None,
         terminal: np.ndarray | None = None,
         hand_target_offset_m=(0.0, 0.0),
+        **overrides: Any,
     ) -> None:
         if not isinstance(trajectory, Trajectory):
             raise ParameterError(f"trajectory must be a Trajectory, got {type(trajectory).__name__}")
         if not isinstance(motor, MotorParams):
             raise ParameterError(f"motor must be a MotorParams, got {type(motor).__name__}")
+        w = with_overrides(TVLQRWeights, weights, overrides)
+        self.weights = w
         self.trajectory = trajectory
         self.motor = motor
-        self.Q = np.diag(_check_vector("state_weights", state_weights, 6))
-        self.R = _positive("torque_weight", torque_weight) * np.eye(2)
+        self.Q = np.diag(_check_vector("state_weights", w.state_weights, 6))
+        self.R = _positive("torque_weight", w.torque_weight) * np.eye(2)
         if terminal is None:
-            self.Qf = terminal_cost(trajectory, hand_position_scale, hand_speed_scale, terminal_regularization)
+            self.Qf = terminal_cost(trajectory, w.hand_position_scale, w.hand_speed_scale, w.terminal_regularization)
         else:
             self.Qf = np.asarray(terminal, dtype=float)
             if (
@@ -334,10 +353,10 @@ class TVLQRController:
             J = hand_jacobian(trajectory.q[-1], trajectory.qd[-1], trajectory.robot)
             W = np.diag(
                 [
-                    1 / hand_position_scale**2,
-                    1 / hand_position_scale**2,
-                    1 / hand_speed_scale**2,
-                    1 / hand_speed_scale**2,
+                    1 / w.hand_position_scale**2,
+                    1 / w.hand_position_scale**2,
+                    1 / w.hand_speed_scale**2,
+                    1 / w.hand_speed_scale**2,
                 ]
             )
             s_n = J.T @ W @ np.array([offset[0], offset[1], 0.0, 0.0])
@@ -422,6 +441,7 @@ __all__ = [
     "TERMINAL_REGULARIZATION",
     "TORQUE_WEIGHT",
     "TVLQRController",
+    "TVLQRWeights",
     "finger_direction",
     "hand_jacobian",
     "linearize",
