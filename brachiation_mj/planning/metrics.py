@@ -1,16 +1,16 @@
 """Figures of merit of a planned swing, one statement each, shared by both planners, the
 demo and ``brachiation-mj find``.
 
-- E1, E2 of the paper (eqs. 3-4, 3-5): E1 = Q1 U4 + Q2 |theta3'(T)|, E2 = |Q3 (theta1f - theta1e)|,
-  U4 = sum over the samples of |U2| + |U3| (N m); weights :class:`Weights`.
+- E1, E2 of the paper (eqs. 3-4, 3-5): ``E1 = Q1 U4 + Q2 |theta3'(T)|``, ``E2 = |Q3 (theta1f - theta1e)|``,
+  U4 = sum over the samples of ``|U2| + |U3|`` (N m); weights :class:`Weights`.
 - effort: the integral of U2^2 + U3^2 over the swing (N^2 m^2 s; trapezoidal rule on the
-  samples); :func:`effort_l1` the integral of |U2| + |U3| (N m s).
+  samples); :func:`effort_l1` the integral of ``|U2| + |U3|`` (N m s).
 - envelope margin: the least distance (N m) of (U2, U3) inside the Table 3 envelope at their
   joint speeds (theta2', theta3'), over the samples and both motors
   (:func:`brachiation_mj.robot.motor.envelope_margin`); negative outside.
 
 Default weights make each term of E1, E2 dimensionless and of order one:
-Q1 = 1 / ((N+1) tau_s), so Q1 U4 is the mean of |U2| + |U3| in units of the stall torque;
+Q1 = 1 / ((N+1) tau_s), so Q1 U4 is the mean of ``|U2| + |U3|`` in units of the stall torque;
 Q2 = 1 / omega_0; Q3 = X / r_bar, so E2 = 1 when an error of theta1 alone (turning the whole
 robot about hook 1, which moves hook 2 by X per radian) puts hook 2 one bar radius off.
 """
@@ -101,7 +101,7 @@ def effort(t, u) -> float:
 
 
 def effort_l1(t, u) -> float:
-    """The integral of |U2| + |U3| (N m s), the paper's L1 effort (trapezoid)."""
+    """The integral of ``|U2| + |U3|`` (N m s), the paper's L1 effort (trapezoid)."""
     return float(np.trapezoid(np.sum(np.abs(np.asarray(u)), axis=1), t))
 
 

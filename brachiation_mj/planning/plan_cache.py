@@ -154,6 +154,7 @@ class Plan:
 
     @property
     def T(self) -> float:
+        """The swing's duration (s)."""
         return float(self.figures["T"])
 
     @property

@@ -100,12 +100,14 @@ def mass_matrix_entries(t2, t3, params: RobotParams = PAPER_ROBOT, cos=np.cos):
     The one statement of A in the project (constants from :func:`lumped_constants`): ``cos``
     is numpy's here, CasADi's in :mod:`brachiation_mj.planning.collocation.symbolic`.
 
-    A11 = m0 l1^2 + m1 a1^2 + I1 + m2 (l1^2 + a2^2 + 2 l1 a2 c23) + I2
-          + m3 (l1^2 + a3^2 + 2 l1 a3 c3) + I3
-    A12 = A21 = m2 (a2^2 + l1 a2 c23) + I2
-    A13 = A31 = m2 (a2^2 + l1 a2 c23) + I2 + m3 (a3^2 + l1 a3 c3) + I3
-    A22 = A23 = A32 = m2 a2^2 + I2
-    A33 = m2 a2^2 + I2 + m3 a3^2 + I3
+    The entries::
+
+        A11 = m0 l1^2 + m1 a1^2 + I1 + m2 (l1^2 + a2^2 + 2 l1 a2 c23) + I2
+              + m3 (l1^2 + a3^2 + 2 l1 a3 c3) + I3
+        A12 = A21 = m2 (a2^2 + l1 a2 c23) + I2
+        A13 = A31 = m2 (a2^2 + l1 a2 c23) + I2 + m3 (a3^2 + l1 a3 c3) + I3
+        A22 = A23 = A32 = m2 a2^2 + I2
+        A33 = m2 a2^2 + I2 + m3 a3^2 + I3
     """
     p = params
     c = lumped_constants(p)
@@ -127,13 +129,13 @@ def mass_matrix_entries(t2, t3, params: RobotParams = PAPER_ROBOT, cos=np.cos):
 
 
 def bias_force_entries(t1, t2, t3, w1, w2, w3, params: RobotParams = PAPER_ROBOT, sin=np.sin):
-    """(W1, W2, W3) of eq. 2-9, elementwise (w = theta'); the one statement of W.
+    """(W1, W2, W3) of eq. 2-9, elementwise (w = theta'); the one statement of W, with
+    phi2 = th1 + th2 + th3, phi3 = th1 + th3::
 
-    W1 = -m2 l1 a2 (2 w1 + w2 + w3)(w2 + w3) s23 - m3 l1 a3 (2 w1 w3 + w3^2) s3
-         + g [(m0 l1 + m1 a1 + m2 l1 + m3 l1) sin th1 + m2 a2 sin phi2 + m3 a3 sin phi3] + mu1 w1
-    W2 = m2 l1 a2 w1^2 s23 + m2 g a2 sin phi2 + mu2 w2
-    W3 = m2 l1 a2 w1^2 s23 + m3 l1 a3 w1^2 s3 + m2 g a2 sin phi2 + m3 g a3 sin phi3 + mu3 w3
-    with phi2 = th1 + th2 + th3, phi3 = th1 + th3.
+        W1 = -m2 l1 a2 (2 w1 + w2 + w3)(w2 + w3) s23 - m3 l1 a3 (2 w1 w3 + w3^2) s3
+             + g [(m0 l1 + m1 a1 + m2 l1 + m3 l1) sin th1 + m2 a2 sin phi2 + m3 a3 sin phi3] + mu1 w1
+        W2 = m2 l1 a2 w1^2 s23 + m2 g a2 sin phi2 + mu2 w2
+        W3 = m2 l1 a2 w1^2 s23 + m3 l1 a3 w1^2 s3 + m2 g a2 sin phi2 + m3 g a3 sin phi3 + mu3 w3
     """
     c = lumped_constants(params)
     s23 = sin(t2 + t3)
@@ -244,9 +246,10 @@ class Eq31Terms(NamedTuple):
     h3s3: Any
 
 
-def theta1_acceleration_terms(c2, s2, c3, s3, w2, w3, a2, a3, params: RobotParams = PAPER_ROBOT) -> Eq31Terms:
-    """:class:`Eq31Terms` from cos/sin of theta2 and theta3 and the rates (w) and accelerations
-    (a) of theta2, theta3; elementwise (numpy arrays broadcast, or CasADi expressions).
+def theta1_acceleration_terms(trig2, trig3, rates, accelerations, params: RobotParams = PAPER_ROBOT) -> Eq31Terms:
+    """:class:`Eq31Terms` from ``trig2`` = (cos, sin) of theta2, ``trig3`` = (cos, sin) of
+    theta3, the ``rates`` (w2, w3) and ``accelerations`` (a2, a3) of theta2, theta3;
+    elementwise (numpy arrays broadcast, or CasADi expressions).
 
     With X = G2 cos th2 + G3, Y = G2 sin th2 (:class:`LumpedConstants`) and
     D = A11 = a0 + 2 (h2 c23 + h3 c3):
@@ -254,6 +257,9 @@ def theta1_acceleration_terms(c2, s2, c3, s3, w2, w3, a2, a3, params: RobotParam
     be = -(A12 a2 + A13 a3 - h2 s23 (w2 + w3)^2 - h3 s3 w3^2) / D,
     ga = -(GM + X c3 - Y s3) / D, de = -(Y c3 + X s3) / D.
     """
+    (c2, s2), (c3, s3) = trig2, trig3
+    w2, w3 = rates
+    a2, a3 = accelerations
     c = lumped_constants(params)
     X = c.G2 * c2 + c.G3
     Y = c.G2 * s2

@@ -26,8 +26,11 @@ def hook2_xz(t1, t2, t3, params: RobotParams = PAPER_ROBOT, sin=np.sin, cos=np.c
     return (params.l1 * sin(t1) + params.l2 * sin(t1 + t2 + t3), -params.l1 * cos(t1) - params.l2 * cos(t1 + t2 + t3))
 
 
-def hook2_velocity_xz(t1, t2, t3, w1, w2, w3, params: RobotParams = PAPER_ROBOT, sin=np.sin, cos=np.cos):
-    """Hook 2's tip velocity (vx, vz) (m/s), elementwise (w = theta')."""
+def hook2_velocity_xz(q, qd, params: RobotParams = PAPER_ROBOT, sin=np.sin, cos=np.cos):
+    """Hook 2's tip velocity (vx, vz) (m/s) from the angles ``q`` = (th1, th2, th3) and their
+    rates ``qd`` = (w1, w2, w3), elementwise (each a number, an array or a CasADi expression)."""
+    t1, t2, t3 = q
+    w1, w2, w3 = qd
     phi2 = t1 + t2 + t3
     wphi = w1 + w2 + w3
     return (
@@ -37,7 +40,7 @@ def hook2_velocity_xz(t1, t2, t3, w1, w2, w3, params: RobotParams = PAPER_ROBOT,
 
 
 def hook2_speed2(t1, t2, t3, w1, w2, w3, params: RobotParams = PAPER_ROBOT, cos=np.cos):
-    """Hook 2's tip speed squared (m^2/s^2), |v|^2 of :func:`hook2_velocity_xz` in closed form:
+    """Hook 2's tip speed squared (m^2/s^2), ``|v|^2`` of :func:`hook2_velocity_xz` in closed form:
     (l1 w1)^2 + (l2 wphi)^2 + 2 l1 l2 w1 wphi cos(phi2 - th1), wphi = w1 + w2 + w3."""
     l1, l2 = params.l1, params.l2
     phi2 = t1 + t2 + t3

@@ -1,7 +1,7 @@
 """The geared DC motors of Table 3: the torque envelope and the current drive.
 
 The prototype's motors are torque (armature-current) controlled on a 24 V supply, the
-current limited to the stall current. At joint speed ``omega`` the torque available is
+current limited to the stall current. At joint speed ``omega`` the torque available is::
 
     |U| <= tau_s * min(1, 1 - sign(U) * omega / omega_0)        (N m, at the joint)
 

@@ -1,7 +1,7 @@
 """The robot as a rigid pendulum: its free oscillation with the shoulder joints held.
 
 The paper chose its swing time T = 0.7 s from the robot's free oscillation. With theta2 and
-theta3 held, eq. 2-9's first row (mu1 = 0) is a compound pendulum about the hook,
+theta3 held, eq. 2-9's first row (mu1 = 0) is a compound pendulum about the hook::
 
     A11(theta2, theta3) theta1'' + W1(theta1) = 0,
     W1(theta1) = g [(m0 l1 + m1 a1 + m2 l1 + m3 l1) sin theta1 + m2 a2 sin phi2 + m3 a3 sin phi3]

@@ -26,7 +26,7 @@ from brachiation_mj._checks import check_number
 from brachiation_mj.errors import ParameterError
 from brachiation_mj.robot.params import PAPER_ROBOT, RobotParams
 
-#: The closest the bars may come to the arms' full stretch (l1 + l2) or fold (|l1 - l2|), in
+#: The closest the bars may come to the arms' full stretch (l1 + l2) or fold (``|l1 - l2|``), in
 #: metres: a posture at the very edge has no room for the body to hang or the arm to move.
 REACH_MARGIN: float = 0.005
 
@@ -41,7 +41,7 @@ def hanging_posture(dx: float, dz: float, robot: RobotParams = PAPER_ROBOT) -> n
     """(theta1, theta2, theta3) with hook 1 at the origin, hook 2 at (dx, dz), the body vertical.
 
     ParameterError naming the offset when no posture reaches it (the bars farther apart than
-    l1 + l2 - REACH_MARGIN, or closer than |l1 - l2| + REACH_MARGIN).
+    l1 + l2 - REACH_MARGIN, or closer than ``|l1 - l2| + REACH_MARGIN``).
     """
     dx = check_number("dx", dx)
     dz = check_number("dz", dz)

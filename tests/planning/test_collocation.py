@@ -145,7 +145,7 @@ def test_hand_kinematics_numpy_and_casadi_agree():
     h = 1e-6
     xp, zp = kinematics.hook2_xz(*(q + h * w).T)
     xm, zm = kinematics.hook2_xz(*(q - h * w).T)
-    vx, vz = kinematics.hook2_velocity_xz(*q.T, *w.T)
+    vx, vz = kinematics.hook2_velocity_xz(q.T, w.T)
     np.testing.assert_allclose(vx, (xp - xm) / (2 * h), atol=1e-7)
     np.testing.assert_allclose(vz, (zp - zm) / (2 * h), atol=1e-7)
     np.testing.assert_allclose(kinematics.hook2_speed2(*q.T, *w.T), vx**2 + vz**2, rtol=1e-12)

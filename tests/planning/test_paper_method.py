@@ -329,7 +329,7 @@ def test_rollout_terms_are_dynamics_eq_3_1_to_3_3():
     qd = rng.uniform(-15.0, 15.0, (200, 3))
     a2, a3 = rng.uniform(-200.0, 200.0, (2, 200))
     terms = dynamics.theta1_acceleration_terms(
-        np.cos(q[:, 1]), np.sin(q[:, 1]), np.cos(q[:, 2]), np.sin(q[:, 2]), qd[:, 1], qd[:, 2], a2, a3
+        (np.cos(q[:, 1]), np.sin(q[:, 1])), (np.cos(q[:, 2]), np.sin(q[:, 2])), (qd[:, 1], qd[:, 2]), (a2, a3)
     )
     acc1 = terms.al * qd[:, 0] + terms.be + terms.ga * np.sin(q[:, 0]) + terms.de * np.cos(q[:, 0])
     ref = dynamics.theta1_acceleration(q, qd, a2, a3)

@@ -16,7 +16,7 @@ FINAL_POSTURE at rest (all three angles and velocities). At every collocation po
 motor envelope of Table 3 (linear in U and omega, see :mod:`brachiation_mj.robot.motor`) holds,
 shrunk by ``margin``; a slack ``s`` (N m) on it measures the least violation reachable when
 no motor-feasible swing exists. Objective: the integral of U2^2 + U3^2 (Simpson's rule), or
-the paper's L1 effort, the integral of |U2| + |U3| (slack-variable form z >= +-U).
+the paper's L1 effort, the integral of ``|U2| + |U3|`` (slack-variable form z >= +-U).
 
 Clearance: the robot's collision capsules (read from the MJCF: arm1, torso, arm2 and hook 2's
 finger) keep, at every collocation point, the distance from each bar's axis to their core

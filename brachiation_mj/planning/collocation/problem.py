@@ -17,7 +17,7 @@ and FINAL_POSTURE at the default gap, :mod:`brachiation_mj.planning.gaps` elsewh
 motor envelope of Table 3 (linear in U and omega, see :mod:`brachiation_mj.robot.motor`) holds,
 shrunk by ``margin``; a slack ``s`` (N m) on it measures the least violation reachable when
 no motor-feasible swing exists. Objective: the integral of U2^2 + U3^2 (Simpson's rule), or
-the paper's L1 effort, the integral of |U2| + |U3| (slack-variable form z >= +-U).
+the paper's L1 effort, the integral of ``|U2| + |U3|`` (slack-variable form z >= +-U).
 Clearance (:mod:`.clearance`) and docking: over the last ``dock_time_s / 0.7`` of T (0.06 s of
 a 0.7 s swing by default, :data:`DOCK_FRACTION`) the moving hook's tip
 (:func:`brachiation_mj.robot.kinematics.hook2_speed2` of the planning robot) moves slower than
@@ -158,7 +158,7 @@ class CollocationProblem:
     Built from a :class:`~.spec.ProblemSpec` (``spec``, default ``ProblemSpec()``, with the
     fields of ``overrides`` replaced) and a cache mode (:data:`CACHE_MODES`).
     Decision vector: Q, V, Acc (3 x M each, M = 2N + 1 points, knots at even columns), then
-    T (s), then the envelope slack s (N m), then (L1 only) z (2 x M) with z >= |U|.
+    T (s), then the envelope slack s (N m), then (L1 only) z (2 x M) with ``z >= |U|``.
     Parameters: margin, weight of the effort, weight of the slack, the bars' (x, z).
     :attr:`functions` (:class:`~.cache.SolverFunctions`) are its solvers, read-outs and
     constraint bounds, compiled (:attr:`cache_path` their entry) or in the virtual machine.

@@ -13,11 +13,11 @@ Steps of section 3, as ``docs/paper.md`` ("The trajectory finding") reads them:
 4. Link 1 (passive) by classic RK4 at DT from eq. 3-1,
    theta1'' = (-W1 - A12 theta2T'' - A13 theta3T'') / A11, the profiles and their derivatives
    evaluated at the RK4 stage times; U2, U3 by eqs. 3-2/3-3 (inverse dynamics).
-5. Scores (eqs. 3-4, 3-5): E1 = Q1 U4 + Q2 |theta3'(T)|, E2 = |Q3 (theta1f - theta1e)|,
-   U4 = sum over the N+1 samples t_k = k DT of |U2| + |U3| (N m).
+5. Scores (eqs. 3-4, 3-5): ``E1 = Q1 U4 + Q2 |theta3'(T)|``, ``E2 = |Q3 (theta1f - theta1e)|``,
+   U4 = sum over the N+1 samples t_k = k DT of ``|U2| + |U3|`` (N m).
 
 Default weights (:func:`default_weights`) make each term dimensionless and of order one:
-Q1 = 1 / ((N+1) tau_s), so Q1 U4 is the mean of |U2| + |U3| in units of the stall torque;
+Q1 = 1 / ((N+1) tau_s), so Q1 U4 is the mean of ``|U2| + |U3|`` in units of the stall torque;
 Q2 = 1 / omega_0, the end speed of link 3 in units of the no-load speed; Q3 = X / r_bar, so
 E2 = 1 when an error of theta1 alone (turning the whole robot about hook 1, which moves
 hook 2 by X per radian) puts hook 2 one bar radius off the target bar's axis.
@@ -28,7 +28,7 @@ against the stall torque held through the swing).
 The search: a seeded random (Latin hypercube) search of the via points in a box, then a local
 refinement of the best few with ``scipy.optimize.minimize`` (SLSQP on E1 + E2 written in
 epigraph form, E1 + e with e >= +-Q3 (theta1f - theta1e): the same score without the kink of
-|.|; central-difference gradients computed as one vectorized batch of 2K + 1 rollouts).
+``|.|``; central-difference gradients computed as one vectorized batch of 2K + 1 rollouts).
 
 Two properties of the paper's construction, reported rather than hidden: link 1 is passive,
 so the swing ends at theta1f only as well as the search makes E2 small, and with

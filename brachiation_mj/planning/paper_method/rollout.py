@@ -102,7 +102,7 @@ def _block_terms(g: _Grid, knotsT: np.ndarray, rows: slice, robot: RobotParams) 
     """Eq. 3-1's terms on half-step rows ``rows`` for the candidates' knot values ``knotsT``."""
     th3, w3, a3 = (b[rows] @ knotsT for b in g.B)
     c2, s2, w2, a2 = (x[rows, None] for x in g.time_terms)
-    return dynamics.theta1_acceleration_terms(c2, s2, np.cos(th3), np.sin(th3), w2, w3, a2, a3, robot)
+    return dynamics.theta1_acceleration_terms((c2, s2), (np.cos(th3), np.sin(th3)), (w2, w3), (a2, a3), robot)
 
 
 _BLOCK_STEPS = 10
