@@ -2,19 +2,19 @@
 
 A :class:`Scenario` holds one level per factor (0 = off):
 
-============  ==========================================================  ===========
+============  ============================================================  ===========
 factor        what is drawn per episode (uniform, from the episode's seed)  realistic
-============  ==========================================================  ===========
-``mass``      each body's (arm1, joint_lump, torso, arm2) mass, COM          0.1
+============  ============================================================  ===========
+``mass``      each body's (arm1, joint_lump, torso, arm2) mass, COM            0.1
               distance along its link and inertia: factor 1 +- level
-``motor``     each dcmotor's resistance and torque constant: 1 +- level       0.1
-``friction``  the hook's viscous friction mu1 in [0, level] N m s             0.02
-``start``     initial angles +- level[0] deg, rates +- level[1] deg/s         (1, 3)
+``motor``     each dcmotor's resistance and torque constant: 1 +- level         0.1
+``friction``  the hook's viscous friction mu1 in [0, level] N m s               0.02
+``start``     initial angles +- level[0] deg, rates +- level[1] deg/s           (1, 3)
               (the task's ``angle_noise``/``velocity_noise``)
-``encoder``   counts per revolution at the joint (angles quantized,          2000
+``encoder``   counts per revolution at the joint (angles quantized,            2000
               velocities estimated from them)
-``delay``     seconds from the sample to the voltage reaching the motor      0.005
-============  ==========================================================  ===========
+``delay``     seconds from the sample to the voltage reaching the motor        0.005
+============  ============================================================  ===========
 
 The controller knows the nominal robot only. Model factors are applied to an ``MjModel``
 (:func:`apply`) and undone exactly (:func:`restore`, every field byte-identical); on the free
