@@ -11,9 +11,10 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from brachiation_mj.sysid.params_file import load_params
-from brachiation_mj.sysid.plant import PAPER_PLANT, Plant
+if TYPE_CHECKING:
+    from brachiation_mj.sysid.plant import Plant
 
 
 def add_plant_options(parser: argparse.ArgumentParser, params: bool = True, plant: bool = True) -> None:
@@ -40,16 +41,59 @@ def add_plant_options(parser: argparse.ArgumentParser, params: bool = True, plan
 
 def resolve_params(args: argparse.Namespace) -> Plant:
     """The plant of ``--params`` (the paper's without it)."""
+    from brachiation_mj.sysid.params_file import load_params
+    from brachiation_mj.sysid.plant import PAPER_PLANT
+
     path = getattr(args, "params_file", None)
     return PAPER_PLANT if path is None else load_params(path)
 
 
 def resolve_plant(args: argparse.Namespace) -> Plant:
     """The plant of ``--plant``, else of ``--params``, else the paper's."""
+    from brachiation_mj.sysid.params_file import load_params
+
     path = getattr(args, "plant_file", None)
     if path is None:
         return resolve_params(args)
     return load_params(path)
 
 
-__all__ = ["add_plant_options", "resolve_params", "resolve_plant"]
+def planner_overrides(params: Plant) -> dict:
+    """The planners' ``robot`` and ``motor`` options for ``params`` (the envelope both motors
+    deliver, :attr:`Plant.motor <brachiation_mj.sysid.plant.Plant.motor>`); none for the
+    paper's robot, whose plans are then made exactly as without the option."""
+    from brachiation_mj.sysid.plant import PAPER_PLANT
+
+    if params.robot == PAPER_PLANT.robot and params.motor == PAPER_PLANT.motor:
+        return {}
+    return {"robot": params.robot, "motor": params.motor}
+
+
+def simulated_plant(plant: Plant) -> Plant | None:
+    """``plant`` for a task's ``params`` or a study's ``plant``; None for the paper's robot
+    without delay (the task's default model, unchanged)."""
+    from brachiation_mj.sysid.plant import PAPER_PLANT
+
+    return None if plant == PAPER_PLANT else plant
+
+
+def check_trajectory_robot(trajectory, params: Plant, option: str = "--params") -> None:
+    """ParameterError unless ``trajectory`` was planned for ``params``'s robot and motor (the
+    controller assumes the robot its plan was made for)."""
+    from brachiation_mj.errors import ParameterError
+
+    if trajectory.robot != params.robot or trajectory.motor != params.motor:
+        raise ParameterError(
+            f"the trajectory was planned for another robot or motor than {option}'s; plan it for "
+            f"that robot (brachiation-mj find {option} PARAMS.toml) or leave {option} out"
+        )
+
+
+__all__ = [
+    "add_plant_options",
+    "check_trajectory_robot",
+    "planner_overrides",
+    "resolve_params",
+    "resolve_plant",
+    "simulated_plant",
+]

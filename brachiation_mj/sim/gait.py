@@ -49,6 +49,7 @@ from brachiation_mj.sim.gait_result import GaitEvaluation, GaitResult
 from brachiation_mj.sim.sensing import VELOCITY_FILTER_TAU, DelayLine, Encoder
 from brachiation_mj.sim.swing_plans import NoFeasibleSwing, SwingPlan, plan_ladder_swing
 from brachiation_mj.sim.swing_tracker import CONTROLLERS, SwingTracker
+from brachiation_mj.sysid.plant import Plant
 
 #: Called after every physics step: (model, data, traversal). For videos and viewers.
 FrameCallback = Callable[[mujoco.MjModel, mujoco.MjData, tv.Traversal], None]
@@ -66,7 +67,9 @@ class GaitConfig:
     catch. ``swing_time_limit_s`` (s): the run stops at (bars - 2) times this of simulated time.
     ``angle_noise`` (rad) / ``velocity_noise`` (rad/s): the start noise, uniform +- each.
     ``capture_radius`` (m) / ``max_grasp_speed`` (m/s): the grasp rule's. ``robot`` / ``motor``:
-    the robot planned for and simulated.
+    the robot planned for and controlled, and simulated unless ``plant`` (a
+    :class:`~brachiation_mj.sysid.plant.Plant`: its robot, two motors and sensing delay) is
+    given: the robot simulated (a plan made for one robot run on another).
 
     ``scenario`` (a :class:`~brachiation_mj.sim.scenario.Scenario`): the real robot differs
     from the one planned for. Its start level replaces ``angle_noise``/``velocity_noise``; its
@@ -93,6 +96,7 @@ class GaitConfig:
     robot: RobotParams = PAPER_ROBOT
     motor: MotorParams = PAPER_MOTOR
     scenario: sc.Scenario | None = None
+    plant: Plant | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.irregular, bool):
@@ -112,10 +116,17 @@ class GaitConfig:
             ("max_grasp_speed", check_positive),
         ):
             object.__setattr__(self, name, check(name, getattr(self, name)))
+        if self.plant is not None and not isinstance(self.plant, Plant):
+            raise ParameterError(f"plant must be a Plant or None, got {self.plant!r}")
         if self.scenario is not None and not isinstance(self.scenario, sc.Scenario):
             raise ParameterError(f"scenario must be a Scenario or None, got {self.scenario!r}")
         if ladder is not None and ladder.names is not None:
             raise ParameterError("the gait's ladder must use the default bar names (bar_00 ...)")
+
+    @property
+    def simulated_robot(self) -> RobotParams:
+        """The robot simulated: ``plant``'s, else ``robot``."""
+        return self.robot if self.plant is None else self.plant.robot
 
     @property
     def start_noise(self) -> tuple[float, float]:
@@ -168,7 +179,11 @@ def run_gait(
         ladder = ladder_geometry(config.bars)
         if config.irregular:
             ladder = irregular_ladder(rng, ladder.n_bars, robot=config.robot)
-    model = ladder_model_copy(ladder, config.robot, config.motor)
+    model = (
+        ladder_model_copy(ladder, config.robot, config.motor)
+        if config.plant is None
+        else config.plant.ladder_model(ladder)
+    )
     draw, saved = None, None
     if config.scenario is not None:
         draw = config.scenario.draw(seed)
@@ -202,8 +217,9 @@ def _run(ep: _Episode) -> GaitResult:
     controller, motor, robot, scenario = cfg.controller, cfg.motor, cfg.robot, cfg.scenario
     n = ep.ladder.n_bars
     data = mujoco.MjData(model)
-    trav = tv.Traversal(model, data, n, cfg.dwell_s, cfg.capture_radius, cfg.max_grasp_speed, robot)
-    tv.start_state(model, data, tv.start_posture(ep.ladder, robot), ep.rng, *cfg.start_noise)
+    body = cfg.simulated_robot
+    trav = tv.Traversal(model, data, n, cfg.dwell_s, cfg.capture_radius, cfg.max_grasp_speed, body)
+    tv.start_state(model, data, tv.start_posture(ep.ladder, body), ep.rng, *cfg.start_noise)
     trav.start()
     hinges = list(free.HINGE_DOFS)
     act = [model.actuator(a).id for a in ACTUATORS]
@@ -233,7 +249,8 @@ def _run(ep: _Episode) -> GaitResult:
     i1, i2, i3 = (int(i) for i in to_paper(np.array(hinges)))  # theta1, theta2, theta3
     a2, a3 = act
     counts = scenario.encoder if scenario is not None else 0
-    delay_line = DelayLine(scenario.delay, dt) if scenario is not None and scenario.delay else None
+    delay = (scenario.delay if scenario is not None else 0.0) + (cfg.plant.delay if cfg.plant is not None else 0.0)
+    delay_line = DelayLine(delay, dt) if delay else None
 
     def new_encoder() -> Encoder | None:
         return Encoder(counts, dt, VELOCITY_FILTER_TAU, planned=tracker.controller.planned) if counts else None
@@ -301,7 +318,7 @@ def _run(ep: _Episode) -> GaitResult:
 def _result(ep: _Episode, trav: tv.Traversal, plans: list[SwingPlan], data: mujoco.MjData) -> GaitResult:
     out = trav.outcome()
     started = len(out.swings)
-    robot, (wall0, cpu0) = ep.config.robot, ep.clocks
+    robot, (wall0, cpu0) = ep.config.simulated_robot, ep.clocks
     return GaitResult(
         bars=ep.ladder.n_bars,
         outcome=out,

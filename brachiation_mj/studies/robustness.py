@@ -9,7 +9,9 @@ Episode k of a run with seed S has the seed s = S + k and is the first episode o
 reset and restores them exactly at the next), with the controller -- which knows the nominal
 robot only -- wrapped in :class:`~brachiation_mj.sim.sensing.SensedPolicy` (the scenario's
 encoders, plan-relative velocity estimates, actuation delay). Any episode can be run again
-alone from (S, k): :func:`replay`.
+alone from (S, k): :func:`replay`. ``plant`` (a :class:`~brachiation_mj.sysid.plant.Plant`,
+default None: the paper's robot) is the robot simulated, the task's ``params`` (its sensing
+delay added by the task); the controller knows the robot its trajectory was planned for.
 
 Episodes run in chunks (:func:`chunk_size`) on :mod:`brachiation_mj.studies.engine`; a worker
 builds one environment and one controller per chunk and reseeds the task for each episode
@@ -42,6 +44,7 @@ from brachiation_mj.sim import scenario as sc
 from brachiation_mj.sim.scenario import levels_dict
 from brachiation_mj.sim.sensing import SensedPolicy
 from brachiation_mj.studies import lean
+from brachiation_mj.sysid.plant import Plant
 
 #: Sweepable factors and the Scenario field (and start component) each sets.
 SWEEP_FACTORS: dict[str, str] = {
@@ -111,15 +114,17 @@ class Episode:
 _ENVS: dict[Any, Any] = {}
 
 
-def _env(task_scenario: sc.Scenario):
-    """One environment per task scenario per process (reseeded per episode)."""
+def _env(task_scenario: sc.Scenario, plant: Plant | None = None):
+    """One environment per task scenario and plant per process (reseeded per episode)."""
     from brachiation_mj import suite
 
-    if task_scenario not in _ENVS:
-        _ENVS[task_scenario] = suite.load(
-            "brachiation", "swing_grasp", task_kwargs={"random": 0, "randomize": task_scenario}
-        )
-    return _ENVS[task_scenario]
+    key = task_scenario if plant is None else (task_scenario, plant)
+    if key not in _ENVS:
+        kwargs = {"random": 0, "randomize": task_scenario}
+        if plant is not None:
+            kwargs["params"] = plant
+        _ENVS[key] = suite.load("brachiation", "swing_grasp", task_kwargs=kwargs)
+    return _ENVS[key]
 
 
 def _episode(env, policy, controller: str, index: int, seed: int, fast=None) -> Episode:
@@ -156,11 +161,13 @@ def _episode(env, policy, controller: str, index: int, seed: int, fast=None) -> 
 
 def run_chunk(unit: tuple, fast: bool = True) -> list[Episode]:
     """A work unit: (trajectory, controller name, scenario, [(index, seed), ...], sensing
-    kwargs) -> its episodes, in order. One environment and one controller for the chunk;
-    the lean loop (:mod:`brachiation_mj.studies.lean`) unless ``fast=False`` (dm_control's
-    loop, the reference; the same episodes)."""
-    trajectory, name, scenario, items, sensing = unit
-    env = _env(_task_scenario(scenario))
+    kwargs[, plant]) -> its episodes, in order. One environment and one controller for the
+    chunk; the lean loop (:mod:`brachiation_mj.studies.lean`) unless ``fast=False``
+    (dm_control's loop, the reference; the same episodes). ``plant``: the robot simulated
+    (None or left out: the paper's)."""
+    trajectory, name, scenario, items, sensing = unit[:5]
+    plant = unit[5] if len(unit) > 5 else None
+    env = _env(_task_scenario(scenario), plant)
     ctrl = _make(name, trajectory)
     policy = SensedPolicy(
         env.physics,
@@ -296,11 +303,15 @@ def evaluate_many(
     workers: int | None = None,
     scheduler: str | None = None,
     progress: Progress | None = None,
+    plant: Plant | None = None,
     **sensing,
 ) -> tuple[list[Result], dict[str, Any]]:
     """Run ``episodes`` episodes (seeds seed .. seed + episodes - 1) of every job
     (controller, scenario label, Scenario); returns the results (in job order) and where they
-    ran (engine info, chunk size, wall time). ``workers=0``: in this process."""
+    ran (engine info, chunk size, wall time). ``workers=0``: in this process. ``plant``: the
+    robot simulated (None: the paper's)."""
+    if plant is not None and not isinstance(plant, Plant):
+        raise ParameterError(f"plant must be a Plant or None, got {plant!r}")
     if not isinstance(trajectory, Trajectory):
         raise ParameterError(f"trajectory must be a Trajectory, got {type(trajectory).__name__}")
     from brachiation_mj.planning.gaps import check_swing_task_gap
@@ -324,7 +335,7 @@ def evaluate_many(
         for j, (c, _label, s) in enumerate(jobs):
             for a in range(0, episodes, size):
                 items = [(k, seed + k) for k in range(a, min(episodes, a + size))]
-                out.append((j, (trajectory, c, s, items, dict(sensing))))
+                out.append((j, (trajectory, c, s, items, dict(sensing), plant)))
         return out, size
 
     def on_result(unit, eps):
@@ -354,9 +365,17 @@ def _run_unit(unit):
 
 
 def replay(
-    trajectory: Trajectory, controller: str, scenario: sc.Scenario, seed: int, index: int, episodes: int, **sensing
+    trajectory: Trajectory,
+    controller: str,
+    scenario: sc.Scenario,
+    seed: int,
+    index: int,
+    episodes: int,
+    plant: Plant | None = None,
+    **sensing,
 ) -> Episode:
-    """Episode ``index`` (0 .. episodes - 1) of a run with ``seed``, alone, in this process."""
+    """Episode ``index`` (0 .. episodes - 1) of a run with ``seed``, alone, in this process
+    (``plant``: the robot simulated, None: the paper's)."""
     from brachiation_mj.planning.gaps import check_swing_task_gap
 
     check_swing_task_gap(trajectory, "the robustness study")
@@ -372,6 +391,7 @@ def replay(
             scenario,
             [(index, seed + index)],
             dict(sensing),
+            plant,
         )
     )[0]
 

@@ -28,6 +28,12 @@ that bar, m), ``bars_reached`` (swings completed), ``time_remaining`` (s).
 on a bar, divergence; at the time limit (1.2 s per swing: 24 s) the episode ends with
 discount 1. :attr:`LadderTask.outcome` lists every swing (hand, from and to bar, spacing,
 height, grasp time, impact speed, energy).
+
+**Another robot** (``task_kwargs={"params": PARAMS}``: a
+:class:`~brachiation_mj.sysid.plant.Plant`, a parameter file's path or a RobotParams; None, the
+default, is the paper's robot): the model is built from its robot and its two motors
+(:meth:`Plant.ladder_model <brachiation_mj.sysid.plant.Plant.ladder_model>`) and its actions
+reach the motors its sensing delay later (:class:`~brachiation_mj.sim.sensing.DelayLine`).
 """
 
 from __future__ import annotations
@@ -56,11 +62,14 @@ from brachiation_mj.mjcf.ladder_model import (
     ladder_geometry,
     ladder_model,
 )
-from brachiation_mj.robot.params import DT, bar_spacing
+from brachiation_mj.robot.params import DT, PAPER_ROBOT, bar_spacing
 from brachiation_mj.sim import traversal as tv
 from brachiation_mj.sim.scenario import ANGLE_NOISE, VELOCITY_NOISE
+from brachiation_mj.sim.sensing import DelayLine
 from brachiation_mj.suite.physics import STATE_SPEC, Physics, check_action
 from brachiation_mj.suite.swing import SUITE
+from brachiation_mj.sysid.params_file import as_plant
+from brachiation_mj.sysid.plant import Plant
 
 #: Weight of the shaping term of the reward (see the module docstring).
 SHAPING_WEIGHT: float = 0.1
@@ -103,7 +112,8 @@ def _environment(task: LadderTask, time_limit: float | None, environment_kwargs)
     if "n_sub_steps" not in kwargs:
         kwargs.setdefault("control_timestep", DT)
     # from the compiled model, not its XML (which rounds positions to 6 digits): the gait's model
-    model = ladder_model(regular_ladder(task.n_bars))
+    ladder = regular_ladder(task.n_bars)
+    model = ladder_model(ladder) if task.plant is None else task.plant.ladder_model(ladder)
     physics = LadderPhysics.from_model(dm_mujoco.wrapper.MjModel(model))
     limit = task.time_limit if time_limit is None else time_limit
     return control.Environment(physics, task, time_limit=limit, **kwargs)
@@ -120,11 +130,21 @@ def ladder(
     velocity_noise: float = VELOCITY_NOISE,
     capture_radius: float = CAPTURE_RADIUS,
     max_grasp_speed: float = MAX_GRASP_SPEED,
+    params=None,
 ) -> control.Environment:
     """Brachiate the regular ladder from bars 0 and 1 to bar ``bars - 1`` (time limit: 1.2 s
-    per swing unless given)."""
+    per swing unless given; ``params``: the robot simulated)."""
     task = LadderTask(
-        False, bars, dwell_s, angle_noise, velocity_noise, capture_radius, max_grasp_speed, time_limit, random=random
+        False,
+        bars,
+        dwell_s,
+        angle_noise,
+        velocity_noise,
+        capture_radius,
+        max_grasp_speed,
+        time_limit,
+        random=random,
+        params=params,
     )
     return _environment(task, time_limit, environment_kwargs)
 
@@ -140,10 +160,20 @@ def ladder_irregular(
     velocity_noise: float = VELOCITY_NOISE,
     capture_radius: float = CAPTURE_RADIUS,
     max_grasp_speed: float = MAX_GRASP_SPEED,
+    params=None,
 ) -> control.Environment:
     """The same on a ladder drawn at every reset (module docstring)."""
     task = LadderTask(
-        True, bars, dwell_s, angle_noise, velocity_noise, capture_radius, max_grasp_speed, time_limit, random=random
+        True,
+        bars,
+        dwell_s,
+        angle_noise,
+        velocity_noise,
+        capture_radius,
+        max_grasp_speed,
+        time_limit,
+        random=random,
+        params=params,
     )
     return _environment(task, time_limit, environment_kwargs)
 
@@ -162,7 +192,13 @@ class LadderTask(base.Task):
         max_grasp_speed: float = MAX_GRASP_SPEED,
         time_limit: float | None = None,
         random=None,
+        params=None,
     ):
+        """``params``: None (the paper's robot), a Plant, a parameter file's path or a RobotParams."""
+        self._plant = None if params is None else as_plant(params, "params")
+        robot = PAPER_ROBOT if self._plant is None else self._plant.robot
+        self._robot = robot
+        self._delay_line = DelayLine(self._plant.delay, DT) if self._plant is not None and self._plant.delay else None
         self.irregular = bool(irregular)
         self.n_bars = check_int("bars", n_bars, low=3)
         self.dwell_s = check_nonnegative("dwell_s", dwell_s)
@@ -173,7 +209,7 @@ class LadderTask(base.Task):
         self._time_limit = (
             (self.n_bars - 2) * tv.SWING_TIME_LIMIT if time_limit is None else check_positive("time_limit", time_limit)
         )
-        self._reward_margin = 2.0 * bar_spacing()
+        self._reward_margin = 2.0 * bar_spacing(robot)
         self._trav: tv.Traversal | None = None
         self._mover: BarMover | None = None
         self._physics_id: int | None = None
@@ -186,6 +222,11 @@ class LadderTask(base.Task):
     def time_limit(self) -> float:
         """s"""
         return self._time_limit
+
+    @property
+    def plant(self) -> Plant | None:
+        """The robot simulated (None: the paper's, no delay)."""
+        return self._plant
 
     @property
     def traversal(self) -> tv.Traversal | None:
@@ -209,7 +250,9 @@ class LadderTask(base.Task):
         if self._trav is None or self._physics_id != id(d):
             # made once per physics, on the model as compiled (a hand reads its closed state)
             self._mover = BarMover(m, self.n_bars)
-            self._trav = tv.Traversal(m, d, self.n_bars, self.dwell_s, self._capture_radius, self._max_grasp_speed)
+            self._trav = tv.Traversal(
+                m, d, self.n_bars, self.dwell_s, self._capture_radius, self._max_grasp_speed, self._robot
+            )
             self._physics_id = id(d)
         return self._trav
 
@@ -218,16 +261,18 @@ class LadderTask(base.Task):
         trav = self._bind(physics)
         m, d = physics.model.ptr, physics.data.ptr
         if self.irregular:
-            self.ladder = irregular_ladder(self.random, self.n_bars)
+            self.ladder = irregular_ladder(self.random, self.n_bars, robot=self._robot)
             self._mover.apply(self.ladder)
         else:
             self._mover.restore()
-        posture = tv.start_posture(self.ladder)
+        posture = tv.start_posture(self.ladder, self._robot)
         mujoco.mj_resetData(m, d)
         for hand in trav.hands.values():  # the start's penetration check sees both hands closed,
             hand.close()  # whatever the last episode left: the same seed, the same start
         tv.start_state(m, d, posture, self.random, self._angle_noise, self._velocity_noise)
         trav.start()
+        if self._delay_line is not None:
+            self._delay_line.reset()
         self._new_grasp = False
         self._in_reset = True
         try:
@@ -237,6 +282,8 @@ class LadderTask(base.Task):
 
     def before_step(self, action, physics: LadderPhysics) -> None:
         values = check_action(action)
+        if self._delay_line is not None:
+            values = self._delay_line(np.clip(values, -1.0, 1.0)).tolist()
         physics.set_supply_fractions(values)
 
     def after_step(self, physics: LadderPhysics) -> None:

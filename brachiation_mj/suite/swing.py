@@ -34,6 +34,12 @@ robot through the scenario's encoders (``orientations`` from the quantized angle
 from the read angles through the kinematics) and its actions reach the motors through the
 delay FIFO (:class:`brachiation_mj.sim.sensing.DelayLine`). The episode's draw is
 :attr:`SwingGrasp.draw`; :meth:`SwingGrasp.restore_model` puts the nominal model back.
+
+**Another robot** (``task_kwargs={"params": PARAMS}``: a
+:class:`~brachiation_mj.sysid.plant.Plant`, a parameter file's path or a RobotParams; None, the
+default, is the paper's robot): the model is built from its robot and its two motors
+(:meth:`Plant.spec <brachiation_mj.sysid.plant.Plant.spec>`), the bars placed for its l1, and
+its sensing delay is added to the scenario's in the delay FIFO.
 """
 
 from __future__ import annotations
@@ -55,11 +61,13 @@ from brachiation_mj.mjcf.conventions import ACTUATORS, COLLISION_GEOMS
 from brachiation_mj.mjcf.hands import CAPTURE_RADIUS, HAND2, MAX_GRASP_SPEED, TOUCH_TOLERANCE, add_grasp
 from brachiation_mj.mjcf.loader import make_spec
 from brachiation_mj.robot import kinematics
-from brachiation_mj.robot.params import DT, INITIAL_POSTURE, bar_spacing
+from brachiation_mj.robot.params import DT, INITIAL_POSTURE, PAPER_ROBOT, RobotParams, bar_spacing
 from brachiation_mj.sim import scenario as _scenario
 from brachiation_mj.sim.scenario import ANGLE_NOISE, VELOCITY_NOISE
 from brachiation_mj.sim.sensing import DelayLine, Encoder
 from brachiation_mj.suite.physics import Physics, check_action
+from brachiation_mj.sysid.params_file import as_plant
+from brachiation_mj.sysid.plant import Plant
 
 _DEFAULT_TIME_LIMIT = 1.5  # s
 _CONTROL_TIMESTEP = DT  # s, one MuJoCo step per action
@@ -90,15 +98,16 @@ DIVERGED = "diverged"
 TIME_LIMIT = "time_limit"
 
 
-def get_model_and_assets() -> tuple[str, dict[str, bytes]]:
+def get_model_and_assets(plant: Plant | None = None) -> tuple[str, dict[str, bytes]]:
     """The MJCF (as a string) and its assets: the project's model plus the grasp elements.
 
-    Built from ``brachiation_mj.mjcf.loader.make_spec("dcmotor")`` with MjSpec: link 2's
+    Built from ``brachiation_mj.mjcf.loader.make_spec("dcmotor")`` (``plant``'s
+    :meth:`~brachiation_mj.sysid.plant.Plant.spec` if given) with MjSpec: link 2's
     grasp of bar_target (``mjcf.hands.add_grasp``: a site on the bar's axis and an inactive
     connect equality between hook2_tip and it) and :data:`TOUCH_TOLERANCE` as the gap of the
     robot's collision geoms.
     """
-    spec = make_spec("dcmotor")
+    spec = make_spec("dcmotor") if plant is None else plant.spec()
     add_grasp(spec, HAND2, TARGET_BAR, GRASP_TIMECONST)
     for name in COLLISION_GEOMS:
         geom = spec.geom(name)
@@ -111,7 +120,7 @@ def _environment(task: SwingGrasp, time_limit: float, environment_kwargs) -> con
     kwargs = check_environment_kwargs(environment_kwargs)
     if "n_sub_steps" not in kwargs:
         kwargs.setdefault("control_timestep", _CONTROL_TIMESTEP)
-    physics = Physics.from_xml_string(*get_model_and_assets())
+    physics = Physics.from_xml_string(*get_model_and_assets(task.plant))
     env = control.Environment(physics, task, time_limit=time_limit, **kwargs)
     task.set_control_timestep(env.control_timestep())
     return env
@@ -127,9 +136,11 @@ def swing_grasp(
     capture_radius: float = CAPTURE_RADIUS,
     max_grasp_speed: float = MAX_GRASP_SPEED,
     randomize=None,
+    params=None,
 ) -> control.Environment:
     """Swing and grasp from a seeded, slightly perturbed initial posture; ``randomize``: a
-    scenario (name or Scenario) drawn per episode (module docstring)."""
+    scenario (name or Scenario) drawn per episode; ``params``: the robot simulated (module
+    docstring)."""
     task = SwingGrasp(
         angle_noise,
         velocity_noise,
@@ -138,6 +149,7 @@ def swing_grasp(
         time_limit=time_limit,
         random=random,
         randomize=randomize,
+        params=params,
     )
     return _environment(task, time_limit, environment_kwargs)
 
@@ -150,22 +162,30 @@ def swing_grasp_exact(
     capture_radius: float = CAPTURE_RADIUS,
     max_grasp_speed: float = MAX_GRASP_SPEED,
     randomize=None,
+    params=None,
 ) -> control.Environment:
     """Swing and grasp from the paper's initial posture exactly, at rest (with ``randomize``,
-    the scenario's start level perturbs it)."""
+    the scenario's start level perturbs it; ``params``: the robot simulated)."""
     task = SwingGrasp(
-        0.0, 0.0, capture_radius, max_grasp_speed, time_limit=time_limit, random=random, randomize=randomize
+        0.0,
+        0.0,
+        capture_radius,
+        max_grasp_speed,
+        time_limit=time_limit,
+        random=random,
+        randomize=randomize,
+        params=params,
     )
     return _environment(task, time_limit, environment_kwargs)
 
 
-def _hand_jacobian(q: np.ndarray, eps: float = 1e-7) -> np.ndarray:
+def _hand_jacobian(q: np.ndarray, robot: RobotParams = PAPER_ROBOT, eps: float = 1e-7) -> np.ndarray:
     """d hook2 (x, z) / d theta (2 x 3), central differences of eqs. 2-1 .. 2-8."""
     cols = []
     for i in range(3):
         d = np.zeros(3)
         d[i] = eps
-        cols.append((kinematics.hook2(q + d) - kinematics.hook2(q - d)) / (2 * eps))
+        cols.append((kinematics.hook2(q + d, robot) - kinematics.hook2(q - d, robot)) / (2 * eps))
     return np.stack(cols, axis=-1)
 
 
@@ -214,10 +234,13 @@ class SwingGrasp(base.Task):
         time_limit: float = _DEFAULT_TIME_LIMIT,
         random=None,
         randomize=None,
+        params=None,
     ):
         """Angle noise in rad, velocity noise in rad/s (uniform half-widths), capture radius
         in m, grasp speed in m/s, time limit in s; ``random``: RandomState, seed or None;
-        ``randomize``: None, a scenario name (``realistic``, ``nominal``) or a Scenario."""
+        ``randomize``: None, a scenario name (``realistic``, ``nominal``) or a Scenario;
+        ``params``: None (the paper's robot), a Plant, a parameter file's path or a RobotParams."""
+        self._plant = None if params is None else as_plant(params, "params")
         if randomize is None or isinstance(randomize, _scenario.Scenario):
             self._scenario = randomize
         elif isinstance(randomize, str):
@@ -242,7 +265,7 @@ class SwingGrasp(base.Task):
         self._capture_radius = check_positive("capture_radius", capture_radius)
         self._max_grasp_speed = check_positive("max_grasp_speed", max_grasp_speed)
         self._time_limit = check_positive("time_limit", time_limit)
-        self._reward_margin = 2.0 * bar_spacing()
+        self._reward_margin = 2.0 * bar_spacing(self._robot)
         self._outcome = Outcome()
         self._released = False
         self._release_time: float | None = None
@@ -274,6 +297,15 @@ class SwingGrasp(base.Task):
         return self._time_limit
 
     @property
+    def plant(self) -> Plant | None:
+        """The robot simulated (None: the paper's, no delay)."""
+        return self._plant
+
+    @property
+    def _robot(self) -> RobotParams:
+        return PAPER_ROBOT if self._plant is None else self._plant.robot
+
+    @property
     def randomize(self) -> _scenario.Scenario | None:
         """The scenario drawn per episode, or None."""
         return self._scenario
@@ -301,7 +333,8 @@ class SwingGrasp(base.Task):
         self._control_dt = dt
         sc = self._scenario
         self._encoder = Encoder(sc.encoder, dt) if sc is not None and sc.encoder else None
-        self._delay_line = DelayLine(sc.delay, dt) if sc is not None and sc.delay else None
+        delay = (sc.delay if sc is not None else 0.0) + (self._plant.delay if self._plant is not None else 0.0)
+        self._delay_line = DelayLine(delay, dt) if delay else None
 
     def restore_model(self, physics: Physics) -> None:
         """Undo this episode's draw: the model's fields back to their nominal bytes."""
@@ -342,8 +375,8 @@ class SwingGrasp(base.Task):
             self._saved_model = _scenario.apply(physics.model.ptr, self._draw)
             if self._encoder is not None:
                 self._encoder.reset()
-            if self._delay_line is not None:
-                self._delay_line.reset()
+        if self._delay_line is not None:
+            self._delay_line.reset()
         q0 = np.asarray(INITIAL_POSTURE)
         physics.hand2.close()  # the check's hand, every episode alike (docstring); opened below
         for _ in range(1000):
@@ -450,12 +483,12 @@ class SwingGrasp(base.Task):
         else:
             q_true = physics.angles()
             q, qd = self._encoder(physics.time(), q_true)
-            # the paper's robot (the task's model); the offset of the read hand from the true one
-            tip, tip_true = kinematics.hook2(q), kinematics.hook2(q_true)
+            # the task's robot; the offset of the read hand from the true one
+            tip, tip_true = kinematics.hook2(q, self._robot), kinematics.hook2(q_true, self._robot)
             obs["orientations"] = np.concatenate((np.sin(q), np.cos(q)))
             obs["velocity"] = qd
             obs["hand_to_target"] = physics.hand_to_target() - (tip - tip_true)
-            obs["hand_velocity"] = _hand_jacobian(q) @ qd
+            obs["hand_velocity"] = _hand_jacobian(q, self._robot) @ qd
         obs["time_remaining"] = np.array([self._time_limit - physics.time()])
         return obs
 

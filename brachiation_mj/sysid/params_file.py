@@ -110,6 +110,21 @@ def load_params(path: str | Path) -> Plant:
     return parse_params(text, path)
 
 
+def as_plant(value, name: str = "params") -> Plant:
+    """The plant ``value`` names: a :class:`Plant`, a parameter file's path (read by
+    :func:`load_params`) or a :class:`RobotParams` (with the paper's motors, no delay);
+    ParameterError naming ``name`` for anything else."""
+    if isinstance(value, Plant):
+        return value
+    if isinstance(value, RobotParams):
+        return Plant(value)
+    if isinstance(value, (str, Path)):
+        return load_params(value)
+    raise ParameterError(
+        f"{name} must be a Plant, a parameter file's path or a RobotParams, got {type(value).__name__}"
+    )
+
+
 def _line(key: str, value: float) -> str:
     return f"{key} = {float(value)!r}\n"
 
@@ -144,6 +159,7 @@ __all__ = [
     "PARAMS_FORMAT",
     "PARAMS_VERSION",
     "ParamsFileError",
+    "as_plant",
     "format_params",
     "load_params",
     "parse_params",

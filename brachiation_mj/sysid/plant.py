@@ -24,6 +24,8 @@ import numpy as np
 from brachiation_mj._checks import check_nonnegative
 from brachiation_mj.errors import ModelFileError, ParameterError
 from brachiation_mj.mjcf.conventions import ACTUATORS
+from brachiation_mj.mjcf.ladder import Ladder
+from brachiation_mj.mjcf.ladder_model import ladder_model_copy, ladder_spec
 from brachiation_mj.mjcf.loader import apply_motor, make_spec
 from brachiation_mj.robot.params import PAPER_MOTOR, PAPER_ROBOT, ROBOT_FIELDS, MotorParams, RobotParams
 
@@ -133,6 +135,20 @@ class Plant:
         if not contacts:
             spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
         return spec
+
+    def ladder_model(self, ladder: Ladder) -> mujoco.MjModel:
+        """A fresh compiled model of this robot free on ``ladder``
+        (:func:`~brachiation_mj.mjcf.ladder_model.ladder_model_copy` when the two motors are
+        alike, else :func:`~brachiation_mj.mjcf.ladder_model.ladder_spec` with U3's motor
+        written in)."""
+        if self.motors[1] == self.motors[0]:
+            return ladder_model_copy(ladder, self.robot, self.motors[0])
+        spec = ladder_spec(ladder, self.robot, self.motors[0])
+        apply_motor(spec, self.motors[1], actuators=(ACTUATORS[1],))
+        try:
+            return spec.compile()
+        except Exception as exc:
+            raise ModelFileError(f"cannot compile the plant's ladder model: {exc}") from exc
 
     def model(self, contacts: bool = True) -> mujoco.MjModel:
         """The compiled model of :meth:`spec`."""

@@ -3,7 +3,8 @@
 A collocation swing is planned through the plan cache
 (:func:`brachiation_mj.planning.plan_cache.plan`) and its figures through the figure cache
 (:func:`brachiation_mj.render.figures.save_figures_cached`): asked again with the same inputs,
-it is read from disk.
+it is read from disk. ``--params PARAMS.toml`` plans for that robot (an identified one, say:
+``brachiation-mj identify``); without it, for the paper's.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ import math
 import sys
 from pathlib import Path
 
+from brachiation_mj.cli.plant_options import add_plant_options, planner_overrides, resolve_params
 from brachiation_mj.errors import ParameterError
 
 
@@ -81,6 +83,7 @@ def add_parser(subparsers) -> None:
         help="docking phase (hand slower than 0.1 m/s) in s of a 0.7 s swing, scaled with T; "
         "0 turns it off (default 0.06)",
     )
+    add_plant_options(p, plant=False)
     p.set_defaults(run=run)
 
 
@@ -138,6 +141,7 @@ def run(args: argparse.Namespace) -> int:
     from brachiation_mj.robot.motor import check_margin
     from brachiation_mj.robot.params import swing_steps
 
+    robot_options = planner_overrides(resolve_params(args))  # a bad file refused before any work
     T_arg = str(args.T).strip().lower()
     if T_arg != "auto":
         if args.method == "paper":
@@ -181,12 +185,13 @@ def run(args: argparse.Namespace) -> int:
                 height=height,
                 tilt=tilt,
                 dock_time_s=dock,
+                **robot_options,
             )
             plan = plan_cache.plan(T, options, cache=not args.no_plan_cache, progress=progress)
         else:
             from brachiation_mj.planning import paper_method
 
-            res = paper_method.find(T, seed=args.seed, progress=progress)
+            res = paper_method.find(T, seed=args.seed, progress=progress, **robot_options)
     finally:
         if bar is not None:
             bar.close()

@@ -6,6 +6,13 @@ import argparse
 import json
 import sys
 
+from brachiation_mj.cli.plant_options import (
+    add_plant_options,
+    planner_overrides,
+    resolve_params,
+    resolve_plant,
+    simulated_plant,
+)
 from brachiation_mj.cli.scenario_args import add_factor_flags, apply_factor_flags, factor_levels
 
 
@@ -67,6 +74,7 @@ def add_parser(subparsers) -> None:
     p.add_argument("--video-size", default="960x540", metavar="WxH", help="video size (default 960x540)")
     p.add_argument("--fps", type=float, default=None, help="video frames per second (default 30 MP4, 25 GIF)")
     p.add_argument("--json", action="store_true", help="print one JSON object, no progress bar")
+    add_plant_options(p)
     p.set_defaults(run=run)
 
 
@@ -139,6 +147,7 @@ def run(args: argparse.Namespace) -> int:
     from brachiation_mj.sim.gait_result import ACROMONK_COST_OF_TRANSPORT, RICMONK_COST_OF_TRANSPORT, GaitEvaluation
     from brachiation_mj.sim.scenario import levels_dict
 
+    params, plant = resolve_params(args), resolve_plant(args)  # a bad file refused before any work
     options = _check(args)
     scen = scenario(args)
     recorder = None
@@ -147,7 +156,13 @@ def run(args: argparse.Namespace) -> int:
 
         recorder = video.LadderRecorder()
     config = gait.GaitConfig(
-        bars=args.bars, irregular=args.irregular, controller=args.controller, dwell_s=args.dwell, scenario=scen
+        bars=args.bars,
+        irregular=args.irregular,
+        controller=args.controller,
+        dwell_s=args.dwell,
+        scenario=scen,
+        plant=simulated_plant(plant),
+        **planner_overrides(params),
     )
     engine_info = None
     if args.episodes == 1:  # one traversal: its swings are the progress (planning included)

@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 from brachiation_mj.cli.commands import protocol_args
+from brachiation_mj.cli.plant_options import add_plant_options, resolve_params, resolve_plant, simulated_plant
 from brachiation_mj.cli.scenario_args import add_factor_flags, apply_factor_flags
 
 
@@ -63,6 +64,7 @@ def add_parser(subparsers) -> None:
         help="PNG: the sweep (success against level), else grasp time / impact speed histograms",
     )
     protocol_args.add_arguments(p)
+    add_plant_options(p)
     p.set_defaults(run=run)
 
 
@@ -88,7 +90,12 @@ def _print_result(r) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    params, plant = resolve_params(args), resolve_plant(args)  # a bad file refused before any work
     if args.protocol is not None:
+        if args.params_file is not None or args.plant_file is not None:
+            from brachiation_mj.errors import ParameterError
+
+            raise ParameterError("--params and --plant are not for --protocol (the protocol's robot is the paper's)")
         return protocol_args.run(args)
     from tqdm import tqdm
 
@@ -121,11 +128,13 @@ def run(args: argparse.Namespace) -> int:
         raise ParameterError(
             f"--replay-episode {args.replay_episode} does not exist: the run has episodes 0..{args.episodes - 1}"
         )
-    trajectory = swing_trajectory(args.trajectory, args.json)
+    trajectory = swing_trajectory(args.trajectory, args.json, params, checked=args.params_file is not None)
+    simulated = simulated_plant(plant)
 
     if args.replay_episode is not None:
         out = [
-            rb.replay(trajectory, c, scen, args.seed, args.replay_episode, args.episodes).to_dict() for c in controllers
+            rb.replay(trajectory, c, scen, args.seed, args.replay_episode, args.episodes, simulated).to_dict()
+            for c in controllers
         ]
         if args.json:
             print(json.dumps({"scenario": args.scenario, "levels": levels_dict(scen), "episodes": out}, indent=2))
@@ -136,7 +145,7 @@ def run(args: argparse.Namespace) -> int:
         return 0
 
     bar = tqdm(desc="episodes", unit="ep", file=sys.stderr, disable=args.json)
-    kw = {"workers": args.workers, "scheduler": args.scheduler, "progress": tqdm_progress(bar)}
+    kw = {"workers": args.workers, "scheduler": args.scheduler, "progress": tqdm_progress(bar), "plant": simulated}
     with bar:
         if sweep is not None:
             table, results, info = rb.sweep(

@@ -7,6 +7,19 @@ import json
 import statistics
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+from brachiation_mj.cli.plant_options import (
+    add_plant_options,
+    check_trajectory_robot,
+    planner_overrides,
+    resolve_params,
+    resolve_plant,
+    simulated_plant,
+)
+
+if TYPE_CHECKING:
+    from brachiation_mj.sysid.plant import Plant
 
 
 def add_parser(subparsers) -> None:
@@ -38,21 +51,29 @@ def add_parser(subparsers) -> None:
         help="tvlqr (full-state time-varying LQR, default) or pd (feed-forward + PD)",
     )
     p.add_argument("--json", action="store_true", help="print one JSON object, no progress bar")
+    add_plant_options(p)
     p.set_defaults(run=run)
 
 
-def swing_trajectory(path: Path | None, quiet: bool):
+def swing_trajectory(path: Path | None, quiet: bool, params: Plant | None = None, checked: bool = False):
     """The swing a command tracks: the trajectory saved at ``path``, or (None) the least-effort
-    swing solved now, its progress on stderr unless ``quiet``."""
+    swing solved now for ``params``'s robot (default the paper's), its progress on stderr
+    unless ``quiet``. With ``checked`` (``--params`` given), a saved trajectory planned for
+    another robot than ``params`` is refused; without, it is tracked as planned (its
+    controller assumes the robot it was planned for)."""
     from brachiation_mj.planning.trajectory import Trajectory
 
     if path is not None:
-        return Trajectory.load(path)
+        trajectory = Trajectory.load(path)
+        if checked and params is not None:
+            check_trajectory_robot(trajectory, params)
+        return trajectory
     from brachiation_mj.planning import collocation
 
     note = (lambda msg: None) if quiet else (lambda msg: print(msg, file=sys.stderr))
     note("solving the least-effort swing (T free) ...")
-    result = collocation.solve(T="auto", progress=lambda done, total, what: note(what))
+    overrides = planner_overrides(params) if params is not None else {}
+    result = collocation.solve(T="auto", progress=lambda done, total, what: note(what), **overrides)
     if not result.feasible:
         note(f"warning: the least-effort solve is not motor-feasible ({result.status})")
     return result.trajectory
@@ -64,8 +85,10 @@ def run(args: argparse.Namespace) -> int:
     from brachiation_mj._checks import check_episode_seeds, tqdm_progress
     from brachiation_mj.suite import reference
 
+    params, plant = resolve_params(args), resolve_plant(args)  # a bad file refused before any work
     args.seed, args.episodes = check_episode_seeds(args.seed, args.episodes)
-    trajectory = swing_trajectory(args.trajectory, args.json)
+    trajectory = swing_trajectory(args.trajectory, args.json, params, checked=args.params_file is not None)
+    simulated = simulated_plant(plant)
     bar = tqdm(total=args.episodes, desc="episodes", unit="ep", file=sys.stderr, disable=args.json)
     with bar:
         result = reference.evaluate(
@@ -73,6 +96,7 @@ def run(args: argparse.Namespace) -> int:
             episodes=args.episodes,
             seed=args.seed,
             task_name=args.task,
+            task_kwargs=None if simulated is None else {"params": simulated},
             progress=tqdm_progress(bar),
             controller=args.controller,
         )
