@@ -353,3 +353,19 @@ def test_simulate_and_track_take_the_controller(traj, tmp_path, capsys):
         assert got[c]["controller"] == c
         assert got[c]["hook2_distance_m"] < 0.005 and got[c]["hook2_speed_mps"] < 0.05
     assert got["tvlqr"]["hook2_distance_m"] != got["pd"]["hook2_distance_m"]
+
+
+def test_a_chunk_on_the_papers_plant_equals_the_default_and_another_plant_is_simulated(traj):
+    from brachiation_mj.sysid.plant import PAPER_PLANT
+
+    items = [(k, k) for k in range(3)]
+    default = rb.run_chunk((traj, "tvlqr", sc.REALISTIC, items, {}))
+    paper = rb.run_chunk((traj, "tvlqr", sc.REALISTIC, items, {}, PAPER_PLANT))
+    assert [(e.status, e.time_s, e.impact_speed_mps) for e in paper] == [
+        (e.status, e.time_s, e.impact_speed_mps) for e in default
+    ]
+    weak = PAPER_PLANT.with_values({"Kt2": 0.3 * PAPER_PLANT.value("Kt2"), "Kt3": 0.3 * PAPER_PLANT.value("Kt3")})
+    other = rb.run_chunk((traj, "tvlqr", sc.REALISTIC, items, {}, weak))
+    assert [e.time_s for e in other] != [e.time_s for e in default]
+    with pytest.raises(ParameterError, match="plant must be a Plant"):
+        rb.evaluate_many(traj, [("tvlqr", "r", sc.REALISTIC)], 1, workers=0, plant="x.toml")

@@ -236,3 +236,25 @@ def test_bad_input():
 
 def test_start_posture_is_the_papers_on_the_regular_ladder():
     np.testing.assert_array_equal(tv.start_posture(lm.ladder_geometry(22)), INITIAL_POSTURE)
+
+
+def test_params_builds_the_ladder_of_that_robot_and_delays_its_motors():
+    from brachiation_mj.robot.params import DT
+    from brachiation_mj.sysid.plant import PAPER_PLANT
+
+    default = suite.load("brachiation", "ladder", task_kwargs={"random": 0, "bars": 4})
+    paper = suite.load("brachiation", "ladder", task_kwargs={"random": 0, "bars": 4, "params": PAPER_PLANT})
+    for name in ("body_mass", "body_inertia", "actuator_gainprm", "dof_damping", "geom_size"):
+        np.testing.assert_array_equal(getattr(paper.physics.model, name), getattr(default.physics.model, name))
+    plant = PAPER_PLANT.with_values({"m3": 0.9, "R3": 3.0, "delay": DT})
+    env = suite.load("brachiation", "ladder", task_kwargs={"random": 0, "bars": 4, "params": plant})
+    m = env.physics.model
+    assert m.body("torso").mass[0] == 0.9
+    assert m.actuator("shoulder1_motor").gainprm[0] == 3.0
+    assert m.actuator("shoulder2_motor").gainprm[0] == default.physics.model.actuator("shoulder2_motor").gainprm[0]
+    env.reset()
+    env.step([0.0, 0.0])
+    env.step([0.5, 0.5])
+    np.testing.assert_array_equal(env.physics.data.ctrl, [0.0, 0.0])  # one step late
+    env.step([0.5, 0.5])
+    np.testing.assert_array_equal(env.physics.data.ctrl, 0.5 * m.actuator_ctrlrange[:, 1])

@@ -203,3 +203,61 @@ def test_reference_policy_grasps_in_95_of_100_perturbed_episodes(least_effort_pa
 
 MAX_SPEED = B.MAX_GRASP_SPEED
 CAPTURE = B.CAPTURE_RADIUS
+
+
+# --- another robot: task_kwargs={"params": ...} ----------------------------------------------
+
+
+def test_the_papers_plant_builds_the_default_model():
+    from brachiation_mj.sysid.plant import PAPER_PLANT
+
+    assert B.get_model_and_assets(PAPER_PLANT) == B.get_model_and_assets()
+
+
+def test_params_builds_that_robot_with_its_two_motors_from_a_plant_or_a_file(tmp_path):
+    from brachiation_mj.sysid.params_file import save_params
+    from brachiation_mj.sysid.plant import PAPER_PLANT
+
+    plant = PAPER_PLANT.with_values({"m1": 0.55, "I3": 0.004, "R3": 3.0})
+    path = save_params(plant, tmp_path / "p.toml")
+    u2 = suite.load("brachiation", "swing_grasp").physics.model.actuator("shoulder2_motor").gainprm[0]
+    for params in (plant, path, str(path)):
+        env = suite.load("brachiation", "swing_grasp", task_kwargs={"random": 0, "params": params})
+        m = env.physics.model
+        assert m.body("arm1").mass[0] == 0.55
+        assert m.body("torso").inertia[1] == 0.004
+        assert m.actuator("shoulder1_motor").gainprm[0] == 3.0  # U3
+        assert m.actuator("shoulder2_motor").gainprm[0] == u2  # the paper's
+        assert env.task.plant == plant
+
+
+def test_params_delay_reaches_the_motors_that_much_later():
+    from brachiation_mj.robot.params import DT
+    from brachiation_mj.sysid.plant import PAPER_PLANT
+
+    env = suite.load(
+        "brachiation",
+        "swing_grasp_exact",
+        task_kwargs={"random": 0, "params": PAPER_PLANT.with_values({"delay": 2 * DT})},
+    )
+    supply = env.physics.model.actuator_ctrlrange[:, 1]
+    for _ in range(2):  # the delay line starts afresh each episode
+        env.reset()
+        ctrl = []
+        for k in range(5):
+            env.step([0.0, 0.0] if k == 0 else [0.5, -0.5])
+            ctrl.append(env.physics.data.ctrl.copy())
+        np.testing.assert_array_equal(ctrl[2], [0.0, 0.0])
+        np.testing.assert_array_equal(ctrl[3], [0.5 * supply[0], -0.5 * supply[1]])
+
+
+def test_bad_params_are_refused_naming_them(tmp_path):
+    from brachiation_mj.errors import ParameterError
+    from brachiation_mj.sysid.params_file import ParamsFileError
+
+    with pytest.raises(ParameterError, match="params must be a Plant, a parameter file's path or a RobotParams"):
+        suite.load("brachiation", "swing_grasp", task_kwargs={"params": 42})
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[robot]\nmass1 = 1\n")
+    with pytest.raises(ParamsFileError, match="unknown key robot.mass1"):
+        suite.load("brachiation", "swing_grasp", task_kwargs={"params": bad})
