@@ -16,6 +16,11 @@ for the delay when the prior is 0). Physical consistency is kept by the bounds: 
 R and Kt within a factor ``bound_factor`` of the prior (so positive), each COM on its link
 (0 <= a <= l), frictions >= 0, the delay in [0, ``max_delay``].
 
+Each candidate's model is the prior's compiled model with the candidate's masses, COMs,
+inertias, frictions and motors written in (:func:`~brachiation_mj.sysid.plant.write_plant`,
+tested equal field by field to the compiled model), not compiled again; fitting a length or g
+compiles each candidate.
+
 Which parameters are fitted: only those the logs determine
 (:mod:`brachiation_mj.sysid.identifiability`); the others keep the prior's values.
 """
@@ -23,6 +28,7 @@ Which parameters are fitted: only those the logs determine
 from __future__ import annotations
 
 import contextlib
+import copy
 import dataclasses
 import io
 import math
@@ -35,8 +41,10 @@ from brachiation_mj._checks import check_int, check_positive
 from brachiation_mj.errors import BrachiationError, ParameterError
 from brachiation_mj.mjcf.conventions import to_mujoco, to_paper
 from brachiation_mj.sysid.log import Log
-from brachiation_mj.sysid.plant import PARAMETER_NAMES, Plant, armature_currents, check_names
+from brachiation_mj.sysid.plant import PARAMETER_NAMES, Plant, armature_currents, check_names, write_plant
 
+#: Parameters that move geometry (link lengths, gravity): a candidate with them is compiled.
+WRITTEN_BY_COMPILING: frozenset[str] = frozenset(("l1", "l2", "l3", "g"))
 #: Default noise levels: a 2000-count encoder's quantization (rad) and 10 mA of current noise.
 ANGLE_SIGMA: float = 2.0 * math.pi / 2000 / math.sqrt(12.0)
 CURRENT_SIGMA: float = 0.01
@@ -212,6 +220,8 @@ class Problem:
             s = self.scale[n]
             self.params.add(ms.Parameter(n, prior.value(n) / s, lo / s, hi / s))
         model0 = prior.model(contacts=False)
+        self._base = model0
+        self._compile = any(n in WRITTEN_BY_COMPILING for n in self.names)
         self._by_id: dict[int, Sequence] = {}
         controls, sensors, states = [], [], []
         for seq in self.sequences:
@@ -254,7 +264,10 @@ class Problem:
     def _build(self, params, spec) -> mujoco.MjModel:
         values = self.values(params)
         values.pop("delay", None)
-        return self.prior.with_values(values).model(contacts=False)
+        plant = self.prior.with_values(values)
+        if self._compile:
+            return plant.model(contacts=False)
+        return write_plant(copy.copy(self._base), plant)
 
     def _delay(self, params) -> float:
         return float(params["delay"].value[0]) * self.scale["delay"] if "delay" in self.names else self.prior.delay
@@ -349,6 +362,11 @@ def identify(
     report(progress, 1, 3, f"fitting {len(fitted)} parameters")
     fit = Problem(logs, prior, fitted, config) if fitted else None
     if fit is not None:
+        trace_length = [0]
+
+        def count(trace) -> None:  # mujoco.minimize's log: one entry per iteration, then the end point
+            trace_length[0] = len(trace)
+
         with quiet_absl():
             opt, result = ms.optimize(
                 fit.params,
@@ -357,6 +375,7 @@ def identify(
                 verbose=False,
                 max_iters=config.max_iters,
                 output=io.StringIO(),
+                iter_callback=count,
             )
         plant = fit.plant(opt)
         x = opt.as_vector()
@@ -366,7 +385,7 @@ def identify(
         _, half = ms.calculate_intervals([r], J)
         intervals = {n: float(half[i]) * fit.scale[n] for i, n in enumerate(fitted)}
         cost = 0.5 * float(r @ r)
-        iterations = int(len(result.get("extras", {}).get("objective", [])) or 0)
+        iterations = max(0, trace_length[0] - 1)
     else:
         plant, intervals, cost, iterations = prior, {}, float("nan"), 0
     r0 = problem.residual_vector(problem.params.as_vector())

@@ -158,6 +158,42 @@ class Plant:
             raise ModelFileError(f"cannot compile the plant's model: {exc}") from exc
 
 
+#: The bodies whose (mass, COM distance, inertia) a plant sets: (body, mass, a, I field names).
+INERTIAL_BODIES: tuple[tuple[str, str, str, str], ...] = (
+    ("arm1", "m1", "a1", "I1"),
+    ("torso", "m3", "a3", "I3"),
+    ("arm2", "m2", "a2", "I2"),
+)
+#: The joints whose viscous friction a plant sets, with their RobotParams field.
+FRICTION_JOINTS: tuple[tuple[str, str], ...] = (("hook_pivot", "mu1"), ("shoulder2", "mu2"), ("shoulder1", "mu3"))
+
+
+def write_plant(model: mujoco.MjModel, plant: Plant) -> mujoco.MjModel:
+    """Write ``plant``'s masses, COM distances, inertias, frictions and motors into ``model`` (a
+    compiled model of a robot with ``plant``'s lengths and gravity) in place, then recompute
+    its derived constants (``mj_setConst``): the fields
+    :func:`~brachiation_mj.mjcf.loader.apply_robot` and
+    :func:`~brachiation_mj.mjcf.loader.apply_motor` set, without compiling (a few ms instead
+    of tens). Returns ``model``."""
+    robot = plant.robot
+    for body, m, a, inertia in INERTIAL_BODIES:
+        b = model.body(body)
+        b.mass[0] = getattr(robot, m)
+        b.ipos[:] = (0.0, 0.0, -getattr(robot, a))
+        b.inertia[:2] = getattr(robot, inertia)
+    model.body("joint_lump").mass[0] = robot.m0
+    for joint, mu in FRICTION_JOINTS:
+        model.dof_damping[model.joint(joint).dofadr[0]] = getattr(robot, mu)
+    for name, motor in zip(ACTUATORS, plant.motors):
+        act = model.actuator(name)
+        act.gear[0] = motor.gear_ratio * motor.gear_efficiency
+        act.gainprm[:2] = (motor.resistance, motor.torque_constant)
+        act.ctrlrange[:] = (-motor.rated_voltage, motor.rated_voltage)
+        act.forcerange[:] = (-motor.stall_torque_motor, motor.stall_torque_motor)
+    mujoco.mj_setConst(model, mujoco.MjData(model))
+    return model
+
+
 def armature_currents(model: mujoco.MjModel, voltage, qvel) -> np.ndarray:
     """Armature currents (A) of the dcmotors (U2, U3) of ``model`` at ``voltage`` (..., 2) V and
     MuJoCo joint velocities ``qvel`` (..., nv): i = clip((v - Kt gear omega) / R, +-F / Kt), the
@@ -215,6 +251,7 @@ __all__ = [
     "Plant",
     "UNITS",
     "armature_currents",
+    "write_plant",
     "check_names",
     "expand_groups",
     "motor_from_constants",

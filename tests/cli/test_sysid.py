@@ -14,6 +14,7 @@ if not hasattr(mujoco.sysid, "optimize"):
     pytest.skip("mujoco.sysid needs its extra: pip install brachiation_mj[sysid]", allow_module_level=True)
 
 
+@pytest.mark.slow
 def test_excite_record_identify(tmp_path, capsys):
     sched, log, out, rep = tmp_path / "s.csv", tmp_path / "log.npz", tmp_path / "p.toml", tmp_path / "rep"
     truth = tmp_path / "truth.toml"

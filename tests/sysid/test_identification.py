@@ -68,6 +68,7 @@ def test_noise_free_log_recovers_the_robot(clean_log):
     assert result.cost < 1e-12 * result.cost_prior
     assert max(result.rms.values()) < 1e-9
     assert result.plant.robot.m1 == PAPER_PLANT.robot.m1
+    assert 0 < result.iterations <= IdentifyConfig().max_iters
 
 
 def test_without_currents_one_scale_is_left_to_the_prior(clean_log):
@@ -81,6 +82,7 @@ def test_without_currents_one_scale_is_left_to_the_prior(clean_log):
     assert s[10] > 1e-3 and s[11] < 1e-7
 
 
+@pytest.mark.slow
 def test_intervals_shrink_with_longer_logs():
     names = ("a2", "I2", "mu1", "Kt3", "delay")
     sensing = RecordConfig(scenario=Scenario(encoder=2000), current_noise=0.01, seed=1)
