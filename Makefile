@@ -46,6 +46,7 @@ demo: $(VENV)/.installed-core check-gl
 test: $(VENV)/.installed
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
+	$(BIN)/mypy
 	BRACHIATION_MJ_TEST_EXTRAS=1 $(BIN)/python -m pytest -q -n auto --dist loadscope
 
 # The documentation site into docs/_build/html, warnings as errors; its tutorials run at the
