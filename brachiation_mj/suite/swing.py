@@ -86,7 +86,8 @@ from brachiation_mj.suite.physics import Physics, check_action
 from brachiation_mj.sysid.params_file import as_plant
 from brachiation_mj.sysid.plant import Plant
 
-_DEFAULT_TIME_LIMIT = 1.5  # s
+#: The swing tasks' default episode length (s).
+DEFAULT_TIME_LIMIT: float = 1.5
 _CONTROL_TIMESTEP = DT  # s, one MuJoCo step per action
 
 #: Time constant (s) of the grasp equality's constraint (critically damped): 2.5 DT, the
@@ -190,7 +191,7 @@ def _environment(task: SwingGrasp, time_limit: float, environment_kwargs) -> con
 
 @SUITE.add("benchmarking")
 def swing_grasp(
-    time_limit: float = _DEFAULT_TIME_LIMIT,
+    time_limit: float = DEFAULT_TIME_LIMIT,
     random=None,
     environment_kwargs=None,
     angle_noise: float = ANGLE_NOISE,
@@ -221,7 +222,7 @@ def swing_grasp(
 
 @SUITE.add("benchmarking")
 def swing_grasp_exact(
-    time_limit: float = _DEFAULT_TIME_LIMIT,
+    time_limit: float = DEFAULT_TIME_LIMIT,
     random=None,
     environment_kwargs=None,
     capture_radius: float = CAPTURE_RADIUS,
@@ -300,7 +301,7 @@ class SwingGrasp(base.Task):
         velocity_noise: float = VELOCITY_NOISE,
         capture_radius: float = CAPTURE_RADIUS,
         max_grasp_speed: float = MAX_GRASP_SPEED,
-        time_limit: float = _DEFAULT_TIME_LIMIT,
+        time_limit: float = DEFAULT_TIME_LIMIT,
         random=None,
         randomize=None,
         max_attempts: int = 1,
@@ -356,6 +357,11 @@ class SwingGrasp(base.Task):
     def max_grasp_speed(self) -> float:
         """m/s"""
         return self._max_grasp_speed
+
+    @property
+    def reward_margin(self) -> float:
+        """m: the reward's Gaussian margin, twice the bar spacing (the reward is 0.1 there)."""
+        return self._reward_margin
 
     def set_grasp_test(self, capture_radius: float, max_grasp_speed: float) -> None:
         """Change the grasp test from the next touch on: ``capture_radius`` (m) and

@@ -39,8 +39,8 @@ from brachiation_mj.mjcf.hands import CAPTURE_RADIUS, MAX_GRASP_SPEED
 from brachiation_mj.robot.params import DT
 from brachiation_mj.suite.physics import Physics
 from brachiation_mj.suite.swing import (
-    _DEFAULT_TIME_LIMIT,
     ANGLE_NOISE,
+    DEFAULT_TIME_LIMIT,
     GAUSSIAN_SCALE,
     GRASPED,
     SUITE,
@@ -138,7 +138,7 @@ class SwingGraspRL(SwingGrasp):
 
 @SUITE.add()
 def swing_grasp_rl(
-    time_limit: float = _DEFAULT_TIME_LIMIT,
+    time_limit: float = DEFAULT_TIME_LIMIT,
     random=None,
     environment_kwargs=None,
     angle_noise: float = ANGLE_NOISE,

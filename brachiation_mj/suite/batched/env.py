@@ -205,7 +205,7 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
             late_time_s=self.time_limit_s - 0.5 * dt,
             time_limit_s=self.time_limit_s,
             release_distance_m=RELEASE_DISTANCE,
-            reward_margin_m=first._reward_margin,  # m, the Gaussian's margin (the task's)
+            reward_margin_m=first.reward_margin,  # m, the Gaussian's margin (the task's)
             gaussian_scale=float(GAUSSIAN_SCALE),
             dqvel_max=self.bound.h * ContactFreeSteps.QDD_MAX,
             gaussian_reward=task != "swing_grasp_rl",
