@@ -29,6 +29,8 @@ The original swing_grasp is unchanged.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 from dm_control.rl import control
 
@@ -37,8 +39,8 @@ from brachiation_mj.mjcf.hands import CAPTURE_RADIUS, MAX_GRASP_SPEED
 from brachiation_mj.robot.params import DT
 from brachiation_mj.suite.physics import Physics
 from brachiation_mj.suite.swing import (
-    _DEFAULT_TIME_LIMIT,
     ANGLE_NOISE,
+    DEFAULT_TIME_LIMIT,
     GAUSSIAN_SCALE,
     GRASPED,
     SUITE,
@@ -92,9 +94,10 @@ class SubstepPhysics(Physics):
     """The suite's Physics whose ``step(n)`` takes n single steps and calls
     :attr:`after_substep` (if set) after each, so a task sees every physics step."""
 
-    after_substep = None
+    after_substep: Callable[[Physics], None] | None = None
 
     def step(self, nstep: int = 1) -> None:
+        """``nstep`` single physics steps, :attr:`after_substep` called after each."""
         for _ in range(nstep):
             super().step(1)
             if self.after_substep is not None:
@@ -135,7 +138,7 @@ class SwingGraspRL(SwingGrasp):
 
 @SUITE.add()
 def swing_grasp_rl(
-    time_limit: float = _DEFAULT_TIME_LIMIT,
+    time_limit: float = DEFAULT_TIME_LIMIT,
     random=None,
     environment_kwargs=None,
     angle_noise: float = ANGLE_NOISE,

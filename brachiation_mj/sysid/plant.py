@@ -24,6 +24,8 @@ import numpy as np
 from brachiation_mj._checks import check_nonnegative
 from brachiation_mj.errors import ModelFileError, ParameterError
 from brachiation_mj.mjcf.conventions import ACTUATORS
+from brachiation_mj.mjcf.ladder import Ladder
+from brachiation_mj.mjcf.ladder_model import ladder_model_copy, ladder_spec
 from brachiation_mj.mjcf.loader import apply_motor, make_spec
 from brachiation_mj.robot.params import PAPER_MOTOR, PAPER_ROBOT, ROBOT_FIELDS, MotorParams, RobotParams
 
@@ -134,12 +136,62 @@ class Plant:
             spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
         return spec
 
+    def ladder_model(self, ladder: Ladder) -> mujoco.MjModel:
+        """A fresh compiled model of this robot free on ``ladder``
+        (:func:`~brachiation_mj.mjcf.ladder_model.ladder_model_copy` when the two motors are
+        alike, else :func:`~brachiation_mj.mjcf.ladder_model.ladder_spec` with U3's motor
+        written in)."""
+        if self.motors[1] == self.motors[0]:
+            return ladder_model_copy(ladder, self.robot, self.motors[0])
+        spec = ladder_spec(ladder, self.robot, self.motors[0])
+        apply_motor(spec, self.motors[1], actuators=(ACTUATORS[1],))
+        try:
+            return spec.compile()
+        except Exception as exc:
+            raise ModelFileError(f"cannot compile the plant's ladder model: {exc}") from exc
+
     def model(self, contacts: bool = True) -> mujoco.MjModel:
         """The compiled model of :meth:`spec`."""
         try:
             return self.spec(contacts).compile()
         except Exception as exc:
             raise ModelFileError(f"cannot compile the plant's model: {exc}") from exc
+
+
+#: The bodies whose (mass, COM distance, inertia) a plant sets: (body, mass, a, I field names).
+INERTIAL_BODIES: tuple[tuple[str, str, str, str], ...] = (
+    ("arm1", "m1", "a1", "I1"),
+    ("torso", "m3", "a3", "I3"),
+    ("arm2", "m2", "a2", "I2"),
+)
+#: The joints whose viscous friction a plant sets, with their RobotParams field.
+FRICTION_JOINTS: tuple[tuple[str, str], ...] = (("hook_pivot", "mu1"), ("shoulder2", "mu2"), ("shoulder1", "mu3"))
+
+
+def write_plant(model: mujoco.MjModel, plant: Plant) -> mujoco.MjModel:
+    """Write ``plant``'s masses, COM distances, inertias, frictions and motors into ``model`` (a
+    compiled model of a robot with ``plant``'s lengths and gravity) in place, then recompute
+    its derived constants (``mj_setConst``): the fields
+    :func:`~brachiation_mj.mjcf.loader.apply_robot` and
+    :func:`~brachiation_mj.mjcf.loader.apply_motor` set, without compiling (a few ms instead
+    of tens). Returns ``model``."""
+    robot = plant.robot
+    for body, m, a, inertia in INERTIAL_BODIES:
+        b = model.body(body)
+        b.mass[0] = getattr(robot, m)
+        b.ipos[:] = (0.0, 0.0, -getattr(robot, a))
+        b.inertia[:2] = getattr(robot, inertia)
+    model.body("joint_lump").mass[0] = robot.m0
+    for joint, mu in FRICTION_JOINTS:
+        model.dof_damping[model.joint(joint).dofadr[0]] = getattr(robot, mu)
+    for name, motor in zip(ACTUATORS, plant.motors):
+        act = model.actuator(name)
+        act.gear[0] = motor.gear_ratio * motor.gear_efficiency
+        act.gainprm[:2] = (motor.resistance, motor.torque_constant)
+        act.ctrlrange[:] = (-motor.rated_voltage, motor.rated_voltage)
+        act.forcerange[:] = (-motor.stall_torque_motor, motor.stall_torque_motor)
+    mujoco.mj_setConst(model, mujoco.MjData(model))
+    return model
 
 
 def armature_currents(model: mujoco.MjModel, voltage, qvel) -> np.ndarray:
@@ -199,6 +251,7 @@ __all__ = [
     "Plant",
     "UNITS",
     "armature_currents",
+    "write_plant",
     "check_names",
     "expand_groups",
     "motor_from_constants",

@@ -47,7 +47,7 @@ def swing_observation(t: float, q, qd, time_limit: float) -> np.ndarray:
             np.cos(q),
             qd,
             target - kinematics.hook2(q),
-            kinematics.hook2_velocity_xz(*q, *qd),
+            kinematics.hook2_velocity_xz(q, qd),
             [time_limit - t],
         ]
     ).astype(np.float32)

@@ -200,6 +200,7 @@ def episode_specs(criterion: str, seed: int, window_s: float, levels: int = LEVE
             for r in range(crit.repetitions):
                 s = episode_seed(seed, criterion, p, i, r)
                 if criterion == "model":
+                    assert p is not None  # the model criterion's parameters are named
                     value = model_value(p, level)
                     pert = Perturbation(parameter=p, value=value, seed=s)
                     level = value
@@ -264,7 +265,7 @@ class Result:
         recs = [r for r in self.records if r.controller == controller]
         return {
             c: scoring.criterion_score(c, scoring.successes_by_level(recs, c, "first_attempt"))
-            for c in self.config.criteria
+            for c in check_criteria(self.config.criteria)
         }
 
     def with_retry(self, controller: str, criterion: str) -> float:
@@ -297,7 +298,7 @@ class Result:
             "time_limit_s": self.config.time_limit,
             "max_attempts": self.config.max_attempts,
             "policy": self.config.policy,
-            "criteria": list(self.config.criteria),
+            "criteria": list(check_criteria(self.config.criteria)),
             "engine": self.engine,
             "controllers": {},
         }
@@ -307,8 +308,8 @@ class Result:
                 "scores": self.scores(c),
                 "overall": self.overall(c),
                 "episodes": len(recs),
-                "first_attempt": {k: self.first_attempt(c, k) for k in self.config.criteria},
-                "with_retry": {k: self.with_retry(c, k) for k in self.config.criteria},
+                "first_attempt": {k: self.first_attempt(c, k) for k in check_criteria(self.config.criteria)},
+                "with_retry": {k: self.with_retry(c, k) for k in check_criteria(self.config.criteria)},
                 "failed": [dataclasses.asdict(r) for r in recs if not r.first_attempt],
             }
         return out
@@ -327,7 +328,7 @@ def run(trajectory: Trajectory, config: Config, progress: Progress | None = None
     check_swing_task_gap(trajectory, "the RealAIGym protocol")
     start = time.perf_counter()
     window = float(trajectory.t[-1])
-    specs = [s for c in config.criteria for s in episode_specs(c, config.seed, window, config.levels)]
+    specs = [s for c in check_criteria(config.criteria) for s in episode_specs(c, config.seed, window, config.levels)]
     got: list[EpisodeRecord] = []
 
     def units(n_workers: int) -> tuple[list, int]:
