@@ -22,6 +22,7 @@ shapes.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -32,7 +33,10 @@ from brachiation_mj.robot.params import DT, PAPER_MOTOR, bar_spacing
 #: The protocol's label of a scored policy (beside the controllers' names).
 POLICY: str = "policy"
 
-_RUNS: dict[str, object] = {}
+if TYPE_CHECKING:
+    from brachiation_mj.rl.runs import Run
+
+_RUNS: dict[str, Run] = {}
 
 
 def swing_observation(t: float, q, qd, time_limit: float) -> np.ndarray:
@@ -53,7 +57,7 @@ def swing_observation(t: float, q, qd, time_limit: float) -> np.ndarray:
     ).astype(np.float32)
 
 
-def load(run_dir) -> object:
+def load(run_dir) -> Run:
     """The :class:`brachiation_mj.rl.runs.Run` of ``run_dir``, loaded once per process and
     checked to take the swing task's observation."""
     from brachiation_mj.rl.envs import OBSERVATION_SIZE
