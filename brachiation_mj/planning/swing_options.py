@@ -45,7 +45,7 @@ class SwingOptions:
     the vertical at (start, end) (:func:`brachiation_mj.planning.gaps.swing_gap`).
     ``dock_time_s`` (s): the docking phase of a 0.7 s swing, scaled with T (0: none).
     ``margin``: fraction of the motor envelope kept free. ``knots``: collocation knot points.
-    ``objective``: ``"l2"`` (integral of U2^2 + U3^2) or ``"l1"`` (of |U2| + |U3|).
+    ``objective``: ``"l2"`` (integral of U2^2 + U3^2) or ``"l1"`` (of ``|U2| + |U3|``).
     ``seed``, ``guesses``: the starting guesses of the multi-start least violation.
     ``T_range`` (s): the swing times a T-free solve searches. ``solver_cache``: how the
     compiled solver is used (:data:`~.problem.CACHE_MODES`; the result does not depend on it).
