@@ -4,32 +4,32 @@ The benchmark (its leaderboard's ``robustness_v2``: acrobot and pendubot, one 6 
 dt = 2 ms, a 10 s episode) varies one thing at a time; each criterion below is its
 definition with the benchmark's numbers scaled to this robot as stated:
 
-==============  ==========================================  ===============================
-criterion       benchmark                                   here
-==============  ==========================================  ===============================
-``model``       each parameter alone, 0.75-1.25 x nominal,  each body's (arm1, joint_lump,
-                21 values (m1 r1, I1, m2 r2, m2, I2;        torso, arm2) mass, COM distance
-                friction -0.1..0.1 N m s)                   and inertia 0.75-1.25 x, 21
-                                                            values; hook friction 0..0.02
-                                                            N m s (the realistic scenario's
-                                                            range), 21 values
-``velocity``    Gaussian noise on the measured velocities,  the same, sigma 0..0.5 rad/s on
-                sigma 0..0.5 rad/s, 21 levels x 10          the three joint rates
-                repetitions; a level passes when more       (a sensor's noise: not scaled)
+==============  ============================================  ===============================
+criterion       benchmark                                     here
+==============  ============================================  ===============================
+``model``       each parameter alone, 0.75-1.25 x nominal,    each body's (arm1, joint_lump,
+                21 values (m1 r1, I1, m2 r2, m2, I2;          torso, arm2) mass, COM distance
+                friction -0.1..0.1 N m s)                     and inertia 0.75-1.25 x, 21
+                                                              values; hook friction 0..0.02
+                                                              N m s (the realistic scenario's
+                                                              range), 21 values
+``velocity``    Gaussian noise on the measured velocities,    the same, sigma 0..0.5 rad/s on
+                sigma 0..0.5 rad/s, 21 levels x 10            the three joint rates
+                repetitions; a level passes when more         (a sensor's noise: not scaled)
                 than half its episodes succeed
-``torque``      Gaussian noise on the motor torques, sigma  sigma 0..1.1 s N m on U2, U3
-                0..1.1 N m, 21 levels x 10 repetitions      (s: the torque scale below)
-``response``    tau_t = tau_{t-1} + k (tau_des - tau_{t-1}) the same on U2, U3 (unitless,
-                k 0.1..2, 21 levels                         not scaled)
-``delay``       the measured state delayed 0..40 ms, 21     the same (dt is 2 ms here too:
-                levels                                      level i is i control steps)
-``pulses``      50 profiles of Gaussian torque pulses, 3    50 profiles, 2 pulses on each
-                per joint (6), widths sigma 0.05-0.1 s,     of the 3 joints (6), widths
-                amplitudes 0.5-5 N m (random sign), centres 0.05-0.1 s (a shove's duration:
-                in sequence at least 1 s (1/10 of the       not scaled), amplitudes 0.5-5 s
-                episode) apart                              N m; centres over the planned
-                                                            swing [0, T] at least T/10 apart
-==============  ==========================================  ===============================
+``torque``      Gaussian noise on the motor torques, sigma    sigma 0..1.1 s N m on U2, U3
+                0..1.1 N m, 21 levels x 10 repetitions        (s: the torque scale below)
+``response``    tau_t = tau_{t-1} + k (tau_des - tau_{t-1})   the same on U2, U3 (unitless,
+                k 0.1..2, 21 levels                           not scaled)
+``delay``       the measured state delayed 0..40 ms, 21       the same (dt is 2 ms here too:
+                levels                                        level i is i control steps)
+``pulses``      50 profiles of Gaussian torque pulses, 3      50 profiles, 2 pulses on each
+                per joint (6), widths sigma 0.05-0.1 s,       of the 3 joints (6), widths
+                amplitudes 0.5-5 N m (random sign), centres   0.05-0.1 s (a shove's duration:
+                in sequence at least 1 s (1/10 of the         not scaled), amplitudes 0.5-5 s
+                episode) apart                                N m; centres over the planned
+                                                              swing [0, T] at least T/10 apart
+==============  ============================================  ===============================
 
 **Torque scale** s = :data:`TORQUE_SCALE` = our stall torque (1.784 N m at the joint, Table 3)
 over the benchmark's torque limit (6 N m): 0.297. It scales every torque level (noise sigma,
