@@ -4,8 +4,8 @@ Each motor gets a sum of ``n_freqs`` sines on its own frequencies (log-spaced in
 [``f_min``, ``f_max``] Hz and interleaved between the two motors, so that their effects separate),
 faded in over ``ramp`` s from 0 V. A candidate is one draw of phases (from ``seed``); its
 amplitude is scaled so that, simulated on the prior plant, the commands stay within
-``voltage_fraction`` of the supply and the motion within the limits: |theta1| <= ``max_theta1``,
-|theta3| <= ``max_theta3`` and link 2 within ``max_link2`` of link 1 (|theta2 + theta3|: its hand
+``voltage_fraction`` of the supply and the motion within the limits: ``|theta1| <= max_theta1``,
+``|theta3| <= max_theta3`` and link 2 within ``max_link2`` of link 1 (``|theta2 + theta3|``: its hand
 stays clear of the pivot bar), with the armature current inside the drive's limit (the linear
 motor law). Of ``candidates`` draws the one whose identification Jacobian (the prior, the
 parameters ``names``, :func:`brachiation_mj.sysid.identifiability.jacobian`) has the smallest
