@@ -110,6 +110,8 @@ class ResidualLadder(gymnasium.Env):
         return self._obs(self._ts), {}
 
     def step(self, action):
+        """One control step with the supply fractions feed-forward + residual ``action``:
+        (observation, reward, terminated, truncated, info with ``bars_reached`` and ``status``)."""
         applied = residual_action(self.feed_forward_action, action, self.residual)
         ts = self._ts = self.env.step(applied)
         obs = self._obs(ts)
