@@ -39,7 +39,6 @@ extensions = [
     "sphinx_gallery.gen_gallery",
     "cli_reference",
     "task_spaces",
-    "docstring_warnings",
 ]
 
 source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
@@ -76,12 +75,6 @@ autodoc_typehints = "description"
 autodoc_preserve_defaults = True
 napoleon_google_docstring = True
 napoleon_numpy_docstring = True
-
-# Warnings from the package's docstrings (their reStructuredText): while this is True they are
-# written to the build's ``docstring-warnings.txt`` and do not fail a ``-W`` build; set it to
-# False (or BRACHIATION_MJ_DOCS_STRICT_DOCSTRINGS=1) once the docstrings are fixed, and they are
-# warnings like any other. The site's own pages are checked strictly either way.
-docstring_warnings_tolerated = os.environ.get("BRACHIATION_MJ_DOCS_STRICT_DOCSTRINGS") != "1"
 
 BUDGET = os.environ.get("BRACHIATION_MJ_DOCS_BUDGET", "full")
 if BUDGET not in ("small", "full"):
