@@ -42,8 +42,10 @@ demo: $(VENV)/.installed-core check-gl
 
 # One pytest worker per core (pytest-xdist); a module's tests stay together, so a module's
 # fixtures (the demo job's run) are built once. BRACHIATION_MJ_TEST_EXTRAS=1: a missing extra
-# fails (tests/test_extras.py) instead of skipping the tests that need it.
+# fails (tests/test_extras.py) instead of skipping the tests that need it. The type check
+# (mypy, configured in pyproject.toml) comes first.
 test: $(VENV)/.installed
+	$(BIN)/python -m mypy
 	BRACHIATION_MJ_TEST_EXTRAS=1 $(BIN)/python -m pytest -q -n auto --dist loadscope
 
 # The documentation site into docs/_build/html, warnings as errors; its tutorials run at the
