@@ -42,9 +42,11 @@ demo: $(VENV)/.installed-core check-gl
 
 # One pytest worker per core (pytest-xdist); a module's tests stay together, so a module's
 # fixtures (the demo job's run) are built once. BRACHIATION_MJ_TEST_EXTRAS=1: a missing extra
-# fails (tests/test_extras.py) instead of skipping the tests that need it. The type check
-# (mypy, configured in pyproject.toml) comes first.
+# fails (tests/test_extras.py) instead of skipping the tests that need it. The lint, format
+# and type checks (ruff, mypy: configured in pyproject.toml) come first.
 test: $(VENV)/.installed
+	$(BIN)/ruff check .
+	$(BIN)/ruff format --check .
 	$(BIN)/python -m mypy
 	BRACHIATION_MJ_TEST_EXTRAS=1 $(BIN)/python -m pytest -q -n auto --dist loadscope
 
