@@ -31,18 +31,29 @@ BENCHMARKING: tuple[tuple[str, str], ...] = tuple(
 TASKS_BY_DOMAIN: dict[str, tuple[str, ...]] = {d: tuple(m.SUITE) for d, m in _DOMAINS.items()}
 
 
-def task_option_names(factory) -> list[str]:
-    """The ``task_kwargs`` names a task factory takes: its named parameters but
+def task_defaults(factory) -> dict[str, object]:
+    """The ``task_kwargs`` a task factory takes, each with its default: its named parameters but
     ``environment_kwargs``, and where it takes ``options`` (an options dataclass) and
-    ``**overrides``, the dataclass's fields (:func:`brachiation_mj.planning.overrides.with_overrides`)."""
+    ``**overrides``, the dataclass's fields instead of ``options``
+    (:func:`brachiation_mj.planning.overrides.with_overrides`)."""
     params = inspect.signature(factory).parameters
-    names = [n for n, p in params.items() if p.kind is not p.VAR_KEYWORD and n != "environment_kwargs"]
+    out = {
+        n: p.default
+        for n, p in params.items()
+        if p.kind is not p.VAR_KEYWORD and n != "environment_kwargs" and p.default is not p.empty
+    }
     if "options" in params and any(p.kind is p.VAR_KEYWORD for p in params.values()):
         hint = typing.get_type_hints(factory).get("options")
         for cls in typing.get_args(hint) or (hint,):
             if isinstance(cls, type) and dataclasses.is_dataclass(cls):
-                names += [f.name for f in dataclasses.fields(cls)]
-    return names
+                del out["options"]
+                out.update({f.name: getattr(cls(), f.name) for f in dataclasses.fields(cls)})
+    return out
+
+
+def task_option_names(factory) -> list[str]:
+    """The ``task_kwargs`` names a task factory takes (:func:`task_defaults`)."""
+    return list(task_defaults(factory))
 
 
 def load(

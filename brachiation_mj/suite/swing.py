@@ -57,7 +57,7 @@ from __future__ import annotations
 
 import collections
 import dataclasses
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import mujoco
 import numpy as np
@@ -77,6 +77,7 @@ from brachiation_mj.errors import ParameterError
 from brachiation_mj.mjcf.conventions import ACTUATORS, COLLISION_GEOMS
 from brachiation_mj.mjcf.hands import CAPTURE_RADIUS, HAND2, MAX_GRASP_SPEED, TOUCH_TOLERANCE, add_grasp
 from brachiation_mj.mjcf.loader import make_spec
+from brachiation_mj.planning.overrides import with_overrides
 from brachiation_mj.robot import kinematics
 from brachiation_mj.robot.params import DT, INITIAL_POSTURE, PAPER_ROBOT, RobotParams, bar_spacing
 from brachiation_mj.sim import scenario as _scenario
@@ -189,61 +190,64 @@ def _environment(task: SwingGrasp, time_limit: float, environment_kwargs) -> con
     return env
 
 
+@dataclasses.dataclass(frozen=True)
+class GraspOptions:
+    """The options of the swing tasks that start at the paper's posture exactly
+    (``swing_grasp_exact``): the grasp test, the attempts and the robot simulated.
+
+    ``capture_radius`` (m) and ``max_grasp_speed`` (m/s): the grasp test; ``randomize``: None,
+    a scenario name (``realistic``, ``nominal``) or a Scenario drawn per episode;
+    ``max_attempts``: swings allowed (an int >= 1); ``params``: the robot simulated (None: the
+    paper's, a Plant, a parameter file's path or a RobotParams). Checked by :class:`SwingGrasp`."""
+
+    capture_radius: float = CAPTURE_RADIUS
+    max_grasp_speed: float = MAX_GRASP_SPEED
+    randomize: object = None
+    max_attempts: int = 1
+    params: object = None
+
+
+@dataclasses.dataclass(frozen=True)
+class SwingTaskOptions(GraspOptions):
+    """:class:`GraspOptions` and the start noise of ``swing_grasp``: uniform half-widths of the
+    initial angles (rad) and velocities (rad/s)."""
+
+    angle_noise: float = ANGLE_NOISE
+    velocity_noise: float = VELOCITY_NOISE
+
+
 @SUITE.add("benchmarking")
 def swing_grasp(
+    options: SwingTaskOptions | None = None,
+    *,
     time_limit: float = DEFAULT_TIME_LIMIT,
     random=None,
     environment_kwargs=None,
-    angle_noise: float = ANGLE_NOISE,
-    velocity_noise: float = VELOCITY_NOISE,
-    capture_radius: float = CAPTURE_RADIUS,
-    max_grasp_speed: float = MAX_GRASP_SPEED,
-    randomize=None,
-    max_attempts: int = 1,
-    params=None,
+    **overrides: Any,
 ) -> control.Environment:
-    """Swing and grasp from a seeded, slightly perturbed initial posture; ``randomize``: a
-    scenario (name or Scenario) drawn per episode; ``max_attempts``: swings allowed;
-    ``params``: the robot simulated (module
-    docstring)."""
-    task = SwingGrasp(
-        angle_noise,
-        velocity_noise,
-        capture_radius,
-        max_grasp_speed,
-        time_limit=time_limit,
-        random=random,
-        randomize=randomize,
-        max_attempts=max_attempts,
-        params=params,
-    )
+    """Swing and grasp from a seeded, slightly perturbed initial posture; ``options``
+    (:class:`SwingTaskOptions`, default its defaults) with the fields ``overrides`` names
+    replaced (module docstring)."""
+    task = SwingGrasp(with_overrides(SwingTaskOptions, options, overrides), time_limit=time_limit, random=random)
     return _environment(task, time_limit, environment_kwargs)
 
 
 @SUITE.add("benchmarking")
 def swing_grasp_exact(
+    options: GraspOptions | None = None,
+    *,
     time_limit: float = DEFAULT_TIME_LIMIT,
     random=None,
     environment_kwargs=None,
-    capture_radius: float = CAPTURE_RADIUS,
-    max_grasp_speed: float = MAX_GRASP_SPEED,
-    randomize=None,
-    max_attempts: int = 1,
-    params=None,
+    **overrides: Any,
 ) -> control.Environment:
     """Swing and grasp from the paper's initial posture exactly, at rest (with ``randomize``,
-    the scenario's start level perturbs it); ``max_attempts``: swings allowed; ``params``: the
-    robot simulated."""
+    the scenario's start level perturbs it); ``options`` (:class:`GraspOptions`) with the
+    fields ``overrides`` names replaced."""
+    grasp = with_overrides(GraspOptions, options, overrides)
+    fields = {f.name: getattr(grasp, f.name) for f in dataclasses.fields(GraspOptions)}
     task = SwingGrasp(
-        0.0,
-        0.0,
-        capture_radius,
-        max_grasp_speed,
-        time_limit=time_limit,
-        random=random,
-        randomize=randomize,
-        max_attempts=max_attempts,
-        params=params,
+        SwingTaskOptions(**fields, angle_noise=0.0, velocity_noise=0.0), time_limit=time_limit, random=random
     )
     return _environment(task, time_limit, environment_kwargs)
 
@@ -297,21 +301,19 @@ class SwingGrasp(base.Task):
 
     def __init__(
         self,
-        angle_noise: float = ANGLE_NOISE,
-        velocity_noise: float = VELOCITY_NOISE,
-        capture_radius: float = CAPTURE_RADIUS,
-        max_grasp_speed: float = MAX_GRASP_SPEED,
+        options: SwingTaskOptions | None = None,
         time_limit: float = DEFAULT_TIME_LIMIT,
         random=None,
-        randomize=None,
-        max_attempts: int = 1,
-        params=None,
     ):
-        """Angle noise in rad, velocity noise in rad/s (uniform half-widths), capture radius
-        in m, grasp speed in m/s, time limit in s; ``random``: RandomState, seed or None;
-        ``randomize``: None, a scenario name (``realistic``, ``nominal``) or a Scenario;
-        ``max_attempts``: swings allowed (an int >= 1); ``params``: None (the paper's robot), a
-        Plant, a parameter file's path or a RobotParams."""
+        """``options``: :class:`SwingTaskOptions` (default its defaults); time limit in s;
+        ``random``: RandomState, seed or None."""
+        opts = SwingTaskOptions() if options is None else options
+        if not isinstance(opts, SwingTaskOptions):
+            raise ParameterError(f"options must be a SwingTaskOptions, got {opts!r}")
+        self.options = opts
+        angle_noise, velocity_noise = opts.angle_noise, opts.velocity_noise
+        capture_radius, max_grasp_speed = opts.capture_radius, opts.max_grasp_speed
+        randomize, max_attempts, params = opts.randomize, opts.max_attempts, opts.params
         self._plant = None if params is None else as_plant(params, "params")
         if randomize is None or isinstance(randomize, _scenario.Scenario):
             self._scenario = randomize
@@ -626,6 +628,7 @@ __all__ = [
     "DIVERGED",
     "GRASPED",
     "GRASP_TIMECONST",
+    "GraspOptions",
     "MAX_GRASP_SPEED",
     "MISSED",
     "MISS_SWING_RAD",
@@ -635,6 +638,7 @@ __all__ = [
     "RejectedTouch",
     "SUITE",
     "SwingGrasp",
+    "SwingTaskOptions",
     "TIME_LIMIT",
     "TOUCH_TOLERANCE",
     "VELOCITY_NOISE",

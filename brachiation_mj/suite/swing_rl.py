@@ -46,6 +46,7 @@ from brachiation_mj.suite.swing import (
     SUITE,
     VELOCITY_NOISE,
     SwingGrasp,
+    SwingTaskOptions,
     get_model_and_assets,
 )
 
@@ -150,15 +151,14 @@ def swing_grasp_rl(
     """swing_grasp with a 10 ms control step and the shaped reward (module docstring);
     ``randomize``: a scenario (name or Scenario) drawn per episode, as swing_grasp's: the
     encoders' differences and the delay FIFO count in control steps of 10 ms."""
-    task = SwingGraspRL(
-        angle_noise,
-        velocity_noise,
-        capture_radius,
-        max_grasp_speed,
-        time_limit=time_limit,
-        random=random,
+    options = SwingTaskOptions(
+        capture_radius=capture_radius,
+        max_grasp_speed=max_grasp_speed,
         randomize=randomize,
+        angle_noise=angle_noise,
+        velocity_noise=velocity_noise,
     )
+    task = SwingGraspRL(options, time_limit=time_limit, random=random)
     kwargs = check_environment_kwargs(environment_kwargs)
     if "n_sub_steps" not in kwargs:
         kwargs.setdefault("control_timestep", CONTROL_TIMESTEP)

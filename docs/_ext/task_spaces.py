@@ -10,7 +10,6 @@ task that does not exist.
 
 from __future__ import annotations
 
-import inspect
 from pathlib import Path
 
 import numpy as np
@@ -58,15 +57,11 @@ def task_markdown(domain: str, task: str, gym_ids: dict[str, str]) -> dict[str, 
             observations.append(f"| `{key}` | {tuple(spec.shape)} | {spec.dtype} |")
         factory = suite.SUITE[task]
         arguments = ["| argument | default |", "|---|---|"]
-        for name, p in inspect.signature(factory).parameters.items():
-            if name == "environment_kwargs":
-                continue
-            if p.default is inspect.Parameter.empty:
-                default = ""
-            elif isinstance(p.default, float):
-                default = f"`{p.default:.6g}`"
+        for name, value in suite.task_defaults(factory).items():
+            if isinstance(value, float):
+                default = f"`{value:.6g}`"
             else:
-                default = f"`{p.default!r}`"
+                default = f"`{value!r}`"
             arguments.append(f"| `{name}` | {default} |")
         env_id = gym_ids.get(task)
         arguments += [

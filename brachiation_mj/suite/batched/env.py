@@ -14,7 +14,6 @@ side by side to see that they give the same transitions.
 
 from __future__ import annotations
 
-import inspect
 import os
 from collections.abc import Sequence
 from typing import Any
@@ -29,6 +28,7 @@ from gymnasium.vector.utils import batch_space
 from brachiation_mj._checks import MAX_SEED, check_choice, check_int
 from brachiation_mj.errors import ParameterError, StateError
 from brachiation_mj.mjcf import conventions as bm_model
+from brachiation_mj.suite import task_defaults
 from brachiation_mj.suite.batched import grasp, kernel
 from brachiation_mj.suite.batched.buffers import BatchBuffers, BatchLayout, state_offset
 from brachiation_mj.suite.batched.contact_bound import ContactFreeSteps
@@ -52,6 +52,7 @@ from brachiation_mj.suite.swing import (
     SUITE,
     TARGET_BAR,
     SwingGrasp,
+    SwingTaskOptions,
     get_model_and_assets,
 )
 from brachiation_mj.suite.swing_rl import SUB_STEPS, SwingGraspRL, shaped_reward
@@ -82,14 +83,13 @@ def row_norms(v: np.ndarray) -> np.ndarray:
 
 
 def _task_parameters(task: str, task_kwargs: dict[str, Any]) -> dict[str, Any]:
-    """SwingGrasp's arguments for ``task`` with ``task_kwargs``: defaults from the factory."""
-    factory = SUITE[task]
-    params = inspect.signature(factory).parameters
-    valid = [p for p in params if p not in ("random", "environment_kwargs")]
+    """SwingGrasp's options for ``task`` with ``task_kwargs``: defaults from the factory."""
+    defaults = task_defaults(SUITE[task])
+    valid = [p for p in defaults if p != "random"]
     unknown = sorted(set(task_kwargs) - set(valid))
     if unknown:
         raise ParameterError(f"unknown task_kwargs {unknown} for {task}; valid: {', '.join(valid)}")
-    out = {name: params[name].default for name in valid}
+    out = {name: defaults[name] for name in valid}
     out.update(task_kwargs)
     for name, value in _NO_NOISE.items():
         out.setdefault(name, value)
@@ -129,19 +129,22 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
             raise StateError(f"use_kernel=True but {kernel.unavailable_reason()}")
         self.task_name = task
         p = _task_parameters(task, task_kwargs)
-        if p.get("randomize") is not None:
-            raise ParameterError(
-                "randomize is not supported by the batched environment yet; "
-                "use suite.load(..., task_kwargs={'randomize': ...})"
-            )
+        for name, default in (("randomize", None), ("params", None), ("max_attempts", 1)):
+            if p.get(name, default) != default:
+                raise ParameterError(
+                    f"{name}={p[name]!r} is not supported by the batched environment yet; "
+                    f"use suite.load(..., task_kwargs={{{name!r}: ...}})"
+                )
         self._sub_steps = _SUB_STEPS.get(task, 1)
         task_class = SwingGraspRL if task == "swing_grasp_rl" else SwingGrasp
         self._tasks = [
             task_class(
-                p["angle_noise"],
-                p["velocity_noise"],
-                p["capture_radius"],
-                p["max_grasp_speed"],
+                SwingTaskOptions(
+                    capture_radius=p["capture_radius"],
+                    max_grasp_speed=p["max_grasp_speed"],
+                    angle_noise=p["angle_noise"],
+                    velocity_noise=p["velocity_noise"],
+                ),
                 time_limit=p["time_limit"],
                 random=None if seed is None else seed + i,
             )

@@ -218,6 +218,13 @@ def test_bad_input_raises_parameter_errors():
         batched.make("swing_grasp_exact", num_envs=2, angle_noise=0.1)
     with pytest.raises(ParameterError, match="capture_radius"):
         batched.make("swing_grasp", num_envs=2, capture_radius=-1.0)
+    # task options the batched env does not play are refused, not dropped
+    with pytest.raises(ParameterError, match="max_attempts=3 is not supported"):
+        batched.make("swing_grasp", num_envs=2, max_attempts=3)
+    with pytest.raises(ParameterError, match="params='robot.toml' is not supported"):
+        batched.make("swing_grasp_exact", num_envs=2, params="robot.toml")
+    with pytest.raises(ParameterError, match="randomize='realistic' is not supported"):
+        batched.make("swing_grasp", num_envs=2, randomize="realistic")
     env = batched.make("swing_grasp", num_envs=3, seed=0)
     with pytest.raises(StateError, match="reset"):
         env.step(np.zeros((3, 2)))
