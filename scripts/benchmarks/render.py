@@ -70,7 +70,7 @@ def _baseline_fps(model, motion, options, times) -> float:
 def _pipeline_fps(traj, options, tmp: Path) -> float:
     stamps = []
     render.render_trajectory(
-        traj, tmp / "bench.mp4", options, progress=lambda done, total: stamps.append(time.perf_counter())
+        traj, tmp / "bench.mp4", options, progress=lambda done, total, what: stamps.append(time.perf_counter())
     )
     end = time.perf_counter()  # after the encoder has written the last frame
     return (len(stamps) - 1) / (end - stamps[0])
