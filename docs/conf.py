@@ -44,13 +44,11 @@ extensions = [
 
 source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
 root_doc = "index"
-# The run logs of the speed work are kept beside the site's sources but are not pages of it.
-# _generated holds fragments that pages include; tutorials/ the gallery's sources.
+# _generated holds fragments that pages include; rl_runs the learning curves' data; tutorials/
+# the gallery's sources.
 exclude_patterns = [
     "_build",
     "_generated",
-    "atlas-speed.md",
-    "speed-history.md",
     "rl_runs",
     "tutorials",
     "tutorials_gallery/*.ipynb",

@@ -13,14 +13,17 @@ its same-run baseline. Usage:
 from __future__ import annotations
 
 import argparse
+import ast
 import json
 import os
+import re
 import sys
 import tempfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "docs" / "benchmarks"
+BENCHMARKS = ROOT / "scripts" / "benchmarks"
 PAGE = ROOT / "docs" / "benchmarks.md"
 
 HEADER = """# Benchmarks
@@ -35,6 +38,22 @@ This page is generated from the benchmarks' results (`docs/benchmarks/*.json`) b
 runs the benchmarks first) or `python scripts/benchmarks_page.py` (the page alone). Do not edit
 it by hand: [contributing](contributing.md#re-measuring-a-figure) says how a figure is
 re-measured.
+
+## How to read a figure
+
+- **Against its baseline.** A machine's speed drifts between runs, and on a shared machine from
+  one minute to the next, by more than most effects measured here. Each benchmark therefore
+  measures a baseline in the same run, on the same machine (the same work done another way:
+  dm_control's own `env.step`, a plain Python loop, the same points solved cold), and the
+  ratio is the figure to compare between runs. Several benchmarks interleave the two sides
+  (A B B A, or alternating slices) so that a drift weighs both alike.
+- **As a lower bound.** Other jobs on the machine stretch wall time, not the work done; the
+  benchmarks that run long report the load average at their start and end with their rows.
+- **With its goal.** `met` says whether this run met the goal; a goal missed on a slow run and
+  met at the machine's full speed shows as a ratio close to its other runs'.
+- **With its date and machine.** Each row is one run: the command, the machine's cores and
+  CPU model, and the date (UTC) are those of that run. A benchmark not listed in the table has
+  no results in `docs/benchmarks/` yet: its command measures it.
 """
 
 
@@ -56,6 +75,18 @@ def _cell(text) -> str:
 def load_results(folder: Path) -> list[dict]:
     """Every results file in ``folder``, in name order."""
     return [json.loads(p.read_text()) for p in sorted(Path(folder).glob("*.json"))]
+
+
+def descriptions(folder: Path = BENCHMARKS) -> dict[str, str]:
+    """Each benchmark's first docstring paragraph (what it measures), by name, in name order."""
+    out = {}
+    for path in sorted(Path(folder).glob("*.py")):
+        if path.stem.startswith("_"):
+            continue
+        doc = ast.get_docstring(ast.parse(path.read_text())) or ""
+        first = " ".join(doc.split("\n\n")[0].split())
+        out[path.stem] = re.sub(r"``(.+?)``", r"`\1`", first)  # reStructuredText literals as Markdown's
+    return out
 
 
 def machine_label(machine: dict) -> str:
@@ -84,6 +115,13 @@ def render(results: list[dict]) -> str:
                 f"| {_cell(row.get('goal', ''))} | {met} | `{_cell(result['command'])}` "
                 f"| {_cell(machine_label(result.get('machine', {})))} | {result.get('date', '')} |"
             )
+    measured = {r["benchmark"] for r in results}
+    lines += ["", "## What each benchmark measures", ""]
+    lines += ["Each benchmark's own description (`scripts/benchmarks/<name>.py` says more).", ""]
+    for name, text in descriptions().items():
+        command = f"`python scripts/benchmark.py --only {name}`"
+        status = "" if name in measured else " (no results on this page yet)"
+        lines.append(f"- **{name}**{status}: {_cell(text)} {command}")
     notes = [r for r in results if r.get("note")]
     if notes:
         lines += ["", "## Notes", ""]
