@@ -51,8 +51,7 @@ def _params():
     out = []
     for i, (language, code, slow) in enumerate(BLOCKS):
         marks = [pytest.mark.slow] if slow else []
-        first = code.strip().splitlines()[0][:50]
-        out.append(pytest.param(i, language, code, marks=marks, id=f"{i}-{language}-{first}"))
+        out.append(pytest.param(i, language, code, marks=marks, id=f"block{i}-{language}"))
     return out
 
 
