@@ -78,12 +78,16 @@ def load_results(folder: Path) -> list[dict]:
 
 
 def descriptions(folder: Path = BENCHMARKS) -> dict[str, str]:
-    """Each benchmark's first docstring paragraph (what it measures), by name, in name order."""
+    """Each benchmark's first docstring paragraph (what it measures), by name, in name order: the
+    modules of ``folder`` that define ``run`` (what ``scripts/benchmark.py`` runs)."""
     out = {}
     for path in sorted(Path(folder).glob("*.py")):
-        if path.stem.startswith("_"):
+        tree = ast.parse(path.read_text())
+        if path.stem.startswith("_") or not any(
+            isinstance(node, ast.FunctionDef) and node.name == "run" for node in tree.body
+        ):
             continue
-        doc = ast.get_docstring(ast.parse(path.read_text())) or ""
+        doc = ast.get_docstring(tree) or ""
         first = " ".join(doc.split("\n\n")[0].split())
         out[path.stem] = re.sub(r"``(.+?)``", r"`\1`", first)  # reStructuredText literals as Markdown's
     return out
