@@ -28,12 +28,20 @@ that bar, m), ``bars_reached`` (swings completed), ``time_remaining`` (s).
 on a bar, divergence; at the time limit (1.2 s per swing: 24 s) the episode ends with
 discount 1. :attr:`LadderTask.outcome` lists every swing (hand, from and to bar, spacing,
 height, grasp time, impact speed, energy).
+
+**Another robot** (``task_kwargs={"params": PARAMS}``: a
+:class:`~brachiation_mj.sysid.plant.Plant`, a parameter file's path or a RobotParams; None, the
+default, is the paper's robot): the model is built from its robot and its two motors
+(:meth:`Plant.ladder_model <brachiation_mj.sysid.plant.Plant.ladder_model>`) and its actions
+reach the motors its sensing delay later (:class:`~brachiation_mj.sim.sensing.DelayLine`).
 """
 
 from __future__ import annotations
 
 import collections
+import dataclasses
 import math
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -43,6 +51,7 @@ from dm_control.suite import base
 from dm_env import specs
 
 from brachiation_mj._checks import check_environment_kwargs, check_int, check_nonnegative, check_positive, check_random
+from brachiation_mj.errors import ParameterError
 from brachiation_mj.mjcf import free
 from brachiation_mj.mjcf.conventions import ACTUATORS
 from brachiation_mj.mjcf.hands import CAPTURE_RADIUS, MAX_GRASP_SPEED
@@ -56,11 +65,15 @@ from brachiation_mj.mjcf.ladder_model import (
     ladder_geometry,
     ladder_model,
 )
-from brachiation_mj.robot.params import DT, bar_spacing
+from brachiation_mj.planning.overrides import with_overrides
+from brachiation_mj.robot.params import DT, PAPER_ROBOT, bar_spacing
 from brachiation_mj.sim import traversal as tv
 from brachiation_mj.sim.scenario import ANGLE_NOISE, VELOCITY_NOISE
+from brachiation_mj.sim.sensing import DelayLine
 from brachiation_mj.suite.physics import STATE_SPEC, Physics, check_action
 from brachiation_mj.suite.swing import SUITE
+from brachiation_mj.sysid.params_file import as_plant
+from brachiation_mj.sysid.plant import Plant
 
 #: Weight of the shaping term of the reward (see the module docstring).
 SHAPING_WEIGHT: float = 0.1
@@ -103,77 +116,104 @@ def _environment(task: LadderTask, time_limit: float | None, environment_kwargs)
     if "n_sub_steps" not in kwargs:
         kwargs.setdefault("control_timestep", DT)
     # from the compiled model, not its XML (which rounds positions to 6 digits): the gait's model
-    model = ladder_model(regular_ladder(task.n_bars))
+    ladder = regular_ladder(task.n_bars)
+    model = ladder_model(ladder) if task.plant is None else task.plant.ladder_model(ladder)
     physics = LadderPhysics.from_model(dm_mujoco.wrapper.MjModel(model))
     limit = task.time_limit if time_limit is None else time_limit
     return control.Environment(physics, task, time_limit=limit, **kwargs)
 
 
+@dataclasses.dataclass(frozen=True)
+class LadderOptions:
+    """The ladder tasks' options (``suite.load(..., task_kwargs={...})`` takes the same names):
+    ``bars`` on the ladder (>= 3), the ``dwell_s`` both hands hold (s), the start noise
+    (``angle_noise`` rad, ``velocity_noise`` rad/s, as the swing task's), and the grasp's
+    ``capture_radius`` (m) and ``max_grasp_speed`` (m/s). Checked on construction."""
+
+    bars: int = LADDER_BARS
+    dwell_s: float = tv.DWELL_TIME
+    angle_noise: float = ANGLE_NOISE
+    velocity_noise: float = VELOCITY_NOISE
+    capture_radius: float = CAPTURE_RADIUS
+    max_grasp_speed: float = MAX_GRASP_SPEED
+
+    def __post_init__(self) -> None:
+        set_field = object.__setattr__
+        set_field(self, "bars", check_int("bars", self.bars, low=3))
+        set_field(self, "dwell_s", check_nonnegative("dwell_s", self.dwell_s))
+        set_field(self, "angle_noise", check_nonnegative("angle_noise", self.angle_noise))
+        set_field(self, "velocity_noise", check_nonnegative("velocity_noise", self.velocity_noise))
+        set_field(self, "capture_radius", check_positive("capture_radius", self.capture_radius))
+        set_field(self, "max_grasp_speed", check_positive("max_grasp_speed", self.max_grasp_speed))
+
+
 @SUITE.add("benchmarking")
 def ladder(
+    options: LadderOptions | None = None,
+    *,
     time_limit: float | None = None,
     random=None,
     environment_kwargs=None,
-    bars: int = LADDER_BARS,
-    dwell_s: float = tv.DWELL_TIME,
-    angle_noise: float = ANGLE_NOISE,
-    velocity_noise: float = VELOCITY_NOISE,
-    capture_radius: float = CAPTURE_RADIUS,
-    max_grasp_speed: float = MAX_GRASP_SPEED,
+    params=None,
+    **overrides: Any,
 ) -> control.Environment:
     """Brachiate the regular ladder from bars 0 and 1 to bar ``bars - 1`` (time limit: 1.2 s
-    per swing unless given)."""
-    task = LadderTask(
-        False, bars, dwell_s, angle_noise, velocity_noise, capture_radius, max_grasp_speed, time_limit, random=random
-    )
+    per swing unless given); ``options`` (:class:`LadderOptions`, default its defaults) with
+    the fields ``overrides`` names replaced; ``params``: the robot simulated (None: the paper's,
+    a Plant, a parameter file's path or a RobotParams)."""
+    opts = with_overrides(LadderOptions, options, overrides)
+    task = LadderTask(False, opts, time_limit, random=random, params=params)
     return _environment(task, time_limit, environment_kwargs)
 
 
 @SUITE.add("benchmarking")
 def ladder_irregular(
+    options: LadderOptions | None = None,
+    *,
     time_limit: float | None = None,
     random=None,
     environment_kwargs=None,
-    bars: int = LADDER_BARS,
-    dwell_s: float = tv.DWELL_TIME,
-    angle_noise: float = ANGLE_NOISE,
-    velocity_noise: float = VELOCITY_NOISE,
-    capture_radius: float = CAPTURE_RADIUS,
-    max_grasp_speed: float = MAX_GRASP_SPEED,
+    params=None,
+    **overrides: Any,
 ) -> control.Environment:
     """The same on a ladder drawn at every reset (module docstring)."""
-    task = LadderTask(
-        True, bars, dwell_s, angle_noise, velocity_noise, capture_radius, max_grasp_speed, time_limit, random=random
-    )
+    task = LadderTask(True, with_overrides(LadderOptions, options, overrides), time_limit, random=random, params=params)
     return _environment(task, time_limit, environment_kwargs)
 
 
 class LadderTask(base.Task):
-    """Brachiate to the last bar (see the module docstring)."""
+    """Brachiate to the last bar (see the module docstring): the regular ladder, or with
+    ``irregular`` one drawn at every reset; ``options`` (:class:`LadderOptions`), the
+    ``time_limit`` (s; default 1.2 s per swing) and the task's ``random``."""
 
     def __init__(
         self,
         irregular: bool = False,
-        n_bars: int = LADDER_BARS,
-        dwell_s: float = tv.DWELL_TIME,
-        angle_noise: float = ANGLE_NOISE,
-        velocity_noise: float = VELOCITY_NOISE,
-        capture_radius: float = CAPTURE_RADIUS,
-        max_grasp_speed: float = MAX_GRASP_SPEED,
+        options: LadderOptions | None = None,
         time_limit: float | None = None,
         random=None,
+        params=None,
     ):
+        """``params``: None (the paper's robot), a Plant, a parameter file's path or a RobotParams."""
+        opts = LadderOptions() if options is None else options
+        if not isinstance(opts, LadderOptions):
+            raise ParameterError(f"options must be a LadderOptions, got {opts!r}")
+        self._plant = None if params is None else as_plant(params, "params")
+        robot = PAPER_ROBOT if self._plant is None else self._plant.robot
+        self._robot = robot
+        self._delay_line = DelayLine(self._plant.delay, DT) if self._plant is not None and self._plant.delay else None
         self.irregular = bool(irregular)
-        self.n_bars = check_int("bars", n_bars, low=3)
-        self.dwell_s = check_nonnegative("dwell_s", dwell_s)
-        self._angle_noise = check_nonnegative("angle_noise", angle_noise)
-        self._velocity_noise = check_nonnegative("velocity_noise", velocity_noise)
-        self._capture_radius = check_positive("capture_radius", capture_radius)
-        self._max_grasp_speed = check_positive("max_grasp_speed", max_grasp_speed)
+        self.options = opts
+        self.n_bars = opts.bars
+        self.dwell_s = opts.dwell_s
+        self._angle_noise = opts.angle_noise
+        self._velocity_noise = opts.velocity_noise
+        self._capture_radius = opts.capture_radius
+        self._max_grasp_speed = opts.max_grasp_speed
         self._time_limit = (
             (self.n_bars - 2) * tv.SWING_TIME_LIMIT if time_limit is None else check_positive("time_limit", time_limit)
         )
-        self._reward_margin = 2.0 * bar_spacing()
+        self._reward_margin = 2.0 * bar_spacing(robot)
         self._trav: tv.Traversal | None = None
         self._mover: BarMover | None = None
         self._physics_id: int | None = None
@@ -186,6 +226,11 @@ class LadderTask(base.Task):
     def time_limit(self) -> float:
         """s"""
         return self._time_limit
+
+    @property
+    def plant(self) -> Plant | None:
+        """The robot simulated (None: the paper's, no delay)."""
+        return self._plant
 
     @property
     def traversal(self) -> tv.Traversal | None:
@@ -209,25 +254,31 @@ class LadderTask(base.Task):
         if self._trav is None or self._physics_id != id(d):
             # made once per physics, on the model as compiled (a hand reads its closed state)
             self._mover = BarMover(m, self.n_bars)
-            self._trav = tv.Traversal(m, d, self.n_bars, self.dwell_s, self._capture_radius, self._max_grasp_speed)
+            self._trav = tv.Traversal(
+                m, d, self.n_bars, self.dwell_s, self._capture_radius, self._max_grasp_speed, self._robot
+            )
             self._physics_id = id(d)
         return self._trav
 
     def initialize_episode(self, physics: LadderPhysics) -> None:
         """Draw the ladder (irregular task), then the start noise; hand 2 just let go of bar 0."""
         trav = self._bind(physics)
+        mover = self._mover
+        assert mover is not None  # made with the traversal by _bind
         m, d = physics.model.ptr, physics.data.ptr
         if self.irregular:
-            self.ladder = irregular_ladder(self.random, self.n_bars)
-            self._mover.apply(self.ladder)
+            self.ladder = irregular_ladder(self.random, self.n_bars, robot=self._robot)
+            mover.apply(self.ladder)
         else:
-            self._mover.restore()
-        posture = tv.start_posture(self.ladder)
+            mover.restore()
+        posture = tv.start_posture(self.ladder, self._robot)
         mujoco.mj_resetData(m, d)
         for hand in trav.hands.values():  # the start's penetration check sees both hands closed,
             hand.close()  # whatever the last episode left: the same seed, the same start
         tv.start_state(m, d, posture, self.random, self._angle_noise, self._velocity_noise)
         trav.start()
+        if self._delay_line is not None:
+            self._delay_line.reset()
         self._new_grasp = False
         self._in_reset = True
         try:
@@ -237,6 +288,8 @@ class LadderTask(base.Task):
 
     def before_step(self, action, physics: LadderPhysics) -> None:
         values = check_action(action)
+        if self._delay_line is not None:
+            values = self._delay_line(np.clip(values, -1.0, 1.0)).tolist()
         physics.set_supply_fractions(values)
 
     def after_step(self, physics: LadderPhysics) -> None:
@@ -250,6 +303,7 @@ class LadderTask(base.Task):
 
     def _free_hand(self, physics) -> tuple[np.ndarray, np.ndarray, int]:
         trav = self._trav
+        assert trav is not None  # bound by get_observation or initialize_episode
         hand = trav.swinging_hand
         bar = trav.next_bar
         h = trav.hands[hand]
@@ -266,7 +320,7 @@ class LadderTask(base.Task):
         obs["root_position"] = root
         obs["root_velocity"] = root_v
         obs["holding"] = np.array([float(trav.held[1] is not None), float(trav.held[2] is not None)])
-        obs["held_bars"] = np.array([-1.0 if trav.held[h] is None else float(trav.held[h]) for h in (1, 2)])
+        obs["held_bars"] = np.array([-1.0 if (b := trav.held[h]) is None else float(b) for h in (1, 2)])
         obs["hand_to_next_bar"] = to_bar
         obs["hand_velocity"] = v
         obs["next_gap"] = np.array(trav.gap(bar))
@@ -291,6 +345,7 @@ class LadderTask(base.Task):
 
 __all__ = [
     "HEIGHT_RANGE",
+    "LadderOptions",
     "LadderPhysics",
     "LadderTask",
     "SHAPING_WEIGHT",

@@ -23,6 +23,17 @@ discount 0, as it does when hook2 touches the wrong bar, when any other part tou
 or when the physics diverges. At the time limit the episode ends (discount 1) without
 success. The outcome is :attr:`SwingGrasp.outcome`.
 
+**Attempts** (``max_attempts``, 1 by default). A swing that misses turns back: the task counts
+attempts on link 1's angle theta1 about bar_pivot (:class:`AttemptCounter`, a Schmitt trigger):
+attempt 1 starts at the reset; an attempt has missed when theta1 has fallen
+:data:`MISS_SWING_RAD` below its largest value in the attempt (the swing turned back), and the
+next attempt starts when theta1 has risen that much above its least value since (the robot
+swings forward again). :attr:`Outcome.attempt` is the attempt the episode ended in. With
+``max_attempts`` > 1 the episode ends (status ``missed``, discount 0) when its
+``max_attempts``-th attempt has missed; a longer ``time_limit`` (e.g. 5 s) leaves time for
+them. With ``max_attempts`` = 1 the attempts are counted but never end the episode: the task
+is the single-swing task, step for step. The grasp test is the same in every attempt.
+
 **Randomization** (``task_kwargs={"randomize": "realistic"}``, a
 :class:`~brachiation_mj.sim.scenario.Scenario`, or None): at each reset the model fields of
 the previous episode are restored exactly, a draw seed is taken from the task's RandomState
@@ -34,6 +45,12 @@ robot through the scenario's encoders (``orientations`` from the quantized angle
 from the read angles through the kinematics) and its actions reach the motors through the
 delay FIFO (:class:`brachiation_mj.sim.sensing.DelayLine`). The episode's draw is
 :attr:`SwingGrasp.draw`; :meth:`SwingGrasp.restore_model` puts the nominal model back.
+
+**Another robot** (``task_kwargs={"params": PARAMS}``: a
+:class:`~brachiation_mj.sysid.plant.Plant`, a parameter file's path or a RobotParams; None, the
+default, is the paper's robot): the model is built from its robot and its two motors
+(:meth:`Plant.spec <brachiation_mj.sysid.plant.Plant.spec>`), the bars placed for its l1, and
+its sensing delay is added to the scenario's in the delay FIFO.
 """
 
 from __future__ import annotations
@@ -49,17 +66,25 @@ from dm_control.suite import base
 from dm_control.utils import containers
 from dm_env import specs
 
-from brachiation_mj._checks import check_environment_kwargs, check_nonnegative, check_positive, check_random
+from brachiation_mj._checks import (
+    check_environment_kwargs,
+    check_int,
+    check_nonnegative,
+    check_positive,
+    check_random,
+)
 from brachiation_mj.errors import ParameterError
 from brachiation_mj.mjcf.conventions import ACTUATORS, COLLISION_GEOMS
 from brachiation_mj.mjcf.hands import CAPTURE_RADIUS, HAND2, MAX_GRASP_SPEED, TOUCH_TOLERANCE, add_grasp
 from brachiation_mj.mjcf.loader import make_spec
 from brachiation_mj.robot import kinematics
-from brachiation_mj.robot.params import DT, INITIAL_POSTURE, bar_spacing
+from brachiation_mj.robot.params import DT, INITIAL_POSTURE, PAPER_ROBOT, RobotParams, bar_spacing
 from brachiation_mj.sim import scenario as _scenario
 from brachiation_mj.sim.scenario import ANGLE_NOISE, VELOCITY_NOISE
 from brachiation_mj.sim.sensing import DelayLine, Encoder
 from brachiation_mj.suite.physics import Physics, check_action
+from brachiation_mj.sysid.params_file import as_plant
+from brachiation_mj.sysid.plant import Plant
 
 _DEFAULT_TIME_LIMIT = 1.5  # s
 _CONTROL_TIMESTEP = DT  # s, one MuJoCo step per action
@@ -88,17 +113,63 @@ WRONG_BAR = "wrong_bar"
 OTHER_PART = "other_part_on_bar"
 DIVERGED = "diverged"
 TIME_LIMIT = "time_limit"
+MISSED = "missed"
+
+#: How far (rad) theta1 must turn back from its extreme for :class:`AttemptCounter` to count
+#: a turn of the swing: a tenth of the swing's 0.87 rad, above the hovering of a hand held at
+#: the bar (the planned swing's theta1 rises monotonically).
+MISS_SWING_RAD: float = 0.1
 
 
-def get_model_and_assets() -> tuple[str, dict[str, bytes]]:
+class AttemptCounter:
+    """The swing's attempts from link 1's angle theta1 (rad), fed every control step: attempt
+    1 until theta1 falls ``hysteresis`` below its largest value (a miss), then the back swing
+    until it rises ``hysteresis`` above its least value (the next attempt starts)."""
+
+    def __init__(self, hysteresis: float = MISS_SWING_RAD) -> None:
+        self.hysteresis = check_positive("hysteresis", hysteresis)
+        self.reset()
+
+    def reset(self) -> None:
+        self.attempt = 1
+        self.misses = 0
+        self.forward = True
+        self._extreme: float | None = None
+
+    def update(self, theta1: float) -> bool:
+        """Feed theta1 (rad); True when this step declared a miss."""
+        th = float(theta1)
+        if self._extreme is None:
+            self._extreme = th
+            return False
+        if self.forward:
+            if th > self._extreme:
+                self._extreme = th
+            elif th < self._extreme - self.hysteresis:
+                self.misses += 1
+                self.forward = False
+                self._extreme = th
+                return True
+        else:
+            if th < self._extreme:
+                self._extreme = th
+            elif th > self._extreme + self.hysteresis:
+                self.attempt += 1
+                self.forward = True
+                self._extreme = th
+        return False
+
+
+def get_model_and_assets(plant: Plant | None = None) -> tuple[str, dict[str, bytes]]:
     """The MJCF (as a string) and its assets: the project's model plus the grasp elements.
 
-    Built from ``brachiation_mj.mjcf.loader.make_spec("dcmotor")`` with MjSpec: link 2's
+    Built from ``brachiation_mj.mjcf.loader.make_spec("dcmotor")`` (``plant``'s
+    :meth:`~brachiation_mj.sysid.plant.Plant.spec` if given) with MjSpec: link 2's
     grasp of bar_target (``mjcf.hands.add_grasp``: a site on the bar's axis and an inactive
     connect equality between hook2_tip and it) and :data:`TOUCH_TOLERANCE` as the gap of the
     robot's collision geoms.
     """
-    spec = make_spec("dcmotor")
+    spec = make_spec("dcmotor") if plant is None else plant.spec()
     add_grasp(spec, HAND2, TARGET_BAR, GRASP_TIMECONST)
     for name in COLLISION_GEOMS:
         geom = spec.geom(name)
@@ -111,7 +182,7 @@ def _environment(task: SwingGrasp, time_limit: float, environment_kwargs) -> con
     kwargs = check_environment_kwargs(environment_kwargs)
     if "n_sub_steps" not in kwargs:
         kwargs.setdefault("control_timestep", _CONTROL_TIMESTEP)
-    physics = Physics.from_xml_string(*get_model_and_assets())
+    physics = Physics.from_xml_string(*get_model_and_assets(task.plant))
     env = control.Environment(physics, task, time_limit=time_limit, **kwargs)
     task.set_control_timestep(env.control_timestep())
     return env
@@ -127,9 +198,13 @@ def swing_grasp(
     capture_radius: float = CAPTURE_RADIUS,
     max_grasp_speed: float = MAX_GRASP_SPEED,
     randomize=None,
+    max_attempts: int = 1,
+    params=None,
 ) -> control.Environment:
     """Swing and grasp from a seeded, slightly perturbed initial posture; ``randomize``: a
-    scenario (name or Scenario) drawn per episode (module docstring)."""
+    scenario (name or Scenario) drawn per episode; ``max_attempts``: swings allowed;
+    ``params``: the robot simulated (module
+    docstring)."""
     task = SwingGrasp(
         angle_noise,
         velocity_noise,
@@ -138,6 +213,8 @@ def swing_grasp(
         time_limit=time_limit,
         random=random,
         randomize=randomize,
+        max_attempts=max_attempts,
+        params=params,
     )
     return _environment(task, time_limit, environment_kwargs)
 
@@ -150,22 +227,33 @@ def swing_grasp_exact(
     capture_radius: float = CAPTURE_RADIUS,
     max_grasp_speed: float = MAX_GRASP_SPEED,
     randomize=None,
+    max_attempts: int = 1,
+    params=None,
 ) -> control.Environment:
     """Swing and grasp from the paper's initial posture exactly, at rest (with ``randomize``,
-    the scenario's start level perturbs it)."""
+    the scenario's start level perturbs it); ``max_attempts``: swings allowed; ``params``: the
+    robot simulated."""
     task = SwingGrasp(
-        0.0, 0.0, capture_radius, max_grasp_speed, time_limit=time_limit, random=random, randomize=randomize
+        0.0,
+        0.0,
+        capture_radius,
+        max_grasp_speed,
+        time_limit=time_limit,
+        random=random,
+        randomize=randomize,
+        max_attempts=max_attempts,
+        params=params,
     )
     return _environment(task, time_limit, environment_kwargs)
 
 
-def _hand_jacobian(q: np.ndarray, eps: float = 1e-7) -> np.ndarray:
+def _hand_jacobian(q: np.ndarray, robot: RobotParams = PAPER_ROBOT, eps: float = 1e-7) -> np.ndarray:
     """d hook2 (x, z) / d theta (2 x 3), central differences of eqs. 2-1 .. 2-8."""
     cols = []
     for i in range(3):
         d = np.zeros(3)
         d[i] = eps
-        cols.append((kinematics.hook2(q + d) - kinematics.hook2(q - d)) / (2 * eps))
+        cols.append((kinematics.hook2(q + d, robot) - kinematics.hook2(q - d, robot)) / (2 * eps))
     return np.stack(cols, axis=-1)
 
 
@@ -181,7 +269,7 @@ class RejectedTouch(NamedTuple):
 @dataclasses.dataclass(frozen=True)
 class Outcome:
     """How an episode ended. ``status`` is one of running, grasped, wrong_bar,
-    other_part_on_bar, diverged, time_limit."""
+    other_part_on_bar, diverged, time_limit, missed; ``attempt``: the attempt it ended in."""
 
     status: str = RUNNING
     time_s: float | None = None
@@ -192,6 +280,7 @@ class Outcome:
     release_time_s: float | None = None  # when link 2's hand closed again
     rejected_touches: tuple[RejectedTouch, ...] = ()
     message: str = ""
+    attempt: int = 1
 
     @property
     def grasped(self) -> bool:
@@ -214,10 +303,15 @@ class SwingGrasp(base.Task):
         time_limit: float = _DEFAULT_TIME_LIMIT,
         random=None,
         randomize=None,
+        max_attempts: int = 1,
+        params=None,
     ):
         """Angle noise in rad, velocity noise in rad/s (uniform half-widths), capture radius
         in m, grasp speed in m/s, time limit in s; ``random``: RandomState, seed or None;
-        ``randomize``: None, a scenario name (``realistic``, ``nominal``) or a Scenario."""
+        ``randomize``: None, a scenario name (``realistic``, ``nominal``) or a Scenario;
+        ``max_attempts``: swings allowed (an int >= 1); ``params``: None (the paper's robot), a
+        Plant, a parameter file's path or a RobotParams."""
+        self._plant = None if params is None else as_plant(params, "params")
         if randomize is None or isinstance(randomize, _scenario.Scenario):
             self._scenario = randomize
         elif isinstance(randomize, str):
@@ -242,7 +336,9 @@ class SwingGrasp(base.Task):
         self._capture_radius = check_positive("capture_radius", capture_radius)
         self._max_grasp_speed = check_positive("max_grasp_speed", max_grasp_speed)
         self._time_limit = check_positive("time_limit", time_limit)
-        self._reward_margin = 2.0 * bar_spacing()
+        self._max_attempts = check_int("max_attempts", max_attempts, low=1)
+        self._attempts = AttemptCounter()
+        self._reward_margin = 2.0 * bar_spacing(self._robot)
         self._outcome = Outcome()
         self._released = False
         self._release_time: float | None = None
@@ -274,6 +370,25 @@ class SwingGrasp(base.Task):
         return self._time_limit
 
     @property
+    def plant(self) -> Plant | None:
+        """The robot simulated (None: the paper's, no delay)."""
+        return self._plant
+
+    @property
+    def _robot(self) -> RobotParams:
+        return PAPER_ROBOT if self._plant is None else self._plant.robot
+
+    @property
+    def max_attempts(self) -> int:
+        """Swings allowed (1: the single-swing task)."""
+        return self._max_attempts
+
+    @property
+    def attempt(self) -> int:
+        """The current attempt (1-based)."""
+        return self._attempts.attempt
+
+    @property
     def randomize(self) -> _scenario.Scenario | None:
         """The scenario drawn per episode, or None."""
         return self._scenario
@@ -301,7 +416,8 @@ class SwingGrasp(base.Task):
         self._control_dt = dt
         sc = self._scenario
         self._encoder = Encoder(sc.encoder, dt) if sc is not None and sc.encoder else None
-        self._delay_line = DelayLine(sc.delay, dt) if sc is not None and sc.delay else None
+        delay = (sc.delay if sc is not None else 0.0) + (self._plant.delay if self._plant is not None else 0.0)
+        self._delay_line = DelayLine(delay, dt) if delay else None
 
     def restore_model(self, physics: Physics) -> None:
         """Undo this episode's draw: the model's fields back to their nominal bytes."""
@@ -316,7 +432,9 @@ class SwingGrasp(base.Task):
         rejected touches so far, until it ends)."""
         if self._outcome.done:
             return self._outcome
-        return Outcome(release_time_s=self._release_time, rejected_touches=tuple(self._rejected))
+        return Outcome(
+            release_time_s=self._release_time, rejected_touches=tuple(self._rejected), attempt=self._attempts.attempt
+        )
 
     def action_spec(self, physics: Physics) -> specs.BoundedArray:
         """Two supply fractions in [-1, 1]: (shoulder2_motor, shoulder1_motor)."""
@@ -342,8 +460,8 @@ class SwingGrasp(base.Task):
             self._saved_model = _scenario.apply(physics.model.ptr, self._draw)
             if self._encoder is not None:
                 self._encoder.reset()
-            if self._delay_line is not None:
-                self._delay_line.reset()
+        if self._delay_line is not None:
+            self._delay_line.reset()
         q0 = np.asarray(INITIAL_POSTURE)
         physics.hand2.close()  # the check's hand, every episode alike (docstring); opened below
         for _ in range(1000):
@@ -363,6 +481,7 @@ class SwingGrasp(base.Task):
         self._released = False
         self._release_time = None
         self._rejected = []
+        self._attempts.reset()
         physics.hand2.open()  # the hand has just let go of bar_rear
         self._in_reset = True
         try:
@@ -392,6 +511,7 @@ class SwingGrasp(base.Task):
             release_time_s=self._release_time,
             rejected_touches=tuple(self._rejected),
             message=message,
+            attempt=self._attempts.attempt,
             **fields,
         )
 
@@ -434,6 +554,11 @@ class SwingGrasp(base.Task):
                 )
                 physics.set_grasp(True)
                 return
+        if self._attempts.update(physics.angles()[0]) and self._attempts.misses >= self._max_attempts > 1:
+            self._end(
+                physics, MISSED, f"attempt {self._attempts.attempt} of {self._max_attempts} missed at t={t:.3f} s"
+            )
+            return
         if t >= self._time_limit - 0.5 * physics.timestep():
             self._end(physics, TIME_LIMIT, f"no grasp within {self._time_limit} s")
 
@@ -450,12 +575,12 @@ class SwingGrasp(base.Task):
         else:
             q_true = physics.angles()
             q, qd = self._encoder(physics.time(), q_true)
-            # the paper's robot (the task's model); the offset of the read hand from the true one
-            tip, tip_true = kinematics.hook2(q), kinematics.hook2(q_true)
+            # the task's robot; the offset of the read hand from the true one
+            tip, tip_true = kinematics.hook2(q, self._robot), kinematics.hook2(q_true, self._robot)
             obs["orientations"] = np.concatenate((np.sin(q), np.cos(q)))
             obs["velocity"] = qd
             obs["hand_to_target"] = physics.hand_to_target() - (tip - tip_true)
-            obs["hand_velocity"] = _hand_jacobian(q) @ qd
+            obs["hand_velocity"] = _hand_jacobian(q, self._robot) @ qd
         obs["time_remaining"] = np.array([self._time_limit - physics.time()])
         return obs
 
@@ -490,11 +615,14 @@ class SwingGrasp(base.Task):
 
 __all__ = [
     "ANGLE_NOISE",
+    "AttemptCounter",
     "CAPTURE_RADIUS",
     "DIVERGED",
     "GRASPED",
     "GRASP_TIMECONST",
     "MAX_GRASP_SPEED",
+    "MISSED",
+    "MISS_SWING_RAD",
     "OTHER_PART",
     "Outcome",
     "RUNNING",
