@@ -1,7 +1,7 @@
 """The environments a policy trains and is evaluated on, and the columns of their observation.
 
 :func:`make_env` gives the batched environment
-(:class:`~brachiation_mj.suite.vector.BrachiationVectorEnv`), or :class:`SuiteVectorEnv` for
+(:class:`~brachiation_mj.suite.batched.BrachiationVectorEnv`), or :class:`SuiteVectorEnv` for
 the task options the batched environment does not have (``randomize``). Both give flat float32
 observations in the order of :data:`OBSERVATION_LAYOUT` and ``info["status"]`` as an index
 into :data:`STATUSES`. This module is the one place in :mod:`brachiation_mj.rl` that imports
@@ -73,7 +73,7 @@ def flat_observation(observation: dict[str, Any]) -> np.ndarray:
 class SuiteVectorEnv:
     """B dm_control environments ``suite.load("brachiation", task, task_kwargs={"random":
     seed + i, **task_kwargs})`` with the interface of
-    :class:`~brachiation_mj.suite.vector.BrachiationVectorEnv` that
+    :class:`~brachiation_mj.suite.batched.BrachiationVectorEnv` that
     :class:`~brachiation_mj.rl.sb3_env.SB3VecEnv` and the evaluation use (flat float32
     observations in the order of ``OBSERVATION_LAYOUT``, ``info["status"]``,
     ``reset(options={"reset_mask": ...})``), stepped one after another in Python: for the task

@@ -20,7 +20,7 @@ of the Dict (keys in alphabetical order). Actions are cast to float64 for MuJoCo
 ``reset(seed=s)`` reseeds the task's RandomState, so the seed fixes the initial state.
 
 The swing ids (:data:`VECTOR_IDS`) also have a vector entry point, the batched environment
-(:class:`~brachiation_mj.suite.vector.BrachiationVectorEnv`, :func:`make_vector_env`)::
+(:class:`~brachiation_mj.suite.batched.BrachiationVectorEnv`, :func:`make_vector_env`)::
 
     envs = gymnasium.make_vec("Brachiation/SwingGrasp-v0", num_envs=64,
                               vectorization_mode="vector_entry_point")  # or no mode: the default
