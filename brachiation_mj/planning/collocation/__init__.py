@@ -81,8 +81,8 @@ from brachiation_mj.planning.collocation.problem import (
 )
 from brachiation_mj.planning.collocation.resample import resample
 from brachiation_mj.planning.collocation.result import (
+    CLEARANCE_TOL_M,
     ENVELOPE_TOL,
-    RESAMPLED_ENVELOPE_TOL,
     CollocationResult,
     ScanPoint,
 )
@@ -122,7 +122,7 @@ __all__ = [
     "HOOK_WINDOW_FRACTION",
     "OBJECTIVES",
     "POLISH_MARGINS",
-    "RESAMPLED_ENVELOPE_TOL",
+    "CLEARANCE_TOL_M",
     "T_SEARCH_RANGE",
     "T_STEP",
     "WARM_START_OPTIONS",

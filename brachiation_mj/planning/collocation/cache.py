@@ -70,7 +70,8 @@ class SolverFunctions:
     from) or in CasADi's virtual machine (``path`` None).
 
     ``solvers``: the IPOPT solvers by name (:func:`~.problem.solver_option_sets`);
-    ``envelope(x, margin)``: the margined envelope rows at the collocation points (<= 0 inside);
+    ``envelope(x, margin, backoff)``: the margined envelope rows at the collocation points (<= 0
+    inside);
     ``effort(x)``: (the L2 effort, the objective's effort); ``torques(x)``: (U1, U2, U3) at the
     2N + 1 collocation points (3 x M, N m); ``lbg``, ``ubg``: the constraint bounds;
     ``n_x``, ``n_g``: the numbers of variables and constraints; ``clearance_pairs``: the

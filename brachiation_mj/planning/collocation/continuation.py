@@ -117,7 +117,7 @@ def finish_on_dt_grid(
     """The least-effort swing with T free (``best``, converged) saved at its T rounded to whole
     DT steps inside ``T_range`` (warm-started), measured; None unless motor-feasible. A swing
     inside the envelope at the collocation points whose DT-resampled swing overshoots it (by
-    more than :data:`~.result.RESAMPLED_ENVELOPE_TOL`, the interpolants between points of an active
+    its samples outside the envelope: the interpolants between points of an active
     bound) is solved again with each margin of :data:`POLISH_MARGINS` in turn (warm), keeping
     the first that is motor-feasible as any swing is judged, on the envelope asked for
     (``margin``) at the points and on the DT grid; its ``attempts`` name the margin solved with."""

@@ -1,14 +1,17 @@
 """Swings at a fixed T: the least effort, and where no motor-feasible swing is found, the
 least envelope violation reachable.
 
-At a fixed T the least effort is solved from a quintic guess (the envelope free first,
-:func:`quintic_effort`); if IPOPT fails or the envelope cannot be met, the least envelope
+At a fixed T (:func:`solve_fixed`) the least effort is solved from the branch of the
+least-effort swing with T free, followed to T by continuation, and from a quintic guess (the
+envelope free first, :func:`quintic_effort`), and where neither is motor-feasible from several
+starting guesses; the best feasible one is the swing. Where none is, the least envelope
 violation reachable is measured from several starting guesses and by continuation in T
 (:func:`least_violation`), and the swing is the least-violation one, marked infeasible.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from typing import Any
@@ -22,6 +25,7 @@ from brachiation_mj.planning.collocation.problem import (
 )
 from brachiation_mj.planning.collocation.result import CollocationResult, measure
 from brachiation_mj.planning.swing_options import (
+    T_SEARCH_RANGE,
     SwingOptions,
     check_dock_time,
     check_knots,
@@ -158,47 +162,146 @@ def effort_from_least_slack(
     return slack, best, its + best["iterations"]
 
 
+#: Process-wide least-effort swings with T free (:func:`branch_anchor`), by problem, bars,
+#: margin and T range.
+_ANCHORS: dict[tuple, dict[str, Any] | None] = {}
+
+
+def branch_anchor(prob: CollocationProblem, margin: float, T_range: tuple[float, float]) -> dict[str, Any] | None:
+    """The least-effort swing with T free over ``T_range`` (the window search's optimum: the
+    envelope free first at :data:`CONTINUATION_START`, then least effort, else the least slack
+    and least effort from it), kept for the process; None if none converges."""
+    key = (prob.cache_key, tuple(prob.bar_params), tuple(prob.q_start), tuple(prob.q_end), margin, tuple(T_range))
+    if key not in _ANCHORS:
+        lo, hi = T_range
+        T0 = min(max(CONTINUATION_START, lo), hi)
+        x = prob.initial_guess(T0)
+        free = prob.solve_nlp((T0, T0), x, margin=margin, mode="free")
+        if free["success"]:
+            x = free["x"]
+        best = prob.solve_nlp((lo, hi), x, margin=margin, mode="effort")
+        if not best["success"]:
+            _, best, _ = effort_from_least_slack(prob, l2_problem(prob), (lo, hi), x, margin)
+        _ANCHORS[key] = best if best is not None and best["success"] else None
+    return _ANCHORS[key]
+
+
+def stretched(prob: CollocationProblem, x, T: float) -> np.ndarray:
+    """The decision vector ``x`` of a swing of another duration, stretched to last ``T`` (s):
+    the same angles at each normalized time, rates times T_x / T, accelerations times
+    (T_x / T)^2 (the predictor of the continuation in T)."""
+    x = np.array(x, dtype=float)
+    n = 3 * prob.M
+    r = float(x[3 * n]) / float(T)
+    x[n : 2 * n] *= r
+    x[2 * n : 3 * n] *= r * r
+    x[3 * n] = float(T)
+    return x
+
+
+def effort_by_continuation(prob: CollocationProblem, sol: dict[str, Any], T: float, margin: float) -> dict[str, Any]:
+    """The least effort at ``T`` followed from the least-effort solution ``sol`` (another T) in
+    steps of at most :data:`T_STEP`, each warm from the last (stretched, with its
+    multipliers); the last converged step's solution if a step fails (its T is not ``T``)."""
+    n = max(1, int(math.ceil(abs(T - sol["T"]) / T_STEP - 1e-9)))
+    for Tc in np.linspace(sol["T"], T, n + 1)[1:]:
+        Tc = float(T if abs(Tc - T) < 1e-12 else Tc)
+        nxt = prob.solve_nlp(
+            (Tc, Tc), stretched(prob, sol["x"], Tc), margin=margin, mode="effort", lam=sol["lam"], warm=True
+        )
+        if not nxt["success"]:
+            nxt = prob.solve_nlp((Tc, Tc), stretched(prob, sol["x"], Tc), margin=margin, mode="effort")
+        if not nxt["success"]:
+            return sol
+        sol = nxt
+    return sol
+
+
 def solve_fixed(
-    prob: CollocationProblem, T: float, margin: float, guesses: int, seed: int, note, start: float
+    prob: CollocationProblem,
+    T: float,
+    margin: float,
+    guesses: int,
+    seed: int,
+    note,
+    start: float,
+    T_range: tuple[float, float] = T_SEARCH_RANGE,
 ) -> tuple[CollocationResult, dict[str, Any] | None]:
-    """The fixed-T path of :func:`~.search.solve` on ``prob`` at ``T`` (s): the least effort
-    from the quintic guess (:func:`quintic_effort`); where that fails, the multi-start least
-    violation (``guesses``, ``seed``; :func:`least_violation_of`), and the least effort from its
-    solution if that is inside the envelope. ``note(message)`` after each stage, ``start`` the
+    """The fixed-T path of :func:`~.search.solve` on ``prob`` at ``T`` (s), the least-effort
+    motor-feasible swing among these starts (each judged by :func:`~.result.verdict` after
+    :func:`~.played.refine`):
+
+    1. the branch of the least-effort swing with T free over ``T_range``
+       (:func:`branch_anchor`), followed to ``T`` by continuation (:func:`effort_by_continuation`);
+    2. the quintic guess, the envelope free first (:func:`quintic_effort`);
+    3. only where neither is feasible: ``guesses`` starting guesses (``seed``;
+       :func:`starting_guesses`), each the envelope free first, then least effort.
+
+    Where none is feasible, the multi-start least violation (:func:`least_violation_of`), and
+    the least effort from its solution if that is inside the envelope; else the least-violation
+    swing, marked infeasible. ``note(message)`` after each stage, ``start`` the
     :func:`time.perf_counter` the wall time counts from. Returns (result, the NLP solution
     behind it (x and multipliers; the least-slack one when infeasible) or None)."""
-    sol, _ = quintic_effort(prob, T, margin)
-    attempts = [{"guess": "quintic, free envelope first", "mode": "effort", "status": sol["status"]}]
-    if sol["success"]:
-        return measure(prob, sol, margin, time.perf_counter() - start, attempts=tuple(attempts)), sol
-    note(f"T={T:.3f} s: no least-effort solution from the quintic guess; measuring the least violation")
+    attempts: list[dict[str, Any]] = []
+    found: list[tuple[CollocationResult, dict[str, Any]]] = []
+
+    def judge(name: str, sol: dict[str, Any] | None) -> None:
+        if sol is None:
+            return
+        attempts.append({"guess": name, "mode": "effort", "status": sol["status"]})
+        if sol["success"] and abs(sol["T"] - T) < 1e-12:
+            res = measure(prob, sol, margin, 0.0)
+            attempts[-1]["feasible"] = res.feasible
+            if res.feasible:
+                found.append((res, sol))
+
+    anchor = branch_anchor(prob, margin, T_range)
+    if anchor is not None:
+        judge(
+            f"continuation from the least-effort swing (T={anchor['T']:.4f} s)",
+            effort_by_continuation(prob, anchor, T, margin),
+        )
+    judge("quintic, free envelope first", quintic_effort(prob, T, margin)[0])
+    if not found:
+        for name, x in starting_guesses(prob, T, guesses, seed):
+            free = prob.solve_nlp((T, T), x, margin=margin, mode="free")
+            x0 = free["x"] if free["success"] else x
+            judge(f"{name}, free envelope first", prob.solve_nlp((T, T), x0, margin=margin, mode="effort"))
+    if found:
+        res, sol = min(found, key=lambda f: f[0].effort_n2m2s)
+        return dataclasses.replace(res, wall_time_s=time.perf_counter() - start, attempts=tuple(attempts)), sol
+    note(f"T={T:.3f} s: no motor-feasible least-effort swing; measuring the least violation")
     viol, records, best = least_violation_of(prob, T, margin, guesses, seed)
     attempts += [dict(r, mode="slack") for r in records]
     if best is not None and viol <= 0.0:
-        # feasible after all: polish least effort from the feasible point
+        # inside at the points: polish least effort from the least-slack point
         x0 = prob.pack(best["q"], best["qd"], best["qdd"], T)
         sol = prob.solve_nlp((T, T), x0, margin=margin, mode="effort")
         attempts.append({"guess": "least-slack solution", "mode": "effort", "status": sol["status"]})
         if sol["success"]:
-            return measure(prob, sol, margin, time.perf_counter() - start, attempts=tuple(attempts)), sol
+            res = measure(prob, sol, margin, time.perf_counter() - start, attempts=tuple(attempts))
+            if res.feasible:
+                return res, sol
     if best is None:
-        best = sol
-    else:
-        prob = l2_problem(prob)  # the least-slack solution's
+        sol = prob.solve_nlp((T, T), prob.initial_guess(T), margin=margin, mode="slack")
+        return measure(prob, sol, margin, time.perf_counter() - start, attempts=tuple(attempts)), None
     res = measure(
-        prob,
+        l2_problem(prob),
         best,
         margin,
         time.perf_counter() - start,
         least_violation_nm=float(viol) if math.isfinite(viol) else None,
         attempts=tuple(attempts),
     )
-    return res, (best if best is not sol and best.get("success") else None)
+    return res, best
 
 
 __all__ = [
     "CONTINUATION_START",
     "T_STEP",
+    "branch_anchor",
+    "effort_by_continuation",
+    "stretched",
     "effort_from_least_slack",
     "l2_problem",
     "least_violation",

@@ -143,6 +143,9 @@ BAR_ORDER: tuple[str, ...] = ("bar_rear", "bar_pivot", "bar_target")
 #: Built transcriptions of this process by (cache key, cache used): every gap with the same key
 #: shares one (its bars are parameters).
 _TRANSCRIPTIONS: dict[tuple[str, bool], SolverFunctions] = {}
+#: Distance (N m) inside the motor envelope that every envelope row keeps at least: a solution
+#: within IPOPT's constraint tolerance (1e-9) is then inside the envelope, not on its edge.
+ENVELOPE_BACKOFF_NM: float = 1e-6
 #: Shapes of :meth:`CollocationProblem.initial_guess`.
 GUESS_SHAPES: tuple[str, ...] = ("quintic", "cubic", "sine")
 
@@ -159,7 +162,8 @@ class CollocationProblem:
     fields of ``overrides`` replaced) and a cache mode (:data:`CACHE_MODES`).
     Decision vector: Q, V, Acc (3 x M each, M = 2N + 1 points, knots at even columns), then
     T (s), then the envelope slack s (N m), then (L1 only) z (2 x M) with z >= |U|.
-    Parameters: margin, weight of the effort, weight of the slack, the bars' (x, z).
+    Parameters: margin, weight of the effort, weight of the slack, the bars' (x, z), and the
+    envelope rows' backoff at each point (:meth:`backoff`).
     :attr:`functions` (:class:`~.cache.SolverFunctions`) are its solvers, read-outs and
     constraint bounds, compiled (:attr:`cache_path` their entry) or in the virtual machine.
     """
@@ -307,14 +311,19 @@ class CollocationProblem:
         tau_s = motor.stall_torque * (1.0 - margin)
         # At the two ends omega = 0 and the speed lines coincide with the stall bounds: left
         # out there (duplicate active constraints would make the KKT system degenerate).
+        # Each motor's rows at each point keep its backoff (N m, a parameter: at least
+        # ENVELOPE_BACKOFF_NM; more where the played samples next to the point need it,
+        # :func:`.played.solve_played`) inside the bound.
         inner = slice(1, M - 1)
         n_before = len(g_list)
-        for u, w in ((u2, V[1, :]), (u3, V[2, :])):
+        backoff = ca.MX.sym("backoff", 2, M)
+        for row, (u, w) in enumerate(((u2, V[1, :]), (u3, V[2, :]))):
             x = w[:, inner] / motor.no_load_speed
-            le0(u - tau_s - s)
-            le0(u[:, inner] - tau_s * (1.0 - x) - s)
-            le0(-u - tau_s - s)
-            le0(-u[:, inner] - tau_s * (1.0 + x) - s)
+            bk = backoff[row, :]
+            le0(u - tau_s + bk - s)
+            le0(u[:, inner] - tau_s * (1.0 - x) + bk[:, inner] - s)
+            le0(-u - tau_s + bk - s)
+            le0(-u[:, inner] - tau_s * (1.0 + x) + bk[:, inner] - s)
         assert (n_before, len(g_list)) == (5, 13)  # the envelope rows, for the envelope read-out
         # Rows at the two end points depend on the boundary postures alone (Q and V fixed there):
         # constants, left out. The final posture puts the hook on bar_target, so its clearance
@@ -367,7 +376,7 @@ class CollocationProblem:
         f = w_eff * effort + w_slack * s
         g = ca.vertcat(*g_list)
         lbg_all, ubg_all = np.concatenate(lbg), np.concatenate(ubg)
-        nlp = {"x": X, "f": f, "g": g, "p": ca.vertcat(margin, w_eff, w_slack, bars)}
+        nlp = {"x": X, "f": f, "g": g, "p": ca.vertcat(margin, w_eff, w_slack, bars, ca.vec(backoff))}
         first = ca.nlpsol("swing", "ipopt", nlp, opts)
         # the other solvers reuse the first one's derivative functions
         derivatives = {
@@ -378,7 +387,7 @@ class CollocationProblem:
         for name, o in solver_option_sets(opts).items():
             if name != "solver":
                 solvers[name] = ca.nlpsol(f"swing_{name}", "ipopt", nlp, {**o, **derivatives})
-        envelope = ca.Function("envelope", [X, margin], [ca.vertcat(*g_list[5:13])])
+        envelope = ca.Function("envelope", [X, margin, backoff], [ca.vertcat(*g_list[5:13])])
         effort_fn = ca.Function("effort", [X], [effort_l2, effort])
         torques = ca.Function("u", [X], [ca.vertcat(u1, u2, u3)])
         return SolverFunctions(
@@ -461,6 +470,7 @@ class CollocationProblem:
         mode: Literal["effort", "slack", "free"] = "effort",
         lam: tuple[np.ndarray, np.ndarray] | None = None,
         warm: bool | str = False,
+        backoff: np.ndarray | None = None,
     ) -> dict[str, Any]:
         """One IPOPT solve. ``mode="effort"``: least effort inside the envelope (slack 0).
         ``mode="slack"``: least envelope slack s (N m; negative = spare torque), with a small
@@ -470,7 +480,10 @@ class CollocationProblem:
         ``warm="line"``: with :data:`LINE_WARM_OPTIONS` (the atlas line's small steps); without
         ``lam``, a cold solve with :data:`LINE_COLD_OPTIONS` (the line's iteration limit).
         Functions in the virtual machine switch to the compiled ones first if a background
-        build has written them (:meth:`adopt_compiled`; the same solution either way)."""
+        build has written them (:meth:`adopt_compiled`; the same solution either way).
+        ``backoff`` (2 x M, N m): how far inside the envelope each motor's rows keep at each
+        point (:meth:`backoff`; None: :data:`ENVELOPE_BACKOFF_NM` everywhere); the solution
+        records it (``out["backoff"]``)."""
         if self.functions.path is None and self.cache_mode != "off":
             self.adopt_compiled()
         M = self.M
@@ -495,7 +508,8 @@ class CollocationProblem:
         x0 = np.array(x0, dtype=float)
         x0[3 * n] = float(np.clip(x0[3 * n], *T_bounds))
         fns = self.functions
-        args = dict(x0=x0, lbx=lbx, ubx=ubx, lbg=fns.lbg, ubg=fns.ubg, p=[*p, *self.bar_params])
+        bk = self.backoff(backoff)
+        args = dict(x0=x0, lbx=lbx, ubx=ubx, lbg=fns.lbg, ubg=fns.ubg, p=[*p, *self.bar_params, *bk.ravel(order="F")])
         if lam is not None:
             args["lam_x0"], args["lam_g0"] = lam
         if warm and lam is not None:
@@ -514,10 +528,19 @@ class CollocationProblem:
         out["status"] = str(stats.get("return_status", "unknown"))
         out["success"] = bool(stats.get("success", False))
         out["iterations"] = int(stats.get("iter_count", -1))
+        out["mode"] = mode
         e2, e_obj = fns.effort(x)
         out["effort_l2"] = float(e2)
         out["effort_objective"] = float(e_obj)
+        out["backoff"] = bk
         return out
+
+    def backoff(self, backoff: np.ndarray | None = None) -> np.ndarray:
+        """The envelope rows' backoff (2 x M, N m): ``backoff`` (None: none asked), at least
+        :data:`ENVELOPE_BACKOFF_NM` everywhere."""
+        if backoff is None:
+            return np.full((2, self.M), ENVELOPE_BACKOFF_NM)
+        return np.maximum(np.asarray(backoff, dtype=float).reshape(2, self.M), ENVELOPE_BACKOFF_NM)
 
     @property
     def slack_index(self) -> int:
@@ -539,12 +562,13 @@ class CollocationProblem:
         torque (a swing cannot be further inside the envelope than that), at most 100 N m."""
         return -self.motor.stall_torque, 100.0
 
-    def envelope_slack_needed(self, x, margin: float = 0.0) -> float:
-        """The least slack s (N m) with which ``x`` satisfies the margined envelope at every
-        collocation point (<= 0: inside with -value N m to spare)."""
+    def envelope_slack_needed(self, x, margin: float = 0.0, backoff: np.ndarray | None = None) -> float:
+        """The least slack s (N m) with which ``x`` satisfies the margined envelope rows (with
+        ``backoff``, :meth:`backoff`) at every collocation point (<= 0: inside with -value N m
+        to spare)."""
         x = np.array(x, dtype=float)
         x[self.slack_index] = 0.0
-        return float(np.max(np.array(self.functions.envelope(x, margin))))
+        return float(np.max(np.array(self.functions.envelope(x, margin, self.backoff(backoff)))))
 
     def as_effort_solution(self, free: dict[str, Any], margin: float = 0.0, tol: float = 1e-3) -> dict[str, Any] | None:
         """A solved ``mode="free"`` result as the ``mode="effort"`` solution at the same T, or
@@ -600,6 +624,7 @@ __all__ = [
     "DOCK_SPEED",
     "DOCK_TIME_S",
     "EFFORT_TOL",
+    "ENVELOPE_BACKOFF_NM",
     "GUESS_SHAPES",
     "LINE_COLD_OPTIONS",
     "LINE_WARM_OPTIONS",

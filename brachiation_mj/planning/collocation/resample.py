@@ -3,6 +3,9 @@
 theta'' is quadratic through the knot/midpoint/knot values, theta' its integral, theta the
 integral of the quadratic through theta'; u is recomputed as the inverse dynamics of the
 resampled (theta, theta', theta''), so the passive residual stays below ~1e-5 N m (tests).
+
+The samples (:func:`sample_times`) are the control steps the simulation plays the swing at:
+the motor envelope is judged there (:func:`.result.measure`).
 """
 
 from __future__ import annotations
@@ -27,13 +30,7 @@ def resample(q, qd, qdd, T: float, dt: float = DT, robot: RobotParams = PAPER_RO
     M = q.shape[0]
     N = (M - 1) // 2
     h = T / N
-    n_steps = int(round(T / dt))
-    if n_steps >= 1 and abs(n_steps * dt - T) <= 1e-9 * max(1.0, T):
-        t = np.arange(n_steps + 1) * dt
-        t[-1] = T
-    else:  # T off the dt grid: the uniform step T / ceil(T / dt) (< dt)
-        n_steps = int(np.ceil(T / dt))
-        t = np.linspace(0.0, T, n_steps + 1)
+    t = sample_times(T, dt)
     k = np.minimum((t / h).astype(int), N - 1)
     s = (t - k * h)[:, None]
     i0, im, i1 = 2 * k, 2 * k + 1, 2 * k + 2
@@ -52,4 +49,16 @@ def resample(q, qd, qdd, T: float, dt: float = DT, robot: RobotParams = PAPER_RO
     return t, q_t, qd_t, qdd_t, u
 
 
-__all__ = ["resample"]
+def sample_times(T: float, dt: float = DT) -> np.ndarray:
+    """The times (s) of the samples of a swing of ``T`` s: 0, dt, ..., T (a T off the ``dt``
+    grid: the uniform step T / ceil(T / dt))."""
+    n_steps = int(round(T / dt))
+    if n_steps >= 1 and abs(n_steps * dt - T) <= 1e-9 * max(1.0, T):
+        t = np.arange(n_steps + 1) * dt
+        t[-1] = T
+        return t
+    n_steps = int(np.ceil(T / dt))
+    return np.linspace(0.0, T, n_steps + 1)
+
+
+__all__ = ["resample", "sample_times"]

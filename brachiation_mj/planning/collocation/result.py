@@ -1,9 +1,16 @@
-"""A solved swing (:class:`CollocationResult`, :class:`ScanPoint`) and how it is measured.
+"""A solved swing (:class:`CollocationResult`, :class:`ScanPoint`), how it is measured and judged.
 
 Every figure of a :class:`CollocationResult` is measured on the DT-resampled trajectory
 (:mod:`.resample`) with :mod:`brachiation_mj.planning.metrics` (:func:`measure`), except
 ``envelope_margin_min_nm_points`` and ``least_violation_nm``, which are at the 2N + 1
 collocation points the NLP constrains.
+
+The verdict (:func:`verdict`), one meaning everywhere: a swing is motor-feasible when its
+solve converged, the torques of every played sample (the DT grid the simulation plays) are
+inside the margined motor envelope at the sample's joint speeds (margin >= 0, no tolerance),
+and its capsules keep clear of the bars on the samples (to :data:`CLEARANCE_TOL_M`). A
+least-effort solution is first refined (:func:`.played.refine`) so that interpolants
+overshooting between collocation points do not fail a swing the samples would pass.
 """
 
 from __future__ import annotations
@@ -15,6 +22,7 @@ import numpy as np
 
 from brachiation_mj.planning import metrics
 from brachiation_mj.planning.collocation.clearance import HOOK_WINDOW_FRACTION, clearance
+from brachiation_mj.planning.collocation.played import refine
 from brachiation_mj.planning.collocation.problem import CollocationProblem
 from brachiation_mj.planning.collocation.resample import resample
 from brachiation_mj.planning.gaps import describe
@@ -22,11 +30,12 @@ from brachiation_mj.planning.trajectory import Trajectory
 from brachiation_mj.robot import dynamics
 from brachiation_mj.robot.params import DT
 
-#: Envelope violation (N m) at the collocation points below which a solution is inside.
+#: Envelope violation (N m) at the collocation points below which an NLP solution is inside
+#: its rows there (to IPOPT's tolerance). Not part of the verdict, which is on the samples.
 ENVELOPE_TOL: float = 1e-6
-#: Envelope violation (N m) allowed between collocation points on the DT-resampled swing
-#: (the interpolants may overshoot an active bound slightly; 0.3 % of the stall torque).
-RESAMPLED_ENVELOPE_TOL: float = 0.005
+#: Clearance (m) by which a capsule may be inside a bar's surface on the samples and still be
+#: clear: the end posture touches bar_target, which rounding puts a micrometre either side.
+CLEARANCE_TOL_M: float = 1e-5
 
 
 @dataclass(frozen=True)
@@ -116,10 +125,11 @@ def measure(
     prob: CollocationProblem, sol: dict[str, Any], margin: float, wall: float, **extra: Any
 ) -> CollocationResult:
     """The :class:`CollocationResult` of the NLP solution ``sol`` of ``prob``: resampled to DT
-    (:mod:`.resample`) and measured there, the envelope also at the collocation points; feasible
-    if the solve succeeded and the swing is inside the ``margin``-ed envelope at the points (to
-    :data:`ENVELOPE_TOL`) and on the DT grid (to :data:`RESAMPLED_ENVELOPE_TOL`). ``wall`` (s)
-    and ``extra`` (fields of the result) are stored as given."""
+    (:mod:`.resample`) and measured there, the envelope also at the collocation points; a
+    least-effort solution refined first (:func:`.played.refine`); feasible by :func:`verdict`
+    on the ``margin``-ed envelope at the played samples. ``wall`` (s) and ``extra`` (fields of
+    the result) are stored as given."""
+    sol = refine(prob, sol, margin)
     robot, motor = prob.robot, prob.motor
     T = sol["T"]
     t, q, qd, qdd, u = resample(sol["q"], sol["qd"], sol["qdd"], T, DT, robot)
@@ -132,7 +142,7 @@ def measure(
     # knots and midpoints: the points the NLP constrains
     u_pts = prob.torques(sol["x"])[1:].T
     env_pts = metrics.envelope_margins(u_pts, sol["qd"][:, 1:], motor, margin)
-    feasible = bool(sol["success"] and env_pts.min() >= -ENVELOPE_TOL and env_margined.min() >= -RESAMPLED_ENVELOPE_TOL)
+    feasible = verdict(sol["success"], float(env_margined.min()), float(gap.min()))
     info = {
         "T": T,
         "knots": prob.knots,
@@ -179,4 +189,11 @@ def measure(
     )
 
 
-__all__ = ["ENVELOPE_TOL", "RESAMPLED_ENVELOPE_TOL", "CollocationResult", "ScanPoint", "measure"]
+def verdict(success: bool, played_margin_nm: float, clearance_m: float) -> bool:
+    """Motor-feasible (module doc): the solve converged, the least margin inside the margined
+    envelope over the played samples is >= 0 N m, and the least clearance there is at least
+    -:data:`CLEARANCE_TOL_M`."""
+    return bool(success and played_margin_nm >= 0.0 and clearance_m >= -CLEARANCE_TOL_M)
+
+
+__all__ = ["CLEARANCE_TOL_M", "ENVELOPE_TOL", "CollocationResult", "ScanPoint", "measure", "verdict"]

@@ -6,7 +6,7 @@ from __future__ import annotations
 import time
 from typing import Any
 
-from brachiation_mj._checks import Progress, check_choice, check_int, check_seed
+from brachiation_mj._checks import Progress, check_choice, check_int, check_seed, check_T_range
 from brachiation_mj.planning.collocation.fixed_time import solve_fixed
 from brachiation_mj.planning.collocation.problem import (
     OBJECTIVES,
@@ -78,7 +78,7 @@ def solve(
     if isinstance(T, str) and T.strip().lower() == "auto":
         return solve_window(prob, margin, seed, guesses, opts.T_range, note, start)
     T = check_swing_time(T)
-    return solve_fixed(prob, T, margin, guesses, seed, note, start)[0]
+    return solve_fixed(prob, T, margin, guesses, seed, note, start, check_T_range(opts.T_range))[0]
 
 
 __all__ = ["solve"]
