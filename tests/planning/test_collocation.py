@@ -178,9 +178,9 @@ def test_summary_and_to_dict(result):
         == metrics.trajectory_envelope_margin_min(result.trajectory)
     )
     assert d["scan"] and all(set(p) == {"T", "slack_nm", "status"} for p in d["scan"])
-    # the NLP's own points are inside the (margined) envelope; the DT samples may only
-    # overshoot between them by RESAMPLED_ENVELOPE_TOL
+    # the NLP's own points and the played samples are inside the (margined) envelope
     assert d["envelope_margin_min_nm_points"] >= -collocation.ENVELOPE_TOL
+    assert d["envelope_margin_min_nm"] >= 0.0
 
 
 def test_bar_positions_one_source():

@@ -138,7 +138,7 @@ def test_hand1_swing_at_the_papers_T(mirrored_least_effort):
     mirrored robot, inside the envelope, clear of the bars, the metadata naming hand and gap."""
     res = collocation.solve(0.7, hand=1)
     tr = res.trajectory
-    assert res.feasible and res.envelope_margin_min_nm > -collocation.RESAMPLED_ENVELOPE_TOL
+    assert res.feasible and res.envelope_margin_min_nm >= 0.0
     assert res.envelope_margin_min_nm_points >= -collocation.ENVELOPE_TOL and res.clearance_min_m > -1e-5
     assert tr.robot == PAPER_ROBOT.mirrored() and tr.info["hand"] == 1
     assert tr.info["gap"]["holding_link"] == 2 and tr.info["gap"]["spacing_front_m"] == X0

@@ -3,7 +3,10 @@
 Least effort with T free, then a warm-started continuation of the least envelope slack in T
 both ways from it and a safeguarded secant on each edge of the feasible window (to
 :data:`WINDOW_TOL`); the optimum's T is rounded to whole DT steps inside the window and
-solved once more at that T.
+solved once more at that T. A T of the secant counts as inside only if its least slack is
+<= 0 and the least effort from it passes the verdict of every swing (:func:`.result.verdict`,
+the envelope at the played samples), so the window's edges are where a fixed-T solve's
+answer changes.
 """
 
 from __future__ import annotations
@@ -97,6 +100,13 @@ def solve_window(
         note(f"T={T:.3f} s: least envelope slack {sol['s']:+.4f} N m ({sol['status']})")
         return value
 
+    def verified(T: float) -> bool:
+        """Whether the least effort from the least-slack solution at T is motor-feasible by
+        the verdict of every swing (:func:`~.result.verdict`, at the played samples)."""
+        src = sols[T]
+        sol = prob.solve_nlp((T, T), prob.pack(src["q"], src["qd"], src["qdd"], T), margin=margin, mode="effort")
+        return bool(sol["success"] and measure(prob, sol, margin, 0.0).feasible)
+
     edges = []
     for direction, limit in ((-1.0, lo), (+1.0, hi)):
         T_in = T0
@@ -136,7 +146,7 @@ def solve_window(
                     c = a + (b - a) * (-sa) / (sb - sa) - d * 0.25 * WINDOW_TOL
                     c = min(max(d * (c - a), half), d * (b - a) - half) * d + a
                 c = round(c, 6)
-                moved = "a" if at_from(c, a) <= 0.0 else "b"
+                moved = "a" if at_from(c, a) <= 0.0 and verified(c) else "b"
                 if moved == "a":
                     a = c
                 else:
