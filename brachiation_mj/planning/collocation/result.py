@@ -34,8 +34,9 @@ from brachiation_mj.robot.params import DT
 #: its rows there (to IPOPT's tolerance). Not part of the verdict, which is on the samples.
 ENVELOPE_TOL: float = 1e-6
 #: Clearance (m) by which a capsule may be inside a bar's surface on the samples and still be
-#: clear: the end posture touches bar_target, which rounding puts a micrometre either side.
-CLEARANCE_TOL_M: float = 1e-5
+#: clear: the clearance rows hold at the collocation points, and the interpolants between them
+#: dip by tens of micrometres where a capsule grazes a bar (the end posture touches bar_target).
+CLEARANCE_TOL_M: float = 1e-4
 
 
 @dataclass(frozen=True)
