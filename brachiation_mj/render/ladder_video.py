@@ -51,14 +51,12 @@ from brachiation_mj.render.scene import (
 from brachiation_mj.render.video import (
     STICK_TESSELLATION,
     FrameCallback,
-    GifSink,
-    Mp4Sink,
     VideoInfo,
     VideoOptions,
+    encode_frames,
     frame_times,
     output_suffix,
     playback_label,
-    render_pipeline,
 )
 from brachiation_mj.sim.traversal import PHASES
 
@@ -166,6 +164,7 @@ class LadderRecorder:
         elif traversal is not self._trav:
             return  # a later episode
         rec = self.recording
+        assert rec is not None  # made on the first call
         sw = traversal.swing
         r = sw.record if sw is not None else None
         phase = PHASES.index(traversal.phase)
@@ -241,7 +240,7 @@ class LadderFrames:
             else np.zeros(0, int)
         )
         self.ghost_idx = np.minimum(self.ghost_idx, self.t.size - 1)
-        self._starts = {}
+        self._starts: dict[int, int] = {}
         for k, s in enumerate(a["swing"]):
             self._starts.setdefault(int(s), k)
         self._hand_site = {1: SITES.index("hook1_tip"), 2: SITES.index("hook2_tip")}
@@ -249,7 +248,7 @@ class LadderFrames:
     # -- geometry -----------------------------------------------------------------------
     def index(self, t: float) -> int:
         """The last recorded step at or before ``t`` (s from the first)."""
-        return int(min(max(np.searchsorted(self.t, t + 1e-12, side="right") - 1, 0), self.t.size - 1))
+        return min(max(int(np.searchsorted(self.t, t + 1e-12, side="right")) - 1, 0), self.t.size - 1)
 
     def sample(self, t: float) -> tuple[np.ndarray, np.ndarray, float]:
         """(points (4, 2), qpos, camera x) at ``t`` (linear between steps)."""
@@ -328,17 +327,20 @@ class LadderFrames:
         self.painter.paint(scene, points, ghosts, trail, line_px)
 
     def render(self, t: float, out: np.ndarray) -> np.ndarray:
+        screen = self.screen
+        if screen is None:
+            raise StateError("these frames were made without an offscreen context: nothing to render into")
         points, qpos, cx = self.sample(t)
         k = self.index(t)
         self.data.qpos[:] = qpos
         mujoco.mj_forward(self.model, self.data)
         self.data.cam_xpos[self._cam, 0] = cx  # the side camera, moved along x only
-        self.screen.update(self.data, CAMERA, self.option)
-        set_flags(self.screen.scene, "stick", False)
-        self.decorate(self.screen.scene, t, k, points, cx)
+        screen.update(self.data, CAMERA, self.option)
+        set_flags(screen.scene, "stick", False)
+        self.decorate(screen.scene, t, k, points, cx)
         overlay = self.overlay(t, k) if self.options.overlay else None
         texts = self.labels(cx) if self.options.bar_numbers else None
-        return self.screen.render(out, overlay, texts)
+        return screen.render(out, overlay, texts)
 
 
 def check_video(path: str | Path, options: LadderVideoOptions) -> Path:
@@ -382,30 +384,8 @@ def render_ladder(
     start = time.perf_counter()
     with Offscreen(rec.model, options.width, options.height, tessellation=STICK_TESSELLATION) as screen:
         frames = LadderFrames(rec, options, screen)
-        callback = None if on_frame is None else (lambda k, buf: on_frame(k, frames.image(buf)))
-        with atomic_path(path) as tmp:
-            sink = (Mp4Sink if suffix == ".mp4" else GifSink)(tmp, options.width, options.height, fps, True)
-            try:
-                render_pipeline(
-                    len(times),
-                    lambda k, buf: frames.render(float(times[k]), buf),
-                    screen.new_buffer,
-                    sink,
-                    callback,
-                    progress,
-                )
-            finally:
-                sink.close()
-    return VideoInfo(
-        path,
-        len(times),
-        fps,
-        options.width,
-        options.height,
-        len(times) / fps,
-        rec.duration,
-        time.perf_counter() - start,
-    )
+        n = encode_frames(path, frames, screen, times, options, on_frame=on_frame, progress=progress)
+    return VideoInfo(path, n, fps, options.width, options.height, n / fps, rec.duration, time.perf_counter() - start)
 
 
 def render_ladder_image(

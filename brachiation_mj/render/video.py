@@ -22,13 +22,14 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import Protocol
 
 import imageio.v3 as iio
 import mujoco
 import numpy as np
 
 from brachiation_mj.atomic import atomic_path
-from brachiation_mj.errors import ParameterError
+from brachiation_mj.errors import ParameterError, StateError
 from brachiation_mj.render.motion import Motion, PoseSampler
 from brachiation_mj.render.offscreen import Offscreen, check_size
 from brachiation_mj.render.scene import (
@@ -99,6 +100,8 @@ class VideoOptions:
 
 @dataclass(frozen=True)
 class VideoInfo:
+    """A written video: its file, frame count, rate (fps), size (px) and durations (s)."""
+
     path: Path
     frames: int
     fps: float
@@ -129,6 +132,7 @@ def slowmo_name(path: str | Path, slowmo: float) -> Path:
 
 
 def output_suffix(path: str | Path) -> str:
+    """The video file's suffix (lower case), one of :data:`FORMATS`; ParameterError otherwise."""
     suffix = Path(path).suffix.lower()
     if suffix not in FORMATS:
         raise ParameterError(f"cannot write video {str(path)!r}: the name must end in {' or '.join(FORMATS)}")
@@ -203,16 +207,19 @@ class FrameBuilder:
     def render(self, t: float, out: np.ndarray, ghosts_until: float | None = None) -> np.ndarray:
         """Render the frame of time ``t`` into ``out`` (rows bottom-up, colours inverted in
         the stick style: see :meth:`image`)."""
+        screen = self.screen
+        if screen is None:
+            raise StateError("this builder was made without an offscreen context: nothing to render into")
         qpos, torque = self.motion.at(t)
         self.data.qpos[:] = qpos[0]
         mujoco.mj_forward(self.model, self.data)
-        self.screen.update(self.data, self.options.camera_name, self.option)
-        set_flags(self.screen.scene, self.options.style, self.options.shadows_on)
+        screen.update(self.data, self.options.camera_name, self.option)
+        set_flags(screen.scene, self.options.style, self.options.shadows_on)
         points = self.sampler.points(qpos)[0]
         if self.options.style == "stick":
-            self.decorate(self.screen.scene, t, ghosts_until, points)
+            self.decorate(screen.scene, t, ghosts_until, points)
         overlay = self._overlay(t, torque[0], points[2]) if self.options.overlay else None
-        return self.screen.render(out, overlay)
+        return screen.render(out, overlay)
 
 
 # ---------------------------------------------------------------------------- encoders
@@ -316,6 +323,61 @@ def render_pipeline(
 # ---------------------------------------------------------------------------- public
 
 
+class FrameSource(Protocol):
+    """What :func:`encode_frames` draws from: the frame at any time into a screen buffer, and a
+    buffer as the top-down RGB image a frame callback receives."""
+
+    @property
+    def inverted(self) -> bool: ...
+
+    def render(self, t: float, out: np.ndarray, /) -> np.ndarray: ...
+
+    def image(self, buf: np.ndarray, /) -> np.ndarray: ...
+
+
+class _SizedOptions(Protocol):
+    @property
+    def width(self) -> int: ...
+
+    @property
+    def height(self) -> int: ...
+
+    def fps_for(self, suffix: str, /) -> float: ...
+
+
+def encode_frames(
+    path: Path,
+    source: FrameSource,
+    screen: Offscreen,
+    times: np.ndarray,
+    options: _SizedOptions,
+    *,
+    on_frame: FrameCallback | None = None,
+    progress: Progress | None = None,
+) -> int:
+    """Render ``source`` at ``times`` (s) on ``screen`` and encode the frames to ``path`` (.mp4
+    through ffmpeg, .gif otherwise) at ``options``' size and frame rate, atomically: rendering
+    and encoding overlap (:func:`render_pipeline`). Returns the number of frames written."""
+    suffix = path.suffix.lower()
+    fps = options.fps_for(suffix)
+    callback = None if on_frame is None else (lambda k, buf: on_frame(k, source.image(buf)))
+    with atomic_path(path) as tmp:
+        sink_cls = Mp4Sink if suffix == ".mp4" else GifSink
+        sink = sink_cls(tmp, options.width, options.height, fps, source.inverted)
+        try:
+            render_pipeline(
+                len(times),
+                lambda k, buf: source.render(float(times[k]), buf),
+                screen.new_buffer,
+                sink,
+                callback,
+                progress,
+            )
+        finally:
+            sink.close()
+    return len(times)
+
+
 def _screen(model: mujoco.MjModel, options: VideoOptions) -> Offscreen:
     tess = STICK_TESSELLATION if options.style == "stick" else None
     return Offscreen(model, options.width, options.height, tessellation=tess)
@@ -341,30 +403,9 @@ def render_motion(
     start = time.perf_counter()
     with _screen(model, options) as screen:
         builder = FrameBuilder(model, motion, options, screen)
-        callback = None if on_frame is None else (lambda k, buf: on_frame(k, builder.image(buf)))
-        with atomic_path(path) as tmp:
-            sink_cls = Mp4Sink if suffix == ".mp4" else GifSink
-            sink = sink_cls(tmp, options.width, options.height, fps, builder.inverted)
-            try:
-                render_pipeline(
-                    len(times),
-                    lambda k, buf: builder.render(float(times[k]), buf),
-                    screen.new_buffer,
-                    sink,
-                    callback,
-                    progress,
-                )
-            finally:
-                sink.close()
+        frames = encode_frames(path, builder, screen, times, options, on_frame=on_frame, progress=progress)
     return VideoInfo(
-        path,
-        len(times),
-        fps,
-        options.width,
-        options.height,
-        len(times) / fps,
-        motion.duration,
-        time.perf_counter() - start,
+        path, frames, fps, options.width, options.height, frames / fps, motion.duration, time.perf_counter() - start
     )
 
 
