@@ -179,8 +179,8 @@ def branch_anchor(prob: CollocationProblem, margin: float, T_range: tuple[float,
         free = prob.solve_nlp((T0, T0), x, margin=margin, mode="free")
         if free["success"]:
             x = free["x"]
-        best = prob.solve_nlp((lo, hi), x, margin=margin, mode="effort")
-        if not best["success"]:
+        best: dict[str, Any] | None = prob.solve_nlp((lo, hi), x, margin=margin, mode="effort")
+        if best is None or not best["success"]:
             _, best, _ = effort_from_least_slack(prob, l2_problem(prob), (lo, hi), x, margin)
         _ANCHORS[key] = best if best is not None and best["success"] else None
     return _ANCHORS[key]
