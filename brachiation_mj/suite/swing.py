@@ -51,6 +51,10 @@ delay FIFO (:class:`brachiation_mj.sim.sensing.DelayLine`). The episode's draw i
 default, is the paper's robot): the model is built from its robot and its two motors
 (:meth:`Plant.spec <brachiation_mj.sysid.plant.Plant.spec>`), the bars placed for its l1, and
 its sensing delay is added to the scenario's in the delay FIFO.
+
+It is over 500 lines because it is one concept, the swing-and-grasp task as dm_control defines
+a task: its options and factories, its outcome, and the episode hooks (the start, the sensing,
+the contact-based grasp and its attempts, the reward), which share the task's state.
 """
 
 from __future__ import annotations

@@ -14,6 +14,11 @@ and ``exp`` stay in numpy (their float64 values are the task's). The numpy path 
 specification, and runs where the extension is not built (a source checkout without a build):
 :func:`available` and the env's ``backend`` say which runs; both give the same transitions
 (tests/suite/batched/test_env.py).
+
+It is over 500 lines because it is one concept, the binding of ``kernel.c``: its C structs
+mirrored field by field, its functions' signatures, and the calls that fill the structs from
+the env's :class:`~.buffers.BatchBuffers` each step; apart, a struct and the code that fills
+it would have to change together across modules.
 """
 
 from __future__ import annotations
