@@ -70,7 +70,7 @@ from brachiation_mj.robot.params import DT, PAPER_ROBOT, bar_spacing
 from brachiation_mj.sim import traversal as tv
 from brachiation_mj.sim.scenario import ANGLE_NOISE, VELOCITY_NOISE
 from brachiation_mj.sim.sensing import DelayLine
-from brachiation_mj.suite.physics import STATE_SPEC, Physics, check_action
+from brachiation_mj.suite.physics import STATE_SPEC, Physics, apply_action
 from brachiation_mj.suite.swing import SUITE
 from brachiation_mj.sysid.params_file import as_plant
 from brachiation_mj.sysid.plant import Plant
@@ -287,10 +287,7 @@ class LadderTask(base.Task):
             self._in_reset = False
 
     def before_step(self, action, physics: LadderPhysics) -> None:
-        values = check_action(action)
-        if self._delay_line is not None:
-            values = self._delay_line(np.clip(values, -1.0, 1.0)).tolist()
-        physics.set_supply_fractions(values)
+        apply_action(action, physics, self._delay_line)
 
     def after_step(self, physics: LadderPhysics) -> None:
         if self._in_reset or self._trav is None:

@@ -20,6 +20,7 @@ from brachiation_mj.errors import StateError
 from brachiation_mj.mjcf.conventions import BARS, COLLISION_GEOMS, JOINTS
 from brachiation_mj.mjcf.hands import HAND1, HAND2
 from brachiation_mj.sim.hands import Hand
+from brachiation_mj.sim.sensing import DelayLine
 
 #: The state a step saves and restores on divergence (mj_getState / mj_setState).
 STATE_SPEC = mujoco.mjtState.mjSTATE_INTEGRATION
@@ -47,6 +48,16 @@ def check_action(action) -> list[float]:
     if not all(map(math.isfinite, values)):
         raise StateError(f"action must be finite, got {values!r}")
     return values
+
+
+def apply_action(action, physics: Physics, delay_line: DelayLine | None = None) -> None:
+    """The tasks' ``before_step``: the checked action (:func:`check_action`), through the sensing
+    delay's FIFO when there is one (clipped to [-1, 1] first), as the supply fractions of
+    ``physics``' motors."""
+    values = check_action(action)
+    if delay_line is not None:
+        values = delay_line(np.clip(values, -1.0, 1.0)).tolist()
+    physics.set_supply_fractions(values)
 
 
 class BarContact(NamedTuple):

@@ -87,7 +87,7 @@ from brachiation_mj.robot.params import DT, INITIAL_POSTURE, PAPER_ROBOT, RobotP
 from brachiation_mj.sim import scenario as _scenario
 from brachiation_mj.sim.scenario import ANGLE_NOISE, VELOCITY_NOISE
 from brachiation_mj.sim.sensing import DelayLine, Encoder
-from brachiation_mj.suite.physics import Physics, check_action
+from brachiation_mj.suite.physics import Physics, apply_action
 from brachiation_mj.sysid.params_file import as_plant
 from brachiation_mj.sysid.plant import Plant
 
@@ -503,10 +503,7 @@ class SwingGrasp(base.Task):
 
     def before_step(self, action, physics: Physics) -> None:
         """Supply fractions -> armature volts; clipped to [-1, 1]; bad shape or NaN raise."""
-        values = check_action(action)
-        if self._delay_line is not None:
-            values = self._delay_line(np.clip(values, -1.0, 1.0)).tolist()
-        physics.set_supply_fractions(values)
+        apply_action(action, physics, self._delay_line)
 
     def after_step(self, physics: Physics) -> None:
         if not self._in_reset and not self._outcome.done:
