@@ -27,7 +27,13 @@ HERE = Path(__file__).resolve().parent
 
 
 def discover() -> dict[str, Path]:
-    return {p.stem: p for p in sorted((HERE / "benchmarks").glob("*.py")) if not p.stem.startswith("_")}
+    """The benchmarks: the modules of benchmarks/ that define ``run(quick=...)`` (the others, such
+    as sysid.py and sysid_closed_loop.py, are studies run on their own with their own options)."""
+    return {
+        p.stem: p
+        for p in sorted((HERE / "benchmarks").glob("*.py"))
+        if not p.stem.startswith("_") and "\ndef run(" in p.read_text()
+    }
 
 
 def load(name: str, path: Path):
