@@ -30,6 +30,7 @@ import numpy as np
 from brachiation_mj._checks import Progress, check_nonnegative, report
 from brachiation_mj.errors import ParameterError
 from brachiation_mj.planning.overrides import with_overrides
+from brachiation_mj.planning.swing_options import DOCK_TIME_S
 from brachiation_mj.robot.params import PAPER_MOTOR, PAPER_ROBOT
 from brachiation_mj.studies import engine
 from brachiation_mj.studies.atlas_store import AtlasStore, Grid, WorkUnit, plan_units
@@ -38,7 +39,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from brachiation_mj.planning.swing_options import SwingOptions
 
 #: The default docking time (s) and envelope margin of the sweep (the planner's own defaults).
-DEFAULT_OPTIONS: dict[str, float] = {"dock_time_s": 0.06, "margin": 0.0}
+DEFAULT_OPTIONS: dict[str, float] = {"dock_time_s": DOCK_TIME_S, "margin": 0.0}
 
 #: What each point stores (see atlas_store.VARIABLES).
 POINT_KEYS: tuple[str, ...] = (

@@ -6,6 +6,7 @@ import argparse
 import json
 import sys
 
+from brachiation_mj.planning.swing_options import DOCK_TIME_S
 from brachiation_mj.robot.params import PAPER_MOTOR
 
 
@@ -30,9 +31,9 @@ def add_parser(subparsers) -> None:
     p.add_argument(
         "--dock-time",
         type=float,
-        default=0.06,
+        default=DOCK_TIME_S,
         dest="dock_time",
-        help="docking phase at the end of each swing in s, 0 for none (default 0.06)",
+        help=f"docking phase at the end of each swing in s, 0 for none (default {DOCK_TIME_S:g})",
     )
     p.add_argument("--margin", type=float, default=0.0, help="fraction of the envelope kept free (default 0)")
     p.add_argument("--out", required=True, help="the Zarr store (created, or resumed if it holds this grid)")
