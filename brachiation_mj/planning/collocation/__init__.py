@@ -68,7 +68,6 @@ from brachiation_mj.planning.collocation.continuation import (
     solve_near,
     violation_by_continuation,
 )
-from brachiation_mj.planning.collocation.fixed_time import CONTINUATION_START, T_STEP, least_violation
 from brachiation_mj.planning.collocation.problem import (
     CACHE_MODES,
     DOCK_FRACTION,
@@ -99,6 +98,7 @@ from brachiation_mj.planning.collocation.sequence import (
 )
 from brachiation_mj.planning.collocation.spec import ProblemSpec
 from brachiation_mj.planning.collocation.symbolic import bias_forces_sx, mass_matrix_sx
+from brachiation_mj.planning.collocation.violation import CONTINUATION_START, T_STEP, least_violation
 from brachiation_mj.planning.collocation.window import WINDOW_TOL
 from brachiation_mj.planning.swing_options import (
     DEFAULT_KNOTS,

@@ -582,7 +582,7 @@ class CollocationProblem:
         out = dict(free)
         x = np.array(free["x"], dtype=float)
         x[self.slack_index] = 0.0
-        out["x"], out["s"] = x, 0.0
+        out["x"], out["s"], out["mode"] = x, 0.0, "effort"
         out["lam"] = self.slack_free_multipliers(free["lam"])
         return out
 

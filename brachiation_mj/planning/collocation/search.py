@@ -76,7 +76,7 @@ def solve(
     note = progress_notes(progress)
     prob = problem(robot, opts.motor, knots, objective, True, opts.solver_cache, gap, dock_time_s)
     if isinstance(T, str) and T.strip().lower() == "auto":
-        return solve_window(prob, margin, seed, guesses, opts.T_range, note, start)
+        return solve_window(prob, margin, seed, guesses, opts.T_range, note, start)[0]
     T = check_swing_time(T)
     return solve_fixed(prob, T, margin, guesses, seed, note, start, check_T_range(opts.T_range))[0]
 

@@ -46,17 +46,17 @@ import numpy as np
 
 from brachiation_mj._checks import Progress, check_int, check_seed, check_T_range, report
 from brachiation_mj.errors import ParameterError
-from brachiation_mj.planning.collocation.fixed_time import (
-    CONTINUATION_START,
-    effort_from_least_slack,
-    quintic_effort,
-    solve_fixed,
-)
+from brachiation_mj.planning.collocation.fixed_time import solve_fixed
 from brachiation_mj.planning.collocation.problem import (
     CollocationProblem,
     problem,
 )
 from brachiation_mj.planning.collocation.result import CollocationResult, measure
+from brachiation_mj.planning.collocation.violation import (
+    CONTINUATION_START,
+    effort_from_least_slack,
+    quintic_effort,
+)
 from brachiation_mj.planning.swing_options import (
     SwingOptions,
     check_dock_time,

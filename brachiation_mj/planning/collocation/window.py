@@ -13,38 +13,56 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import dataclass
 from typing import Any
 
 from brachiation_mj._checks import check_T_range
-from brachiation_mj.planning.collocation.fixed_time import (
+from brachiation_mj.planning.collocation.played import refine
+from brachiation_mj.planning.collocation.problem import CollocationProblem
+from brachiation_mj.planning.collocation.result import CollocationResult, ScanPoint, measure
+from brachiation_mj.planning.collocation.violation import (
     CONTINUATION_START,
     T_STEP,
     effort_from_least_slack,
     l2_problem,
     least_violation_of,
 )
-from brachiation_mj.planning.collocation.problem import CollocationProblem
-from brachiation_mj.planning.collocation.result import CollocationResult, ScanPoint, measure
 from brachiation_mj.robot.params import DT
 
 #: Tolerance (s) on the edges of the feasible window.
 WINDOW_TOL: float = 0.002
 
 
+@dataclass(frozen=True)
+class WindowSolutions:
+    """The NLP solutions a window search (:func:`solve_window`) computed on its way, for the
+    fixed-T solves of the same problem (:mod:`.branch`): ``anchor`` the least-effort swing with
+    T free (None if none converged), ``slack`` the least-slack solutions (of the L2 problem) by
+    the T they were solved at, ``effort`` the motor-feasible least-effort solutions (refined,
+    :func:`~.played.refine`) by T, and ``window`` (s) the feasible window (None if none)."""
+
+    anchor: dict[str, Any] | None
+    slack: dict[float, dict[str, Any]]
+    effort: dict[float, dict[str, Any]]
+    window: tuple[float, float] | None
+
+
 def solve_window(
     prob: CollocationProblem, margin: float, seed: int, guesses: int, T_range: tuple[float, float], note, start: float
-) -> CollocationResult:
+) -> tuple[CollocationResult, WindowSolutions]:
     """The ``T="auto"`` path of :func:`~.search.solve` on ``prob``: least effort with T free
     over ``T_range`` (from a cold start at CONTINUATION_START), then continuation in T from that
     optimum both ways (warm-started from the previous point's solution and multipliers) until
     the least envelope slack turns positive, with a safeguarded secant on the slack at each
     edge: the feasible window. Where no least-effort swing converges, the multi-start least
     violation at the start's T (``guesses``, ``seed``). ``note(message)`` after each stage,
-    ``start`` the :func:`time.perf_counter` the wall time counts from."""
+    ``start`` the :func:`time.perf_counter` the wall time counts from. Returns (the result, the
+    :class:`WindowSolutions` behind it)."""
     lo, hi = check_T_range(T_range)
     slack_prob = l2_problem(prob)
     scan: dict[float, ScanPoint] = {}
     sols: dict[float, dict[str, Any]] = {}
+    efforts: dict[float, dict[str, Any]] = {}
 
     # 1. least effort with T free over the whole range, from a cold start at CONTINUATION_START
     T0 = min(max(CONTINUATION_START, lo), hi)
@@ -70,7 +88,7 @@ def solve_window(
             best = prob.solve_nlp((lo, hi), first["x"], margin=margin, mode="effort")
         if not best["success"]:
             viol, records, least = least_violation_of(prob, T0, margin, guesses, seed)
-            return measure(
+            res = measure(
                 slack_prob,
                 least or first,
                 margin,
@@ -79,6 +97,7 @@ def solve_window(
                 scan=tuple(sorted(scan.values(), key=lambda p: p.T)),
                 attempts=tuple(records),
             )
+            return res, WindowSolutions(None, dict(sols), {}, None)
     T_star = float(best["T"])
     T0 = round(T_star / DT) * DT
     if prob is slack_prob:  # same NLP: start from the optimum's primal and dual values
@@ -104,8 +123,15 @@ def solve_window(
         """Whether the least effort from the least-slack solution at T is motor-feasible by
         the verdict of every swing (:func:`~.result.verdict`, at the played samples)."""
         src = sols[T]
-        sol = prob.solve_nlp((T, T), prob.pack(src["q"], src["qd"], src["qdd"], T), margin=margin, mode="effort")
-        return bool(sol["success"] and measure(prob, sol, margin, 0.0).feasible)
+        sol = refine(
+            prob,
+            prob.solve_nlp((T, T), prob.pack(src["q"], src["qd"], src["qdd"], T), margin=margin, mode="effort"),
+            margin,
+        )
+        ok = bool(sol["success"] and measure(prob, sol, margin, 0.0).feasible)
+        if ok:
+            efforts[T] = sol
+        return ok
 
     edges = []
     for direction, limit in ((-1.0, lo), (+1.0, hi)):
@@ -115,6 +141,7 @@ def solve_window(
         # slack's slope through the last two points puts its zero within a step, the step
         # ends a quarter of WINDOW_TOL short of it instead (no far overshoot to solve)
         T_prev = None
+        path = [T0]  # the points of the continuation inside the envelope, outwards
         while True:
             step = T_STEP
             if T_prev is not None:
@@ -127,6 +154,7 @@ def solve_window(
                 break
             if at_from(Tn, T_in) <= 0.0:
                 T_prev, T_in = T_in, Tn
+                path.append(Tn)
             else:
                 T_out = Tn
                 break
@@ -156,13 +184,35 @@ def solve_window(
                 if repeats > 2:
                     repeats = 0
             T_in = a
+        # the edge by the verdict: where its least effort fails at the played samples (the
+        # slack is at the collocation points), the nearest point of the path inwards that
+        # passes, then a bisection on the verdict between the two
+        if T_in not in efforts and not verified(T_in):
+            b = T_in
+            inner = [t for t in reversed(path) if direction * (t - b) < 0.0]
+            passed = next((t for t in inner if t in efforts or verified(t)), None)
+            if passed is None:
+                T_in = math.nan
+            else:
+                a = passed
+                while abs(b - a) > WINDOW_TOL:
+                    c = round(0.5 * (a + b), 6)
+                    if at_from(c, a) <= 0.0 and verified(c):
+                        a = c
+                    else:
+                        b = c
+                T_in = a
         edges.append(T_in)
-    window = (float(edges[0]), float(edges[1]))
-    note(f"feasible window {window[0]:.3f} .. {window[1]:.3f} s")
-    T_fixed = min(max(T0, math.ceil(window[0] / DT - 1e-9) * DT), math.floor(window[1] / DT + 1e-9) * DT)
+    window: tuple[float, float] | None = None
+    T_fixed = T0
+    if not any(math.isnan(e) for e in edges):  # nan: no point of that side passes the verdict
+        window = (float(edges[0]), float(edges[1]))
+        note(f"feasible window {window[0]:.3f} .. {window[1]:.3f} s")
+        T_fixed = min(max(T0, math.ceil(window[0] / DT - 1e-9) * DT), math.floor(window[1] / DT + 1e-9) * DT)
     final = prob.solve_nlp((T_fixed, T_fixed), best["x"], margin=margin, mode="effort")
     note(f"least-effort T = {T_star:.4f} s (saved at {T_fixed:.3f} s)")
-    return measure(
+    final = refine(prob, final, margin)
+    res = measure(
         prob,
         final,
         margin,
@@ -171,6 +221,9 @@ def solve_window(
         least_effort_T_s=float(T_star),
         scan=tuple(sorted(scan.values(), key=lambda p: p.T)),
     )
+    if res.feasible:
+        efforts[T_fixed] = final
+    return res, WindowSolutions(best, dict(sols), efforts, window)
 
 
-__all__ = ["WINDOW_TOL", "solve_window"]
+__all__ = ["WINDOW_TOL", "WindowSolutions", "solve_window"]

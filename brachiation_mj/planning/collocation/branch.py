@@ -1,0 +1,329 @@
+"""The branch of a problem: the known solutions a fixed-T solve starts from.
+
+A swing problem (robot, motor, knots, objective, gap, docking, margin) has many local optima
+at each T. The window search (:func:`.window.solve_window`) follows one branch of them by
+continuation in T from the least-effort swing with T free, and its window is where that
+branch is inside the motor envelope. A fixed-T solve that started cold would land on another
+branch, or on none, and contradict the window; so it starts from the branch instead.
+
+:func:`branch` is that branch, computed once per problem: the window search's solutions
+(the T-free optimum, the least-slack solutions it visited, the motor-feasible least-effort
+swings at its edges and its optimum). A fixed-T solve inside the window follows the nearest
+least-effort ones to its T (:func:`effort_step`), and where that is not motor-feasible, the
+least slack from the nearest least-slack solutions inside the envelope (:func:`slack_step`)
+(:func:`branch_solve`). Every least-effort swing of the branch passes the verdict
+(:func:`.result.verdict`, after :func:`.played.refine`). The branch depends only on the
+problem, so a fixed-T answer does too, whatever was solved before it.
+
+A computed branch is kept for the process and on disk, in :func:`branch_root` / ``<key>.npz``
+(:func:`branch_key`: a SHA-256 of the problem's description, its bars and postures, the margin,
+the T range and the text of the modules that state, solve and judge it); an entry that cannot
+be read is computed again, never trusted.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from brachiation_mj.atomic import atomic_path, cache_dir
+from brachiation_mj.planning.collocation.played import refine
+from brachiation_mj.planning.collocation.problem import CollocationProblem
+from brachiation_mj.planning.collocation.result import measure
+from brachiation_mj.planning.collocation.violation import T_STEP, l2_problem
+from brachiation_mj.planning.collocation.window import solve_window
+
+#: Step (s) of the continuation of the least slack from a branch solution to another T.
+SLACK_STEP: float = 0.005
+#: Bumped whenever the layout of an entry changes.
+FORMAT_VERSION: int = 1
+#: The modules (under ``brachiation_mj/``) whose text is part of :func:`branch_key`.
+BRANCH_MODULES: tuple[str, ...] = (
+    "planning/collocation/branch.py",
+    "planning/collocation/window.py",
+    "planning/collocation/violation.py",
+    "planning/collocation/played.py",
+    "planning/collocation/result.py",
+    "planning/collocation/resample.py",
+)
+
+_BRANCHES: dict[str, Branch] = {}
+
+
+@dataclass(frozen=True)
+class Branch:
+    """The known solutions of one problem (module doc): ``window`` (s) its feasible window
+    (None if it has none), ``anchor`` the least-effort solution with T free, ``slack`` the
+    least-slack solutions (L2 problem) and ``effort`` the motor-feasible least-effort ones, by
+    the T they were solved at. Each solution is a dict of
+    :meth:`~.problem.CollocationProblem.solve_nlp`'s (``x``, ``lam``, ``T``, ``s``, ...)."""
+
+    window: tuple[float, float] | None
+    anchor: dict[str, Any] | None
+    slack: dict[float, dict[str, Any]]
+    effort: dict[float, dict[str, Any]]
+
+    def inside(self, T: float) -> bool:
+        """Whether ``T`` (s) is in the window (its edges included)."""
+        return self.window is not None and self.window[0] - 1e-9 <= T <= self.window[1] + 1e-9
+
+    def nearest_effort(self, T: float, n: int = 2) -> list[dict[str, Any]]:
+        """The ``n`` least-effort solutions nearest ``T`` (s) in T, nearest first."""
+        return [self.effort[t] for t in sorted(self.effort, key=lambda t: (abs(t - T), t))[:n]]
+
+    def nearest_slack(self, T: float, n: int = 3, inside: bool = True) -> list[dict[str, Any]]:
+        """The ``n`` least-slack solutions nearest ``T`` (s), nearest first; only those inside
+        the envelope (s <= 0) if ``inside``."""
+        ts = [t for t, s in self.slack.items() if s["success"] and (s["s"] <= 0.0 or not inside)]
+        return [self.slack[t] for t in sorted(ts, key=lambda t: (abs(t - T), t))[:n]]
+
+
+def stretched(prob: CollocationProblem, x, T: float) -> np.ndarray:
+    """The decision vector ``x`` of a swing of another duration, stretched to last ``T`` (s):
+    the same angles at each normalized time, rates times T_x / T, accelerations times
+    (T_x / T)^2 (the predictor of a continuation in T)."""
+    x = np.array(x, dtype=float)
+    n = 3 * prob.M
+    r = float(x[3 * n]) / float(T)
+    x[n : 2 * n] *= r
+    x[2 * n : 3 * n] *= r * r
+    x[3 * n] = float(T)
+    return x
+
+
+def effort_step(prob: CollocationProblem, sol: dict[str, Any], T: float, margin: float) -> dict[str, Any]:
+    """The least effort at ``T`` (s) from the least-effort solution ``sol`` (another T),
+    stretched to ``T`` with its multipliers and backoff, in steps of at most :data:`T_STEP`
+    (each warm, cold again from the same point if the warm solve fails); refined
+    (:func:`~.played.refine`). Returns the last step's solution (``success`` False, or its T
+    not ``T``, if a step failed)."""
+    n = max(1, int(math.ceil(abs(T - sol["T"]) / T_STEP - 1e-9)))
+    for Tc in np.linspace(sol["T"], T, n + 1)[1:]:
+        Tc = float(T if abs(Tc - T) < 1e-12 else Tc)
+        x0 = stretched(prob, sol["x"], Tc)
+        nxt = prob.solve_nlp(
+            (Tc, Tc), x0, margin=margin, mode="effort", lam=sol["lam"], warm=True, backoff=sol.get("backoff")
+        )
+        if not nxt["success"]:
+            nxt = prob.solve_nlp((Tc, Tc), x0, margin=margin, mode="effort")
+        if not nxt["success"]:
+            return nxt if Tc == T else {**sol, "success": False}
+        sol = nxt
+    return refine(prob, sol, margin)
+
+
+def slack_step(prob: CollocationProblem, sol: dict[str, Any], T: float, margin: float) -> dict[str, Any]:
+    """The least slack at ``T`` (s) followed from the least-slack solution ``sol`` (L2 problem
+    ``prob``, another T) in steps of at most :data:`SLACK_STEP`, each warm; the last step's
+    solution (``success`` False if a step failed)."""
+    n = max(1, int(math.ceil(abs(T - sol["T"]) / SLACK_STEP - 1e-9)))
+    for Tc in np.linspace(sol["T"], T, n + 1)[1:]:
+        Tc = float(T if abs(Tc - T) < 1e-12 else Tc)
+        x0 = stretched(prob, sol["x"], Tc)
+        nxt = prob.solve_nlp((Tc, Tc), x0, margin=margin, mode="slack", lam=sol["lam"], warm=True)
+        if not nxt["success"]:
+            nxt = prob.solve_nlp((Tc, Tc), x0, margin=margin, mode="slack")
+        if not nxt["success"]:
+            return nxt
+        sol = nxt
+    return sol
+
+
+def effort_from_slack(prob: CollocationProblem, sol: dict[str, Any], margin: float) -> dict[str, Any] | None:
+    """The least effort of ``prob`` at the T of the least-slack solution ``sol`` (inside the
+    envelope), started from its trajectory; refined. None if ``sol`` is outside the envelope."""
+    if not (sol["success"] and sol["s"] <= 0.0):
+        return None
+    T = sol["T"]
+    eff = prob.solve_nlp((T, T), prob.pack(sol["q"], sol["qd"], sol["qdd"], T), margin=margin, mode="effort")
+    return refine(prob, eff, margin)
+
+
+def feasible(prob: CollocationProblem, sol: dict[str, Any] | None, T: float, margin: float) -> bool:
+    """Whether ``sol`` is a converged solution at ``T`` (s) that passes the verdict."""
+    return bool(
+        sol is not None and sol["success"] and abs(sol["T"] - T) < 1e-9 and measure(prob, sol, margin, 0.0).feasible
+    )
+
+
+def branch_solve(prob: CollocationProblem, known: Branch, T: float, margin: float) -> dict[str, Any] | None:
+    """The least-effort motor-feasible swing at ``T`` (s) reached from ``known``: from its two
+    nearest least-effort swings (:func:`effort_step`), else from its three nearest least-slack
+    solutions inside the envelope (:func:`slack_step`, then :func:`effort_from_slack`); the one
+    of least effort among the first that pass. None if none does."""
+    found = [
+        s for s in (effort_step(prob, e, T, margin) for e in known.nearest_effort(T)) if feasible(prob, s, T, margin)
+    ]
+    if not found:
+        slack_prob = l2_problem(prob)
+        for s in known.nearest_slack(T):
+            eff = effort_from_slack(prob, slack_step(slack_prob, s, T, margin), margin)
+            if feasible(prob, eff, T, margin):
+                found.append(eff)  # type: ignore[arg-type]
+                break
+    return min(found, key=lambda s: s["effort_objective"]) if found else None
+
+
+def compute(
+    prob: CollocationProblem,
+    margin: float,
+    seed: int,
+    guesses: int,
+    T_range: tuple[float, float],
+    note: Callable[[str], None],
+) -> Branch:
+    """The branch of ``prob`` (module doc): the window search's solutions, the T-free optimum
+    among the least-effort ones where it passes the verdict."""
+    _, found = solve_window(prob, margin, seed, guesses, T_range, note, 0.0)
+    branch = Branch(found.window, found.anchor, dict(found.slack), dict(found.effort))
+    if found.window is not None and found.anchor is not None:
+        anchor = refine(prob, found.anchor, margin)
+        if feasible(prob, anchor, anchor["T"], margin):
+            branch.effort[anchor["T"]] = anchor
+    return branch
+
+
+def branch_root() -> Path:
+    """The directory of the branches kept on disk (not created here)."""
+    return cache_dir("collocation") / "branches"
+
+
+def branch_key(prob: CollocationProblem, margin: float, T_range: tuple[float, float], seed: int, guesses: int) -> str:
+    """The SHA-256 (hex, 32) naming ``prob``'s branch (module doc)."""
+    desc = {
+        "format": FORMAT_VERSION,
+        "problem": prob.cache_key,
+        "bars": [float(v) for v in prob.bar_params],
+        "q_start": [float(v) for v in prob.q_start],
+        "q_end": [float(v) for v in prob.q_end],
+        "margin": float(margin),
+        "T_range": [float(v) for v in T_range],
+        "seed": int(seed),
+        "guesses": int(guesses),
+    }
+    h = hashlib.sha256(json.dumps(desc, sort_keys=True).encode())
+    package = Path(__file__).resolve().parents[2]
+    for name in BRANCH_MODULES:
+        h.update((package / name).read_bytes())
+    return h.hexdigest()[:32]
+
+
+def _pack(sols: dict[float, dict[str, Any]], kind: str) -> dict[str, np.ndarray]:
+    ts = sorted(sols)
+    if not ts:
+        return {f"{kind}_T": np.zeros(0)}
+    out = {
+        f"{kind}_T": np.array(ts),
+        f"{kind}_x": np.stack([sols[t]["x"] for t in ts]),
+        f"{kind}_lam_x": np.stack([sols[t]["lam"][0] for t in ts]),
+        f"{kind}_lam_g": np.stack([sols[t]["lam"][1] for t in ts]),
+        f"{kind}_status": np.array([sols[t]["status"] for t in ts]),
+    }
+    if kind != "slack":
+        out[f"{kind}_backoff"] = np.stack([np.asarray(sols[t]["backoff"]) for t in ts])
+    return out
+
+
+def save(path: Path, branch: Branch) -> None:
+    """Write ``branch`` to ``path`` (``.npz``, atomically)."""
+    arrays = {
+        "format": np.array(FORMAT_VERSION),
+        "window": np.array(branch.window if branch.window else [np.nan, np.nan]),
+    }
+    arrays.update(_pack(branch.slack, "slack"))
+    arrays.update(_pack(branch.effort, "effort"))
+    arrays.update(_pack({} if branch.anchor is None else {branch.anchor["T"]: branch.anchor}, "anchor"))
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with atomic_path(path) as tmp, open(tmp, "wb") as f:
+        np.savez_compressed(f, **arrays)  # type: ignore[arg-type]  # numpy types its keyword flags only
+
+
+def _unpack(prob: CollocationProblem, data, kind: str, mode: str) -> dict[float, dict[str, Any]]:
+    out: dict[float, dict[str, Any]] = {}
+    for i, T in enumerate(data[f"{kind}_T"]):
+        x = np.array(data[f"{kind}_x"][i])
+        sol = prob.unpack(x)
+        e2, e_obj = prob.functions.effort(x)
+        sol.update(
+            x=x,
+            lam=(np.array(data[f"{kind}_lam_x"][i]), np.array(data[f"{kind}_lam_g"][i])),
+            status=str(data[f"{kind}_status"][i]),
+            success=True,
+            iterations=0,
+            mode=mode,
+            effort_l2=float(e2),
+            effort_objective=float(e_obj),
+            backoff=np.array(data[f"{kind}_backoff"][i]) if f"{kind}_backoff" in data else prob.backoff(),
+        )
+        out[float(T)] = sol
+    return out
+
+
+def load(path: Path, prob: CollocationProblem) -> Branch | None:
+    """The branch at ``path``, or None if there is none or it cannot be read (then removed)."""
+    if not path.is_file():
+        return None
+    try:
+        with np.load(path) as data:
+            if int(data["format"]) != FORMAT_VERSION:
+                raise ValueError("format")
+            w = data["window"]
+            window = None if np.isnan(w).any() else (float(w[0]), float(w[1]))
+            slack = _unpack(l2_problem(prob), data, "slack", "slack")
+            effort = _unpack(prob, data, "effort", "effort")
+            anchors = _unpack(prob, data, "anchor", "effort")
+        return Branch(window, next(iter(anchors.values()), None), slack, effort)
+    except (OSError, ValueError, KeyError):
+        path.unlink(missing_ok=True)
+        return None
+
+
+def branch(
+    prob: CollocationProblem,
+    margin: float,
+    seed: int,
+    guesses: int,
+    T_range: tuple[float, float],
+    note: Callable[[str], None] = lambda _m: None,
+) -> Branch:
+    """The branch of ``prob`` with ``margin`` over ``T_range`` (module doc): kept for the
+    process, read from disk, or computed (:func:`compute`) and written there."""
+    key = branch_key(prob, margin, T_range, seed, guesses)
+    if key not in _BRANCHES:
+        path = branch_root() / f"{key}.npz"
+        found = load(path, prob)
+        if found is None:
+            found = compute(prob, margin, seed, guesses, T_range, note)
+            try:
+                save(path, found)
+            except OSError:  # a read-only cache: kept for the process only
+                pass
+        _BRANCHES[key] = found
+    return _BRANCHES[key]
+
+
+__all__ = [
+    "BRANCH_MODULES",
+    "FORMAT_VERSION",
+    "SLACK_STEP",
+    "Branch",
+    "branch",
+    "branch_key",
+    "branch_root",
+    "branch_solve",
+    "compute",
+    "effort_from_slack",
+    "effort_step",
+    "feasible",
+    "load",
+    "save",
+    "slack_step",
+    "stretched",
+]
