@@ -70,7 +70,11 @@ def solve_window(
     free0 = slack_prob.solve_nlp((T0, T0), x_cold, margin=margin, mode="free")
     if free0["success"]:
         x_cold = free0["x"]
-    best = prob.solve_nlp((lo, hi), x_cold, margin=margin, mode="effort")
+    x_prob = x_cold
+    if prob is not slack_prob:  # the L1 problem's variables: the same swing, its |u| bounds
+        guess = slack_prob.unpack(x_cold)
+        x_prob = prob.pack(guess["q"], guess["qd"], guess["qdd"], guess["T"])
+    best = prob.solve_nlp((lo, hi), x_prob, margin=margin, mode="effort")
     note(f"least effort with T free: T = {best['T']:.4f} s ({best['status']})")
     if not best["success"]:
         # as the atlas line's anchor does (:func:`.sequence.line_anchor`): the least envelope
@@ -103,7 +107,8 @@ def solve_window(
     if prob is slack_prob:  # same NLP: start from the optimum's primal and dual values
         first = slack_prob.solve_nlp((T0, T0), best["x"], margin=margin, mode="slack", lam=best["lam"], warm=True)
     else:
-        first = slack_prob.solve_nlp((T0, T0), best["x"], margin=margin, mode="slack")
+        x_l2 = slack_prob.pack(best["q"], best["qd"], best["qdd"], T0)
+        first = slack_prob.solve_nlp((T0, T0), x_l2, margin=margin, mode="slack")
     sols[T0] = first
     scan[T0] = ScanPoint(T0, float(first["s"]) if first["success"] else math.inf, first["status"])
 
