@@ -8,7 +8,7 @@ MuJoCo models, the ladder) -> ``planning`` (swings) -> ``control`` (controllers)
 
 # Import mujoco and dm_control with OpenGL disabled before anything else imports them: no GL
 # library is loaded until the first render, which then honours MUJOCO_GL (default egl).
-from brachiation_mj import _gl  # noqa: F401  (isort: skip)
+from brachiation_mj import gl_backend  # noqa: F401  (isort: skip)
 from brachiation_mj.robot.params import (
     DT,
     FINAL_POSTURE,

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from brachiation_mj import render  # noqa: I001  (imports brachiation_mj._gl before mujoco)
+from brachiation_mj import render  # noqa: I001  (imports brachiation_mj.gl_backend before mujoco)
 from brachiation_mj.atomic import atomic_path
 from brachiation_mj.mjcf.loader import make_spec
 from brachiation_mj.render.motion import Motion

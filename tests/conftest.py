@@ -6,7 +6,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import pytest  # noqa: E402
 
-import brachiation_mj  # noqa: E402, F401  (its _gl module first, before a test module imports mujoco)
+import brachiation_mj  # noqa: E402, F401  (its gl_backend module first, before a test module imports mujoco)
 
 
 @pytest.fixture(scope="session")

@@ -11,11 +11,11 @@ import sys
 
 
 def main() -> int:
-    from brachiation_mj import _gl
+    from brachiation_mj import gl_backend
     from brachiation_mj.errors import RenderBackendError
 
     try:
-        _gl.require_backend()
+        gl_backend.require_backend()
     except RenderBackendError as exc:
         print(f"brachiation_mj.cli.glcheck: error: {exc}", file=sys.stderr)
         return 1

@@ -1,6 +1,6 @@
 """Offscreen rendering: stick-diagram (Fig. 7) and realistic videos, and the static diagram.
 
-Import order matters: :mod:`brachiation_mj._gl` (imported first here) imports ``mujoco`` with
+Import order matters: :mod:`brachiation_mj.gl_backend` (imported first here) imports ``mujoco`` with
 OpenGL disabled; importing this package loads no GL library. The first render loads the backend
 ``MUJOCO_GL`` names (``egl`` when unset).
 
@@ -22,7 +22,7 @@ from pathlib import Path
 
 import mujoco
 
-from brachiation_mj import _gl  # noqa: F401  (must precede mujoco)
+from brachiation_mj import gl_backend  # noqa: F401  (must precede mujoco)
 from brachiation_mj.mjcf.loader import load_model
 from brachiation_mj.planning.trajectory import Trajectory
 from brachiation_mj.render import ladder_video  # noqa: E402  (after the swing modules it builds on)

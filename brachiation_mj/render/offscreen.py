@@ -10,7 +10,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from brachiation_mj import _gl
+from brachiation_mj import gl_backend
 from brachiation_mj.errors import ParameterError
 
 
@@ -63,7 +63,7 @@ class Offscreen:
         """``tessellation`` (slices, stacks) overrides the model's ``<visual><quality
         numslices numstacks>`` for this context's built-in meshes (the model is restored)."""
         check_size(model, width, height)
-        context_cls = _gl.context_class()
+        context_cls = gl_backend.context_class()
         self.model = model
         self.width = int(width)
         self.height = int(height)

@@ -83,7 +83,7 @@ def backend_conflict() -> str | None:
         if f"mujoco.{name}" in sys.modules:
             return f"mujoco was imported with its {name} backend"
     render = sys.modules.get("dm_control._render")
-    # read the module's own dict: its backend choice may still be deferred (brachiation_mj._gl),
+    # read the module's own dict: its backend choice may still be deferred (brachiation_mj.gl_backend),
     # and asking for BACKEND would make it now, with whatever MUJOCO_GL holds
     chosen = None if render is None else render.__dict__.get("BACKEND")
     if render is not None and "BACKEND" in render.__dict__ and chosen != BACKEND:

@@ -30,7 +30,7 @@ Its observations are the batched environment's flat rows (``OBSERVATION_LAYOUT``
 the alphabetical order of ``flat_observation=True``); ``vectorization_mode="sync"`` still
 gives gymnasium's SyncVectorEnv of the single environments.
 The core package never imports gymnasium; install it with ``pip install 'brachiation_mj[gym]'``.
-Neither this module nor building an environment loads OpenGL (:mod:`brachiation_mj._gl`).
+Neither this module nor building an environment loads OpenGL (:mod:`brachiation_mj.gl_backend`).
 """
 
 from __future__ import annotations

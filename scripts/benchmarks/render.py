@@ -17,7 +17,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from brachiation_mj import render  # noqa: I001  (brachiation_mj._gl before mujoco)
+from brachiation_mj import render  # noqa: I001  (brachiation_mj.gl_backend before mujoco)
 from brachiation_mj.planning.trajectory import Trajectory
 from brachiation_mj.render.motion import Motion
 from brachiation_mj.render.scene import set_flags

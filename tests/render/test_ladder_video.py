@@ -10,7 +10,7 @@ import imageio.v3 as iio
 import numpy as np
 import pytest
 
-from brachiation_mj import render  # noqa: I001  (imports brachiation_mj._gl before mujoco)
+from brachiation_mj import render  # noqa: I001  (imports brachiation_mj.gl_backend before mujoco)
 from brachiation_mj.errors import ParameterError, StateError
 from brachiation_mj.render import ladder_video as L
 from brachiation_mj.render.scene import BAR_RGB, DOT_RGB, LINK_RGB

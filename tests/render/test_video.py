@@ -14,7 +14,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from brachiation_mj import render  # noqa: I001  (imports brachiation_mj._gl before mujoco)
+from brachiation_mj import render  # noqa: I001  (imports brachiation_mj.gl_backend before mujoco)
 from brachiation_mj.errors import ParameterError
 from brachiation_mj.mjcf.conventions import set_state
 from brachiation_mj.mjcf.loader import load_model
@@ -222,7 +222,9 @@ PACKAGES = ("libegl1", "libgl1-mesa-dri", "libosmesa6")
 
 
 def _run(args, env_gl: str, cwd: Path) -> subprocess.CompletedProcess:
-    env = dict(os.environ, MUJOCO_GL=env_gl)
+    """Run ``args`` in ``cwd`` with ``MUJOCO_GL=env_gl``, importing this checkout's package."""
+    root = str(Path(__file__).resolve().parents[2])
+    env = dict(os.environ, MUJOCO_GL=env_gl, PYTHONPATH=root + os.pathsep + os.environ.get("PYTHONPATH", ""))
     return subprocess.run(args, env=env, cwd=cwd, capture_output=True, text=True, timeout=60)
 
 
@@ -238,13 +240,13 @@ def test_glcheck_ok_and_missing_backend(tmp_path):
 
 @pytest.mark.parametrize("entry", ["gl-first", "package"])
 def test_render_command_missing_backend(tmp_path, traj, entry):
-    """``gl-first`` imports brachiation_mj._gl before the CLI; ``package`` is the plain entry
-    point, which needs ``brachiation_mj/__init__.py`` to import ``brachiation_mj._gl`` first
+    """``gl-first`` imports brachiation_mj.gl_backend before the CLI; ``package`` is the plain entry
+    point, which needs ``brachiation_mj/__init__.py`` to import ``brachiation_mj.gl_backend`` first
     (other commands import mujoco, and mujoco 4 reads MUJOCO_GL on import)."""
     traj.save(tmp_path / "t.npz")
     out = tmp_path / "v.mp4"
     argv = ["render", "--trajectory", str(tmp_path / "t.npz"), "--out", str(out)]
-    code = f"import sys, brachiation_mj._gl; from brachiation_mj.cli.main import main; sys.exit(main({argv!r}))"
+    code = f"import sys, brachiation_mj.gl_backend; from brachiation_mj.cli.main import main; sys.exit(main({argv!r}))"
     args = (
         [sys.executable, "-c", code]
         if entry == "gl-first"

@@ -79,7 +79,7 @@ def add_parser(subparsers) -> None:
 
 def run(args) -> int:
     width, height = parse_size(args.size)
-    from brachiation_mj import render  # imports brachiation_mj._gl before mujoco
+    from brachiation_mj import render  # imports brachiation_mj.gl_backend before mujoco
     from brachiation_mj.planning.trajectory import Trajectory
 
     options = render.VideoOptions(
