@@ -9,9 +9,10 @@ Episode k of a run with seed S has the seed s = S + k and is the first episode o
 reset and restores them exactly at the next), with the controller -- which knows the nominal
 robot only -- wrapped in :class:`~brachiation_mj.sim.sensing.SensedPolicy` (the scenario's
 encoders, plan-relative velocity estimates, actuation delay). Any episode can be run again
-alone from (S, k): :func:`replay`. ``plant`` (a :class:`~brachiation_mj.sysid.plant.Plant`,
-default None: the paper's robot) is the robot simulated, the task's ``params`` (its sensing
-delay added by the task); the controller knows the robot its trajectory was planned for.
+alone from (S, k): :func:`replay`. A run's options are a :class:`RobustnessOptions`: its
+``plant`` (a :class:`~brachiation_mj.sysid.plant.Plant`, default None: the paper's robot) is
+the robot simulated, the task's ``params`` (its sensing delay added by the task); the
+controller knows the robot its trajectory was planned for.
 
 Episodes run in chunks (:func:`chunk_size`) on :mod:`brachiation_mj.studies.engine`; a worker
 builds one environment and one controller per chunk and reseeds the task for each episode
@@ -34,15 +35,23 @@ from typing import Any
 
 import numpy as np
 
-from brachiation_mj._checks import Progress, check_choice, check_int, check_number, check_seed
+from brachiation_mj._checks import (
+    Progress,
+    check_choice,
+    check_int,
+    check_number,
+    check_positive,
+    check_seed,
+)
 from brachiation_mj.control.choice import CONTROLLERS, DEFAULT_CONTROLLER
 from brachiation_mj.control.choice import make as _make
 from brachiation_mj.errors import ParameterError
+from brachiation_mj.planning.overrides import with_overrides
 from brachiation_mj.planning.trajectory import Trajectory
 from brachiation_mj.robot.params import INITIAL_POSTURE
 from brachiation_mj.sim import scenario as sc
 from brachiation_mj.sim.scenario import levels_dict
-from brachiation_mj.sim.sensing import SensedPolicy
+from brachiation_mj.sim.sensing import VELOCITY_FILTER_TAU, SensedPolicy
 from brachiation_mj.studies import lean
 from brachiation_mj.sysid.plant import Plant
 
@@ -295,24 +304,65 @@ def check_controllers(controllers) -> tuple[str, ...]:
     return out
 
 
+@dataclasses.dataclass(frozen=True)
+class RobustnessOptions:
+    """How a study's episodes run (:func:`evaluate_many`, :func:`sweep`, :func:`replay`).
+
+    Where: on ``scheduler`` (a dask address such as ``tcp://host:8786``; None: a LocalCluster
+    of ``workers``, None: one per core, 0: serially in this process). What is simulated:
+    ``plant`` (a :class:`~brachiation_mj.sysid.plant.Plant`; None: the paper's robot). The
+    sensing of :class:`~brachiation_mj.sim.sensing.SensedPolicy`: the velocity filter's time
+    constant ``tau`` (s), velocities estimated relative to the plan (``plan_relative``), and the
+    ``supply`` voltage (V) the command is a fraction of (None: the controller motor's rated
+    voltage). A replay with the same options gives the same episode. Checked on construction.
+    """
+
+    workers: int | None = None
+    scheduler: str | None = None
+    plant: Plant | None = None
+    tau: float = VELOCITY_FILTER_TAU
+    plan_relative: bool = True
+    supply: float | None = None
+
+    def __post_init__(self) -> None:
+        set_field = object.__setattr__
+        if self.plant is not None and not isinstance(self.plant, Plant):
+            raise ParameterError(f"plant must be a Plant or None, got {self.plant!r}")
+        if self.workers is not None:
+            set_field(self, "workers", check_int("workers", self.workers, low=0))
+        if self.scheduler is not None and not isinstance(self.scheduler, str):
+            raise ParameterError(f"scheduler must be an address (str) or None, got {self.scheduler!r}")
+        set_field(self, "tau", check_positive("tau", self.tau))
+        if not isinstance(self.plan_relative, bool):
+            raise ParameterError(f"plan_relative must be True or False, got {self.plan_relative!r}")
+        if self.supply is not None:
+            set_field(self, "supply", check_positive("supply", self.supply))
+
+    def sensing(self) -> dict[str, Any]:
+        """The keyword arguments of :class:`~brachiation_mj.sim.sensing.SensedPolicy` these
+        options set (``tau``, ``plan_relative``, ``supply``)."""
+        return {"tau": self.tau, "plan_relative": self.plan_relative, "supply": self.supply}
+
+
 def evaluate_many(
     trajectory: Trajectory,
     jobs: Sequence[tuple[str, str, sc.Scenario]],
     episodes: int,
     seed: int = 0,
+    options: RobustnessOptions | None = None,
     *,
-    workers: int | None = None,
-    scheduler: str | None = None,
     progress: Progress | None = None,
-    plant: Plant | None = None,
-    **sensing,
+    **overrides: Any,
 ) -> tuple[list[Result], dict[str, Any]]:
     """Run ``episodes`` episodes (seeds seed .. seed + episodes - 1) of every job
     (controller, scenario label, Scenario); returns the results (in job order) and where they
-    ran (engine info, chunk size, wall time). ``workers=0``: in this process. ``plant``: the
-    robot simulated (None: the paper's)."""
-    if plant is not None and not isinstance(plant, Plant):
-        raise ParameterError(f"plant must be a Plant or None, got {plant!r}")
+    ran (engine info, chunk size, wall time).
+
+    ``options`` a :class:`RobustnessOptions` (where the episodes run, the robot simulated, the
+    sensing), ``overrides`` its field names (``workers=0``: in this process).
+    ``progress(done, total, "episodes")`` counts finished episodes.
+    """
+    o = with_overrides(RobustnessOptions, options, overrides)
     if not isinstance(trajectory, Trajectory):
         raise ParameterError(f"trajectory must be a Trajectory, got {type(trajectory).__name__}")
     from brachiation_mj.planning.gaps import check_swing_task_gap
@@ -336,7 +386,7 @@ def evaluate_many(
         for j, (c, _label, s) in enumerate(jobs):
             for a in range(0, episodes, size):
                 items = [(k, seed + k) for k in range(a, min(episodes, a + size))]
-                out.append((j, (trajectory, c, s, items, dict(sensing), plant)))
+                out.append((j, (trajectory, c, s, items, o.sensing(), o.plant)))
         return out, size
 
     def on_result(unit, eps):
@@ -347,8 +397,8 @@ def evaluate_many(
     info, size = engine.run_units(
         _run_unit,
         units,
-        workers=workers,
-        scheduler=scheduler,
+        workers=o.workers,
+        scheduler=o.scheduler,
         on_result=on_result,
         weight=lambda u: len(u[1][3]),
         progress=progress,
@@ -372,11 +422,15 @@ def replay(
     seed: int,
     index: int,
     episodes: int,
-    plant: Plant | None = None,
-    **sensing,
+    options: RobustnessOptions | None = None,
+    **overrides: Any,
 ) -> Episode:
-    """Episode ``index`` (0 .. episodes - 1) of a run with ``seed``, alone, in this process
-    (``plant``: the robot simulated, None: the paper's)."""
+    """Episode ``index`` (0 .. episodes - 1) of a run with ``seed``, alone, in this process.
+
+    ``options`` (a :class:`RobustnessOptions`, ``overrides`` its field names) as the run's:
+    its ``plant`` and sensing; where the run ran does not matter.
+    """
+    o = with_overrides(RobustnessOptions, options, overrides)
     from brachiation_mj.planning.gaps import check_swing_task_gap
 
     check_swing_task_gap(trajectory, "the robustness study")
@@ -391,8 +445,8 @@ def replay(
             check_choice("controller", controller, CONTROLLERS),
             scenario,
             [(index, seed + index)],
-            dict(sensing),
-            plant,
+            o.sensing(),
+            o.plant,
         )
     )[0]
 
@@ -405,9 +459,18 @@ def sweep(
     controllers=CONTROLLERS,
     episodes: int = 100,
     seed: int = 0,
-    **kw,
+    options: RobustnessOptions | None = None,
+    **kw: Any,
 ) -> tuple[dict, list[Result], dict]:
-    """Success rate against the level of one factor (the others as in ``base``), per controller."""
+    """Success rate against the level of one factor (the others as in ``base``), per controller.
+
+    ``levels`` of ``factor`` (a key of :data:`SWEEP_FACTORS`), ``controllers`` as
+    :func:`check_controllers` takes them, ``episodes`` per controller and level, every level
+    with the seeds seed .. seed + episodes - 1. ``options`` and ``kw`` (``progress`` and
+    :class:`RobustnessOptions` field names) as :func:`evaluate_many` takes them. Returns the
+    table (success rates and failures per controller and level), the results (controller-major)
+    and where they ran.
+    """
     check_choice("factor", factor, SWEEP_FACTORS)
     levels = tuple(levels)
     if not levels:
@@ -415,7 +478,7 @@ def sweep(
     scens = [with_level(base, factor, v) for v in levels]
     controllers = check_controllers(controllers)
     jobs = [(c, f"{factor}={v:g}", s) for c in controllers for v, s in zip(levels, scens)]
-    results, info = evaluate_many(trajectory, jobs, episodes, seed, **kw)
+    results, info = evaluate_many(trajectory, jobs, episodes, seed, options, **kw)
     table: dict[str, Any] = {
         "factor": factor,
         "meaning": SWEEP_FACTORS[factor],
@@ -519,6 +582,7 @@ __all__ = [
     "DEFAULT_CONTROLLER",
     "Episode",
     "Result",
+    "RobustnessOptions",
     "SWEEP_FACTORS",
     "check_controllers",
     "chunk_size",

@@ -130,6 +130,26 @@ def test_reused_env_chunk_equals_fresh_episodes_and_replay_reproduces_a_failure(
         rb.replay(traj, "pd", sc.REALISTIC, seed=0, index=20, episodes=20)
 
 
+def test_robustness_options_are_checked_and_their_default_sensing_is_the_policys(traj):
+    for bad, match in (
+        ({"tau": 0.0}, "tau"),
+        ({"supply": -12.0}, "supply"),
+        ({"plan_relative": "yes"}, "plan_relative"),
+        ({"workers": -1}, "workers"),
+        ({"scheduler": 8786}, "scheduler"),
+        ({"plant": "x.toml"}, "plant must be a Plant"),
+    ):
+        with pytest.raises(ParameterError, match=match):
+            rb.RobustnessOptions(**bad)
+    with pytest.raises(ParameterError, match=r"unknown option\(s\) \['plnt'\] of RobustnessOptions"):
+        rb.evaluate_many(traj, [("tvlqr", "r", sc.REALISTIC)], 1, plnt=None)
+    items = [(k, k) for k in range(2)]
+    default = rb.run_chunk((traj, "tvlqr", sc.REALISTIC, items, {}))
+    assert rb.run_chunk((traj, "tvlqr", sc.REALISTIC, items, rb.RobustnessOptions().sensing())) == default
+    results, _ = rb.evaluate_many(traj, [("tvlqr", "r", sc.REALISTIC)], 2, 0, rb.RobustnessOptions(workers=0))
+    assert list(results[0].episodes) == default
+
+
 def test_local_cluster_equals_serial(traj):
     jobs = [("tvlqr", "realistic", sc.REALISTIC)]
     serial, info0 = rb.evaluate_many(traj, jobs, 4, seed=30, workers=0)

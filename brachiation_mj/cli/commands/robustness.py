@@ -13,6 +13,10 @@ from brachiation_mj.cli.scenario_args import add_factor_flags, apply_factor_flag
 
 
 def add_parser(subparsers) -> None:
+    """Add the ``robustness`` subcommand (a Monte Carlo of the controllers under a scenario) and its
+    options to ``subparsers``
+    (the action of :meth:`argparse.ArgumentParser.add_subparsers`); the parsed namespace's
+    ``run`` is :func:`run`."""
     from brachiation_mj.studies.robustness import SWEEP_FACTORS
 
     p = subparsers.add_parser(
@@ -90,6 +94,10 @@ def _print_result(r) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run the Monte Carlo (:func:`brachiation_mj.studies.robustness.evaluate_many`), a
+    ``--sweep`` of one factor, one ``--replay-episode`` or the ``--protocol``, and print the
+    success rates, failures and grasp statistics (``--json``: one JSON object); ``--plot`` writes
+    the figure. Every option and file is checked before any episode runs. Returns 0."""
     params, plant = resolve_params(args), resolve_plant(args)  # a bad file refused before any work
     if args.protocol is not None:
         if args.params_file is not None or args.plant_file is not None:
@@ -129,11 +137,11 @@ def run(args: argparse.Namespace) -> int:
             f"--replay-episode {args.replay_episode} does not exist: the run has episodes 0..{args.episodes - 1}"
         )
     trajectory = swing_trajectory(args.trajectory, args.json, params, checked=args.params_file is not None)
-    simulated = simulated_plant(plant)
+    options = rb.RobustnessOptions(workers=args.workers, scheduler=args.scheduler, plant=simulated_plant(plant))
 
     if args.replay_episode is not None:
         out = [
-            rb.replay(trajectory, c, scen, args.seed, args.replay_episode, args.episodes, simulated).to_dict()
+            rb.replay(trajectory, c, scen, args.seed, args.replay_episode, args.episodes, options).to_dict()
             for c in controllers
         ]
         if args.json:
@@ -145,16 +153,16 @@ def run(args: argparse.Namespace) -> int:
         return 0
 
     bar = tqdm(desc="episodes", unit="ep", file=sys.stderr, disable=args.json)
-    kw = {"workers": args.workers, "scheduler": args.scheduler, "progress": tqdm_progress(bar), "plant": simulated}
+    progress = tqdm_progress(bar)
     with bar:
         if sweep is not None:
             table, results, info = rb.sweep(
-                trajectory, scen, sweep[0], sweep[1], controllers, args.episodes, args.seed, **kw
+                trajectory, scen, sweep[0], sweep[1], controllers, args.episodes, args.seed, options, progress=progress
             )
         else:
             jobs = [(c, args.scenario, scen) for c in controllers]
             table = None
-            results, info = rb.evaluate_many(trajectory, jobs, args.episodes, args.seed, **kw)
+            results, info = rb.evaluate_many(trajectory, jobs, args.episodes, args.seed, options, progress=progress)
     if args.plot is not None:
         if table is not None:
             rb.plot_sweep(table, args.plot)
