@@ -11,6 +11,8 @@ import sys
 
 
 def main() -> int:
+    """Return 0 if offscreen rendering works here (:func:`brachiation_mj.gl_backend.require_backend`);
+    else print the one documented message to stderr and return 1."""
     from brachiation_mj import gl_backend
     from brachiation_mj.errors import RenderBackendError
 

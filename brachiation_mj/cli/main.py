@@ -71,6 +71,10 @@ def _command(argv: list[str]) -> str | None:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run ``brachiation-mj`` on ``argv`` (default ``sys.argv[1:]``) and return its exit status:
+    the command's own (0 on success), 2 for a :class:`~brachiation_mj.errors.BrachiationError`
+    (one line naming the bad value on stderr), 1 for an :class:`OSError` of the file system, 130
+    when interrupted. Only the command named is imported."""
     argv = sys.argv[1:] if argv is None else list(argv)
     parser = build_parser(_command(argv))  # only the command asked for is imported
     args = parser.parse_args(argv)

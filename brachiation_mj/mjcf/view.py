@@ -11,6 +11,8 @@ import argparse
 
 
 def main(argv: list[str] | None = None) -> None:
+    """Parse ``argv`` (default ``sys.argv[1:]``; ``--free``: the free ladder model) and open the
+    scene compiled as the package loads it in MuJoCo's interactive viewer until it is closed."""
     parser = argparse.ArgumentParser(prog="python -m brachiation_mj.mjcf.view", description=__doc__.splitlines()[0])
     parser.add_argument("--free", action="store_true", help="the free model (robot on a ladder)")
     args = parser.parse_args(argv)

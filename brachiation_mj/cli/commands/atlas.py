@@ -7,6 +7,10 @@ import json
 
 
 def add_parser(subparsers) -> None:
+    """Add the ``atlas`` subcommand (the figures and answers of a feasibility atlas) and its options to
+    ``subparsers``
+    (the action of :meth:`argparse.ArgumentParser.add_subparsers`); the parsed namespace's
+    ``run`` is :func:`run`."""
     p = subparsers.add_parser(
         "atlas",
         help="draw a feasibility atlas (T x spacing maps, gear and payload)",
@@ -19,6 +23,9 @@ def add_parser(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Draw the atlas of the store ``args.store`` into the folder ``args.out`` and print, per hand,
+    the window of swing times at the paper's spacing, the least-effort swing and the count of
+    feasible points (``--json``: one JSON object with the figures' paths). Returns 0."""
     from brachiation_mj.atomic import check_output
     from brachiation_mj.render.atlas_figures import draw_atlas, summarize
     from brachiation_mj.studies.atlas_store import open_dataset

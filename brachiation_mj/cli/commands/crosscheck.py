@@ -8,6 +8,10 @@ import sys
 
 
 def add_parser(subparsers) -> None:
+    """Add the ``crosscheck`` subcommand (MuJoCo's dynamics against the paper's eq. 2-9) and its
+    options to ``subparsers``
+    (the action of :meth:`argparse.ArgumentParser.add_subparsers`); the parsed namespace's
+    ``run`` is :func:`run`."""
     p = subparsers.add_parser(
         "crosscheck",
         help="compare MuJoCo with the paper's equations of motion",
@@ -27,6 +31,9 @@ def add_parser(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Compare MuJoCo with eq. 2-9 on ``args.states`` random states (``--ladder``: the free
+    ladder model against the pinned one) and print the table of errors (``--json``: the report).
+    Returns 0 when every tolerance holds, 1 when one is missed, 2 for ``--states`` < 1."""
     if args.states < 1:
         print(f"brachiation-mj crosscheck: error: --states must be >= 1, got {args.states}", file=sys.stderr)
         return 2

@@ -11,6 +11,9 @@ from brachiation_mj.studies import demo
 
 
 def add_parser(subparsers) -> None:
+    """Add the ``demo`` subcommand (the main job on the paper's robot) and its options to ``subparsers``
+    (the action of :meth:`argparse.ArgumentParser.add_subparsers`); the parsed namespace's
+    ``run`` is :func:`run`."""
     p = subparsers.add_parser(
         "demo",
         help="cross-check, find and verify the swing, run the task, render, report",
@@ -29,6 +32,9 @@ def add_parser(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run the demo job (:func:`brachiation_mj.studies.demo.run_demo`) into ``args.out``, each
+    stage announced on stderr, and print its Markdown report (``--json``: the report). Returns 0
+    when the cross-check passed and the episode grasped, else 1."""
     start = time.perf_counter()
     total = len(demo.STAGES)
 

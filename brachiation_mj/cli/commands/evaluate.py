@@ -8,6 +8,10 @@ from pathlib import Path
 
 
 def add_parser(subparsers) -> None:
+    """Add the ``evaluate`` subcommand (a trained policy or the planned swing on evaluation episodes)
+    and its options to ``subparsers``
+    (the action of :meth:`argparse.ArgumentParser.add_subparsers`); the parsed namespace's
+    ``run`` is :func:`run`."""
     from brachiation_mj.rl.config import EVAL_SEED_BASE, RANDOMIZE
 
     p = subparsers.add_parser(
@@ -100,6 +104,10 @@ def print_evaluation(result: dict, as_json: bool, where: Path | None = None) -> 
 
 
 def run(args: argparse.Namespace) -> int:
+    """Evaluate the policy of the run directory ``args.policy``, or with ``--reference`` the
+    planned swing tracked by that controller, on ``args.episodes`` episodes from ``args.seed``;
+    write the result to ``--out`` if given and print it (:func:`print_evaluation`). Needs the
+    ``rl`` extra. Returns 0."""
     from brachiation_mj.cli.commands.train import require_rl
 
     require_rl()

@@ -12,6 +12,9 @@ from brachiation_mj.cli.plant_options import add_plant_options
 
 
 def add_parser(subparsers) -> None:
+    """Add the ``excite`` subcommand (an excitation schedule for identification) and its options to ``subparsers``
+    (the action of :meth:`argparse.ArgumentParser.add_subparsers`); the parsed namespace's
+    ``run`` is :func:`run`."""
     p = subparsers.add_parser(
         "excite",
         help="design a voltage schedule for identification",
@@ -35,6 +38,9 @@ def add_parser(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Design a multisine voltage schedule for the robot hanging from one bar
+    (:func:`brachiation_mj.sysid.excitation.design`, the best of ``--candidates``) and write it
+    to ``args.out``; print its duration (s), peak voltages (V) and condition number. Returns 0."""
     from tqdm import tqdm
 
     from brachiation_mj._checks import tqdm_progress

@@ -20,6 +20,9 @@ from brachiation_mj.errors import ParameterError
 
 
 def add_parser(subparsers) -> None:
+    """Add the ``find`` subcommand (a swing from bar to bar, saved) and its options to ``subparsers``
+    (the action of :meth:`argparse.ArgumentParser.add_subparsers`); the parsed namespace's
+    ``run`` is :func:`run`."""
     p = subparsers.add_parser(
         "find", help="find a swing from bar to bar and save it", description=__doc__.splitlines()[0]
     )
@@ -130,6 +133,10 @@ def _progress(quiet: bool):
 
 
 def run(args: argparse.Namespace) -> int:
+    """Check every option, then find the swing (``--method collocation`` through the plan cache,
+    or the paper's method) and write it into the folder ``args.out`` (the trajectory as .npz and
+    .csv, its figures and ``summary.json``); print the summary (``--json``: one JSON object).
+    Returns 0."""
     from brachiation_mj.atomic import atomic_directory
     from brachiation_mj.planning.swing_options import (
         DOCK_TIME_S,

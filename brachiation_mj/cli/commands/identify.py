@@ -9,6 +9,9 @@ from pathlib import Path
 
 
 def add_parser(subparsers) -> None:
+    """Add the ``identify`` subcommand (the robot's parameters from logs) and its options to ``subparsers``
+    (the action of :meth:`argparse.ArgumentParser.add_subparsers`); the parsed namespace's
+    ``run`` is :func:`run`."""
     p = subparsers.add_parser(
         "identify",
         help="identify the robot's parameters from logs",
@@ -37,6 +40,10 @@ def add_parser(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Identify the parameters ``args.params`` from the logs ``args.logs`` (prior: ``--prior`` or
+    the paper's robot) with mujoco.sysid; write the identified robot to ``--out`` and a report
+    folder to ``--report`` when given, and print each estimate with its interval, the ones left at
+    the prior and the rms errors (``--json``: the identification). Returns 0."""
     from tqdm import tqdm
 
     from brachiation_mj._checks import tqdm_progress

@@ -21,6 +21,9 @@ if TYPE_CHECKING:
 
 
 def add_parser(subparsers) -> None:
+    """Add the ``ladder`` subcommand (the gait across a ladder) and its options to ``subparsers``
+    (the action of :meth:`argparse.ArgumentParser.add_subparsers`); the parsed namespace's
+    ``run`` is :func:`run`."""
     p = subparsers.add_parser(
         "ladder",
         help="brachiate a whole ladder, both hands, with the planned swings",
@@ -144,6 +147,10 @@ def _table(d: dict) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Brachiate a ladder of ``args.bars`` bars with the gait: one traversal (its swings as the
+    progress), or ``args.episodes`` of them serially or on the execution engine; optionally
+    record a video; print each swing's record and the success and energy figures (``--json``: one
+    JSON object). Returns 0."""
     from tqdm import tqdm
 
     from brachiation_mj._checks import tqdm_progress

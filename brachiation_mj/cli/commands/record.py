@@ -10,6 +10,9 @@ from brachiation_mj.cli.plant_options import add_plant_options
 
 
 def add_parser(subparsers) -> None:
+    """Add the ``record`` subcommand (a simulated identification log) and its options to ``subparsers``
+    (the action of :meth:`argparse.ArgumentParser.add_subparsers`); the parsed namespace's
+    ``run`` is :func:`run`."""
     p = subparsers.add_parser(
         "record",
         help="log a simulated run of a voltage schedule",
@@ -30,6 +33,9 @@ def add_parser(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Simulate the robot (``--plant``) hanging from one bar while it plays the schedule
+    ``args.schedule`` under ``--scenario``, and write the log to ``args.out``; print its samples,
+    duration (s) and columns. Returns 0."""
     from brachiation_mj.atomic import check_output
     from brachiation_mj.cli.plant_options import resolve_plant
     from brachiation_mj.sim import scenario

@@ -39,6 +39,9 @@ def _positive(name: str):
 
 
 def add_parser(subparsers) -> None:
+    """Add the ``render`` subcommand (a saved trajectory to a video) and its options to ``subparsers``
+    (the action of :meth:`argparse.ArgumentParser.add_subparsers`); the parsed namespace's
+    ``run`` is :func:`run`."""
     parser = subparsers.add_parser(
         "render",
         help="render a saved trajectory to MP4 or GIF (offscreen, no display needed)",
@@ -78,6 +81,10 @@ def add_parser(subparsers) -> None:
 
 
 def run(args) -> int:
+    """Render the trajectory ``args.trajectory`` to the video ``args.out`` (MP4 or GIF by
+    extension; ``--style``, ``--size``, ``--fps``, ``--slowmo``, ``--overlay``), and with
+    ``--diagram`` its stick diagram (PNG); print the frames, sizes and times (``--json``: one
+    JSON object). Returns 0."""
     width, height = parse_size(args.size)
     from brachiation_mj import render  # imports brachiation_mj.gl_backend before mujoco
     from brachiation_mj.planning.trajectory import Trajectory

@@ -23,6 +23,10 @@ if TYPE_CHECKING:
 
 
 def add_parser(subparsers) -> None:
+    """Add the ``simulate`` subcommand (the reference policy in the dm_control task) and its options to
+    ``subparsers``
+    (the action of :meth:`argparse.ArgumentParser.add_subparsers`); the parsed namespace's
+    ``run`` is :func:`run`."""
     p = subparsers.add_parser(
         "simulate",
         help="run the reference policy in the swing-and-grasp task",
@@ -80,6 +84,9 @@ def swing_trajectory(path: Path | None, quiet: bool, params: Plant | None = None
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run the reference policy (the planned swing tracked by ``--controller``) on
+    ``args.episodes`` seeded episodes of ``brachiation/<task>`` and print the grasps, the grasp
+    time and impact speed ranges and the failures (``--json``: the evaluation). Returns 0."""
     from tqdm import tqdm
 
     from brachiation_mj._checks import check_episode_seeds, tqdm_progress

@@ -11,6 +11,9 @@ from brachiation_mj.robot.params import PAPER_MOTOR
 
 
 def add_parser(subparsers) -> None:
+    """Add the ``spacings`` subcommand (the travellable regular bar spacings) and its options to ``subparsers``
+    (the action of :meth:`argparse.ArgumentParser.add_subparsers`); the parsed namespace's
+    ``run`` is :func:`run`."""
     p = subparsers.add_parser(
         "spacings",
         help="the regular spacings with a motor-feasible swing (any T), per gear",
@@ -35,6 +38,9 @@ def add_parser(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Find, per hand, gear and payload, the regular bar spacings with a motor-feasible swing of
+    any T (:func:`brachiation_mj.studies.atlas.spacing_study`) and print their ranges in m, the
+    ladder's (both hands) included (``--json``: the ranges and points). Returns 0."""
     from brachiation_mj.studies import atlas
     from brachiation_mj.studies.atlas_store import parse_range
 

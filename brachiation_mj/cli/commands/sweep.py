@@ -11,6 +11,9 @@ from brachiation_mj.robot.params import PAPER_MOTOR
 
 
 def add_parser(subparsers) -> None:
+    """Add the ``sweep`` subcommand (the feasibility atlas over a grid, on dask) and its options to ``subparsers``
+    (the action of :meth:`argparse.ArgumentParser.add_subparsers`); the parsed namespace's
+    ``run`` is :func:`run`."""
     p = subparsers.add_parser(
         "sweep", help="which swings the motors can make, over a grid, on dask", description=__doc__.splitlines()[0]
     )
@@ -50,6 +53,10 @@ def add_parser(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Compute the grid's missing points into the store ``args.out`` on a dask cluster
+    (:func:`brachiation_mj.studies.atlas.run_sweep`; ``--scheduler`` or a local one of
+    ``--workers``), and print how many points were computed and how fast (``--json``: the sweep's
+    result). Returns 0."""
     from brachiation_mj.studies import atlas
     from brachiation_mj.studies.atlas_store import parse_range
 

@@ -7,6 +7,9 @@ import json
 
 
 def add_parser(subparsers) -> None:
+    """Add the ``track`` subcommand (a saved swing tracked with the motor model) and its options to ``subparsers``
+    (the action of :meth:`argparse.ArgumentParser.add_subparsers`); the parsed namespace's
+    ``run`` is :func:`run`."""
     p = subparsers.add_parser(
         "track", help="track a saved trajectory in MuJoCo with the motors", description=__doc__.splitlines()[0]
     )
@@ -22,6 +25,10 @@ def add_parser(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Track the saved swing ``args.trajectory`` with ``--controller`` through the dcmotor model
+    (:func:`brachiation_mj.sim.verification.track`) and replay it kinematically; print the hand's
+    distance (m) and speed (m/s) at T, the angle errors (rad), the saturation and the contacts
+    (``--json``: both results). Returns 0."""
     from brachiation_mj.planning.trajectory import Trajectory
     from brachiation_mj.sim.verification import replay, track
 

@@ -140,6 +140,9 @@ def _plot_parser(sub) -> None:
 
 
 def add_parser(subparsers) -> None:
+    """Add the ``train`` subcommand and its three subcommands ``swing``, ``ladder`` and ``plot``
+    (each sets its own ``run``: :func:`run_swing`, :func:`run_ladder`, :func:`run_plot`) to
+    ``subparsers``."""
     p = subparsers.add_parser(
         "train",
         help="train a PPO policy (extra rl): swing, ladder, or plot runs",
@@ -153,6 +156,8 @@ def add_parser(subparsers) -> None:
 
 
 def run_swing(args: argparse.Namespace) -> int:
+    """``train swing``: train PPO on a batched swing task (:func:`brachiation_mj.rl.training.train`)
+    into ``args.out`` and print its evaluation. Needs the ``rl`` extra. Returns 0."""
     require_rl()
     from brachiation_mj.cli.commands.evaluate import print_evaluation
     from brachiation_mj.rl.config import Hyperparameters, TrainConfig
@@ -192,6 +197,9 @@ def run_swing(args: argparse.Namespace) -> int:
 
 
 def run_ladder(args: argparse.Namespace) -> int:
+    """``train ladder``: train PPO on the ladder
+    (:func:`brachiation_mj.rl.ladder_training.train_ladder`) into ``args.out`` and print its
+    evaluation. Needs the ``rl`` extra. Returns 0."""
     require_rl()
     from brachiation_mj.cli.commands.evaluate import print_evaluation
     from brachiation_mj.rl.config import LadderConfig
@@ -215,6 +223,9 @@ def run_ladder(args: argparse.Namespace) -> int:
 
 
 def run_plot(args: argparse.Namespace) -> int:
+    """``train plot``: plot the learning curves of the run directories ``args.runs`` into
+    ``args.out`` (each must hold its curve, configuration and evaluation files) and print the
+    path. Returns 0."""
     from brachiation_mj.errors import ParameterError
     from brachiation_mj.rl.curves import plot_runs
     from brachiation_mj.rl.runs import CONFIG_FILE, EVALUATION_FILE

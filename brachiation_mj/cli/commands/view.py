@@ -17,6 +17,9 @@ KEYS = (
 
 
 def add_parser(subparsers) -> None:
+    """Add the ``view`` subcommand (the live viewer) and its options to ``subparsers``
+    (the action of :meth:`argparse.ArgumentParser.add_subparsers`); the parsed namespace's
+    ``run`` is :func:`run`."""
     p = subparsers.add_parser(
         "view",
         help="watch a policy or a planned swing live (dm_control viewer; needs a display)",
@@ -86,6 +89,10 @@ def _trained(args):
 
 
 def run(args) -> int:
+    """Open dm_control's viewer on ``brachiation/<task>`` with ``args.policy`` (a trained run's
+    directory, ``reference`` or another policy name) on a window of ``--size``. Selects MuJoCo's
+    ``glfw`` backend first, restarting the interpreter when mujoco was already imported for
+    offscreen rendering. Returns 0 when the window is closed."""
     from brachiation_mj.cli.commands.render import parse_size
 
     width, height = parse_size(args.size)
