@@ -77,6 +77,8 @@ class DelayPredictor:
         return self.controller.planned(t)
 
     def reset(self) -> None:
+        """Start a new episode: forget the commands sent and the prediction errors (an estimated
+        delay starts again from 0 steps), and reset ``controller``."""
         self._sent: collections.deque = collections.deque(maxlen=max(1, self._max_steps + 1))
         self._errors = np.zeros(self._max_steps + 1)
         self._last: tuple[np.ndarray, np.ndarray] | None = None

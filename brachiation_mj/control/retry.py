@@ -99,6 +99,8 @@ class RetryController:
         return self.controller.planned(t - self._offset)
 
     def reset(self) -> None:
+        """Start a new episode on the plan: the attempt counter back to zero, tracking, no time
+        offset; and reset ``controller``."""
         self._counter.reset()
         self._tracking = True
         self._offset = 0.0

@@ -102,6 +102,7 @@ class Ladder:
 
     @property
     def pivot_name(self) -> str:
+        """The name of the bar hand 1 starts on (``bar_names[pivot]``)."""
         return self.bar_names[self.pivot]
 
     def gaps(self, robot: RobotParams = PAPER_ROBOT) -> np.ndarray:

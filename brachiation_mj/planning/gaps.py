@@ -158,6 +158,8 @@ class SwingGap:
         )
 
     def to_dict(self) -> dict[str, Any]:
+        """The gap as JSON-ready numbers: the hand, both spacings and heights (m) and the start and
+        end tilts (rad)."""
         return {
             "hand": self.hand,
             "spacing_rear_m": self.spacing_rear_m,

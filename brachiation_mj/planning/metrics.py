@@ -52,6 +52,7 @@ class Weights:
             check_nonnegative(f"weight {name}", getattr(self, name))
 
     def to_dict(self) -> dict[str, float]:
+        """The weights as ``{"Q1": ..., "Q2": ..., "Q3": ...}``."""
         return {"Q1": self.Q1, "Q2": self.Q2, "Q3": self.Q3}
 
 

@@ -150,6 +150,7 @@ class Plan:
 
     @property
     def feasible(self) -> bool:
+        """Whether the swing is motor-feasible (its figures' ``feasible``)."""
         return bool(self.figures["feasible"])
 
     @property
@@ -159,6 +160,7 @@ class Plan:
 
     @property
     def effort_n2m2s(self) -> float:
+        """The swing's effort, the integral of the squared torques (N^2 m^2 s)."""
         return float(self.figures["effort"])
 
 

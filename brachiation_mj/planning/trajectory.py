@@ -69,6 +69,7 @@ class Trajectory:
 
     @property
     def n_steps(self) -> int:
+        """The number of time steps (samples less one)."""
         return int(self.t.size - 1)
 
     @property
@@ -78,6 +79,8 @@ class Trajectory:
         return float(d[0]) if np.allclose(d, d[0], rtol=0, atol=1e-12) else math.nan
 
     def metadata(self) -> dict[str, Any]:
+        """What the saved file stores beside the arrays: the format version, method, T (s), the
+        robot and motor parameters, the solver's status and its info."""
         return {
             "format_version": FORMAT_VERSION,
             "method": self.method,

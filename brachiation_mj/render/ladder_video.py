@@ -100,6 +100,8 @@ class LadderVideoOptions:
         check_number("ghost_window_s", self.ghost_window_s, low=0.0)
 
     def fps_for(self, suffix: str) -> float:
+        """The frame rate (frames/s) of a video with file ``suffix``: ``fps`` or the format's default,
+        checked as :meth:`~brachiation_mj.render.video.VideoOptions.fps_for` checks it."""
         return VideoOptions(fps=DEFAULT_FPS[suffix] if self.fps is None else self.fps).fps_for(suffix)
 
 
@@ -267,11 +269,15 @@ class LadderFrames:
         return col, row
 
     def visible_bars(self, camera_x: float) -> list[int]:
+        """The indices of the bars within the frame's width when the camera sits at ``camera_x`` (m)."""
         half = 0.5 * self.options.width * self.extent / self.options.height
         return [i for i, (x, _) in enumerate(self.rec.bars_xz) if abs(x - camera_x) <= half]
 
     # -- text ------------------------------------------------------------------------------
     def overlay(self, t: float, k: int) -> tuple[str, str]:
+        """The overlay's two columns (names, values) at time ``t`` (s) and recorded step ``k``: the
+        time, the playback speed, the swing and hand or the end status, and each motor's torque
+        (N m) and voltage (V)."""
         a, n = self.a, self.rec.n_swings
         left = ["time", "playback"]
         right = [f"{t + self.t0:.3f} s", playback_label(self.options.slowmo)]
@@ -292,6 +298,8 @@ class LadderFrames:
         return "\n".join(left), "\n".join(right)
 
     def labels(self, camera_x: float) -> list[tuple[str, float, float, np.ndarray]]:
+        """The bar numbers to draw for a camera at ``camera_x`` (m): (text, x, y, rgb) per visible
+        bar, x and y relative to the frame from its bottom left (``mjr_text``), colours inverted."""
         out = []
         rgb = 1.0 - LABEL_RGB  # painted inverted, as everything of the stick style
         for i in self.visible_bars(camera_x):
@@ -309,6 +317,9 @@ class LadderFrames:
         return 255 - buf[::-1]
 
     def decorate(self, scene, t: float, k: int, points: np.ndarray, camera_x: float) -> None:
+        """Paint the stick diagram into ``scene`` for time ``t`` (s), recorded step ``k``, the pose
+        ``points`` (4, 2) and a camera at ``camera_x`` (m): the visible bars, the fading ghosts of
+        the last :attr:`LadderVideoOptions.ghost_window_s`, and the swinging hand's trail."""
         half = 0.5 * self.options.width * self.extent / self.options.height
         self.painter.bars = [(c, r) for c, r in self._all_bars if abs(c[0] - camera_x) <= half + r]
         window = self.options.ghost_window_s
@@ -327,6 +338,8 @@ class LadderFrames:
         self.painter.paint(scene, points, ghosts, trail, line_px)
 
     def render(self, t: float, out: np.ndarray) -> np.ndarray:
+        """Render the frame at time ``t`` (s from the first step) into the screen buffer ``out``
+        (rows bottom-up, colours inverted) and return it; StateError without an offscreen context."""
         screen = self.screen
         if screen is None:
             raise StateError("these frames were made without an offscreen context: nothing to render into")

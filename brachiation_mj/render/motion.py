@@ -44,6 +44,7 @@ class Motion:
 
     @property
     def duration(self) -> float:
+        """The time of the last sample (s)."""
         return float(self.t[-1])
 
     @classmethod

@@ -76,6 +76,7 @@ class Offscreen:
         self._rect = mujoco.MjrRect(0, 0, self.width, self.height)
 
     def new_buffer(self) -> np.ndarray:
+        """An empty ``(height, width, 3)`` uint8 buffer to render into."""
         return np.empty((self.height, self.width, 3), dtype=np.uint8)
 
     def update(self, data: mujoco.MjData, camera: str, option: mujoco.MjvOption) -> None:
@@ -124,6 +125,7 @@ class Offscreen:
         return out
 
     def close(self) -> None:
+        """Free the MuJoCo render context and the GL context (safe to call twice)."""
         if self._mjr is not None:
             self._context.make_current()
             self._mjr.free()

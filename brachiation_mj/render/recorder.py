@@ -57,6 +57,7 @@ class FrameRecorder:
         return len(self._t)
 
     def clear(self) -> None:
+        """Forget every recorded state."""
         self._t.clear()
         self._qpos.clear()
         self._torque.clear()
@@ -84,6 +85,8 @@ class FrameRecorder:
         self._torque.append(joint_torques(self.model, data))
 
     def motion(self) -> Motion:
+        """The states recorded so far as a :class:`~brachiation_mj.render.motion.Motion` (times in s,
+        qpos, torques in N m); StateError if nothing was recorded."""
         if not self._t:
             raise StateError("nothing recorded yet")
         return Motion(np.array(self._t), np.array(self._qpos), np.array(self._torque))

@@ -147,18 +147,24 @@ class StickPainter:
         return g
 
     def stick(self, scene, a, b, radius: float, rgb, y: float) -> None:
+        """Append a capsule of ``radius`` (m) and colour ``rgb`` from ``a`` to ``b`` (world (x, z), m)
+        in the plane at depth ``y`` (m)."""
         g = self._geom(scene, mujoco.mjtGeom.mjGEOM_CAPSULE, rgb)
         mujoco.mjv_connector(
             g, mujoco.mjtGeom.mjGEOM_CAPSULE, radius, np.array([a[0], y, a[1]]), np.array([b[0], y, b[1]])
         )
 
     def line(self, scene, a, b, width_px: float, rgb, y: float) -> None:
+        """Append a line ``width_px`` pixels wide and of colour ``rgb`` from ``a`` to ``b`` (world
+        (x, z), m) at depth ``y`` (m)."""
         g = self._geom(scene, mujoco.mjtGeom.mjGEOM_LINE, rgb)
         mujoco.mjv_connector(
             g, mujoco.mjtGeom.mjGEOM_LINE, width_px, np.array([a[0], y, a[1]]), np.array([b[0], y, b[1]])
         )
 
     def disc(self, scene, centre, radius: float, rgb, y: float) -> None:
+        """Append a disc of ``radius`` (m) and colour ``rgb`` centred on ``centre`` (world (x, z), m),
+        facing the camera, at depth ``y`` (m)."""
         self._geom(
             scene,
             mujoco.mjtGeom.mjGEOM_CYLINDER,
@@ -169,6 +175,7 @@ class StickPainter:
         )
 
     def backdrop(self, scene) -> None:
+        """Append a large box of the background colour behind everything else (depth 0.5 m)."""
         self._geom(
             scene,
             mujoco.mjtGeom.mjGEOM_BOX,

@@ -85,13 +85,19 @@ class VideoOptions:
 
     @property
     def camera_name(self) -> str:
+        """The camera rendered from: ``camera`` if set, else ``side`` for the stick style and
+        ``track`` for the realistic one."""
         return self.camera or ("side" if self.style == "stick" else "track")
 
     @property
     def shadows_on(self) -> bool:
+        """Whether shadows are drawn: ``shadows`` if set, else only in the realistic style."""
         return self.style == "realistic" if self.shadows is None else bool(self.shadows)
 
     def fps_for(self, suffix: str) -> float:
+        """The frame rate (frames/s) of a video with file ``suffix`` (``.mp4`` or ``.gif``): ``fps``
+        or that format's default; ParameterError for a GIF rate whose frame delay is not a whole
+        number of centiseconds."""
         fps = DEFAULT_FPS[suffix] if self.fps is None else float(self.fps)
         if suffix == ".gif" and abs(100.0 / fps - round(100.0 / fps)) > 1e-9:
             raise ParameterError(f"a GIF's fps must divide 100 (frame delays are whole centiseconds), got {fps:g}")
@@ -248,9 +254,11 @@ class Mp4Sink:
         self._gen.send(None)
 
     def write(self, frame: np.ndarray) -> None:
+        """Send one bottom-up frame to ffmpeg."""
         self._gen.send(frame)
 
     def close(self) -> None:
+        """Finish the video: ffmpeg writes the file."""
         self._gen.close()
 
 
@@ -265,10 +273,12 @@ class GifSink:
         self._frames: list[np.ndarray] = []
 
     def write(self, frame: np.ndarray) -> None:
+        """Keep one bottom-up frame (flipped, negated if inverted) for the GIF."""
         image = frame[::-1]
         self._frames.append(255 - image if self._inverted else image.copy())
 
     def close(self) -> None:
+        """Write the frames kept as one looping GIF."""
         iio.imwrite(self._path, np.stack(self._frames), extension=".gif", plugin="pillow", duration=self._ms, loop=0)
 
 
@@ -328,11 +338,15 @@ class FrameSource(Protocol):
     buffer as the top-down RGB image a frame callback receives."""
 
     @property
-    def inverted(self) -> bool: ...
+    def inverted(self) -> bool:
+        """Whether the buffers hold complemented colours (255 - value), as the stick style paints."""
 
-    def render(self, t: float, out: np.ndarray, /) -> np.ndarray: ...
+    def render(self, t: float, out: np.ndarray, /) -> np.ndarray:
+        """Render the frame at time ``t`` (s) into the screen buffer ``out`` (rows bottom-up) and
+        return it."""
 
-    def image(self, buf: np.ndarray, /) -> np.ndarray: ...
+    def image(self, buf: np.ndarray, /) -> np.ndarray:
+        """The buffer ``buf`` as a top-down RGB image in true colours."""
 
 
 class _SizedOptions(Protocol):

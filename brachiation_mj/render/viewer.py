@@ -307,6 +307,8 @@ class Session:
         self.env = None
 
     def load(self):
+        """Build a new environment of ``task`` (its random state continuing the session's) and a
+        new policy for it; returns the environment (the viewer's ``environment_loader``)."""
         from brachiation_mj.suite import load
 
         self.env = load("brachiation", self.task, task_kwargs={"random": self._random, **self.task_kwargs})

@@ -104,6 +104,7 @@ class SuiteVectorEnv:
     # sets them): each set reaches every task (SwingGrasp.set_grasp_test)
     @property
     def capture_radius_m(self) -> float:
+        """The tasks' grasp capture radius (m)."""
         return self.envs[0].task.capture_radius
 
     @capture_radius_m.setter
@@ -113,6 +114,7 @@ class SuiteVectorEnv:
 
     @property
     def max_grasp_speed_mps(self) -> float:
+        """The tasks' largest hand speed at which a grasp holds (m/s)."""
         return self.envs[0].task.max_grasp_speed
 
     @max_grasp_speed_mps.setter
@@ -121,6 +123,10 @@ class SuiteVectorEnv:
             env.task.set_grasp_test(env.task.capture_radius, value)
 
     def reset(self, *, seed=None, options=None):
+        """Reset every environment, or those of ``options["reset_mask"]`` (booleans per
+        environment); ``seed`` (an int: environment i gets seed + i, or one per environment)
+        reseeds their tasks first. Returns the flat observations and ``{"status": ...}`` (indices
+        into :data:`~brachiation_mj.suite.batched.STATUSES`)."""
         mask = (options or {}).get("reset_mask")
         ids = range(self.num_envs) if mask is None else np.flatnonzero(mask).tolist()
         for i in ids:
@@ -132,6 +138,9 @@ class SuiteVectorEnv:
         return self._obs.copy(), {"status": self._status.copy()}
 
     def step(self, actions):
+        """Step every environment with its row of ``actions`` (supply fractions); returns gymnasium's
+        (observations, rewards, terminated, truncated, info) with each outcome's status in
+        ``info["status"]``, as :class:`~brachiation_mj.suite.batched.BrachiationVectorEnv` does."""
         B = self.num_envs
         rewards = np.zeros(B)
         terminated = np.zeros(B, dtype=bool)
@@ -147,6 +156,7 @@ class SuiteVectorEnv:
         return self._obs.copy(), rewards, terminated, truncated, {"status": self._status.copy()}
 
     def close(self) -> None:
+        """Drop the environments."""
         self.envs = []
 
 

@@ -103,6 +103,8 @@ class ResidualLadder(gymnasium.Env):
         return ladder_observation(ts.observation, self.keys, t)
 
     def reset(self, *, seed=None, options=None):
+        """Reset the ladder task (``seed``: reseed its random state first); returns the first
+        observation and an empty info."""
         if seed is not None:
             self.env.task.random.seed(seed)  # dm_control's Task.random, reseeded in place
         self._ts = self.env.reset()

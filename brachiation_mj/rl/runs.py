@@ -70,14 +70,17 @@ class Run:
 
     @property
     def kind(self) -> str:
+        """The kind of training of the run (its configuration's ``kind``)."""
         return self.config["kind"]
 
     @property
     def task(self) -> str:
+        """The task the run trained on (its configuration's ``task``)."""
         return self.config["task"]
 
     @property
     def task_kwargs(self) -> dict[str, Any]:
+        """The keyword arguments the run's task was built with (a new dict)."""
         return dict(self.config.get("task_kwargs") or {})
 
     def normalize(self, obs: np.ndarray) -> np.ndarray:

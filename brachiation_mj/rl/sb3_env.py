@@ -51,6 +51,8 @@ class SB3VecEnv(VecEnv):
         return self._seeds
 
     def reset(self) -> np.ndarray:
+        """Reset every environment (with the seeds :meth:`seed` set, then forgotten) and the
+        episode returns; returns the observations."""
         seed = None
         seeds = [s for s in self._seeds if s is not None]  # seed() sets all, _reset_seeds() clears all
         if seeds:
@@ -63,10 +65,13 @@ class SB3VecEnv(VecEnv):
         return obs
 
     def step_async(self, actions: np.ndarray) -> None:
+        """Keep ``actions`` for :meth:`step_wait` (as residuals to the feed-forward when there is one)."""
         assert self._obs is not None  # SB3 resets before it steps
         self._actions = applied_actions(actions, self._obs, self.feed_forward)
 
     def step_wait(self):
+        """Step with the actions kept; returns SB3's (observations, rewards, dones, infos), an ended
+        environment reset at once with its episode's figures in its info (class docstring)."""
         obs, rewards, terminated, truncated, info = self.env.step(self._actions)
         dones = terminated | truncated
         self._return += rewards
@@ -97,16 +102,21 @@ class SB3VecEnv(VecEnv):
         return obs, rewards.astype(np.float32), dones, infos
 
     def close(self) -> None:
+        """Close the batched environment."""
         self.env.close()
 
     def get_attr(self, attr_name, indices=None):
+        """The batched environment's attribute ``attr_name``, once per index of ``indices``."""
         return [getattr(self.env, attr_name) for _ in self._get_indices(indices)]
 
     def set_attr(self, attr_name, value, indices=None) -> None:
+        """Refused (AttributeError): the batched environment has no per-environment attributes."""
         raise AttributeError("the batched environment has no per-env attributes to set")
 
     def env_method(self, method_name, *method_args, indices=None, **method_kwargs):
+        """Refused (AttributeError): the batched environment has no per-environment methods."""
         raise AttributeError("the batched environment has no per-env methods")
 
     def env_is_wrapped(self, wrapper_class, indices=None):
+        """False for every index of ``indices``: no environment is wrapped."""
         return [False for _ in self._get_indices(indices)]

@@ -49,12 +49,15 @@ class PotentialShaping(VecEnvWrapper):
         self._phi: np.ndarray | None = None
 
     def reset(self) -> np.ndarray:
+        """Reset the wrapped environment and remember the potential of its first observations."""
         obs = self.venv.reset()
         assert isinstance(obs, np.ndarray)  # an SB3VecEnv's observations are one array
         self._phi = potential(obs, self.scale)
         return obs
 
     def step_wait(self):
+        """The wrapped step with the rewards replaced by :func:`shaped_rewards` (an ended episode's
+        potential from its terminal observation, 0 after a termination)."""
         obs, rewards, dones, infos = self.venv.step_wait()
         assert isinstance(obs, np.ndarray)  # an SB3VecEnv's observations are one array
         last = obs.copy()

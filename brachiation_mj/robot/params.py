@@ -154,13 +154,16 @@ class RobotParams:
         return self.replace(m3=m3, a3=a3, I3=I3)
 
     def to_dict(self) -> dict[str, float]:
+        """The parameters as a dict of field name to value (SI units)."""
         return dataclasses.asdict(self)
 
     def to_json(self) -> str:
+        """The parameters as one line of JSON, keys sorted."""
         return json.dumps(self.to_dict(), sort_keys=True)
 
     @classmethod
     def from_dict(cls, data: dict[str, float]) -> RobotParams:
+        """The robot of ``data`` (field names to values); ParameterError names unknown keys."""
         unknown = set(data) - {f.name for f in dataclasses.fields(cls)}
         if unknown:
             raise ParameterError(f"unknown robot parameter(s): {sorted(unknown)}")
@@ -219,13 +222,16 @@ class MotorParams:
         return self.stall_torque_motor / self.torque_constant
 
     def replace(self, **changes: float) -> MotorParams:
+        """A copy with the fields ``changes`` names replaced."""
         return dataclasses.replace(self, **changes)
 
     def to_dict(self) -> dict[str, float]:
+        """The parameters as a dict of field name to value (SI units)."""
         return dataclasses.asdict(self)
 
     @classmethod
     def from_dict(cls, data: dict[str, float]) -> MotorParams:
+        """The motor of ``data`` (field names to values); ParameterError names unknown keys."""
         unknown = set(data) - {f.name for f in dataclasses.fields(cls)}
         if unknown:
             raise ParameterError(f"unknown motor parameter(s): {sorted(unknown)}")

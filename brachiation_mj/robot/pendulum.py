@@ -42,6 +42,8 @@ class LockedPendulum:
         return 4.0 * math.sqrt(self.inertia_kgm2 / self.gravity_torque_nm) * float(ellipk(math.sin(a / 2.0) ** 2))
 
     def to_dict(self) -> dict[str, float]:
+        """The pendulum's figures as JSON-ready numbers: inertia (kg m^2), gravity torque (N m),
+        equilibrium theta1 (rad) and the small-swing period (s)."""
         return {
             "inertia_kgm2": self.inertia_kgm2,
             "gravity_torque_nm": self.gravity_torque_nm,

@@ -37,6 +37,7 @@ class EnergyTotals:
     net_work_j: float = 0.0
 
     def to_dict(self) -> dict[str, float]:
+        """The totals as a dict of field name to energy (J)."""
         return dict(self.__dict__)
 
 
@@ -57,6 +58,7 @@ class EnergyMeter:
         self.totals = EnergyTotals()
 
     def reset(self) -> None:
+        """Start the totals again from zero."""
         self.totals = EnergyTotals()
 
     def powers(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -47,10 +47,12 @@ class GaitResult:
 
     @property
     def swings_completed(self) -> int:
+        """The number of swings that ended on their bar."""
         return self.outcome.bars_reached
 
     @property
     def reached_end(self) -> bool:
+        """Whether the traversal reached the ladder's last bar."""
         return self.outcome.reached_end
 
     @property
@@ -90,6 +92,8 @@ class GaitResult:
         return self.sim_time_s / self.sim_wall_time_s if self.sim_wall_time_s > 0 else math.inf
 
     def to_dict(self) -> dict:
+        """The report as JSON-ready values: each swing's hand, bars, spacing (m), times (s),
+        energies (J) and plan, and the traversal's totals."""
         swings = []
         for rec, plan in zip(self.outcome.swings, self.plans):
             swings.append(
@@ -151,10 +155,12 @@ class GaitEvaluation:
 
     @property
     def episodes(self) -> int:
+        """The number of traversals evaluated."""
         return len(self.results)
 
     @property
     def success_rate(self) -> float:
+        """The fraction of traversals that reached the last bar."""
         return sum(r.reached_end for r in self.results) / len(self.results)
 
     def failures(self) -> dict[str, int]:
@@ -166,6 +172,9 @@ class GaitEvaluation:
         return out
 
     def to_dict(self) -> dict:
+        """The first traversal's report with the evaluation's figures over all of them: the
+        episodes, seed, success rate, failures by status and the cost of transport of the
+        successful ones."""
         first = self.results[0].to_dict()
         cots = [c for r in self.results if r.reached_end and (c := r.cost_of_transport) is not None]
         return {

@@ -74,6 +74,7 @@ class Hand:
 
     @property
     def is_open(self) -> bool:
+        """Whether the hand is open: its closing geoms collide with nothing."""
         return bool(self._m.geom_contype[self._open_ids[0]] == 0 and self._m.geom_conaffinity[self._open_ids[0]] == 0)
 
     # -- geometry ----------------------------------------------------------------------

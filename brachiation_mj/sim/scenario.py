@@ -103,10 +103,12 @@ class Scenario:
 
     @property
     def angle_noise_rad(self) -> float:
+        """The start's angle noise level in rad (``start[0]`` is in degrees)."""
         return math.radians(self.start[0])
 
     @property
     def velocity_noise_radps(self) -> float:
+        """The start's rate noise level in rad/s (``start[1]`` is in deg/s)."""
         return math.radians(self.start[1])
 
     def task_kwargs(self, seed: int) -> dict:

@@ -66,6 +66,7 @@ class Encoder:
         return self._planned
 
     def reset(self) -> None:
+        """Forget the previous reading and the filtered rates (a new episode)."""
         self._prev: np.ndarray | None = None
         self._rate = np.zeros(3)
 
@@ -118,6 +119,7 @@ class DelayLine:
         return self._whole, self._frac
 
     def reset(self) -> None:
+        """Empty the FIFO: the next command is delayed from a clean start."""
         self._fifo: collections.deque | None = None
 
     def __call__(self, command) -> np.ndarray:
@@ -166,6 +168,7 @@ class SensedPolicy:
         return self._supply
 
     def reset(self) -> None:
+        """Start a new episode: reset the encoder, the controller and the delay line."""
         self.encoder.reset()
         self.controller.reset()
         self.delay_line.reset()

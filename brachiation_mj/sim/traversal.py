@@ -148,6 +148,7 @@ class SwingRecord:
     status: str = RUNNING  # running, grasped, or the episode's failure
 
     def to_dict(self) -> dict:
+        """The record as a dict of field name to value."""
         return dict(self.__dict__)
 
 
@@ -168,10 +169,12 @@ class TraversalOutcome:
 
     @property
     def done(self) -> bool:
+        """Whether the traversal has ended (its status is no longer running)."""
         return self.status != RUNNING
 
     @property
     def reached_end(self) -> bool:
+        """Whether the traversal reached the ladder's last bar."""
         return self.status == REACHED_END
 
 
@@ -224,6 +227,8 @@ class Traversal:
 
     # -- state ---------------------------------------------------------------------------
     def reset_state(self) -> None:
+        """Forget the traversal so far: no swing, no record, no bar held, status running (before
+        :meth:`start`)."""
         self.phase = DONE
         self.status = RUNNING
         self.message = ""
@@ -455,9 +460,12 @@ class Traversal:
     # -- results -------------------------------------------------------------------------
     @property
     def bars_reached(self) -> int:
+        """The number of swings that ended on their bar."""
         return sum(1 for r in self.records if r.status == "grasped")
 
     def outcome(self) -> TraversalOutcome:
+        """The traversal so far as a :class:`TraversalOutcome`: status, time (s), bars reached, the
+        swing records and the energy totals (J)."""
         grasped = [r for r in self.records if r.status == "grasped"]
         front = grasped[-1].to_bar if grasped else 1
         tot = self.meter.totals

@@ -67,9 +67,12 @@ class VerificationResult:
 
     @property
     def contact_happened(self) -> bool:
+        """Whether any robot geom touched a bar during the swing."""
         return bool(self.contacts)
 
     def contacts_summary(self) -> dict[str, Any]:
+        """The contacts per (robot geom, bar) pair: first and last time (s), deepest penetration
+        (m) and the number of steps in contact."""
         pairs: dict[str, dict[str, float]] = {}
         for c in self.contacts:
             key = f"{c.robot_geom}-{c.bar}"
@@ -80,6 +83,7 @@ class VerificationResult:
         return pairs
 
     def to_dict(self) -> dict[str, Any]:
+        """The result as JSON-ready values (distances in m, speeds in m/s, angles in rad)."""
         return {
             "mode": self.mode,
             "T": self.T_s,

@@ -188,9 +188,11 @@ class SweepResult:
 
     @property
     def points_per_s(self) -> float:
+        """The points computed per second of wall time (0 when no time passed)."""
         return self.points_computed / self.wall_time_s if self.wall_time_s > 0 else 0.0
 
     def to_dict(self) -> dict[str, Any]:
+        """The sweep's figures as JSON-ready values."""
         return {
             "store": self.store,
             "points_total": self.points_total,
@@ -305,6 +307,7 @@ class SpacingPoint:
     status: str
 
     def to_dict(self) -> dict[str, Any]:
+        """The point as a dict of field name to value."""
         return dict(self.__dict__)
 
 

@@ -191,22 +191,27 @@ class Grid:
 
     @property
     def shape(self) -> tuple[int, ...]:
+        """The number of values of each axis, in the order of ``AXES``."""
         return tuple(len(getattr(self, a)) for a in AXES)
 
     @property
     def size(self) -> int:
+        """The number of points of the grid."""
         return int(np.prod(self.shape))
 
     def axis(self, name: str) -> tuple:
+        """The values of the axis ``name`` (one of ``AXES``)."""
         return getattr(self, name)
 
     def to_dict(self) -> dict[str, Any]:
+        """The grid as JSON-ready lists per axis and its options (sorted)."""
         d: dict[str, Any] = {a: list(getattr(self, a)) for a in AXES}
         d["options"] = dict(sorted(self.options.items()))
         return d
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> Grid:
+        """The grid of ``d`` (as :meth:`to_dict` writes it)."""
         return cls(
             hand=tuple(int(h) for h in d["hand"]),
             **{a: tuple(float(v) for v in d[a]) for a in AXES[1:]},
@@ -249,6 +254,7 @@ class WorkUnit:
 
     @property
     def points(self) -> int:
+        """The number of grid points of the unit (its T indices)."""
         return len(self.t_indices)
 
 

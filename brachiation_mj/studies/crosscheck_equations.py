@@ -105,6 +105,8 @@ class CrosscheckReport:
 
     @property
     def failures(self) -> list[str]:
+        """What failed, one sentence each: every error above its tolerance, every printed term
+        that disagrees without being a known typo, every known typo not found."""
         out = [
             f"{name} = {getattr(self, name):.3e} > {tol:.0e}"
             for name, tol in self.tolerances.items()
@@ -116,9 +118,11 @@ class CrosscheckReport:
 
     @property
     def passed(self) -> bool:
+        """Whether nothing failed (:attr:`failures` is empty)."""
         return not self.failures
 
     def to_dict(self) -> dict:
+        """The report as JSON-ready values, with ``passed`` and ``failures``."""
         d = asdict(self)
         d["printed_terms"] = [asdict(t) for t in self.printed_terms]
         d["passed"] = self.passed

@@ -54,6 +54,7 @@ class LadderCrosscheckReport:
 
     @property
     def failures(self) -> list[str]:
+        """Every error above its tolerance, one sentence each."""
         return [
             f"{name} = {getattr(self, name):.3e} > {tol:.0e}"
             for name, tol in self.tolerances.items()
@@ -62,9 +63,11 @@ class LadderCrosscheckReport:
 
     @property
     def passed(self) -> bool:
+        """Whether nothing failed (:attr:`failures` is empty)."""
         return not self.failures
 
     def to_dict(self) -> dict:
+        """The report as JSON-ready values, with ``passed`` and ``failures``."""
         d = asdict(self)
         d["landing_pinned_m"] = list(self.landing_pinned_m)
         d["landing_free_m"] = list(self.landing_free_m)

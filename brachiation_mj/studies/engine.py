@@ -143,6 +143,7 @@ class EngineInfo:
     dashboard_url: str | None
 
     def to_dict(self) -> dict[str, Any]:
+        """Where the work ran, as JSON-ready values."""
         return {
             "scheduler": self.scheduler,
             "workers": self.workers,

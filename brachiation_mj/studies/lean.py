@@ -133,6 +133,7 @@ class LeanPolicy:
         self.reset()
 
     def reset(self) -> None:
+        """Start a new episode: forget the previous reading, the filtered rates and the delay FIFO."""
         self._prev: list[float] | None = None
         self._rate = [0.0, 0.0, 0.0]
         self._fifo: collections.deque | None = None
@@ -246,7 +247,8 @@ class FractionPolicy(Protocol):
     """What :func:`run` plays: ``reset()`` before the episode, then ``(t, q, qd) -> (f2, f3)``
     supply fractions from Python-float paper-order state (:class:`LeanPolicy`, or a perturbed one)."""
 
-    def reset(self) -> None: ...
+    def reset(self) -> None:
+        """Start a new episode."""
 
     def __call__(self, t: float, q: list[float], qd: list[float], /) -> tuple[float, float]: ...
 

@@ -115,9 +115,11 @@ class Episode:
 
     @property
     def grasped(self) -> bool:
+        """Whether the episode ended in a grasp."""
         return self.status == "grasped"
 
     def to_dict(self) -> dict[str, Any]:
+        """The episode as a dict of field name to value."""
         return dataclasses.asdict(self)
 
 
@@ -241,14 +243,17 @@ class Result:
 
     @property
     def n(self) -> int:
+        """The number of episodes."""
         return len(self.episodes)
 
     @property
     def successes(self) -> int:
+        """The number of episodes that grasped."""
         return sum(e.grasped for e in self.episodes)
 
     @property
     def success_rate(self) -> float:
+        """The fraction of episodes that grasped (0 for none)."""
         return self.successes / max(1, self.n)
 
     def failures(self) -> dict[str, int]:
@@ -261,13 +266,17 @@ class Result:
 
     @property
     def grasp_times_s(self) -> list[float]:
+        """The grasp time (s) of each episode that grasped."""
         return [float(e.time_s) for e in self.episodes if e.grasped and e.time_s is not None]
 
     @property
     def impact_speeds_mps(self) -> list[float]:
+        """The hand's impact speed (m/s) of each episode that grasped."""
         return [float(e.impact_speed_mps) for e in self.episodes if e.grasped and e.impact_speed_mps is not None]
 
     def to_dict(self) -> dict[str, Any]:
+        """The result as JSON-ready values: the controller, scenario and its levels, seeds, success
+        rate, failures by status, grasp time and impact speed statistics and the failed episodes."""
         return {
             "controller": self.controller,
             "scenario": self.scenario,

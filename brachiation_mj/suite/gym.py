@@ -114,12 +114,16 @@ class BrachiationEnv(DmControlCompatibilityV0):
         return spaces.flatten(self.dict_observation_space, out) if self.flat_observation else out
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        """Reset the episode; ``seed`` also reseeds the dm_control task's random state. Returns the
+        first observation (float32) and the info."""
         if seed is not None:
             self._env.task.random.seed(seed)
         obs, info = super().reset(seed=seed, options=options)
         return self._observation(obs), info
 
     def step(self, action):
+        """Step with ``action`` (the supply fractions); returns gymnasium's (observation, reward,
+        terminated, truncated, info), the observation float32."""
         obs, reward, terminated, truncated, info = super().step(np.asarray(action, dtype=np.float64))
         return self._observation(obs), float(reward), terminated, truncated, info
 

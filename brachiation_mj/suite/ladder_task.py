@@ -99,6 +99,7 @@ class LadderPhysics(Physics):
         return self._d.qpos[self._hinges[[0, 2, 1]]]
 
     def velocities(self) -> np.ndarray:
+        """(theta1_dot, theta2_dot, theta3_dot) in rad/s."""
         return self._d.qvel[self._hinges[[0, 2, 1]]]
 
     def root(self) -> tuple[np.ndarray, np.ndarray]:
@@ -234,6 +235,7 @@ class LadderTask(base.Task):
 
     @property
     def traversal(self) -> tv.Traversal | None:
+        """The ladder's rules on the current physics (None before the first episode)."""
         return self._trav
 
     @property
@@ -244,6 +246,7 @@ class LadderTask(base.Task):
         return self._trav.outcome()
 
     def action_spec(self, physics) -> specs.BoundedArray:
+        """The action: one supply fraction in [-1, 1] per motor, in actuator order."""
         n = len(ACTUATORS)
         return specs.BoundedArray(
             shape=(n,), dtype=float, minimum=np.full(n, -1.0), maximum=np.full(n, 1.0), name="\t".join(ACTUATORS)
@@ -287,9 +290,12 @@ class LadderTask(base.Task):
             self._in_reset = False
 
     def before_step(self, action, physics: LadderPhysics) -> None:
+        """Apply ``action`` as the motors' supply fractions, through the sensing delay
+        (:func:`~brachiation_mj.suite.physics.apply_action`)."""
         apply_action(action, physics, self._delay_line)
 
     def after_step(self, physics: LadderPhysics) -> None:
+        """Advance the traversal's rules by one step and stop it at the time limit."""
         if self._in_reset or self._trav is None:
             return
         trav = self._trav
@@ -307,6 +313,8 @@ class LadderTask(base.Task):
         return trav.bars_xz[bar] - h.tip_position(), trav.tip_velocity(hand), bar
 
     def get_observation(self, physics: LadderPhysics) -> collections.OrderedDict:
+        """The observation: the angles as sines and cosines, the rates (rad/s), hand 1's slides
+        (m, m/s) and the free hand's vector and velocity to its next bar (module docstring)."""
         trav = self._bind(physics)  # the spec may be asked before the first reset
         q = physics.angles()
         root, root_v = physics.root()
@@ -326,6 +334,8 @@ class LadderTask(base.Task):
         return obs
 
     def get_reward(self, physics: LadderPhysics) -> float:
+        """1 at the step of a new grasp, else :data:`SHAPING_WEIGHT` times a Gaussian of the free
+        hand's distance to its next bar."""
         if self._new_grasp:
             return 1.0
         to_bar, _, _ = self._free_hand(physics)
@@ -334,6 +344,8 @@ class LadderTask(base.Task):
         return SHAPING_WEIGHT * float(np.exp(-0.5 * x**2))
 
     def get_termination(self, physics: LadderPhysics) -> float | None:
+        """0 (a terminal step, no bootstrap) once the traversal has ended other than by the time
+        limit, else None."""
         trav = self._trav
         if trav is not None and trav.phase == tv.DONE and trav.status != tv.TIME_LIMIT:
             return 0.0

@@ -103,6 +103,7 @@ class Physics(dm_mujoco.Physics):
         self.hand1 = Hand(HAND1, m, d)
 
     def reset(self, keyframe_id=None) -> None:
+        """Reset the simulation (to keyframe ``keyframe_id`` if given) and clear :attr:`divergence`."""
         super().reset(keyframe_id)
         self.divergence = None
 

@@ -66,10 +66,12 @@ class Evaluation:
 
     @property
     def episodes(self) -> int:
+        """The number of episodes evaluated."""
         return len(self.outcomes)
 
     @property
     def success_rate(self) -> float:
+        """The fraction of episodes that grasped (0 for none)."""
         return sum(o.grasped for o in self.outcomes) / max(1, len(self.outcomes))
 
     @property
@@ -91,6 +93,8 @@ class Evaluation:
         return out
 
     def to_dict(self) -> dict:
+        """The evaluation as JSON-ready values: task, controller, seed, episodes, success rate,
+        grasp times (s), impact speeds (m/s), the failures and each episode's outcome."""
         return {
             "task": self.task,
             "controller": self.controller,

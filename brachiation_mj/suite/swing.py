@@ -137,6 +137,7 @@ class AttemptCounter:
         self.reset()
 
     def reset(self) -> None:
+        """Start again at attempt 1, swinging forward, with no extreme seen."""
         self.attempt = 1
         self.misses = 0
         self.forward = True
@@ -293,10 +294,12 @@ class Outcome:
 
     @property
     def grasped(self) -> bool:
+        """Whether the episode ended in a grasp."""
         return self.status == GRASPED
 
     @property
     def done(self) -> bool:
+        """Whether the episode has ended (its status is no longer running)."""
         return self.status != RUNNING
 
 
@@ -506,6 +509,8 @@ class SwingGrasp(base.Task):
         apply_action(action, physics, self._delay_line)
 
     def after_step(self, physics: Physics) -> None:
+        """Detect a grasp, a miss or a failure after the physics step (not during the reset), and
+        colour the reward geoms when visualized."""
         if not self._in_reset and not self._outcome.done:
             self._detect(physics)
         if self._visualize_reward:

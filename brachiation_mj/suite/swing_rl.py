@@ -109,6 +109,8 @@ class SwingGraspRL(SwingGrasp):
     """swing_grasp with the detection after every physics step and the shaped reward."""
 
     def initialize_episode(self, physics: Physics) -> None:
+        """Start the episode as the swing task does; with a sub-stepping physics, the grasp
+        detection runs after every physics sub-step."""
         super().initialize_episode(physics)
         if isinstance(physics, SubstepPhysics):
             physics.after_substep = self._after_substep
@@ -118,6 +120,8 @@ class SwingGraspRL(SwingGrasp):
             self._detect(physics)
 
     def after_step(self, physics: Physics) -> None:
+        """The swing task's detection after the control step when the physics takes one step per
+        action (else it ran at each sub-step); the reward colours either way."""
         if not isinstance(physics, SubstepPhysics):  # one physics step per action
             super().after_step(physics)
         elif self._visualize_reward:

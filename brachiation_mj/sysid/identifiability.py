@@ -95,9 +95,11 @@ class Analysis:
 
     @property
     def rank(self) -> int:
+        """The number of parameters the logs determine."""
         return len(self.determined)
 
     def to_dict(self) -> dict:
+        """The analysis as JSON-ready values, with the method's description."""
         return {
             "determined": list(self.determined),
             "undetermined": list(self.undetermined),

@@ -105,6 +105,7 @@ class IdentifyConfig:
 
     @property
     def n_threads(self) -> int:
+        """The threads to use: ``threads``, or one per core when 0."""
         return self.threads or (os.cpu_count() or 1)
 
 
@@ -265,6 +266,8 @@ class Problem:
         return {n: float(params[n].value[0]) * self.scale[n] for n in self.names}
 
     def plant(self, params=None) -> Plant:
+        """The prior with the values of the fitted parameters ``params`` (:meth:`values`; default the
+        problem's own) put in."""
         return self.prior.with_values(self.values(params))
 
     def _build(self, params, spec) -> mujoco.MjModel:
@@ -310,6 +313,7 @@ class ParameterEstimate:
     determined: bool
 
     def to_dict(self) -> dict:
+        """The estimate as a dict of field name to value."""
         return dataclasses.asdict(self)
 
 
@@ -326,12 +330,15 @@ class Identification:
     rms: dict[str, float]
 
     def estimate(self, name: str) -> ParameterEstimate:
+        """The estimate of parameter ``name``; ParameterError if it was not identified."""
         for e in self.estimates:
             if e.name == name:
                 return e
         raise ParameterError(f"no estimate of {name!r}; identified: {', '.join(e.name for e in self.estimates)}")
 
     def to_dict(self) -> dict:
+        """The identification as JSON-ready values: the estimates, the analysis, the costs before
+        and after, the iterations and the rms errors."""
         return {
             "parameters": [e.to_dict() for e in self.estimates],
             "analysis": self.analysis.to_dict(),

@@ -83,18 +83,22 @@ class Log:
 
     @property
     def n(self) -> int:
+        """The number of samples."""
         return int(self.time.size)
 
     @property
     def duration(self) -> float:
+        """The time from the first sample to the last (s)."""
         return float(self.time[-1] - self.time[0])
 
     @property
     def hook_measured(self) -> bool:
+        """Whether the log has theta1, the hook's angle."""
         return self.theta1 is not None
 
     @property
     def has_currents(self) -> bool:
+        """Whether the log has the motor currents."""
         return self.current is not None
 
     def angles(self) -> np.ndarray:

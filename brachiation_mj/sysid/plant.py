@@ -109,6 +109,7 @@ class Plant:
         return motor.resistance if name.startswith("R") else motor.torque_constant
 
     def values(self, names) -> dict[str, float]:
+        """The values of the parameters ``names`` (SI units), by name."""
         return {n: self.value(n) for n in names}
 
     def with_values(self, values: dict[str, float]) -> Plant:

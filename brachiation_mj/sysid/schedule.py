@@ -47,10 +47,12 @@ class Schedule:
 
     @property
     def dt(self) -> float:
+        """The time step between samples (s)."""
         return float(self.time[1] - self.time[0])
 
     @property
     def duration(self) -> float:
+        """The time of the last sample (s)."""
         return float(self.time[-1])
 
     def check_envelope(self, supply: float) -> None:

@@ -73,6 +73,7 @@ class PulseProfile:
         return np.sum(self.amplitudes_nm * self.widths_s, axis=1) * math.sqrt(2.0 * math.pi)
 
     def to_dict(self) -> dict:
+        """The pulses as lists: centres (s), widths (s) and amplitudes (N m)."""
         return {
             "centres_s": self.centres_s.tolist(),
             "widths_s": self.widths_s.tolist(),
@@ -154,6 +155,7 @@ class Perturbation:
         )
 
     def to_dict(self) -> dict:
+        """The perturbation as JSON-ready values (its pulses as :meth:`PulseProfile.to_dict`)."""
         d = dataclasses.asdict(self)
         d["pulses"] = None if self.pulses is None else self.pulses.to_dict()
         return d

@@ -103,6 +103,7 @@ class PolicyController:
         self.reset()
 
     def reset(self) -> None:
+        """Start a new episode: the policy is asked again at the first control step."""
         self._next = 0.0
         self._action = np.zeros(2)
 

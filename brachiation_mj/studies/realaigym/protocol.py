@@ -283,14 +283,18 @@ class Result:
         return float(np.mean([r.first_attempt for r in recs]))
 
     def overall(self, controller: str) -> float:
+        """The overall score of ``controller`` over its criteria (:func:`.scoring.overall`)."""
         return scoring.overall(self.scores(controller))
 
     def failures(self, controller: str, criterion: str) -> list[EpisodeRecord]:
+        """The records of ``controller`` under ``criterion`` that did not succeed at the first attempt."""
         return [
             r for r in self.records if r.controller == controller and r.criterion == criterion and not r.first_attempt
         ]
 
     def to_dict(self) -> dict[str, Any]:
+        """The run as JSON-ready values: the protocol's configuration, where it ran, and per controller
+        its scores, overall score, first-attempt and with-retry figures and failed records."""
         out: dict[str, Any] = {
             "protocol": "realaigym",
             "seed": self.config.seed,

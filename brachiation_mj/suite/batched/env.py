@@ -397,6 +397,7 @@ class BrachiationVectorEnv(gymnasium.vector.VectorEnv):
         return bool(diverged.size)
 
     def close(self, **kwargs) -> None:
+        """Release the batch and its compiled kernel; the environment cannot step again."""
         self._kernel = None  # it points into the batch's memory
         self.batch = None
         self.closed = True
