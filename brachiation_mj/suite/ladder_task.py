@@ -52,7 +52,6 @@ from dm_env import specs
 
 from brachiation_mj._checks import check_environment_kwargs, check_int, check_nonnegative, check_positive, check_random
 from brachiation_mj.errors import ParameterError
-from brachiation_mj.mjcf import free
 from brachiation_mj.mjcf.conventions import ACTUATORS
 from brachiation_mj.mjcf.hands import CAPTURE_RADIUS, MAX_GRASP_SPEED
 from brachiation_mj.mjcf.ladder import Ladder
@@ -70,7 +69,7 @@ from brachiation_mj.robot.params import DT, PAPER_ROBOT, bar_spacing
 from brachiation_mj.sim import traversal as tv
 from brachiation_mj.sim.scenario import ANGLE_NOISE, VELOCITY_NOISE
 from brachiation_mj.sim.sensing import DelayLine
-from brachiation_mj.suite.physics import STATE_SPEC, Physics, apply_action
+from brachiation_mj.suite.physics import LadderPhysics, apply_action
 from brachiation_mj.suite.swing import SUITE
 from brachiation_mj.sysid.params_file import as_plant
 from brachiation_mj.sysid.plant import Plant
@@ -79,32 +78,6 @@ from brachiation_mj.sysid.plant import Plant
 SHAPING_WEIGHT: float = 0.1
 _REWARD_VALUE_AT_MARGIN = 0.1
 _GAUSSIAN_SCALE = np.sqrt(-2 * np.log(_REWARD_VALUE_AT_MARGIN))
-
-
-class LadderPhysics(Physics):
-    """The suite's Physics (its diverging-step guard) on the ladder's free model."""
-
-    def _reload_from_data(self, data) -> None:
-        dm_mujoco.Physics._reload_from_data(self, data)
-        m, d = self.model.ptr, self.data.ptr
-        self._m, self._d = m, d
-        self._opt = m.opt
-        self._saved_state = np.empty(mujoco.mj_stateSize(m, STATE_SPEC))
-        self.divergence = None
-        self._hinges = np.array(free.HINGE_DOFS)
-        self._ctrl, self._ctrl_max = d.ctrl, m.actuator_ctrlrange[:, 1]
-
-    def angles(self) -> np.ndarray:
-        """(theta1, theta2, theta3) in rad (the hinges are unbounded)."""
-        return self._d.qpos[self._hinges[[0, 2, 1]]]
-
-    def velocities(self) -> np.ndarray:
-        """(theta1_dot, theta2_dot, theta3_dot) in rad/s."""
-        return self._d.qvel[self._hinges[[0, 2, 1]]]
-
-    def root(self) -> tuple[np.ndarray, np.ndarray]:
-        """Hand 1's slides (x, z) in m and their rates in m/s."""
-        return self._d.qpos[:2].copy(), self._d.qvel[:2].copy()
 
 
 def regular_ladder(n_bars: int = LADDER_BARS) -> Ladder:
@@ -355,7 +328,6 @@ class LadderTask(base.Task):
 __all__ = [
     "HEIGHT_RANGE",
     "LadderOptions",
-    "LadderPhysics",
     "LadderTask",
     "SHAPING_WEIGHT",
     "SPACING_RANGE",

@@ -3,7 +3,8 @@
 Every accessor reads by name (joints in the paper's order, the hands' tip sites, the bars)
 and returns a new array or a float (never a view the caller could write through); SI units,
 radians. The hands are :class:`brachiation_mj.sim.hands.Hand` objects (:attr:`Physics.hand2`,
-:attr:`Physics.hand1`) bound to the raw MuJoCo structs.
+:attr:`Physics.hand1`) bound to the raw MuJoCo structs. :class:`LadderPhysics` is the same
+Physics (its step, its diverging-step guard, its motors) on the ladder tasks' free model.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from absl import logging
 from dm_control import mujoco as dm_mujoco
 
 from brachiation_mj.errors import StateError
+from brachiation_mj.mjcf import free
 from brachiation_mj.mjcf.conventions import BARS, COLLISION_GEOMS, JOINTS
 from brachiation_mj.mjcf.hands import HAND1, HAND2
 from brachiation_mj.sim.hands import Hand
@@ -79,21 +81,15 @@ class Physics(dm_mujoco.Physics):
         super()._reload_from_data(data)
         m = self.model.ptr
         d = self.data.ptr
-        # Raw MuJoCo structs and views of their arrays, cached for the per-step hot paths
-        # (dm_control's wrappers and named indexing cost microseconds per access). All are
-        # rebuilt here whenever dm_control reloads the data.
-        self._m, self._d = m, d
-        self._opt = m.opt  # a live reference: follows edits of the timestep
+        self._bind_step_state(m, d)
+        # Views for the accessors of the swing model, cached as those of _bind_step_state.
         self._joint_ids = np.array([m.joint(n).qposadr[0] for n in JOINTS], dtype=np.intp)
         self._dof_ids = np.array([m.joint(n).dofadr[0] for n in JOINTS], dtype=np.intp)
         self._hand_site = m.site(HAND2.tip_site).id
         self._geom_names = {m.geom(n).id: n for n in (*COLLISION_GEOMS, *BARS)}
         self._bar_set = frozenset(m.geom(n).id for n in BARS)
-        self._saved_state = np.empty(mujoco.mj_stateSize(m, STATE_SPEC))
         self._velocity = np.empty(6)
-        self.divergence: str | None = None
-        self._qpos, self._qvel, self._ctrl = d.qpos, d.qvel, d.ctrl
-        self._ctrl_max = m.actuator_ctrlrange[:, 1]  # a view: follows edits of the model
+        self._qpos, self._qvel = d.qpos, d.qvel
         self._hand_xz = d.site_xpos[self._hand_site, ::2]  # views of (x, z)
         self._target_xz = d.xpos[m.body(_TARGET).id, ::2]
         self._bar_xz = {n: d.xpos[m.body(n).id, ::2] for n in BARS}
@@ -101,6 +97,19 @@ class Physics(dm_mujoco.Physics):
         self.hand2 = Hand(HAND2, m, d)
         #: Link 1's hand (on bar_pivot throughout the paper's swing).
         self.hand1 = Hand(HAND1, m, d)
+
+    def _bind_step_state(self, m: mujoco.MjModel, d: mujoco.MjData) -> None:
+        """Cache what :meth:`step` and :meth:`set_supply_fractions` use, for any model.
+
+        Raw MuJoCo structs and views of their arrays, for the per-step hot paths (dm_control's
+        wrappers and named indexing cost microseconds per access); rebuilt whenever dm_control
+        reloads the data."""
+        self._m, self._d = m, d
+        self._opt = m.opt  # a live reference: follows edits of the timestep
+        self._saved_state = np.empty(mujoco.mj_stateSize(m, STATE_SPEC))
+        self.divergence: str | None = None
+        self._ctrl = d.ctrl
+        self._ctrl_max = m.actuator_ctrlrange[:, 1]  # a view: follows edits of the model
 
     def reset(self, keyframe_id=None) -> None:
         """Reset the simulation (to keyframe ``keyframe_id`` if given) and clear :attr:`divergence`."""
@@ -246,4 +255,27 @@ class Physics(dm_mujoco.Physics):
         self.forward()
 
 
-__all__ = ["BarContact", "Physics", "STATE_SPEC"]
+class LadderPhysics(Physics):
+    """The suite's Physics (its diverging-step guard) on the ladder's free model
+    (:mod:`brachiation_mj.mjcf.free`): hand 1 on two slides, the three hinges unbounded."""
+
+    def _reload_from_data(self, data) -> None:
+        dm_mujoco.Physics._reload_from_data(self, data)  # not Physics': the swing model's names
+        m, d = self.model.ptr, self.data.ptr
+        self._bind_step_state(m, d)
+        self._hinges = np.array(free.HINGE_DOFS)
+
+    def angles(self) -> np.ndarray:
+        """(theta1, theta2, theta3) in rad (the hinges are unbounded)."""
+        return self._d.qpos[self._hinges[[0, 2, 1]]]
+
+    def velocities(self) -> np.ndarray:
+        """(theta1_dot, theta2_dot, theta3_dot) in rad/s."""
+        return self._d.qvel[self._hinges[[0, 2, 1]]]
+
+    def root(self) -> tuple[np.ndarray, np.ndarray]:
+        """Hand 1's slides (x, z) in m and their rates in m/s."""
+        return self._d.qpos[:2].copy(), self._d.qvel[:2].copy()
+
+
+__all__ = ["BarContact", "LadderPhysics", "Physics", "STATE_SPEC"]

@@ -442,6 +442,11 @@ class SwingGrasp(base.Task):
             self._draw = None
 
     @property
+    def status(self) -> str:
+        """The current episode's status: ``running`` until it ends, then its outcome's."""
+        return self._outcome.status
+
+    @property
     def outcome(self) -> Outcome:
         """The current episode's outcome (status ``running``, with the release time and the
         rejected touches so far, until it ends)."""
@@ -509,10 +514,20 @@ class SwingGrasp(base.Task):
         apply_action(action, physics, self._delay_line)
 
     def after_step(self, physics: Physics) -> None:
-        """Detect a grasp, a miss or a failure after the physics step (not during the reset), and
-        colour the reward geoms when visualized."""
+        """Detect a grasp, a miss or a failure after the physics step (:meth:`detect`), and
+        colour the reward geoms when visualized (:meth:`show_reward`)."""
+        self.detect(physics)
+        self.show_reward(physics)
+
+    def detect(self, physics: Physics) -> None:
+        """Apply the hand rule and the grasp test to the state after one physics step: the
+        episode ends in a grasp, a miss or a failure, or runs on. Nothing during the reset or
+        once the episode has ended."""
         if not self._in_reset and not self._outcome.done:
             self._detect(physics)
+
+    def show_reward(self, physics: Physics) -> None:
+        """Tint link 2 by the current reward when the task was made with ``visualize_reward``."""
         if self._visualize_reward:
             self._set_reward_colors(physics)
 

@@ -113,19 +113,15 @@ class SwingGraspRL(SwingGrasp):
         detection runs after every physics sub-step."""
         super().initialize_episode(physics)
         if isinstance(physics, SubstepPhysics):
-            physics.after_substep = self._after_substep
-
-    def _after_substep(self, physics: Physics) -> None:
-        if not self._in_reset and not self._outcome.done:
-            self._detect(physics)
+            physics.after_substep = self.detect
 
     def after_step(self, physics: Physics) -> None:
         """The swing task's detection after the control step when the physics takes one step per
         action (else it ran at each sub-step); the reward colours either way."""
         if not isinstance(physics, SubstepPhysics):  # one physics step per action
             super().after_step(physics)
-        elif self._visualize_reward:
-            self._set_reward_colors(physics)
+        else:
+            self.show_reward(physics)
 
     def get_reward(self, physics: Physics) -> float:
         """:func:`shaped_reward` of the current state."""
@@ -133,10 +129,10 @@ class SwingGraspRL(SwingGrasp):
             shaped_reward(
                 physics.hand_distance_to_target(),
                 physics.hand_speed(),
-                self._outcome.status == GRASPED,
-                self._time_limit - physics.time(),
-                reward_margin_m=self._reward_margin,
-                max_grasp_speed_mps=self._max_grasp_speed,
+                self.status == GRASPED,
+                self.time_limit - physics.time(),
+                reward_margin_m=self.reward_margin,
+                max_grasp_speed_mps=self.max_grasp_speed,
             )
         )
 
