@@ -468,17 +468,16 @@ def sweep(
     controllers=CONTROLLERS,
     episodes: int = 100,
     seed: int = 0,
-    options: RobustnessOptions | None = None,
     **kw: Any,
 ) -> tuple[dict, list[Result], dict]:
     """Success rate against the level of one factor (the others as in ``base``), per controller.
 
     ``levels`` of ``factor`` (a key of :data:`SWEEP_FACTORS`), ``controllers`` as
     :func:`check_controllers` takes them, ``episodes`` per controller and level, every level
-    with the seeds seed .. seed + episodes - 1. ``options`` and ``kw`` (``progress`` and
-    :class:`RobustnessOptions` field names) as :func:`evaluate_many` takes them. Returns the
-    table (success rates and failures per controller and level), the results (controller-major)
-    and where they ran.
+    with the seeds seed .. seed + episodes - 1. ``kw``: :func:`evaluate_many`'s keywords
+    (``options``, a :class:`RobustnessOptions`; ``progress``; or the options' field names).
+    Returns the table (success rates and failures per controller and level), the results
+    (controller-major) and where they ran.
     """
     check_choice("factor", factor, SWEEP_FACTORS)
     levels = tuple(levels)
@@ -487,7 +486,7 @@ def sweep(
     scens = [with_level(base, factor, v) for v in levels]
     controllers = check_controllers(controllers)
     jobs = [(c, f"{factor}={v:g}", s) for c in controllers for v, s in zip(levels, scens)]
-    results, info = evaluate_many(trajectory, jobs, episodes, seed, options, **kw)
+    results, info = evaluate_many(trajectory, jobs, episodes, seed, **kw)
     table: dict[str, Any] = {
         "factor": factor,
         "meaning": SWEEP_FACTORS[factor],

@@ -157,7 +157,15 @@ def run(args: argparse.Namespace) -> int:
     with bar:
         if sweep is not None:
             table, results, info = rb.sweep(
-                trajectory, scen, sweep[0], sweep[1], controllers, args.episodes, args.seed, options, progress=progress
+                trajectory,
+                scen,
+                sweep[0],
+                sweep[1],
+                controllers,
+                args.episodes,
+                args.seed,
+                options=options,
+                progress=progress,
             )
         else:
             jobs = [(c, args.scenario, scen) for c in controllers]
