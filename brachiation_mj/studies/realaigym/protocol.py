@@ -57,7 +57,7 @@ from brachiation_mj.studies.realaigym.perturbation import Perturbation, random_p
 from brachiation_mj.studies.realaigym.policy import POLICY
 
 #: Controller names the protocol knows, in the order it reports them.
-CONTROLLERS: tuple[str, ...] = ("pd", "tvlqr", "tvlqr-predictor", "tvlqr-estimator", "tvlqr-retry", "tvlqr-pump")
+CONTROLLERS: tuple[str, ...] = ("pd", "tvlqr", "tvlqr-predictor", "tvlqr-estimator", "tvlqr-retry", "tvlqr-pump", "tvlqr-recover")
 #: The swing task's time limit (s) on the first attempt.
 TIME_LIMIT_S: float = 1.5
 #: The time limit (s) of an episode with retries.
@@ -100,6 +100,11 @@ def make_controller(
 
         gain = PUMP_GAIN if name == "tvlqr-pump" else 0.0
         return DelayPredictor(RetryController(choice.make("tvlqr", trajectory), pump_gain=gain), perturbation.delay)
+    if name == "tvlqr-recover":
+        from brachiation_mj.control.predictor import DelayPredictor
+        from brachiation_mj.control.recovery import RecoveryController
+
+        return DelayPredictor(RecoveryController(choice.make("tvlqr", trajectory)), perturbation.delay)
     return choice.make(name, trajectory)
 
 
