@@ -1,43 +1,47 @@
-"""A swing controller that recovers from shoves: it aborts an approach that will hit the bar,
-swings back in a launch shape with the swing's energy, and launches the plan again from rest.
+"""A swing controller that recovers from shoves: it aborts an approach that will hit a bar,
+swings back in a launch shape and launches the plan again from rest at a back apex.
 
 :class:`RecoveryController` wraps a plan-tracking controller (``voltage(t, q, qd)``,
-``planned(t)``, ``reset()``, ``motor``, ``trajectory``: TVLQR) and runs in one of two modes.
+``planned(t)``, ``reset()``, ``motor``, ``trajectory``: TVLQR; the plan must start at rest) and
+runs in one of two modes.
 
 **Tracking.** The wrapped controller tracks the plan, its clock started at the launch (the
 episode's start, or a later launch). While the plan's time is at least :data:`GUARD_FROM_S`, an
 :class:`ArrivalGuard` predicts the hand's arrival every :data:`GUARD_EVERY` control steps: it
 rolls its own copy of the nominal model (contacts off) forward :data:`GUARD_HORIZON_S` under the
 wrapped controller and reports a wrong touch when, before hook2_tip enters the grasp (within
-the capture radius of bar_target's axis, slower than the grasp speed), a part other than the
-hook comes within :data:`GUARD_CLEARANCE_M` of a bar, or the hook of a bar other than
-bar_target. A predicted wrong touch aborts the approach. So does a swing that turns back
-(theta1 :data:`~brachiation_mj.suite.swing.MISS_SWING_RAD` below its largest value since the
-launch), and a hand still not grasped :data:`HOVER_S` after the plan's end (the hook resting
-on the bar outside the capture radius).
+the capture radius of bar_target's axis, slower than the grasp speed), arm 2 or the torso comes
+within :data:`GUARD_CLEARANCE_M` of a bar, or the hook of bar_rear or bar_pivot. A predicted
+wrong touch aborts the approach. So does a swing that turns back (theta1
+:data:`~brachiation_mj.suite.swing.MISS_SWING_RAD` below its largest value since the launch),
+and a hand still not grasped :data:`HOVER_S` after the plan's end (the hook resting on the bar
+outside the capture radius).
 
-**Recovery.** After an abort the shoulders pull arm 2 away from the bar and fold the robot into
-the launch shape s_L, the plan's start posture with arm 2 turned :data:`LAUNCH_ARM_OFFSET_RAD`
-forward (theta2; theta3 as planned): the shoulders' reference moves from the posture at the
-abort to s_L along a quintic in :data:`FOLD_TIME_S`, theta2 decreasing (arm 2 turns back down
-through the bottom, away from the bar it missed, never over the top past bar_pivot). A PD
-(:data:`FOLD_KP`, :data:`FOLD_KD`) holds the reference, plus the energy term of the acrobot
-swing-up law (Spong) with gain :data:`ENERGY_GAIN`,
+**Recovery.** The shoulders follow a :class:`Maneuver`: a quintic from one shape (theta2,
+theta3) to another, plus an optional bump, held by a PD (:data:`FOLD_KP`, :data:`FOLD_KD`,
+the reference's rate fed forward; the torque inside the motor's envelope, through the current
+drive). The target is the launch shape s_L, the plan's start posture with arm 2 turned
+:data:`LAUNCH_ARM_OFFSET_RAD` forward: held in s_L the body swings as one pendulum whose hook
+passes bar_rear 4 cm off, and at rest at its back apex it is the plan's start but for that turn
+and theta1. TVLQR from there grasps for theta1 from 0.10 rad behind to 0.05 rad ahead of the
+plan's start (an energy window of 0.26 J). Going into the hanging shape instead (arm 2 along
+the body, :data:`HANG_THETA2_RAD`) keeps every part clear of the bars when the swing has too
+much energy for s_L; while hanging above the launch posture's energy plus
+:data:`BRAKE_MARGIN_J` the shoulders' motion is braked (k_B :data:`BRAKE_GAIN`).
 
-    U_s = K_p (q_ref - q_s) - K_d (q_s' - q_ref') + k_E (E* - E) q_s',
+The moves are chosen by a :class:`RecoveryPlanner`, which plays candidates on the guard's model
+and scores each by theta1 at the first back apex after it (its distance from the launch
+window's centre; a candidate that brings a part to a bar is discarded): at the abort, folds
+into s_L (:data:`FOLD_TIMES_S`, bumps :data:`FOLD_AMPLITUDES_RAD`) or into the hanging shape;
+at each back apex that does not launch, from s_L a pumping bump (:data:`PUMP_AMPLITUDES_RAD`
+after :data:`PUMP_DELAYS_S`) or the hang, from the hang a fold into s_L or more hanging. The
+plan is launched again from its start (the wrapped controller's clock restarted) at a back
+apex in s_L whose theta1 is within :data:`LAUNCH_WINDOW_RAD` of the plan's start, the
+shoulders within :data:`LAUNCH_SHAPE_TOL_RAD` and :data:`LAUNCH_RATE_TOL` of s_L at rest.
 
-E the swing's energy on the nominal robot (:func:`brachiation_mj.robot.dynamics.total_energy`,
-zero potential at bar_pivot) and E* the energy of the launch posture q_L at rest (s_L with
-theta1 = the plan's start + :data:`LAUNCH_THETA1_OFFSET_RAD`). The shoulders' power is the rate
-of change of E: while they fold, the term works E toward E*. Held in s_L the body swings as one
-pendulum (its hand passes bar_rear 4 cm off); at rest at its back apex it is the plan's start
-posture but for the offsets. There the plan is launched again from its start (the wrapped
-controller's clock restarted) when theta1 at the apex is within :data:`LAUNCH_WINDOW_RAD` of
-the plan's start, the fold is done and the shoulders are within :data:`LAUNCH_SHAPE_TOL_RAD` and
-:data:`LAUNCH_RATE_TOL` of s_L at rest; otherwise the body swings again.
-
-Every torque stays inside the motor's envelope and is delivered by the current drive. With no
-abort the controller is the wrapped controller exactly. Measured figures: docs/benchmarks.md.
+With no abort the controller is the wrapped controller exactly. Its limit: a shove that leaves
+much more energy than s_L's window can take hangs until the time limit, the braking of a
+nearly rigid hang removing little (measured figures: docs/benchmarks.md).
 """
 
 from __future__ import annotations

@@ -9,7 +9,7 @@ other jobs sharing the machine stretch wall time.
 
 A second row per retrying controller (:data:`RETRY_CONTROLLERS`) is the pulse criterion with
 retries (:data:`RETRY_ATTEMPTS` attempts in the 5 s episode) on the held-out seeds
-:data:`RETRY_SEEDS` (the pumping gain was tuned on seed 1000): the share of profiles that
+:data:`RETRY_SEEDS` (the pumping gain and the recovery's moves were tuned on seed 1000): the share of profiles that
 grasp in any attempt, the first-attempt share beside it, against the goal of 90 %.
 """
 
@@ -20,7 +20,7 @@ import time
 
 GOAL_S = 120.0
 CONTROLLER = "tvlqr-predictor"
-RETRY_CONTROLLERS = ("tvlqr-retry", "tvlqr-pump")
+RETRY_CONTROLLERS = ("tvlqr-retry", "tvlqr-pump", "tvlqr-recover")
 RETRY_ATTEMPTS = 5
 RETRY_SEEDS = (2000, 3000)
 RETRY_GOAL = 0.90

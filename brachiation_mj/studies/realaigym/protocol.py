@@ -15,7 +15,9 @@ predictor not told the delay, estimating it from its log (up to 40 ms); ``tvlqr-
 predictor (told the delay) in front of :class:`~brachiation_mj.control.retry.RetryController`,
 which swings back and tries again after a miss; ``tvlqr-pump``: the same with the pumping hold
 (``pump_gain`` :data:`~brachiation_mj.control.retry.PUMP_GAIN`), which works the swing's energy
-back toward the plan's between attempts.
+back toward the plan's between attempts; ``tvlqr-recover``: the predictor (told the delay) in
+front of :class:`~brachiation_mj.control.recovery.RecoveryController`, which aborts an approach
+predicted to hit a bar, swings back in a launch shape and launches the plan again from rest.
 
 **A trained policy** (``Config.policy``: a Stable-Baselines3 run directory) is scored beside
 the controllers under the label :data:`~.policy.POLICY` (:class:`~.policy.PolicyController`:
@@ -57,7 +59,15 @@ from brachiation_mj.studies.realaigym.perturbation import Perturbation, random_p
 from brachiation_mj.studies.realaigym.policy import POLICY
 
 #: Controller names the protocol knows, in the order it reports them.
-CONTROLLERS: tuple[str, ...] = ("pd", "tvlqr", "tvlqr-predictor", "tvlqr-estimator", "tvlqr-retry", "tvlqr-pump", "tvlqr-recover")
+CONTROLLERS: tuple[str, ...] = (
+    "pd",
+    "tvlqr",
+    "tvlqr-predictor",
+    "tvlqr-estimator",
+    "tvlqr-retry",
+    "tvlqr-pump",
+    "tvlqr-recover",
+)
 #: The swing task's time limit (s) on the first attempt.
 TIME_LIMIT_S: float = 1.5
 #: The time limit (s) of an episode with retries.
