@@ -346,6 +346,8 @@ class RecoveryController:
         return self.controller.planned(t - self._offset)
 
     def reset(self) -> None:
+        """Start a new episode on the plan: tracking from its first launch, no time offset, no abort
+        or manoeuvre so far; and reset ``controller``."""
         self._mode = _TRACKING
         self._offset = 0.0
         self._launches = 1
