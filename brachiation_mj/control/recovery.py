@@ -211,6 +211,7 @@ class Maneuver:
         return ref, rate
 
     def end_s(self) -> float:
+        """The time the move ends (s): ``start_s + duration_s``."""
         return self.start_s + self.duration_s
 
 
