@@ -81,6 +81,20 @@ def jacobian(problem: Problem, x: np.ndarray, step: float = STEP) -> np.ndarray:
     return np.stack([(R[:, a] - R[:, b]) / h for a, b, h in plan], axis=1)
 
 
+def base_parameters(robot) -> dict[str, float]:
+    """The six base combinations of the inertial parameters of ``robot`` (a RobotParams) that
+    the swing from the hook depends on (module docstring): J1, S1, J2, s2, J3, s3 (kg m^2, kg m)."""
+    outer = robot.m0 + robot.m2 + robot.m3
+    return {
+        "J1": robot.m1 * robot.a1**2 + robot.I1 + outer * robot.l1**2,
+        "S1": robot.m1 * robot.a1 + outer * robot.l1,
+        "J2": robot.m2 * robot.a2**2 + robot.I2,
+        "s2": robot.m2 * robot.a2,
+        "J3": robot.m3 * robot.a3**2 + robot.I3,
+        "s3": robot.m3 * robot.a3,
+    }
+
+
 @dataclasses.dataclass(frozen=True)
 class Analysis:
     """Determined and undetermined parameters, the normalized Jacobian's singular values and the
@@ -147,4 +161,4 @@ def analyse(problem: Problem) -> Analysis:
     return analyse_jacobian(J, problem.names, problem.config.rank_tol)
 
 
-__all__ = ["Analysis", "PRIORITY", "STEP", "analyse", "analyse_jacobian", "jacobian"]
+__all__ = ["Analysis", "PRIORITY", "STEP", "analyse", "analyse_jacobian", "base_parameters", "jacobian"]

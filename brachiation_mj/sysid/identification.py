@@ -9,7 +9,8 @@ commanded voltages, held over each model step, drive a rollout from the log's fi
 resampled at the log's times (``apply_resample_and_delay``: the robot is at rest before the
 first command, so a command delayed by d is the whole response delayed by d). The residual is
 (measured - predicted) / sigma per channel (``angle_sigma`` rad, ``current_sigma`` A), so that
-one noise variance fits all channels, as ``calculate_intervals`` assumes.
+the channels weigh by their noise. The 95 % intervals allow for residuals correlated in time and
+for the prior's uncertainty (:mod:`brachiation_mj.sysid.intervals`).
 
 Each parameter is fitted in units of its prior value (``scale``; 1 mN m s for frictions and 1 ms
 for the delay when the prior is 0). Physical consistency is kept by the bounds: masses, inertias,
@@ -38,7 +39,7 @@ from typing import TYPE_CHECKING
 import mujoco
 import numpy as np
 
-from brachiation_mj._checks import check_int, check_positive
+from brachiation_mj._checks import check_int, check_nonnegative, check_positive
 from brachiation_mj.errors import BrachiationError, ParameterError
 from brachiation_mj.mjcf.conventions import to_mujoco, to_paper
 from brachiation_mj.sysid.log import Log
@@ -85,7 +86,11 @@ def quiet_absl():
 
 @dataclasses.dataclass(frozen=True)
 class IdentifyConfig:
-    """Options of one identification (see the module docstring for their meaning)."""
+    """Options of one identification (see the module docstring for their meaning).
+
+    ``prior_sd``: the relative standard deviation of the prior's values of the parameters the
+    logs leave undetermined (0.01 / sqrt(3) for masses weighed within 1 %), carried into the
+    fitted parameters' intervals (:mod:`brachiation_mj.sysid.intervals`)."""
 
     max_iters: int = 50
     angle_sigma: float = ANGLE_SIGMA
@@ -94,11 +99,15 @@ class IdentifyConfig:
     max_delay: float = 0.05
     rank_tol: float = 1e-6
     threads: int = 0  # 0: os.cpu_count()
+    prior_sd: float = 0.0
+    warm_start: float = 4.0
 
     def __post_init__(self) -> None:
         check_int("max_iters", self.max_iters, low=0)
         for name in ("angle_sigma", "current_sigma", "max_delay", "rank_tol"):
             check_positive(name, getattr(self, name))
+        check_nonnegative("prior_sd", self.prior_sd)
+        check_nonnegative("warm_start", self.warm_start)
         if not check_positive("bound_factor", self.bound_factor) > 1.0:
             raise ParameterError(f"bound_factor must be > 1, got {self.bound_factor!r}")
         check_int("threads", self.threads, low=0)
@@ -351,6 +360,65 @@ def rms_by_channel(problem: Problem, plant: Plant) -> dict[str, float]:
     return {c: float(np.sqrt(np.mean(v))) for c, v in sums.items()}
 
 
+def interval_half_widths(
+    fit: Problem, x: np.ndarray, fixed: list[str], jac: np.ndarray | None = None
+) -> tuple[dict[str, float], np.ndarray]:
+    """95 % half-widths (SI) of ``fit``'s parameters at their optimum ``x`` (scaled), and the
+    residual there: the residuals' long-run (autocorrelation-consistent) covariance, plus the
+    ``fixed`` parameters' prior uncertainty (``fit.config.prior_sd`` of each nonzero value)
+    carried through the fit (:func:`brachiation_mj.sysid.intervals.covariance`). ``jac``: the
+    residual's Jacobian at ``x`` if known (the solver's last), else it is taken here."""
+    from brachiation_mj.sysid import identifiability, intervals
+
+    config = fit.config
+    params = fit.params.copy()
+    params.update_from_vector(x)
+    plant = fit.plant(params)
+    r = fit.residual_vector(x)
+    J = identifiability.jacobian(fit, x) if jac is None else np.asarray(jac)
+    uncertain = [n for n in fixed if config.prior_sd > 0.0 and plant.value(n) != 0.0]
+    if uncertain:  # each in units of its value, so its prior's relative sd
+        at = Problem([seq.log for seq in fit.sequences], plant, uncertain, config)
+        Ju = identifiability.jacobian(at, at.params.as_vector())
+    else:
+        Ju = np.zeros((r.size, 0))
+    blocks, fixed_blocks, start = [], [], 0
+    for seq in fit.sequences:
+        rows = slice(start, start + seq.measured.size)
+        blocks.append((J[rows], r[rows], len(seq.channels)))
+        fixed_blocks.append(Ju[rows])
+        start += seq.measured.size
+    cov = intervals.covariance(blocks, fixed_blocks, np.full(len(uncertain), config.prior_sd))
+    half = intervals.half_widths(cov)
+    return {n: float(half[i]) * fit.scale[n] for i, n in enumerate(fit.names)}, r
+
+
+def least_squares(problem: Problem, start, max_iters: int):
+    """``mujoco.sysid.optimize`` (MuJoCo's bounded Gauss-Newton) of ``problem`` from the
+    ParameterDict ``start``: (the optimum's ParameterDict, the iterations taken, the last
+    Jacobian the solver took (forward differences at its last iterate before the end point,
+    in ``problem``'s scaled units), or None if it took none)."""
+    ms = sysid()
+    last: list = [[]]
+
+    def keep(trace) -> None:  # mujoco.minimize's log: one entry per iteration, then the end point
+        last[0] = trace
+
+    with quiet_absl():
+        opt, _ = ms.optimize(
+            start,
+            problem.residual,
+            optimizer="mujoco",
+            verbose=False,
+            max_iters=max_iters,
+            output=io.StringIO(),
+            iter_callback=keep,
+        )
+    trace = last[0]
+    jacs = [entry.jacobian for entry in trace if getattr(entry, "jacobian", None) is not None]
+    return opt, max(0, len(trace) - 1), (np.asarray(jacs[-1]) if jacs else None)
+
+
 def identify(
     logs: list[Log], prior: Plant, names=PARAMETER_NAMES, config: IdentifyConfig = IdentifyConfig(), progress=None
 ) -> Identification:
@@ -359,39 +427,27 @@ def identify(
     from brachiation_mj._checks import report
     from brachiation_mj.sysid import identifiability
 
-    ms = sysid()
     names = [n for n in check_names(names)]
     problem = Problem(logs, prior, names, config)
+    heads = [log.head(config.warm_start) for log in logs] if config.warm_start else logs
+    warm = any(h.time.size < log.time.size for h, log in zip(heads, logs))
     report(progress, 0, 3, "identifiability")
-    analysis = identifiability.analyse(problem)
+    analysis = identifiability.analyse(Problem(heads, prior, names, config) if warm else problem)
     fitted = list(analysis.determined)
     report(progress, 1, 3, f"fitting {len(fitted)} parameters")
     fit = Problem(logs, prior, fitted, config) if fitted else None
     if fit is not None:
-        trace_length = [0]
-
-        def count(trace) -> None:  # mujoco.minimize's log: one entry per iteration, then the end point
-            trace_length[0] = len(trace)
-
-        with quiet_absl():
-            opt, result = ms.optimize(
-                fit.params,
-                fit.residual,
-                optimizer="mujoco",
-                verbose=False,
-                max_iters=config.max_iters,
-                output=io.StringIO(),
-                iter_callback=count,
-            )
+        iterations = 0
+        if warm:
+            head_fit = Problem(heads, prior, fitted, config)
+            opt, iterations, _ = least_squares(head_fit, head_fit.params, config.max_iters)
+            fit.params.update_from_vector(opt.as_vector())
+        opt, more, jac = least_squares(fit, fit.params, config.max_iters)
+        iterations += more
         plant = fit.plant(opt)
-        x = opt.as_vector()
         report(progress, 2, 3, "intervals")
-        J = identifiability.jacobian(fit, x)
-        r = fit.residual_vector(x)
-        _, half = ms.calculate_intervals([r], J)
-        intervals = {n: float(half[i]) * fit.scale[n] for i, n in enumerate(fitted)}
+        intervals, r = interval_half_widths(fit, opt.as_vector(), list(analysis.undetermined), jac)
         cost = 0.5 * float(r @ r)
-        iterations = max(0, trace_length[0] - 1)
     else:
         plant, intervals, cost, iterations = prior, {}, float("nan"), 0
     r0 = problem.residual_vector(problem.params.as_vector())
@@ -420,6 +476,8 @@ __all__ = [
     "SysidMissingError",
     "bounds_of",
     "identify",
+    "interval_half_widths",
+    "least_squares",
     "predict",
     "prepare",
     "quiet_absl",
