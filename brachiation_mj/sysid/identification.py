@@ -100,14 +100,14 @@ class IdentifyConfig:
     rank_tol: float = 1e-6
     threads: int = 0  # 0: os.cpu_count()
     prior_sd: float = 0.0
-    warm_start: float = 4.0
+    analysis_seconds: float = 4.0
 
     def __post_init__(self) -> None:
         check_int("max_iters", self.max_iters, low=0)
         for name in ("angle_sigma", "current_sigma", "max_delay", "rank_tol"):
             check_positive(name, getattr(self, name))
         check_nonnegative("prior_sd", self.prior_sd)
-        check_nonnegative("warm_start", self.warm_start)
+        check_nonnegative("analysis_seconds", self.analysis_seconds)
         if not check_positive("bound_factor", self.bound_factor) > 1.0:
             raise ParameterError(f"bound_factor must be > 1, got {self.bound_factor!r}")
         check_int("threads", self.threads, low=0)
@@ -429,21 +429,15 @@ def identify(
 
     names = [n for n in check_names(names)]
     problem = Problem(logs, prior, names, config)
-    heads = [log.head(config.warm_start) for log in logs] if config.warm_start else logs
-    warm = any(h.time.size < log.time.size for h, log in zip(heads, logs))
+    heads = [log.head(config.analysis_seconds) for log in logs] if config.analysis_seconds else logs
+    short = any(h.time.size < log.time.size for h, log in zip(heads, logs))
     report(progress, 0, 3, "identifiability")
-    analysis = identifiability.analyse(Problem(heads, prior, names, config) if warm else problem)
+    analysis = identifiability.analyse(Problem(heads, prior, names, config) if short else problem)
     fitted = list(analysis.determined)
     report(progress, 1, 3, f"fitting {len(fitted)} parameters")
     fit = Problem(logs, prior, fitted, config) if fitted else None
     if fit is not None:
-        iterations = 0
-        if warm:
-            head_fit = Problem(heads, prior, fitted, config)
-            opt, iterations, _ = least_squares(head_fit, head_fit.params, config.max_iters)
-            fit.params.update_from_vector(opt.as_vector())
-        opt, more, jac = least_squares(fit, fit.params, config.max_iters)
-        iterations += more
+        opt, iterations, jac = least_squares(fit, fit.params, config.max_iters)
         plant = fit.plant(opt)
         report(progress, 2, 3, "intervals")
         intervals, r = interval_half_widths(fit, opt.as_vector(), list(analysis.undetermined), jac)

@@ -12,8 +12,8 @@ of the six base combinations the logs determine without the masses
 (:func:`~brachiation_mj.sysid.identifiability.base_parameters`), and the RMS joint-angle error
 over the first second of a second log (another excitation) predicted by the nominal and by the
 identified robot. ``--seed`` picks the drawn robots (and the noise); ``--time-log S`` also times
-one identification from an S-second log, with the warm start (a first fit on the log's first
-seconds) and without it, in the same run.
+one identification from an S-second log, with the identifiability analysis on the log's first
+seconds (the default) and on the whole log, in the same run (wall and CPU seconds).
 
     python scripts/benchmarks/sysid.py --robots 10 --duration 6 --time-log 20
 """
@@ -147,11 +147,15 @@ def main(argv=None) -> int:
         prior = PAPER_PLANT.with_values({m: truth.value(m) for m in GROUPS["masses"]})
         log = record(truth, excite, RecordConfig(scenario=sensing, seed=99, current_noise=args.current_noise))
         timed = {}
-        for label, cfg in (("whole_log_only", dataclasses.replace(config, warm_start=0.0)), ("warm_start", config)):
-            t0 = time.perf_counter()
+        for label, cfg in (
+            ("analysis_whole_log", dataclasses.replace(config, analysis_seconds=0.0)),
+            ("default", config),
+        ):
+            t0, c0 = time.perf_counter(), time.process_time()
             fit = identify([log], prior, NAMES, cfg)
             timed[label] = {
                 "seconds": time.perf_counter() - t0,
+                "cpu_seconds": time.process_time() - c0,
                 "iterations": fit.iterations,
                 "worst_rel_error": max(
                     abs(e.value - truth.value(e.name)) / truth.value(e.name)
@@ -162,10 +166,11 @@ def main(argv=None) -> int:
         summary["one_fit_seconds"] = {
             "log_s": log.duration,
             "threads": args.threads,
-            "seconds": timed["warm_start"]["seconds"],
-            "warm_start_s": config.warm_start,
+            "seconds": timed["default"]["seconds"],
+            "analysis_seconds": config.analysis_seconds,
             "runs": timed,
-            "speedup_vs_whole_log_only": timed["whole_log_only"]["seconds"] / timed["warm_start"]["seconds"],
+            "cpu_ratio_analysis_whole_log_to_default": timed["analysis_whole_log"]["cpu_seconds"]
+            / timed["default"]["cpu_seconds"],
         }
     print(json.dumps(summary, indent=2))
     return 0
