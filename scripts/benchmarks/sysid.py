@@ -25,6 +25,7 @@ import dataclasses
 import json
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -45,6 +46,36 @@ def draw(rng, spread):
     return PAPER_PLANT.with_values(values)
 
 
+def summarize(rows, args) -> dict:
+    """The figures over ``rows`` (one per robot)."""
+    all_err = np.array([abs(v) for r in rows for v in r["rel_error"].values()])
+    all_cov = np.array([v for r in rows for v in r["covered"].values()])
+    params = list(rows[0]["rel_error"])
+    base_err = np.array([abs(v) for r in rows for v in r["base_rel_error"].values()])
+    summary = {
+        "robots": len(rows),
+        "seed": args.seed,
+        "mass_error": args.mass_error,
+        "log_s": args.duration,
+        "spread": args.spread,
+        "share_within_2pct": float(np.mean(all_err <= 0.02)),
+        "worst_rel_error": float(all_err.max()),
+        "worst_rel_error_by_param": {n: float(max(abs(r["rel_error"][n]) for r in rows)) for n in params},
+        "within_2pct_by_param": {n: float(np.mean([abs(r["rel_error"][n]) <= 0.02 for r in rows])) for n in params},
+        "robots_all_within_2pct": int(sum(all(abs(v) <= 0.02 for v in r["rel_error"].values()) for r in rows)),
+        "base_worst_rel_error": float(base_err.max()),
+        "base_share_within_2pct": float(np.mean(base_err <= 0.02)),
+        "interval_coverage": float(np.mean(all_cov)),
+        "coverage_by_param": {n: float(np.mean([r["covered"][n] for r in rows])) for n in rows[0]["covered"]},
+        "robots_all_covered": int(sum(all(r["covered"].values()) for r in rows)),
+        "delay_within_one_step": int(sum(abs(r["delay_error_s"]) <= DT for r in rows)),
+        "rms_first_second_nominal": [r["rms_first_second"]["nominal"] for r in rows],
+        "rms_first_second_identified": [r["rms_first_second"]["identified"] for r in rows],
+        "fit_seconds": [r["seconds"] for r in rows],
+    }
+    return summary
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--robots", type=int, default=10)
@@ -54,6 +85,7 @@ def main(argv=None) -> int:
     ap.add_argument("--time-log", type=float, default=0.0, help="also time one fit from a log this long (s)")
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--seed", type=int, default=0, help="seed of the drawn robots and their sensing noise")
+    ap.add_argument("--out", type=Path, default=None, help="JSON file of the figures, written after each robot")
     ap.add_argument("--mass-error", type=float, default=0.01, help="the mass prior's relative error bound")
     args = ap.parse_args(argv)
     rng = np.random.default_rng(args.seed)
@@ -117,31 +149,9 @@ def main(argv=None) -> int:
             f"rms nominal {rms['nominal']:.4g} identified {rms['identified']:.4g} rad",
             file=sys.stderr,
         )
-    all_err = np.array([abs(v) for r in rows for v in r["rel_error"].values()])
-    all_cov = np.array([v for r in rows for v in r["covered"].values()])
-    params = list(rows[0]["rel_error"])
-    base_err = np.array([abs(v) for r in rows for v in r["base_rel_error"].values()])
-    summary = {
-        "robots": args.robots,
-        "seed": args.seed,
-        "mass_error": args.mass_error,
-        "log_s": args.duration,
-        "spread": args.spread,
-        "share_within_2pct": float(np.mean(all_err <= 0.02)),
-        "worst_rel_error": float(all_err.max()),
-        "worst_rel_error_by_param": {n: float(max(abs(r["rel_error"][n]) for r in rows)) for n in params},
-        "within_2pct_by_param": {n: float(np.mean([abs(r["rel_error"][n]) <= 0.02 for r in rows])) for n in params},
-        "robots_all_within_2pct": int(sum(all(abs(v) <= 0.02 for v in r["rel_error"].values()) for r in rows)),
-        "base_worst_rel_error": float(base_err.max()),
-        "base_share_within_2pct": float(np.mean(base_err <= 0.02)),
-        "interval_coverage": float(np.mean(all_cov)),
-        "coverage_by_param": {n: float(np.mean([r["covered"][n] for r in rows])) for n in rows[0]["covered"]},
-        "robots_all_covered": int(sum(all(r["covered"].values()) for r in rows)),
-        "delay_within_one_step": int(sum(abs(r["delay_error_s"]) <= DT for r in rows)),
-        "rms_first_second_nominal": [r["rms_first_second"]["nominal"] for r in rows],
-        "rms_first_second_identified": [r["rms_first_second"]["identified"] for r in rows],
-        "fit_seconds": [r["seconds"] for r in rows],
-    }
+        if args.out is not None:
+            args.out.write_text(json.dumps(summarize(rows, args), indent=2) + "\n")
+    summary = summarize(rows, args)
     if args.time_log:
         truth = draw(rng, args.spread)
         prior = PAPER_PLANT.with_values({m: truth.value(m) for m in GROUPS["masses"]})

@@ -75,7 +75,7 @@ def main(argv=None) -> int:
     ap.add_argument("--out", type=Path, default=None, help="JSON file written after each robot")
     args = ap.parse_args(argv)
     rng = np.random.default_rng(0)
-    config = IdentifyConfig(threads=args.threads)
+    config = IdentifyConfig(threads=args.threads, prior_sd=0.01 / np.sqrt(3.0))
     excite = design(PAPER_PLANT, ExcitationConfig(duration=args.duration, candidates=2)).schedule
     nominal = least_effort(PAPER_PLANT, args.solver_cache).trajectory
     rows = []

@@ -32,6 +32,14 @@ def add_parser(subparsers) -> None:
     p.add_argument("--out", type=Path, default=None, metavar="PARAMS.toml", help="write the identified parameters")
     p.add_argument("--report", type=Path, default=None, metavar="DIR", help="write figures and a summary (folder)")
     p.add_argument("--max-iters", type=int, default=50, help="solver iterations at most (default 50)")
+    p.add_argument(
+        "--prior-sd",
+        type=float,
+        default=0.0,
+        metavar="REL",
+        help="relative standard deviation of the prior's values the logs leave undetermined, carried "
+        "into the 95 %% intervals (masses weighed within 1 %%: 0.0058; default 0: taken as exact)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object, no progress bar")
     p.set_defaults(run=run)
 
@@ -54,7 +62,7 @@ def run(args: argparse.Namespace) -> int:
     if args.report is not None:
         check_output(args.report, kind="folder", name="--report")
     sysid()
-    config = IdentifyConfig(max_iters=args.max_iters)
+    config = IdentifyConfig(max_iters=args.max_iters, prior_sd=args.prior_sd)
     with tqdm(total=3, desc="identify", file=sys.stderr, disable=args.json) as bar:
         result = identify(logs, prior, names, config, progress=tqdm_progress(bar))
     if args.out is not None:
