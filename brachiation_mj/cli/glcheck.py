@@ -11,11 +11,13 @@ import sys
 
 
 def main() -> int:
-    from brachiation_mj import _gl
+    """Return 0 if offscreen rendering works here (:func:`brachiation_mj.gl_backend.require_backend`);
+    else print the one documented message to stderr and return 1."""
+    from brachiation_mj import gl_backend
     from brachiation_mj.errors import RenderBackendError
 
     try:
-        _gl.require_backend()
+        gl_backend.require_backend()
     except RenderBackendError as exc:
         print(f"brachiation_mj.cli.glcheck: error: {exc}", file=sys.stderr)
         return 1

@@ -83,7 +83,7 @@ def backend_conflict() -> str | None:
         if f"mujoco.{name}" in sys.modules:
             return f"mujoco was imported with its {name} backend"
     render = sys.modules.get("dm_control._render")
-    # read the module's own dict: its backend choice may still be deferred (brachiation_mj._gl),
+    # read the module's own dict: its backend choice may still be deferred (brachiation_mj.gl_backend),
     # and asking for BACKEND would make it now, with whatever MUJOCO_GL holds
     chosen = None if render is None else render.__dict__.get("BACKEND")
     if render is not None and "BACKEND" in render.__dict__ and chosen != BACKEND:
@@ -307,6 +307,8 @@ class Session:
         self.env = None
 
     def load(self):
+        """Build a new environment of ``task`` (its random state continuing the session's) and a
+        new policy for it; returns the environment (the viewer's ``environment_loader``)."""
         from brachiation_mj.suite import load
 
         self.env = load("brachiation", self.task, task_kwargs={"random": self._random, **self.task_kwargs})

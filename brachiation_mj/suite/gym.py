@@ -30,7 +30,7 @@ Its observations are the batched environment's flat rows (``OBSERVATION_LAYOUT``
 the alphabetical order of ``flat_observation=True``); ``vectorization_mode="sync"`` still
 gives gymnasium's SyncVectorEnv of the single environments.
 The core package never imports gymnasium; install it with ``pip install 'brachiation_mj[gym]'``.
-Neither this module nor building an environment loads OpenGL (:mod:`brachiation_mj._gl`).
+Neither this module nor building an environment loads OpenGL (:mod:`brachiation_mj.gl_backend`).
 """
 
 from __future__ import annotations
@@ -114,12 +114,16 @@ class BrachiationEnv(DmControlCompatibilityV0):
         return spaces.flatten(self.dict_observation_space, out) if self.flat_observation else out
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        """Reset the episode; ``seed`` also reseeds the dm_control task's random state. Returns the
+        first observation (float32) and the info."""
         if seed is not None:
             self._env.task.random.seed(seed)
         obs, info = super().reset(seed=seed, options=options)
         return self._observation(obs), info
 
     def step(self, action):
+        """Step with ``action`` (the supply fractions); returns gymnasium's (observation, reward,
+        terminated, truncated, info), the observation float32."""
         obs, reward, terminated, truncated, info = super().step(np.asarray(action, dtype=np.float64))
         return self._observation(obs), float(reward), terminated, truncated, info
 

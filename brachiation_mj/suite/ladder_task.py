@@ -52,7 +52,6 @@ from dm_env import specs
 
 from brachiation_mj._checks import check_environment_kwargs, check_int, check_nonnegative, check_positive, check_random
 from brachiation_mj.errors import ParameterError
-from brachiation_mj.mjcf import free
 from brachiation_mj.mjcf.conventions import ACTUATORS
 from brachiation_mj.mjcf.hands import CAPTURE_RADIUS, MAX_GRASP_SPEED
 from brachiation_mj.mjcf.ladder import Ladder
@@ -70,7 +69,7 @@ from brachiation_mj.robot.params import DT, PAPER_ROBOT, bar_spacing
 from brachiation_mj.sim import traversal as tv
 from brachiation_mj.sim.scenario import ANGLE_NOISE, VELOCITY_NOISE
 from brachiation_mj.sim.sensing import DelayLine
-from brachiation_mj.suite.physics import STATE_SPEC, Physics, apply_action
+from brachiation_mj.suite.physics import LadderPhysics, apply_action
 from brachiation_mj.suite.swing import SUITE
 from brachiation_mj.sysid.params_file import as_plant
 from brachiation_mj.sysid.plant import Plant
@@ -79,31 +78,6 @@ from brachiation_mj.sysid.plant import Plant
 SHAPING_WEIGHT: float = 0.1
 _REWARD_VALUE_AT_MARGIN = 0.1
 _GAUSSIAN_SCALE = np.sqrt(-2 * np.log(_REWARD_VALUE_AT_MARGIN))
-
-
-class LadderPhysics(Physics):
-    """The suite's Physics (its diverging-step guard) on the ladder's free model."""
-
-    def _reload_from_data(self, data) -> None:
-        dm_mujoco.Physics._reload_from_data(self, data)
-        m, d = self.model.ptr, self.data.ptr
-        self._m, self._d = m, d
-        self._opt = m.opt
-        self._saved_state = np.empty(mujoco.mj_stateSize(m, STATE_SPEC))
-        self.divergence = None
-        self._hinges = np.array(free.HINGE_DOFS)
-        self._ctrl, self._ctrl_max = d.ctrl, m.actuator_ctrlrange[:, 1]
-
-    def angles(self) -> np.ndarray:
-        """(theta1, theta2, theta3) in rad (the hinges are unbounded)."""
-        return self._d.qpos[self._hinges[[0, 2, 1]]]
-
-    def velocities(self) -> np.ndarray:
-        return self._d.qvel[self._hinges[[0, 2, 1]]]
-
-    def root(self) -> tuple[np.ndarray, np.ndarray]:
-        """Hand 1's slides (x, z) in m and their rates in m/s."""
-        return self._d.qpos[:2].copy(), self._d.qvel[:2].copy()
 
 
 def regular_ladder(n_bars: int = LADDER_BARS) -> Ladder:
@@ -234,6 +208,7 @@ class LadderTask(base.Task):
 
     @property
     def traversal(self) -> tv.Traversal | None:
+        """The ladder's rules on the current physics (None before the first episode)."""
         return self._trav
 
     @property
@@ -244,6 +219,7 @@ class LadderTask(base.Task):
         return self._trav.outcome()
 
     def action_spec(self, physics) -> specs.BoundedArray:
+        """The action: one supply fraction in [-1, 1] per motor, in actuator order."""
         n = len(ACTUATORS)
         return specs.BoundedArray(
             shape=(n,), dtype=float, minimum=np.full(n, -1.0), maximum=np.full(n, 1.0), name="\t".join(ACTUATORS)
@@ -287,9 +263,12 @@ class LadderTask(base.Task):
             self._in_reset = False
 
     def before_step(self, action, physics: LadderPhysics) -> None:
+        """Apply ``action`` as the motors' supply fractions, through the sensing delay
+        (:func:`~brachiation_mj.suite.physics.apply_action`)."""
         apply_action(action, physics, self._delay_line)
 
     def after_step(self, physics: LadderPhysics) -> None:
+        """Advance the traversal's rules by one step and stop it at the time limit."""
         if self._in_reset or self._trav is None:
             return
         trav = self._trav
@@ -307,6 +286,8 @@ class LadderTask(base.Task):
         return trav.bars_xz[bar] - h.tip_position(), trav.tip_velocity(hand), bar
 
     def get_observation(self, physics: LadderPhysics) -> collections.OrderedDict:
+        """The observation: the angles as sines and cosines, the rates (rad/s), hand 1's slides
+        (m, m/s) and the free hand's vector and velocity to its next bar (module docstring)."""
         trav = self._bind(physics)  # the spec may be asked before the first reset
         q = physics.angles()
         root, root_v = physics.root()
@@ -326,6 +307,8 @@ class LadderTask(base.Task):
         return obs
 
     def get_reward(self, physics: LadderPhysics) -> float:
+        """1 at the step of a new grasp, else :data:`SHAPING_WEIGHT` times a Gaussian of the free
+        hand's distance to its next bar."""
         if self._new_grasp:
             return 1.0
         to_bar, _, _ = self._free_hand(physics)
@@ -334,6 +317,8 @@ class LadderTask(base.Task):
         return SHAPING_WEIGHT * float(np.exp(-0.5 * x**2))
 
     def get_termination(self, physics: LadderPhysics) -> float | None:
+        """0 (a terminal step, no bootstrap) once the traversal has ended other than by the time
+        limit, else None."""
         trav = self._trav
         if trav is not None and trav.phase == tv.DONE and trav.status != tv.TIME_LIMIT:
             return 0.0
@@ -343,7 +328,6 @@ class LadderTask(base.Task):
 __all__ = [
     "HEIGHT_RANGE",
     "LadderOptions",
-    "LadderPhysics",
     "LadderTask",
     "SHAPING_WEIGHT",
     "SPACING_RANGE",
