@@ -69,14 +69,7 @@ def test_fixed_T_solves_agree_with_the_window_of_hand_2(least_effort, step):
     "hand, dock",
     [
         (1, 0.06),
-        pytest.param(
-            1,
-            0.0,
-            marks=pytest.mark.xfail(
-                strict=True,
-                reason="hand 1 without docking: the fixed-T solve at 0.67 s, inside the window, misses the branch",
-            ),
-        ),
+        (1, 0.0),
         (2, 0.0),
     ],
 )

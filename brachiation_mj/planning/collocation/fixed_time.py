@@ -53,12 +53,14 @@ def solve_fixed(
     1. inside the window of the problem's branch over ``T_range`` (:func:`~.branch.branch`),
        from its known solutions nearest ``T`` (:func:`~.branch.branch_solve`);
     2. the quintic guess, the envelope free first (:func:`~.violation.quintic_effort`);
-    3. ``guesses`` starting guesses (``seed``; :func:`~.violation.starting_guesses`), each the
-       envelope free first, then least effort.
+    3. inside the window (or where the problem has none), ``guesses`` starting guesses
+       (``seed``; :func:`~.violation.starting_guesses`), each the envelope free first, then
+       least effort (outside it, the least violation below starts from the same guesses).
 
     Where none is feasible, the least violation: from the branch's least-slack solution
     nearest ``T`` (continued to ``T``) and the multi-start least violation
-    (:func:`~.violation.least_violation_of`), and the least effort from the best of them if
+    (:func:`~.violation.least_violation_of`, with its own continuation in T only where the
+    branch has no least-slack solutions), and the least effort from the best of them if
     that is inside the envelope; else the least-violation swing, marked infeasible.
     ``note(message)`` after each stage, ``start`` the :func:`time.perf_counter` the wall time
     counts from. Returns (result, the NLP solution behind it (x and multipliers; the
@@ -84,20 +86,22 @@ def solve_fixed(
     out = done("quintic, free envelope first", refine(prob, quintic_effort(prob, T, margin)[0], margin))
     if out is not None:
         return out
-    found = []
-    for name, x in starting_guesses(prob, T, guesses, seed)[1:]:  # the quintic is tried above
-        free = prob.solve_nlp((T, T), x, margin=margin, mode="free")
-        x0 = free["x"] if free["success"] else x
-        sol = refine(prob, prob.solve_nlp((T, T), x0, margin=margin, mode="effort"), margin)
-        out = done(f"{name}, free envelope first", sol)
-        if out is not None:
-            found.append(out)
-    if found:
-        res, sol = min(found, key=lambda f: f[0].effort_n2m2s)
-        return dataclasses.replace(res, wall_time_s=time.perf_counter() - start, attempts=tuple(attempts)), sol
+    if known.inside(T) or known.window is None:
+        found = []
+        for name, x in starting_guesses(prob, T, guesses, seed)[1:]:  # the quintic is tried above
+            free = prob.solve_nlp((T, T), x, margin=margin, mode="free")
+            x0 = free["x"] if free["success"] else x
+            sol = refine(prob, prob.solve_nlp((T, T), x0, margin=margin, mode="effort"), margin)
+            out = done(f"{name}, free envelope first", sol)
+            if out is not None:
+                found.append(out)
+        if found:
+            res, sol = min(found, key=lambda f: f[0].effort_n2m2s)
+            return dataclasses.replace(res, wall_time_s=time.perf_counter() - start, attempts=tuple(attempts)), sol
     note(f"T={T:.3f} s: no motor-feasible least-effort swing; measuring the least violation")
     slack_prob = l2_problem(prob)
-    viol, records, best = least_violation_of(prob, T, margin, guesses, seed)
+    # the branch's continuation in T stands in for the one from CONTINUATION_START
+    viol, records, best = least_violation_of(prob, T, margin, guesses, seed, continuation=not known.slack)
     attempts += [dict(r, mode="slack") for r in records]
     for s in known.nearest_slack(T, n=1, inside=False):
         sol = slack_step(slack_prob, s, T, margin)
