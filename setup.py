@@ -9,6 +9,8 @@ in pyproject.toml's [project] table; this file says what goes into the wheel:
 
 * the package ``brachiation_mj`` (every subpackage), its ``py.typed`` marker (PEP 561: the
   package's annotations are its type information) and the extension;
+* the shipped branches of the paper's robot's swing problems
+  (``brachiation_mj/planning/collocation/branches/*.npz``, written by scripts/ship_branches.py);
 * the source tree's ``assets/`` as ``brachiation_mj/assets`` (brachiation_mj.mjcf.loader finds
   it inside the installed package, else, in a source checkout or an editable install, beside
   the package).
@@ -46,7 +48,11 @@ class BuildKernel(build_ext):
 setup(
     packages=[*find_packages(include=["brachiation_mj", "brachiation_mj.*"]), "brachiation_mj.assets"],
     package_dir={"brachiation_mj.assets": "assets"},
-    package_data={"brachiation_mj": ["py.typed"], "brachiation_mj.assets": ["*.xml"]},
+    package_data={
+        "brachiation_mj": ["py.typed"],
+        "brachiation_mj.assets": ["*.xml"],
+        "brachiation_mj.planning.collocation": ["branches/*.npz"],
+    },
     ext_modules=[
         Extension(
             "brachiation_mj.suite.batched.kernel_c",

@@ -29,7 +29,7 @@ from scipy import special
 
 from brachiation_mj.errors import ParameterError
 
-#: Largest prewhitening autoregression eigenvalue kept (|.| < 1: the recoloring stays finite).
+#: Largest prewhitening autoregression eigenvalue kept (``|rho| < 1``: the recoloring stays finite).
 MAX_AR: float = 0.97
 
 
@@ -53,7 +53,7 @@ def bartlett_bandwidth(e: np.ndarray) -> float:
 
 
 def newey_west(e: np.ndarray, bandwidth: float) -> np.ndarray:
-    """Bartlett-kernel long-run covariance sum_l (1 - |l| / bandwidth) Gamma_l of ``e`` (n, p),
+    """Bartlett-kernel long-run covariance ``sum_l (1 - |l| / bandwidth) Gamma_l`` of ``e`` (n, p),
     Gamma_l = sum_t e_{t+l} e_t^T (a sum over the series, not a mean)."""
     S = e.T @ e
     for lag in range(1, min(int(math.ceil(bandwidth)), e.shape[0])):

@@ -16,9 +16,13 @@ least slack from the nearest least-slack solutions inside the envelope (:func:`s
 problem, so a fixed-T answer does too, whatever was solved before it.
 
 A computed branch is kept for the process and on disk, in :func:`branch_root` / ``<key>.npz``
-(:func:`branch_key`: a SHA-256 of the problem's description, its bars and postures, the margin,
-the T range and the text of the modules that state, solve and judge it); an entry that cannot
-be read is computed again, never trusted.
+(:func:`branch_key`: a SHA-256 of the problem's statement, its bars and postures, the margin,
+the T range, the seed and guesses, and the text of the modules that state, solve and judge it;
+the same on every machine); an entry that cannot be read is computed again, never trusted. The
+branches of the paper's robot at the default options (both hands, docking on and off) ship
+with the package (:data:`SHIPPED`, in :func:`shipped_root`, written by
+``scripts/ship_branches.py``), so that its first solves start from them. A window search on a
+known branch (:func:`known_window`) is its stored answer, measured again.
 """
 
 from __future__ import annotations
@@ -26,6 +30,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -36,9 +41,9 @@ import numpy as np
 from brachiation_mj.atomic import atomic_path, cache_dir
 from brachiation_mj.planning.collocation.played import refine
 from brachiation_mj.planning.collocation.problem import CollocationProblem
-from brachiation_mj.planning.collocation.result import measure
+from brachiation_mj.planning.collocation.result import CollocationResult, ScanPoint, measure
 from brachiation_mj.planning.collocation.violation import T_STEP, l2_problem
-from brachiation_mj.planning.collocation.window import solve_window
+from brachiation_mj.planning.collocation.window import WindowSolutions, solve_window
 
 #: Step (s) of the continuation of the least slack from a branch solution to another T.
 SLACK_STEP: float = 0.005
@@ -52,6 +57,15 @@ BRANCH_MODULES: tuple[str, ...] = (
     "planning/collocation/played.py",
     "planning/collocation/result.py",
     "planning/collocation/resample.py",
+)
+
+#: The problems whose branches ship with the package: the paper's robot at the default swing
+#: options (:class:`~brachiation_mj.planning.swing_options.SwingOptions`) with these overrides.
+SHIPPED: tuple[dict[str, Any], ...] = (
+    {"hand": 2},
+    {"hand": 2, "dock_time_s": 0.0},
+    {"hand": 1},
+    {"hand": 1, "dock_time_s": 0.0},
 )
 
 _BRANCHES: dict[str, Branch] = {}
@@ -69,6 +83,7 @@ class Branch:
     anchor: dict[str, Any] | None
     slack: dict[float, dict[str, Any]]
     effort: dict[float, dict[str, Any]]
+    saved_T: float | None = None
 
     def inside(self, T: float) -> bool:
         """Whether ``T`` (s) is in the window (its edges included)."""
@@ -171,6 +186,17 @@ def branch_solve(prob: CollocationProblem, known: Branch, T: float, margin: floa
     return min(found, key=lambda s: s["effort_objective"]) if found else None
 
 
+def from_window(prob: CollocationProblem, found: WindowSolutions, margin: float) -> Branch:
+    """The branch of ``prob`` from its window search's solutions ``found``: those, and the
+    T-free optimum among the least-effort ones where it passes the verdict."""
+    branch = Branch(found.window, found.anchor, dict(found.slack), dict(found.effort), found.saved_T)
+    if found.window is not None and found.anchor is not None:
+        anchor = refine(prob, found.anchor, margin)
+        if feasible(prob, anchor, anchor["T"], margin):
+            branch.effort[anchor["T"]] = anchor
+    return branch
+
+
 def compute(
     prob: CollocationProblem,
     margin: float,
@@ -179,15 +205,8 @@ def compute(
     T_range: tuple[float, float],
     note: Callable[[str], None],
 ) -> Branch:
-    """The branch of ``prob`` (module doc): the window search's solutions, the T-free optimum
-    among the least-effort ones where it passes the verdict."""
-    _, found = solve_window(prob, margin, seed, guesses, T_range, note, 0.0)
-    branch = Branch(found.window, found.anchor, dict(found.slack), dict(found.effort))
-    if found.window is not None and found.anchor is not None:
-        anchor = refine(prob, found.anchor, margin)
-        if feasible(prob, anchor, anchor["T"], margin):
-            branch.effort[anchor["T"]] = anchor
-    return branch
+    """The branch of ``prob`` (module doc), by its window search (:func:`from_window`)."""
+    return from_window(prob, solve_window(prob, margin, seed, guesses, T_range, note, 0.0)[1], margin)
 
 
 def branch_root() -> Path:
@@ -195,11 +214,16 @@ def branch_root() -> Path:
     return cache_dir("collocation") / "branches"
 
 
+def shipped_root() -> Path:
+    """The directory of the branches that ship with the package."""
+    return Path(__file__).resolve().parent / "branches"
+
+
 def branch_key(prob: CollocationProblem, margin: float, T_range: tuple[float, float], seed: int, guesses: int) -> str:
     """The SHA-256 (hex, 32) naming ``prob``'s branch (module doc)."""
     desc = {
         "format": FORMAT_VERSION,
-        "problem": prob.cache_key,
+        "problem": prob.statement_key,
         "bars": [float(v) for v in prob.bar_params],
         "q_start": [float(v) for v in prob.q_start],
         "q_end": [float(v) for v in prob.q_end],
@@ -236,6 +260,7 @@ def save(path: Path, branch: Branch) -> None:
     arrays = {
         "format": np.array(FORMAT_VERSION),
         "window": np.array(branch.window if branch.window else [np.nan, np.nan]),
+        "saved_T": np.array(np.nan if branch.saved_T is None else branch.saved_T),
     }
     arrays.update(_pack(branch.slack, "slack"))
     arrays.update(_pack(branch.effort, "effort"))
@@ -266,8 +291,9 @@ def _unpack(prob: CollocationProblem, data, kind: str, mode: str) -> dict[float,
     return out
 
 
-def load(path: Path, prob: CollocationProblem) -> Branch | None:
-    """The branch at ``path``, or None if there is none or it cannot be read (then removed)."""
+def load(path: Path, prob: CollocationProblem, remove: bool = True) -> Branch | None:
+    """The branch at ``path``, or None if there is none or it cannot be read (then removed,
+    if ``remove``)."""
     if not path.is_file():
         return None
     try:
@@ -279,10 +305,39 @@ def load(path: Path, prob: CollocationProblem) -> Branch | None:
             slack = _unpack(l2_problem(prob), data, "slack", "slack")
             effort = _unpack(prob, data, "effort", "effort")
             anchors = _unpack(prob, data, "anchor", "effort")
-        return Branch(window, next(iter(anchors.values()), None), slack, effort)
+            saved = float(data["saved_T"])
+        return Branch(window, next(iter(anchors.values()), None), slack, effort, None if np.isnan(saved) else saved)
     except (OSError, ValueError, KeyError):
-        path.unlink(missing_ok=True)
+        if remove:
+            path.unlink(missing_ok=True)
         return None
+
+
+def known(
+    prob: CollocationProblem, margin: float, seed: int, guesses: int, T_range: tuple[float, float]
+) -> Branch | None:
+    """The branch of ``prob`` if it is known without computing it: kept for the process, on
+    disk, or shipped with the package; else None."""
+    key = branch_key(prob, margin, T_range, seed, guesses)
+    if key not in _BRANCHES:
+        found = load(branch_root() / f"{key}.npz", prob)
+        if found is None:
+            found = load(shipped_root() / f"{key}.npz", prob, remove=False)
+        if found is None:
+            return None
+        _BRANCHES[key] = found
+    return _BRANCHES[key]
+
+
+def remember(prob: CollocationProblem, key: str, found: Branch) -> Branch:
+    """Keep ``found`` as the branch ``key`` of ``prob`` for the process and on disk (for the
+    process only where the cache cannot be written)."""
+    try:
+        save(branch_root() / f"{key}.npz", found)
+    except OSError:
+        pass
+    _BRANCHES[key] = found
+    return found
 
 
 def branch(
@@ -294,29 +349,74 @@ def branch(
     note: Callable[[str], None] = lambda _m: None,
 ) -> Branch:
     """The branch of ``prob`` with ``margin`` over ``T_range`` (module doc): kept for the
-    process, read from disk, or computed (:func:`compute`) and written there."""
-    key = branch_key(prob, margin, T_range, seed, guesses)
-    if key not in _BRANCHES:
-        path = branch_root() / f"{key}.npz"
-        found = load(path, prob)
-        if found is None:
-            found = compute(prob, margin, seed, guesses, T_range, note)
-            try:
-                save(path, found)
-            except OSError:  # a read-only cache: kept for the process only
-                pass
-        _BRANCHES[key] = found
-    return _BRANCHES[key]
+    process, read from disk or the package (:func:`known`), or computed (:func:`compute`) and
+    kept (:func:`remember`)."""
+    found = known(prob, margin, seed, guesses, T_range)
+    if found is None:
+        found = remember(
+            prob, branch_key(prob, margin, T_range, seed, guesses), compute(prob, margin, seed, guesses, T_range, note)
+        )
+    return found
+
+
+def window_result(
+    prob: CollocationProblem,
+    margin: float,
+    seed: int,
+    guesses: int,
+    T_range: tuple[float, float],
+    note: Callable[[str], None],
+    start: float,
+) -> CollocationResult:
+    """The window search's answer on ``prob`` (``solve(T="auto")``): from the known branch
+    (:func:`known_window`), else solved (:func:`~.window.solve_window`) and its branch kept."""
+    stored = known_window(prob, margin, seed, guesses, T_range, start)
+    if stored is not None:
+        return stored
+    res, found = solve_window(prob, margin, seed, guesses, T_range, note, start)
+    remember(prob, branch_key(prob, margin, T_range, seed, guesses), from_window(prob, found, margin))
+    return res
+
+
+def known_window(
+    prob: CollocationProblem, margin: float, seed: int, guesses: int, T_range: tuple[float, float], start: float
+) -> CollocationResult | None:
+    """The window search's answer (:func:`~.window.solve_window`) from the known branch of
+    ``prob`` (:func:`known`), its least-effort swing measured again (``start``: the
+    :func:`time.perf_counter` the wall time counts from); None if the branch is not known or
+    has no motor-feasible optimum."""
+    found = known(prob, margin, seed, guesses, T_range)
+    if found is None or found.saved_T is None or found.saved_T not in found.effort or found.anchor is None:
+        return None
+    scan = tuple(
+        ScanPoint(T, float(s["s"]) if s["success"] else math.inf, s["status"]) for T, s in sorted(found.slack.items())
+    )
+    return measure(
+        prob,
+        found.effort[found.saved_T],
+        margin,
+        time.perf_counter() - start,
+        window_s=found.window,
+        least_effort_T_s=float(found.anchor["T"]),
+        scan=scan,
+    )
 
 
 __all__ = [
     "BRANCH_MODULES",
     "FORMAT_VERSION",
+    "SHIPPED",
     "SLACK_STEP",
     "Branch",
     "branch",
     "branch_key",
     "branch_root",
+    "from_window",
+    "remember",
+    "window_result",
+    "known",
+    "known_window",
+    "shipped_root",
     "branch_solve",
     "compute",
     "effort_from_slack",

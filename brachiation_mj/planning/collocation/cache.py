@@ -104,11 +104,13 @@ def compiler_available() -> bool:
     return ccompile.compiler_available()
 
 
-def problem_key(spec: ProblemSpec, ipopt_options: dict[str, Any], pairs=None) -> str:
+def problem_key(spec: ProblemSpec, ipopt_options: dict[str, Any], pairs=None, toolchain: bool = True) -> str:
     """The SHA-256 (hex, 32) naming the entry of the problem of ``spec`` with the full IPOPT
     options ``ipopt_options`` (see the module docstring). The bars' positions are parameters of
     the built problem, not part of the key: the gap enters through its hand and its clearance
-    pairs (``pairs``, default :func:`.clearance.pair_set`)."""
+    pairs (``pairs``, default :func:`.clearance.pair_set`). ``toolchain`` False leaves the CasADi
+    version and the compiler out: the key of the problem's statement alone, the same on every
+    machine (the key of its :mod:`.branch`)."""
     from brachiation_mj.planning.collocation.clearance import clearance_geometry, pair_set, resolve_gap
 
     robot = spec.robot
@@ -131,6 +133,8 @@ def problem_key(spec: ProblemSpec, ipopt_options: dict[str, Any], pairs=None) ->
         "pairs": [[c.geom, bar] for c, bar in pairs],
         "dock_time_s": float(spec.dock_time_s),
     }
+    if not toolchain:
+        del desc["casadi"], desc["compiler"]
     h = hashlib.sha256(json.dumps(desc, sort_keys=True, default=repr).encode())
     for path in _sources():
         h.update(path.read_bytes())

@@ -195,6 +195,8 @@ class CollocationProblem:
         self.bar_params = np.array([c for name in BAR_ORDER for c in xz[name]], dtype=float)
         self.pairs = pair_set(robot, self.gap) if with_clearance else ()
         self.cache_key = solver_cache.problem_key(self.spec, opts, self.pairs)
+        #: the key of the problem's statement alone, without the toolchain (:func:`.cache.problem_key`)
+        self.statement_key = solver_cache.problem_key(self.spec, opts, self.pairs, toolchain=False)
         self.build_time_s = 0.0
         t0 = time.perf_counter()
         mode = self.cache_mode = check_choice("cache", cache, CACHE_MODES)

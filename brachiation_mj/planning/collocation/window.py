@@ -39,12 +39,14 @@ class WindowSolutions:
     fixed-T solves of the same problem (:mod:`.branch`): ``anchor`` the least-effort swing with
     T free (None if none converged), ``slack`` the least-slack solutions (of the L2 problem) by
     the T they were solved at, ``effort`` the motor-feasible least-effort solutions (refined,
-    :func:`~.played.refine`) by T, and ``window`` (s) the feasible window (None if none)."""
+    :func:`~.played.refine`) by T, ``window`` (s) the feasible window (None if none) and
+    ``saved_T`` (s) the whole-DT T the optimum was solved again at (None without a window)."""
 
     anchor: dict[str, Any] | None
     slack: dict[float, dict[str, Any]]
     effort: dict[float, dict[str, Any]]
     window: tuple[float, float] | None
+    saved_T: float | None = None
 
 
 def solve_window(
@@ -228,7 +230,7 @@ def solve_window(
     )
     if res.feasible:
         efforts[T_fixed] = final
-    return res, WindowSolutions(best, dict(sols), efforts, window)
+    return res, WindowSolutions(best, dict(sols), efforts, window, T_fixed if window is not None else None)
 
 
 __all__ = ["WINDOW_TOL", "WindowSolutions", "solve_window"]
