@@ -52,10 +52,11 @@ def solve_fixed(
 
     1. inside the window of the problem's branch over ``T_range`` (:func:`~.branch.branch`),
        from its known solutions nearest ``T`` (:func:`~.branch.branch_solve`);
-    2. the quintic guess, the envelope free first (:func:`~.violation.quintic_effort`);
-    3. inside the window (or where the problem has none), ``guesses`` starting guesses
+    2. inside the window (or where the problem has none): the quintic guess, the envelope
+       free first (:func:`~.violation.quintic_effort`), then ``guesses`` starting guesses
        (``seed``; :func:`~.violation.starting_guesses`), each the envelope free first, then
-       least effort (outside it, the least violation below starts from the same guesses).
+       least effort. Outside the window the least violation below starts from the same
+       guesses, and a least slack inside the envelope there leads to the least effort.
 
     Where none is feasible, the least violation: from the branch's least-slack solution
     nearest ``T`` (continued to ``T``) and the multi-start least violation
@@ -83,10 +84,10 @@ def solve_fixed(
         if out is not None:
             return out
         note(f"T={T:.3f} s: inside the window, not reached from the branch; other starts")
-    out = done("quintic, free envelope first", refine(prob, quintic_effort(prob, T, margin)[0], margin))
-    if out is not None:
-        return out
     if known.inside(T) or known.window is None:
+        out = done("quintic, free envelope first", refine(prob, quintic_effort(prob, T, margin)[0], margin))
+        if out is not None:
+            return out
         found = []
         for name, x in starting_guesses(prob, T, guesses, seed)[1:]:  # the quintic is tried above
             free = prob.solve_nlp((T, T), x, margin=margin, mode="free")
