@@ -5,7 +5,7 @@ import pytest
 
 from brachiation_mj.planning import collocation
 from brachiation_mj.planning.collocation.played import needed_backoff, played_margins
-from brachiation_mj.planning.collocation.result import verdict
+from brachiation_mj.planning.collocation.result import measure, verdict
 from brachiation_mj.robot.motor import envelope_margin
 from brachiation_mj.robot.params import DT
 
@@ -82,3 +82,31 @@ def test_fixed_T_solves_agree_with_the_window(hand, dock):
         assert played_margin_min(r) >= 0.0
     for T in outside:
         assert not collocation.solve(T, hand=hand, dock_time_s=dock).feasible, T
+
+
+def best_of_starts(T, n, **gap):
+    """The least effort (N^2 m^2 s) among the motor-feasible swings from ``n`` starting guesses
+    at ``T`` (each the envelope free first, then least effort, refined), and how many passed."""
+    from brachiation_mj.planning.collocation.branch import feasible
+    from brachiation_mj.planning.collocation.played import refine
+    from brachiation_mj.planning.collocation.search import swing_problem
+    from brachiation_mj.planning.collocation.violation import starting_guesses
+
+    prob = swing_problem(**gap).prob
+    efforts = []
+    for _, x in starting_guesses(prob, T, n, seed=0):
+        free = prob.solve_nlp((T, T), x, mode="free")
+        sol = refine(prob, prob.solve_nlp((T, T), free["x"] if free["success"] else x, mode="effort"))
+        if feasible(prob, sol, T, 0.0):
+            efforts.append(measure(prob, sol, 0.0, 0.0).effort_n2m2s)
+    return min(efforts, default=np.inf), len(efforts)
+
+
+@pytest.mark.slow
+def test_fixed_T_effort_is_within_1_percent_of_the_best_of_8_starts():
+    """Near the window's lower edge (hand 2, 0.62 s: the envelope active) the swing from the
+    branch is at most 1 % above the least effort of 8 independent starts, where any passes."""
+    r = collocation.solve(0.62, hand=2)
+    best, passed = best_of_starts(0.62, 8, hand=2)
+    assert r.feasible
+    assert r.effort_n2m2s <= 1.01 * best, (r.effort_n2m2s, best, passed)
