@@ -46,14 +46,21 @@ _GRID = """
 import json
 import numpy as np
 from brachiation_mj.planning import collocation
+from brachiation_mj.planning.collocation.played import refine
+from brachiation_mj.planning.collocation.result import measure
+from brachiation_mj.planning.collocation.search import swing_problem
+from brachiation_mj.planning.collocation.violation import quintic_effort
 hand, dock, step = {hand!r}, {dock!r}, {step!r}
+prob = swing_problem(hand=hand, dock_time_s=dock).prob
 w = collocation.solve("auto", hand=hand, dock_time_s=dock)
 lo, hi = w.window_s
 inside = [round(float(T), 4) for T in np.arange(np.ceil(lo / step - 1e-9) * step, hi + 1e-9, step)]
 rows = []
 for T in [round(inside[0] - step, 4), *inside, round(inside[-1] + step, 4)]:
     r = collocation.solve(T, hand=hand, dock_time_s=dock)
-    rows.append({{"T": T, "inside": lo <= T <= hi, "feasible": r.feasible, "margin_nm": r.envelope_margin_min_nm}})
+    cold = measure(prob, refine(prob, quintic_effort(prob, T, 0.0)[0]), 0.0, 0.0)
+    rows.append({{"T": T, "inside": lo <= T <= hi, "feasible": r.feasible, "margin_nm": r.envelope_margin_min_nm,
+                 "cold_feasible": cold.feasible}})
 print(json.dumps({{"window": [lo, hi], "rows": rows}}))
 """
 
@@ -84,6 +91,7 @@ def run(quick: bool) -> list[dict]:
     for hand, dock in cases:
         g = _run(_GRID.format(hand=hand, dock=dock, step=step))
         agree = sum(r["inside"] == r["feasible"] for r in g["rows"])
+        cold = sum(r["inside"] == r["cold_feasible"] for r in g["rows"])
         negative = sum(r["feasible"] and r["margin_nm"] < 0.0 for r in g["rows"])
         lo, hi = g["window"]
         rows.append(
@@ -92,6 +100,9 @@ def run(quick: bool) -> list[dict]:
                 f"docking {'on' if dock else 'off'}, {step * 1e3:g} ms grid",
                 "value": agree,
                 "unit": f"of {len(g['rows'])}",
+                "baseline_name": "the same Ts solved from the quintic guess alone",
+                "baseline_value": cold,
+                "ratio": agree / max(cold, 1),
                 "goal": f"all, none feasible with a negative margin ({negative} here)",
                 "met": agree == len(g["rows"]) and negative == 0,
             }
