@@ -3,7 +3,8 @@
 For each hand, the T x spacing map at the level bars, gear and payload nearest the paper's: the
 feasible region shaded by its least effort (log scale), the window edges (the boundary of
 the feasible region), the least-effort ridge (for each spacing, the T of least effort), the
-paper's point (T = 0.7 s, X = 0.249 m) and the hand's least-effort point. Where the grid has
+paper's point (T = 0.7 s, X = 0.249 m) and the hand's least-effort point; its caption
+(:data:`MAP_CAPTION`) says what each colour means, grey included. Where the grid has
 several gears or payloads, a line plot each: the feasible T window (its shortest and longest
 T) and the least effort against the gear ratio or payload, at the spacing nearest the paper's.
 """
@@ -25,8 +26,22 @@ from brachiation_mj.render.figures import DPI  # noqa: E402
 from brachiation_mj.robot.params import PAPER_MOTOR, PAPER_ROBOT, SWING_TIME, bar_spacing  # noqa: E402
 
 #: Sizes (width, height) in inches of a hand's T x spacing map and of the gear/payload plots.
-MAP_SIZE_IN: tuple[float, float] = (7.5, 5.5)
+MAP_SIZE_IN: tuple[float, float] = (7.5, 6.5)
 SWEEP_SIZE_IN: tuple[float, float] = (7.0, 6.0)
+
+#: The caption under each hand's T x spacing map.
+MAP_CAPTION: str = (
+    "Coloured: a motor-feasible swing exists (its least effort): the torques at every played 2 ms sample\n"
+    "inside the motor envelope, the bars cleared. Grey: no such swing was found there (solved from its\n"
+    "neighbours along T and the problem's branch, and, next to a coloured point or inside the window, by\n"
+    "the fixed-T solve's own starts), or no hanging posture reaches the gap. Red: not computed. Black line:\n"
+    "the edge of the feasible region."
+)
+#: The caption under the gear and payload plots.
+SWEEP_CAPTION: str = (
+    "Shaded: from the shortest to the longest T with a motor-feasible swing (the verdict of the maps);\n"
+    "no band: none at that value."
+)
 
 
 def _save(fig, path: Path) -> Path:
@@ -128,8 +143,10 @@ def draw_atlas(ds: Any, out_dir: str | Path) -> list[Path]:
             ax.plot([best[0]], [best[1]], "wo", mec="k", ms=9, label=f"least effort ({best[0]:.3f} s, {best[1]:.3f} m)")
         ax.set_xlabel("swing time T (s)")
         ax.set_ylabel("bar spacing (m)")
-        ax.set_title(f"Hand {int(hand)}: motor-feasible swings (grey: none; line: window edge)", fontsize=10)
+        ax.set_title(f"Hand {int(hand)}: motor-feasible swings (grey: none found; line: window edge)", fontsize=10)
         ax.legend(loc="upper left", fontsize=8)
+        fig.subplots_adjust(bottom=0.27)
+        fig.text(0.02, 0.015, MAP_CAPTION, fontsize=7, va="bottom", ha="left")
         paths.append(_save(fig, out / f"atlas_hand{int(hand)}.png"))
     jx = int(np.argmin(np.abs(X - X0)))
     for axis in ("gear", "payload"):
@@ -159,5 +176,7 @@ def draw_atlas(ds: Any, out_dir: str | Path) -> list[Path]:
         a2.set_xlabel("gear ratio" if axis == "gear" else "payload at the body's tip (kg)")
         a2.legend(fontsize=8)
         a1.set_title(f"Against the {axis}, at spacing {X[jx]:.3f} m")
+        fig.subplots_adjust(bottom=0.16)
+        fig.text(0.02, 0.015, SWEEP_CAPTION, fontsize=7, va="bottom", ha="left")
         paths.append(_save(fig, out / f"atlas_{axis}.png"))
     return paths

@@ -96,15 +96,22 @@ def _axis(name: str, values) -> tuple:
     return tuple(values)
 
 
-def _point(result: Any) -> dict[str, Any]:
+def point_record(result: Any, solve_time_s: float | None = None) -> dict[str, Any]:
+    """What the store keeps of one point (:data:`POINT_KEYS`) from a line's point
+    (``SequencePoint``), a swing (``CollocationResult``) or a dict of them; the effort only where
+    feasible. ``solve_time_s`` (s), if given, replaces the result's own time."""
     d = result.to_dict() if hasattr(result, "to_dict") else dict(result)
     out = {k: d.get(k) for k in POINT_KEYS}
     if out["effort"] is None:
         out["effort"] = d.get("effort_n2m2s")
+    if not out["feasible"]:
+        out["effort"] = None
+    if solve_time_s is not None:
+        out["solve_time_s"] = solve_time_s
     return out
 
 
-def _line_settings(unit: WorkUnit) -> dict[str, Any]:
+def line_settings(unit: WorkUnit) -> dict[str, Any]:
     """The keyword arguments of ``collocation.solve_line`` for a unit's line."""
     opts = dict(unit.options)
     return dict(
@@ -141,10 +148,10 @@ def solve_unit(unit: WorkUnit) -> list[dict[str, Any]]:
 
     t0 = time.perf_counter()
     try:
-        results = collocation.solve_line(list(unit.T), **_line_settings(unit))
+        results = collocation.solve_line(list(unit.T), **line_settings(unit))
     except ParameterError:  # no hanging posture reaches this gap: nothing to solve
         return _unreachable(unit.points, (time.perf_counter() - t0) / max(1, unit.points))
-    return [_point(r) for r in results]
+    return [point_record(r) for r in results]
 
 
 def unit_start(unit: WorkUnit) -> Any:
@@ -154,7 +161,7 @@ def unit_start(unit: WorkUnit) -> Any:
 
     t0 = time.perf_counter()
     try:
-        return collocation.line_start(list(unit.T), **_line_settings(unit))
+        return collocation.line_start(list(unit.T), **line_settings(unit))
     except ParameterError:  # no hanging posture reaches this gap: nothing to solve
         return time.perf_counter() - t0
 
@@ -170,7 +177,7 @@ def unit_run(unit: WorkUnit, start: Any, part: str) -> tuple[tuple[int, ...], li
         return unit.t_indices, _unreachable(unit.points, float(start) / max(1, unit.points))
     pts = collocation.solve_line_run(start, part)
     index = dict(zip(start.Ts, unit.t_indices))  # both increasing, one T each
-    pairs = sorted(zip((index[T] for T in start.run(part)), (_point(p) for p in pts)), key=lambda ip: ip[0])
+    pairs = sorted(zip((index[T] for T in start.run(part)), (point_record(p) for p in pts)), key=lambda ip: ip[0])
     return tuple(i for i, _ in pairs), [r for _, r in pairs]
 
 

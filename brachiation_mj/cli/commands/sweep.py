@@ -48,15 +48,65 @@ def add_parser(subparsers) -> None:
     where = p.add_mutually_exclusive_group()
     where.add_argument("--scheduler", help="address of an existing dask scheduler, e.g. tcp://host:8786")
     where.add_argument("--workers", type=int, help="worker processes of the local cluster (default: one per core)")
+    p.add_argument(
+        "--verify",
+        type=float,
+        metavar="FRACTION",
+        help="check the stored atlas --out instead: re-solve this share (0-1) of its points alone with "
+        "8 starts each and report every verdict that changes (exit code 1 if any; the grid options are unused)",
+    )
+    p.add_argument("--seed", type=int, default=0, help="with --verify: the seed that draws the points (default 0)")
+    p.add_argument(
+        "--update",
+        action="store_true",
+        help="with --verify: store each changed point as re-solved (default: write nothing)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object; no progress")
     p.set_defaults(run=run)
+
+
+def run_verify(args: argparse.Namespace) -> int:
+    """``sweep --verify``: re-solve a share of the stored atlas ``args.out``
+    (:func:`brachiation_mj.studies.atlas_verify.verify_atlas`) and print every verdict that
+    changed (``--json``: the verification's result). Returns 1 if any changed, else 0."""
+    from brachiation_mj.studies.atlas_verify import check_fraction, verify_atlas
+
+    fraction = check_fraction(args.verify)
+    bar, progress = None, None
+    if not args.json:
+        from tqdm import tqdm
+
+        from brachiation_mj._checks import tqdm_progress
+
+        bar = tqdm(unit="pt", desc="verify", file=sys.stderr)
+        progress = tqdm_progress(bar)
+    try:
+        result = verify_atlas(args.out, fraction, args.seed, update=args.update, progress=progress)
+    finally:
+        if bar is not None:
+            bar.close()
+    if args.json:
+        print(json.dumps(result.to_dict(), indent=2))
+    else:
+        print(
+            f"verify: {result.points_checked} of {result.points_solved} points re-solved with {result.guesses} "
+            f"starts each (seed {result.seed}): {len(result.changes)} verdict(s) changed"
+            + ("; written into the store" if result.written else "")
+        )
+        for c in result.changes:
+            where = ", ".join(f"{k} {v:g}" for k, v in c.point.items())
+            was, now = ("feasible" if c.stored_feasible else "infeasible"), ("feasible" if c.feasible else "infeasible")
+            print(f"  {where}: stored {was}, re-solved {now} (margin {c.envelope_margin_min_nm:+.4f} N m, {c.status})")
+    return 1 if result.changes else 0
 
 
 def run(args: argparse.Namespace) -> int:
     """Compute the grid's missing points into the store ``args.out`` on a dask cluster
     (:func:`brachiation_mj.studies.atlas.run_sweep`; ``--scheduler`` or a local one of
     ``--workers``), and print how many points were computed and how fast (``--json``: the sweep's
-    result). Returns 0."""
+    result). Returns 0. With ``--verify``, :func:`run_verify` instead."""
+    if args.verify is not None:
+        return run_verify(args)
     from brachiation_mj.studies import atlas
     from brachiation_mj.studies.atlas_store import parse_range
 

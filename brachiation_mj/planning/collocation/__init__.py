@@ -44,9 +44,11 @@ The package: :mod:`brachiation_mj.planning.swing_options` (:class:`SwingOptions`
 solver on disk, built in the background by :mod:`.compile_worker`), :mod:`.resample` (to DT),
 :mod:`.result` (a solved swing and how it is measured), :mod:`.fixed_time` (a fixed T, the
 least violation), :mod:`.window` (``T="auto"``: the least-effort T and its feasible window),
-:mod:`.search` (``solve``, the entry point of both), :mod:`.continuation` (from a solved swing:
-across a neighbouring gap, and in T), :mod:`.sequence` (``solve_sequence``: a run of T by
-warm-started continuation; ``solve_line``: the atlas's unit); the public names are
+:mod:`.search` (``solve``, the entry point of both), :mod:`.branch` (the known solutions a
+fixed-T solve starts from), :mod:`.continuation` (from a solved swing: across a neighbouring
+gap, and in T), :mod:`.sequence` (``solve_sequence``: a run of T by warm-started
+continuation), :mod:`.line` (``solve_line``: the atlas's unit, a line of T with the fixed-T
+verdicts, from neighbours along T and the problem's branch); the public names are
 re-exported here. ``solve(hand=1|2, spacing=, height=, tilt=, dock_time_s=)`` plans either hand across any
 reachable gap, the body hanging or turned at either end (:mod:`brachiation_mj.planning.gaps`).
 """
@@ -68,6 +70,13 @@ from brachiation_mj.planning.collocation.continuation import (
     solve_near,
     violation_by_continuation,
 )
+from brachiation_mj.planning.collocation.line import (
+    LINE_PARTS,
+    LineStart,
+    line_start,
+    solve_line,
+    solve_line_run,
+)
 from brachiation_mj.planning.collocation.problem import (
     CACHE_MODES,
     DOCK_FRACTION,
@@ -87,13 +96,8 @@ from brachiation_mj.planning.collocation.result import (
 )
 from brachiation_mj.planning.collocation.search import solve
 from brachiation_mj.planning.collocation.sequence import (
-    LINE_PARTS,
-    LineStart,
     SequencePoint,
     least_effort_swing,
-    line_start,
-    solve_line,
-    solve_line_run,
     solve_sequence,
 )
 from brachiation_mj.planning.collocation.spec import ProblemSpec

@@ -309,6 +309,20 @@ def branch(
     return _BRANCHES[key]
 
 
+def remember(
+    prob: CollocationProblem,
+    margin: float,
+    seed: int,
+    guesses: int,
+    T_range: tuple[float, float],
+    known: Branch,
+) -> None:
+    """Keep ``known`` (e.g. computed by another process and passed on) as the branch of
+    ``prob`` with these arguments for this process, unless one is kept already; then
+    :func:`branch` with the same arguments returns it without reading the disk or solving."""
+    _BRANCHES.setdefault(branch_key(prob, margin, T_range, seed, guesses), known)
+
+
 __all__ = [
     "BRANCH_MODULES",
     "FORMAT_VERSION",
@@ -323,6 +337,7 @@ __all__ = [
     "effort_step",
     "feasible",
     "load",
+    "remember",
     "save",
     "slack_step",
     "stretched",

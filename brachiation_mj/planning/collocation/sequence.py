@@ -1,4 +1,4 @@
-"""Runs of neighbouring swing times solved by warm-started continuation, and the atlas's unit.
+"""Runs of neighbouring swing times solved by warm-started continuation.
 
 :func:`solve_sequence` solves the fixed-T problem of :func:`~.search.solve` at each T of a run,
 in the order given, each from its neighbour's solution (stretched to the new T,
@@ -26,13 +26,12 @@ in the order given, each from its neighbour's solution (stretched to the new T,
 - a point whose solves all fail is solved cold as ``solve`` would, or, with
   ``cold_fallback=False``, reported ``warm_failed``.
 
-:func:`solve_line` (the atlas's work unit) runs it outward both ways from a line's least-effort
-swing (:func:`least_effort_swing`'s anchor), in two steps that can run apart: :func:`line_start`
-(the anchor) and :func:`solve_line_run` (each of the two runs from it; the sweep runs them as
-tasks side by side). Every figure is measured as :func:`~.search.solve`
-measures it (:func:`~.result.measure` on the DT-resampled swing), so a point solved alone and
-in a sequence agree where both land on the same local optimum (tests/planning/test_gaps.py,
-tests/studies/test_atlas_find.py: effort within 1e-6 relative).
+Every figure is measured as :func:`~.search.solve` measures it (:func:`~.result.measure` on
+the DT-resampled swing), so a point solved alone and in a sequence agree where both land on
+the same local optimum (tests/planning/test_gaps.py: effort within 1e-6 relative). The
+atlas's line, whose verdicts are the fixed-T solve's, is :mod:`.line`; :func:`least_effort_swing`
+is the least-effort swing with T free from a cold start (the spacing study's and the plan
+cache's).
 """
 
 from __future__ import annotations
@@ -132,7 +131,7 @@ def solve_sequence(
     ``keep_results``: keep each point's full :class:`~.search.CollocationResult` (trajectory
     included) in ``SequencePoint.result``. ``progress(done, total, what)`` after each point.
     ``start``: an NLP solution of the same problem (``x``, ``lam``, ``feasible``: e.g. the
-    line's anchor, :func:`solve_line`) that the first point is warm-started from as from a
+    :func:`line_anchor`'s) that the first point is warm-started from as from a
     neighbour (without it, the first point is solved cold, as ``solve`` solves it alone).
     ``cold_fallback=False``: a point whose warm solves fail is not solved cold again (the
     multi-start least violation can take tens of seconds) but reported infeasible with the
@@ -148,7 +147,7 @@ def solve_sequence(
     margin = check_margin(opts.margin)
     seed = check_seed("seed", opts.seed)
     guesses = check_int("guesses", opts.guesses, low=1)
-    prob = _problem_of(opts)
+    prob = problem_of(opts)
     out: list[SequencePoint] = []
     effort_prev: dict[str, Any] | None = None  # the neighbour's least-effort solution (feasible)
     slack_prev: dict[str, Any] | None = None  # the neighbour's least-slack solution
@@ -288,8 +287,8 @@ def with_needed_slack(prob: CollocationProblem, x, margin: float = 0.0) -> np.nd
     return x
 
 
-def _problem_of(opts: SwingOptions) -> CollocationProblem:
-    """The L2 problem of ``opts``'s gap (checked), as the sequence functions solve it."""
+def problem_of(opts: SwingOptions) -> CollocationProblem:
+    """The L2 problem of ``opts``'s gap (checked), as the sequence and line functions solve it."""
     gap = opts.gap()
     return problem(
         gap.planning_robot(opts.robot),
@@ -330,8 +329,8 @@ def line_anchor(prob: CollocationProblem, lo: float, hi: float, margin: float) -
 def least_effort_swing(
     T_range: tuple[float, float] | None = None, options: SwingOptions | None = None, **overrides: Any
 ) -> CollocationResult:
-    """The least-effort swing with T free over ``T_range`` (s): :func:`solve_line`'s anchor,
-    measured as ``solve`` measures a swing (its T is the optimum's, not rounded to DT). Its
+    """The least-effort swing with T free over ``T_range`` (s) from a cold start
+    (:func:`line_anchor`), measured as ``solve`` measures a swing (its T is the optimum's, not rounded to DT). Its
     ``feasible`` says whether a motor-feasible swing exists for some T of the range (the
     branch of the cold start's local optimum; where none converges inside the envelope, the
     least-slack swing with ``least_violation_nm``). ``T_range`` None: the options' ``T_range``;
@@ -339,138 +338,18 @@ def least_effort_swing(
     opts = l2_only(swing_options(options, overrides), "least_effort_swing")
     lo, hi = check_T_range(opts.T_range if T_range is None else T_range)
     margin = check_margin(opts.margin)
-    prob = _problem_of(opts)
+    prob = problem_of(opts)
     t0 = time.perf_counter()
     anchor, its = line_anchor(prob, lo, hi, margin)
     extra = {} if anchor["feasible"] else {"least_violation_nm": float(anchor["s"])}
     return measure(prob, anchor, margin, time.perf_counter() - t0, least_effort_T_s=float(anchor["T"]), **extra)
 
 
-@dataclass(frozen=True)
-class LineStart:
-    """A line's anchor (:func:`line_start`), from which its two runs (:func:`solve_line_run`)
-    start: the Ts of the line (sorted, without repeats), the anchor's NLP solution (``x``,
-    ``lam``, ``feasible``, ``T``, ...), its IPOPT iterations and wall time (s), and the
-    line's options (checked)."""
-
-    Ts: tuple[float, ...]
-    anchor: dict[str, Any] = field(repr=False)
-    iterations: int
-    wall_s: float
-    options: SwingOptions = field(repr=False)
-
-    def run(self, part: str) -> list[float]:
-        """The Ts of one run: ``"up"``, the Ts at and above the anchor's T in increasing order,
-        or ``"down"``, those below it in decreasing order."""
-        T_a = float(self.anchor["T"])
-        if part == "up":
-            return [T for T in self.Ts if T >= T_a - 1e-12]
-        if part == "down":
-            return [T for T in reversed(self.Ts) if T < T_a - 1e-12]
-        raise ParameterError(f"part must be 'up' or 'down', got {part!r}")
-
-    def first_part(self) -> str:
-        """The run whose first point carries the anchor's iterations and time: ``"up"`` unless
-        it is empty."""
-        return "up" if self.run("up") else "down"
-
-
-#: The two runs of a line, in the order :func:`solve_line` solves them.
-LINE_PARTS: tuple[str, ...] = ("up", "down")
-
-
-def line_start(Ts, options: SwingOptions | None = None, **overrides: Any) -> LineStart:
-    """Step 1 of :func:`solve_line`: the line's anchor, the least-effort swing with T free over
-    [min Ts, max Ts] (:func:`line_anchor`; where no swing inside the envelope converges, the least
-    envelope slack with T free). Arguments as :func:`solve_line`."""
-    try:
-        Ts = sorted({check_swing_time(T) for T in Ts})
-    except TypeError as exc:
-        raise ParameterError(f"Ts must be a sequence of swing times (s), got {Ts!r}") from exc
-    if not Ts:
-        raise ParameterError("Ts must hold at least one swing time, got none")
-    opts = l2_only(swing_options(options, overrides), "line_start")
-    opts = opts.replace(
-        margin=check_margin(opts.margin), knots=check_knots(opts.knots), dock_time_s=check_dock_time(opts.dock_time_s)
-    )
-    prob = _problem_of(opts)
-    t0 = time.perf_counter()
-    anchor, its = line_anchor(prob, Ts[0], Ts[-1], opts.margin)
-    return LineStart(tuple(Ts), anchor, its, time.perf_counter() - t0, opts)
-
-
-def solve_line_run(
-    start: LineStart, part: str, *, keep_results: bool = False, progress: Progress | None = None
-) -> list[SequencePoint]:
-    """Step 2 of :func:`solve_line`, one run: the Ts of ``start.run(part)``, in that order, by
-    :func:`solve_sequence` from the anchor. The first run with points (:meth:`LineStart.first_part`)
-    counts the anchor's iterations and time in its first point. The two runs depend only on
-    ``start``, so they can run apart (the sweep runs them as two tasks) and give what
-    :func:`solve_line` gives."""
-    run = start.run(part)
-    if not run:
-        return []
-    pts = solve_sequence(
-        run, start.options, progress=progress, keep_results=keep_results, start=start.anchor, cold_fallback=False
-    )
-    if part == start.first_part():
-        first = pts[0]
-        pts[0] = SequencePoint(
-            **{
-                **first.__dict__,
-                "iterations": first.iterations + start.iterations,
-                "solve_time_s": first.solve_time_s + start.wall_s,
-            }
-        )
-    return pts
-
-
-def solve_line(
-    Ts,
-    options: SwingOptions | None = None,
-    *,
-    keep_results: bool = False,
-    progress: Progress | None = None,
-    **overrides: Any,
-) -> list[SequencePoint]:
-    """The swings of one line of the atlas (fixed hand, gap, robot and motor) at each T of
-    ``Ts``, on the branch of the line's least-effort swing (the sweep's work unit).
-
-    1. The anchor (:func:`line_start`): the least-effort swing with T free over [min Ts, max Ts]
-       (:func:`line_anchor`; where no swing inside the envelope converges, the least envelope slack
-       with T free).
-    2. From the anchor outward both ways (:func:`solve_line_run`): the Ts above it in
-       increasing order and those below in decreasing order, each run a :func:`solve_sequence`
-       started from the anchor, so every point starts from its neighbour on the same branch of
-       local optima (a cold start at the lowest T may follow a branch that is infeasible inside
-       the window).
-
-    Arguments as :func:`solve_sequence`. Returned in the order of ``Ts`` (sorted, without
-    repeats); the anchor's iterations are counted in the first point solved after it.
-    """
-    start = line_start(Ts, options, **overrides)
-    done = 0
-
-    def relay(_done: int, _total: int | None, what: str) -> None:
-        nonlocal done
-        done += 1
-        report(progress, done, len(start.Ts), what)
-
-    by_T: dict[float, SequencePoint] = {}
-    for part in LINE_PARTS:
-        by_T.update(zip(start.run(part), solve_line_run(start, part, keep_results=keep_results, progress=relay)))
-    return [by_T[T] for T in start.Ts]
-
-
 __all__ = [
-    "LINE_PARTS",
-    "LineStart",
     "SequencePoint",
     "least_effort_swing",
     "line_anchor",
-    "line_start",
-    "solve_line",
-    "solve_line_run",
+    "problem_of",
     "solve_sequence",
     "time_scaled",
     "with_needed_slack",
