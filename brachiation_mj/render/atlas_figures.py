@@ -145,7 +145,7 @@ def draw_atlas(ds: Any, out_dir: str | Path) -> list[Path]:
         ax.set_ylabel("bar spacing (m)")
         ax.set_title(f"Hand {int(hand)}: motor-feasible swings (grey: none found; line: window edge)", fontsize=10)
         ax.legend(loc="upper left", fontsize=8)
-        fig.subplots_adjust(bottom=0.27)
+        fig.subplots_adjust(bottom=0.25)
         fig.text(0.02, 0.015, MAP_CAPTION, fontsize=7, va="bottom", ha="left")
         paths.append(_save(fig, out / f"atlas_hand{int(hand)}.png"))
     jx = int(np.argmin(np.abs(X - X0)))

@@ -1,14 +1,17 @@
 """The feasibility atlas: for which swing times, bar spacings, heights, gears and payloads a
 motor-feasible rest-to-rest swing exists, with which hand, at what effort.
 
-Each point is one collocation solve. The grid (:class:`~brachiation_mj.studies.atlas_store.Grid`)
-is split into work units, one per line of the other axes (all T at one hand, spacing,
-height, gear and payload: :func:`~brachiation_mj.studies.atlas_store.plan_units`), each solved
-on dask workers from the line's least-effort swing outward in T (``collocation.solve_line``'s
-two steps as three tasks: the anchor, :func:`unit_start`, then the runs up and down in T from
-it, :func:`unit_run`, side by side), and stored in the Zarr store as each run finishes
+Each point's verdict is the fixed-T solve's (``solve(T)``: motor-feasible by the one verdict
+of every swing). The grid (:class:`~brachiation_mj.studies.atlas_store.Grid`) is split into
+work units, one per line of the other axes (all T at one hand, spacing, height, gear and
+payload: :func:`~brachiation_mj.studies.atlas_store.plan_units`), each solved on dask workers
+by ``collocation.solve_line`` (:mod:`brachiation_mj.planning.collocation.line`: the problem's
+branch, then outward in T from neighbours, then a second pass at the feasible region's edges)
+as three tasks: the line's start, :func:`unit_start`, then its runs up and down in T from it,
+:func:`unit_run`, side by side; each stored in the Zarr store as it finishes
 (:class:`~brachiation_mj.studies.atlas_store.AtlasStore`): a second run computes only the
-missing lines, an interrupted run loses no finished run.
+missing lines, an interrupted run loses no finished run. :mod:`.atlas_verify` re-solves a
+share of a stored atlas to check its verdicts.
 
 Robot and motor per point: the paper's robot carrying ``payload`` kg at the tip of its body
 (:meth:`RobotParams.with_payload`), the paper's motor with gear ratio ``gear``
@@ -141,7 +144,7 @@ def _unreachable(n: int, wall: float) -> list[dict[str, Any]]:
 
 
 def solve_unit(unit: WorkUnit) -> list[dict[str, Any]]:
-    """One work unit's points, by warm-started continuation along its T values, in one task
+    """One work unit's points, by its line along its T values, in one task
     (``collocation.solve_line``; the sweep itself runs a line as :func:`unit_start` and two
     :func:`unit_run` tasks, with the same results)."""
     from brachiation_mj.planning import collocation
@@ -155,7 +158,7 @@ def solve_unit(unit: WorkUnit) -> list[dict[str, Any]]:
 
 
 def unit_start(unit: WorkUnit) -> Any:
-    """A unit's line anchor (``collocation.line_start``; runs on a worker), or the time (s) it
+    """A unit's line start (``collocation.line_start``: its problem's branch; runs on a worker), or the time (s) it
     took to find that no hanging posture reaches the unit's gap."""
     from brachiation_mj.planning import collocation
 
@@ -167,7 +170,7 @@ def unit_start(unit: WorkUnit) -> Any:
 
 
 def unit_run(unit: WorkUnit, start: Any, part: str) -> tuple[tuple[int, ...], list[dict[str, Any]]]:
-    """One run of a unit's line from its anchor ``start`` (``collocation.solve_line_run``; runs
+    """One run of a unit's line from its start ``start`` (``collocation.solve_line_run``; runs
     on a worker): (the T indices it solved, increasing; their points, in that order)."""
     from brachiation_mj.planning import collocation
 

@@ -10,12 +10,13 @@ differ and refuses unless told to overwrite.
 
 Work units (:func:`plan_units`) are whole lines of the grid: all T values at one point of the
 other axes (hand, spacing, height, gear, payload), solved by
-:func:`brachiation_mj.planning.collocation.solve_line`: from the line's least-effort swing
-outward in T, each point warm-started from its neighbour. A line's points share that one
-anchor, so a point's value does not depend on how the grid was cut into units or how many
-workers there are. The sweep runs a line as three tasks (:func:`.atlas.run_sweep`): its anchor,
-then its two runs from it (up and down in T) side by side; each run is stored as it finishes,
-and a line with any point missing is recomputed whole.
+:func:`brachiation_mj.planning.collocation.solve_line`: from the problem's branch, outward in
+T from its least-effort swing, each point from its neighbour, then a second pass at the
+feasible region's edges. A line's points share that one start, so a point's value does not
+depend on how the grid was cut into units or how many workers there are. The sweep runs a
+line as three tasks (:func:`.atlas.run_sweep`): its start, then its two runs from it (up and
+down in T) side by side; each run is stored as it finishes, and a line with any point missing
+is recomputed whole.
 """
 
 from __future__ import annotations

@@ -67,3 +67,24 @@ def test_pictures_are_written(tmp_path):
     for p in paths[:2]:  # each hand's map marks the paper's point (0.7 s, X0) with a red star
         rgb = mpimg.imread(p)[..., :3]
         assert int(np.sum(np.all(np.abs(rgb - [1.0, 0.0, 0.0]) < 2 / 255, axis=-1))) >= 50
+
+
+def test_each_figure_has_a_caption_saying_what_grey_means(tmp_path, monkeypatch):
+    """Every map is drawn with :data:`MAP_CAPTION` under it (grey: no motor-feasible swing was
+    found, or no posture reaches the gap), and the gear plot with its own caption."""
+    from matplotlib.figure import Figure
+
+    from brachiation_mj.render import atlas_figures
+
+    texts: list[str] = []
+    original = Figure.text
+
+    def record(self, x, y, s, *args, **kwargs):
+        texts.append(s)
+        return original(self, x, y, s, *args, **kwargs)
+
+    monkeypatch.setattr(Figure, "text", record)
+    draw_atlas(_synthetic(tmp_path, gears=(30.0, 33.1)), tmp_path / "fig")
+    assert texts.count(atlas_figures.MAP_CAPTION) == 2 and texts.count(atlas_figures.SWEEP_CAPTION) == 1
+    assert "Grey: no such swing was found" in atlas_figures.MAP_CAPTION
+    assert "no hanging posture reaches the gap" in atlas_figures.MAP_CAPTION
