@@ -25,8 +25,11 @@ never from a second XML:
   -mu1 d(angle)/dt reaches every hinge in the sum, which is the pinned model's -mu1 theta1'
   seen from either hand. :func:`hold` sets the holding hand's tendon damping to mu1, and
   :func:`release` to 0 (a model parameter: hold/release change ``model.tendon_damping``).
-  ``mj_resetData`` clears the equalities (``eq_active0`` is all off) but not the damping:
-  call :func:`hold` after a reset.
+  The friction acts only while the hand holds a bar: a released hand, in flight, carries none.
+  ``mj_resetData`` clears the equalities (``eq_active0`` is all off) but cannot reach the
+  model's damping, so reset with :func:`reset` (``mj_resetData`` and then
+  :func:`sync_hook_friction`, which sets each hand's damping from its equalities);
+  :class:`brachiation_mj.suite.physics.Physics` does so on every reset.
 - **Softness**: :data:`HOLD_SOLREF`, :data:`HOLD_SOLIMP`. MuJoCo's constraint impedance d is at
   most 0.9999; the soft constraint then leaves (1 - d)/d = 1e-4 of the unconstrained hand
   acceleration, a few 1e-4 relative in the joint accelerations (the cross-check measures it).
@@ -199,6 +202,31 @@ def holding(model: mujoco.MjModel, data: mujoco.MjData) -> dict[HandSpec, str | 
     return out
 
 
+def sync_hook_friction(model: mujoco.MjModel, data: mujoco.MjData) -> None:
+    """Each hand's hook friction from ``data``'s equalities: mu1 (:func:`hook_friction`) on the
+    tendon of a hand that holds a bar, 0 on a released hand's. A model without the hook
+    tendons (the pinned scene) is left as it is."""
+    held = holding(model, data)
+    for spec in HANDS:
+        tendon = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_TENDON, spec.hook_tendon)
+        if tendon >= 0:
+            model.tendon_damping[tendon] = hook_friction(model) if held[spec] is not None else 0.0
+
+
+def reset(model: mujoco.MjModel, data: mujoco.MjData, keyframe: str | None = None) -> None:
+    """``mj_resetData`` (``mj_resetDataKeyframe`` for the named ``keyframe``), then
+    :func:`sync_hook_friction`: no hand holds and no hook friction is left on."""
+    if keyframe is None:
+        mujoco.mj_resetData(model, data)
+    else:
+        try:
+            key = model.key(keyframe).id
+        except KeyError as exc:
+            raise ParameterError(f"the model has no keyframe {keyframe!r}") from exc
+        mujoco.mj_resetDataKeyframe(model, data, key)
+    sync_hook_friction(model, data)
+
+
 def hook_friction(model: mujoco.MjModel) -> float:
     """mu1 (N m s), the hook's viscous friction, as the model stores it (numeric ``hook_mu1``)."""
     return float(model.numeric(MU1_NUMERIC).data[0])
@@ -219,4 +247,6 @@ __all__ = [
     "load_free_model",
     "make_free_spec",
     "release",
+    "reset",
+    "sync_hook_friction",
 ]

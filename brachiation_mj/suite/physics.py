@@ -112,8 +112,11 @@ class Physics(dm_mujoco.Physics):
         self._ctrl_max = m.actuator_ctrlrange[:, 1]  # a view: follows edits of the model
 
     def reset(self, keyframe_id=None) -> None:
-        """Reset the simulation (to keyframe ``keyframe_id`` if given) and clear :attr:`divergence`."""
+        """Reset the simulation (to keyframe ``keyframe_id`` if given) and clear :attr:`divergence`;
+        on the free model no hand holds afterwards and no hook friction is left on
+        (``mjcf.free.sync_hook_friction``)."""
         super().reset(keyframe_id)
+        free.sync_hook_friction(self.model.ptr, self.data.ptr)
         self.divergence = None
 
     def step(self, nstep: int = 1) -> None:
