@@ -23,6 +23,7 @@ COMMANDS: tuple[str, ...] = (
     "sweep",
     "atlas",
     "spacings",
+    "gap",
     "train",
     "evaluate",
     "excite",
