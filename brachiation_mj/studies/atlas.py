@@ -1,14 +1,17 @@
 """The feasibility atlas: for which swing times, bar spacings, heights, gears and payloads a
 motor-feasible rest-to-rest swing exists, with which hand, at what effort.
 
-Each point is one collocation solve. The grid (:class:`~brachiation_mj.studies.atlas_store.Grid`)
-is split into work units, one per line of the other axes (all T at one hand, spacing,
-height, gear and payload: :func:`~brachiation_mj.studies.atlas_store.plan_units`), each solved
-on dask workers from the line's least-effort swing outward in T (``collocation.solve_line``'s
-two steps as three tasks: the anchor, :func:`unit_start`, then the runs up and down in T from
-it, :func:`unit_run`, side by side), and stored in the Zarr store as each run finishes
+Each point's verdict is the fixed-T solve's (``solve(T)``: motor-feasible by the one verdict
+of every swing). The grid (:class:`~brachiation_mj.studies.atlas_store.Grid`) is split into
+work units, one per line of the other axes (all T at one hand, spacing, height, gear and
+payload: :func:`~brachiation_mj.studies.atlas_store.plan_units`), each solved on dask workers
+by ``collocation.solve_line`` (:mod:`brachiation_mj.planning.collocation.line`: the problem's
+branch, then outward in T from neighbours, then a second pass at the feasible region's edges)
+as three tasks: the line's start, :func:`unit_start`, then its runs up and down in T from it,
+:func:`unit_run`, side by side; each stored in the Zarr store as it finishes
 (:class:`~brachiation_mj.studies.atlas_store.AtlasStore`): a second run computes only the
-missing lines, an interrupted run loses no finished run.
+missing lines, an interrupted run loses no finished run. :mod:`.atlas_verify` re-solves a
+share of a stored atlas to check its verdicts.
 
 Robot and motor per point: the paper's robot carrying ``payload`` kg at the tip of its body
 (:meth:`RobotParams.with_payload`), the paper's motor with gear ratio ``gear``
@@ -96,15 +99,22 @@ def _axis(name: str, values) -> tuple:
     return tuple(values)
 
 
-def _point(result: Any) -> dict[str, Any]:
+def point_record(result: Any, solve_time_s: float | None = None) -> dict[str, Any]:
+    """What the store keeps of one point (:data:`POINT_KEYS`) from a line's point
+    (``SequencePoint``), a swing (``CollocationResult``) or a dict of them; the effort only where
+    feasible. ``solve_time_s`` (s), if given, replaces the result's own time."""
     d = result.to_dict() if hasattr(result, "to_dict") else dict(result)
     out = {k: d.get(k) for k in POINT_KEYS}
     if out["effort"] is None:
         out["effort"] = d.get("effort_n2m2s")
+    if not out["feasible"]:
+        out["effort"] = None
+    if solve_time_s is not None:
+        out["solve_time_s"] = solve_time_s
     return out
 
 
-def _line_settings(unit: WorkUnit) -> dict[str, Any]:
+def line_settings(unit: WorkUnit) -> dict[str, Any]:
     """The keyword arguments of ``collocation.solve_line`` for a unit's line."""
     opts = dict(unit.options)
     return dict(
@@ -134,33 +144,33 @@ def _unreachable(n: int, wall: float) -> list[dict[str, Any]]:
 
 
 def solve_unit(unit: WorkUnit) -> list[dict[str, Any]]:
-    """One work unit's points, by warm-started continuation along its T values, in one task
+    """One work unit's points, by its line along its T values, in one task
     (``collocation.solve_line``; the sweep itself runs a line as :func:`unit_start` and two
     :func:`unit_run` tasks, with the same results)."""
     from brachiation_mj.planning import collocation
 
     t0 = time.perf_counter()
     try:
-        results = collocation.solve_line(list(unit.T), **_line_settings(unit))
+        results = collocation.solve_line(list(unit.T), **line_settings(unit))
     except ParameterError:  # no hanging posture reaches this gap: nothing to solve
         return _unreachable(unit.points, (time.perf_counter() - t0) / max(1, unit.points))
-    return [_point(r) for r in results]
+    return [point_record(r) for r in results]
 
 
 def unit_start(unit: WorkUnit) -> Any:
-    """A unit's line anchor (``collocation.line_start``; runs on a worker), or the time (s) it
+    """A unit's line start (``collocation.line_start``: its problem's branch; runs on a worker), or the time (s) it
     took to find that no hanging posture reaches the unit's gap."""
     from brachiation_mj.planning import collocation
 
     t0 = time.perf_counter()
     try:
-        return collocation.line_start(list(unit.T), **_line_settings(unit))
+        return collocation.line_start(list(unit.T), **line_settings(unit))
     except ParameterError:  # no hanging posture reaches this gap: nothing to solve
         return time.perf_counter() - t0
 
 
 def unit_run(unit: WorkUnit, start: Any, part: str) -> tuple[tuple[int, ...], list[dict[str, Any]]]:
-    """One run of a unit's line from its anchor ``start`` (``collocation.solve_line_run``; runs
+    """One run of a unit's line from its start ``start`` (``collocation.solve_line_run``; runs
     on a worker): (the T indices it solved, increasing; their points, in that order)."""
     from brachiation_mj.planning import collocation
 
@@ -170,7 +180,7 @@ def unit_run(unit: WorkUnit, start: Any, part: str) -> tuple[tuple[int, ...], li
         return unit.t_indices, _unreachable(unit.points, float(start) / max(1, unit.points))
     pts = collocation.solve_line_run(start, part)
     index = dict(zip(start.Ts, unit.t_indices))  # both increasing, one T each
-    pairs = sorted(zip((index[T] for T in start.run(part)), (_point(p) for p in pts)), key=lambda ip: ip[0])
+    pairs = sorted(zip((index[T] for T in start.run(part)), (point_record(p) for p in pts)), key=lambda ip: ip[0])
     return tuple(i for i, _ in pairs), [r for _, r in pairs]
 
 
