@@ -47,11 +47,11 @@ from brachiation_mj.planning.collocation.window import WindowSolutions, solve_wi
 
 #: Step (s) of the continuation of the least slack from a branch solution to another T.
 SLACK_STEP: float = 0.005
-#: Bumped whenever the layout of an entry changes.
+#: Bumped whenever the layout of an entry, or what this module adds to the window search's
+#: solutions (:func:`from_window`), changes.
 FORMAT_VERSION: int = 1
 #: The modules (under ``brachiation_mj/``) whose text is part of :func:`branch_key`.
 BRANCH_MODULES: tuple[str, ...] = (
-    "planning/collocation/branch.py",
     "planning/collocation/window.py",
     "planning/collocation/violation.py",
     "planning/collocation/played.py",
@@ -329,7 +329,7 @@ def known(
     return _BRANCHES[key]
 
 
-def remember(prob: CollocationProblem, key: str, found: Branch) -> Branch:
+def keep(prob: CollocationProblem, key: str, found: Branch) -> Branch:
     """Keep ``found`` as the branch ``key`` of ``prob`` for the process and on disk (for the
     process only where the cache cannot be written)."""
     try:
@@ -350,10 +350,10 @@ def branch(
 ) -> Branch:
     """The branch of ``prob`` with ``margin`` over ``T_range`` (module doc): kept for the
     process, read from disk or the package (:func:`known`), or computed (:func:`compute`) and
-    kept (:func:`remember`)."""
+    kept (:func:`keep`)."""
     found = known(prob, margin, seed, guesses, T_range)
     if found is None:
-        found = remember(
+        found = keep(
             prob, branch_key(prob, margin, T_range, seed, guesses), compute(prob, margin, seed, guesses, T_range, note)
         )
     return found
@@ -374,7 +374,7 @@ def window_result(
     if stored is not None:
         return stored
     res, found = solve_window(prob, margin, seed, guesses, T_range, note, start)
-    remember(prob, branch_key(prob, margin, T_range, seed, guesses), from_window(prob, found, margin))
+    keep(prob, branch_key(prob, margin, T_range, seed, guesses), from_window(prob, found, margin))
     return res
 
 
@@ -426,7 +426,7 @@ __all__ = [
     "branch_key",
     "branch_root",
     "from_window",
-    "remember",
+    "keep",
     "window_result",
     "known",
     "known_window",

@@ -248,10 +248,10 @@ def boundary_pass(
         if lv is None or not lv > 0.0:
             for j in (i - 1, i + 1):
                 if 0 <= j < len(points) and points[j].effort is not None and points[j].T not in points[i].tried:
-                    sol = effort_step(prob, points[j].effort, T, margin)  # type: ignore[arg-type]
-                    if feasible(prob, sol, T, margin):
-                        res = measure(prob, sol, margin, time.perf_counter() - t0)
-                        found = LinePoint(T, res, sol, None, _its(sol), time.perf_counter() - t0, True)
+                    step = effort_step(prob, points[j].effort, T, margin)  # type: ignore[arg-type]
+                    if feasible(prob, step, T, margin):
+                        res = measure(prob, step, margin, time.perf_counter() - t0)
+                        found = LinePoint(T, res, step, None, _its(step), time.perf_counter() - t0, True)
                         break
         if found is None:
             res, sol = solve_fixed(prob, T, margin, opts.guesses, opts.seed, lambda _m: None, t0, opts.T_range)
