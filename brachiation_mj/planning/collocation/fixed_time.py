@@ -62,7 +62,8 @@ def solve_fixed(
     nearest ``T`` (continued to ``T``) and the multi-start least violation
     (:func:`~.violation.least_violation_of`, with its own continuation in T only where the
     branch has no least-slack solutions), and the least effort from the best of them if
-    that is inside the envelope; else the least-violation swing, marked infeasible.
+    that is inside the envelope (and, outside the window, from the branch's nearest known
+    solutions); else the least-violation swing, marked infeasible.
     ``note(message)`` after each stage, ``start`` the :func:`time.perf_counter` the wall time
     counts from. Returns (result, the NLP solution behind it (x and multipliers; the
     least-slack one when infeasible) or None)."""
@@ -121,6 +122,10 @@ def solve_fixed(
         out = done("least-slack solution", effort_from_slack(prob, best, margin))
         if out is not None:
             return out
+        if not known.inside(T):  # inside the envelope at the points: the branch's swings followed to T
+            out = done("from the branch's nearest known solutions", branch_solve(prob, known, T, margin))
+            if out is not None:
+                return out
     if best is None:
         sol = slack_prob.solve_nlp((T, T), prob.initial_guess(T), margin=margin, mode="slack")
         return measure(slack_prob, sol, margin, time.perf_counter() - start, attempts=tuple(attempts)), None
