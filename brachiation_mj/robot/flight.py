@@ -22,7 +22,7 @@ M = m0 + m1 + m2 + m3 and B = dS/dtheta (2 x 3)::
 
     B[:, 0] = K1 e1 + K2 e2 + K3 e3,   B[:, 1] = K2 e2,   B[:, 2] = K2 e2 + K3 e3,
 
-the kinetic energy is T = 1/2 M |p'|^2 + p'^T B theta' + 1/2 theta'^T A theta' (A of eq. 2-9:
+the kinetic energy is ``T = 1/2 M |p'|^2 + p'^T B theta' + 1/2 theta'^T A theta'`` (A of eq. 2-9:
 the pinned chain's kinetic energy about a fixed hook), the potential V = g (M z + S_z). The
 cross terms of d/dt(dT/dtheta') and dT/dtheta in p' cancel (B's columns are a gradient), so::
 

@@ -124,7 +124,7 @@ def mujoco_flight_terms(q, qd, u, robot: RobotParams = PAPER_ROBOT) -> dict[str,
 
 
 def released_hook_friction(robot: RobotParams = PAPER_ROBOT, rate: float = 3.0) -> float:
-    """The largest |qfrc_passive| (N m) of the free model in flight with every hinge turning at
+    """The largest ``|qfrc_passive|`` (N m) of the free model in flight with every hinge turning at
     ``rate`` (rad/s), after each hand held a bar and then was let go (``free.release``) or the
     data reset (``free.reset``): zero when a released hand carries no hook friction."""
     from brachiation_mj.mjcf import free
