@@ -113,7 +113,7 @@ def run(quick: bool = False) -> list[dict]:
     import casadi as ca
 
     from brachiation_mj.planning import collocation
-    from brachiation_mj.planning.collocation.sequence import time_scaled
+    from brachiation_mj.planning.collocation.branch import stretched
 
     collocation.problem(cache="auto")
     T_range = "0.670:0.680:0.005" if quick else "0.670:0.690:0.005"
@@ -129,7 +129,7 @@ def run(quick: bool = False) -> list[dict]:
     Ts = sorted(T for T, out in last.items() if out["mode"] == "slack")
     rows_ipopt, rows_uno = [], []
     for before, T in zip(Ts, Ts[1:]):
-        start = time_scaled(twin, last[before]["x"], T)
+        start = stretched(twin, last[before]["x"], T)
         c0 = time.process_time()
         ip = prob.solve_nlp((T, T), start, mode="slack", lam=last[before]["lam"], warm="line")
         rows_ipopt.append((time.process_time() - c0, ip["iterations"], ip["s"], ip["success"]))

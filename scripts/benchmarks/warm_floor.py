@@ -25,7 +25,7 @@ import numpy as np
 def _floor(T_range: str, hand: int, spacing: float) -> dict:
     problem_module = importlib.import_module("brachiation_mj.planning.collocation.problem")
     from brachiation_mj.planning.collocation import solve_line
-    from brachiation_mj.planning.collocation.sequence import time_scaled
+    from brachiation_mj.planning.collocation.branch import stretched
     from brachiation_mj.studies.atlas_store import parse_range
 
     cls = problem_module.CollocationProblem
@@ -69,7 +69,7 @@ def _floor(T_range: str, hand: int, spacing: float) -> dict:
         (prob, _, a, kwa), (_, _, b, kwb) = last[Ta], last[Tb]
         if kwa.get("mode") == kwb.get("mode") == "slack":
             n = 3 * prob.M
-            d = np.abs(time_scaled(prob, a["x"], Tb) - b["x"])
+            d = np.abs(stretched(prob, a["x"], Tb) - b["x"])
             dq.append(d[:n].max())
             dacc.append(d[2 * n : 3 * n].max())
             acc.append(np.abs(b["x"][2 * n : 3 * n]).max())

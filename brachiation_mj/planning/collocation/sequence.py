@@ -2,7 +2,7 @@
 
 :func:`solve_sequence` solves the fixed-T problem of :func:`~.search.solve` at each T of a run,
 in the order given, each from its neighbour's solution (stretched to the new T,
-:func:`time_scaled`) and multipliers (IPOPT's warm start, :data:`~.problem.LINE_WARM_OPTIONS`):
+:func:`~.branch.stretched`) and multipliers (IPOPT's warm start, :data:`~.problem.LINE_WARM_OPTIONS`):
 
 - the first point is solved as ``solve(T=...)`` solves it alone (cold, from the quintic guess,
   the least violation from several guesses), unless a ``start`` solution is given;
@@ -45,6 +45,7 @@ import numpy as np
 
 from brachiation_mj._checks import Progress, check_int, check_seed, check_T_range, report
 from brachiation_mj.errors import ParameterError
+from brachiation_mj.planning.collocation.branch import stretched
 from brachiation_mj.planning.collocation.fixed_time import solve_fixed
 from brachiation_mj.planning.collocation.problem import (
     CollocationProblem,
@@ -168,7 +169,7 @@ def solve_sequence(
                 # where the envelope is not active this is the free optimum solve() returns
                 sol = prob.solve_nlp(
                     (T, T),
-                    time_scaled(prob, effort_prev["x"], T),
+                    stretched(prob, effort_prev["x"], T),
                     margin=margin,
                     mode="effort",
                     lam=effort_prev["lam"],
@@ -194,7 +195,7 @@ def solve_sequence(
                                 point, effort_prev = alone, cold
             begin = slack_prev if slack_prev is not None else effort_prev
             if point is None and begin is not None:
-                x0 = time_scaled(prob, begin["x"], T)
+                x0 = stretched(prob, begin["x"], T)
                 lam0 = begin["lam"]
                 if slack_prev is None:  # from a least-effort swing (s = 0): start with the slack it needs
                     x0 = with_needed_slack(prob, x0, margin)
@@ -213,7 +214,7 @@ def solve_sequence(
                         break
                     slack = prob.solve_nlp(
                         (T, T),
-                        with_needed_slack(prob, time_scaled(prob, retry, T), margin),
+                        with_needed_slack(prob, stretched(prob, retry, T), margin),
                         margin=margin,
                         mode="slack",
                     )
@@ -262,19 +263,6 @@ def solve_sequence(
         out.append(p)
         report(progress, i + 1, len(Ts), f"T={T:.3f} s: {'feasible' if p.feasible else 'infeasible'}")
     return out
-
-
-def time_scaled(prob: CollocationProblem, x, T: float) -> np.ndarray:
-    """The decision vector ``x`` of a swing of another duration, stretched to last ``T`` (s):
-    the same angles at each normalized time, rates times T_x / T, accelerations times
-    (T_x / T)^2 (the predictor of the continuation in T)."""
-    x = np.array(x, dtype=float)
-    n = 3 * prob.M
-    r = float(x[3 * n]) / float(T)
-    x[n : 2 * n] *= r
-    x[2 * n : 3 * n] *= r * r
-    x[3 * n] = float(T)
-    return x
 
 
 def with_needed_slack(prob: CollocationProblem, x, margin: float = 0.0) -> np.ndarray:
@@ -351,6 +339,5 @@ __all__ = [
     "line_anchor",
     "problem_of",
     "solve_sequence",
-    "time_scaled",
     "with_needed_slack",
 ]
