@@ -35,6 +35,7 @@ give what :func:`solve_line` gives.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
@@ -55,7 +56,7 @@ from brachiation_mj.planning.collocation.branch import (
 from brachiation_mj.planning.collocation.fixed_time import solve_fixed
 from brachiation_mj.planning.collocation.problem import CollocationProblem
 from brachiation_mj.planning.collocation.result import CollocationResult, measure
-from brachiation_mj.planning.collocation.sequence import SequencePoint, problem_of
+from brachiation_mj.planning.collocation.sequence import SequencePoint, problem_of, sequence_point
 from brachiation_mj.planning.collocation.violation import l2_problem
 from brachiation_mj.planning.swing_options import (
     SwingOptions,
@@ -130,19 +131,8 @@ class LinePoint:
 
     def sequence_point(self, keep_result: bool) -> SequencePoint:
         """The point as a :class:`~.sequence.SequencePoint` (with its full result if ``keep_result``)."""
-        res = self.result
-        return SequencePoint(
-            T=self.T,
-            feasible=res.feasible,
-            effort_n2m2s=res.effort_n2m2s if res.feasible else None,
-            envelope_margin_min_nm=res.envelope_margin_min_nm,
-            least_violation_nm=None if res.feasible else res.least_violation_nm,
-            status=res.status,
-            iterations=self.iterations,
-            solve_time_s=self.wall_s,
-            warm=self.warm,
-            result=res if keep_result else None,
-        )
+        point = sequence_point(self.result, self.iterations, self.wall_s, self.warm)
+        return point if keep_result else dataclasses.replace(point, result=None)
 
 
 def _its(*sols: dict[str, Any] | None) -> int:

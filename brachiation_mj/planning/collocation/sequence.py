@@ -98,7 +98,9 @@ class SequencePoint:
         }
 
 
-def _point(res: CollocationResult, iterations: int, wall: float, warm: bool) -> SequencePoint:
+def sequence_point(res: CollocationResult, iterations: int, wall: float, warm: bool) -> SequencePoint:
+    """The :class:`SequencePoint` of the solved ``res`` (``iterations``, ``wall`` seconds, warm
+    or not), its full result kept."""
     return SequencePoint(
         T=res.T,
         feasible=res.feasible,
@@ -257,7 +259,7 @@ def solve_sequence(
             slack_prev = fixed if (not point.feasible and point.least_violation_nm is not None) else None
         wall = time.perf_counter() - t0
         prev_feasible = point.feasible
-        p = _point(point, its, wall, warm)
+        p = sequence_point(point, its, wall, warm)
         if not keep_results:
             p = dataclasses.replace(p, result=None)
         out.append(p)
@@ -338,6 +340,7 @@ __all__ = [
     "least_effort_swing",
     "line_anchor",
     "problem_of",
+    "sequence_point",
     "solve_sequence",
     "with_needed_slack",
 ]
