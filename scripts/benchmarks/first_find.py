@@ -2,9 +2,10 @@
 
 Each call is a subprocess ``python -m brachiation_mj.cli find --json`` (the wall time of the
 whole process, imports included) with ``$BRACHIATION_MJ_CACHE_DIR`` an empty folder: the first
-call has no compiled solver, no plan and no figures on disk (it solves in CasADi's virtual
+call has no compiled solver and no plan on disk (it solves in CasADi's virtual
 machine while the compiled solver is built in the background), the second finds the plan
-and figures of the first. For each T rule (``--T auto`` and the default 0.7 s): the first
+of the first (``--figures`` is off: drawing Figs. 3-7 is not part of the answer). For each
+T rule (``--T auto`` and the default 0.7 s): the first
 call's wall time beside the same call with the compiled solver already present (its warm
 baseline: the solve alone), and the second call's beside the first (their ratio). The
 swing must be the same each time (effort to 1e-12 relative).
@@ -57,7 +58,7 @@ def run(quick: bool) -> list[dict]:
             cold, first = _find(tmp / "fresh", tmp / "o1", T)
             again, second = _find(tmp / "fresh", tmp / "o2", T)
             _wait_for_compiled(tmp / "fresh")
-            # the solve alone with the compiled solver present: plans and figures not cached
+            # the solve alone with the compiled solver present: no plan cached
             warm, third = _find(tmp / "fresh", tmp / "o3", T, "--no-plan-cache")
         same = all(
             abs(s["effort"] - first["effort"]) <= 1e-12 * abs(first["effort"])
@@ -79,7 +80,7 @@ def run(quick: bool) -> list[dict]:
         )
         rows.append(
             {
-                "name": f"second find --T {T} (the plan and figures of the first on disk), process wall",
+                "name": f"second find --T {T} (the plan of the first on disk), process wall",
                 "value": again,
                 "unit": "s",
                 "baseline_name": "the first find",

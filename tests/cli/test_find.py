@@ -1,6 +1,7 @@
 """``brachiation-mj find`` / ``track``: outputs and bad input."""
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -155,13 +156,13 @@ def test_values_starting_with_a_minus_reach_the_commands_own_checks(tmp_path, ca
 
 def test_a_second_find_reads_the_plan_and_figures_of_the_first(tmp_path, capsys, monkeypatch, least_effort):
     """The second find with the same inputs solves nothing: its swing, summary figures and PNG
-    files are the first one's, byte for byte, and it says it was read from disk;
-    --no-plan-cache solves again and gives the same swing."""
+    files (--figures) are the first one's, byte for byte, and it says it was read from disk;
+    --no-plan-cache solves again and gives the same swing; without --figures no PNG is drawn."""
     from brachiation_mj.planning import collocation
 
     monkeypatch.setenv("BRACHIATION_MJ_CACHE_DIR", str(tmp_path / "cache"))
     T = f"{least_effort.T:.3f}"
-    argv = ["find", "--T", T, "--solver-cache", "off", "--json"]
+    argv = ["find", "--T", T, "--solver-cache", "off", "--json", "--figures"]
     assert main([*argv, "--out", str(tmp_path / "a")]) == 0
     first = json.loads(capsys.readouterr().out)
     real, calls = collocation.solve, []
@@ -176,3 +177,8 @@ def test_a_second_find_reads_the_plan_and_figures_of_the_first(tmp_path, capsys,
     assert main([*argv, "--no-plan-cache", "--out", str(tmp_path / "c")]) == 0
     third = json.loads(capsys.readouterr().out)
     assert len(calls) == 1 and third["cached"] is False and third["effort"] == first["effort"]
+    assert len(first["figures"]) == 5 and all(Path(f).is_file() for f in first["figures"])
+    assert main([*argv[:-1], "--out", str(tmp_path / "d")]) == 0
+    fourth = json.loads(capsys.readouterr().out)
+    assert fourth["figures"] == [] and fourth["effort"] == first["effort"]
+    assert sorted(p.name for p in (tmp_path / "d").iterdir()) == ["summary.json", "trajectory.csv", "trajectory.npz"]

@@ -1,9 +1,10 @@
 """``brachiation-mj find``: find the swing (the paper's method or collocation) and save it.
 
 A collocation swing is planned through the plan cache
-(:func:`brachiation_mj.planning.plan_cache.plan`) and its figures through the figure cache
-(:func:`brachiation_mj.render.figures.save_figures_cached`): asked again with the same inputs,
-it is read from disk. ``--params PARAMS.toml`` plans for that robot (an identified one, say:
+(:func:`brachiation_mj.planning.plan_cache.plan`) and, with ``--figures``, the paper's
+Figs. 3-7 of it drawn through the figure cache
+(:func:`brachiation_mj.render.figures.save_figures_cached`): asked again with the same
+inputs, it is read from disk. ``--params PARAMS.toml`` plans for that robot (an identified one, say:
 ``brachiation-mj identify``); without it, for the paper's.
 """
 
@@ -37,6 +38,12 @@ def add_parser(subparsers) -> None:
         "--out",
         default="outputs/find",
         help="output folder, replaced as a whole when the swing is found (default outputs/find)",
+    )
+    p.add_argument(
+        "--figures",
+        action="store_true",
+        help="also draw the paper's Figs. 3-7 of the swing into the folder (PNG; read from the "
+        "figure cache when drawn before)",
     )
     p.add_argument("--json", action="store_true", help="print one JSON object; no progress")
     p.add_argument("--seed", type=int, default=0, help="seed of every random choice (default 0)")
@@ -135,7 +142,7 @@ def _progress(quiet: bool):
 def run(args: argparse.Namespace) -> int:
     """Check every option, then find the swing (``--method collocation`` through the plan cache,
     or the paper's method) and write it into the folder ``args.out`` (the trajectory as .npz and
-    .csv, its figures and ``summary.json``); print the summary (``--json``: one JSON object).
+    .csv, ``summary.json`` and, with ``--figures``, Figs. 3-7); print the summary (``--json``: one JSON object).
     Returns 0."""
     from brachiation_mj.atomic import atomic_directory
     from brachiation_mj.planning.swing_options import (
@@ -217,12 +224,14 @@ def run(args: argparse.Namespace) -> int:
     with atomic_directory(out) as tmp:
         traj.save(tmp / "trajectory.npz")
         traj.save_csv(tmp / "trajectory.csv")
-        from brachiation_mj.render import figures as figure_files
+        figures: list[str] = []
+        if args.figures:
+            from brachiation_mj.render import figures as figure_files
 
-        if plan is not None and plan.path is not None:
-            figures = [p.name for p in figure_files.save_figures_cached(traj, tmp, plan.key)]
-        else:
-            figures = [p.name for p in figure_files.save_figures(traj, tmp)]
+            if plan is not None and plan.path is not None:
+                figures = [p.name for p in figure_files.save_figures_cached(traj, tmp, plan.key)]
+            else:
+                figures = [p.name for p in figure_files.save_figures(traj, tmp)]
         (tmp / "summary.json").write_text(json.dumps(summary, indent=2, default=float) + "\n")
     summary["trajectory_file"] = str(out / "trajectory.npz")
     summary["figures"] = [str(out / f) for f in figures]
