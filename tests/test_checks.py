@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from brachiation_mj import _checks as C
+from brachiation_mj import checks as C
 from brachiation_mj.errors import ParameterError
 
 

@@ -14,7 +14,7 @@ import hashlib
 
 import numpy as np
 
-from brachiation_mj._checks import check_choice
+from brachiation_mj.checks import check_choice
 from brachiation_mj.errors import ParameterError
 from brachiation_mj.planning.trajectory import Trajectory
 from brachiation_mj.robot.params import MotorParams

@@ -31,7 +31,7 @@ import math
 import mujoco
 import numpy as np
 
-from brachiation_mj._checks import check_nonnegative, check_positive
+from brachiation_mj.checks import check_nonnegative, check_positive
 from brachiation_mj.mjcf.conventions import JOINTS
 from brachiation_mj.robot.params import DT
 

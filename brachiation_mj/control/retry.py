@@ -34,7 +34,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from brachiation_mj._checks import check_nonnegative, check_positive
+from brachiation_mj.checks import check_nonnegative, check_positive
 from brachiation_mj.errors import ParameterError
 from brachiation_mj.robot.dynamics import total_energy
 from brachiation_mj.robot.motor import drive_voltage, torque_limits

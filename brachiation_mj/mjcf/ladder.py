@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from brachiation_mj._checks import check_int
+from brachiation_mj.checks import check_int
 from brachiation_mj.errors import ParameterError
 from brachiation_mj.robot.params import BAR_RADIUS, PAPER_ROBOT, RobotParams, bar_spacing
 

@@ -44,7 +44,7 @@ from typing import Any
 
 import numpy as np
 
-from brachiation_mj._checks import check_number
+from brachiation_mj.checks import check_number
 from brachiation_mj.errors import ParameterError
 from brachiation_mj.mjcf.hands import HAND1, HAND2, HandSpec
 from brachiation_mj.robot.params import (

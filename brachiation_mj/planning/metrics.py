@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from brachiation_mj._checks import check_nonnegative
+from brachiation_mj.checks import check_nonnegative
 from brachiation_mj.planning.trajectory import Trajectory
 from brachiation_mj.robot import motor as motor_mod
 from brachiation_mj.robot.params import (

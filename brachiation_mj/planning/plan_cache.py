@@ -27,8 +27,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from brachiation_mj._checks import Progress
 from brachiation_mj.atomic import cache_dir, cache_entry
+from brachiation_mj.checks import Progress
 from brachiation_mj.errors import ParameterError
 from brachiation_mj.planning.swing_options import (
     SwingOptions,

@@ -19,7 +19,7 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from brachiation_mj._checks import Progress, check_int, check_number, report
+from brachiation_mj.checks import Progress, check_int, check_number, report
 from brachiation_mj.errors import ParameterError
 from brachiation_mj.planning.overrides import with_overrides
 from brachiation_mj.robot.params import DT, PAPER_MOTOR, PAPER_ROBOT, SWING_TIME, MotorParams, RobotParams

@@ -35,8 +35,8 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from brachiation_mj._checks import Progress, check_number
 from brachiation_mj.atomic import atomic_path, check_output
+from brachiation_mj.checks import Progress, check_number
 from brachiation_mj.errors import ParameterError, StateError
 from brachiation_mj.render.motion import PoseSampler, joint_torques
 from brachiation_mj.render.offscreen import Offscreen, check_size

@@ -51,7 +51,7 @@ X264_PARAMS = ["-preset", "superfast", "-crf", "18"]
 #: 720 p, so 12 slices look round while costing a third of MuJoCo's default (28, 16).
 STICK_TESSELLATION = (12, 6)
 
-from brachiation_mj._checks import Progress, report  # noqa: E402  (the one progress type)
+from brachiation_mj.checks import Progress, report  # noqa: E402  (the one progress type)
 
 FrameCallback = Callable[[int, np.ndarray], None]
 

@@ -43,7 +43,7 @@ from typing import Any
 
 import numpy as np
 
-from brachiation_mj._checks import Progress
+from brachiation_mj.checks import Progress
 from brachiation_mj.errors import ParameterError, RenderBackendError
 
 BACKEND = "glfw"
@@ -295,7 +295,7 @@ class Session:
     across restarts, so restart k of seed s is the same episode every time."""
 
     def __init__(self, task: str, factory: PolicyFactory, seed: int = 0, task_kwargs: dict[str, Any] | None = None):
-        from brachiation_mj._checks import check_choice, check_seed
+        from brachiation_mj.checks import check_choice, check_seed
 
         self.task = check_choice("task", task, TASKS)
         self._factory = factory
@@ -337,7 +337,7 @@ def launch(
     pixels. See the module docstring for policies and keys."""
     width, height = size
     prepare_backend()
-    from brachiation_mj._checks import check_choice
+    from brachiation_mj.checks import check_choice
 
     check_choice("task", task, TASKS)
     if factory is None:

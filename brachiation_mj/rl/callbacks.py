@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
-from brachiation_mj._checks import Progress, report
+from brachiation_mj.checks import Progress, report
 from brachiation_mj.rl.curves import write_curve
 from brachiation_mj.rl.sb3_env import SB3VecEnv
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 
-from brachiation_mj._checks import check_choice, check_int, check_number, check_positive, check_seed
+from brachiation_mj.checks import check_choice, check_int, check_number, check_positive, check_seed
 
 #: The rewards a swing run can train on: the task's, or its grasp reward plus potential-based
 #: shaping (:class:`~brachiation_mj.rl.shaping.PotentialShaping`).

@@ -21,8 +21,8 @@ import gymnasium
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
-from brachiation_mj._checks import Progress, report
 from brachiation_mj.atomic import atomic_path
+from brachiation_mj.checks import Progress, report
 from brachiation_mj.rl import runs
 from brachiation_mj.rl.config import LadderConfig
 from brachiation_mj.rl.evaluation import EVAL_SEED_BASE, seeds_text

@@ -15,7 +15,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from brachiation_mj._checks import Progress, report
+from brachiation_mj.checks import Progress, report
 from brachiation_mj.rl import runs
 from brachiation_mj.rl.config import TrainConfig
 from brachiation_mj.rl.evaluation import evaluate

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 from scipy.special import ellipk
 
-from brachiation_mj._checks import check_number
+from brachiation_mj.checks import check_number
 from brachiation_mj.robot.dynamics import as_state, mass_matrix_entries
 from brachiation_mj.robot.params import PAPER_ROBOT, RobotParams
 

@@ -22,7 +22,7 @@ import math
 
 import numpy as np
 
-from brachiation_mj._checks import check_number
+from brachiation_mj.checks import check_number
 from brachiation_mj.errors import ParameterError
 from brachiation_mj.robot.params import PAPER_ROBOT, RobotParams
 

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from brachiation_mj._checks import check_positive
+from brachiation_mj.checks import check_positive
 
 
 @dataclass

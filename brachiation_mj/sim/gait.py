@@ -32,7 +32,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from brachiation_mj._checks import Progress, check_choice, check_nonnegative, check_positive, check_seed, report
+from brachiation_mj.checks import Progress, check_choice, check_nonnegative, check_positive, check_seed, report
 from brachiation_mj.control.choice import DEFAULT_CONTROLLER
 from brachiation_mj.control.hold import BodyTurn
 from brachiation_mj.errors import ParameterError
@@ -339,7 +339,7 @@ def _result(ep: _Episode, trav: tv.Traversal, plans: list[SwingPlan], data: mujo
 def evaluate_gait(episodes: int = 100, seed: int = 0, progress: Progress | None = None, **kwargs) -> GaitEvaluation:
     """:func:`run_gait` at seeds ``seed`` .. ``seed + episodes - 1`` (``kwargs`` as there);
     the first episode's traversal is the report's (``to_dict``)."""
-    from brachiation_mj._checks import check_int
+    from brachiation_mj.checks import check_int
 
     episodes = check_int("episodes", episodes, low=1)
     seed = check_seed("seed", seed)

@@ -37,7 +37,7 @@ import math
 import mujoco
 import numpy as np
 
-from brachiation_mj._checks import check_nonnegative, check_seed
+from brachiation_mj.checks import check_nonnegative, check_seed
 from brachiation_mj.errors import ParameterError
 from brachiation_mj.mjcf import conventions
 from brachiation_mj.mjcf.free import MU1_NUMERIC

@@ -33,7 +33,7 @@ import math
 import dm_env
 import numpy as np
 
-from brachiation_mj._checks import check_nonnegative, check_positive
+from brachiation_mj.checks import check_nonnegative, check_positive
 from brachiation_mj.errors import ParameterError
 from brachiation_mj.robot.params import DT
 

@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from brachiation_mj._checks import check_positive
+from brachiation_mj.checks import check_positive
 from brachiation_mj.errors import BrachiationError, ParameterError
 from brachiation_mj.mjcf.ladder_model import REGULAR_TOL
 from brachiation_mj.planning.gaps import TILT_LIMIT, check_hand

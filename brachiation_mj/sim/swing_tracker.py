@@ -32,7 +32,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from brachiation_mj._checks import check_choice
+from brachiation_mj.checks import check_choice
 from brachiation_mj.control.choice import DEFAULT_CONTROLLER
 from brachiation_mj.control.hold import TURN_TIME, BodyHold, BodyTurn
 from brachiation_mj.control.tracking import TrackingController, default_gains

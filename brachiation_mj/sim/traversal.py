@@ -35,7 +35,7 @@ from dataclasses import dataclass, replace
 import mujoco
 import numpy as np
 
-from brachiation_mj._checks import check_nonnegative, check_positive
+from brachiation_mj.checks import check_nonnegative, check_positive
 from brachiation_mj.errors import ParameterError, StateError
 from brachiation_mj.mjcf import free
 from brachiation_mj.mjcf.conventions import COLLISION_GEOMS, to_mujoco

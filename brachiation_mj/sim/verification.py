@@ -200,7 +200,7 @@ def track(
     """Track ``trajectory`` on the dcmotor model for its duration T with ``controller``
     (``tvlqr``, the default, or ``pd``: feed-forward + PD with gains ``kp``, ``kd``);
     voltages recomputed at every physics step."""
-    from brachiation_mj._checks import check_choice
+    from brachiation_mj.checks import check_choice
     from brachiation_mj.control import choice
 
     if check_choice("controller", controller, choice.CONTROLLERS) == "pd":

@@ -30,7 +30,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from brachiation_mj._checks import Progress, check_nonnegative, report
+from brachiation_mj.checks import Progress, check_nonnegative, report
 from brachiation_mj.errors import ParameterError
 from brachiation_mj.planning.overrides import with_overrides
 from brachiation_mj.planning.swing_options import DOCK_TIME_S

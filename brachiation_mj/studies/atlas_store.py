@@ -33,7 +33,7 @@ from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
-from brachiation_mj._checks import check_int, check_nonnegative, check_number
+from brachiation_mj.checks import check_int, check_nonnegative, check_number
 from brachiation_mj.errors import BrachiationError, ParameterError
 
 if TYPE_CHECKING:

@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from brachiation_mj._checks import Progress, check_number, check_seed, report
+from brachiation_mj.checks import Progress, check_number, check_seed, report
 from brachiation_mj.studies.atlas_store import AXES, STATUS_CODES, AtlasStore, Grid, WorkUnit, open_dataset
 
 #: Starting guesses of each re-solve (the fixed-T solve's multi-start).

@@ -27,7 +27,7 @@ from dataclasses import asdict, dataclass, field
 import mujoco
 import numpy as np
 
-from brachiation_mj._checks import Progress, check_seed, report
+from brachiation_mj.checks import Progress, check_seed, report
 from brachiation_mj.mjcf.conventions import paper_mass_matrix, set_state, to_mujoco, to_paper
 from brachiation_mj.mjcf.loader import load_model
 from brachiation_mj.robot import dynamics, printed

@@ -18,7 +18,7 @@ from dataclasses import asdict, dataclass, field
 import mujoco
 import numpy as np
 
-from brachiation_mj._checks import check_int, check_seed
+from brachiation_mj.checks import check_int, check_seed
 from brachiation_mj.mjcf.conventions import PAPER_FROM_MJ
 from brachiation_mj.robot import flight
 from brachiation_mj.robot.params import PAPER_ROBOT, RobotParams

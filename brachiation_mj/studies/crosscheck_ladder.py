@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING
 import mujoco
 import numpy as np
 
-from brachiation_mj._checks import Progress, check_int, check_seed, report
+from brachiation_mj.checks import Progress, check_int, check_seed, report
 from brachiation_mj.errors import ModelFileError
 from brachiation_mj.mjcf.conventions import ACTUATORS, to_mujoco, to_paper
 from brachiation_mj.robot import dynamics

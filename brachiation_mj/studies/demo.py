@@ -24,9 +24,9 @@ from typing import Any
 
 import numpy as np
 
-from brachiation_mj._checks import Progress
-from brachiation_mj._checks import report as report_progress
 from brachiation_mj.atomic import atomic_directory
+from brachiation_mj.checks import Progress
+from brachiation_mj.checks import report as report_progress
 from brachiation_mj.robot.params import PAPER_MOTOR, PAPER_ROBOT, SWING_TIME
 
 #: Stages in order, for progress reporting.
@@ -100,8 +100,8 @@ def run_demo(
     written in real time and played ``slowmo`` times slower (named
     e.g. ``swing_stick_4x.mp4``; the overlay states the factor): a 0.63 s swing is 38 frames
     at 60 fps in real time, too fast to follow the shoulders."""
-    from brachiation_mj._checks import check_number, check_seed
     from brachiation_mj.atomic import check_output
+    from brachiation_mj.checks import check_number, check_seed
 
     check_number("slowmo", slowmo, low=1.0, high=100.0)
     seed = check_seed("seed", seed)

@@ -41,7 +41,7 @@ from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from brachiation_mj._checks import Progress, check_int, check_positive, report
+from brachiation_mj.checks import Progress, check_int, check_positive, report
 from brachiation_mj.errors import BrachiationError, ParameterError
 from brachiation_mj.planning.overrides import with_overrides
 

@@ -22,7 +22,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-from brachiation_mj._checks import check_int, check_number
+from brachiation_mj.checks import check_int, check_number
 from brachiation_mj.errors import ParameterError
 from brachiation_mj.planning.gaps import check_hand, swing_gap
 from brachiation_mj.robot.params import PAPER_ROBOT, RobotParams, bar_spacing

@@ -35,7 +35,7 @@ from typing import Any
 
 import numpy as np
 
-from brachiation_mj._checks import (
+from brachiation_mj.checks import (
     Progress,
     check_choice,
     check_int,

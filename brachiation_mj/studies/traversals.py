@@ -18,7 +18,7 @@ from __future__ import annotations
 import time
 from typing import Any
 
-from brachiation_mj._checks import Progress, check_int, check_seed
+from brachiation_mj.checks import Progress, check_int, check_seed
 from brachiation_mj.errors import ParameterError
 from brachiation_mj.sim import swing_plans
 from brachiation_mj.sim.gait import GaitConfig, make_config, run_gait

@@ -50,7 +50,7 @@ from dm_control.rl import control
 from dm_control.suite import base
 from dm_env import specs
 
-from brachiation_mj._checks import check_environment_kwargs, check_int, check_nonnegative, check_positive, check_random
+from brachiation_mj.checks import check_environment_kwargs, check_int, check_nonnegative, check_positive, check_random
 from brachiation_mj.errors import ParameterError
 from brachiation_mj.mjcf.conventions import ACTUATORS
 from brachiation_mj.mjcf.hands import CAPTURE_RADIUS, MAX_GRASP_SPEED

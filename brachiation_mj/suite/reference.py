@@ -16,7 +16,7 @@ import dataclasses
 import dm_env
 import numpy as np
 
-from brachiation_mj._checks import Progress, check_choice, check_int, check_seed, report
+from brachiation_mj.checks import Progress, check_choice, check_int, check_seed, report
 from brachiation_mj.control.choice import CONTROLLERS, DEFAULT_CONTROLLER
 from brachiation_mj.control.choice import make as make_controller
 from brachiation_mj.errors import ParameterError

@@ -70,7 +70,7 @@ from dm_control.suite import base
 from dm_control.utils import containers
 from dm_env import specs
 
-from brachiation_mj._checks import (
+from brachiation_mj.checks import (
     check_environment_kwargs,
     check_int,
     check_nonnegative,

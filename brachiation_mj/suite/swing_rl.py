@@ -34,7 +34,7 @@ from collections.abc import Callable
 import numpy as np
 from dm_control.rl import control
 
-from brachiation_mj._checks import check_environment_kwargs
+from brachiation_mj.checks import check_environment_kwargs
 from brachiation_mj.mjcf.hands import CAPTURE_RADIUS, MAX_GRASP_SPEED
 from brachiation_mj.robot.params import DT
 from brachiation_mj.suite.physics import Physics

@@ -19,7 +19,7 @@ import math
 
 import numpy as np
 
-from brachiation_mj._checks import check_int, check_positive, check_seed, report
+from brachiation_mj.checks import check_int, check_positive, check_seed, report
 from brachiation_mj.errors import ParameterError
 from brachiation_mj.mjcf.conventions import to_paper
 from brachiation_mj.sysid.identification import IdentifyConfig, Problem, prepare, rollout

@@ -39,7 +39,7 @@ from typing import TYPE_CHECKING
 import mujoco
 import numpy as np
 
-from brachiation_mj._checks import check_int, check_nonnegative, check_positive
+from brachiation_mj.checks import check_int, check_nonnegative, check_positive
 from brachiation_mj.errors import BrachiationError, ParameterError
 from brachiation_mj.mjcf.conventions import to_mujoco, to_paper
 from brachiation_mj.sysid.log import Log
@@ -431,7 +431,7 @@ def identify(
 ) -> Identification:
     """Identify ``names`` of the plant from ``logs``, starting from (and keeping undetermined
     parameters at) ``prior``. ``progress(done, total, what)`` is told of the stages."""
-    from brachiation_mj._checks import report
+    from brachiation_mj.checks import report
     from brachiation_mj.sysid import identifiability
 
     names = [n for n in check_names(names)]

@@ -21,7 +21,7 @@ import math
 import mujoco
 import numpy as np
 
-from brachiation_mj._checks import check_nonnegative
+from brachiation_mj.checks import check_nonnegative
 from brachiation_mj.errors import ModelFileError, ParameterError
 from brachiation_mj.mjcf.conventions import ACTUATORS
 from brachiation_mj.mjcf.ladder import Ladder

@@ -18,7 +18,7 @@ import dataclasses
 import mujoco
 import numpy as np
 
-from brachiation_mj._checks import check_nonnegative, check_seed
+from brachiation_mj.checks import check_nonnegative, check_seed
 from brachiation_mj.errors import ParameterError
 from brachiation_mj.mjcf.conventions import to_paper
 from brachiation_mj.sim import scenario as scenarios

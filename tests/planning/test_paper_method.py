@@ -253,7 +253,7 @@ def test_score_of_any_trajectory_matches_rollout():
 
 
 def test_search_is_seeded_and_reports_progress():
-    from brachiation_mj._checks import tqdm_progress
+    from brachiation_mj.checks import tqdm_progress
 
     calls = []
 

@@ -16,7 +16,7 @@ import pytest
 
 pytest.importorskip("distributed", reason="dask.distributed is the optional [sweep] extra")
 
-from brachiation_mj._checks import tqdm_progress  # noqa: E402
+from brachiation_mj.checks import tqdm_progress  # noqa: E402
 from brachiation_mj.errors import ParameterError  # noqa: E402
 from brachiation_mj.studies import engine  # noqa: E402
 

@@ -69,7 +69,7 @@ def _run_ladder(args: argparse.Namespace) -> int:
     else:
         from tqdm import tqdm
 
-        from brachiation_mj._checks import tqdm_progress
+        from brachiation_mj.checks import tqdm_progress
 
         with tqdm(total=4, desc="crosscheck --ladder", file=sys.stderr) as bar:
             report = crosscheck_ladder.run_ladder(states=args.states, seed=args.seed, progress=tqdm_progress(bar))

@@ -38,7 +38,7 @@ def run(args: argparse.Namespace) -> int:
     start = time.perf_counter()
     total = len(demo.STAGES)
 
-    def progress(done: int, total_: int | None, stage: str) -> None:  # _checks.Progress
+    def progress(done: int, total_: int | None, stage: str) -> None:  # checks.Progress
         if not args.json:
             k = done + 1
             print(f"[{k}/{total}] {stage}  ({time.perf_counter() - start:5.1f} s)", file=sys.stderr, flush=True)

@@ -111,7 +111,7 @@ def run(args: argparse.Namespace) -> int:
     from brachiation_mj.cli.commands.train import require_rl
 
     require_rl()
-    from brachiation_mj._checks import check_episode_seeds
+    from brachiation_mj.checks import check_episode_seeds
 
     seed, episodes = check_episode_seeds(args.seed, args.episodes)
     if args.policy is not None:

@@ -43,8 +43,8 @@ def run(args: argparse.Namespace) -> int:
     to ``args.out``; print its duration (s), peak voltages (V) and condition number. Returns 0."""
     from tqdm import tqdm
 
-    from brachiation_mj._checks import tqdm_progress
     from brachiation_mj.atomic import check_output
+    from brachiation_mj.checks import tqdm_progress
     from brachiation_mj.cli.plant_options import resolve_params
     from brachiation_mj.sysid.excitation import ExcitationConfig, design
     from brachiation_mj.sysid.schedule import write_schedule

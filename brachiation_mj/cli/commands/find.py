@@ -126,7 +126,7 @@ def _progress(quiet: bool):
         return None, None
     from tqdm import tqdm
 
-    from brachiation_mj._checks import tqdm_progress
+    from brachiation_mj.checks import tqdm_progress
 
     bar = tqdm(file=sys.stderr, leave=False)
     return bar, tqdm_progress(bar)
@@ -170,8 +170,8 @@ def run(args: argparse.Namespace) -> int:
         hand != 2 or spacing is not None or height != 0.0 or tilt != (0.0, 0.0) or args.dock_time is not None
     ):
         raise ParameterError("--hand, --spacing, --height, --tilt and --dock-time are for --method collocation only")
-    from brachiation_mj._checks import check_seed
     from brachiation_mj.atomic import check_output
+    from brachiation_mj.checks import check_seed
 
     check_knots(args.knots)  # these before the progress bar, so an error is a line of its own
     check_seed("--seed", args.seed)

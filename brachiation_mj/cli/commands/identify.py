@@ -54,8 +54,8 @@ def run(args: argparse.Namespace) -> int:
     the prior and the rms errors (``--json``: the identification). Returns 0."""
     from tqdm import tqdm
 
-    from brachiation_mj._checks import tqdm_progress
     from brachiation_mj.atomic import check_output
+    from brachiation_mj.checks import tqdm_progress
     from brachiation_mj.sysid.identification import IdentifyConfig, Problem, identify, sysid
     from brachiation_mj.sysid.log import read_log
     from brachiation_mj.sysid.params_file import load_params, save_params

@@ -88,7 +88,7 @@ def add_parser(subparsers) -> None:
 def _check(args) -> LadderVideoOptions | None:
     import math
 
-    from brachiation_mj._checks import check_episode_seeds
+    from brachiation_mj.checks import check_episode_seeds
     from brachiation_mj.errors import ParameterError
 
     if args.bars < 3:
@@ -153,7 +153,7 @@ def run(args: argparse.Namespace) -> int:
     JSON object). Returns 0."""
     from tqdm import tqdm
 
-    from brachiation_mj._checks import tqdm_progress
+    from brachiation_mj.checks import tqdm_progress
     from brachiation_mj.sim import gait
     from brachiation_mj.sim.gait_result import ACROMONK_COST_OF_TRANSPORT, RICMONK_COST_OF_TRANSPORT, GaitEvaluation
     from brachiation_mj.sim.scenario import levels_dict

@@ -70,7 +70,7 @@ def controllers(text: str) -> tuple[str, ...]:
 def config(args: argparse.Namespace):
     """The run's :class:`~brachiation_mj.studies.realaigym.protocol.Config` from the flags
     (ParameterError naming a bad value)."""
-    from brachiation_mj._checks import check_choice
+    from brachiation_mj.checks import check_choice
     from brachiation_mj.studies.realaigym.criteria import LEVELS
     from brachiation_mj.studies.realaigym.protocol import Config
 
@@ -123,8 +123,8 @@ def run(args: argparse.Namespace) -> int:
     """Run the protocol the flags describe; print the table (or ``--json``), write ``--plot``."""
     from tqdm import tqdm
 
-    from brachiation_mj._checks import tqdm_progress
     from brachiation_mj.atomic import check_output
+    from brachiation_mj.checks import tqdm_progress
     from brachiation_mj.cli.commands.simulate import swing_trajectory
     from brachiation_mj.studies.realaigym import protocol
 

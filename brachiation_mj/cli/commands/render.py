@@ -106,7 +106,7 @@ def run(args) -> int:
     if not args.json:
         from tqdm import tqdm
 
-        def progress(done: int, total: int | None, what: str) -> None:  # _checks.Progress
+        def progress(done: int, total: int | None, what: str) -> None:  # checks.Progress
             if not bars:  # created on the first frame, so errors before it print no bar
                 bars.append(tqdm(total=total, unit="frame", desc="render", file=sys.stderr, leave=False))
             bars[0].update(done - bars[0].n)

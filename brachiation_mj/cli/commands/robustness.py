@@ -107,8 +107,8 @@ def run(args: argparse.Namespace) -> int:
         return protocol_args.run(args)
     from tqdm import tqdm
 
-    from brachiation_mj._checks import check_episode_seeds, tqdm_progress
     from brachiation_mj.atomic import check_output
+    from brachiation_mj.checks import check_episode_seeds, tqdm_progress
     from brachiation_mj.cli.commands.simulate import swing_trajectory
     from brachiation_mj.errors import ParameterError
     from brachiation_mj.sim.scenario import levels_dict

@@ -89,7 +89,7 @@ def run(args: argparse.Namespace) -> int:
     time and impact speed ranges and the failures (``--json``: the evaluation). Returns 0."""
     from tqdm import tqdm
 
-    from brachiation_mj._checks import check_episode_seeds, tqdm_progress
+    from brachiation_mj.checks import check_episode_seeds, tqdm_progress
     from brachiation_mj.suite import reference
 
     params, plant = resolve_params(args), resolve_plant(args)  # a bad file refused before any work

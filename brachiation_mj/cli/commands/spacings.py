@@ -57,7 +57,7 @@ def run(args: argparse.Namespace) -> int:
     if not args.json:
         from tqdm import tqdm
 
-        from brachiation_mj._checks import tqdm_progress
+        from brachiation_mj.checks import tqdm_progress
 
         bar = tqdm(unit="gap", desc="spacings", file=sys.stderr)
         progress = tqdm_progress(bar)

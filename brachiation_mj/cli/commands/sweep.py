@@ -76,7 +76,7 @@ def run_verify(args: argparse.Namespace) -> int:
     if not args.json:
         from tqdm import tqdm
 
-        from brachiation_mj._checks import tqdm_progress
+        from brachiation_mj.checks import tqdm_progress
 
         bar = tqdm(unit="pt", desc="verify", file=sys.stderr)
         progress = tqdm_progress(bar)
@@ -124,7 +124,7 @@ def run(args: argparse.Namespace) -> int:
     if not args.json:
         from tqdm import tqdm
 
-        from brachiation_mj._checks import tqdm_progress
+        from brachiation_mj.checks import tqdm_progress
 
         bar = tqdm(total=grid.size, unit="pt", desc="sweep", file=sys.stderr, smoothing=0.05)
         progress = tqdm_progress(bar)

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from brachiation_mj._checks import Progress, check_int, check_positive, check_T_range
+from brachiation_mj.checks import Progress, check_int, check_positive, check_T_range
 from brachiation_mj.errors import ParameterError
 from brachiation_mj.planning.collocation.problem import (
     CollocationProblem,

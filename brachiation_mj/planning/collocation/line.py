@@ -41,7 +41,7 @@ import time
 from dataclasses import dataclass, field
 from typing import Any
 
-from brachiation_mj._checks import Progress, check_int, check_seed, check_T_range, report
+from brachiation_mj.checks import Progress, check_int, check_seed, check_T_range, report
 from brachiation_mj.errors import ParameterError
 from brachiation_mj.planning.collocation.branch import (
     Branch,

@@ -39,7 +39,7 @@ from typing import Any, Literal
 import casadi as ca
 import numpy as np
 
-from brachiation_mj._checks import check_choice
+from brachiation_mj.checks import check_choice
 from brachiation_mj.planning.collocation import cache as solver_cache
 from brachiation_mj.planning.collocation.cache import SolverFunctions
 from brachiation_mj.planning.collocation.clearance import (

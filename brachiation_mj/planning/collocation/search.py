@@ -6,7 +6,7 @@ from __future__ import annotations
 import time
 from typing import Any, NamedTuple
 
-from brachiation_mj._checks import Progress, check_choice, check_int, check_seed, check_T_range
+from brachiation_mj.checks import Progress, check_choice, check_int, check_seed, check_T_range
 from brachiation_mj.planning.collocation.branch import window_result
 from brachiation_mj.planning.collocation.fixed_time import solve_fixed
 from brachiation_mj.planning.collocation.problem import (

@@ -43,7 +43,7 @@ from typing import Any
 
 import numpy as np
 
-from brachiation_mj._checks import Progress, check_int, check_seed, check_T_range, report
+from brachiation_mj.checks import Progress, check_int, check_seed, check_T_range, report
 from brachiation_mj.errors import ParameterError
 from brachiation_mj.planning.collocation.branch import stretched
 from brachiation_mj.planning.collocation.fixed_time import solve_fixed

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from brachiation_mj._checks import check_int, check_seed
+from brachiation_mj.checks import check_int, check_seed
 from brachiation_mj.planning.collocation.problem import (
     CollocationProblem,
     problem,

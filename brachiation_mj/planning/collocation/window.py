@@ -16,7 +16,7 @@ import time
 from dataclasses import dataclass
 from typing import Any
 
-from brachiation_mj._checks import check_T_range
+from brachiation_mj.checks import check_T_range
 from brachiation_mj.planning.collocation.played import refine
 from brachiation_mj.planning.collocation.problem import CollocationProblem
 from brachiation_mj.planning.collocation.result import CollocationResult, ScanPoint, measure

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-from brachiation_mj._checks import check_choice, check_int, check_positive
+from brachiation_mj.checks import check_choice, check_int, check_positive
 from brachiation_mj.errors import StateError
 from brachiation_mj.robot.params import FINAL_POSTURE, INITIAL_POSTURE, SWING_TIME
 

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from brachiation_mj._checks import check_choice, check_int
+from brachiation_mj.checks import check_choice, check_int
 from brachiation_mj.errors import StateError
 from brachiation_mj.planning import metrics
 from brachiation_mj.planning.metrics import Weights, default_weights

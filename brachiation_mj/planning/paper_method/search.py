@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 from scipy.optimize import minimize
 
-from brachiation_mj._checks import (
+from brachiation_mj.checks import (
     Progress,
     check_choice,
     check_int,
@@ -146,7 +146,7 @@ def find(
     (rad, each via point), rolled out in batches; the ``n_starts`` best are each refined with
     SLSQP on E1 + E2 in epigraph form (bounds kept; central-difference gradients, one batch
     of 2K+1 rollouts per evaluation) and the smallest E1 + E2 found is kept.
-    ``progress(done, total, what)`` (:class:`brachiation_mj._checks.Progress`) is called with
+    ``progress(done, total, what)`` (:class:`brachiation_mj.checks.Progress`) is called with
     the rollouts done and an estimate of the total (refinements assumed ~100 evaluations;
     where they take more, the total grows with what is done).
     """

@@ -45,7 +45,7 @@ import dataclasses
 
 import numpy as np
 
-from brachiation_mj._checks import check_choice, check_int, check_number
+from brachiation_mj.checks import check_choice, check_int, check_number
 from brachiation_mj.errors import ParameterError
 from brachiation_mj.robot.params import PAPER_MOTOR
 from brachiation_mj.sim.scenario import BODIES

@@ -26,7 +26,7 @@ import math
 
 import numpy as np
 
-from brachiation_mj._checks import check_choice, check_int, check_number, check_seed
+from brachiation_mj.checks import check_choice, check_int, check_number, check_seed
 from brachiation_mj.errors import ParameterError
 from brachiation_mj.studies.realaigym.criteria import (
     PARAMETERS,

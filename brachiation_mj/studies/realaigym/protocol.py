@@ -42,7 +42,7 @@ from typing import Any
 
 import numpy as np
 
-from brachiation_mj._checks import Progress, check_choice, check_int, check_number, check_seed
+from brachiation_mj.checks import Progress, check_choice, check_int, check_number, check_seed
 from brachiation_mj.errors import ParameterError
 from brachiation_mj.planning.trajectory import Trajectory
 from brachiation_mj.studies.realaigym import episode as ep

@@ -13,7 +13,7 @@ from collections.abc import Iterable, Mapping
 
 import numpy as np
 
-from brachiation_mj._checks import check_choice
+from brachiation_mj.checks import check_choice
 from brachiation_mj.errors import ParameterError
 from brachiation_mj.studies.realaigym.criteria import CRITERIA, PASS_SHARE
 

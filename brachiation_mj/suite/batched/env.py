@@ -25,7 +25,7 @@ import numpy as np
 from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 
-from brachiation_mj._checks import MAX_SEED, check_choice, check_int
+from brachiation_mj.checks import MAX_SEED, check_choice, check_int
 from brachiation_mj.errors import ParameterError, StateError
 from brachiation_mj.mjcf import conventions as bm_model
 from brachiation_mj.suite import task_defaults

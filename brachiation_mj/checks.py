@@ -19,6 +19,23 @@ import numpy as np
 
 from brachiation_mj.errors import ParameterError
 
+__all__ = [
+    "MAX_SEED",
+    "Progress",
+    "check_T_range",
+    "check_choice",
+    "check_environment_kwargs",
+    "check_episode_seeds",
+    "check_int",
+    "check_nonnegative",
+    "check_number",
+    "check_positive",
+    "check_random",
+    "check_seed",
+    "report",
+    "tqdm_progress",
+]
+
 
 class Progress(Protocol):
     """``progress(done, total, what)``: ``done`` units of ``total`` (None if unknown) finished."""
