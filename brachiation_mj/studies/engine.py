@@ -224,14 +224,14 @@ def client(
         try:
             yield cl, _info(cl, local=True)
         finally:
-            _quiet_heartbeats(cl)
+            quiet_heartbeats(cl)
             cl.close()
     finally:
         cluster.close()
 
 
 #: Seconds a LocalCluster's workers wait, their heartbeats stopped, before the cluster closes
-#: (:func:`_quiet_heartbeats`): many times a heartbeat's round trip on a LocalCluster (the
+#: (:func:`quiet_heartbeats`): many times a heartbeat's round trip on a LocalCluster (the
 #: workers' ``latency``, milliseconds).
 HEARTBEAT_SETTLE_S: float = 0.1
 
@@ -241,7 +241,7 @@ async def _stop_heartbeat(dask_worker: Any) -> None:
     await asyncio.sleep(HEARTBEAT_SETTLE_S)  # a heartbeat already sent gets its answer
 
 
-def _quiet_heartbeats(cl: Any) -> None:
+def quiet_heartbeats(cl: Any) -> None:
     """Stop the heartbeats of a LocalCluster's workers before it closes. A worker's close
     closes its connections to the scheduler (``Worker.close``: ``self.rpc.close()``), and a
     heartbeat sent just before then failed with ``ERROR:distributed.worker:Failed to communicate

@@ -93,7 +93,7 @@ def with_level(scenario: sc.Scenario, factor: str, level: float) -> sc.Scenario:
     return dataclasses.replace(scenario, **change)
 
 
-def _task_scenario(scenario: sc.Scenario) -> sc.Scenario:
+def task_scenario(scenario: sc.Scenario) -> sc.Scenario:
     """What the task draws (model and start); sensing and delay stay on the policy side."""
     return dataclasses.replace(scenario, encoder=0, delay=0.0)
 
@@ -126,13 +126,14 @@ class Episode:
 _ENVS: dict[Any, Any] = {}
 
 
-def _env(task_scenario: sc.Scenario, plant: Plant | None = None):
-    """One environment per task scenario and plant per process (reseeded per episode)."""
+def process_env(drawn: sc.Scenario, plant: Plant | None = None):
+    """The ``swing_grasp`` environment of this process for a task scenario (``drawn``, what the
+    task draws: :func:`task_scenario`) and ``plant``: built once, reseeded per episode."""
     from brachiation_mj import suite
 
-    key = task_scenario if plant is None else (task_scenario, plant)
+    key = drawn if plant is None else (drawn, plant)
     if key not in _ENVS:
-        kwargs = {"random": 0, "randomize": task_scenario}
+        kwargs = {"random": 0, "randomize": drawn}
         if plant is not None:
             kwargs["params"] = plant
         _ENVS[key] = suite.load("brachiation", "swing_grasp", task_kwargs=kwargs)
@@ -179,7 +180,7 @@ def run_chunk(unit: tuple, fast: bool = True) -> list[Episode]:
     (None or left out: the paper's)."""
     trajectory, name, scenario, items, sensing = unit[:5]
     plant = unit[5] if len(unit) > 5 else None
-    env = _env(_task_scenario(scenario), plant)
+    env = process_env(task_scenario(scenario), plant)
     ctrl = _make(name, trajectory)
     policy = SensedPolicy(
         env.physics,
@@ -201,7 +202,7 @@ def run_episode(controller, scenario: sc.Scenario, seed: int, **sensing):
     env = suite.load(
         "brachiation",
         "swing_grasp",
-        task_kwargs={"random": check_seed("seed", seed), "randomize": _task_scenario(scenario)},
+        task_kwargs={"random": check_seed("seed", seed), "randomize": task_scenario(scenario)},
     )
     policy = SensedPolicy(
         env.physics,
@@ -600,9 +601,11 @@ __all__ = [
     "make_controller",
     "plot_results",
     "plot_sweep",
+    "process_env",
     "replay",
     "run_chunk",
     "run_episode",
     "sweep",
+    "task_scenario",
     "with_level",
 ]

@@ -51,7 +51,7 @@ def run(quick: bool = False) -> list[dict]:
     assert fast == ref == list(serial[0].episodes[:n]), "the lean loop differs from dm_control's"
     # the floor: MuJoCo alone, as many steps (mj_step + mj_step1, the legacy RK4 step)
     steps = sum(round(e.time_s / DT) for e in fast)
-    env = robustness._env(robustness._task_scenario(sc.REALISTIC))
+    env = robustness.process_env(robustness.task_scenario(sc.REALISTIC))
     m, d = env.physics.model.ptr, env.physics.data.ptr
     env.reset()
     t0 = time.perf_counter()

@@ -75,18 +75,18 @@ def _heartbeat_running(dask_worker=None):
 
 def test_local_cluster_workers_stop_their_heartbeats_before_it_closes(capfd, monkeypatch):
     """Leaving engine.client, a LocalCluster's workers stop sending heartbeats before the cluster
-    closes (engine._quiet_heartbeats): a heartbeat in flight as a worker closed its connections
+    closes (engine.quiet_heartbeats): a heartbeat in flight as a worker closed its connections
     logged dask's "Failed to communicate with scheduler during heartbeat" and a traceback.
     Inside: running on both workers; at the close, after the quieting: stopped on both; and the
     close leaves stderr without a line of dask's."""
-    quiet = engine._quiet_heartbeats
+    quiet = engine.quiet_heartbeats
     at_close = []
 
     def quiet_and_look(cl):
         quiet(cl)
         at_close.append(cl.run(_heartbeat_running))
 
-    monkeypatch.setattr(engine, "_quiet_heartbeats", quiet_and_look)
+    monkeypatch.setattr(engine, "quiet_heartbeats", quiet_and_look)
     with engine.client(workers=2) as (cl, _):
         inside = cl.run(_heartbeat_running)
     assert list(inside.values()) == [True, True]

@@ -28,7 +28,7 @@ def _final(env) -> tuple:
 def _both(traj, controller: str, scenario: sc.Scenario, seed: int, **sensing):
     """(reference, lean): the final time, state, control and outcome of episode ``seed``."""
     env = suite.load(
-        "brachiation", "swing_grasp", task_kwargs={"random": seed, "randomize": rb._task_scenario(scenario)}
+        "brachiation", "swing_grasp", task_kwargs={"random": seed, "randomize": rb.task_scenario(scenario)}
     )
     policy = SensedPolicy(
         env.physics,
