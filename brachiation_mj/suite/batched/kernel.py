@@ -44,6 +44,21 @@ _P = ctypes.c_void_p
 _LIB: ctypes.CDLL | None = None
 _MISSING: str | None = None  # why the library could not be loaded, once tried
 
+_I, _I8, _I32, _I64, _D = ctypes.c_int, ctypes.c_int8, ctypes.c_int32, ctypes.c_int64, ctypes.c_double
+#: kernel.c's functions (besides ``vk_source_sha256``, read first): the return type and the
+#: argument types of each, in its C signature's order.
+_SIGNATURES: dict[str, tuple[type | None, list[type]]] = {
+    "cf_clear_steps": (None, [_P, _I, _P, _P, _P, _P, _P, _P]),
+    "vk_actions": (_I, [_I, _P, _P, _P, _I, _P]),
+    "vk_prepare": (_I, [_P, _I, _P, _P, _P, _I, _P, _I, _I, _P, _I, _P, _P, _P, _P, _P, _P, _I, _P, _I32, _P]),
+    "vk_detect": (_I, [_I, _P, _P]),
+    "vk_post": (_I, [_P, _I, _P, _P, _P, _I, _D, _P, _P, _P, _I32, _P, _P, _P, _P, _I, _P]),
+    "vk_end": (None, [_I, _P, _P, _I8, _I8, _P, _D, _P, _P, _P]),
+    "vk_sincos": (None, [_I64, _P, _P, _P]),
+    "vk_observe": (None, [_I, _P]),
+    "vk_reward_arg": (None, [_I, _P, _P, _I8, _D, _D, _P]),
+}
+
 
 class _Bound(ctypes.Structure):
     """``bound_t`` of kernel.c."""
@@ -179,47 +194,10 @@ def library() -> ctypes.CDLL:
                 f"{SOURCE.name} (an editable install older than its source: pip install -e . again)"
             )
             raise OSError(_MISSING)
-        lib.cf_clear_steps.restype = None
-        lib.cf_clear_steps.argtypes = [_P, ctypes.c_int, _P, _P, _P, _P, _P, _P]
-        i, i8, d = ctypes.c_int, ctypes.c_int8, ctypes.c_double
-        lib.vk_actions.restype = i
-        lib.vk_actions.argtypes = [i, _P, _P, _P, i, _P]
-        lib.vk_prepare.restype = i
-        lib.vk_prepare.argtypes = [
-            _P,
-            i,
-            _P,
-            _P,
-            _P,
-            i,
-            _P,
-            i,
-            i,
-            _P,
-            i,
-            _P,
-            _P,
-            _P,
-            _P,
-            _P,
-            _P,
-            i,
-            _P,
-            ctypes.c_int32,
-            _P,
-        ]
-        lib.vk_detect.restype = i
-        lib.vk_detect.argtypes = [i, _P, _P]
-        lib.vk_post.restype = i
-        lib.vk_post.argtypes = [_P, i, _P, _P, _P, i, d, _P, _P, _P, ctypes.c_int32, _P, _P, _P, _P, i, _P]
-        lib.vk_end.restype = None
-        lib.vk_end.argtypes = [i, _P, _P, i8, i8, _P, d, _P, _P, _P]
-        lib.vk_sincos.restype = None
-        lib.vk_sincos.argtypes = [ctypes.c_int64, _P, _P, _P]
-        lib.vk_observe.restype = None
-        lib.vk_observe.argtypes = [i, _P]
-        lib.vk_reward_arg.restype = None
-        lib.vk_reward_arg.argtypes = [i, _P, _P, i8, d, d, _P]
+        for name, (restype, argtypes) in _SIGNATURES.items():
+            function = getattr(lib, name)
+            function.restype = restype
+            function.argtypes = argtypes
         _LIB = lib
     return _LIB
 

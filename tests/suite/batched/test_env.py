@@ -250,40 +250,64 @@ def test_bad_input_raises_parameter_errors():
         env.step(np.zeros((3, 2)))
 
 
+class _BoundRig:
+    """The batch model, its contact-free bound, a data stepped with contacts and one stepped
+    without them (on a copy of the model with the bound's stages off)."""
+
+    def __init__(self):
+        import mujoco
+
+        from brachiation_mj.suite.batched.contact_bound import ContactFreeSteps
+        from brachiation_mj.suite.batched.model import batch_model
+
+        self.model = batch_model()
+        link2 = np.array([self.model.geom(n).id for n in ("hook2", "arm2_collision")])
+        self.bound = ContactFreeSteps(self.model, link2)
+        self.with_contacts, self.without = mujoco.MjData(self.model), mujoco.MjData(self.model)
+        self.free_model = batch_model()
+        self.free_model.opt.disableflags |= int(self.bound.FLAGS)
+
+    def place(self, q, qd, ctrl=None) -> None:
+        """Both datas at (q, qd) with ``ctrl`` (None: zero); the one with contacts forwarded."""
+        import mujoco
+
+        for d in (self.with_contacts, self.without):
+            mujoco.mj_resetData(self.model, d)
+            d.qpos[:], d.qvel[:] = q, qd
+            if ctrl is not None:
+                d.ctrl[:] = ctrl
+        mujoco.mj_forward(self.model, self.with_contacts)
+
+    def state(self) -> tuple:
+        """The bound's arguments for the data with contacts (a batch of one, not grasped)."""
+        d = self.with_contacts
+        return d.geom_xpos[None], d.geom_xmat[None], d.qvel[None], np.array([False])
+
+    def assert_same_without_contacts(self) -> None:
+        """The step with contacts found none and equals the step without them bit for bit."""
+        assert self.with_contacts.ncon == 0
+        np.testing.assert_array_equal(self.with_contacts.qpos, self.without.qpos)
+        np.testing.assert_array_equal(self.with_contacts.qvel, self.without.qvel)
+
+
 def test_contact_free_bound_is_conservative():
     # Random postures and velocities up to 10 rad/s: wherever the bound says "far", a step with
     # contacts equals the step without them bit for bit, and nothing touches a bar at its end.
     import mujoco
 
-    from brachiation_mj.suite.batched.contact_bound import ContactFreeSteps
-    from brachiation_mj.suite.batched.model import batch_model
-
-    model = batch_model()
-    link2 = np.array([model.geom(n).id for n in ("hook2", "arm2_collision")])
-    bound = ContactFreeSteps(model, link2)
-    with_contacts, without = mujoco.MjData(model), mujoco.MjData(model)
-    free_model = batch_model()
-    free_model.opt.disableflags |= int(bound.FLAGS)
+    rig = _BoundRig()
     rng = np.random.RandomState(0)
     far_count = near_touching = 0
     for _ in range(600):
-        q, qd = rng.uniform(-np.pi, np.pi, 3), rng.uniform(-10.0, 10.0, 3)
-        for d in (with_contacts, without):
-            mujoco.mj_resetData(model, d)
-            d.qpos[:], d.qvel[:] = q, qd
-        mujoco.mj_forward(model, with_contacts)
-        far = bound.far(
-            with_contacts.geom_xpos[None], with_contacts.geom_xmat[None], with_contacts.qvel[None], np.array([False])
-        )[0]
-        mujoco.mj_step(model, with_contacts)
-        mujoco.mj_step1(model, with_contacts)
+        rig.place(rng.uniform(-np.pi, np.pi, 3), rng.uniform(-10.0, 10.0, 3))
+        far = rig.bound.far(*rig.state())[0]
+        mujoco.mj_step(rig.model, rig.with_contacts)
+        mujoco.mj_step1(rig.model, rig.with_contacts)
         if far:
             far_count += 1
-            mujoco.mj_step(free_model, without)
-            assert with_contacts.ncon == 0
-            np.testing.assert_array_equal(with_contacts.qpos, without.qpos)
-            np.testing.assert_array_equal(with_contacts.qvel, without.qvel)
-        elif with_contacts.ncon:
+            mujoco.mj_step(rig.free_model, rig.without)
+            rig.assert_same_without_contacts()
+        elif rig.with_contacts.ncon:
             near_touching += 1
     assert 100 < far_count < 600 and near_touching > 10, (far_count, near_touching)
 
@@ -295,49 +319,27 @@ def test_multi_step_contact_free_bound_is_conservative():
     # bit for bit and finds no contact at its end.
     import mujoco
 
-    from brachiation_mj.suite.batched.contact_bound import ContactFreeSteps
-    from brachiation_mj.suite.batched.model import batch_model
-
-    model = batch_model()
-    link2 = np.array([model.geom(n).id for n in ("hook2", "arm2_collision")])
-    bound = ContactFreeSteps(model, link2)
-    with_contacts, without = mujoco.MjData(model), mujoco.MjData(model)
-    free_model = batch_model()
-    free_model.opt.disableflags |= int(bound.FLAGS)
+    rig = _BoundRig()
+    bound, model = rig.bound, rig.model
     rng = np.random.RandomState(1)
     covered = long_horizons = exceeded = 0
     dv_max = bound.h * bound.QDD_MAX
     for _ in range(400):
         q, qd = rng.uniform(-np.pi, np.pi, 3), rng.uniform(-10.0, 10.0, 3)
-        ctrl = rng.uniform(-1.0, 1.0, 2) * model.actuator_ctrlrange[:, 1]
-        for d in (with_contacts, without):
-            mujoco.mj_resetData(model, d)
-            d.qpos[:], d.qvel[:], d.ctrl[:] = q, qd, ctrl
-        mujoco.mj_forward(model, with_contacts)
-        k = int(
-            bound.clear_steps(
-                with_contacts.geom_xpos[None],
-                with_contacts.geom_xmat[None],
-                with_contacts.qvel[None],
-                np.array([False]),
-            )[0]
-        )
+        rig.place(q, qd, rng.uniform(-1.0, 1.0, 2) * model.actuator_ctrlrange[:, 1])
+        k = int(bound.clear_steps(*rig.state())[0])
         assert 0 <= k <= bound.MAX_STEPS
-        assert (k > 0) == bound.far(
-            with_contacts.geom_xpos[None], with_contacts.geom_xmat[None], with_contacts.qvel[None], np.array([False])
-        )[0]
+        assert (k > 0) == bound.far(*rig.state())[0]
         long_horizons += k >= 4
         for _ in range(k):
-            before = with_contacts.qvel[bound.dofs].copy()
-            mujoco.mj_step(model, with_contacts)
-            mujoco.mj_step(free_model, without)
-            if (np.abs(with_contacts.qvel[bound.dofs] - before) > dv_max).any():
+            before = rig.with_contacts.qvel[bound.dofs].copy()
+            mujoco.mj_step(model, rig.with_contacts)
+            mujoco.mj_step(rig.free_model, rig.without)
+            if (np.abs(rig.with_contacts.qvel[bound.dofs] - before) > dv_max).any():
                 exceeded += 1
                 break  # the env steps this one again with contacts and computes a new bound
-            mujoco.mj_step1(model, with_contacts)
-            assert with_contacts.ncon == 0
-            np.testing.assert_array_equal(with_contacts.qpos, without.qpos)
-            np.testing.assert_array_equal(with_contacts.qvel, without.qvel)
+            mujoco.mj_step1(model, rig.with_contacts)
+            rig.assert_same_without_contacts()
             covered += 1
     # seed 1: 85 bounds of 4 steps or more, 743 covered steps, 2 cut short by an acceleration
     assert long_horizons > 60 and covered > 600 and exceeded < 10, (long_horizons, covered, exceeded)
