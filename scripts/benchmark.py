@@ -101,9 +101,11 @@ def main(argv: list[str] | None = None) -> int:
         for row in mine:
             rows.append({"benchmark": name, **row})
             if not args.json:
+                ratio = row.get("ratio")
                 print(
                     f"[{name}] {row['name']}: {row['value']:.4g} {row['unit']}  |  baseline "
-                    f"{row['baseline_name']}: {row['baseline_value']:.4g}  |  ratio {row['ratio']:.3g}  "
+                    f"{row['baseline_name']}: {row['baseline_value']:.4g}  |  ratio "
+                    f"{'-' if ratio is None else format(ratio, '.3g')}  "
                     f"|  goal {row['goal']}: {'met' if row['met'] else 'NOT met'}",
                     flush=True,
                 )

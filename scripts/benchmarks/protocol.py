@@ -76,6 +76,7 @@ def retry_rows(trajectory) -> list[dict]:
         result = protocol.run(trajectory, cfg)
         for c in RETRY_CONTROLLERS:
             share = result.with_retry(c, "pulses")
+            first = result.first_attempt(c, "pulses")
             statuses: dict[str, int] = {}
             for r in result.records:
                 if r.controller == c and not r.grasped:
@@ -87,7 +88,8 @@ def retry_rows(trajectory) -> list[dict]:
                     "value": share,
                     "unit": "share",
                     "baseline_name": "grasped on the first attempt",
-                    "baseline_value": result.first_attempt(c, "pulses"),
+                    "baseline_value": first,
+                    "ratio": share / first if first > 0 else None,
                     "goal": f">= {RETRY_GOAL:g} with retries",
                     "met": share >= RETRY_GOAL,
                     "failures": statuses,
