@@ -5,12 +5,8 @@ The controller is ``tvlqr-predictor``, the protocol's slowest (it rolls the mode
 the delay at every step) and its best. The baseline, in the same run, is the same protocol
 played serially in this process (``workers=0``); ``--quick`` plays the delay and pulse
 criteria only. The load average at the start and the end is reported beside the figures:
-other jobs sharing the machine stretch wall time.
-
-A second row per retrying controller (:data:`RETRY_CONTROLLERS`) is the pulse criterion with
-retries (:data:`RETRY_ATTEMPTS` attempts in the 5 s episode) on the held-out seeds
-:data:`RETRY_SEEDS` (the pumping gain and the recovery's moves were tuned on seed 1000): the share of profiles that
-grasp in any attempt, the first-attempt share beside it, against the goal of 90 %.
+other jobs sharing the machine stretch wall time. The protocol's scores are the benchmark
+``protocol_scores``.
 """
 
 from __future__ import annotations
@@ -20,10 +16,6 @@ import time
 
 GOAL_S = 120.0
 CONTROLLER = "tvlqr-predictor"
-RETRY_CONTROLLERS = ("tvlqr-retry", "tvlqr-pump", "tvlqr-recover")
-RETRY_ATTEMPTS = 5
-RETRY_SEEDS = (2000, 3000)
-RETRY_GOAL = 0.90
 
 
 def _timed(trajectory, config) -> tuple[float, object]:
@@ -61,38 +53,4 @@ def run(quick: bool = False) -> list[dict]:
             "scores": result.scores(CONTROLLER),
             "load_average": [load0, load1],
         }
-    ] + retry_rows(trajectory)
-
-
-def retry_rows(trajectory) -> list[dict]:
-    """The pulse criterion with retries, one row per retrying controller and held-out seed."""
-    from brachiation_mj.studies.realaigym import protocol
-
-    rows = []
-    for seed in RETRY_SEEDS:
-        cfg = protocol.Config(
-            controllers=RETRY_CONTROLLERS, criteria=("pulses",), seed=seed, max_attempts=RETRY_ATTEMPTS, workers=2
-        )
-        result = protocol.run(trajectory, cfg)
-        for c in RETRY_CONTROLLERS:
-            share = result.with_retry(c, "pulses")
-            first = result.first_attempt(c, "pulses")
-            statuses: dict[str, int] = {}
-            for r in result.records:
-                if r.controller == c and not r.grasped:
-                    statuses[r.status] = statuses.get(r.status, 0) + 1
-            rows.append(
-                {
-                    "name": f"RealAIGym pulses with retries, {c}, seed {seed}, up to {RETRY_ATTEMPTS} attempts in "
-                    f"{cfg.time_limit:g} s: share of profiles grasped",
-                    "value": share,
-                    "unit": "share",
-                    "baseline_name": "grasped on the first attempt",
-                    "baseline_value": first,
-                    "ratio": share / first if first > 0 else None,
-                    "goal": f">= {RETRY_GOAL:g} with retries",
-                    "met": share >= RETRY_GOAL,
-                    "failures": statuses,
-                }
-            )
-    return rows
+    ]
