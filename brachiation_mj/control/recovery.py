@@ -53,6 +53,7 @@ import mujoco
 import numpy as np
 
 from brachiation_mj.checks import check_nonnegative, check_positive
+from brachiation_mj.control.swing_energy import energy_offset
 from brachiation_mj.errors import ParameterError
 from brachiation_mj.mjcf.conventions import JOINTS
 from brachiation_mj.mjcf.hands import CAPTURE_RADIUS, MAX_GRASP_SPEED
@@ -98,10 +99,8 @@ HANG_THETA2_RAD: float = 0.0
 HANG_COST_RAD: float = 0.15
 #: How long (s) after a candidate's end its back apex is looked for.
 PLAN_HORIZON_S: float = 1.4
-#: Braking gain k_B (N m s / (rad J)) on the shoulders while hanging with too much energy.
-BRAKE_GAIN: float = 5.0
-#: The hanging body is braked down to the launch posture's energy plus this (J).
-BRAKE_MARGIN_J: float = 0.1
+#: The hanging body's energy is steered to the launch posture's energy plus this (J).
+HANG_ENERGY_MARGIN_J: float = 0.1
 #: Shoulder stiffness (N m/rad) of the recovery.
 FOLD_KP: float = 10.0
 #: Shoulder damping (N m s/rad) of the recovery.
@@ -215,13 +214,14 @@ class Maneuver:
         return self.start_s + self.duration_s
 
 
-def shape_voltage(ref: np.ndarray, rate: np.ndarray, qd, q, motor, excess_j: float = 0.0) -> np.ndarray:
+def shape_voltage(ref: np.ndarray, rate: np.ndarray, qd, q, motor, excess_j: float | None = None) -> np.ndarray:
     """Armature voltages (V) of the recovery's PD on the shoulders toward ``ref`` (rad) moving at
-    ``rate`` (rad/s), with the braking -k_B ``excess_j`` q_s' (``excess_j`` > 0: the energy (J)
-    above the hanging target), inside the motor's envelope, through the current drive."""
+    ``rate`` (rad/s), inside the motor's envelope, through the current drive; with ``excess_j``
+    (the energy in J above the hanging target) the reference carries the
+    :func:`~brachiation_mj.control.swing_energy.energy_offset` that brakes or pumps the swing."""
+    if excess_j is not None:
+        ref = ref + energy_offset(excess_j, float(qd[0]))
     u = FOLD_KP * (ref - q[1:]) - FOLD_KD * (qd[1:] - rate)
-    if excess_j > 0.0:
-        u = u - BRAKE_GAIN * excess_j * qd[1:]
     lo, hi = torque_limits(qd[1:], motor)
     return drive_voltage(np.clip(u, lo, hi), qd[1:], motor)
 
@@ -233,10 +233,10 @@ class RecoveryPlanner:
     to a bar, or has no such apex within :data:`PLAN_HORIZON_S`, is discarded."""
 
     def __init__(
-        self, guard: ArrivalGuard, launch_shape: np.ndarray, launch_theta1: float, motor, brake_energy_j: float, robot
+        self, guard: ArrivalGuard, launch_shape: np.ndarray, launch_theta1: float, motor, hang_energy_j: float, robot
     ) -> None:
         self.guard = guard
-        self.brake_energy_j = brake_energy_j
+        self.hang_energy_j = hang_energy_j
         self.robot = robot
         self.launch_shape = launch_shape
         self.launch_theta1 = launch_theta1
@@ -267,11 +267,12 @@ class RecoveryPlanner:
                 return math.inf, math.inf
         return math.inf, math.inf
 
-    def excess(self, maneuver: Maneuver, q, qd) -> float:
-        """The energy (J) above :attr:`brake_energy_j` while ``maneuver`` goes to the hanging shape, else 0."""
+    def excess(self, maneuver: Maneuver, q, qd) -> float | None:
+        """The energy (J) above :attr:`hang_energy_j` while ``maneuver`` goes to the hanging
+        shape (negative below it), else None."""
         if maneuver.end_shape is None:
-            return 0.0
-        return max(float(total_energy(q, qd, self.robot)) - self.brake_energy_j, 0.0)
+            return None
+        return float(total_energy(q, qd, self.robot)) - self.hang_energy_j
 
     def choose(self, candidates, t: float, q, qd) -> Maneuver:
         """The best of ``candidates``: the earliest whose apex is within
@@ -305,9 +306,9 @@ class RecoveryController:
         self.launch_theta1 = float(q0[0] + 0.5 * (lo + hi))
         self.hang_shape = (HANG_THETA2_RAD, float(q0[2]))
         q_l = np.array([self.launch_theta1, *self.launch_shape])
-        brake = float(total_energy(q_l, np.zeros(3), self.robot)) + BRAKE_MARGIN_J
+        hang_energy = float(total_energy(q_l, np.zeros(3), self.robot)) + HANG_ENERGY_MARGIN_J
         self.planner = RecoveryPlanner(
-            self.guard, self.launch_shape, self.launch_theta1, controller.motor, brake, self.robot
+            self.guard, self.launch_shape, self.launch_theta1, controller.motor, hang_energy, self.robot
         )
         self._miss = MISS_SWING_RAD
         self.reset()
@@ -430,8 +431,6 @@ class RecoveryController:
 
 __all__ = [
     "ArrivalGuard",
-    "BRAKE_GAIN",
-    "BRAKE_MARGIN_J",
     "FOLD_AMPLITUDES_RAD",
     "FOLD_KD",
     "FOLD_KP",
@@ -441,6 +440,7 @@ __all__ = [
     "GUARD_FROM_S",
     "GUARD_HORIZON_S",
     "HANG_COST_RAD",
+    "HANG_ENERGY_MARGIN_J",
     "HANG_THETA2_RAD",
     "HOVER_S",
     "LAUNCH_ARM_OFFSET_RAD",
