@@ -100,7 +100,7 @@ HANG_COST_RAD: float = 0.15
 #: How long (s) after a candidate's end its back apex is looked for.
 PLAN_HORIZON_S: float = 1.4
 #: The hanging body's energy is steered to the launch posture's energy plus this (J).
-HANG_ENERGY_MARGIN_J: float = 0.1
+HANG_ENERGY_MARGIN_J: float = 0.05
 #: Shoulder stiffness (N m/rad) of the recovery.
 FOLD_KP: float = 10.0
 #: Shoulder damping (N m s/rad) of the recovery.
@@ -233,10 +233,10 @@ class RecoveryPlanner:
     to a bar, or has no such apex within :data:`PLAN_HORIZON_S`, is discarded."""
 
     def __init__(
-        self, guard: ArrivalGuard, launch_shape: np.ndarray, launch_theta1: float, motor, hang_energy_j: float, robot
+        self, guard: ArrivalGuard, launch_shape: np.ndarray, launch_theta1: float, motor, launch_energy_j: float, robot
     ) -> None:
         self.guard = guard
-        self.hang_energy_j = hang_energy_j
+        self.launch_energy_j = launch_energy_j
         self.robot = robot
         self.launch_shape = launch_shape
         self.launch_theta1 = launch_theta1
@@ -268,11 +268,12 @@ class RecoveryPlanner:
         return math.inf, math.inf
 
     def excess(self, maneuver: Maneuver, q, qd) -> float | None:
-        """The energy (J) above :attr:`hang_energy_j` while ``maneuver`` goes to the hanging
-        shape (negative below it), else None."""
+        """The energy (J) above :attr:`launch_energy_j` plus :data:`HANG_ENERGY_MARGIN_J` while
+        ``maneuver`` goes to the hanging shape (negative below it), else None: the launch shape
+        is held without the offset."""
         if maneuver.end_shape is None:
             return None
-        return float(total_energy(q, qd, self.robot)) - self.hang_energy_j
+        return float(total_energy(q, qd, self.robot)) - self.launch_energy_j - HANG_ENERGY_MARGIN_J
 
     def choose(self, candidates, t: float, q, qd) -> Maneuver:
         """The best of ``candidates``: the earliest whose apex is within
@@ -306,9 +307,9 @@ class RecoveryController:
         self.launch_theta1 = float(q0[0] + 0.5 * (lo + hi))
         self.hang_shape = (HANG_THETA2_RAD, float(q0[2]))
         q_l = np.array([self.launch_theta1, *self.launch_shape])
-        hang_energy = float(total_energy(q_l, np.zeros(3), self.robot)) + HANG_ENERGY_MARGIN_J
+        launch_energy = float(total_energy(q_l, np.zeros(3), self.robot))
         self.planner = RecoveryPlanner(
-            self.guard, self.launch_shape, self.launch_theta1, controller.motor, hang_energy, self.robot
+            self.guard, self.launch_shape, self.launch_theta1, controller.motor, launch_energy, self.robot
         )
         self._miss = MISS_SWING_RAD
         self.reset()
