@@ -26,8 +26,13 @@ passes bar_rear 4 cm off, and at rest at its back apex it is the plan's start bu
 and theta1. TVLQR from there grasps for theta1 from 0.10 rad behind to 0.05 rad ahead of the
 plan's start (an energy window of 0.26 J). Going into the hanging shape instead (arm 2 along
 the body, :data:`HANG_THETA2_RAD`) keeps every part clear of the bars when the swing has too
-much energy for s_L; while hanging above the launch posture's energy plus
-:data:`BRAKE_MARGIN_J` the shoulders' motion is braked (k_B :data:`BRAKE_GAIN`).
+much or too little energy for s_L; while hanging, the reference carries the torso offset of
+:func:`~brachiation_mj.control.swing_energy.energy_offset` with the setpoint E* the launch
+posture's energy plus :data:`HANG_ENERGY_MARGIN_J`. E is the full mechanical energy, which the
+torso's own motion swings by about 0.5 J within a swing: the hanging swing settles into one
+cycle whose back apexes carry about 0.54 J more than the launch posture, from above and from
+below (a body hanging nearly still is pumped up to it within three swings). From there the
+planner's folds into s_L land in the launch window.
 
 The moves are chosen by a :class:`RecoveryPlanner`, which plays candidates on the guard's model
 and scores each by theta1 at the first back apex after it (its distance from the launch
@@ -39,9 +44,11 @@ plan is launched again from its start (the wrapped controller's clock restarted)
 apex in s_L whose theta1 is within :data:`LAUNCH_WINDOW_RAD` of the plan's start, the
 shoulders within :data:`LAUNCH_SHAPE_TOL_RAD` and :data:`LAUNCH_RATE_TOL` of s_L at rest.
 
-With no abort the controller is the wrapped controller exactly. Its limit: a shove that leaves
-much more energy than s_L's window can take hangs until the time limit, the braking of a
-nearly rigid hang removing little (measured figures: docs/benchmarks.md).
+With no abort the controller is the wrapped controller exactly. Its limits: an approach aborted
+late can fold into the hang with little energy left, and the offset, which scales with link
+1's rate, pumps a body hanging nearly at rest slowly; the offset does not brake a swing with
+more energy than its cycle's faster than the hook friction does (measured figures:
+docs/benchmarks.md).
 """
 
 from __future__ import annotations

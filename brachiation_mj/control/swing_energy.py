@@ -1,5 +1,5 @@
-"""The swing's energy steered by the torso: a shoulder offset in phase with the swing that brakes
-or pumps the hanging body toward a target energy.
+"""The swing's energy steered by the torso: a shoulder offset in phase with the swing that pumps
+the hanging body, or works against it, by the sign of its energy's error.
 
 The hook is a passive pivot: the shoulders change the mechanical energy E = T + V (eq. 2-9's,
 :func:`brachiation_mj.robot.dynamics.total_energy`) only through the work of their torques,
@@ -10,10 +10,12 @@ shoulders (mostly theta3, the torso) by
 
     delta q_s = -A sat((E - E*) / E_s) tanh(theta1' / w),
 
-against link 1's swing while E is above the target E* (the motors then take energy out of the
-swing: braking), with it while E is below (pumping), and not at all at E*. On the nominal model
-a body hanging at rest at theta1 = -0.74 rad (E* 0.2 J below) is brought to E* within two
-swings, no part near a bar. The offset is bounded by A, so the shape stays clear of the bars.
+against link 1's swing while E is above the setpoint E*, with it while E is below (pumping),
+and not at all at E*. E is the full energy, shoulders' motion included, which the offset itself
+swings by about 0.5 J within a swing, so the law does not hold E at E*: the hanging swing
+settles into one cycle whose back apexes carry about 0.5 J more than E*, reached from above as
+from below (the recovery's use: :mod:`brachiation_mj.control.recovery`). The offset is bounded
+by A, so the shape stays clear of the bars.
 """
 
 from __future__ import annotations
