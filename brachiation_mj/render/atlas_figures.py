@@ -21,8 +21,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.colors import LogNorm  # noqa: E402
 
-from brachiation_mj.atomic import atomic_path  # noqa: E402
-from brachiation_mj.render.figures import DPI  # noqa: E402
+from brachiation_mj.render.figure_files import save_figure  # noqa: E402
 from brachiation_mj.robot.params import PAPER_MOTOR, PAPER_ROBOT, SWING_TIME, bar_spacing  # noqa: E402
 
 #: Sizes (width, height) in inches of a hand's T x spacing map and of the gear/payload plots.
@@ -42,13 +41,6 @@ SWEEP_CAPTION: str = (
     "Shaded: from the shortest to the longest T with a motor-feasible swing (the verdict of the maps);\n"
     "no band: none at that value."
 )
-
-
-def _save(fig, path: Path) -> Path:
-    with atomic_path(path, suffix=".png") as tmp:
-        fig.savefig(tmp, format="png", dpi=DPI)
-    plt.close(fig)
-    return path
 
 
 def base_index(ds: Any) -> tuple[int, int, int]:
@@ -147,7 +139,7 @@ def draw_atlas(ds: Any, out_dir: str | Path) -> list[Path]:
         ax.legend(loc="upper left", fontsize=8)
         fig.subplots_adjust(bottom=0.25)
         fig.text(0.02, 0.015, MAP_CAPTION, fontsize=7, va="bottom", ha="left")
-        paths.append(_save(fig, out / f"atlas_hand{int(hand)}.png"))
+        paths.append(save_figure(fig, out / f"atlas_hand{int(hand)}.png"))
     jx = int(np.argmin(np.abs(X - X0)))
     for axis in ("gear", "payload"):
         values = ds[axis].values
@@ -178,5 +170,5 @@ def draw_atlas(ds: Any, out_dir: str | Path) -> list[Path]:
         a1.set_title(f"Against the {axis}, at spacing {X[jx]:.3f} m")
         fig.subplots_adjust(bottom=0.16)
         fig.text(0.02, 0.015, SWEEP_CAPTION, fontsize=7, va="bottom", ha="left")
-        paths.append(_save(fig, out / f"atlas_{axis}.png"))
+        paths.append(save_figure(fig, out / f"atlas_{axis}.png"))
     return paths

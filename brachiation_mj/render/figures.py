@@ -4,8 +4,8 @@ Fig. 3 torques U2, U3 with each motor's envelope at its own joint speed (time-va
 limits), Figs. 4-6 angles, angular velocities and accelerations (in degrees for reading),
 Fig. 7 the stick diagram of the swing with the three bars. Files are written atomically.
 matplotlib is imported when a figure is drawn: :func:`save_figures_cached` copies the figures
-of a swing drawn before (the figure cache, keyed by the swing's plan key and this module's
-code) without importing it.
+of a swing drawn before (the figure cache, keyed by the swing's plan key and the code that
+draws and writes them) without importing it.
 """
 
 from __future__ import annotations
@@ -21,12 +21,12 @@ from brachiation_mj.atomic import atomic_path, cache_dir, cache_entry
 from brachiation_mj.errors import ParameterError
 from brachiation_mj.mjcf.ladder import bar_position_dict
 from brachiation_mj.planning.trajectory import Trajectory
+from brachiation_mj.render import figure_files
+from brachiation_mj.render.figure_files import DPI, pyplot, save_figure
 from brachiation_mj.robot import kinematics
 from brachiation_mj.robot import motor as motor_mod
 from brachiation_mj.robot.params import BAR_RADIUS
 
-#: Resolution of the PNG files (pixels per inch of the figure sizes).
-DPI: int = 110
 #: Sizes (width, height) in inches of Fig. 3, of Figs. 4-6 and of Fig. 7.
 TORQUES_SIZE_IN: tuple[float, float] = (7.5, 6.0)
 SERIES_SIZE_IN: tuple[float, float] = (7.5, 4.5)
@@ -48,30 +48,12 @@ FIGURE_NAMES: tuple[str, ...] = (
 )
 
 
-def _pyplot():
-    """matplotlib's pyplot on the Agg backend (imported on first use)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
 def _title(tr: Trajectory, what: str) -> str:
     return f"{what}: method {tr.method}, T = {tr.T:.3f} s"
 
 
-def _save(fig, path: Path) -> Path:
-    plt = _pyplot()
-    with atomic_path(path, suffix=".png") as tmp:
-        fig.savefig(tmp, format="png", dpi=DPI)
-    plt.close(fig)
-    return path
-
-
 def _torques(tr: Trajectory, path: Path) -> Path:
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(2, 1, figsize=TORQUES_SIZE_IN, sharex=True)
     for ax, j, name, joint in ((axes[0], 0, "U2 (link 2 motor)", 1), (axes[1], 1, "U3 (link 3 motor)", 2)):
         lower, upper = motor_mod.torque_limits(tr.qd[:, joint], tr.motor)
@@ -89,11 +71,11 @@ def _torques(tr: Trajectory, path: Path) -> Path:
     axes[0].set_title(_title(tr, "Fig. 3 torques"))
     axes[1].set_xlabel("time (s)")
     fig.tight_layout()
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def _series(tr: Trajectory, data: np.ndarray, ylabel: str, what: str, path: Path) -> Path:
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=SERIES_SIZE_IN)
     for i in range(3):
         ax.plot(tr.t, np.degrees(data[:, i]), color=JOINT_COLORS[i], lw=1.8, label=_LABELS[i])
@@ -104,7 +86,7 @@ def _series(tr: Trajectory, data: np.ndarray, ylabel: str, what: str, path: Path
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
     fig.tight_layout()
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def _stick(tr: Trajectory, path: Path) -> Path:
@@ -114,7 +96,7 @@ def _stick(tr: Trajectory, path: Path) -> Path:
     times = np.linspace(0.0, tr.T, n_draw)
     idx = np.unique(np.searchsorted(tr.t, times - 1e-9).clip(0, tr.t.size - 1))
     pts = kinematics.link_points(tr.q[idx], robot)
-    plt = _pyplot()
+    plt = pyplot()
     from matplotlib.patches import Circle
 
     fig, ax = plt.subplots(figsize=STICK_SIZE_IN)
@@ -143,7 +125,7 @@ def _stick(tr: Trajectory, path: Path) -> Path:
     ax.legend(loc="lower right", fontsize=8)
     ax.grid(alpha=0.3)
     fig.tight_layout()
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def save_figures(trajectory: Trajectory, out_dir: str | Path, prefix: str = "") -> list[Path]:
@@ -167,10 +149,12 @@ def save_figures(trajectory: Trajectory, out_dir: str | Path, prefix: str = "") 
 
 def figures_key(plan_key: str) -> str:
     """The figure cache's key of the figures of the swing filed under ``plan_key`` (a
-    :mod:`brachiation_mj.planning.plan_cache` key): a SHA-256 (hex, 32) of it, this module's
-    source and matplotlib's version."""
+    :mod:`brachiation_mj.planning.plan_cache` key): a SHA-256 (hex, 32) of it, the source of
+    this module and of :mod:`~brachiation_mj.render.figure_files` (how they are written), and
+    matplotlib's version."""
     h = hashlib.sha256(str(plan_key).encode())
     h.update(Path(__file__).read_bytes())
+    h.update(Path(figure_files.__file__).read_bytes())
     h.update(metadata.version("matplotlib").encode())
     return h.hexdigest()[:32]
 

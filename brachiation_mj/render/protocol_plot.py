@@ -13,24 +13,18 @@ from pathlib import Path
 import numpy as np
 
 from brachiation_mj.errors import ParameterError
+from brachiation_mj.render.figure_files import pyplot, save_figure
 
 
 def plot_scores(scores: Mapping[str, Mapping[str, float]], path: str | Path, title: str = "") -> Path:
     """``scores[controller][criterion]`` (each in [0, 1]) as grouped bars in ``path``."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from brachiation_mj.atomic import atomic_path
-
     if not scores:
         raise ParameterError("no scores to plot")
     controllers = list(scores)
     criteria = list(next(iter(scores.values())))
     if not criteria or any(list(s) != criteria for s in scores.values()):
         raise ParameterError("every controller needs the same criteria")
-    path = Path(path)
+    plt = pyplot()
     x = np.arange(len(criteria))
     width = 0.8 / len(controllers)
     fig, ax = plt.subplots(figsize=(1.4 * len(criteria) + 2.0, 3.8))
@@ -45,10 +39,7 @@ def plot_scores(scores: Mapping[str, Mapping[str, float]], path: str | Path, tit
     ax.grid(axis="y", alpha=0.3)
     ax.legend(fontsize=8, loc="lower left")
     fig.tight_layout()
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, format=path.suffix.lstrip(".") or "png", dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 __all__ = ["plot_scores"]

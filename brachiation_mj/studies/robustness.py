@@ -30,7 +30,6 @@ import math
 import statistics
 import time
 from collections.abc import Sequence
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -126,18 +125,38 @@ class Episode:
 _ENVS: dict[Any, Any] = {}
 
 
+def new_env(drawn: sc.Scenario, seed: int, plant: Plant | None = None):
+    """A new ``swing_grasp`` environment whose task draws ``drawn`` (a task scenario:
+    :func:`task_scenario`) with the seed ``seed`` and simulates ``plant`` (None: the paper's)."""
+    from brachiation_mj import suite
+
+    kwargs: dict[str, Any] = {"random": check_seed("seed", seed), "randomize": drawn}
+    if plant is not None:
+        kwargs["params"] = plant
+    return suite.load("brachiation", "swing_grasp", task_kwargs=kwargs)
+
+
 def process_env(drawn: sc.Scenario, plant: Plant | None = None):
     """The ``swing_grasp`` environment of this process for a task scenario (``drawn``, what the
     task draws: :func:`task_scenario`) and ``plant``: built once, reseeded per episode."""
-    from brachiation_mj import suite
-
     key = drawn if plant is None else (drawn, plant)
     if key not in _ENVS:
-        kwargs = {"random": 0, "randomize": drawn}
-        if plant is not None:
-            kwargs["params"] = plant
-        _ENVS[key] = suite.load("brachiation", "swing_grasp", task_kwargs=kwargs)
+        _ENVS[key] = new_env(drawn, 0, plant)
     return _ENVS[key]
+
+
+def sensed_policy(env, controller, scenario: sc.Scenario, sensing: dict[str, Any]) -> SensedPolicy:
+    """``controller`` on ``env`` behind the sensing of ``scenario`` (its encoder counts and
+    actuation delay, at the env's control step) and ``sensing`` (the other keywords of
+    :class:`~brachiation_mj.sim.sensing.SensedPolicy`: :meth:`RobustnessOptions.sensing`)."""
+    return SensedPolicy(
+        env.physics,
+        controller,
+        counts=scenario.encoder,
+        delay=scenario.delay,
+        control_timestep=env.control_timestep(),
+        **sensing,
+    )
 
 
 def _episode(env, policy, controller: str, index: int, seed: int, fast=None) -> Episode:
@@ -181,15 +200,7 @@ def run_chunk(unit: tuple, fast: bool = True) -> list[Episode]:
     trajectory, name, scenario, items, sensing = unit[:5]
     plant = unit[5] if len(unit) > 5 else None
     env = process_env(task_scenario(scenario), plant)
-    ctrl = _make(name, trajectory)
-    policy = SensedPolicy(
-        env.physics,
-        ctrl,
-        counts=scenario.encoder,
-        delay=scenario.delay,
-        control_timestep=env.control_timestep(),
-        **sensing,
-    )
+    policy = sensed_policy(env, _make(name, trajectory), scenario, sensing)
     lean_policy = lean.lean_policy(policy) if fast and lean.supported(env) else None
     return [_episode(env, policy, name, k, s, lean_policy) for k, s in items]
 
@@ -197,21 +208,8 @@ def run_chunk(unit: tuple, fast: bool = True) -> list[Episode]:
 def run_episode(controller, scenario: sc.Scenario, seed: int, **sensing):
     """One episode of ``controller`` (an object) with seed ``seed``; returns ``env.task.outcome``
     (the environment is built fresh: the reference of what a reused one must give)."""
-    from brachiation_mj import suite
-
-    env = suite.load(
-        "brachiation",
-        "swing_grasp",
-        task_kwargs={"random": check_seed("seed", seed), "randomize": task_scenario(scenario)},
-    )
-    policy = SensedPolicy(
-        env.physics,
-        controller,
-        counts=scenario.encoder,
-        delay=scenario.delay,
-        control_timestep=env.control_timestep(),
-        **sensing,
-    )
+    env = new_env(task_scenario(scenario), seed)
+    policy = sensed_policy(env, controller, scenario, sensing)
     time_step = env.reset()
     try:
         while not time_step.last():
@@ -504,58 +502,6 @@ def sweep(
     return table, results, info
 
 
-def plot_sweep(table: dict[str, Any], path: str | Path) -> Path:
-    """Success rate against level, one line per controller (PNG by extension, atomic write)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from brachiation_mj.atomic import atomic_path
-
-    path = Path(path)
-    fig, ax = plt.subplots(figsize=(6.0, 4.0))
-    for c, rates in table["success_rate"].items():
-        ax.plot(table["levels"], [100.0 * r for r in rates], marker="o", label=c)
-    ax.set_xlabel(f"{table['factor']} ({table['meaning']})")
-    ax.set_ylabel(f"grasps (% of {table['episodes']} episodes, seeds {table['seed']}..)")
-    ax.set_ylim(-2, 102)
-    ax.grid(alpha=0.3)
-    ax.legend()
-    fig.tight_layout()
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, format=path.suffix.lstrip(".") or "png", dpi=110)
-    plt.close(fig)
-    return path
-
-
-def plot_results(results: Sequence[Result], path: str | Path) -> Path:
-    """Grasp time and impact speed histograms of each controller's grasps (atomic write)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from brachiation_mj.atomic import atomic_path
-
-    path = Path(path)
-    fig, axes = plt.subplots(1, 2, figsize=(9.0, 3.6))
-    for r in results:
-        label = f"{r.controller}: {r.successes}/{r.n}"
-        axes[0].hist(r.grasp_times_s, bins=30, alpha=0.6, label=label)
-        axes[1].hist(r.impact_speeds_mps, bins=30, alpha=0.6, label=label)
-    axes[0].set_xlabel("grasp time (s)")
-    axes[1].set_xlabel("impact speed (m/s)")
-    for ax in axes:
-        ax.set_ylabel("episodes")
-        ax.legend()
-    fig.tight_layout()
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, format=path.suffix.lstrip(".") or "png", dpi=110)
-    plt.close(fig)
-    return path
-
-
 def conditions(factor: float = 2.0) -> dict[str, sc.Scenario]:
     """nominal, realistic, and each realistic factor alone at ``factor`` times its level."""
     out = {"nominal": sc.NOMINAL, "realistic": sc.REALISTIC}
@@ -599,12 +545,12 @@ __all__ = [
     "conditions",
     "evaluate_many",
     "make_controller",
-    "plot_results",
-    "plot_sweep",
+    "new_env",
     "process_env",
     "replay",
     "run_chunk",
     "run_episode",
+    "sensed_policy",
     "sweep",
     "task_scenario",
     "with_level",

@@ -49,10 +49,12 @@ for controller, rates in table["success_rate"].items():
 # %%
 # The plot
 # --------
-# :func:`brachiation_mj.studies.robustness.plot_sweep` writes the success rate against the
+# :func:`brachiation_mj.render.robustness_figures.plot_sweep` writes the success rate against the
 # level, one line per controller (``brachiation-mj robustness --sweep ... --plot FILE`` draws
 # the same).
-path = robustness.plot_sweep(table, Path(tempfile.mkdtemp()) / "friction.png")
+from brachiation_mj.render.robustness_figures import plot_sweep
+
+path = plot_sweep(table, Path(tempfile.mkdtemp()) / "friction.png")
 fig, ax = plt.subplots(figsize=(6, 4))
 ax.imshow(plt.imread(path))
 ax.set_axis_off()

@@ -53,7 +53,7 @@ def test_pictures_are_written(tmp_path):
     assert names == ["atlas_gear.png", "atlas_hand1.png", "atlas_hand2.png"]
     assert sorted(p.name for p in (tmp_path / "fig").iterdir()) == names  # nothing else left behind
     from brachiation_mj.render import atlas_figures
-    from brachiation_mj.render.figures import DPI
+    from brachiation_mj.render.figure_files import DPI
 
     sizes = {
         "atlas_hand1.png": atlas_figures.MAP_SIZE_IN,

@@ -27,17 +27,8 @@ def _final(env) -> tuple:
 
 def _both(traj, controller: str, scenario: sc.Scenario, seed: int, **sensing):
     """(reference, lean): the final time, state, control and outcome of episode ``seed``."""
-    env = suite.load(
-        "brachiation", "swing_grasp", task_kwargs={"random": seed, "randomize": rb.task_scenario(scenario)}
-    )
-    policy = SensedPolicy(
-        env.physics,
-        make(controller, traj),
-        counts=scenario.encoder,
-        delay=scenario.delay,
-        control_timestep=env.control_timestep(),
-        **sensing,
-    )
+    env = rb.new_env(rb.task_scenario(scenario), seed)
+    policy = rb.sensed_policy(env, make(controller, traj), scenario, sensing)
     out = []
     for fast in (False, True):
         env.task.reseed(seed)

@@ -29,6 +29,11 @@ def traj(least_effort):
     return least_effort.trajectory
 
 
+def _robustness(trajectory_path, *args: str) -> int:
+    """The exit code of ``brachiation-mj robustness --trajectory <trajectory_path> <args>``."""
+    return main(["robustness", "--trajectory", str(trajectory_path), *args])
+
+
 # --- the task's randomize option -------------------------------------------------------------
 
 
@@ -167,25 +172,7 @@ def test_chunk_size():
 def test_cli_json_keys_and_statistics(traj, tmp_path, capsys):
     path = traj.save(tmp_path / "swing.npz")
     plot = tmp_path / "hist.png"
-    assert (
-        main(
-            [
-                "robustness",
-                "--trajectory",
-                str(path),
-                "--episodes",
-                "3",
-                "--seed",
-                "10",
-                "--workers",
-                "0",
-                "--json",
-                "--plot",
-                str(plot),
-            ]
-        )
-        == 0
-    )
+    assert _robustness(path, "--episodes", "3", "--seed", "10", "--workers", "0", "--json", "--plot", str(plot)) == 0
     out = capsys.readouterr()
     assert out.err == ""
     doc = json.loads(out.out)
@@ -213,79 +200,20 @@ def test_cli_json_keys_and_statistics(traj, tmp_path, capsys):
 def test_cli_sweep_and_replay(traj, tmp_path, capsys):
     path = traj.save(tmp_path / "swing.npz")
     plot = tmp_path / "sweep.png"
-    assert (
-        main(
-            [
-                "robustness",
-                "--trajectory",
-                str(path),
-                "--episodes",
-                "2",
-                "--scenario",
-                "nominal",
-                "--controller",
-                "tvlqr",
-                "--sweep",
-                "delay",
-                "0:0.01:0.005",
-                "--workers",
-                "0",
-                "--json",
-                "--plot",
-                str(plot),
-            ]
-        )
-        == 0
-    )
+    delay_sweep = ("--scenario", "nominal", "--controller", "tvlqr", "--sweep", "delay", "0:0.01:0.005")
+    assert _robustness(path, "--episodes", "2", *delay_sweep, "--workers", "0", "--json", "--plot", str(plot)) == 0
     doc = json.loads(capsys.readouterr().out)
     assert doc["sweep"]["levels"] == [0.0, 0.005, 0.01]
     assert doc["sweep"]["success_rate"] == {"tvlqr": [1.0, 1.0, 1.0]}
     assert [r["levels"]["delay_s"] for r in doc["results"]] == [0.0, 0.005, 0.01]
     assert plot.stat().st_size > 1000
     # the text table states its episodes, seeds and failures by reason, as the JSON does
-    assert (
-        main(
-            [
-                "robustness",
-                "--trajectory",
-                str(path),
-                "--episodes",
-                "2",
-                "--seed",
-                "11",
-                "--scenario",
-                "nominal",
-                "--controller",
-                "tvlqr",
-                "--sweep",
-                "delay",
-                "0:0.01:0.005",
-                "--workers",
-                "0",
-            ]
-        )
-        == 0
-    )
+    assert _robustness(path, "--episodes", "2", "--seed", "11", *delay_sweep, "--workers", "0") == 0
     out = capsys.readouterr().out
     assert "failures by reason (2 episodes a level, seeds 11..12 at every level):" in out
     assert "tvlqr at 0: none" in out and "tvlqr at 0.01: none" in out
     assert (
-        main(
-            [
-                "robustness",
-                "--trajectory",
-                str(path),
-                "--episodes",
-                "13",
-                "--seed",
-                "0",
-                "--controller",
-                "pd",
-                "--replay-episode",
-                "12",
-                "--json",
-            ]
-        )
+        _robustness(path, "--episodes", "13", "--seed", "0", "--controller", "pd", "--replay-episode", "12", "--json")
         == 0
     )
     doc = json.loads(capsys.readouterr().out)
@@ -313,7 +241,7 @@ def test_cli_sweep_and_replay(traj, tmp_path, capsys):
     ],
 )
 def test_cli_bad_input(argv, message, tmp_path, capsys):
-    assert main(["robustness", "--trajectory", str(tmp_path / "none.npz"), *argv]) == 2
+    assert _robustness(tmp_path / "none.npz", *argv) == 2
     assert message in capsys.readouterr().err
 
 
@@ -323,23 +251,8 @@ def test_more_workers_than_the_scheduler_has(traj, tmp_path, capsys):
     with distributed.LocalCluster(
         n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None
     ) as cluster:
-        assert (
-            main(
-                [
-                    "robustness",
-                    "--trajectory",
-                    str(path),
-                    "--episodes",
-                    "1",
-                    "--json",
-                    "--scheduler",
-                    cluster.scheduler_address,
-                    "--workers",
-                    "3",
-                ]
-            )
-            == 2
-        )
+        address = cluster.scheduler_address
+        assert _robustness(path, "--episodes", "1", "--json", "--scheduler", address, "--workers", "3") == 2
     err = capsys.readouterr().err
     assert "has 1 worker(s); 3 were asked for" in err
 

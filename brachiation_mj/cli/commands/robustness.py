@@ -172,10 +172,12 @@ def run(args: argparse.Namespace) -> int:
             table = None
             results, info = rb.evaluate_many(trajectory, jobs, args.episodes, args.seed, options, progress=progress)
     if args.plot is not None:
+        from brachiation_mj.render.robustness_figures import plot_results, plot_sweep
+
         if table is not None:
-            rb.plot_sweep(table, args.plot)
+            plot_sweep(table, args.plot)
         else:
-            rb.plot_results(results, args.plot)
+            plot_results(results, args.plot)
     doc = {
         "scenario": args.scenario,
         "levels": levels_dict(scen),
