@@ -12,10 +12,10 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import sys
 from pathlib import Path
 
 from brachiation_mj.cli.plant_options import add_plant_options, planner_overrides, resolve_params
+from brachiation_mj.cli.progress_bar import progress_bar
 from brachiation_mj.errors import ParameterError
 
 
@@ -120,18 +120,6 @@ def _tilt(text: str):
     return math.radians(start), math.radians(end)
 
 
-def _progress(quiet: bool):
-    """A tqdm bar on stderr as a library Progress, or None (quiet)."""
-    if quiet:
-        return None, None
-    from tqdm import tqdm
-
-    from brachiation_mj.checks import tqdm_progress
-
-    bar = tqdm(file=sys.stderr, leave=False)
-    return bar, tqdm_progress(bar)
-
-
 def run(args: argparse.Namespace) -> int:
     """Check every option, then find the swing (``--method collocation`` through the plan cache,
     or the paper's method) and write it into the folder ``args.out`` (the trajectory as .npz and
@@ -176,9 +164,8 @@ def run(args: argparse.Namespace) -> int:
     check_knots(args.knots)  # these before the progress bar, so an error is a line of its own
     check_seed("--seed", args.seed)
     check_output(args.out, kind="folder", name="--out")  # before the work, not after it
-    bar, progress = _progress(args.json)
     plan = None
-    try:
+    with progress_bar(args.json, leave=False) as progress:
         if args.method == "collocation":
             from brachiation_mj.planning import plan_cache
 
@@ -200,9 +187,6 @@ def run(args: argparse.Namespace) -> int:
 
             assert not isinstance(T, str)  # --T auto is refused for the paper method above
             res = paper_method.find(T, seed=args.seed, progress=progress, **robot_options)
-    finally:
-        if bar is not None:
-            bar.close()
     if plan is not None:
         from brachiation_mj.planning.metrics import find_summary
 

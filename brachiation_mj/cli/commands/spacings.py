@@ -4,10 +4,9 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 
-from brachiation_mj.planning.swing_options import DOCK_TIME_S
-from brachiation_mj.robot.params import PAPER_MOTOR
+from brachiation_mj.cli.atlas_args import add_robot_grid_options, robot_grid_options
+from brachiation_mj.cli.progress_bar import progress_bar
 
 
 def add_parser(subparsers) -> None:
@@ -21,18 +20,7 @@ def add_parser(subparsers) -> None:
     )
     p.add_argument("--hand", default="1,2", help="hands: 1, 2 or 1,2 (default 1,2)")
     p.add_argument("--spacing", default="0.20:0.30:0.01", help="bar spacings in m (default 0.20:0.30:0.01)")
-    p.add_argument(
-        "--gear", default=str(PAPER_MOTOR.gear_ratio), help=f"gear ratios (default {PAPER_MOTOR.gear_ratio})"
-    )
-    p.add_argument("--payload", default="0", help="point masses at the body's tip in kg (default 0)")
-    p.add_argument(
-        "--dock-time",
-        type=float,
-        default=DOCK_TIME_S,
-        dest="dock_time",
-        help=f"docking phase at the end of each swing in s, 0 for none (default {DOCK_TIME_S:g})",
-    )
-    p.add_argument("--margin", type=float, default=0.0, help="fraction of the envelope kept free (default 0)")
+    add_robot_grid_options(p)
     p.add_argument("--json", action="store_true", help="print one JSON object; no progress")
     p.set_defaults(run=run)
 
@@ -45,27 +33,11 @@ def run(args: argparse.Namespace) -> int:
     from brachiation_mj.studies.atlas_store import parse_range
 
     kw = dict(
-        hand=parse_range("hand", args.hand),
-        spacing=parse_range("spacing", args.spacing),
-        gear=parse_range("gear", args.gear),
-        payload=parse_range("payload", args.payload),
-        dock_time_s=args.dock_time,
-        margin=args.margin,
+        hand=parse_range("hand", args.hand), spacing=parse_range("spacing", args.spacing), **robot_grid_options(args)
     )
     atlas.make_grid(T=(1.0,), **kw)  # a clear error for any bad range before any work
-    bar, progress = None, None
-    if not args.json:
-        from tqdm import tqdm
-
-        from brachiation_mj.checks import tqdm_progress
-
-        bar = tqdm(unit="gap", desc="spacings", file=sys.stderr)
-        progress = tqdm_progress(bar)
-    try:
+    with progress_bar(args.json, unit="gap", desc="spacings") as progress:
         points = atlas.spacing_study(progress=progress, **kw)
-    finally:
-        if bar is not None:
-            bar.close()
     ranges = atlas.spacing_ranges(points)
     if args.json:
         print(json.dumps({"ranges": ranges, "points": [p.to_dict() for p in points]}, indent=2, default=float))

@@ -6,8 +6,8 @@ import argparse
 import json
 import sys
 
-from brachiation_mj.planning.swing_options import DOCK_TIME_S
-from brachiation_mj.robot.params import PAPER_MOTOR
+from brachiation_mj.cli.atlas_args import add_robot_grid_options, robot_grid_options
+from brachiation_mj.cli.progress_bar import progress_bar
 
 
 def add_parser(subparsers) -> None:
@@ -27,18 +27,7 @@ def add_parser(subparsers) -> None:
     p.add_argument(
         "--height", default="0", help="height step between bars in m (the front bar above, the rear below; default 0)"
     )
-    p.add_argument(
-        "--gear", default=str(PAPER_MOTOR.gear_ratio), help=f"gear ratios (default {PAPER_MOTOR.gear_ratio})"
-    )
-    p.add_argument("--payload", default="0", help="point masses at the body's tip in kg (default 0)")
-    p.add_argument(
-        "--dock-time",
-        type=float,
-        default=DOCK_TIME_S,
-        dest="dock_time",
-        help=f"docking phase at the end of each swing in s, 0 for none (default {DOCK_TIME_S:g})",
-    )
-    p.add_argument("--margin", type=float, default=0.0, help="fraction of the envelope kept free (default 0)")
+    add_robot_grid_options(p)
     p.add_argument("--out", required=True, help="the Zarr store (created, or resumed if it holds this grid)")
     p.add_argument(
         "--overwrite",
@@ -72,19 +61,8 @@ def run_verify(args: argparse.Namespace) -> int:
     from brachiation_mj.studies.atlas_verify import check_fraction, verify_atlas
 
     fraction = check_fraction(args.verify)
-    bar, progress = None, None
-    if not args.json:
-        from tqdm import tqdm
-
-        from brachiation_mj.checks import tqdm_progress
-
-        bar = tqdm(unit="pt", desc="verify", file=sys.stderr)
-        progress = tqdm_progress(bar)
-    try:
+    with progress_bar(args.json, unit="pt", desc="verify") as progress:
         result = verify_atlas(args.out, fraction, args.seed, update=args.update, progress=progress)
-    finally:
-        if bar is not None:
-            bar.close()
     if args.json:
         print(json.dumps(result.to_dict(), indent=2))
     else:
@@ -115,19 +93,8 @@ def run(args: argparse.Namespace) -> int:
         T=parse_range("T", args.T),
         spacing=parse_range("spacing", args.spacing),
         height=parse_range("height", args.height),
-        gear=parse_range("gear", args.gear),
-        payload=parse_range("payload", args.payload),
-        dock_time_s=args.dock_time,
-        margin=args.margin,
+        **robot_grid_options(args),
     )
-    bar, progress = None, None
-    if not args.json:
-        from tqdm import tqdm
-
-        from brachiation_mj.checks import tqdm_progress
-
-        bar = tqdm(total=grid.size, unit="pt", desc="sweep", file=sys.stderr, smoothing=0.05)
-        progress = tqdm_progress(bar)
 
     def on_start(info) -> None:
         if not args.json:
@@ -138,7 +105,7 @@ def run(args: argparse.Namespace) -> int:
                 file=sys.stderr,
             )
 
-    try:
+    with progress_bar(args.json, total=grid.size, unit="pt", desc="sweep", smoothing=0.05) as progress:
         result = atlas.run_sweep(
             grid,
             args.out,
@@ -148,9 +115,6 @@ def run(args: argparse.Namespace) -> int:
             progress=progress,
             on_start=on_start,
         )
-    finally:
-        if bar is not None:
-            bar.close()
     if args.json:
         print(json.dumps(result.to_dict(), indent=2))
     else:

@@ -3,11 +3,19 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import importlib.util
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING, Any, TypeVar
 
 from brachiation_mj.errors import BrachiationError
+
+if TYPE_CHECKING:
+    from _typeshed import DataclassInstance
+
+#: A configuration dataclass (:func:`config_from_args`).
+ConfigT = TypeVar("ConfigT", bound="DataclassInstance")
 
 #: What the rl extra brings; a command needing it says so in one line where it is missing.
 RL_MODULES: tuple[str, ...] = ("stable_baselines3", "torch", "gymnasium")
@@ -39,6 +47,14 @@ def stderr_progress(quiet: bool):
         print(f"[train] steps {done}{of}  {what}", file=sys.stderr, flush=True)
 
     return progress
+
+
+def config_from_args(cls: type[ConfigT], args: argparse.Namespace, **given: Any) -> ConfigT:
+    """The dataclass ``cls`` with each of its fields that ``args`` has (an option's dest is the
+    field it sets: ``--num-envs`` sets ``num_envs``) and the fields ``given``; the others keep
+    their defaults."""
+    values = {f.name: getattr(args, f.name) for f in dataclasses.fields(cls) if hasattr(args, f.name)}
+    return cls(**(values | given))
 
 
 def _swing_parser(sub) -> None:
@@ -163,34 +179,7 @@ def run_swing(args: argparse.Namespace) -> int:
     from brachiation_mj.rl.config import Hyperparameters, TrainConfig
     from brachiation_mj.rl.training import train
 
-    hp = Hyperparameters(
-        num_envs=args.num_envs,
-        n_steps=args.n_steps,
-        batch_size=args.batch_size,
-        log_std_init=args.log_std_init,
-        gamma=args.gamma,
-        ent_coef=args.ent_coef,
-        use_sde=args.use_sde,
-        sde_sample_freq=args.sde_sample_freq,
-        reward=args.reward,
-        potential_scale=args.potential_scale,
-        curriculum=args.curriculum,
-    )
-    config = TrainConfig(
-        out=args.out,
-        task=args.task,
-        seed=args.seed,
-        steps=args.steps,
-        minutes=args.minutes,
-        hyperparameters=hp,
-        residual=args.residual,
-        trajectory=args.trajectory,
-        randomize=args.randomize,
-        nthread=args.nthread,
-        eval_episodes=args.eval_episodes,
-        log_every=args.log_every,
-        threads=args.threads,
-    )
+    config = config_from_args(TrainConfig, args, hyperparameters=config_from_args(Hyperparameters, args))
     result = train(config, stderr_progress(args.json))
     print_evaluation(result, args.json, args.out)
     return 0
@@ -205,19 +194,7 @@ def run_ladder(args: argparse.Namespace) -> int:
     from brachiation_mj.rl.config import LadderConfig
     from brachiation_mj.rl.ladder_training import train_ladder
 
-    config = LadderConfig(
-        out=args.out,
-        bars=args.bars,
-        seed=args.seed,
-        minutes=args.minutes,
-        num_envs=args.num_envs,
-        n_steps=args.n_steps,
-        gamma=args.gamma,
-        log_std_init=args.log_std_init,
-        eval_episodes=args.eval_episodes,
-        reward=args.reward,
-    )
-    result = train_ladder(config, stderr_progress(args.json))
+    result = train_ladder(config_from_args(LadderConfig, args), stderr_progress(args.json))
     print_evaluation(result, args.json, args.out)
     return 0
 
