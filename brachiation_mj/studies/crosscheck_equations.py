@@ -22,7 +22,7 @@ stays meaningful where a component passes through zero).
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
@@ -32,6 +32,7 @@ from brachiation_mj.mjcf.conventions import paper_mass_matrix, set_state, to_muj
 from brachiation_mj.mjcf.loader import load_model
 from brachiation_mj.robot import dynamics, printed
 from brachiation_mj.robot.params import DT, INITIAL_POSTURE, PAPER_ROBOT, SWING_TIME, RobotParams
+from brachiation_mj.studies.tolerance_report import ToleranceReport, tolerance_rows, verdict
 
 #: Tolerances of the cross-check.
 TOLERANCES: dict[str, float] = {
@@ -84,7 +85,7 @@ class TermError:
 
 
 @dataclass
-class CrosscheckReport:
+class CrosscheckReport(ToleranceReport):
     """Every figure of the cross-check; ``passed`` when each meets its tolerance."""
 
     states: int
@@ -107,27 +108,10 @@ class CrosscheckReport:
     def failures(self) -> list[str]:
         """What failed, one sentence each: every error above its tolerance, every printed term
         that disagrees without being a known typo, every known typo not found."""
-        out = [
-            f"{name} = {getattr(self, name):.3e} > {tol:.0e}"
-            for name, tol in self.tolerances.items()
-            if not getattr(self, name) <= tol
-        ]
+        out = self.tolerance_failures()
         out += [f"printed term {t} disagrees but is no known typo" for t in self.unexpected_disagreements]
         out += [f"known typo {t} not found" for t in self.missing_typos]
         return out
-
-    @property
-    def passed(self) -> bool:
-        """Whether nothing failed (:attr:`failures` is empty)."""
-        return not self.failures
-
-    def to_dict(self) -> dict:
-        """The report as JSON-ready values, with ``passed`` and ``failures``."""
-        d = asdict(self)
-        d["printed_terms"] = [asdict(t) for t in self.printed_terms]
-        d["passed"] = self.passed
-        d["failures"] = self.failures
-        return d
 
 
 def rel_err(x: np.ndarray, ref: np.ndarray) -> float:
@@ -315,24 +299,17 @@ def run(
 
 def format_table(report: CrosscheckReport) -> str:
     """A readable table of the report (for the command line and the demo report)."""
+    rows = [
+        ("mass matrix A, max rel. error", "mass_matrix_max_rel_err"),
+        ("bias forces W, max rel. error", "bias_max_rel_err"),
+        ("forward dynamics, max rel. error", "forward_dynamics_max_rel_err"),
+        (f"{report.trajectory_duration_s:g} s trajectory, max |d theta| (rad)", "trajectory_max_abs_err_rad"),
+        (f"{ENERGY_DURATION:g} s free swing, energy drift (rel.)", "energy_drift_rel"),
+    ]
     lines = [
         f"Cross-check of the MJCF robot against eq. 2-9 ({report.states} random states, seed {report.seed})",
-        f"{'quantity':<38} {'measured':>12} {'tolerance':>10}  result",
+        *tolerance_rows(report, rows, 38),
     ]
-    rows = [
-        ("mass matrix A, max rel. error", report.mass_matrix_max_rel_err, "mass_matrix_max_rel_err"),
-        ("bias forces W, max rel. error", report.bias_max_rel_err, "bias_max_rel_err"),
-        ("forward dynamics, max rel. error", report.forward_dynamics_max_rel_err, "forward_dynamics_max_rel_err"),
-        (
-            f"{report.trajectory_duration_s:g} s trajectory, max |d theta| (rad)",
-            report.trajectory_max_abs_err_rad,
-            "trajectory_max_abs_err_rad",
-        ),
-        ("10 s free swing, energy drift (rel.)", report.energy_drift_rel, "energy_drift_rel"),
-    ]
-    for label, value, key in rows:
-        tol = report.tolerances[key]
-        lines.append(f"{label:<38} {value:>12.2e} {tol:>10.0e}  {'ok' if value <= tol else 'FAIL'}")
     lines.append(
         f"  (energy drift: MuJoCo {report.energy_drift_rel_mujoco:.2e}, analytic "
         f"{report.energy_drift_rel_analytic:.2e})"
@@ -350,8 +327,7 @@ def format_table(report: CrosscheckReport) -> str:
         lines.append(f"  MISSING: {name}")
     for name in report.unexpected_disagreements:
         lines.append(f"  UNEXPECTED: {name}")
-    lines.append("")
-    lines.append("PASS" if report.passed else "FAIL: " + "; ".join(report.failures))
+    lines += ["", verdict(report)]
     return "\n".join(lines)
 
 

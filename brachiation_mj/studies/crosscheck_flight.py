@@ -13,7 +13,7 @@ MuJoCo's passive force must be zero (no hook friction in flight).
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
@@ -23,6 +23,7 @@ from brachiation_mj.mjcf.conventions import PAPER_FROM_MJ
 from brachiation_mj.robot import flight
 from brachiation_mj.robot.params import PAPER_ROBOT, RobotParams
 from brachiation_mj.studies.crosscheck_equations import TORQUE_RANGE, VELOCITY_RANGE, no_contact, rel_err
+from brachiation_mj.studies.tolerance_report import ToleranceReport, tolerance_rows, verdict
 
 #: Tolerances of the flight cross-check (relative, :func:`~.crosscheck_equations.rel_err`; the
 #: released hand's friction torque in N m).
@@ -38,7 +39,7 @@ ROOT_VELOCITY_RANGE: float = 5.0
 
 
 @dataclass
-class FlightCrosscheckReport:
+class FlightCrosscheckReport(ToleranceReport):
     """MuJoCo's free robot in flight against :mod:`brachiation_mj.robot.flight`."""
 
     states: int
@@ -48,27 +49,6 @@ class FlightCrosscheckReport:
     forward_dynamics_max_rel_err: float
     released_hook_friction_max_nm: float  # largest |qfrc_passive| after hold + release / reset
     tolerances: dict[str, float] = field(default_factory=lambda: dict(FLIGHT_TOLERANCES))
-
-    @property
-    def failures(self) -> list[str]:
-        """Every error above its tolerance, one sentence each."""
-        return [
-            f"{name} = {getattr(self, name):.3e} > {tol:.0e}"
-            for name, tol in self.tolerances.items()
-            if not getattr(self, name) <= tol
-        ]
-
-    @property
-    def passed(self) -> bool:
-        """Whether nothing failed (:attr:`failures` is empty)."""
-        return not self.failures
-
-    def to_dict(self) -> dict:
-        """The report as JSON-ready values, with ``passed`` and ``failures``."""
-        d = asdict(self)
-        d["passed"] = self.passed
-        d["failures"] = self.failures
-        return d
 
 
 def sample_flight_states(n: int, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -160,22 +140,14 @@ def run_flight(states: int = 1000, seed: int = 0, robot: RobotParams = PAPER_ROB
 
 def format_flight_table(rep: FlightCrosscheckReport) -> str:
     """A readable table of the flight cross-check."""
-    lines = [
-        f"Free robot in flight vs robot.flight ({rep.states} random states, seed {rep.seed})",
-        f"{'quantity':<46} {'measured':>12} {'tolerance':>10}  result",
-    ]
     rows = [
         ("mass matrix Mf (5 x 5), max rel. error", "mass_matrix_max_rel_err"),
         ("bias forces Wf, max rel. error", "bias_max_rel_err"),
         ("accelerations under (U2, U3), max rel. error", "forward_dynamics_max_rel_err"),
         ("released hand's hook friction (N m)", "released_hook_friction_max_nm"),
     ]
-    for label, key in rows:
-        value, tol = getattr(rep, key), rep.tolerances[key]
-        lines.append(f"{label:<46} {value:>12.2e} {tol:>10.0e}  {'ok' if value <= tol else 'FAIL'}")
-    lines.append("")
-    lines.append("PASS" if rep.passed else "FAIL: " + "; ".join(rep.failures))
-    return "\n".join(lines)
+    title = f"Free robot in flight vs robot.flight ({rep.states} random states, seed {rep.seed})"
+    return "\n".join([title, *tolerance_rows(rep, rows, 46), "", verdict(rep)])
 
 
 __all__ = [

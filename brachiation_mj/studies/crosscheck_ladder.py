@@ -9,7 +9,7 @@ against the pinned one's (:func:`track_free`); :func:`run_ladder` gathers them i
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import mujoco
@@ -21,6 +21,7 @@ from brachiation_mj.mjcf.conventions import ACTUATORS, to_mujoco, to_paper
 from brachiation_mj.robot import dynamics
 from brachiation_mj.robot.params import PAPER_ROBOT, RobotParams
 from brachiation_mj.studies.crosscheck_equations import no_contact, rel_err, sample_states
+from brachiation_mj.studies.tolerance_report import ToleranceReport, tolerance_rows, verdict
 
 if TYPE_CHECKING:
     from brachiation_mj.mjcf.hands import HandSpec
@@ -35,7 +36,7 @@ LADDER_TOLERANCES: dict[str, float] = {
 
 
 @dataclass
-class LadderCrosscheckReport:
+class LadderCrosscheckReport(ToleranceReport):
     """The free model against the pinned chain: accelerations with either hand holding, and
     where a tracked swing lands. Positions (x, z) in m from bar_pivot's axis."""
 
@@ -52,29 +53,13 @@ class LadderCrosscheckReport:
     solimp: tuple[float, ...]
     tolerances: dict[str, float] = field(default_factory=lambda: dict(LADDER_TOLERANCES))
 
-    @property
-    def failures(self) -> list[str]:
-        """Every error above its tolerance, one sentence each."""
-        return [
-            f"{name} = {getattr(self, name):.3e} > {tol:.0e}"
-            for name, tol in self.tolerances.items()
-            if not getattr(self, name) <= tol
-        ]
-
-    @property
-    def passed(self) -> bool:
-        """Whether nothing failed (:attr:`failures` is empty)."""
-        return not self.failures
-
     def to_dict(self) -> dict:
-        """The report as JSON-ready values, with ``passed`` and ``failures``."""
-        d = asdict(self)
+        """The report as JSON-ready values (its pairs as lists), with ``passed`` and ``failures``."""
+        d = super().to_dict()
         d["landing_pinned_m"] = list(self.landing_pinned_m)
         d["landing_free_m"] = list(self.landing_free_m)
         d["solref"] = list(self.solref)
         d["solimp"] = list(self.solimp)
-        d["passed"] = self.passed
-        d["failures"] = self.failures
         return d
 
 
@@ -224,26 +209,22 @@ def run_ladder(
 
 def format_ladder_table(rep: LadderCrosscheckReport) -> str:
     """A readable table of the ladder cross-check."""
-    lines = [
-        f"Free model on the ladder vs the pinned chain ({rep.states} random states, seed {rep.seed})",
-        f"{'quantity':<46} {'measured':>12} {'tolerance':>10}  result",
-    ]
     rows = [
         ("hand 1 holds: qacc vs eq. 2-9, max rel. error", "floating_qacc_max_rel_err_hand1"),
         ("hand 2 holds: qacc vs mirrored eq. 2-9", "floating_qacc_max_rel_err_hand2"),
         (f"tracked swing (T = {rep.swing_T_s:.3f} s): landing difference (m)", "landing_difference_m"),
     ]
-    for label, key in rows:
-        value, tol = getattr(rep, key), rep.tolerances[key]
-        lines.append(f"{label:<46} {value:>12.2e} {tol:>10.0e}  {'ok' if value <= tol else 'FAIL'}")
+    lines = [
+        f"Free model on the ladder vs the pinned chain ({rep.states} random states, seed {rep.seed})",
+        *tolerance_rows(rep, rows, 46),
+    ]
     lines.append(
         f"  hook2_tip at T: pinned ({rep.landing_pinned_m[0]:.6f}, {rep.landing_pinned_m[1]:.6f}) m, "
         f"free ({rep.landing_free_m[0]:.6f}, {rep.landing_free_m[1]:.6f}) m; hand 1 off its bar "
         f"by at most {rep.hold_constraint_max_m * 1e6:.3f} um"
     )
     lines.append(f"  hold equality: solref {list(rep.solref)}, solimp {list(rep.solimp)}")
-    lines.append("")
-    lines.append("PASS" if rep.passed else "FAIL: " + "; ".join(rep.failures))
+    lines += ["", verdict(rep)]
     return "\n".join(lines)
 
 
