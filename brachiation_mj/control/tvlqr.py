@@ -175,16 +175,8 @@ def hand_jacobian(q, qd, robot: RobotParams, eps: float = 1e-7) -> np.ndarray:
     q = np.asarray(q, dtype=float)
     qd = np.asarray(qd, dtype=float)
 
-    def jp(qq):
-        cols = []
-        for i in range(3):
-            d = np.zeros(3)
-            d[i] = eps
-            cols.append((kinematics.hook2(qq + d, robot) - kinematics.hook2(qq - d, robot)) / (2 * eps))
-        return np.stack(cols, axis=-1)
-
     def f(x):
-        return np.concatenate([kinematics.hook2(x[:3], robot), jp(x[:3]) @ x[3:]])
+        return np.concatenate([kinematics.hook2(x[:3], robot), kinematics.hook2_jacobian(x[:3], robot, eps) @ x[3:]])
 
     x0 = np.concatenate([q, qd])
     J = np.empty((4, 6))

@@ -22,10 +22,9 @@ from brachiation_mj.control.tracking import TrackingController
 from brachiation_mj.mjcf import free
 from brachiation_mj.mjcf.conventions import to_paper
 from brachiation_mj.rl.residual import RESIDUAL_SCALE
-from brachiation_mj.robot.params import bar_spacing
 from brachiation_mj.sim.swing_plans import plan_swing
 from brachiation_mj.sim.swing_tracker import SwingTracker
-from brachiation_mj.suite.swing_rl import gaussian
+from brachiation_mj.suite.reward import gaussian, reward_margin
 
 
 class LadderFeedForward:
@@ -59,7 +58,7 @@ def ladder_potential(observation: dict[str, Any], scale: float = 10.0) -> float:
     distance d to its next bar (1 on the axis, 0.1 at twice the spacing): progress along the
     ladder, for potential-based shaping (``reward="potential"``)."""
     d = float(np.hypot(*observation["hand_to_next_bar"]))
-    return scale * (float(observation["bars_reached"][0]) + float(gaussian(d, 2.0 * bar_spacing())))
+    return scale * (float(observation["bars_reached"][0]) + float(gaussian(d, reward_margin())))
 
 
 def ladder_observation(observation: dict[str, Any], keys: list[str], swing_time_s: float) -> np.ndarray:

@@ -70,6 +70,17 @@ def hook2(q, params: RobotParams = PAPER_ROBOT) -> np.ndarray:
     return params.l1 * _dir(phi[..., 0]) + params.l2 * _dir(phi[..., 1])
 
 
+def hook2_jacobian(q, params: RobotParams = PAPER_ROBOT, eps: float = 1e-7) -> np.ndarray:
+    """d hook2 (x, z) / d theta at one posture ``q`` (3,), shape (2, 3): central differences of
+    :func:`hook2` with the step ``eps`` (rad); ``hook2_jacobian(q) @ qd`` is the hand's velocity."""
+    cols = []
+    for i in range(3):
+        d = np.zeros(3)
+        d[i] = eps
+        cols.append((hook2(q + d, params) - hook2(q - d, params)) / (2 * eps))
+    return np.stack(cols, axis=-1)
+
+
 def torso_tip(q, params: RobotParams = PAPER_ROBOT) -> np.ndarray:
     """Far end of link 3 (the body), shape (..., 2)."""
     phi = link_angles(q)

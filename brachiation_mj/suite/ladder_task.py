@@ -65,19 +65,18 @@ from brachiation_mj.mjcf.ladder_model import (
     ladder_model,
 )
 from brachiation_mj.planning.overrides import with_overrides
-from brachiation_mj.robot.params import DT, PAPER_ROBOT, bar_spacing
+from brachiation_mj.robot.params import DT, PAPER_ROBOT
 from brachiation_mj.sim import traversal as tv
 from brachiation_mj.sim.scenario import ANGLE_NOISE, VELOCITY_NOISE
 from brachiation_mj.sim.sensing import DelayLine
 from brachiation_mj.suite.physics import LadderPhysics, apply_action
+from brachiation_mj.suite.reward import gaussian_reward, reward_margin
 from brachiation_mj.suite.swing import SUITE
 from brachiation_mj.sysid.params_file import as_plant
 from brachiation_mj.sysid.plant import Plant
 
 #: Weight of the shaping term of the reward (see the module docstring).
 SHAPING_WEIGHT: float = 0.1
-_REWARD_VALUE_AT_MARGIN = 0.1
-_GAUSSIAN_SCALE = np.sqrt(-2 * np.log(_REWARD_VALUE_AT_MARGIN))
 
 
 def regular_ladder(n_bars: int = LADDER_BARS) -> Ladder:
@@ -187,7 +186,7 @@ class LadderTask(base.Task):
         self._time_limit = (
             (self.n_bars - 2) * tv.SWING_TIME_LIMIT if time_limit is None else check_positive("time_limit", time_limit)
         )
-        self._reward_margin = 2.0 * bar_spacing(robot)
+        self._reward_margin = reward_margin(robot)
         self._trav: tv.Traversal | None = None
         self._mover: BarMover | None = None
         self._physics_id: int | None = None
@@ -313,8 +312,7 @@ class LadderTask(base.Task):
             return 1.0
         to_bar, _, _ = self._free_hand(physics)
         distance = math.sqrt(float(to_bar.dot(to_bar)))
-        x = np.float64(distance / self._reward_margin) * _GAUSSIAN_SCALE
-        return SHAPING_WEIGHT * float(np.exp(-0.5 * x**2))
+        return SHAPING_WEIGHT * gaussian_reward(distance, self._reward_margin)
 
     def get_termination(self, physics: LadderPhysics) -> float | None:
         """0 (a terminal step, no bootstrap) once the traversal has ended other than by the time

@@ -83,11 +83,12 @@ from brachiation_mj.mjcf.hands import CAPTURE_RADIUS, HAND2, MAX_GRASP_SPEED, TO
 from brachiation_mj.mjcf.loader import make_spec
 from brachiation_mj.planning.overrides import with_overrides
 from brachiation_mj.robot import kinematics
-from brachiation_mj.robot.params import DT, INITIAL_POSTURE, PAPER_ROBOT, RobotParams, bar_spacing
+from brachiation_mj.robot.params import DT, INITIAL_POSTURE, PAPER_ROBOT, RobotParams
 from brachiation_mj.sim import scenario as _scenario
 from brachiation_mj.sim.scenario import ANGLE_NOISE, VELOCITY_NOISE
 from brachiation_mj.sim.sensing import DelayLine, Encoder
 from brachiation_mj.suite.physics import Physics, apply_action
+from brachiation_mj.suite.reward import gaussian_reward, reward_margin
 from brachiation_mj.sysid.params_file import as_plant
 from brachiation_mj.sysid.plant import Plant
 
@@ -103,10 +104,6 @@ GRASP_TIMECONST: float = 0.005
 TARGET_BAR, REAR_BAR, PIVOT_BAR = "bar_target", "bar_rear", "bar_pivot"
 _FINGER = HAND2.finger_geoms
 _OPEN = HAND2.open_geoms
-#: The scale of dm_control's gaussian sigmoid for value_at_margin = 0.1, computed as
-#: ``rewards._sigmoids`` does (same numpy operations, hence the same values).
-_REWARD_VALUE_AT_MARGIN = 0.1
-GAUSSIAN_SCALE = np.sqrt(-2 * np.log(_REWARD_VALUE_AT_MARGIN))
 #: Penetration (m) of the exact initial posture from rounding in the MJCF (about 1e-7 m).
 _PENETRATION_TOLERANCE = 1e-6
 
@@ -257,16 +254,6 @@ def swing_grasp_exact(
     return _environment(task, time_limit, environment_kwargs)
 
 
-def _hand_jacobian(q: np.ndarray, robot: RobotParams = PAPER_ROBOT, eps: float = 1e-7) -> np.ndarray:
-    """d hook2 (x, z) / d theta (2 x 3), central differences of eqs. 2-1 .. 2-8."""
-    cols = []
-    for i in range(3):
-        d = np.zeros(3)
-        d[i] = eps
-        cols.append((kinematics.hook2(q + d, robot) - kinematics.hook2(q - d, robot)) / (2 * eps))
-    return np.stack(cols, axis=-1)
-
-
 class RejectedTouch(NamedTuple):
     """hook2 touching bar_target without a grasp: why, when, how far and how fast."""
 
@@ -348,7 +335,7 @@ class SwingGrasp(base.Task):
         self._time_limit = check_positive("time_limit", time_limit)
         self._max_attempts = check_int("max_attempts", max_attempts, low=1)
         self._attempts = AttemptCounter()
-        self._reward_margin = 2.0 * bar_spacing(self._robot)
+        self._reward_margin = reward_margin(self._robot)
         self._outcome = Outcome()
         self._released = False
         self._release_time: float | None = None
@@ -609,7 +596,7 @@ class SwingGrasp(base.Task):
             obs["orientations"] = np.concatenate((np.sin(q), np.cos(q)))
             obs["velocity"] = qd
             obs["hand_to_target"] = physics.hand_to_target() - (tip - tip_true)
-            obs["hand_velocity"] = _hand_jacobian(q, self._robot) @ qd
+            obs["hand_velocity"] = kinematics.hook2_jacobian(q, self._robot) @ qd
         obs["time_remaining"] = np.array([self._time_limit - physics.time()])
         return obs
 
@@ -618,14 +605,7 @@ class SwingGrasp(base.Task):
         (0.1 at twice the bar spacing, the hand's start)."""
         if self._outcome.status == GRASPED:
             return 1.0
-        distance = physics.hand_distance_to_target()
-        # rewards.tolerance(distance, bounds=(0, 0), margin=self._reward_margin,
-        # sigmoid="gaussian", value_at_margin=0.1) with the same numpy scalar operations
-        # (distance >= 0; NaN propagates as there)
-        if distance == 0.0:
-            return 1.0
-        x = np.float64(distance / self._reward_margin) * GAUSSIAN_SCALE
-        return float(np.exp(-0.5 * x**2))
+        return gaussian_reward(physics.hand_distance_to_target(), self._reward_margin)
 
     def get_termination(self, physics: Physics) -> float | None:
         """0 (terminal) once the episode has an outcome other than the time limit."""

@@ -38,10 +38,10 @@ from brachiation_mj.checks import check_environment_kwargs
 from brachiation_mj.mjcf.hands import CAPTURE_RADIUS, MAX_GRASP_SPEED
 from brachiation_mj.robot.params import DT
 from brachiation_mj.suite.physics import Physics
+from brachiation_mj.suite.reward import gaussian
 from brachiation_mj.suite.swing import (
     ANGLE_NOISE,
     DEFAULT_TIME_LIMIT,
-    GAUSSIAN_SCALE,
     GRASPED,
     SUITE,
     VELOCITY_NOISE,
@@ -58,13 +58,6 @@ CONTROL_TIMESTEP: float = SUB_STEPS * DT
 NEAR_MARGIN: float = 0.05
 #: Speed (m/s) beyond max_grasp_speed at which the ``slow`` term is 0.1.
 SPEED_MARGIN: float = 1.0
-
-
-def gaussian(x, margin: float):
-    """dm_control's gaussian tolerance outside bounds (0, 0), elementwise: 1 at x = 0, 0.1 at
-    ``x = margin``."""
-    scaled = np.asarray(x, dtype=float) / margin * GAUSSIAN_SCALE
-    return np.exp(-0.5 * scaled * scaled)
 
 
 def shaped_reward(
@@ -175,7 +168,6 @@ __all__ = [
     "SUB_STEPS",
     "SubstepPhysics",
     "SwingGraspRL",
-    "gaussian",
     "shaped_reward",
     "swing_grasp_rl",
 ]

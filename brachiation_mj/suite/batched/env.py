@@ -46,8 +46,8 @@ from brachiation_mj.suite.batched.hand_velocity import HandVelocity, hand_veloci
 from brachiation_mj.suite.batched.model import HAND_VELOCITY_SENSOR, STATE_SPEC, batch_model
 from brachiation_mj.suite.batched.profiler import PROFILER_OFF
 from brachiation_mj.suite.physics import INVALID_PHYSICS_STATE, WARNING_NAMES, Physics
+from brachiation_mj.suite.reward import GAUSSIAN_SCALE
 from brachiation_mj.suite.swing import (
-    GAUSSIAN_SCALE,
     REAR_BAR,
     SUITE,
     TARGET_BAR,
