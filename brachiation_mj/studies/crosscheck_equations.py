@@ -32,7 +32,7 @@ from brachiation_mj.mjcf.conventions import paper_mass_matrix, set_state, to_muj
 from brachiation_mj.mjcf.loader import load_model
 from brachiation_mj.robot import dynamics, printed
 from brachiation_mj.robot.params import DT, INITIAL_POSTURE, PAPER_ROBOT, SWING_TIME, RobotParams
-from brachiation_mj.studies.tolerance_report import ToleranceReport, tolerance_rows, verdict
+from brachiation_mj.studies.tolerance_report import ToleranceReport, tolerance_table
 
 #: Tolerances of the cross-check.
 TOLERANCES: dict[str, float] = {
@@ -306,17 +306,14 @@ def format_table(report: CrosscheckReport) -> str:
         (f"{report.trajectory_duration_s:g} s trajectory, max |d theta| (rad)", "trajectory_max_abs_err_rad"),
         (f"{ENERGY_DURATION:g} s free swing, energy drift (rel.)", "energy_drift_rel"),
     ]
+    title = f"Cross-check of the MJCF robot against eq. 2-9 ({report.states} random states, seed {report.seed})"
     lines = [
-        f"Cross-check of the MJCF robot against eq. 2-9 ({report.states} random states, seed {report.seed})",
-        *tolerance_rows(report, rows, 38),
-    ]
-    lines.append(
         f"  (energy drift: MuJoCo {report.energy_drift_rel_mujoco:.2e}, analytic "
-        f"{report.energy_drift_rel_analytic:.2e})"
-    )
-    lines.append("")
-    lines.append(f"Printed equations (a term disagrees above {PRINTED_DISAGREES:.0e}):")
-    lines.append(f"{'term':<10} {'max rel. error':>15}  verdict")
+        f"{report.energy_drift_rel_analytic:.2e})",
+        "",
+        f"Printed equations (a term disagrees above {PRINTED_DISAGREES:.0e}):",
+        f"{'term':<10} {'max rel. error':>15}  verdict",
+    ]
     for t in report.printed_terms:
         lines.append(f"{t.term:<10} {t.max_rel_err:>15.2e}  {'agrees' if t.agrees else 'TYPO'}")
     lines.append("")
@@ -327,8 +324,7 @@ def format_table(report: CrosscheckReport) -> str:
         lines.append(f"  MISSING: {name}")
     for name in report.unexpected_disagreements:
         lines.append(f"  UNEXPECTED: {name}")
-    lines += ["", verdict(report)]
-    return "\n".join(lines)
+    return tolerance_table(report, title, rows, 38, lines)
 
 
 __all__ = [

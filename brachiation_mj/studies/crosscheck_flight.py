@@ -23,7 +23,7 @@ from brachiation_mj.mjcf.conventions import PAPER_FROM_MJ
 from brachiation_mj.robot import flight
 from brachiation_mj.robot.params import PAPER_ROBOT, RobotParams
 from brachiation_mj.studies.crosscheck_equations import TORQUE_RANGE, VELOCITY_RANGE, no_contact, rel_err
-from brachiation_mj.studies.tolerance_report import ToleranceReport, tolerance_rows, verdict
+from brachiation_mj.studies.tolerance_report import ToleranceReport, tolerance_table
 
 #: Tolerances of the flight cross-check (relative, :func:`~.crosscheck_equations.rel_err`; the
 #: released hand's friction torque in N m).
@@ -147,7 +147,7 @@ def format_flight_table(rep: FlightCrosscheckReport) -> str:
         ("released hand's hook friction (N m)", "released_hook_friction_max_nm"),
     ]
     title = f"Free robot in flight vs robot.flight ({rep.states} random states, seed {rep.seed})"
-    return "\n".join([title, *tolerance_rows(rep, rows, 46), "", verdict(rep)])
+    return tolerance_table(rep, title, rows, 46)
 
 
 __all__ = [

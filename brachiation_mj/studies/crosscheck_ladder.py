@@ -21,7 +21,7 @@ from brachiation_mj.mjcf.conventions import ACTUATORS, to_mujoco, to_paper
 from brachiation_mj.robot import dynamics
 from brachiation_mj.robot.params import PAPER_ROBOT, RobotParams
 from brachiation_mj.studies.crosscheck_equations import no_contact, rel_err, sample_states
-from brachiation_mj.studies.tolerance_report import ToleranceReport, tolerance_rows, verdict
+from brachiation_mj.studies.tolerance_report import ToleranceReport, tolerance_table
 
 if TYPE_CHECKING:
     from brachiation_mj.mjcf.hands import HandSpec
@@ -214,18 +214,14 @@ def format_ladder_table(rep: LadderCrosscheckReport) -> str:
         ("hand 2 holds: qacc vs mirrored eq. 2-9", "floating_qacc_max_rel_err_hand2"),
         (f"tracked swing (T = {rep.swing_T_s:.3f} s): landing difference (m)", "landing_difference_m"),
     ]
-    lines = [
-        f"Free model on the ladder vs the pinned chain ({rep.states} random states, seed {rep.seed})",
-        *tolerance_rows(rep, rows, 46),
-    ]
-    lines.append(
+    title = f"Free model on the ladder vs the pinned chain ({rep.states} random states, seed {rep.seed})"
+    details = [
         f"  hook2_tip at T: pinned ({rep.landing_pinned_m[0]:.6f}, {rep.landing_pinned_m[1]:.6f}) m, "
         f"free ({rep.landing_free_m[0]:.6f}, {rep.landing_free_m[1]:.6f}) m; hand 1 off its bar "
-        f"by at most {rep.hold_constraint_max_m * 1e6:.3f} um"
-    )
-    lines.append(f"  hold equality: solref {list(rep.solref)}, solimp {list(rep.solimp)}")
-    lines += ["", verdict(rep)]
-    return "\n".join(lines)
+        f"by at most {rep.hold_constraint_max_m * 1e6:.3f} um",
+        f"  hold equality: solref {list(rep.solref)}, solimp {list(rep.solimp)}",
+    ]
+    return tolerance_table(rep, title, rows, 46, details)
 
 
 __all__ = [

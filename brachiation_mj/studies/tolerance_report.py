@@ -3,8 +3,9 @@
 :class:`ToleranceReport` is the base of the cross-checks' report dataclasses
 (:mod:`.crosscheck_equations`, :mod:`.crosscheck_flight`, :mod:`.crosscheck_ladder`): each
 figure named in its ``tolerances`` (field name -> the largest value allowed) fails above it,
-one sentence each, and the report passes when nothing fails. :func:`tolerance_rows` and
-:func:`verdict` are the lines their readable tables share.
+one sentence each, and the report passes when nothing fails. :func:`tolerance_table` is their
+readable table: a title, a row per figure (:func:`tolerance_rows`), details and the
+:func:`verdict`.
 """
 
 from __future__ import annotations
@@ -66,4 +67,12 @@ def verdict(report: ToleranceReport) -> str:
     return "PASS" if report.passed else "FAIL: " + "; ".join(report.failures)
 
 
-__all__ = ["MEASURED_WIDTH", "TOLERANCE_WIDTH", "ToleranceReport", "tolerance_rows", "verdict"]
+def tolerance_table(
+    report: ToleranceReport, title: str, rows: Sequence[tuple[str, str]], width: int, details: Sequence[str] = ()
+) -> str:
+    """A readable table: the ``title``, :func:`tolerance_rows`, the ``details`` lines, a blank
+    line and the :func:`verdict`."""
+    return "\n".join([title, *tolerance_rows(report, rows, width), *details, "", verdict(report)])
+
+
+__all__ = ["MEASURED_WIDTH", "TOLERANCE_WIDTH", "ToleranceReport", "tolerance_rows", "tolerance_table", "verdict"]

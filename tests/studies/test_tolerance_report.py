@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from brachiation_mj.studies.tolerance_report import ToleranceReport, tolerance_rows, verdict
+from brachiation_mj.studies.tolerance_report import ToleranceReport, tolerance_rows, tolerance_table, verdict
 
 
 @dataclass
@@ -40,4 +40,16 @@ def test_rows_align_the_label_value_tolerance_and_result():
         "quantity                 measured  tolerance  result",
         "angle error (rad)        2.00e-09      1e-09  FAIL",
         "drift                    1.00e-07      1e-06  ok",
+    ]
+
+
+def test_the_table_is_title_rows_details_and_verdict():
+    table = tolerance_table(_Report(0.0, 1e-7), "Check (2 states)", [("drift", "drift_rel")], 8, ["  (a note)"])
+    assert table.splitlines() == [
+        "Check (2 states)",
+        "quantity     measured  tolerance  result",
+        "drift        1.00e-07      1e-06  ok",
+        "  (a note)",
+        "",
+        "PASS",
     ]
