@@ -7,6 +7,7 @@ import json
 import sys
 import time
 
+from brachiation_mj.cli.controller_option import add_controller_option
 from brachiation_mj.studies import demo
 
 
@@ -21,12 +22,7 @@ def add_parser(subparsers) -> None:
     )
     p.add_argument("--out", default="outputs", help="output directory, replaced as a whole (default outputs/)")
     p.add_argument("--seed", type=int, default=0, help="seed of every random choice (default 0)")
-    p.add_argument(
-        "--controller",
-        choices=("pd", "tvlqr"),
-        default="tvlqr",
-        help="controller of the tracked swings and the episode (default tvlqr)",
-    )
+    add_controller_option(p, help="controller of the tracked swings and the episode (default %(default)s)")
     p.add_argument("--json", action="store_true", help="print report.json instead of report.md; no progress")
     p.set_defaults(run=run)
 

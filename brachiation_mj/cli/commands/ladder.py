@@ -7,6 +7,7 @@ import json
 import sys
 from typing import TYPE_CHECKING
 
+from brachiation_mj.cli.controller_option import add_controller_option
 from brachiation_mj.cli.plant_options import (
     add_plant_options,
     planner_overrides,
@@ -44,11 +45,10 @@ def add_parser(subparsers) -> None:
         default=1,
         help="episodes at seeds SEED .. SEED+K-1 (default 1); adds success_rate and failures",
     )
-    p.add_argument(
-        "--controller",
-        choices=("pd", "tvlqr"),
-        default="tvlqr",
-        help="tracking controller (default tvlqr: the TVLQR of the robustness study; pd: feed-forward + PD)",
+    add_controller_option(
+        p,
+        help="tracking controller: tvlqr, the TVLQR of the robustness study, or pd, feed-forward + PD "
+        "(default %(default)s)",
     )
     p.add_argument("--dwell", type=float, default=0.1, help="both hands hold this long after a catch (s, default 0.1)")
     p.add_argument(

@@ -9,6 +9,7 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from brachiation_mj.cli.controller_option import add_controller_option
 from brachiation_mj.cli.plant_options import (
     add_plant_options,
     check_trajectory_robot,
@@ -48,12 +49,7 @@ def add_parser(subparsers) -> None:
         default="swing_grasp",
         help="suite task (default swing_grasp)",
     )
-    p.add_argument(
-        "--controller",
-        choices=("pd", "tvlqr"),
-        default="tvlqr",
-        help="tvlqr (full-state time-varying LQR, default) or pd (feed-forward + PD)",
-    )
+    add_controller_option(p)
     p.add_argument("--json", action="store_true", help="print one JSON object, no progress bar")
     add_plant_options(p)
     p.set_defaults(run=run)

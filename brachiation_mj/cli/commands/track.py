@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import json
 
+from brachiation_mj.cli.controller_option import add_controller_option
+
 
 def add_parser(subparsers) -> None:
     """Add the ``track`` subcommand (a saved swing tracked with the motor model) and its options to ``subparsers``
@@ -14,12 +16,7 @@ def add_parser(subparsers) -> None:
         "track", help="track a saved trajectory in MuJoCo with the motors", description=__doc__.splitlines()[0]
     )
     p.add_argument("--trajectory", required=True, help="a .npz written by 'brachiation-mj find'")
-    p.add_argument(
-        "--controller",
-        choices=("pd", "tvlqr"),
-        default="tvlqr",
-        help="tvlqr (full-state time-varying LQR, default) or pd (feed-forward + PD)",
-    )
+    add_controller_option(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(run=run)
 
