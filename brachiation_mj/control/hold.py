@@ -33,10 +33,9 @@ off its plan: the realistic ladder fell to 88 of 100 (seeds 0-99).
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
+from brachiation_mj.checks import check_number, check_positive
 from brachiation_mj.errors import ParameterError
 from brachiation_mj.robot.dynamics import as_state, bias_forces
 from brachiation_mj.robot.params import PAPER_MOTOR, PAPER_ROBOT, MotorParams, RobotParams
@@ -79,9 +78,7 @@ def hold_gains(
     m3 g a3 and the two shorted windings' 2 Kt^2 gear^2 eta / R (both act on phi3 with the arms
     held) the body's poles are both at -``bandwidth``: J w^2 = m3 g a3 + kp, 2 J w = 2 c + kd
     (each at least 0)."""
-    bandwidth = float(bandwidth)
-    if not math.isfinite(bandwidth) or bandwidth <= 0:
-        raise ParameterError(f"bandwidth must be a finite number > 0 (rad/s), got {bandwidth!r}")
+    bandwidth = check_positive("bandwidth", bandwidth)
     j = body_inertia(robot)
     kp = max(j * bandwidth**2 - robot.m3 * robot.g * robot.a3, 0.0)
     kd = max(2.0 * j * bandwidth - 2.0 * winding_damping(motor), 0.0)
@@ -155,13 +152,10 @@ class BodyTurn:
         duration: float = TURN_TIME,
         bandwidth: float = HOLD_BANDWIDTH,
     ) -> None:
-        if not math.isfinite(phi_from):
-            raise ParameterError(f"phi_from must be a finite angle (rad), got {phi_from!r}")
-        if not (math.isfinite(duration) and duration > 0):
-            raise ParameterError(f"duration must be a finite number > 0 (s), got {duration!r}")
+        phi_from = check_number("phi_from", phi_from)
         self.q_to = as_state("q_to", q_to).copy()
-        self.robot, self.duration = robot, float(duration)
-        self.phi_from, self.phi_to = float(phi_from), float(self.q_to[0] + self.q_to[2])
+        self.robot, self.duration = robot, check_positive("duration", duration)
+        self.phi_from, self.phi_to = phi_from, float(self.q_to[0] + self.q_to[2])
         self.kp, self.kd = hold_gains(robot, motor, bandwidth)
         self._j, self._c2 = body_inertia(robot), 2.0 * winding_damping(motor)
 
