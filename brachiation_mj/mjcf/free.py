@@ -49,7 +49,7 @@ from brachiation_mj.errors import ModelFileError, ParameterError
 from brachiation_mj.mjcf import hands
 from brachiation_mj.mjcf.hands import HandSpec, grasp_equality, grasp_site, hand_spec
 from brachiation_mj.mjcf.ladder import SWING_LADDER, Ladder
-from brachiation_mj.mjcf.loader import Variant, make_spec
+from brachiation_mj.mjcf.loader import Variant, compile_spec, make_spec
 from brachiation_mj.robot.params import DT, PAPER_MOTOR, PAPER_ROBOT, MotorParams, RobotParams
 
 #: The hands: the hand rule's one description (:mod:`brachiation_mj.mjcf.hands`).
@@ -157,11 +157,7 @@ def load_free_model(
     ladder: Ladder = SWING_LADDER,
 ) -> mujoco.MjModel:
     """Compile :func:`make_free_spec`; no hand holds (:func:`hold` one)."""
-    spec = make_free_spec(variant, robot, motor, ladder)
-    try:
-        return spec.compile()
-    except Exception as exc:
-        raise ModelFileError(f"cannot compile the free model: {exc}") from exc
+    return compile_spec(make_free_spec(variant, robot, motor, ladder), "the free model")
 
 
 def hold(model: mujoco.MjModel, data: mujoco.MjData, hand, bar: str, mu1: float | None = None) -> None:

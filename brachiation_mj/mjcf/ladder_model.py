@@ -16,11 +16,12 @@ import copy
 import mujoco
 import numpy as np
 
-from brachiation_mj.errors import ModelFileError, ParameterError
+from brachiation_mj.errors import ParameterError
 from brachiation_mj.mjcf import free
 from brachiation_mj.mjcf.conventions import COLLISION_GEOMS
 from brachiation_mj.mjcf.hands import TOUCH_TOLERANCE
 from brachiation_mj.mjcf.ladder import Ladder, bar_positions
+from brachiation_mj.mjcf.loader import compile_spec
 from brachiation_mj.robot.params import PAPER_MOTOR, PAPER_ROBOT, MotorParams, RobotParams, bar_spacing
 
 #: Bars of the ladder tasks: 20 swings from hanging on bars 0 and 1 to a hand on bar 21.
@@ -77,10 +78,7 @@ def ladder_spec(ladder: Ladder, robot: RobotParams = PAPER_ROBOT, motor: MotorPa
 
 def ladder_model(ladder: Ladder, robot: RobotParams = PAPER_ROBOT, motor: MotorParams = PAPER_MOTOR) -> mujoco.MjModel:
     """Compile :func:`ladder_spec`."""
-    try:
-        return ladder_spec(ladder, robot, motor).compile()
-    except Exception as exc:
-        raise ModelFileError(f"cannot compile the ladder model: {exc}") from exc
+    return compile_spec(ladder_spec(ladder, robot, motor), "the ladder model")
 
 
 _MODELS: dict[tuple, mujoco.MjModel] = {}

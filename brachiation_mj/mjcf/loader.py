@@ -211,8 +211,13 @@ def load_model(
     path: str | Path | None = None,
 ) -> mujoco.MjModel:
     """Compile the scene as ``variant`` with ``robot`` and ``motor``."""
-    spec = make_spec(variant, robot, motor, path)
+    return compile_spec(make_spec(variant, robot, motor, path), "the model")
+
+
+def compile_spec(spec: mujoco.MjSpec, what: str) -> mujoco.MjModel:
+    """``spec`` compiled; ModelFileError ``cannot compile <what>: <MuJoCo's message>`` where
+    MuJoCo refuses it."""
     try:
         return spec.compile()
     except Exception as exc:
-        raise ModelFileError(f"cannot compile the model: {exc}") from exc
+        raise ModelFileError(f"cannot compile {what}: {exc}") from exc

@@ -22,11 +22,11 @@ import mujoco
 import numpy as np
 
 from brachiation_mj.checks import check_nonnegative
-from brachiation_mj.errors import ModelFileError, ParameterError
+from brachiation_mj.errors import ParameterError
 from brachiation_mj.mjcf.conventions import ACTUATORS
 from brachiation_mj.mjcf.ladder import Ladder
 from brachiation_mj.mjcf.ladder_model import ladder_model_copy, ladder_spec
-from brachiation_mj.mjcf.loader import apply_motor, make_spec
+from brachiation_mj.mjcf.loader import apply_motor, compile_spec, make_spec
 from brachiation_mj.robot.params import PAPER_MOTOR, PAPER_ROBOT, ROBOT_FIELDS, MotorParams, RobotParams
 
 #: Motor labels in the actuators' order (:data:`~brachiation_mj.mjcf.conventions.ACTUATORS`).
@@ -146,17 +146,11 @@ class Plant:
             return ladder_model_copy(ladder, self.robot, self.motors[0])
         spec = ladder_spec(ladder, self.robot, self.motors[0])
         apply_motor(spec, self.motors[1], actuators=(ACTUATORS[1],))
-        try:
-            return spec.compile()
-        except Exception as exc:
-            raise ModelFileError(f"cannot compile the plant's ladder model: {exc}") from exc
+        return compile_spec(spec, "the plant's ladder model")
 
     def model(self, contacts: bool = True) -> mujoco.MjModel:
         """The compiled model of :meth:`spec`."""
-        try:
-            return self.spec(contacts).compile()
-        except Exception as exc:
-            raise ModelFileError(f"cannot compile the plant's model: {exc}") from exc
+        return compile_spec(self.spec(contacts), "the plant's model")
 
 
 #: The bodies whose (mass, COM distance, inertia) a plant sets: (body, mass, a, I field names).

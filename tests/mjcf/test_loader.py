@@ -239,3 +239,11 @@ def test_scene_bars_come_from_the_ladder_description():
         assert m.nexclude == 1
     with pytest.raises(ParameterError, match="ladder"):
         M.make_spec(ladder=ladder.Ladder(n_bars=2, pivot=0))
+
+
+def test_a_spec_mujoco_refuses_is_a_model_file_error_naming_it():
+    spec = M.make_spec("torque")
+    spec.body("arm1").add_geom(type=mujoco.mjtGeom.mjGEOM_MESH, meshname="no_such_mesh")
+    with pytest.raises(ModelFileError, match=r"^cannot compile the test scene: "):
+        M.compile_spec(spec, "the test scene")
+    assert M.compile_spec(M.make_spec("torque"), "the scene").nq == 3  # theta1, theta2, theta3
