@@ -23,6 +23,7 @@ import hashlib
 import json
 import shutil
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -192,6 +193,23 @@ def _store(path: Path, trajectory: Trajectory, description: dict[str, Any], figu
     return path
 
 
+def _cached(
+    description: dict[str, Any], cache: bool, t0: float, solve: Callable[[], tuple[Trajectory, dict[str, Any]]]
+) -> Plan:
+    """The plan filed under ``description``'s key: read from the disk cache where it is there
+    (and ``cache``), else ``solve()``'d (the trajectory and its figures) and stored unless
+    ``cache`` is False; its planning time counted from ``t0``."""
+    key = plan_key(description)
+    path = cache_root() / key
+    if cache:
+        hit = _load(path, description)
+        if hit is not None:
+            return Plan(hit[0], hit[1], True, time.perf_counter() - t0, key, path)
+    trajectory, figures = solve()
+    stored_path = _store(path, trajectory, description, figures) if cache else None
+    return Plan(trajectory, figures, False, time.perf_counter() - t0, key, stored_path)
+
+
 def plan(
     T: float | str = SWING_TIME,
     options: SwingOptions | None = None,
@@ -205,19 +223,14 @@ def plan(
     ``cache=False`` plans and stores nothing. ``progress`` as ``solve``'s (a hit reports none)."""
     t0 = time.perf_counter()
     opts = swing_options(options, overrides)
-    description = describe(T, opts)
-    key = plan_key(description)
-    path = cache_root() / key
-    if cache:
-        hit = _load(path, description)
-        if hit is not None:
-            return Plan(hit[0], hit[1], True, time.perf_counter() - t0, key, path)
-    from brachiation_mj.planning import collocation  # the solver, imported only on a miss
 
-    res = collocation.solve(T, options=opts, progress=progress)
-    figures = res.to_dict()
-    stored_path = _store(path, res.trajectory, description, figures) if cache else None
-    return Plan(res.trajectory, figures, False, time.perf_counter() - t0, key, stored_path)
+    def solve() -> tuple[Trajectory, dict[str, Any]]:
+        from brachiation_mj.planning import collocation  # the solver, imported only on a miss
+
+        res = collocation.solve(T, options=opts, progress=progress)
+        return res.trajectory, res.to_dict()
+
+    return _cached(describe(T, opts), cache, t0, solve)
 
 
 def plan_near(
@@ -247,12 +260,12 @@ def plan_near(
     description = describe("auto", opts)
     description["start"] = str(start_key)
     description["routes"] = list(NEAR_ROUTES)
-    key = plan_key(description)
-    path = cache_root() / key
-    if cache:
-        hit = _load(path, description)
-        if hit is not None:
-            return Plan(hit[0], hit[1], True, time.perf_counter() - t0, key, path)
+    return _cached(description, cache, t0, lambda: _solve_near(start, opts, t0))
+
+
+def _solve_near(start: Trajectory, opts: SwingOptions, t0: float) -> tuple[Trajectory, dict[str, Any]]:
+    """:func:`plan_near`'s routes, in order (its docstring); the figures add the route and the
+    wall time since ``t0``."""
     from brachiation_mj.planning import collocation  # the solver, imported only on a miss
 
     res = collocation.solve_near(start, options=opts)
@@ -267,9 +280,7 @@ def plan_near(
         if res is None:  # the anchor itself: feasible at its own T (off the DT grid), or how far
             res = anchor
             method = "anchor (T off the DT grid)" if anchor.feasible else "anchor (infeasible)"
-    figures = {**res.to_dict(), "method": method, "wall_time_s": time.perf_counter() - t0}
-    stored_path = _store(path, res.trajectory, description, figures) if cache else None
-    return Plan(res.trajectory, figures, False, time.perf_counter() - t0, key, stored_path)
+    return res.trajectory, {**res.to_dict(), "method": method, "wall_time_s": time.perf_counter() - t0}
 
 
 __all__ = [
