@@ -50,6 +50,14 @@ def _check_positive(name: str, value: float) -> None:
         raise ParameterError(f"{name} must be a finite number > 0, got {value!r}")
 
 
+def _from_dict(cls, data: dict[str, float], what: str):
+    """``cls(**data)``; ParameterError ``unknown <what> parameter(s)`` naming keys that are no field."""
+    unknown = set(data) - {f.name for f in dataclasses.fields(cls)}
+    if unknown:
+        raise ParameterError(f"unknown {what} parameter(s): {sorted(unknown)}")
+    return cls(**data)
+
+
 def _check_nonnegative(name: str, value: float) -> None:
     if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0.0):
         raise ParameterError(f"{name} must be a finite number >= 0, got {value!r}")
@@ -164,10 +172,7 @@ class RobotParams:
     @classmethod
     def from_dict(cls, data: dict[str, float]) -> RobotParams:
         """The robot of ``data`` (field names to values); ParameterError names unknown keys."""
-        unknown = set(data) - {f.name for f in dataclasses.fields(cls)}
-        if unknown:
-            raise ParameterError(f"unknown robot parameter(s): {sorted(unknown)}")
-        return cls(**data)
+        return _from_dict(cls, data, "robot")
 
 
 @dataclass(frozen=True)
@@ -232,10 +237,7 @@ class MotorParams:
     @classmethod
     def from_dict(cls, data: dict[str, float]) -> MotorParams:
         """The motor of ``data`` (field names to values); ParameterError names unknown keys."""
-        unknown = set(data) - {f.name for f in dataclasses.fields(cls)}
-        if unknown:
-            raise ParameterError(f"unknown motor parameter(s): {sorted(unknown)}")
-        return cls(**data)
+        return _from_dict(cls, data, "motor")
 
 
 PAPER_ROBOT = RobotParams()
