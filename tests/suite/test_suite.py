@@ -244,22 +244,19 @@ def test_visualize_reward_tints_link2():
     env = suite.load("brachiation", "swing_grasp_exact", visualize_reward=True)
     red = np.array(env.physics.named.model.mat_rgba["arm2_mat"])
     yellow = np.array([1.0, 0.85, 0.1, 1.0])
+
+    def assert_tinted(reward: float) -> None:
+        tint = reward**4
+        np.testing.assert_allclose(
+            env.physics.named.model.mat_rgba["arm2_mat"], tint * yellow + (1 - tint) * red, rtol=0, atol=1e-7
+        )
+
     env.reset()
     ts = env.step(np.zeros(2))
     # hook2 starts on bar_rear, two bar spacings (0.499 m) from bar_target: far's Gaussian 0.1
     assert ts.reward == pytest.approx(0.1, abs=1e-4)
-    np.testing.assert_allclose(
-        env.physics.named.model.mat_rgba["arm2_mat"],
-        ts.reward**4 * yellow + (1 - ts.reward**4) * red,
-        rtol=0,
-        atol=1e-7,
-    )
+    assert_tinted(ts.reward)
     for _ in range(100):  # full supply swings hook2 toward bar_target: the reward doubles
         ts = env.step(np.ones(2))
     assert ts.reward == pytest.approx(0.19995, abs=1e-4)
-    np.testing.assert_allclose(
-        env.physics.named.model.mat_rgba["arm2_mat"],
-        ts.reward**4 * yellow + (1 - ts.reward**4) * red,
-        rtol=0,
-        atol=1e-7,
-    )
+    assert_tinted(ts.reward)
