@@ -15,14 +15,22 @@ other ``objective``.
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass
 from typing import Any
 
 from brachiation_mj.checks import Progress, check_int, check_number, report
 from brachiation_mj.errors import ParameterError
 from brachiation_mj.planning.overrides import with_overrides
-from brachiation_mj.robot.params import DT, PAPER_MOTOR, PAPER_ROBOT, SWING_TIME, MotorParams, RobotParams
+from brachiation_mj.robot.params import (
+    DT,
+    PAPER_MOTOR,
+    PAPER_ROBOT,
+    SWING_TIME,
+    MotorParams,
+    RobotParams,
+    check_seconds,
+    whole_steps,
+)
 
 #: Default number of knot points (70 intervals).
 DEFAULT_KNOTS: int = 71
@@ -101,14 +109,9 @@ def check_swing_time(T, dt: float = DT) -> float:
     """``T`` (s) as a float (rounded to 1e-12 s): any finite T > 0 (ParameterError naming it
     otherwise). A T off the ``dt`` grid is solved as well; its saved trajectory is then sampled
     at the uniform step T / ceil(T / dt) (:func:`.resample.resample`)."""
-    try:
-        value = float(T)
-    except (TypeError, ValueError) as exc:
-        raise ParameterError(f"T must be a number of seconds, got {T!r}") from exc
-    if not (math.isfinite(value) and value > 0.0):
-        raise ParameterError(f"T must be a finite number > 0 s, got {T!r}")
-    n = round(value / dt)
-    if n >= 1 and abs(n * dt - value) <= 1e-9 * max(1.0, n * dt):
+    value = check_seconds(T)
+    n = whole_steps(value, dt)
+    if n is not None:
         return round(n * dt, 12)  # on the grid: exactly its whole number of steps
     return round(value, 12)
 

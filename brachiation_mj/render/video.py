@@ -22,7 +22,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Protocol
+from typing import Any, Protocol
 
 import imageio.v3 as iio
 import mujoco
@@ -116,6 +116,18 @@ class VideoInfo:
     duration: float  # s of video (frames / fps)
     motion_time: float  # s of motion shown
     render_seconds: float  # wall time
+
+    def summary(self) -> dict[str, Any]:
+        """The video's frames, rate, size and durations as JSON-ready values (``duration_s``,
+        ``motion_time_s``); the file and the wall time are the caller's to add."""
+        return {
+            "frames": self.frames,
+            "fps": self.fps,
+            "width": self.width,
+            "height": self.height,
+            "duration_s": self.duration,
+            "motion_time_s": self.motion_time,
+        }
 
 
 def frame_times(duration: float, fps: float, slowmo: float = 1.0) -> np.ndarray:

@@ -246,16 +246,36 @@ PAPER_MOTOR = MotorParams()
 
 def swing_steps(T, dt: float = DT) -> int:
     """Number of ``dt`` steps in the swing time ``T`` (s); ParameterError naming the value
-    unless T is a finite number > 0 and a whole number of steps."""
+    unless T is a finite number > 0 (:func:`check_seconds`) and a whole number of steps
+    (:func:`whole_steps`)."""
+    n = whole_steps(check_seconds(T), dt)
+    if n is None:
+        raise ParameterError(f"T={T!r} s is not a whole number of DT={dt!r} s steps")
+    return n
+
+
+def check_seconds(T) -> float:
+    """A swing time ``T`` (s) as a float; ParameterError naming the value unless it is a finite
+    number > 0."""
     try:
         value = float(T)
     except (TypeError, ValueError) as exc:
         raise ParameterError(f"T must be a number of seconds, got {T!r}") from exc
     if not (math.isfinite(value) and value > 0.0):
         raise ParameterError(f"T must be a finite number > 0 s, got {T!r}")
-    n = round(value / dt)
-    if n < 1 or abs(n * dt - value) > 1e-9 * max(1.0, n * dt):
-        raise ParameterError(f"T={T!r} s is not a whole number of DT={dt!r} s steps")
+    return value
+
+
+#: Relative tolerance of a time's being a whole number of steps (:func:`whole_steps`).
+STEP_TOLERANCE: float = 1e-9
+
+
+def whole_steps(T: float, dt: float = DT) -> int | None:
+    """The number n >= 1 of ``dt`` steps that ``T`` (s) is, to :data:`STEP_TOLERANCE` relative,
+    or None where it is not a whole number of steps."""
+    n = round(T / dt)
+    if n < 1 or abs(n * dt - T) > STEP_TOLERANCE * max(1.0, n * dt):
+        return None
     return int(n)
 
 
@@ -309,10 +329,13 @@ __all__ = [
     "PAPER_MOTOR",
     "PAPER_ROBOT",
     "ROBOT_FIELDS",
+    "STEP_TOLERANCE",
     "SWING_TIME",
     "MotorParams",
     "RobotParams",
     "bar_spacing",
+    "check_seconds",
     "mirror_state",
     "swing_steps",
+    "whole_steps",
 ]

@@ -68,15 +68,7 @@ def _jsonable(obj: Any) -> Any:
 
 
 def _video_summary(info) -> dict[str, Any]:
-    return {
-        "frames": info.frames,
-        "fps": info.fps,
-        "width": info.width,
-        "height": info.height,
-        "duration_s": info.duration,
-        "motion_time_s": info.motion_time,
-        "render_wall_time_s": info.render_seconds,
-    }
+    return info.summary() | {"render_wall_time_s": info.render_seconds}
 
 
 def _track_summary(result) -> dict[str, Any]:

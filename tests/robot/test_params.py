@@ -161,3 +161,16 @@ def test_payload_is_a_point_mass_at_the_body_tip():
     )
     with pytest.raises(ParameterError, match=r"payload mass must be a finite number >= 0 kg, got -0.1"):
         PAPER_ROBOT.with_payload(-0.1)
+
+
+def test_a_swing_time_is_checked_and_counted_in_whole_steps():
+    from brachiation_mj.robot.params import check_seconds, swing_steps, whole_steps
+
+    assert swing_steps(0.7) == 350 and whole_steps(0.7) == 350  # 0.7 s of 2 ms steps
+    assert whole_steps(0.6455) is None and whole_steps(0.0005) is None  # between steps; below one
+    with pytest.raises(ParameterError, match=r"T=0.6455 s is not a whole number of DT=0.002 s steps"):
+        swing_steps(0.6455)
+    for bad, message in (("x", "T must be a number of seconds"), (math.inf, "T must be a finite number > 0 s")):
+        for check in (check_seconds, swing_steps):
+            with pytest.raises(ParameterError, match=message):
+                check(bad)

@@ -123,12 +123,7 @@ def run(args) -> int:
         )
     summary = {
         "out": str(info.path),
-        "frames": info.frames,
-        "fps": info.fps,
-        "width": info.width,
-        "height": info.height,
-        "duration_s": info.duration,
-        "motion_time_s": info.motion_time,
+        **info.summary(),
         "render_s": round(info.render_seconds, 3),
         "diagram": None if diagram is None else str(diagram),
     }
