@@ -27,6 +27,8 @@ from pathlib import Path
 
 import pytest
 
+from tests.subprocesses import stopped_at_exit
+
 ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"
 SLOW_MARK = "<!-- readme-test: slow -->"
@@ -101,9 +103,8 @@ def _start_dask(command: str, env: dict[str, str]) -> subprocess.Popen:
 def run_shell(code: str, cwd: Path) -> None:
     env = _env()
     port = str(_free_port())
-    procs: list[subprocess.Popen] = []
     script = []
-    try:
+    with stopped_at_exit() as procs:
         for command in _commands(code.replace(README_PORT, port)):
             if command.startswith("make "):
                 target = shlex.split(command, comments=True)[1:]
@@ -124,14 +125,6 @@ def run_shell(code: str, cwd: Path) -> None:
                 timeout=900,
             )
             assert run.returncode == 0, f"{script}\nstdout:\n{run.stdout[-3000:]}\nstderr:\n{run.stderr[-3000:]}"
-    finally:
-        for p in reversed(procs):
-            p.terminate()
-        for p in procs:
-            try:
-                p.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                p.kill()
 
 
 def run_python(code: str, cwd: Path, monkeypatch) -> None:

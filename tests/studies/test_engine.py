@@ -19,6 +19,7 @@ pytest.importorskip("distributed", reason="dask.distributed is the optional [swe
 from brachiation_mj.checks import tqdm_progress  # noqa: E402
 from brachiation_mj.errors import ParameterError  # noqa: E402
 from brachiation_mj.studies import engine  # noqa: E402
+from tests.subprocesses import stopped_at_exit  # noqa: E402
 
 
 def _square_pid(x):
@@ -267,15 +268,15 @@ def test_scheduler_and_workers_as_separate_processes():
     here = str(Path(__file__).resolve().parents[2])  # the repository root: tests.studies.test_engine
     env["PYTHONPATH"] = os.pathsep.join(p for p in (here, env.get("PYTHONPATH", "")) if p)
     env.update(engine.compute_environ())  # as the README starts them: dask's fast monitors off
-    procs = [
-        subprocess.Popen(
-            [dask_cli, "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
-            stdout=subprocess.DEVNULL,
-            stderr=subprocess.DEVNULL,
-            env=env,
+    with stopped_at_exit() as procs:
+        procs.append(
+            subprocess.Popen(
+                [dask_cli, "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
+                stdout=subprocess.DEVNULL,
+                stderr=subprocess.DEVNULL,
+                env=env,
+            )
         )
-    ]
-    try:
         time.sleep(1.0)
         procs.append(
             subprocess.Popen(
@@ -297,11 +298,3 @@ def test_scheduler_and_workers_as_separate_processes():
         with pytest.raises(engine.EngineError, match=r"has 2 worker\(s\); 3 were asked for"):
             with engine.client(addr, workers=3, timeout_s=2):
                 pass
-    finally:
-        for p in reversed(procs):
-            p.terminate()
-        for p in procs:
-            try:
-                p.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                p.kill()
