@@ -24,6 +24,7 @@ __all__ = [
     "Progress",
     "check_T_range",
     "check_choice",
+    "check_choices",
     "check_environment_kwargs",
     "check_episode_seeds",
     "check_int",
@@ -125,6 +126,18 @@ def check_choice(name: str, value: Any, choices: Iterable[ChoiceT]) -> ChoiceT:
         if isinstance(value, str) and value == option:
             return option
     raise ParameterError(f"{name} must be one of {', '.join(options)}; got {value!r}")
+
+
+def check_choices(name: str, values: Any, choices: Iterable[ChoiceT]) -> tuple[ChoiceT, ...]:
+    """One of ``choices`` or a sequence of them (in their order given), as a tuple;
+    ParameterError for a bad one (listing the choices) or for none (``no <name> given``)."""
+    options = tuple(choices)
+    if isinstance(values, str):
+        values = (values,)
+    out = tuple(check_choice(name, v, options) for v in values)
+    if not out:
+        raise ParameterError(f"no {name} given")
+    return out
 
 
 #: The largest seed: numpy's legacy seeding, gymnasium and Stable-Baselines3 take 32-bit seeds.

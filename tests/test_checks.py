@@ -107,3 +107,12 @@ def test_progress_reports_and_tqdm_adapter():
     p(7, 10, "planning")
     p(7, 10, "planning")
     assert bar.drawn == [("postfix", "a"), ("postfix", "b"), ("postfix", "planning"), ("refresh", "planning")]
+
+
+def test_check_choices_takes_one_name_or_several_and_refuses_none():
+    assert C.check_choices("controller", "pd", ("pd", "tvlqr")) == ("pd",)
+    assert C.check_choices("controller", ["tvlqr", "pd"], ("pd", "tvlqr")) == ("tvlqr", "pd")  # in the order given
+    with pytest.raises(ParameterError, match=r"^controller must be one of pd, tvlqr; got 'mpc'$"):
+        C.check_choices("controller", ("pd", "mpc"), ("pd", "tvlqr"))
+    with pytest.raises(ParameterError, match=r"^no controller given$"):
+        C.check_choices("controller", (), ("pd", "tvlqr"))

@@ -37,6 +37,7 @@ import numpy as np
 from brachiation_mj.checks import (
     Progress,
     check_choice,
+    check_choices,
     check_int,
     check_number,
     check_positive,
@@ -306,10 +307,7 @@ def check_controllers(controllers) -> tuple[str, ...]:
             controllers = CONTROLLERS
         else:  # one name: the error lists "both" too, which a string may say
             return (check_choice("controller", controllers, (*CONTROLLERS, "both")),)
-    out = tuple(check_choice("controller", c, CONTROLLERS) for c in controllers)
-    if not out:
-        raise ParameterError("no controller given")
-    return out
+    return check_choices("controller", controllers, CONTROLLERS)
 
 
 @dataclasses.dataclass(frozen=True)

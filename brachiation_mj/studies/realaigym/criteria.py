@@ -45,7 +45,7 @@ import dataclasses
 
 import numpy as np
 
-from brachiation_mj.checks import check_choice, check_int, check_number
+from brachiation_mj.checks import check_choice, check_choices, check_int, check_number
 from brachiation_mj.errors import ParameterError
 from brachiation_mj.robot.params import PAPER_MOTOR
 from brachiation_mj.sim.scenario import BODIES
@@ -158,12 +158,7 @@ def check_criteria(names) -> tuple[str, ...]:
     """Criterion names (one name or several), each one of :data:`CRITERIA`; None = all."""
     if names is None:
         return CRITERIA
-    if isinstance(names, str):
-        names = (names,)
-    out = tuple(check_choice("criterion", n, CRITERIA) for n in names)
-    if not out:
-        raise ParameterError("no criterion given")
-    return out
+    return check_choices("criterion", names, CRITERIA)
 
 
 __all__ = [

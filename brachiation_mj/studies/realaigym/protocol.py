@@ -42,7 +42,7 @@ from typing import Any
 
 import numpy as np
 
-from brachiation_mj.checks import Progress, check_choice, check_int, check_number, check_seed
+from brachiation_mj.checks import Progress, check_choice, check_choices, check_int, check_number, check_seed
 from brachiation_mj.errors import ParameterError
 from brachiation_mj.planning.trajectory import Trajectory
 from brachiation_mj.studies.realaigym import episode as ep
@@ -76,12 +76,7 @@ RETRY_TIME_LIMIT_S: float = 5.0
 
 def check_controllers(names) -> tuple[str, ...]:
     """Controller names (one or several), each one of :data:`CONTROLLERS`."""
-    if isinstance(names, str):
-        names = (names,)
-    out = tuple(check_choice("controller", n, CONTROLLERS) for n in names)
-    if not out:
-        raise ParameterError("no controller given")
-    return out
+    return check_choices("controller", names, CONTROLLERS)
 
 
 def make_controller(
