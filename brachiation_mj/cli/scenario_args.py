@@ -11,7 +11,7 @@ import argparse
 import math
 
 #: Parsed-argument name -> the factor (and flag) name of
-#: :func:`brachiation_mj.studies.robustness.with_level`.
+#: :func:`brachiation_mj.studies.robustness_conditions.with_level`.
 FLAGS: dict[str, str] = {
     "mass": "mass",
     "motor": "motor",
@@ -47,7 +47,7 @@ def apply_factor_flags(scenario, args: argparse.Namespace):
     """``scenario`` (a :class:`~brachiation_mj.sim.scenario.Scenario`) with the levels of the
     factor flags given. ParameterError names a flag whose level is not a finite number >= 0."""
     from brachiation_mj.errors import ParameterError
-    from brachiation_mj.studies.robustness import with_level
+    from brachiation_mj.studies.robustness_conditions import with_level
 
     for factor, value in factor_levels(args).items():
         if not math.isfinite(value) or value < 0:

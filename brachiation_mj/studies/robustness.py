@@ -20,7 +20,10 @@ builds one environment and one controller per chunk and reseeds the task for eac
 process (:func:`brachiation_mj.control.choice.linearization`). ``workers=0`` runs the chunks
 in this process (the serial baseline).
 
-CLI: ``brachiation-mj robustness`` (:mod:`brachiation_mj.cli.commands.robustness`).
+What a sweep varies and the conditions by name are in
+:mod:`brachiation_mj.studies.robustness_conditions`; the study's pictures in
+:mod:`brachiation_mj.render.robustness_figures`. CLI: ``brachiation-mj robustness``
+(:mod:`brachiation_mj.cli.commands.robustness`).
 """
 
 from __future__ import annotations
@@ -39,7 +42,6 @@ from brachiation_mj.checks import (
     check_choice,
     check_choices,
     check_int,
-    check_number,
     check_positive,
     check_seed,
 )
@@ -53,18 +55,9 @@ from brachiation_mj.sim import scenario as sc
 from brachiation_mj.sim.scenario import levels_dict
 from brachiation_mj.sim.sensing import VELOCITY_FILTER_TAU, SensedPolicy
 from brachiation_mj.studies import lean
+from brachiation_mj.studies.robustness_conditions import SWEEP_FACTORS, with_level
 from brachiation_mj.sysid.plant import Plant
 
-#: Sweepable factors and the Scenario field (and start component) each sets.
-SWEEP_FACTORS: dict[str, str] = {
-    "mass": "level: factor 1 +- L on each body's mass, COM distance and inertia",
-    "motor": "level: factor 1 +- L on each dcmotor's R and Kt",
-    "friction": "hook friction mu1 uniform in [0, L] N m s",
-    "start-angle": "initial angles +- L deg",
-    "start-velocity": "initial rates +- L deg/s",
-    "encoder": "L counts per revolution (0: true state)",
-    "delay": "L s from the sample to the motor",
-}
 #: Most episodes in one work unit.
 MAX_CHUNK: int = 50
 #: Work units per worker (for balance and progress).
@@ -75,22 +68,6 @@ def make_controller(name: str, trajectory: Trajectory, cache: dict | None = None
     """``pd`` or ``tvlqr`` on the nominal plan (``cache`` is ignored: the linearization is
     kept per process by :mod:`brachiation_mj.control.choice`)."""
     return _make(name, trajectory)
-
-
-def with_level(scenario: sc.Scenario, factor: str, level: float) -> sc.Scenario:
-    """``scenario`` with one factor (a name of :data:`SWEEP_FACTORS`) set to ``level``."""
-    check_choice("factor", factor, SWEEP_FACTORS)
-    level = check_number(f"{factor} level", level, low=0.0)
-    if factor == "start-angle":
-        return dataclasses.replace(scenario, start=(level, scenario.start[1]))
-    if factor == "start-velocity":
-        return dataclasses.replace(scenario, start=(scenario.start[0], level))
-    if factor == "encoder":
-        if level != int(level):
-            raise ParameterError(f"encoder level must be a whole number of counts, got {level!r}")
-        return dataclasses.replace(scenario, encoder=int(level))
-    change: dict[str, Any] = {factor: level}
-    return dataclasses.replace(scenario, **change)
 
 
 def task_scenario(scenario: sc.Scenario) -> sc.Scenario:
@@ -500,47 +477,14 @@ def sweep(
     return table, results, info
 
 
-def conditions(factor: float = 2.0) -> dict[str, sc.Scenario]:
-    """nominal, realistic, and each realistic factor alone at ``factor`` times its level."""
-    out = {"nominal": sc.NOMINAL, "realistic": sc.REALISTIC}
-    for f in sc.FACTORS:
-        out[f"{f} x{factor:g}"] = sc.REALISTIC.only(f).scaled(factor)
-    return out
-
-
-def condition(name: str) -> sc.Scenario:
-    """A condition by name: ``nominal``, ``realistic``, ``realistic x3`` (every factor at 3x),
-    ``mass x2`` (one realistic factor alone, scaled)."""
-    base, _, scale = name.strip().partition(" x")
-    if base in sc.SCENARIOS:
-        scen = sc.get(base)
-    elif base in sc.FACTORS:
-        scen = sc.REALISTIC.only(base)
-    else:
-        raise ParameterError(
-            f"unknown condition {name!r}: use nominal, realistic or one of "
-            f"{', '.join(sc.FACTORS)}, optionally with ' x<scale>'"
-        )
-    if scale:
-        try:
-            k = float(scale)
-        except ValueError as exc:
-            raise ParameterError(f"bad scale in condition {name!r}") from exc
-        scen = scen.scaled(k)
-    return scen
-
-
 __all__ = [
     "CONTROLLERS",
     "DEFAULT_CONTROLLER",
     "Episode",
     "Result",
     "RobustnessOptions",
-    "SWEEP_FACTORS",
     "check_controllers",
     "chunk_size",
-    "condition",
-    "conditions",
     "evaluate_many",
     "make_controller",
     "new_env",
@@ -551,5 +495,4 @@ __all__ = [
     "sensed_policy",
     "sweep",
     "task_scenario",
-    "with_level",
 ]

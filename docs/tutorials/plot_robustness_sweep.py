@@ -26,13 +26,14 @@ import matplotlib.pyplot as plt
 from brachiation_mj.planning import collocation
 from brachiation_mj.sim import scenario
 from brachiation_mj.studies import robustness
+from brachiation_mj.studies.robustness_conditions import SWEEP_FACTORS
 
 FULL = os.environ.get("BRACHIATION_MJ_DOCS_BUDGET", "full") == "full"
 EPISODES = 20 if FULL else 2
 LEVELS = (0.0, 0.04, 0.08) if FULL else (0.0, 0.08)
 
 swing = collocation.solve(0.646).trajectory
-print(robustness.SWEEP_FACTORS["friction"])
+print(SWEEP_FACTORS["friction"])
 
 # %%
 # The sweep

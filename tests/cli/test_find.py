@@ -52,6 +52,7 @@ def test_track_simulate_and_robustness_refuse_a_swing_of_another_gap(
     from brachiation_mj.errors import ParameterError
     from brachiation_mj.sim.verification import track
     from brachiation_mj.studies import robustness as rb
+    from brachiation_mj.studies.robustness_conditions import condition
     from brachiation_mj.suite import load
     from brachiation_mj.suite.reference import ReferencePolicy
 
@@ -69,7 +70,7 @@ def test_track_simulate_and_robustness_refuse_a_swing_of_another_gap(
     with pytest.raises(ParameterError, match="the reference policy " + message):
         ReferencePolicy(load("brachiation", "swing_grasp").physics, other)
     with pytest.raises(ParameterError, match="the robustness study " + message):
-        rb.evaluate_many(other, [("pd", "nominal", rb.condition("nominal"))], 1, workers=0)
+        rb.evaluate_many(other, [("pd", "nominal", condition("nominal"))], 1, workers=0)
     with pytest.raises(ParameterError, match=r"jobs is empty: give at least one \(controller, label, Scenario\)"):
         rb.evaluate_many(own, [], 1, workers=0)
     with pytest.raises(ParameterError, match="planned for hand 1"):

@@ -224,23 +224,8 @@ def test_realistic_episode_pd_misses_tvlqr_grasps(ctrl, traj):
     )
 
 
-def test_condition_names():
-    from brachiation_mj.sim import scenario as sc
+def test_make_controller_names_a_bad_controller():
     from brachiation_mj.studies import robustness
 
-    assert robustness.condition("realistic x3") == sc.REALISTIC.scaled(3.0)
-    assert robustness.condition("delay x2") == sc.Scenario(delay=0.01)
-    assert set(robustness.conditions()) == {
-        "nominal",
-        "realistic",
-        "mass x2",
-        "motor x2",
-        "friction x2",
-        "start x2",
-        "encoder x2",
-        "delay x2",
-    }
-    with pytest.raises(ParameterError, match="'wind x2'"):
-        robustness.condition("wind x2")
     with pytest.raises(ParameterError, match="controller"):
         robustness.make_controller("mpc", None)

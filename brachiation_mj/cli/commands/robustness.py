@@ -17,7 +17,7 @@ def add_parser(subparsers) -> None:
     options to ``subparsers``
     (the action of :meth:`argparse.ArgumentParser.add_subparsers`); the parsed namespace's
     ``run`` is :func:`run`."""
-    from brachiation_mj.studies.robustness import SWEEP_FACTORS
+    from brachiation_mj.studies.robustness_conditions import SWEEP_FACTORS
 
     p = subparsers.add_parser(
         "robustness",
@@ -113,6 +113,7 @@ def run(args: argparse.Namespace) -> int:
     from brachiation_mj.errors import ParameterError
     from brachiation_mj.sim.scenario import levels_dict
     from brachiation_mj.studies import robustness as rb
+    from brachiation_mj.studies.robustness_conditions import SWEEP_FACTORS, with_level
 
     args.seed, args.episodes = check_episode_seeds(args.seed, args.episodes)
     if args.plot is not None:
@@ -126,11 +127,11 @@ def run(args: argparse.Namespace) -> int:
         from brachiation_mj.studies.atlas_store import parse_range
 
         factor, text = args.sweep
-        if factor not in rb.SWEEP_FACTORS:
-            raise ParameterError(f"unknown sweep factor {factor!r}; valid: {', '.join(rb.SWEEP_FACTORS)}")
+        if factor not in SWEEP_FACTORS:
+            raise ParameterError(f"unknown sweep factor {factor!r}; valid: {', '.join(SWEEP_FACTORS)}")
         levels = parse_range(factor, text)
         for v in levels:
-            rb.with_level(scen, factor, v)  # validates every level before any work
+            with_level(scen, factor, v)  # validates every level before any work
         sweep = (factor, levels)
     if args.replay_episode is not None and not 0 <= args.replay_episode < args.episodes:
         raise ParameterError(
