@@ -25,6 +25,10 @@ model (:func:`brachiation_mj.mjcf.ladder_model.ladder_model`):
   (``no_feasible_swing``).
 
 Bars are numbered 0 .. n-1 rear to front; positions in m, times in s, speeds in m/s.
+
+It is over 500 lines because it is one concept, the ladder's rules: the start, the swings,
+catches, dwells and releases, and the ends read after every step share the traversal's state
+(:class:`Traversal`), and apart a rule and the state it reads would change across modules.
 """
 
 from __future__ import annotations
