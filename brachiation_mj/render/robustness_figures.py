@@ -10,12 +10,10 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from brachiation_mj.render.figure_files import pyplot, save_figure
-
-if TYPE_CHECKING:
-    from brachiation_mj.studies.robustness import Result
+from brachiation_mj.studies.robustness import Result
 
 #: Sizes (width, height) in inches of the sweep plot and of the histograms.
 SWEEP_SIZE_IN: tuple[float, float] = (6.0, 4.0)
