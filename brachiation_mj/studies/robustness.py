@@ -20,7 +20,10 @@ builds one environment and one controller per chunk and reseeds the task for eac
 process (:func:`brachiation_mj.control.choice.linearization`). ``workers=0`` runs the chunks
 in this process (the serial baseline).
 
-CLI: ``brachiation-mj robustness`` (:mod:`brachiation_mj.cli.commands.robustness`).
+What a sweep varies and the conditions by name are in
+:mod:`brachiation_mj.studies.robustness_conditions`; the study's pictures in
+:mod:`brachiation_mj.render.robustness_figures`. CLI: ``brachiation-mj robustness``
+(:mod:`brachiation_mj.cli.commands.robustness`).
 """
 
 from __future__ import annotations
@@ -30,7 +33,6 @@ import math
 import statistics
 import time
 from collections.abc import Sequence
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -38,8 +40,8 @@ import numpy as np
 from brachiation_mj.checks import (
     Progress,
     check_choice,
+    check_choices,
     check_int,
-    check_number,
     check_positive,
     check_seed,
 )
@@ -53,18 +55,9 @@ from brachiation_mj.sim import scenario as sc
 from brachiation_mj.sim.scenario import levels_dict
 from brachiation_mj.sim.sensing import VELOCITY_FILTER_TAU, SensedPolicy
 from brachiation_mj.studies import lean
+from brachiation_mj.studies.robustness_conditions import SWEEP_FACTORS, with_level
 from brachiation_mj.sysid.plant import Plant
 
-#: Sweepable factors and the Scenario field (and start component) each sets.
-SWEEP_FACTORS: dict[str, str] = {
-    "mass": "level: factor 1 +- L on each body's mass, COM distance and inertia",
-    "motor": "level: factor 1 +- L on each dcmotor's R and Kt",
-    "friction": "hook friction mu1 uniform in [0, L] N m s",
-    "start-angle": "initial angles +- L deg",
-    "start-velocity": "initial rates +- L deg/s",
-    "encoder": "L counts per revolution (0: true state)",
-    "delay": "L s from the sample to the motor",
-}
 #: Most episodes in one work unit.
 MAX_CHUNK: int = 50
 #: Work units per worker (for balance and progress).
@@ -75,22 +68,6 @@ def make_controller(name: str, trajectory: Trajectory, cache: dict | None = None
     """``pd`` or ``tvlqr`` on the nominal plan (``cache`` is ignored: the linearization is
     kept per process by :mod:`brachiation_mj.control.choice`)."""
     return _make(name, trajectory)
-
-
-def with_level(scenario: sc.Scenario, factor: str, level: float) -> sc.Scenario:
-    """``scenario`` with one factor (a name of :data:`SWEEP_FACTORS`) set to ``level``."""
-    check_choice("factor", factor, SWEEP_FACTORS)
-    level = check_number(f"{factor} level", level, low=0.0)
-    if factor == "start-angle":
-        return dataclasses.replace(scenario, start=(level, scenario.start[1]))
-    if factor == "start-velocity":
-        return dataclasses.replace(scenario, start=(scenario.start[0], level))
-    if factor == "encoder":
-        if level != int(level):
-            raise ParameterError(f"encoder level must be a whole number of counts, got {level!r}")
-        return dataclasses.replace(scenario, encoder=int(level))
-    change: dict[str, Any] = {factor: level}
-    return dataclasses.replace(scenario, **change)
 
 
 def task_scenario(scenario: sc.Scenario) -> sc.Scenario:
@@ -126,18 +103,38 @@ class Episode:
 _ENVS: dict[Any, Any] = {}
 
 
+def new_env(drawn: sc.Scenario, seed: int, plant: Plant | None = None):
+    """A new ``swing_grasp`` environment whose task draws ``drawn`` (a task scenario:
+    :func:`task_scenario`) with the seed ``seed`` and simulates ``plant`` (None: the paper's)."""
+    from brachiation_mj import suite
+
+    kwargs: dict[str, Any] = {"random": check_seed("seed", seed), "randomize": drawn}
+    if plant is not None:
+        kwargs["params"] = plant
+    return suite.load("brachiation", "swing_grasp", task_kwargs=kwargs)
+
+
 def process_env(drawn: sc.Scenario, plant: Plant | None = None):
     """The ``swing_grasp`` environment of this process for a task scenario (``drawn``, what the
     task draws: :func:`task_scenario`) and ``plant``: built once, reseeded per episode."""
-    from brachiation_mj import suite
-
     key = drawn if plant is None else (drawn, plant)
     if key not in _ENVS:
-        kwargs = {"random": 0, "randomize": drawn}
-        if plant is not None:
-            kwargs["params"] = plant
-        _ENVS[key] = suite.load("brachiation", "swing_grasp", task_kwargs=kwargs)
+        _ENVS[key] = new_env(drawn, 0, plant)
     return _ENVS[key]
+
+
+def sensed_policy(env, controller, scenario: sc.Scenario, sensing: dict[str, Any]) -> SensedPolicy:
+    """``controller`` on ``env`` behind the sensing of ``scenario`` (its encoder counts and
+    actuation delay, at the env's control step) and ``sensing`` (the other keywords of
+    :class:`~brachiation_mj.sim.sensing.SensedPolicy`: :meth:`RobustnessOptions.sensing`)."""
+    return SensedPolicy(
+        env.physics,
+        controller,
+        counts=scenario.encoder,
+        delay=scenario.delay,
+        control_timestep=env.control_timestep(),
+        **sensing,
+    )
 
 
 def _episode(env, policy, controller: str, index: int, seed: int, fast=None) -> Episode:
@@ -181,15 +178,7 @@ def run_chunk(unit: tuple, fast: bool = True) -> list[Episode]:
     trajectory, name, scenario, items, sensing = unit[:5]
     plant = unit[5] if len(unit) > 5 else None
     env = process_env(task_scenario(scenario), plant)
-    ctrl = _make(name, trajectory)
-    policy = SensedPolicy(
-        env.physics,
-        ctrl,
-        counts=scenario.encoder,
-        delay=scenario.delay,
-        control_timestep=env.control_timestep(),
-        **sensing,
-    )
+    policy = sensed_policy(env, _make(name, trajectory), scenario, sensing)
     lean_policy = lean.lean_policy(policy) if fast and lean.supported(env) else None
     return [_episode(env, policy, name, k, s, lean_policy) for k, s in items]
 
@@ -197,21 +186,8 @@ def run_chunk(unit: tuple, fast: bool = True) -> list[Episode]:
 def run_episode(controller, scenario: sc.Scenario, seed: int, **sensing):
     """One episode of ``controller`` (an object) with seed ``seed``; returns ``env.task.outcome``
     (the environment is built fresh: the reference of what a reused one must give)."""
-    from brachiation_mj import suite
-
-    env = suite.load(
-        "brachiation",
-        "swing_grasp",
-        task_kwargs={"random": check_seed("seed", seed), "randomize": task_scenario(scenario)},
-    )
-    policy = SensedPolicy(
-        env.physics,
-        controller,
-        counts=scenario.encoder,
-        delay=scenario.delay,
-        control_timestep=env.control_timestep(),
-        **sensing,
-    )
+    env = new_env(task_scenario(scenario), seed)
+    policy = sensed_policy(env, controller, scenario, sensing)
     time_step = env.reset()
     try:
         while not time_step.last():
@@ -308,10 +284,7 @@ def check_controllers(controllers) -> tuple[str, ...]:
             controllers = CONTROLLERS
         else:  # one name: the error lists "both" too, which a string may say
             return (check_choice("controller", controllers, (*CONTROLLERS, "both")),)
-    out = tuple(check_choice("controller", c, CONTROLLERS) for c in controllers)
-    if not out:
-        raise ParameterError("no controller given")
-    return out
+    return check_choices("controller", controllers, CONTROLLERS)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -504,108 +477,22 @@ def sweep(
     return table, results, info
 
 
-def plot_sweep(table: dict[str, Any], path: str | Path) -> Path:
-    """Success rate against level, one line per controller (PNG by extension, atomic write)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from brachiation_mj.atomic import atomic_path
-
-    path = Path(path)
-    fig, ax = plt.subplots(figsize=(6.0, 4.0))
-    for c, rates in table["success_rate"].items():
-        ax.plot(table["levels"], [100.0 * r for r in rates], marker="o", label=c)
-    ax.set_xlabel(f"{table['factor']} ({table['meaning']})")
-    ax.set_ylabel(f"grasps (% of {table['episodes']} episodes, seeds {table['seed']}..)")
-    ax.set_ylim(-2, 102)
-    ax.grid(alpha=0.3)
-    ax.legend()
-    fig.tight_layout()
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, format=path.suffix.lstrip(".") or "png", dpi=110)
-    plt.close(fig)
-    return path
-
-
-def plot_results(results: Sequence[Result], path: str | Path) -> Path:
-    """Grasp time and impact speed histograms of each controller's grasps (atomic write)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from brachiation_mj.atomic import atomic_path
-
-    path = Path(path)
-    fig, axes = plt.subplots(1, 2, figsize=(9.0, 3.6))
-    for r in results:
-        label = f"{r.controller}: {r.successes}/{r.n}"
-        axes[0].hist(r.grasp_times_s, bins=30, alpha=0.6, label=label)
-        axes[1].hist(r.impact_speeds_mps, bins=30, alpha=0.6, label=label)
-    axes[0].set_xlabel("grasp time (s)")
-    axes[1].set_xlabel("impact speed (m/s)")
-    for ax in axes:
-        ax.set_ylabel("episodes")
-        ax.legend()
-    fig.tight_layout()
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, format=path.suffix.lstrip(".") or "png", dpi=110)
-    plt.close(fig)
-    return path
-
-
-def conditions(factor: float = 2.0) -> dict[str, sc.Scenario]:
-    """nominal, realistic, and each realistic factor alone at ``factor`` times its level."""
-    out = {"nominal": sc.NOMINAL, "realistic": sc.REALISTIC}
-    for f in sc.FACTORS:
-        out[f"{f} x{factor:g}"] = sc.REALISTIC.only(f).scaled(factor)
-    return out
-
-
-def condition(name: str) -> sc.Scenario:
-    """A condition by name: ``nominal``, ``realistic``, ``realistic x3`` (every factor at 3x),
-    ``mass x2`` (one realistic factor alone, scaled)."""
-    base, _, scale = name.strip().partition(" x")
-    if base in sc.SCENARIOS:
-        scen = sc.get(base)
-    elif base in sc.FACTORS:
-        scen = sc.REALISTIC.only(base)
-    else:
-        raise ParameterError(
-            f"unknown condition {name!r}: use nominal, realistic or one of "
-            f"{', '.join(sc.FACTORS)}, optionally with ' x<scale>'"
-        )
-    if scale:
-        try:
-            k = float(scale)
-        except ValueError as exc:
-            raise ParameterError(f"bad scale in condition {name!r}") from exc
-        scen = scen.scaled(k)
-    return scen
-
-
 __all__ = [
     "CONTROLLERS",
     "DEFAULT_CONTROLLER",
     "Episode",
     "Result",
     "RobustnessOptions",
-    "SWEEP_FACTORS",
     "check_controllers",
     "chunk_size",
-    "condition",
-    "conditions",
     "evaluate_many",
     "make_controller",
-    "plot_results",
-    "plot_sweep",
+    "new_env",
     "process_env",
     "replay",
     "run_chunk",
     "run_episode",
+    "sensed_policy",
     "sweep",
     "task_scenario",
-    "with_level",
 ]

@@ -161,3 +161,15 @@ def test_payload_is_a_point_mass_at_the_body_tip():
     )
     with pytest.raises(ParameterError, match=r"payload mass must be a finite number >= 0 kg, got -0.1"):
         PAPER_ROBOT.with_payload(-0.1)
+
+
+def test_a_swing_time_is_checked_and_counted_in_whole_steps():
+    from brachiation_mj.robot.params import swing_steps
+
+    assert swing_steps(0.7) == 350 and swing_steps(0.002) == 1  # 0.7 s of 2 ms steps; one step
+    for between in (0.6455, 0.0005):  # between steps; below one
+        with pytest.raises(ParameterError, match=rf"T={between} s is not a whole number of DT=0.002 s steps"):
+            swing_steps(between)
+    for bad, message in (("x", "T must be a number of seconds"), (math.inf, "T must be a finite number > 0 s")):
+        with pytest.raises(ParameterError, match=message):
+            swing_steps(bad)
