@@ -30,7 +30,7 @@ much or too little energy for s_L; while hanging, the reference carries the tors
 :func:`~brachiation_mj.control.swing_energy.energy_offset` with the setpoint E* the launch
 posture's energy plus :data:`HANG_ENERGY_MARGIN_J`. E is the full mechanical energy, which the
 torso's own motion swings by about 0.5 J within a swing: the hanging swing settles into one
-cycle whose back apexes carry about 0.54 J more than the launch posture, from above and from
+cycle whose back apexes carry about 0.53 J more than the launch posture, from above and from
 below (a body hanging nearly still is pumped up to it within three swings). From there the
 planner's folds into s_L land in the launch window.
 
