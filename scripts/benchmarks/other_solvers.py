@@ -113,7 +113,7 @@ def run(quick: bool = False) -> list[dict]:
     import casadi as ca
 
     from brachiation_mj.planning import collocation
-    from brachiation_mj.planning.collocation.branch import stretched
+    from brachiation_mj.planning.collocation.violation import stretched
 
     collocation.problem(cache="auto")
     T_range = "0.670:0.680:0.005" if quick else "0.670:0.690:0.005"

@@ -25,7 +25,7 @@ import numpy as np
 def _floor(T_range: str, hand: int, spacing: float) -> dict:
     problem_module = importlib.import_module("brachiation_mj.planning.collocation.problem")
     from brachiation_mj.planning.collocation import solve_line
-    from brachiation_mj.planning.collocation.branch import stretched
+    from brachiation_mj.planning.collocation.violation import stretched
     from brachiation_mj.studies.atlas_store import parse_range
 
     cls = problem_module.CollocationProblem

@@ -42,7 +42,7 @@ from brachiation_mj.atomic import atomic_path, cache_dir
 from brachiation_mj.planning.collocation.played import refine
 from brachiation_mj.planning.collocation.problem import CollocationProblem
 from brachiation_mj.planning.collocation.result import CollocationResult, ScanPoint, measure
-from brachiation_mj.planning.collocation.violation import T_STEP, l2_problem
+from brachiation_mj.planning.collocation.violation import T_STEP, l2_problem, stretched
 from brachiation_mj.planning.collocation.window import WindowSolutions, solve_window
 
 #: Step (s) of the continuation of the least slack from a branch solution to another T.
@@ -98,19 +98,6 @@ class Branch:
         the envelope (s <= 0) if ``inside``."""
         ts = [t for t, s in self.slack.items() if s["success"] and (s["s"] <= 0.0 or not inside)]
         return [self.slack[t] for t in sorted(ts, key=lambda t: (abs(t - T), t))[:n]]
-
-
-def stretched(prob: CollocationProblem, x, T: float) -> np.ndarray:
-    """The decision vector ``x`` of a swing of another duration, stretched to last ``T`` (s):
-    the same angles at each normalized time, rates times T_x / T, accelerations times
-    (T_x / T)^2 (the predictor of a continuation in T)."""
-    x = np.array(x, dtype=float)
-    n = 3 * prob.M
-    r = float(x[3 * n]) / float(T)
-    x[n : 2 * n] *= r
-    x[2 * n : 3 * n] *= r * r
-    x[3 * n] = float(T)
-    return x
 
 
 def effort_step(prob: CollocationProblem, sol: dict[str, Any], T: float, margin: float) -> dict[str, Any]:
@@ -440,5 +427,4 @@ __all__ = [
     "remember",
     "save",
     "slack_step",
-    "stretched",
 ]

@@ -2,7 +2,7 @@
 
 :func:`solve_sequence` solves the fixed-T problem of :func:`~.search.solve` at each T of a run,
 in the order given, each from its neighbour's solution (stretched to the new T,
-:func:`~.branch.stretched`) and multipliers (IPOPT's warm start, :data:`~.problem.LINE_WARM_OPTIONS`):
+:func:`~.violation.stretched`) and multipliers (IPOPT's warm start, :data:`~.problem.LINE_WARM_OPTIONS`):
 
 - the first point is solved as ``solve(T=...)`` solves it alone (cold, from the quintic guess,
   the least violation from several guesses), unless a ``start`` solution is given;
@@ -45,7 +45,6 @@ import numpy as np
 
 from brachiation_mj.checks import Progress, check_int, check_seed, check_T_range, report
 from brachiation_mj.errors import ParameterError
-from brachiation_mj.planning.collocation.branch import stretched
 from brachiation_mj.planning.collocation.fixed_time import solve_fixed
 from brachiation_mj.planning.collocation.problem import (
     CollocationProblem,
@@ -56,6 +55,7 @@ from brachiation_mj.planning.collocation.violation import (
     CONTINUATION_START,
     effort_from_least_slack,
     quintic_effort,
+    stretched,
 )
 from brachiation_mj.planning.swing_options import (
     SwingOptions,

@@ -158,6 +158,19 @@ def effort_from_least_slack(
     return slack, best, its + best["iterations"]
 
 
+def stretched(prob: CollocationProblem, x, T: float) -> np.ndarray:
+    """The decision vector ``x`` of a swing of another duration, stretched to last ``T`` (s):
+    the same angles at each normalized time, rates times T_x / T, accelerations times
+    (T_x / T)^2 (the predictor of a continuation in T)."""
+    x = np.array(x, dtype=float)
+    n = 3 * prob.M
+    r = float(x[3 * n]) / float(T)
+    x[n : 2 * n] *= r
+    x[2 * n : 3 * n] *= r * r
+    x[3 * n] = float(T)
+    return x
+
+
 __all__ = [
     "CONTINUATION_START",
     "T_STEP",
@@ -168,4 +181,5 @@ __all__ = [
     "quintic_effort",
     "slack_from",
     "starting_guesses",
+    "stretched",
 ]

@@ -6,7 +6,11 @@ both ways from it and a safeguarded secant on each edge of the feasible window (
 solved once more at that T. A T of the secant counts as inside only if its least slack is
 <= 0 and the least effort from it passes the verdict of every swing (:func:`.result.verdict`,
 the envelope at the played samples), so the window's edges are where a fixed-T solve's
-answer changes.
+answer changes. Past each edge the window search tries what a fixed-T solve tries before it
+answers infeasible, at the points of the :data:`PROBE_STEP` grid: the least slack from the
+starting guesses (:func:`~.violation.least_violation_of`); where that gives a swing that
+passes the verdict (another branch of solutions), the window goes on from it to its own edge,
+and the next grid point past that is tried in turn.
 """
 
 from __future__ import annotations
@@ -15,6 +19,8 @@ import math
 import time
 from dataclasses import dataclass
 from typing import Any
+
+import numpy as np
 
 from brachiation_mj.checks import check_T_range
 from brachiation_mj.planning.collocation.played import refine
@@ -26,11 +32,15 @@ from brachiation_mj.planning.collocation.violation import (
     effort_from_least_slack,
     l2_problem,
     least_violation_of,
+    stretched,
 )
 from brachiation_mj.robot.params import DT
 
 #: Tolerance (s) on the edges of the feasible window.
-WINDOW_TOL: float = 0.002
+WINDOW_TOL: float = 0.0005
+#: Spacing (s) of the grid of T at which the window search tries the starting guesses past
+#: each edge (module doc).
+PROBE_STEP: float = 0.005
 
 
 @dataclass(frozen=True)
@@ -126,29 +136,54 @@ def solve_window(
         note(f"T={T:.3f} s: least envelope slack {sol['s']:+.4f} N m ({sol['status']})")
         return value
 
-    def verified(T: float) -> bool:
-        """Whether the least effort from the least-slack solution at T is motor-feasible by
-        the verdict of every swing (:func:`~.result.verdict`, at the played samples)."""
-        src = sols[T]
-        sol = refine(
-            prob,
-            prob.solve_nlp((T, T), prob.pack(src["q"], src["qd"], src["qdd"], T), margin=margin, mode="effort"),
-            margin,
-        )
-        ok = bool(sol["success"] and measure(prob, sol, margin, 0.0).feasible)
-        if ok:
-            efforts[T] = sol
-        return ok
+    def effort_near(T: float) -> dict[str, Any] | None:
+        """The least effort at T followed from the nearest motor-feasible least-effort swing
+        known (the optimum or a verified point), warm, in steps of at most T_STEP; refined."""
+        src = min([best, *efforts.values()], key=lambda e: abs(e["T"] - T))
+        n = max(1, int(math.ceil(abs(T - src["T"]) / T_STEP - 1e-9)))
+        sol = src
+        for Tc in np.linspace(src["T"], T, n + 1)[1:]:
+            Tc = float(T if abs(Tc - T) < 1e-12 else Tc)
+            x0 = stretched(prob, sol["x"], Tc)
+            nxt = prob.solve_nlp(
+                (Tc, Tc), x0, margin=margin, mode="effort", lam=sol["lam"], warm=True, backoff=sol.get("backoff")
+            )
+            if not nxt["success"]:
+                return None
+            sol = nxt
+        return refine(prob, sol, margin)
 
-    edges = []
-    for direction, limit in ((-1.0, lo), (+1.0, hi)):
-        T_in = T0
+    def verified(T: float) -> bool:
+        """Whether a least-effort swing at T passes the verdict of every swing
+        (:func:`~.result.verdict`, at the played samples): from the least-slack solution at T,
+        else followed from the nearest least-effort swing known (:func:`effort_near`)."""
+        src = sols[T]
+        x0 = prob.pack(src["q"], src["qd"], src["qdd"], T)
+        first = refine(prob, prob.solve_nlp((T, T), x0, margin=margin, mode="effort"), margin)
+        for sol in (first, None):
+            if sol is None:
+                sol = effort_near(T)
+            if (
+                sol is not None
+                and sol["success"]
+                and abs(sol["T"] - T) < 1e-9
+                and measure(prob, sol, margin, 0.0).feasible
+            ):
+                efforts[T] = sol
+                return True
+        return False
+
+    def edge_from(direction: float, T_start: float, limit: float) -> float:
+        """From T_start (inside, its least slack in ``sols``) outwards: the continuation, the
+        secant on the slack and the verdict at the edge. Returns the edge (the last T that
+        passes the verdict; nan if none does)."""
+        T_in = T_start
         T_out = None
         # continuation along the branch of solutions, warm-started step by step; once the
         # slack's slope through the last two points puts its zero within a step, the step
         # ends a quarter of WINDOW_TOL short of it instead (no far overshoot to solve)
         T_prev = None
-        path = [T0]  # the points of the continuation inside the envelope, outwards
+        path = [T_start]  # the points of the continuation inside the envelope, outwards
         while True:
             step = T_STEP
             if T_prev is not None:
@@ -199,17 +234,41 @@ def solve_window(
             inner = [t for t in reversed(path) if direction * (t - b) < 0.0]
             passed = next((t for t in inner if t in efforts or verified(t)), None)
             if passed is None:
-                T_in = math.nan
-            else:
-                a = passed
-                while abs(b - a) > WINDOW_TOL:
-                    c = round(0.5 * (a + b), 6)
-                    if at_from(c, a) <= 0.0 and verified(c):
-                        a = c
-                    else:
-                        b = c
-                T_in = a
-        edges.append(T_in)
+                return math.nan
+            a = passed
+            while abs(b - a) > WINDOW_TOL:
+                c = round(0.5 * (a + b), 6)
+                if at_from(c, a) <= 0.0 and verified(c):
+                    a = c
+                else:
+                    b = c
+            T_in = a
+        return T_in
+
+    def probe(T: float) -> bool:
+        """Whether the starting guesses give a least slack <= 0 at T whose least effort passes
+        the verdict (then kept in ``sols``, ``scan`` and ``efforts``)."""
+        viol, _, sol = least_violation_of(prob, T, margin, guesses, seed, continuation=False)
+        note(f"T={T:.4f} s: least envelope slack {viol:+.4f} N m from the starting guesses")
+        if sol is None or viol > 0.0:
+            return False
+        sols[T] = sol
+        scan[T] = ScanPoint(float(T), float(viol), sol["status"])
+        return verified(T)
+
+    edges = []
+    for direction, limit in ((-1.0, lo), (+1.0, hi)):
+        edge = edge_from(direction, T0, limit)
+        while not math.isnan(edge):
+            # the next point of the PROBE_STEP grid past the edge
+            k = math.floor(edge / PROBE_STEP + 1e-9) + 1 if direction > 0 else math.ceil(edge / PROBE_STEP - 1e-9) - 1
+            T_probe = round(k * PROBE_STEP, 6)
+            if (direction < 0 and T_probe < lo - 1e-9) or (direction > 0 and T_probe > hi + 1e-9):
+                break
+            if not probe(T_probe):
+                break
+            edge = edge_from(direction, T_probe, limit)
+        edges.append(edge)
     window: tuple[float, float] | None = None
     T_fixed = T0
     if not any(math.isnan(e) for e in edges):  # nan: no point of that side passes the verdict
@@ -233,4 +292,4 @@ def solve_window(
     return res, WindowSolutions(best, dict(sols), efforts, window, T_fixed if window is not None else None)
 
 
-__all__ = ["WINDOW_TOL", "WindowSolutions", "solve_window"]
+__all__ = ["PROBE_STEP", "WINDOW_TOL", "WindowSolutions", "solve_window"]
