@@ -37,6 +37,38 @@ def test_a_branch_round_trips_through_its_file(tmp_path):
             np.testing.assert_array_equal(got[T]["x"], want[T]["x"])
             np.testing.assert_array_equal(got[T]["lam"][1], want[T]["lam"][1])
     np.testing.assert_array_equal(again.anchor["x"], b.anchor["x"])
+    assert sorted(again.answers) == sorted(b.answers) == list(branch.ANSWER_TIMES)
+    for T, want in b.answers.items():
+        assert again.answers[T]["mode"] == want["mode"]
+        np.testing.assert_array_equal(again.answers[T]["x"], want["x"])
+
+
+def test_the_shipped_answers_agree_with_the_window_and_are_what_the_fixed_t_solve_gives():
+    """Each shipped branch answers at every T of ANSWER_TIMES, feasible (a least-effort swing
+    that passes the verdict) at each inside its window; and the answer solved afresh on the
+    branch (answer_on) at three of them (inside, just outside, far outside) is the stored one."""
+    from brachiation_mj.planning.collocation.fixed_time import answer_on
+    from brachiation_mj.planning.collocation.result import measure
+
+    for options in branch.SHIPPED:
+        path, sp = shipped_path(options)
+        b = branch.load(path, sp.prob, remove=False)
+        for T, sol in b.answers.items():
+            assert sol["mode"] == "effort" or not b.inside(T), (options, T)
+            if sol["mode"] == "effort":
+                assert branch.feasible(sp.prob, sol, T, sp.margin), (options, T)
+    path, sp = shipped_path({"hand": 2})
+    b = branch.load(path, sp.prob, remove=False)
+    inside = min((T for T in b.answers if b.inside(T)), key=lambda T: abs(T - 0.63))
+    near = max(T for T in b.answers if T < b.window[0])
+    for T in (inside, near, 0.7):
+        fresh, sol = answer_on(sp.prob, b, T, sp.margin, sp.guesses, sp.seed, lambda _m: None, 0.0)
+        stored = b.answers[T]
+        assert fresh.feasible == (stored["mode"] == "effort"), T
+        if fresh.feasible:
+            assert fresh.effort_n2m2s == pytest.approx(measure(sp.prob, stored, sp.margin, 0.0).effort_n2m2s, rel=1e-9)
+        else:
+            assert fresh.least_violation_nm == pytest.approx(stored["s"], rel=1e-9, abs=1e-12), T
 
 
 def test_an_unreadable_branch_file_is_removed_and_not_trusted(tmp_path):

@@ -22,7 +22,10 @@ the same on every machine); an entry that cannot be read is computed again, neve
 branches of the paper's robot at the default options (both hands, docking on and off) ship
 with the package (:data:`SHIPPED`, in :func:`shipped_root`, written by
 ``scripts/ship_branches.py``), so that its first solves start from them. A window search on a
-known branch (:func:`known_window`) is its stored answer, measured again.
+known branch (:func:`known_window`) is its stored answer, measured again. A shipped branch
+also holds the fixed-T answers (:attr:`Branch.answers`) on the grid :data:`ANSWER_TIMES`,
+solved when it was written by the fixed-T solve itself (:func:`.fixed_time.answer_grid`):
+a fixed-T solve at one of those T is its stored answer, measured again.
 """
 
 from __future__ import annotations
@@ -32,7 +35,7 @@ import json
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -49,9 +52,10 @@ from brachiation_mj.planning.collocation.window import WindowSolutions, solve_wi
 SLACK_STEP: float = 0.005
 #: Bumped whenever the layout of an entry, or what this module adds to the window search's
 #: solutions (:func:`from_window`), changes.
-FORMAT_VERSION: int = 1
+FORMAT_VERSION: int = 2
 #: The modules (under ``brachiation_mj/``) whose text is part of :func:`branch_key`.
 BRANCH_MODULES: tuple[str, ...] = (
+    "planning/collocation/fixed_time.py",
     "planning/collocation/window.py",
     "planning/collocation/violation.py",
     "planning/collocation/played.py",
@@ -68,6 +72,10 @@ SHIPPED: tuple[dict[str, Any], ...] = (
     {"hand": 1, "dock_time_s": 0.0},
 )
 
+#: The swing times (s) whose fixed-T answers a shipped branch holds: 0.55 to 0.85 s in 10 ms
+#: steps (the paper's 0.7 s among them).
+ANSWER_TIMES: tuple[float, ...] = tuple(round(0.55 + 0.01 * k, 2) for k in range(31))
+
 _BRANCHES: dict[str, Branch] = {}
 
 
@@ -77,13 +85,21 @@ class Branch:
     (None if it has none), ``anchor`` the least-effort solution with T free, ``slack`` the
     least-slack solutions (L2 problem) and ``effort`` the motor-feasible least-effort ones, by
     the T they were solved at. Each solution is a dict of
-    :meth:`~.problem.CollocationProblem.solve_nlp`'s (``x``, ``lam``, ``T``, ``s``, ...)."""
+    :meth:`~.problem.CollocationProblem.solve_nlp`'s (``x``, ``lam``, ``T``, ``s``, ...).
+    ``answers``: the fixed-T answers known (module doc), by T: the solution behind each (a
+    least-effort one where the answer is feasible, ``mode`` ``"effort"``; else the
+    least-slack one, ``mode`` ``"slack"``, its ``s`` the least violation)."""
 
     window: tuple[float, float] | None
     anchor: dict[str, Any] | None
     slack: dict[float, dict[str, Any]]
     effort: dict[float, dict[str, Any]]
     saved_T: float | None = None
+    answers: dict[float, dict[str, Any]] = field(default_factory=dict)
+
+    def answer(self, T: float) -> dict[str, Any] | None:
+        """The solution behind the known fixed-T answer at ``T`` (s), or None."""
+        return next((sol for t, sol in self.answers.items() if abs(t - T) < 1e-9), None)
 
     def inside(self, T: float) -> bool:
         """Whether ``T`` (s) is in the window (its edges included)."""
@@ -237,7 +253,7 @@ def _pack(sols: dict[float, dict[str, Any]], kind: str) -> dict[str, np.ndarray]
         f"{kind}_lam_g": np.stack([sols[t]["lam"][1] for t in ts]),
         f"{kind}_status": np.array([sols[t]["status"] for t in ts]),
     }
-    if kind != "slack":
+    if all(sols[t].get("backoff") is not None for t in ts) and kind not in ("slack", "answer_slack"):
         out[f"{kind}_backoff"] = np.stack([np.asarray(sols[t]["backoff"]) for t in ts])
     return out
 
@@ -252,6 +268,8 @@ def save(path: Path, branch: Branch) -> None:
     arrays.update(_pack(branch.slack, "slack"))
     arrays.update(_pack(branch.effort, "effort"))
     arrays.update(_pack({} if branch.anchor is None else {branch.anchor["T"]: branch.anchor}, "anchor"))
+    for mode in ("effort", "slack"):
+        arrays.update(_pack({T: a for T, a in branch.answers.items() if a["mode"] == mode}, f"answer_{mode}"))
     path.parent.mkdir(parents=True, exist_ok=True)
     with atomic_path(path) as tmp, open(tmp, "wb") as f:
         np.savez_compressed(f, **arrays)  # type: ignore[arg-type]  # numpy types its keyword flags only
@@ -292,8 +310,11 @@ def load(path: Path, prob: CollocationProblem, remove: bool = True) -> Branch | 
             slack = _unpack(l2_problem(prob), data, "slack", "slack")
             effort = _unpack(prob, data, "effort", "effort")
             anchors = _unpack(prob, data, "anchor", "effort")
+            answers = _unpack(prob, data, "answer_effort", "effort")
+            answers.update(_unpack(l2_problem(prob), data, "answer_slack", "slack"))
             saved = float(data["saved_T"])
-        return Branch(window, next(iter(anchors.values()), None), slack, effort, None if np.isnan(saved) else saved)
+        anchor = next(iter(anchors.values()), None)
+        return Branch(window, anchor, slack, effort, None if np.isnan(saved) else saved, answers)
     except (OSError, ValueError, KeyError):
         if remove:
             path.unlink(missing_ok=True)
@@ -404,6 +425,7 @@ def remember(
 
 
 __all__ = [
+    "ANSWER_TIMES",
     "BRANCH_MODULES",
     "FORMAT_VERSION",
     "SHIPPED",

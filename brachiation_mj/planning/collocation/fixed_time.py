@@ -1,8 +1,9 @@
 """Swings at a fixed T: the least effort, and where no motor-feasible swing is found, the
 least envelope violation reachable.
 
-At a fixed T (:func:`solve_fixed`) the swing is solved on the problem's branch
-(:mod:`.branch`): inside the branch's window, from its known solutions nearest T. Where that
+At a fixed T (:func:`solve_fixed`) the answer is the branch's stored one where it holds one
+at that T (:attr:`.branch.Branch.answers`, measured again); else the swing is solved on the
+problem's branch (:func:`answer_on`): inside the branch's window, from its known solutions nearest T. Where that
 gives no motor-feasible swing, from the quintic guess (the envelope free first,
 :func:`~.violation.quintic_effort`) and from several starting guesses; the least-effort one
 that passes the verdict (:func:`~.result.verdict`) is the swing. Where none does, the least
@@ -18,6 +19,8 @@ import time
 from typing import Any
 
 from brachiation_mj.planning.collocation.branch import (
+    ANSWER_TIMES,
+    Branch,
     branch,
     branch_solve,
     effort_from_slack,
@@ -46,12 +49,63 @@ def solve_fixed(
     start: float,
     T_range: tuple[float, float] = T_SEARCH_RANGE,
 ) -> tuple[CollocationResult, dict[str, Any] | None]:
-    """The fixed-T path of :func:`~.search.solve` on ``prob`` at ``T`` (s): the least-effort
-    motor-feasible swing from the first of these that gives one (each refined,
+    """The fixed-T path of :func:`~.search.solve` on ``prob`` at ``T`` (s): the answer of the
+    problem's branch over ``T_range`` (:func:`~.branch.branch`) stored at ``T``
+    (:meth:`~.branch.Branch.answer`), measured again; else :func:`answer_on` that branch.
+    ``note(message)`` after each stage, ``start`` the :func:`time.perf_counter` the wall time
+    counts from. Returns (result, the NLP solution behind it (x and multipliers; the
+    least-slack one when infeasible) or None)."""
+    known = branch(prob, margin, seed, guesses, T_range, note)
+    stored = known.answer(T)
+    if stored is None:
+        return answer_on(prob, known, T, margin, guesses, seed, note, start)
+    record = {"guess": "the branch's answer at this T", "mode": stored["mode"], "status": stored["status"]}
+    if stored["mode"] == "effort":
+        res = measure(prob, stored, margin, time.perf_counter() - start, attempts=(record,))
+    else:
+        slack_prob = l2_problem(prob)
+        wall = time.perf_counter() - start
+        res = measure(slack_prob, stored, margin, wall, least_violation_nm=float(stored["s"]), attempts=(record,))
+    return res, stored
+
+
+def answer_grid(
+    prob: CollocationProblem,
+    known: Branch,
+    margin: float,
+    guesses: int,
+    seed: int,
+    times: tuple[float, ...] = ANSWER_TIMES,
+) -> dict[float, dict[str, Any]]:
+    """The fixed-T answers of ``prob`` on its branch ``known`` at each of ``times`` (s), by
+    :func:`answer_on` (``known``'s own answers not used): the solution behind each, ``mode``
+    ``"effort"`` where the answer is feasible, else ``"slack"`` (its ``s`` the least
+    violation); none where no least-slack solve converged."""
+    bare = dataclasses.replace(known, answers={})
+    out: dict[float, dict[str, Any]] = {}
+    for T in times:
+        res, sol = answer_on(prob, bare, T, margin, guesses, seed, lambda _m: None, time.perf_counter())
+        if sol is not None:
+            out[float(T)] = {**sol, "mode": "effort" if res.feasible else "slack"}
+    return out
+
+
+def answer_on(
+    prob: CollocationProblem,
+    known: Branch,
+    T: float,
+    margin: float,
+    guesses: int,
+    seed: int,
+    note,
+    start: float,
+) -> tuple[CollocationResult, dict[str, Any] | None]:
+    """The fixed-T answer on ``prob`` at ``T`` (s) solved on its branch ``known``: the
+    least-effort motor-feasible swing from the first of these that gives one (each refined,
     :func:`~.played.refine`, and judged by :func:`~.result.verdict`):
 
-    1. inside the window of the problem's branch over ``T_range`` (:func:`~.branch.branch`),
-       from its known solutions nearest ``T`` (:func:`~.branch.branch_solve`);
+    1. inside the window of ``known``, from its known solutions nearest ``T``
+       (:func:`~.branch.branch_solve`);
     2. inside the window (or where the problem has none): the quintic guess, the envelope
        free first (:func:`~.violation.quintic_effort`), then ``guesses`` starting guesses
        (``seed``; :func:`~.violation.starting_guesses`), each the envelope free first, then
@@ -64,10 +118,7 @@ def solve_fixed(
     branch has no least-slack solutions), and the least effort from the best of them if
     that is inside the envelope (and, outside the window, from the branch's nearest known
     solutions); else the least-violation swing, marked infeasible.
-    ``note(message)`` after each stage, ``start`` the :func:`time.perf_counter` the wall time
-    counts from. Returns (result, the NLP solution behind it (x and multipliers; the
-    least-slack one when infeasible) or None)."""
-    known = branch(prob, margin, seed, guesses, T_range, note)
+    ``note`` and ``start`` and the return value: as :func:`solve_fixed`'s."""
     attempts: list[dict[str, Any]] = []
 
     def done(name: str, sol: dict[str, Any] | None) -> tuple[CollocationResult, dict[str, Any]] | None:
@@ -140,4 +191,4 @@ def solve_fixed(
     return res, best
 
 
-__all__ = ["solve_fixed"]
+__all__ = ["answer_grid", "answer_on", "solve_fixed"]

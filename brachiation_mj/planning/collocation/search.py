@@ -78,15 +78,18 @@ def solve(
     ``dock_time_s``: the docking phase (hand slower than 0.1 m/s) of a 0.7 s swing, scaled
     with T (0: no docking).
 
-    Fixed T: solved from a quintic guess; if IPOPT fails or the envelope cannot be met, the
-    least envelope violation reachable is measured from ``guesses`` starting guesses (seeded
-    by ``seed``) and the result is marked infeasible (its trajectory is the least-violation
-    swing). ``T="auto"``: the least effort with T free over ``T_range``, then a warm-started
-    continuation of the least slack in T both ways from it and a safeguarded secant on each of
-    the window's edges (to :data:`~.window.WINDOW_TOL`); the optimum's T is rounded to whole DT
-    steps (inside the window) and solved once more at that T. At a fixed T whose least-effort
-    swing ignoring the envelope is already inside it, that swing is the result (no second
-    solve). ``progress(done, total, what)`` (:class:`brachiation_mj._checks.Progress`) is
+    Fixed T (:func:`~.fixed_time.solve_fixed`): solved on the problem's branch
+    (:mod:`.branch`: the window search's solutions, and for the paper's robot at the default
+    options the answers on a 10 ms grid of T, shipped with the package): inside the window from
+    its known solutions nearest T, else also from the quintic and ``guesses`` starting guesses
+    (seeded by ``seed``); where no swing passes the verdict, the least envelope violation
+    reachable is measured from the same starts and the branch's least-slack solutions, and the
+    result is marked infeasible (its trajectory is the least-violation swing). ``T="auto"``:
+    the least effort with T free over ``T_range``, then a warm-started continuation of the
+    least slack in T both ways from it and a safeguarded secant and a bisection on the verdict
+    at each of the window's edges (to :data:`~.window.WINDOW_TOL`); the optimum's T is rounded
+    to whole DT steps (inside the window) and solved once more at that T.
+    ``progress(done, total, what)`` (:class:`brachiation_mj.checks.Progress`) is
     called after each stage of the window search and of the multi-start least violation, with
     the number of stages done (total unknown: None) and a message; a fixed-T solve whose swing
     is found by its first solves reports none.
