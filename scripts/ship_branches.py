@@ -26,7 +26,7 @@ def main() -> int:
         os.environ["BRACHIATION_MJ_CACHE_DIR"] = tmp
         from brachiation_mj.planning.collocation import branch
         from brachiation_mj.planning.collocation.fixed_time import answer_grid
-        from brachiation_mj.planning.collocation.search import swing_problem
+        from brachiation_mj.planning.collocation.swing_problem import swing_problem
 
         out = branch.shipped_root()
         out.mkdir(exist_ok=True)

@@ -1,14 +1,16 @@
-"""The first ``brachiation-mj find`` after a fresh install, and every later one (goal <= 1 s each).
+"""The first ``brachiation-mj find`` after a fresh install, and every later one (goal <= 1 s
+each).
 
 Each call is a subprocess ``python -m brachiation_mj.cli find --json`` (the wall time of the
 whole process, imports included) with ``$BRACHIATION_MJ_CACHE_DIR`` an empty folder: the first
-call has no compiled solver and no plan on disk (it solves in CasADi's virtual
-machine while the compiled solver is built in the background), the second finds the plan
-of the first (``--figures`` is off: drawing Figs. 3-7 is not part of the answer). For each
-T rule (``--T auto`` and the default 0.7 s): the first
-call's wall time beside the same call with the compiled solver already present (its warm
-baseline: the solve alone), and the second call's beside the first (their ratio). The
-swing must be the same each time (effort to 1e-12 relative).
+call has no compiled solver and no plan on disk (it solves in CasADi's virtual machine while
+the compiled solver is built in the background), the second finds the plan of the first
+(``--figures`` is off: drawing Figs. 3-7 is not part of the answer). For each T (``--T auto``;
+the default 0.7 s, on the grid of answers the paper's robot ships with; and 0.705 s outside the
+window and 0.625 s inside it, both off that grid): the first call's wall time beside the same
+call with the compiled solver already present (its warm baseline: the solve alone), and the
+second call's beside the first (their ratio). The swing must be the same each time (effort to
+1e-12 relative).
 """
 
 from __future__ import annotations
@@ -52,7 +54,7 @@ def _wait_for_compiled(cache: Path, timeout_s: float = 600.0) -> None:
 
 def run(quick: bool) -> list[dict]:
     rows = []
-    for T in ("auto",) if quick else ("auto", "0.7"):
+    for T in ("auto",) if quick else ("auto", "0.7", "0.705", "0.625"):
         with tempfile.TemporaryDirectory() as tmp:
             tmp = Path(tmp)
             cold, first = _find(tmp / "fresh", tmp / "o1", T)

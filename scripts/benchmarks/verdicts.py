@@ -25,7 +25,7 @@ import json, time
 from brachiation_mj.planning import collocation
 from brachiation_mj.planning.collocation.played import refine
 from brachiation_mj.planning.collocation.result import measure
-from brachiation_mj.planning.collocation.search import swing_problem
+from brachiation_mj.planning.collocation.swing_problem import swing_problem
 from brachiation_mj.planning.collocation.violation import quintic_effort
 hand, Ts = {hand!r}, {Ts!r}
 collocation.solve(Ts[0], hand=hand, solver_cache="build")  # compiles, finds the branch
@@ -48,7 +48,7 @@ import numpy as np
 from brachiation_mj.planning import collocation
 from brachiation_mj.planning.collocation.played import refine
 from brachiation_mj.planning.collocation.result import measure
-from brachiation_mj.planning.collocation.search import swing_problem
+from brachiation_mj.planning.collocation.swing_problem import swing_problem
 from brachiation_mj.planning.collocation.violation import quintic_effort
 hand, dock, step = {hand!r}, {dock!r}, {step!r}
 prob = swing_problem(hand=hand, dock_time_s=dock).prob

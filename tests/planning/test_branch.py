@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from brachiation_mj.planning.collocation import branch
-from brachiation_mj.planning.collocation.search import swing_problem
+from brachiation_mj.planning.collocation.swing_problem import swing_problem
 from brachiation_mj.planning.collocation.window import solve_window
 
 

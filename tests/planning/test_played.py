@@ -89,7 +89,7 @@ def best_of_starts(T, n, **gap):
     at ``T`` (each the envelope free first, then least effort, refined), and how many passed."""
     from brachiation_mj.planning.collocation.branch import feasible
     from brachiation_mj.planning.collocation.played import refine
-    from brachiation_mj.planning.collocation.search import swing_problem
+    from brachiation_mj.planning.collocation.swing_problem import swing_problem
     from brachiation_mj.planning.collocation.violation import starting_guesses
 
     prob = swing_problem(**gap).prob

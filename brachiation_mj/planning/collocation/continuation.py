@@ -27,6 +27,7 @@ from brachiation_mj.planning.collocation.result import (
     ScanPoint,
     measure,
 )
+from brachiation_mj.planning.collocation.swing_problem import swing_problem
 from brachiation_mj.planning.gaps import SwingGap, swing_gap
 from brachiation_mj.planning.swing_options import (
     DOCK_TIME_S,
@@ -95,16 +96,7 @@ def solve_near(start: Trajectory, options: SwingOptions | None = None, **overrid
     if start.robot != plan_robot:
         raise ParameterError(f"start was planned for another robot than hand {gap.hand}'s view")
     lo, hi = check_T_range(opts.T_range)
-    prob = problem(
-        plan_robot,
-        opts.motor,
-        check_knots(opts.knots),
-        "l2",
-        True,
-        opts.solver_cache,
-        gap,
-        check_dock_time(opts.dock_time_s),
-    )
+    prob = swing_problem(opts).prob
     best = prob.solve_nlp((lo, hi), guess_from(prob, start), margin=margin, mode="effort")
     if not best["success"]:
         return None

@@ -48,9 +48,9 @@ from brachiation_mj.errors import ParameterError
 from brachiation_mj.planning.collocation.fixed_time import solve_fixed
 from brachiation_mj.planning.collocation.problem import (
     CollocationProblem,
-    problem,
 )
 from brachiation_mj.planning.collocation.result import CollocationResult, measure
+from brachiation_mj.planning.collocation.swing_problem import swing_problem
 from brachiation_mj.planning.collocation.violation import (
     CONTINUATION_START,
     effort_from_least_slack,
@@ -59,8 +59,6 @@ from brachiation_mj.planning.collocation.violation import (
 )
 from brachiation_mj.planning.swing_options import (
     SwingOptions,
-    check_dock_time,
-    check_knots,
     check_swing_time,
     l2_only,
     swing_options,
@@ -279,17 +277,7 @@ def with_needed_slack(prob: CollocationProblem, x, margin: float = 0.0) -> np.nd
 
 def problem_of(opts: SwingOptions) -> CollocationProblem:
     """The L2 problem of ``opts``'s gap (checked), as the sequence and line functions solve it."""
-    gap = opts.gap()
-    return problem(
-        gap.planning_robot(opts.robot),
-        opts.motor,
-        check_knots(opts.knots),
-        "l2",
-        True,
-        opts.solver_cache,
-        gap,
-        check_dock_time(opts.dock_time_s),
-    )
+    return swing_problem(opts, objective="l2").prob
 
 
 def line_anchor(prob: CollocationProblem, lo: float, hi: float, margin: float) -> tuple[dict[str, Any], int]:

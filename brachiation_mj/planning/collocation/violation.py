@@ -16,15 +16,13 @@ from typing import Any
 
 import numpy as np
 
-from brachiation_mj.checks import check_int, check_seed
 from brachiation_mj.planning.collocation.problem import (
     CollocationProblem,
     problem,
 )
+from brachiation_mj.planning.collocation.swing_problem import swing_problem
 from brachiation_mj.planning.swing_options import (
     SwingOptions,
-    check_dock_time,
-    check_knots,
     check_swing_time,
     l2_only,
     swing_options,
@@ -106,21 +104,8 @@ def least_violation(
     :class:`~brachiation_mj.planning.swing_options.SwingOptions` (robot, motor, hand, gap, dock time, margin, knots,
     guesses, seed, solver cache; the L2 problem).
     """
-    opts = l2_only(swing_options(options, overrides), "least_violation")
-    gap = opts.gap()
-    prob = problem(
-        gap.planning_robot(opts.robot),
-        opts.motor,
-        check_knots(opts.knots),
-        "l2",
-        True,
-        opts.solver_cache,
-        gap,
-        check_dock_time(opts.dock_time_s),
-    )
-    return least_violation_of(
-        prob, T, opts.margin, check_int("guesses", opts.guesses, low=1), check_seed("seed", opts.seed), continuation
-    )
+    sp = swing_problem(l2_only(swing_options(options, overrides), "least_violation"))
+    return least_violation_of(sp.prob, T, sp.margin, sp.guesses, sp.seed, continuation)
 
 
 def quintic_effort(prob: CollocationProblem, T: float, margin: float, line: bool = False) -> tuple[dict[str, Any], int]:
