@@ -38,19 +38,21 @@ quadratic through theta'), and u is recomputed as the inverse dynamics of the re
 points to IPOPT's tolerance; between them, on the DT grid, it is the interpolants' error
 (bounded in tests/planning/test_collocation.py).
 
-The package: :mod:`brachiation_mj.planning.swing_options` (:class:`SwingOptions`, what every entry point takes),
-:mod:`.symbolic` (eq. 2-9 on CasADi symbols), :mod:`.clearance` (capsules and bars),
-:mod:`.spec` (what shapes a problem), :mod:`.problem` (the NLP), :mod:`.cache` (the compiled
-solver on disk, built in the background by :mod:`.compile_worker`), :mod:`.resample` (to DT),
-:mod:`.result` (a solved swing and how it is measured), :mod:`.fixed_time` (a fixed T, the
-least violation), :mod:`.window` (``T="auto"``: the least-effort T and its feasible window),
-:mod:`.search` (``solve``, the entry point of both), :mod:`.branch` (the known solutions a
-fixed-T solve starts from), :mod:`.continuation` (from a solved swing: across a neighbouring
-gap, and in T), :mod:`.sequence` (``solve_sequence``: a run of T by warm-started
-continuation), :mod:`.line` (``solve_line``: the atlas's unit, a line of T with the fixed-T
-verdicts, from neighbours along T and the problem's branch); the public names are
-re-exported here. ``solve(hand=1|2, spacing=, height=, tilt=, dock_time_s=)`` plans either hand across any
-reachable gap, the body hanging or turned at either end (:mod:`brachiation_mj.planning.gaps`).
+The package: :mod:`brachiation_mj.planning.swing_options` (:class:`SwingOptions`, what every
+entry point takes), :mod:`.symbolic` (eq. 2-9 on CasADi symbols), :mod:`.clearance` (capsules
+and bars), :mod:`.spec` (what shapes a problem), :mod:`.problem` (the NLP), :mod:`.cache` (the
+compiled solver on disk, built in the background by :mod:`.compile_worker`), :mod:`.resample`
+(to DT), :mod:`.result` (a solved swing and how it is measured), :mod:`.violation` (starting
+guesses, the least violation), :mod:`.played` (the envelope at the played samples),
+:mod:`.fixed_time` (a fixed T), :mod:`.window` (``T="auto"``: the least-effort T and its
+feasible window), :mod:`.swing_problem` (the problem of a set of options), :mod:`.search`
+(``solve``, the entry point of both), :mod:`.branch` (the known solutions a fixed-T solve
+starts from), :mod:`.continuation` (from a solved swing: across a neighbouring gap, and in T),
+:mod:`.sequence` (``solve_sequence``: a run of T by warm-started continuation), :mod:`.line`
+(``solve_line``: the atlas's unit, a line of T with the fixed-T verdicts, from neighbours along
+T and the problem's branch); the public names are re-exported here. ``solve(hand=1|2, spacing=,
+height=, tilt=, dock_time_s=)`` plans either hand across any reachable gap, the body hanging or
+turned at either end (:mod:`brachiation_mj.planning.gaps`).
 """
 
 from __future__ import annotations
