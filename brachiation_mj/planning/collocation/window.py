@@ -7,10 +7,11 @@ solved once more at that T. A T of the secant counts as inside only if its least
 <= 0 and the least effort from it passes the verdict of every swing (:func:`.result.verdict`,
 the envelope at the played samples), so the window's edges are where a fixed-T solve's
 answer changes. Past each edge the window search tries what a fixed-T solve tries before it
-answers infeasible, at the points of the :data:`PROBE_STEP` grid: the least slack from the
-starting guesses (:func:`~.violation.least_violation_of`); where that gives a swing that
-passes the verdict (another branch of solutions), the window goes on from it to its own edge,
-and the next grid point past that is tried in turn.
+answers infeasible, at the points of the :data:`PROBE_STEP` grid: the least effort followed
+from the nearest least-effort swing known, and the least slack from the starting guesses
+(:func:`~.violation.least_violation_of`); where either gives a swing that passes the verdict
+(another branch of solutions), the window goes on from it to its own edge, and the next grid
+point past that is tried in turn.
 """
 
 from __future__ import annotations
@@ -246,14 +247,31 @@ def solve_window(
         return T_in
 
     def probe(T: float) -> bool:
-        """Whether the starting guesses give a least slack <= 0 at T whose least effort passes
-        the verdict (then kept in ``sols``, ``scan`` and ``efforts``)."""
-        viol, _, sol = least_violation_of(prob, T, margin, guesses, seed, continuation=False)
+        """Whether a swing at T passes the verdict (then its least slack, <= 0, kept in
+        ``sols`` and ``scan``, the swing in ``efforts``): the least effort followed from the
+        nearest one known (:func:`effort_near`), else the least slack from the starting
+        guesses and the least effort from it (:func:`verified`)."""
+        near = effort_near(T)
+        if (
+            near is not None
+            and near["success"]
+            and abs(near["T"] - T) < 1e-9
+            and measure(prob, near, margin, 0.0).feasible
+        ):
+            x0 = slack_prob.pack(near["q"], near["qd"], near["qdd"], T)
+            inside = slack_prob.solve_nlp((T, T), x0, margin=margin, mode="slack")
+            if inside["success"] and inside["s"] <= 0.0:
+                note(f"T={T:.4f} s: a least-effort swing followed from the nearest known one passes the verdict")
+                sols[T] = inside
+                scan[T] = ScanPoint(float(T), float(inside["s"]), inside["status"])
+                efforts[T] = near
+                return True
+        viol, _, least = least_violation_of(prob, T, margin, guesses, seed, continuation=False)
         note(f"T={T:.4f} s: least envelope slack {viol:+.4f} N m from the starting guesses")
-        if sol is None or viol > 0.0:
+        if least is None or viol > 0.0:
             return False
-        sols[T] = sol
-        scan[T] = ScanPoint(float(T), float(viol), sol["status"])
+        sols[T] = least
+        scan[T] = ScanPoint(float(T), float(viol), least["status"])
         return verified(T)
 
     edges = []
