@@ -96,6 +96,7 @@ from brachiation_mj.mjcf import conventions, loader
 from brachiation_mj.planning.overrides import with_overrides
 from brachiation_mj.planning.trajectory import Trajectory
 from brachiation_mj.robot import kinematics
+from brachiation_mj.robot.hand_jacobian import hook2_jacobian
 from brachiation_mj.robot.motor import drive_voltage, torque_limits
 from brachiation_mj.robot.params import PAPER_MOTOR, MotorParams, RobotParams
 
@@ -175,16 +176,8 @@ def hand_jacobian(q, qd, robot: RobotParams, eps: float = 1e-7) -> np.ndarray:
     q = np.asarray(q, dtype=float)
     qd = np.asarray(qd, dtype=float)
 
-    def jp(qq):
-        cols = []
-        for i in range(3):
-            d = np.zeros(3)
-            d[i] = eps
-            cols.append((kinematics.hook2(qq + d, robot) - kinematics.hook2(qq - d, robot)) / (2 * eps))
-        return np.stack(cols, axis=-1)
-
     def f(x):
-        return np.concatenate([kinematics.hook2(x[:3], robot), jp(x[:3]) @ x[3:]])
+        return np.concatenate([kinematics.hook2(x[:3], robot), hook2_jacobian(x[:3], robot, eps) @ x[3:]])
 
     x0 = np.concatenate([q, qd])
     J = np.empty((4, 6))

@@ -26,13 +26,14 @@ import matplotlib.pyplot as plt
 from brachiation_mj.planning import collocation
 from brachiation_mj.sim import scenario
 from brachiation_mj.studies import robustness
+from brachiation_mj.studies.robustness_conditions import SWEEP_FACTORS
 
 FULL = os.environ.get("BRACHIATION_MJ_DOCS_BUDGET", "full") == "full"
 EPISODES = 20 if FULL else 2
 LEVELS = (0.0, 0.04, 0.08) if FULL else (0.0, 0.08)
 
 swing = collocation.solve(0.646).trajectory
-print(robustness.SWEEP_FACTORS["friction"])
+print(SWEEP_FACTORS["friction"])
 
 # %%
 # The sweep
@@ -49,10 +50,12 @@ for controller, rates in table["success_rate"].items():
 # %%
 # The plot
 # --------
-# :func:`brachiation_mj.studies.robustness.plot_sweep` writes the success rate against the
+# :func:`brachiation_mj.render.robustness_figures.plot_sweep` writes the success rate against the
 # level, one line per controller (``brachiation-mj robustness --sweep ... --plot FILE`` draws
 # the same).
-path = robustness.plot_sweep(table, Path(tempfile.mkdtemp()) / "friction.png")
+from brachiation_mj.render.robustness_figures import plot_sweep
+
+path = plot_sweep(table, Path(tempfile.mkdtemp()) / "friction.png")
 fig, ax = plt.subplots(figsize=(6, 4))
 ax.imshow(plt.imread(path))
 ax.set_axis_off()

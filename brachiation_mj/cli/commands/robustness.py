@@ -17,7 +17,7 @@ def add_parser(subparsers) -> None:
     options to ``subparsers``
     (the action of :meth:`argparse.ArgumentParser.add_subparsers`); the parsed namespace's
     ``run`` is :func:`run`."""
-    from brachiation_mj.studies.robustness import SWEEP_FACTORS
+    from brachiation_mj.studies.robustness_conditions import SWEEP_FACTORS
 
     p = subparsers.add_parser(
         "robustness",
@@ -113,6 +113,7 @@ def run(args: argparse.Namespace) -> int:
     from brachiation_mj.errors import ParameterError
     from brachiation_mj.sim.scenario import levels_dict
     from brachiation_mj.studies import robustness as rb
+    from brachiation_mj.studies.robustness_conditions import SWEEP_FACTORS, with_level
 
     args.seed, args.episodes = check_episode_seeds(args.seed, args.episodes)
     if args.plot is not None:
@@ -126,11 +127,11 @@ def run(args: argparse.Namespace) -> int:
         from brachiation_mj.studies.atlas_store import parse_range
 
         factor, text = args.sweep
-        if factor not in rb.SWEEP_FACTORS:
-            raise ParameterError(f"unknown sweep factor {factor!r}; valid: {', '.join(rb.SWEEP_FACTORS)}")
+        if factor not in SWEEP_FACTORS:
+            raise ParameterError(f"unknown sweep factor {factor!r}; valid: {', '.join(SWEEP_FACTORS)}")
         levels = parse_range(factor, text)
         for v in levels:
-            rb.with_level(scen, factor, v)  # validates every level before any work
+            with_level(scen, factor, v)  # validates every level before any work
         sweep = (factor, levels)
     if args.replay_episode is not None and not 0 <= args.replay_episode < args.episodes:
         raise ParameterError(
@@ -172,10 +173,12 @@ def run(args: argparse.Namespace) -> int:
             table = None
             results, info = rb.evaluate_many(trajectory, jobs, args.episodes, args.seed, options, progress=progress)
     if args.plot is not None:
+        from brachiation_mj.render.robustness_figures import plot_results, plot_sweep
+
         if table is not None:
-            rb.plot_sweep(table, args.plot)
+            plot_sweep(table, args.plot)
         else:
-            rb.plot_results(results, args.plot)
+            plot_results(results, args.plot)
     doc = {
         "scenario": args.scenario,
         "levels": levels_dict(scen),
