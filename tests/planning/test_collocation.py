@@ -48,13 +48,24 @@ def test_least_effort_T_is_a_minimum(result):
 
 @pytest.mark.slow
 def test_no_motor_feasible_swing_at_0_7_s():
-    """The answer to the paper's question, with its evidence: several starting guesses all
-    leave the envelope violated."""
-    r = collocation.solve(0.7)
-    assert not r.feasible
-    assert r.least_violation_nm is not None and r.least_violation_nm > 0.05  # N m beyond the envelope
-    slack_guesses = [a for a in r.attempts if a.get("mode") == "slack"]
+    """The answer to the paper's question, with its evidence: solved on the problem's branch
+    (its shipped answers set aside), several starting guesses and the branch all leave the
+    envelope violated; ``solve(0.7)`` (the shipped answer) says the same, to the bit."""
+    import dataclasses
+
+    from brachiation_mj.planning.collocation import branch
+    from brachiation_mj.planning.collocation.fixed_time import answer_on
+    from brachiation_mj.planning.collocation.swing_problem import swing_problem
+
+    sp = swing_problem()
+    known = dataclasses.replace(branch.branch(sp.prob, sp.margin, sp.seed, sp.guesses, sp.T_range), answers={})
+    fresh, _ = answer_on(sp.prob, known, 0.7, sp.margin, sp.guesses, sp.seed, lambda _m: None, 0.0)
+    assert not fresh.feasible
+    assert fresh.least_violation_nm is not None and fresh.least_violation_nm > 0.05  # N m beyond the envelope
+    slack_guesses = [a for a in fresh.attempts if a.get("mode") == "slack"]
     assert len(slack_guesses) >= 3
+    r = collocation.solve(0.7)
+    assert not r.feasible and r.least_violation_nm == fresh.least_violation_nm
 
 
 def test_docking_is_slow(result):
