@@ -9,7 +9,7 @@ from brachiation_mj.planning import collocation
 
 @pytest.mark.slow
 def test_line_verdicts_equal_the_fixed_T_verdicts_and_have_no_hole():
-    """Hand 2 at X0 (window about 0.597-0.664 s): a line over 0.60-0.67 s gives each T the
+    """Hand 2 at X0 (window about 0.597-0.665 s): a line over 0.60-0.67 s gives each T the
     verdict solve(T) gives alone, feasible inside the window and infeasible above it, with no
     infeasible point between two feasible ones; every feasible swing has a margin >= 0 at the
     played samples."""
