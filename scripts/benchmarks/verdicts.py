@@ -72,7 +72,7 @@ def _run(code: str) -> object:
 
 def run(quick: bool) -> list[dict]:
     rows = []
-    for r in _run(_WARM.format(hand=2, Ts=[0.62, 0.65] if not quick else [0.62])):
+    for r in _run(_WARM.format(hand=2, Ts=[0.625, 0.655] if not quick else [0.625])):
         rows.append(
             {
                 "name": f"warm fixed-T solve, hand 2, T = {r['T']} s (branch known, compiled solver)",
