@@ -44,9 +44,10 @@ def test_a_branch_round_trips_through_its_file(tmp_path):
 
 
 def test_the_shipped_answers_agree_with_the_window_and_are_what_the_fixed_t_solve_gives():
-    """Each shipped branch answers at every T of ANSWER_TIMES, feasible (a least-effort swing
-    that passes the verdict) at each inside its window; and the answer solved afresh on the
-    branch (answer_on) at three of them (inside, just outside, far outside) is the stored one."""
+    """Each shipped branch answers at every T of ANSWER_TIMES: feasible (a least-effort swing
+    that passes the verdict) exactly inside its window, else the least-violation swing; and the
+    answer solved afresh on the branch (answer_on) at three of them (inside, just outside, far
+    outside) is the stored one."""
     from brachiation_mj.planning.collocation.fixed_time import answer_on
     from brachiation_mj.planning.collocation.result import measure
 
@@ -54,7 +55,7 @@ def test_the_shipped_answers_agree_with_the_window_and_are_what_the_fixed_t_solv
         path, sp = shipped_path(options)
         b = branch.load(path, sp.prob, remove=False)
         for T, sol in b.answers.items():
-            assert sol["mode"] == "effort" or not b.inside(T), (options, T)
+            assert (sol["mode"] == "effort") == b.inside(T), (options, T)
             if sol["mode"] == "effort":
                 assert branch.feasible(sp.prob, sol, T, sp.margin), (options, T)
     path, sp = shipped_path({"hand": 2})
