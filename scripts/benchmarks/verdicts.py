@@ -25,7 +25,7 @@ import json, time
 from brachiation_mj.planning import collocation
 from brachiation_mj.planning.collocation.played import refine
 from brachiation_mj.planning.collocation.result import measure
-from brachiation_mj.planning.collocation.search import swing_problem
+from brachiation_mj.planning.collocation.swing_problem import swing_problem
 from brachiation_mj.planning.collocation.violation import quintic_effort
 hand, Ts = {hand!r}, {Ts!r}
 collocation.solve(Ts[0], hand=hand, solver_cache="build")  # compiles, finds the branch
@@ -48,7 +48,7 @@ import numpy as np
 from brachiation_mj.planning import collocation
 from brachiation_mj.planning.collocation.played import refine
 from brachiation_mj.planning.collocation.result import measure
-from brachiation_mj.planning.collocation.search import swing_problem
+from brachiation_mj.planning.collocation.swing_problem import swing_problem
 from brachiation_mj.planning.collocation.violation import quintic_effort
 hand, dock, step = {hand!r}, {dock!r}, {step!r}
 prob = swing_problem(hand=hand, dock_time_s=dock).prob
@@ -72,7 +72,7 @@ def _run(code: str) -> object:
 
 def run(quick: bool) -> list[dict]:
     rows = []
-    for r in _run(_WARM.format(hand=2, Ts=[0.62, 0.65] if not quick else [0.62])):
+    for r in _run(_WARM.format(hand=2, Ts=[0.625, 0.655] if not quick else [0.625])):
         rows.append(
             {
                 "name": f"warm fixed-T solve, hand 2, T = {r['T']} s (branch known, compiled solver)",

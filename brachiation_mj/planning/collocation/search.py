@@ -4,58 +4,19 @@
 from __future__ import annotations
 
 import time
-from typing import Any, NamedTuple
+from typing import Any
 
-from brachiation_mj.checks import Progress, check_choice, check_int, check_seed, check_T_range
+from brachiation_mj.checks import Progress
 from brachiation_mj.planning.collocation.branch import window_result
 from brachiation_mj.planning.collocation.fixed_time import solve_fixed
-from brachiation_mj.planning.collocation.problem import (
-    OBJECTIVES,
-    CollocationProblem,
-    problem,
-)
 from brachiation_mj.planning.collocation.result import CollocationResult
+from brachiation_mj.planning.collocation.swing_problem import swing_problem
 from brachiation_mj.planning.swing_options import (
     SwingOptions,
-    check_dock_time,
-    check_knots,
     check_swing_time,
     progress_notes,
-    swing_options,
 )
-from brachiation_mj.robot.motor import check_margin
 from brachiation_mj.robot.params import SWING_TIME
-
-
-class SwingProblem(NamedTuple):
-    """A swing's problem and the options its solves read (:func:`swing_problem`)."""
-
-    #: the built problem
-    prob: CollocationProblem
-    #: fraction of the envelope kept free
-    margin: float
-    #: seed of the starting guesses
-    seed: int
-    #: number of starting guesses
-    guesses: int
-    #: swing times (s) a T-free solve searches
-    T_range: tuple[float, float]
-
-
-def swing_problem(options: SwingOptions | None = None, **overrides: Any) -> SwingProblem:
-    """The problem :func:`solve` solves for ``options`` and ``overrides`` (checked, each bad
-    value refused naming it), with the options its solves read."""
-    opts = swing_options(options, overrides)
-    margin = check_margin(opts.margin)
-    knots = check_knots(opts.knots)
-    objective = check_choice("objective", opts.objective, OBJECTIVES)
-    seed = check_seed("seed", opts.seed)
-    guesses = check_int("guesses", opts.guesses, low=1)
-    dock_time_s = check_dock_time(opts.dock_time_s)
-    gap = opts.gap()
-    robot = gap.planning_robot(opts.robot)
-    prob = problem(robot, opts.motor, knots, objective, True, opts.solver_cache, gap, dock_time_s)
-    return SwingProblem(prob, margin, seed, guesses, check_T_range(opts.T_range))
 
 
 def solve(
@@ -78,15 +39,18 @@ def solve(
     ``dock_time_s``: the docking phase (hand slower than 0.1 m/s) of a 0.7 s swing, scaled
     with T (0: no docking).
 
-    Fixed T: solved from a quintic guess; if IPOPT fails or the envelope cannot be met, the
-    least envelope violation reachable is measured from ``guesses`` starting guesses (seeded
-    by ``seed``) and the result is marked infeasible (its trajectory is the least-violation
-    swing). ``T="auto"``: the least effort with T free over ``T_range``, then a warm-started
-    continuation of the least slack in T both ways from it and a safeguarded secant on each of
-    the window's edges (to :data:`~.window.WINDOW_TOL`); the optimum's T is rounded to whole DT
-    steps (inside the window) and solved once more at that T. At a fixed T whose least-effort
-    swing ignoring the envelope is already inside it, that swing is the result (no second
-    solve). ``progress(done, total, what)`` (:class:`brachiation_mj._checks.Progress`) is
+    Fixed T (:func:`~.fixed_time.solve_fixed`): solved on the problem's branch
+    (:mod:`.branch`: the window search's solutions, and for the paper's robot at the default
+    options the answers on a 10 ms grid of T, shipped with the package): inside the window from
+    its known solutions nearest T, else also from the quintic and ``guesses`` starting guesses
+    (seeded by ``seed``); where no swing passes the verdict, the least envelope violation
+    reachable is measured from the same starts and the branch's least-slack solutions, and the
+    result is marked infeasible (its trajectory is the least-violation swing). ``T="auto"``:
+    the least effort with T free over ``T_range``, then a warm-started continuation of the
+    least slack in T both ways from it and a safeguarded secant and a bisection on the verdict
+    at each of the window's edges (to :data:`~.window.WINDOW_TOL`); the optimum's T is rounded
+    to whole DT steps (inside the window) and solved once more at that T.
+    ``progress(done, total, what)`` (:class:`brachiation_mj.checks.Progress`) is
     called after each stage of the window search and of the multi-start least violation, with
     the number of stages done (total unknown: None) and a message; a fixed-T solve whose swing
     is found by its first solves reports none.
@@ -105,4 +69,4 @@ def solve(
     return solve_fixed(prob, T, margin, guesses, seed, note, start, T_range)[0]
 
 
-__all__ = ["SwingProblem", "solve", "swing_problem"]
+__all__ = ["solve"]

@@ -16,15 +16,13 @@ from typing import Any
 
 import numpy as np
 
-from brachiation_mj.checks import check_int, check_seed
 from brachiation_mj.planning.collocation.problem import (
     CollocationProblem,
     problem,
 )
+from brachiation_mj.planning.collocation.swing_problem import swing_problem
 from brachiation_mj.planning.swing_options import (
     SwingOptions,
-    check_dock_time,
-    check_knots,
     check_swing_time,
     l2_only,
     swing_options,
@@ -106,21 +104,8 @@ def least_violation(
     :class:`~brachiation_mj.planning.swing_options.SwingOptions` (robot, motor, hand, gap, dock time, margin, knots,
     guesses, seed, solver cache; the L2 problem).
     """
-    opts = l2_only(swing_options(options, overrides), "least_violation")
-    gap = opts.gap()
-    prob = problem(
-        gap.planning_robot(opts.robot),
-        opts.motor,
-        check_knots(opts.knots),
-        "l2",
-        True,
-        opts.solver_cache,
-        gap,
-        check_dock_time(opts.dock_time_s),
-    )
-    return least_violation_of(
-        prob, T, opts.margin, check_int("guesses", opts.guesses, low=1), check_seed("seed", opts.seed), continuation
-    )
+    sp = swing_problem(l2_only(swing_options(options, overrides), "least_violation"))
+    return least_violation_of(sp.prob, T, sp.margin, sp.guesses, sp.seed, continuation)
 
 
 def quintic_effort(prob: CollocationProblem, T: float, margin: float, line: bool = False) -> tuple[dict[str, Any], int]:
@@ -158,6 +143,19 @@ def effort_from_least_slack(
     return slack, best, its + best["iterations"]
 
 
+def stretched(prob: CollocationProblem, x, T: float) -> np.ndarray:
+    """The decision vector ``x`` of a swing of another duration, stretched to last ``T`` (s):
+    the same angles at each normalized time, rates times T_x / T, accelerations times
+    (T_x / T)^2 (the predictor of a continuation in T)."""
+    x = np.array(x, dtype=float)
+    n = 3 * prob.M
+    r = float(x[3 * n]) / float(T)
+    x[n : 2 * n] *= r
+    x[2 * n : 3 * n] *= r * r
+    x[3 * n] = float(T)
+    return x
+
+
 __all__ = [
     "CONTINUATION_START",
     "T_STEP",
@@ -168,4 +166,5 @@ __all__ = [
     "quintic_effort",
     "slack_from",
     "starting_guesses",
+    "stretched",
 ]
