@@ -150,7 +150,9 @@ def run_demo(
             "feasible": bool(at_07.feasible),
             "envelope_margin_min_nm": at_07.envelope_margin_min_nm,
             "least_violation_nm": at_07.least_violation_nm,
-            "cold_start_guesses": [a for a in at_07.attempts if a.get("mode") == "slack"],
+            # the evidence: the least slack from each starting guess, solved here (the fixed-T
+            # answer at 0.7 s is the problem's shipped one)
+            "cold_start_guesses": collocation.least_violation(SWING_TIME, seed=seed, continuation=False)[1],
             "least_violation_by_continuation_nm": continuation,
             "continuation_path": [{"T": p.T, "slack_nm": p.slack_nm, "status": p.status} for p in path],
             "effort": at_07.effort_n2m2s,
